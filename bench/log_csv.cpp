@@ -1,0 +1,188 @@
+#include "bench/log_csv.h"
+
+#include <algorithm>
+#include <cerrno>
+#include <charconv>
+#include <cmath>
+#include <cstring>
+
+#include "common/input_error.h"
+
+namespace tvac::bench {
+namespace {
+
+std::vector<std::string> splitHeader(const std::string& line) {
+  std::vector<std::string> out;
+  std::size_t start = 0;
+  while (true) {
+    const auto comma = line.find(',', start);
+    std::string cell =
+        line.substr(start, comma == std::string::npos ? std::string::npos : comma - start);
+    while (!cell.empty() && (cell.back() == ' ' || cell.back() == '\r')) cell.pop_back();
+    while (!cell.empty() && cell.front() == ' ') cell.erase(cell.begin());
+    out.push_back(cell);
+    if (comma == std::string::npos) break;
+    start = comma + 1;
+  }
+  return out;
+}
+
+}  // namespace
+
+LogWriter::LogWriter(const std::string& path,
+                     const std::vector<std::pair<std::string, std::string>>& meta, int nodes)
+    : path_(path), nodes_(nodes) {
+  file_ = std::fopen(path.c_str(), "wb");
+  if (!file_) {
+    throw InputError(path, 0, "", std::string("cannot create the log: ") + std::strerror(errno));
+  }
+  std::fprintf(file_, "# %s\n", kLogFormat);
+  for (const auto& [k, v] : meta) std::fprintf(file_, "# %s: %s\n", k.c_str(), v.c_str());
+  std::fprintf(file_, "t_s,segment");
+  for (int i = 0; i < nodes_; ++i) std::fprintf(file_, ",T%d_c", i);
+  std::fprintf(file_, ",heater_w,T4_ref_c,p_kpa,T_air_sp_c,p_sp_kpa,T_air_true_c\n");
+  std::fflush(file_);
+}
+
+LogWriter::~LogWriter() {
+  if (file_) std::fclose(file_);
+}
+
+void LogWriter::write(const twin::TwinSample& s) {
+  std::fprintf(file_, "%.3f,%d", s.t_s, s.segment);
+  for (int i = 0; i < nodes_; ++i) std::fprintf(file_, ",%.4f", s.node_c[i]);
+  std::fprintf(file_, ",%.4f,%.4f,%.4f,%.4f,%.4f,%.4f\n", s.heater_w, s.reference_c, s.pressure_kpa,
+               s.air_setpoint_c, s.pressure_setpoint_kpa, s.air_true_c);
+  std::fflush(file_);
+}
+
+void LogWriter::close() {
+  if (!file_) return;
+  const bool bad = std::ferror(file_) != 0;
+  const int rc = std::fclose(file_);
+  file_ = nullptr;
+  if (bad || rc != 0) throw InputError(path_, 0, "", "writing the log failed (disk full?)");
+}
+
+LogReader::LogReader(const std::string& path, int nodes) : path_(path) {
+  file_ = std::fopen(path.c_str(), "rb");
+  if (!file_) {
+    throw InputError(path, 0, "", std::string("cannot open the log: ") + std::strerror(errno));
+  }
+  bool first = true;
+  while (true) {
+    if (!readLine()) throw InputError(path, line_, "", "no column header: the log is empty");
+    if (!buf_.empty() && buf_[0] == '#') {
+      std::string body = buf_.substr(1);
+      while (!body.empty() && body.front() == ' ') body.erase(body.begin());
+      if (first && body.starts_with("tvac-log/") && body != kLogFormat) {
+        throw InputError(path, line_, "",
+                         "unsupported log format '" + body + "'; this version reads " + kLogFormat);
+      }
+      const auto colon = body.find(": ");
+      if (colon != std::string::npos) meta_[body.substr(0, colon)] = body.substr(colon + 2);
+      first = false;
+      continue;
+    }
+    if (buf_.empty()) continue;
+    break;
+  }
+  columns_ = splitHeader(buf_);
+  auto find = [&](const std::string& name, bool required) {
+    for (std::size_t i = 0; i < columns_.size(); ++i) {
+      if (columns_[i] == name) return static_cast<int>(i);
+    }
+    if (required) {
+      throw InputError(path, line_, name,
+                       "the header has no such column; a log needs t_s, T0_c..T" +
+                           std::to_string(nodes - 1) + "_c, heater_w and T4_ref_c");
+    }
+    return -1;
+  };
+  col_t_ = find("t_s", true);
+  col_segment_ = find("segment", false);
+  for (int i = 0; i < nodes; ++i) col_nodes_.push_back(find("T" + std::to_string(i) + "_c", true));
+  col_heater_ = find("heater_w", true);
+  col_ref_ = find("T4_ref_c", true);
+  fields_.resize(columns_.size());
+}
+
+LogReader::~LogReader() {
+  if (file_) std::fclose(file_);
+}
+
+bool LogReader::readLine() {
+  buf_.clear();
+  while (true) {
+    if (chunk_pos_ == chunk_len_) {
+      chunk_len_ = std::fread(chunk_.data(), 1, chunk_.size(), file_);
+      chunk_pos_ = 0;
+      if (chunk_len_ == 0) {
+        if (std::ferror(file_)) fail("", "read error");
+        if (buf_.empty() && !pending_) return false;
+        break;
+      }
+    }
+    const char* start = chunk_.data() + chunk_pos_;
+    const auto avail = chunk_len_ - chunk_pos_;
+    const char* nl = static_cast<const char*>(std::memchr(start, '\n', avail));
+    if (nl) {
+      buf_.append(start, static_cast<std::size_t>(nl - start));
+      chunk_pos_ += static_cast<std::size_t>(nl - start) + 1;
+      break;
+    }
+    buf_.append(start, avail);
+    chunk_pos_ = chunk_len_;
+    pending_ = true;
+  }
+  pending_ = false;
+  if (!buf_.empty() && buf_.back() == '\r') buf_.pop_back();
+  ++line_;
+  return true;
+}
+
+void LogReader::fail(const std::string& column, const std::string& message) const {
+  throw InputError(path_, line_, column, message);
+}
+
+bool LogReader::next(LogRow& row) {
+  do {
+    if (!readLine()) return false;
+  } while (buf_.empty() || buf_[0] == '#');
+  const char* p = buf_.data();
+  const char* end = p + buf_.size();
+  std::size_t col = 0;
+  while (true) {
+    if (col >= columns_.size())
+      fail("", "more fields than the header's " + std::to_string(columns_.size()) + " columns");
+    while (p < end && *p == ' ') ++p;
+    double v = 0.0;
+    auto r = std::from_chars(p, end, v);
+    if (r.ec != std::errc()) {
+      fail(columns_[col], "not a number: '" + std::string(p, std::find(p, end, ',')) + "'");
+    }
+    fields_[col] = v;
+    p = r.ptr;
+    while (p < end && *p == ' ') ++p;
+    ++col;
+    if (p == end) break;
+    if (*p != ',') fail(columns_[col - 1], "unexpected text after the number");
+    ++p;
+  }
+  if (col != columns_.size()) {
+    fail("", std::to_string(col) + " fields where the header has " +
+                 std::to_string(columns_.size()) + " columns (a truncated line?)");
+  }
+  row.t_s = fields_[col_t_];
+  row.segment = col_segment_ >= 0 ? static_cast<int>(fields_[col_segment_]) : 0;
+  row.node_c.resize(col_nodes_.size());
+  for (std::size_t i = 0; i < col_nodes_.size(); ++i) row.node_c[i] = fields_[col_nodes_[i]];
+  row.heater_w = fields_[col_heater_];
+  row.reference_c = fields_[col_ref_];
+  for (double v : {row.t_s, row.heater_w, row.reference_c}) {
+    if (!std::isfinite(v)) fail("", "values must be finite");
+  }
+  return true;
+}
+
+}  // namespace tvac::bench

@@ -1,0 +1,82 @@
+#pragma once
+/// Sample logs: CSV with a '#' metadata header (format "tvac-log/1"; docs/formats.md).
+/// The writer is used by `tvac-bench simulate`; the reader streams a log row by row, so memory
+/// does not grow with its length.
+
+#include <cstdio>
+#include <functional>
+#include <map>
+#include <string>
+#include <vector>
+
+#include "twin/twin.h"
+
+namespace tvac::bench {
+
+inline constexpr const char* kLogFormat = "tvac-log/1";
+
+/// Writes a twin run to a log file. The file is flushed at every sample, so an interrupted
+/// run leaves every sample written so far.
+class LogWriter {
+ public:
+  /// Throws InputError if the file cannot be created.
+  LogWriter(const std::string& path, const std::vector<std::pair<std::string, std::string>>& meta,
+            int nodes);
+  ~LogWriter();
+  LogWriter(const LogWriter&) = delete;
+  LogWriter& operator=(const LogWriter&) = delete;
+
+  void write(const twin::TwinSample& s);
+  /// Flushes and closes; throws InputError on a write error (e.g. disk full).
+  void close();
+
+ private:
+  std::string path_;
+  std::FILE* file_ = nullptr;
+  int nodes_;
+};
+
+/// One row of a log, as the estimator needs it.
+struct LogRow {
+  double t_s = 0.0;
+  int segment = 0;
+  std::vector<double> node_c;  ///< T0..T(N-1)
+  double heater_w = 0.0;
+  double reference_c = 0.0;
+};
+
+/// Streams a log. Throws InputError naming the file, line and column for anything malformed.
+class LogReader {
+ public:
+  /// `nodes` is how many T<i>_c columns the estimator needs.
+  LogReader(const std::string& path, int nodes);
+  ~LogReader();
+  LogReader(const LogReader&) = delete;
+  LogReader& operator=(const LogReader&) = delete;
+
+  /// Metadata from the '# key: value' lines before the header.
+  const std::map<std::string, std::string>& metadata() const { return meta_; }
+  /// Reads the next row; false at the end of the file.
+  bool next(LogRow& row);
+  int line() const { return line_; }
+  const std::string& path() const { return path_; }
+
+ private:
+  bool readLine();
+  [[noreturn]] void fail(const std::string& column, const std::string& message) const;
+
+  std::string path_;
+  std::FILE* file_ = nullptr;
+  std::string buf_;
+  std::vector<char> chunk_ = std::vector<char>(1 << 16);
+  std::size_t chunk_pos_ = 0, chunk_len_ = 0;
+  bool pending_ = false;
+  int line_ = 0;
+  std::map<std::string, std::string> meta_;
+  std::vector<std::string> columns_;
+  int col_t_ = -1, col_segment_ = -1, col_heater_ = -1, col_ref_ = -1;
+  std::vector<int> col_nodes_;
+  std::vector<double> fields_;
+};
+
+}  // namespace tvac::bench

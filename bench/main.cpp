@@ -1,0 +1,408 @@
+// tvac-bench: the command line. Exit codes (docs/cli.md): 0 success, 1 runtime failure,
+// 2 usage error, 3 bad input file.
+
+#include <Eigen/Eigenvalues>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <iomanip>
+#include <iostream>
+#include <sstream>
+
+#include "bench/args.h"
+#include "bench/offline.h"
+#include "bench/replay.h"
+#include "bench/tables.h"
+#include "common/input_error.h"
+#include "estimator/io/model_file.h"
+#include "estimator/t4_estimator.h"
+#include "profiles/mission.h"
+#include "profiles/profile_file.h"
+#include "version.h"
+
+namespace tvac::bench {
+namespace {
+
+constexpr int kExitOk = 0;
+constexpr int kExitFailure = 1;
+constexpr int kExitUsage = 2;
+constexpr int kExitBadInput = 3;
+
+using Argv = std::vector<std::string>;
+
+std::vector<OptionSpec> estimatorOptions() {
+  return {
+      {"model", "FILE", "thermal model file (default: builtin:table3, the paper's Table 3)"},
+      {"estimator", "NAME", "sensor estimator: physical (default) or paper"},
+      {"gain", "G", "observer gain, W/(K s) (default 0.05)"},
+      {"init", "POLICY", "observer start: measured (default) or zero (as the paper)"},
+      {"settle", "S", "'after settling' metrics skip the first S seconds (default 300)"},
+  };
+}
+
+std::vector<OptionSpec> twinOptions() {
+  return {
+      {"seed", "N", "random seed of noise and model mismatch (default 1)"},
+      {"mismatch", "M", "truth differs from the model by up to +-M per parameter (default 0.2)"},
+      {"period", "S", "sample period, s (default 4, the paper's 0.25 Hz)"},
+      {"noise", "K", "payload sensor noise, standard deviation in K (default 0.1)"},
+      {"pressure-exponent", "N", "air conductance scales as (p/101.325 kPa)^N (default 0.317)"},
+  };
+}
+
+std::vector<OptionSpec> concat(std::vector<OptionSpec> a, const std::vector<OptionSpec>& b) {
+  a.insert(a.end(), b.begin(), b.end());
+  return a;
+}
+
+estimator::ModelFile modelFrom(const Args& args) {
+  return estimator::loadModelFile(args.value("model", "builtin:table3"));
+}
+
+ReplayOptions replayFrom(const Args& args) {
+  ReplayOptions r;
+  r.estimator.variant = args.value("estimator", "physical");
+  r.estimator.gain_w_per_k_s = args.number("gain", 0.05);
+  const auto init = args.value("init", "measured");
+  if (init == "measured") {
+    r.estimator.initial = estimator::InitialState::kFirstMeasurement;
+  } else if (init == "zero") {
+    r.estimator.initial = estimator::InitialState::kZero;
+  } else {
+    args.fail("--init takes 'measured' or 'zero', got '" + init + "'");
+  }
+  r.settle_s = args.number("settle", 300.0);
+  if (r.settle_s < 0.0) args.fail("--settle must not be negative");
+  return r;
+}
+
+twin::TwinConfig twinFrom(const Args& args) {
+  twin::TwinConfig c;
+  const long seed = args.integer("seed", 1);
+  if (seed < 0) args.fail("--seed must not be negative");
+  c.seed = static_cast<std::uint64_t>(seed);
+  c.mismatch = args.number("mismatch", c.mismatch);
+  if (c.mismatch < 0.0 || c.mismatch >= 1.0) args.fail("--mismatch must be in [0, 1)");
+  c.sample_period_s = args.number("period", c.sample_period_s);
+  if (!(c.sample_period_s > 0.0)) args.fail("--period must be positive");
+  c.sensor_noise_c = args.number("noise", c.sensor_noise_c);
+  if (c.sensor_noise_c < 0.0) args.fail("--noise must not be negative");
+  c.air_pressure_exponent = args.number("pressure-exponent", c.air_pressure_exponent);
+  return c;
+}
+
+std::string initName(estimator::InitialState s) {
+  return s == estimator::InitialState::kZero ? "zero" : "the first measurement";
+}
+
+void describeEstimator(std::ostream& out, const estimator::ModelFile& model,
+                       const ReplayOptions& r) {
+  out << "estimator: " << r.estimator.variant << ", G = " << r.estimator.gain_w_per_k_s
+      << " W/(K s), started from " << initName(r.estimator.initial) << "; model " << model.name
+      << "\n";
+}
+
+int cmdOffline(const Argv& argv) {
+  Args args(
+      "tvac-bench offline",
+      "The main job until the live bench lands: simulates Test I, II and III on the\n"
+      "offline payload twin, writes each log, replays the estimator over it and prints the\n"
+      "paper's Table 5 comparison of raw T3 and the estimate against the reference.",
+      {},
+      concat(concat({{"out", "DIR", "where logs and estimate series go (default out/offline)"},
+                     {"profile", "SPEC", "run only this profile (file or builtin:NAME)"},
+                     {"json", "", "print the metrics as JSON instead of tables"}},
+                    estimatorOptions()),
+             twinOptions()));
+  if (!args.parse(argv)) return kExitOk;
+  OfflineOptions o;
+  o.out_dir = args.value("out", o.out_dir);
+  if (auto p = args.value("profile")) o.profiles = {*p};
+  o.twin = twinFrom(args);
+  o.replay = replayFrom(args);
+  const auto model = modelFrom(args);
+  const bool json = args.flag("json");
+  auto progress = [&](const std::string& line) {
+    if (!json) std::cout << line << std::endl;
+  };
+  if (!json) {
+    std::cout << "tvac-bench " << kVersion << " offline campaign on the payload twin: seed "
+              << o.twin.seed << ", truth model off by up to +-" << o.twin.mismatch * 100
+              << " %, sensor noise " << o.twin.sensor_noise_c << " K, sampled every "
+              << o.twin.sample_period_s << " s\n";
+    describeEstimator(std::cout, model, o.replay);
+  }
+  const auto results = runOffline(o, model, progress);
+  if (json) {
+    std::cout << toJson(results, o.replay.estimator.variant, o.replay.estimator.gain_w_per_k_s,
+                        o.replay.settle_s);
+    return kExitOk;
+  }
+  std::cout << "\n";
+  printCampaignTable(std::cout, results);
+  std::cout << "\nPer test, per segment and after settling: tvac-bench replay " << o.out_dir
+            << "/test1.csv (and test2, test3).\nPaper, Table 5 AVG: RMSE 28.67 (raw T3) -> 15.76 "
+               "(estimate), R² 0.02 -> 0.76.\n";
+  return kExitOk;
+}
+
+int cmdSimulate(const Argv& argv) {
+  Args args("tvac-bench simulate",
+            "Runs one chamber profile on the offline payload twin and writes its sample log\n"
+            "(CSV, docs/formats.md) to DIR/<profile>.csv.",
+            {"PROFILE"},
+            concat({{"out", "DIR", "output folder (default out/simulate)"},
+                    {"model", "FILE", "thermal model the twin perturbs (default builtin:table3)"}},
+                   twinOptions()));
+  if (!args.parse(argv)) return kExitOk;
+  const auto& spec = args.positional()[0];
+  const auto profile = profiles::loadProfile(spec);
+  const auto model = modelFrom(args);
+  const auto config = twinFrom(args);
+  const auto dir = args.value("out", "out/simulate");
+  std::error_code ec;
+  std::filesystem::create_directories(dir, ec);
+  if (ec) throw InputError(dir, 0, "", "cannot create the output folder: " + ec.message());
+  std::string stem =
+      spec.starts_with("builtin:") ? spec.substr(8) : std::filesystem::path(spec).stem().string();
+  const auto log = (std::filesystem::path(dir) / (stem + ".csv")).string();
+  const auto n = simulateToLog(profile, spec, model, config, log);
+  std::cout << "wrote " << n << " samples of " << profile.name << " to " << log << "\n";
+  return kExitOk;
+}
+
+int cmdReplay(const Argv& argv) {
+  Args args("tvac-bench replay",
+            "Runs the estimator over a sample log and prints the Table 5 metrics of raw T3 and\n"
+            "the estimate against the reference: whole test, after settling, per segment.",
+            {"LOG"},
+            concat({{"json", "", "print the metrics as JSON"},
+                    {"series", "FILE", "write the estimate series (t, reference, raw, estimate)"}},
+                   estimatorOptions()));
+  if (!args.parse(argv)) return kExitOk;
+  auto options = replayFrom(args);
+  options.series_path = args.value("series", "");
+  const auto model = modelFrom(args);
+  const auto result = replayLog(args.positional()[0], model.model, options);
+  if (args.flag("json")) {
+    std::cout << toJson({result}, options.estimator.variant, options.estimator.gain_w_per_k_s,
+                        options.settle_s);
+    return kExitOk;
+  }
+  describeEstimator(std::cout, model, options);
+  printTestTable(std::cout, result, options.settle_s);
+  if (!options.series_path.empty()) std::cout << "estimate series: " << options.series_path << "\n";
+  return kExitOk;
+}
+
+std::string fixed(double v, int decimals) {
+  std::ostringstream s;
+  s << std::fixed << std::setprecision(decimals) << v;
+  return s.str();
+}
+
+int cmdProfile(const Argv& argv) {
+  if (argv.empty() || argv[0] != "show") {
+    if (!argv.empty() && (argv[0] == "--help" || argv[0] == "-h")) {
+      std::cout << "usage: tvac-bench profile show PROFILE [--csv] [--step S]\n\n"
+                   "Prints a chamber profile's segments and total time. Built-in profiles:";
+      for (const auto& b : profiles::builtinProfiles()) std::cout << " " << b;
+      std::cout << "\n";
+      return kExitOk;
+    }
+    throw UsageError(
+        "tvac-bench profile: expected 'show PROFILE' (see 'tvac-bench profile --help')");
+  }
+  Args args(
+      "tvac-bench profile show",
+      "Prints a chamber profile's segments and total time, or with --csv its set points\n"
+      "sampled in time (guaranteed soaks taken as met at once). PROFILE is a file or one of:\n" +
+          [] {
+            std::string s;
+            for (const auto& b : profiles::builtinProfiles()) s += "  " + b;
+            return s;
+          }(),
+      {"PROFILE"},
+      {{"csv", "", "print t_s,segment,temperature_c,pressure_kpa sampled every --step"},
+       {"step", "S", "sampling step for --csv, s (default 1)"}});
+  if (!args.parse(Argv(argv.begin() + 1, argv.end()))) return kExitOk;
+  const auto profile = profiles::loadProfile(args.positional()[0]);
+  if (args.flag("csv")) {
+    const double step = args.number("step", 1.0);
+    if (!(step > 0.0)) args.fail("--step must be positive");
+    std::cout << "t_s,segment,temperature_c,pressure_kpa\n";
+    for (const auto& [t, sp] : profiles::sampleNominal(profile, step)) {
+      std::cout << fixed(t, 3) << "," << sp.segment << "," << fixed(sp.temperature_c, 3) << ","
+                << fixed(sp.pressure_kpa, 3) << "\n";
+    }
+    return kExitOk;
+  }
+  std::cout
+      << profile.name << (profile.description.empty() ? "" : ": " + profile.description)
+      << "\nstart: " << profile.start_temperature_c << " °C, " << profile.start_pressure_kpa
+      << " kPa\n\n  #  type             name                 T °C    p kPa   duration s  note\n";
+  double t = 0.0;
+  for (std::size_t i = 0; i < profile.segments.size(); ++i) {
+    const auto& s = profile.segments[i];
+    std::string note;
+    if (s.kind == profiles::SegmentKind::kGuaranteedSoak)
+      note = "timer runs within +-" + fixed(s.band_c, 1) + " °C";
+    if (s.kind == profiles::SegmentKind::kHold) note = "waits for the operator";
+    if (s.kind == profiles::SegmentKind::kRamp) {
+      const double prev_t = i ? profile.segments[i - 1].temperature_c : profile.start_temperature_c;
+      note = fixed(std::abs(s.temperature_c - prev_t) / s.duration_s * 60.0, 1) + " °C/min";
+    }
+    std::printf("%3zu  %-16s %-18s %7.1f  %7.1f  %11.0f  %s\n", i,
+                profiles::segmentKindName(s.kind), s.name.c_str(), s.temperature_c, s.pressure_kpa,
+                s.duration_s, note.c_str());
+    t += s.duration_s;
+  }
+  std::cout << "\ntotal: " << fixed(t, 0) << " s (" << fixed(t / 60.0, 1)
+            << " min) if every guaranteed soak is met at once\n";
+  for (const auto& d : profile.disturbances) {
+    std::cout << "disturbance: "
+              << (d.kind == profiles::DisturbanceKind::kHeaterPower ? "heater forced to "
+                                                                    : "unmodelled heat ")
+              << d.power_w << " W" << (d.node.empty() ? "" : " into " + d.node) << " from "
+              << d.start_s << " s for " << d.duration_s << " s\n";
+  }
+  return kExitOk;
+}
+
+int cmdMission(const Argv& argv) {
+  Args args("tvac-bench mission",
+            "Prints a UAV mission of the paper's Table 4 (I or II) as CSV: altitude against\n"
+            "time and the ISA temperature and pressure it demands.",
+            {"SCENARIO"}, {{"step", "S", "sampling step, s (default 10)"}});
+  if (!args.parse(argv)) return kExitOk;
+  const auto& which = args.positional()[0];
+  profiles::MissionScenario s;
+  if (which == "I" || which == "1")
+    s = profiles::scenarioI();
+  else if (which == "II" || which == "2")
+    s = profiles::scenarioII();
+  else
+    args.fail("SCENARIO is I or II, got '" + which + "'");
+  const double step = args.number("step", 10.0);
+  if (!(step > 0.0)) args.fail("--step must be positive");
+  const profiles::MissionTrajectory traj(s);
+  std::cout << "# " << s.name << ": apogee " << s.apogee_m << " m at "
+            << fixed(traj.apogeeTime_s(), 1) << " s, wings at " << s.wing_altitude_m
+            << " m, ballistic " << s.ballistic_s << " s, total " << s.total_s
+            << " s\nt_s,altitude_m,temperature_c,pressure_kpa\n";
+  const auto steps = static_cast<long>(std::ceil(s.total_s / step));
+  for (long k = 0; k <= steps; ++k) {
+    const double t = std::min(s.total_s, static_cast<double>(k) * step);
+    const auto d = traj.demand(t);
+    std::cout << fixed(t, 1) << "," << fixed(d.altitude_m, 1) << "," << fixed(d.temperature_c, 2)
+              << "," << fixed(d.pressure_kpa, 3) << "\n";
+  }
+  return kExitOk;
+}
+
+int cmdModel(const Argv& argv) {
+  const std::string sub = argv.empty() ? "" : argv[0];
+  if (sub == "save") {
+    Args args("tvac-bench model save",
+              "Writes a model file (default: the built-in Table 3 model) to FILE, to edit.",
+              {"FILE"}, {{"model", "FILE", "model to write (default builtin:table3)"}});
+    if (!args.parse(Argv(argv.begin() + 1, argv.end()))) return kExitOk;
+    const auto model = modelFrom(args);
+    estimator::saveModelFile(model, args.positional()[0]);
+    std::cout << "wrote " << args.positional()[0] << "\n";
+    return kExitOk;
+  }
+  if (sub != "show") {
+    if (sub == "--help" || sub == "-h") {
+      std::cout << "usage: tvac-bench model show [FILE] | tvac-bench model save FILE\n";
+      return kExitOk;
+    }
+    throw UsageError(
+        "tvac-bench model: expected 'show [FILE]' or 'save FILE' (see 'tvac-bench model --help')");
+  }
+  Args args("tvac-bench model show",
+            "Prints a thermal model's A, B, B_d (paper eq. 18), its time constants and the sensor\n"
+            "estimator's weights. FILE defaults to builtin:table3.",
+            {}, {{"model", "FILE", "model file (default builtin:table3)"}});
+  Argv rest(argv.begin() + 1, argv.end());
+  if (!rest.empty() && !rest[0].starts_with("--")) rest = {"--model", rest[0]};
+  if (!args.parse(rest)) return kExitOk;
+  const auto file = modelFrom(args);
+  const auto& m = file.model;
+  Eigen::IOFormat f(6, 0, "  ", "\n", "  [", "]");
+  std::cout << "model " << file.name << " (" << file.source << "), " << m.size() << " nodes:";
+  for (int i = 0; i < m.size(); ++i) std::cout << " " << m.nodeName(i);
+  std::cout << "\nheater on " << m.nodeName(m.parameters().heater_node) << "\n\nA (1/s):\n"
+            << m.continuous().a.format(f) << "\n\nB (K/J):\n"
+            << m.continuous().b.transpose().format(f) << "\n\nB_d (K/J), diagonal:\n"
+            << m.continuous().b_d.diagonal().transpose().format(f) << "\n\n";
+  Eigen::EigenSolver<Eigen::MatrixXd> open(m.continuous().a);
+  std::cout << "eig(A), 1/s:" << open.eigenvalues().real().transpose().format(f) << "\n";
+  Eigen::EigenSolver<Eigen::MatrixXd> closed(m.closedAirMatrix());
+  std::cout << "time constants with the air at a fixed temperature, s:";
+  std::vector<double> taus;
+  for (auto l : closed.eigenvalues()) taus.push_back(-1.0 / l.real());
+  std::sort(taus.begin(), taus.end());
+  for (double tau : taus) std::cout << " " << fixed(tau, 1);
+  const auto s = estimator::makeSensorEstimator("physical", m);
+  std::cout << "\nsum g_i4 = " << m.totalAirConductance() << " W/K; physical sensor estimator: "
+            << "a = 1/sum g_i4 = " << s.disturbance_weight_k_per_w[0]
+            << " K/W, node weights g_i4/sum g_i4 =" << s.temperature_weight.transpose().format(f)
+            << "\n";
+  return kExitOk;
+}
+
+void printUsage(std::ostream& out) {
+  out << "usage: tvac-bench COMMAND [options]   (tvac-bench COMMAND --help for each)\n\n"
+         "commands:\n"
+         "  offline     simulate Test I-III on the payload twin and print the Table 5 comparison\n"
+         "  simulate    run one chamber profile on the payload twin and write its log\n"
+         "  replay      run the estimator over a log and print its metrics\n"
+         "  profile     show a chamber profile (segments, total time, or sampled as CSV)\n"
+         "  mission     print a UAV mission of Table 4 with its ISA demand\n"
+         "  model       show or save a thermal model\n"
+         "  --version   print the version\n";
+}
+
+int dispatch(const Argv& argv) {
+  if (argv.empty() || argv[0] == "--help" || argv[0] == "-h" || argv[0] == "help") {
+    printUsage(argv.empty() ? std::cerr : std::cout);
+    return argv.empty() ? kExitUsage : kExitOk;
+  }
+  if (argv[0] == "--version") {
+    std::cout << "tvac-bench " << kVersion << "\n";
+    return kExitOk;
+  }
+  const Argv rest(argv.begin() + 1, argv.end());
+  const auto& cmd = argv[0];
+  if (cmd == "offline") return cmdOffline(rest);
+  if (cmd == "simulate") return cmdSimulate(rest);
+  if (cmd == "replay") return cmdReplay(rest);
+  if (cmd == "profile") return cmdProfile(rest);
+  if (cmd == "mission") return cmdMission(rest);
+  if (cmd == "model") return cmdModel(rest);
+  throw UsageError("tvac-bench: unknown command '" + cmd + "' (see 'tvac-bench --help')");
+}
+
+}  // namespace
+}  // namespace tvac::bench
+
+int main(int argc, char** argv) {
+  using namespace tvac::bench;
+  try {
+    return dispatch(Argv(argv + 1, argv + argc));
+  } catch (const UsageError& e) {
+    std::cerr << e.what() << "\n";
+    return kExitUsage;
+  } catch (const tvac::InputError& e) {
+    std::cerr << "error: " << e.what() << "\n";
+    return kExitBadInput;
+  } catch (const std::invalid_argument& e) {
+    std::cerr << "error: " << e.what() << "\n";
+    return kExitBadInput;
+  } catch (const std::exception& e) {
+    std::cerr << "error: " << e.what() << "\n";
+    return kExitFailure;
+  }
+}

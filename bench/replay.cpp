@@ -1,0 +1,130 @@
+#include "bench/replay.h"
+
+#include <cerrno>
+#include <charconv>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <filesystem>
+#include <sstream>
+
+#include "bench/log_csv.h"
+#include "common/input_error.h"
+
+namespace tvac::bench {
+namespace {
+
+std::map<int, std::string> parseSegmentNames(const std::string& text) {
+  // "0=ground;1=ascent;..."
+  std::map<int, std::string> out;
+  std::istringstream in(text);
+  std::string item;
+  while (std::getline(in, item, ';')) {
+    const auto eq = item.find('=');
+    if (eq == std::string::npos) continue;
+    int index = 0;
+    const auto r = std::from_chars(item.data(), item.data() + eq, index);
+    if (r.ec == std::errc()) out[index] = item.substr(eq + 1);
+  }
+  return out;
+}
+
+}  // namespace
+
+int rawNode(const estimator::ThermalModel& model) {
+  for (int i = 0; i < model.size(); ++i) {
+    if (model.nodeName(i) == "surface") return i;
+  }
+  return model.size() - 1;
+}
+
+ReplayResult replayLog(const std::string& log_path, const estimator::ThermalModel& model,
+                       const ReplayOptions& options) {
+  const int n = model.size();
+  LogReader reader(log_path, n);
+  ReplayResult result;
+  result.log_path = log_path;
+  const auto& meta = reader.metadata();
+  result.test_name =
+      meta.count("profile") ? meta.at("profile") : std::filesystem::path(log_path).stem().string();
+  if (meta.count("segments")) result.segment_names = parseSegmentNames(meta.at("segments"));
+  const int raw = rawNode(model);
+  result.raw_node = model.nodeName(raw);
+
+  std::FILE* series = nullptr;
+  if (!options.series_path.empty()) {
+    series = std::fopen(options.series_path.c_str(), "wb");
+    if (!series) {
+      throw InputError(options.series_path, 0, "",
+                       std::string("cannot create the series file: ") + std::strerror(errno));
+    }
+    std::fprintf(series, "# tvac-series/1\n# log: %s\n# estimator: %s\n# gain_w_per_k_s: %g\n",
+                 log_path.c_str(), options.estimator.variant.c_str(),
+                 options.estimator.gain_w_per_k_s);
+    std::fprintf(series, "t_s,segment,T4_ref_c,%s_c,T4_est_c\n", result.raw_node.c_str());
+  }
+  struct Closer {
+    std::FILE*& f;
+    ~Closer() {
+      if (f) std::fclose(f);
+    }
+  } closer{series};
+
+  estimator::TestMetricsAccumulator raw_acc(options.settle_s), est_acc(options.settle_s);
+  LogRow first, second, row;
+  if (!reader.next(first)) throw InputError(log_path, reader.line(), "", "the log has no samples");
+  bool have_second = false;
+  double period = 0.0;
+  if (auto it = meta.find("sample_period_s"); it != meta.end()) {
+    std::from_chars(it->second.data(), it->second.data() + it->second.size(), period);
+  }
+  if (!(period > 0.0)) {
+    have_second = reader.next(second);
+    period = have_second ? second.t_s - first.t_s : 1.0;
+    if (!(period > 0.0)) {
+      throw InputError(log_path, reader.line(), "t_s",
+                       "time does not increase between the first two samples");
+    }
+  }
+  estimator::T4Estimator est(model, options.estimator, period);
+  result.period_s = period;
+
+  Eigen::VectorXd y(n);
+  double t_prev = first.t_s;
+  auto process = [&](const LogRow& r) {
+    if (result.samples > 0) {
+      const double dt = r.t_s - t_prev;
+      if (!(dt > 0.0) || std::abs(dt - period) > 0.01 * period) {
+        throw InputError(log_path, reader.line(), "t_s",
+                         "sample interval " + std::to_string(dt) + " s differs from the log's " +
+                             std::to_string(period) +
+                             " s period; the estimator needs evenly spaced samples");
+      }
+    }
+    t_prev = r.t_s;
+    for (int i = 0; i < n; ++i) y[i] = r.node_c[i];
+    const double t4 = est.step(r.heater_w, y);
+    raw_acc.add(r.t_s, r.segment, r.reference_c, y[raw]);
+    est_acc.add(r.t_s, r.segment, r.reference_c, t4);
+    if (series) {
+      std::fprintf(series, "%.3f,%d,%.4f,%.4f,%.4f\n", r.t_s, r.segment, r.reference_c, y[raw], t4);
+    }
+    ++result.samples;
+  };
+  process(first);
+  if (have_second) process(second);
+  while (reader.next(row)) process(row);
+
+  result.duration_s = t_prev - first.t_s;
+  result.raw = raw_acc.result();
+  result.estimate = est_acc.result();
+  if (series) {
+    const bool bad = std::ferror(series) != 0;
+    const int rc = std::fclose(series);
+    series = nullptr;
+    if (bad || rc != 0) throw InputError(options.series_path, 0, "", "writing the series failed");
+  }
+  return result;
+}
+
+}  // namespace tvac::bench

@@ -1,0 +1,41 @@
+#pragma once
+/// Replay: the estimator run over a recorded log, scored against the reference. The same code
+/// scores the offline campaign, so a replay of its logs reproduces its numbers.
+
+#include <map>
+#include <optional>
+#include <string>
+
+#include "estimator/metrics.h"
+#include "estimator/t4_estimator.h"
+#include "estimator/thermal_model.h"
+
+namespace tvac::bench {
+
+struct ReplayOptions {
+  estimator::EstimatorSettings estimator;
+  double settle_s = 300.0;  ///< "after settling" metrics skip the first settle_s seconds
+  std::string series_path;  ///< if set, the estimate series is written there as CSV
+};
+
+struct ReplayResult {
+  std::string log_path;
+  std::string test_name;  ///< from the log's metadata ("profile"), else the file name
+  std::size_t samples = 0;
+  double period_s = 0.0;
+  double duration_s = 0.0;
+  std::string raw_node;  ///< name of the node scored as the raw reading (the surface, T3)
+  estimator::TestMetrics raw;
+  estimator::TestMetrics estimate;
+  std::map<int, std::string> segment_names;  ///< from the log's metadata, where present
+};
+
+/// Streams the log through the estimator; memory stays flat in the log's length. Throws
+/// InputError for a malformed log (file, line, column) or unevenly spaced samples.
+ReplayResult replayLog(const std::string& log_path, const estimator::ThermalModel& model,
+                       const ReplayOptions& options);
+
+/// The node scored as the raw reading: "surface" if the model has one, else the last node.
+int rawNode(const estimator::ThermalModel& model);
+
+}  // namespace tvac::bench

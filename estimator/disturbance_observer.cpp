@@ -1,0 +1,77 @@
+#include "estimator/disturbance_observer.h"
+
+#include <Eigen/Eigenvalues>
+#include <cmath>
+#include <stdexcept>
+#include <string>
+
+namespace tvac::estimator {
+
+DisturbanceObserver::DisturbanceObserver(const ThermalModel& model,
+                                         const Eigen::VectorXd& gain_w_per_k_s, double period_s,
+                                         InitialState initial)
+    : n_(model.size()), period_s_(period_s), initial_(initial) {
+  Eigen::VectorXd g;
+  if (gain_w_per_k_s.size() == 1) {
+    g = Eigen::VectorXd::Constant(n_, gain_w_per_k_s[0]);
+  } else if (gain_w_per_k_s.size() == n_) {
+    g = gain_w_per_k_s;
+  } else {
+    throw std::invalid_argument("observer gain: give one value or one per node (" +
+                                std::to_string(n_) + "), got " +
+                                std::to_string(gain_w_per_k_s.size()));
+  }
+  for (int i = 0; i < n_; ++i) {
+    if (!std::isfinite(g[i]) || g[i] <= 0.0) {
+      throw std::invalid_argument("observer gain of " + model.nodeName(i) +
+                                  " must be positive, got " + std::to_string(g[i]) + " W/(K s)");
+    }
+  }
+  const auto& sys = model.continuous();
+  a_ = sys.a;
+  b_ = sys.b;
+  c_ = model.parameters().capacity_j_per_k;
+
+  Eigen::MatrixXd f = Eigen::MatrixXd::Zero(2 * n_, 2 * n_);
+  f.topLeftCorner(n_, n_) = sys.a;
+  f.topRightCorner(n_, n_) = sys.b_d;
+  f.bottomLeftCorner(n_, n_) = -Eigen::MatrixXd(g.asDiagonal());
+  Eigen::MatrixXd h = Eigen::MatrixXd::Zero(2 * n_, 1 + n_);
+  h.block(0, 0, n_, 1) = sys.b;
+  h.bottomRightCorner(n_, n_) = g.asDiagonal();
+  step_ = zeroOrderHold(f, h, period_s);
+
+  const Eigen::MatrixXd phi = step_.leftCols(2 * n_);
+  spectral_radius_ = phi.eigenvalues().cwiseAbs().maxCoeff();
+  if (!(spectral_radius_ < 1.0)) {
+    throw std::invalid_argument(
+        "observer gain " + std::to_string(g.maxCoeff()) + " W/(K s) at a " +
+        std::to_string(period_s) + " s sample period gives an unstable observer (spectral radius " +
+        std::to_string(spectral_radius_) + "); lower the gain or sample faster");
+  }
+  input_ = Eigen::VectorXd::Zero(3 * n_ + 1);
+  z_ = Eigen::VectorXd::Zero(2 * n_);
+  x_hat_ = Eigen::VectorXd::Zero(n_);
+  d_hat_ = Eigen::VectorXd::Zero(n_);
+}
+
+void DisturbanceObserver::update(double heater_w, const Eigen::Ref<const Eigen::VectorXd>& y_c) {
+  if (!initialised_) {
+    if (initial_ == InitialState::kFirstMeasurement) {
+      z_.head(n_) = y_c;
+      // Steady state of eq. 1: 0 = A y + B u + B_d d  =>  d = -C (A y + B u).
+      z_.tail(n_) = -(c_.asDiagonal() * (a_ * y_c + b_ * heater_w));
+    } else {
+      z_.setZero();
+    }
+    initialised_ = true;
+  }
+  x_hat_ = z_.head(n_);
+  d_hat_ = z_.tail(n_);
+  input_.head(2 * n_) = z_;
+  input_[2 * n_] = heater_w;
+  input_.tail(n_) = y_c;
+  z_.noalias() = step_ * input_;
+}
+
+}  // namespace tvac::estimator

@@ -1,0 +1,145 @@
+#include "estimator/io/model_file.h"
+
+#include <charconv>
+#include <cmath>
+#include <fstream>
+#include <map>
+#include <sstream>
+
+#include "common/text_file.h"
+#include "common/toml_reader.h"
+#include "models_embedded.h"
+
+namespace tvac::estimator {
+namespace {
+
+constexpr std::string_view kFormat = "tvac-model/1";
+constexpr std::string_view kBuiltinPrefix = "builtin:";
+
+// Shortest text that reads back to the same double.
+std::string exact(double v) {
+  char buf[64];
+  auto r = std::to_chars(buf, buf + sizeof buf, v);
+  std::string s(buf, r.ptr);
+  if (s.find_first_of(".eEn") == std::string::npos) s += ".0";
+  return s;
+}
+
+}  // namespace
+
+ModelFile parseModelFile(std::string_view text, const std::string& file) {
+  const auto doc = toml::Document::fromString(text, file);
+  const auto root = doc.root();
+  root.rejectUnknownKeys({"format", "model", "node", "link"});
+  if (auto f = root.optionalString("format"); f && *f != kFormat) {
+    root.fail("format",
+              "unsupported format '" + *f + "'; this version reads '" + std::string(kFormat) + "'");
+  }
+  const auto model = root.table("model");
+  model.rejectUnknownKeys({"name", "source", "heater_node"});
+
+  const auto nodes = root.tableArray("node");
+  if (nodes.empty()) root.fail("node", "needs at least one [[node]] table");
+  ThermalParameters p;
+  const auto n = static_cast<Eigen::Index>(nodes.size());
+  p.capacity_j_per_k.resize(n);
+  p.air_conductance_w_per_k.resize(n);
+  p.conductance_w_per_k = Eigen::MatrixXd::Zero(n, n);
+  std::map<std::string, int> index;
+  for (int i = 0; i < n; ++i) {
+    const auto& t = nodes[i];
+    t.rejectUnknownKeys({"name", "capacity_j_per_k", "air_conductance_w_per_k"});
+    const auto name = t.string("name");
+    if (!index.emplace(name, i).second) t.fail("name", "node '" + name + "' is defined twice");
+    p.node_names.push_back(name);
+    p.capacity_j_per_k[i] = t.number("capacity_j_per_k");
+    if (!(p.capacity_j_per_k[i] > 0.0)) t.fail("capacity_j_per_k", "must be positive (J/K)");
+    p.air_conductance_w_per_k[i] = t.number("air_conductance_w_per_k");
+    if (p.air_conductance_w_per_k[i] < 0.0) {
+      t.fail("air_conductance_w_per_k",
+             "must be a non-negative magnitude in W/K (the paper prints conductances negative; "
+             "drop the sign)");
+    }
+  }
+  auto nodeIndex = [&](const toml::Table& t, std::string_view key, const std::string& name) {
+    auto it = index.find(name);
+    if (it == index.end()) t.fail(key, "names no [[node]]: '" + name + "'");
+    return it->second;
+  };
+  for (const auto& t : root.tableArray("link")) {
+    t.rejectUnknownKeys({"between", "conductance_w_per_k"});
+    const auto ends = t.stringArray("between");
+    if (ends.size() != 2) t.fail("between", "must name exactly two nodes");
+    const int i = nodeIndex(t, "between", ends[0]);
+    const int j = nodeIndex(t, "between", ends[1]);
+    if (i == j) t.fail("between", "a link joins two different nodes");
+    const double g = t.number("conductance_w_per_k");
+    if (g < 0.0) {
+      t.fail("conductance_w_per_k",
+             "must be a non-negative magnitude in W/K (the paper prints conductances negative; "
+             "drop the sign)");
+    }
+    if (p.conductance_w_per_k(i, j) != 0.0) {
+      t.fail("between", "the link " + ends[0] + " - " + ends[1] + " is given twice");
+    }
+    p.conductance_w_per_k(i, j) = p.conductance_w_per_k(j, i) = g;
+  }
+  p.heater_node = nodeIndex(model, "heater_node", model.string("heater_node"));
+  try {
+    return ModelFile{model.optionalString("name").value_or(""),
+                     model.optionalString("source").value_or(""), ThermalModel(std::move(p))};
+  } catch (const std::invalid_argument& e) {
+    throw InputError(file, 0, "", e.what());
+  }
+}
+
+ModelFile loadModelFile(const std::string& spec) {
+  if (spec.starts_with(kBuiltinPrefix)) {
+    const auto name = std::string_view(spec).substr(kBuiltinPrefix.size());
+    const auto text = embedded::models::find(name);
+    if (!text) {
+      std::string known;
+      for (auto k : embedded::models::names()) known += " builtin:" + std::string(k);
+      throw InputError(spec, 0, "", "no such built-in model; built-in models:" + known);
+    }
+    return parseModelFile(*text, spec);
+  }
+  return parseModelFile(readTextFile(spec), spec);
+}
+
+ModelFile defaultModelFile() { return loadModelFile("builtin:table3"); }
+
+std::string formatModelFile(const ModelFile& file) {
+  const auto& p = file.model.parameters();
+  std::ostringstream out;
+  out << "# Payload thermal model written by tvac-bench. Units are in the key names;\n"
+         "# conductances are positive, symmetric magnitudes.\n"
+      << "format = " << toml::quote(kFormat) << "\n\n[model]\n"
+      << "name = " << toml::quote(file.name) << "\n"
+      << "source = " << toml::quote(file.source) << "\n"
+      << "heater_node = " << toml::quote(p.node_names[p.heater_node]) << "\n";
+  const auto n = file.model.size();
+  for (int i = 0; i < n; ++i) {
+    out << "\n[[node]]\nname = " << toml::quote(p.node_names[i]) << "\n"
+        << "capacity_j_per_k = " << exact(p.capacity_j_per_k[i]) << "\n"
+        << "air_conductance_w_per_k = " << exact(p.air_conductance_w_per_k[i]) << "\n";
+  }
+  for (int i = 0; i < n; ++i) {
+    for (int j = i + 1; j < n; ++j) {
+      if (p.conductance_w_per_k(i, j) == 0.0) continue;
+      out << "\n[[link]]\nbetween = [" << toml::quote(p.node_names[i]) << ", "
+          << toml::quote(p.node_names[j]) << "]\n"
+          << "conductance_w_per_k = " << exact(p.conductance_w_per_k(i, j)) << "\n";
+    }
+  }
+  return out.str();
+}
+
+void saveModelFile(const ModelFile& file, const std::string& path) {
+  std::ofstream out(path, std::ios::binary | std::ios::trunc);
+  out << formatModelFile(file);
+  out.flush();
+  if (!out) throw InputError(path, 0, "", "cannot write the model file");
+}
+
+}  // namespace tvac::estimator

@@ -1,0 +1,92 @@
+#pragma once
+/// Lumped-capacitance thermal model of the payload (paper eq. 13-18, ESTIMATOR.md).
+///
+/// Nodes i = 0..N-1 (the paper: heater T0, mainboard T1, enclosed air T2, surface T3) exchange heat
+/// with each other and with the atmosphere T4, which no payload sensor measures:
+///
+///     c_i dT_i/dt = sum_{j != i} g_ij (T_j - T_i) + d_i + [i = h] u,   d_i = g_i4 (T4 - T_i)
+///
+/// with u the heater power on node h and d the heat flowing in from the atmosphere (the paper's
+/// disturbance, eq. 12). Conductances are positive magnitudes and symmetric (g_ij = g_ji), which
+/// is what energy conservation requires; the paper prints them negative and states g_ji = -g_ij
+/// (eq. 16), which creates energy from nothing. In state-space form (eq. 1, 18):
+///
+///     dx/dt = A x + B u + B_d d,   A = -C^-1 L,   B = e_h / c_h,   B_d = C^-1
+///
+/// where C = diag(c_i) and L is the conductance Laplacian (L_ii = sum_j g_ij, L_ij = -g_ij).
+/// Temperatures are in degrees Celsius, heat flows in W, capacities in J/K, conductances in W/K.
+
+#include <Eigen/Core>
+#include <string>
+#include <vector>
+
+namespace tvac::estimator {
+
+/// Plain parameters of a thermal model, as read from a model file.
+struct ThermalParameters {
+  std::vector<std::string> node_names;      ///< one name per node, e.g. "heater"
+  Eigen::VectorXd capacity_j_per_k;         ///< c_i > 0
+  Eigen::MatrixXd conductance_w_per_k;      ///< g_ij >= 0, symmetric, zero diagonal
+  Eigen::VectorXd air_conductance_w_per_k;  ///< g_i4 >= 0, node to atmosphere
+  int heater_node = 0;                      ///< node the heater power u enters
+};
+
+/// Continuous-time linear system dx/dt = A x + B u + B_d d.
+struct ContinuousSystem {
+  Eigen::MatrixXd a;    ///< N x N
+  Eigen::VectorXd b;    ///< N, heater input
+  Eigen::MatrixXd b_d;  ///< N x N, disturbance input
+};
+
+/// Zero-order-hold discretisation: x[k+1] = A_d x[k] + B_d u[k] + Bd_d d[k], inputs held over
+/// one period: A_d = e^{AT}, [B_d Bd_d] = integral_0^T e^{As} ds [B B_d].
+struct DiscreteSystem {
+  double period_s = 0.0;
+  Eigen::MatrixXd a;
+  Eigen::VectorXd b;
+  Eigen::MatrixXd b_d;
+};
+
+/// A validated thermal model. Construction throws std::invalid_argument naming the offending
+/// node or pair when the parameters are not physical.
+class ThermalModel {
+ public:
+  explicit ThermalModel(ThermalParameters params);
+
+  /// The paper's Table 3 (four nodes), with the signs dropped and g symmetric.
+  static ThermalModel paperTable3();
+
+  int size() const { return static_cast<int>(params_.capacity_j_per_k.size()); }
+  const ThermalParameters& parameters() const { return params_; }
+  const std::string& nodeName(int i) const { return params_.node_names[i]; }
+
+  /// A, B, B_d of eq. 18 (with the misprints of eq. 17 corrected; see docs/estimator.md).
+  const ContinuousSystem& continuous() const { return continuous_; }
+
+  /// A with the air links closed: the plant's own dynamics at fixed atmosphere temperature,
+  /// A_air = -C^-1 (L + diag(g_i4)). Its eigenvalues are the model's time constants.
+  Eigen::MatrixXd closedAirMatrix() const;
+
+  /// Sum of g_i4: the total conductance to the atmosphere, W/K.
+  double totalAirConductance() const { return params_.air_conductance_w_per_k.sum(); }
+
+  /// Exact zero-order-hold discretisation for a sample period > 0.
+  DiscreteSystem discretize(double period_s) const;
+
+  /// Heat flow into each node from the atmosphere at atmosphere temperature t4_c, W.
+  Eigen::VectorXd airHeatFlow(const Eigen::VectorXd& x_c, double t4_c) const;
+
+ private:
+  ThermalParameters params_;
+  ContinuousSystem continuous_;
+};
+
+/// Laplacian L of a symmetric conductance matrix: L_ii = sum_j g_ij, L_ij = -g_ij.
+Eigen::MatrixXd conductanceLaplacian(const Eigen::MatrixXd& g);
+
+/// Zero-order-hold discretisation of dx/dt = F x + H v with v held over `period_s`:
+/// returns [e^{FT}, integral_0^T e^{Fs} ds H] side by side (n x (n + m)), computed from the
+/// exponential of the augmented matrix [[F, H], [0, 0]] T (Van Loan).
+Eigen::MatrixXd zeroOrderHold(const Eigen::MatrixXd& f, const Eigen::MatrixXd& h, double period_s);
+
+}  // namespace tvac::estimator

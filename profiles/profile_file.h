@@ -1,0 +1,23 @@
+#pragma once
+/// Chamber profile files (TOML, format "tvac-profile/1"; docs/formats.md). A profile is checked
+/// in full when read: every field, every target against the chamber's limits and every ramp
+/// against its maximum rates. Any problem throws tvac::InputError naming file, line and field.
+
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "profiles/chamber_profile.h"
+
+namespace tvac::profiles {
+
+/// Parses profile text; `file` names it in messages.
+Profile parseProfile(std::string_view text, const std::string& file);
+
+/// Loads a profile from a path, or "builtin:NAME" for a shipped one (builtin:test1, ...).
+Profile loadProfile(const std::string& spec);
+
+/// Names of the built-in profiles, as "builtin:NAME".
+std::vector<std::string> builtinProfiles();
+
+}  // namespace tvac::profiles
