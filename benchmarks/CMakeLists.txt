@@ -1,1 +1,9 @@
+# Google Benchmark targets; built in every configuration so that a figure in a note can be rerun:
+#   build/release/benchmarks/bench_estimator
+add_executable(bench_estimator estimator_bench.cpp)
+target_link_libraries(bench_estimator PRIVATE tvac_bench benchmark::benchmark tvac_options)
 
+# A smoke run in the test suite keeps the benchmarks compiling and running; the figures come
+# from a release build run by hand.
+add_test(NAME bench_estimator_smoke
+         COMMAND bench_estimator --benchmark_filter=Step --benchmark_min_time=0.01)

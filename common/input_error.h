@@ -2,6 +2,7 @@
 /// The error every file reader throws for bad input: it names the file, the line and the field,
 /// and says what is wrong, so that a user can fix the file without reading code.
 
+#include <sstream>
 #include <stdexcept>
 #include <string>
 
@@ -23,11 +24,14 @@ class InputError : public std::runtime_error {
  private:
   static std::string format(const std::string& file, int line, const std::string& field,
                             const std::string& message) {
-    std::string s = file;
-    if (line > 0) s += ":" + std::to_string(line);
-    s += ": ";
-    if (!field.empty()) s += "'" + field + "': ";
-    return s + message;
+    // A stream rather than operator+ chains: g++ 12 warns falsely (-Wrestrict) on the latter.
+    std::ostringstream s;
+    s << file;
+    if (line > 0) s << ':' << line;
+    s << ": ";
+    if (!field.empty()) s << '\'' << field << "': ";
+    s << message;
+    return s.str();
   }
 
   std::string file_;

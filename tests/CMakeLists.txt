@@ -1,1 +1,30 @@
+include(GoogleTest)
 
+# One test executable per module; each test names the behaviour it proves.
+function(tvac_test name)
+  cmake_parse_arguments(T "" "" "SOURCES;LIBS" ${ARGN})
+  add_executable(${name} ${T_SOURCES})
+  target_link_libraries(${name} PRIVATE ${T_LIBS} GTest::gtest GTest::gtest_main tvac_options)
+  target_compile_definitions(${name} PRIVATE TVAC_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  gtest_discover_tests(${name} DISCOVERY_MODE PRE_TEST
+                       PROPERTIES ENVIRONMENT "TVAC_BENCH=$<TARGET_FILE:tvac-bench>")
+endfunction()
+
+tvac_test(test_estimator
+  SOURCES estimator/thermal_model_test.cpp estimator/disturbance_observer_test.cpp
+          estimator/sensor_estimator_test.cpp estimator/metrics_test.cpp
+          estimator/model_file_test.cpp
+  LIBS tvac_estimator tvac_model_io)
+
+tvac_test(test_profiles
+  SOURCES profiles/isa_test.cpp profiles/mission_test.cpp profiles/profile_test.cpp
+  LIBS tvac_profiles)
+
+tvac_test(test_twin
+  SOURCES twin/twin_test.cpp
+  LIBS tvac_twin tvac_model_io)
+
+tvac_test(test_bench
+  SOURCES bench/log_replay_test.cpp bench/cli_test.cpp
+  LIBS tvac_bench)
+add_dependencies(test_bench tvac-bench)

@@ -1,0 +1,107 @@
+// Estimator throughput and end-to-end replay. Run from a release build:
+//   build/release/benchmarks/bench_estimator
+// Targets (issue #2): a DOB + T4-estimator step under 100 ns; replay of a 1,000,000-sample log,
+// parse to metrics, under 1 s with memory that stays flat.
+
+#include <benchmark/benchmark.h>
+#include <sys/resource.h>
+
+#include <cstdio>
+#include <filesystem>
+#include <random>
+
+#include "bench/log_csv.h"
+#include "bench/replay.h"
+#include "estimator/t4_estimator.h"
+#include "profiles/profile_file.h"
+#include "twin/twin.h"
+
+namespace {
+
+using tvac::estimator::ThermalModel;
+
+std::vector<Eigen::Vector4d> measurements(std::size_t n) {
+  std::mt19937 rng(1);
+  std::normal_distribution<double> noise(0.0, 0.1);
+  std::vector<Eigen::Vector4d> y;
+  for (std::size_t k = 0; k < n; ++k) {
+    const double t = -20.0 + 20.0 * std::sin(static_cast<double>(k) * 1e-3);
+    y.emplace_back(t + 30 + noise(rng), t + 5 + noise(rng), t + 2 + noise(rng), t + noise(rng));
+  }
+  return y;
+}
+
+void BM_EstimatorStep(benchmark::State& state) {
+  const auto m = ThermalModel::paperTable3();
+  tvac::estimator::T4Estimator est(m, {}, 4.0);
+  const auto y = measurements(4096);
+  std::size_t k = 0;
+  for (auto _ : state) {
+    benchmark::DoNotOptimize(est.step(1.0, y[k++ & 4095]));
+  }
+  state.SetItemsProcessed(state.iterations());
+}
+BENCHMARK(BM_EstimatorStep);
+
+void BM_DisturbanceObserverUpdate(benchmark::State& state) {
+  const auto m = ThermalModel::paperTable3();
+  tvac::estimator::DisturbanceObserver dob(m, Eigen::VectorXd::Constant(1, 0.05), 4.0);
+  const auto y = measurements(4096);
+  std::size_t k = 0;
+  for (auto _ : state) {
+    dob.update(1.0, y[k++ & 4095]);
+    benchmark::DoNotOptimize(dob.disturbance().data());
+  }
+  state.SetItemsProcessed(state.iterations());
+}
+BENCHMARK(BM_DisturbanceObserverUpdate);
+
+// A log of `rows` samples: Test I on the twin, repeated end to end on one time base.
+std::string makeLog(std::size_t rows) {
+  const auto path = (std::filesystem::temp_directory_path() /
+                     ("tvac-bench-replay-" + std::to_string(rows) + ".csv"))
+                        .string();
+  if (std::filesystem::exists(path)) return path;
+  const auto model = ThermalModel::paperTable3();
+  std::vector<tvac::twin::TwinSample> one;
+  tvac::twin::runTwin(tvac::profiles::loadProfile("builtin:test1"), model, {},
+                      [&](const tvac::twin::TwinSample& s) { one.push_back(s); });
+  const auto tmp = path + ".part";
+  {
+    tvac::bench::LogWriter w(tmp, {{"sample_period_s", "4"}, {"profile", "Test I, tiled"}}, 4);
+    for (std::size_t k = 0; k < rows; ++k) {
+      auto s = one[k % one.size()];
+      s.t_s = 4.0 * static_cast<double>(k);
+      w.write(s);
+    }
+    w.close();
+  }
+  std::filesystem::rename(tmp, path);
+  return path;
+}
+
+double peakRssMb() {
+  rusage u{};
+  getrusage(RUSAGE_SELF, &u);
+  return static_cast<double>(u.ru_maxrss) / 1024.0;
+}
+
+void BM_Replay(benchmark::State& state) {
+  const auto rows = static_cast<std::size_t>(state.range(0));
+  const auto path = makeLog(rows);
+  const auto model = ThermalModel::paperTable3();
+  for (auto _ : state) {
+    const auto r = tvac::bench::replayLog(path, model, {});
+    benchmark::DoNotOptimize(r.estimate.whole.rmse_c);
+  }
+  state.SetItemsProcessed(state.iterations() * static_cast<std::int64_t>(rows));
+  state.SetBytesProcessed(state.iterations() *
+                          static_cast<std::int64_t>(std::filesystem::file_size(path)));
+  state.counters["peak_rss_mb"] = peakRssMb();
+}
+// Shorter logs first: the peak RSS after each shows whether memory grows with the length.
+BENCHMARK(BM_Replay)->Arg(10000)->Arg(100000)->Arg(1000000)->Unit(benchmark::kMillisecond);
+
+}  // namespace
+
+BENCHMARK_MAIN();

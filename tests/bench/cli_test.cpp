@@ -1,0 +1,118 @@
+// The tvac-bench executable as a user meets it: exit codes, messages, --help everywhere.
+
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+
+namespace {
+
+struct Result {
+  int code;
+  std::string output;  // stdout and stderr together
+};
+
+Result run(const std::string& args) {
+  const char* exe = std::getenv("TVAC_BENCH");
+  EXPECT_NE(exe, nullptr) << "TVAC_BENCH is set by CTest";
+  const std::string cmd = std::string(exe ? exe : "tvac-bench") + " " + args + " 2>&1";
+  FILE* p = popen(cmd.c_str(), "r");
+  Result r{-1, ""};
+  char buf[4096];
+  std::size_t n;
+  while ((n = fread(buf, 1, sizeof buf, p)) > 0) r.output.append(buf, n);
+  const int status = pclose(p);
+  r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  return r;
+}
+
+std::string temp(const std::string& name) {
+  return (std::filesystem::path(testing::TempDir()) / name).string();
+}
+
+TEST(Cli, EveryCommandHasHelp) {
+  for (const char* cmd : {"offline", "simulate", "replay", "profile", "profile show", "mission",
+                          "model", "model show", "model save"}) {
+    const auto r = run(std::string(cmd) + " --help");
+    EXPECT_EQ(r.code, 0) << cmd << "\n" << r.output;
+    EXPECT_NE(r.output.find("usage: tvac-bench"), std::string::npos) << cmd << "\n" << r.output;
+  }
+  EXPECT_EQ(run("--help").code, 0);
+  EXPECT_EQ(run("").code, 2);
+}
+
+TEST(Cli, UsageErrorsExitWithCode2AndPointToHelp) {
+  auto r = run("replay x.csv --gian 0.1");
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.output.find("unknown option '--gian'"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("--help"), std::string::npos) << r.output;
+  r = run("frobnicate");
+  EXPECT_EQ(r.code, 2);
+  r = run("replay x.csv --gain abc");
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.output.find("needs a number"), std::string::npos) << r.output;
+}
+
+TEST(Cli, BadProfileFileExitsWithCode3NamingFileLineAndField) {
+  const auto path = temp("bad-profile.toml");
+  std::ofstream(path) << "[profile]\nname = \"x\"\nstart_temperature_c = 20\n"
+                         "start_pressure_kpa = 100\n[[segment]]\ntype = \"soak\"\n"
+                         "duration_s = \"ten\"\n";
+  const auto r = run("profile show " + path);
+  EXPECT_EQ(r.code, 3) << r.output;
+  EXPECT_NE(r.output.find(path + ":7: 'segment[1].duration_s': must be a number"),
+            std::string::npos)
+      << r.output;
+  // and nothing runs: simulate refuses the same file before writing a log
+  const auto out = temp("bad-profile-out");
+  EXPECT_EQ(run("simulate " + path + " --out " + out).code, 3);
+  EXPECT_FALSE(std::filesystem::exists(out + "/bad-profile.csv"));
+}
+
+TEST(Cli, MissingLogExitsWithCode3) {
+  const auto r = run("replay /nonexistent/run.csv");
+  EXPECT_EQ(r.code, 3);
+  EXPECT_NE(r.output.find("/nonexistent/run.csv"), std::string::npos) << r.output;
+}
+
+TEST(Cli, SimulateThenReplayPrintsTheMetrics) {
+  const auto dir = temp("cli-sim");
+  auto r = run("simulate builtin:test2 --out " + dir + " --seed 3");
+  ASSERT_EQ(r.code, 0) << r.output;
+  r = run("replay " + dir + "/test2.csv --json");
+  ASSERT_EQ(r.code, 0) << r.output;
+  EXPECT_NE(r.output.find("\"schema\":\"tvac-metrics/1\""), std::string::npos);
+  EXPECT_NE(r.output.find("\"name\":\"Test II\""), std::string::npos);
+  r = run("replay " + dir + "/test2.csv --estimator paper --series " + dir + "/s.csv");
+  ASSERT_EQ(r.code, 0) << r.output;
+  EXPECT_NE(r.output.find("RMSE"), std::string::npos);
+  EXPECT_TRUE(std::filesystem::exists(dir + "/s.csv"));
+}
+
+TEST(Cli, OfflineCampaignPrintsTable5WithTheAverage) {
+  const auto r = run("offline --out " + temp("cli-offline"));
+  ASSERT_EQ(r.code, 0) << r.output;
+  for (const char* s : {"Test I", "Test II", "Test III", "AVG", "RMSE", "R²", "slope"}) {
+    EXPECT_NE(r.output.find(s), std::string::npos) << s << "\n" << r.output;
+  }
+}
+
+TEST(Cli, ProfileCsvSamplesTheSetPoints) {
+  const auto r = run("profile show builtin:test1 --csv --step 30");
+  ASSERT_EQ(r.code, 0) << r.output;
+  EXPECT_EQ(r.output.rfind("t_s,segment,temperature_c,pressure_kpa\n", 0), 0u);
+  EXPECT_NE(r.output.find("\n150.000,1,-10.000,60.000\n"), std::string::npos) << r.output;
+}
+
+TEST(Cli, ModelSaveWritesAFileThatShowReads) {
+  const auto path = temp("saved-model.toml");
+  ASSERT_EQ(run("model save " + path).code, 0);
+  const auto r = run("model show " + path);
+  EXPECT_EQ(r.code, 0) << r.output;
+  EXPECT_NE(r.output.find("5580"), std::string::npos) << r.output;  // the 92-minute mode
+}
+
+}  // namespace

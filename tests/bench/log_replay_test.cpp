@@ -1,0 +1,162 @@
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+
+#include "bench/log_csv.h"
+#include "bench/offline.h"
+#include "bench/replay.h"
+#include "common/input_error.h"
+#include "estimator/io/model_file.h"
+#include "profiles/profile_file.h"
+
+namespace tvac::bench {
+namespace {
+
+std::string tempPath(const std::string& name) {
+  return (std::filesystem::path(testing::TempDir()) / name).string();
+}
+
+std::string writeFile(const std::string& name, const std::string& text) {
+  const auto path = tempPath(name);
+  std::ofstream(path) << text;
+  return path;
+}
+
+TEST(Log, WrittenLogReadsBackSampleForSample) {
+  const auto model = estimator::defaultModelFile();
+  const auto profile = profiles::loadProfile("builtin:test2");
+  const twin::TwinConfig config;
+  std::vector<twin::TwinSample> direct;
+  twin::runTwin(profile, model.model, config,
+                [&](const twin::TwinSample& s) { direct.push_back(s); });
+  const auto path = tempPath("roundtrip.csv");
+  EXPECT_EQ(simulateToLog(profile, "builtin:test2", model, config, path), direct.size());
+
+  LogReader reader(path, 4);
+  EXPECT_EQ(reader.metadata().at("profile"), "Test II");
+  EXPECT_EQ(reader.metadata().at("sample_period_s"), "4");
+  LogRow row;
+  std::size_t i = 0;
+  while (reader.next(row)) {
+    ASSERT_LT(i, direct.size());
+    EXPECT_NEAR(row.t_s, direct[i].t_s, 5e-4);
+    EXPECT_EQ(row.segment, direct[i].segment);
+    for (int k = 0; k < 4; ++k) EXPECT_NEAR(row.node_c[k], direct[i].node_c[k], 5e-5);
+    EXPECT_NEAR(row.heater_w, direct[i].heater_w, 5e-5);
+    EXPECT_NEAR(row.reference_c, direct[i].reference_c, 5e-5);
+    ++i;
+  }
+  EXPECT_EQ(i, direct.size());
+}
+
+TEST(Log, ReplayEqualsAnIndependentComputationFromTheSamples) {
+  const auto model = estimator::defaultModelFile();
+  const auto path = tempPath("independent.csv");
+  simulateToLog(profiles::loadProfile("builtin:test1"), "builtin:test1", model, twin::TwinConfig{},
+                path);
+  ReplayOptions options;
+  options.settle_s = 300.0;
+  const auto r = replayLog(path, model.model, options);
+
+  // Independently: read every row, run the estimator, and compute the metrics in two passes.
+  LogReader reader(path, 4);
+  estimator::T4Estimator est(model.model, options.estimator, 4.0);
+  std::vector<double> t, ref, raw, e_hat;
+  LogRow row;
+  while (reader.next(row)) {
+    Eigen::Vector4d y(row.node_c[0], row.node_c[1], row.node_c[2], row.node_c[3]);
+    t.push_back(row.t_s);
+    ref.push_back(row.reference_c);
+    raw.push_back(y[3]);
+    e_hat.push_back(est.step(row.heater_w, y));
+  }
+  auto check = [&](const std::vector<double>& value, const estimator::ErrorMetrics& m,
+                   double t_from) {
+    double n = 0, sum = 0, sum2 = 0, mx = -1e300, mn = 1e300, mr = 0, mv = 0;
+    for (std::size_t i = 0; i < t.size(); ++i) {
+      if (t[i] < t_from) continue;
+      const double e = ref[i] - value[i];
+      n += 1, sum += e, sum2 += e * e, mx = std::max(mx, e), mn = std::min(mn, e);
+      mr += ref[i], mv += value[i];
+    }
+    mr /= n, mv /= n;
+    double sxx = 0, sxy = 0, syy = 0;
+    for (std::size_t i = 0; i < t.size(); ++i) {
+      if (t[i] < t_from) continue;
+      sxx += (ref[i] - mr) * (ref[i] - mr);
+      sxy += (ref[i] - mr) * (value[i] - mv);
+      syy += (value[i] - mv) * (value[i] - mv);
+    }
+    EXPECT_EQ(m.count, static_cast<std::size_t>(n));
+    EXPECT_NEAR(m.max_c, mx, 1e-12);
+    EXPECT_NEAR(m.min_c, mn, 1e-12);
+    EXPECT_NEAR(m.mean_c, sum / n, 1e-9);
+    EXPECT_NEAR(m.rmse_c, std::sqrt(sum2 / n), 1e-9);
+    EXPECT_NEAR(m.slope, sxy / sxx, 1e-9);
+    EXPECT_NEAR(m.intercept_c, mv - sxy / sxx * mr, 1e-8);
+    EXPECT_NEAR(m.r2, sxy * sxy / (sxx * syy), 1e-9);
+  };
+  check(raw, r.raw.whole, -1.0);
+  check(e_hat, r.estimate.whole, -1.0);
+  check(e_hat, r.estimate.settled, 300.0);
+  EXPECT_EQ(r.samples, t.size());
+  EXPECT_EQ(r.test_name, "Test I");
+  EXPECT_EQ(r.segment_names.at(1), "ascent");
+  // The estimate beats the raw surface reading on this test.
+  EXPECT_LT(r.estimate.whole.rmse_c, r.raw.whole.rmse_c);
+}
+
+TEST(Log, ReplayWritesTheEstimateSeries) {
+  const auto path = writeFile("tiny.csv",
+                              "# tvac-log/1\n"
+                              "t_s,T0_c,T1_c,T2_c,T3_c,heater_w,T4_ref_c\n"
+                              "0,1,1,1,1,0,1\n4,1,1,1,1,0,1\n8,1,1,1,1,0,1\n");
+  ReplayOptions o;
+  o.series_path = tempPath("tiny-series.csv");
+  const auto r = replayLog(path, estimator::ThermalModel::paperTable3(), o);
+  EXPECT_EQ(r.samples, 3u);
+  EXPECT_DOUBLE_EQ(r.period_s, 4.0);
+  std::ifstream in(o.series_path);
+  std::string line;
+  int data = 0;
+  while (std::getline(in, line)) data += !line.empty() && line[0] != '#' && line[0] != 't';
+  EXPECT_EQ(data, 3);
+  EXPECT_NEAR(r.estimate.whole.max_c, 0.0, 1e-9);  // constant 1 °C everywhere: exact
+}
+
+void expectLogError(const std::string& text, int line, const std::string& column,
+                    const std::string& fragment) {
+  const auto path = writeFile("bad.csv", text);
+  try {
+    replayLog(path, estimator::ThermalModel::paperTable3(), ReplayOptions{});
+    FAIL() << "accepted: " << fragment;
+  } catch (const InputError& e) {
+    EXPECT_EQ(e.file(), path);
+    EXPECT_EQ(e.line(), line) << e.what();
+    EXPECT_EQ(e.field(), column) << e.what();
+    EXPECT_NE(std::string(e.what()).find(fragment), std::string::npos) << e.what();
+  }
+}
+
+TEST(Log, MalformedLogsNameLineAndColumn) {
+  const std::string head = "t_s,T0_c,T1_c,T2_c,T3_c,heater_w,T4_ref_c\n";
+  expectLogError(head + "0,1,1,1,1,0,1\n4,1,1,x,1,0,1\n", 3, "T2_c", "not a number: 'x'");
+  expectLogError(head + "0,1,1,1,1,0,1\n4,1,1,1\n", 3, "", "truncated");
+  expectLogError(head + "0,1,1,1,1,0,1,7\n", 2, "", "more fields");
+  expectLogError("t_s,T0_c,T1_c,T2_c,heater_w,T4_ref_c\n0,1,1,1,0,1\n", 1, "T3_c",
+                 "no such column");
+  expectLogError(head + "0,1,1,1,1,0,1\n4,1,1,1,1,0,1\n9,1,1,1,1,0,1\n", 4, "t_s", "evenly spaced");
+  expectLogError("", 0, "", "empty");
+  expectLogError(head, 1, "", "no samples");
+  expectLogError("# tvac-log/9\n" + head, 1, "", "unsupported log format");
+}
+
+TEST(Log, MissingLogNamesThePath) {
+  EXPECT_THROW(replayLog("/nonexistent.csv", estimator::ThermalModel::paperTable3(), {}),
+               InputError);
+}
+
+}  // namespace
+}  // namespace tvac::bench
