@@ -251,7 +251,9 @@ int cmdProfile(const Argv& argv) {
     if (s.kind == profiles::SegmentKind::kHold) note = "waits for the operator";
     if (s.kind == profiles::SegmentKind::kRamp) {
       const double prev_t = i ? profile.segments[i - 1].temperature_c : profile.start_temperature_c;
-      note = fixed(std::abs(s.temperature_c - prev_t) / s.duration_s * 60.0, 1) + " °C/min";
+      const double prev_p = i ? profile.segments[i - 1].pressure_kpa : profile.start_pressure_kpa;
+      note = fixed(std::abs(s.temperature_c - prev_t) / s.duration_s * 60.0, 1) + " °C/min, " +
+             fixed(std::abs(s.pressure_kpa - prev_p) / s.duration_s * 60.0, 1) + " kPa/min";
     }
     std::printf("%3zu  %-16s %-18s %7.1f  %7.1f  %11.0f  %s\n", i,
                 profiles::segmentKindName(s.kind), s.name.c_str(), s.temperature_c, s.pressure_kpa,
@@ -324,7 +326,9 @@ int cmdModel(const Argv& argv) {
   Args args("tvac-bench model show",
             "Prints a thermal model's A, B, B_d (paper eq. 18), its time constants and the sensor\n"
             "estimator's weights. FILE defaults to builtin:table3.",
-            {}, {{"model", "FILE", "model file (default builtin:table3)"}});
+            {},
+            {{"model", "FILE", "model file (default builtin:table3)"},
+             {"gain", "G", "also print the observer's poles at this gain, W/(K s)"}});
   Argv rest(argv.begin() + 1, argv.end());
   if (!rest.empty() && !rest[0].starts_with("--")) rest = {"--model", rest[0]};
   if (!args.parse(rest)) return kExitOk;
@@ -350,6 +354,18 @@ int cmdModel(const Argv& argv) {
             << "a = 1/sum g_i4 = " << s.disturbance_weight_k_per_w[0]
             << " K/W, node weights g_i4/sum g_i4 =" << s.temperature_weight.transpose().format(f)
             << "\n";
+  if (args.value("gain")) {
+    const double gain = args.number("gain", 0.05);
+    std::cout << "\nobserver poles at G = " << gain
+              << " W/(K s) (envelope time constant, damping ratio):\n";
+    for (const auto& p : estimator::observerPoles(m, Eigen::VectorXd::Constant(1, gain))) {
+      if (p.imag() < 0.0) continue;
+      std::cout << "  " << fixed(p.real(), 6)
+                << (p.imag() > 0 ? " ± " + fixed(p.imag(), 6) + "i" : "") << " 1/s: tau "
+                << fixed(-1.0 / p.real(), 1) << " s, zeta " << fixed(-p.real() / std::abs(p), 3)
+                << "\n";
+    }
+  }
   return kExitOk;
 }
 

@@ -6,36 +6,55 @@
 #include <string>
 
 namespace tvac::estimator {
+namespace {
 
-DisturbanceObserver::DisturbanceObserver(const ThermalModel& model,
-                                         const Eigen::VectorXd& gain_w_per_k_s, double period_s,
-                                         InitialState initial)
-    : n_(model.size()), period_s_(period_s), initial_(initial) {
+Eigen::VectorXd perNodeGain(const ThermalModel& model, const Eigen::VectorXd& gain) {
+  const int n = model.size();
   Eigen::VectorXd g;
-  if (gain_w_per_k_s.size() == 1) {
-    g = Eigen::VectorXd::Constant(n_, gain_w_per_k_s[0]);
-  } else if (gain_w_per_k_s.size() == n_) {
-    g = gain_w_per_k_s;
+  if (gain.size() == 1) {
+    g = Eigen::VectorXd::Constant(n, gain[0]);
+  } else if (gain.size() == n) {
+    g = gain;
   } else {
     throw std::invalid_argument("observer gain: give one value or one per node (" +
-                                std::to_string(n_) + "), got " +
-                                std::to_string(gain_w_per_k_s.size()));
+                                std::to_string(n) + "), got " + std::to_string(gain.size()));
   }
-  for (int i = 0; i < n_; ++i) {
+  for (int i = 0; i < n; ++i) {
     if (!std::isfinite(g[i]) || g[i] <= 0.0) {
       throw std::invalid_argument("observer gain of " + model.nodeName(i) +
                                   " must be positive, got " + std::to_string(g[i]) + " W/(K s)");
     }
   }
+  return g;
+}
+
+// dz/dt = F z + H [u; y] on z = [x̂; d̂].
+Eigen::MatrixXd observerMatrix(const ThermalModel& model, const Eigen::VectorXd& g) {
+  const int n = model.size();
+  Eigen::MatrixXd f = Eigen::MatrixXd::Zero(2 * n, 2 * n);
+  f.topLeftCorner(n, n) = model.continuous().a;
+  f.topRightCorner(n, n) = model.continuous().b_d;
+  f.bottomLeftCorner(n, n) = -Eigen::MatrixXd(g.asDiagonal());
+  return f;
+}
+
+}  // namespace
+
+Eigen::VectorXcd observerPoles(const ThermalModel& model, const Eigen::VectorXd& gain) {
+  return observerMatrix(model, perNodeGain(model, gain)).eigenvalues();
+}
+
+DisturbanceObserver::DisturbanceObserver(const ThermalModel& model,
+                                         const Eigen::VectorXd& gain_w_per_k_s, double period_s,
+                                         InitialState initial)
+    : n_(model.size()), period_s_(period_s), initial_(initial) {
+  const Eigen::VectorXd g = perNodeGain(model, gain_w_per_k_s);
   const auto& sys = model.continuous();
   a_ = sys.a;
   b_ = sys.b;
   c_ = model.parameters().capacity_j_per_k;
 
-  Eigen::MatrixXd f = Eigen::MatrixXd::Zero(2 * n_, 2 * n_);
-  f.topLeftCorner(n_, n_) = sys.a;
-  f.topRightCorner(n_, n_) = sys.b_d;
-  f.bottomLeftCorner(n_, n_) = -Eigen::MatrixXd(g.asDiagonal());
+  const Eigen::MatrixXd f = observerMatrix(model, g);
   Eigen::MatrixXd h = Eigen::MatrixXd::Zero(2 * n_, 1 + n_);
   h.block(0, 0, n_, 1) = sys.b;
   h.bottomRightCorner(n_, n_) = g.asDiagonal();

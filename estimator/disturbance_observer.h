@@ -68,4 +68,7 @@ class DisturbanceObserver {
   bool initialised_ = false;
 };
 
+/// Poles of the continuous-time observer, eig([A B_d; -G 0]), 1/s; `gain_w_per_k_s` as above.
+Eigen::VectorXcd observerPoles(const ThermalModel& model, const Eigen::VectorXd& gain_w_per_k_s);
+
 }  // namespace tvac::estimator

@@ -109,3 +109,32 @@ TEST(DisturbanceObserver, RejectsBadGains) {
 
 }  // namespace
 }  // namespace tvac::estimator
+
+namespace tvac::estimator {
+namespace {
+
+double slowestDecayRate(const Eigen::VectorXcd& poles) {
+  double slowest = -1e300;
+  for (const auto& p : poles) slowest = std::max(slowest, p.real());
+  return -slowest;
+}
+
+TEST(DisturbanceObserver, PolesAreStableAndTheirDecayIsSetByThePlantNotTheGain) {
+  // docs/estimator.md: nothing feeds y into x̂, so raising G speeds no mode up; it only raises
+  // the frequencies and lowers the damping.
+  const auto m = ThermalModel::paperTable3();
+  const auto low = observerPoles(m, Eigen::VectorXd::Constant(1, 0.05));
+  const auto high = observerPoles(m, Eigen::VectorXd::Constant(1, 2.5));
+  EXPECT_GT(slowestDecayRate(low), 0.0);
+  EXPECT_GT(slowestDecayRate(high), 0.0);
+  EXPECT_NEAR(1.0 / slowestDecayRate(low), 1535.0, 5.0);
+  EXPECT_NEAR(slowestDecayRate(high) / slowestDecayRate(low), 1.0, 0.03);
+  double max_freq_low = 0, max_freq_high = 0;
+  for (const auto& p : low) max_freq_low = std::max(max_freq_low, p.imag());
+  for (const auto& p : high) max_freq_high = std::max(max_freq_high, p.imag());
+  EXPECT_GT(max_freq_high, 0.785);  // above the Nyquist rate of 0.25 Hz sampling, rad/s
+  EXPECT_LT(max_freq_low, 0.785);
+}
+
+}  // namespace
+}  // namespace tvac::estimator
