@@ -218,17 +218,8 @@ Profile parseProfile(std::string_view text, const std::string& file) {
 }
 
 Profile loadProfile(const std::string& spec) {
-  if (spec.starts_with(kBuiltinPrefix)) {
-    const auto name = std::string_view(spec).substr(kBuiltinPrefix.size());
-    const auto text = embedded::profiles::find(name);
-    if (!text) {
-      std::string known;
-      for (const auto& k : builtinProfiles()) known += " " + k;
-      throw InputError(spec, 0, "", "no such built-in profile; built-in profiles:" + known);
-    }
-    return parseProfile(*text, spec);
-  }
-  return parseProfile(readTextFile(spec), spec);
+  return parseProfile(
+      readSpec(spec, {embedded::profiles::find, embedded::profiles::names, "profile"}), spec);
 }
 
 std::vector<std::string> builtinProfiles() {

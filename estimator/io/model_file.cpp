@@ -14,7 +14,6 @@ namespace tvac::estimator {
 namespace {
 
 constexpr std::string_view kFormat = "tvac-model/1";
-constexpr std::string_view kBuiltinPrefix = "builtin:";
 
 // Shortest text that reads back to the same double.
 std::string exact(double v) {
@@ -94,17 +93,8 @@ ModelFile parseModelFile(std::string_view text, const std::string& file) {
 }
 
 ModelFile loadModelFile(const std::string& spec) {
-  if (spec.starts_with(kBuiltinPrefix)) {
-    const auto name = std::string_view(spec).substr(kBuiltinPrefix.size());
-    const auto text = embedded::models::find(name);
-    if (!text) {
-      std::string known;
-      for (auto k : embedded::models::names()) known += " builtin:" + std::string(k);
-      throw InputError(spec, 0, "", "no such built-in model; built-in models:" + known);
-    }
-    return parseModelFile(*text, spec);
-  }
-  return parseModelFile(readTextFile(spec), spec);
+  return parseModelFile(readSpec(spec, {embedded::models::find, embedded::models::names, "model"}),
+                        spec);
 }
 
 ModelFile defaultModelFile() { return loadModelFile("builtin:table3"); }
