@@ -39,13 +39,13 @@ bool Args::parse(const std::vector<std::string>& argv) {
       if (!spec) fail("unknown option '--" + name + "'");
       if (spec->value.empty()) {
         if (inline_value) fail("--" + name + " takes no value");
-        values_[name] = "";
+        values_[name].push_back("");
       } else {
         if (!inline_value) {
           if (i + 1 >= argv.size()) fail("--" + name + " needs a value (" + spec->value + ")");
           value = argv[++i];
         }
-        values_[name] = value;
+        values_[name].push_back(value);
       }
       continue;
     }
@@ -63,7 +63,12 @@ bool Args::parse(const std::vector<std::string>& argv) {
 std::optional<std::string> Args::value(const std::string& name) const {
   auto it = values_.find(name);
   if (it == values_.end()) return std::nullopt;
-  return it->second;
+  return it->second.back();
+}
+
+std::vector<std::string> Args::values(const std::string& name) const {
+  auto it = values_.find(name);
+  return it == values_.end() ? std::vector<std::string>{} : it->second;
 }
 
 std::string Args::value(const std::string& name, const std::string& fallback) const {

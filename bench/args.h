@@ -32,7 +32,10 @@ class Args {
 
   const std::vector<std::string>& positional() const { return positional_; }
   bool flag(const std::string& name) const { return values_.count(name) > 0; }
+  /// The last value given for an option (options may repeat).
   std::optional<std::string> value(const std::string& name) const;
+  /// Every value given for an option, in order.
+  std::vector<std::string> values(const std::string& name) const;
   std::string value(const std::string& name, const std::string& fallback) const;
   double number(const std::string& name, double fallback) const;
   long integer(const std::string& name, long fallback) const;
@@ -45,7 +48,7 @@ class Args {
   std::vector<std::string> positional_names_;
   std::vector<OptionSpec> options_;
   std::vector<std::string> positional_;
-  std::map<std::string, std::string> values_;
+  std::map<std::string, std::vector<std::string>> values_;
 };
 
 }  // namespace tvac::bench

@@ -111,14 +111,15 @@ int cmdOffline(const Argv& argv) {
       "paper's Table 5 comparison of raw T3 and the estimate against the reference.",
       {},
       concat(concat({{"out", "DIR", "where logs and estimate series go (default out/offline)"},
-                     {"profile", "SPEC", "run only this profile (file or builtin:NAME)"},
+                     {"profile", "SPEC",
+                      "run this profile instead of Test I-III (file or builtin:NAME; repeatable)"},
                      {"json", "", "print the metrics as JSON instead of tables"}},
                     estimatorOptions()),
              twinOptions()));
   if (!args.parse(argv)) return kExitOk;
   OfflineOptions o;
   o.out_dir = args.value("out", o.out_dir);
-  if (auto p = args.value("profile")) o.profiles = {*p};
+  if (auto p = args.values("profile"); !p.empty()) o.profiles = p;
   o.twin = twinFrom(args);
   o.replay = replayFrom(args);
   const auto model = modelFrom(args);
@@ -178,13 +179,20 @@ int cmdReplay(const Argv& argv) {
             "the estimate against the reference: whole test, after settling, per segment.",
             {"LOG"},
             concat({{"json", "", "print the metrics as JSON"},
-                    {"series", "FILE", "write the estimate series (t, reference, raw, estimate)"}},
+                    {"series", "FILE",
+                     "where the estimate series goes (default: LOG's name + -estimate.csv)"},
+                    {"no-series", "", "do not write the estimate series"}},
                    estimatorOptions()));
   if (!args.parse(argv)) return kExitOk;
   auto options = replayFrom(args);
-  options.series_path = args.value("series", "");
+  const auto& log = args.positional()[0];
+  if (!args.flag("no-series")) {
+    auto fallback = std::filesystem::path(log);
+    fallback.replace_filename(fallback.stem().string() + "-estimate.csv");
+    options.series_path = args.value("series", fallback.string());
+  }
   const auto model = modelFrom(args);
-  const auto result = replayLog(args.positional()[0], model.model, options);
+  const auto result = replayLog(log, model.model, options);
   if (args.flag("json")) {
     std::cout << toJson({result}, options.estimator.variant, options.estimator.gain_w_per_k_s,
                         options.settle_s);

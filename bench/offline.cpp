@@ -65,7 +65,10 @@ std::vector<ReplayResult> runOffline(const OfflineOptions& options,
     throw InputError(options.out_dir, 0, "", "cannot create the output folder: " + ec.message());
   // Read every profile first: a bad file stops the campaign before anything runs.
   std::vector<profiles::Profile> loaded;
-  for (const auto& spec : options.profiles) loaded.push_back(profiles::loadProfile(spec));
+  for (const auto& spec : options.profiles) {
+    loaded.push_back(profiles::loadProfile(spec));
+    twin::checkTwinRun(loaded.back(), model.model, options.twin);
+  }
 
   std::vector<ReplayResult> results;
   for (std::size_t i = 0; i < loaded.size(); ++i) {

@@ -44,14 +44,26 @@ estimator::ThermalParameters perturbedParameters(const estimator::ThermalParamet
   return p;
 }
 
-void runTwin(const profiles::Profile& profile, const estimator::ThermalModel& model,
-             const TwinConfig& c, const std::function<void(const TwinSample&)>& sink) {
+void checkTwinRun(const profiles::Profile& profile, const estimator::ThermalModel& model,
+                  const TwinConfig& c) {
   check(c.sample_period_s > 0.0, "sample_period_s", "must be positive");
   check(c.sensor_noise_c >= 0.0 && c.probe_noise_c >= 0.0 && c.gauge_noise_fraction >= 0.0, "noise",
         "must not be negative");
   check(c.sensor_quantum_c >= 0.0, "sensor_quantum_c", "must not be negative");
   check(c.heater.max_w >= 0.0, "heater.max_w", "must not be negative");
+  check(c.mismatch >= 0.0 && c.mismatch < 1.0, "mismatch", "must be in [0, 1)");
+  const auto& p = model.parameters();
+  nodeIndex(p, c.heater.node, "heater controller");
+  for (const auto& d : profile.disturbances) {
+    if (d.kind == profiles::DisturbanceKind::kHeatLoad) {
+      nodeIndex(p, d.node, ("profile '" + profile.name + "': heat_load disturbance").c_str());
+    }
+  }
+}
 
+void runTwin(const profiles::Profile& profile, const estimator::ThermalModel& model,
+             const TwinConfig& c, const std::function<void(const TwinSample&)>& sink) {
+  checkTwinRun(profile, model, c);
   const auto truth = perturbedParameters(model.parameters(), c.mismatch, c.seed);
   const Plant plant(truth, c.chamber, c.air_pressure_exponent, c.probe_time_constant_s);
   const int n = plant.nodes();

@@ -64,6 +64,11 @@ struct TwinSample {
 estimator::ThermalParameters perturbedParameters(const estimator::ThermalParameters& model,
                                                  double mismatch, std::uint64_t seed);
 
+/// Checks that the profile's disturbances name nodes of the model and that the configuration is
+/// sound, without running anything. runTwin() does the same first.
+void checkTwinRun(const profiles::Profile& profile, const estimator::ThermalModel& model,
+                  const TwinConfig& config);
+
 /// Runs `profile` on the twin whose estimator-side model is `model`, calling `sink` for every
 /// sample from t = 0 to the end of the profile. Throws std::invalid_argument for a bad
 /// configuration (naming the field) and std::runtime_error if a guaranteed soak never settles.

@@ -72,6 +72,19 @@ TEST(Cli, BadProfileFileExitsWithCode3NamingFileLineAndField) {
   EXPECT_FALSE(std::filesystem::exists(out + "/bad-profile.csv"));
 }
 
+TEST(Cli, OfflineChecksEveryProfileAgainstTheModelBeforeRunningAny) {
+  const auto path = temp("bad-node.toml");
+  std::ofstream(path) << "[profile]\nname = \"x\"\nstart_temperature_c = 20\n"
+                         "start_pressure_kpa = 100\n[[segment]]\ntype = \"soak\"\n"
+                         "duration_s = 60\n[[disturbance]]\ntype = \"heat_load\"\n"
+                         "node = \"battery\"\nstart_s = 0\nduration_s = 10\npower_w = 1\n";
+  const auto out = temp("bad-node-out");
+  const auto r = run("offline --profile builtin:test1 --profile " + path + " --out " + out);
+  EXPECT_EQ(r.code, 3) << r.output;
+  EXPECT_NE(r.output.find("no model node named 'battery'"), std::string::npos) << r.output;
+  EXPECT_FALSE(std::filesystem::exists(out + "/test1.csv")) << "nothing runs";
+}
+
 TEST(Cli, MissingLogExitsWithCode3) {
   const auto r = run("replay /nonexistent/run.csv");
   EXPECT_EQ(r.code, 3);
@@ -86,6 +99,7 @@ TEST(Cli, SimulateThenReplayPrintsTheMetrics) {
   ASSERT_EQ(r.code, 0) << r.output;
   EXPECT_NE(r.output.find("\"schema\":\"tvac-metrics/1\""), std::string::npos);
   EXPECT_NE(r.output.find("\"name\":\"Test II\""), std::string::npos);
+  EXPECT_TRUE(std::filesystem::exists(dir + "/test2-estimate.csv")) << "series by default";
   r = run("replay " + dir + "/test2.csv --estimator paper --series " + dir + "/s.csv");
   ASSERT_EQ(r.code, 0) << r.output;
   EXPECT_NE(r.output.find("RMSE"), std::string::npos);
