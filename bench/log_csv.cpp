@@ -104,6 +104,7 @@ LogReader::LogReader(const std::string& path, int nodes) : path_(path) {
   for (int i = 0; i < nodes; ++i) col_nodes_.push_back(find("T" + std::to_string(i) + "_c", true));
   col_heater_ = find("heater_w", true);
   col_ref_ = find("T4_ref_c", true);
+  col_p_ = find("p_kpa", false);
   fields_.resize(columns_.size());
 }
 
@@ -179,6 +180,7 @@ bool LogReader::next(LogRow& row) {
   for (std::size_t i = 0; i < col_nodes_.size(); ++i) row.node_c[i] = fields_[col_nodes_[i]];
   row.heater_w = fields_[col_heater_];
   row.reference_c = fields_[col_ref_];
+  if (col_p_ >= 0) row.pressure_kpa = fields_[col_p_];
   for (double v : {row.t_s, row.heater_w, row.reference_c}) {
     if (!std::isfinite(v)) fail("", "values must be finite");
   }

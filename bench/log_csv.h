@@ -5,6 +5,7 @@
 
 #include <cstdio>
 #include <functional>
+#include <limits>
 #include <map>
 #include <string>
 #include <vector>
@@ -43,6 +44,7 @@ struct LogRow {
   std::vector<double> node_c;  ///< T0..T(N-1)
   double heater_w = 0.0;
   double reference_c = 0.0;
+  double pressure_kpa = std::numeric_limits<double>::quiet_NaN();  ///< NaN without a p_kpa column
 };
 
 /// Streams a log. Throws InputError naming the file, line and column for anything malformed.
@@ -74,7 +76,7 @@ class LogReader {
   int line_ = 0;
   std::map<std::string, std::string> meta_;
   std::vector<std::string> columns_;
-  int col_t_ = -1, col_segment_ = -1, col_heater_ = -1, col_ref_ = -1;
+  int col_t_ = -1, col_segment_ = -1, col_heater_ = -1, col_ref_ = -1, col_p_ = -1;
   std::vector<int> col_nodes_;
   std::vector<double> fields_;
 };

@@ -15,8 +15,9 @@
 #include "bench/replay.h"
 #include "bench/tables.h"
 #include "common/input_error.h"
+#include "estimator/estimator.h"
 #include "estimator/io/model_file.h"
-#include "estimator/t4_estimator.h"
+#include "estimator/sensor_estimator.h"
 #include "profiles/mission.h"
 #include "profiles/profile_file.h"
 #include "version.h"
@@ -34,8 +35,9 @@ using Argv = std::vector<std::string>;
 std::vector<OptionSpec> estimatorOptions() {
   return {
       {"model", "FILE", "thermal model file (default: builtin:table3, the paper's Table 3)"},
-      {"estimator", "NAME", "sensor estimator: physical (default) or paper"},
-      {"gain", "G", "observer gain, W/(K s) (default 0.05)"},
+      {"estimator", "NAME", "physical (default) or paper: the sensor estimator after the DOB"},
+      {"gain", "G",
+       "observer gain, W/(K s): one value, or one per node as G0,G1,.. (default 0.05)"},
       {"init", "POLICY", "observer start: measured (default) or zero (as the paper)"},
       {"settle", "S", "'after settling' metrics skip the first S seconds (default 300)"},
   };
@@ -60,10 +62,18 @@ estimator::ModelFile modelFrom(const Args& args) {
   return estimator::loadModelFile(args.value("model", "builtin:table3"));
 }
 
+Eigen::VectorXd gainFrom(const Args& args) {
+  try {
+    return parseGain(args.value("gain", "0.05"));
+  } catch (const std::invalid_argument& e) {
+    args.fail(std::string("--") + e.what());
+  }
+}
+
 ReplayOptions replayFrom(const Args& args) {
   ReplayOptions r;
-  r.estimator.variant = args.value("estimator", "physical");
-  r.estimator.gain_w_per_k_s = args.number("gain", 0.05);
+  r.estimator.name = args.value("estimator", "physical");
+  if (args.value("gain")) r.estimator.gain_w_per_k_s = gainFrom(args);
   const auto init = args.value("init", "measured");
   if (init == "measured") {
     r.estimator.initial = estimator::InitialState::kFirstMeasurement;
@@ -98,7 +108,7 @@ std::string initName(estimator::InitialState s) {
 
 void describeEstimator(std::ostream& out, const estimator::ModelFile& model,
                        const ReplayOptions& r) {
-  out << "estimator: " << r.estimator.variant << ", G = " << r.estimator.gain_w_per_k_s
+  out << "estimator: " << r.estimator.name << ", G = " << formatGain(r.estimator.gain_w_per_k_s)
       << " W/(K s), started from " << initName(r.estimator.initial) << "; model " << model.name
       << "\n";
 }
@@ -136,8 +146,7 @@ int cmdOffline(const Argv& argv) {
   }
   const auto results = runOffline(o, model, progress);
   if (json) {
-    std::cout << toJson(results, o.replay.estimator.variant, o.replay.estimator.gain_w_per_k_s,
-                        o.replay.settle_s);
+    std::cout << toJson(results, o.replay.estimator, o.replay.settle_s);
     return kExitOk;
   }
   std::cout << "\n";
@@ -194,8 +203,7 @@ int cmdReplay(const Argv& argv) {
   const auto model = modelFrom(args);
   const auto result = replayLog(log, model.model, options);
   if (args.flag("json")) {
-    std::cout << toJson({result}, options.estimator.variant, options.estimator.gain_w_per_k_s,
-                        options.settle_s);
+    std::cout << toJson({result}, options.estimator, options.settle_s);
     return kExitOk;
   }
   describeEstimator(std::cout, model, options);
@@ -331,12 +339,13 @@ int cmdModel(const Argv& argv) {
     throw UsageError(
         "tvac-bench model: expected 'show [FILE]' or 'save FILE' (see 'tvac-bench model --help')");
   }
-  Args args("tvac-bench model show",
-            "Prints a thermal model's A, B, B_d (paper eq. 18), its time constants and the sensor\n"
-            "estimator's weights. FILE defaults to builtin:table3.",
-            {},
-            {{"model", "FILE", "model file (default builtin:table3)"},
-             {"gain", "G", "also print the observer's poles at this gain, W/(K s)"}});
+  Args args(
+      "tvac-bench model show",
+      "Prints a thermal model's A, B, B_d (paper eq. 18), its time constants and the sensor\n"
+      "estimator's weights. FILE defaults to builtin:table3.",
+      {},
+      {{"model", "FILE", "model file (default builtin:table3)"},
+       {"gain", "G", "also print the observer's poles at this gain, W/(K s) (G or G0,G1,..)"}});
   Argv rest(argv.begin() + 1, argv.end());
   if (!rest.empty() && !rest[0].starts_with("--")) rest = {"--model", rest[0]};
   if (!args.parse(rest)) return kExitOk;
@@ -363,10 +372,10 @@ int cmdModel(const Argv& argv) {
             << " K/W, node weights g_i4/sum g_i4 =" << s.temperature_weight.transpose().format(f)
             << "\n";
   if (args.value("gain")) {
-    const double gain = args.number("gain", 0.05);
-    std::cout << "\nobserver poles at G = " << gain
+    const auto gain = gainFrom(args);
+    std::cout << "\nobserver poles at G = " << formatGain(gain)
               << " W/(K s) (envelope time constant, damping ratio):\n";
-    for (const auto& p : estimator::observerPoles(m, Eigen::VectorXd::Constant(1, gain))) {
+    for (const auto& p : estimator::observerPoles(m, gain)) {
       if (p.imag() < 0.0) continue;
       std::cout << "  " << fixed(p.real(), 6)
                 << (p.imag() > 0 ? " ± " + fixed(p.imag(), 6) + "i" : "") << " 1/s: tau "

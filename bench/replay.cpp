@@ -31,6 +31,35 @@ std::map<int, std::string> parseSegmentNames(const std::string& text) {
 
 }  // namespace
 
+std::string formatGain(const Eigen::VectorXd& gain) {
+  std::string s;
+  for (Eigen::Index i = 0; i < gain.size(); ++i) {
+    char buf[32];
+    std::snprintf(buf, sizeof buf, "%s%g", i ? "," : "", gain[i]);
+    s += buf;
+  }
+  return s;
+}
+
+Eigen::VectorXd parseGain(const std::string& text) {
+  std::vector<double> values;
+  std::size_t start = 0;
+  while (true) {
+    const auto comma = text.find(',', start);
+    const auto item =
+        text.substr(start, comma == std::string::npos ? std::string::npos : comma - start);
+    double v = 0.0;
+    const auto r = std::from_chars(item.data(), item.data() + item.size(), v);
+    if (item.empty() || r.ec != std::errc() || r.ptr != item.data() + item.size()) {
+      throw std::invalid_argument("gain: '" + item + "' is not a number (give G or G0,G1,...)");
+    }
+    values.push_back(v);
+    if (comma == std::string::npos) break;
+    start = comma + 1;
+  }
+  return Eigen::Map<Eigen::VectorXd>(values.data(), static_cast<Eigen::Index>(values.size()));
+}
+
 int rawNode(const estimator::ThermalModel& model) {
   for (int i = 0; i < model.size(); ++i) {
     if (model.nodeName(i) == "surface") return i;
@@ -58,9 +87,9 @@ ReplayResult replayLog(const std::string& log_path, const estimator::ThermalMode
       throw InputError(options.series_path, 0, "",
                        std::string("cannot create the series file: ") + std::strerror(errno));
     }
-    std::fprintf(series, "# tvac-series/1\n# log: %s\n# estimator: %s\n# gain_w_per_k_s: %g\n",
-                 log_path.c_str(), options.estimator.variant.c_str(),
-                 options.estimator.gain_w_per_k_s);
+    std::fprintf(series, "# tvac-series/1\n# log: %s\n# estimator: %s\n# gain_w_per_k_s: %s\n",
+                 log_path.c_str(), options.estimator.name.c_str(),
+                 formatGain(options.estimator.gain_w_per_k_s).c_str());
     std::fprintf(series, "t_s,segment,T4_ref_c,%s_c,T4_est_c\n", result.raw_node.c_str());
   }
   struct Closer {
@@ -86,7 +115,7 @@ ReplayResult replayLog(const std::string& log_path, const estimator::ThermalMode
                        "time does not increase between the first two samples");
     }
   }
-  estimator::T4Estimator est(model, options.estimator, period);
+  const auto est = estimator::makeEstimator(options.estimator, model, period);
   result.period_s = period;
 
   Eigen::VectorXd y(n);
@@ -103,7 +132,7 @@ ReplayResult replayLog(const std::string& log_path, const estimator::ThermalMode
     }
     t_prev = r.t_s;
     for (int i = 0; i < n; ++i) y[i] = r.node_c[i];
-    const double t4 = est.step(r.heater_w, y);
+    const double t4 = est->step(r.heater_w, y, r.pressure_kpa);
     raw_acc.add(r.t_s, r.segment, r.reference_c, y[raw]);
     est_acc.add(r.t_s, r.segment, r.reference_c, t4);
     if (series) {

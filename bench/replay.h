@@ -6,8 +6,8 @@
 #include <optional>
 #include <string>
 
+#include "estimator/estimator.h"
 #include "estimator/metrics.h"
-#include "estimator/t4_estimator.h"
 #include "estimator/thermal_model.h"
 
 namespace tvac::bench {
@@ -34,6 +34,12 @@ struct ReplayResult {
 /// InputError for a malformed log (file, line, column) or unevenly spaced samples.
 ReplayResult replayLog(const std::string& log_path, const estimator::ThermalModel& model,
                        const ReplayOptions& options);
+
+/// "0.05", or "0.01,0.05,0.05,0.1" for a gain per node.
+std::string formatGain(const Eigen::VectorXd& gain);
+
+/// Parses formatGain()'s text; throws std::invalid_argument naming the bad entry.
+Eigen::VectorXd parseGain(const std::string& text);
 
 /// The node scored as the raw reading: "surface" if the model has one, else the last node.
 int rawNode(const estimator::ThermalModel& model);

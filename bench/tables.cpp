@@ -180,14 +180,18 @@ void printCampaignTable(std::ostream& out, const std::vector<ReplayResult>& test
   printPairTable(out, groups, cols, "raw T3");
 }
 
-std::string toJson(const std::vector<ReplayResult>& tests, const std::string& variant, double gain,
-                   double settle_s) {
+std::string toJson(const std::vector<ReplayResult>& tests,
+                   const estimator::EstimatorSettings& estimator, double settle_s) {
   std::ostringstream o;
   o << "{\"schema\":\"tvac-metrics/1\",\"error_definition\":\"T4_ref - value\",\"estimator\":{";
-  o << "\"variant\":";
-  jsonString(o, variant);
-  o << ",\"gain_w_per_k_s\":";
-  jsonNumber(o, gain);
+  o << "\"name\":";
+  jsonString(o, estimator.name);
+  o << ",\"gain_w_per_k_s\":[";
+  for (Eigen::Index i = 0; i < estimator.gain_w_per_k_s.size(); ++i) {
+    if (i) o << ",";
+    jsonNumber(o, estimator.gain_w_per_k_s[i]);
+  }
+  o << "]";
   o << "},\"settle_s\":";
   jsonNumber(o, settle_s);
   o << ",\"tests\":[";

@@ -17,7 +17,7 @@ void printTestTable(std::ostream& out, const ReplayResult& r, double settle_s);
 void printCampaignTable(std::ostream& out, const std::vector<ReplayResult>& tests);
 
 /// JSON with every number of the results (schema in docs/formats.md). NaN becomes null.
-std::string toJson(const std::vector<ReplayResult>& tests, const std::string& estimator_variant,
-                   double gain_w_per_k_s, double settle_s);
+std::string toJson(const std::vector<ReplayResult>& tests,
+                   const estimator::EstimatorSettings& estimator, double settle_s);
 
 }  // namespace tvac::bench

@@ -12,7 +12,7 @@
 
 #include "bench/log_csv.h"
 #include "bench/replay.h"
-#include "estimator/t4_estimator.h"
+#include "estimator/dob_estimator.h"
 #include "profiles/profile_file.h"
 #include "twin/twin.h"
 
@@ -33,11 +33,12 @@ std::vector<Eigen::Vector4d> measurements(std::size_t n) {
 
 void BM_EstimatorStep(benchmark::State& state) {
   const auto m = ThermalModel::paperTable3();
-  tvac::estimator::T4Estimator est(m, {}, 4.0);
+  // Through the interface, as replay and the bench call it.
+  const auto est = tvac::estimator::makeEstimator({}, m, 4.0);
   const auto y = measurements(4096);
   std::size_t k = 0;
   for (auto _ : state) {
-    benchmark::DoNotOptimize(est.step(1.0, y[k++ & 4095]));
+    benchmark::DoNotOptimize(est->step(1.0, y[k++ & 4095], 50.0));
   }
   state.SetItemsProcessed(state.iterations());
 }

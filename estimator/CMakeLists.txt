@@ -4,6 +4,7 @@ add_library(tvac_estimator
   disturbance_observer.cpp
   sensor_estimator.cpp
   metrics.cpp
+  estimator.cpp
 )
 target_include_directories(tvac_estimator PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(tvac_estimator PUBLIC Eigen3::Eigen PRIVATE tvac_options)

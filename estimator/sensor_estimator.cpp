@@ -23,7 +23,7 @@ SensorEstimator makeSensorEstimator(std::string_view name, const ThermalModel& m
   } else {
     std::string known;
     for (const auto& n : sensorEstimatorNames()) known += (known.empty() ? "" : ", ") + n;
-    throw std::invalid_argument("unknown sensor estimator '" + std::string(name) +
+    throw std::invalid_argument("unknown estimator '" + std::string(name) +
                                 "'; choose one of: " + known);
   }
   return s;

@@ -51,9 +51,9 @@ TEST(Cli, UsageErrorsExitWithCode2AndPointToHelp) {
   EXPECT_NE(r.output.find("--help"), std::string::npos) << r.output;
   r = run("frobnicate");
   EXPECT_EQ(r.code, 2);
-  r = run("replay x.csv --gain abc");
+  r = run("replay x.csv --gain 0.1,abc");
   EXPECT_EQ(r.code, 2);
-  EXPECT_NE(r.output.find("needs a number"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("'abc' is not a number"), std::string::npos) << r.output;
 }
 
 TEST(Cli, BadProfileFileExitsWithCode3NamingFileLineAndField) {
@@ -100,7 +100,8 @@ TEST(Cli, SimulateThenReplayPrintsTheMetrics) {
   EXPECT_NE(r.output.find("\"schema\":\"tvac-metrics/1\""), std::string::npos);
   EXPECT_NE(r.output.find("\"name\":\"Test II\""), std::string::npos);
   EXPECT_TRUE(std::filesystem::exists(dir + "/test2-estimate.csv")) << "series by default";
-  r = run("replay " + dir + "/test2.csv --estimator paper --series " + dir + "/s.csv");
+  r = run("replay " + dir + "/test2.csv --estimator paper --gain 0.02,0.05,0.05,0.1 --series " +
+          dir + "/s.csv");
   ASSERT_EQ(r.code, 0) << r.output;
   EXPECT_NE(r.output.find("RMSE"), std::string::npos);
   EXPECT_TRUE(std::filesystem::exists(dir + "/s.csv"));

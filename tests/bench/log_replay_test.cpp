@@ -8,6 +8,7 @@
 #include "bench/offline.h"
 #include "bench/replay.h"
 #include "common/input_error.h"
+#include "estimator/dob_estimator.h"
 #include "estimator/io/model_file.h"
 #include "profiles/profile_file.h"
 
@@ -62,7 +63,7 @@ TEST(Log, ReplayEqualsAnIndependentComputationFromTheSamples) {
 
   // Independently: read every row, run the estimator, and compute the metrics in two passes.
   LogReader reader(path, 4);
-  estimator::T4Estimator est(model.model, options.estimator, 4.0);
+  estimator::DobT4Estimator est(model.model, options.estimator, 4.0);
   std::vector<double> t, ref, raw, e_hat;
   LogRow row;
   while (reader.next(row)) {

@@ -4,7 +4,7 @@
 
 #include <Eigen/LU>
 
-#include "estimator/t4_estimator.h"
+#include "estimator/dob_estimator.h"
 
 namespace tvac::estimator {
 namespace {
@@ -56,11 +56,11 @@ TEST(DisturbanceObserver, ConvergesToAConstantTrueDisturbance) {
   EXPECT_LT(dob.spectralRadius(), 1.0);
 }
 
-TEST(T4Estimator, RecoversT4ExactlyWhenModelEqualsPlantWithoutNoise) {
+TEST(DobT4Estimator, RecoversT4ExactlyWhenModelEqualsPlantWithoutNoise) {
   const auto m = ThermalModel::paperTable3();
   const double period = 4.0;
   const ExactPlant plant(m, period);
-  T4Estimator est(m, EstimatorSettings{}, period);
+  DobT4Estimator est(m, EstimatorSettings{}, period);
   // Start in equilibrium at -10 °C, then the atmosphere steps to -30 °C and stays.
   Eigen::VectorXd x = plant.steady(m, 0.5, -10.0);
   double t4_hat = est.step(0.5, x);
@@ -72,11 +72,11 @@ TEST(T4Estimator, RecoversT4ExactlyWhenModelEqualsPlantWithoutNoise) {
   EXPECT_NEAR(t4_hat, -30.0, 1e-6);
 }
 
-TEST(T4Estimator, ZeroInitialStateStartsAtZeroAsThePaperDid) {
+TEST(DobT4Estimator, ZeroInitialStateStartsAtZeroAsThePaperDid) {
   const auto m = ThermalModel::paperTable3();
   EstimatorSettings s;
   s.initial = InitialState::kZero;
-  T4Estimator est(m, s, 4.0);
+  DobT4Estimator est(m, s, 4.0);
   const ExactPlant plant(m, 4.0);
   const Eigen::VectorXd x = plant.steady(m, 2.0, 20.0);  // heater on: nodes differ
   // x̂ = 0, d̂ = 0: the physical estimate is the g4-weighted mean of y alone.
@@ -85,9 +85,9 @@ TEST(T4Estimator, ZeroInitialStateStartsAtZeroAsThePaperDid) {
   EXPECT_GT(std::abs(expected - 20.0), 0.5);
 }
 
-TEST(T4Estimator, ResetStartsOverFromTheNextMeasurement) {
+TEST(DobT4Estimator, ResetStartsOverFromTheNextMeasurement) {
   const auto m = ThermalModel::paperTable3();
-  T4Estimator est(m, EstimatorSettings{}, 4.0);
+  DobT4Estimator est(m, EstimatorSettings{}, 4.0);
   const ExactPlant plant(m, 4.0);
   const Eigen::VectorXd hot = plant.steady(m, 0.0, 30.0);
   const Eigen::VectorXd cold = plant.steady(m, 0.0, -30.0);

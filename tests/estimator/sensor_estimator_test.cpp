@@ -61,3 +61,28 @@ TEST(SensorEstimator, RefusesAModelWithoutAirConductance) {
 
 }  // namespace
 }  // namespace tvac::estimator
+
+#include "estimator/dob_estimator.h"
+#include "estimator/estimator.h"
+
+namespace tvac::estimator {
+namespace {
+
+TEST(EstimatorFactory, BuildsTheNamedEstimatorBehindTheInterface) {
+  const auto m = ThermalModel::paperTable3();
+  for (const auto& name : estimatorNames()) {
+    EstimatorSettings s;
+    s.name = name;
+    const auto est = makeEstimator(s, m, 4.0);
+    EXPECT_EQ(est->name(), name);
+    DobT4Estimator direct(m, s, 4.0);
+    const Eigen::Vector4d y(30.0, 10.0, 5.0, 0.0);
+    for (int k = 0; k < 10; ++k) EXPECT_EQ(est->step(1.0, y, 50.0), direct.step(1.0, y));
+  }
+  EstimatorSettings bad;
+  bad.name = "kalman";
+  EXPECT_THROW(makeEstimator(bad, m, 4.0), std::invalid_argument);
+}
+
+}  // namespace
+}  // namespace tvac::estimator
