@@ -2,6 +2,10 @@
 add_library(tvac_options INTERFACE)
 target_compile_options(tvac_options INTERFACE -Wall -Wextra -Wpedantic -Wshadow -Wconversion
                                               -Wno-sign-conversion -Wnon-virtual-dtor)
+# g++ 12 at -O3 warns falsely on `"literal" + std::string` (GCC bug 105329).
+if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU" AND CMAKE_CXX_COMPILER_VERSION VERSION_LESS 13)
+  target_compile_options(tvac_options INTERFACE -Wno-restrict)
+endif()
 if(TVAC_WERROR)
   target_compile_options(tvac_options INTERFACE -Werror)
 endif()
