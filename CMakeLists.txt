@@ -21,6 +21,7 @@ add_subdirectory(common)
 add_subdirectory(estimator)
 add_subdirectory(profiles)
 add_subdirectory(twin)
+add_subdirectory(drivers)
 add_subdirectory(bench)
 
 if(TVAC_BUILD_TESTS)

@@ -3,6 +3,7 @@ configure_file(version.h.in ${CMAKE_CURRENT_BINARY_DIR}/version.h @ONLY)
 add_library(tvac_bench log_csv.cpp replay.cpp tables.cpp offline.cpp args.cpp)
 target_include_directories(tvac_bench PUBLIC ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR})
 target_link_libraries(tvac_bench PUBLIC tvac_estimator tvac_model_io tvac_profiles tvac_twin
+                      tvac_drivers
                       PRIVATE tvac_options)
 
 add_executable(tvac-bench main.cpp)

@@ -15,6 +15,7 @@
 #include "bench/replay.h"
 #include "bench/tables.h"
 #include "common/input_error.h"
+#include "drivers/transport/serialport_transport.h"
 #include "estimator/estimator.h"
 #include "estimator/io/model_file.h"
 #include "estimator/sensor_estimator.h"
@@ -386,6 +387,33 @@ int cmdModel(const Argv& argv) {
   return kExitOk;
 }
 
+int cmdPorts(const Argv& argv) {
+  Args args("tvac-bench ports",
+            "Lists this machine's serial ports through libserialport: name, description, and USB\n"
+            "vendor:product where known. Simulated instruments live on pseudo-terminals, which\n"
+            "are not listed (tvac-sim prints their paths).",
+            {}, {});
+  if (!args.parse(argv)) return kExitOk;
+  const auto ports = drivers::listSerialPorts();
+  if (!ports) {
+    std::cerr << "error: " << ports.error().message << "\n";
+    return kExitFailure;
+  }
+  if (ports->empty()) {
+    std::cout << "no serial ports found\n";
+    return kExitOk;
+  }
+  std::printf("%-20s %-10s %-10s %s\n", "port", "transport", "VID:PID", "description");
+  for (const auto& p : *ports) {
+    char vidpid[16] = "-";
+    if (p.usb_vid >= 0) std::snprintf(vidpid, sizeof vidpid, "%04x:%04x", p.usb_vid, p.usb_pid);
+    std::printf("%-20s %-10s %-10s %s%s\n", p.name.c_str(), p.transport.c_str(), vidpid,
+                p.description.c_str(),
+                p.usb_serial.empty() ? "" : (" (serial " + p.usb_serial + ")").c_str());
+  }
+  return kExitOk;
+}
+
 void printUsage(std::ostream& out) {
   out << "usage: tvac-bench COMMAND [options]   (tvac-bench COMMAND --help for each)\n\n"
          "commands:\n"
@@ -395,6 +423,7 @@ void printUsage(std::ostream& out) {
          "  profile     show a chamber profile (segments, total time, or sampled as CSV)\n"
          "  mission     print a UAV mission of Table 4 with its ISA demand\n"
          "  model       show or save a thermal model\n"
+         "  ports       list the machine's serial ports\n"
          "  --version   print the version\n";
 }
 
@@ -415,6 +444,7 @@ int dispatch(const Argv& argv) {
   if (cmd == "profile") return cmdProfile(rest);
   if (cmd == "mission") return cmdMission(rest);
   if (cmd == "model") return cmdModel(rest);
+  if (cmd == "ports") return cmdPorts(rest);
   throw UsageError("tvac-bench: unknown command '" + cmd + "' (see 'tvac-bench --help')");
 }
 

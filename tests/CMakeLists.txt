@@ -28,3 +28,12 @@ tvac_test(test_bench
   SOURCES bench/log_replay_test.cpp bench/cli_test.cpp
   LIBS tvac_bench)
 add_dependencies(test_bench tvac-bench)
+
+tvac_test(test_drivers
+  SOURCES drivers/transport_test.cpp
+  LIBS tvac_drivers util)
+
+# The libserialport path against a pty needs an ioctl() shim that only this executable carries.
+tvac_test(test_serialport_pty
+  SOURCES drivers/serialport_pty_test.cpp
+  LIBS tvac_drivers util)

@@ -35,7 +35,7 @@ std::string temp(const std::string& name) {
 
 TEST(Cli, EveryCommandHasHelp) {
   for (const char* cmd : {"offline", "simulate", "replay", "profile", "profile show", "mission",
-                          "model", "model show", "model save"}) {
+                          "model", "model show", "model save", "ports"}) {
     const auto r = run(std::string(cmd) + " --help");
     EXPECT_EQ(r.code, 0) << cmd << "\n" << r.output;
     EXPECT_NE(r.output.find("usage: tvac-bench"), std::string::npos) << cmd << "\n" << r.output;
