@@ -7,6 +7,11 @@ add_library(tvac_drivers
   transport/connection.cpp
   transport/pty_transport.cpp
   transport/serialport_transport.cpp
+  payload/protocol.cpp
+  watlow_f4t/protocol.cpp
+  pfeiffer_tpg/protocol.cpp
+  fluke_1529/protocol.cpp
+  espec/protocol.cpp
 )
 target_include_directories(tvac_drivers PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(tvac_drivers PRIVATE PkgConfig::libserialport tvac_options)
+target_link_libraries(tvac_drivers PRIVATE PkgConfig::libserialport Boost::headers tvac_options)

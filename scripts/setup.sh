@@ -3,7 +3,10 @@
 # Run as root (it calls apt-get); as another user it only reports what is missing.
 set -euo pipefail
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
-mapfile -t wanted < <(sed -e 's/#.*//' -e 's/[[:space:]]//g' "$here/debian-packages.txt" | grep -v '^$')
+lists=("$here/debian-packages.txt")
+# --fuzz adds what the libFuzzer preset needs (clang and its runtime).
+[ "${1:-}" = "--fuzz" ] && lists+=("$here/debian-packages-fuzz.txt")
+mapfile -t wanted < <(sed -e 's/#.*//' -e 's/[[:space:]]//g' "${lists[@]}" | grep -v '^$')
 
 missing=()
 for pkg in "${wanted[@]}"; do

@@ -30,7 +30,8 @@ tvac_test(test_bench
 add_dependencies(test_bench tvac-bench)
 
 tvac_test(test_drivers
-  SOURCES drivers/transport_test.cpp
+  SOURCES drivers/transport_test.cpp drivers/payload_protocol_test.cpp
+          drivers/instrument_protocols_test.cpp
   LIBS tvac_drivers util)
 
 # The libserialport path against a pty needs an ioctl() shim that only this executable carries.

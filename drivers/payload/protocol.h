@@ -1,0 +1,84 @@
+#pragma once
+/// The payload's telemetry frames (this project's own protocol; docs/protocols.md).
+///
+///     $TVP,<seq>,<t_ms>,<T0>,<T1>,<T2>,<T3>,<heater_w>,<status>*<crc>\r\n
+///     $TVP,1042,4168000,31.250,4.875,2.188,-12.625,1.500,0000*D9F1\r\n
+///
+/// ASCII so that it reads in a terminal; one frame a line. seq counts frames (mod 2^32, to count
+/// dropouts), t_ms is the payload's own clock, temperatures in °C, heater power in W, status four
+/// hex digits (bits below), crc the CRC-16/CCITT-FALSE of every byte between '$' and '*', four
+/// upper-case hex digits. Pure: bytes in, frames and counters out.
+
+#include <array>
+#include <cstddef>
+#include <cstdint>
+#include <functional>
+#include <span>
+#include <string>
+
+namespace tvac::drivers::payload {
+
+inline constexpr std::size_t kMaxFrameBytes = 128;  ///< longer lines are discarded as oversized
+
+/// Status word bits.
+enum StatusBit : std::uint16_t {
+  kSensor0Fault = 1u << 0,  ///< T0 reading invalid (bits 0-3: T0-T3)
+  kSensor1Fault = 1u << 1,
+  kSensor2Fault = 1u << 2,
+  kSensor3Fault = 1u << 3,
+  kHeaterFault = 1u << 4,      ///< heater commanded but no current drawn
+  kHeaterSaturated = 1u << 5,  ///< controller output at its limit
+  kRebooted = 1u << 8,         ///< first frame after a payload reset
+};
+
+struct Frame {
+  std::uint32_t sequence = 0;
+  std::uint64_t payload_time_ms = 0;
+  std::array<double, 4> node_c{};
+  double heater_w = 0.0;
+  std::uint16_t status = 0;
+};
+
+/// Counters of everything the parser has seen.
+struct ParserStats {
+  std::uint64_t frames = 0;         ///< good frames delivered
+  std::uint64_t bad_crc = 0;        ///< well-formed lines whose CRC did not match
+  std::uint64_t malformed = 0;      ///< lines that start with $TVP but do not parse
+  std::uint64_t oversized = 0;      ///< lines longer than kMaxFrameBytes
+  std::uint64_t missing = 0;        ///< frames lost, from gaps in the sequence numbers
+  std::uint64_t restarts = 0;       ///< sequence went backwards (payload reset)
+  std::uint64_t garbage_bytes = 0;  ///< bytes outside any frame
+};
+
+/// CRC-16/CCITT-FALSE (polynomial 0x1021, initial 0xFFFF, no reflection, no final xor);
+/// the check value of "123456789" is 0x29B1.
+std::uint16_t crc16CcittFalse(std::span<const std::uint8_t> bytes);
+
+/// Streaming parser: feed it whatever bytes arrive; it delivers each good frame once, resyncs on
+/// the next '$' after garbage, keeps a partial line for the next feed (never waits for one), and
+/// holds at most kMaxFrameBytes, whatever arrives.
+class Parser {
+ public:
+  using Sink = std::function<void(const Frame&)>;
+
+  void feed(std::span<const std::uint8_t> bytes, const Sink& sink);
+  const ParserStats& stats() const { return stats_; }
+  /// Forgets a partial line (after a reconnect) but keeps the counters and the last sequence.
+  void resetLine() { len_ = 0, in_frame_ = false; }
+
+ private:
+  void finishLine(const Sink& sink);
+
+  std::array<char, kMaxFrameBytes> line_{};
+  std::size_t len_ = 0;
+  bool in_frame_ = false;
+  bool overflow_ = false;
+  bool have_last_ = false;
+  std::uint32_t last_seq_ = 0;
+  ParserStats stats_;
+};
+
+/// Parses one complete line (without CR LF); false if it is not a valid frame.
+bool parseFrameLine(std::string_view line, Frame& out, bool& crc_ok);
+
+}  // namespace tvac::drivers::payload
