@@ -144,3 +144,40 @@ TEST(EspecProtocol, ManualExchangesParse) {
 
 }  // namespace
 }  // namespace tvac::drivers
+
+#include <random>
+
+namespace tvac::drivers {
+namespace {
+
+TEST(InstrumentProtocols, SeededRandomInputNeverCrashesAnyParser) {
+  std::mt19937 rng(42);
+  std::uniform_int_distribution<int> len(0, 200), byte(0, 255);
+  std::string error;
+  for (int trial = 0; trial < 20000; ++trial) {
+    std::vector<std::uint8_t> b(static_cast<std::size_t>(len(rng)));
+    for (auto& x : b) x = static_cast<std::uint8_t>(byte(rng));
+    const std::string_view line(reinterpret_cast<const char*>(b.data()), b.size());
+    (void)f4t::parseReply(b, 1, f4t::kReadHolding, error);
+    (void)tpg::parseReading(line);
+    (void)tpg::parseErrorWord(line);
+    (void)fluke1529::parseStamped(line);
+    (void)espec::parseTemp(line);
+    (void)espec::parseAck(line);
+  }
+}
+
+TEST(F4tProtocol, EverySingleBitErrorInAReplyIsDetected) {
+  const Bytes read{0x01, 0x03, 0x04, 0x00, 0x00, 0x41, 0xC8, 0xCB, 0xF5};
+  std::string error;
+  for (std::size_t i = 0; i < read.size(); ++i) {
+    for (int bit = 0; bit < 8; ++bit) {
+      Bytes flipped = read;
+      flipped[i] ^= static_cast<std::uint8_t>(1u << bit);
+      EXPECT_FALSE(f4t::parseReply(flipped, 1, f4t::kReadHolding, error)) << i << ":" << bit;
+    }
+  }
+}
+
+}  // namespace
+}  // namespace tvac::drivers

@@ -7,3 +7,5 @@ function(tvac_fuzzer name source)
 endfunction()
 
 tvac_fuzzer(fuzz_payload payload_fuzz.cpp)
+tvac_fuzzer(fuzz_f4t f4t_fuzz.cpp)
+tvac_fuzzer(fuzz_ascii ascii_fuzz.cpp)
