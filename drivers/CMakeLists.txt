@@ -7,8 +7,16 @@ add_library(tvac_drivers
   transport/connection.cpp
   transport/pty_transport.cpp
   transport/serialport_transport.cpp
+  transport/line_reader.cpp
+  instrument.cpp
+  registry.cpp
   payload/protocol.cpp
+  payload/instrument.cpp
+  pfeiffer_tpg/instrument.cpp
+  fluke_1529/instrument.cpp
+  espec/instrument.cpp
   watlow_f4t/protocol.cpp
+  watlow_f4t/instrument.cpp
   pfeiffer_tpg/protocol.cpp
   fluke_1529/protocol.cpp
   espec/protocol.cpp

@@ -1,0 +1,41 @@
+#include "drivers/payload/instrument.h"
+
+namespace tvac::drivers {
+
+Result<Identity> PayloadTelemetry::onConfigure() {
+  parser_.resetLine();
+  pending_.clear();
+  const auto deadline = std::chrono::steady_clock::now() + s_.first_frame_timeout;
+  while (pending_.empty()) {
+    const auto left = std::chrono::duration_cast<Millis>(deadline - std::chrono::steady_clock::now());
+    if (left.count() <= 0) {
+      return makeError(ErrorCode::kTimeout, connection() + ": no telemetry frame within " +
+                                                std::to_string(s_.first_frame_timeout.count()) +
+                                                " ms (is the payload powered and on this port?)");
+    }
+    auto r = read(left);
+    if (!r) return r.error();
+    pending_ = std::move(*r);
+  }
+  return Identity{"tvac", "payload telemetry", "", "frames $TVP"};
+}
+
+Result<std::vector<payload::Frame>> PayloadTelemetry::read(Millis timeout) {
+  std::vector<payload::Frame> out = std::move(pending_);
+  pending_.clear();
+  auto sink = [&](const payload::Frame& f) { out.push_back(f); };
+  std::uint8_t buf[4096];
+  Millis wait = out.empty() ? timeout : Millis(0);
+  while (true) {
+    auto r = transport().read(buf, wait);
+    if (!r) {
+      if (r.error().code == ErrorCode::kTimeout) return out;  // quiet link: not an error here
+      noteError(r.error());
+      return r.error();
+    }
+    parser_.feed(std::span(buf, *r), sink);
+    wait = Millis(0);  // drain what is already there, then return
+  }
+}
+
+}  // namespace tvac::drivers

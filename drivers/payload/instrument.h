@@ -1,0 +1,30 @@
+#pragma once
+/// The payload's telemetry link: frames stream in at the payload's rate; read() drains what
+/// has arrived through the resyncing parser.
+
+#include "drivers/instrument.h"
+
+namespace tvac::drivers {
+
+struct PayloadSettings {
+  Millis first_frame_timeout{3000};  ///< configure waits this long for a first good frame
+};
+
+class PayloadTelemetry final : public PayloadLink {
+ public:
+  PayloadTelemetry(std::unique_ptr<Transport> transport, PayloadSettings settings = {})
+      : PayloadLink(std::move(transport)), s_(settings) {}
+
+  Result<std::vector<payload::Frame>> read(Millis timeout) override;
+  const payload::ParserStats& stats() const override { return parser_.stats(); }
+
+ protected:
+  Result<Identity> onConfigure() override;
+
+ private:
+  PayloadSettings s_;
+  payload::Parser parser_;
+  std::vector<payload::Frame> pending_;
+};
+
+}  // namespace tvac::drivers

@@ -1,0 +1,163 @@
+#include "drivers/watlow_f4t/instrument.h"
+
+#include <cmath>
+
+namespace tvac::drivers {
+
+Result<f4t::Reply> WatlowF4t::transactOnce(const std::vector<std::uint8_t>& request,
+                                           std::uint8_t function, std::uint16_t reg) {
+  auto& t = transport();
+  ++counters_.requests;
+  if (auto f = t.flush(); !f) return f.error();
+  if (auto w = t.write(request, s_.reply_timeout); !w) return w.error();
+  // RTU replies are framed by length, never by silence: a pty delivers bytes in bursts.
+  std::vector<std::uint8_t> reply;
+  const auto deadline = std::chrono::steady_clock::now() + s_.reply_timeout;
+  std::size_t need = 3;
+  while (reply.size() < need) {
+    const auto left = std::chrono::duration_cast<Millis>(deadline - std::chrono::steady_clock::now());
+    if (left.count() <= 0) {
+      return makeError(ErrorCode::kTimeout, t.name() + ": F4T at address " +
+                                                std::to_string(s_.address) + " did not answer for register " +
+                                                std::to_string(reg) + " within " +
+                                                std::to_string(s_.reply_timeout.count()) + " ms");
+    }
+    std::uint8_t buf[64];
+    auto r = t.read(std::span(buf, std::min(sizeof buf, need - reply.size())), left);
+    if (!r) {
+      if (r.error().code == ErrorCode::kTimeout) continue;  // the deadline check reports it
+      return r.error();
+    }
+    reply.insert(reply.end(), buf, buf + *r);
+    if (reply.size() >= 3) need = f4t::replyLength(function, reply);
+    if (need > 256) return makeError(ErrorCode::kBadFrame, t.name() + ": implausible reply length");
+  }
+  std::string why;
+  auto parsed = f4t::parseReply(reply, s_.address, function, why);
+  if (!parsed) return makeError(ErrorCode::kBadFrame, t.name() + ": " + why);
+  if (parsed->exception) {
+    return makeError(ErrorCode::kDevice, t.name() + ": the F4T refused register " +
+                                             std::to_string(reg) + ": " +
+                                             f4t::exceptionText(*parsed->exception));
+  }
+  return *parsed;
+}
+
+Result<f4t::Reply> WatlowF4t::transact(const std::vector<std::uint8_t>& request,
+                                       std::uint8_t function, std::uint16_t reg) {
+  for (int attempt = 0;; ++attempt) {
+    auto r = transactOnce(request, function, reg);
+    if (r) return r;
+    const auto code = r.error().code;
+    const bool retry = (code == ErrorCode::kTimeout || code == ErrorCode::kBadFrame) &&
+                       attempt < s_.retries;
+    noteError(r.error());
+    if (!retry) return r;
+  }
+}
+
+Result<float> WatlowF4t::readFloat(std::uint16_t reg) {
+  auto r = transact(f4t::readHoldingRequest(s_.address, reg, 2), f4t::kReadHolding, reg);
+  if (!r) return r.error();
+  if (r->registers.size() != 2) {
+    return makeError(ErrorCode::kBadFrame, connection() + ": expected 2 registers from " + std::to_string(reg));
+  }
+  return f4t::registersToFloat(r->registers[0], r->registers[1]);
+}
+
+Result<std::uint16_t> WatlowF4t::readRegister(std::uint16_t reg) {
+  auto r = transact(f4t::readHoldingRequest(s_.address, reg, 1), f4t::kReadHolding, reg);
+  if (!r) return r.error();
+  if (r->registers.size() != 1) {
+    return makeError(ErrorCode::kBadFrame, connection() + ": expected 1 register from " + std::to_string(reg));
+  }
+  return r->registers[0];
+}
+
+Result<void> WatlowF4t::writeFloat(std::uint16_t reg, float value) {
+  auto r = transact(f4t::writeFloatRequest(s_.address, reg, value), f4t::kWriteMultiple, reg);
+  if (!r) return r.error();
+  if (r->echo_register != reg || r->echo_value != 2) {
+    return makeError(ErrorCode::kBadFrame, connection() + ": write echo does not match register " + std::to_string(reg));
+  }
+  return {};
+}
+
+Result<void> WatlowF4t::writeRegister(std::uint16_t reg, std::uint16_t value) {
+  auto r = transact(f4t::writeSingleRequest(s_.address, reg, value), f4t::kWriteSingle, reg);
+  if (!r) return r.error();
+  if (r->echo_register != reg || r->echo_value != value) {
+    return makeError(ErrorCode::kBadFrame, connection() + ": write echo does not match register " + std::to_string(reg));
+  }
+  return {};
+}
+
+Result<Identity> WatlowF4t::onConfigure() {
+  // The native map has no model register: the loop-1 set-point range answering as floats is
+  // the identification (and a plausibility check of the map).
+  auto low = readFloat(f4t::loopRegister(f4t::kRangeLow, s_.temperature_loop));
+  if (!low) return low.error();
+  auto high = readFloat(f4t::loopRegister(f4t::kRangeHigh, s_.temperature_loop));
+  if (!high) return high.error();
+  if (!(*low < *high)) {
+    return makeError(ErrorCode::kBadFrame, connection() + ": set-point range [" + std::to_string(*low) + ", " +
+                                               std::to_string(*high) + "] is not plausible for an F4T loop");
+  }
+  Identity id;
+  id.vendor = "Watlow";
+  id.model = "F4T";
+  id.serial = "address " + std::to_string(s_.address);
+  id.firmware = "loop " + std::to_string(s_.temperature_loop) + " range " + std::to_string(*low) +
+                " .. " + std::to_string(*high);
+  return id;
+}
+
+Result<void> WatlowF4t::onActivate() {
+  if (auto r = writeRegister(f4t::loopRegister(f4t::kLoopMode, s_.temperature_loop), f4t::kAuto); !r) return r;
+  if (controlsPressure()) {
+    if (auto r = writeRegister(f4t::loopRegister(f4t::kLoopMode, s_.pressure_loop), f4t::kAuto); !r) return r;
+  }
+  return {};
+}
+
+Result<ChamberReading> WatlowF4t::read() {
+  ChamberReading c;
+  auto pv = readFloat(f4t::loopRegister(f4t::kProcessValue, s_.temperature_loop));
+  if (!pv) return pv.error();
+  auto sp = readFloat(f4t::loopRegister(f4t::kWorkingSetPoint, s_.temperature_loop));
+  if (!sp) return sp.error();
+  c.air_c = *pv;
+  c.air_setpoint_c = *sp;
+  if (controlsPressure()) {
+    auto ppv = readFloat(f4t::loopRegister(f4t::kProcessValue, s_.pressure_loop));
+    if (!ppv) return ppv.error();
+    auto psp = readFloat(f4t::loopRegister(f4t::kWorkingSetPoint, s_.pressure_loop));
+    if (!psp) return psp.error();
+    c.pressure_kpa = *ppv;
+    c.pressure_setpoint_kpa = *psp;
+  }
+  return c;
+}
+
+Result<void> WatlowF4t::setTemperature(double setpoint_c) {
+  return writeFloat(f4t::loopRegister(f4t::kSetPoint, s_.temperature_loop), static_cast<float>(setpoint_c));
+}
+
+Result<void> WatlowF4t::setPressure(double setpoint_kpa) {
+  if (!controlsPressure()) {
+    return makeError(ErrorCode::kDevice, connection() + ": this F4T is configured without a pressure loop");
+  }
+  return writeFloat(f4t::loopRegister(f4t::kSetPoint, s_.pressure_loop), static_cast<float>(setpoint_kpa));
+}
+
+Result<void> WatlowF4t::profile(ProfileAction action) {
+  switch (action) {
+    case ProfileAction::kStart: return writeRegister(f4t::kProfileStartAction, f4t::kStart);
+    case ProfileAction::kPause: return writeRegister(f4t::kProfileAction, f4t::kPause);
+    case ProfileAction::kResume: return writeRegister(f4t::kProfileAction, f4t::kResume);
+    case ProfileAction::kTerminate: return writeRegister(f4t::kProfileAction, f4t::kTerminate);
+  }
+  return {};
+}
+
+}  // namespace tvac::drivers

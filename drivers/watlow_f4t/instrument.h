@@ -1,0 +1,46 @@
+#pragma once
+/// Watlow F4T chamber controller over Modbus RTU: loop 1 air temperature (°C), loop 2 pressure
+/// (kPa). Lifecycle and transactions; the framing is in protocol.h.
+
+#include "drivers/instrument.h"
+#include "drivers/watlow_f4t/protocol.h"
+
+namespace tvac::drivers {
+
+struct F4tSettings {
+  std::uint8_t address = 1;
+  int temperature_loop = 1;
+  int pressure_loop = 2;   ///< 0: no pressure loop
+  Millis reply_timeout{500};
+  int retries = 1;         ///< further tries after a timeout or a corrupt reply
+};
+
+class WatlowF4t final : public Chamber {
+ public:
+  WatlowF4t(std::unique_ptr<Transport> transport, F4tSettings settings = {})
+      : Chamber(std::move(transport)), s_(settings) {}
+
+  bool controlsPressure() const override { return s_.pressure_loop > 0; }
+  Result<ChamberReading> read() override;
+  Result<void> setTemperature(double setpoint_c) override;
+  Result<void> setPressure(double setpoint_kpa) override;
+  Result<void> profile(ProfileAction action) override;
+
+  Result<float> readFloat(std::uint16_t reg);
+  Result<std::uint16_t> readRegister(std::uint16_t reg);
+  Result<void> writeFloat(std::uint16_t reg, float value);
+  Result<void> writeRegister(std::uint16_t reg, std::uint16_t value);
+
+ protected:
+  Result<Identity> onConfigure() override;
+  Result<void> onActivate() override;
+
+ private:
+  Result<f4t::Reply> transact(const std::vector<std::uint8_t>& request, std::uint8_t function,
+                              std::uint16_t reg);
+  Result<f4t::Reply> transactOnce(const std::vector<std::uint8_t>& request,
+                                  std::uint8_t function, std::uint16_t reg);
+  F4tSettings s_;
+};
+
+}  // namespace tvac::drivers
