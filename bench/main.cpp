@@ -10,10 +10,10 @@
 #include <iostream>
 #include <sstream>
 
-#include "bench/args.h"
 #include "bench/offline.h"
 #include "bench/replay.h"
 #include "bench/tables.h"
+#include "common/args.h"
 #include "common/input_error.h"
 #include "drivers/transport/serialport_transport.h"
 #include "estimator/estimator.h"
@@ -24,6 +24,9 @@
 #include "version.h"
 
 namespace tvac::bench {
+using tvac::Args;
+using tvac::OptionSpec;
+using tvac::UsageError;
 namespace {
 
 constexpr int kExitOk = 0;
@@ -453,6 +456,7 @@ int dispatch(const Argv& argv) {
 
 int main(int argc, char** argv) {
   using namespace tvac::bench;
+  using tvac::UsageError;
   try {
     return dispatch(Argv(argv + 1, argv + argc));
   } catch (const UsageError& e) {

@@ -11,19 +11,29 @@ std::string Identity::text() const {
 
 const char* lifecycleName(LifecycleState s) {
   switch (s) {
-    case LifecycleState::kUnconfigured: return "unconfigured";
-    case LifecycleState::kInactive: return "inactive";
-    case LifecycleState::kActive: return "active";
-    case LifecycleState::kError: return "error";
+    case LifecycleState::kUnconfigured:
+      return "unconfigured";
+    case LifecycleState::kInactive:
+      return "inactive";
+    case LifecycleState::kActive:
+      return "active";
+    case LifecycleState::kError:
+      return "error";
   }
   return "?";
 }
 
 void Instrument::noteError(const Error& e) {
   switch (e.code) {
-    case ErrorCode::kTimeout: ++counters_.timeouts; break;
-    case ErrorCode::kBadFrame: ++counters_.bad_replies; break;
-    case ErrorCode::kDevice: ++counters_.device_errors; break;
+    case ErrorCode::kTimeout:
+      ++counters_.timeouts;
+      break;
+    case ErrorCode::kBadFrame:
+      ++counters_.bad_replies;
+      break;
+    case ErrorCode::kDevice:
+      ++counters_.device_errors;
+      break;
     case ErrorCode::kHangUp:
     case ErrorCode::kIo:
     case ErrorCode::kClosed:
@@ -76,7 +86,8 @@ Result<Identity> Instrument::configure() {
 
 Result<void> Instrument::activate() {
   if (state_ != LifecycleState::kInactive) {
-    return makeError(ErrorCode::kClosed, connection() + ": activate needs a configured instrument (state " +
+    return makeError(ErrorCode::kClosed, connection() +
+                                             ": activate needs a configured instrument (state " +
                                              lifecycleName(state_) + ")");
   }
   auto r = onActivate();

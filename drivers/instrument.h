@@ -86,9 +86,9 @@ class Instrument {
 // ---- roles ----
 
 struct ChamberReading {
-  double air_c = std::numeric_limits<double>::quiet_NaN();            ///< loop 1 process value
-  double air_setpoint_c = std::numeric_limits<double>::quiet_NaN();   ///< working set point
-  double pressure_kpa = std::numeric_limits<double>::quiet_NaN();     ///< loop 2, if any
+  double air_c = std::numeric_limits<double>::quiet_NaN();           ///< loop 1 process value
+  double air_setpoint_c = std::numeric_limits<double>::quiet_NaN();  ///< working set point
+  double pressure_kpa = std::numeric_limits<double>::quiet_NaN();    ///< loop 2, if any
   double pressure_setpoint_kpa = std::numeric_limits<double>::quiet_NaN();
 };
 

@@ -12,26 +12,37 @@ namespace tvac::drivers {
 
 const char* roleName(Role r) {
   switch (r) {
-    case Role::kChamber: return "chamber";
-    case Role::kPressureGauge: return "pressure gauge";
-    case Role::kThermometer: return "reference thermometer";
-    case Role::kPayload: return "payload";
+    case Role::kChamber:
+      return "chamber";
+    case Role::kPressureGauge:
+      return "pressure gauge";
+    case Role::kThermometer:
+      return "reference thermometer";
+    case Role::kPayload:
+      return "payload";
   }
   return "?";
 }
 
 const std::vector<DriverInfo>& registeredDrivers() {
   static const std::vector<DriverInfo> kDrivers = {
-      {"watlow-f4t", Role::kChamber, "Watlow F4T, Modbus RTU (loop 1 air °C, loop 2 pressure kPa)",
+      {"watlow-f4t",
+       Role::kChamber,
+       "Watlow F4T, Modbus RTU (loop 1 air °C, loop 2 pressure kPa)",
        {9600, 8, 'N', 1}},
-      {"espec", Role::kChamber, "Espec P-300 / SCP-220 ASCII dialect (temperature only)",
+      {"espec",
+       Role::kChamber,
+       "Espec P-300 / SCP-220 ASCII dialect (temperature only)",
        {9600, 8, 'N', 1}},
-      {"pfeiffer-tpg", Role::kPressureGauge, "Pfeiffer TPG 261/262 (361/362) gauge controller",
+      {"pfeiffer-tpg",
+       Role::kPressureGauge,
+       "Pfeiffer TPG 261/262 (361/362) gauge controller",
        {9600, 8, 'N', 1}},
-      {"fluke-1529", Role::kThermometer, "Fluke/Hart 1529 Chub-E4 thermometer readout",
+      {"fluke-1529",
+       Role::kThermometer,
+       "Fluke/Hart 1529 Chub-E4 thermometer readout",
        {9600, 8, 'N', 1}},
-      {"tvac-payload", Role::kPayload, "the payload's $TVP telemetry frames",
-       {115200, 8, 'N', 1}},
+      {"tvac-payload", Role::kPayload, "the payload's $TVP telemetry frames", {115200, 8, 'N', 1}},
   };
   return kDrivers;
 }

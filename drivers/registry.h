@@ -17,7 +17,7 @@ enum class Role { kChamber, kPressureGauge, kThermometer, kPayload };
 const char* roleName(Role r);
 
 struct DriverInfo {
-  std::string name;         ///< e.g. "watlow-f4t"
+  std::string name;  ///< e.g. "watlow-f4t"
   Role role;
   std::string description;
   SerialSettings defaults;  ///< the instrument's factory line settings

@@ -38,3 +38,7 @@ tvac_test(test_drivers
 tvac_test(test_serialport_pty
   SOURCES drivers/serialport_pty_test.cpp
   LIBS tvac_drivers util)
+
+tvac_test(test_sim
+  SOURCES sim/drivers_vs_sim_test.cpp sim/faults_test.cpp
+  LIBS tvac_sim tvac_drivers)

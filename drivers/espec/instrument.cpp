@@ -7,12 +7,14 @@ Result<void> EspecChamber::setting(const std::string& text) {
   if (!line) return line.error();
   const auto ack = espec::parseAck(*line);
   if (!ack) {
-    Error e = makeError(ErrorCode::kBadFrame, connection() + ": '" + text + "' answered '" + *line + "'");
+    Error e =
+        makeError(ErrorCode::kBadFrame, connection() + ": '" + text + "' answered '" + *line + "'");
     noteError(e);
     return e;
   }
   if (!ack->ok) {
-    Error e = makeError(ErrorCode::kDevice, connection() + ": the chamber refused '" + text + "': " + ack->text);
+    Error e = makeError(ErrorCode::kDevice,
+                        connection() + ": the chamber refused '" + text + "': " + ack->text);
     noteError(e);
     return e;
   }
@@ -25,7 +27,8 @@ Result<Identity> EspecChamber::onConfigure() {
   auto mode = exchangeLine(lines_, espec::command("MODE?", s_.address), s_.reply_timeout);
   if (!mode) return mode.error();
   if (!espec::parseMode(*mode)) {
-    return makeError(ErrorCode::kBadFrame, connection() + ": MODE? answered '" + *mode + "', not an Espec mode");
+    return makeError(ErrorCode::kBadFrame,
+                     connection() + ": MODE? answered '" + *mode + "', not an Espec mode");
   }
   auto temp = exchangeLine(lines_, espec::command("TEMP?", s_.address), s_.reply_timeout);
   if (!temp) return temp.error();

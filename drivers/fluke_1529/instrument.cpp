@@ -9,8 +9,8 @@ Result<Identity> Fluke1529::onConfigure() {
   if (!idn) return idn.error();
   const auto parsed = fluke1529::parseIdentity(*idn);
   if (!parsed) {
-    return makeError(ErrorCode::kBadFrame, connection() + ": *IDN? answered '" + *idn +
-                                               "', not a Hart/Fluke identity");
+    return makeError(ErrorCode::kBadFrame,
+                     connection() + ": *IDN? answered '" + *idn + "', not a Hart/Fluke identity");
   }
   if (auto r = send(fluke1529::kStampOn, s_.reply_timeout); !r) return r.error();
   return Identity{parsed->maker, parsed->model, parsed->serial, parsed->firmware};
@@ -25,7 +25,8 @@ Result<ThermometerReading> Fluke1529::read(int channel) {
   if (!line) return line.error();
   const auto r = fluke1529::parseStamped(*line);
   if (!r || r->channel != channel) {
-    Error e = makeError(ErrorCode::kBadFrame, connection() + ": unreadable reading '" + *line + "'");
+    Error e =
+        makeError(ErrorCode::kBadFrame, connection() + ": unreadable reading '" + *line + "'");
     noteError(e);
     return e;
   }

@@ -3,11 +3,14 @@
 namespace tvac::drivers {
 
 Result<Identity> PayloadTelemetry::onConfigure() {
+  // Frames that queued up while nobody listened are stale: start from what arrives now.
+  if (auto f = transport().flush(); !f) return f.error();
   parser_.resetLine();
   pending_.clear();
   const auto deadline = std::chrono::steady_clock::now() + s_.first_frame_timeout;
   while (pending_.empty()) {
-    const auto left = std::chrono::duration_cast<Millis>(deadline - std::chrono::steady_clock::now());
+    const auto left =
+        std::chrono::duration_cast<Millis>(deadline - std::chrono::steady_clock::now());
     if (left.count() <= 0) {
       return makeError(ErrorCode::kTimeout, connection() + ": no telemetry frame within " +
                                                 std::to_string(s_.first_frame_timeout.count()) +

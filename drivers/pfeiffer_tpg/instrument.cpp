@@ -12,10 +12,12 @@ Result<std::string> PfeifferTpg::request(std::string_view mnemonic) {
     auto err_ack = exchangeLine(lines_, tpg::command("ERR"), s_.reply_timeout);
     if (err_ack && tpg::parseHandshake(*err_ack) == tpg::Handshake::kAck) {
       if (auto word = exchangeLine(lines_, std::string(1, tpg::kEnq), s_.reply_timeout)) {
-        if (auto text = tpg::parseErrorWord(*word); text && !text->empty()) why += " (" + *text + ")";
+        if (auto text = tpg::parseErrorWord(*word); text && !text->empty())
+          why += " (" + *text + ")";
       }
     }
-    Error e = makeError(ErrorCode::kDevice, connection() + ": the TPG refused '" + std::string(mnemonic) + "': " + why);
+    Error e = makeError(ErrorCode::kDevice,
+                        connection() + ": the TPG refused '" + std::string(mnemonic) + "': " + why);
     noteError(e);
     return e;
   }
@@ -53,7 +55,8 @@ Result<GaugeReading> PfeifferTpg::read() {
   if (!line) return line.error();
   const auto r = tpg::parseReading(*line);
   if (!r) {
-    Error e = makeError(ErrorCode::kBadFrame, connection() + ": unreadable pressure '" + *line + "'");
+    Error e =
+        makeError(ErrorCode::kBadFrame, connection() + ": unreadable pressure '" + *line + "'");
     noteError(e);
     return e;
   }

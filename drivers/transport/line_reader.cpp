@@ -16,7 +16,8 @@ Result<std::string> LineReader::readLine(Transport& t, Millis timeout) {
       return makeError(ErrorCode::kBadFrame,
                        t.name() + ": reply longer than " + std::to_string(max_line_) + " bytes");
     }
-    const auto left = std::chrono::duration_cast<Millis>(deadline - std::chrono::steady_clock::now());
+    const auto left =
+        std::chrono::duration_cast<Millis>(deadline - std::chrono::steady_clock::now());
     if (left.count() <= 0) {
       return makeError(ErrorCode::kTimeout, t.name() + ": no complete reply within " +
                                                 std::to_string(timeout.count()) + " ms" +
@@ -35,7 +36,8 @@ Result<std::string> LineReader::readLine(Transport& t, Millis timeout) {
   }
 }
 
-Result<std::string> query(Transport& t, LineReader& lines, std::string_view command, Millis timeout) {
+Result<std::string> query(Transport& t, LineReader& lines, std::string_view command,
+                          Millis timeout) {
   if (auto w = writeText(t, command, timeout); !w) return w.error();
   return lines.readLine(t, timeout);
 }

@@ -24,6 +24,7 @@ class LineReader {
 };
 
 /// Sends a command and reads the one-line reply.
-Result<std::string> query(Transport& t, LineReader& lines, std::string_view command, Millis timeout);
+Result<std::string> query(Transport& t, LineReader& lines, std::string_view command,
+                          Millis timeout);
 
 }  // namespace tvac::drivers

@@ -15,12 +15,13 @@ Result<f4t::Reply> WatlowF4t::transactOnce(const std::vector<std::uint8_t>& requ
   const auto deadline = std::chrono::steady_clock::now() + s_.reply_timeout;
   std::size_t need = 3;
   while (reply.size() < need) {
-    const auto left = std::chrono::duration_cast<Millis>(deadline - std::chrono::steady_clock::now());
+    const auto left =
+        std::chrono::duration_cast<Millis>(deadline - std::chrono::steady_clock::now());
     if (left.count() <= 0) {
-      return makeError(ErrorCode::kTimeout, t.name() + ": F4T at address " +
-                                                std::to_string(s_.address) + " did not answer for register " +
-                                                std::to_string(reg) + " within " +
-                                                std::to_string(s_.reply_timeout.count()) + " ms");
+      return makeError(ErrorCode::kTimeout,
+                       t.name() + ": F4T at address " + std::to_string(s_.address) +
+                           " did not answer for register " + std::to_string(reg) + " within " +
+                           std::to_string(s_.reply_timeout.count()) + " ms");
     }
     std::uint8_t buf[64];
     auto r = t.read(std::span(buf, std::min(sizeof buf, need - reply.size())), left);
@@ -49,8 +50,8 @@ Result<f4t::Reply> WatlowF4t::transact(const std::vector<std::uint8_t>& request,
     auto r = transactOnce(request, function, reg);
     if (r) return r;
     const auto code = r.error().code;
-    const bool retry = (code == ErrorCode::kTimeout || code == ErrorCode::kBadFrame) &&
-                       attempt < s_.retries;
+    const bool retry =
+        (code == ErrorCode::kTimeout || code == ErrorCode::kBadFrame) && attempt < s_.retries;
     noteError(r.error());
     if (!retry) return r;
   }
@@ -60,7 +61,8 @@ Result<float> WatlowF4t::readFloat(std::uint16_t reg) {
   auto r = transact(f4t::readHoldingRequest(s_.address, reg, 2), f4t::kReadHolding, reg);
   if (!r) return r.error();
   if (r->registers.size() != 2) {
-    return makeError(ErrorCode::kBadFrame, connection() + ": expected 2 registers from " + std::to_string(reg));
+    return makeError(ErrorCode::kBadFrame,
+                     connection() + ": expected 2 registers from " + std::to_string(reg));
   }
   return f4t::registersToFloat(r->registers[0], r->registers[1]);
 }
@@ -69,7 +71,8 @@ Result<std::uint16_t> WatlowF4t::readRegister(std::uint16_t reg) {
   auto r = transact(f4t::readHoldingRequest(s_.address, reg, 1), f4t::kReadHolding, reg);
   if (!r) return r.error();
   if (r->registers.size() != 1) {
-    return makeError(ErrorCode::kBadFrame, connection() + ": expected 1 register from " + std::to_string(reg));
+    return makeError(ErrorCode::kBadFrame,
+                     connection() + ": expected 1 register from " + std::to_string(reg));
   }
   return r->registers[0];
 }
@@ -78,7 +81,8 @@ Result<void> WatlowF4t::writeFloat(std::uint16_t reg, float value) {
   auto r = transact(f4t::writeFloatRequest(s_.address, reg, value), f4t::kWriteMultiple, reg);
   if (!r) return r.error();
   if (r->echo_register != reg || r->echo_value != 2) {
-    return makeError(ErrorCode::kBadFrame, connection() + ": write echo does not match register " + std::to_string(reg));
+    return makeError(ErrorCode::kBadFrame,
+                     connection() + ": write echo does not match register " + std::to_string(reg));
   }
   return {};
 }
@@ -87,7 +91,8 @@ Result<void> WatlowF4t::writeRegister(std::uint16_t reg, std::uint16_t value) {
   auto r = transact(f4t::writeSingleRequest(s_.address, reg, value), f4t::kWriteSingle, reg);
   if (!r) return r.error();
   if (r->echo_register != reg || r->echo_value != value) {
-    return makeError(ErrorCode::kBadFrame, connection() + ": write echo does not match register " + std::to_string(reg));
+    return makeError(ErrorCode::kBadFrame,
+                     connection() + ": write echo does not match register " + std::to_string(reg));
   }
   return {};
 }
@@ -100,8 +105,9 @@ Result<Identity> WatlowF4t::onConfigure() {
   auto high = readFloat(f4t::loopRegister(f4t::kRangeHigh, s_.temperature_loop));
   if (!high) return high.error();
   if (!(*low < *high)) {
-    return makeError(ErrorCode::kBadFrame, connection() + ": set-point range [" + std::to_string(*low) + ", " +
-                                               std::to_string(*high) + "] is not plausible for an F4T loop");
+    return makeError(ErrorCode::kBadFrame, connection() + ": set-point range [" +
+                                               std::to_string(*low) + ", " + std::to_string(*high) +
+                                               "] is not plausible for an F4T loop");
   }
   Identity id;
   id.vendor = "Watlow";
@@ -113,9 +119,12 @@ Result<Identity> WatlowF4t::onConfigure() {
 }
 
 Result<void> WatlowF4t::onActivate() {
-  if (auto r = writeRegister(f4t::loopRegister(f4t::kLoopMode, s_.temperature_loop), f4t::kAuto); !r) return r;
+  if (auto r = writeRegister(f4t::loopRegister(f4t::kLoopMode, s_.temperature_loop), f4t::kAuto);
+      !r)
+    return r;
   if (controlsPressure()) {
-    if (auto r = writeRegister(f4t::loopRegister(f4t::kLoopMode, s_.pressure_loop), f4t::kAuto); !r) return r;
+    if (auto r = writeRegister(f4t::loopRegister(f4t::kLoopMode, s_.pressure_loop), f4t::kAuto); !r)
+      return r;
   }
   return {};
 }
@@ -140,22 +149,29 @@ Result<ChamberReading> WatlowF4t::read() {
 }
 
 Result<void> WatlowF4t::setTemperature(double setpoint_c) {
-  return writeFloat(f4t::loopRegister(f4t::kSetPoint, s_.temperature_loop), static_cast<float>(setpoint_c));
+  return writeFloat(f4t::loopRegister(f4t::kSetPoint, s_.temperature_loop),
+                    static_cast<float>(setpoint_c));
 }
 
 Result<void> WatlowF4t::setPressure(double setpoint_kpa) {
   if (!controlsPressure()) {
-    return makeError(ErrorCode::kDevice, connection() + ": this F4T is configured without a pressure loop");
+    return makeError(ErrorCode::kDevice,
+                     connection() + ": this F4T is configured without a pressure loop");
   }
-  return writeFloat(f4t::loopRegister(f4t::kSetPoint, s_.pressure_loop), static_cast<float>(setpoint_kpa));
+  return writeFloat(f4t::loopRegister(f4t::kSetPoint, s_.pressure_loop),
+                    static_cast<float>(setpoint_kpa));
 }
 
 Result<void> WatlowF4t::profile(ProfileAction action) {
   switch (action) {
-    case ProfileAction::kStart: return writeRegister(f4t::kProfileStartAction, f4t::kStart);
-    case ProfileAction::kPause: return writeRegister(f4t::kProfileAction, f4t::kPause);
-    case ProfileAction::kResume: return writeRegister(f4t::kProfileAction, f4t::kResume);
-    case ProfileAction::kTerminate: return writeRegister(f4t::kProfileAction, f4t::kTerminate);
+    case ProfileAction::kStart:
+      return writeRegister(f4t::kProfileStartAction, f4t::kStart);
+    case ProfileAction::kPause:
+      return writeRegister(f4t::kProfileAction, f4t::kPause);
+    case ProfileAction::kResume:
+      return writeRegister(f4t::kProfileAction, f4t::kResume);
+    case ProfileAction::kTerminate:
+      return writeRegister(f4t::kProfileAction, f4t::kTerminate);
   }
   return {};
 }

@@ -10,9 +10,9 @@ namespace tvac::drivers {
 struct F4tSettings {
   std::uint8_t address = 1;
   int temperature_loop = 1;
-  int pressure_loop = 2;   ///< 0: no pressure loop
+  int pressure_loop = 2;  ///< 0: no pressure loop
   Millis reply_timeout{500};
-  int retries = 1;         ///< further tries after a timeout or a corrupt reply
+  int retries = 1;  ///< further tries after a timeout or a corrupt reply
 };
 
 class WatlowF4t final : public Chamber {
@@ -38,8 +38,8 @@ class WatlowF4t final : public Chamber {
  private:
   Result<f4t::Reply> transact(const std::vector<std::uint8_t>& request, std::uint8_t function,
                               std::uint16_t reg);
-  Result<f4t::Reply> transactOnce(const std::vector<std::uint8_t>& request,
-                                  std::uint8_t function, std::uint16_t reg);
+  Result<f4t::Reply> transactOnce(const std::vector<std::uint8_t>& request, std::uint8_t function,
+                                  std::uint16_t reg);
   F4tSettings s_;
 };
 

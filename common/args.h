@@ -8,7 +8,7 @@
 #include <string>
 #include <vector>
 
-namespace tvac::bench {
+namespace tvac {
 
 class UsageError : public std::runtime_error {
  public:
@@ -51,4 +51,4 @@ class Args {
   std::map<std::string, std::vector<std::string>> values_;
 };
 
-}  // namespace tvac::bench
+}  // namespace tvac

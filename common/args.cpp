@@ -1,10 +1,10 @@
-#include "bench/args.h"
+#include "common/args.h"
 
 #include <charconv>
 #include <cmath>
 #include <iostream>
 
-namespace tvac::bench {
+namespace tvac {
 
 Args::Args(std::string command, std::string summary, std::vector<std::string> positionals,
            std::vector<OptionSpec> options)
@@ -117,4 +117,4 @@ std::string Args::help() const {
   return s;
 }
 
-}  // namespace tvac::bench
+}  // namespace tvac

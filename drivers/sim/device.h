@@ -1,0 +1,43 @@
+#pragma once
+/// A simulated instrument: bytes from the host in, the instrument's own reply bytes out, written
+/// here independently of the drivers' codecs (a codec bug cannot cancel itself out; no sim file
+/// includes a driver header). Each simulator reads and writes the shared World.
+
+#include <memory>
+#include <string>
+#include <string_view>
+
+#include "drivers/sim/world.h"
+
+namespace tvac::sim {
+
+class DeviceSim {
+ public:
+  virtual ~DeviceSim() = default;
+  /// Bytes from the host at simulated time t_s; returns the reply bytes (often empty until a
+  /// whole request has arrived).
+  virtual std::string onBytes(std::string_view in, double t_s) = 0;
+  /// Unsolicited output due by t_s (telemetry frames, a gauge's power-up stream).
+  virtual std::string poll(double /*t_s*/) { return {}; }
+  /// A host has (re)connected after a hang-up: e.g. a gauge powers up again.
+  virtual void onReconnect(double /*t_s*/) {}
+  /// The device's own way of refusing a request (an exception reply, NAK, NA:...), used by the
+  /// error fault; empty when the device has none.
+  virtual std::string errorReply(std::string_view request) = 0;
+  /// Freezes (or releases) the device's measured value: a stuck sensor.
+  void setStuck(bool stuck) { stuck_ = stuck; }
+
+ protected:
+  bool stuck_ = false;
+};
+
+enum class ChamberDialect { kWatlowF4t, kEspec };
+
+std::unique_ptr<DeviceSim> makeF4tSim(World& world, int address = 1);
+std::unique_ptr<DeviceSim> makeEspecSim(World& world);
+std::unique_ptr<DeviceSim> makeTpgSim(World& world);
+std::unique_ptr<DeviceSim> makeFluke1529Sim(World& world);
+/// Telemetry frames at `rate_hz` frames per simulated second.
+std::unique_ptr<DeviceSim> makePayloadSim(World& world, double rate_hz);
+
+}  // namespace tvac::sim

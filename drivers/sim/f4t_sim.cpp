@@ -1,0 +1,217 @@
+// Simulated Watlow F4T: a Modbus RTU server on the native map (PROTOCOLS.md), loop 1 the
+// chamber air (°C), loop 2 its pressure (kPa). Its own frame parser and CRC.
+
+#include <bit>
+#include <cstdint>
+#include <cstring>
+#include <map>
+#include <vector>
+
+#include "drivers/sim/device.h"
+
+namespace tvac::sim {
+namespace {
+
+// CRC-16/MODBUS, bit by bit (the drivers use Boost.CRC's table-driven form).
+std::uint16_t crc(const std::uint8_t* p, std::size_t n) {
+  std::uint16_t c = 0xFFFF;
+  for (std::size_t i = 0; i < n; ++i) {
+    c ^= p[i];
+    for (int b = 0; b < 8; ++b)
+      c = (c & 1) ? static_cast<std::uint16_t>((c >> 1) ^ 0xA001) : c >> 1;
+  }
+  return c;
+}
+
+std::string frame(std::vector<std::uint8_t> body) {
+  const auto c = crc(body.data(), body.size());
+  body.push_back(static_cast<std::uint8_t>(c & 0xFF));
+  body.push_back(static_cast<std::uint8_t>(c >> 8));
+  return std::string(body.begin(), body.end());
+}
+
+class F4tSim final : public DeviceSim {
+ public:
+  F4tSim(World& w, int address) : w_(w), address_(static_cast<std::uint8_t>(address)) {
+    // Register storage for what the host may write; process values are computed on read.
+    putFloat(2774, -70.0f), putFloat(2776, 180.0f);            // loop 1 set-point range
+    putFloat(2774 + 160, 0.0f), putFloat(2776 + 160, 110.0f);  // loop 2
+    putFloat(2782, static_cast<float>(w.airSetpoint()));
+    putFloat(2782 + 160, static_cast<float>(w.pressureSetpoint()));
+    regs_[2730] = regs_[2730 + 160] = 10;  // auto
+    regs_[2794] = regs_[2794 + 160] = 62;  // ramp off
+    regs_[2796] = regs_[2796 + 160] = 57;
+    putFloat(2798, 0.0f), putFloat(2798 + 160, 0.0f);
+    regs_[16558] = regs_[16560] = regs_[16562] = regs_[16566] = 0;
+    regs_[16568] = 0;
+  }
+
+  std::string onBytes(std::string_view in, double) override {
+    buf_.insert(buf_.end(), in.begin(), in.end());
+    std::string out;
+    while (buf_.size() >= 8) {
+      const std::uint8_t fn = buf_[1];
+      std::size_t len = 8;
+      if (fn == 0x10) {
+        if (buf_.size() < 7) break;
+        len = 9 + buf_[6];
+      }
+      if (buf_.size() < len) break;
+      const std::vector<std::uint8_t> req(buf_.begin(), buf_.begin() + static_cast<long>(len));
+      const std::uint16_t got = static_cast<std::uint16_t>(req[len - 2] | (req[len - 1] << 8));
+      if (crc(req.data(), len - 2) != got) {
+        buf_.clear();  // a real RTU slave drops a corrupt frame and waits for silence
+        break;
+      }
+      buf_.erase(buf_.begin(), buf_.begin() + static_cast<long>(len));
+      if (req[0] != address_) continue;  // another slave's request
+      out += handle(req);
+    }
+    if (buf_.size() > 512) buf_.clear();
+    return out;
+  }
+
+  std::string errorReply(std::string_view request) override {
+    const std::uint8_t fn = request.size() > 1 ? static_cast<std::uint8_t>(request[1]) : 0x03;
+    return exception(fn, 4);
+  }
+
+ private:
+  static std::uint16_t be16(const std::vector<std::uint8_t>& b, std::size_t at) {
+    return static_cast<std::uint16_t>((b[at] << 8) | b[at + 1]);
+  }
+  void putFloat(std::uint16_t reg, float v) {
+    const auto bits = std::bit_cast<std::uint32_t>(v);
+    regs_[reg] = static_cast<std::uint16_t>(bits & 0xFFFF);
+    regs_[static_cast<std::uint16_t>(reg + 1)] = static_cast<std::uint16_t>(bits >> 16);
+  }
+  float getFloat(std::uint16_t reg) const {
+    const std::uint32_t bits =
+        (static_cast<std::uint32_t>(regs_.at(reg + 1)) << 16) | regs_.at(reg);
+    return std::bit_cast<float>(bits);
+  }
+  std::string exception(std::uint8_t fn, std::uint8_t code) const {
+    return frame({address_, static_cast<std::uint8_t>(fn | 0x80), code});
+  }
+
+  // Live values: process values and working set points come from the world.
+  void refresh() {
+    if (!stuck_) {
+      putFloat(2820, static_cast<float>(w_.air_c()));
+      putFloat(2820 + 160, static_cast<float>(w_.pressure_kpa()));
+    }
+    putFloat(2810, getFloat(2782));
+    putFloat(2810 + 160, getFloat(2782 + 160));
+  }
+
+  std::string handle(const std::vector<std::uint8_t>& req) {
+    const std::uint8_t fn = req[1];
+    const std::uint16_t reg = be16(req, 2);
+    if (fn == 0x03) {
+      const std::uint16_t count = be16(req, 4);
+      if (count == 0 || count > 125) return exception(fn, 3);
+      refresh();
+      std::vector<std::uint8_t> body{address_, fn, static_cast<std::uint8_t>(2 * count)};
+      for (std::uint16_t i = 0; i < count; ++i) {
+        auto it = regs_.find(static_cast<std::uint16_t>(reg + i));
+        if (it == regs_.end()) return exception(fn, 2);
+        body.push_back(static_cast<std::uint8_t>(it->second >> 8));
+        body.push_back(static_cast<std::uint8_t>(it->second & 0xFF));
+      }
+      return frame(body);
+    }
+    if (fn == 0x06) {
+      const std::uint16_t value = be16(req, 4);
+      if (!regs_.count(reg) || isFloatHalf(reg)) return exception(fn, 2);
+      if (!writeWord(reg, value)) return exception(fn, 3);
+      return frame(std::vector<std::uint8_t>(req.begin(), req.begin() + 6));
+    }
+    if (fn == 0x10) {
+      const std::uint16_t count = be16(req, 4);
+      if (count == 0 || req[6] != 2 * count) return exception(fn, 3);
+      for (std::uint16_t i = 0; i < count; ++i) {
+        if (!regs_.count(static_cast<std::uint16_t>(reg + i))) return exception(fn, 2);
+      }
+      if (count == 2 && isFloat(reg)) {
+        const std::uint16_t lo = be16(req, 7), hi = be16(req, 9);
+        const float v = std::bit_cast<float>((static_cast<std::uint32_t>(hi) << 16) | lo);
+        if (!writeFloat(reg, v)) return exception(fn, 3);
+      } else {
+        for (std::uint16_t i = 0; i < count; ++i) {
+          if (isFloat(static_cast<std::uint16_t>(reg + i)) ||
+              !writeWord(static_cast<std::uint16_t>(reg + i), be16(req, 7 + 2 * i))) {
+            return exception(fn, 3);
+          }
+        }
+      }
+      return frame(std::vector<std::uint8_t>(req.begin(), req.begin() + 6));
+    }
+    return exception(fn, 1);
+  }
+
+  static bool isFloat(std::uint16_t reg) {
+    for (std::uint16_t base : {2774, 2776, 2782, 2798, 2810, 2820}) {
+      if (reg == base || reg == base + 160) return true;
+    }
+    return false;
+  }
+  static bool isFloatHalf(std::uint16_t reg) {
+    return isFloat(reg) || isFloat(static_cast<std::uint16_t>(reg - 1));
+  }
+
+  bool writeFloat(std::uint16_t reg, float v) {
+    if (reg == 2782 || reg == 2782 + 160) {
+      const std::uint16_t base = reg == 2782 ? 2774 : 2774 + 160;
+      if (!(v >= getFloat(base) && v <= getFloat(static_cast<std::uint16_t>(base + 2))))
+        return false;
+      putFloat(reg, v);
+      if (reg == 2782)
+        w_.setAirSetpoint(v);
+      else
+        w_.setPressureSetpoint(v);
+      return true;
+    }
+    if (reg == 2798 || reg == 2798 + 160) {
+      if (v < 0.0f) return false;
+      putFloat(reg, v);
+      return true;
+    }
+    return false;  // ranges, process values and working set points are read-only here
+  }
+
+  bool writeWord(std::uint16_t reg, std::uint16_t v) {
+    switch (reg) {
+      case 2730:
+      case 2730 + 160:
+        if (v != 10 && v != 54 && v != 62) return false;
+        break;
+      case 16562:
+        if (v != 1782) return false;
+        regs_[16568] = 149;
+        break;
+      case 16566:
+        if (v != 146 && v != 147 && v != 148) return false;
+        regs_[16568] = v == 146 ? 146 : v == 147 ? 149 : 0;
+        break;
+      case 16568:
+        return false;  // read-only state
+      default:
+        break;
+    }
+    regs_[reg] = v;
+    return true;
+  }
+
+  World& w_;
+  std::uint8_t address_;
+  std::map<std::uint16_t, std::uint16_t> regs_;
+  std::vector<std::uint8_t> buf_;
+};
+
+}  // namespace
+
+std::unique_ptr<DeviceSim> makeF4tSim(World& world, int address) {
+  return std::make_unique<F4tSim>(world, address);
+}
+
+}  // namespace tvac::sim

@@ -1,0 +1,118 @@
+// tvac-sim: every bench instrument simulated on its own pseudo-terminal, over one shared plant.
+// Exit codes: 0 stopped normally, 1 runtime failure, 2 usage error, 3 bad input file.
+
+#include <atomic>
+#include <chrono>
+#include <csignal>
+#include <iostream>
+#include <thread>
+
+#include "common/args.h"
+#include "common/input_error.h"
+#include "drivers/sim/server.h"
+#include "estimator/io/model_file.h"
+
+namespace {
+
+std::atomic<bool> g_stop{false};
+extern "C" void onSignal(int) { g_stop = true; }
+
+int run(const std::vector<std::string>& argv) {
+  tvac::Args args(
+      "tvac-sim",
+      "Simulates the bench's instruments, each on a pseudo-terminal at a stable path, over one\n"
+      "shared physical model: the chamber (Watlow F4T Modbus RTU, or Espec ASCII), the Pfeiffer\n"
+      "TPG gauge, the Fluke 1529 reference thermometer and the payload's telemetry. The chamber's\n"
+      "air and pressure follow the set points it receives; the payload reacts physically.",
+      {},
+      {{"dir", "DIR", "where the device links go (default /tmp/tvac-sim)"},
+       {"speed", "N", "simulated seconds per real second (default 1)"},
+       {"seed", "N", "random seed of noise, model mismatch and faults (default 1)"},
+       {"chamber", "DIALECT", "f4t (default) or espec"},
+       {"payload-rate", "HZ", "telemetry frames per simulated second (default 1)"},
+       {"mismatch", "M", "true payload off the model by up to +-M per parameter (default 0.2)"},
+       {"model", "FILE", "thermal model (default builtin:table3)"},
+       {"fault", "DEV:SPEC", "e.g. gauge:drop=0.1,delay_ms=50 (repeatable; see docs/simulator.md)"},
+       {"faults", "FILE", "faults from a TOML file, one table per device"},
+       {"duration", "S", "stop after S real seconds (default: run until interrupted)"}});
+  if (!args.parse(argv)) return 0;
+  tvac::sim::SimOptions o;
+  o.dir = args.value("dir", o.dir);
+  o.speed = args.number("speed", 1.0);
+  if (!(o.speed > 0.0)) args.fail("--speed must be positive");
+  const long seed = args.integer("seed", 1);
+  if (seed < 0) args.fail("--seed must not be negative");
+  o.world.twin.seed = static_cast<std::uint64_t>(seed);
+  o.world.twin.mismatch = args.number("mismatch", o.world.twin.mismatch);
+  if (o.world.twin.mismatch < 0.0 || o.world.twin.mismatch >= 1.0)
+    args.fail("--mismatch must be in [0, 1)");
+  const auto dialect = args.value("chamber", "f4t");
+  if (dialect == "espec")
+    o.chamber = tvac::sim::ChamberDialect::kEspec;
+  else if (dialect != "f4t")
+    args.fail("--chamber takes f4t or espec, got '" + dialect + "'");
+  o.payload_rate_hz = args.number("payload-rate", 1.0);
+  if (!(o.payload_rate_hz > 0.0)) args.fail("--payload-rate must be positive");
+  if (auto f = args.value("faults")) o.faults = tvac::sim::loadFaultFile(*f);
+  for (const auto& spec : args.values("fault")) {
+    const auto colon = spec.find(':');
+    if (colon == std::string::npos) args.fail("--fault takes DEVICE:SPEC, got '" + spec + "'");
+    try {
+      o.faults[spec.substr(0, colon)] = tvac::sim::parseFaultSpec(spec.substr(colon + 1));
+    } catch (const std::invalid_argument& e) {
+      args.fail(std::string("--fault: ") + e.what());
+    }
+  }
+  const double duration = args.number("duration", -1.0);
+  const auto model = tvac::estimator::loadModelFile(args.value("model", "builtin:table3"));
+
+  tvac::sim::SimServer server(model.model, o);
+  server.start();
+  std::cout << "tvac-sim: "
+            << (o.chamber == tvac::sim::ChamberDialect::kEspec ? "Espec" : "Watlow F4T")
+            << " chamber, TPG gauge, 1529 reference, payload at " << o.payload_rate_hz
+            << " Hz; speed x" << o.speed << ", seed " << seed << "\n";
+  for (const auto& [name, link] : server.links()) std::cout << "  " << name << "  " << link << "\n";
+  std::cout << "Point the bench at these paths (e.g. connection = \"" << o.dir
+            << "/chamber\"), or look at one by hand:\n"
+               "  picocom -b 115200 "
+            << o.dir
+            << "/payload        (telemetry frames)\n"
+               "  mbpoll -m rtu -b 9600 -P none -0 -a 1 -r 2820 -c 2 -t 4:float -1 "
+            << o.dir
+            << "/chamber\n"
+               "Ctrl-C stops it; the links are removed on exit."
+            << std::endl;
+  std::signal(SIGINT, onSignal);
+  std::signal(SIGTERM, onSignal);
+  std::thread timer;
+  if (duration > 0.0) {
+    timer = std::thread([duration] {
+      const auto end = std::chrono::steady_clock::now() + std::chrono::duration<double>(duration);
+      while (!g_stop && std::chrono::steady_clock::now() < end) {
+        std::this_thread::sleep_for(std::chrono::milliseconds(10));
+      }
+      g_stop = true;
+    });
+  }
+  server.run(g_stop);
+  if (timer.joinable()) timer.join();
+  return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  try {
+    return run(std::vector<std::string>(argv + 1, argv + argc));
+  } catch (const tvac::UsageError& e) {
+    std::cerr << e.what() << "\n";
+    return 2;
+  } catch (const tvac::InputError& e) {
+    std::cerr << "error: " << e.what() << "\n";
+    return 3;
+  } catch (const std::exception& e) {
+    std::cerr << "error: " << e.what() << "\n";
+    return 1;
+  }
+}

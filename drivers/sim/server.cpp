@@ -1,0 +1,306 @@
+#include "drivers/sim/server.h"
+
+#include <fcntl.h>
+#include <poll.h>
+#include <pty.h>
+#include <termios.h>
+#include <unistd.h>
+
+#include <cerrno>
+#include <charconv>
+#include <chrono>
+#include <cstring>
+#include <deque>
+#include <filesystem>
+#include <stdexcept>
+
+#include "common/toml_reader.h"
+
+namespace tvac::sim {
+namespace {
+
+double realNow_s() {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
+}
+
+void setField(FaultSpec& f, const std::string& key, double v, const std::string& where) {
+  auto prob = [&](double& field) {
+    if (v < 0.0 || v > 1.0)
+      throw std::invalid_argument(where + ": " + key + " is a probability in [0, 1]");
+    field = v;
+  };
+  if (key == "drop")
+    prob(f.drop);
+  else if (key == "corrupt")
+    prob(f.corrupt);
+  else if (key == "error")
+    prob(f.error);
+  else if (key == "delay_ms")
+    f.delay_ms = v;
+  else if (key == "stuck_at_s")
+    f.stuck_at_s = v;
+  else if (key == "hangup_at_s")
+    f.hangup_at_s = v;
+  else if (key == "hangup_for_s")
+    f.hangup_for_s = v;
+  else {
+    throw std::invalid_argument(
+        where + ": unknown fault '" + key +
+        "'; known: drop, delay_ms, corrupt, error, stuck_at_s, hangup_at_s, hangup_for_s");
+  }
+  if (!std::isfinite(v) || (key == "delay_ms" && v < 0) || (key == "hangup_for_s" && v <= 0)) {
+    throw std::invalid_argument(where + ": bad value for " + key);
+  }
+}
+
+}  // namespace
+
+const std::vector<std::string>& deviceNames() {
+  static const std::vector<std::string> kNames = {"chamber", "gauge", "reference", "payload"};
+  return kNames;
+}
+
+FaultSpec parseFaultSpec(const std::string& text) {
+  FaultSpec f;
+  std::size_t start = 0;
+  while (start < text.size()) {
+    const auto comma = text.find(',', start);
+    const auto item =
+        text.substr(start, comma == std::string::npos ? std::string::npos : comma - start);
+    const auto eq = item.find('=');
+    if (eq == std::string::npos)
+      throw std::invalid_argument("fault '" + text + "': '" + item + "' needs key=value");
+    double v = 0.0;
+    const auto value = item.substr(eq + 1);
+    const auto r = std::from_chars(value.data(), value.data() + value.size(), v);
+    if (r.ec != std::errc() || r.ptr != value.data() + value.size()) {
+      throw std::invalid_argument("fault '" + text + "': '" + value + "' is not a number");
+    }
+    setField(f, item.substr(0, eq), v, "fault '" + text + "'");
+    if (comma == std::string::npos) break;
+    start = comma + 1;
+  }
+  return f;
+}
+
+std::map<std::string, FaultSpec> loadFaultFile(const std::string& path) {
+  const auto doc = toml::Document::fromFile(path);
+  const auto root = doc.root();
+  std::vector<std::string_view> names(deviceNames().begin(), deviceNames().end());
+  root.rejectUnknownKeys(names);
+  std::map<std::string, FaultSpec> out;
+  for (const auto& name : deviceNames()) {
+    const auto t = root.optionalTable(name);
+    if (!t) continue;
+    t->rejectUnknownKeys(
+        {"drop", "delay_ms", "corrupt", "error", "stuck_at_s", "hangup_at_s", "hangup_for_s"});
+    FaultSpec f;
+    for (const char* key :
+         {"drop", "delay_ms", "corrupt", "error", "stuck_at_s", "hangup_at_s", "hangup_for_s"}) {
+      if (auto v = t->optionalNumber(key)) {
+        try {
+          setField(f, key, *v, name);
+        } catch (const std::invalid_argument& e) {
+          t->fail(key, e.what());
+        }
+      }
+    }
+    out[name] = f;
+  }
+  return out;
+}
+
+struct SimServer::Endpoint {
+  std::string name;
+  std::string link;
+  std::unique_ptr<DeviceSim> device;
+  FaultSpec fault;
+  std::mt19937_64 rng;
+  int master = -1;
+  int slave = -1;
+  bool hung = false;
+  bool hangup_done = false;
+  struct Pending {
+    double due_real_s;
+    std::string bytes;
+  };
+  std::deque<Pending> out;
+};
+
+SimServer::SimServer(const estimator::ThermalModel& model, SimOptions options)
+    : o_(std::move(options)), world_(model, o_.world) {
+  if (!(o_.speed > 0.0)) throw std::invalid_argument("speed must be positive");
+  if (!(o_.payload_rate_hz > 0.0)) throw std::invalid_argument("payload rate must be positive");
+  for (const auto& [name, f] : o_.faults) {
+    if (std::find(deviceNames().begin(), deviceNames().end(), name) == deviceNames().end()) {
+      throw std::invalid_argument("fault for unknown device '" + name +
+                                  "'; devices: chamber, gauge, reference, payload");
+    }
+  }
+  std::uint64_t k = 0;
+  for (const auto& name : deviceNames()) {
+    auto e = std::make_unique<Endpoint>();
+    e->name = name;
+    e->link = (std::filesystem::path(o_.dir) / name).string();
+    if (name == "chamber") {
+      e->device = o_.chamber == ChamberDialect::kEspec ? makeEspecSim(world_) : makeF4tSim(world_);
+    } else if (name == "gauge") {
+      e->device = makeTpgSim(world_);
+    } else if (name == "reference") {
+      e->device = makeFluke1529Sim(world_);
+    } else {
+      e->device = makePayloadSim(world_, o_.payload_rate_hz);
+    }
+    if (auto it = o_.faults.find(name); it != o_.faults.end()) e->fault = it->second;
+    e->rng.seed(o_.world.twin.seed * 1000003ULL + ++k);
+    endpoints_.push_back(std::move(e));
+  }
+}
+
+SimServer::~SimServer() {
+  for (auto& e : endpoints_) closePty(*e);
+}
+
+void SimServer::openPty(Endpoint& e) {
+  int master = -1, slave = -1;
+  if (openpty(&master, &slave, nullptr, nullptr, nullptr) != 0) {
+    throw std::runtime_error(std::string("openpty failed: ") + std::strerror(errno));
+  }
+  termios tio{};
+  tcgetattr(slave, &tio);
+  cfmakeraw(&tio);
+  tcsetattr(slave, TCSANOW, &tio);
+  fcntl(master, F_SETFL, fcntl(master, F_GETFL) | O_NONBLOCK);
+  fcntl(master, F_SETFD, FD_CLOEXEC);
+  fcntl(slave, F_SETFD, FD_CLOEXEC);
+  const std::string target = ttyname(slave);
+  // Replace the link atomically, so that a client never sees it missing while it moves.
+  const auto tmp = e.link + ".new";
+  std::filesystem::remove(tmp);
+  std::error_code ec;
+  std::filesystem::create_symlink(target, tmp, ec);
+  if (!ec) std::filesystem::rename(tmp, e.link, ec);
+  if (ec) {
+    ::close(master);
+    ::close(slave);
+    throw std::runtime_error("cannot create " + e.link + ": " + ec.message());
+  }
+  e.master = master;
+  e.slave = slave;  // kept open: reads on the master fail with EIO while no client has it open
+}
+
+void SimServer::closePty(Endpoint& e) {
+  if (e.master >= 0) ::close(e.master);
+  if (e.slave >= 0) ::close(e.slave);
+  e.master = e.slave = -1;
+  std::error_code ec;
+  std::filesystem::remove(e.link, ec);
+  e.out.clear();
+}
+
+void SimServer::start() {
+  std::error_code ec;
+  std::filesystem::create_directories(o_.dir, ec);
+  if (ec) throw std::runtime_error("cannot create " + o_.dir + ": " + ec.message());
+  for (auto& e : endpoints_) openPty(*e);
+  t0_real_s_ = realNow_s();
+  started_ = true;
+}
+
+std::vector<std::pair<std::string, std::string>> SimServer::links() const {
+  std::vector<std::pair<std::string, std::string>> out;
+  for (const auto& e : endpoints_) out.emplace_back(e->name, e->link);
+  return out;
+}
+
+double SimServer::simTime() const {
+  if (o_.manual_clock) return manual_time_s_.load();
+  return o_.speed * (realNow_s() - t0_real_s_);
+}
+
+void SimServer::setTime(double t_s) {
+  double cur = manual_time_s_.load();
+  while (t_s > cur && !manual_time_s_.compare_exchange_weak(cur, t_s)) {
+  }
+}
+
+void SimServer::emit(Endpoint& e, std::string bytes, std::string_view request) {
+  if (bytes.empty()) return;
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  if (!request.empty() && e.fault.error > 0.0 && u(e.rng) < e.fault.error) {
+    std::string refusal = e.device->errorReply(request);
+    if (!refusal.empty()) bytes = std::move(refusal);
+  }
+  if (e.fault.drop > 0.0 && u(e.rng) < e.fault.drop) return;
+  if (e.fault.corrupt > 0.0 && u(e.rng) < e.fault.corrupt) {
+    std::uniform_int_distribution<std::size_t> at(0, bytes.size() - 1);
+    std::uniform_int_distribution<int> bit(0, 7);
+    bytes[at(e.rng)] ^= static_cast<char>(1 << bit(e.rng));
+  }
+  e.out.push_back({realNow_s() + e.fault.delay_ms / 1000.0, std::move(bytes)});
+}
+
+void SimServer::run(const std::atomic<bool>& stop) {
+  if (!started_) start();
+  std::vector<pollfd> fds;
+  std::vector<Endpoint*> owners;
+  while (!stop.load()) {
+    const double now = simTime();
+    world_.advanceTo(now);
+    for (auto& ep : endpoints_) {
+      Endpoint& e = *ep;
+      if (e.fault.stuck_at_s >= 0.0 && now >= e.fault.stuck_at_s) e.device->setStuck(true);
+      if (!e.hung && !e.hangup_done && e.fault.hangup_at_s >= 0.0 && now >= e.fault.hangup_at_s) {
+        closePty(e);
+        e.hung = true;
+      }
+      if (e.hung && now >= e.fault.hangup_at_s + e.fault.hangup_for_s) {
+        openPty(e);
+        e.hung = false;
+        e.hangup_done = true;
+        e.device->onReconnect(now);
+      }
+      if (e.hung) continue;
+      emit(e, e.device->poll(now), {});
+      const double real = realNow_s();
+      while (!e.out.empty() && e.out.front().due_real_s <= real) {
+        auto& p = e.out.front();
+        const ssize_t n = ::write(e.master, p.bytes.data(), p.bytes.size());
+        if (n < 0) {
+          // Nobody reads (the pty buffer is full): like a serial line, let old output go
+          // rather than hold it forever.
+          while (e.out.size() > 64) e.out.pop_front();
+          break;
+        }
+        if (static_cast<std::size_t>(n) < p.bytes.size()) {
+          p.bytes.erase(0, static_cast<std::size_t>(n));
+          break;
+        }
+        e.out.pop_front();
+      }
+    }
+    fds.clear();
+    owners.clear();
+    double next_due = realNow_s() + 0.01;
+    for (auto& ep : endpoints_) {
+      if (ep->hung) continue;
+      fds.push_back({ep->master, POLLIN, 0});
+      owners.push_back(ep.get());
+      if (!ep->out.empty()) next_due = std::min(next_due, ep->out.front().due_real_s);
+    }
+    const int wait_ms = std::max(0, static_cast<int>((next_due - realNow_s()) * 1000.0));
+    if (::poll(fds.data(), fds.size(), wait_ms) <= 0) continue;
+    const double t = simTime();
+    world_.advanceTo(t);
+    for (std::size_t i = 0; i < fds.size(); ++i) {
+      if (!(fds[i].revents & POLLIN)) continue;
+      char buf[1024];
+      const ssize_t n = ::read(fds[i].fd, buf, sizeof buf);
+      if (n <= 0) continue;
+      const std::string_view request(buf, static_cast<std::size_t>(n));
+      emit(*owners[i], owners[i]->device->onBytes(request, t), request);
+    }
+  }
+}
+
+}  // namespace tvac::sim

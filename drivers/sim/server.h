@@ -1,0 +1,82 @@
+#pragma once
+/// tvac-sim's engine: one pseudo-terminal per instrument, each at a stable symlink path, all
+/// over one shared World on an accelerated clock, with faults injected per device.
+///
+/// Thread contract: run() owns the World and the devices; other threads only talk to the
+/// instruments over their pseudo-terminals (and may set the stop flag).
+
+#include <atomic>
+#include <map>
+#include <memory>
+#include <random>
+#include <string>
+#include <vector>
+
+#include "drivers/sim/device.h"
+#include "drivers/sim/world.h"
+
+namespace tvac::sim {
+
+/// Faults for one device. Probabilities are per reply (per frame for the payload).
+struct FaultSpec {
+  double drop = 0.0;           ///< a reply is not sent
+  double delay_ms = 0.0;       ///< every reply waits this long (real time) before it is sent
+  double corrupt = 0.0;        ///< one byte of a reply is flipped
+  double error = 0.0;          ///< the request gets the device's refusal (exception, NAK, NA:)
+  double stuck_at_s = -1.0;    ///< from this simulated time the measured value freezes
+  double hangup_at_s = -1.0;   ///< at this simulated time the device hangs up ...
+  double hangup_for_s = 10.0;  ///< ... and comes back this much later (on a new pty)
+};
+
+/// "drop=0.1,delay_ms=50"; throws std::invalid_argument naming the bad key or value.
+FaultSpec parseFaultSpec(const std::string& text);
+/// A TOML file with one table per device: [gauge] drop = 0.1. Throws InputError.
+std::map<std::string, FaultSpec> loadFaultFile(const std::string& path);
+
+struct SimOptions {
+  std::string dir = "/tmp/tvac-sim";  ///< where the stable symlinks go
+  double speed = 1.0;                 ///< simulated seconds per real second
+  WorldConfig world;
+  ChamberDialect chamber = ChamberDialect::kWatlowF4t;
+  double payload_rate_hz = 1.0;
+  std::map<std::string, FaultSpec> faults;  ///< by device name
+  /// Tests: simulated time moves only through setTime(), not with the real clock.
+  bool manual_clock = false;
+};
+
+/// Device names, also the symlink names: chamber, gauge, reference, payload.
+const std::vector<std::string>& deviceNames();
+
+class SimServer {
+ public:
+  SimServer(const estimator::ThermalModel& model, SimOptions options);
+  ~SimServer();
+  SimServer(const SimServer&) = delete;
+  SimServer& operator=(const SimServer&) = delete;
+
+  /// Creates the pseudo-terminals and their symlinks; throws std::runtime_error naming the path.
+  void start();
+  /// Serves until `stop` is set (checked at least every 10 ms).
+  void run(const std::atomic<bool>& stop);
+  /// Device name -> symlink path.
+  std::vector<std::pair<std::string, std::string>> links() const;
+  double simTime() const;
+  /// With manual_clock: moves simulated time to t_s (never backwards). Thread-safe; the
+  /// simulators see it before they answer the next request.
+  void setTime(double t_s);
+
+ private:
+  struct Endpoint;
+  void openPty(Endpoint& e);
+  void closePty(Endpoint& e);
+  void emit(Endpoint& e, std::string bytes, std::string_view request);
+
+  SimOptions o_;
+  World world_;
+  std::vector<std::unique_ptr<Endpoint>> endpoints_;
+  double t0_real_s_ = 0.0;
+  std::atomic<double> manual_time_s_{0.0};
+  bool started_ = false;
+};
+
+}  // namespace tvac::sim

@@ -1,0 +1,62 @@
+#pragma once
+/// The one physical world every simulated instrument shares: chamber air and pressure following
+/// the set points the chamber simulator receives (lag and rate limits), the payload reacting
+/// physically with its own heater controller, the reference probe lagging the air. Time is
+/// simulated: advance() moves it on in fixed steps, so a run is deterministic for a seed and
+/// the same sequence of set points.
+
+#include <cstdint>
+#include <random>
+
+#include "estimator/thermal_model.h"
+#include "twin/plant.h"
+#include "twin/twin.h"
+
+namespace tvac::sim {
+
+struct WorldConfig {
+  twin::TwinConfig twin;  ///< plant, noise, heater controller, mismatch and seed
+  double step_s = 0.25;   ///< integration step of the shared plant, simulated seconds
+  double ambient_c = 20.0;
+  double ambient_kpa = 100.0;
+};
+
+class World {
+ public:
+  World(const estimator::ThermalModel& model, WorldConfig config);
+
+  /// Moves simulated time on to at least `t_s`, in whole steps.
+  void advanceTo(double t_s);
+  double now_s() const { return t_s_; }
+
+  // Chamber side (written by the chamber simulator).
+  void setAirSetpoint(double c) { inputs_.air_setpoint_c = c; }
+  void setPressureSetpoint(double kpa) { inputs_.pressure_setpoint_kpa = kpa; }
+  double airSetpoint() const { return inputs_.air_setpoint_c; }
+  double pressureSetpoint() const { return inputs_.pressure_setpoint_kpa; }
+  double air_c() const { return state_.air_c; }
+  double pressure_kpa() const { return state_.pressure_kpa; }
+
+  // Instruments' views, with their own noise.
+  double probe_c();             ///< reference probe: lagging, noisy
+  double gauge_kpa();           ///< gauge: noisy
+  double payloadSensor(int i);  ///< payload node i: noisy, quantised
+  double heater_w() const { return heater_w_; }
+  int nodes() const { return plant_.nodes(); }
+
+ private:
+  void step();
+  WorldConfig c_;
+  twin::Plant plant_;
+  twin::PlantState state_;
+  twin::PlantInputs inputs_;
+  int control_node_ = 1;
+  double t_s_ = 0.0;
+  double next_control_s_ = 0.0;
+  double heater_w_ = 0.0, c_prev_ = 0.0, e_prev_ = 0.0, e_prev2_ = 0.0;
+  bool first_control_ = true;
+  std::mt19937_64 rng_;
+  std::normal_distribution<double> normal_{0.0, 1.0};
+};
+
+}  // namespace tvac::sim

@@ -1,0 +1,170 @@
+// Each driver against its simulator over a real pseudo-terminal.
+
+#include <gtest/gtest.h>
+
+#include <atomic>
+#include <thread>
+
+#include "drivers/registry.h"
+#include "drivers/watlow_f4t/instrument.h"
+#include "sim_fixture.h"
+
+namespace tvac::drivers {
+namespace {
+
+using namespace std::chrono_literals;
+
+// The simulators' clock is driven by the test: nothing waits on real time.
+sim::SimOptions manual() {
+  sim::SimOptions o;
+  o.manual_clock = true;
+  o.payload_rate_hz = 5.0;
+  return o;
+}
+
+TEST(DriversAgainstSimulators, F4tReadsWritesAndIsRefusedOutOfRange) {
+  testing::RunningSim sim(manual(), "f4t");
+  auto chamber = makeChamber("watlow-f4t", sim.link("chamber"));
+  const auto id = chamber->configure();
+  ASSERT_TRUE(id.ok()) << id.error().message;
+  EXPECT_EQ(id->model, "F4T");
+  ASSERT_TRUE(chamber->activate().ok());
+  auto r = chamber->read();
+  ASSERT_TRUE(r.ok()) << r.error().message;
+  EXPECT_NEAR(r->air_c, 20.0, 1.0);
+  EXPECT_NEAR(r->pressure_kpa, 100.0, 1.0);
+  ASSERT_TRUE(chamber->setTemperature(-40.0).ok());
+  ASSERT_TRUE(chamber->setPressure(20.0).ok());
+  r = chamber->read();
+  ASSERT_TRUE(r.ok());
+  EXPECT_FLOAT_EQ(static_cast<float>(r->air_setpoint_c), -40.0f);
+  EXPECT_FLOAT_EQ(static_cast<float>(r->pressure_setpoint_kpa), 20.0f);
+  const auto refused = chamber->setTemperature(500.0);
+  ASSERT_FALSE(refused.ok());
+  EXPECT_EQ(refused.error().code, ErrorCode::kDevice);
+  EXPECT_NE(refused.error().message.find("illegal data value"), std::string::npos)
+      << refused.error().message;
+  EXPECT_EQ(chamber->state(), LifecycleState::kActive);  // a refusal is not a broken link
+  EXPECT_TRUE(chamber->profile(ProfileAction::kStart).ok());
+  EXPECT_TRUE(chamber->profile(ProfileAction::kTerminate).ok());
+}
+
+TEST(DriversAgainstSimulators, ChamberAirFollowsTheSetPointInTheSharedWorld) {
+  testing::RunningSim sim(manual(), "follow");
+  auto chamber = makeChamber("watlow-f4t", sim.link("chamber"));
+  ASSERT_TRUE(chamber->configure().ok());
+  ASSERT_TRUE(chamber->setTemperature(0.0).ok());
+  auto ref = makeThermometer("fluke-1529", sim.link("reference"));
+  ASSERT_TRUE(ref->configure().ok());
+  // The chamber air: lag 20 s, at most 1 °C/s. Ten seconds in it has moved 10 °C at most.
+  sim.setTime(10.0);
+  auto r = chamber->read();
+  ASSERT_TRUE(r.ok());
+  EXPECT_GE(r->air_c, 10.0 - 0.01);
+  EXPECT_LT(r->air_c, 19.0);
+  // After 200 s it has arrived (20 K e^{-190/20} is far below 0.01 K) and so has the probe.
+  sim.setTime(200.0);
+  r = chamber->read();
+  ASSERT_TRUE(r.ok());
+  EXPECT_NEAR(r->air_c, 0.0, 0.01);
+  auto t = ref->read(1);
+  ASSERT_TRUE(t.ok()) << t.error().message;
+  EXPECT_NEAR(t->temperature_c, 0.0, 0.3);  // probe noise 0.05 K
+}
+
+TEST(DriversAgainstSimulators, EspecDialect) {
+  auto o = manual();
+  o.chamber = sim::ChamberDialect::kEspec;
+  testing::RunningSim sim(o, "espec");
+  auto chamber = makeChamber("espec", sim.link("chamber"));
+  ASSERT_TRUE(chamber->configure().ok());
+  ASSERT_TRUE(chamber->activate().ok());
+  ASSERT_TRUE(chamber->setTemperature(-20.0).ok());
+  const auto r = chamber->read();
+  ASSERT_TRUE(r.ok());
+  EXPECT_DOUBLE_EQ(r->air_setpoint_c, -20.0);
+  EXPECT_FALSE(chamber->controlsPressure());
+  EXPECT_EQ(chamber->setPressure(20.0).error().code, ErrorCode::kDevice);
+  const auto refused = chamber->setTemperature(-100.0);
+  ASSERT_FALSE(refused.ok());
+  EXPECT_NE(refused.error().message.find("DATA OUT OF RANGE"), std::string::npos);
+  EXPECT_TRUE(chamber->deactivate().ok());
+}
+
+TEST(DriversAgainstSimulators, TpgFlushesThePowerUpStreamAndReadsKilopascals) {
+  testing::RunningSim sim(manual(), "tpg");
+  // The controller streams a reading every second from power-up until it hears a character.
+  sim.setTime(3.0);
+  {
+    auto raw = makeTransport(parseConnection(sim.link("gauge")));
+    ASSERT_TRUE(raw->open().ok());
+    LineReader lines;
+    const auto streamed = lines.readLine(*raw, 1000ms);
+    ASSERT_TRUE(streamed.ok()) << streamed.error().message;
+    EXPECT_EQ(streamed->substr(0, 3), "0,+") << *streamed;
+  }
+  auto gauge = makePressureGauge("pfeiffer-tpg", sim.link("gauge"));
+  const auto id = gauge->configure();
+  ASSERT_TRUE(id.ok()) << id.error().message;
+  EXPECT_NE(id->serial.find("PKR"), std::string::npos);
+  for (int i = 0; i < 5; ++i) {
+    const auto r = gauge->read();
+    ASSERT_TRUE(r.ok()) << r.error().message;
+    EXPECT_EQ(r->status_text, "ok");
+    EXPECT_NEAR(r->pressure_kpa, 100.0, 2.0);  // 1000 mbar
+  }
+}
+
+TEST(DriversAgainstSimulators, Fluke1529MarksRepeatedReadingsStale) {
+  testing::RunningSim sim(manual(), "fluke");
+  auto ref = makeThermometer("fluke-1529", sim.link("reference"));
+  const auto id = ref->configure();
+  ASSERT_TRUE(id.ok()) << id.error().message;
+  EXPECT_EQ(id->model, "1529");
+  const auto a = ref->read(1);
+  const auto b = ref->read(1);  // the same simulated instant: no new measurement
+  sim.setTime(1.0);             // the 1529 measures about once a second
+  const auto c = ref->read(1);
+  ASSERT_TRUE(a.ok() && b.ok() && c.ok());
+  EXPECT_TRUE(a->fresh);
+  EXPECT_FALSE(b->fresh);
+  EXPECT_TRUE(c->fresh);
+  EXPECT_NEAR(a->temperature_c, 20.0, 0.5);
+  EXPECT_EQ(ref->read(5).error().code, ErrorCode::kDevice);
+}
+
+TEST(DriversAgainstSimulators, PayloadFramesArriveInSequence) {
+  testing::RunningSim sim(manual(), "payload");
+  auto link = makePayloadLink("tvac-payload", sim.link("payload"));
+  // configure() flushes what queued before it and waits for a fresh frame: move the clock on
+  // while it waits.
+  std::atomic<bool> configured{false};
+  std::thread ticker([&] {
+    for (int k = 1; !configured; ++k) {
+      sim.setTime(0.2 * k);
+      std::this_thread::sleep_for(2ms);
+    }
+  });
+  const auto id = link->configure();
+  configured = true;
+  ticker.join();
+  ASSERT_TRUE(id.ok()) << id.error().message;
+  std::vector<payload::Frame> frames;
+  const double t0 = 1000.0;  // past anything the ticker reached
+  for (int i = 1; i <= 100 && frames.size() < 20; ++i) {
+    sim.setTime(t0 + 0.2 * i);
+    auto r = link->read(100ms);
+    ASSERT_TRUE(r.ok()) << r.error().message;
+    frames.insert(frames.end(), r->begin(), r->end());
+  }
+  ASSERT_GE(frames.size(), 20u);
+  for (std::size_t i = 1; i < frames.size(); ++i) {
+    EXPECT_EQ(frames[i].sequence, frames[i - 1].sequence + 1);
+    EXPECT_EQ(frames[i].payload_time_ms - frames[i - 1].payload_time_ms, 200u);  // 5 Hz
+  }
+  EXPECT_NEAR(frames.back().node_c[3], 20.0, 1.0);
+  EXPECT_EQ(link->stats().bad_crc + link->stats().malformed, 0u);
+}
+
+}  // namespace
+}  // namespace tvac::drivers
