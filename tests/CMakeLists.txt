@@ -1,4 +1,7 @@
 include(GoogleTest)
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(libmodbus REQUIRED IMPORTED_TARGET libmodbus)
+find_program(TVAC_MBPOLL mbpoll REQUIRED)
 
 # One test executable per module; each test names the behaviour it proves.
 function(tvac_test name)
@@ -7,7 +10,8 @@ function(tvac_test name)
   target_link_libraries(${name} PRIVATE ${T_LIBS} GTest::gtest GTest::gtest_main tvac_options)
   target_compile_definitions(${name} PRIVATE TVAC_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
   gtest_discover_tests(${name} DISCOVERY_MODE PRE_TEST
-                       PROPERTIES ENVIRONMENT "TVAC_BENCH=$<TARGET_FILE:tvac-bench>")
+                       PROPERTIES ENVIRONMENT
+                       "TVAC_BENCH=$<TARGET_FILE:tvac-bench>;TVAC_MBPOLL=${TVAC_MBPOLL}")
 endfunction()
 
 tvac_test(test_estimator
@@ -31,8 +35,8 @@ add_dependencies(test_bench tvac-bench)
 
 tvac_test(test_drivers
   SOURCES drivers/transport_test.cpp drivers/payload_protocol_test.cpp
-          drivers/instrument_protocols_test.cpp
-  LIBS tvac_drivers util)
+          drivers/instrument_protocols_test.cpp drivers/libmodbus_peer_test.cpp
+  LIBS tvac_drivers util PkgConfig::libmodbus)
 
 # The libserialport path against a pty needs an ioctl() shim that only this executable carries.
 tvac_test(test_serialport_pty
@@ -40,5 +44,5 @@ tvac_test(test_serialport_pty
   LIBS tvac_drivers util)
 
 tvac_test(test_sim
-  SOURCES sim/drivers_vs_sim_test.cpp sim/faults_test.cpp
+  SOURCES sim/drivers_vs_sim_test.cpp sim/faults_test.cpp sim/peers_test.cpp
   LIBS tvac_sim tvac_drivers)
