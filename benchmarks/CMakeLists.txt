@@ -7,3 +7,8 @@ target_link_libraries(bench_estimator PRIVATE tvac_bench benchmark::benchmark tv
 # from a release build run by hand.
 add_test(NAME bench_estimator_smoke
          COMMAND bench_estimator --benchmark_filter=Step --benchmark_min_time=0.01)
+
+add_executable(bench_drivers drivers_bench.cpp)
+target_link_libraries(bench_drivers PRIVATE tvac_drivers tvac_sim benchmark::benchmark tvac_options)
+add_test(NAME bench_drivers_smoke
+         COMMAND bench_drivers --benchmark_filter=Parser --benchmark_min_time=0.01)

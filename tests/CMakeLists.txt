@@ -36,6 +36,7 @@ add_dependencies(test_bench tvac-bench)
 tvac_test(test_drivers
   SOURCES drivers/transport_test.cpp drivers/payload_protocol_test.cpp
           drivers/instrument_protocols_test.cpp drivers/libmodbus_peer_test.cpp
+          drivers/scripted_device_test.cpp
   LIBS tvac_drivers util PkgConfig::libmodbus)
 
 # The libserialport path against a pty needs an ioctl() shim that only this executable carries.

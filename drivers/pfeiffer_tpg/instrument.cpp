@@ -2,9 +2,13 @@
 
 namespace tvac::drivers {
 
-Result<std::string> PfeifferTpg::request(std::string_view mnemonic) {
+Result<std::string> PfeifferTpg::request(std::string_view mnemonic, int stale_lines) {
   auto ack = exchangeLine(lines_, tpg::command(mnemonic), s_.reply_timeout);
   if (!ack) return ack;
+  for (; stale_lines > 0 && tpg::parseHandshake(*ack) == tpg::Handshake::kOther; --stale_lines) {
+    ack = exchangeLine(lines_, "", s_.reply_timeout);
+    if (!ack) return ack;
+  }
   const auto hs = tpg::parseHandshake(*ack);
   if (hs == tpg::Handshake::kNak) {
     // Ask why; a failure to ask leaves the plain NAK.
@@ -36,7 +40,8 @@ Result<Identity> PfeifferTpg::onConfigure() {
   if (auto r = send(std::string(1, tpg::kEtx), s_.reply_timeout); !r) return r.error();
   if (auto f = transport().flush(); !f) return f.error();
   lines_.clear();
-  auto types = request("TID");
+  // A reading already on its way when ETX arrived may still come in ahead of the ACK.
+  auto types = request("TID", 3);
   if (!types) return types.error();
   auto unit = request("UNI");
   if (!unit) return unit.error();

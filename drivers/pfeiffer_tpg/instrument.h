@@ -22,7 +22,9 @@ class PfeifferTpg final : public PressureGauge {
 
   /// Sends a mnemonic, expects ACK, sends ENQ and returns the data line. A NAK is a kDevice
   /// error carrying the controller's ERR word.
-  Result<std::string> request(std::string_view mnemonic);
+  /// `stale_lines` lines that are not a handshake may come first (the tail of the power-up
+  /// stream) and are skipped.
+  Result<std::string> request(std::string_view mnemonic, int stale_lines = 0);
 
  protected:
   Result<Identity> onConfigure() override;
