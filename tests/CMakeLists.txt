@@ -8,10 +8,11 @@ function(tvac_test name)
   cmake_parse_arguments(T "" "" "SOURCES;LIBS" ${ARGN})
   add_executable(${name} ${T_SOURCES})
   target_link_libraries(${name} PRIVATE ${T_LIBS} GTest::gtest GTest::gtest_main tvac_options)
-  target_compile_definitions(${name} PRIVATE TVAC_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
-  gtest_discover_tests(${name} DISCOVERY_MODE PRE_TEST
-                       PROPERTIES ENVIRONMENT
-                       "TVAC_BENCH=$<TARGET_FILE:tvac-bench>;TVAC_MBPOLL=${TVAC_MBPOLL}")
+  # Paths of the programs the tests drive, compiled in.
+  target_compile_definitions(${name} PRIVATE TVAC_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+                             TVAC_BENCH_EXE="$<TARGET_FILE:tvac-bench>"
+                             TVAC_SIM_EXE="$<TARGET_FILE:tvac-sim>" TVAC_MBPOLL_EXE="${TVAC_MBPOLL}")
+  gtest_discover_tests(${name} DISCOVERY_MODE PRE_TEST)
 endfunction()
 
 tvac_test(test_estimator
@@ -31,7 +32,7 @@ tvac_test(test_twin
 tvac_test(test_bench
   SOURCES bench/log_replay_test.cpp bench/cli_test.cpp
   LIBS tvac_bench)
-add_dependencies(test_bench tvac-bench)
+add_dependencies(test_bench tvac-bench tvac-sim)
 
 tvac_test(test_drivers
   SOURCES drivers/transport_test.cpp drivers/payload_protocol_test.cpp

@@ -16,9 +16,7 @@ struct Result {
 };
 
 Result run(const std::string& args) {
-  const char* exe = std::getenv("TVAC_BENCH");
-  EXPECT_NE(exe, nullptr) << "TVAC_BENCH is set by CTest";
-  const std::string cmd = std::string(exe ? exe : "tvac-bench") + " " + args + " 2>&1";
+  const std::string cmd = std::string(TVAC_BENCH_EXE) + " " + args + " 2>&1";
   FILE* p = popen(cmd.c_str(), "r");
   Result r{-1, ""};
   char buf[4096];
@@ -128,6 +126,53 @@ TEST(Cli, ModelSaveWritesAFileThatShowReads) {
   const auto r = run("model show " + path);
   EXPECT_EQ(r.code, 0) << r.output;
   EXPECT_NE(r.output.find("5580"), std::string::npos) << r.output;  // the 92-minute mode
+}
+
+}  // namespace
+
+namespace {
+
+Result runSim(const std::string& args) {
+  const std::string cmd = std::string(TVAC_SIM_EXE) + " " + args + " 2>&1";
+  FILE* p = popen(cmd.c_str(), "r");
+  Result r{-1, ""};
+  char buf[4096];
+  std::size_t n;
+  while ((n = fread(buf, 1, sizeof buf, p)) > 0) r.output.append(buf, n);
+  const int status = pclose(p);
+  r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  return r;
+}
+
+TEST(SimCli, PrintsTheRunbookAndRemovesItsLinksOnExit) {
+  const auto dir = temp("sim-cli");
+  const auto r = runSim("--dir " + dir + " --duration 0.2 --speed 10");
+  ASSERT_EQ(r.code, 0) << r.output;
+  for (const char* device : {"chamber", "gauge", "reference", "payload"}) {
+    EXPECT_NE(r.output.find(dir + "/" + device), std::string::npos) << r.output;
+    EXPECT_FALSE(std::filesystem::exists(dir + "/" + device)) << device;
+  }
+  EXPECT_NE(r.output.find("mbpoll"), std::string::npos) << "the runbook shows how to look";
+}
+
+TEST(SimCli, BadOptionsAndFaultsExitWithCode2) {
+  EXPECT_EQ(runSim("--help").code, 0);
+  auto r = runSim("--fault gauge:dorp=0.1 --duration 0.1");
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.output.find("unknown fault 'dorp'"), std::string::npos) << r.output;
+  r = runSim("--chamber vötsch --duration 0.1");
+  EXPECT_EQ(r.code, 2);
+  r = runSim("--fault printer:drop=0.1 --duration 0.1");
+  EXPECT_NE(r.code, 0);
+  EXPECT_NE(r.output.find("unknown device 'printer'"), std::string::npos) << r.output;
+}
+
+TEST(SimCli, AFaultFileWithATypoNamesFileLineAndField) {
+  const auto path = temp("faults.toml");
+  std::ofstream(path) << "[gauge]\ndrop = 0.1\n[chamber]\ndelay_msec = 20\n";
+  const auto r = runSim("--faults " + path + " --duration 0.1");
+  EXPECT_EQ(r.code, 3) << r.output;
+  EXPECT_NE(r.output.find(path + ":4: 'chamber.delay_msec'"), std::string::npos) << r.output;
 }
 
 }  // namespace

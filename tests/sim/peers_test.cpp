@@ -19,9 +19,8 @@ struct Output {
 
 // mbpoll's defaults are 19200 baud, even parity and 1-based references (PROTOCOLS.md).
 Output mbpoll(const std::string& args) {
-  const char* exe = std::getenv("TVAC_MBPOLL");
   const std::string cmd =
-      std::string(exe ? exe : "mbpoll") + " -m rtu -b 9600 -P none -0 -a 1 " + args + " 2>&1";
+      std::string(TVAC_MBPOLL_EXE) + " -m rtu -b 9600 -P none -0 -a 1 " + args + " 2>&1";
   FILE* p = popen(cmd.c_str(), "r");
   Output out{-1, ""};
   char buf[512];
