@@ -10,11 +10,11 @@ Result<std::string> PfeifferTpg::request(std::string_view mnemonic, int stale_li
     if (!ack) return ack;
   }
   const auto hs = tpg::parseHandshake(*ack);
-  if (hs == tpg::Handshake::kNak) {
+  if (hs == tpg::Handshake::kRefused) {
     // Ask why; a failure to ask leaves the plain NAK.
     std::string why = "NAK";
     auto err_ack = exchangeLine(lines_, tpg::command("ERR"), s_.reply_timeout);
-    if (err_ack && tpg::parseHandshake(*err_ack) == tpg::Handshake::kAck) {
+    if (err_ack && tpg::parseHandshake(*err_ack) == tpg::Handshake::kAcknowledged) {
       if (auto word = exchangeLine(lines_, std::string(1, tpg::kEnq), s_.reply_timeout)) {
         if (auto text = tpg::parseErrorWord(*word); text && !text->empty())
           why += " (" + *text + ")";
@@ -25,7 +25,7 @@ Result<std::string> PfeifferTpg::request(std::string_view mnemonic, int stale_li
     noteError(e);
     return e;
   }
-  if (hs != tpg::Handshake::kAck) {
+  if (hs != tpg::Handshake::kAcknowledged) {
     Error e = makeError(ErrorCode::kBadFrame, connection() + ": expected ACK or NAK to '" +
                                                   std::string(mnemonic) + "', got '" + *ack + "'");
     noteError(e);

@@ -7,8 +7,8 @@ namespace tvac::drivers::tpg {
 std::string command(std::string_view mnemonic) { return std::string(mnemonic) + "\r\n"; }
 
 Handshake parseHandshake(std::string_view line) {
-  if (line.size() == 1 && line[0] == kAck) return Handshake::kAck;
-  if (line.size() == 1 && line[0] == kNak) return Handshake::kNak;
+  if (line.size() == 1 && line[0] == kAck) return Handshake::kAcknowledged;
+  if (line.size() == 1 && line[0] == kNak) return Handshake::kRefused;
   return Handshake::kOther;
 }
 

@@ -18,7 +18,7 @@ inline constexpr char kEtx = 0x03;
 /// "PR1\r\n", "UNI,2\r\n".
 std::string command(std::string_view mnemonic);
 
-enum class Handshake { kAck, kNak, kOther };
+enum class Handshake { kAcknowledged, kRefused, kOther };
 /// One line without its CR LF.
 Handshake parseHandshake(std::string_view line);
 

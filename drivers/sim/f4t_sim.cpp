@@ -1,6 +1,7 @@
 // Simulated Watlow F4T: a Modbus RTU server on the native map (PROTOCOLS.md), loop 1 the
 // chamber air (°C), loop 2 its pressure (kPa). Its own frame parser and CRC.
 
+#include <algorithm>
 #include <bit>
 #include <cstdint>
 #include <cstring>
@@ -44,9 +45,12 @@ class F4tSim final : public DeviceSim {
     putFloat(2798, 0.0f), putFloat(2798 + 160, 0.0f);
     regs_[16558] = regs_[16560] = regs_[16562] = regs_[16566] = 0;
     regs_[16568] = 0;
+    wsp_[0] = w.airSetpoint();
+    wsp_[1] = w.pressureSetpoint();
   }
 
-  std::string onBytes(std::string_view in, double) override {
+  std::string onBytes(std::string_view in, double t_s) override {
+    advanceRamp(t_s);  // answer with the working set point of this instant
     buf_.insert(buf_.end(), in.begin(), in.end());
     std::string out;
     while (buf_.size() >= 8) {
@@ -69,6 +73,35 @@ class F4tSim final : public DeviceSim {
     }
     if (buf_.size() > 512) buf_.clear();
     return out;
+  }
+
+  // The controller's own ramp: the working set point moves toward the set point at the ramp
+  // rate; the chamber controls to the working set point.
+  std::string poll(double t_s) override {
+    advanceRamp(t_s);
+    return {};
+  }
+
+  void advanceRamp(double t_s) {
+    const double dt = last_s_ < 0.0 ? 0.0 : t_s - last_s_;
+    last_s_ = t_s;
+    for (int loop = 0; loop < 2; ++loop) {
+      const std::uint16_t off = static_cast<std::uint16_t>(160 * loop);
+      const double sp = getFloat(static_cast<std::uint16_t>(2782 + off));
+      double& wsp = wsp_[loop];
+      if (regs_[static_cast<std::uint16_t>(2794 + off)] == 85) {
+        const double per_s = getFloat(static_cast<std::uint16_t>(2798 + off)) /
+                             (regs_[static_cast<std::uint16_t>(2796 + off)] == 39 ? 3600.0 : 60.0);
+        const double step = per_s * dt;
+        wsp = sp > wsp ? std::min(sp, wsp + step) : std::max(sp, wsp - step);
+      } else {
+        wsp = sp;
+      }
+      if (loop == 0)
+        w_.setAirSetpoint(wsp);
+      else
+        w_.setPressureSetpoint(wsp);
+    }
   }
 
   std::string errorReply(std::string_view request) override {
@@ -100,8 +133,8 @@ class F4tSim final : public DeviceSim {
       putFloat(2820, static_cast<float>(w_.air_c()));
       putFloat(2820 + 160, static_cast<float>(w_.pressure_kpa()));
     }
-    putFloat(2810, getFloat(2782));
-    putFloat(2810 + 160, getFloat(2782 + 160));
+    putFloat(2810, static_cast<float>(wsp_[0]));
+    putFloat(2810 + 160, static_cast<float>(wsp_[1]));
   }
 
   std::string handle(const std::vector<std::uint8_t>& req) {
@@ -150,7 +183,7 @@ class F4tSim final : public DeviceSim {
   }
 
   static bool isFloat(std::uint16_t reg) {
-    for (std::uint16_t base : {2774, 2776, 2782, 2798, 2810, 2820}) {
+    for (int base : {2774, 2776, 2782, 2798, 2810, 2820}) {
       if (reg == base || reg == base + 160) return true;
     }
     return false;
@@ -165,10 +198,16 @@ class F4tSim final : public DeviceSim {
       if (!(v >= getFloat(base) && v <= getFloat(static_cast<std::uint16_t>(base + 2))))
         return false;
       putFloat(reg, v);
-      if (reg == 2782)
-        w_.setAirSetpoint(v);
-      else
-        w_.setPressureSetpoint(v);
+      // 2782 + 12 is the loop's ramp action: without a ramp the working set point follows at
+      // once; with one, poll() moves it.
+      if (regs_[static_cast<std::uint16_t>(reg + 12)] != 85) {
+        wsp_[reg == 2782 ? 0 : 1] = v;
+        if (reg == 2782) {
+          w_.setAirSetpoint(v);
+        } else {
+          w_.setPressureSetpoint(v);
+        }
+      }
       return true;
     }
     if (reg == 2798 || reg == 2798 + 160) {
@@ -203,6 +242,8 @@ class F4tSim final : public DeviceSim {
   }
 
   World& w_;
+  double wsp_[2] = {0.0, 0.0};
+  double last_s_ = -1.0;
   std::uint8_t address_;
   std::map<std::uint16_t, std::uint16_t> regs_;
   std::vector<std::uint8_t> buf_;

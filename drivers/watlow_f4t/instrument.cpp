@@ -162,6 +162,22 @@ Result<void> WatlowF4t::setPressure(double setpoint_kpa) {
                     static_cast<float>(setpoint_kpa));
 }
 
+Result<void> WatlowF4t::setRamp(int loop, std::optional<double> rate_per_minute) {
+  if (loop != 1 && loop != 2) {
+    return makeError(ErrorCode::kDevice,
+                     connection() + ": loop " + std::to_string(loop) + " does not exist");
+  }
+  if (!rate_per_minute) return writeRegister(f4t::loopRegister(f4t::kRampAction, loop), f4t::kOff);
+  if (auto r = writeRegister(f4t::loopRegister(f4t::kRampScale, loop), f4t::kPerMinute); !r)
+    return r;
+  if (auto r =
+          writeFloat(f4t::loopRegister(f4t::kRampRate, loop), static_cast<float>(*rate_per_minute));
+      !r) {
+    return r;
+  }
+  return writeRegister(f4t::loopRegister(f4t::kRampAction, loop), f4t::kRampSetPoint);
+}
+
 Result<void> WatlowF4t::profile(ProfileAction action) {
   switch (action) {
     case ProfileAction::kStart:

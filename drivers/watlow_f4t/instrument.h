@@ -26,6 +26,10 @@ class WatlowF4t final : public Chamber {
   Result<void> setPressure(double setpoint_kpa) override;
   Result<void> profile(ProfileAction action) override;
 
+  /// The controller's own set-point ramp on a loop (1 or 2): the working set point moves toward
+  /// the set point at `rate_per_minute` (°C or kPa per minute); nullopt turns ramping off.
+  Result<void> setRamp(int loop, std::optional<double> rate_per_minute);
+
   Result<float> readFloat(std::uint16_t reg);
   Result<std::uint16_t> readRegister(std::uint16_t reg);
   Result<void> writeFloat(std::uint16_t reg, float value);

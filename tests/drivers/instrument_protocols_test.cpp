@@ -75,8 +75,8 @@ TEST(F4tProtocol, FloatsRoundTripThroughTwoRegisters) {
 
 TEST(TpgProtocol, ManualExchangesParse) {
   EXPECT_EQ(tpg::command("PR1"), "PR1\r\n");
-  EXPECT_EQ(tpg::parseHandshake("\x06"), tpg::Handshake::kAck);
-  EXPECT_EQ(tpg::parseHandshake("\x15"), tpg::Handshake::kNak);
+  EXPECT_EQ(tpg::parseHandshake("\x06"), tpg::Handshake::kAcknowledged);
+  EXPECT_EQ(tpg::parseHandshake("\x15"), tpg::Handshake::kRefused);
   EXPECT_EQ(tpg::parseHandshake("0,+1.0000E+03"), tpg::Handshake::kOther);
   const auto r = tpg::parseReading("0,+1.0000E+03");
   ASSERT_TRUE(r);

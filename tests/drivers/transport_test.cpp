@@ -8,10 +8,6 @@ namespace {
 
 using namespace std::chrono_literals;
 
-std::span<const std::uint8_t> bytes(const std::string& s) {
-  return {reinterpret_cast<const std::uint8_t*>(s.data()), s.size()};
-}
-
 std::string readAll(Transport& t, std::size_t n, Millis timeout = 500ms) {
   std::string out;
   std::uint8_t buf[64];

@@ -72,6 +72,27 @@ TEST(DriversAgainstSimulators, ChamberAirFollowsTheSetPointInTheSharedWorld) {
   EXPECT_NEAR(t->temperature_c, 0.0, 0.3);  // probe noise 0.05 K
 }
 
+TEST(DriversAgainstSimulators, F4tRampsItsWorkingSetPointAtTheRampRate) {
+  testing::RunningSim sim(manual(), "ramp");
+  WatlowF4t chamber(makeTransport(parseConnection(sim.link("chamber"))));
+  ASSERT_TRUE(chamber.configure().ok());
+  ASSERT_TRUE(chamber.setRamp(1, 6.0).ok());  // 6 °C per minute
+  ASSERT_TRUE(chamber.setTemperature(-40.0).ok());
+  sim.setTime(100.0);  // 10 °C of ramp
+  auto r = chamber.read();
+  ASSERT_TRUE(r.ok());
+  EXPECT_NEAR(r->air_setpoint_c, 10.0, 0.05);
+  sim.setTime(1000.0);  // the ramp has arrived
+  r = chamber.read();
+  ASSERT_TRUE(r.ok());
+  EXPECT_NEAR(r->air_setpoint_c, -40.0, 1e-6);
+  ASSERT_TRUE(chamber.setRamp(1, std::nullopt).ok());
+  ASSERT_TRUE(chamber.setTemperature(0.0).ok());
+  r = chamber.read();
+  ASSERT_TRUE(r.ok());
+  EXPECT_NEAR(r->air_setpoint_c, 0.0, 1e-6);  // without a ramp: at once
+}
+
 TEST(DriversAgainstSimulators, EspecDialect) {
   auto o = manual();
   o.chamber = sim::ChamberDialect::kEspec;

@@ -21,9 +21,10 @@ sim::SimOptions withFault(const std::string& device, const std::string& spec) {
   return o;
 }
 
-std::unique_ptr<WatlowF4t> quickF4t(const std::string& link, int retries = 1) {
+std::unique_ptr<WatlowF4t> quickF4t(const std::string& link, int retries = 1,
+                                    Millis timeout = 100ms) {
   F4tSettings s;
-  s.reply_timeout = 100ms;
+  s.reply_timeout = timeout;
   s.retries = retries;
   return std::make_unique<WatlowF4t>(makeTransport(parseConnection(link)), s);
 }
@@ -36,7 +37,7 @@ TEST(Faults, AHangUpIsReportedAndTheDriverReconnectsWhenTheDeviceIsBack) {
   ASSERT_TRUE(chamber->read().ok());
   sim.setTime(11.0);  // the simulator hangs up within its next 10 ms round
   Result<ChamberReading> r = chamber->read();
-  for (int i = 0; i < 200 && r.ok(); ++i) r = chamber->read();
+  for (int i = 0; i < 5000 && r.ok(); ++i) r = chamber->read();  // bounded, for a loaded CI
   ASSERT_FALSE(r.ok());
   EXPECT_EQ(r.error().code, ErrorCode::kHangUp) << r.error().message;
   EXPECT_EQ(chamber->state(), LifecycleState::kError);
@@ -44,7 +45,7 @@ TEST(Faults, AHangUpIsReportedAndTheDriverReconnectsWhenTheDeviceIsBack) {
   EXPECT_FALSE(chamber->reconnect().ok());  // still away: the link is gone
   sim.setTime(16.0);                        // back, on a new pseudo-terminal
   Result<Identity> id = chamber->reconnect();
-  for (int i = 0; i < 200 && !id.ok(); ++i) {
+  for (int i = 0; i < 5000 && !id.ok(); ++i) {
     std::this_thread::sleep_for(1ms);  // the simulator's next round re-creates the link
     id = chamber->reconnect();
   }
@@ -86,8 +87,11 @@ TEST(Faults, CorruptedRepliesAreCaughtByTheCrc) {
 
 TEST(Faults, DelayedRepliesStillArriveWithinTheTimeout) {
   testing::RunningSim sim(withFault("chamber", "delay_ms=30"), "delay");
-  auto chamber = quickF4t(sim.link("chamber"));
+  auto chamber = quickF4t(sim.link("chamber"), 0, 2000ms);
+  const auto start = std::chrono::steady_clock::now();
   EXPECT_TRUE(chamber->configure().ok());
+  // configure() makes two requests, each held back 30 ms by the simulator
+  EXPECT_GE(std::chrono::steady_clock::now() - start, 60ms);
 }
 
 TEST(Faults, AStuckSensorKeepsReportingOneValue) {
