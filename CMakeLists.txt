@@ -17,6 +17,7 @@ include(cmake/TvacTargets.cmake)
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(Boost 1.74 REQUIRED)
 find_package(tomlplusplus 3 REQUIRED)
+find_package(SQLite3 REQUIRED)
 
 add_subdirectory(common)
 add_subdirectory(estimator)

@@ -1,8 +1,11 @@
 // tvac-bench: the command line. Exit codes (docs/cli.md): 0 success, 1 runtime failure,
 // 2 usage error, 3 bad input file.
 
+#include <unistd.h>
+
 #include <Eigen/Eigenvalues>
 #include <cmath>
+#include <csignal>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -10,6 +13,7 @@
 #include <iostream>
 #include <sstream>
 
+#include "bench/campaign_run.h"
 #include "bench/offline.h"
 #include "bench/replay.h"
 #include "bench/tables.h"
@@ -390,6 +394,42 @@ int cmdModel(const Argv& argv) {
   return kExitOk;
 }
 
+Control g_control;
+extern "C" void onInterrupt(int) {
+  g_control.abort_reason = "operator abort (interrupt)";
+  g_control.abort = true;
+}
+
+int cmdRun(const Argv& argv) {
+  Args args(
+      "tvac-bench run",
+      "Runs a campaign: each test's pre-checks, then the profile on the chamber with the\n"
+      "live estimator, recorded to the campaign's SQLite database, and the verdict against\n"
+      "its acceptance limits. Ctrl-C aborts to the safe state. Exit codes: 0 passed, 4 failed\n"
+      "acceptance, 5 aborted, 6 instrument error, 3 bad campaign file, 2 usage.",
+      {"CAMPAIGN"},
+      {{"simulate", "", "start the instrument simulators and point the campaign at them"},
+       {"speed", "N", "with --simulate: simulated seconds per real second (default 100)"},
+       {"seed", "N", "with --simulate: the simulators' seed (default 1)"},
+       {"resume", "", "continue from the first test without a verdict (after a crash)"},
+       {"db", "FILE", "record to FILE instead of the campaign's results path"}});
+  if (!args.parse(argv)) return kExitOk;
+  RunOptions o;
+  o.campaign_path = args.positional()[0];
+  o.simulate = args.flag("simulate");
+  o.speed = args.number("speed", 100.0);
+  if (!(o.speed > 0.0)) args.fail("--speed must be positive");
+  const long seed = args.integer("seed", 1);
+  if (seed < 0) args.fail("--seed must not be negative");
+  o.seed = static_cast<std::uint64_t>(seed);
+  o.resume = args.flag("resume");
+  o.db_path = args.value("db", "");
+  o.progress_line = isatty(STDOUT_FILENO) != 0;
+  std::signal(SIGINT, onInterrupt);
+  std::signal(SIGTERM, onInterrupt);
+  return runCampaign(o, g_control, std::cout);
+}
+
 int cmdPorts(const Argv& argv) {
   Args args("tvac-bench ports",
             "Lists this machine's serial ports through libserialport: name, description, and USB\n"
@@ -427,6 +467,7 @@ void printUsage(std::ostream& out) {
          "  mission     print a UAV mission of Table 4 with its ISA demand\n"
          "  model       show or save a thermal model\n"
          "  ports       list the machine's serial ports\n"
+         "  run         run a campaign (optionally on simulators it starts) and record it\n"
          "  --version   print the version\n";
 }
 
@@ -448,6 +489,7 @@ int dispatch(const Argv& argv) {
   if (cmd == "mission") return cmdMission(rest);
   if (cmd == "model") return cmdModel(rest);
   if (cmd == "ports") return cmdPorts(rest);
+  if (cmd == "run") return cmdRun(rest);
   throw UsageError("tvac-bench: unknown command '" + cmd + "' (see 'tvac-bench --help')");
 }
 

@@ -1,0 +1,242 @@
+#include "bench/campaign.h"
+
+#include <cmath>
+#include <filesystem>
+#include <sstream>
+
+#include "common/input_error.h"
+#include "common/text_file.h"
+#include "common/toml_reader.h"
+#include "drivers/registry.h"
+#include "profiles/profile_file.h"
+
+namespace tvac::bench {
+namespace {
+
+constexpr std::string_view kFormat = "tvac-campaign/1";
+
+std::string num(double v) {
+  std::ostringstream s;
+  s << v;
+  return s.str();
+}
+
+std::string resolve(const std::string& base_dir, const std::string& spec) {
+  if (spec.starts_with("builtin:") || spec.empty()) return spec;
+  const std::filesystem::path p(spec);
+  return p.is_absolute() ? spec : (std::filesystem::path(base_dir) / p).lexically_normal().string();
+}
+
+void minMax(const toml::Table& t, std::optional<double>& min, std::optional<double>& max) {
+  min = t.optionalNumber("min");
+  max = t.optionalNumber("max");
+  if (!min && !max) t.fail("max", "a limit needs min, max or both");
+  if (min && max && *min > *max) t.fail("min", "is above max");
+}
+
+double positive(const toml::Table& t, std::string_view key, double fallback) {
+  const auto v = t.optionalNumber(key);
+  if (!v) return fallback;
+  if (!(*v > 0.0) || !std::isfinite(*v)) t.fail(key, "must be a positive number");
+  return *v;
+}
+
+}  // namespace
+
+std::string AcceptanceLimit::describe() const {
+  std::string s = metric + " (" + (scope == "segment" ? "segment '" + segment + "'" : scope) + ")";
+  if (min) s += " >= " + num(*min);
+  if (min && max) s += " and";
+  if (max) s += " <= " + num(*max);
+  return s;
+}
+
+const char* safetyActionName(SafetyAction a) {
+  switch (a) {
+    case SafetyAction::kWarn:
+      return "warn";
+    case SafetyAction::kPause:
+      return "pause";
+    case SafetyAction::kAbort:
+      return "abort";
+  }
+  return "?";
+}
+
+std::string SafetyLimit::describe() const {
+  std::string s = quantity + (device.empty() ? "" : " of " + device);
+  if (min) s += " >= " + num(*min);
+  if (max) s += " <= " + num(*max);
+  return s + " (" + safetyActionName(action) + ")";
+}
+
+Campaign parseCampaign(const std::string& text, const std::string& file) {
+  const auto doc = toml::Document::fromString(text, file);
+  const auto root = doc.root();
+  root.rejectUnknownKeys({"format", "campaign", "instruments", "estimator", "run", "test", "limit",
+                          "safety", "safe_state"});
+  if (auto f = root.optionalString("format"); f && *f != kFormat) {
+    root.fail("format",
+              "unsupported format '" + *f + "'; this version reads '" + std::string(kFormat) + "'");
+  }
+  const std::string base = std::filesystem::path(file).parent_path().string();
+  Campaign c;
+  c.file = file;
+  c.source_text = text;
+
+  const auto head = root.table("campaign");
+  head.rejectUnknownKeys({"name", "operator", "payload_serial", "chamber", "notes", "results"});
+  c.name = head.string("name");
+  c.operator_name = head.optionalString("operator").value_or("");
+  c.payload_serial = head.optionalString("payload_serial").value_or("");
+  c.chamber_name = head.optionalString("chamber").value_or("");
+  c.notes = head.optionalString("notes").value_or("");
+  c.results_path = resolve(base, head.optionalString("results").value_or("campaign.db"));
+
+  const auto inst = root.table("instruments");
+  inst.rejectUnknownKeys({"chamber", "gauge", "reference", "payload"});
+  const std::pair<const char*, drivers::Role> roles[] = {{"chamber", drivers::Role::kChamber},
+                                                         {"gauge", drivers::Role::kPressureGauge},
+                                                         {"reference", drivers::Role::kThermometer},
+                                                         {"payload", drivers::Role::kPayload}};
+  for (const auto& [name, role] : roles) {
+    const auto t = inst.table(name);
+    t.rejectUnknownKeys({"driver", "connection", "channel"});
+    InstrumentConfig ic;
+    ic.driver = t.string("driver");
+    ic.connection = t.string("connection");
+    try {
+      drivers::findDriver(ic.driver, role);
+      drivers::parseConnection(ic.connection);
+    } catch (const std::invalid_argument& e) {
+      t.fail(t.has("driver") ? "driver" : "", e.what());
+    }
+    if (auto ch = t.optionalNumber("channel")) {
+      if (*ch < 1 || *ch > 4 || *ch != std::floor(*ch)) t.fail("channel", "is 1, 2, 3 or 4");
+      ic.channel = static_cast<int>(*ch);
+    }
+    c.instruments[name] = ic;
+  }
+
+  const auto est = root.optionalTable("estimator");
+  c.model_spec = "builtin:table3";
+  if (est) {
+    est->rejectUnknownKeys({"model", "name", "gain_w_per_k_s", "initial"});
+    c.model_spec = resolve(base, est->optionalString("model").value_or(c.model_spec));
+    c.estimator.name = est->optionalString("name").value_or(c.estimator.name);
+    if (est->has("gain_w_per_k_s")) {
+      if (auto g = est->optionalNumber("gain_w_per_k_s"); g) {
+        c.estimator.gain_w_per_k_s = Eigen::VectorXd::Constant(1, *g);
+      }
+    }
+    const auto init = est->optionalString("initial").value_or("measured");
+    if (init == "zero")
+      c.estimator.initial = estimator::InitialState::kZero;
+    else if (init != "measured")
+      est->fail("initial", "is 'measured' or 'zero'");
+  }
+  try {
+    c.model = estimator::loadModelFile(c.model_spec);
+  } catch (const InputError& e) {
+    if (est) est->fail("model", e.what());
+    throw;
+  }
+  try {
+    (void)estimator::makeEstimator(c.estimator, c.model.model, 1.0);
+  } catch (const std::invalid_argument& e) {
+    if (est) est->fail(est->has("name") ? "name" : "gain_w_per_k_s", e.what());
+    throw InputError(file, 0, "estimator", e.what());
+  }
+
+  if (const auto run = root.optionalTable("run")) {
+    run->rejectUnknownKeys({"tick_s", "payload_period_s", "settle_s", "ride_out_s"});
+    c.tick_s = positive(*run, "tick_s", c.tick_s);
+    c.payload_period_s = positive(*run, "payload_period_s", c.payload_period_s);
+    c.ride_out_s = positive(*run, "ride_out_s", c.ride_out_s);
+    if (auto s = run->optionalNumber("settle_s")) {
+      if (*s < 0.0) run->fail("settle_s", "must not be negative");
+      c.settle_s = *s;
+    }
+  }
+  if (const auto safe = root.optionalTable("safe_state")) {
+    safe->rejectUnknownKeys({"temperature_c", "pressure_kpa"});
+    c.safe_temperature_c = safe->optionalNumber("temperature_c").value_or(c.safe_temperature_c);
+    c.safe_pressure_kpa = safe->optionalNumber("pressure_kpa").value_or(c.safe_pressure_kpa);
+  }
+
+  const auto tests = root.tableArray("test");
+  if (tests.empty()) root.fail("test", "a campaign needs at least one [[test]] with a profile");
+  for (const auto& t : tests) {
+    t.rejectUnknownKeys({"profile"});
+    TestEntry e;
+    e.profile_spec = resolve(base, t.string("profile"));
+    try {
+      e.profile = profiles::loadProfile(e.profile_spec);
+    } catch (const InputError& err) {
+      // The profile's own message names its file and line; say which campaign line led there.
+      t.fail("profile", err.what());
+    }
+    for (const auto& d : e.profile.disturbances) {
+      if (d.kind != profiles::DisturbanceKind::kHeatLoad) continue;
+      const auto& names = c.model.model.parameters().node_names;
+      if (std::find(names.begin(), names.end(), d.node) == names.end()) {
+        t.fail("profile", "its heat_load names node '" + d.node + "', which the model lacks");
+      }
+    }
+    c.tests.push_back(std::move(e));
+  }
+
+  static const std::vector<std::string> kMetrics = {"rmse_c", "mean_abs_c", "max_abs_c",
+                                                    "r2",     "slope",      "intercept_abs_c"};
+  for (const auto& t : root.tableArray("limit")) {
+    t.rejectUnknownKeys({"metric", "scope", "segment", "min", "max"});
+    AcceptanceLimit l;
+    l.line = t.line();
+    l.metric = t.string("metric");
+    if (std::find(kMetrics.begin(), kMetrics.end(), l.metric) == kMetrics.end()) {
+      t.fail("metric", "unknown metric '" + l.metric +
+                           "'; use rmse_c, mean_abs_c, max_abs_c, r2, slope or intercept_abs_c");
+    }
+    l.scope = t.optionalString("scope").value_or("whole");
+    if (l.scope == "segment") {
+      l.segment = t.string("segment");
+    } else if (l.scope != "whole" && l.scope != "settled") {
+      t.fail("scope", "is whole, settled or segment");
+    }
+    minMax(t, l.min, l.max);
+    c.limits.push_back(l);
+  }
+
+  static const std::vector<std::string> kQuantities = {"air_c", "payload_c", "pressure_kpa",
+                                                       "air_rate_c_per_min", "link_silent_s"};
+  for (const auto& t : root.tableArray("safety")) {
+    t.rejectUnknownKeys({"quantity", "device", "min", "max", "action"});
+    SafetyLimit s;
+    s.line = t.line();
+    s.quantity = t.string("quantity");
+    if (std::find(kQuantities.begin(), kQuantities.end(), s.quantity) == kQuantities.end()) {
+      t.fail("quantity",
+             "unknown quantity '" + s.quantity +
+                 "'; use air_c, payload_c, pressure_kpa, air_rate_c_per_min or link_silent_s");
+    }
+    if (s.quantity == "link_silent_s") {
+      s.device = t.string("device");
+      if (!c.instruments.count(s.device))
+        t.fail("device", "is chamber, gauge, reference or payload");
+    }
+    minMax(t, s.min, s.max);
+    const auto action = t.optionalString("action").value_or("abort");
+    if (action == "warn")
+      s.action = SafetyAction::kWarn;
+    else if (action == "pause")
+      s.action = SafetyAction::kPause;
+    else if (action != "abort")
+      t.fail("action", "is warn, pause or abort");
+    c.safety.push_back(s);
+  }
+  return c;
+}
+
+Campaign loadCampaign(const std::string& path) { return parseCampaign(readTextFile(path), path); }
+
+}  // namespace tvac::bench

@@ -1,0 +1,76 @@
+#pragma once
+/// Campaign files (TOML, format "tvac-campaign/1"; docs/campaign.md): the instruments, the
+/// tests in order, the estimator, acceptance and safety limits, metadata, and where results go.
+/// loadCampaign() checks everything a run needs (profiles, model, drivers, connection strings)
+/// before any instrument is touched; a problem is an InputError naming file, line and field.
+
+#include <map>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "estimator/estimator.h"
+#include "estimator/io/model_file.h"
+#include "profiles/chamber_profile.h"
+
+namespace tvac::bench {
+
+struct InstrumentConfig {
+  std::string driver;
+  std::string connection;
+  int channel = 1;  ///< the reference thermometer's channel
+};
+
+/// An acceptance limit on the estimate's error metrics.
+struct AcceptanceLimit {
+  std::string metric;   ///< rmse_c, mean_abs_c, max_abs_c, r2, slope, intercept_abs_c
+  std::string scope;    ///< whole, settled, or segment
+  std::string segment;  ///< for scope = segment: the segment's name
+  std::optional<double> min, max;
+  int line = 0;
+  std::string describe() const;  ///< "RMSE (whole test) <= 20"
+};
+
+enum class SafetyAction { kWarn, kPause, kAbort };
+const char* safetyActionName(SafetyAction a);
+
+/// A safety limit watched every tick.
+struct SafetyLimit {
+  std::string quantity;  ///< air_c, payload_c, pressure_kpa, air_rate_c_per_min, link_silent_s
+  std::string device;    ///< link_silent_s: chamber, gauge, reference or payload
+  std::optional<double> min, max;
+  SafetyAction action = SafetyAction::kAbort;
+  int line = 0;
+  std::string describe() const;
+};
+
+struct TestEntry {
+  std::string profile_spec;
+  profiles::Profile profile;
+};
+
+struct Campaign {
+  std::string file;         ///< path as given
+  std::string source_text;  ///< the file's exact text, recorded with every run
+  std::string name, operator_name, payload_serial, chamber_name, notes;
+  std::string results_path;  ///< the SQLite database, resolved against the file's folder
+  std::map<std::string, InstrumentConfig> instruments;  ///< chamber, gauge, reference, payload
+  std::vector<TestEntry> tests;
+  std::string model_spec;
+  estimator::ModelFile model = estimator::defaultModelFile();
+  estimator::EstimatorSettings estimator;
+  double tick_s = 1.0;            ///< control period, bench seconds
+  double payload_period_s = 1.0;  ///< the payload's frame period (the estimator's sample period)
+  double settle_s = 300.0;
+  double ride_out_s = 30.0;  ///< how long a lost instrument may be away before the run aborts
+  double safe_temperature_c = 20.0;
+  double safe_pressure_kpa = 100.0;
+  std::vector<AcceptanceLimit> limits;
+  std::vector<SafetyLimit> safety;
+};
+
+/// Reads and checks a campaign file. Throws InputError.
+Campaign loadCampaign(const std::string& path);
+Campaign parseCampaign(const std::string& text, const std::string& file);
+
+}  // namespace tvac::bench

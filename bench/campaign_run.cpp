@@ -1,0 +1,168 @@
+#include "bench/campaign_run.h"
+
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <thread>
+
+#include "bench/tables.h"
+#include "common/input_error.h"
+#include "drivers/sim/server.h"
+
+namespace tvac::bench {
+namespace {
+
+std::string fmt(double v, int decimals = 1) {
+  if (!std::isfinite(v)) return "-";
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.*f", decimals, v);
+  return buf;
+}
+
+std::string clockText(double s) {
+  const long t = static_cast<long>(std::max(0.0, s));
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%02ld:%02ld", t / 60, t % 60);
+  return buf;
+}
+
+// The simulators, in-process: the same engine as tvac-sim, on ptys in a folder of the run's own.
+class EmbeddedSim {
+ public:
+  EmbeddedSim(const Campaign& c, double speed, std::uint64_t seed) {
+    char tmpl[] = "/tmp/tvac-bench-sim-XXXXXX";
+    if (!mkdtemp(tmpl)) throw std::runtime_error("cannot create a folder for the simulators");
+    dir_ = tmpl;
+    sim::SimOptions o;
+    o.dir = dir_;
+    o.speed = speed;
+    o.world.twin.seed = seed;
+    o.payload_rate_hz = 1.0 / c.payload_period_s;
+    if (c.instruments.at("chamber").driver == "espec") o.chamber = sim::ChamberDialect::kEspec;
+    server_ = std::make_unique<sim::SimServer>(c.model.model, o);
+    server_->start();
+    thread_ = std::thread([this] { server_->run(stop_); });
+  }
+  ~EmbeddedSim() {
+    stop_ = true;
+    thread_.join();
+    server_.reset();
+    std::error_code ec;
+    std::filesystem::remove_all(dir_, ec);
+  }
+  const std::string& dir() const { return dir_; }
+
+ private:
+  std::string dir_;
+  std::unique_ptr<sim::SimServer> server_;
+  std::atomic<bool> stop_{false};
+  std::thread thread_;
+};
+
+ReplayResult asResult(const TestEntry& t, const TestOutcome& o) {
+  ReplayResult r;
+  r.test_name = t.profile.name;
+  r.samples = o.samples;
+  r.raw = o.raw;
+  r.estimate = o.estimate;
+  r.raw_node = "surface";
+  return r;
+}
+
+}  // namespace
+
+int runCampaign(const RunOptions& opt, Control& control, std::ostream& out) {
+  const Campaign c = loadCampaign(opt.campaign_path);  // everything checked before any I/O
+  const std::string db = opt.db_path.empty() ? c.results_path : opt.db_path;
+  if (auto parent = std::filesystem::path(db).parent_path(); !parent.empty()) {
+    std::error_code ec;
+    std::filesystem::create_directories(parent, ec);
+    if (ec) throw InputError(db, 0, "", "cannot create its folder: " + ec.message());
+  }
+  Recorder rec(db);
+  if (rec.interruptedOnOpen() > 0) {
+    out << "note: " << rec.interruptedOnOpen() << " run(s) left running in " << db
+        << " were marked interrupted\n";
+  }
+  rec.setCampaign(c.name, c.operator_name, c.payload_serial, c.chamber_name, c.notes,
+                  c.source_text);
+
+  int first = 0;
+  if (opt.resume) {
+    // The first test whose latest run has no verdict (interrupted, aborted, error or never run).
+    std::map<int, std::string> latest;
+    for (const auto& r : rec.runs()) latest[r.test_index] = r.state;
+    first = static_cast<int>(c.tests.size());
+    for (int i = 0; i < static_cast<int>(c.tests.size()); ++i) {
+      auto it = latest.find(i);
+      if (it == latest.end() || (it->second != "passed" && it->second != "failed")) {
+        first = i;
+        break;
+      }
+    }
+    if (first == static_cast<int>(c.tests.size())) {
+      out << "nothing to resume: every test of " << c.name << " has a verdict in " << db << "\n";
+      return kExitPassed;
+    }
+    out << "resuming " << c.name << " at test " << first + 1 << " (" << c.tests[first].profile.name
+        << ")\n";
+  }
+
+  std::unique_ptr<EmbeddedSim> simulators;
+  std::unique_ptr<Clock> clock;
+  if (opt.simulate) {
+    simulators = std::make_unique<EmbeddedSim>(c, opt.speed, opt.seed);
+    clock = std::make_unique<RealClock>(opt.speed);
+    out << "simulators on " << simulators->dir() << " at x" << opt.speed << "\n";
+  } else {
+    clock = std::make_unique<RealClock>(1.0);
+  }
+  Instruments in = makeInstruments(c, simulators ? simulators->dir() : "");
+
+  double last_log = -1e9;
+  auto progress = [&](const Progress& p) {
+    if (opt.progress_line) {
+      out << "\r" << p.test_name << " | " << p.segment_name << " | " << clockText(p.elapsed_s)
+          << " -" << clockText(p.remaining_s) << " | T4 ref " << fmt(p.reference_c) << " est "
+          << fmt(p.estimate_c) << " °C | RMSE " << fmt(p.rmse_c, 2) << " | " << p.state << "      "
+          << std::flush;
+    } else if (p.elapsed_s - last_log >= 60.0) {
+      last_log = p.elapsed_s;
+      out << p.test_name << " t=" << fmt(p.elapsed_s, 0) << " s segment '" << p.segment_name
+          << "' ref " << fmt(p.reference_c) << " est " << fmt(p.estimate_c) << " RMSE "
+          << fmt(p.rmse_c, 2) << " (" << p.state << ")\n";
+    }
+  };
+  Sequencer seq(c, in, rec, *clock, control, progress);
+  std::vector<ReplayResult> results;
+  int code = kExitPassed;
+  for (int i = first; i < static_cast<int>(c.tests.size()); ++i) {
+    last_log = -1e9;
+    out << "test " << i + 1 << "/" << c.tests.size() << ": " << c.tests[i].profile.name << " ("
+        << c.tests[i].profile_spec << ")\n";
+    const auto o = seq.runTest(i);
+    if (opt.progress_line) out << "\n";
+    out << "  " << runStateName(o.state) << ": " << o.reason << " (" << o.samples
+        << " samples, run " << o.run_id << ")\n";
+    for (const auto& l : o.limits) {
+      out << "    " << (l.passed ? "pass " : "FAIL ") << l.limit.describe() << ": "
+          << fmt(l.value, 3) << "\n";
+    }
+    results.push_back(asResult(c.tests[i], o));
+    if (o.state == RunState::kFailed) code = std::max(code, kExitFailedAcceptance);
+    if (o.state == RunState::kAborted) {
+      code = kExitAborted;
+      break;
+    }
+    if (o.state == RunState::kError) {
+      code = kExitInstrumentError;
+      break;
+    }
+  }
+  out << "\n";
+  printCampaignTable(out, results);
+  out << "\nrecord: " << db << "\n";
+  return code;
+}
+
+}  // namespace tvac::bench

@@ -1,0 +1,34 @@
+#pragma once
+/// `tvac-bench run`: a campaign from its file to its verdict, optionally on simulators the bench
+/// starts itself. Exit codes (docs/cli.md): 0 every test passed, 4 a test failed its acceptance
+/// limits, 5 aborted (operator or safety), 6 instrument error; a bad campaign file throws
+/// InputError (exit 3) before any instrument is touched.
+
+#include <atomic>
+#include <functional>
+#include <ostream>
+#include <string>
+
+#include "bench/sequencer.h"
+
+namespace tvac::bench {
+
+inline constexpr int kExitPassed = 0;
+inline constexpr int kExitFailedAcceptance = 4;
+inline constexpr int kExitAborted = 5;
+inline constexpr int kExitInstrumentError = 6;
+
+struct RunOptions {
+  std::string campaign_path;
+  bool simulate = false;
+  double speed = 100.0;        ///< with simulate: simulated seconds per real second
+  std::uint64_t seed = 1;      ///< with simulate
+  bool resume = false;         ///< continue from the first test without a verdict
+  std::string db_path;         ///< overrides the campaign's results path
+  bool progress_line = false;  ///< a live \r progress line (a terminal) or plain log lines
+};
+
+/// Runs the campaign; `control` may be set from a signal handler. Output goes to `out`.
+int runCampaign(const RunOptions& options, Control& control, std::ostream& out);
+
+}  // namespace tvac::bench

@@ -1,0 +1,417 @@
+#include "bench/sequencer.h"
+
+#include <cmath>
+#include <filesystem>
+#include <limits>
+#include <map>
+
+#include "drivers/registry.h"
+#include "estimator/estimator.h"
+#include "estimator/io/model_file.h"
+#include "profiles/chamber_profile.h"
+#include "version.h"
+
+namespace tvac::bench {
+
+Instruments makeInstruments(const Campaign& c, const std::string& dir) {
+  auto conn = [&](const std::string& role) {
+    return dir.empty() ? c.instruments.at(role).connection
+                       : "pty:" + (std::filesystem::path(dir) / role).string();
+  };
+  Instruments in;
+  in.chamber = drivers::makeChamber(c.instruments.at("chamber").driver, conn("chamber"));
+  in.gauge = drivers::makePressureGauge(c.instruments.at("gauge").driver, conn("gauge"));
+  in.reference = drivers::makeThermometer(c.instruments.at("reference").driver, conn("reference"));
+  in.payload = drivers::makePayloadLink(c.instruments.at("payload").driver, conn("payload"));
+  return in;
+}
+
+namespace {
+
+double metricValue(const AcceptanceLimit& l, const estimator::ErrorMetrics& m) {
+  if (l.metric == "rmse_c") return m.rmse_c;
+  if (l.metric == "mean_abs_c") return std::abs(m.mean_c);
+  if (l.metric == "max_abs_c") return std::max(std::abs(m.max_c), std::abs(m.min_c));
+  if (l.metric == "r2") return m.r2;
+  if (l.metric == "slope") return m.slope;
+  return std::abs(m.intercept_c);
+}
+
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+
+}  // namespace
+
+std::vector<LimitResult> evaluateLimits(const Campaign& c, const profiles::Profile& profile,
+                                        const estimator::TestMetrics& est) {
+  std::vector<LimitResult> out;
+  for (const auto& l : c.limits) {
+    LimitResult r;
+    r.limit = l;
+    const estimator::ErrorMetrics* m = &est.whole;
+    estimator::ErrorMetrics none;
+    if (l.scope == "settled") m = &est.settled;
+    if (l.scope == "segment") {
+      m = &none;
+      for (std::size_t i = 0; i < profile.segments.size(); ++i) {
+        if (profile.segments[i].name != l.segment) continue;
+        if (auto it = est.per_segment.find(static_cast<int>(i)); it != est.per_segment.end()) {
+          m = &it->second;
+        }
+      }
+    }
+    r.value = metricValue(l, *m);
+    r.passed =
+        std::isfinite(r.value) && (!l.min || r.value >= *l.min) && (!l.max || r.value <= *l.max);
+    out.push_back(r);
+  }
+  return out;
+}
+
+Sequencer::Sequencer(const Campaign& campaign, Instruments& instruments, Recorder& recorder,
+                     Clock& clock, Control& control, std::function<void(const Progress&)> progress)
+    : c_(campaign),
+      in_(instruments),
+      rec_(recorder),
+      clock_(clock),
+      control_(control),
+      progress_(std::move(progress)) {}
+
+// The state of one test run.
+struct Sequencer::Impl {
+  Sequencer& s;
+  const TestEntry& test;
+  int index;
+  std::int64_t run = 0;
+  double t0 = 0.0;
+  TestOutcome outcome;
+  AlignedSample latest;  // the latest reading of every stream, and when it was taken
+  bool have_reference = false;
+  std::map<std::string, double> last_ok;  // device -> bench time of its last good answer
+  std::map<std::string, bool> lost;       // device -> link down
+  std::unique_ptr<estimator::Estimator> est;
+  bool have_frame = false;
+  std::uint64_t last_frame_ms = 0;
+  double last_heater = 0.0;
+  Eigen::Vector4d last_y = Eigen::Vector4d::Zero();
+  estimator::TestMetricsAccumulator raw_acc, est_acc;
+  double prev_air = kNaN, prev_air_t = 0.0;
+  bool safety_paused = false;
+  std::map<const SafetyLimit*, bool> tripped;
+
+  Impl(Sequencer& seq, const TestEntry& t, int i)
+      : s(seq), test(t), index(i), raw_acc(seq.c_.settle_s), est_acc(seq.c_.settle_s) {}
+
+  double now() const { return s.clock_.now_s() - t0; }
+  void event(const std::string& kind, const std::string& message) {
+    s.rec_.event(run, now(), kind, message);
+  }
+
+  drivers::Instrument& device(const std::string& name) {
+    if (name == "chamber") return *s.in_.chamber;
+    if (name == "gauge") return *s.in_.gauge;
+    if (name == "reference") return *s.in_.reference;
+    return *s.in_.payload;
+  }
+
+  // Bookkeeping of every instrument answer: good answers refresh the link; a broken link is
+  // retried every tick until it is back or has been away longer than ride_out_s.
+  template <typename T>
+  bool ok(const std::string& name, const drivers::Result<T>& r) {
+    if (r) {
+      last_ok[name] = now();
+      if (lost[name]) {
+        lost[name] = false;
+        event("link", name + " is back");
+      }
+      return true;
+    }
+    if (!lost[name] && device(name).state() == drivers::LifecycleState::kError) {
+      lost[name] = true;
+      event("fault", name + ": " + r.error().message);
+    } else if (r.error().code != drivers::ErrorCode::kTimeout) {
+      event("fault", name + ": " + r.error().message);
+    }
+    return false;
+  }
+
+  std::string preCheck() {
+    for (const char* name : {"chamber", "gauge", "reference", "payload"}) {
+      auto& d = device(name);
+      if (d.state() != drivers::LifecycleState::kInactive &&
+          d.state() != drivers::LifecycleState::kActive) {
+        auto id = d.configure();
+        if (!id) return std::string(name) + " does not answer: " + id.error().message;
+        event("identified", std::string(name) + ": " + id->text() + " on " + d.connection());
+      }
+      last_ok[name] = now();
+      lost[name] = false;
+    }
+    if (s.in_.chamber->state() != drivers::LifecycleState::kActive) {
+      if (auto a = s.in_.chamber->activate(); !a)
+        return "chamber will not activate: " + a.error().message;
+    }
+    auto chamber = s.in_.chamber->read();
+    if (!chamber) return "chamber: " + chamber.error().message;
+    if (!(chamber->air_c > -100.0 && chamber->air_c < 200.0)) {
+      return "chamber air reads " + std::to_string(chamber->air_c) + " °C: not plausible";
+    }
+    auto gauge = s.in_.gauge->read();
+    if (!gauge) return "gauge: " + gauge.error().message;
+    if (!(gauge->pressure_kpa >= 0.0 && gauge->pressure_kpa < 150.0)) {
+      return "gauge reads " + std::to_string(gauge->pressure_kpa) + " kPa (" + gauge->status_text +
+             "): not plausible";
+    }
+    const int ch = s.c_.instruments.at("reference").channel;
+    auto ref = s.in_.reference->read(ch);
+    if (!ref) return "reference: " + ref.error().message;
+    if (!(ref->temperature_c > -100.0 && ref->temperature_c < 200.0))
+      return "reference reading not plausible";
+    return "";
+  }
+
+  void readInstruments() {
+    const double t = now();
+    if (auto r = s.in_.chamber->read(); ok("chamber", r)) {
+      latest.air_c = r->air_c;
+      latest.air_t_s = t;
+      latest.air_setpoint_c = r->air_setpoint_c;
+      if (s.in_.chamber->controlsPressure())
+        latest.pressure_setpoint_kpa = r->pressure_setpoint_kpa;
+    }
+    if (auto r = s.in_.gauge->read(); ok("gauge", r) && std::isfinite(r->pressure_kpa)) {
+      latest.pressure_kpa = r->pressure_kpa;
+      latest.pressure_t_s = t;
+    }
+    if (auto r = s.in_.reference->read(s.c_.instruments.at("reference").channel);
+        ok("reference", r) && r->fresh) {
+      latest.reference_c = r->temperature_c;
+      latest.reference_t_s = t;
+      have_reference = true;
+    }
+    auto frames = s.in_.payload->read(drivers::Millis(0));
+    if (!ok("payload", frames)) return;
+    if (frames->empty()) return;
+    for (const auto& f : *frames) onFrame(f);
+  }
+
+  void onFrame(const drivers::payload::Frame& f) {
+    Eigen::Vector4d y(f.node_c[0], f.node_c[1], f.node_c[2], f.node_c[3]);
+    if (have_frame) {
+      const double periods =
+          (static_cast<double>(f.payload_time_ms) - static_cast<double>(last_frame_ms)) /
+          (1000.0 * s.c_.payload_period_s);
+      const long gap = std::lround(periods);
+      if (gap <= 0) {
+        event("fault", "payload time went back (restart?): estimator restarted");
+        est->reset();
+      } else if (gap > 1) {
+        // Keep the estimator on its time base: hold the last measurement over missed frames.
+        event("fault", "payload: " + std::to_string(gap - 1) + " frame(s) missing");
+        for (long k = 1; k < gap && k < 1000; ++k)
+          est->step(last_heater, last_y, latest.pressure_kpa);
+      }
+    }
+    have_frame = true;
+    last_frame_ms = f.payload_time_ms;
+    last_heater = f.heater_w;
+    last_y = y;
+    const double estimate = est->step(f.heater_w, y, latest.pressure_kpa);
+    AlignedSample x = latest;
+    x.t_s = now();
+    x.segment = runner_segment;
+    x.payload_seq = f.sequence;
+    x.payload_t_ms = f.payload_time_ms;
+    for (int i = 0; i < 4; ++i) x.node_c[i] = f.node_c[i];
+    x.heater_w = f.heater_w;
+    x.status = f.status;
+    x.estimate_c = estimate;
+    if (!have_reference) x.reference_c = kNaN;
+    s.rec_.sample(run, x);
+    ++outcome.samples;
+    if (have_reference) {
+      raw_acc.add(x.t_s, x.segment, x.reference_c, f.node_c[3]);
+      est_acc.add(x.t_s, x.segment, x.reference_c, estimate);
+    }
+    last_sample = x;
+  }
+
+  // Returns a reason to abort, or "".
+  std::string checkSafety(bool& pause_now) {
+    pause_now = false;
+    const double t = now();
+    double rate = kNaN;
+    if (std::isfinite(prev_air) && latest.air_t_s > prev_air_t) {
+      rate = (latest.air_c - prev_air) / (latest.air_t_s - prev_air_t) * 60.0;
+    }
+    if (latest.air_t_s > prev_air_t) {
+      prev_air = latest.air_c;
+      prev_air_t = latest.air_t_s;
+    }
+    for (const auto& l : s.c_.safety) {
+      std::vector<double> values;
+      if (l.quantity == "air_c") values = {latest.air_c};
+      if (l.quantity == "pressure_kpa") values = {latest.pressure_kpa};
+      if (l.quantity == "air_rate_c_per_min") values = {std::abs(rate)};
+      if (l.quantity == "payload_c" && have_frame)
+        values = {last_y[0], last_y[1], last_y[2], last_y[3]};
+      if (l.quantity == "link_silent_s") values = {t - last_ok[l.device]};
+      bool bad = false;
+      double worst = 0.0;
+      for (double v : values) {
+        if (!std::isfinite(v)) continue;
+        if ((l.min && v < *l.min) || (l.max && v > *l.max)) {
+          bad = true;
+          worst = v;
+        }
+      }
+      if (bad && !tripped[&l]) {
+        tripped[&l] = true;
+        event("alarm", "safety limit " + l.describe() + " crossed: " + std::to_string(worst));
+        if (l.action == SafetyAction::kAbort)
+          return "safety limit " + l.describe() + " crossed (" + std::to_string(worst) + ")";
+      }
+      if (!bad && tripped[&l]) {
+        tripped[&l] = false;
+        event("alarm", "safety limit " + l.describe() + " clear again");
+      }
+      if (bad && l.action == SafetyAction::kPause) pause_now = true;
+    }
+    return "";
+  }
+
+  void safeState(const std::string& why) {
+    event("safe_state", why);
+    // Best effort on every path: a failing write is recorded, the next one still tried.
+    if (auto r = s.in_.chamber->setTemperature(s.c_.safe_temperature_c); !r)
+      event("fault", r.error().message);
+    if (s.in_.chamber->controlsPressure()) {
+      if (auto r = s.in_.chamber->setPressure(s.c_.safe_pressure_kpa); !r)
+        event("fault", r.error().message);
+    }
+    (void)s.in_.chamber->profile(drivers::ProfileAction::kTerminate);
+  }
+
+  int runner_segment = 0;
+  AlignedSample last_sample;
+};
+
+TestOutcome Sequencer::runTest(int index) {
+  const auto& test = c_.tests.at(static_cast<std::size_t>(index));
+  Impl x(*this, test, index);
+  x.t0 = clock_.now_s();
+  x.run =
+      rec_.beginRun(index, test.profile.name, test.profile_spec, c_.source_text,
+                    estimator::formatModelFile(c_.model), std::string("tvac-bench ") + kVersion);
+  x.outcome.run_id = x.run;
+  x.est = estimator::makeEstimator(c_.estimator, c_.model.model, c_.payload_period_s);
+  auto finish = [&](RunState state, const std::string& reason) {
+    x.outcome.state = state;
+    x.outcome.reason = reason;
+    x.outcome.raw = x.raw_acc.result();
+    x.outcome.estimate = x.est_acc.result();
+    rec_.metrics(x.run, "whole", "raw", x.outcome.raw.whole);
+    rec_.metrics(x.run, "whole", "estimate", x.outcome.estimate.whole);
+    rec_.metrics(x.run, "settled", "raw", x.outcome.raw.settled);
+    rec_.metrics(x.run, "settled", "estimate", x.outcome.estimate.settled);
+    for (const auto& [seg, m] : x.outcome.estimate.per_segment) {
+      rec_.metrics(x.run, "segment:" + test.profile.segments[seg].name, "estimate", m);
+      rec_.metrics(x.run, "segment:" + test.profile.segments[seg].name, "raw",
+                   x.outcome.raw.per_segment.at(seg));
+    }
+    rec_.endRun(x.run, state, reason);
+    return x.outcome;
+  };
+
+  x.event("start", "test " + std::to_string(index + 1) + ": " + test.profile.name);
+  if (auto why = x.preCheck(); !why.empty()) {
+    x.event("fault", "pre-check failed: " + why);
+    return finish(RunState::kError, "pre-check failed: " + why);
+  }
+  x.event("precheck", "all instruments answer and read plausibly");
+
+  profiles::ProfileRunner runner(test.profile);
+  auto sp = runner.current();
+  x.runner_segment = sp.segment;
+  x.event("segment", "0 " + test.profile.segments.front().name);
+  const double total = test.profile.nominalDuration_s();
+  bool paused = false;
+  for (long tick = 0;; ++tick) {
+    const double t = x.now();
+    x.readInstruments();
+    // An instrument away too long ends the run, safely.
+    for (const auto& [name, down] : x.lost) {
+      if (!down) continue;
+      if (t - x.last_ok[name] > c_.ride_out_s) {
+        const auto why = name + " lost for more than " + std::to_string(c_.ride_out_s) + " s";
+        x.safeState(why);
+        return finish(RunState::kError, why);
+      }
+      (void)x.device(name).reconnect();  // retried every tick while it is away
+    }
+    bool safety_pause = false;
+    if (auto why = x.checkSafety(safety_pause); !why.empty()) {
+      x.safeState(why);
+      return finish(RunState::kAborted, why);
+    }
+    if (control_.abort.load()) {
+      const std::string why = control_.abort_reason.load();
+      x.event("operator", why);
+      x.safeState(why);
+      return finish(RunState::kAborted, why);
+    }
+    const bool want_pause = control_.pause.load() || safety_pause;
+    if (want_pause != paused) {
+      paused = want_pause;
+      x.event(safety_pause ? "alarm" : "operator", paused ? "paused" : "resumed");
+    }
+    if (sp.finished) break;
+    if (!paused) {
+      const auto before = sp.segment;
+      sp = runner.advance(c_.tick_s,
+                          std::isfinite(x.latest.air_c) ? x.latest.air_c : sp.temperature_c);
+      if (sp.segment != before) {
+        x.event("segment",
+                std::to_string(sp.segment) + " " + test.profile.segments[sp.segment].name);
+      }
+      x.runner_segment = sp.segment;
+    }
+    if (auto r = in_.chamber->setTemperature(sp.temperature_c); !r) x.ok("chamber", r);
+    if (in_.chamber->controlsPressure()) {
+      if (auto r = in_.chamber->setPressure(sp.pressure_kpa); !r) x.ok("chamber", r);
+    }
+    if (progress_) {
+      Progress p;
+      p.test_index = index;
+      p.test_name = test.profile.name;
+      p.segment_name = test.profile.segments[sp.segment].name;
+      p.state = paused ? "paused" : (sp.holding ? "waiting for the air" : "running");
+      p.elapsed_s = t;
+      p.remaining_s = std::max(0.0, total - t);
+      p.reference_c = x.latest.reference_c;
+      p.estimate_c = x.last_sample.estimate_c;
+      p.raw_c = x.last_sample.node_c[3];
+      const auto m = x.est_acc.result().whole;
+      p.rmse_c = m.rmse_c;
+      p.r2 = m.r2;
+      p.mean_c = m.mean_c;
+      p.samples = x.outcome.samples;
+      progress_(p);
+    }
+    rec_.commitIfDue();
+    clock_.sleepUntil(x.t0 + static_cast<double>(tick + 1) * c_.tick_s);
+  }
+  x.event("end", "profile complete");
+  x.outcome.limits = evaluateLimits(c_, test.profile, x.est_acc.result());
+  bool pass = true;
+  for (const auto& l : x.outcome.limits) {
+    x.event("verdict",
+            l.limit.describe() + ": " + std::to_string(l.value) + (l.passed ? " pass" : " FAIL"));
+    pass = pass && l.passed;
+  }
+  auto out = finish(pass ? RunState::kPassed : RunState::kFailed,
+                    pass ? "all limits met" : "acceptance limits not met");
+  out.limits = x.outcome.limits;
+  return out;
+}
+
+}  // namespace tvac::bench

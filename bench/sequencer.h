@@ -1,0 +1,87 @@
+#pragma once
+/// The run sequencer: for each test, pre-checks, then every tick read all instruments, put the
+/// streams on one time base, run the estimator, record, check safety, compute the chamber's set
+/// points from the profile and write them (read -> compute -> write, after ros2_control).
+/// Abort and fatal faults put the chamber into the configured safe state and record why.
+///
+/// Thread contract: runTest() runs on one thread (the bench's); Control may be set from any.
+
+#include <atomic>
+#include <functional>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "bench/campaign.h"
+#include "bench/clock.h"
+#include "bench/recorder.h"
+#include "drivers/instrument.h"
+#include "estimator/metrics.h"
+
+namespace tvac::bench {
+
+struct Instruments {
+  std::unique_ptr<drivers::Chamber> chamber;
+  std::unique_ptr<drivers::PressureGauge> gauge;
+  std::unique_ptr<drivers::Thermometer> reference;
+  std::unique_ptr<drivers::PayloadLink> payload;
+};
+
+/// Builds the campaign's drivers (nothing is opened). `override_dir` non-empty points every
+/// instrument at <override_dir>/<role> (the simulator's links).
+Instruments makeInstruments(const Campaign& c, const std::string& override_dir = "");
+
+/// Operator commands, settable from another thread or a signal handler.
+struct Control {
+  std::atomic<bool> pause{false};  ///< true: hold the set points and the profile timer
+  std::atomic<bool> abort{false};
+  std::atomic<const char*> abort_reason{"operator abort"};
+};
+
+struct Progress {
+  int test_index = 0;
+  std::string test_name, segment_name, state;
+  double elapsed_s = 0.0, remaining_s = 0.0;
+  double reference_c = 0.0, estimate_c = 0.0, raw_c = 0.0;
+  double rmse_c = 0.0, r2 = 0.0, mean_c = 0.0;
+  std::size_t samples = 0;
+};
+
+struct LimitResult {
+  AcceptanceLimit limit;
+  double value = 0.0;
+  bool passed = false;
+};
+
+struct TestOutcome {
+  RunState state = RunState::kError;
+  std::string reason;
+  std::int64_t run_id = 0;
+  std::size_t samples = 0;
+  estimator::TestMetrics raw, estimate;
+  std::vector<LimitResult> limits;
+};
+
+class Sequencer {
+ public:
+  Sequencer(const Campaign& campaign, Instruments& instruments, Recorder& recorder, Clock& clock,
+            Control& control, std::function<void(const Progress&)> progress);
+
+  /// Runs test `index` of the campaign from the start and records it.
+  TestOutcome runTest(int index);
+
+ private:
+  struct Impl;
+  const Campaign& c_;
+  Instruments& in_;
+  Recorder& rec_;
+  Clock& clock_;
+  Control& control_;
+  std::function<void(const Progress&)> progress_;
+};
+
+/// Checks a test's metrics against the campaign's limits.
+std::vector<LimitResult> evaluateLimits(const Campaign& c, const profiles::Profile& profile,
+                                        const estimator::TestMetrics& estimate);
+
+}  // namespace tvac::bench
