@@ -161,6 +161,21 @@ struct Sequencer::Impl {
       return "gauge reads " + std::to_string(gauge->pressure_kpa) + " kPa (" + gauge->status_text +
              "): not plausible";
     }
+    // The payload streams: wait for its first good frame, on the bench's clock (a few periods).
+    const double wait_s = std::max(10.0 * s.c_.tick_s, 5.0 * s.c_.payload_period_s);
+    const double wait_until = now() + wait_s;
+    bool got_frame = false;
+    while (!got_frame) {
+      auto frames = s.in_.payload->read(drivers::Millis(0));
+      if (!frames) return "payload: " + frames.error().message;
+      got_frame = !frames->empty();
+      if (got_frame || now() >= wait_until) break;
+      s.clock_.sleepUntil(t0 + now() + s.c_.tick_s);
+    }
+    if (!got_frame) {
+      return "payload: no telemetry frame within " + std::to_string(wait_s) +
+             " s (is it powered and on " + s.in_.payload->connection() + "?)";
+    }
     const int ch = s.c_.instruments.at("reference").channel;
     auto ref = s.in_.reference->read(ch);
     if (!ref) return "reference: " + ref.error().message;

@@ -30,7 +30,7 @@ tvac_test(test_twin
   LIBS tvac_twin tvac_model_io)
 
 tvac_test(test_bench
-  SOURCES bench/log_replay_test.cpp bench/cli_test.cpp
+  SOURCES bench/log_replay_test.cpp bench/cli_test.cpp bench/campaign_test.cpp
   LIBS tvac_bench)
 add_dependencies(test_bench tvac-bench tvac-sim)
 
@@ -47,4 +47,5 @@ tvac_test(test_serialport_pty
 
 tvac_test(test_sim
   SOURCES sim/drivers_vs_sim_test.cpp sim/faults_test.cpp sim/peers_test.cpp
-  LIBS tvac_sim tvac_drivers)
+          sim/sequencer_test.cpp
+  LIBS tvac_sim tvac_drivers tvac_bench SQLite::SQLite3)

@@ -8,7 +8,7 @@ Result<Identity> PayloadTelemetry::onConfigure() {
   parser_.resetLine();
   pending_.clear();
   const auto deadline = std::chrono::steady_clock::now() + s_.first_frame_timeout;
-  while (pending_.empty()) {
+  while (s_.first_frame_timeout.count() > 0 && pending_.empty()) {
     const auto left =
         std::chrono::duration_cast<Millis>(deadline - std::chrono::steady_clock::now());
     if (left.count() <= 0) {

@@ -7,7 +7,9 @@
 namespace tvac::drivers {
 
 struct PayloadSettings {
-  Millis first_frame_timeout{3000};  ///< configure waits this long for a first good frame
+  /// configure() waits this long (real time) for a first good frame; 0 (the default) does not
+  /// wait: the bench checks for frames on its own clock, which may be simulated.
+  Millis first_frame_timeout{0};
 };
 
 class PayloadTelemetry final : public PayloadLink {

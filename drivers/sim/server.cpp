@@ -13,6 +13,7 @@
 #include <deque>
 #include <filesystem>
 #include <stdexcept>
+#include <thread>
 
 #include "common/toml_reader.h"
 
@@ -155,10 +156,15 @@ SimServer::SimServer(const estimator::ThermalModel& model, SimOptions options)
     e->rng.seed(o_.world.twin.seed * 1000003ULL + ++k);
     endpoints_.push_back(std::move(e));
   }
+  if (::pipe2(wake_, O_NONBLOCK | O_CLOEXEC) != 0) {
+    throw std::runtime_error(std::string("pipe: ") + std::strerror(errno));
+  }
 }
 
 SimServer::~SimServer() {
   for (auto& e : endpoints_) closePty(*e);
+  if (wake_[0] >= 0) ::close(wake_[0]);
+  if (wake_[1] >= 0) ::close(wake_[1]);
 }
 
 void SimServer::openPty(Endpoint& e) {
@@ -222,6 +228,15 @@ void SimServer::setTime(double t_s) {
   double cur = manual_time_s_.load();
   while (t_s > cur && !manual_time_s_.compare_exchange_weak(cur, t_s)) {
   }
+  const char b = 1;
+  if (wake_[1] >= 0) (void)!::write(wake_[1], &b, 1);
+}
+
+void SimServer::waitUntilServed(double t_s) const {
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(2);
+  while (served_s_.load() < t_s && std::chrono::steady_clock::now() < deadline) {
+    std::this_thread::yield();
+  }
 }
 
 void SimServer::emit(Endpoint& e, std::string bytes, std::string_view request) {
@@ -279,8 +294,11 @@ void SimServer::run(const std::atomic<bool>& stop) {
         e.out.pop_front();
       }
     }
+    served_s_.store(now);
     fds.clear();
     owners.clear();
+    fds.push_back({wake_[0], POLLIN, 0});
+    owners.push_back(nullptr);
     double next_due = realNow_s() + 0.01;
     for (auto& ep : endpoints_) {
       if (ep->hung) continue;
@@ -294,6 +312,12 @@ void SimServer::run(const std::atomic<bool>& stop) {
     world_.advanceTo(t);
     for (std::size_t i = 0; i < fds.size(); ++i) {
       if (!(fds[i].revents & POLLIN)) continue;
+      if (!owners[i]) {  // woken by setTime(): drain the pipe, go round again
+        char sink[64];
+        while (::read(wake_[0], sink, sizeof sink) > 0) {
+        }
+        continue;
+      }
       char buf[1024];
       const ssize_t n = ::read(fds[i].fd, buf, sizeof buf);
       if (n <= 0) continue;

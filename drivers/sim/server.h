@@ -64,6 +64,9 @@ class SimServer {
   /// With manual_clock: moves simulated time to t_s (never backwards). Thread-safe; the
   /// simulators see it before they answer the next request.
   void setTime(double t_s);
+  /// With manual_clock: waits (up to 2 s real) until the simulators have caught up with t_s and
+  /// written everything due by then (telemetry frames, streams).
+  void waitUntilServed(double t_s) const;
 
  private:
   struct Endpoint;
@@ -76,6 +79,8 @@ class SimServer {
   std::vector<std::unique_ptr<Endpoint>> endpoints_;
   double t0_real_s_ = 0.0;
   std::atomic<double> manual_time_s_{0.0};
+  std::atomic<double> served_s_{-1.0};
+  int wake_[2] = {-1, -1};  // setTime() wakes the loop through this pipe
   bool started_ = false;
 };
 

@@ -28,6 +28,11 @@ class RunningSim {
   }
   /// Simulated time (the options must ask for a manual clock).
   void setTime(double t_s) { server_->setTime(t_s); }
+  /// setTime() and wait until the simulators have served that instant.
+  void advanceTo(double t_s) {
+    server_->setTime(t_s);
+    server_->waitUntilServed(t_s);
+  }
 
   std::string link(const std::string& device) const {
     for (const auto& [name, path] : server_->links()) {

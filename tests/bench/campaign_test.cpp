@@ -1,0 +1,94 @@
+#include "bench/campaign.h"
+
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+
+#include "common/input_error.h"
+
+namespace tvac::bench {
+namespace {
+
+const std::string kInstruments = R"(
+[instruments.chamber]
+driver = "watlow-f4t"
+connection = "/tmp/tvac-sim/chamber"
+[instruments.gauge]
+driver = "pfeiffer-tpg"
+connection = "/tmp/tvac-sim/gauge"
+[instruments.reference]
+driver = "fluke-1529"
+connection = "/tmp/tvac-sim/reference"
+[instruments.payload]
+driver = "tvac-payload"
+connection = "/tmp/tvac-sim/payload"
+)";  // lines 3-14 of each campaign below
+
+std::string campaign(const std::string& extra, const std::string& instruments = kInstruments) {
+  return "[campaign]\nname = \"c\"" + instruments + "[[test]]\nprofile = \"builtin:test1\"\n" +
+         extra;
+}
+
+void expectError(const std::string& text, int line, const std::string& field,
+                 const std::string& fragment) {
+  try {
+    parseCampaign(text, "c.toml");
+    FAIL() << "accepted: " << fragment;
+  } catch (const InputError& e) {
+    EXPECT_EQ(e.file(), "c.toml");
+    EXPECT_EQ(e.line(), line) << e.what();
+    EXPECT_EQ(e.field(), field) << e.what();
+    EXPECT_NE(std::string(e.what()).find(fragment), std::string::npos) << e.what();
+  }
+}
+
+TEST(Campaign, TheShippedExampleLoads) {
+  const auto c = loadCampaign(std::string(TVAC_SOURCE_DIR) + "/campaigns/simulated.toml");
+  EXPECT_EQ(c.tests.size(), 3u);
+  EXPECT_EQ(c.tests[2].profile.name, "Test III");
+  EXPECT_EQ(c.instruments.at("chamber").driver, "watlow-f4t");
+  EXPECT_EQ(c.limits.size(), 3u);
+  EXPECT_EQ(c.safety.size(), 4u);
+  EXPECT_EQ(c.model.name, "paper-table3");
+  // results resolve against the campaign's folder
+  EXPECT_EQ(c.results_path, std::string(TVAC_SOURCE_DIR) + "/out/simulated-campaign.db");
+  EXPECT_NE(c.source_text.find("tvac-campaign/1"), std::string::npos);
+}
+
+TEST(Campaign, BadFilesNameFileLineAndField) {
+  std::string bad_driver = kInstruments;
+  bad_driver.replace(bad_driver.find("watlow-f4t"), 10, "watlow-f5");
+  expectError(campaign("", bad_driver), 4, "instruments.chamber.driver",
+              "known: watlow-f4t, espec");
+  std::string bad_conn = kInstruments;
+  bad_conn.replace(bad_conn.find("/tmp/tvac-sim/gauge"), 19, "usb:/dev/x");
+  expectError(campaign("", bad_conn), 7, "instruments.gauge.driver", "connection 'usb:/dev/x'");
+  expectError(campaign("[[limit]]\nmetric = \"rsme_c\"\nmax = 1\n"), 18, "limit[1].metric",
+              "unknown metric 'rsme_c'");
+  expectError(campaign("[[limit]]\nmetric = \"rmse_c\"\n"), 17, "limit[1].max", "needs min, max");
+  expectError(campaign("[[safety]]\nquantity = \"humidity\"\nmax = 1\n"), 18, "safety[1].quantity",
+              "unknown quantity");
+  expectError(campaign("[[safety]]\nquantity = \"link_silent_s\"\nmax = 1\n"), 17,
+              "safety[1].device", "is required");
+  expectError(campaign("[run]\ntick_s = 0\n"), 18, "run.tick_s", "positive");
+  expectError(campaign("[estimator]\nname = \"kalman\"\n"), 18, "estimator.name",
+              "unknown estimator 'kalman'");
+  expectError("[campaign]\nname = \"c\"" + kInstruments, 1, "test", "at least one [[test]]");
+}
+
+TEST(Campaign, AMissingProfileNamesTheCampaignLineAndTheProfile) {
+  const auto text =
+      "[campaign]\nname = \"c\"" + kInstruments + "[[test]]\nprofile = \"nope.toml\"\n";
+  try {
+    parseCampaign(text, "/tmp/dir/c.toml");
+    FAIL();
+  } catch (const InputError& e) {
+    EXPECT_EQ(e.line(), 16) << e.what();
+    EXPECT_EQ(e.field(), "test[1].profile");
+    EXPECT_NE(std::string(e.what()).find("/tmp/dir/nope.toml"), std::string::npos) << e.what();
+  }
+}
+
+}  // namespace
+}  // namespace tvac::bench

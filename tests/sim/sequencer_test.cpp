@@ -1,0 +1,206 @@
+// The sequencer against the simulators on real ptys, on a stepped clock that drives the
+// simulators' manual clock: a 5-minute test runs in well under a second, and nothing sleeps.
+
+#include "bench/sequencer.h"
+
+#include <gtest/gtest.h>
+#include <sqlite3.h>
+
+#include <filesystem>
+#include <fstream>
+
+#include "bench/campaign.h"
+#include "drivers/transport/connection.h"
+#include "drivers/watlow_f4t/instrument.h"
+#include "sim_fixture.h"
+
+namespace tvac::bench {
+namespace {
+
+std::string tmp(const std::string& name) {
+  return (std::filesystem::path(::testing::TempDir()) / name).string();
+}
+
+// A short profile: 60 s soak, 60 s ramp to -20 °C / 50 kPa, 120 s soak.
+std::string shortProfile() {
+  const auto path = tmp("short-profile.toml");
+  std::ofstream(path) << R"(
+[profile]
+name = "short"
+start_temperature_c = 20.0
+start_pressure_kpa = 100.0
+[[segment]]
+type = "soak"
+name = "ground"
+duration_s = 60
+[[segment]]
+type = "ramp"
+name = "cool"
+temperature_c = -20.0
+pressure_kpa = 50.0
+duration_s = 60
+[[segment]]
+type = "soak"
+name = "cold"
+duration_s = 120
+)";
+  return path;
+}
+
+Campaign makeCampaign(const testing::RunningSim& sim, const std::string& extra) {
+  std::string text = "[campaign]\nname = \"seq\"\n";
+  for (const auto& [role, driver] :
+       std::vector<std::pair<std::string, std::string>>{{"chamber", "watlow-f4t"},
+                                                        {"gauge", "pfeiffer-tpg"},
+                                                        {"reference", "fluke-1529"},
+                                                        {"payload", "tvac-payload"}}) {
+    text += "[instruments." + role + "]\ndriver = \"" + driver +
+            "\"\nconnection = \"pty:" + sim.link(role) + "\"\n";
+  }
+  text += "[[test]]\nprofile = \"" + shortProfile() + "\"\n" + extra;
+  return parseCampaign(text, tmp("seq.toml"));
+}
+
+struct Bench {
+  testing::RunningSim& sim;
+  Campaign c;
+  Instruments in;
+  Recorder rec;
+  SteppedClock clock;
+  Control control;
+  std::function<void(const Progress&)> on_progress;
+  Bench(testing::RunningSim& s, const std::string& extra, const std::string& db)
+      : sim(s),
+        c(makeCampaign(s, extra)),
+        in(makeInstruments(c)),
+        rec((std::filesystem::remove(db), db)),
+        clock([this](double t) { sim.advanceTo(t); }) {}
+  TestOutcome run() {
+    Sequencer seq(c, in, rec, clock, control, [this](const Progress& p) {
+      if (on_progress) on_progress(p);
+    });
+    return seq.runTest(0);
+  }
+};
+
+sim::SimOptions manual(double mismatch = 0.2) {
+  sim::SimOptions o;
+  o.manual_clock = true;
+  o.world.twin.mismatch = mismatch;
+  return o;
+}
+
+long count(Recorder& rec, const std::string& sql) {
+  rec.commit();
+  sqlite3_stmt* s = nullptr;
+  sqlite3_prepare_v2(rec.handle(), sql.c_str(), -1, &s, nullptr);
+  long n = -1;
+  if (sqlite3_step(s) == SQLITE_ROW) n = sqlite3_column_int64(s, 0);
+  sqlite3_finalize(s);
+  return n;
+}
+
+TEST(Sequencer, RunsATestRecordsItAndPassesItsLimits) {
+  testing::RunningSim sim(manual(), "seq-pass");
+  Bench b(sim, "[[limit]]\nmetric = \"rmse_c\"\nmax = 30\n", tmp("pass.db"));
+  const auto o = b.run();
+  EXPECT_EQ(o.state, RunState::kPassed) << o.reason;
+  // 240 s at 1 frame/s; a frame can still be in flight when the profile ends.
+  EXPECT_GE(o.samples, 230u);
+  EXPECT_LE(o.samples, 242u);
+  EXPECT_EQ(count(b.rec, "SELECT COUNT(*) FROM samples"), static_cast<long>(o.samples));
+  EXPECT_EQ(count(b.rec, "SELECT COUNT(*) FROM events WHERE kind = 'segment'"), 3);
+  EXPECT_EQ(count(b.rec, "SELECT COUNT(*) FROM runs WHERE state = 'passed'"), 1);
+  EXPECT_GT(count(b.rec, "SELECT COUNT(*) FROM metrics WHERE scope = 'whole'"), 0);
+  // the chamber followed the profile: the last samples sit near -20 °C, 50 kPa
+  EXPECT_EQ(count(b.rec,
+                  "SELECT COUNT(*) FROM samples WHERE t_s > 230 AND abs(air_c + 20) < 1 "
+                  "AND abs(pressure_kpa - 50) < 2"),
+            count(b.rec, "SELECT COUNT(*) FROM samples WHERE t_s > 230"));
+  // and every aligned sample kept the raw time stamps of its streams
+  EXPECT_EQ(count(b.rec,
+                  "SELECT COUNT(*) FROM samples WHERE reference_t_s > t_s OR "
+                  "pressure_t_s > t_s OR air_t_s > t_s"),
+            0);
+}
+
+TEST(Sequencer, ALimitItCannotMeetFailsTheTest) {
+  testing::RunningSim sim(manual(), "seq-fail");
+  Bench b(sim, "[[limit]]\nmetric = \"rmse_c\"\nmax = 0.001\n", tmp("fail.db"));
+  const auto o = b.run();
+  EXPECT_EQ(o.state, RunState::kFailed);
+  ASSERT_EQ(o.limits.size(), 1u);
+  EXPECT_FALSE(o.limits[0].passed);
+  EXPECT_GT(o.limits[0].value, 0.001);
+}
+
+TEST(Sequencer, AbortPutsTheChamberInItsSafeStateAndRecordsWhy) {
+  testing::RunningSim sim(manual(), "seq-abort");
+  Bench b(sim, "[safe_state]\ntemperature_c = 22.0\npressure_kpa = 101.0\n", tmp("abort.db"));
+  b.on_progress = [&](const Progress& p) {
+    if (p.elapsed_s >= 100.0) b.control.abort = true;  // mid-ramp, set points near 0 °C
+  };
+  const auto o = b.run();
+  EXPECT_EQ(o.state, RunState::kAborted);
+  EXPECT_EQ(o.reason, "operator abort");
+  // The simulated F4T now holds the safe set points.
+  drivers::WatlowF4t probe(drivers::makeTransport(drivers::parseConnection(sim.link("chamber"))));
+  ASSERT_TRUE(probe.configure().ok());
+  const auto r = probe.read();
+  ASSERT_TRUE(r.ok());
+  EXPECT_FLOAT_EQ(static_cast<float>(r->air_setpoint_c), 22.0f);
+  EXPECT_FLOAT_EQ(static_cast<float>(r->pressure_setpoint_kpa), 101.0f);
+  EXPECT_EQ(
+      count(b.rec,
+            "SELECT COUNT(*) FROM runs WHERE state = 'aborted' AND reason = 'operator abort'"),
+      1);
+  EXPECT_EQ(count(b.rec, "SELECT COUNT(*) FROM events WHERE kind = 'safe_state'"), 1);
+  EXPECT_GT(count(b.rec, "SELECT COUNT(*) FROM samples"), 90);  // what was recorded stays
+}
+
+TEST(Sequencer, ASafetyLimitAbortsToTheSafeState) {
+  testing::RunningSim sim(manual(), "seq-safety");
+  Bench b(sim, "[[safety]]\nquantity = \"air_c\"\nmin = -10.0\naction = \"abort\"\n",
+          tmp("safety.db"));
+  const auto o = b.run();
+  EXPECT_EQ(o.state, RunState::kAborted);
+  EXPECT_NE(o.reason.find("air_c >= -10"), std::string::npos) << o.reason;
+  EXPECT_EQ(count(b.rec, "SELECT COUNT(*) FROM events WHERE kind = 'alarm'"), 1);
+}
+
+TEST(Sequencer, APayloadHangUpIsRiddenOut) {
+  auto o = manual();
+  o.faults["payload"] = sim::parseFaultSpec("hangup_at_s=100,hangup_for_s=10");
+  testing::RunningSim sim(o, "seq-rideout");
+  Bench b(sim, "[run]\nride_out_s = 30\n", tmp("rideout.db"));
+  const auto out = b.run();
+  EXPECT_EQ(out.state, RunState::kPassed) << out.reason;
+  EXPECT_EQ(count(b.rec, "SELECT COUNT(*) FROM events WHERE message = 'payload is back'"), 1);
+  EXPECT_GE(b.in.payload->counters().reconnects, 1u);
+  EXPECT_GE(out.samples, 215u);  // about ten seconds of frames are lost with the link
+}
+
+TEST(Sequencer, AHangUpPastItsLimitAbortsSafely) {
+  auto o = manual();
+  o.faults["chamber"] = sim::parseFaultSpec("hangup_at_s=100,hangup_for_s=1000");
+  testing::RunningSim sim(o, "seq-lost");
+  Bench b(sim, "[run]\nride_out_s = 20\n", tmp("lost.db"));
+  const auto out = b.run();
+  EXPECT_EQ(out.state, RunState::kError);
+  EXPECT_NE(out.reason.find("chamber lost for more than 20"), std::string::npos) << out.reason;
+  EXPECT_EQ(count(b.rec, "SELECT COUNT(*) FROM events WHERE kind = 'safe_state'"), 1);
+}
+
+TEST(Sequencer, ASilentInstrumentFailsThePreCheck) {
+  auto o = manual();
+  o.faults["gauge"] = sim::parseFaultSpec("drop=1");
+  testing::RunningSim sim(o, "seq-precheck");
+  Bench b(sim, "", tmp("precheck.db"));
+  const auto out = b.run();
+  EXPECT_EQ(out.state, RunState::kError);
+  EXPECT_NE(out.reason.find("pre-check failed: gauge"), std::string::npos) << out.reason;
+  EXPECT_EQ(out.samples, 0u);
+}
+
+}  // namespace
+}  // namespace tvac::bench
