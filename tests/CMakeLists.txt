@@ -31,7 +31,8 @@ tvac_test(test_twin
 
 tvac_test(test_bench
   SOURCES bench/log_replay_test.cpp bench/cli_test.cpp bench/campaign_test.cpp
-  LIBS tvac_bench)
+          bench/run_cli_test.cpp
+  LIBS tvac_bench SQLite::SQLite3)
 add_dependencies(test_bench tvac-bench tvac-sim)
 
 tvac_test(test_drivers

@@ -1,0 +1,154 @@
+// `tvac-bench run` end to end, as a user or a script meets it: exit codes, a malformed campaign,
+// and a kill -9 mid-run followed by --resume.
+
+#include <fcntl.h>
+#include <gtest/gtest.h>
+#include <signal.h>
+#include <spawn.h>
+#include <sqlite3.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <thread>
+
+extern char** environ;
+
+namespace {
+
+std::string temp(const std::string& name) {
+  return (std::filesystem::path(testing::TempDir()) / name).string();
+}
+
+struct Result {
+  int code;
+  std::string output;
+};
+
+Result run(const std::string& args) {
+  const std::string cmd = std::string(TVAC_BENCH_EXE) + " " + args + " 2>&1";
+  FILE* p = popen(cmd.c_str(), "r");
+  Result r{-1, ""};
+  char buf[4096];
+  std::size_t n;
+  while ((n = fread(buf, 1, sizeof buf, p)) > 0) r.output.append(buf, n);
+  const int status = pclose(p);
+  r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  return r;
+}
+
+// A campaign of `tests` short tests (each 240 s) on whatever instruments --simulate provides.
+std::string writeCampaign(const std::string& name, const std::string& limits, int tests = 1) {
+  const auto profile = temp(name + "-profile.toml");
+  std::ofstream(profile) << "[profile]\nname = \"short\"\nstart_temperature_c = 20.0\n"
+                            "start_pressure_kpa = 100.0\n"
+                            "[[segment]]\ntype = \"soak\"\nduration_s = 60\n"
+                            "[[segment]]\ntype = \"ramp\"\ntemperature_c = -20.0\nduration_s = 60\n"
+                            "[[segment]]\ntype = \"soak\"\nduration_s = 120\n";
+  std::string text = "[campaign]\nname = \"" + name + "\"\nresults = \"" + name + ".db\"\n";
+  for (const char* role : {"chamber", "gauge", "reference", "payload"}) {
+    const std::string driver = std::string(role) == "chamber"     ? "watlow-f4t"
+                               : std::string(role) == "gauge"     ? "pfeiffer-tpg"
+                               : std::string(role) == "reference" ? "fluke-1529"
+                                                                  : "tvac-payload";
+    text += "[instruments." + std::string(role) + "]\ndriver = \"" + driver +
+            "\"\nconnection = \"/tmp/unused/" + role + "\"\n";
+  }
+  for (int i = 0; i < tests; ++i) text += "[[test]]\nprofile = \"" + profile + "\"\n";
+  text += limits;
+  const auto path = temp(name + ".toml");
+  std::ofstream(path) << text;
+  return path;
+}
+
+long queryLong(const std::string& db, const std::string& sql) {
+  sqlite3* h = nullptr;
+  long n = -1;
+  if (sqlite3_open_v2(db.c_str(), &h, SQLITE_OPEN_READONLY, nullptr) == SQLITE_OK) {
+    sqlite3_busy_timeout(h, 2000);
+    sqlite3_stmt* s = nullptr;
+    if (sqlite3_prepare_v2(h, sql.c_str(), -1, &s, nullptr) == SQLITE_OK &&
+        sqlite3_step(s) == SQLITE_ROW) {
+      n = sqlite3_column_int64(s, 0);
+    }
+    sqlite3_finalize(s);
+  }
+  sqlite3_close(h);
+  return n;
+}
+
+TEST(RunCli, AMalformedCampaignIsRejectedBeforeAnyInstrumentIsTouched) {
+  const auto path = temp("malformed.toml");
+  std::ofstream(path) << "[campaign]\nname = \"m\"\nresults = \"malformed.db\"\n"
+                         "[instruments.chamber]\ndriver = \"watlow-f4t\"\nconnecton = \"x\"\n";
+  const auto r = run("run --simulate " + path);
+  EXPECT_EQ(r.code, 3) << r.output;
+  EXPECT_NE(r.output.find(path + ":6: 'instruments.chamber.connecton': unknown field; did you "
+                                 "mean 'connection'?"),
+            std::string::npos)
+      << r.output;
+  EXPECT_FALSE(std::filesystem::exists(temp("malformed.db")));
+  EXPECT_EQ(r.output.find("simulators on"), std::string::npos) << "nothing started";
+}
+
+TEST(RunCli, ASimulatedCampaignPassesAndAnImpossibleLimitExitsWith4) {
+  std::filesystem::remove(temp("pass.db"));
+  std::filesystem::remove(temp("fail.db"));
+  auto r = run("run --simulate --speed 2000 " +
+               writeCampaign("pass", "[[limit]]\nmetric = \"rmse_c\"\nmax = 40\n"));
+  EXPECT_EQ(r.code, 0) << r.output;
+  EXPECT_NE(r.output.find("passed: all limits met"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("RMSE"), std::string::npos);
+  r = run("run --simulate --speed 2000 " +
+          writeCampaign("fail", "[[limit]]\nmetric = \"rmse_c\"\nmax = 0.001\n"));
+  EXPECT_EQ(r.code, 4) << r.output;
+  EXPECT_NE(r.output.find("FAIL rmse_c (whole) <= 0.001"), std::string::npos) << r.output;
+  EXPECT_EQ(queryLong(temp("fail.db"), "SELECT COUNT(*) FROM runs WHERE state = 'failed'"), 1);
+}
+
+TEST(RunCli, KillMinus9MidRunLosesNoCommittedSampleAndResumeFinishes) {
+  const auto campaign = writeCampaign("crash", "", 2);
+  const auto db = temp("crash.db");
+  std::filesystem::remove(db);
+  const std::string exe = TVAC_BENCH_EXE;
+  std::vector<std::string> args = {exe, "run", "--simulate", "--speed", "40", campaign};
+  std::vector<char*> argv;
+  for (auto& a : args) argv.push_back(a.data());
+  argv.push_back(nullptr);
+  posix_spawn_file_actions_t actions;
+  posix_spawn_file_actions_init(&actions);
+  posix_spawn_file_actions_addopen(&actions, STDOUT_FILENO, "/dev/null", O_WRONLY, 0);
+  pid_t pid = 0;
+  ASSERT_EQ(posix_spawn(&pid, exe.c_str(), &actions, nullptr, argv.data(), environ), 0);
+  posix_spawn_file_actions_destroy(&actions);
+  // Wait (bounded) until at least a minute of simulated samples is committed, then kill -9.
+  long before = -1;
+  for (int i = 0; i < 1000 && before < 60; ++i) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    before = queryLong(db, "SELECT COUNT(*) FROM samples");
+  }
+  ASSERT_GE(before, 60) << "the run never got going";
+  kill(pid, SIGKILL);
+  int status = 0;
+  waitpid(pid, &status, 0);
+  ASSERT_TRUE(WIFSIGNALED(status));
+  const long after = queryLong(db, "SELECT COUNT(*) FROM samples");
+  EXPECT_GE(after, before) << "a committed sample was lost";
+
+  const auto r = run("run --resume --simulate --speed 2000 " + campaign);
+  EXPECT_EQ(r.code, 0) << r.output;
+  EXPECT_NE(r.output.find("marked interrupted"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("resuming crash at test 1"), std::string::npos) << r.output;
+  EXPECT_EQ(queryLong(db, "SELECT COUNT(*) FROM runs WHERE state = 'interrupted'"), 1);
+  EXPECT_EQ(queryLong(db, "SELECT COUNT(*) FROM runs WHERE state = 'passed'"), 2);
+  EXPECT_GE(queryLong(db, "SELECT COUNT(*) FROM samples WHERE run_id = 1"), before);
+  // Nothing left to resume now.
+  const auto again = run("run --resume --simulate --speed 2000 " + campaign);
+  EXPECT_EQ(again.code, 0);
+  EXPECT_NE(again.output.find("nothing to resume"), std::string::npos) << again.output;
+}
+
+}  // namespace
