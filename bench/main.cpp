@@ -15,6 +15,7 @@
 
 #include "bench/campaign_run.h"
 #include "bench/offline.h"
+#include "bench/record_io.h"
 #include "bench/replay.h"
 #include "bench/tables.h"
 #include "common/args.h"
@@ -190,19 +191,84 @@ int cmdSimulate(const Argv& argv) {
   return kExitOk;
 }
 
+bool isSqlite(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  char head[16] = {};
+  in.read(head, sizeof head);
+  return in.gcount() == 16 && std::string(head, 15) == "SQLite format 3";
+}
+
+// A campaign record: every run re-estimated and compared with what was recorded live.
+int replayDatabase(const Args& args, const std::string& db, const ReplayOptions& options) {
+  const auto model = modelFrom(args);
+  const auto runs = replayRecord(db, model.model, options.estimator, args.integer("run", 0));
+  if (runs.empty()) {
+    std::cerr << "error: " << db << ": no such run in this record\n";
+    return kExitBadInput;
+  }
+  describeEstimator(std::cout, model, options);
+  std::printf("%5s  %-12s %-12s %8s  %-24s %-24s %s\n", "run", "profile", "state", "samples",
+              "recorded RMSE / R²", "replayed RMSE / R²", "max |replayed - recorded|");
+  for (const auto& r : runs) {
+    char rec[40], rep[40];
+    std::snprintf(rec, sizeof rec, "%.2f / %.3f", r.recorded.rmse_c, r.recorded.r2);
+    std::snprintf(rep, sizeof rep, "%.2f / %.3f", r.replayed.rmse_c, r.replayed.r2);
+    std::printf("%5ld  %-12s %-12s %8zu  %-24s %-24s %.4f °C\n", r.run_id, r.profile.c_str(),
+                r.state.c_str(), r.samples, rec, rep, r.max_abs_difference_c);
+  }
+  return kExitOk;
+}
+
+int cmdExport(const Argv& argv) {
+  Args args(
+      "tvac-bench export",
+      "Writes recorded runs as CSV for MATLAB, Excel or pandas (columns and units in\n"
+      "docs/record.md): one run to --out FILE, or every run to DIR/run-<id>.csv.",
+      {"CAMPAIGN.db"},
+      {{"run", "N", "only this run (default: every run)"},
+       {"out", "PATH", "the CSV file (with --run) or folder (default: beside the database)"}});
+  if (!args.parse(argv)) return kExitOk;
+  const auto& db = args.positional()[0];
+  if (!std::filesystem::exists(db)) throw InputError(db, 0, "", "no such campaign database");
+  const long run = args.integer("run", 0);
+  if (run > 0) {
+    const auto out = args.value("out", std::filesystem::path(db).replace_extension("").string() +
+                                           "-run-" + std::to_string(run) + ".csv");
+    const auto rows = exportRunCsv(db, run, out);
+    std::cout << "run " << run << ": " << rows << " samples -> " << out << "\n";
+    return kExitOk;
+  }
+  const auto dir = args.value("out", std::filesystem::path(db).parent_path().string());
+  std::error_code ec;
+  std::filesystem::create_directories(dir.empty() ? "." : dir, ec);
+  for (long id : recordedRuns(db)) {
+    const auto out =
+        (std::filesystem::path(dir.empty() ? "." : dir) / ("run-" + std::to_string(id) + ".csv"))
+            .string();
+    const auto rows = exportRunCsv(db, id, out);
+    std::cout << "run " << id << ": " << rows << " samples -> " << out << "\n";
+  }
+  return kExitOk;
+}
+
 int cmdReplay(const Argv& argv) {
-  Args args("tvac-bench replay",
-            "Runs the estimator over a sample log and prints the Table 5 metrics of raw T3 and\n"
-            "the estimate against the reference: whole test, after settling, per segment.",
-            {"LOG"},
-            concat({{"json", "", "print the metrics as JSON"},
-                    {"series", "FILE",
-                     "where the estimate series goes (default: LOG's name + -estimate.csv)"},
-                    {"no-series", "", "do not write the estimate series"}},
-                   estimatorOptions()));
+  Args args(
+      "tvac-bench replay",
+      "Runs the estimator over a sample log and prints the Table 5 metrics of raw T3 and\n"
+      "the estimate against the reference: whole test, after settling, per segment.\n"
+      "Given a campaign database (CAMPAIGN.db), re-runs the estimator over each recorded run\n"
+      "and compares it with the estimate recorded live.",
+      {"LOG"},
+      concat({{"json", "", "print the metrics as JSON"},
+              {"run", "N", "with a database: only this run"},
+              {"series", "FILE",
+               "where the estimate series goes (default: LOG's name + -estimate.csv)"},
+              {"no-series", "", "do not write the estimate series"}},
+             estimatorOptions()));
   if (!args.parse(argv)) return kExitOk;
   auto options = replayFrom(args);
   const auto& log = args.positional()[0];
+  if (isSqlite(log)) return replayDatabase(args, log, options);
   if (!args.flag("no-series")) {
     auto fallback = std::filesystem::path(log);
     fallback.replace_filename(fallback.stem().string() + "-estimate.csv");
@@ -468,6 +534,7 @@ void printUsage(std::ostream& out) {
          "  model       show or save a thermal model\n"
          "  ports       list the machine's serial ports\n"
          "  run         run a campaign (optionally on simulators it starts) and record it\n"
+         "  export      write recorded runs as CSV\n"
          "  --version   print the version\n";
 }
 
@@ -490,6 +557,7 @@ int dispatch(const Argv& argv) {
   if (cmd == "model") return cmdModel(rest);
   if (cmd == "ports") return cmdPorts(rest);
   if (cmd == "run") return cmdRun(rest);
+  if (cmd == "export") return cmdExport(rest);
   throw UsageError("tvac-bench: unknown command '" + cmd + "' (see 'tvac-bench --help')");
 }
 

@@ -240,7 +240,7 @@ struct Sequencer::Impl {
     x.heater_w = f.heater_w;
     x.status = f.status;
     x.estimate_c = estimate;
-    if (!have_reference) x.reference_c = kNaN;
+    if (!have_reference) x.reference_c = x.reference_t_s = kNaN;
     s.rec_.sample(run, x);
     ++outcome.samples;
     if (have_reference) {

@@ -10,6 +10,8 @@
 #include <fstream>
 
 #include "bench/campaign.h"
+#include "bench/record_io.h"
+#include "common/input_error.h"
 #include "drivers/transport/connection.h"
 #include "drivers/watlow_f4t/instrument.h"
 #include "sim_fixture.h"
@@ -122,6 +124,43 @@ TEST(Sequencer, RunsATestRecordsItAndPassesItsLimits) {
                   "SELECT COUNT(*) FROM samples WHERE reference_t_s > t_s OR "
                   "pressure_t_s > t_s OR air_t_s > t_s"),
             0);
+}
+
+TEST(Sequencer, AReplayOfTheRecordReproducesTheLiveEstimateAndExportsIt) {
+  testing::RunningSim sim(manual(), "seq-replay");
+  const auto db = tmp("replay.db");
+  long samples = 0;
+  {
+    Bench b(sim, "", db);
+    const auto o = b.run();
+    ASSERT_EQ(o.state, RunState::kPassed) << o.reason;
+    samples = static_cast<long>(o.samples);
+    b.rec.commit();
+  }
+  const auto same = replayRecord(db, estimator::ThermalModel::paperTable3(), {});
+  ASSERT_EQ(same.size(), 1u);
+  EXPECT_EQ(static_cast<long>(same[0].samples), samples);
+  EXPECT_LT(same[0].max_abs_difference_c, 1e-9);
+  EXPECT_DOUBLE_EQ(same[0].replayed.rmse_c, same[0].recorded.rmse_c);
+  estimator::EstimatorSettings other;
+  other.gain_w_per_k_s = Eigen::VectorXd::Constant(1, 0.02);
+  const auto changed = replayRecord(db, estimator::ThermalModel::paperTable3(), other);
+  EXPECT_GT(changed[0].max_abs_difference_c, 0.01);
+
+  const auto csv = tmp("replay-run.csv");
+  EXPECT_EQ(exportRunCsv(db, same[0].run_id, csv), static_cast<std::size_t>(samples));
+  std::ifstream in(csv);
+  std::string line, header;
+  long rows = 0;
+  while (std::getline(in, line)) {
+    if (line.rfind("t_s,", 0) == 0)
+      header = line;
+    else if (!line.empty() && line[0] != '#')
+      ++rows;
+  }
+  EXPECT_EQ(rows, samples);
+  EXPECT_NE(header.find("reference_c,reference_t_s"), std::string::npos) << header;
+  EXPECT_THROW(exportRunCsv(db, 99, csv), InputError);
 }
 
 TEST(Sequencer, ALimitItCannotMeetFailsTheTest) {

@@ -1,0 +1,37 @@
+#pragma once
+/// Reading the campaign record back: CSV export (docs/record.md) and replay of recorded runs
+/// through the estimator, compared with what was recorded live.
+
+#include <ostream>
+#include <string>
+#include <vector>
+
+#include "estimator/estimator.h"
+#include "estimator/metrics.h"
+#include "estimator/thermal_model.h"
+
+namespace tvac::bench {
+
+/// Writes one run's aligned samples as CSV (columns and units in docs/record.md); returns the
+/// number of rows. Throws InputError naming the database or the output file.
+std::size_t exportRunCsv(const std::string& db_path, long run_id, const std::string& out_path);
+
+/// The ids of every run in a record, in order.
+std::vector<long> recordedRuns(const std::string& db_path);
+
+struct RecordReplay {
+  long run_id = 0;
+  std::string profile, state;
+  std::size_t samples = 0;
+  estimator::ErrorMetrics recorded;   ///< the live estimate against the reference
+  estimator::ErrorMetrics replayed;   ///< the replayed estimate against the reference
+  double max_abs_difference_c = 0.0;  ///< largest |replayed - recorded| over the run
+};
+
+/// Re-runs the estimator over each recorded run (all runs, or `run_id` if > 0).
+std::vector<RecordReplay> replayRecord(const std::string& db_path,
+                                       const estimator::ThermalModel& model,
+                                       const estimator::EstimatorSettings& settings,
+                                       long run_id = 0);
+
+}  // namespace tvac::bench
