@@ -15,6 +15,8 @@ class Clock {
   virtual double now_s() const = 0;
   /// Waits until bench time t_s (returns at once if it has passed).
   virtual void sleepUntil(double t_s) = 0;
+  /// Real seconds until bench time t_s (<= 0 once passed); a stepped clock has no real wait.
+  virtual double realSecondsUntil(double t_s) const = 0;
 };
 
 /// steady_clock, scaled: `speed` bench seconds per real second.
@@ -31,6 +33,7 @@ class RealClock final : public Clock {
                                    std::chrono::duration<double>(t_s / speed_));
     std::this_thread::sleep_until(real);
   }
+  double realSecondsUntil(double t_s) const override { return (t_s - now_s()) / speed_; }
 
  private:
   double speed_;
@@ -48,6 +51,7 @@ class SteppedClock final : public Clock {
     if (t_s > t_s_) t_s_ = t_s;
     on_advance_(t_s_);
   }
+  double realSecondsUntil(double) const override { return 0.0; }
 
  private:
   std::function<void(double)> on_advance_;

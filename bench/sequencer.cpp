@@ -1,5 +1,6 @@
 #include "bench/sequencer.h"
 
+#include <chrono>
 #include <cmath>
 #include <filesystem>
 #include <limits>
@@ -308,6 +309,47 @@ struct Sequencer::Impl {
 
   int runner_segment = 0;
   AlignedSample last_sample;
+
+  // Latency histogram, 10 µs bins up to 100 ms (fixed memory however long the run).
+  std::vector<std::uint64_t> latency_bins = std::vector<std::uint64_t>(10001, 0);
+  std::uint64_t latency_count = 0;
+  double latency_max_ms = 0.0;
+  void noteLatency(double ms) {
+    latency_bins[std::min<std::size_t>(10000, static_cast<std::size_t>(ms * 100.0))]++;
+    ++latency_count;
+    latency_max_ms = std::max(latency_max_ms, ms);
+  }
+  double latencyQuantile(double q) const {
+    if (latency_count == 0) return 0.0;
+    const auto want = static_cast<std::uint64_t>(std::ceil(q * static_cast<double>(latency_count)));
+    std::uint64_t seen = 0;
+    for (std::size_t i = 0; i < latency_bins.size(); ++i) {
+      seen += latency_bins[i];
+      if (seen >= want) return static_cast<double>(i + 1) / 100.0;
+    }
+    return latency_max_ms;
+  }
+
+  // Between ticks: wait on the payload link and take each frame as it arrives.
+  void serveFramesUntil(double tick_end) {
+    while (true) {
+      const double left = s.clock_.realSecondsUntil(tick_end);
+      if (left <= 0.0) return;
+      const auto wait =
+          drivers::Millis(std::max<long>(1, std::min<long>(50, std::lround(left * 1000.0))));
+      auto frames = s.in_.payload->read(wait);
+      const auto arrived = std::chrono::steady_clock::now();
+      if (!ok("payload", frames)) return;
+      for (const auto& f : *frames) onFrame(f);
+      if (!frames->empty()) {
+        s.rec_.commitIfDue();
+        const double ms =
+            std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - arrived)
+                .count();
+        noteLatency(ms);
+      }
+    }
+  }
 };
 
 TestOutcome Sequencer::runTest(int index) {
@@ -324,6 +366,9 @@ TestOutcome Sequencer::runTest(int index) {
     x.outcome.reason = reason;
     x.outcome.raw = x.raw_acc.result();
     x.outcome.estimate = x.est_acc.result();
+    x.outcome.latency_p50_ms = x.latencyQuantile(0.50);
+    x.outcome.latency_p99_ms = x.latencyQuantile(0.99);
+    x.outcome.latency_max_ms = x.latency_max_ms;
     rec_.metrics(x.run, "whole", "raw", x.outcome.raw.whole);
     rec_.metrics(x.run, "whole", "estimate", x.outcome.estimate.whole);
     rec_.metrics(x.run, "settled", "raw", x.outcome.raw.settled);
@@ -413,7 +458,9 @@ TestOutcome Sequencer::runTest(int index) {
       progress_(p);
     }
     rec_.commitIfDue();
-    clock_.sleepUntil(x.t0 + static_cast<double>(tick + 1) * c_.tick_s);
+    const double tick_end = x.t0 + static_cast<double>(tick + 1) * c_.tick_s;
+    if (!x.lost["payload"]) x.serveFramesUntil(tick_end);
+    clock_.sleepUntil(tick_end);
   }
   x.event("end", "profile complete");
   x.outcome.limits = evaluateLimits(c_, test.profile, x.est_acc.result());

@@ -60,6 +60,8 @@ struct TestOutcome {
   std::size_t samples = 0;
   estimator::TestMetrics raw, estimate;
   std::vector<LimitResult> limits;
+  /// From a payload frame's arrival (its bytes read) to its estimate recorded, ms.
+  double latency_p50_ms = 0.0, latency_p99_ms = 0.0, latency_max_ms = 0.0;
 };
 
 class Sequencer {

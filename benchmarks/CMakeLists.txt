@@ -12,3 +12,8 @@ add_executable(bench_drivers drivers_bench.cpp)
 target_link_libraries(bench_drivers PRIVATE tvac_drivers tvac_sim benchmark::benchmark tvac_options)
 add_test(NAME bench_drivers_smoke
          COMMAND bench_drivers --benchmark_filter=Parser --benchmark_min_time=0.01)
+
+add_executable(bench_live live_bench.cpp)
+target_link_libraries(bench_live PRIVATE tvac_bench tvac_sim benchmark::benchmark tvac_options)
+add_test(NAME bench_live_smoke
+         COMMAND bench_live --benchmark_filter=RecorderInsert --benchmark_min_time=0.01)

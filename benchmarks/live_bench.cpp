@@ -1,0 +1,112 @@
+// The live bench's figures (issue #4). Run from a release build:
+//   build/release/benchmarks/bench_live
+// BM_LiveRun runs a 20 s real-time test (speed 1) on the simulators, which run in another
+// thread of this process; cpu_percent is the sequencer thread's own CPU time over the wall time
+// (the simulators' CPU is not counted). Targets: under 2 % of a core at a 1 Hz payload, under
+// 10 % at 50 Hz; latency from a frame's arrival to its estimate recorded, p99 under 5 ms.
+// BM_RecorderInsert: samples per second into SQLite (WAL, one commit a second); target 200,000.
+
+#include <benchmark/benchmark.h>
+#include <sys/resource.h>
+
+#include <atomic>
+#include <filesystem>
+#include <fstream>
+#include <thread>
+
+#include "bench/campaign.h"
+#include "bench/recorder.h"
+#include "bench/sequencer.h"
+#include "drivers/sim/server.h"
+
+namespace {
+
+using namespace tvac;
+
+double threadCpu_s() {
+  rusage u{};
+  getrusage(RUSAGE_THREAD, &u);
+  return static_cast<double>(u.ru_utime.tv_sec + u.ru_stime.tv_sec) +
+         1e-6 * static_cast<double>(u.ru_utime.tv_usec + u.ru_stime.tv_usec);
+}
+
+void BM_LiveRun(benchmark::State& state) {
+  const double rate_hz = static_cast<double>(state.range(0));
+  const auto dir = std::filesystem::temp_directory_path() / "tvac-bench-live";
+  std::filesystem::create_directories(dir);
+  const auto model = estimator::ThermalModel::paperTable3();
+  sim::SimOptions o;
+  o.dir = (dir / "sim").string();
+  o.payload_rate_hz = rate_hz;
+  sim::SimServer server(model, o);
+  server.start();
+  std::atomic<bool> stop{false};
+  std::thread sim_thread([&] { server.run(stop); });
+
+  const auto profile = (dir / "soak.toml").string();
+  std::ofstream(profile)
+      << "[profile]\nname = \"soak\"\nstart_temperature_c = 20\n"
+         "start_pressure_kpa = 100\n[[segment]]\ntype = \"soak\"\nduration_s = 20\n";
+  std::string text =
+      "[campaign]\nname = \"live\"\n[run]\npayload_period_s = " + std::to_string(1.0 / rate_hz) +
+      "\n";
+  for (const auto& [role, driver] :
+       std::vector<std::pair<std::string, std::string>>{{"chamber", "watlow-f4t"},
+                                                        {"gauge", "pfeiffer-tpg"},
+                                                        {"reference", "fluke-1529"},
+                                                        {"payload", "tvac-payload"}}) {
+    text += "[instruments." + role + "]\ndriver = \"" + driver + "\"\nconnection = \"pty:" + o.dir +
+            "/" + role + "\"\n";
+  }
+  text += "[[test]]\nprofile = \"" + profile + "\"\n";
+  const auto c = bench::parseCampaign(text, (dir / "live.toml").string());
+
+  for (auto _ : state) {
+    const auto db = (dir / "live.db").string();
+    std::filesystem::remove(db);
+    bench::Recorder rec(db);
+    auto in = bench::makeInstruments(c);
+    bench::RealClock clock(1.0);
+    bench::Control control;
+    bench::Sequencer seq(c, in, rec, clock, control, nullptr);
+    const double cpu0 = threadCpu_s();
+    const auto t0 = std::chrono::steady_clock::now();
+    const auto out = seq.runTest(0);
+    const double wall =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    const double cpu = threadCpu_s() - cpu0;
+    state.counters["cpu_percent"] = 100.0 * cpu / wall;
+    state.counters["latency_p50_ms"] = out.latency_p50_ms;
+    state.counters["latency_p99_ms"] = out.latency_p99_ms;
+    state.counters["latency_max_ms"] = out.latency_max_ms;
+    state.counters["samples"] = static_cast<double>(out.samples);
+    if (out.state != bench::RunState::kPassed) state.SkipWithError(out.reason.c_str());
+  }
+  stop = true;
+  sim_thread.join();
+}
+BENCHMARK(BM_LiveRun)->Arg(1)->Arg(50)->Iterations(1)->Unit(benchmark::kSecond)->UseRealTime();
+
+void BM_RecorderInsert(benchmark::State& state) {
+  const auto db = (std::filesystem::temp_directory_path() / "tvac-bench-insert.db").string();
+  std::filesystem::remove(db);
+  bench::Recorder rec(db);
+  const auto run = rec.beginRun(0, "bench", "bench", "", "", "bench");
+  bench::AlignedSample s;
+  std::int64_t n = 0;
+  for (auto _ : state) {
+    s.t_s = static_cast<double>(n) * 0.02;
+    s.payload_seq = static_cast<std::uint32_t>(n);
+    s.node_c[3] = 20.0 + 1e-3 * static_cast<double>(n % 1000);
+    rec.sample(run, s);
+    rec.commitIfDue();
+    ++n;
+  }
+  rec.commit();
+  state.SetItemsProcessed(n);
+}
+BENCHMARK(BM_RecorderInsert);
+
+}  // namespace
+
+BENCHMARK_MAIN();
