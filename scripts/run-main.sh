@@ -1,9 +1,10 @@
 #!/usr/bin/env bash
 # Quick start 1: install dependencies, build, and run the main job on the embedded defaults:
-# Test I, II and III simulated on the offline payload twin, scored against the reference.
-# Extra arguments go to 'tvac-bench offline' (try --help).
+# the Test I-III campaign on the simulated instruments (tvac-sim's engine on pseudo-terminals),
+# at 100x, recorded to SQLite, with the Table 5 metrics printed at the end (about a minute).
+# Extra arguments go to 'tvac-bench run' (try --help; e.g. --speed 400).
 set -euo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
 scripts/setup.sh
 scripts/build.sh release
-exec build/release/bench/tvac-bench offline --out out/offline "$@"
+exec build/release/bench/tvac-bench run --simulate campaigns/simulated.toml --db out/campaign.db "$@"
