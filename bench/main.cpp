@@ -466,13 +466,16 @@ extern "C" void onInterrupt(int) {
   g_control.abort = true;
 }
 
+extern "C" void onPauseToggle(int) { g_control.pause = !g_control.pause.load(); }
+
 int cmdRun(const Argv& argv) {
   Args args(
       "tvac-bench run",
       "Runs a campaign: each test's pre-checks, then the profile on the chamber with the\n"
       "live estimator, recorded to the campaign's SQLite database, and the verdict against\n"
       "its acceptance limits. Ctrl-C aborts to the safe state. Exit codes: 0 passed, 4 failed\n"
-      "acceptance, 5 aborted, 6 instrument error, 3 bad campaign file, 2 usage.",
+      "acceptance, 5 aborted, 6 instrument error, 3 bad campaign file, 2 usage. SIGUSR1 pauses\n"
+      "(set points and the profile timer hold) and resumes.",
       {"CAMPAIGN"},
       {{"simulate", "", "start the instrument simulators and point the campaign at them"},
        {"speed", "N", "with --simulate: simulated seconds per real second (default 100)"},
@@ -493,6 +496,7 @@ int cmdRun(const Argv& argv) {
   o.progress_line = isatty(STDOUT_FILENO) != 0;
   std::signal(SIGINT, onInterrupt);
   std::signal(SIGTERM, onInterrupt);
+  std::signal(SIGUSR1, onPauseToggle);  // kill -USR1 <pid> pauses, again resumes
   return runCampaign(o, g_control, std::cout);
 }
 

@@ -31,6 +31,9 @@ CREATE TABLE IF NOT EXISTS samples (
   air_c REAL, air_t_s REAL, air_setpoint_c REAL, pressure_setpoint_kpa REAL,
   estimate_c REAL);
 CREATE INDEX IF NOT EXISTS samples_by_run ON samples(run_id, t_s);
+CREATE TABLE IF NOT EXISTS readings (
+  run_id INTEGER NOT NULL REFERENCES runs(id),
+  t_s REAL NOT NULL, device TEXT NOT NULL, quantity TEXT NOT NULL, value REAL);
 CREATE TABLE IF NOT EXISTS events (
   run_id INTEGER NOT NULL REFERENCES runs(id),
   t_s REAL NOT NULL, kind TEXT NOT NULL, message TEXT NOT NULL);
@@ -118,6 +121,7 @@ Recorder::Recorder(const std::string& path) : path_(path) {
       "INSERT INTO samples VALUES (?1,?2,?3,?4,?5,?6,?7,?8,?9,?10,?11,?12,?13,?14,?15,?16,?17,?18,"
       "?19,?20)");
   insert_event_ = prepare("INSERT INTO events VALUES (?1,?2,?3,?4)");
+  insert_reading_ = prepare("INSERT INTO readings VALUES (?1,?2,?3,?4,?5)");
   last_commit_ = std::chrono::steady_clock::now();
 }
 
@@ -129,6 +133,7 @@ Recorder::~Recorder() {
   }
   sqlite3_finalize(insert_sample_);
   sqlite3_finalize(insert_event_);
+  sqlite3_finalize(insert_reading_);
   sqlite3_close(db_);
 }
 
@@ -223,6 +228,23 @@ void Recorder::event(std::int64_t run, double t_s, const std::string& kind,
   const int rc = sqlite3_step(s);
   sqlite3_reset(s);
   if (rc != SQLITE_DONE) fail("writing an event");
+}
+
+void Recorder::reading(std::int64_t run, double t_s, const char* device, const char* quantity,
+                       double value) {
+  if (!in_transaction_) {
+    exec("BEGIN;");
+    in_transaction_ = true;
+  }
+  auto* s = insert_reading_;
+  sqlite3_bind_int64(s, 1, run);
+  sqlite3_bind_double(s, 2, t_s);
+  sqlite3_bind_text(s, 3, device, -1, SQLITE_STATIC);
+  sqlite3_bind_text(s, 4, quantity, -1, SQLITE_STATIC);
+  bindReal(s, 5, value);
+  const int rc = sqlite3_step(s);
+  sqlite3_reset(s);
+  if (rc != SQLITE_DONE) fail("writing a reading");
 }
 
 void Recorder::metrics(std::int64_t run, const std::string& scope, const std::string& series,

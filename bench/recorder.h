@@ -65,6 +65,9 @@ class Recorder {
                         const std::string& model_text, const std::string& software_version);
   void sample(std::int64_t run, const AlignedSample& s);
   void event(std::int64_t run, double t_s, const std::string& kind, const std::string& message);
+  /// One raw instrument reading at its own time (device: chamber, gauge, reference).
+  void reading(std::int64_t run, double t_s, const char* device, const char* quantity,
+               double value);
   void metrics(std::int64_t run, const std::string& scope, const std::string& series,
                const estimator::ErrorMetrics& m);
   void endRun(std::int64_t run, RunState state, const std::string& reason);
@@ -87,6 +90,7 @@ class Recorder {
   sqlite3* db_ = nullptr;
   sqlite3_stmt* insert_sample_ = nullptr;
   sqlite3_stmt* insert_event_ = nullptr;
+  sqlite3_stmt* insert_reading_ = nullptr;
   bool in_transaction_ = false;
   std::chrono::steady_clock::time_point last_commit_;
   int interrupted_on_open_ = 0;

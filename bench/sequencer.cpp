@@ -188,6 +188,11 @@ struct Sequencer::Impl {
   void readInstruments() {
     const double t = now();
     if (auto r = s.in_.chamber->read(); ok("chamber", r)) {
+      s.rec_.reading(run, t, "chamber", "air_c", r->air_c);
+      s.rec_.reading(run, t, "chamber", "air_setpoint_c", r->air_setpoint_c);
+      if (s.in_.chamber->controlsPressure()) {
+        s.rec_.reading(run, t, "chamber", "pressure_kpa", r->pressure_kpa);
+      }
       latest.air_c = r->air_c;
       latest.air_t_s = t;
       latest.air_setpoint_c = r->air_setpoint_c;
@@ -195,11 +200,13 @@ struct Sequencer::Impl {
         latest.pressure_setpoint_kpa = r->pressure_setpoint_kpa;
     }
     if (auto r = s.in_.gauge->read(); ok("gauge", r) && std::isfinite(r->pressure_kpa)) {
+      s.rec_.reading(run, t, "gauge", "pressure_kpa", r->pressure_kpa);
       latest.pressure_kpa = r->pressure_kpa;
       latest.pressure_t_s = t;
     }
     if (auto r = s.in_.reference->read(s.c_.instruments.at("reference").channel);
         ok("reference", r) && r->fresh) {
+      s.rec_.reading(run, t, "reference", "temperature_c", r->temperature_c);
       latest.reference_c = r->temperature_c;
       latest.reference_t_s = t;
       have_reference = true;

@@ -109,6 +109,16 @@ TEST(RunCli, ASimulatedCampaignPassesAndAnImpossibleLimitExitsWith4) {
   EXPECT_EQ(queryLong(temp("fail.db"), "SELECT COUNT(*) FROM runs WHERE state = 'failed'"), 1);
 }
 
+TEST(RunCli, TheShippedTestOneToThreeCampaignPassesItsLimitsOnTheSimulators) {
+  const auto db = temp("shipped.db");
+  std::filesystem::remove(db);
+  const auto r = run("run --simulate --speed 1000 --db " + db + " " + TVAC_SOURCE_DIR +
+                     "/campaigns/simulated.toml");
+  EXPECT_EQ(r.code, 0) << r.output;
+  EXPECT_EQ(queryLong(db, "SELECT COUNT(*) FROM runs WHERE state = 'passed'"), 3);
+  EXPECT_NE(r.output.find("AVG"), std::string::npos);
+}
+
 TEST(RunCli, KillMinus9MidRunLosesNoCommittedSampleAndResumeFinishes) {
   const auto campaign = writeCampaign("crash", "", 2);
   const auto db = temp("crash.db");

@@ -207,6 +207,30 @@ TEST(Sequencer, ASafetyLimitAbortsToTheSafeState) {
   EXPECT_EQ(count(b.rec, "SELECT COUNT(*) FROM events WHERE kind = 'alarm'"), 1);
 }
 
+TEST(Sequencer, AWarnLimitRecordsAnAlarmAndTheTestGoesOn) {
+  testing::RunningSim sim(manual(), "seq-warn");
+  Bench b(sim, "[[safety]]\nquantity = \"air_c\"\nmin = 0.0\naction = \"warn\"\n", tmp("warn.db"));
+  const auto o = b.run();
+  EXPECT_EQ(o.state, RunState::kPassed) << o.reason;
+  EXPECT_EQ(count(b.rec, "SELECT COUNT(*) FROM events WHERE kind = 'alarm'"), 1);
+  EXPECT_GT(count(b.rec, "SELECT COUNT(*) FROM readings WHERE device = 'gauge'"), 200);
+}
+
+TEST(Sequencer, APauseLimitHoldsTheProfile) {
+  testing::RunningSim sim(manual(), "seq-pause");
+  Bench b(sim, "[[safety]]\nquantity = \"pressure_kpa\"\nmin = 75.0\naction = \"pause\"\n",
+          tmp("pause.db"));
+  std::string last_segment;
+  b.on_progress = [&](const Progress& p) {
+    last_segment = p.segment_name;
+    if (p.elapsed_s > 400.0) b.control.abort = true;  // paused for good below 75 kPa
+  };
+  const auto o = b.run();
+  EXPECT_EQ(o.state, RunState::kAborted);
+  EXPECT_EQ(last_segment, "cool");  // the 60 s ramp never finished: the profile held
+  EXPECT_EQ(count(b.rec, "SELECT COUNT(*) FROM events WHERE message = 'paused'"), 1);
+}
+
 TEST(Sequencer, APayloadHangUpIsRiddenOut) {
   auto o = manual();
   o.faults["payload"] = sim::parseFaultSpec("hangup_at_s=100,hangup_for_s=10");
