@@ -143,6 +143,12 @@ void Recorder::commit() {
   last_commit_ = std::chrono::steady_clock::now();
 }
 
+void Recorder::beginIfNeeded() {
+  if (in_transaction_) return;
+  exec("BEGIN;");
+  in_transaction_ = true;
+}
+
 void Recorder::commitIfDue() {
   if (std::chrono::steady_clock::now() - last_commit_ >= std::chrono::seconds(1)) commit();
 }
@@ -187,10 +193,7 @@ std::int64_t Recorder::beginRun(int test_index, const std::string& profile, cons
 }
 
 void Recorder::sample(std::int64_t run, const AlignedSample& x) {
-  if (!in_transaction_) {
-    exec("BEGIN;");
-    in_transaction_ = true;
-  }
+  beginIfNeeded();
   auto* s = insert_sample_;
   sqlite3_bind_int64(s, 1, run);
   bindReal(s, 2, x.t_s);
@@ -216,10 +219,7 @@ void Recorder::sample(std::int64_t run, const AlignedSample& x) {
 
 void Recorder::event(std::int64_t run, double t_s, const std::string& kind,
                      const std::string& message) {
-  if (!in_transaction_) {
-    exec("BEGIN;");
-    in_transaction_ = true;
-  }
+  beginIfNeeded();
   auto* s = insert_event_;
   sqlite3_bind_int64(s, 1, run);
   sqlite3_bind_double(s, 2, t_s);
@@ -232,10 +232,7 @@ void Recorder::event(std::int64_t run, double t_s, const std::string& kind,
 
 void Recorder::reading(std::int64_t run, double t_s, const char* device, const char* quantity,
                        double value) {
-  if (!in_transaction_) {
-    exec("BEGIN;");
-    in_transaction_ = true;
-  }
+  beginIfNeeded();
   auto* s = insert_reading_;
   sqlite3_bind_int64(s, 1, run);
   sqlite3_bind_double(s, 2, t_s);

@@ -83,6 +83,7 @@ class Recorder {
 
  private:
   void exec(const char* sql);
+  void beginIfNeeded();
   sqlite3_stmt* prepare(const char* sql);
   [[noreturn]] void fail(const std::string& what);
 

@@ -8,6 +8,7 @@ function(tvac_test name)
   cmake_parse_arguments(T "" "" "SOURCES;LIBS" ${ARGN})
   add_executable(${name} ${T_SOURCES})
   target_link_libraries(${name} PRIVATE ${T_LIBS} GTest::gtest GTest::gtest_main tvac_options)
+  target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
   # Paths of the programs the tests drive, compiled in.
   target_compile_definitions(${name} PRIVATE TVAC_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
                              TVAC_BENCH_EXE="$<TARGET_FILE:tvac-bench>"

@@ -1,30 +1,20 @@
 // The tvac-bench executable as a user meets it: exit codes, messages, --help everywhere.
 
 #include <gtest/gtest.h>
-#include <sys/wait.h>
 
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
 
+#include "common/run_command.h"
+
 namespace {
 
-struct Result {
-  int code;
-  std::string output;  // stdout and stderr together
-};
+using Result = tvac::testing::CommandResult;
 
 Result run(const std::string& args) {
-  const std::string cmd = std::string(TVAC_BENCH_EXE) + " " + args + " 2>&1";
-  FILE* p = popen(cmd.c_str(), "r");
-  Result r{-1, ""};
-  char buf[4096];
-  std::size_t n;
-  while ((n = fread(buf, 1, sizeof buf, p)) > 0) r.output.append(buf, n);
-  const int status = pclose(p);
-  r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  return r;
+  return tvac::testing::runCommand(std::string(TVAC_BENCH_EXE) + " " + args);
 }
 
 std::string temp(const std::string& name) {
@@ -133,15 +123,7 @@ TEST(Cli, ModelSaveWritesAFileThatShowReads) {
 namespace {
 
 Result runSim(const std::string& args) {
-  const std::string cmd = std::string(TVAC_SIM_EXE) + " " + args + " 2>&1";
-  FILE* p = popen(cmd.c_str(), "r");
-  Result r{-1, ""};
-  char buf[4096];
-  std::size_t n;
-  while ((n = fread(buf, 1, sizeof buf, p)) > 0) r.output.append(buf, n);
-  const int status = pclose(p);
-  r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  return r;
+  return tvac::testing::runCommand(std::string(TVAC_SIM_EXE) + " " + args);
 }
 
 TEST(SimCli, PrintsTheRunbookAndRemovesItsLinksOnExit) {

@@ -15,6 +15,8 @@
 #include <fstream>
 #include <thread>
 
+#include "common/run_command.h"
+
 extern char** environ;
 
 namespace {
@@ -23,21 +25,10 @@ std::string temp(const std::string& name) {
   return (std::filesystem::path(testing::TempDir()) / name).string();
 }
 
-struct Result {
-  int code;
-  std::string output;
-};
+using Result = tvac::testing::CommandResult;
 
 Result run(const std::string& args) {
-  const std::string cmd = std::string(TVAC_BENCH_EXE) + " " + args + " 2>&1";
-  FILE* p = popen(cmd.c_str(), "r");
-  Result r{-1, ""};
-  char buf[4096];
-  std::size_t n;
-  while ((n = fread(buf, 1, sizeof buf, p)) > 0) r.output.append(buf, n);
-  const int status = pclose(p);
-  r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  return r;
+  return tvac::testing::runCommand(std::string(TVAC_BENCH_EXE) + " " + args);
 }
 
 // A campaign of `tests` short tests (each 240 s) on whatever instruments --simulate provides.
