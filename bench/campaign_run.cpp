@@ -123,9 +123,9 @@ int runCampaign(const RunOptions& opt, Control& control, std::ostream& out) {
   auto progress = [&](const Progress& p) {
     if (opt.progress_line) {
       out << "\r" << p.test_name << " | " << p.segment_name << " | " << clockText(p.elapsed_s)
-          << " -" << clockText(p.remaining_s) << " | T4 ref " << fmt(p.reference_c) << " est "
-          << fmt(p.estimate_c) << " °C | RMSE " << fmt(p.rmse_c, 2) << " | " << p.state << "      "
-          << std::flush;
+          << " (left " << clockText(p.remaining_s) << ")"
+          << " | T4 ref " << fmt(p.reference_c) << " est " << fmt(p.estimate_c) << " °C | RMSE "
+          << fmt(p.rmse_c, 2) << " | " << p.state << "      " << std::flush;
     } else if (p.elapsed_s - last_log >= 60.0) {
       last_log = p.elapsed_s;
       out << p.test_name << " t=" << fmt(p.elapsed_s, 0) << " s segment '" << p.segment_name

@@ -496,6 +496,7 @@ int cmdRun(const Argv& argv) {
   o.progress_line = isatty(STDOUT_FILENO) != 0;
   std::signal(SIGINT, onInterrupt);
   std::signal(SIGTERM, onInterrupt);
+  std::signal(SIGHUP, onInterrupt);     // a closed terminal: abort to the safe state, clean up
   std::signal(SIGUSR1, onPauseToggle);  // kill -USR1 <pid> pauses, again resumes
   return runCampaign(o, g_control, std::cout);
 }

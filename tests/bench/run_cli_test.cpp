@@ -71,6 +71,50 @@ long queryLong(const std::string& db, const std::string& sql) {
   return n;
 }
 
+// Starts tvac-bench in the background (stdout to /dev/null).
+pid_t spawnBench(std::vector<std::string> args) {
+  const std::string exe = TVAC_BENCH_EXE;
+  args.insert(args.begin(), exe);
+  std::vector<char*> argv;
+  for (auto& a : args) argv.push_back(a.data());
+  argv.push_back(nullptr);
+  posix_spawn_file_actions_t actions;
+  posix_spawn_file_actions_init(&actions);
+  posix_spawn_file_actions_addopen(&actions, STDOUT_FILENO, "/dev/null", O_WRONLY, 0);
+  pid_t pid = 0;
+  EXPECT_EQ(posix_spawn(&pid, exe.c_str(), &actions, nullptr, argv.data(), environ), 0);
+  posix_spawn_file_actions_destroy(&actions);
+  return pid;
+}
+
+// Waits (bounded: 20 s) until the record holds at least `n` committed samples.
+long waitForSamples(const std::string& db, long n) {
+  long have = -1;
+  for (int i = 0; i < 1000 && have < n; ++i) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    have = queryLong(db, "SELECT COUNT(*) FROM samples");
+  }
+  return have;
+}
+
+TEST(RunCli, CtrlCAbortsToTheSafeStateAndExitsWith5) {
+  const auto campaign = writeCampaign("interrupt", "");
+  const auto db = temp("interrupt.db");
+  std::filesystem::remove(db);
+  const pid_t pid = spawnBench({"run", "--simulate", "--speed", "40", campaign});
+  ASSERT_GE(waitForSamples(db, 30), 30);
+  kill(pid, SIGINT);
+  int status = 0;
+  waitpid(pid, &status, 0);
+  ASSERT_TRUE(WIFEXITED(status));
+  EXPECT_EQ(WEXITSTATUS(status), 5);
+  EXPECT_EQ(queryLong(db,
+                      "SELECT COUNT(*) FROM runs WHERE state = 'aborted' AND reason = "
+                      "'operator abort (interrupt)'"),
+            1);
+  EXPECT_EQ(queryLong(db, "SELECT COUNT(*) FROM events WHERE kind = 'safe_state'"), 1);
+}
+
 TEST(RunCli, AMalformedCampaignIsRejectedBeforeAnyInstrumentIsTouched) {
   const auto path = temp("malformed.toml");
   std::ofstream(path) << "[campaign]\nname = \"m\"\nresults = \"malformed.db\"\n"
@@ -114,23 +158,8 @@ TEST(RunCli, KillMinus9MidRunLosesNoCommittedSampleAndResumeFinishes) {
   const auto campaign = writeCampaign("crash", "", 2);
   const auto db = temp("crash.db");
   std::filesystem::remove(db);
-  const std::string exe = TVAC_BENCH_EXE;
-  std::vector<std::string> args = {exe, "run", "--simulate", "--speed", "40", campaign};
-  std::vector<char*> argv;
-  for (auto& a : args) argv.push_back(a.data());
-  argv.push_back(nullptr);
-  posix_spawn_file_actions_t actions;
-  posix_spawn_file_actions_init(&actions);
-  posix_spawn_file_actions_addopen(&actions, STDOUT_FILENO, "/dev/null", O_WRONLY, 0);
-  pid_t pid = 0;
-  ASSERT_EQ(posix_spawn(&pid, exe.c_str(), &actions, nullptr, argv.data(), environ), 0);
-  posix_spawn_file_actions_destroy(&actions);
-  // Wait (bounded) until at least a minute of simulated samples is committed, then kill -9.
-  long before = -1;
-  for (int i = 0; i < 1000 && before < 60; ++i) {
-    std::this_thread::sleep_for(std::chrono::milliseconds(20));
-    before = queryLong(db, "SELECT COUNT(*) FROM samples");
-  }
+  const pid_t pid = spawnBench({"run", "--simulate", "--speed", "40", campaign});
+  const long before = waitForSamples(db, 60);
   ASSERT_GE(before, 60) << "the run never got going";
   kill(pid, SIGKILL);
   int status = 0;
