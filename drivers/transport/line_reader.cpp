@@ -36,10 +36,4 @@ Result<std::string> LineReader::readLine(Transport& t, Millis timeout) {
   }
 }
 
-Result<std::string> query(Transport& t, LineReader& lines, std::string_view command,
-                          Millis timeout) {
-  if (auto w = writeText(t, command, timeout); !w) return w.error();
-  return lines.readLine(t, timeout);
-}
-
 }  // namespace tvac::drivers

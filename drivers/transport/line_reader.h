@@ -23,8 +23,4 @@ class LineReader {
   std::string buffer_;
 };
 
-/// Sends a command and reads the one-line reply.
-Result<std::string> query(Transport& t, LineReader& lines, std::string_view command,
-                          Millis timeout);
-
 }  // namespace tvac::drivers
