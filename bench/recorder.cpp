@@ -4,6 +4,7 @@
 
 #include <cmath>
 #include <ctime>
+#include <filesystem>
 
 #include "common/input_error.h"
 
@@ -104,6 +105,13 @@ sqlite3_stmt* Recorder::prepare(const char* sql) {
 }
 
 Recorder::Recorder(const std::string& path) : path_(path) {
+  // SQLite would replay a stale write-ahead log into a new database: old runs would reappear.
+  if (!std::filesystem::exists(path) && std::filesystem::exists(path + "-wal")) {
+    throw InputError(path, 0, "",
+                     "the database is missing but its write-ahead log " + path +
+                         "-wal is still there; restore the database, or delete " + path +
+                         "-wal and " + path + "-shm to start a new record");
+  }
   if (sqlite3_open_v2(path.c_str(), &db_, SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE, nullptr) !=
       SQLITE_OK) {
     fail("cannot open the campaign database");

@@ -63,7 +63,7 @@ void BM_LiveRun(benchmark::State& state) {
 
   for (auto _ : state) {
     const auto db = (dir / "live.db").string();
-    std::filesystem::remove(db);
+    for (const char* suffix : {"", "-wal", "-shm"}) std::filesystem::remove(db + suffix);
     bench::Recorder rec(db);
     auto in = bench::makeInstruments(c);
     bench::RealClock clock(1.0);
@@ -89,7 +89,7 @@ BENCHMARK(BM_LiveRun)->Arg(1)->Arg(50)->Iterations(1)->Unit(benchmark::kSecond)-
 
 void BM_RecorderInsert(benchmark::State& state) {
   const auto db = (std::filesystem::temp_directory_path() / "tvac-bench-insert.db").string();
-  std::filesystem::remove(db);
+  for (const char* suffix : {"", "-wal", "-shm"}) std::filesystem::remove(db + suffix);
   bench::Recorder rec(db);
   const auto run = rec.beginRun(0, "bench", "bench", "", "", "bench");
   bench::AlignedSample s;

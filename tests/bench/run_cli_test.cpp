@@ -55,6 +55,12 @@ std::string writeCampaign(const std::string& name, const std::string& limits, in
   return path;
 }
 
+// A WAL database is three files: remove them together, or SQLite replays the old log into the
+// new database.
+void removeDb(const std::string& db) {
+  for (const char* suffix : {"", "-wal", "-shm"}) std::filesystem::remove(db + suffix);
+}
+
 long queryLong(const std::string& db, const std::string& sql) {
   sqlite3* h = nullptr;
   long n = -1;
@@ -100,7 +106,7 @@ long waitForSamples(const std::string& db, long n) {
 TEST(RunCli, CtrlCAbortsToTheSafeStateAndExitsWith5) {
   const auto campaign = writeCampaign("interrupt", "");
   const auto db = temp("interrupt.db");
-  std::filesystem::remove(db);
+  removeDb(db);
   const pid_t pid = spawnBench({"run", "--simulate", "--speed", "40", campaign});
   ASSERT_GE(waitForSamples(db, 30), 30);
   kill(pid, SIGINT);
@@ -130,8 +136,8 @@ TEST(RunCli, AMalformedCampaignIsRejectedBeforeAnyInstrumentIsTouched) {
 }
 
 TEST(RunCli, ASimulatedCampaignPassesAndAnImpossibleLimitExitsWith4) {
-  std::filesystem::remove(temp("pass.db"));
-  std::filesystem::remove(temp("fail.db"));
+  removeDb(temp("pass.db"));
+  removeDb(temp("fail.db"));
   auto r = run("run --simulate --speed 2000 " +
                writeCampaign("pass", "[[limit]]\nmetric = \"rmse_c\"\nmax = 40\n"));
   EXPECT_EQ(r.code, 0) << r.output;
@@ -146,7 +152,7 @@ TEST(RunCli, ASimulatedCampaignPassesAndAnImpossibleLimitExitsWith4) {
 
 TEST(RunCli, TheShippedTestOneToThreeCampaignPassesItsLimitsOnTheSimulators) {
   const auto db = temp("shipped.db");
-  std::filesystem::remove(db);
+  removeDb(db);
   const auto r = run("run --simulate --speed 1000 --db " + db + " " + TVAC_SOURCE_DIR +
                      "/campaigns/simulated.toml");
   EXPECT_EQ(r.code, 0) << r.output;
@@ -157,7 +163,7 @@ TEST(RunCli, TheShippedTestOneToThreeCampaignPassesItsLimitsOnTheSimulators) {
 TEST(RunCli, KillMinus9MidRunLosesNoCommittedSampleAndResumeFinishes) {
   const auto campaign = writeCampaign("crash", "", 2);
   const auto db = temp("crash.db");
-  std::filesystem::remove(db);
+  removeDb(db);
   const pid_t pid = spawnBench({"run", "--simulate", "--speed", "40", campaign});
   const long before = waitForSamples(db, 60);
   ASSERT_GE(before, 60) << "the run never got going";

@@ -63,6 +63,12 @@ Campaign makeCampaign(const testing::RunningSim& sim, const std::string& extra) 
   return parseCampaign(text, tmp("seq.toml"));
 }
 
+// A WAL database is three files: remove them together (else SQLite replays the old log).
+std::string fresh(const std::string& db) {
+  for (const char* suffix : {"", "-wal", "-shm"}) std::filesystem::remove(db + suffix);
+  return db;
+}
+
 struct Bench {
   testing::RunningSim& sim;
   Campaign c;
@@ -75,7 +81,7 @@ struct Bench {
       : sim(s),
         c(makeCampaign(s, extra)),
         in(makeInstruments(c)),
-        rec((std::filesystem::remove(db), db)),
+        rec(fresh(db)),
         clock([this](double t) { sim.advanceTo(t); }) {}
   TestOutcome run() {
     Sequencer seq(c, in, rec, clock, control, [this](const Progress& p) {
@@ -161,6 +167,18 @@ TEST(Sequencer, AReplayOfTheRecordReproducesTheLiveEstimateAndExportsIt) {
   EXPECT_EQ(rows, samples);
   EXPECT_NE(header.find("reference_c,reference_t_s"), std::string::npos) << header;
   EXPECT_THROW(exportRunCsv(db, 99, csv), InputError);
+}
+
+TEST(Recorder, RefusesAStaleWriteAheadLogBesideAMissingDatabase) {
+  const auto db = fresh(tmp("stale.db"));
+  std::ofstream(db + "-wal") << "stale";
+  try {
+    Recorder r(db);
+    FAIL() << "opened over a stale log";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("stale.db-wal"), std::string::npos) << e.what();
+  }
+  fresh(db);
 }
 
 TEST(Sequencer, ALimitItCannotMeetFailsTheTest) {
