@@ -5,6 +5,7 @@
 #include <filesystem>
 #include <limits>
 #include <map>
+#include <thread>
 
 #include "drivers/registry.h"
 #include "estimator/estimator.h"
@@ -162,16 +163,24 @@ struct Sequencer::Impl {
       return "gauge reads " + std::to_string(gauge->pressure_kpa) + " kPa (" + gauge->status_text +
              "): not plausible";
     }
-    // The payload streams: wait for its first good frame, on the bench's clock (a few periods).
+    // The payload streams: wait for its first good frame for a few periods on the bench's
+    // clock, and never less than two real seconds (an accelerated clock must not make a
+    // loaded machine look like a dead link).
     const double wait_s = std::max(10.0 * s.c_.tick_s, 5.0 * s.c_.payload_period_s);
     const double wait_until = now() + wait_s;
+    const auto real_floor = std::chrono::steady_clock::now() + std::chrono::seconds(2);
     bool got_frame = false;
     while (!got_frame) {
       auto frames = s.in_.payload->read(drivers::Millis(0));
       if (!frames) return "payload: " + frames.error().message;
       got_frame = !frames->empty();
-      if (got_frame || now() >= wait_until) break;
-      s.clock_.sleepUntil(t0 + now() + s.c_.tick_s);
+      if (got_frame) break;
+      if (now() >= wait_until && std::chrono::steady_clock::now() >= real_floor) break;
+      if (now() < wait_until) {
+        s.clock_.sleepUntil(t0 + now() + s.c_.tick_s);
+      } else {
+        std::this_thread::sleep_for(std::chrono::milliseconds(5));
+      }
     }
     if (!got_frame) {
       return "payload: no telemetry frame within " + std::to_string(wait_s) +
