@@ -101,7 +101,13 @@ struct Sequencer::Impl {
   std::map<const SafetyLimit*, bool> tripped;
 
   Impl(Sequencer& seq, const TestEntry& t, int i)
-      : s(seq), test(t), index(i), raw_acc(seq.c_.settle_s), est_acc(seq.c_.settle_s) {}
+      : s(seq), test(t), index(i), raw_acc(seq.c_.settle_s), est_acc(seq.c_.settle_s) {
+    // Nothing is known before the first readings: show and record "no value", not 0.
+    latest.reference_c = latest.reference_t_s = kNaN;
+    latest.pressure_kpa = latest.pressure_t_s = kNaN;
+    latest.air_c = latest.air_t_s = latest.air_setpoint_c = latest.pressure_setpoint_kpa = kNaN;
+    last_sample.estimate_c = last_sample.node_c[3] = kNaN;
+  }
 
   double now() const { return s.clock_.now_s() - t0; }
   void event(const std::string& kind, const std::string& message) {
