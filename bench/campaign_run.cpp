@@ -26,37 +26,34 @@ std::string clockText(double s) {
   return buf;
 }
 
-// The simulators, in-process: the same engine as tvac-sim, on ptys in a folder of the run's own.
+// The simulators, in-process: the same engine as tvac-sim, on ptys in a folder of the run's own
+// (removed afterwards).
 class EmbeddedSim {
  public:
-  EmbeddedSim(const Campaign& c, double speed, std::uint64_t seed) {
-    char tmpl[] = "/tmp/tvac-bench-sim-XXXXXX";
-    if (!mkdtemp(tmpl)) throw std::runtime_error("cannot create a folder for the simulators");
-    dir_ = tmpl;
+  EmbeddedSim(const Campaign& c, double speed, std::uint64_t seed) : dir_(makeDir()) {
     sim::SimOptions o;
     o.dir = dir_;
     o.speed = speed;
     o.world.twin.seed = seed;
     o.payload_rate_hz = 1.0 / c.payload_period_s;
     if (c.instruments.at("chamber").driver == "espec") o.chamber = sim::ChamberDialect::kEspec;
-    server_ = std::make_unique<sim::SimServer>(c.model.model, o);
-    server_->start();
-    thread_ = std::thread([this] { server_->run(stop_); });
+    sim_ = std::make_unique<sim::BackgroundSim>(c.model.model, o);
   }
   ~EmbeddedSim() {
-    stop_ = true;
-    thread_.join();
-    server_.reset();
+    sim_.reset();
     std::error_code ec;
     std::filesystem::remove_all(dir_, ec);
   }
   const std::string& dir() const { return dir_; }
 
  private:
+  static std::string makeDir() {
+    char tmpl[] = "/tmp/tvac-bench-sim-XXXXXX";
+    if (!mkdtemp(tmpl)) throw std::runtime_error("cannot create a folder for the simulators");
+    return tmpl;
+  }
   std::string dir_;
-  std::unique_ptr<sim::SimServer> server_;
-  std::atomic<bool> stop_{false};
-  std::thread thread_;
+  std::unique_ptr<sim::BackgroundSim> sim_;
 };
 
 ReplayResult asResult(const TestEntry& t, const TestOutcome& o) {

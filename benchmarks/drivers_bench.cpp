@@ -20,36 +20,15 @@ namespace {
 
 using namespace tvac;
 
-class Sim {
- public:
-  Sim() : model_(estimator::ThermalModel::paperTable3()) {
-    sim::SimOptions o;
-    o.manual_clock = true;
-    o.dir = (std::filesystem::temp_directory_path() / "tvac-bench-rtt").string();
-    server_ = std::make_unique<sim::SimServer>(model_, o);
-    server_->start();
-    thread_ = std::thread([this] { server_->run(stop_); });
-  }
-  ~Sim() {
-    stop_ = true;
-    thread_.join();
-  }
-  std::string link(const std::string& name) const {
-    for (const auto& [n, p] : server_->links()) {
-      if (n == name) return p;
-    }
-    return "";
-  }
-
- private:
-  estimator::ThermalModel model_;
-  std::unique_ptr<sim::SimServer> server_;
-  std::atomic<bool> stop_{false};
-  std::thread thread_;
-};
+sim::SimOptions manualSim() {
+  sim::SimOptions o;
+  o.manual_clock = true;
+  o.dir = (std::filesystem::temp_directory_path() / "tvac-bench-rtt").string();
+  return o;
+}
 
 void BM_F4tRoundTripOverPty(benchmark::State& state) {
-  Sim sim;
+  sim::BackgroundSim sim(estimator::ThermalModel::paperTable3(), manualSim());
   auto chamber = drivers::makeChamber("watlow-f4t", sim.link("chamber"));
   if (!chamber->configure()) {
     state.SkipWithError("configure failed");
@@ -69,7 +48,7 @@ void BM_F4tRoundTripOverPty(benchmark::State& state) {
 BENCHMARK(BM_F4tRoundTripOverPty)->Unit(benchmark::kMicrosecond)->UseRealTime();
 
 void BM_TpgReadOverPty(benchmark::State& state) {
-  Sim sim;
+  sim::BackgroundSim sim(estimator::ThermalModel::paperTable3(), manualSim());
   auto gauge = drivers::makePressureGauge("pfeiffer-tpg", sim.link("gauge"));
   if (auto id = gauge->configure(); !id) {
     state.SkipWithError(id.error().message.c_str());

@@ -38,10 +38,7 @@ void BM_LiveRun(benchmark::State& state) {
   sim::SimOptions o;
   o.dir = (dir / "sim").string();
   o.payload_rate_hz = rate_hz;
-  sim::SimServer server(model, o);
-  server.start();
-  std::atomic<bool> stop{false};
-  std::thread sim_thread([&] { server.run(stop); });
+  sim::BackgroundSim simulators(model, o);
 
   const auto profile = (dir / "soak.toml").string();
   std::ofstream(profile)
@@ -82,8 +79,6 @@ void BM_LiveRun(benchmark::State& state) {
     state.counters["samples"] = static_cast<double>(out.samples);
     if (out.state != bench::RunState::kPassed) state.SkipWithError(out.reason.c_str());
   }
-  stop = true;
-  sim_thread.join();
 }
 BENCHMARK(BM_LiveRun)->Arg(1)->Arg(50)->Iterations(1)->Unit(benchmark::kSecond)->UseRealTime();
 

@@ -31,12 +31,6 @@ Plant::Plant(estimator::ThermalParameters payload, ChamberDynamics chamber,
   }
 }
 
-Eigen::VectorXd Plant::airConductance(double pressure_kpa) const {
-  const double f =
-      std::pow(std::max(pressure_kpa, 0.0) / kReferencePressureKpa, air_pressure_exponent_);
-  return payload_.air_conductance_w_per_k * f;
-}
-
 void Plant::derivative(const std::vector<double>& x, std::vector<double>& dxdt,
                        const PlantInputs& in) const {
   const int n = nodes();

@@ -47,9 +47,6 @@ class Plant {
   int nodes() const { return static_cast<int>(payload_.capacity_j_per_k.size()); }
   const estimator::ThermalParameters& payload() const { return payload_; }
 
-  /// Air conductances at a pressure, W/K.
-  Eigen::VectorXd airConductance(double pressure_kpa) const;
-
   /// Integrates the state over dt_s with the inputs held (adaptive dopri5, tight tolerances).
   void advance(PlantState& state, const PlantInputs& inputs, double dt_s) const;
 

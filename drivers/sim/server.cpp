@@ -327,4 +327,22 @@ void SimServer::run(const std::atomic<bool>& stop) {
   }
 }
 
+BackgroundSim::BackgroundSim(const estimator::ThermalModel& model, SimOptions options)
+    : server_(model, std::move(options)) {
+  server_.start();
+  thread_ = std::thread([this] { server_.run(stop_); });
+}
+
+BackgroundSim::~BackgroundSim() {
+  stop_ = true;
+  thread_.join();
+}
+
+std::string BackgroundSim::link(const std::string& device) const {
+  for (const auto& [name, path] : server_.links()) {
+    if (name == device) return path;
+  }
+  return "";
+}
+
 }  // namespace tvac::sim

@@ -10,6 +10,7 @@
 #include <memory>
 #include <random>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "drivers/sim/device.h"
@@ -82,6 +83,25 @@ class SimServer {
   std::atomic<double> served_s_{-1.0};
   int wake_[2] = {-1, -1};  // setTime() wakes the loop through this pipe
   bool started_ = false;
+};
+
+/// A SimServer serving from a thread of its own from construction until destruction: how the
+/// bench's --simulate, the tests and the benchmarks run the simulators in-process.
+class BackgroundSim {
+ public:
+  BackgroundSim(const estimator::ThermalModel& model, SimOptions options);
+  ~BackgroundSim();
+  BackgroundSim(const BackgroundSim&) = delete;
+  BackgroundSim& operator=(const BackgroundSim&) = delete;
+
+  SimServer& server() { return server_; }
+  /// The symlink of a device ("chamber", "gauge", "reference", "payload").
+  std::string link(const std::string& device) const;
+
+ private:
+  SimServer server_;
+  std::atomic<bool> stop_{false};
+  std::thread thread_;
 };
 
 }  // namespace tvac::sim

@@ -15,37 +15,24 @@ namespace tvac::testing {
 
 class RunningSim {
  public:
-  explicit RunningSim(sim::SimOptions o, const std::string& tag)
-      : model_(estimator::ThermalModel::paperTable3()) {
-    o.dir = (std::filesystem::path(::testing::TempDir()) / ("sim-" + tag)).string();
-    server_ = std::make_unique<sim::SimServer>(model_, std::move(o));
-    server_->start();
-    thread_ = std::thread([this] { server_->run(stop_); });
-  }
-  ~RunningSim() {
-    stop_ = true;
-    thread_.join();
-  }
+  RunningSim(sim::SimOptions o, const std::string& tag)
+      : sim_(estimator::ThermalModel::paperTable3(), withDir(std::move(o), tag)) {}
+
   /// Simulated time (the options must ask for a manual clock).
-  void setTime(double t_s) { server_->setTime(t_s); }
+  void setTime(double t_s) { sim_.server().setTime(t_s); }
   /// setTime() and wait until the simulators have served that instant.
   void advanceTo(double t_s) {
-    server_->setTime(t_s);
-    server_->waitUntilServed(t_s);
+    sim_.server().setTime(t_s);
+    sim_.server().waitUntilServed(t_s);
   }
-
-  std::string link(const std::string& device) const {
-    for (const auto& [name, path] : server_->links()) {
-      if (name == device) return path;
-    }
-    return "";
-  }
+  std::string link(const std::string& device) const { return sim_.link(device); }
 
  private:
-  estimator::ThermalModel model_;
-  std::unique_ptr<sim::SimServer> server_;
-  std::atomic<bool> stop_{false};
-  std::thread thread_;
+  static sim::SimOptions withDir(sim::SimOptions o, const std::string& tag) {
+    o.dir = (std::filesystem::path(::testing::TempDir()) / ("sim-" + tag)).string();
+    return o;
+  }
+  sim::BackgroundSim sim_;
 };
 
 }  // namespace tvac::testing
