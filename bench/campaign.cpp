@@ -70,7 +70,8 @@ std::string SafetyLimit::describe() const {
   return s + " (" + safetyActionName(action) + ")";
 }
 
-Campaign parseCampaign(const std::string& text, const std::string& file) {
+Campaign parseCampaign(const std::string& text, const std::string& file,
+                       const RecordedTexts* recorded) {
   const auto doc = toml::Document::fromString(text, file);
   const auto root = doc.root();
   root.rejectUnknownKeys({"format", "campaign", "instruments", "estimator", "run", "test", "limit",
@@ -136,7 +137,9 @@ Campaign parseCampaign(const std::string& text, const std::string& file) {
       est->fail("initial", "is 'measured' or 'zero'");
   }
   try {
-    c.model = estimator::loadModelFile(c.model_spec);
+    c.model = recorded && !recorded->model_text.empty()
+                  ? estimator::parseModelFile(recorded->model_text, c.model_spec)
+                  : estimator::loadModelFile(c.model_spec);
   } catch (const InputError& e) {
     if (est) est->fail("model", e.what());
     throw;
@@ -171,7 +174,21 @@ Campaign parseCampaign(const std::string& text, const std::string& file) {
     TestEntry e;
     e.profile_spec = resolve(base, t.string("profile"));
     try {
-      e.profile = profiles::loadProfile(e.profile_spec);
+      const int index = static_cast<int>(c.tests.size());
+      if (!recorded) {
+        e.profile_text = profiles::profileText(e.profile_spec);
+      } else if (auto it = recorded->test_profiles.find(index);
+                 it != recorded->test_profiles.end()) {
+        e.profile_text = it->second;
+      } else if (std::filesystem::exists(e.profile_spec) ||
+                 e.profile_spec.starts_with("builtin:")) {
+        e.profile_text = profiles::profileText(e.profile_spec);
+      } else {
+        e.profile.name = "(profile not recorded)";
+        c.tests.push_back(std::move(e));
+        continue;
+      }
+      e.profile = profiles::parseProfile(e.profile_text, e.profile_spec);
     } catch (const InputError& err) {
       // The profile's own message names its file and line; say which campaign line led there.
       t.fail("profile", err.what());

@@ -46,6 +46,7 @@ struct SafetyLimit {
 
 struct TestEntry {
   std::string profile_spec;
+  std::string profile_text;  ///< the profile file's exact text, recorded with every run
   profiles::Profile profile;
 };
 
@@ -69,8 +70,18 @@ struct Campaign {
   std::vector<SafetyLimit> safety;
 };
 
+/// What a record kept beside a campaign's text: the model and profile texts its runs used.
+/// Parsing a recorded campaign with them needs none of the files it names to exist any more; a
+/// test whose profile text was not kept and whose file is gone gets an empty profile named
+/// "(profile not recorded)" instead of failing the parse.
+struct RecordedTexts {
+  std::string model_text;                    ///< empty: read the campaign's model spec
+  std::map<int, std::string> test_profiles;  ///< test index (0-based) -> profile text
+};
+
 /// Reads and checks a campaign file. Throws InputError.
 Campaign loadCampaign(const std::string& path);
-Campaign parseCampaign(const std::string& text, const std::string& file);
+Campaign parseCampaign(const std::string& text, const std::string& file,
+                       const RecordedTexts* recorded = nullptr);
 
 }  // namespace tvac::bench

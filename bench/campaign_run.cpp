@@ -66,6 +66,16 @@ ReplayResult asResult(const TestEntry& t, const TestOutcome& o) {
   return r;
 }
 
+/// Runs a report hook; its failure is said, not fatal.
+template <typename F>
+void guarded(std::ostream& out, F hook) {
+  try {
+    hook();
+  } catch (const std::exception& e) {
+    out << "  report not written: " << e.what() << "\n";
+  }
+}
+
 }  // namespace
 
 int runCampaign(const RunOptions& opt, Control& control, std::ostream& out) {
@@ -146,6 +156,8 @@ int runCampaign(const RunOptions& opt, Control& control, std::ostream& out) {
           << fmt(l.value, 3) << "\n";
     }
     results.push_back(asResult(c.tests[i], o));
+    rec.commit();
+    if (opt.after_test) guarded(out, [&] { opt.after_test(db, o.run_id, out); });
     if (o.state == RunState::kFailed) code = std::max(code, kExitFailedAcceptance);
     if (o.state == RunState::kAborted) {
       code = kExitAborted;
@@ -159,6 +171,7 @@ int runCampaign(const RunOptions& opt, Control& control, std::ostream& out) {
   out << "\n";
   printCampaignTable(out, results);
   out << "\nrecord: " << db << "\n";
+  if (opt.after_campaign) guarded(out, [&] { opt.after_campaign(db, out); });
   return code;
 }
 

@@ -26,6 +26,11 @@ struct RunOptions {
   bool resume = false;         ///< continue from the first test without a verdict
   std::string db_path;         ///< overrides the campaign's results path
   bool progress_line = false;  ///< a live \r progress line (a terminal) or plain log lines
+  /// Called after each test's run is closed and committed (the CLI writes its report here), and
+  /// once at the end with the campaign's record. A throw is reported, and the run goes on: the
+  /// record is the result, a report can be written again from it.
+  std::function<void(const std::string& db, std::int64_t run_id, std::ostream& out)> after_test;
+  std::function<void(const std::string& db, std::ostream& out)> after_campaign;
 };
 
 /// Runs the campaign; `control` may be set from a signal handler. Output goes to `out`.

@@ -26,6 +26,7 @@
 #include "estimator/sensor_estimator.h"
 #include "profiles/mission.h"
 #include "profiles/profile_file.h"
+#include "reports/report_writer.h"
 #include "version.h"
 
 namespace tvac::bench {
@@ -481,9 +482,32 @@ int cmdRun(const Argv& argv) {
        {"speed", "N", "with --simulate: simulated seconds per real second (default 100)"},
        {"seed", "N", "with --simulate: the simulators' seed (default 1)"},
        {"resume", "", "continue from the first test without a verdict (after a crash)"},
-       {"db", "FILE", "record to FILE instead of the campaign's results path"}});
+       {"db", "FILE", "record to FILE instead of the campaign's results path"},
+       {"report-dir", "DIR", "write the reports to DIR (default: NAME-reports beside NAME.db)"},
+       {"report-format", "LIST", "report formats, from pdf,html,json (default: all three)"},
+       {"no-report", "", "write no reports (tvac-bench report writes them later)"}});
   if (!args.parse(argv)) return kExitOk;
   RunOptions o;
+  if (!args.flag("no-report")) {
+    reports::Formats formats;
+    try {
+      formats = reports::parseFormats(args.value("report-format", "pdf,html,json"));
+    } catch (const std::invalid_argument& e) {
+      args.fail(std::string("--report-format: ") + e.what());
+    }
+    const std::string dir = args.value("report-dir", "");
+    auto where = [dir](const std::string& db) {
+      return dir.empty() ? reports::defaultReportDir(db) : dir;
+    };
+    o.after_test = [formats, where](const std::string& db, std::int64_t run, std::ostream& out) {
+      for (const auto& f : reports::writeTestReport(db, run, where(db), formats))
+        out << "  report: " << f << "\n";
+    };
+    o.after_campaign = [formats, where](const std::string& db, std::ostream& out) {
+      for (const auto& f : reports::writeCampaignReport(db, where(db), formats))
+        out << "summary: " << f << "\n";
+    };
+  }
   o.campaign_path = args.positional()[0];
   o.simulate = args.flag("simulate");
   o.speed = args.number("speed", 100.0);
@@ -499,6 +523,44 @@ int cmdRun(const Argv& argv) {
   std::signal(SIGHUP, onInterrupt);     // a closed terminal: abort to the safe state, clean up
   std::signal(SIGUSR1, onPauseToggle);  // kill -USR1 <pid> pauses, again resumes
   return runCampaign(o, g_control, std::cout);
+}
+
+int cmdReport(const Argv& argv) {
+  Args args("tvac-bench report",
+            "Writes acceptance reports from a campaign record: for each run (or --run N) a report\n"
+            "with the header, the verdict against the campaign's acceptance limits, the Table 5\n"
+            "metrics (whole test, per segment, settled) and the plots; and the campaign summary\n"
+            "(the latest run of each test, and the AVG column). Formats: PDF (A4, for signing),\n"
+            "self-contained HTML, JSON (every number; docs/reports.md). Reads the record only.",
+            {"CAMPAIGN.db"},
+            {{"run", "N", "only this run, and no summary (default: every run and the summary)"},
+             {"out", "DIR", "the report folder (default: NAME-reports beside NAME.db)"},
+             {"format", "LIST", "from pdf,html,json (default: all three)"}});
+  if (!args.parse(argv)) return kExitOk;
+  const auto& db = args.positional()[0];
+  reports::Formats formats;
+  try {
+    formats = reports::parseFormats(args.value("format", "pdf,html,json"));
+  } catch (const std::invalid_argument& e) {
+    args.fail(std::string("--format: ") + e.what());
+  }
+  const auto dir = args.value("out", reports::defaultReportDir(db));
+  const long run = args.integer("run", 0);
+  if (args.flag("run") && run <= 0) args.fail("--run must be a run id (1, 2, ...)");
+  const std::vector<long> runs = run > 0 ? std::vector<long>{run} : recordedRuns(db);
+  if (runs.empty()) throw InputError(db, 0, "runs", "the record holds no runs: nothing to report");
+  for (std::size_t i = 0; i < runs.size(); ++i) {
+    const auto files = reports::writeTestReport(db, runs[i], dir, formats);
+    std::cout << "run " << runs[i] << " (" << i + 1 << "/" << runs.size() << "):";
+    for (const auto& f : files) std::cout << " " << f;
+    std::cout << "\n" << std::flush;
+  }
+  if (run <= 0) {
+    std::cout << "summary:";
+    for (const auto& f : reports::writeCampaignReport(db, dir, formats)) std::cout << " " << f;
+    std::cout << "\n";
+  }
+  return kExitOk;
 }
 
 int cmdPorts(const Argv& argv) {
@@ -540,6 +602,7 @@ void printUsage(std::ostream& out) {
          "  ports       list the machine's serial ports\n"
          "  run         run a campaign (optionally on simulators it starts) and record it\n"
          "  export      write recorded runs as CSV\n"
+         "  report      write acceptance reports (PDF, HTML, JSON) from a campaign record\n"
          "  --version   print the version\n";
 }
 
@@ -563,6 +626,7 @@ int dispatch(const Argv& argv) {
   if (cmd == "ports") return cmdPorts(rest);
   if (cmd == "run") return cmdRun(rest);
   if (cmd == "export") return cmdExport(rest);
+  if (cmd == "report") return cmdReport(rest);
   throw UsageError("tvac-bench: unknown command '" + cmd + "' (see 'tvac-bench --help')");
 }
 

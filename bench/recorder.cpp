@@ -22,7 +22,8 @@ CREATE TABLE IF NOT EXISTS runs (
   test_index INTEGER NOT NULL, profile TEXT NOT NULL, profile_spec TEXT NOT NULL,
   state TEXT NOT NULL, reason TEXT NOT NULL DEFAULT '',
   started_utc TEXT NOT NULL, ended_utc TEXT,
-  config_text TEXT NOT NULL, model_text TEXT NOT NULL, software_version TEXT NOT NULL);
+  config_text TEXT NOT NULL, model_text TEXT NOT NULL, software_version TEXT NOT NULL,
+  profile_text TEXT);
 CREATE TABLE IF NOT EXISTS samples (
   run_id INTEGER NOT NULL REFERENCES runs(id),
   t_s REAL NOT NULL, segment INTEGER NOT NULL,
@@ -119,7 +120,8 @@ Recorder::Recorder(const std::string& path) : path_(path) {
   sqlite3_busy_timeout(db_, 5000);
   exec("PRAGMA journal_mode=WAL; PRAGMA synchronous=NORMAL; PRAGMA foreign_keys=ON;");
   exec(kSchema);
-  exec("INSERT INTO schema_info SELECT 1 WHERE NOT EXISTS (SELECT 1 FROM schema_info);");
+  exec("INSERT INTO schema_info SELECT 2 WHERE NOT EXISTS (SELECT 1 FROM schema_info);");
+  migrate();
   // A run still 'running' belongs to a process that died: say so.
   exec(
       "UPDATE runs SET state = 'interrupted', reason = 'the bench stopped without closing the "
@@ -180,13 +182,22 @@ void Recorder::setCampaign(const std::string& name, const std::string& op,
   if (rc != SQLITE_DONE) fail("writing the campaign");
 }
 
+void Recorder::migrate() {
+  // Version 1 (before reports) had no runs.profile_text: add it; such runs keep NULL there.
+  auto* s = prepare("SELECT version FROM schema_info");
+  const int version = sqlite3_step(s) == SQLITE_ROW ? sqlite3_column_int(s, 0) : 1;
+  sqlite3_finalize(s);
+  if (version >= 2) return;
+  exec("ALTER TABLE runs ADD COLUMN profile_text TEXT; UPDATE schema_info SET version = 2;");
+}
+
 std::int64_t Recorder::beginRun(int test_index, const std::string& profile, const std::string& spec,
-                                const std::string& config, const std::string& model,
-                                const std::string& version) {
+                                const std::string& profile_text, const std::string& config,
+                                const std::string& model, const std::string& version) {
   commit();
   auto* s = prepare(
       "INSERT INTO runs (test_index, profile, profile_spec, state, started_utc, config_text, "
-      "model_text, software_version) VALUES (?1,?2,?3,'running',?4,?5,?6,?7)");
+      "model_text, software_version, profile_text) VALUES (?1,?2,?3,'running',?4,?5,?6,?7,?8)");
   sqlite3_bind_int(s, 1, test_index);
   bindText(s, 2, profile);
   bindText(s, 3, spec);
@@ -194,6 +205,7 @@ std::int64_t Recorder::beginRun(int test_index, const std::string& profile, cons
   bindText(s, 5, config);
   bindText(s, 6, model);
   bindText(s, 7, version);
+  bindText(s, 8, profile_text);
   const int rc = sqlite3_step(s);
   sqlite3_finalize(s);
   if (rc != SQLITE_DONE) fail("starting a run");

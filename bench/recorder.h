@@ -61,8 +61,9 @@ class Recorder {
                    const std::string& notes, const std::string& file_text);
 
   std::int64_t beginRun(int test_index, const std::string& profile_name,
-                        const std::string& profile_spec, const std::string& config_text,
-                        const std::string& model_text, const std::string& software_version);
+                        const std::string& profile_spec, const std::string& profile_text,
+                        const std::string& config_text, const std::string& model_text,
+                        const std::string& software_version);
   void sample(std::int64_t run, const AlignedSample& s);
   void event(std::int64_t run, double t_s, const std::string& kind, const std::string& message);
   /// One raw instrument reading at its own time (device: chamber, gauge, reference).
@@ -83,6 +84,7 @@ class Recorder {
 
  private:
   void exec(const char* sql);
+  void migrate();
   void beginIfNeeded();
   sqlite3_stmt* prepare(const char* sql);
   [[noreturn]] void fail(const std::string& what);

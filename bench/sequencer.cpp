@@ -379,7 +379,7 @@ TestOutcome Sequencer::runTest(int index) {
   Impl x(*this, test, index);
   x.t0 = clock_.now_s();
   x.run =
-      rec_.beginRun(index, test.profile.name, test.profile_spec, c_.source_text,
+      rec_.beginRun(index, test.profile.name, test.profile_spec, test.profile_text, c_.source_text,
                     estimator::formatModelFile(c_.model), std::string("tvac-bench ") + kVersion);
   x.outcome.run_id = x.run;
   x.est = estimator::makeEstimator(c_.estimator, c_.model.model, c_.payload_period_s);

@@ -86,7 +86,7 @@ void BM_RecorderInsert(benchmark::State& state) {
   const auto db = (std::filesystem::temp_directory_path() / "tvac-bench-insert.db").string();
   for (const char* suffix : {"", "-wal", "-shm"}) std::filesystem::remove(db + suffix);
   bench::Recorder rec(db);
-  const auto run = rec.beginRun(0, "bench", "bench", "", "", "bench");
+  const auto run = rec.beginRun(0, "bench", "bench", "", "", "", "bench");
   bench::AlignedSample s;
   std::int64_t n = 0;
   for (auto _ : state) {

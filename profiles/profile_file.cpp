@@ -217,10 +217,11 @@ Profile parseProfile(std::string_view text, const std::string& file) {
   return p;
 }
 
-Profile loadProfile(const std::string& spec) {
-  return parseProfile(
-      readSpec(spec, {embedded::profiles::find, embedded::profiles::names, "profile"}), spec);
+std::string profileText(const std::string& spec) {
+  return readSpec(spec, {embedded::profiles::find, embedded::profiles::names, "profile"});
 }
+
+Profile loadProfile(const std::string& spec) { return parseProfile(profileText(spec), spec); }
 
 std::vector<std::string> builtinProfiles() {
   std::vector<std::string> out;

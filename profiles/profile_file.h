@@ -17,6 +17,9 @@ Profile parseProfile(std::string_view text, const std::string& file);
 /// Loads a profile from a path, or "builtin:NAME" for a shipped one (builtin:test1, ...).
 Profile loadProfile(const std::string& spec);
 
+/// The text behind a profile spec (a file's content or a built-in's), as loadProfile() reads it.
+std::string profileText(const std::string& spec);
+
 /// Names of the built-in profiles, as "builtin:NAME".
 std::vector<std::string> builtinProfiles();
 

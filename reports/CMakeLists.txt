@@ -1,0 +1,12 @@
+# tvac_report_data: the report's content from the campaign record, and its JSON (no Qt).
+# tvac_reports: the PDF and HTML renderers (QtGui for QPdfWriter/QPainter, QtSvg for the HTML's
+# inline plots), and the file writer the CLI and the GUI call.
+add_library(tvac_report_data report_data.cpp report_json.cpp document.cpp)
+target_include_directories(tvac_report_data PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(tvac_report_data PUBLIC tvac_bench
+                      PRIVATE OpenSSL::Crypto nlohmann_json::nlohmann_json tvac_options)
+
+add_library(tvac_reports plot_painter.cpp render_pdf.cpp render_html.cpp report_writer.cpp)
+target_include_directories(tvac_reports PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(tvac_reports PUBLIC tvac_report_data
+                      PRIVATE Qt6::Gui Qt6::Svg tvac_options)

@@ -1,0 +1,364 @@
+#include "reports/report_data.h"
+
+#include <openssl/evp.h>
+
+#include <cmath>
+#include <cstdio>
+#include <map>
+#include <unordered_set>
+
+#include "bench/campaign.h"
+#include "bench/record_db.h"
+#include "common/input_error.h"
+
+namespace tvac::reports {
+namespace {
+
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+
+/// Min/max decimation for drawing (the "M4" scheme): per pixel column the first, smallest,
+/// largest and last point, in time order. Drawn as a polyline it covers the same pixels as the
+/// full series. A gap in the data longer than `gap_s` breaks the line (a NaN point).
+class Decimator {
+ public:
+  Decimator(double t0, double t1, int columns, double gap_s)
+      : t0_(t0), width_((t1 > t0 ? t1 - t0 : 1.0) / std::max(columns, 1)), gap_s_(gap_s) {}
+
+  void add(double t, double v) {
+    if (!std::isfinite(v)) return;
+    if (have_last_ && t - last_t_ > gap_s_) {
+      flush();
+      out_.t.push_back(t);
+      out_.v.push_back(kNaN);
+    }
+    const long col = static_cast<long>(std::floor((t - t0_) / width_));
+    if (!open_ || col != col_) {
+      flush();
+      open_ = true;
+      col_ = col;
+      first_ = min_ = max_ = last_ = {t, v};
+    } else {
+      if (v < min_.v) min_ = {t, v};
+      if (v > max_.v) max_ = {t, v};
+      last_ = {t, v};
+    }
+    have_last_ = true;
+    last_t_ = t;
+  }
+
+  Trace finish() {
+    flush();
+    return std::move(out_);
+  }
+
+ private:
+  struct Point {
+    double t = 0.0, v = 0.0;
+  };
+  void flush() {
+    if (!open_) return;
+    open_ = false;
+    Point pts[4] = {first_, min_, max_, last_};
+    std::sort(pts + 1, pts + 3, [](const Point& a, const Point& b) { return a.t < b.t; });
+    double prev_t = kNaN;
+    for (const auto& p : pts) {
+      if (p.t == prev_t && !out_.v.empty() && out_.v.back() == p.v) continue;
+      out_.t.push_back(p.t);
+      out_.v.push_back(p.v);
+      prev_t = p.t;
+    }
+  }
+
+  double t0_, width_, gap_s_;
+  bool open_ = false, have_last_ = false;
+  long col_ = 0;
+  double last_t_ = 0.0;
+  Point first_, min_, max_, last_;
+  Trace out_;
+};
+
+bool sameMetrics(const estimator::ErrorMetrics& a, const estimator::ErrorMetrics& b) {
+  auto same = [](double x, double y) { return x == y || (std::isnan(x) && std::isnan(y)); };
+  return a.count == b.count && same(a.max_c, b.max_c) && same(a.mean_c, b.mean_c) &&
+         same(a.min_c, b.min_c) && same(a.rmse_c, b.rmse_c) && same(a.r2, b.r2) &&
+         same(a.slope, b.slope) && same(a.intercept_c, b.intercept_c);
+}
+
+struct RunRow {
+  RunHeader header;
+  std::string config_text, model_text, profile_text;
+};
+
+RunRow readRun(bench::RecordDb& db, std::int64_t run_id) {
+  const bool has_profile_text = db.hasColumn("runs", "profile_text");
+  auto q = db.query(
+      "SELECT r.test_index, r.profile, r.profile_spec, r.state, r.reason, r.started_utc, "
+      "r.ended_utc, r.config_text, r.model_text, r.software_version, " +
+      std::string(has_profile_text ? "r.profile_text" : "NULL") +
+      ", c.name, c.operator, c.payload_serial, c.chamber, c.notes FROM runs r LEFT JOIN campaign "
+      "c ON c.id = 1 WHERE r.id = ?1");
+  if (!q.bind(1, run_id).step()) {
+    throw InputError(db.path(), 0, "run",
+                     "no run " + std::to_string(run_id) + " in this record (tvac-bench replay " +
+                         db.path() + " lists them)");
+  }
+  RunRow r;
+  auto& h = r.header;
+  h.record = db.path();
+  h.run_id = run_id;
+  h.test_index = static_cast<int>(q.integer(0));
+  h.test_name = q.text(1);
+  h.profile_spec = q.text(2);
+  h.state = q.text(3);
+  h.reason = q.text(4);
+  h.started_utc = q.text(5);
+  h.ended_utc = q.text(6);
+  r.config_text = q.text(7);
+  r.model_text = q.text(8);
+  h.software_version = q.text(9);
+  r.profile_text = q.text(10);
+  h.campaign = q.text(11);
+  h.operator_name = q.text(12);
+  h.payload_serial = q.text(13);
+  h.chamber = q.text(14);
+  h.notes = q.text(15);
+  h.config_sha256 = sha256Hex(r.config_text);
+  h.model_sha256 = sha256Hex(r.model_text);
+  h.profile_sha256 = r.profile_text.empty() ? "" : sha256Hex(r.profile_text);
+  return r;
+}
+
+/// The campaign as the run saw it: its recorded text, model and profile.
+bench::Campaign recordedCampaign(const RunRow& r) {
+  bench::RecordedTexts kept;
+  kept.model_text = r.model_text;
+  if (!r.profile_text.empty()) kept.test_profiles[r.header.test_index] = r.profile_text;
+  const std::string where = r.header.record + " (run " + std::to_string(r.header.run_id) + ")";
+  try {
+    return bench::parseCampaign(r.config_text, where, &kept);
+  } catch (const InputError& e) {
+    throw InputError(r.header.record, 0, "runs.config_text",
+                     "the campaign recorded with run " + std::to_string(r.header.run_id) +
+                         " no longer reads: " + e.what());
+  }
+}
+
+Verdict judge(const std::string& state, const std::vector<bench::LimitResult>& limits,
+              std::string& reason) {
+  if (state != "passed" && state != "failed") {
+    reason = "the run did not finish (" + state + ")";
+    return Verdict::kIncomplete;
+  }
+  int failed = 0;
+  for (const auto& l : limits) failed += l.passed ? 0 : 1;
+  if (failed > 0) {
+    reason = std::to_string(failed) + " of " + std::to_string(limits.size()) +
+             " acceptance limits failed";
+    return Verdict::kFail;
+  }
+  reason = limits.empty() ? "the campaign sets no acceptance limits"
+                          : "all " + std::to_string(limits.size()) + " acceptance limits met";
+  return Verdict::kPass;
+}
+
+}  // namespace
+
+const char* verdictName(Verdict v) {
+  switch (v) {
+    case Verdict::kPass:
+      return "pass";
+    case Verdict::kFail:
+      return "fail";
+    case Verdict::kIncomplete:
+      return "incomplete";
+  }
+  return "?";
+}
+
+std::string sha256Hex(const std::string& text) {
+  unsigned char digest[EVP_MAX_MD_SIZE];
+  unsigned int length = 0;
+  if (EVP_Digest(text.data(), text.size(), digest, &length, EVP_sha256(), nullptr) != 1) {
+    throw std::runtime_error("SHA-256 failed (OpenSSL)");
+  }
+  std::string hex;
+  char byte[3];
+  for (unsigned int i = 0; i < length; ++i) {
+    std::snprintf(byte, sizeof byte, "%02x", digest[i]);
+    hex += byte;
+  }
+  return hex;
+}
+
+TestReport loadTestReport(const std::string& db_path, std::int64_t run_id,
+                          const ReportOptions& options) {
+  bench::RecordDb db(db_path);
+  const RunRow row = readRun(db, run_id);
+  const bench::Campaign c = recordedCampaign(row);
+  TestReport r;
+  r.header = row.header;
+  r.header.test_count = static_cast<int>(c.tests.size());
+  r.header.estimator = c.estimator;
+  r.header.model_name = c.model.name;
+  r.header.settle_s = c.settle_s;
+  const profiles::Profile* profile = nullptr;
+  if (r.header.test_index >= 0 && r.header.test_index < r.header.test_count) {
+    profile = &c.tests[static_cast<std::size_t>(r.header.test_index)].profile;
+  }
+
+  auto range = db.query("SELECT COUNT(*), MIN(t_s), MAX(t_s) FROM samples WHERE run_id = ?1");
+  range.bind(1, run_id).step();
+  r.samples = static_cast<std::size_t>(range.integer(0));
+  r.first_t_s = r.samples ? range.real(1) : 0.0;
+  r.last_t_s = r.samples ? range.real(2) : 0.0;
+  const double mean_period =
+      r.samples > 1 ? (r.last_t_s - r.first_t_s) / static_cast<double>(r.samples - 1) : 1.0;
+  const double gap_s = std::max(10.0 * mean_period, 1e-9);
+  auto decimator = [&] { return Decimator(r.first_t_s, r.last_t_s, options.plot_columns, gap_s); };
+  Decimator ref = decimator(), raw = decimator(), est = decimator(), pressure = decimator(),
+            err_raw = decimator(), err_est = decimator(), heater = decimator();
+  std::vector<Decimator> nodes(4, decimator());
+
+  // The same accumulators, fed in the same order, as the live run: the same numbers.
+  estimator::TestMetricsAccumulator raw_acc(c.settle_s), est_acc(c.settle_s);
+  std::unordered_set<std::int64_t> cells;
+  const double cell = options.scatter_cell_c > 0.0 ? options.scatter_cell_c : 0.125;
+  r.scatter_cell_c = cell;
+  auto q = db.query(
+      "SELECT t_s, segment, t0_c, t1_c, t2_c, t3_c, heater_w, reference_c, pressure_kpa, "
+      "estimate_c FROM samples WHERE run_id = ?1 ORDER BY rowid");
+  q.bind(1, run_id);
+  while (q.step()) {
+    const double t = q.real(0);
+    const int segment = static_cast<int>(q.integer(1));
+    for (int i = 0; i < 4; ++i) nodes[static_cast<std::size_t>(i)].add(t, q.real(2 + i));
+    const double t3 = q.real(5), reference = q.real(7), estimate = q.real(9);
+    heater.add(t, q.real(6));
+    pressure.add(t, q.real(8));
+    raw.add(t, t3);
+    est.add(t, estimate);
+    if (q.isNull(7)) continue;
+    ++r.with_reference;
+    ref.add(t, reference);
+    err_raw.add(t, reference - t3);
+    err_est.add(t, reference - estimate);
+    raw_acc.add(t, segment, reference, t3);
+    est_acc.add(t, segment, reference, estimate);
+    if (std::isfinite(estimate)) {
+      const auto ix = static_cast<std::int64_t>(std::floor(reference / cell));
+      const auto iy = static_cast<std::int64_t>(std::floor(estimate / cell));
+      if (cells.insert(ix * 1'000'003 + iy).second) r.scatter.push_back({reference, estimate});
+    }
+  }
+  r.reference = ref.finish();
+  r.raw_t3 = raw.finish();
+  r.estimate = est.finish();
+  r.pressure = pressure.finish();
+  r.error_raw = err_raw.finish();
+  r.error_estimate = err_est.finish();
+  r.heater = heater.finish();
+  for (std::size_t i = 0; i < 4; ++i) r.nodes[i] = nodes[i].finish();
+
+  const auto raw_m = raw_acc.result();
+  const auto est_m = est_acc.result();
+  r.raw_whole = raw_m.whole;
+  r.estimate_whole = est_m.whole;
+  r.raw_settled = raw_m.settled;
+  r.estimate_settled = est_m.settled;
+  std::map<std::string, estimator::ErrorMetrics> computed = {{"whole/raw", raw_m.whole},
+                                                             {"whole/estimate", est_m.whole},
+                                                             {"settled/raw", raw_m.settled},
+                                                             {"settled/estimate", est_m.settled}};
+  for (const auto& [index, m] : est_m.per_segment) {
+    SegmentMetrics s;
+    s.index = index;
+    s.name = profile && index >= 0 && index < static_cast<int>(profile->segments.size())
+                 ? profile->segments[static_cast<std::size_t>(index)].name
+                 : "segment " + std::to_string(index + 1);
+    s.estimate = m;
+    s.raw = raw_m.per_segment.at(index);
+    computed["segment:" + s.name + "/raw"] = s.raw;
+    computed["segment:" + s.name + "/estimate"] = s.estimate;
+    r.segments.push_back(s);
+  }
+
+  if (profile) r.limits = bench::evaluateLimits(c, *profile, est_m);
+  r.verdict = judge(r.header.state, r.limits, r.verdict_reason);
+
+  auto recorded = db.query(
+      "SELECT scope, series, count, max_c, mean_c, min_c, rmse_c, r2, slope, intercept_c FROM "
+      "metrics WHERE run_id = ?1");
+  recorded.bind(1, run_id);
+  std::size_t rows = 0, equal = 0;
+  while (recorded.step()) {
+    ++rows;
+    estimator::ErrorMetrics m;
+    m.count = static_cast<std::size_t>(recorded.integer(2));
+    m.max_c = recorded.real(3);
+    m.mean_c = recorded.real(4);
+    m.min_c = recorded.real(5);
+    m.rmse_c = recorded.real(6);
+    m.r2 = recorded.real(7);
+    m.slope = recorded.real(8);
+    m.intercept_c = recorded.real(9);
+    auto it = computed.find(recorded.text(0) + "/" + recorded.text(1));
+    if (it != computed.end() && sameMetrics(it->second, m)) ++equal;
+  }
+  r.recorded_metrics = rows == 0 ? "absent" : (equal == rows ? "equal" : "differ");
+
+  auto ev = db.query("SELECT t_s, kind, message FROM events WHERE run_id = ?1 ORDER BY rowid");
+  ev.bind(1, run_id);
+  while (ev.step()) r.events.push_back({ev.real(0), ev.text(1), ev.text(2)});
+  return r;
+}
+
+std::vector<std::int64_t> latestRunPerTest(const std::string& db_path) {
+  bench::RecordDb db(db_path);
+  std::vector<std::int64_t> out;
+  auto q = db.query("SELECT MAX(id) FROM runs GROUP BY test_index ORDER BY test_index");
+  while (q.step()) out.push_back(q.integer(0));
+  return out;
+}
+
+CampaignSummary loadCampaignSummary(const std::string& db_path) {
+  CampaignSummary s;
+  const auto runs = latestRunPerTest(db_path);
+  if (runs.empty()) {
+    throw InputError(db_path, 0, "runs", "the record holds no runs yet: nothing to summarise");
+  }
+  std::vector<estimator::ErrorMetrics> raw, est;
+  bool all_pass = true;
+  for (const auto id : runs) {
+    // The summary reads only whole-test numbers; no plot series are needed.
+    const TestReport t = loadTestReport(db_path, id, ReportOptions{1, 1e9});
+    SummaryColumn col;
+    col.run_id = id;
+    col.test_index = t.header.test_index;
+    col.test_name = t.header.test_name;
+    col.state = t.header.state;
+    col.verdict = t.verdict;
+    col.raw = t.raw_whole;
+    col.estimate = t.estimate_whole;
+    raw.push_back(col.raw);
+    est.push_back(col.estimate);
+    all_pass = all_pass && t.verdict == Verdict::kPass;
+    s.header = t.header;  // the campaign fields; the test fields are the last run's
+    s.tests_in_campaign = t.header.test_count;
+    s.tests.push_back(col);
+  }
+  s.raw_average = estimator::averageOverTests(raw);
+  s.estimate_average = estimator::averageOverTests(est);
+  const bool complete = static_cast<int>(s.tests.size()) == s.tests_in_campaign;
+  s.verdict = !complete ? Verdict::kIncomplete : (all_pass ? Verdict::kPass : Verdict::kFail);
+  for (const auto& col : s.tests) {
+    if (col.verdict == Verdict::kIncomplete) s.verdict = Verdict::kIncomplete;
+  }
+  if (s.verdict == Verdict::kIncomplete) {
+    bool any_fail = false;
+    for (const auto& col : s.tests) any_fail = any_fail || col.verdict == Verdict::kFail;
+    if (any_fail) s.verdict = Verdict::kFail;  // a failed test fails the campaign regardless
+  }
+  return s;
+}
+
+}  // namespace tvac::reports

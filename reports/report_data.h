@@ -1,0 +1,117 @@
+#pragma once
+/// What an acceptance report says, computed from the campaign record alone (docs/reports.md).
+/// Every number is recomputed from the recorded samples with the same streaming accumulators the
+/// live run used, so the same record gives the same numbers to the last digit; the plot series
+/// are min/max-decimated copies for drawing (the record itself is never thinned).
+///
+/// No Qt here: the JSON writer and the Qt renderers (PDF, HTML) both read these structures.
+
+#include <array>
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "bench/sequencer.h"
+#include "estimator/metrics.h"
+
+namespace tvac::reports {
+
+/// A decimated time series for a plot: t in seconds from the run's start; a NaN value breaks the
+/// line (no data there).
+struct Trace {
+  std::vector<double> t, v;
+};
+
+struct ReportEvent {
+  double t_s = 0.0;
+  std::string kind, message;
+};
+
+struct RunHeader {
+  std::string record;  ///< the database path
+  std::string campaign, operator_name, payload_serial, chamber, notes;
+  std::int64_t run_id = 0;
+  int test_index = 0;  ///< 0-based
+  int test_count = 0;  ///< tests in the campaign
+  std::string test_name, profile_spec;
+  std::string state, reason;  ///< as recorded
+  std::string started_utc, ended_utc, software_version;
+  std::string config_sha256, model_sha256, profile_sha256;  ///< of the exact recorded texts
+  estimator::EstimatorSettings estimator;
+  std::string model_name;
+  double settle_s = 0.0;
+};
+
+enum class Verdict { kPass, kFail, kIncomplete };
+const char* verdictName(Verdict v);  ///< "pass", "fail", "incomplete"
+
+struct SegmentMetrics {
+  int index = 0;
+  std::string name;
+  estimator::ErrorMetrics raw, estimate;
+};
+
+struct TestReport {
+  RunHeader header;
+  std::size_t samples = 0;         ///< payload frames recorded
+  std::size_t with_reference = 0;  ///< of which with a reference reading (the metrics' samples)
+  double first_t_s = 0.0, last_t_s = 0.0;
+
+  /// Errors e = T4_ref - value of the raw surface sensor T3 and of the estimate.
+  estimator::ErrorMetrics raw_whole, estimate_whole, raw_settled, estimate_settled;
+  std::vector<SegmentMetrics> segments;  ///< in profile order, those with samples
+
+  std::vector<bench::LimitResult> limits;
+  Verdict verdict = Verdict::kIncomplete;
+  std::string verdict_reason;
+  /// How the metrics the live run wrote compare with this recomputation: "equal", "differ" (the
+  /// record was altered, or written by a bench that computed differently) or "absent" (the run
+  /// ended without writing them: a crash).
+  std::string recorded_metrics = "absent";
+
+  std::vector<ReportEvent> events;
+
+  // Plot series, decimated to about `plot_columns` columns each.
+  Trace reference, raw_t3, estimate, pressure, error_raw, error_estimate, heater;
+  std::array<Trace, 4> nodes;
+  /// (reference, estimate) pairs thinned on a grid: at most one point per cell, the first one.
+  std::vector<std::array<double, 2>> scatter;
+  double scatter_cell_c = 0.0;
+};
+
+struct ReportOptions {
+  int plot_columns = 1200;        ///< decimation target of the time plots
+  double scatter_cell_c = 0.125;  ///< grid cell of the scatter thinning, °C
+};
+
+/// Reads one run. Throws InputError naming the database (or the run that is not there).
+TestReport loadTestReport(const std::string& db_path, std::int64_t run_id,
+                          const ReportOptions& options = {});
+
+/// One column of the campaign summary (Table 5).
+struct SummaryColumn {
+  std::int64_t run_id = 0;
+  int test_index = 0;
+  std::string test_name, state;
+  Verdict verdict = Verdict::kIncomplete;
+  estimator::ErrorMetrics raw, estimate;  ///< whole test
+};
+
+struct CampaignSummary {
+  RunHeader header;  ///< campaign fields, and the last run's software version and dates
+  std::vector<SummaryColumn> tests;
+  estimator::ErrorMetrics raw_average, estimate_average;  ///< Table 5's AVG
+  Verdict verdict = Verdict::kIncomplete;  ///< pass only when every test of the campaign passed
+  int tests_in_campaign = 0;
+};
+
+/// The latest run of each test of the campaign, in test order.
+CampaignSummary loadCampaignSummary(const std::string& db_path);
+
+/// The latest run of each test index, in test order.
+std::vector<std::int64_t> latestRunPerTest(const std::string& db_path);
+
+/// SHA-256 of a text as 64 lowercase hex digits.
+std::string sha256Hex(const std::string& text);
+
+}  // namespace tvac::reports

@@ -1,0 +1,129 @@
+#include "reports/report_writer.h"
+
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <stdexcept>
+
+#include "common/input_error.h"
+#include "reports/document.h"
+#include "reports/render.h"
+#include "reports/report_json.h"
+
+namespace tvac::reports {
+namespace {
+
+namespace fs = std::filesystem;
+
+std::string slug(const std::string& name) {
+  std::string out;
+  for (char c : name) {
+    const auto u = static_cast<unsigned char>(c);
+    if (std::isalnum(u)) {
+      out += static_cast<char>(std::tolower(u));
+    } else if (!out.empty() && out.back() != '-') {
+      out += '-';
+    }
+  }
+  while (!out.empty() && out.back() == '-') out.pop_back();
+  return out.empty() ? "test" : out;
+}
+
+void makeDir(const std::string& dir) {
+  std::error_code ec;
+  fs::create_directories(dir, ec);
+  if (ec) throw InputError(dir, 0, "", "cannot create the report folder: " + ec.message());
+}
+
+/// Writes through a temporary file renamed into place.
+template <typename Write>
+void atomically(const std::string& path, Write write) {
+  const std::string tmp = path + ".part";
+  try {
+    write(tmp);
+  } catch (...) {
+    std::remove(tmp.c_str());
+    throw;
+  }
+  std::error_code ec;
+  fs::rename(tmp, path, ec);
+  if (ec) throw InputError(path, 0, "", "cannot move the report into place: " + ec.message());
+}
+
+void writeText(const std::string& path, const std::string& text) {
+  std::ofstream f(path, std::ios::binary);
+  f << text;
+  f.close();
+  if (!f) throw InputError(path, 0, "", "writing the report failed");
+}
+
+std::vector<std::string> writeAll(const std::string& base, const Document& doc,
+                                  const std::string& json, const Formats& formats) {
+  std::vector<std::string> files;
+  if (formats.json) {
+    atomically(base + ".json", [&](const std::string& p) { writeText(p, json); });
+    files.push_back(base + ".json");
+  }
+  if (formats.html) {
+    atomically(base + ".html", [&](const std::string& p) { writeText(p, toHtml(doc)); });
+    files.push_back(base + ".html");
+  }
+  if (formats.pdf) {
+    atomically(base + ".pdf", [&](const std::string& p) {
+      writePdf(doc, p);
+      if (!fs::exists(p) || fs::file_size(p) == 0)
+        throw InputError(base + ".pdf", 0, "", "the PDF could not be written");
+    });
+    files.push_back(base + ".pdf");
+  }
+  return files;
+}
+
+}  // namespace
+
+Formats parseFormats(const std::string& list) {
+  Formats f{false, false, false};
+  std::size_t start = 0;
+  while (start <= list.size()) {
+    const auto end = std::min(list.find(',', start), list.size());
+    const std::string item = list.substr(start, end - start);
+    if (item == "pdf") {
+      f.pdf = true;
+    } else if (item == "html") {
+      f.html = true;
+    } else if (item == "json") {
+      f.json = true;
+    } else {
+      throw std::invalid_argument("unknown report format '" + item +
+                                  "'; use pdf, html, json or a comma-separated list of them");
+    }
+    start = end + 1;
+  }
+  return f;
+}
+
+std::string defaultReportDir(const std::string& db_path) {
+  const fs::path p(db_path);
+  return (p.parent_path() / (p.stem().string() + "-reports")).string();
+}
+
+std::vector<std::string> writeTestReport(const std::string& db_path, std::int64_t run_id,
+                                         const std::string& dir, const Formats& formats,
+                                         const ReportOptions& options) {
+  const TestReport report = loadTestReport(db_path, run_id, options);
+  makeDir(dir);
+  const std::string base = (fs::path(dir) / ("report-run-" + std::to_string(run_id) + "-" +
+                                             slug(report.header.test_name)))
+                               .string();
+  return writeAll(base, testDocument(report), toJson(report), formats);
+}
+
+std::vector<std::string> writeCampaignReport(const std::string& db_path, const std::string& dir,
+                                             const Formats& formats) {
+  const CampaignSummary summary = loadCampaignSummary(db_path);
+  makeDir(dir);
+  return writeAll((fs::path(dir) / "campaign-summary").string(), campaignDocument(summary),
+                  toJson(summary), formats);
+}
+
+}  // namespace tvac::reports
