@@ -499,13 +499,17 @@ int cmdRun(const Argv& argv) {
     auto where = [dir](const std::string& db) {
       return dir.empty() ? reports::defaultReportDir(db) : dir;
     };
-    o.after_test = [formats, where](const std::string& db, std::int64_t run, std::ostream& out) {
-      for (const auto& f : reports::writeTestReport(db, run, where(db), formats))
-        out << "  report: " << f << "\n";
+    auto list = [](const std::vector<std::string>& files) {
+      std::string s;
+      for (const auto& f : files) s += (s.empty() ? "" : " ") + f;
+      return s;
     };
-    o.after_campaign = [formats, where](const std::string& db, std::ostream& out) {
-      for (const auto& f : reports::writeCampaignReport(db, where(db), formats))
-        out << "summary: " << f << "\n";
+    o.after_test = [formats, where, list](const std::string& db, std::int64_t run,
+                                          std::ostream& out) {
+      out << "  report: " << list(reports::writeTestReport(db, run, where(db), formats)) << "\n";
+    };
+    o.after_campaign = [formats, where, list](const std::string& db, std::ostream& out) {
+      out << "summary: " << list(reports::writeCampaignReport(db, where(db), formats)) << "\n";
     };
   }
   o.campaign_path = args.positional()[0];

@@ -17,3 +17,9 @@ add_executable(bench_live live_bench.cpp)
 target_link_libraries(bench_live PRIVATE tvac_bench tvac_sim benchmark::benchmark tvac_options)
 add_test(NAME bench_live_smoke
          COMMAND bench_live --benchmark_filter=RecorderInsert --benchmark_min_time=0.01)
+
+add_executable(bench_report report_bench.cpp)
+target_link_libraries(bench_report PRIVATE tvac_reports benchmark::benchmark tvac_options)
+target_compile_definitions(bench_report PRIVATE TVAC_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+add_test(NAME bench_report_smoke
+         COMMAND bench_report --benchmark_filter=BM_Report/1500)

@@ -13,6 +13,8 @@ QFont font(double unit, double size, bool bold = false) {
   QFont f("DejaVu Sans");
   f.setPixelSize(std::max(1, static_cast<int>(std::lround(size * unit))));
   f.setBold(bold);
+  // No ligatures: text copied from the PDF (a hash, "Configuration") stays plain ASCII.
+  f.setStyleStrategy(QFont::PreferNoShaping);
   return f;
 }
 

@@ -19,6 +19,8 @@ QFont font(double size, bool bold = false) {
   QFont f("DejaVu Sans");
   f.setPixelSize(static_cast<int>(std::lround(size * kUnit)));
   f.setBold(bold);
+  // No ligatures: text copied from the PDF (a hash, "Configuration") stays plain ASCII.
+  f.setStyleStrategy(QFont::PreferNoShaping);
   return f;
 }
 
@@ -169,11 +171,19 @@ class Layout {
       }
       w[widest] = std::max(40 * kUnit, width() - (total - w[widest]));
     } else {
-      // A table spans the page: the last text column (the message, the limit) takes the rest.
-      std::size_t last_text = 0;
+      // A table spans the page: a lone label column leaves the spare width to be shared; else
+      // the widest text column (the message, the limit) takes it.
+      std::vector<std::size_t> text_cols;
       for (std::size_t c = 0; c < cols; ++c)
-        if (t.numeric.empty() || !t.numeric[c]) last_text = c;
-      w[last_text] += width() - total;
+        if (t.numeric.empty() || !t.numeric[c]) text_cols.push_back(c);
+      if (text_cols.size() <= 1) {
+        for (auto& x : w) x += (width() - total) / static_cast<double>(cols);
+      } else {
+        std::size_t widest = text_cols[0];
+        for (auto c : text_cols)
+          if (w[c] > w[widest]) widest = c;
+        w[widest] += width() - total;
+      }
     }
     double table_w = 0;
     for (double x : w) table_w += x;

@@ -36,6 +36,11 @@ tvac_test(test_bench
   LIBS tvac_bench SQLite::SQLite3)
 add_dependencies(test_bench tvac-bench tvac-sim)
 
+tvac_test(test_reports
+  SOURCES reports/report_test.cpp
+  LIBS tvac_reports SQLite::SQLite3 nlohmann_json::nlohmann_json)
+add_dependencies(test_reports tvac-bench)
+
 tvac_test(test_drivers
   SOURCES drivers/transport_test.cpp drivers/payload_protocol_test.cpp
           drivers/instrument_protocols_test.cpp drivers/libmodbus_peer_test.cpp

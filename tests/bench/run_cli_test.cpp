@@ -153,11 +153,25 @@ TEST(RunCli, ASimulatedCampaignPassesAndAnImpossibleLimitExitsWith4) {
 TEST(RunCli, TheShippedTestOneToThreeCampaignPassesItsLimitsOnTheSimulators) {
   const auto db = temp("shipped.db");
   removeDb(db);
+  std::filesystem::remove_all(temp("shipped-reports"));
   const auto r = run("run --simulate --speed 1000 --db " + db + " " + TVAC_SOURCE_DIR +
                      "/campaigns/simulated.toml");
   EXPECT_EQ(r.code, 0) << r.output;
   EXPECT_EQ(queryLong(db, "SELECT COUNT(*) FROM runs WHERE state = 'passed'"), 3);
   EXPECT_NE(r.output.find("AVG"), std::string::npos);
+  // Each test's report as it ends, and the summary at the end, beside the record.
+  const auto reports = temp("shipped-reports");
+  for (const char* name : {"report-run-1-test-i", "report-run-2-test-ii", "report-run-3-test-iii",
+                           "campaign-summary"}) {
+    for (const char* ext : {".pdf", ".html", ".json"}) {
+      EXPECT_TRUE(
+          std::filesystem::exists(std::filesystem::path(reports) / (name + std::string(ext))))
+          << name << ext << "\n"
+          << r.output;
+    }
+  }
+  EXPECT_NE(r.output.find("summary: " + reports + "/campaign-summary.json"), std::string::npos)
+      << r.output;
 }
 
 TEST(RunCli, KillMinus9MidRunLosesNoCommittedSampleAndResumeFinishes) {

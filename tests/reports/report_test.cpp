@@ -1,0 +1,601 @@
+// Acceptance reports from a real SQLite record: every JSON number against an independent
+// two-pass computation from the recorded samples, the PDF's pages rendered by poppler, the HTML
+// free of external references, a failed limit failed in all three formats, reproducibility.
+
+#include <gtest/gtest.h>
+#include <sqlite3.h>
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <regex>
+#include <sstream>
+
+#include "bench/recorder.h"
+#include "common/input_error.h"
+#include "common/run_command.h"
+#include "common/text_file.h"
+#include "estimator/io/model_file.h"
+#include "profiles/profile_file.h"
+#include "reports/report_data.h"
+#include "reports/report_json.h"
+#include "reports/report_writer.h"
+
+namespace tvac::reports {
+namespace {
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+std::string temp(const std::string& name) {
+  return (fs::path(::testing::TempDir()) / name).string();
+}
+
+void removeDb(const std::string& db) {
+  for (const char* suffix : {"", "-wal", "-shm"}) fs::remove(db + suffix);
+}
+
+std::string readFile(const std::string& path) {
+  std::ifstream f(path, std::ios::binary);
+  std::ostringstream s;
+  s << f.rdbuf();
+  return s.str();
+}
+
+constexpr int kSamples = 1500;      // 25 minutes at 1 Hz
+constexpr int kNoReferenceYet = 7;  // the first frames arrive before the first reference reading
+
+// The shipped campaign's text plus two segment limits: 'ascent' RMSE <= 0.01 fails, 'ground'
+// RMSE <= 50 passes.
+std::string campaignText() {
+  return readTextFile(std::string(TVAC_SOURCE_DIR) + "/campaigns/simulated.toml") +
+         "\n[[limit]]\nmetric = \"rmse_c\"\nscope = \"segment\"\nsegment = \"ascent\"\n"
+         "max = 0.01\n\n[[limit]]\nmetric = \"rmse_c\"\nscope = \"segment\"\n"
+         "segment = \"ground\"\nmax = 50\n";
+}
+
+struct Truth {
+  double reference, raw, estimate;
+};
+
+Truth truthAt(int k) {
+  const double x = k / static_cast<double>(kSamples);
+  const double ref = 20.0 - 60.0 * x + 3.0 * std::sin(k / 50.0);
+  return {ref, 0.55 * ref + 6.0 + 0.3 * std::cos(k / 13.0), ref + 2.0 * std::sin(k / 37.0) + 0.5};
+}
+
+// A record of one Test I run written through the Recorder as the sequencer would write it
+// (samples, readings, events, the metrics rows), closed as failed.
+std::string writeRecord(const std::string& name) {
+  const auto db = temp(name);
+  removeDb(db);
+  bench::Recorder rec(db);
+  const std::string config = campaignText();
+  rec.setCampaign("Payload acceptance, simulated chamber", "bench operator", "SIM-0001",
+                  "tvac-sim (Watlow F4T)", "notes", config);
+  const auto run =
+      rec.beginRun(0, "Test I", "builtin:test1", profiles::profileText("builtin:test1"), config,
+                   estimator::formatModelFile(estimator::defaultModelFile()), "tvac-bench test");
+  rec.event(run, 0.0, "start", "test 1: Test I");
+  estimator::TestMetricsAccumulator raw(300.0), est(300.0);
+  int segment = -1;
+  for (int k = 0; k < kSamples; ++k) {
+    bench::AlignedSample s;
+    s.t_s = 0.5 + k;
+    s.segment = std::min(5, k / 250);
+    if (s.segment != segment) {
+      segment = s.segment;
+      rec.event(run, s.t_s, "segment", std::to_string(segment) + " segment");
+    }
+    const Truth v = truthAt(k);
+    s.payload_seq = static_cast<std::uint32_t>(k);
+    s.payload_t_ms = static_cast<std::uint64_t>(k) * 1000;
+    s.node_c[0] = 30.0 - 0.01 * k;
+    s.node_c[1] = 25.0 - 0.01 * k;
+    s.node_c[2] = 22.0 - 0.01 * k;
+    s.node_c[3] = v.raw;
+    s.heater_w = k % 100 < 50 ? 2.0 : 0.0;
+    s.pressure_kpa = 100.0 - 0.05 * k;
+    s.pressure_t_s = s.t_s;
+    s.air_c = v.reference - 1.0;
+    s.air_t_s = s.t_s;
+    s.air_setpoint_c = v.reference;
+    s.pressure_setpoint_kpa = s.pressure_kpa;
+    s.estimate_c = v.estimate;
+    if (k < kNoReferenceYet) {
+      s.reference_c = s.reference_t_s = std::numeric_limits<double>::quiet_NaN();
+    } else {
+      s.reference_c = v.reference;
+      s.reference_t_s = s.t_s - 0.2;
+      raw.add(s.t_s, s.segment, v.reference, v.raw);
+      est.add(s.t_s, s.segment, v.reference, v.estimate);
+    }
+    rec.sample(run, s);
+  }
+  rec.event(run, 700.0, "alarm", "payload_c above 60 (warn)");
+  rec.event(run, 800.0, "operator", "paused");
+  const auto r = raw.result(), e = est.result();
+  rec.metrics(run, "whole", "raw", r.whole);
+  rec.metrics(run, "whole", "estimate", e.whole);
+  rec.metrics(run, "settled", "raw", r.settled);
+  rec.metrics(run, "settled", "estimate", e.settled);
+  const char* names[] = {"ground", "ascent", "apogee", "fall to wings", "winged descent", "landed"};
+  for (const auto& [seg, m] : e.per_segment) {
+    rec.metrics(run, std::string("segment:") + names[seg], "estimate", m);
+    rec.metrics(run, std::string("segment:") + names[seg], "raw", r.per_segment.at(seg));
+  }
+  rec.endRun(run, bench::RunState::kFailed, "1 limit failed");
+  rec.commit();
+  return db;
+}
+
+// ---- the independent computation: plain two-pass formulas over the recorded rows ----
+
+struct Pair {
+  double ref, value;
+};
+
+struct Expected {
+  std::size_t count = 0;
+  double max = 0, mean = 0, min = 0, rmse = 0, r2 = 0, slope = 0, intercept = 0;
+};
+
+Expected twoPass(const std::vector<Pair>& xs) {
+  Expected e;
+  e.count = xs.size();
+  double sum_e = 0, sum_e2 = 0, mr = 0, mv = 0;
+  e.max = -1e300;
+  e.min = 1e300;
+  for (const auto& p : xs) {
+    const double err = p.ref - p.value;
+    sum_e += err;
+    sum_e2 += err * err;
+    e.max = std::max(e.max, err);
+    e.min = std::min(e.min, err);
+    mr += p.ref;
+    mv += p.value;
+  }
+  const double n = static_cast<double>(xs.size());
+  mr /= n;
+  mv /= n;
+  double sxx = 0, syy = 0, sxy = 0;
+  for (const auto& p : xs) {
+    sxx += (p.ref - mr) * (p.ref - mr);
+    syy += (p.value - mv) * (p.value - mv);
+    sxy += (p.ref - mr) * (p.value - mv);
+  }
+  e.mean = sum_e / n;
+  e.rmse = std::sqrt(sum_e2 / n);
+  e.slope = sxy / sxx;
+  e.intercept = mv - e.slope * mr;
+  e.r2 = sxy * sxy / (sxx * syy);
+  return e;
+}
+
+// Rows read straight from SQLite, not through the report code.
+struct Row {
+  double t;
+  int segment;
+  double ref, raw, estimate;
+};
+
+std::vector<Row> recordedRows(const std::string& db) {
+  sqlite3* h = nullptr;
+  EXPECT_EQ(sqlite3_open_v2(db.c_str(), &h, SQLITE_OPEN_READONLY, nullptr), SQLITE_OK);
+  sqlite3_stmt* s = nullptr;
+  sqlite3_prepare_v2(h,
+                     "SELECT t_s, segment, reference_c, t3_c, estimate_c FROM samples WHERE "
+                     "reference_c IS NOT NULL ORDER BY t_s",
+                     -1, &s, nullptr);
+  std::vector<Row> rows;
+  while (sqlite3_step(s) == SQLITE_ROW) {
+    rows.push_back({sqlite3_column_double(s, 0), sqlite3_column_int(s, 1),
+                    sqlite3_column_double(s, 2), sqlite3_column_double(s, 3),
+                    sqlite3_column_double(s, 4)});
+  }
+  sqlite3_finalize(s);
+  sqlite3_close(h);
+  return rows;
+}
+
+void expectMetrics(const json& j, const Expected& e, const std::string& what) {
+  SCOPED_TRACE(what);
+  const double tol = 1e-9;
+  ASSERT_TRUE(j.is_object());
+  EXPECT_EQ(j["count"].get<std::size_t>(), e.count);
+  EXPECT_NEAR(j["max_c"].get<double>(), e.max, tol);
+  EXPECT_NEAR(j["mean_c"].get<double>(), e.mean, tol);
+  EXPECT_NEAR(j["min_c"].get<double>(), e.min, tol);
+  EXPECT_NEAR(j["rmse_c"].get<double>(), e.rmse, tol);
+  EXPECT_NEAR(j["r2"].get<double>(), e.r2, tol);
+  EXPECT_NEAR(j["slope"].get<double>(), e.slope, tol);
+  EXPECT_NEAR(j["intercept_c"].get<double>(), e.intercept, tol);
+}
+
+std::vector<Pair> select(const std::vector<Row>& rows, bool raw,
+                         const std::function<bool(const Row&)>& keep) {
+  std::vector<Pair> out;
+  for (const auto& r : rows)
+    if (keep(r)) out.push_back({r.ref, raw ? r.raw : r.estimate});
+  return out;
+}
+
+TEST(Reports, EveryJsonNumberEqualsAnIndependentComputationFromTheRecordedSamples) {
+  const auto db = writeRecord("numbers.db");
+  const json j = json::parse(toJson(loadTestReport(db, 1)));
+  const auto rows = recordedRows(db);
+  ASSERT_EQ(rows.size(), static_cast<std::size_t>(kSamples - kNoReferenceYet));
+  EXPECT_EQ(j["samples"]["count"], kSamples);
+  EXPECT_EQ(j["samples"]["with_reference"], kSamples - kNoReferenceYet);
+  EXPECT_DOUBLE_EQ(j["samples"]["first_t_s"].get<double>(), 0.5);
+  EXPECT_DOUBLE_EQ(j["samples"]["last_t_s"].get<double>(), kSamples - 0.5);
+
+  const double t_first = rows.front().t;
+  for (bool raw : {true, false}) {
+    const std::string series = raw ? "raw" : "estimate";
+    expectMetrics(j["metrics"]["whole"][series],
+                  twoPass(select(rows, raw, [](const Row&) { return true; })), "whole " + series);
+    expectMetrics(j["metrics"]["settled"][series],
+                  twoPass(select(rows, raw, [&](const Row& r) { return r.t >= t_first + 300.0; })),
+                  "settled " + series);
+    const auto& segments = j["metrics"]["segments"];
+    ASSERT_EQ(segments.size(), 6u);
+    for (int s = 0; s < 6; ++s) {
+      expectMetrics(segments[s][series],
+                    twoPass(select(rows, raw, [&](const Row& r) { return r.segment == s; })),
+                    "segment " + std::to_string(s) + " " + series);
+    }
+  }
+  // Segment names come from the recorded profile (builtin:test1).
+  EXPECT_EQ(j["metrics"]["segments"][0]["name"], "ground");
+  EXPECT_EQ(j["metrics"]["segments"][1]["name"], "ascent");
+  // The live metrics rows equal the recomputation.
+  EXPECT_EQ(j["recorded_metrics"], "equal");
+
+  // Limits: the shipped three, then the two segment limits; values from the same computation.
+  const auto& limits = j["verdict"]["limits"];
+  ASSERT_EQ(limits.size(), 5u);
+  const auto whole = twoPass(select(rows, false, [](const Row&) { return true; }));
+  EXPECT_NEAR(limits[0]["value"].get<double>(), whole.rmse, 1e-9);
+  EXPECT_NEAR(limits[1]["value"].get<double>(), whole.r2, 1e-9);
+  const auto settled =
+      twoPass(select(rows, false, [&](const Row& r) { return r.t >= t_first + 300.0; }));
+  EXPECT_NEAR(limits[2]["value"].get<double>(), std::abs(settled.mean), 1e-9);
+  const auto ascent = twoPass(select(rows, false, [](const Row& r) { return r.segment == 1; }));
+  EXPECT_NEAR(limits[3]["value"].get<double>(), ascent.rmse, 1e-9);
+  EXPECT_FALSE(limits[3]["passed"].get<bool>());
+  EXPECT_TRUE(limits[4]["passed"].get<bool>());
+  EXPECT_EQ(j["verdict"]["result"], "fail");
+
+  // Header: hashes of the exact recorded texts.
+  EXPECT_EQ(j["run"]["config_sha256"], sha256Hex(campaignText()));
+  EXPECT_EQ(j["run"]["profile_sha256"], sha256Hex(profiles::profileText("builtin:test1")));
+  EXPECT_EQ(j["campaign"]["payload_serial"], "SIM-0001");
+  EXPECT_EQ(j["events"].size(), 9u);  // start, 6 segments, alarm, operator
+}
+
+TEST(Reports, Sha256MatchesTheStandardTestVectors) {
+  EXPECT_EQ(sha256Hex(""), "e3b0c44298fc1c149afbf4c8996fb92427ae41e4649b934ca495991b7852b855");
+  EXPECT_EQ(sha256Hex("abc"), "ba7816bf8f01cfea414140de5dae2223b00361a396177a9cb410ff61f20015ad");
+}
+
+TEST(Reports, AnAlteredMetricsRowIsReportedAsDiffering) {
+  const auto db = writeRecord("altered.db");
+  sqlite3* h = nullptr;
+  sqlite3_open(db.c_str(), &h);
+  sqlite3_exec(h, "UPDATE metrics SET rmse_c = rmse_c + 1 WHERE scope = 'whole'", nullptr, nullptr,
+               nullptr);
+  sqlite3_close(h);
+  EXPECT_EQ(loadTestReport(db, 1).recorded_metrics, "differ");
+}
+
+TEST(Reports, TheSameRecordGivesTheSameJsonAndHtmlBytes) {
+  const auto db = writeRecord("repro.db");
+  const auto a = temp("repro-a"), b = temp("repro-b");
+  fs::remove_all(a);
+  fs::remove_all(b);
+  const auto fa = writeTestReport(db, 1, a, {false, true, true});
+  const auto fb = writeTestReport(db, 1, b, {false, true, true});
+  ASSERT_EQ(fa.size(), 2u);
+  for (std::size_t i = 0; i < fa.size(); ++i) {
+    EXPECT_EQ(readFile(fa[i]), readFile(fb[i])) << fa[i];
+  }
+}
+
+TEST(Reports, TimePlotsAreDecimatedToPixelColumnsAndKeepEveryExtreme) {
+  const auto db = writeRecord("decimate.db");
+  ReportOptions o;
+  o.plot_columns = 100;
+  const auto r = loadTestReport(db, 1, o);
+  // At most four points per column (first, min, max, last).
+  EXPECT_LE(r.estimate.t.size(), 4u * 101u);
+  EXPECT_GE(r.estimate.t.size(), 100u);
+  double lo = 1e300, hi = -1e300;
+  for (int k = 0; k < kSamples; ++k) {
+    lo = std::min(lo, truthAt(k).estimate);
+    hi = std::max(hi, truthAt(k).estimate);
+  }
+  EXPECT_DOUBLE_EQ(*std::min_element(r.estimate.v.begin(), r.estimate.v.end()), lo);
+  EXPECT_DOUBLE_EQ(*std::max_element(r.estimate.v.begin(), r.estimate.v.end()), hi);
+  // The reference starts late: no invented points before its first reading.
+  EXPECT_GE(r.reference.t.front(), 0.5 + kNoReferenceYet);
+  // Time is in order.
+  EXPECT_TRUE(std::is_sorted(r.estimate.t.begin(), r.estimate.t.end()));
+}
+
+TEST(Reports, ALongGapInTheDataBreaksThePlottedLine) {
+  const auto db = temp("gap.db");
+  removeDb(db);
+  {
+    bench::Recorder rec(db);
+    rec.setCampaign("gap", "", "", "", "", campaignText());
+    const auto run = rec.beginRun(0, "Test I", "builtin:test1", "", campaignText(), "", "test");
+    for (int k = 0; k < 400; ++k) {
+      if (k >= 100 && k < 200) continue;  // the payload link was down for 100 s
+      bench::AlignedSample s;
+      s.t_s = k;
+      s.reference_c = s.estimate_c = 20.0 - 0.1 * k;
+      rec.sample(run, s);
+    }
+    rec.endRun(run, bench::RunState::kPassed, "");
+  }
+  const auto r = loadTestReport(db, 1);
+  const auto breaks = std::count_if(r.estimate.v.begin(), r.estimate.v.end(),
+                                    [](double v) { return std::isnan(v); });
+  EXPECT_EQ(breaks, 1);
+}
+
+TEST(Reports, AnUnknownRunAndAFileThatIsNotARecordAreClearErrors) {
+  const auto db = writeRecord("errors.db");
+  try {
+    loadTestReport(db, 42);
+    FAIL() << "no error";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("no run 42"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("errors.db"), std::string::npos) << e.what();
+  }
+  const auto text = temp("not-a-record.db");
+  std::ofstream(text) << "hello";
+  EXPECT_THROW(loadTestReport(text, 1), InputError);
+  EXPECT_THROW(loadTestReport(temp("missing.db"), 1), InputError);
+  EXPECT_THROW(parseFormats("pdf,docx"), std::invalid_argument);
+  const auto f = parseFormats("json,pdf");
+  EXPECT_TRUE(f.json && f.pdf && !f.html);
+}
+
+TEST(Reports, AnInterruptedRunIsIncompleteNotPassed) {
+  const auto db = writeRecord("interrupted.db");
+  sqlite3* h = nullptr;
+  sqlite3_open(db.c_str(), &h);
+  sqlite3_exec(h, "UPDATE runs SET state = 'interrupted'; DELETE FROM metrics", nullptr, nullptr,
+               nullptr);
+  sqlite3_close(h);
+  const auto r = loadTestReport(db, 1);
+  EXPECT_EQ(r.verdict, Verdict::kIncomplete);
+  EXPECT_EQ(r.recorded_metrics, "absent");
+  EXPECT_EQ(loadCampaignSummary(db).verdict, Verdict::kIncomplete);
+}
+
+TEST(Reports, ARecordOfTheFirstSchemaIsUpgradedAndStillReports) {
+  const auto db = writeRecord("schema1.db");
+  sqlite3* h = nullptr;
+  sqlite3_open(db.c_str(), &h);
+  ASSERT_EQ(sqlite3_exec(h,
+                         "ALTER TABLE runs DROP COLUMN profile_text; "
+                         "UPDATE schema_info SET version = 1",
+                         nullptr, nullptr, nullptr),
+            SQLITE_OK);
+  sqlite3_close(h);
+  // A first-schema run reads its profile from its spec (a built-in here).
+  const auto r = loadTestReport(db, 1);
+  EXPECT_EQ(r.segments.at(1).name, "ascent");
+  EXPECT_EQ(r.header.profile_sha256, "");
+  { bench::Recorder upgrade(db); }
+  EXPECT_EQ(loadTestReport(db, 1).segments.at(1).name, "ascent");
+}
+
+// ---- the rendered files ----
+
+int pdfPages(const std::string& pdf) {
+  const auto r = testing::runCommand("pdfinfo '" + pdf + "'");
+  std::smatch m;
+  if (!std::regex_search(r.output, m, std::regex("Pages:\\s+(\\d+)"))) return -1;
+  return std::stoi(m[1]);
+}
+
+std::string pdfText(const std::string& pdf, int page) {
+  return testing::runCommand("pdftotext -layout -f " + std::to_string(page) + " -l " +
+                             std::to_string(page) + " '" + pdf + "' -")
+      .output;
+}
+
+// Renders a page with poppler and reads the PPM back: the fraction of pixels that are not
+// white, and of those that are clearly red (the estimate's colour).
+struct Ink {
+  double dark = 0.0, red = 0.0;
+  int width = 0, height = 0;
+};
+
+Ink pageInk(const std::string& pdf, int page) {
+  const auto prefix = temp("page");
+  testing::runCommand("pdftoppm -r 40 -f " + std::to_string(page) + " -l " + std::to_string(page) +
+                      " -singlefile '" + pdf + "' '" + prefix + "'");
+  const std::string data = readFile(prefix + ".ppm");
+  std::istringstream in(data);
+  std::string magic;
+  int w = 0, h = 0, max = 0;
+  in >> magic >> w >> h >> max;
+  in.get();
+  Ink ink{0, 0, w, h};
+  if (magic != "P6" || w <= 0 || h <= 0) return ink;
+  const auto* px = reinterpret_cast<const unsigned char*>(data.data()) + in.tellg();
+  long dark = 0, red = 0;
+  for (long i = 0; i < static_cast<long>(w) * h; ++i) {
+    const int r = px[3 * i], g = px[3 * i + 1], b = px[3 * i + 2];
+    if (r + g + b < 3 * 235) ++dark;
+    if (r > 180 && g < 110 && b < 110) ++red;
+  }
+  ink.dark = static_cast<double>(dark) / (static_cast<double>(w) * h);
+  ink.red = static_cast<double>(red) / (static_cast<double>(w) * h);
+  return ink;
+}
+
+TEST(Reports, ThePdfIsA4WithNumberedPagesThatRenderToNonBlankImages) {
+  const auto db = writeRecord("pdf.db");
+  const auto dir = temp("pdf-reports");
+  fs::remove_all(dir);
+  const auto files = writeTestReport(db, 1, dir, {true, false, false});
+  ASSERT_EQ(files.size(), 1u);
+  const auto& pdf = files[0];
+  EXPECT_NE(pdf.find("report-run-1-test-i.pdf"), std::string::npos);
+  const int pages = pdfPages(pdf);
+  ASSERT_GE(pages, 3);  // header and tables; plots; the last plot and the events
+  EXPECT_NE(testing::runCommand("pdfinfo '" + pdf + "'").output.find("595 x 842 pts (A4)"),
+            std::string::npos);
+  std::string all;
+  for (int p = 1; p <= pages; ++p) {
+    const auto text = pdfText(pdf, p);
+    all += text;
+    EXPECT_NE(text.find("page " + std::to_string(p) + " of " + std::to_string(pages)),
+              std::string::npos)
+        << "page " << p;
+    const auto ink = pageInk(pdf, p);
+    EXPECT_EQ(ink.width, 331);  // A4 at 40 dpi
+    EXPECT_GT(ink.dark, 0.01) << "page " << p << " is blank";
+  }
+  // The content a signer looks for, as text (not pictures of text).
+  for (const char* s : {"Acceptance limits", "SIM-0001", "RMSE", "Per segment", "winged descent",
+                        "Plots", "as Fig. 8", "as Fig. 9", "Events", "Configuration SHA-256"}) {
+    EXPECT_NE(all.find(s), std::string::npos) << s;
+  }
+  // The hash of the exact recorded configuration, copyable as text.
+  EXPECT_NE(all.find(sha256Hex(campaignText())), std::string::npos);
+  // The plots page carries the red estimate trace.
+  bool red = false;
+  for (int p = 2; p <= pages; ++p) red = red || pageInk(pdf, p).red > 0.001;
+  EXPECT_TRUE(red);
+}
+
+TEST(Reports, AFailedLimitShowsFailedInThePdfTheHtmlAndTheJson) {
+  const auto db = writeRecord("failed.db");
+  const auto dir = temp("failed-reports");
+  fs::remove_all(dir);
+  const auto files = writeTestReport(db, 1, dir, {true, true, true});
+  ASSERT_EQ(files.size(), 3u);
+  const json j = json::parse(readFile(files[0]));
+  EXPECT_EQ(j["verdict"]["result"], "fail");
+  EXPECT_FALSE(j["verdict"]["limits"][3]["passed"].get<bool>());
+
+  const std::string html = readFile(files[1]);
+  EXPECT_NE(html.find("<div class=\"banner fail\"><span class=\"verdict\">FAIL</span>"),
+            std::string::npos);
+  EXPECT_NE(html.find("rmse_c (segment 'ascent') &lt;= 0.01"), std::string::npos);
+
+  const std::string page1 = pdfText(files[2], 1);
+  EXPECT_NE(page1.find("FAIL"), std::string::npos);
+  std::smatch m;
+  EXPECT_TRUE(std::regex_search(page1, m,
+                                std::regex("rmse_c \\(segment 'ascent'\\) <= 0.01\\s+"
+                                           "[0-9.]+\\s+FAIL")))
+      << page1;
+}
+
+TEST(Reports, TheHtmlIsSelfContainedWithInlineVectorPlots) {
+  const auto db = writeRecord("html.db");
+  const auto dir = temp("html-reports");
+  fs::remove_all(dir);
+  const auto files = writeTestReport(db, 1, dir, {false, true, false});
+  const std::string html = readFile(files.at(0));
+  EXPECT_TRUE(html.starts_with("<!DOCTYPE html>"));
+  // Four plots, each an inline <svg>.
+  std::size_t svgs = 0;
+  for (auto at = html.find("<svg"); at != std::string::npos; at = html.find("<svg", at + 1)) ++svgs;
+  EXPECT_EQ(svgs, 4u);
+  // Nothing fetched from anywhere: no external source, link, stylesheet, script or font.
+  for (const char* pattern : {"<script", "<link", "@import", "src=", "url(", "<iframe", "<img"}) {
+    EXPECT_EQ(html.find(pattern), std::string::npos) << pattern;
+  }
+  // href only as SVG-internal fragment references, if at all.
+  std::regex href("href=\"([^\"]*)\"");
+  for (auto it = std::sregex_iterator(html.begin(), html.end(), href); it != std::sregex_iterator();
+       ++it) {
+    EXPECT_EQ((*it)[1].str().front(), '#') << (*it)[0];
+  }
+  // http(s) appears only in XML namespace names, which are identifiers, not fetched.
+  std::regex http("(\\w+(:\\w+)?)=\"https?://");
+  for (auto it = std::sregex_iterator(html.begin(), html.end(), http); it != std::sregex_iterator();
+       ++it) {
+    EXPECT_TRUE((*it)[1].str().starts_with("xmlns")) << (*it)[0];
+  }
+}
+
+TEST(Reports, TheCampaignSummaryHasOneColumnPerTestAndTheAverage) {
+  // Two runs of test 1 (the latest counts) and one of test 2.
+  const auto db = temp("summary.db");
+  removeDb(db);
+  {
+    bench::Recorder rec(db);
+    // The shipped limits only: every recorded test passes them.
+    const std::string config =
+        readTextFile(std::string(TVAC_SOURCE_DIR) + "/campaigns/simulated.toml");
+    rec.setCampaign("summary", "", "", "", "", config);
+    for (int run = 0; run < 3; ++run) {
+      const int test = run == 2 ? 1 : 0;
+      const auto id =
+          rec.beginRun(test, test ? "Test II" : "Test I", "builtin:test1", "", config, "", "test");
+      for (int k = 0; k < 400; ++k) {
+        bench::AlignedSample s;
+        s.t_s = k;
+        s.reference_c = 20.0 - 0.1 * k;
+        s.node_c[3] = 20.0;
+        s.estimate_c = s.reference_c + (run + 1);  // mean error -(run + 1)
+        rec.sample(id, s);
+      }
+      rec.endRun(id, bench::RunState::kPassed, "");
+    }
+  }
+  const json j = json::parse(toJson(loadCampaignSummary(db)));
+  ASSERT_EQ(j["tests"].size(), 2u);
+  EXPECT_EQ(j["tests"][0]["run_id"], 2);
+  EXPECT_EQ(j["tests"][1]["run_id"], 3);
+  EXPECT_NEAR(j["tests"][0]["estimate"]["mean_c"].get<double>(), -2.0, 1e-12);
+  EXPECT_NEAR(j["tests"][1]["estimate"]["mean_c"].get<double>(), -3.0, 1e-12);
+  EXPECT_NEAR(j["average"]["estimate"]["mean_c"].get<double>(), -2.5, 1e-12);
+  EXPECT_NEAR(j["average"]["estimate"]["rmse_c"].get<double>(), 2.5, 1e-12);
+  EXPECT_EQ(j["average"]["estimate"]["count"], 800);
+  // Two of the campaign's three tests were recorded: the campaign is incomplete.
+  EXPECT_EQ(j["tests"][0]["verdict"], "pass");
+  EXPECT_EQ(j["tests_in_campaign"], 3);
+  EXPECT_EQ(j["verdict"], "incomplete");
+}
+
+TEST(Reports, TheReportCommandWritesEveryRunAndTheSummaryAndSaysWhatIsWrong) {
+  const auto db = writeRecord("cli.db");
+  const auto dir = temp("cli-reports");
+  fs::remove_all(dir);
+  const std::string exe = TVAC_BENCH_EXE;
+  auto r = testing::runCommand(exe + " report " + db + " --out " + dir);
+  EXPECT_EQ(r.code, 0) << r.output;
+  for (const char* f :
+       {"report-run-1-test-i.pdf", "report-run-1-test-i.html", "report-run-1-test-i.json",
+        "campaign-summary.pdf", "campaign-summary.html", "campaign-summary.json"}) {
+    EXPECT_TRUE(fs::exists(fs::path(dir) / f)) << f;
+  }
+  EXPECT_EQ(r.output.find("XDG_RUNTIME_DIR"), std::string::npos) << r.output;
+  r = testing::runCommand(exe + " report " + db + " --format docx");
+  EXPECT_EQ(r.code, 2) << r.output;
+  EXPECT_NE(r.output.find("docx"), std::string::npos) << r.output;
+  r = testing::runCommand(exe + " report " + temp("nowhere.db"));
+  EXPECT_EQ(r.code, 3) << r.output;
+  EXPECT_NE(r.output.find("nowhere.db"), std::string::npos) << r.output;
+  r = testing::runCommand(exe + " report " + db + " --run 9");
+  EXPECT_EQ(r.code, 3) << r.output;
+  EXPECT_NE(r.output.find("no run 9"), std::string::npos) << r.output;
+  r = testing::runCommand(exe + " report --help");
+  EXPECT_EQ(r.code, 0);
+  EXPECT_NE(r.output.find("--format"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace tvac::reports
