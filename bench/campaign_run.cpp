@@ -5,9 +5,9 @@
 #include <filesystem>
 #include <thread>
 
+#include "bench/embedded_sim.h"
 #include "bench/tables.h"
 #include "common/input_error.h"
-#include "drivers/sim/server.h"
 
 namespace tvac::bench {
 namespace {
@@ -28,34 +28,6 @@ std::string clockText(double s) {
 
 // The simulators, in-process: the same engine as tvac-sim, on ptys in a folder of the run's own
 // (removed afterwards).
-class EmbeddedSim {
- public:
-  EmbeddedSim(const Campaign& c, double speed, std::uint64_t seed) : dir_(makeDir()) {
-    sim::SimOptions o;
-    o.dir = dir_;
-    o.speed = speed;
-    o.world.twin.seed = seed;
-    o.payload_rate_hz = 1.0 / c.payload_period_s;
-    if (c.instruments.at("chamber").driver == "espec") o.chamber = sim::ChamberDialect::kEspec;
-    sim_ = std::make_unique<sim::BackgroundSim>(c.model.model, o);
-  }
-  ~EmbeddedSim() {
-    sim_.reset();
-    std::error_code ec;
-    std::filesystem::remove_all(dir_, ec);
-  }
-  const std::string& dir() const { return dir_; }
-
- private:
-  static std::string makeDir() {
-    char tmpl[] = "/tmp/tvac-bench-sim-XXXXXX";
-    if (!mkdtemp(tmpl)) throw std::runtime_error("cannot create a folder for the simulators");
-    return tmpl;
-  }
-  std::string dir_;
-  std::unique_ptr<sim::BackgroundSim> sim_;
-};
-
 ReplayResult asResult(const TestEntry& t, const TestOutcome& o) {
   ReplayResult r;
   r.test_name = t.profile.name;
@@ -128,6 +100,7 @@ int runCampaign(const RunOptions& opt, Control& control, std::ostream& out) {
 
   double last_log = -1e9;
   auto progress = [&](const Progress& p) {
+    if (opt.on_progress) opt.on_progress(p);
     if (opt.progress_line) {
       out << "\r" << p.test_name << " | " << p.segment_name << " | " << clockText(p.elapsed_s)
           << " (left " << clockText(p.remaining_s) << ")"
@@ -141,6 +114,7 @@ int runCampaign(const RunOptions& opt, Control& control, std::ostream& out) {
     }
   };
   Sequencer seq(c, in, rec, *clock, control, progress);
+  if (opt.on_event) seq.onEvent(opt.on_event);
   std::vector<ReplayResult> results;
   int code = kExitPassed;
   for (int i = first; i < static_cast<int>(c.tests.size()); ++i) {

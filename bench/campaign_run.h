@@ -31,6 +31,9 @@ struct RunOptions {
   /// record is the result, a report can be written again from it.
   std::function<void(const std::string& db, std::int64_t run_id, std::ostream& out)> after_test;
   std::function<void(const std::string& db, std::ostream& out)> after_campaign;
+  /// Every tick's progress and every recorded event, on the run's thread (the GUI marshals them).
+  std::function<void(const Progress&)> on_progress;
+  std::function<void(const RunEvent&)> on_event;
 };
 
 /// Runs the campaign; `control` may be set from a signal handler. Output goes to `out`.

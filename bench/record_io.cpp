@@ -75,6 +75,52 @@ std::size_t exportRunCsv(const std::string& db_path, long run_id, const std::str
   return rows;
 }
 
+namespace {
+
+/// Replays one run's samples through a new estimator; calls visit(index, replayed, query) for
+/// each sample, the query positioned on it (columns as selected below). The first sample's
+/// estimate is known only once the sample period is (at the second sample): it is visited then,
+/// with the second sample's row current, so visit(0, ...) must not read the row.
+template <typename Visit>
+std::size_t replaySamples(RecordDb& db, long run_id, const estimator::ThermalModel& model,
+                          const estimator::EstimatorSettings& settings, Visit visit) {
+  auto q = db.query(
+      "SELECT payload_t_ms, t0_c, t1_c, t2_c, t3_c, heater_w, pressure_kpa, reference_c, "
+      "estimate_c FROM samples WHERE run_id = ?1 ORDER BY rowid");
+  q.bind(1, run_id);
+  std::unique_ptr<estimator::Estimator> est;
+  double period_ms = 0.0, last_ms = 0.0, last_heater = 0.0, last_p = 0.0;
+  Eigen::Vector4d y, last_y;
+  std::size_t n = 0;
+  while (q.step()) {
+    const double t_ms = q.real(0);
+    for (int i = 0; i < 4; ++i) y[i] = q.real(1 + i);
+    const double heater = q.real(5);
+    const double p = q.real(6);  // NaN before the gauge's first reading, as live
+    if (n == 1) period_ms = t_ms - last_ms;
+    if (n > 0) {
+      if (!est) {
+        est = estimator::makeEstimator(settings, model, std::max(period_ms, 1.0) / 1000.0);
+        visit(std::size_t{0}, est->step(last_heater, last_y, last_p), q);
+      } else {
+        const long gap = std::lround((t_ms - last_ms) / std::max(period_ms, 1.0));
+        for (long k = 1; k < gap && k < 1000; ++k) est->step(last_heater, last_y, last_p);
+        if (gap <= 0) est->reset();
+      }
+      visit(n, est->step(heater, y, p), q);
+    }
+    // The period is known at the second sample; the first is replayed then.
+    last_ms = t_ms;
+    last_y = y;
+    last_heater = heater;
+    last_p = p;
+    ++n;
+  }
+  return n;
+}
+
+}  // namespace
+
 std::vector<RecordReplay> replayRecord(const std::string& db_path,
                                        const estimator::ThermalModel& model,
                                        const estimator::EstimatorSettings& settings, long run_id) {
@@ -87,57 +133,52 @@ std::vector<RecordReplay> replayRecord(const std::string& db_path,
     r.run_id = static_cast<long>(runs.integer(0));
     r.profile = runs.text(1);
     r.state = runs.text(2);
-    auto q = db.query(
-        "SELECT payload_t_ms, t0_c, t1_c, t2_c, t3_c, heater_w, pressure_kpa, reference_c, "
-        "estimate_c FROM samples WHERE run_id = ?1 ORDER BY rowid");
-    q.bind(1, r.run_id);
     estimator::ErrorAccumulator recorded, replayed;
-    std::unique_ptr<estimator::Estimator> est;
-    double period_ms = 0.0, last_ms = 0.0, last_heater = 0.0, last_p = 0.0;
-    Eigen::Vector4d y, last_y;
-    while (q.step()) {
-      const double t_ms = q.real(0);
-      for (int i = 0; i < 4; ++i) y[i] = q.real(1 + i);
-      const double heater = q.real(5);
-      const double p = q.real(6);  // NaN before the gauge's first reading, as live
-      if (r.samples == 1) period_ms = t_ms - last_ms;
-      if (r.samples == 0) {
-        // The period is known at the second sample; start with a provisional 1 s estimator
-        // and rebuild it then, replaying the first sample.
-        last_ms = t_ms;
-        last_y = y;
-        last_heater = heater;
-        last_p = p;
-        ++r.samples;
-        continue;
-      }
-      if (!est) {
-        est = estimator::makeEstimator(settings, model, std::max(period_ms, 1.0) / 1000.0);
-        est->step(last_heater, last_y, last_p);
-      } else {
-        const long gap = std::lround((t_ms - last_ms) / std::max(period_ms, 1.0));
-        for (long k = 1; k < gap && k < 1000; ++k) est->step(last_heater, last_y, last_p);
-        if (gap <= 0) est->reset();
-      }
-      const double e = est->step(heater, y, p);
-      if (!q.isNull(7)) {
-        const double ref = q.real(7);
-        const double live = q.real(8);
-        recorded.add(ref, live);
-        replayed.add(ref, e);
-        r.max_abs_difference_c = std::max(r.max_abs_difference_c, std::abs(e - live));
-      }
-      last_ms = t_ms;
-      last_y = y;
-      last_heater = heater;
-      last_p = p;
-      ++r.samples;
-    }
+    r.samples = replaySamples(
+        db, r.run_id, model, settings, [&](std::size_t i, double e, const RecordDb::Query& q) {
+          if (i == 0 || q.isNull(7)) return;
+          const double ref = q.real(7), live = q.real(8);
+          recorded.add(ref, live);
+          replayed.add(ref, e);
+          r.max_abs_difference_c = std::max(r.max_abs_difference_c, std::abs(e - live));
+        });
     r.recorded = recorded.result();
     r.replayed = replayed.result();
     out.push_back(r);
   }
   return out;
+}
+
+std::vector<double> replayRunEstimate(const std::string& db_path, long run_id,
+                                      const estimator::ThermalModel& model,
+                                      const estimator::EstimatorSettings& settings) {
+  RecordDb db(db_path);
+  std::vector<double> out;
+  replaySamples(db, run_id, model, settings, [&](std::size_t i, double e, const RecordDb::Query&) {
+    if (out.size() <= i) out.resize(i + 1, std::numeric_limits<double>::quiet_NaN());
+    out[i] = e;
+  });
+  return out;
+}
+
+RunSeries loadRunSeries(const std::string& db_path, long run_id) {
+  RecordDb db(db_path);
+  auto q = db.query(
+      "SELECT t_s, segment, t0_c, t1_c, t2_c, t3_c, heater_w, reference_c, pressure_kpa, "
+      "estimate_c FROM samples WHERE run_id = ?1 ORDER BY rowid");
+  q.bind(1, run_id);
+  RunSeries s;
+  while (q.step()) {
+    s.t.push_back(q.real(0));
+    s.segment.push_back(static_cast<int>(q.integer(1)));
+    for (int i = 0; i < 4; ++i) s.nodes[static_cast<std::size_t>(i)].push_back(q.real(2 + i));
+    s.raw.push_back(q.real(5));
+    s.heater.push_back(q.real(6));
+    s.reference.push_back(q.real(7));
+    s.pressure.push_back(q.real(8));
+    s.estimate.push_back(q.real(9));
+  }
+  return s;
 }
 
 }  // namespace tvac::bench

@@ -2,6 +2,7 @@
 /// Reading the campaign record back: CSV export (docs/record.md) and replay of recorded runs
 /// through the estimator, compared with what was recorded live.
 
+#include <array>
 #include <ostream>
 #include <string>
 #include <vector>
@@ -33,5 +34,18 @@ std::vector<RecordReplay> replayRecord(const std::string& db_path,
                                        const estimator::ThermalModel& model,
                                        const estimator::EstimatorSettings& settings,
                                        long run_id = 0);
+
+/// The replayed estimate of one run, one value per recorded sample (record order).
+std::vector<double> replayRunEstimate(const std::string& db_path, long run_id,
+                                      const estimator::ThermalModel& model,
+                                      const estimator::EstimatorSettings& settings);
+
+/// A run's recorded series in full (for review; NaN where nothing was recorded).
+struct RunSeries {
+  std::vector<double> t, reference, raw, estimate, pressure, heater;
+  std::array<std::vector<double>, 4> nodes;
+  std::vector<int> segment;
+};
+RunSeries loadRunSeries(const std::string& db_path, long run_id);
 
 }  // namespace tvac::bench

@@ -28,6 +28,35 @@ Instruments makeInstruments(const Campaign& c, const std::string& dir) {
   return in;
 }
 
+std::vector<InstrumentStatus> instrumentStatuses(const Campaign& c, const Instruments& in,
+                                                 const std::map<std::string, std::string>& readings,
+                                                 const std::map<std::string, std::string>& errors) {
+  std::vector<InstrumentStatus> out;
+  const std::pair<const char*, const drivers::Instrument*> roles[] = {
+      {"chamber", in.chamber.get()},
+      {"gauge", in.gauge.get()},
+      {"reference", in.reference.get()},
+      {"payload", in.payload.get()}};
+  for (const auto& [role, device] : roles) {
+    InstrumentStatus st;
+    st.role = role;
+    if (auto it = c.instruments.find(role); it != c.instruments.end())
+      st.driver = it->second.driver;
+    if (device) {
+      st.connection = device->connection();
+      st.state = drivers::lifecycleName(device->state());
+      st.identity = device->identity().text();
+      st.counters = device->counters();
+    } else {
+      st.state = "not connected";
+    }
+    if (auto it = readings.find(role); it != readings.end()) st.reading = it->second;
+    if (auto it = errors.find(role); it != errors.end()) st.error = it->second;
+    out.push_back(st);
+  }
+  return out;
+}
+
 namespace {
 
 double metricValue(const AcceptanceLimit& l, const estimator::ErrorMetrics& m) {
@@ -111,7 +140,9 @@ struct Sequencer::Impl {
 
   double now() const { return s.clock_.now_s() - t0; }
   void event(const std::string& kind, const std::string& message) {
-    s.rec_.event(run, now(), kind, message);
+    const double t = now();
+    s.rec_.event(run, t, kind, message);
+    if (s.on_event_) s.on_event_(RunEvent{index, t, kind, message});
   }
 
   drivers::Instrument& device(const std::string& name) {
@@ -133,6 +164,7 @@ struct Sequencer::Impl {
       }
       return true;
     }
+    last_error[name] = r.error().message;
     if (!lost[name] && device(name).state() == drivers::LifecycleState::kError) {
       lost[name] = true;
       event("fault", name + ": " + r.error().message);
@@ -331,6 +363,25 @@ struct Sequencer::Impl {
 
   int runner_segment = 0;
   AlignedSample last_sample;
+  std::map<std::string, std::string> last_error;  // device -> its last failure
+
+  std::map<std::string, std::string> readingTexts() const {
+    auto f = [](double v, int decimals) {
+      if (!std::isfinite(v)) return std::string("-");
+      char buf[32];
+      std::snprintf(buf, sizeof buf, "%.*f", decimals, v);
+      return std::string(buf);
+    };
+    std::map<std::string, std::string> out;
+    out["chamber"] = "air " + f(latest.air_c, 2) + " °C (set " + f(latest.air_setpoint_c, 2) +
+                     " °C), pressure set " + f(latest.pressure_setpoint_kpa, 1) + " kPa";
+    out["gauge"] = f(latest.pressure_kpa, 2) + " kPa";
+    out["reference"] = f(latest.reference_c, 3) + " °C";
+    out["payload"] = "T0-T3 " + f(last_sample.node_c[0], 2) + " / " + f(last_sample.node_c[1], 2) +
+                     " / " + f(last_sample.node_c[2], 2) + " / " + f(last_sample.node_c[3], 2) +
+                     " °C, heater " + f(last_sample.heater_w, 2) + " W";
+    return out;
+  }
 
   // Latency histogram, 10 µs bins up to 100 ms (fixed memory however long the run).
   std::vector<std::uint64_t> latency_bins = std::vector<std::uint64_t>(10001, 0);
@@ -477,6 +528,15 @@ TestOutcome Sequencer::runTest(int index) {
       p.r2 = m.r2;
       p.mean_c = m.mean_c;
       p.samples = x.outcome.samples;
+      p.test_count = static_cast<int>(c_.tests.size());
+      p.segment = sp.segment;
+      for (int i = 0; i < 4; ++i) p.node_c[i] = x.last_sample.node_c[i];
+      p.heater_w = x.last_sample.heater_w;
+      p.pressure_kpa = x.latest.pressure_kpa;
+      p.air_c = x.latest.air_c;
+      p.air_setpoint_c = x.latest.air_setpoint_c;
+      p.limits = evaluateLimits(c_, test.profile, x.est_acc.result());
+      p.instruments = instrumentStatuses(c_, in_, x.readingTexts(), x.last_error);
       progress_(p);
     }
     rec_.commitIfDue();

@@ -8,6 +8,7 @@
 
 #include <atomic>
 #include <functional>
+#include <map>
 #include <memory>
 #include <string>
 #include <vector>
@@ -38,19 +39,44 @@ struct Control {
   std::atomic<const char*> abort_reason{"operator abort"};
 };
 
-struct Progress {
-  int test_index = 0;
-  std::string test_name, segment_name, state;
-  double elapsed_s = 0.0, remaining_s = 0.0;
-  double reference_c = 0.0, estimate_c = 0.0, raw_c = 0.0;
-  double rmse_c = 0.0, r2 = 0.0, mean_c = 0.0;
-  std::size_t samples = 0;
-};
-
 struct LimitResult {
   AcceptanceLimit limit;
   double value = 0.0;
   bool passed = false;
+};
+
+/// One instrument as the operator's window shows it.
+struct InstrumentStatus {
+  std::string role;  ///< chamber, gauge, reference, payload
+  std::string driver, connection;
+  std::string state;     ///< the lifecycle state: unconfigured, inactive, active, error
+  std::string identity;  ///< as the device identified itself
+  std::string reading;   ///< the last reading, with units ("-" before the first)
+  std::string error;     ///< the last failure, if any
+  drivers::LinkCounters counters;
+};
+
+/// The state of a run after each tick (NaN where nothing is known yet).
+struct Progress {
+  int test_index = 0;
+  int test_count = 0;
+  int segment = 0;
+  std::string test_name, segment_name, state;
+  double elapsed_s = 0.0, remaining_s = 0.0;
+  double reference_c = 0.0, estimate_c = 0.0, raw_c = 0.0;
+  double node_c[4] = {0, 0, 0, 0};  ///< the latest payload frame: T0..T3
+  double heater_w = 0.0, pressure_kpa = 0.0, air_c = 0.0, air_setpoint_c = 0.0;
+  double rmse_c = 0.0, r2 = 0.0, mean_c = 0.0;
+  std::size_t samples = 0;
+  std::vector<LimitResult> limits;  ///< the acceptance limits on the metrics so far
+  std::vector<InstrumentStatus> instruments;
+};
+
+/// An event as it is recorded (kinds in docs/record.md).
+struct RunEvent {
+  int test_index = 0;
+  double t_s = 0.0;
+  std::string kind, message;
 };
 
 struct TestOutcome {
@@ -72,6 +98,9 @@ class Sequencer {
   /// Runs test `index` of the campaign from the start and records it.
   TestOutcome runTest(int index);
 
+  /// Also hands every recorded event to `listener` (on the sequencer's thread).
+  void onEvent(std::function<void(const RunEvent&)> listener) { on_event_ = std::move(listener); }
+
  private:
   struct Impl;
   const Campaign& c_;
@@ -80,7 +109,14 @@ class Sequencer {
   Clock& clock_;
   Control& control_;
   std::function<void(const Progress&)> progress_;
+  std::function<void(const RunEvent&)> on_event_;
 };
+
+/// The status of each instrument of `in` (roles in the campaign's order), with the last readings
+/// `readings` (role -> text) where known.
+std::vector<InstrumentStatus> instrumentStatuses(const Campaign& c, const Instruments& in,
+                                                 const std::map<std::string, std::string>& readings,
+                                                 const std::map<std::string, std::string>& errors);
 
 /// Checks a test's metrics against the campaign's limits.
 std::vector<LimitResult> evaluateLimits(const Campaign& c, const profiles::Profile& profile,

@@ -10,72 +10,12 @@
 #include "bench/campaign.h"
 #include "bench/record_db.h"
 #include "common/input_error.h"
+#include "reports/decimate.h"
 
 namespace tvac::reports {
 namespace {
 
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
-
-/// Min/max decimation for drawing (the "M4" scheme): per pixel column the first, smallest,
-/// largest and last point, in time order. Drawn as a polyline it covers the same pixels as the
-/// full series. A gap in the data longer than `gap_s` breaks the line (a NaN point).
-class Decimator {
- public:
-  Decimator(double t0, double t1, int columns, double gap_s)
-      : t0_(t0), width_((t1 > t0 ? t1 - t0 : 1.0) / std::max(columns, 1)), gap_s_(gap_s) {}
-
-  void add(double t, double v) {
-    if (!std::isfinite(v)) return;
-    if (have_last_ && t - last_t_ > gap_s_) {
-      flush();
-      out_.t.push_back(t);
-      out_.v.push_back(kNaN);
-    }
-    const long col = static_cast<long>(std::floor((t - t0_) / width_));
-    if (!open_ || col != col_) {
-      flush();
-      open_ = true;
-      col_ = col;
-      first_ = min_ = max_ = last_ = {t, v};
-    } else {
-      if (v < min_.v) min_ = {t, v};
-      if (v > max_.v) max_ = {t, v};
-      last_ = {t, v};
-    }
-    have_last_ = true;
-    last_t_ = t;
-  }
-
-  Trace finish() {
-    flush();
-    return std::move(out_);
-  }
-
- private:
-  struct Point {
-    double t = 0.0, v = 0.0;
-  };
-  void flush() {
-    if (!open_) return;
-    open_ = false;
-    Point pts[4] = {first_, min_, max_, last_};
-    std::sort(pts + 1, pts + 3, [](const Point& a, const Point& b) { return a.t < b.t; });
-    double prev_t = kNaN;
-    for (const auto& p : pts) {
-      if (p.t == prev_t && !out_.v.empty() && out_.v.back() == p.v) continue;
-      out_.t.push_back(p.t);
-      out_.v.push_back(p.v);
-      prev_t = p.t;
-    }
-  }
-
-  double t0_, width_, gap_s_;
-  bool open_ = false, have_last_ = false;
-  long col_ = 0;
-  double last_t_ = 0.0;
-  Point first_, min_, max_, last_;
-  Trace out_;
-};
 
 bool sameMetrics(const estimator::ErrorMetrics& a, const estimator::ErrorMetrics& b) {
   auto same = [](double x, double y) { return x == y || (std::isnan(x) && std::isnan(y)); };

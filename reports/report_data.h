@@ -13,14 +13,10 @@
 
 #include "bench/sequencer.h"
 #include "estimator/metrics.h"
+#include "reports/decimate.h"
 
 namespace tvac::reports {
 
-/// A decimated time series for a plot: t in seconds from the run's start; a NaN value breaks the
-/// line (no data there).
-struct Trace {
-  std::vector<double> t, v;
-};
 
 struct ReportEvent {
   double t_s = 0.0;
