@@ -29,6 +29,7 @@ add_subdirectory(twin)
 add_subdirectory(drivers)
 add_subdirectory(bench)
 add_subdirectory(reports)
+add_subdirectory(gui)
 
 if(TVAC_BUILD_TESTS)
   enable_testing()

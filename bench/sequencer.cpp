@@ -135,7 +135,8 @@ struct Sequencer::Impl {
     latest.reference_c = latest.reference_t_s = kNaN;
     latest.pressure_kpa = latest.pressure_t_s = kNaN;
     latest.air_c = latest.air_t_s = latest.air_setpoint_c = latest.pressure_setpoint_kpa = kNaN;
-    last_sample.estimate_c = last_sample.node_c[3] = kNaN;
+    last_sample.estimate_c = last_sample.heater_w = kNaN;
+    for (double& v : last_sample.node_c) v = kNaN;
   }
 
   double now() const { return s.clock_.now_s() - t0; }
@@ -466,7 +467,6 @@ TestOutcome Sequencer::runTest(int index) {
   auto sp = runner.current();
   x.runner_segment = sp.segment;
   x.event("segment", "0 " + test.profile.segments.front().name);
-  const double total = test.profile.nominalDuration_s();
   bool paused = false;
   for (long tick = 0;; ++tick) {
     const double t = x.now();
@@ -519,7 +519,16 @@ TestOutcome Sequencer::runTest(int index) {
       p.segment_name = test.profile.segments[sp.segment].name;
       p.state = paused ? "paused" : (sp.holding ? "waiting for the air" : "running");
       p.elapsed_s = t;
-      p.remaining_s = std::max(0.0, total - t);
+      // What is left of the profile: it does not shrink while paused or while a guaranteed soak
+      // waits for the air.
+      double left = 0.0;
+      const auto& segs = test.profile.segments;
+      for (std::size_t j = static_cast<std::size_t>(sp.segment) + 1; j < segs.size(); ++j)
+        left += segs[j].duration_s;
+      if (static_cast<std::size_t>(sp.segment) < segs.size())
+        left += std::max(
+            0.0, segs[static_cast<std::size_t>(sp.segment)].duration_s - runner.segmentElapsed_s());
+      p.remaining_s = sp.finished ? 0.0 : left;
       p.reference_c = x.latest.reference_c;
       p.estimate_c = x.last_sample.estimate_c;
       p.raw_c = x.last_sample.node_c[3];

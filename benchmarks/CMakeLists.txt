@@ -23,3 +23,8 @@ target_link_libraries(bench_report PRIVATE tvac_reports benchmark::benchmark tva
 target_compile_definitions(bench_report PRIVATE TVAC_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 add_test(NAME bench_report_smoke
          COMMAND bench_report --benchmark_filter=BM_Report/1500)
+
+add_executable(bench_gui gui_bench.cpp)
+target_link_libraries(bench_gui PRIVATE tvac_gui benchmark::benchmark tvac_options)
+add_test(NAME bench_gui_smoke COMMAND bench_gui --benchmark_filter=PanOneHour
+         --benchmark_min_time=0.01)

@@ -6,6 +6,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <limits>
 #include <vector>
 
@@ -78,5 +79,28 @@ class Decimator {
 /// The samples of (t, v) with t in [t0, t1] decimated to `columns` columns. `t` sorted.
 Trace decimate(const std::vector<double>& t, const std::vector<double>& v, double t0, double t1,
                int columns, double gap_s = std::numeric_limits<double>::infinity());
+
+/// A min/max pyramid over a growing series, so that decimating any window costs about the
+/// window's pixel columns, not its samples: level k holds, for each run of 2^k samples, the
+/// index of its smallest and of its largest finite value. A query walks the coarsest level that
+/// still has at least two runs per column and feeds those extremes, in time order, to a
+/// Decimator. It keeps every extreme (a one-sample spike survives); a column's first and last
+/// point come from the runs at its edges. Memory: two 32-bit indices per sample in all.
+class DecimationIndex {
+ public:
+  void clear();
+  /// Call after v[i] was appended, for i = 0, 1, 2, ... in order.
+  void append(const std::vector<double>& v, std::size_t i);
+  void rebuild(const std::vector<double>& v);
+  std::size_t size() const { return size_; }
+  Trace query(const std::vector<double>& t, const std::vector<double>& v, double t0, double t1,
+              int columns, double gap_s = std::numeric_limits<double>::infinity()) const;
+
+ private:
+  static constexpr std::uint32_t kNone = 0xffffffffu;
+  void merge(std::uint32_t& lo, std::uint32_t& hi, std::uint32_t i, const std::vector<double>& v);
+  std::vector<std::vector<std::uint32_t>> min_, max_;  // [k - 1][bucket]
+  std::size_t size_ = 0;
+};
 
 }  // namespace tvac::reports

@@ -17,7 +17,6 @@
 
 namespace tvac::reports {
 
-
 struct ReportEvent {
   double t_s = 0.0;
   std::string kind, message;

@@ -599,3 +599,50 @@ TEST(Reports, TheReportCommandWritesEveryRunAndTheSummaryAndSaysWhatIsWrong) {
 
 }  // namespace
 }  // namespace tvac::reports
+
+namespace tvac::reports {
+namespace {
+
+TEST(DecimationIndex, AnyWindowKeepsItsExtremesInAFewPointsPerColumn) {
+  std::vector<double> t, v;
+  DecimationIndex grown;
+  std::uint64_t state = 12345;
+  for (int i = 0; i < 200000; ++i) {
+    state = state * 6364136223846793005ull + 1442695040888963407ull;
+    t.push_back(0.1 * i);
+    v.push_back(std::sin(i / 700.0) + static_cast<double>(state >> 40) / 16777216.0 * 0.1 +
+                (i == 123457 ? 9.0 : 0.0) + (i % 5000 == 0 ? std::nan("") : 0.0));
+    grown.append(v, v.size() - 1);
+  }
+  DecimationIndex built;
+  built.rebuild(v);
+  for (const auto& [t0, t1] : std::vector<std::pair<double, double>>{{0.0, 20000.0},
+                                                                     {12000.0, 12400.0},
+                                                                     {5000.0, 5010.0},
+                                                                     {12345.0, 12346.0},
+                                                                     {1234.56, 17654.3},
+                                                                     {333.3, 9999.9}}) {
+    SCOPED_TRACE(t0);
+    const auto a = grown.query(t, v, t0, t1, 500);
+    const auto b = built.query(t, v, t0, t1, 500);
+    EXPECT_EQ(a.t, b.t);  // appending one by one builds the same pyramid as building at once
+    EXPECT_LE(a.t.size(), 4u * 502u);
+    double lo = 1e300, hi = -1e300, qlo = 1e300, qhi = -1e300;
+    for (std::size_t i = 0; i < t.size(); ++i) {
+      if (t[i] < t0 || t[i] > t1 || std::isnan(v[i])) continue;
+      lo = std::min(lo, v[i]);
+      hi = std::max(hi, v[i]);
+    }
+    for (std::size_t i = 0; i < a.t.size(); ++i) {
+      if (a.t[i] < t0 || a.t[i] > t1 || std::isnan(a.v[i])) continue;
+      qlo = std::min(qlo, a.v[i]);
+      qhi = std::max(qhi, a.v[i]);
+    }
+    EXPECT_DOUBLE_EQ(qlo, lo);
+    EXPECT_DOUBLE_EQ(qhi, hi);
+    EXPECT_TRUE(std::is_sorted(a.t.begin(), a.t.end()));
+  }
+}
+
+}  // namespace
+}  // namespace tvac::reports

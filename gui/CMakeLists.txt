@@ -1,0 +1,12 @@
+# The operator's window (Qt Widgets + Qt Charts). tvac_gui holds the window so that the tests and
+# the redraw benchmark drive the same code as tvac-bench-gui.
+find_package(Qt6 REQUIRED COMPONENTS Widgets Charts)
+add_library(tvac_gui main_window.cpp campaign_page.cpp instruments_page.cpp run_page.cpp
+            review_page.cpp time_chart.cpp bench_worker.cpp)
+set_target_properties(tvac_gui PROPERTIES AUTOMOC ON)
+target_include_directories(tvac_gui PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(tvac_gui PUBLIC tvac_reports tvac_bench Qt6::Widgets Qt6::Charts
+                      PRIVATE tvac_options)
+
+add_executable(tvac-bench-gui main.cpp)
+target_link_libraries(tvac-bench-gui PRIVATE tvac_gui tvac_options)

@@ -1,0 +1,53 @@
+#pragma once
+/// The operator's window: Campaign, Instruments, Run and Review tabs, a menu with the file and
+/// run commands and their shortcuts (Ctrl+O open, Ctrl+S save, Ctrl+R start, Ctrl+P pause or
+/// resume, Ctrl+Shift+A abort, Ctrl+Shift+O open a record), settings kept between sessions
+/// (QSettings: window geometry, last campaign and record, simulate, speed, tab).
+
+#include <QMainWindow>
+
+class QTabWidget;
+class QLabel;
+
+namespace tvac::gui {
+
+class CampaignPage;
+class InstrumentsPage;
+class RunPage;
+class ReviewPage;
+
+class MainWindow : public QMainWindow {
+  Q_OBJECT
+
+ public:
+  explicit MainWindow(QWidget* parent = nullptr);
+
+  /// Opens a campaign file; a problem is shown, not thrown.
+  bool openCampaign(const QString& path);
+  bool openRecord(const QString& path);
+
+  CampaignPage* campaignPage() const { return campaign_; }
+  InstrumentsPage* instrumentsPage() const { return instruments_; }
+  RunPage* runPage() const { return run_; }
+  ReviewPage* reviewPage() const { return review_; }
+  QTabWidget* tabs() const { return tabs_; }
+  QString statusText() const;
+
+ protected:
+  void closeEvent(QCloseEvent* event) override;
+
+ private:
+  void buildMenus();
+  void saveCampaign(bool ask_path);
+  void restoreSettings();
+  void showMessage(const QString& text);
+
+  QTabWidget* tabs_;
+  CampaignPage* campaign_;
+  InstrumentsPage* instruments_;
+  RunPage* run_;
+  ReviewPage* review_;
+  QLabel* status_;
+};
+
+}  // namespace tvac::gui

@@ -1,0 +1,322 @@
+#include "gui/run_page.h"
+
+#include <QDoubleSpinBox>
+#include <QGridLayout>
+#include <QGroupBox>
+#include <QHBoxLayout>
+#include <QHeaderView>
+#include <QLabel>
+#include <QMessageBox>
+#include <QPlainTextEdit>
+#include <QPushButton>
+#include <QSplitter>
+#include <QTableWidget>
+#include <QTimer>
+#include <QVBoxLayout>
+#include <cmath>
+#include <filesystem>
+
+#include "bench/campaign.h"
+#include "gui/bench_worker.h"
+#include "gui/time_chart.h"
+#include "reports/report_writer.h"
+
+namespace tvac::gui {
+namespace {
+
+QString num(double v, int decimals) {
+  return std::isfinite(v) ? QString::number(v, 'f', decimals) : QStringLiteral("-");
+}
+
+QString clock(double s) {
+  const long t = std::lround(std::max(0.0, s));
+  return QString("%1:%2:%3")
+      .arg(t / 3600)
+      .arg((t / 60) % 60, 2, 10, QChar('0'))
+      .arg(t % 60, 2, 10, QChar('0'));
+}
+
+QColor eventColour(const std::string& kind) {
+  if (kind == "alarm" || kind == "fault" || kind == "safe_state" || kind == "link")
+    return QColor(190, 30, 30);
+  if (kind == "operator") return QColor(255, 127, 14);
+  return QColor(150, 150, 150);
+}
+
+}  // namespace
+
+RunPage::RunPage(QWidget* parent)
+    : QWidget(parent),
+      worker_(new RunWorker(this)),
+      start_(new QPushButton("Start")),
+      pause_(new QPushButton("Pause")),
+      abort_(new QPushButton("Abort")),
+      speed_(new QDoubleSpinBox),
+      test_(new QLabel("-")),
+      segment_(new QLabel("-")),
+      state_(new QLabel("idle")),
+      elapsed_(new QLabel("-")),
+      metrics_(new QLabel("-")),
+      verdict_(new QLabel("-")),
+      limits_(new QTableWidget(0, 3)),
+      events_(new QTableWidget(0, 4)),
+      log_(new QPlainTextEdit),
+      t4_(new TimeChart("T4: reference, estimate, raw T3", "°C")),
+      nodes_(new TimeChart("Payload T0-T3", "°C")),
+      pressure_(new TimeChart("Pressure", "kPa")),
+      heater_(new TimeChart("Heater power", "W")),
+      redraw_(new QTimer(this)) {
+  confirm_ = [this](const QString& question) {
+    return QMessageBox::question(this, "Abort the run?", question) == QMessageBox::Yes;
+  };
+  start_->setToolTip("Start the campaign (Ctrl+R)");
+  pause_->setToolTip("Pause or resume: set points and the profile timer hold (Ctrl+P)");
+  abort_->setToolTip("Abort to the safe state (Ctrl+Shift+A)");
+  speed_->setRange(1.0, 2000.0);
+  speed_->setValue(100.0);
+  speed_->setPrefix("simulated x");
+  speed_->setToolTip("With simulated instruments: simulated seconds per real second");
+
+  t4_->addSeries("T4 reference", QColor(20, 20, 20));
+  t4_->addSeries("T4 estimate", QColor(214, 39, 40));
+  t4_->addSeries("raw T3", QColor(31, 119, 180));
+  const QColor node_colours[] = {QColor(255, 127, 14), QColor(44, 160, 44), QColor(148, 103, 189),
+                                 QColor(31, 119, 180)};
+  const char* node_names[] = {"T0 heater", "T1 mainboard", "T2 air", "T3 surface"};
+  for (int i = 0; i < 4; ++i) nodes_->addSeries(node_names[i], node_colours[i]);
+  pressure_->addSeries("gauge", QColor(127, 127, 127));
+  heater_->addSeries("heater", QColor(23, 190, 207));
+
+  limits_->setHorizontalHeaderLabels({"acceptance limit", "so far", "result"});
+  limits_->horizontalHeader()->setStretchLastSection(true);
+  limits_->horizontalHeader()->setSectionResizeMode(0, QHeaderView::ResizeToContents);
+  limits_->verticalHeader()->setVisible(false);
+  limits_->setEditTriggers(QAbstractItemView::NoEditTriggers);
+  events_->setHorizontalHeaderLabels({"test", "t (s)", "kind", "message"});
+  events_->horizontalHeader()->setStretchLastSection(true);
+  events_->verticalHeader()->setVisible(false);
+  events_->setEditTriggers(QAbstractItemView::NoEditTriggers);
+  log_->setReadOnly(true);
+  log_->setMaximumBlockCount(2000);
+
+  auto* controls = new QHBoxLayout;
+  controls->addWidget(start_);
+  controls->addWidget(pause_);
+  controls->addWidget(abort_);
+  controls->addWidget(speed_);
+  controls->addStretch(1);
+  auto* status = new QGridLayout;
+  status->addWidget(new QLabel("<b>Test</b>"), 0, 0);
+  status->addWidget(test_, 0, 1);
+  status->addWidget(new QLabel("<b>Segment</b>"), 0, 2);
+  status->addWidget(segment_, 0, 3);
+  status->addWidget(new QLabel("<b>State</b>"), 0, 4);
+  status->addWidget(state_, 0, 5);
+  status->addWidget(new QLabel("<b>Time</b>"), 1, 0);
+  status->addWidget(elapsed_, 1, 1);
+  status->addWidget(new QLabel("<b>Estimate</b>"), 1, 2);
+  status->addWidget(metrics_, 1, 3, 1, 3);
+  status->addWidget(new QLabel("<b>Verdict so far</b>"), 2, 0);
+  status->addWidget(verdict_, 2, 1, 1, 5);
+  status->setColumnStretch(5, 1);
+
+  auto* charts = new QWidget;
+  auto* grid = new QGridLayout(charts);
+  grid->setContentsMargins(0, 0, 0, 0);
+  grid->addWidget(t4_, 0, 0);
+  grid->addWidget(nodes_, 0, 1);
+  grid->addWidget(pressure_, 1, 0);
+  grid->addWidget(heater_, 1, 1);
+  auto* side = new QSplitter(Qt::Vertical);
+  side->addWidget(limits_);
+  side->addWidget(events_);
+  side->addWidget(log_);
+  auto* split = new QSplitter;
+  split->addWidget(charts);
+  split->addWidget(side);
+  split->setStretchFactor(0, 3);
+  split->setStretchFactor(1, 1);
+  auto* layout = new QVBoxLayout(this);
+  layout->addLayout(controls);
+  layout->addLayout(status);
+  layout->addWidget(split, 1);
+
+  connect(start_, &QPushButton::clicked, this, &RunPage::start);
+  connect(pause_, &QPushButton::clicked, this, &RunPage::togglePause);
+  connect(abort_, &QPushButton::clicked, this, &RunPage::abort);
+  connect(worker_, &RunWorker::progress, this, &RunPage::onProgress);
+  connect(worker_, &RunWorker::event, this, &RunPage::onEvent);
+  connect(worker_, &RunWorker::logLine, this,
+          [this](const QString& line) { log_->appendPlainText(line); });
+  connect(worker_, &RunWorker::finished, this, &RunPage::onFinished);
+  // Redraw at most ten times a second, whatever the run's rate.
+  redraw_->setInterval(100);
+  connect(redraw_, &QTimer::timeout, this, [this] {
+    if (!dirty_) return;
+    dirty_ = false;
+    for (auto* c : {t4_, nodes_, pressure_, heater_}) c->redraw();
+  });
+  redraw_->start();
+  updateButtons();
+}
+
+void RunPage::setCampaign(const QString& path, bool valid) {
+  campaign_path_ = path;
+  campaign_valid_ = valid;
+  updateButtons();
+}
+
+double RunPage::speed() const { return speed_->value(); }
+void RunPage::setSpeed(double speed) { speed_->setValue(speed); }
+bool RunPage::running() const { return worker_->running(); }
+QString RunPage::stateText() const { return state_->text(); }
+QString RunPage::metricsText() const { return metrics_->text(); }
+int RunPage::eventCount() const { return events_->rowCount(); }
+
+void RunPage::updateButtons() {
+  const bool running = worker_->running();
+  start_->setEnabled(!running && campaign_valid_ && !campaign_path_.isEmpty());
+  pause_->setEnabled(running);
+  abort_->setEnabled(running);
+  speed_->setEnabled(!running && simulate_);
+  pause_->setText(worker_->paused() ? "Resume" : "Pause");
+}
+
+void RunPage::start() {
+  if (worker_->running() || !campaign_valid_ || campaign_path_.isEmpty()) return;
+  bench::RunOptions o;
+  o.campaign_path = campaign_path_.toStdString();
+  o.simulate = simulate_;
+  o.speed = speed_->value();
+  // Reports as the tests end, next to the record, as the command line does.
+  const reports::Formats formats;
+  o.after_test = [formats](const std::string& db, std::int64_t run, std::ostream& out) {
+    for (const auto& f : reports::writeTestReport(db, run, reports::defaultReportDir(db), formats))
+      out << "report: " << f << "\n";
+  };
+  o.after_campaign = [formats](const std::string& db, std::ostream& out) {
+    for (const auto& f : reports::writeCampaignReport(db, reports::defaultReportDir(db), formats))
+      out << "summary: " << f << "\n";
+  };
+  try {
+    record_path_ = QString::fromStdString(bench::loadCampaign(o.campaign_path).results_path);
+  } catch (const std::exception& e) {
+    log_->appendPlainText(QString::fromStdString(e.what()));
+    return;
+  }
+  for (auto* c : {t4_, nodes_, pressure_, heater_}) c->clearData();
+  events_->setRowCount(0);
+  limits_->setRowCount(0);
+  log_->clear();
+  current_test_ = -1;
+  progress_count_ = 0;
+  last_code_ = -1;
+  state_->setText("starting");
+  worker_->start(o);
+  emit runActive(true);
+  updateButtons();
+}
+
+void RunPage::togglePause() {
+  if (!worker_->running()) return;
+  worker_->pause(!worker_->paused());
+  updateButtons();
+}
+
+void RunPage::abort() {
+  if (!worker_->running()) return;
+  if (!confirm_("Abort the campaign? The chamber goes to its safe state and the test is "
+                "recorded as aborted.")) {
+    return;
+  }
+  worker_->abort();
+  state_->setText("aborting");
+}
+
+void RunPage::onProgress(const bench::Progress& p) {
+  ++progress_count_;
+  last_ = p;
+  if (p.test_index != current_test_) {
+    current_test_ = p.test_index;
+    for (auto* c : {t4_, nodes_, pressure_, heater_}) c->clearData();
+  }
+  const double t = p.elapsed_s;
+  t4_->append(0, t, p.reference_c);
+  t4_->append(1, t, p.estimate_c);
+  t4_->append(2, t, p.raw_c);
+  for (int i = 0; i < 4; ++i) nodes_->append(i, t, p.node_c[i]);
+  pressure_->append(0, t, p.pressure_kpa);
+  heater_->append(0, t, p.heater_w);
+  dirty_ = true;
+
+  test_->setText(QString("%1 of %2: %3")
+                     .arg(p.test_index + 1)
+                     .arg(p.test_count)
+                     .arg(QString::fromStdString(p.test_name)));
+  segment_->setText(QString::fromStdString(p.segment_name));
+  state_->setText(QString::fromStdString(p.state));
+  elapsed_->setText(clock(p.elapsed_s) + " elapsed, " + clock(p.remaining_s) + " left");
+  metrics_->setText(QString("RMSE %1 °C, R² %2, MEAN %3 °C over %4 samples (T4 ref %5, est %6)")
+                        .arg(num(p.rmse_c, 2), num(p.r2, 3), num(p.mean_c, 2))
+                        .arg(p.samples)
+                        .arg(num(p.reference_c, 2), num(p.estimate_c, 2)));
+  int failed = 0;
+  limits_->setRowCount(static_cast<int>(p.limits.size()));
+  for (int i = 0; i < static_cast<int>(p.limits.size()); ++i) {
+    const auto& l = p.limits[static_cast<std::size_t>(i)];
+    failed += l.passed ? 0 : 1;
+    const QString cells[] = {QString::fromStdString(l.limit.describe()), num(l.value, 3),
+                             l.passed ? "pass" : "FAIL"};
+    for (int col = 0; col < 3; ++col) {
+      auto* item = limits_->item(i, col);
+      if (!item) limits_->setItem(i, col, item = new QTableWidgetItem);
+      item->setText(cells[col]);
+      item->setForeground(col == 2 ? (l.passed ? QColor(27, 120, 55) : QColor(190, 30, 30))
+                                   : palette().color(QPalette::Text));
+    }
+  }
+  verdict_->setText(p.limits.empty() ? "no acceptance limits"
+                    : failed == 0    ? "<span style='color:#1b7837'><b>passing</b></span>"
+                                     : QString("<span style='color:#be1e1e'><b>%1 of %2 limits "
+                                                  "failing</b></span>")
+                                        .arg(failed)
+                                        .arg(p.limits.size()));
+  emit progressed(p);
+}
+
+void RunPage::onEvent(const bench::RunEvent& e) {
+  const int row = events_->rowCount();
+  events_->insertRow(row);
+  const QString cells[] = {QString::number(e.test_index + 1), QString::number(e.t_s, 'f', 1),
+                           QString::fromStdString(e.kind), QString::fromStdString(e.message)};
+  const QColor colour = eventColour(e.kind);
+  for (int col = 0; col < 4; ++col) {
+    auto* item = new QTableWidgetItem(cells[col]);
+    if (colour != QColor(150, 150, 150)) item->setForeground(colour);
+    events_->setItem(row, col, item);
+  }
+  events_->scrollToBottom();
+  if (e.kind == "segment" || e.kind == "alarm" || e.kind == "fault" || e.kind == "operator") {
+    if (e.test_index == current_test_ || current_test_ < 0) {
+      for (auto* c : {t4_, nodes_, pressure_, heater_}) c->addMarker(e.t_s, eventColour(e.kind));
+    }
+  }
+}
+
+void RunPage::onFinished(int code, const QString& message) {
+  last_code_ = code;
+  if (!message.isEmpty()) log_->appendPlainText(message);
+  const char* what = code == 0   ? "finished: every test passed"
+                     : code == 4 ? "finished: a test failed its acceptance limits"
+                     : code == 5 ? "aborted"
+                     : code == 6 ? "stopped: instrument error"
+                     : code == 3 ? "not started: the campaign file has a problem"
+                                 : "stopped";
+  state_->setText(QString("%1 (exit code %2)").arg(what).arg(code));
+  for (auto* c : {t4_, nodes_, pressure_, heater_}) c->redraw();
+  updateButtons();
+  emit runActive(false);
+  emit finished(code);
+}
+
+}  // namespace tvac::gui

@@ -1,0 +1,87 @@
+#pragma once
+/// Running a campaign: start, pause/resume, abort (confirmed); the current test and segment,
+/// elapsed and remaining time; live plots of T4 reference vs estimate vs raw T3, T0-T3, pressure
+/// and heater power; live RMSE, R² and MEAN and the acceptance limits so far; alarms and events.
+/// The run itself is on RunWorker's thread: this page only draws what it reports.
+
+#include <QWidget>
+#include <functional>
+
+#include "bench/campaign_run.h"
+
+class QDoubleSpinBox;
+class QLabel;
+class QPlainTextEdit;
+class QPushButton;
+class QTableWidget;
+class QTimer;
+
+namespace tvac::gui {
+
+class RunWorker;
+class TimeChart;
+
+class RunPage : public QWidget {
+  Q_OBJECT
+
+ public:
+  explicit RunPage(QWidget* parent = nullptr);
+
+  /// The campaign file to run and whether to start the simulators.
+  void setCampaign(const QString& path, bool valid);
+  void setSimulate(bool on) { simulate_ = on; }
+  double speed() const;
+  void setSpeed(double speed);
+  /// Asks before an abort; tests answer for the operator.
+  void setConfirm(std::function<bool(const QString&)> confirm) { confirm_ = std::move(confirm); }
+
+  void start();
+  void togglePause();
+  void abort();
+
+  bool running() const;
+  QString stateText() const;
+  int lastExitCode() const { return last_code_; }
+  std::size_t progressCount() const { return progress_count_; }
+  const bench::Progress& lastProgress() const { return last_; }
+  QString metricsText() const;
+  int eventCount() const;
+  TimeChart* temperatureChart() const { return t4_; }
+  TimeChart* nodesChart() const { return nodes_; }
+  TimeChart* pressureChart() const { return pressure_; }
+  TimeChart* heaterChart() const { return heater_; }
+  RunWorker* worker() const { return worker_; }
+  QString recordPath() const { return record_path_; }
+
+ signals:
+  void runActive(bool active);
+  void progressed(const tvac::bench::Progress& p);
+  void finished(int code);
+
+ private:
+  void onProgress(const bench::Progress& p);
+  void onEvent(const bench::RunEvent& e);
+  void onFinished(int code, const QString& message);
+  void updateButtons();
+
+  QString campaign_path_, record_path_;
+  bool campaign_valid_ = false;
+  bool simulate_ = true;
+  RunWorker* worker_;
+  std::function<bool(const QString&)> confirm_;
+  QPushButton *start_, *pause_, *abort_;
+  QDoubleSpinBox* speed_;
+  QLabel *test_, *segment_, *state_, *elapsed_, *metrics_, *verdict_;
+  QTableWidget* limits_;
+  QTableWidget* events_;
+  QPlainTextEdit* log_;
+  TimeChart *t4_, *nodes_, *pressure_, *heater_;
+  QTimer* redraw_;
+  bool dirty_ = false;
+  int current_test_ = -1;
+  int last_code_ = -1;
+  std::size_t progress_count_ = 0;
+  bench::Progress last_;
+};
+
+}  // namespace tvac::gui

@@ -1,0 +1,296 @@
+// The operator's window, driven as an operator would on the offscreen platform: a short
+// simulated campaign started, paused, resumed and aborted from the keyboard; plots, metrics and
+// events updating; review of the record with a rerun and a report; the campaign editor's
+// validation; instruments connected and disconnected; a screenshot of each view saved to
+// build/<preset>/test-artifacts/gui/.
+
+#include <gtest/gtest.h>
+
+#include <QApplication>
+#include <QCheckBox>
+#include <QComboBox>
+#include <QDoubleSpinBox>
+#include <QLineSeries>
+#include <QPlainTextEdit>
+#include <QSlider>
+#include <QStandardPaths>
+#include <QTabWidget>
+#include <QTableWidget>
+#include <QTest>
+#include <filesystem>
+#include <fstream>
+
+#include "gui/campaign_page.h"
+#include "gui/instruments_page.h"
+#include "gui/main_window.h"
+#include "gui/review_page.h"
+#include "gui/run_page.h"
+#include "gui/time_chart.h"
+
+namespace tvac::gui {
+namespace {
+
+namespace fs = std::filesystem;
+
+std::string temp(const std::string& name) {
+  return (fs::path(::testing::TempDir()) / name).string();
+}
+
+void removeDb(const std::string& db) {
+  for (const char* suffix : {"", "-wal", "-shm"}) fs::remove(db + suffix);
+}
+
+// A one-test campaign: a 240 s profile (soak, ramp to -20 °C, soak) on whatever instruments
+// --simulate provides.
+std::string writeCampaign(const std::string& name, const std::string& extra = "") {
+  const auto profile = temp(name + "-profile.toml");
+  std::ofstream(profile) << "[profile]\nname = \"short\"\nstart_temperature_c = 20.0\n"
+                            "start_pressure_kpa = 100.0\n"
+                            "[[segment]]\nname = \"start\"\ntype = \"soak\"\nduration_s = 60\n"
+                            "[[segment]]\nname = \"cool\"\ntype = \"ramp\"\ntemperature_c = -20.0\n"
+                            "duration_s = 60\n"
+                            "[[segment]]\nname = \"cold\"\ntype = \"soak\"\nduration_s = 120\n";
+  const auto db = temp(name + ".db");
+  removeDb(db);
+  fs::remove_all(temp(name + "-reports"));
+  std::string text = "[campaign]\nname = \"" + name + "\"\nresults = \"" + name + ".db\"\n";
+  for (const char* role : {"chamber", "gauge", "reference", "payload"}) {
+    const std::string r = role;
+    const std::string driver = r == "chamber"     ? "watlow-f4t"
+                               : r == "gauge"     ? "pfeiffer-tpg"
+                               : r == "reference" ? "fluke-1529"
+                                                  : "tvac-payload";
+    text += "[instruments." + r + "]\ndriver = \"" + driver + "\"\nconnection = \"/tmp/unused/" +
+            r + "\"\n";
+  }
+  text += "[[test]]\nprofile = \"" + profile + "\"\n";
+  text += "[[limit]]\nmetric = \"rmse_c\"\nmax = 60\n" + extra;
+  const auto path = temp(name + ".toml");
+  std::ofstream(path) << text;
+  return path;
+}
+
+void screenshot(QWidget& w, const std::string& name) {
+  const fs::path dir = fs::path(TVAC_ARTIFACT_DIR) / "gui";
+  fs::create_directories(dir);
+  ASSERT_TRUE(w.grab().save(QString::fromStdString((dir / (name + ".png")).string())));
+}
+
+class Gui : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    window = std::make_unique<MainWindow>();
+    window->resize(1400, 900);
+    window->show();
+    ASSERT_TRUE(QTest::qWaitForWindowExposed(window.get()));
+  }
+  void TearDown() override { window.reset(); }
+  std::unique_ptr<MainWindow> window;
+};
+
+TEST_F(Gui, ASimulatedCampaignStartsPausesResumesAndAbortsFromTheKeyboard) {
+  const auto path = writeCampaign("gui-abort");
+  ASSERT_TRUE(window->openCampaign(QString::fromStdString(path)));
+  EXPECT_TRUE(window->campaignPage()->problems().isEmpty())
+      << window->campaignPage()->problems().join("\n").toStdString();
+  screenshot(*window, "campaign");
+  window->instrumentsPage()->setSimulate(true);
+  auto* run = window->runPage();
+  run->setSpeed(40);  // 240 s of profile in about 6 s: time to pause and resume
+  QString asked;
+  run->setConfirm([&](const QString& q) {
+    asked = q;
+    return true;
+  });
+
+  QTest::keyClick(window.get(), Qt::Key_R, Qt::ControlModifier);
+  ASSERT_TRUE(QTest::qWaitFor([&] { return run->progressCount() >= 8; }, 20000))
+      << run->stateText().toStdString();
+  EXPECT_EQ(window->tabs()->currentWidget(), run);
+  EXPECT_TRUE(run->running());
+  // Plots and metrics follow the run.
+  ASSERT_TRUE(QTest::qWaitFor([&] { return run->temperatureChart()->pointsShown() > 0; }, 5000));
+  EXPECT_GT(run->nodesChart()->pointsShown(), 0u);
+  EXPECT_GT(run->pressureChart()->pointsShown(), 0u);
+  EXPECT_GT(run->heaterChart()->pointsShown(), 0u);
+  EXPECT_TRUE(run->metricsText().contains("RMSE")) << run->metricsText().toStdString();
+  EXPECT_GT(run->eventCount(), 2);  // start, pre-check, the first segment
+  // The instruments tab shows what the run reports.
+  auto* table = window->instrumentsPage()->table();
+  EXPECT_EQ(table->item(0, 3)->text(), "active");
+  EXPECT_FALSE(table->item(0, 4)->text().isEmpty());
+  screenshot(*window, "run");
+
+  QTest::keyClick(window.get(), Qt::Key_P, Qt::ControlModifier);
+  ASSERT_TRUE(QTest::qWaitFor([&] { return run->stateText() == "paused"; }, 10000))
+      << run->stateText().toStdString();
+  const double paused_at = run->lastProgress().elapsed_s;
+  const auto remaining = run->lastProgress().remaining_s;
+  const auto count = run->progressCount();
+  ASSERT_TRUE(QTest::qWaitFor([&] { return run->progressCount() >= count + 5; }, 10000));
+  // Paused: the profile timer holds (what is left does not shrink), time still runs.
+  EXPECT_GE(run->lastProgress().remaining_s, remaining - 1e-9);
+  EXPECT_GT(run->lastProgress().elapsed_s, paused_at);
+  window->instrumentsPage()->grab();
+  screenshot(*window, "paused");
+
+  QTest::keyClick(window.get(), Qt::Key_P, Qt::ControlModifier);
+  ASSERT_TRUE(QTest::qWaitFor([&] { return run->stateText() == "running"; }, 10000))
+      << run->stateText().toStdString();
+
+  QTest::keyClick(window.get(), Qt::Key_A, Qt::ControlModifier | Qt::ShiftModifier);
+  EXPECT_TRUE(asked.contains("safe state"));
+  ASSERT_TRUE(QTest::qWaitFor([&] { return !run->running() && run->lastExitCode() >= 0; }, 30000));
+  EXPECT_EQ(run->lastExitCode(), 5);
+  EXPECT_TRUE(run->stateText().startsWith("aborted")) << run->stateText().toStdString();
+  // The record opens for review once the run has ended.
+  ASSERT_TRUE(QTest::qWaitFor([&] { return window->reviewPage()->runCount() == 1; }, 5000));
+  window->tabs()->setCurrentWidget(window->instrumentsPage());
+  screenshot(*window, "instruments");
+}
+
+TEST_F(Gui, AFinishedRunIsReviewedRerunWithAnotherGainAndReported) {
+  const auto path = writeCampaign("gui-review");
+  ASSERT_TRUE(window->openCampaign(QString::fromStdString(path)));
+  window->instrumentsPage()->setSimulate(true);
+  auto* run = window->runPage();
+  run->setSpeed(400);
+  run->start();
+  ASSERT_TRUE(QTest::qWaitFor([&] { return run->lastExitCode() >= 0; }, 60000));
+  EXPECT_EQ(run->lastExitCode(), 0) << run->stateText().toStdString();
+  // Reports were written as the test ended.
+  EXPECT_TRUE(fs::exists(temp("gui-review-reports/report-run-1-short.pdf")));
+
+  auto* review = window->reviewPage();
+  ASSERT_TRUE(QTest::qWaitFor([&] { return review->runCount() == 1; }, 5000));
+  window->tabs()->setCurrentWidget(review);
+  EXPECT_GT(review->chart()->pointsShown(), 100u);
+  // Scrubbing moves the cursor and the readout.
+  review->slider()->setValue(review->slider()->maximum() / 2);
+  EXPECT_TRUE(review->readout().startsWith("t = ")) << review->readout().toStdString();
+  const QString before = review->readout();
+  review->slider()->setValue(review->slider()->maximum());
+  EXPECT_NE(review->readout(), before);
+  // Play back: the cursor advances by itself.
+  review->slider()->setValue(0);
+  review->play(true);
+  ASSERT_TRUE(QTest::qWaitFor([&] { return review->slider()->value() > 3; }, 5000));
+  review->play(false);
+
+  review->gainBox()->setValue(0.2);
+  review->rerun();
+  bool done = false;
+  QObject::connect(review, &ReviewPage::rerunDone, [&] { done = true; });
+  ASSERT_TRUE(QTest::qWaitFor([&] { return done; }, 20000));
+  EXPECT_TRUE(review->rerunShown());
+  ASSERT_EQ(review->metricsTable()->rowCount(), 2);
+  EXPECT_TRUE(review->metricsTable()->item(1, 0)->text().contains("G = 0.2"));
+  // Another gain, other numbers.
+  EXPECT_NE(review->metricsTable()->item(0, 1)->text(), review->metricsTable()->item(1, 1)->text());
+  EXPECT_TRUE(review->readout().contains("rerun estimate"));
+  screenshot(*window, "review");
+
+  QString report;
+  QObject::connect(review, &ReviewPage::reportDone, [&](const QString& p) { report = p; });
+  review->generateReport();
+  ASSERT_TRUE(QTest::qWaitFor([&] { return !report.isEmpty(); }, 20000));
+  EXPECT_TRUE(fs::exists(report.toStdString()));
+}
+
+TEST_F(Gui, TheCampaignEditorMarksTheLineOfAProblem) {
+  const auto path = writeCampaign("gui-editor");
+  ASSERT_TRUE(window->openCampaign(QString::fromStdString(path)));
+  auto* page = window->campaignPage();
+  ASSERT_TRUE(page->problems().isEmpty());
+  EXPECT_GT(page->preview()->pointsShown(), 0u);  // the profile preview
+  // Line 3 gets a key the campaign table does not have.
+  QString text = page->text();
+  QStringList lines = text.split('\n');
+  lines.insert(2, "colour = \"blue\"");
+  page->editor()->setPlainText(lines.join('\n'));
+  page->validate();
+  ASSERT_EQ(page->problems().size(), 1);
+  EXPECT_TRUE(page->problems()[0].contains(":3:")) << page->problems()[0].toStdString();
+  EXPECT_TRUE(page->problems()[0].contains("colour")) << page->problems()[0].toStdString();
+  ASSERT_EQ(page->editor()->extraSelections().size(), 1);
+  EXPECT_EQ(page->editor()->extraSelections()[0].cursor.blockNumber(), 2);
+  EXPECT_FALSE(page->campaign().has_value());
+  screenshot(*window, "campaign-error");
+  // An edited, unsaved campaign cannot be started: the run reads the file.
+  window->runPage()->start();
+  EXPECT_FALSE(window->runPage()->running());
+}
+
+TEST_F(Gui, SimulatedInstrumentsConnectIdentifyReadAndDisconnect) {
+  const auto path = writeCampaign("gui-instruments");
+  ASSERT_TRUE(window->openCampaign(QString::fromStdString(path)));
+  auto* page = window->instrumentsPage();
+  page->setSimulate(true);
+  page->connectInstruments();
+  auto* table = page->table();
+  auto all = [&](auto pred) {
+    for (int r = 0; r < 4; ++r)
+      if (!pred(r)) return false;
+    return true;
+  };
+  ASSERT_TRUE(QTest::qWaitFor(
+      [&] {
+        return all([&](int r) {
+          return table->item(r, 3)->text() == "inactive" && !table->item(r, 4)->text().isEmpty() &&
+                 table->item(r, 5)->text() != "-";
+        });
+      },
+      20000))
+      << table->item(0, 3)->text().toStdString() << " " << table->item(3, 5)->text().toStdString();
+  EXPECT_GT(table->item(0, 6)->text().toInt(), 0);  // requests counted
+  window->tabs()->setCurrentWidget(page);
+  screenshot(*window, "instruments-connected");
+  page->disconnectInstruments();
+  ASSERT_TRUE(QTest::qWaitFor(
+      [&] { return all([&](int r) { return table->item(r, 3)->text() == "disconnected"; }); },
+      10000));
+}
+
+TEST(TimeChartTest, A24HourRecordIsDrawnAsAtMostFourPointsPerPixelColumn) {
+  TimeChart chart("test", "°C");
+  chart.resize(1200, 400);
+  chart.show();
+  const int s = chart.addSeries("a", Qt::red);
+  const std::size_t n = 864000;  // 24 h at 10 Hz
+  std::vector<double> t(n), v(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    t[i] = static_cast<double>(i) / 10.0;
+    v[i] = std::sin(static_cast<double>(i) / 3000.0) + (i == 500000 ? 50.0 : 0.0);  // one spike
+  }
+  chart.setData(s, t, v);
+  chart.redraw();
+  const auto width = static_cast<std::size_t>(chart.chart()->plotArea().width());
+  EXPECT_LE(chart.pointsShown(), 4 * (width + 2));
+  EXPECT_GE(chart.pointsShown(), width);
+  EXPECT_EQ(chart.samples(s), n);  // the data itself is never thinned
+  // The one-sample spike survives decimation.
+  auto* series = static_cast<QLineSeries*>(chart.chart()->series().at(0));
+  double hi = -1e9;
+  for (const auto& p : series->points()) hi = std::max(hi, p.y());
+  EXPECT_DOUBLE_EQ(hi, v[500000]);
+  // Zoomed to an hour, the points are the hour's.
+  chart.setWindow(36000, 39600);
+  chart.redraw();
+  for (const auto& p : series->points()) {
+    EXPECT_GE(p.x(), 36000 - 0.1);
+    EXPECT_LE(p.x(), 39600 + 0.1);
+  }
+}
+
+}  // namespace
+}  // namespace tvac::gui
+
+int main(int argc, char** argv) {
+  qputenv("QT_QPA_PLATFORM", "offscreen");
+  QStandardPaths::setTestModeEnabled(true);  // QSettings go to a test location
+  QApplication app(argc, argv);
+  QApplication::setOrganizationName("tvac-bench-test");
+  QApplication::setApplicationName("gui-test");
+  ::testing::InitGoogleTest(&argc, argv);
+  return RUN_ALL_TESTS();
+}
