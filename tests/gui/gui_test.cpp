@@ -4,7 +4,9 @@
 // validation; instruments connected and disconnected; a screenshot of each view saved to
 // build/<preset>/test-artifacts/gui/.
 
+#include <fcntl.h>
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <QApplication>
 #include <QCheckBox>
@@ -17,6 +19,8 @@
 #include <QTabWidget>
 #include <QTableWidget>
 #include <QTest>
+#include <QTimer>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 
@@ -68,6 +72,11 @@ std::string writeCampaign(const std::string& name, const std::string& extra = ""
   const auto path = temp(name + ".toml");
   std::ofstream(path) << text;
   return path;
+}
+
+std::string readCampaignText(const std::string& path) {
+  std::ifstream f(path);
+  return std::string(std::istreambuf_iterator<char>(f), {});
 }
 
 void screenshot(QWidget& w, const std::string& name) {
@@ -249,6 +258,54 @@ TEST_F(Gui, SimulatedInstrumentsConnectIdentifyReadAndDisconnect) {
   ASSERT_TRUE(QTest::qWaitFor(
       [&] { return all([&](int r) { return table->item(r, 3)->text() == "disconnected"; }); },
       10000));
+}
+
+TEST_F(Gui, InstrumentsThatNeverAnswerDoNotFreezeTheWindow) {
+  // One pseudo-terminal whose far end is held open and never written: every instrument on it
+  // is silent, and each request waits for its timeout on the session's thread.
+  const int master = posix_openpt(O_RDWR | O_NOCTTY);
+  ASSERT_GE(master, 0);
+  ASSERT_EQ(grantpt(master), 0);
+  ASSERT_EQ(unlockpt(master), 0);
+  const std::string slave = ptsname(master);
+  std::string text = readCampaignText(writeCampaign("gui-silent"));
+  for (const char* role : {"chamber", "gauge", "reference", "payload"}) {
+    const std::string from = std::string("/tmp/unused/") + role;
+    text.replace(text.find(from), from.size(), slave);
+  }
+  const auto path = temp("gui-silent-real.toml");
+  std::ofstream(path) << text;
+  ASSERT_TRUE(window->openCampaign(QString::fromStdString(path)));
+  ASSERT_TRUE(window->campaignPage()->problems().isEmpty());
+  auto* page = window->instrumentsPage();
+  page->setSimulate(false);
+  int ticks = 0;
+  QTimer timer;
+  QObject::connect(&timer, &QTimer::timeout, [&] { ++ticks; });
+  timer.start(20);
+  page->connectInstruments();
+  auto* table = page->table();
+  // Connecting ends with the instruments that must answer failed, their errors shown (the
+  // payload only listens: a quiet link is no error); meanwhile the event loop ran.
+  auto dump = [&] {
+    std::string s;
+    for (int r = 0; r < 4; ++r)
+      for (int c : {0, 3, 12})
+        s += (table->item(r, c) ? table->item(r, c)->text().toStdString() : "") + " | ";
+    return s;
+  };
+  ASSERT_TRUE(QTest::qWaitFor(
+      [&] {
+        for (int r = 0; r < 3; ++r)
+          if (table->item(r, 12) == nullptr || table->item(r, 12)->text().isEmpty()) return false;
+        return true;
+      },
+      60000))
+      << dump();
+  EXPECT_GE(ticks, 10) << "the window did not process events while the instruments timed out";
+  EXPECT_NE(table->item(0, 3)->text(), "inactive");
+  page->disconnectInstruments();
+  close(master);
 }
 
 TEST(TimeChartTest, A24HourRecordIsDrawnAsAtMostFourPointsPerPixelColumn) {
