@@ -122,7 +122,22 @@ Campaign parseCampaign(const std::string& text, const std::string& file,
   const auto est = root.optionalTable("estimator");
   c.model_spec = "builtin:table3";
   if (est) {
-    est->rejectUnknownKeys({"model", "name", "gain_w_per_k_s", "initial"});
+    est->rejectUnknownKeys({"model", "name", "gain_w_per_k_s", "initial", "node_noise_k2_per_s",
+                            "rate_noise_k2_per_s3", "bias_noise_w2_per_s", "sensor_noise_c",
+                            "pressure_exponent"});
+    // The Kalman filter's noise model (docs/estimator.md); the observer ignores these.
+    auto& kf = c.estimator.kalman;
+    auto nonNegative = [&](std::string_view key, double& into) {
+      if (auto v = est->optionalNumber(key)) {
+        if (!(*v >= 0.0) || !std::isfinite(*v)) est->fail(key, "must be a number >= 0");
+        into = *v;
+      }
+    };
+    nonNegative("node_noise_k2_per_s", kf.node_noise_k2_per_s);
+    nonNegative("rate_noise_k2_per_s3", kf.rate_noise_k2_per_s3);
+    nonNegative("bias_noise_w2_per_s", kf.bias_noise_w2_per_s);
+    nonNegative("pressure_exponent", kf.pressure_exponent);
+    kf.sensor_noise_c = positive(*est, "sensor_noise_c", kf.sensor_noise_c);
     c.model_spec = resolve(base, est->optionalString("model").value_or(c.model_spec));
     c.estimator.name = est->optionalString("name").value_or(c.estimator.name);
     if (est->has("gain_w_per_k_s")) {

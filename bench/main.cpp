@@ -45,11 +45,18 @@ using Argv = std::vector<std::string>;
 std::vector<OptionSpec> estimatorOptions() {
   return {
       {"model", "FILE", "thermal model file (default: builtin:table3, the paper's Table 3)"},
-      {"estimator", "NAME", "physical (default) or paper: the sensor estimator after the DOB"},
+      {"estimator", "NAME",
+       "physical (default) or paper (the DOB with that sensor estimator), or kalman"},
       {"gain", "G",
        "observer gain, W/(K s): one value, or one per node as G0,G1,.. (default 0.05)"},
       {"init", "POLICY", "observer start: measured (default) or zero (as the paper)"},
       {"settle", "S", "'after settling' metrics skip the first S seconds (default 300)"},
+      {"kf-node-noise", "Q", "kalman: node process noise, K^2/s (default 1e-4)"},
+      {"kf-rate-noise", "Q", "kalman: T4 rate process noise, K^2/s^3 (default 1e-4)"},
+      {"kf-sensor-noise", "S", "kalman: node sensor noise, K (default 0.1)"},
+      {"kf-pressure-exponent", "N", "kalman: air conductance ~ (p/101.325 kPa)^N (default 0.317)"},
+      {"kf-bias-noise", "Q",
+       "kalman: heat-bias process noise on heater and mainboard, W^2/s (1e-3)"},
   };
 }
 
@@ -94,6 +101,16 @@ ReplayOptions replayFrom(const Args& args) {
   }
   r.settle_s = args.number("settle", 300.0);
   if (r.settle_s < 0.0) args.fail("--settle must not be negative");
+  auto& kf = r.estimator.kalman;
+  kf.node_noise_k2_per_s = args.number("kf-node-noise", kf.node_noise_k2_per_s);
+  kf.rate_noise_k2_per_s3 = args.number("kf-rate-noise", kf.rate_noise_k2_per_s3);
+  kf.sensor_noise_c = args.number("kf-sensor-noise", kf.sensor_noise_c);
+  kf.pressure_exponent = args.number("kf-pressure-exponent", kf.pressure_exponent);
+  kf.bias_noise_w2_per_s = args.number("kf-bias-noise", kf.bias_noise_w2_per_s);
+  if (kf.node_noise_k2_per_s < 0 || kf.rate_noise_k2_per_s3 < 0 || !(kf.sensor_noise_c > 0) ||
+      kf.bias_noise_w2_per_s < 0 || kf.pressure_exponent < 0) {
+    args.fail("--kf-*: noises must not be negative and the sensor noise must be positive");
+  }
   return r;
 }
 

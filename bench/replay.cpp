@@ -10,6 +10,7 @@
 
 #include "bench/log_csv.h"
 #include "common/input_error.h"
+#include "estimator/kalman.h"
 
 namespace tvac::bench {
 namespace {
@@ -115,11 +116,24 @@ ReplayResult replayLog(const std::string& log_path, const estimator::ThermalMode
                        "time does not increase between the first two samples");
     }
   }
-  const auto est = estimator::makeEstimator(options.estimator, model, period);
+  // "rts" is the fixed-interval smoother: it needs the whole log, so the rows are kept and
+  // scored at the end (memory grows with the log, unlike the live estimators' flat replay).
+  const bool smooth = options.estimator.name == "rts";
+  const auto est = smooth ? nullptr : estimator::makeEstimator(options.estimator, model, period);
+  std::vector<LogRow> kept;
+  std::vector<estimator::FilterInput> inputs;
   result.period_s = period;
 
   Eigen::VectorXd y(n);
   double t_prev = first.t_s;
+  auto score = [&](const LogRow& r, double t4) {
+    raw_acc.add(r.t_s, r.segment, r.reference_c, r.node_c[raw]);
+    est_acc.add(r.t_s, r.segment, r.reference_c, t4);
+    if (series) {
+      std::fprintf(series, "%.3f,%d,%.4f,%.4f,%.4f\n", r.t_s, r.segment, r.reference_c,
+                   r.node_c[raw], t4);
+    }
+  };
   auto process = [&](const LogRow& r) {
     if (result.samples > 0) {
       const double dt = r.t_s - t_prev;
@@ -132,17 +146,21 @@ ReplayResult replayLog(const std::string& log_path, const estimator::ThermalMode
     }
     t_prev = r.t_s;
     for (int i = 0; i < n; ++i) y[i] = r.node_c[i];
-    const double t4 = est->step(r.heater_w, y, r.pressure_kpa);
-    raw_acc.add(r.t_s, r.segment, r.reference_c, y[raw]);
-    est_acc.add(r.t_s, r.segment, r.reference_c, t4);
-    if (series) {
-      std::fprintf(series, "%.3f,%d,%.4f,%.4f,%.4f\n", r.t_s, r.segment, r.reference_c, y[raw], t4);
-    }
     ++result.samples;
+    if (smooth) {
+      kept.push_back(r);
+      inputs.push_back({r.heater_w, y, r.pressure_kpa});
+      return;
+    }
+    score(r, est->step(r.heater_w, y, r.pressure_kpa));
   };
   process(first);
   if (have_second) process(second);
   while (reader.next(row)) process(row);
+  if (smooth) {
+    const auto t4 = estimator::smoothT4(model, options.estimator.kalman, period, inputs);
+    for (std::size_t i = 0; i < kept.size(); ++i) score(kept[i], t4[i]);
+  }
 
   result.duration_s = t_prev - first.t_s;
   result.raw = raw_acc.result();

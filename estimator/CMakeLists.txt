@@ -4,6 +4,7 @@ add_library(tvac_estimator
   disturbance_observer.cpp
   sensor_estimator.cpp
   metrics.cpp
+  kalman.cpp
   estimator.cpp
 )
 target_include_directories(tvac_estimator PUBLIC ${PROJECT_SOURCE_DIR})

@@ -1,9 +1,11 @@
 #pragma once
 /// The interface every live T4 estimator implements, and the factory that builds one by name.
-/// Today: the paper's disturbance observer with the "physical" or the "paper" sensor estimator.
-/// Later estimators (a Kalman filter, a smoother) come in behind the same interface.
+/// The paper's disturbance observer with the "physical" or the "paper" sensor estimator, and the
+/// augmented-state Kalman filter "kalman" (its smoother, smoothT4, needs the whole record and is
+/// not a live estimator).
 
 #include <Eigen/Core>
+#include <limits>
 #include <memory>
 #include <string>
 #include <vector>
@@ -13,6 +15,22 @@
 
 namespace tvac::estimator {
 
+/// The Kalman filter's and smoother's noise model (estimator/kalman.h).
+struct KalmanSettings {
+  double node_noise_k2_per_s = 1e-4;   ///< q_i: spectral density of w_i, K²/s
+  double rate_noise_k2_per_s3 = 1e-4;  ///< q_r: spectral density of w_r, K²/s³
+  double sensor_noise_c = 0.1;         ///< standard deviation of a node reading
+  double pressure_exponent = 0.317;    ///< n of f(p); 0: constant conductances
+  double t4_initial_sd_c = 20.0;       ///< prior on T4 at the first sample (it starts at T_surface)
+  double rate_initial_sd_c_per_s = 0.05;
+  /// Nodes that carry a slowly varying heat bias b_i (W) of their own: heat the model does not
+  /// know (electronics switching on, a heater that delivers less than it reports) and the model's
+  /// own error in those nodes' heater response. Default: the heater and the mainboard (the inner
+  /// nodes; the enclosed air and the surface are left to tell T4).
+  std::vector<int> bias_nodes = {0, 1};
+  double bias_noise_w2_per_s = 1e-3;  ///< q_b: spectral density of each bias's random walk
+};
+
 /// Settings that select and tune an estimator; the defaults are the ones simulation favoured
 /// (ESTIMATOR.md).
 struct EstimatorSettings {
@@ -20,6 +38,7 @@ struct EstimatorSettings {
   /// Observer gain G, W/(K s): one value for every node, or one per node.
   Eigen::VectorXd gain_w_per_k_s = Eigen::VectorXd::Constant(1, 0.05);
   InitialState initial = InitialState::kFirstMeasurement;
+  KalmanSettings kalman;  ///< for "kalman"
 };
 
 class Estimator {

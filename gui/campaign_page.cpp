@@ -173,6 +173,7 @@ void CampaignPage::validate() {
 void CampaignPage::showPreview(int test) {
   preview_->clearData();
   if (!campaign_ || test < 0 || test >= static_cast<int>(campaign_->tests.size())) {
+    preview_->chart()->setTitle("Profile preview");
     preview_->redraw();
     return;
   }

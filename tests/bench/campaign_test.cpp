@@ -72,8 +72,10 @@ TEST(Campaign, BadFilesNameFileLineAndField) {
   expectError(campaign("[[safety]]\nquantity = \"link_silent_s\"\nmax = 1\n"), 17,
               "safety[1].device", "is required");
   expectError(campaign("[run]\ntick_s = 0\n"), 18, "run.tick_s", "positive");
-  expectError(campaign("[estimator]\nname = \"kalman\"\n"), 18, "estimator.name",
-              "unknown estimator 'kalman'");
+  expectError(campaign("[estimator]\nname = \"unscented\"\n"), 18, "estimator.name",
+              "unknown estimator 'unscented'");
+  expectError(campaign("[estimator]\nname = \"kalman\"\nrate_noise_k2_per_s3 = -1\n"), 19,
+              "estimator.rate_noise_k2_per_s3", "must be a number >= 0");
   expectError("[campaign]\nname = \"c\"" + kInstruments, 1, "test", "at least one [[test]]");
 }
 

@@ -161,3 +161,35 @@ TEST(Log, MissingLogNamesThePath) {
 
 }  // namespace
 }  // namespace tvac::bench
+
+namespace tvac::bench {
+namespace {
+
+// The estimators side by side on the shipped Test I-III on the offline twin (model 20 % off,
+// noise, quantisation, Test III's disturbances): the Kalman filter beats the paper's observer,
+// the smoother beats both. Margins are a third of the measured gaps (docs/estimator.md).
+TEST(Estimators, OnSimulatedTestsOneToThreeTheKalmanFilterBeatsTheObserverAndTheSmootherBoth) {
+  OfflineOptions o;
+  o.out_dir = (std::filesystem::path(::testing::TempDir()) / "estimators").string();
+  const auto model = estimator::defaultModelFile();
+  const auto logs = runOffline(o, model, [](const std::string&) {});
+  auto average = [&](const std::string& name) {
+    std::vector<estimator::ErrorMetrics> whole;
+    for (const auto& r : logs) {
+      ReplayOptions ro;
+      ro.estimator.name = name;
+      whole.push_back(replayLog(r.log_path, model.model, ro).estimate.whole);
+    }
+    return estimator::averageOverTests(whole);
+  };
+  const auto dob = average("physical"), kf = average("kalman"), rts = average("rts");
+  EXPECT_LT(kf.rmse_c, dob.rmse_c - 1.5) << kf.rmse_c << " vs " << dob.rmse_c;
+  EXPECT_GT(kf.r2, dob.r2 + 0.08) << kf.r2 << " vs " << dob.r2;
+  EXPECT_LT(rts.rmse_c, kf.rmse_c - 1.0) << rts.rmse_c << " vs " << kf.rmse_c;
+  EXPECT_GT(rts.r2, kf.r2 + 0.02) << rts.r2 << " vs " << kf.r2;
+  std::printf("AVG RMSE / R²: observer %.2f / %.3f, Kalman %.2f / %.3f, smoother %.2f / %.3f\n",
+              dob.rmse_c, dob.r2, kf.rmse_c, kf.r2, rts.rmse_c, rts.r2);
+}
+
+}  // namespace
+}  // namespace tvac::bench

@@ -70,7 +70,7 @@ namespace {
 
 TEST(EstimatorFactory, BuildsTheNamedEstimatorBehindTheInterface) {
   const auto m = ThermalModel::paperTable3();
-  for (const auto& name : estimatorNames()) {
+  for (const auto& name : sensorEstimatorNames()) {  // the observer's variants
     EstimatorSettings s;
     s.name = name;
     const auto est = makeEstimator(s, m, 4.0);
@@ -79,9 +79,15 @@ TEST(EstimatorFactory, BuildsTheNamedEstimatorBehindTheInterface) {
     const Eigen::Vector4d y(30.0, 10.0, 5.0, 0.0);
     for (int k = 0; k < 10; ++k) EXPECT_EQ(est->step(1.0, y, 50.0), direct.step(1.0, y));
   }
+  EXPECT_EQ(estimatorNames().back(), "kalman");
   EstimatorSettings bad;
-  bad.name = "kalman";
-  EXPECT_THROW(makeEstimator(bad, m, 4.0), std::invalid_argument);
+  bad.name = "unscented";
+  try {
+    makeEstimator(bad, m, 4.0);
+    FAIL();
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("physical, paper, kalman"), std::string::npos) << e.what();
+  }
 }
 
 }  // namespace

@@ -1,0 +1,205 @@
+#include "estimator/kalman.h"
+
+#include <Eigen/Cholesky>
+#include <Eigen/LU>
+#include <cmath>
+#include <cstdint>
+#include <limits>
+#include <stdexcept>
+#include <unsupported/Eigen/MatrixFunctions>
+
+namespace tvac::estimator {
+namespace {
+
+constexpr double kReferencePressureKpa = 101.325;
+
+}  // namespace
+
+KalmanT4Estimator::KalmanT4Estimator(const ThermalModel& model, const KalmanSettings& settings,
+                                     double period_s)
+    : model_(model), settings_(settings), period_s_(period_s), n_(model.size()) {
+  if (!(period_s > 0.0)) throw std::invalid_argument("the Kalman filter needs a period > 0");
+  if (!(settings.sensor_noise_c > 0.0) || settings.node_noise_k2_per_s < 0.0 ||
+      settings.rate_noise_k2_per_s3 < 0.0 || settings.pressure_exponent < 0.0) {
+    throw std::invalid_argument(
+        "Kalman filter noise settings: sensor noise must be > 0, process noises and the pressure "
+        "exponent >= 0");
+  }
+  for (int node : settings.bias_nodes) {
+    if (node < 0 || node >= n_) {
+      throw std::invalid_argument("Kalman filter: bias node " + std::to_string(node) +
+                                  " is not a node of the model (0.." + std::to_string(n_ - 1) +
+                                  ")");
+    }
+  }
+  m_ = n_ + 2 + static_cast<int>(settings.bias_nodes.size());
+  r_ = Eigen::MatrixXd::Identity(n_, n_) * settings.sensor_noise_c * settings.sensor_noise_c;
+  reset();
+}
+
+void KalmanT4Estimator::reset() {
+  started_ = false;
+  x_ = Eigen::VectorXd::Zero(m_);
+  p_ = Eigen::MatrixXd::Zero(m_, m_);
+  nu_ = Eigen::VectorXd::Zero(n_);
+  s_ = Eigen::MatrixXd::Identity(n_, n_);
+  last_heater_ = 0.0;
+  last_pressure_ = std::numeric_limits<double>::quiet_NaN();
+}
+
+const KalmanT4Estimator::Discrete& KalmanT4Estimator::discreteAt(double pressure_kpa) {
+  double f = 1.0;
+  if (settings_.pressure_exponent > 0.0 && std::isfinite(pressure_kpa)) {
+    f = std::pow(std::max(pressure_kpa, 0.1) / kReferencePressureKpa, settings_.pressure_exponent);
+  }
+  if (discrete_.f > 0.0 && std::abs(f - discrete_.f) <= 0.002 * discrete_.f) return discrete_;
+  const auto& prm = model_.parameters();
+  const int m = m_;
+  Eigen::MatrixXd a = Eigen::MatrixXd::Zero(m, m);
+  const Eigen::MatrixXd lap = conductanceLaplacian(prm.conductance_w_per_k);
+  for (int i = 0; i < n_; ++i) {
+    const double c = prm.capacity_j_per_k[i];
+    const double g4 = prm.air_conductance_w_per_k[i] * f;
+    for (int j = 0; j < n_; ++j) a(i, j) = -lap(i, j) / c;
+    a(i, i) -= g4 / c;
+    a(i, n_) = g4 / c;
+  }
+  a(n_, n_ + 1) = 1.0;
+  for (std::size_t j = 0; j < settings_.bias_nodes.size(); ++j) {
+    const int node = settings_.bias_nodes[j];
+    a(node, n_ + 2 + static_cast<int>(j)) = 1.0 / prm.capacity_j_per_k[node];
+  }
+  Eigen::MatrixXd b = Eigen::MatrixXd::Zero(m, 1);
+  b(prm.heater_node, 0) = 1.0 / prm.capacity_j_per_k[prm.heater_node];
+  const Eigen::MatrixXd zoh = zeroOrderHold(a, b, period_s_);
+  discrete_.f = f;
+  discrete_.phi = zoh.leftCols(m);
+  discrete_.gamma = zoh.col(m);
+  // Van Loan: exp([[-A, Qc], [0, A^T]] T) = [[., M12], [0, M22]]; Phi = M22^T, Q = Phi M12.
+  Eigen::MatrixXd qc = Eigen::MatrixXd::Zero(m, m);
+  for (int i = 0; i < n_; ++i) qc(i, i) = settings_.node_noise_k2_per_s;
+  qc(n_ + 1, n_ + 1) = settings_.rate_noise_k2_per_s3;
+  for (int j = n_ + 2; j < m; ++j) qc(j, j) = settings_.bias_noise_w2_per_s;
+  Eigen::MatrixXd vl = Eigen::MatrixXd::Zero(2 * m, 2 * m);
+  vl.topLeftCorner(m, m) = -a;
+  vl.topRightCorner(m, m) = qc;
+  vl.bottomRightCorner(m, m) = a.transpose();
+  const Eigen::MatrixXd e = (vl * period_s_).exp();
+  const Eigen::MatrixXd q = discrete_.phi * e.topRightCorner(m, m);
+  discrete_.q = 0.5 * (q + q.transpose());
+  return discrete_;
+}
+
+void KalmanT4Estimator::initialise(const Eigen::VectorXd& y) {
+  x_ = Eigen::VectorXd::Zero(m_);
+  p_ = Eigen::MatrixXd::Zero(m_, m_);
+  for (int i = 0; i < n_; ++i) {
+    x_[i] = std::isfinite(y[i]) ? y[i] : y.array().isFinite().select(y, 0.0).sum() / n_;
+    p_(i, i) = settings_.sensor_noise_c * settings_.sensor_noise_c;
+  }
+  // T4 starts at the surface node's reading (the node nearest the air), widely uncertain.
+  x_[n_] = x_[n_ - 1];
+  p_(n_, n_) = settings_.t4_initial_sd_c * settings_.t4_initial_sd_c;
+  p_(n_ + 1, n_ + 1) = settings_.rate_initial_sd_c_per_s * settings_.rate_initial_sd_c_per_s;
+  for (int j = n_ + 2; j < m_; ++j) p_(j, j) = 0.25;  // biases start at 0 W, +-0.5 W
+  started_ = true;
+}
+
+void KalmanT4Estimator::predict(double heater_w, double pressure_kpa) {
+  const auto& d = discreteAt(pressure_kpa);
+  x_ = d.phi * x_ + d.gamma * heater_w;
+  p_ = d.phi * p_ * d.phi.transpose() + d.q;
+}
+
+bool KalmanT4Estimator::update(const Eigen::VectorXd& y) {
+  // Only the finite readings: a sensor that dropped out is left out of this update.
+  std::vector<int> rows;
+  for (int i = 0; i < n_; ++i)
+    if (std::isfinite(y[i])) rows.push_back(i);
+  if (rows.empty()) return false;
+  const int k = static_cast<int>(rows.size());
+  Eigen::MatrixXd h = Eigen::MatrixXd::Zero(k, m_);
+  Eigen::VectorXd z(k);
+  Eigen::MatrixXd r = Eigen::MatrixXd::Zero(k, k);
+  for (int j = 0; j < k; ++j) {
+    h(j, rows[static_cast<std::size_t>(j)]) = 1.0;
+    z[j] = y[rows[static_cast<std::size_t>(j)]];
+    r(j, j) = r_(rows[static_cast<std::size_t>(j)], rows[static_cast<std::size_t>(j)]);
+  }
+  nu_ = z - h * x_;
+  s_ = h * p_ * h.transpose() + r;
+  const Eigen::LLT<Eigen::MatrixXd> llt(s_);
+  const Eigen::MatrixXd gain = llt.solve(h * p_).transpose();  // P H^T S^-1
+  x_ += gain * nu_;
+  // Joseph form: stays symmetric and positive.
+  const Eigen::MatrixXd i_kh = Eigen::MatrixXd::Identity(m_, m_) - gain * h;
+  p_ = i_kh * p_ * i_kh.transpose() + gain * r * gain.transpose();
+  return true;
+}
+
+double KalmanT4Estimator::step(double heater_w, const Eigen::Ref<const Eigen::VectorXd>& node_c,
+                               double pressure_kpa) {
+  const Eigen::VectorXd y = node_c;
+  if (!started_) {
+    initialise(y);
+  } else {
+    predict(last_heater_, std::isfinite(pressure_kpa) ? pressure_kpa : last_pressure_);
+    update(y);
+  }
+  last_heater_ = heater_w;
+  if (std::isfinite(pressure_kpa)) last_pressure_ = pressure_kpa;
+  return x_[n_];
+}
+
+std::vector<double> smoothT4(const ThermalModel& model, const KalmanSettings& settings,
+                             double period_s, const std::vector<FilterInput>& samples,
+                             std::vector<double>* sd_c) {
+  const std::size_t count = samples.size();
+  std::vector<double> out(count, std::numeric_limits<double>::quiet_NaN());
+  if (sd_c) sd_c->assign(count, std::numeric_limits<double>::quiet_NaN());
+  if (count == 0) return out;
+  KalmanT4Estimator kf(model, settings, period_s);
+  const int t4 = model.size();  // the T4 state's index
+  std::vector<Eigen::VectorXd> xf(count);
+  std::vector<Eigen::MatrixXd> pf(count);
+  // The discrete models used forward (few: one per pressure step of 0.2 %), and which one took
+  // each step k -> k+1; the backward pass uses exactly the same.
+  std::vector<KalmanT4Estimator::Discrete> models;
+  std::vector<std::uint32_t> model_of(count, 0);
+  double last_p = std::numeric_limits<double>::quiet_NaN();
+  for (std::size_t k = 0; k < count; ++k) {
+    const auto& s = samples[k];
+    if (k == 0) {
+      kf.initialise(s.node_c);
+    } else {
+      const double p = std::isfinite(s.pressure_kpa) ? s.pressure_kpa : last_p;
+      kf.predict(samples[k - 1].heater_w, p);
+      const auto& d = kf.discreteAt(p);
+      if (models.empty() || models.back().f != d.f) models.push_back(d);
+      model_of[k - 1] = static_cast<std::uint32_t>(models.size() - 1);
+      kf.update(s.node_c);
+    }
+    if (std::isfinite(s.pressure_kpa)) last_p = s.pressure_kpa;
+    xf[k] = kf.state();
+    pf[k] = kf.covariance();
+  }
+  // Backward pass (Rauch-Tung-Striebel): x_s[k] = x_f[k] + C (x_s[k+1] - x_p[k+1]),
+  // C = P_f[k] Phi^T P_p[k+1]^-1, with the prediction recomputed from the filtered state.
+  Eigen::VectorXd xs = xf[count - 1];
+  Eigen::MatrixXd ps = pf[count - 1];
+  out[count - 1] = xs[t4];
+  if (sd_c) (*sd_c)[count - 1] = std::sqrt(ps(t4, t4));
+  for (std::size_t k = count - 1; k-- > 0;) {
+    const auto& d = models[model_of[k]];
+    const Eigen::VectorXd xp = d.phi * xf[k] + d.gamma * samples[k].heater_w;
+    const Eigen::MatrixXd pp = d.phi * pf[k] * d.phi.transpose() + d.q;
+    const Eigen::MatrixXd c = pp.llt().solve(d.phi * pf[k]).transpose();  // P_f Phi^T P_p^-1
+    xs = xf[k] + c * (xs - xp);
+    ps = pf[k] + c * (ps - pp) * c.transpose();
+    out[k] = xs[t4];
+    if (sd_c) (*sd_c)[k] = std::sqrt(std::max(ps(t4, t4), 0.0));
+  }
+  return out;
+}
+
+}  // namespace tvac::estimator

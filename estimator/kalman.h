@@ -1,0 +1,80 @@
+#pragma once
+/// An augmented-state Kalman filter for T4 (docs/estimator.md, "Kalman filter"): the atmosphere
+/// temperature and its rate are states beside the payload's nodes,
+///
+///     x = [T_0 .. T_{N-1}, T4, r, b_1 .. b_M]
+///     dT_i/dt = (1/c_i) [ -sum_j L_ij T_j + f(p) g_i4 (T4 - T_i) + [i = h] u + b_i ] + w_i
+///     dT4/dt = r,   dr/dt = w_r,   db_i/dt = w_b,   f(p) = (p / 101.325 kPa)^n
+///
+/// with the air conductances scaled by pressure (the twin's law; n = 0 turns it off), white
+/// process noise on the nodes (heat the model does not know) and on the rate (how fast the air may
+/// change its trend), heat biases b_i on chosen inner nodes (unknown heat, and the model's error in
+/// the heater's response), and the N node temperatures measured with white noise. The exact
+/// zero-order-hold discretisation (transition and process covariance by Van Loan) is recomputed
+/// when f(p) moves by more than 0.2 %. The same model drives the fixed-interval
+/// (Rauch-Tung-Striebel) smoother for replay (smoothT4).
+
+#include <Eigen/Core>
+#include <vector>
+
+#include "estimator/estimator.h"
+#include "estimator/thermal_model.h"
+
+namespace tvac::estimator {
+
+/// One sample as the filter and the smoother take it.
+struct FilterInput {
+  double heater_w = 0.0;
+  Eigen::VectorXd node_c;
+  double pressure_kpa = std::numeric_limits<double>::quiet_NaN();
+};
+
+class KalmanT4Estimator final : public Estimator {
+ public:
+  KalmanT4Estimator(const ThermalModel& model, const KalmanSettings& settings, double period_s);
+
+  double step(double heater_w, const Eigen::Ref<const Eigen::VectorXd>& node_c,
+              double pressure_kpa) override;
+  void reset() override;
+  std::string name() const override { return "kalman"; }
+
+  const Eigen::VectorXd& state() const { return x_; }
+  const Eigen::MatrixXd& covariance() const { return p_; }
+  /// The last update's innovation and its covariance (for consistency checks).
+  const Eigen::VectorXd& innovation() const { return nu_; }
+  const Eigen::MatrixXd& innovationCovariance() const { return s_; }
+
+  /// The discrete model at pressure factor f: x[k+1] = phi x[k] + gamma u[k] + w, cov(w) = q.
+  struct Discrete {
+    double f = -1.0;
+    Eigen::MatrixXd phi, q;
+    Eigen::VectorXd gamma;
+  };
+  const Discrete& discreteAt(double pressure_kpa);
+  /// The measurement update alone (public for the smoother): returns false if y has no finite
+  /// value.
+  bool update(const Eigen::VectorXd& y);
+  void predict(double heater_w, double pressure_kpa);
+  void initialise(const Eigen::VectorXd& y);
+  bool initialised() const { return started_; }
+
+ private:
+  ThermalModel model_;
+  KalmanSettings settings_;
+  double period_s_;
+  int n_;  // nodes
+  int m_;  // states: nodes, T4, its rate, the biases
+  Discrete discrete_;
+  Eigen::VectorXd x_, nu_;
+  Eigen::MatrixXd p_, s_, r_;
+  double last_heater_ = 0.0, last_pressure_ = std::numeric_limits<double>::quiet_NaN();
+  bool started_ = false;
+};
+
+/// The fixed-interval smoother over a whole record: every sample's T4 given all samples (and,
+/// if wanted, its standard deviation). Memory: the filtered state and covariance per sample.
+std::vector<double> smoothT4(const ThermalModel& model, const KalmanSettings& settings,
+                             double period_s, const std::vector<FilterInput>& samples,
+                             std::vector<double>* sd_c = nullptr);
+
+}  // namespace tvac::estimator

@@ -1,0 +1,151 @@
+// The Kalman filter and the smoother: consistency with their own covariance on data drawn from
+// their own model (normalised estimation error squared), the discrete model against the
+// continuous one, robustness to a reading that drops out, and the factory.
+
+#include "estimator/kalman.h"
+
+#include <gtest/gtest.h>
+
+#include <Eigen/Cholesky>
+#include <cmath>
+#include <random>
+
+namespace tvac::estimator {
+namespace {
+
+KalmanSettings settings() {
+  KalmanSettings s;
+  s.node_noise_k2_per_s = 1e-4;
+  s.rate_noise_k2_per_s3 = 1e-4;
+  s.bias_noise_w2_per_s = 1e-3;
+  s.pressure_exponent = 0.0;
+  s.sensor_noise_c = 0.1;
+  return s;
+}
+
+// Truth drawn from the filter's own discrete model: x[k+1] = phi x + gamma u + w, w ~ N(0, Q),
+// y = H x + v, v ~ N(0, R), x[0] ~ N(x0, P0) with x0 the filter's own start.
+struct Simulation {
+  std::vector<Eigen::VectorXd> truth;
+  std::vector<Eigen::VectorXd> readings;
+  std::vector<double> heater;
+};
+
+Simulation simulate(KalmanT4Estimator& kf, int steps, std::mt19937_64& rng) {
+  std::normal_distribution<double> normal;
+  auto draw = [&](const Eigen::MatrixXd& cov) {
+    const Eigen::MatrixXd l =
+        Eigen::LLT<Eigen::MatrixXd>(cov + 1e-15 * Eigen::MatrixXd::Identity(cov.rows(), cov.cols()))
+            .matrixL();
+    Eigen::VectorXd z(cov.rows());
+    for (int i = 0; i < z.size(); ++i) z[i] = normal(rng);
+    return Eigen::VectorXd(l * z);
+  };
+  const int n = 4;
+  Simulation sim;
+  Eigen::VectorXd y0 = Eigen::VectorXd::Constant(n, 20.0);
+  kf.reset();
+  kf.initialise(y0);
+  Eigen::VectorXd x = kf.state() + draw(kf.covariance());
+  const auto d = kf.discreteAt(101.325);
+  for (int k = 0; k < steps; ++k) {
+    const double u = (k / 100) % 2 == 0 ? 0.0 : 1.5;
+    Eigen::VectorXd y = x.head(n);
+    for (int i = 0; i < n; ++i) y[i] += 0.1 * normal(rng);
+    sim.truth.push_back(x);
+    sim.readings.push_back(y);
+    sim.heater.push_back(u);
+    x = d.phi * x + d.gamma * u + draw(d.q);
+  }
+  return sim;
+}
+
+TEST(Kalman, ErrorsAreConsistentWithTheFiltersOwnCovariance) {
+  const auto model = ThermalModel::paperTable3();
+  std::mt19937_64 rng(7);
+  const int runs = 40, steps = 600;
+  const int m = 4 + 2 + 2;  // nodes, T4, rate, two biases
+  double nees_sum = 0.0, nis_sum = 0.0;
+  long count = 0;
+  for (int run = 0; run < runs; ++run) {
+    KalmanT4Estimator kf(model, settings(), 4.0);
+    const auto sim = simulate(kf, steps, rng);
+    kf.reset();
+    kf.initialise(sim.readings[0]);
+    for (int k = 1; k < steps; ++k) {
+      kf.predict(sim.heater[static_cast<std::size_t>(k - 1)], 101.325);
+      kf.update(sim.readings[static_cast<std::size_t>(k)]);
+      if (k < 50) continue;  // past the start-up
+      const Eigen::VectorXd e = sim.truth[static_cast<std::size_t>(k)] - kf.state();
+      nees_sum += e.dot(kf.covariance().ldlt().solve(e));
+      nis_sum += kf.innovation().dot(kf.innovationCovariance().ldlt().solve(kf.innovation()));
+      ++count;
+    }
+  }
+  // The mean NEES of a consistent filter is the state dimension; the mean NIS the number of
+  // readings. Over 40 x 550 correlated samples a 15 % band is wide enough not to flap and
+  // narrow enough to catch a covariance off by a factor of 1.3.
+  const double nees = nees_sum / static_cast<double>(count);
+  const double nis = nis_sum / static_cast<double>(count);
+  EXPECT_NEAR(nees, m, 0.15 * m) << "NEES " << nees;
+  EXPECT_NEAR(nis, 4.0, 0.15 * 4.0) << "NIS " << nis;
+}
+
+TEST(Kalman, TheSmootherIsCloserToTheTruthThanTheFilterAndItsSpreadIsHonest) {
+  const auto model = ThermalModel::paperTable3();
+  std::mt19937_64 rng(11);
+  KalmanT4Estimator kf(model, settings(), 4.0);
+  const auto sim = simulate(kf, 1500, rng);
+  std::vector<FilterInput> inputs;
+  for (std::size_t k = 0; k < sim.readings.size(); ++k)
+    inputs.push_back({sim.heater[k], sim.readings[k], 101.325});
+  std::vector<double> sd;
+  const auto smoothed = smoothT4(model, settings(), 4.0, inputs, &sd);
+  KalmanT4Estimator live(model, settings(), 4.0);
+  double se_filter = 0.0, se_smooth = 0.0, z2 = 0.0;
+  for (std::size_t k = 0; k < inputs.size(); ++k) {
+    const double truth = sim.truth[k][4];
+    const double f = live.step(inputs[k].heater_w, inputs[k].node_c, 101.325);
+    if (k < 100) continue;
+    se_filter += (f - truth) * (f - truth);
+    se_smooth += (smoothed[k] - truth) * (smoothed[k] - truth);
+    z2 += (smoothed[k] - truth) * (smoothed[k] - truth) / (sd[k] * sd[k]);
+  }
+  const double n = static_cast<double>(inputs.size() - 100);
+  EXPECT_LT(se_smooth, 0.5 * se_filter);
+  EXPECT_NEAR(z2 / n, 1.0, 0.3);  // the smoother's own standard deviation fits its errors
+}
+
+TEST(Kalman, ADroppedReadingIsLeftOutNotTakenAsZero) {
+  const auto model = ThermalModel::paperTable3();
+  KalmanT4Estimator a(model, settings(), 1.0), b(model, settings(), 1.0);
+  Eigen::VectorXd y = Eigen::VectorXd::Constant(4, 15.0);
+  for (int k = 0; k < 200; ++k) {
+    a.step(0.0, y, 100.0);
+    Eigen::VectorXd z = y;
+    if (k > 100) z[1] = std::numeric_limits<double>::quiet_NaN();  // the mainboard sensor is gone
+    b.step(0.0, z, 100.0);
+  }
+  EXPECT_TRUE(std::isfinite(b.state()[4]));
+  EXPECT_NEAR(b.state()[4], a.state()[4], 0.5);
+}
+
+TEST(Kalman, TheFactoryBuildsItAndRefusesTheSmootherLive) {
+  EstimatorSettings s;
+  s.name = "kalman";
+  const auto e = makeEstimator(s, ThermalModel::paperTable3(), 1.0);
+  EXPECT_EQ(e->name(), "kalman");
+  s.name = "rts";
+  try {
+    makeEstimator(s, ThermalModel::paperTable3(), 1.0);
+    FAIL();
+  } catch (const std::invalid_argument& err) {
+    EXPECT_NE(std::string(err.what()).find("replay"), std::string::npos);
+  }
+  s.name = "kalman";
+  s.kalman.bias_nodes = {7};
+  EXPECT_THROW(makeEstimator(s, ThermalModel::paperTable3(), 1.0), std::invalid_argument);
+}
+
+}  // namespace
+}  // namespace tvac::estimator
