@@ -9,4 +9,4 @@ target_link_libraries(tvac_bench PUBLIC tvac_estimator tvac_model_io tvac_profil
                       PRIVATE SQLite::SQLite3 tvac_options)
 
 add_executable(tvac-bench main.cpp)
-target_link_libraries(tvac-bench PRIVATE tvac_bench tvac_reports tvac_options)
+target_link_libraries(tvac-bench PRIVATE tvac_bench tvac_reports tvac_identify tvac_options)

@@ -4,6 +4,8 @@
 #include <unistd.h>
 
 #include <Eigen/Eigenvalues>
+#include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <csignal>
 #include <cstdio>
@@ -14,6 +16,7 @@
 #include <sstream>
 
 #include "bench/campaign_run.h"
+#include "bench/log_csv.h"
 #include "bench/offline.h"
 #include "bench/record_io.h"
 #include "bench/replay.h"
@@ -22,6 +25,7 @@
 #include "common/input_error.h"
 #include "drivers/transport/serialport_transport.h"
 #include "estimator/estimator.h"
+#include "estimator/identify/identify.h"
 #include "estimator/io/model_file.h"
 #include "estimator/sensor_estimator.h"
 #include "profiles/mission.h"
@@ -584,6 +588,157 @@ int cmdReport(const Argv& argv) {
   return kExitOk;
 }
 
+// ---- identify ----
+
+/// A log (tvac-log CSV) or one run of a campaign record as identification data.
+estimator::IdentificationRun identificationRun(const std::string& source, long run_id, int nodes) {
+  estimator::IdentificationRun r;
+  if (run_id > 0) {
+    const auto s = loadRunSeries(source, run_id);
+    r.name = source + " run " + std::to_string(run_id);
+    std::vector<double> dt;
+    for (std::size_t k = 0; k < s.t.size(); ++k) {
+      if (!std::isfinite(s.reference[k])) continue;  // before the first reference reading
+      Eigen::VectorXd y(nodes);
+      for (int i = 0; i < nodes; ++i) y[i] = s.nodes[static_cast<std::size_t>(i)][k];
+      if (!r.node_c.empty()) dt.push_back(s.t[k] - s.t[k - 1]);
+      r.node_c.push_back(y);
+      r.heater_w.push_back(s.heater[k]);
+      r.t4_c.push_back(s.reference[k]);
+      r.pressure_kpa.push_back(s.pressure[k]);
+    }
+    // Frames arrive on the payload's clock; the bench stamps their arrival. The median spacing is
+    // the payload's period.
+    std::sort(dt.begin(), dt.end());
+    r.period_s = dt.empty() ? 1.0 : dt[dt.size() / 2];
+    return r;
+  }
+  LogReader reader(source, nodes);
+  r.name = source;
+  LogRow row;
+  double first = 0.0, last = 0.0;
+  while (reader.next(row)) {
+    if (r.node_c.empty()) first = row.t_s;
+    last = row.t_s;
+    r.node_c.push_back(Eigen::Map<const Eigen::VectorXd>(row.node_c.data(), nodes));
+    r.heater_w.push_back(row.heater_w);
+    r.t4_c.push_back(row.reference_c);
+    r.pressure_kpa.push_back(row.pressure_kpa);
+  }
+  r.period_s =
+      r.node_c.size() > 1 ? (last - first) / static_cast<double>(r.node_c.size() - 1) : 1.0;
+  return r;
+}
+
+/// "LOG", "CAMPAIGN.db" (every run) or "CAMPAIGN.db:3" (run 3).
+std::vector<estimator::IdentificationRun> identificationRuns(const std::string& spec, int nodes) {
+  std::string path = spec;
+  long run = 0;
+  if (auto colon = spec.rfind(':'); colon != std::string::npos && spec.ends_with(".db") == false &&
+                                    spec.substr(0, colon).ends_with(".db")) {
+    path = spec.substr(0, colon);
+    run = std::atol(spec.c_str() + colon + 1);
+    if (run <= 0) throw UsageError("'" + spec + "': the run after ':' is a run id (1, 2, ...)");
+  }
+  if (!std::filesystem::exists(path)) throw InputError(path, 0, "", "no such log or record");
+  std::vector<estimator::IdentificationRun> out;
+  if (!path.ends_with(".db")) {
+    out.push_back(identificationRun(path, 0, nodes));
+  } else if (run > 0) {
+    out.push_back(identificationRun(path, run, nodes));
+  } else {
+    for (long id : recordedRuns(path)) out.push_back(identificationRun(path, id, nodes));
+  }
+  return out;
+}
+
+int cmdIdentify(const Argv& argv) {
+  Args args(
+      "tvac-bench identify",
+      "Fits the payload's heat capacities, conductances and air conductances (and the air\n"
+      "conductances' pressure exponent) to recorded runs with T4 measured, by bounded\n"
+      "nonlinear least squares (Ceres Solver): the model simulated from each run's first\n"
+      "reading with the recorded heater power and reference T4 as inputs, against the node\n"
+      "temperatures. Prints the fit (RMSE per node, each parameter with its standard\n"
+      "deviation), validates on --holdout runs, and writes the fitted model.\n"
+      "DATA is a log (tvac-log CSV), a campaign record (every run), or RECORD.db:N (run N).",
+      {"DATA"},
+      {{"also", "DATA", "more runs to fit (repeatable)"},
+       {"holdout", "DATA", "runs to validate on, not fitted (repeatable)"},
+       {"model", "FILE", "starting model (default builtin:table3); its links are the ones fitted"},
+       {"out", "FILE", "write the fitted model here (default: print only)"},
+       {"fixed-exponent", "N", "keep the pressure exponent at N instead of fitting it"},
+       {"bound", "F", "each parameter stays within [start / F, start * F] (default 5)"}});
+  if (!args.parse(argv)) return kExitOk;
+  const auto start = modelFrom(args);
+  const int nodes = start.model.size();
+  std::vector<estimator::IdentificationRun> fit, holdout;
+  try {
+    fit = identificationRuns(args.positional()[0], nodes);
+    for (const auto& a : args.values("also")) {
+      auto more = identificationRuns(a, nodes);
+      fit.insert(fit.end(), more.begin(), more.end());
+    }
+    for (const auto& h : args.values("holdout")) {
+      auto more = identificationRuns(h, nodes);
+      holdout.insert(holdout.end(), more.begin(), more.end());
+    }
+  } catch (const UsageError& e) {
+    args.fail(e.what());
+  }
+  estimator::IdentificationOptions o;
+  if (args.value("fixed-exponent")) {
+    o.fit_pressure_exponent = false;
+    o.pressure_exponent = args.number("fixed-exponent", 0.317);
+  }
+  o.bound_factor = args.number("bound", 5.0);
+  if (!(o.bound_factor > 1.0)) args.fail("--bound must be above 1");
+  std::size_t samples = 0;
+  for (const auto& r : fit) samples += r.node_c.size();
+  std::cout << "fitting " << start.name << " to " << fit.size() << " run(s), " << samples
+            << " samples...\n"
+            << std::flush;
+  const auto t0 = std::chrono::steady_clock::now();
+  estimator::IdentificationResult result;
+  try {
+    result = estimator::identifyModel(start.model, fit, o);
+  } catch (const std::invalid_argument& e) {
+    throw InputError(args.positional()[0], 0, "", e.what());
+  }
+  const double seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  std::cout << result.solver_report << "\n"
+            << "took " << std::fixed << std::setprecision(2) << seconds << " s\n\n";
+  std::printf("%-32s %12s %12s %12s\n", "parameter", "start", "fitted", "sd");
+  for (const auto& e : result.estimates) {
+    std::printf("%-32s %12.5g %12.5g %12.2g\n", e.name.c_str(), e.start, e.value, e.sd);
+  }
+  std::printf("\nsimulation RMSE over the fitted runs: %.3f -> %.3f K\n", result.start_rmse_c,
+              result.final_rmse_c);
+  const auto& names = start.model.parameters().node_names;
+  for (int i = 0; i < nodes; ++i)
+    std::printf("  %-14s %.3f K\n", names[static_cast<std::size_t>(i)].c_str(),
+                result.fit_rmse_c[i]);
+  for (const auto& h : holdout) {
+    const auto before = estimator::simulationRmse(start.model.parameters(), o.pressure_exponent, h);
+    const auto after = estimator::simulationRmse(result.parameters, result.pressure_exponent, h);
+    std::printf("held out %s: RMSE per node", h.name.c_str());
+    for (int i = 0; i < nodes; ++i) std::printf(" %.3f->%.3f", before[i], after[i]);
+    std::printf(" K\n");
+  }
+  std::printf(
+      "pressure exponent %.4f (set pressure_exponent in the campaign's [estimator] for the "
+      "Kalman filter)\n",
+      result.pressure_exponent);
+  if (auto out = args.value("out")) {
+    estimator::ModelFile file{"identified", "tvac-bench identify from " + args.positional()[0],
+                              estimator::ThermalModel(result.parameters)};
+    estimator::saveModelFile(file, *out);
+    std::cout << "model written to " << *out << "\n";
+  }
+  return kExitOk;
+}
+
 int cmdPorts(const Argv& argv) {
   Args args("tvac-bench ports",
             "Lists this machine's serial ports through libserialport: name, description, and USB\n"
@@ -624,6 +779,7 @@ void printUsage(std::ostream& out) {
          "  run         run a campaign (optionally on simulators it starts) and record it\n"
          "  export      write recorded runs as CSV\n"
          "  report      write acceptance reports (PDF, HTML, JSON) from a campaign record\n"
+         "  identify    fit the payload's thermal parameters to recorded runs\n"
          "  --version   print the version\n";
 }
 
@@ -648,6 +804,7 @@ int dispatch(const Argv& argv) {
   if (cmd == "run") return cmdRun(rest);
   if (cmd == "export") return cmdExport(rest);
   if (cmd == "report") return cmdReport(rest);
+  if (cmd == "identify") return cmdIdentify(rest);
   throw UsageError("tvac-bench: unknown command '" + cmd + "' (see 'tvac-bench --help')");
 }
 

@@ -26,6 +26,10 @@ tvac_test(test_profiles
   SOURCES profiles/isa_test.cpp profiles/mission_test.cpp profiles/profile_test.cpp
   LIBS tvac_profiles)
 
+tvac_test(test_identify
+  SOURCES estimator/identify_test.cpp
+  LIBS tvac_identify tvac_twin tvac_profiles)
+
 tvac_test(test_twin
   SOURCES twin/twin_test.cpp
   LIBS tvac_twin tvac_model_io)

@@ -1,0 +1,59 @@
+#pragma once
+/// Identification of the payload's thermal parameters from recorded runs (issue #7, paper
+/// section 3.4): capacities c_i, node-to-node conductances g_ij (the pairs the starting model
+/// connects) and air conductances g_i4, optionally the pressure exponent n of g_i4 (p / p0)^n,
+/// fitted by bounded nonlinear least squares (Ceres Solver, trust region) to the node
+/// temperatures of runs where T4 was measured. The model is simulated from each run's first
+/// reading with the recorded heater power and the reference T4 as inputs (output error, exact
+/// zero-order hold), so the fit is of what the estimator will see.
+
+#include <Eigen/Core>
+#include <string>
+#include <vector>
+
+#include "estimator/thermal_model.h"
+
+namespace tvac::estimator {
+
+/// One run's samples, evenly spaced.
+struct IdentificationRun {
+  std::string name;
+  double period_s = 1.0;
+  std::vector<double> heater_w, t4_c, pressure_kpa;  ///< inputs per sample
+  std::vector<Eigen::VectorXd> node_c;               ///< outputs per sample
+};
+
+struct IdentificationOptions {
+  bool fit_pressure_exponent = true;
+  double pressure_exponent = 0.317;  ///< start value, or the fixed value when not fitted
+  double bound_factor = 5.0;         ///< each parameter stays within [p0 / f, p0 * f]
+  int max_iterations = 100;
+};
+
+struct ParameterEstimate {
+  std::string name;  ///< "c heater", "g heater-mainboard", "g4 surface", "n"
+  double start = 0.0, value = 0.0;
+  double sd = 0.0;  ///< one standard deviation (from the Jacobian at the solution), same unit
+};
+
+struct IdentificationResult {
+  ThermalParameters parameters;
+  double pressure_exponent = 0.0;
+  std::vector<ParameterEstimate> estimates;
+  Eigen::VectorXd fit_rmse_c;                     ///< per node, over the fitted runs
+  double start_rmse_c = 0.0, final_rmse_c = 0.0;  ///< all nodes, the fitted runs
+  int iterations = 0;
+  std::string solver_report;  ///< Ceres's one-line summary
+};
+
+/// Fits `start`'s parameters to `runs`. Throws std::invalid_argument for runs that cannot be
+/// fitted (too short, no finite reference).
+IdentificationResult identifyModel(const ThermalModel& start,
+                                   const std::vector<IdentificationRun>& runs,
+                                   const IdentificationOptions& options = {});
+
+/// RMSE per node of the model simulated over a run (for validation on a held-out run).
+Eigen::VectorXd simulationRmse(const ThermalParameters& parameters, double pressure_exponent,
+                               const IdentificationRun& run);
+
+}  // namespace tvac::estimator
