@@ -26,6 +26,7 @@
 #include "drivers/transport/serialport_transport.h"
 #include "estimator/estimator.h"
 #include "estimator/identify/identify.h"
+#include "estimator/identify/tune.h"
 #include "estimator/io/model_file.h"
 #include "estimator/sensor_estimator.h"
 #include "profiles/mission.h"
@@ -739,6 +740,70 @@ int cmdIdentify(const Argv& argv) {
   return kExitOk;
 }
 
+int cmdTune(const Argv& argv) {
+  Args args(
+      "tvac-bench tune",
+      "Picks the estimator's gains that minimise J = the mean over the runs of the RMSE of\n"
+      "(T4 reference - estimate) after --settle seconds: the observer gain G (--estimator\n"
+      "physical or paper) or the Kalman filter's process noises (--estimator kalman), by\n"
+      "NLopt's bounded derivative-free BOBYQA (COBYLA for the single G) in log space. Prints J\n"
+      "before and after (never worse) and writes the [estimator] settings to --out.\n"
+      "DATA is a log (tvac-log CSV), a campaign record (every run), or RECORD.db:N (run N).",
+      {"DATA"},
+      concat({{"also", "DATA", "more runs to tune on (repeatable)"},
+              {"out", "FILE", "write the tuned [estimator] settings (TOML) here"},
+              {"max-evaluations", "N", "cost evaluations at most (default 200)"}},
+             estimatorOptions()));
+  if (!args.parse(argv)) return kExitOk;
+  const auto model = modelFrom(args);
+  const auto ro = replayFrom(args);
+  std::vector<estimator::IdentificationRun> runs;
+  try {
+    runs = identificationRuns(args.positional()[0], model.model.size());
+    for (const auto& a : args.values("also")) {
+      auto more = identificationRuns(a, model.model.size());
+      runs.insert(runs.end(), more.begin(), more.end());
+    }
+  } catch (const UsageError& e) {
+    args.fail(e.what());
+  }
+  estimator::TuneOptions o;
+  o.settle_s = ro.settle_s;
+  o.max_evaluations = static_cast<int>(args.integer("max-evaluations", 200));
+  std::cout << "tuning " << ro.estimator.name << " on " << runs.size() << " run(s)...\n"
+            << std::flush;
+  const auto t0 = std::chrono::steady_clock::now();
+  estimator::TuneResult r;
+  try {
+    r = estimator::tuneEstimator(model.model, ro.estimator, runs, o);
+  } catch (const std::invalid_argument& e) {
+    args.fail(e.what());
+  }
+  const double seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  std::printf("J (mean RMSE after %.0f s): %.3f -> %.3f K in %d evaluations, %.1f s\n", o.settle_s,
+              r.start_cost_c, r.cost_c, r.evaluations, seconds);
+  std::ostringstream toml;
+  toml << "# tuned by tvac-bench tune on " << args.positional()[0] << ": J " << r.start_cost_c
+       << " -> " << r.cost_c << " K\n[estimator]\nname = \"" << ro.estimator.name << "\"\n";
+  if (auto m = args.value("model")) toml << "model = \"" << *m << "\"\n";
+  if (ro.estimator.name == "kalman") {
+    toml << "pressure_exponent = " << ro.estimator.kalman.pressure_exponent << "\n"
+         << "sensor_noise_c = " << ro.estimator.kalman.sensor_noise_c << "\n";
+  }
+  for (std::size_t i = 0; i < r.names.size(); ++i) {
+    std::printf("  %-22s %.4g -> %.4g\n", r.names[i].c_str(), r.start[i], r.value[i]);
+    toml << r.names[i] << " = " << std::setprecision(6) << r.value[i] << "\n";
+  }
+  if (auto out = args.value("out")) {
+    std::ofstream f(*out);
+    f << toml.str();
+    if (!f) throw InputError(*out, 0, "", "cannot write the tuned settings");
+    std::cout << "settings written to " << *out << " (paste into the campaign's [estimator])\n";
+  }
+  return kExitOk;
+}
+
 int cmdPorts(const Argv& argv) {
   Args args("tvac-bench ports",
             "Lists this machine's serial ports through libserialport: name, description, and USB\n"
@@ -780,6 +845,7 @@ void printUsage(std::ostream& out) {
          "  export      write recorded runs as CSV\n"
          "  report      write acceptance reports (PDF, HTML, JSON) from a campaign record\n"
          "  identify    fit the payload's thermal parameters to recorded runs\n"
+         "  tune        pick the observer's or the Kalman filter's gains on recorded runs\n"
          "  --version   print the version\n";
 }
 
@@ -805,6 +871,7 @@ int dispatch(const Argv& argv) {
   if (cmd == "export") return cmdExport(rest);
   if (cmd == "report") return cmdReport(rest);
   if (cmd == "identify") return cmdIdentify(rest);
+  if (cmd == "tune") return cmdTune(rest);
   throw UsageError("tvac-bench: unknown command '" + cmd + "' (see 'tvac-bench --help')");
 }
 

@@ -6,6 +6,7 @@
 // held-out run; see the second test).
 
 #include "estimator/identify/identify.h"
+#include "estimator/identify/tune.h"
 
 #include <gtest/gtest.h>
 
@@ -122,6 +123,42 @@ TEST(Identify, ARunWithoutTheReferenceIsRefusedWithItsName) {
   } catch (const std::invalid_argument& e) {
     EXPECT_NE(std::string(e.what()).find("no-reference"), std::string::npos);
   }
+}
+
+}  // namespace
+}  // namespace tvac::estimator
+
+namespace tvac::estimator {
+namespace {
+
+TEST(Tune, FromABadStartTheKalmanNoisesImproveTheCostAndNeverWorsenIt) {
+  twin::TwinConfig config;
+  config.seed = 5;
+  const std::vector<IdentificationRun> runs = {
+      twinRun(profiles::loadProfile("builtin:test1"), config, false)};
+  EstimatorSettings start;
+  start.name = "kalman";
+  start.kalman.rate_noise_k2_per_s3 = 1e-9;  // far too stiff: T4 can hardly move
+  const auto r = tuneEstimator(ThermalModel::paperTable3(), start, runs);
+  EXPECT_LE(r.cost_c, r.start_cost_c);
+  EXPECT_LT(r.cost_c, 0.7 * r.start_cost_c) << r.start_cost_c << " -> " << r.cost_c;
+  // The reported cost is the cost of the reported settings.
+  EXPECT_NEAR(tuningCost(ThermalModel::paperTable3(), r.settings, runs, 300.0), r.cost_c, 1e-9);
+  // Tuning from the tuned point does not make it worse.
+  const auto again = tuneEstimator(ThermalModel::paperTable3(), r.settings, runs);
+  EXPECT_LE(again.cost_c, r.cost_c);
+}
+
+TEST(Tune, TheObserverGainIsTunedToo) {
+  twin::TwinConfig config;
+  config.seed = 5;
+  const std::vector<IdentificationRun> runs = {
+      twinRun(profiles::loadProfile("builtin:test1"), config, false)};
+  EstimatorSettings start;  // the DOB with its physical sensor estimator
+  start.gain_w_per_k_s = Eigen::VectorXd::Constant(1, 0.002);
+  const auto r = tuneEstimator(ThermalModel::paperTable3(), start, runs);
+  EXPECT_LT(r.cost_c, r.start_cost_c);
+  EXPECT_NE(r.value.at(0), 0.002);
 }
 
 }  // namespace

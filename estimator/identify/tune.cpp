@@ -1,0 +1,105 @@
+#include "estimator/identify/tune.h"
+
+#include <cmath>
+#include <limits>
+#include <nlopt.hpp>
+#include <stdexcept>
+
+namespace tvac::estimator {
+namespace {
+
+/// The tuned gains of a settings object, by reference.
+std::vector<double*> gains(EstimatorSettings& s, std::vector<std::string>& names) {
+  names.clear();
+  if (s.name == "kalman") {
+    names = {"node_noise_k2_per_s", "rate_noise_k2_per_s3", "bias_noise_w2_per_s"};
+    return {&s.kalman.node_noise_k2_per_s, &s.kalman.rate_noise_k2_per_s3,
+            &s.kalman.bias_noise_w2_per_s};
+  }
+  // The observer: one gain for every node.
+  if (s.gain_w_per_k_s.size() != 1) {
+    throw std::invalid_argument("tuning the observer takes one gain for every node, not " +
+                                std::to_string(s.gain_w_per_k_s.size()));
+  }
+  names = {"gain_w_per_k_s"};
+  return {&s.gain_w_per_k_s[0]};
+}
+
+}  // namespace
+
+double tuningCost(const ThermalModel& model, const EstimatorSettings& settings,
+                  const std::vector<IdentificationRun>& runs, double settle_s) {
+  double total = 0.0;
+  for (const auto& run : runs) {
+    auto est = makeEstimator(settings, model, run.period_s);
+    double sum = 0.0;
+    std::size_t n = 0;
+    for (std::size_t k = 0; k < run.node_c.size(); ++k) {
+      const double e = est->step(run.heater_w[k], run.node_c[k], run.pressure_kpa[k]);
+      if (static_cast<double>(k) * run.period_s < settle_s || !std::isfinite(run.t4_c[k])) continue;
+      const double err = run.t4_c[k] - e;
+      sum += err * err;
+      ++n;
+    }
+    // A diverged estimate is a very bad, not an undefined, cost.
+    const double rmse = n ? std::sqrt(sum / static_cast<double>(n)) : 0.0;
+    total += std::isfinite(rmse) ? rmse : 1e6;
+  }
+  return runs.empty() ? 0.0 : total / static_cast<double>(runs.size());
+}
+
+TuneResult tuneEstimator(const ThermalModel& model, const EstimatorSettings& start,
+                         const std::vector<IdentificationRun>& runs, const TuneOptions& options) {
+  if (runs.empty()) throw std::invalid_argument("tuning needs at least one run");
+  TuneResult out;
+  out.settings = start;
+  EstimatorSettings work = start;
+  const auto slots = gains(work, out.names);
+  std::vector<double> x, lo, hi;
+  for (double* g : slots) {
+    if (!(*g > 0.0)) {
+      throw std::invalid_argument("a gain to tune must start above 0 (it is tuned in log space)");
+    }
+    out.start.push_back(*g);
+    x.push_back(std::log10(*g));
+    lo.push_back(x.back() - options.bound_decades);
+    hi.push_back(x.back() + options.bound_decades);
+  }
+  out.start_cost_c = tuningCost(model, start, runs, options.settle_s);
+  double best = out.start_cost_c;
+  std::vector<double> best_x = x;
+  auto cost = [&](const std::vector<double>& v) {
+    for (std::size_t i = 0; i < slots.size(); ++i) *slots[i] = std::pow(10.0, v[i]);
+    ++out.evaluations;
+    const double j = tuningCost(model, work, runs, options.settle_s);
+    if (j < best) {
+      best = j;
+      best_x = v;
+    }
+    return j;
+  };
+  const auto n = static_cast<unsigned>(x.size());
+  nlopt::opt opt(n == 1 ? nlopt::LN_COBYLA : nlopt::LN_BOBYQA, n);  // BOBYQA needs n >= 2
+  opt.set_lower_bounds(lo);
+  opt.set_upper_bounds(hi);
+  opt.set_maxeval(options.max_evaluations);
+  opt.set_xtol_abs(1e-3);  // a thousandth of a decade
+  opt.set_initial_step(0.5);
+  using Fn = decltype(cost);
+  opt.set_min_objective([](const std::vector<double>& v, std::vector<double>&,
+                           void* data) { return (*static_cast<Fn*>(data))(v); },
+                        &cost);
+  double value = 0.0;
+  try {
+    opt.optimize(x, value);
+  } catch (const nlopt::roundoff_limited&) {
+    // The best point so far stands.
+  }
+  for (std::size_t i = 0; i < slots.size(); ++i) *slots[i] = std::pow(10.0, best_x[i]);
+  out.settings = work;
+  for (double* g : slots) out.value.push_back(*g);
+  out.cost_c = best;
+  return out;
+}
+
+}  // namespace tvac::estimator

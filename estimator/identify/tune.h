@@ -1,0 +1,43 @@
+#pragma once
+/// Tuning an estimator's gains on recorded runs (issue #7, paper section 3.2): the observer gain
+/// G of the paper's DOB, or the Kalman filter's three process noises, chosen to minimise the cost
+///
+///     J = mean over runs of the RMSE of (T4 reference - estimate), samples from settle_s on,
+///
+/// by NLopt's BOBYQA (bounded, derivative-free: J is the output of a whole replay, whose
+/// numerical gradient SLSQP would need at 2 x parameters replays per step and would get noisy
+/// from the sensors' quantisation) over the logarithms of the gains within stated bounds. The
+/// result is never worse than the start: the start is evaluated and kept if nothing beats it.
+
+#include <string>
+#include <vector>
+
+#include "estimator/estimator.h"
+#include "estimator/identify/identify.h"
+
+namespace tvac::estimator {
+
+struct TuneOptions {
+  double settle_s = 300.0;
+  int max_evaluations = 200;
+  double bound_decades = 3.0;  ///< each gain within [start / 10^d, start * 10^d]
+};
+
+struct TuneResult {
+  EstimatorSettings settings;  ///< the tuned settings
+  std::vector<std::string> names;
+  std::vector<double> start, value;  ///< the tuned gains, start and end
+  double start_cost_c = 0.0, cost_c = 0.0;
+  int evaluations = 0;
+};
+
+/// The cost J of `settings` on `runs`.
+double tuningCost(const ThermalModel& model, const EstimatorSettings& settings,
+                  const std::vector<IdentificationRun>& runs, double settle_s);
+
+/// Tunes `start` (its name says what: "physical"/"paper" tune G, "kalman" its noises).
+TuneResult tuneEstimator(const ThermalModel& model, const EstimatorSettings& start,
+                         const std::vector<IdentificationRun>& runs,
+                         const TuneOptions& options = {});
+
+}  // namespace tvac::estimator
