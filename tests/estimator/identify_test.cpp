@@ -6,12 +6,12 @@
 // held-out run; see the second test).
 
 #include "estimator/identify/identify.h"
-#include "estimator/identify/tune.h"
 
 #include <gtest/gtest.h>
 
 #include <cmath>
 
+#include "estimator/identify/tune.h"
 #include "profiles/profile_file.h"
 #include "twin/twin.h"
 
