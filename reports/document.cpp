@@ -178,6 +178,25 @@ Document testDocument(const TestReport& r) {
     d.blocks.push_back(seg);
   }
 
+  if (r.comparison.size() > 1) {
+    d.blocks.push_back(Heading{"Estimators on this record", 2});
+    Table cmp;
+    cmp.header = {"estimator", "how", "RMSE", "MEAN", "R²", "slope", "RMSE settled", "R² settled"};
+    cmp.numeric = {false, false, true, true, true, true, true, true};
+    for (const auto& c : r.comparison) {
+      cmp.rows.push_back({{c.estimator},
+                          {c.mode},
+                          {formatNumber(c.whole.rmse_c, 2)},
+                          {formatNumber(c.whole.mean_c, 2)},
+                          {formatNumber(c.whole.r2, 3)},
+                          {formatNumber(c.whole.slope, 3)},
+                          {formatNumber(c.settled.rmse_c, 2)},
+                          {formatNumber(c.settled.r2, 3)}});
+    }
+    cmp.caption = "°C. " + r.comparison_note + " The verdict judges the live estimate only.";
+    d.blocks.push_back(cmp);
+  }
+
   d.blocks.push_back(PageBreak{});
   d.blocks.push_back(Heading{"Plots", 2});
   const double t0 = r.first_t_s, t1 = r.last_t_s > r.first_t_s ? r.last_t_s : r.first_t_s + 1;

@@ -9,7 +9,9 @@
 
 #include "bench/campaign.h"
 #include "bench/record_db.h"
+#include "bench/record_io.h"
 #include "common/input_error.h"
+#include "estimator/kalman.h"
 #include "reports/decimate.h"
 
 namespace tvac::reports {
@@ -99,6 +101,52 @@ Verdict judge(const std::string& state, const std::vector<bench::LimitResult>& l
   reason = limits.empty() ? "the campaign sets no acceptance limits"
                           : "all " + std::to_string(limits.size()) + " acceptance limits met";
   return Verdict::kPass;
+}
+
+/// Metrics of an estimate series over the run's samples, as the live ones are computed.
+estimator::TestMetrics scoreSeries(const bench::RunSeries& s, const std::vector<double>& estimate,
+                                   double settle_s) {
+  estimator::TestMetricsAccumulator acc(settle_s);
+  for (std::size_t k = 0; k < s.t.size() && k < estimate.size(); ++k) {
+    if (std::isfinite(s.reference[k])) acc.add(s.t[k], s.segment[k], s.reference[k], estimate[k]);
+  }
+  return acc.result();
+}
+
+void compareEstimators(const std::string& db_path, std::int64_t run_id, const bench::Campaign& c,
+                       TestReport& r) {
+  const auto series = bench::loadRunSeries(db_path, static_cast<long>(run_id));
+  auto settings = c.estimator;
+  settings.name = "kalman";
+  if (c.estimator.name != "kalman") {
+    const auto est =
+        bench::replayRunEstimate(db_path, static_cast<long>(run_id), c.model.model, settings);
+    const auto m = scoreSeries(series, est, c.settle_s);
+    r.comparison.push_back({"kalman", "replay", m.whole, m.settled});
+  }
+  if (series.t.size() > kMaxSmootherSamples) {
+    r.comparison_note = "The smoother was not run: the record has " +
+                        std::to_string(series.t.size()) + " samples (its limit is " +
+                        std::to_string(kMaxSmootherSamples) + "; tvac-bench replay on an export).";
+    return;
+  }
+  std::vector<double> dt;
+  std::vector<estimator::FilterInput> inputs;
+  for (std::size_t k = 0; k < series.t.size(); ++k) {
+    Eigen::VectorXd y(4);
+    for (int i = 0; i < 4; ++i) y[i] = series.nodes[static_cast<std::size_t>(i)][k];
+    inputs.push_back({series.heater[k], y, series.pressure[k]});
+    if (k > 0) dt.push_back(series.t[k] - series.t[k - 1]);
+  }
+  std::sort(dt.begin(), dt.end());
+  const double period = dt.empty() ? 1.0 : std::max(dt[dt.size() / 2], 1e-3);
+  const auto smoothed = estimator::smoothT4(c.model.model, settings.kalman, period, inputs);
+  const auto m = scoreSeries(series, smoothed, c.settle_s);
+  r.comparison.push_back({"rts", "offline", m.whole, m.settled});
+  r.comparison_note =
+      "Replay: the Kalman filter streamed over the recorded samples as it would have run live. "
+      "Offline: the smoother, which uses every sample of the run for each estimate; a live "
+      "estimate cannot match it.";
 }
 
 }  // namespace
@@ -249,6 +297,9 @@ TestReport loadTestReport(const std::string& db_path, std::int64_t run_id,
   auto ev = db.query("SELECT t_s, kind, message FROM events WHERE run_id = ?1 ORDER BY rowid");
   ev.bind(1, run_id);
   while (ev.step()) r.events.push_back({ev.real(0), ev.text(1), ev.text(2)});
+
+  r.comparison.push_back({c.estimator.name, "live", r.estimate_whole, r.estimate_settled});
+  if (options.compare_estimators && r.samples > 1) compareEstimators(db_path, run_id, c, r);
   return r;
 }
 
@@ -270,7 +321,11 @@ CampaignSummary loadCampaignSummary(const std::string& db_path) {
   bool all_pass = true;
   for (const auto id : runs) {
     // The summary reads only whole-test numbers; no plot series are needed.
-    const TestReport t = loadTestReport(db_path, id, ReportOptions{1, 1e9});
+    ReportOptions summary_only;
+    summary_only.compare_estimators = false;
+    summary_only.plot_columns = 1;
+    summary_only.scatter_cell_c = 1e9;
+    const TestReport t = loadTestReport(db_path, id, summary_only);
     SummaryColumn col;
     col.run_id = id;
     col.test_index = t.header.test_index;

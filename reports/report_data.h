@@ -46,6 +46,13 @@ struct SegmentMetrics {
   estimator::ErrorMetrics raw, estimate;
 };
 
+/// Another estimator run over the same recorded samples, for comparison with the live one.
+struct EstimatorComparison {
+  std::string estimator;  ///< physical, paper, kalman, rts
+  std::string mode;       ///< "live" (recorded), "replay" (streamed again), "offline" (smoother)
+  estimator::ErrorMetrics whole, settled;
+};
+
 struct TestReport {
   RunHeader header;
   std::size_t samples = 0;         ///< payload frames recorded
@@ -66,6 +73,11 @@ struct TestReport {
 
   std::vector<ReportEvent> events;
 
+  /// The live estimate, the Kalman filter replayed and the smoother over the same samples (the
+  /// smoother only for records up to kMaxSmootherSamples: it keeps a covariance per sample).
+  std::vector<EstimatorComparison> comparison;
+  std::string comparison_note;
+
   // Plot series, decimated to about `plot_columns` columns each.
   Trace reference, raw_t3, estimate, pressure, error_raw, error_estimate, heater;
   std::array<Trace, 4> nodes;
@@ -74,7 +86,10 @@ struct TestReport {
   double scatter_cell_c = 0.0;
 };
 
+inline constexpr std::size_t kMaxSmootherSamples = 200000;
+
 struct ReportOptions {
+  bool compare_estimators = true;
   int plot_columns = 1200;        ///< decimation target of the time plots
   double scatter_cell_c = 0.125;  ///< grid cell of the scatter thinning, °C
 };

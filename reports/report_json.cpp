@@ -32,6 +32,17 @@ ordered_json optional(const std::optional<double>& v) {
   return v ? ordered_json(*v) : ordered_json();
 }
 
+ordered_json comparison(const TestReport& r) {
+  ordered_json rows = ordered_json::array();
+  for (const auto& c : r.comparison) {
+    rows.push_back({{"estimator", c.estimator},
+                    {"mode", c.mode},
+                    {"whole", metrics(c.whole)},
+                    {"settled", metrics(c.settled)}});
+  }
+  return {{"estimators", rows}, {"note", r.comparison_note}};
+}
+
 }  // namespace
 
 std::string toJson(const TestReport& r) {
@@ -99,6 +110,7 @@ std::string toJson(const TestReport& r) {
         {"settled", pair(r.raw_settled, r.estimate_settled)},
         {"segments", segments}}},
       {"recorded_metrics", r.recorded_metrics},
+      {"comparison", comparison(r)},
       {"events", events}};
   return j.dump(2) + "\n";
 }

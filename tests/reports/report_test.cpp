@@ -12,6 +12,7 @@
 #include <regex>
 #include <sstream>
 
+#include "bench/record_io.h"
 #include "bench/recorder.h"
 #include "common/input_error.h"
 #include "common/run_command.h"
@@ -273,6 +274,34 @@ TEST(Reports, EveryJsonNumberEqualsAnIndependentComputationFromTheRecordedSample
   EXPECT_EQ(j["run"]["profile_sha256"], sha256Hex(profiles::profileText("builtin:test1")));
   EXPECT_EQ(j["campaign"]["payload_serial"], "SIM-0001");
   EXPECT_EQ(j["events"].size(), 9u);  // start, 6 segments, alarm, operator
+}
+
+TEST(Reports, OtherEstimatorsAreScoredOnTheSameSamplesBesideTheLiveOne) {
+  const auto db = writeRecord("comparison.db");
+  const json j = json::parse(toJson(loadTestReport(db, 1)));
+  const auto& rows = j["comparison"]["estimators"];
+  ASSERT_EQ(rows.size(), 3u);
+  EXPECT_EQ(rows[0]["estimator"], "physical");
+  EXPECT_EQ(rows[0]["mode"], "live");
+  EXPECT_EQ(rows[1]["estimator"], "kalman");
+  EXPECT_EQ(rows[1]["mode"], "replay");
+  EXPECT_EQ(rows[2]["estimator"], "rts");
+  EXPECT_EQ(rows[2]["mode"], "offline");
+  // The live row is the report's own metrics; every row counts the same samples.
+  EXPECT_EQ(rows[0]["whole"], j["metrics"]["whole"]["estimate"]);
+  for (const auto& r : rows) EXPECT_EQ(r["whole"]["count"], kSamples - kNoReferenceYet);
+  // The replayed filter's numbers are those of its estimate series from the record, scored by
+  // the independent two-pass formulas.
+  const auto est = bench::replayRunEstimate(db, 1, estimator::ThermalModel::paperTable3(), [] {
+    estimator::EstimatorSettings s;
+    s.name = "kalman";
+    return s;
+  }());
+  const auto rows_db = recordedRows(db);
+  std::vector<Pair> pairs;
+  for (std::size_t i = 0; i < rows_db.size(); ++i)
+    pairs.push_back({rows_db[i].ref, est[i + kNoReferenceYet]});
+  expectMetrics(rows[1]["whole"], twoPass(pairs), "kalman replay");
 }
 
 TEST(Reports, Sha256MatchesTheStandardTestVectors) {
