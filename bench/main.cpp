@@ -653,6 +653,22 @@ std::vector<estimator::IdentificationRun> identificationRuns(const std::string& 
   return out;
 }
 
+/// The runs named by `first` and by every --`option` DATA; a bad spec is a usage error.
+std::vector<estimator::IdentificationRun> runsFrom(const Args& args, std::vector<std::string> first,
+                                                   const std::string& option, int nodes) {
+  for (const auto& v : args.values(option)) first.push_back(v);
+  std::vector<estimator::IdentificationRun> out;
+  try {
+    for (const auto& spec : first) {
+      auto more = identificationRuns(spec, nodes);
+      out.insert(out.end(), more.begin(), more.end());
+    }
+  } catch (const UsageError& e) {
+    args.fail(e.what());
+  }
+  return out;
+}
+
 int cmdIdentify(const Argv& argv) {
   Args args(
       "tvac-bench identify",
@@ -673,20 +689,8 @@ int cmdIdentify(const Argv& argv) {
   if (!args.parse(argv)) return kExitOk;
   const auto start = modelFrom(args);
   const int nodes = start.model.size();
-  std::vector<estimator::IdentificationRun> fit, holdout;
-  try {
-    fit = identificationRuns(args.positional()[0], nodes);
-    for (const auto& a : args.values("also")) {
-      auto more = identificationRuns(a, nodes);
-      fit.insert(fit.end(), more.begin(), more.end());
-    }
-    for (const auto& h : args.values("holdout")) {
-      auto more = identificationRuns(h, nodes);
-      holdout.insert(holdout.end(), more.begin(), more.end());
-    }
-  } catch (const UsageError& e) {
-    args.fail(e.what());
-  }
+  const auto fit = runsFrom(args, {args.positional()[0]}, "also", nodes);
+  const auto holdout = runsFrom(args, {}, "holdout", nodes);
   estimator::IdentificationOptions o;
   if (args.value("fixed-exponent")) {
     o.fit_pressure_exponent = false;
@@ -757,16 +761,7 @@ int cmdTune(const Argv& argv) {
   if (!args.parse(argv)) return kExitOk;
   const auto model = modelFrom(args);
   const auto ro = replayFrom(args);
-  std::vector<estimator::IdentificationRun> runs;
-  try {
-    runs = identificationRuns(args.positional()[0], model.model.size());
-    for (const auto& a : args.values("also")) {
-      auto more = identificationRuns(a, model.model.size());
-      runs.insert(runs.end(), more.begin(), more.end());
-    }
-  } catch (const UsageError& e) {
-    args.fail(e.what());
-  }
+  const auto runs = runsFrom(args, {args.positional()[0]}, "also", model.model.size());
   estimator::TuneOptions o;
   o.settle_s = ro.settle_s;
   o.max_evaluations = static_cast<int>(args.integer("max-evaluations", 200));
