@@ -287,6 +287,7 @@ struct Sequencer::Impl {
     last_heater = f.heater_w;
     last_y = y;
     const double estimate = est->step(f.heater_w, y, latest.pressure_kpa);
+    for (const auto& flag : est->takeFlags()) event("estimator", flag);
     AlignedSample x = latest;
     x.t_s = now();
     x.segment = runner_segment;

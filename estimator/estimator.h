@@ -55,6 +55,11 @@ class Estimator {
   virtual void reset() = 0;
 
   virtual std::string name() const = 0;
+
+  /// What the estimator noticed about the payload since the last call (a sensor that sticks, a
+  /// heater that does not deliver, heat the model does not know): one line each, for the record's
+  /// events. Most estimators notice nothing.
+  virtual std::vector<std::string> takeFlags() { return {}; }
 };
 
 /// Names makeEstimator() accepts.

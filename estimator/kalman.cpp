@@ -45,6 +45,101 @@ void KalmanT4Estimator::reset() {
   s_ = Eigen::MatrixXd::Identity(n_, n_);
   last_heater_ = 0.0;
   last_pressure_ = std::numeric_limits<double>::quiet_NaN();
+  last_y_ = Eigen::VectorXd::Constant(n_, std::numeric_limits<double>::quiet_NaN());
+  anchor_.assign(static_cast<std::size_t>(n_), last_y_);
+  same_count_.assign(static_cast<std::size_t>(n_), 0);
+  stuck_.assign(static_cast<std::size_t>(n_), false);
+  heater_low_ = heater_ok_ = 0;
+  heater_flagged_ = false;
+  bias_high_.assign(settings_.bias_nodes.size(), 0);
+  bias_flagged_.assign(settings_.bias_nodes.size(), false);
+  flags_.clear();
+}
+
+std::vector<std::string> KalmanT4Estimator::takeFlags() {
+  std::vector<std::string> out;
+  out.swap(flags_);
+  return out;
+}
+
+void KalmanT4Estimator::detectStuck(const Eigen::VectorXd& y) {
+  const auto& names = model_.parameters().node_names;
+  char buf[200];
+  // A sensor that sticks: exactly the same reading for 10 samples or more while another sensor
+  // has moved by more than 1 K since it stood still. (Quantised sensors repeat in a soak, but then
+  // the others stand still too; the nodes are coupled too tightly for one to stay put alone.)
+  for (int i = 0; i < n_; ++i) {
+    const auto ui = static_cast<std::size_t>(i);
+    if (!std::isfinite(y[i])) continue;
+    if (y[i] != last_y_[i]) {
+      if (stuck_[ui]) {
+        std::snprintf(buf, sizeof buf, "sensor %s moves again (%.2f °C): back in the estimate",
+                      names[ui].c_str(), y[i]);
+        flags_.push_back(buf);
+      }
+      stuck_[ui] = false;
+      same_count_[ui] = 0;
+      anchor_[ui] = y;
+      continue;
+    }
+    ++same_count_[ui];
+    if (stuck_[ui] || same_count_[ui] < 10) continue;
+    double moved = 0.0;
+    for (int j = 0; j < n_; ++j) {
+      if (j != i && std::isfinite(y[j]) && std::isfinite(anchor_[ui][j]))
+        moved = std::max(moved, std::abs(y[j] - anchor_[ui][j]));
+    }
+    if (moved > 1.0) {
+      stuck_[ui] = true;
+      std::snprintf(buf, sizeof buf,
+                    "sensor %s stuck at %.2f °C for %d samples while the others moved %.1f K: "
+                    "left out of the estimate",
+                    names[ui].c_str(), y[i], same_count_[ui], moved);
+      flags_.push_back(buf);
+    }
+  }
+  last_y_ = y;
+}
+
+void KalmanT4Estimator::detectHeat(double heater_w) {
+  const auto& prm = model_.parameters();
+  char buf[200];
+  const int per_30s = std::max(1, static_cast<int>(std::ceil(30.0 / period_s_)));
+  for (std::size_t j = 0; j < settings_.bias_nodes.size(); ++j) {
+    const int node = settings_.bias_nodes[j];
+    const double b = x_[n_ + 2 + static_cast<int>(j)];
+    if (node == prm.heater_node) {
+      // A heater that does not deliver: its node's bias cancels most of the reported power.
+      const bool low = heater_w > 0.5 && b < -0.6 * heater_w;
+      heater_low_ = low ? heater_low_ + 1 : 0;
+      heater_ok_ = (heater_w <= 0.5 || b > -0.3 * heater_w) ? heater_ok_ + 1 : 0;
+      if (!heater_flagged_ && heater_low_ >= per_30s) {
+        heater_flagged_ = true;
+        std::snprintf(buf, sizeof buf,
+                      "heater delivers about %.2f W of the %.2f W it reports (for 30 s or more)",
+                      std::max(0.0, heater_w + b), heater_w);
+        flags_.push_back(buf);
+      } else if (heater_flagged_ && heater_ok_ >= per_30s) {
+        heater_flagged_ = false;
+        flags_.push_back("heater delivers what it reports again");
+      }
+      if (heater_flagged_ || heater_w > 0.5) continue;  // its bias is the heater's, not a load
+    }
+    // 0.5 W: a model 20 % off shows biases up to about 0.3 W in the simulated Test I-III.
+    const bool high = std::abs(b) > 0.5;
+    bias_high_[j] = high ? bias_high_[j] + 1 : (std::abs(b) < 0.25 ? 0 : bias_high_[j]);
+    if (!bias_flagged_[j] && bias_high_[j] >= 2 * per_30s) {
+      bias_flagged_[j] = true;
+      std::snprintf(buf, sizeof buf, "heat the model does not know on %s: about %+.2f W",
+                    prm.node_names[static_cast<std::size_t>(node)].c_str(), b);
+      flags_.push_back(buf);
+    } else if (bias_flagged_[j] && bias_high_[j] == 0) {
+      bias_flagged_[j] = false;
+      std::snprintf(buf, sizeof buf, "unknown heat on %s has gone",
+                    prm.node_names[static_cast<std::size_t>(node)].c_str());
+      flags_.push_back(buf);
+    }
+  }
 }
 
 const KalmanT4Estimator::Discrete& KalmanT4Estimator::discreteAt(double pressure_kpa) {
@@ -115,7 +210,7 @@ bool KalmanT4Estimator::update(const Eigen::VectorXd& y) {
   // Only the finite readings: a sensor that dropped out is left out of this update.
   std::vector<int> rows;
   for (int i = 0; i < n_; ++i)
-    if (std::isfinite(y[i])) rows.push_back(i);
+    if (std::isfinite(y[i]) && !stuck_[static_cast<std::size_t>(i)]) rows.push_back(i);
   if (rows.empty()) return false;
   const int k = static_cast<int>(rows.size());
   Eigen::MatrixXd h = Eigen::MatrixXd::Zero(k, m_);
@@ -142,9 +237,13 @@ double KalmanT4Estimator::step(double heater_w, const Eigen::Ref<const Eigen::Ve
   const Eigen::VectorXd y = node_c;
   if (!started_) {
     initialise(y);
+    last_y_ = y;
+    anchor_.assign(static_cast<std::size_t>(n_), y);
   } else {
     predict(last_heater_, std::isfinite(pressure_kpa) ? pressure_kpa : last_pressure_);
+    detectStuck(y);
     update(y);
+    detectHeat(last_heater_);
   }
   last_heater_ = heater_w;
   if (std::isfinite(pressure_kpa)) last_pressure_ = pressure_kpa;

@@ -15,6 +15,7 @@
 /// (Rauch-Tung-Striebel) smoother for replay (smoothT4).
 
 #include <Eigen/Core>
+#include <string>
 #include <vector>
 
 #include "estimator/estimator.h"
@@ -37,6 +38,12 @@ class KalmanT4Estimator final : public Estimator {
               double pressure_kpa) override;
   void reset() override;
   std::string name() const override { return "kalman"; }
+  /// Detections (docs/estimator.md, section 6): a sensor whose reading stays exactly the same
+  /// while the others move by more than 1 K (left out of the updates until it moves again); a
+  /// heater whose node's heat bias cancels most of the reported power for 30 s; a heat bias above
+  /// 0.5 W for 60 s (heat the model does not know). Each is said once when it starts and once
+  /// when it ends.
+  std::vector<std::string> takeFlags() override;
 
   const Eigen::VectorXd& state() const { return x_; }
   const Eigen::MatrixXd& covariance() const { return p_; }
@@ -69,6 +76,19 @@ class KalmanT4Estimator final : public Estimator {
   Eigen::MatrixXd p_, s_, r_;
   double last_heater_ = 0.0, last_pressure_ = std::numeric_limits<double>::quiet_NaN();
   bool started_ = false;
+
+  // Detection state.
+  void detectStuck(const Eigen::VectorXd& y);
+  void detectHeat(double heater_w);
+  std::vector<std::string> flags_;
+  Eigen::VectorXd last_y_;
+  std::vector<Eigen::VectorXd> anchor_;  // per sensor: every reading when it last moved
+  std::vector<int> same_count_;
+  std::vector<bool> stuck_;
+  int heater_low_ = 0, heater_ok_ = 0;
+  bool heater_flagged_ = false;
+  std::vector<int> bias_high_;
+  std::vector<bool> bias_flagged_;
 };
 
 /// The fixed-interval smoother over a whole record: every sample's T4 given all samples (and,

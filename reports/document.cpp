@@ -83,7 +83,8 @@ std::string formatNumber(double v, int decimals) {
 
 EventStyle eventStyle(const std::string& kind) {
   if (kind == "segment") return EventStyle::kSegment;
-  if (kind == "alarm" || kind == "fault" || kind == "safe_state" || kind == "link")
+  if (kind == "alarm" || kind == "fault" || kind == "safe_state" || kind == "link" ||
+      kind == "estimator")
     return EventStyle::kAlarm;
   if (kind == "operator") return EventStyle::kOperator;
   return EventStyle::kNone;

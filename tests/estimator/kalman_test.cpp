@@ -7,8 +7,10 @@
 #include <gtest/gtest.h>
 
 #include <Eigen/Cholesky>
+#include <algorithm>
 #include <cmath>
 #include <random>
+#include <string>
 
 namespace tvac::estimator {
 namespace {
@@ -128,6 +130,88 @@ TEST(Kalman, ADroppedReadingIsLeftOutNotTakenAsZero) {
   }
   EXPECT_TRUE(std::isfinite(b.state()[4]));
   EXPECT_NEAR(b.state()[4], a.state()[4], 0.5);
+}
+
+// A deterministic truth from the filter's own augmented model: T4 ramping at `rate` K/s, the
+// heater reported at `reported` W and delivering `reported + bias0` W from sample `fail_at`.
+struct Scenario {
+  std::vector<Eigen::VectorXd> readings;
+  std::vector<double> heater;
+};
+
+Scenario scenario(double rate, double reported, double bias0, int fail_at, int steps) {
+  KalmanT4Estimator model(ThermalModel::paperTable3(), settings(), 1.0);
+  const auto d = model.discreteAt(101.325);
+  Eigen::VectorXd x = Eigen::VectorXd::Zero(8);
+  x.head(5).setConstant(20.0);
+  x[5] = rate;
+  Scenario s;
+  for (int k = 0; k < steps; ++k) {
+    if (k == fail_at) x[6] = bias0;
+    // Readings quantised as the payload's are (1/16 K).
+    Eigen::VectorXd y = x.head(4);
+    for (int i = 0; i < 4; ++i) y[i] = std::round(y[i] * 16.0) / 16.0;
+    s.readings.push_back(y);
+    s.heater.push_back(reported);
+    x = d.phi * x + d.gamma * reported;
+  }
+  return s;
+}
+
+std::vector<std::string> runFlags(const Scenario& s, int stuck_node = -1, int stuck_from = -1,
+                                  int stuck_to = -1) {
+  KalmanT4Estimator kf(ThermalModel::paperTable3(), settings(), 1.0);
+  std::vector<std::string> flags;
+  Eigen::VectorXd held;
+  for (std::size_t k = 0; k < s.readings.size(); ++k) {
+    Eigen::VectorXd y = s.readings[k];
+    const int ki = static_cast<int>(k);
+    if (ki == stuck_from) held = y;
+    if (stuck_node >= 0 && ki >= stuck_from && ki < stuck_to) y[stuck_node] = held[stuck_node];
+    kf.step(s.heater[k], y, 101.325);
+    for (auto& f : kf.takeFlags()) flags.push_back(f);
+  }
+  return flags;
+}
+
+bool has(const std::vector<std::string>& flags, const std::string& text) {
+  return std::any_of(flags.begin(), flags.end(),
+                     [&](const std::string& f) { return f.find(text) != std::string::npos; });
+}
+
+TEST(Kalman, ASensorThatSticksDuringAColdRampIsFlaggedLeftOutAndTakenBackWhenItMoves) {
+  const auto s = scenario(-0.05, 0.0, 0.0, -1, 1200);  // T4 falls 3 K a minute
+  const auto flags = runFlags(s, 2, 300, 700);
+  EXPECT_TRUE(has(flags, "sensor enclosed_air stuck")) << ::testing::PrintToString(flags);
+  EXPECT_TRUE(has(flags, "sensor enclosed_air moves again")) << ::testing::PrintToString(flags);
+  // A soak repeats quantised readings on every sensor: nothing is stuck.
+  EXPECT_TRUE(runFlags(scenario(0.0, 0.0, 0.0, -1, 600)).empty());
+}
+
+TEST(Kalman, AHeaterThatStopsDeliveringWhileItsCommandIsReportedIsFlagged) {
+  const auto failing = runFlags(scenario(0.0, 2.0, -2.0, 300, 900));
+  EXPECT_TRUE(has(failing, "heater delivers about")) << ::testing::PrintToString(failing);
+  const auto working = runFlags(scenario(0.0, 2.0, 0.0, -1, 900));
+  EXPECT_FALSE(has(working, "heater delivers")) << ::testing::PrintToString(working);
+}
+
+TEST(Kalman, HeatTheModelDoesNotKnowIsFlaggedOnItsNode) {
+  // 0.8 W more on the mainboard than the model has (bias state 1 of the truth).
+  KalmanT4Estimator model(ThermalModel::paperTable3(), settings(), 1.0);
+  const auto d = model.discreteAt(101.325);
+  Eigen::VectorXd x = Eigen::VectorXd::Zero(8);
+  x.head(5).setConstant(20.0);
+  Scenario s;
+  for (int k = 0; k < 1500; ++k) {
+    if (k == 300) x[7] = 0.8;
+    Eigen::VectorXd y = x.head(4);
+    s.readings.push_back(y);
+    s.heater.push_back(0.0);
+    x = d.phi * x;
+  }
+  const auto flags = runFlags(s);
+  EXPECT_TRUE(has(flags, "heat the model does not know on mainboard"))
+      << ::testing::PrintToString(flags);
 }
 
 TEST(Kalman, TheFactoryBuildsItAndRefusesTheSmootherLive) {
