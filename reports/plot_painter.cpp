@@ -137,6 +137,29 @@ void drawLegend(QPainter& p, const QRectF& area, double top,
   }
 }
 
+/// Vertical grid lines, ticks and labels at `ticks` (x(v) maps a tick to the device), and the
+/// axis title under them.
+void drawXAxis(QPainter& p, const Frame& f, const std::vector<double>& ticks, const QString& label,
+               const std::function<double(double)>& x) {
+  const double u = f.unit;
+  p.setFont(font(u, 8.5));
+  const QFontMetricsF fm(p.font());
+  const double step = ticks.size() > 1 ? ticks[1] - ticks[0] : 1.0;
+  for (double v : ticks) {
+    const double xx = x(v);
+    p.setPen(QPen(QColor(225, 225, 225), 0.6 * u));
+    p.drawLine(QPointF(xx, f.plot.top()), QPointF(xx, f.plot.bottom()));
+    p.setPen(QPen(Qt::black, 0.8 * u));
+    p.drawLine(QPointF(xx, f.plot.bottom()), QPointF(xx, f.plot.bottom() + 3 * u));
+    const QString text = QString::fromStdString(tickLabel(v, step));
+    p.drawText(QPointF(xx - fm.horizontalAdvance(text) / 2, f.plot.bottom() + 5 * u + fm.ascent()),
+               text);
+  }
+  p.setFont(font(u, 9));
+  p.drawText(QRectF(f.plot.left(), f.plot.bottom() + 20 * u, f.plot.width(), 16 * u),
+             Qt::AlignCenter, label);
+}
+
 QPen seriesPen(const Series& s, double unit) {
   QPen pen(colourOf(s.colour), 1.3 * unit);
   pen.setJoinStyle(Qt::RoundJoin);
@@ -229,23 +252,8 @@ void paintTimePlot(QPainter& p, const QRectF& area, const TimePlot& plot, double
   drawYAxis(p, f, left, niceTicks(left.lo, left.hi, 6), plot.left_label, false, yl);
   if (has_right)
     drawYAxis(p, f, right, niceTicks(right.lo, right.hi, 6), plot.right_label, true, yr);
-  p.setFont(font(u, 8.5));
-  const QFontMetricsF fm(p.font());
-  const auto xticks = niceTicks(t0 / scale, t1 / scale, 8);
-  const double xstep = xticks.size() > 1 ? xticks[1] - xticks[0] : 1.0;
-  for (double v : xticks) {
-    const double xx = x(v * scale);
-    p.setPen(QPen(QColor(225, 225, 225), 0.6 * u));
-    p.drawLine(QPointF(xx, f.plot.top()), QPointF(xx, f.plot.bottom()));
-    p.setPen(QPen(Qt::black, 0.8 * u));
-    p.drawLine(QPointF(xx, f.plot.bottom()), QPointF(xx, f.plot.bottom() + 3 * u));
-    const QString text = QString::fromStdString(tickLabel(v, xstep));
-    p.drawText(QPointF(xx - fm.horizontalAdvance(text) / 2, f.plot.bottom() + 5 * u + fm.ascent()),
-               text);
-  }
-  p.setFont(font(u, 9));
-  p.drawText(QRectF(f.plot.left(), f.plot.bottom() + 20 * u, f.plot.width(), 16 * u),
-             Qt::AlignCenter, time_label);
+  drawXAxis(p, f, niceTicks(t0 / scale, t1 / scale, 8), time_label,
+            [&](double v) { return x(v * scale); });
 
   // Events on the time axis, behind the data.
   std::vector<std::pair<QString, QPen>> legend;
@@ -316,21 +324,7 @@ void paintScatter(QPainter& p, const QRectF& area, const ScatterPlot& plot, doub
   auto y = [&](double v) { return f.plot.bottom() - (v - r.lo) / (r.hi - r.lo) * f.plot.height(); };
   const auto ticks = niceTicks(r.lo, r.hi, 6);
   drawYAxis(p, f, r, ticks, plot.y_label, false, y);
-  p.setFont(font(u, 8.5));
-  const QFontMetricsF fm(p.font());
-  const double step = ticks.size() > 1 ? ticks[1] - ticks[0] : 1.0;
-  for (double v : ticks) {
-    const double xx = x(v);
-    p.setPen(QPen(QColor(225, 225, 225), 0.6 * u));
-    p.drawLine(QPointF(xx, f.plot.top()), QPointF(xx, f.plot.bottom()));
-    p.setPen(QPen(Qt::black, 0.8 * u));
-    const QString text = QString::fromStdString(tickLabel(v, step));
-    p.drawText(QPointF(xx - fm.horizontalAdvance(text) / 2, f.plot.bottom() + 5 * u + fm.ascent()),
-               text);
-  }
-  p.setFont(font(u, 9));
-  p.drawText(QRectF(f.plot.left(), f.plot.bottom() + 20 * u, f.plot.width(), 16 * u),
-             Qt::AlignCenter, QString::fromStdString(plot.x_label));
+  drawXAxis(p, f, ticks, QString::fromStdString(plot.x_label), x);
 
   p.save();
   p.setClipRect(f.plot);
