@@ -517,22 +517,7 @@ int cmdRun(const Argv& argv) {
     } catch (const std::invalid_argument& e) {
       args.fail(std::string("--report-format: ") + e.what());
     }
-    const std::string dir = args.value("report-dir", "");
-    auto where = [dir](const std::string& db) {
-      return dir.empty() ? reports::defaultReportDir(db) : dir;
-    };
-    auto list = [](const std::vector<std::string>& files) {
-      std::string s;
-      for (const auto& f : files) s += (s.empty() ? "" : " ") + f;
-      return s;
-    };
-    o.after_test = [formats, where, list](const std::string& db, std::int64_t run,
-                                          std::ostream& out) {
-      out << "  report: " << list(reports::writeTestReport(db, run, where(db), formats)) << "\n";
-    };
-    o.after_campaign = [formats, where, list](const std::string& db, std::ostream& out) {
-      out << "summary: " << list(reports::writeCampaignReport(db, where(db), formats)) << "\n";
-    };
+    reports::reportAsTestsEnd(o, formats, args.value("report-dir", ""));
   }
   o.campaign_path = args.positional()[0];
   o.simulate = args.flag("simulate");
@@ -599,7 +584,9 @@ estimator::IdentificationRun identificationRun(const std::string& source, long r
     r.name = source + " run " + std::to_string(run_id);
     std::vector<double> dt;
     for (std::size_t k = 0; k < s.t.size(); ++k) {
-      if (!std::isfinite(s.reference[k])) continue;  // before the first reference reading
+      // Samples before the first reference reading are left out; a gap later would break the even
+      // spacing the fit needs, so it is kept and refused by name.
+      if (r.node_c.empty() && !std::isfinite(s.reference[k])) continue;
       Eigen::VectorXd y(nodes);
       for (int i = 0; i < nodes; ++i) y[i] = s.nodes[static_cast<std::size_t>(i)][k];
       if (!r.node_c.empty()) dt.push_back(s.t[k] - s.t[k - 1]);

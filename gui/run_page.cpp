@@ -189,15 +189,7 @@ void RunPage::start() {
   o.simulate = simulate_;
   o.speed = speed_->value();
   // Reports as the tests end, next to the record, as the command line does.
-  const reports::Formats formats;
-  o.after_test = [formats](const std::string& db, std::int64_t run, std::ostream& out) {
-    for (const auto& f : reports::writeTestReport(db, run, reports::defaultReportDir(db), formats))
-      out << "report: " << f << "\n";
-  };
-  o.after_campaign = [formats](const std::string& db, std::ostream& out) {
-    for (const auto& f : reports::writeCampaignReport(db, reports::defaultReportDir(db), formats))
-      out << "summary: " << f << "\n";
-  };
+  reports::reportAsTestsEnd(o, reports::Formats{});
   try {
     record_path_ = QString::fromStdString(bench::loadCampaign(o.campaign_path).results_path);
   } catch (const std::exception& e) {

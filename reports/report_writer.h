@@ -7,6 +7,7 @@
 #include <string>
 #include <vector>
 
+#include "bench/campaign_run.h"
 #include "reports/report_data.h"
 
 namespace tvac::reports {
@@ -29,5 +30,11 @@ std::vector<std::string> writeTestReport(const std::string& db_path, std::int64_
 /// Writes the campaign summary (the latest run of each test); returns the files written.
 std::vector<std::string> writeCampaignReport(const std::string& db_path, const std::string& dir,
                                              const Formats& formats);
+
+/// Sets a run's hooks so that each test's report is written when its run closes and the summary
+/// at the end, into `dir` (empty: defaultReportDir of the record); the files written are listed on
+/// the run's output. Used by `tvac-bench run` and the GUI's Run tab.
+void reportAsTestsEnd(bench::RunOptions& options, const Formats& formats,
+                      const std::string& dir = "");
 
 }  // namespace tvac::reports
