@@ -124,7 +124,8 @@ Campaign parseCampaign(const std::string& text, const std::string& file,
   if (est) {
     est->rejectUnknownKeys({"model", "name", "gain_w_per_k_s", "initial", "node_noise_k2_per_s",
                             "rate_noise_k2_per_s3", "bias_noise_w2_per_s", "sensor_noise_c",
-                            "pressure_exponent"});
+                            "pressure_exponent", "manoeuvre_rate_noise_k2_per_s3",
+                            "mode_switch_per_s"});
     // The Kalman filter's noise model (docs/estimator.md); the observer ignores these.
     auto& kf = c.estimator.kalman;
     auto nonNegative = [&](std::string_view key, double& into) {
@@ -137,6 +138,8 @@ Campaign parseCampaign(const std::string& text, const std::string& file,
     nonNegative("rate_noise_k2_per_s3", kf.rate_noise_k2_per_s3);
     nonNegative("bias_noise_w2_per_s", kf.bias_noise_w2_per_s);
     nonNegative("pressure_exponent", kf.pressure_exponent);
+    nonNegative("manoeuvre_rate_noise_k2_per_s3", kf.manoeuvre_rate_noise_k2_per_s3);
+    kf.mode_switch_per_s = positive(*est, "mode_switch_per_s", kf.mode_switch_per_s);
     kf.sensor_noise_c = positive(*est, "sensor_noise_c", kf.sensor_noise_c);
     c.model_spec = resolve(base, est->optionalString("model").value_or(c.model_spec));
     c.estimator.name = est->optionalString("name").value_or(c.estimator.name);

@@ -48,6 +48,12 @@ constexpr int kExitBadInput = 3;
 using Argv = std::vector<std::string>;
 
 std::vector<OptionSpec> estimatorOptions() {
+  const estimator::KalmanSettings kf;
+  auto g = [](double v) {
+    char buf[32];
+    std::snprintf(buf, sizeof buf, "%g", v);
+    return std::string(buf);
+  };
   return {
       {"model", "FILE", "thermal model file (default: builtin:table3, the paper's Table 3)"},
       {"estimator", "NAME",
@@ -56,12 +62,25 @@ std::vector<OptionSpec> estimatorOptions() {
        "observer gain, W/(K s): one value, or one per node as G0,G1,.. (default 0.05)"},
       {"init", "POLICY", "observer start: measured (default) or zero (as the paper)"},
       {"settle", "S", "'after settling' metrics skip the first S seconds (default 300)"},
-      {"kf-node-noise", "Q", "kalman: node process noise, K^2/s (default 1e-4)"},
-      {"kf-rate-noise", "Q", "kalman: T4 rate process noise, K^2/s^3 (default 1e-4)"},
-      {"kf-sensor-noise", "S", "kalman: node sensor noise, K (default 0.1)"},
-      {"kf-pressure-exponent", "N", "kalman: air conductance ~ (p/101.325 kPa)^N (default 0.317)"},
+      {"kf-node-noise", "Q",
+       "kalman: node process noise, K^2/s (default " + g(kf.node_noise_k2_per_s) + ")"},
+      {"kf-rate-noise", "Q",
+       "kalman: T4 rate process noise (steady air), K^2/s^3 (default " +
+           g(kf.rate_noise_k2_per_s3) + ")"},
+      {"kf-manoeuvre-noise", "Q",
+       "kalman: T4 rate process noise when the air manoeuvres, K^2/s^3; 0 turns the two-mode "
+       "filter off (default " +
+           g(kf.manoeuvre_rate_noise_k2_per_s3) + ")"},
+      {"kf-switch-rate", "R",
+       "kalman: how often the air switches between steady and manoeuvre, 1/s (default " +
+           g(kf.mode_switch_per_s) + ")"},
+      {"kf-sensor-noise", "S",
+       "kalman: node sensor noise, K (default " + g(kf.sensor_noise_c) + ")"},
+      {"kf-pressure-exponent", "N",
+       "kalman: air conductance ~ (p/101.325 kPa)^N (default " + g(kf.pressure_exponent) + ")"},
       {"kf-bias-noise", "Q",
-       "kalman: heat-bias process noise on heater and mainboard, W^2/s (1e-3)"},
+       "kalman: heat-bias process noise on heater and mainboard, W^2/s (default " +
+           g(kf.bias_noise_w2_per_s) + ")"},
   };
 }
 
@@ -112,9 +131,15 @@ ReplayOptions replayFrom(const Args& args) {
   kf.sensor_noise_c = args.number("kf-sensor-noise", kf.sensor_noise_c);
   kf.pressure_exponent = args.number("kf-pressure-exponent", kf.pressure_exponent);
   kf.bias_noise_w2_per_s = args.number("kf-bias-noise", kf.bias_noise_w2_per_s);
+  kf.manoeuvre_rate_noise_k2_per_s3 =
+      args.number("kf-manoeuvre-noise", kf.manoeuvre_rate_noise_k2_per_s3);
+  kf.mode_switch_per_s = args.number("kf-switch-rate", kf.mode_switch_per_s);
   if (kf.node_noise_k2_per_s < 0 || kf.rate_noise_k2_per_s3 < 0 || !(kf.sensor_noise_c > 0) ||
-      kf.bias_noise_w2_per_s < 0 || kf.pressure_exponent < 0) {
-    args.fail("--kf-*: noises must not be negative and the sensor noise must be positive");
+      kf.bias_noise_w2_per_s < 0 || kf.pressure_exponent < 0 ||
+      kf.manoeuvre_rate_noise_k2_per_s3 < 0 || !(kf.mode_switch_per_s > 0)) {
+    args.fail(
+        "--kf-*: noises must not be negative, the sensor noise and the switch rate must be "
+        "positive");
   }
   return r;
 }

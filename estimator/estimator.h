@@ -15,10 +15,12 @@
 
 namespace tvac::estimator {
 
-/// The Kalman filter's and smoother's noise model (estimator/kalman.h).
+/// The Kalman filter's and smoother's noise model (estimator/kalman.h). The defaults were tuned
+/// (tvac-bench tune) on the offline twin's Test I and III at the bench's 1 s period with the
+/// model 20 % off, and checked on Test II and other seeds (docs/estimator.md, section 6).
 struct KalmanSettings {
-  double node_noise_k2_per_s = 1e-4;   ///< q_i: spectral density of w_i, K²/s
-  double rate_noise_k2_per_s3 = 1e-4;  ///< q_r: spectral density of w_r, K²/s³
+  double node_noise_k2_per_s = 4e-7;   ///< q_i: spectral density of w_i, K²/s
+  double rate_noise_k2_per_s3 = 1e-9;  ///< q_r: spectral density of w_r, K²/s³ (steady)
   double sensor_noise_c = 0.1;         ///< standard deviation of a node reading
   double pressure_exponent = 0.317;    ///< n of f(p); 0: constant conductances
   double t4_initial_sd_c = 20.0;       ///< prior on T4 at the first sample (it starts at T_surface)
@@ -28,7 +30,13 @@ struct KalmanSettings {
   /// own error in those nodes' heater response. Default: the heater and the mainboard (the inner
   /// nodes; the enclosed air and the surface are left to tell T4).
   std::vector<int> bias_nodes = {0, 1};
-  double bias_noise_w2_per_s = 1e-3;  ///< q_b: spectral density of each bias's random walk
+  double bias_noise_w2_per_s = 9e-4;  ///< q_b: spectral density of each bias's random walk
+  /// Two ways the air may move (an interacting multiple model, docs/estimator.md): steadily, with
+  /// rate_noise_k2_per_s3, or in a manoeuvre (a ramp starting or ending), with this rate noise.
+  /// 0: one model only (the plain filter).
+  double manoeuvre_rate_noise_k2_per_s3 = 1.2e-3;
+  /// How often the air switches between the two, per second (either way).
+  double mode_switch_per_s = 7e-4;
 };
 
 /// Settings that select and tune an estimator; the defaults are the ones simulation favoured

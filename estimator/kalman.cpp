@@ -32,7 +32,15 @@ KalmanT4Estimator::KalmanT4Estimator(const ThermalModel& model, const KalmanSett
                                   ")");
     }
   }
+  if (settings.manoeuvre_rate_noise_k2_per_s3 < 0.0 ||
+      (settings.manoeuvre_rate_noise_k2_per_s3 > 0.0 && !(settings.mode_switch_per_s > 0.0))) {
+    throw std::invalid_argument(
+        "Kalman filter: the manoeuvre rate noise must be >= 0, and with one the mode switch rate "
+        "> 0");
+  }
   m_ = n_ + 2 + static_cast<int>(settings.bias_nodes.size());
+  modes_.resize(settings.manoeuvre_rate_noise_k2_per_s3 > 0.0 ? 2 : 1);
+  switch_probability_ = 1.0 - std::exp(-settings.mode_switch_per_s * period_s);
   r_ = Eigen::MatrixXd::Identity(n_, n_) * settings.sensor_noise_c * settings.sensor_noise_c;
   reset();
 }
@@ -41,6 +49,8 @@ void KalmanT4Estimator::reset() {
   started_ = false;
   x_ = Eigen::VectorXd::Zero(m_);
   p_ = Eigen::MatrixXd::Zero(m_, m_);
+  for (auto& mode : modes_) mode = {x_, p_, Eigen::VectorXd::Zero(n_), s_};
+  mu_.assign(modes_.size(), 1.0 / static_cast<double>(modes_.size()));
   nu_ = Eigen::VectorXd::Zero(n_);
   s_ = Eigen::MatrixXd::Identity(n_, n_);
   last_heater_ = 0.0;
@@ -171,17 +181,21 @@ const KalmanT4Estimator::Discrete& KalmanT4Estimator::discreteAt(double pressure
   discrete_.phi = zoh.leftCols(m);
   discrete_.gamma = zoh.col(m);
   // Van Loan: exp([[-A, Qc], [0, A^T]] T) = [[., M12], [0, M22]]; Phi = M22^T, Q = Phi M12.
-  Eigen::MatrixXd qc = Eigen::MatrixXd::Zero(m, m);
-  for (int i = 0; i < n_; ++i) qc(i, i) = settings_.node_noise_k2_per_s;
-  qc(n_ + 1, n_ + 1) = settings_.rate_noise_k2_per_s3;
-  for (int j = n_ + 2; j < m; ++j) qc(j, j) = settings_.bias_noise_w2_per_s;
-  Eigen::MatrixXd vl = Eigen::MatrixXd::Zero(2 * m, 2 * m);
-  vl.topLeftCorner(m, m) = -a;
-  vl.topRightCorner(m, m) = qc;
-  vl.bottomRightCorner(m, m) = a.transpose();
-  const Eigen::MatrixXd e = (vl * period_s_).exp();
-  const Eigen::MatrixXd q = discrete_.phi * e.topRightCorner(m, m);
-  discrete_.q = 0.5 * (q + q.transpose());
+  discrete_.q.clear();
+  for (std::size_t mode = 0; mode < modes_.size(); ++mode) {
+    Eigen::MatrixXd qc = Eigen::MatrixXd::Zero(m, m);
+    for (int i = 0; i < n_; ++i) qc(i, i) = settings_.node_noise_k2_per_s;
+    qc(n_ + 1, n_ + 1) =
+        mode == 0 ? settings_.rate_noise_k2_per_s3 : settings_.manoeuvre_rate_noise_k2_per_s3;
+    for (int j = n_ + 2; j < m; ++j) qc(j, j) = settings_.bias_noise_w2_per_s;
+    Eigen::MatrixXd vl = Eigen::MatrixXd::Zero(2 * m, 2 * m);
+    vl.topLeftCorner(m, m) = -a;
+    vl.topRightCorner(m, m) = qc;
+    vl.bottomRightCorner(m, m) = a.transpose();
+    const Eigen::MatrixXd e = (vl * period_s_).exp();
+    const Eigen::MatrixXd q = discrete_.phi * e.topRightCorner(m, m);
+    discrete_.q.push_back(0.5 * (q + q.transpose()));
+  }
   return discrete_;
 }
 
@@ -197,13 +211,67 @@ void KalmanT4Estimator::initialise(const Eigen::VectorXd& y) {
   p_(n_, n_) = settings_.t4_initial_sd_c * settings_.t4_initial_sd_c;
   p_(n_ + 1, n_ + 1) = settings_.rate_initial_sd_c_per_s * settings_.rate_initial_sd_c_per_s;
   for (int j = n_ + 2; j < m_; ++j) p_(j, j) = 0.25;  // biases start at 0 W, +-0.5 W
+  for (auto& mode : modes_) {
+    mode.x = x_;
+    mode.p = p_;
+  }
+  mu_.assign(modes_.size(), 1.0 / static_cast<double>(modes_.size()));
   started_ = true;
 }
 
 void KalmanT4Estimator::predict(double heater_w, double pressure_kpa) {
   const auto& d = discreteAt(pressure_kpa);
-  x_ = d.phi * x_ + d.gamma * heater_w;
-  p_ = d.phi * p_ * d.phi.transpose() + d.q;
+  if (modes_.size() == 2) {
+    // Mixing: each mode starts this step from the mixture of where the modes could have come
+    // from, weighted by the Markov switch (symmetric, probability `switch_probability_`).
+    const double sw = switch_probability_;
+    const double pij[2][2] = {{1.0 - sw, sw}, {sw, 1.0 - sw}};
+    std::vector<Mode> mixed = modes_;
+    std::vector<double> c(2, 0.0);
+    for (int j = 0; j < 2; ++j) {
+      for (int i = 0; i < 2; ++i) c[j] += pij[i][j] * mu_[i];
+      mixed[j].x.setZero();
+      for (int i = 0; i < 2; ++i) mixed[j].x += pij[i][j] * mu_[i] / c[j] * modes_[i].x;
+      mixed[j].p.setZero();
+      for (int i = 0; i < 2; ++i) {
+        const Eigen::VectorXd dx = modes_[i].x - mixed[j].x;
+        mixed[j].p += pij[i][j] * mu_[i] / c[j] * (modes_[i].p + dx * dx.transpose());
+      }
+    }
+    modes_ = std::move(mixed);
+    mu_ = c;  // the predicted mode probabilities, until the update weighs them
+  }
+  for (std::size_t j = 0; j < modes_.size(); ++j) {
+    auto& mode = modes_[j];
+    mode.x = d.phi * mode.x + d.gamma * heater_w;
+    mode.p = d.phi * mode.p * d.phi.transpose() + d.q[j];
+  }
+  combine();
+}
+
+double KalmanT4Estimator::updateMode(Mode& mode, const std::vector<int>& rows,
+                                     const Eigen::VectorXd& y) {
+  const int k = static_cast<int>(rows.size());
+  Eigen::MatrixXd h = Eigen::MatrixXd::Zero(k, m_);
+  Eigen::VectorXd z(k);
+  Eigen::MatrixXd r = Eigen::MatrixXd::Zero(k, k);
+  for (int j = 0; j < k; ++j) {
+    const int row = rows[static_cast<std::size_t>(j)];
+    h(j, row) = 1.0;
+    z[j] = y[row];
+    r(j, j) = r_(row, row);
+  }
+  mode.nu = z - h * mode.x;
+  mode.s = h * mode.p * h.transpose() + r;
+  const Eigen::LLT<Eigen::MatrixXd> llt(mode.s);
+  const Eigen::MatrixXd gain = llt.solve(h * mode.p).transpose();  // P H^T S^-1
+  mode.x += gain * mode.nu;
+  // Joseph form: stays symmetric and positive.
+  const Eigen::MatrixXd i_kh = Eigen::MatrixXd::Identity(m_, m_) - gain * h;
+  mode.p = i_kh * mode.p * i_kh.transpose() + gain * r * gain.transpose();
+  // log N(nu; 0, S), up to the constant every mode shares.
+  const Eigen::MatrixXd l = llt.matrixL();
+  return -0.5 * mode.nu.dot(llt.solve(mode.nu)) - l.diagonal().array().log().sum();
 }
 
 bool KalmanT4Estimator::update(const Eigen::VectorXd& y) {
@@ -212,24 +280,36 @@ bool KalmanT4Estimator::update(const Eigen::VectorXd& y) {
   for (int i = 0; i < n_; ++i)
     if (std::isfinite(y[i]) && !stuck_[static_cast<std::size_t>(i)]) rows.push_back(i);
   if (rows.empty()) return false;
-  const int k = static_cast<int>(rows.size());
-  Eigen::MatrixXd h = Eigen::MatrixXd::Zero(k, m_);
-  Eigen::VectorXd z(k);
-  Eigen::MatrixXd r = Eigen::MatrixXd::Zero(k, k);
-  for (int j = 0; j < k; ++j) {
-    h(j, rows[static_cast<std::size_t>(j)]) = 1.0;
-    z[j] = y[rows[static_cast<std::size_t>(j)]];
-    r(j, j) = r_(rows[static_cast<std::size_t>(j)], rows[static_cast<std::size_t>(j)]);
+  std::vector<double> log_l(modes_.size());
+  for (std::size_t j = 0; j < modes_.size(); ++j) log_l[j] = updateMode(modes_[j], rows, y);
+  if (modes_.size() == 2) {
+    // Bayes on the modes; a floor keeps either from being ruled out for good.
+    const double top = std::max(log_l[0], log_l[1]);
+    double total = 0.0;
+    for (std::size_t j = 0; j < 2; ++j) total += mu_[j] *= std::exp(log_l[j] - top);
+    for (double& mu : mu_) mu = std::max(mu / total, 1e-9);
   }
-  nu_ = z - h * x_;
-  s_ = h * p_ * h.transpose() + r;
-  const Eigen::LLT<Eigen::MatrixXd> llt(s_);
-  const Eigen::MatrixXd gain = llt.solve(h * p_).transpose();  // P H^T S^-1
-  x_ += gain * nu_;
-  // Joseph form: stays symmetric and positive.
-  const Eigen::MatrixXd i_kh = Eigen::MatrixXd::Identity(m_, m_) - gain * h;
-  p_ = i_kh * p_ * i_kh.transpose() + gain * r * gain.transpose();
+  combine();
   return true;
+}
+
+void KalmanT4Estimator::combine() {
+  if (modes_.size() == 1) {
+    x_ = modes_[0].x;
+    p_ = modes_[0].p;
+    nu_ = modes_[0].nu;
+    s_ = modes_[0].s;
+    return;
+  }
+  x_ = mu_[0] * modes_[0].x + mu_[1] * modes_[1].x;
+  p_.setZero();
+  for (std::size_t j = 0; j < 2; ++j) {
+    const Eigen::VectorXd dx = modes_[j].x - x_;
+    p_ += mu_[j] * (modes_[j].p + dx * dx.transpose());
+  }
+  const auto& top = modes_[mu_[1] > mu_[0] ? 1 : 0];
+  nu_ = top.nu;
+  s_ = top.s;
 }
 
 double KalmanT4Estimator::step(double heater_w, const Eigen::Ref<const Eigen::VectorXd>& node_c,
@@ -265,6 +345,10 @@ std::vector<double> smoothT4(const ThermalModel& model, const KalmanSettings& se
   // each step k -> k+1; the backward pass uses exactly the same.
   std::vector<KalmanT4Estimator::Discrete> models;
   std::vector<std::uint32_t> model_of(count, 0);
+  // With the IMM, the backward pass takes each step's process noise as the mixture of the modes'
+  // by their probabilities after that step (an approximation of IMM smoothing that keeps the
+  // smoother a plain RTS pass): the manoeuvre mode's weight per step.
+  std::vector<double> manoeuvre(count, 0.0);
   double last_p = std::numeric_limits<double>::quiet_NaN();
   for (std::size_t k = 0; k < count; ++k) {
     const auto& s = samples[k];
@@ -277,6 +361,7 @@ std::vector<double> smoothT4(const ThermalModel& model, const KalmanSettings& se
       if (models.empty() || models.back().f != d.f) models.push_back(d);
       model_of[k - 1] = static_cast<std::uint32_t>(models.size() - 1);
       kf.update(s.node_c);
+      if (kf.modeProbabilities().size() == 2) manoeuvre[k - 1] = kf.modeProbabilities()[1];
     }
     if (std::isfinite(s.pressure_kpa)) last_p = s.pressure_kpa;
     xf[k] = kf.state();
@@ -291,7 +376,10 @@ std::vector<double> smoothT4(const ThermalModel& model, const KalmanSettings& se
   for (std::size_t k = count - 1; k-- > 0;) {
     const auto& d = models[model_of[k]];
     const Eigen::VectorXd xp = d.phi * xf[k] + d.gamma * samples[k].heater_w;
-    const Eigen::MatrixXd pp = d.phi * pf[k] * d.phi.transpose() + d.q;
+    const Eigen::MatrixXd q =
+        d.q.size() == 2 ? Eigen::MatrixXd((1.0 - manoeuvre[k]) * d.q[0] + manoeuvre[k] * d.q[1])
+                        : d.q[0];
+    const Eigen::MatrixXd pp = d.phi * pf[k] * d.phi.transpose() + q;
     const Eigen::MatrixXd c = pp.llt().solve(d.phi * pf[k]).transpose();  // P_f Phi^T P_p^-1
     xs = xf[k] + c * (xs - xp);
     ps = pf[k] + c * (ps - pp) * c.transpose();

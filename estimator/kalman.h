@@ -13,6 +13,12 @@
 /// zero-order-hold discretisation (transition and process covariance by Van Loan) is recomputed
 /// when f(p) moves by more than 0.2 %. The same model drives the fixed-interval
 /// (Rauch-Tung-Striebel) smoother for replay (smoothT4).
+///
+/// With a manoeuvre rate noise set, the filter is an interacting multiple model (IMM, Blom and
+/// Bar-Shalom): two such filters that differ only in q_r, "steady" (the air holds or ramps on)
+/// and "manoeuvre" (a ramp starts or ends), mixed every sample by a Markov switch and weighted by
+/// how well each predicted the readings. A quiet prior in soaks and steady ramps, a quick one at
+/// the corners.
 
 #include <Eigen/Core>
 #include <string>
@@ -51,19 +57,25 @@ class KalmanT4Estimator final : public Estimator {
   const Eigen::VectorXd& innovation() const { return nu_; }
   const Eigen::MatrixXd& innovationCovariance() const { return s_; }
 
-  /// The discrete model at pressure factor f: x[k+1] = phi x[k] + gamma u[k] + w, cov(w) = q.
+  /// The discrete model at pressure factor f: x[k+1] = phi x[k] + gamma u[k] + w, cov(w) = q[j]
+  /// in mode j (steady first, then the manoeuvre if there is one).
   struct Discrete {
     double f = -1.0;
-    Eigen::MatrixXd phi, q;
+    Eigen::MatrixXd phi;
     Eigen::VectorXd gamma;
+    std::vector<Eigen::MatrixXd> q;
   };
   const Discrete& discreteAt(double pressure_kpa);
   /// The measurement update alone (public for the smoother): returns false if y has no finite
   /// value.
   bool update(const Eigen::VectorXd& y);
+  /// Mixing (with two modes) and the time update of every mode.
   void predict(double heater_w, double pressure_kpa);
   void initialise(const Eigen::VectorXd& y);
   bool initialised() const { return started_; }
+  /// Each mode's probability after the last update: {1} for the plain filter, {steady,
+  /// manoeuvre} for the IMM.
+  const std::vector<double>& modeProbabilities() const { return mu_; }
 
  private:
   ThermalModel model_;
@@ -72,6 +84,19 @@ class KalmanT4Estimator final : public Estimator {
   int n_;  // nodes
   int m_;  // states: nodes, T4, its rate, the biases
   Discrete discrete_;
+  /// One Gaussian per mode; x_, p_ are their mixture (the estimate), nu_, s_ the innovation of
+  /// the most probable mode.
+  struct Mode {
+    Eigen::VectorXd x;
+    Eigen::MatrixXd p;
+    Eigen::VectorXd nu;
+    Eigen::MatrixXd s;
+  };
+  double updateMode(Mode& mode, const std::vector<int>& rows, const Eigen::VectorXd& y);
+  void combine();
+  std::vector<Mode> modes_;
+  std::vector<double> mu_;
+  double switch_probability_ = 0.0;  // per sample
   Eigen::VectorXd x_, nu_;
   Eigen::MatrixXd p_, s_, r_;
   double last_heater_ = 0.0, last_pressure_ = std::numeric_limits<double>::quiet_NaN();

@@ -12,9 +12,15 @@ namespace {
 std::vector<double*> gains(EstimatorSettings& s, std::vector<std::string>& names) {
   names.clear();
   if (s.name == "kalman") {
+    auto& kf = s.kalman;
     names = {"node_noise_k2_per_s", "rate_noise_k2_per_s3", "bias_noise_w2_per_s"};
-    return {&s.kalman.node_noise_k2_per_s, &s.kalman.rate_noise_k2_per_s3,
-            &s.kalman.bias_noise_w2_per_s};
+    std::vector<double*> out = {&kf.node_noise_k2_per_s, &kf.rate_noise_k2_per_s3,
+                                &kf.bias_noise_w2_per_s};
+    if (kf.manoeuvre_rate_noise_k2_per_s3 > 0.0) {  // the two-mode filter: its modes too
+      names.insert(names.end(), {"manoeuvre_rate_noise_k2_per_s3", "mode_switch_per_s"});
+      out.insert(out.end(), {&kf.manoeuvre_rate_noise_k2_per_s3, &kf.mode_switch_per_s});
+    }
+    return out;
   }
   // The observer: one gain for every node.
   if (s.gain_w_per_k_s.size() != 1) {

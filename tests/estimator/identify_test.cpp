@@ -138,8 +138,10 @@ TEST(Tune, FromABadStartTheKalmanNoisesImproveTheCostAndNeverWorsenIt) {
       twinRun(profiles::loadProfile("builtin:test1"), config, false)};
   EstimatorSettings start;
   start.name = "kalman";
-  start.kalman.rate_noise_k2_per_s3 = 1e-9;  // far too stiff: T4 can hardly move
+  start.kalman.manoeuvre_rate_noise_k2_per_s3 = 0.0;  // the plain filter,
+  start.kalman.rate_noise_k2_per_s3 = 1e-9;           // far too stiff: T4 can hardly move
   const auto r = tuneEstimator(ThermalModel::paperTable3(), start, runs);
+  EXPECT_EQ(r.names.size(), 3u);
   EXPECT_LE(r.cost_c, r.start_cost_c);
   EXPECT_LT(r.cost_c, 0.7 * r.start_cost_c) << r.start_cost_c << " -> " << r.cost_c;
   // The reported cost is the cost of the reported settings.
@@ -147,6 +149,13 @@ TEST(Tune, FromABadStartTheKalmanNoisesImproveTheCostAndNeverWorsenIt) {
   // Tuning from the tuned point does not make it worse.
   const auto again = tuneEstimator(ThermalModel::paperTable3(), r.settings, runs);
   EXPECT_LE(again.cost_c, r.cost_c);
+  // The two-mode filter (the default) has two settings more, and tuning it is never worse.
+  start.kalman = KalmanSettings{};
+  TuneOptions few;
+  few.max_evaluations = 40;
+  const auto imm = tuneEstimator(ThermalModel::paperTable3(), start, runs, few);
+  EXPECT_EQ(imm.names.size(), 5u);
+  EXPECT_LE(imm.cost_c, imm.start_cost_c);
 }
 
 TEST(Tune, TheObserverGainIsTunedToo) {

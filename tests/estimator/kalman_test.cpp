@@ -22,6 +22,7 @@ KalmanSettings settings() {
   s.bias_noise_w2_per_s = 1e-3;
   s.pressure_exponent = 0.0;
   s.sensor_noise_c = 0.1;
+  s.manoeuvre_rate_noise_k2_per_s3 = 0.0;  // the plain filter: its covariance is exact
   return s;
 }
 
@@ -57,7 +58,7 @@ Simulation simulate(KalmanT4Estimator& kf, int steps, std::mt19937_64& rng) {
     sim.truth.push_back(x);
     sim.readings.push_back(y);
     sim.heater.push_back(u);
-    x = d.phi * x + d.gamma * u + draw(d.q);
+    x = d.phi * x + d.gamma * u + draw(d.q[0]);
   }
   return sim;
 }
@@ -160,7 +161,10 @@ Scenario scenario(double rate, double reported, double bias0, int fail_at, int s
 
 std::vector<std::string> runFlags(const Scenario& s, int stuck_node = -1, int stuck_from = -1,
                                   int stuck_to = -1) {
-  KalmanT4Estimator kf(ThermalModel::paperTable3(), settings(), 1.0);
+  // What a user gets: the default settings (the two-mode filter).
+  KalmanSettings defaults;
+  defaults.pressure_exponent = 0.0;
+  KalmanT4Estimator kf(ThermalModel::paperTable3(), defaults, 1.0);
   std::vector<std::string> flags;
   Eigen::VectorXd held;
   for (std::size_t k = 0; k < s.readings.size(); ++k) {
@@ -212,6 +216,58 @@ TEST(Kalman, HeatTheModelDoesNotKnowIsFlaggedOnItsNode) {
   const auto flags = runFlags(s);
   EXPECT_TRUE(has(flags, "heat the model does not know on mainboard"))
       << ::testing::PrintToString(flags);
+}
+
+// The two-mode filter (IMM) on air that soaks, falls 60 K in a minute, soaks, then climbs slowly:
+// the truth from the filter's own model with the air set by hand, readings noisy (0.1 K) and
+// quantised. Neither single model does as well: the quiet one is late at the corners, the quick
+// one noisy in between; and the manoeuvre mode takes over at a corner and lets go in a soak.
+TEST(Kalman, TheTwoModeFilterBeatsEitherOfItsModesAloneOnRampsAndSoaks) {
+  const auto model = ThermalModel::paperTable3();
+  KalmanSettings imm;
+  imm.pressure_exponent = 0.0;
+  KalmanSettings quiet = imm, quick = imm;
+  quiet.manoeuvre_rate_noise_k2_per_s3 = 0.0;
+  quick.rate_noise_k2_per_s3 = imm.manoeuvre_rate_noise_k2_per_s3;
+  quick.manoeuvre_rate_noise_k2_per_s3 = 0.0;
+  auto air = [](int k) {
+    if (k < 600) return 20.0;
+    if (k < 660) return 20.0 - (k - 600);
+    if (k < 1500) return -40.0;
+    return -40.0 + 0.05 * (k - 1500);
+  };
+  KalmanT4Estimator truth_model(model, quiet, 1.0);
+  const auto d = truth_model.discreteAt(101.325);
+  Eigen::VectorXd x = Eigen::VectorXd::Zero(8);
+  x.head(5).setConstant(20.0);
+  std::mt19937_64 rng(3);
+  std::normal_distribution<double> normal;
+  KalmanT4Estimator a(model, imm, 1.0), b(model, quiet, 1.0), c(model, quick, 1.0);
+  double se_imm = 0.0, se_quiet = 0.0, se_quick = 0.0;
+  double manoeuvre_after_corner = 0.0, manoeuvre_in_soak = 1.0;
+  for (int k = 0; k < 2700; ++k) {
+    x[4] = air(k);
+    Eigen::VectorXd y = x.head(4);
+    for (int i = 0; i < 4; ++i) y[i] = std::round((y[i] + 0.1 * normal(rng)) * 16.0) / 16.0;
+    const double ea = a.step(0.0, y, 101.325) - x[4];
+    const double eb = b.step(0.0, y, 101.325) - x[4];
+    const double ec = c.step(0.0, y, 101.325) - x[4];
+    if (k >= 300) {
+      se_imm += ea * ea;
+      se_quiet += eb * eb;
+      se_quick += ec * ec;
+    }
+    if (k >= 600 && k < 700)
+      manoeuvre_after_corner = std::max(manoeuvre_after_corner, a.modeProbabilities()[1]);
+    if (k == 1400) manoeuvre_in_soak = a.modeProbabilities()[1];
+    x = d.phi * x;
+  }
+  // Seeds 3-6: 0.06 of the quiet model's squared error, 0.62-0.78 of the quick one's.
+  EXPECT_LT(se_imm, 0.5 * se_quiet) << se_imm << " " << se_quiet;
+  EXPECT_LT(se_imm, 0.9 * se_quick) << se_imm << " " << se_quick;
+  EXPECT_GT(manoeuvre_after_corner, 0.5);
+  EXPECT_LT(manoeuvre_in_soak, 0.2);
+  ASSERT_EQ(b.modeProbabilities().size(), 1u);
 }
 
 TEST(Kalman, TheFactoryBuildsItAndRefusesTheSmootherLive) {
