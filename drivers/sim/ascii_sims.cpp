@@ -266,8 +266,8 @@ class PayloadSim final : public DeviceSim {
 
  private:
   std::string frame(double t_s) {
-    if (!stuck_) {
-      for (int i = 0; i < 4 && i < w_.nodes(); ++i) t_[i] = w_.payloadSensor(i);
+    for (int i = 0; i < 4 && i < w_.nodes(); ++i) {
+      if (!stuck_ || (stuck_channel_ >= 0 && stuck_channel_ != i)) t_[i] = w_.payloadSensor(i);
     }
     const double q = w_.heater_w();
     std::uint16_t status = first_ ? 0x0100 : 0;

@@ -24,11 +24,16 @@ class DeviceSim {
   /// The device's own way of refusing a request (an exception reply, NAK, NA:...), used by the
   /// error fault; empty when the device has none.
   virtual std::string errorReply(std::string_view request) = 0;
-  /// Freezes (or releases) the device's measured value: a stuck sensor.
-  void setStuck(bool stuck) { stuck_ = stuck; }
+  /// Freezes (or releases) the device's measured value: a stuck sensor. `channel` picks one
+  /// value of a device that measures several (a payload node); -1 freezes every one.
+  void setStuck(bool stuck, int channel = -1) {
+    stuck_ = stuck;
+    stuck_channel_ = channel;
+  }
 
  protected:
   bool stuck_ = false;
+  int stuck_channel_ = -1;
 };
 
 enum class ChamberDialect { kWatlowF4t, kEspec };

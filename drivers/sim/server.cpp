@@ -40,6 +40,12 @@ void setField(FaultSpec& f, const std::string& key, double v, const std::string&
     f.delay_ms = v;
   else if (key == "stuck_at_s")
     f.stuck_at_s = v;
+  else if (key == "stuck_sensor")
+    f.stuck_sensor = v;
+  else if (key == "stuck_for_s")
+    f.stuck_for_s = v;
+  else if (key == "heater_fail_at_s")
+    f.heater_fail_at_s = v;
   else if (key == "hangup_at_s")
     f.hangup_at_s = v;
   else if (key == "hangup_for_s")
@@ -47,9 +53,12 @@ void setField(FaultSpec& f, const std::string& key, double v, const std::string&
   else {
     throw std::invalid_argument(
         where + ": unknown fault '" + key +
-        "'; known: drop, delay_ms, corrupt, error, stuck_at_s, hangup_at_s, hangup_for_s");
+        "'; known: drop, delay_ms, corrupt, error, stuck_at_s, stuck_sensor, stuck_for_s, "
+        "heater_fail_at_s, hangup_at_s, hangup_for_s");
   }
-  if (!std::isfinite(v) || (key == "delay_ms" && v < 0) || (key == "hangup_for_s" && v <= 0)) {
+  if (!std::isfinite(v) || (key == "delay_ms" && v < 0) || (key == "hangup_for_s" && v <= 0) ||
+      (key == "stuck_sensor" && (v < 0 || v > 3 || v != std::floor(v))) ||
+      (key == "stuck_for_s" && v <= 0)) {
     throw std::invalid_argument(where + ": bad value for " + key);
   }
 }
@@ -93,11 +102,13 @@ std::map<std::string, FaultSpec> loadFaultFile(const std::string& path) {
   for (const auto& name : deviceNames()) {
     const auto t = root.optionalTable(name);
     if (!t) continue;
-    t->rejectUnknownKeys(
-        {"drop", "delay_ms", "corrupt", "error", "stuck_at_s", "hangup_at_s", "hangup_for_s"});
+    static const std::vector<std::string_view> kKeys = {
+        "drop",         "delay_ms",    "corrupt",          "error",       "stuck_at_s",
+        "stuck_sensor", "stuck_for_s", "heater_fail_at_s", "hangup_at_s", "hangup_for_s"};
+    t->rejectUnknownKeys(kKeys);
     FaultSpec f;
-    for (const char* key :
-         {"drop", "delay_ms", "corrupt", "error", "stuck_at_s", "hangup_at_s", "hangup_for_s"}) {
+    for (std::string_view key_view : kKeys) {
+      const std::string key(key_view);
       if (auto v = t->optionalNumber(key)) {
         try {
           setField(f, key, *v, name);
@@ -264,7 +275,13 @@ void SimServer::run(const std::atomic<bool>& stop) {
     world_.advanceTo(now);
     for (auto& ep : endpoints_) {
       Endpoint& e = *ep;
-      if (e.fault.stuck_at_s >= 0.0 && now >= e.fault.stuck_at_s) e.device->setStuck(true);
+      if (e.fault.stuck_at_s >= 0.0 && now >= e.fault.stuck_at_s) {
+        const bool over =
+            e.fault.stuck_for_s > 0.0 && now >= e.fault.stuck_at_s + e.fault.stuck_for_s;
+        e.device->setStuck(!over, static_cast<int>(e.fault.stuck_sensor));
+      }
+      if (e.name == "payload" && e.fault.heater_fail_at_s >= 0.0 && now >= e.fault.heater_fail_at_s)
+        world_.setHeaterFailed(true);
       if (!e.hung && !e.hangup_done && e.fault.hangup_at_s >= 0.0 && now >= e.fault.hangup_at_s) {
         closePty(e);
         e.hung = true;

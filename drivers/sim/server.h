@@ -20,13 +20,17 @@ namespace tvac::sim {
 
 /// Faults for one device. Probabilities are per reply (per frame for the payload).
 struct FaultSpec {
-  double drop = 0.0;           ///< a reply is not sent
-  double delay_ms = 0.0;       ///< every reply waits this long (real time) before it is sent
-  double corrupt = 0.0;        ///< one byte of a reply is flipped
-  double error = 0.0;          ///< the request gets the device's refusal (exception, NAK, NA:)
-  double stuck_at_s = -1.0;    ///< from this simulated time the measured value freezes
-  double hangup_at_s = -1.0;   ///< at this simulated time the device hangs up ...
-  double hangup_for_s = 10.0;  ///< ... and comes back this much later (on a new pty)
+  double drop = 0.0;               ///< a reply is not sent
+  double delay_ms = 0.0;           ///< every reply waits this long (real time) before it is sent
+  double corrupt = 0.0;            ///< one byte of a reply is flipped
+  double error = 0.0;              ///< the request gets the device's refusal (exception, NAK, NA:)
+  double stuck_at_s = -1.0;        ///< from this simulated time the measured value freezes
+  double stuck_sensor = -1.0;      ///< payload: only this node's reading freezes (-1: every value)
+  double stuck_for_s = -1.0;       ///< ... and moves again this much later (-1: never)
+  double heater_fail_at_s = -1.0;  ///< payload: from here the heater delivers nothing, while its
+                                   ///< command is still reported (a broken element or wire)
+  double hangup_at_s = -1.0;       ///< at this simulated time the device hangs up ...
+  double hangup_for_s = 10.0;      ///< ... and comes back this much later (on a new pty)
 };
 
 /// "drop=0.1,delay_ms=50"; throws std::invalid_argument naming the bad key or value.

@@ -42,7 +42,7 @@ void World::step() {
     heater_w_ = cmd;
     next_control_s_ += period;
   }
-  inputs_.heater_w = heater_w_;
+  inputs_.heater_w = heater_failed_ ? 0.0 : heater_w_;
   plant_.advance(state_, inputs_, c_.step_s);
   t_s_ += c_.step_s;
 }

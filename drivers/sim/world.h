@@ -38,10 +38,12 @@ class World {
   double pressure_kpa() const { return state_.pressure_kpa; }
 
   // Instruments' views, with their own noise.
-  double probe_c();             ///< reference probe: lagging, noisy
-  double gauge_kpa();           ///< gauge: noisy
-  double payloadSensor(int i);  ///< payload node i: noisy, quantised
-  double heater_w() const { return heater_w_; }
+  double probe_c();                              ///< reference probe: lagging, noisy
+  double gauge_kpa();                            ///< gauge: noisy
+  double payloadSensor(int i);                   ///< payload node i: noisy, quantised
+  double heater_w() const { return heater_w_; }  ///< the command, as the payload reports it
+  /// A broken heater: the command goes on being computed and reported, nothing is delivered.
+  void setHeaterFailed(bool failed) { heater_failed_ = failed; }
   int nodes() const { return plant_.nodes(); }
 
  private:
@@ -55,6 +57,7 @@ class World {
   double next_control_s_ = 0.0;
   double heater_w_ = 0.0, c_prev_ = 0.0, e_prev_ = 0.0, e_prev2_ = 0.0;
   bool first_control_ = true;
+  bool heater_failed_ = false;
   std::mt19937_64 rng_;
   std::normal_distribution<double> normal_{0.0, 1.0};
 };

@@ -272,6 +272,33 @@ TEST(Sequencer, AHangUpPastItsLimitAbortsSafely) {
   EXPECT_EQ(count(b.rec, "SELECT COUNT(*) FROM events WHERE kind = 'safe_state'"), 1);
 }
 
+// What real payloads do, on the simulators: one sensor sticks for a minute while the heater node
+// moves, then the heater breaks while the payload keeps reporting its command. The Kalman filter
+// notices both, and the bench records each as an estimator event while the test goes on.
+TEST(Sequencer, AStuckSensorAndABrokenHeaterOnThePayloadAreRecordedAsEstimatorEvents) {
+  auto o = manual();
+  o.world.twin.heater.setpoint_c = 30.0;  // the heater works hard from the start
+  o.faults["payload"] =
+      sim::parseFaultSpec("stuck_at_s=30,stuck_sensor=2,stuck_for_s=60,heater_fail_at_s=120");
+  testing::RunningSim sim(o, "seq-payload-faults");
+  Bench b(sim, "[estimator]\nname = \"kalman\"\n", tmp("payload-faults.db"));
+  const auto out = b.run();
+  EXPECT_EQ(out.state, RunState::kPassed) << out.reason;
+  auto events = [&](const std::string& like) {
+    return count(b.rec, "SELECT COUNT(*) FROM events WHERE kind = 'estimator' AND message LIKE '" +
+                            like + "'");
+  };
+  EXPECT_EQ(events("sensor enclosed_air stuck at%"), 1);
+  EXPECT_EQ(events("sensor enclosed_air moves again%"), 1);
+  EXPECT_EQ(events("heater delivers about%"), 1);
+  // Nothing else was stuck, and the flags came after the faults began.
+  EXPECT_EQ(events("sensor heater%") + events("sensor mainboard%") + events("sensor surface%"), 0);
+  EXPECT_EQ(count(b.rec,
+                  "SELECT COUNT(*) FROM events WHERE kind = 'estimator' AND message LIKE "
+                  "'heater delivers about%' AND t_s < 150"),
+            0);
+}
+
 TEST(Sequencer, ASilentInstrumentFailsThePreCheck) {
   auto o = manual();
   o.faults["gauge"] = sim::parseFaultSpec("drop=1");
