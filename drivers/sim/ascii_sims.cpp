@@ -255,6 +255,7 @@ class PayloadSim final : public DeviceSim {
   PayloadSim(World& w, double rate_hz) : w_(w), period_s_(1.0 / rate_hz) {}
   std::string onBytes(std::string_view, double) override { return {}; }  // it only talks
   std::string errorReply(std::string_view) override { return {}; }
+  double nextDue() const override { return next_s_; }
   std::string poll(double t_s) override {
     std::string out;
     while (next_s_ <= t_s) {

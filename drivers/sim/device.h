@@ -3,6 +3,7 @@
 /// here independently of the drivers' codecs (a codec bug cannot cancel itself out; no sim file
 /// includes a driver header). Each simulator reads and writes the shared World.
 
+#include <limits>
 #include <memory>
 #include <string>
 #include <string_view>
@@ -19,6 +20,8 @@ class DeviceSim {
   virtual std::string onBytes(std::string_view in, double t_s) = 0;
   /// Unsolicited output due by t_s (telemetry frames, a gauge's power-up stream).
   virtual std::string poll(double /*t_s*/) { return {}; }
+  /// When poll() next has output due (telemetry), simulated seconds; infinity when never.
+  virtual double nextDue() const { return std::numeric_limits<double>::infinity(); }
   /// A host has (re)connected after a hang-up: e.g. a gauge powers up again.
   virtual void onReconnect(double /*t_s*/) {}
   /// The device's own way of refusing a request (an exception reply, NAK, NA:...), used by the

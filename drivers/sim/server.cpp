@@ -272,6 +272,24 @@ void SimServer::run(const std::atomic<bool>& stop) {
   std::vector<Endpoint*> owners;
   while (!stop.load()) {
     const double now = simTime();
+    // Telemetry is sampled at its own instant: the world moves on to each frame's time (not past
+    // it) before the frame is made. At a high speed one pass of this loop spans several frames,
+    // and readings taken at the end of the pass would be late by up to that much (at the heater's
+    // 2 K/s, 0.3 s late is 0.6 K).
+    for (;;) {
+      Endpoint* next = nullptr;
+      double due = now;
+      for (auto& ep : endpoints_) {
+        const double d = ep->device->nextDue();
+        if (!ep->hung && d <= due) {
+          due = d;
+          next = ep.get();
+        }
+      }
+      if (!next) break;
+      world_.advanceTo(due);
+      emit(*next, next->device->poll(due), {});
+    }
     world_.advanceTo(now);
     for (auto& ep : endpoints_) {
       Endpoint& e = *ep;

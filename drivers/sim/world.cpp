@@ -9,7 +9,7 @@ World::World(const estimator::ThermalModel& model, WorldConfig config)
     : c_(std::move(config)),
       plant_(twin::perturbedParameters(model.parameters(), c_.twin.mismatch, c_.twin.seed),
              c_.twin.chamber, c_.twin.air_pressure_exponent, c_.twin.probe_time_constant_s),
-      rng_(c_.twin.seed) {
+      rng_(c_.noise_seed != 0 ? c_.noise_seed : c_.twin.seed) {
   const auto& names = plant_.payload().node_names;
   control_node_ =
       static_cast<int>(std::find(names.begin(), names.end(), c_.twin.heater.node) - names.begin());
@@ -20,31 +20,35 @@ World::World(const estimator::ThermalModel& model, WorldConfig config)
   inputs_.air_setpoint_c = c_.ambient_c;
   inputs_.pressure_setpoint_kpa = c_.ambient_kpa;
   inputs_.heat_load_w = Eigen::VectorXd::Zero(plant_.nodes());
+  control();  // the command for the first interval
+}
+
+void World::control() {
+  // The payload's heater loop runs at its own sample period on its own (noiseless here)
+  // measurement: what the payload reports is the command it applied. A command decided at t acts
+  // from t on, so a frame stamped t reports the heater power of the interval that follows it.
+  const double period = c_.twin.sample_period_s;
+  const auto& h = c_.twin.heater;
+  const double e = h.setpoint_c - state_.node_c[control_node_];
+  if (first_control_) {
+    e_prev_ = e_prev2_ = e;
+    first_control_ = false;
+  }
+  double cmd = c_prev_ + h.kp_w_per_k * (e - e_prev_) + h.ki_w_per_k_s * period * e +
+               h.kd_w_s_per_k * (e - 2.0 * e_prev_ + e_prev2_) / period;
+  cmd = std::clamp(cmd, 0.0, h.max_w);
+  c_prev_ = cmd;
+  e_prev2_ = e_prev_;
+  e_prev_ = e;
+  heater_w_ = cmd;
+  next_control_s_ += period;
 }
 
 void World::step() {
-  // The payload's heater loop runs at its own sample period on its own (noiseless here)
-  // measurement: what the payload reports is the command it applied.
-  if (t_s_ >= next_control_s_) {
-    const double period = c_.twin.sample_period_s;
-    const auto& h = c_.twin.heater;
-    const double e = h.setpoint_c - state_.node_c[control_node_];
-    if (first_control_) {
-      e_prev_ = e_prev2_ = e;
-      first_control_ = false;
-    }
-    double cmd = c_prev_ + h.kp_w_per_k * (e - e_prev_) + h.ki_w_per_k_s * period * e +
-                 h.kd_w_s_per_k * (e - 2.0 * e_prev_ + e_prev2_) / period;
-    cmd = std::clamp(cmd, 0.0, h.max_w);
-    c_prev_ = cmd;
-    e_prev2_ = e_prev_;
-    e_prev_ = e;
-    heater_w_ = cmd;
-    next_control_s_ += period;
-  }
   inputs_.heater_w = heater_failed_ ? 0.0 : heater_w_;
   plant_.advance(state_, inputs_, c_.step_s);
   t_s_ += c_.step_s;
+  if (t_s_ + 1e-9 >= next_control_s_) control();
 }
 
 void World::advanceTo(double t_s) {

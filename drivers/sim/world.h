@@ -19,6 +19,9 @@ struct WorldConfig {
   double step_s = 0.25;   ///< integration step of the shared plant, simulated seconds
   double ambient_c = 20.0;
   double ambient_kpa = 100.0;
+  /// Seed of the instruments' noise; 0: the twin's seed (which also draws the payload's
+  /// mismatch). Another noise seed is the same payload measured again.
+  std::uint64_t noise_seed = 0;
 };
 
 class World {
@@ -48,6 +51,7 @@ class World {
 
  private:
   void step();
+  void control();
   WorldConfig c_;
   twin::Plant plant_;
   twin::PlantState state_;
