@@ -8,5 +8,9 @@ target_link_libraries(tvac_bench PUBLIC tvac_estimator tvac_model_io tvac_profil
                       tvac_drivers tvac_sim
                       PRIVATE SQLite::SQLite3 tvac_options)
 
+# Identification data from logs and records, for identify, tune and the calibration tests.
+add_library(tvac_bench_identify identify_data.cpp)
+target_link_libraries(tvac_bench_identify PUBLIC tvac_bench tvac_identify PRIVATE tvac_options)
+
 add_executable(tvac-bench main.cpp)
-target_link_libraries(tvac-bench PRIVATE tvac_bench tvac_reports tvac_identify tvac_options)
+target_link_libraries(tvac-bench PRIVATE tvac_bench tvac_bench_identify tvac_reports tvac_options)

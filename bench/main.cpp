@@ -16,6 +16,7 @@
 #include <sstream>
 
 #include "bench/campaign_run.h"
+#include "bench/identify_data.h"
 #include "bench/log_csv.h"
 #include "bench/offline.h"
 #include "bench/record_io.h"
@@ -601,70 +602,6 @@ int cmdReport(const Argv& argv) {
 
 // ---- identify ----
 
-/// A log (tvac-log CSV) or one run of a campaign record as identification data.
-estimator::IdentificationRun identificationRun(const std::string& source, long run_id, int nodes) {
-  estimator::IdentificationRun r;
-  if (run_id > 0) {
-    const auto s = loadRunSeries(source, run_id);
-    r.name = source + " run " + std::to_string(run_id);
-    std::vector<double> dt;
-    for (std::size_t k = 0; k < s.t.size(); ++k) {
-      // Samples before the first reference reading are left out; a gap later would break the even
-      // spacing the fit needs, so it is kept and refused by name.
-      if (r.node_c.empty() && !std::isfinite(s.reference[k])) continue;
-      Eigen::VectorXd y(nodes);
-      for (int i = 0; i < nodes; ++i) y[i] = s.nodes[static_cast<std::size_t>(i)][k];
-      if (!r.node_c.empty()) dt.push_back(s.t[k] - s.t[k - 1]);
-      r.node_c.push_back(y);
-      r.heater_w.push_back(s.heater[k]);
-      r.t4_c.push_back(s.reference[k]);
-      r.pressure_kpa.push_back(s.pressure[k]);
-    }
-    // Frames arrive on the payload's clock; the bench stamps their arrival. The median spacing is
-    // the payload's period.
-    std::sort(dt.begin(), dt.end());
-    r.period_s = dt.empty() ? 1.0 : dt[dt.size() / 2];
-    return r;
-  }
-  LogReader reader(source, nodes);
-  r.name = source;
-  LogRow row;
-  double first = 0.0, last = 0.0;
-  while (reader.next(row)) {
-    if (r.node_c.empty()) first = row.t_s;
-    last = row.t_s;
-    r.node_c.push_back(Eigen::Map<const Eigen::VectorXd>(row.node_c.data(), nodes));
-    r.heater_w.push_back(row.heater_w);
-    r.t4_c.push_back(row.reference_c);
-    r.pressure_kpa.push_back(row.pressure_kpa);
-  }
-  r.period_s =
-      r.node_c.size() > 1 ? (last - first) / static_cast<double>(r.node_c.size() - 1) : 1.0;
-  return r;
-}
-
-/// "LOG", "CAMPAIGN.db" (every run) or "CAMPAIGN.db:3" (run 3).
-std::vector<estimator::IdentificationRun> identificationRuns(const std::string& spec, int nodes) {
-  std::string path = spec;
-  long run = 0;
-  if (auto colon = spec.rfind(':'); colon != std::string::npos && spec.ends_with(".db") == false &&
-                                    spec.substr(0, colon).ends_with(".db")) {
-    path = spec.substr(0, colon);
-    run = std::atol(spec.c_str() + colon + 1);
-    if (run <= 0) throw UsageError("'" + spec + "': the run after ':' is a run id (1, 2, ...)");
-  }
-  if (!std::filesystem::exists(path)) throw InputError(path, 0, "", "no such log or record");
-  std::vector<estimator::IdentificationRun> out;
-  if (!path.ends_with(".db")) {
-    out.push_back(identificationRun(path, 0, nodes));
-  } else if (run > 0) {
-    out.push_back(identificationRun(path, run, nodes));
-  } else {
-    for (long id : recordedRuns(path)) out.push_back(identificationRun(path, id, nodes));
-  }
-  return out;
-}
-
 /// The runs named by `first` and by every --`option` DATA; a bad spec is a usage error.
 std::vector<estimator::IdentificationRun> runsFrom(const Args& args, std::vector<std::string> first,
                                                    const std::string& option, int nodes) {
@@ -697,12 +634,19 @@ int cmdIdentify(const Argv& argv) {
        {"model", "FILE", "starting model (default builtin:table3); its links are the ones fitted"},
        {"out", "FILE", "write the fitted model here (default: print only)"},
        {"fixed-exponent", "N", "keep the pressure exponent at N instead of fitting it"},
-       {"bound", "F", "each parameter stays within [start / F, start * F] (default 5)"}});
+       {"bound", "F", "each parameter stays within [start / F, start * F] (default 5)"},
+       {"reference-lag", "S",
+        "the reference probe's time constant: fit to T_ref + S dT_ref/dt, the air it lagged "
+        "behind (default 0; the simulators' probe: 8)"}});
   if (!args.parse(argv)) return kExitOk;
   const auto start = modelFrom(args);
   const int nodes = start.model.size();
-  const auto fit = runsFrom(args, {args.positional()[0]}, "also", nodes);
-  const auto holdout = runsFrom(args, {}, "holdout", nodes);
+  auto fit = runsFrom(args, {args.positional()[0]}, "also", nodes);
+  auto holdout = runsFrom(args, {}, "holdout", nodes);
+  const double lag_s = args.number("reference-lag", 0.0);
+  if (!(lag_s >= 0.0)) args.fail("--reference-lag must not be negative");
+  for (auto* runs : {&fit, &holdout})
+    for (auto& r : *runs) r = estimator::withProbeLagRemoved(r, lag_s);
   estimator::IdentificationOptions o;
   if (args.value("fixed-exponent")) {
     o.fit_pressure_exponent = false;
@@ -767,6 +711,7 @@ int cmdTune(const Argv& argv) {
       "DATA is a log (tvac-log CSV), a campaign record (every run), or RECORD.db:N (run N).",
       {"DATA"},
       concat({{"also", "DATA", "more runs to tune on (repeatable)"},
+              {"holdout", "DATA", "runs to check the tuned settings on, not tuned on (repeatable)"},
               {"out", "FILE", "write the tuned [estimator] settings (TOML) here"},
               {"max-evaluations", "N", "cost evaluations at most (default 200)"}},
              estimatorOptions()));
@@ -774,6 +719,7 @@ int cmdTune(const Argv& argv) {
   const auto model = modelFrom(args);
   const auto ro = replayFrom(args);
   const auto runs = runsFrom(args, {args.positional()[0]}, "also", model.model.size());
+  const auto holdout = runsFrom(args, {}, "holdout", model.model.size());
   estimator::TuneOptions o;
   o.settle_s = ro.settle_s;
   o.max_evaluations = static_cast<int>(args.integer("max-evaluations", 200));
@@ -790,6 +736,11 @@ int cmdTune(const Argv& argv) {
       std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   std::printf("J (mean RMSE after %.0f s): %.3f -> %.3f K in %d evaluations, %.1f s\n", o.settle_s,
               r.start_cost_c, r.cost_c, r.evaluations, seconds);
+  if (!holdout.empty()) {
+    std::printf("held out, %zu run(s): J %.3f -> %.3f K\n", holdout.size(),
+                estimator::tuningCost(model.model, ro.estimator, holdout, o.settle_s),
+                estimator::tuningCost(model.model, r.settings, holdout, o.settle_s));
+  }
   std::ostringstream toml;
   toml << "# tuned by tvac-bench tune on " << args.positional()[0] << ": J " << r.start_cost_c
        << " -> " << r.cost_c << " K\n[estimator]\nname = \"" << ro.estimator.name << "\"\n";

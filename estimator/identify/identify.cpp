@@ -3,6 +3,7 @@
 #include <ceres/ceres.h>
 #include <ceres/covariance.h>
 
+#include <algorithm>
 #include <cmath>
 #include <map>
 #include <stdexcept>
@@ -17,7 +18,9 @@ struct Layout {
   int n = 0;
   std::vector<std::pair<int, int>> pairs;  // connected node pairs (i < j)
   bool fit_n = false;
-  int size() const { return n + static_cast<int>(pairs.size()) + n + (fit_n ? 1 : 0); }
+  int initial_runs = 0;  // runs whose initial state is fitted too (n offsets each, after the rest)
+  int modelSize() const { return n + static_cast<int>(pairs.size()) + n + (fit_n ? 1 : 0); }
+  int size() const { return modelSize() + initial_runs * n; }
 };
 
 /// theta = log of each parameter (positivity); n itself when fitted.
@@ -35,9 +38,11 @@ ThermalParameters unpack(const Layout& lay, const ThermalParameters& base, const
   return p;
 }
 
-/// Simulates the nodes from the run's first reading; calls out(k, x_k) for every sample.
+/// Simulates the nodes from the run's first reading (plus `x0_offset`, K, when given); calls
+/// out(k, x_k) for every sample.
 template <typename Out>
-void simulate(const ThermalParameters& p, double exponent, const IdentificationRun& run, Out out) {
+void simulate(const ThermalParameters& p, double exponent, const IdentificationRun& run, Out out,
+              const double* x0_offset = nullptr) {
   const int n = static_cast<int>(p.capacity_j_per_k.size());
   const Eigen::MatrixXd lap = conductanceLaplacian(p.conductance_w_per_k);
   // The discrete model on a grid of the pressure factor f in steps of 0.25 % (a few dozen per
@@ -73,6 +78,8 @@ void simulate(const ThermalParameters& p, double exponent, const IdentificationR
     return blend;
   };
   Eigen::VectorXd x = run.node_c[0];
+  if (x0_offset)
+    for (int i = 0; i < n; ++i) x[i] += x0_offset[i];
   double last_p = kReferencePressureKpa;
   for (std::size_t k = 0; k < run.node_c.size(); ++k) {
     out(k, x);
@@ -130,13 +137,19 @@ class OutputError final : public ceres::CostFunction {
       return false;
     }
     int at = 0;
-    for (const auto& run : runs_) {
-      simulate(p, exponent, run, [&](std::size_t k, const Eigen::VectorXd& x) {
-        for (int i = 0; i < lay_.n; ++i) {
-          const double y = run.node_c[k][i];
-          residuals[at++] = std::isfinite(y) ? y - x[i] : 0.0;
-        }
-      });
+    for (std::size_t r = 0; r < runs_.size(); ++r) {
+      const auto& run = runs_[r];
+      const double* x0 =
+          lay_.initial_runs ? theta + lay_.modelSize() + static_cast<int>(r) * lay_.n : nullptr;
+      simulate(
+          p, exponent, run,
+          [&](std::size_t k, const Eigen::VectorXd& x) {
+            for (int i = 0; i < lay_.n; ++i) {
+              const double y = run.node_c[k][i];
+              residuals[at++] = std::isfinite(y) ? y - x[i] : 0.0;
+            }
+          },
+          x0);
     }
     return std::all_of(residuals, residuals + at, [](double v) { return std::isfinite(v); });
   }
@@ -149,6 +162,33 @@ class OutputError final : public ceres::CostFunction {
 };
 
 }  // namespace
+
+IdentificationRun withProbeLagRemoved(const IdentificationRun& run, double tau_s) {
+  IdentificationRun out = run;
+  if (!(tau_s > 0.0)) return out;
+  const auto n = static_cast<long>(run.t4_c.size());
+  for (long k = 0; k < n; ++k) {
+    const double here = run.t4_c[static_cast<std::size_t>(k)];
+    if (!std::isfinite(here)) continue;
+    // Least-squares slope over the finite samples within two of k.
+    double st = 0.0, sy = 0.0, stt = 0.0, sty = 0.0;
+    int m = 0;
+    for (long j = std::max(0L, k - 2); j <= std::min(n - 1, k + 2); ++j) {
+      const double y = run.t4_c[static_cast<std::size_t>(j)];
+      if (!std::isfinite(y)) continue;
+      const double t = static_cast<double>(j - k) * run.period_s;
+      st += t;
+      sy += y;
+      stt += t * t;
+      sty += t * y;
+      ++m;
+    }
+    const double den = m * stt - st * st;
+    if (m < 2 || !(den > 0.0)) continue;
+    out.t4_c[static_cast<std::size_t>(k)] = here + tau_s * (m * sty - st * sy) / den;
+  }
+  return out;
+}
 
 Eigen::VectorXd simulationRmse(const ThermalParameters& parameters, double pressure_exponent,
                                const IdentificationRun& run) {
@@ -214,11 +254,19 @@ IdentificationResult identifyModel(const ThermalModel& start,
     est.push_back({"n (pressure exponent)", options.pressure_exponent});
   }
 
+  // Each run's initial state: its first readings are noisy (0.1 K), and an error in the slow
+  // modes (the payload's mean temperature decays with c3 / g34, over an hour) lasts the whole run;
+  // left out, the fit bends the parameters to follow it. Fitted as offsets from the readings.
+  if (options.fit_initial_state) {
+    lay.initial_runs = static_cast<int>(runs.size());
+    theta.resize(static_cast<std::size_t>(lay.size()), 0.0);
+  }
+
   auto* cost = new OutputError(lay, base, options.pressure_exponent, runs);
   ceres::Problem problem;
   problem.AddResidualBlock(cost, nullptr, theta.data());
   const double log_f = std::log(options.bound_factor);
-  const int logs = lay.size() - (lay.fit_n ? 1 : 0);
+  const int logs = lay.modelSize() - (lay.fit_n ? 1 : 0);
   for (int k = 0; k < logs; ++k) {
     problem.SetParameterLowerBound(theta.data(), k, theta[static_cast<std::size_t>(k)] - log_f);
     problem.SetParameterUpperBound(theta.data(), k, theta[static_cast<std::size_t>(k)] + log_f);
@@ -226,6 +274,10 @@ IdentificationResult identifyModel(const ThermalModel& start,
   if (lay.fit_n) {
     problem.SetParameterLowerBound(theta.data(), logs, 0.0);
     problem.SetParameterUpperBound(theta.data(), logs, 1.5);
+  }
+  for (int k = lay.modelSize(); k < lay.size(); ++k) {  // initial offsets within 1 K
+    problem.SetParameterLowerBound(theta.data(), k, -1.0);
+    problem.SetParameterUpperBound(theta.data(), k, 1.0);
   }
   std::vector<double> r0(static_cast<std::size_t>(cost->num_residuals()));
   cost->residualsAt(theta.data(), r0.data());
@@ -262,10 +314,10 @@ IdentificationResult identifyModel(const ThermalModel& start,
   const double s2 = 2.0 * summary.final_cost / std::max(1.0, m - lay.size());
   const bool have_cov =
       cov.Compute(blocks, &problem) && cov.GetCovarianceBlock(theta.data(), theta.data(), c.data());
-  for (int k = 0; k < lay.size(); ++k) {
+  for (int k = 0; k < lay.modelSize(); ++k) {
     auto& e = est[static_cast<std::size_t>(k)];
     const double var = have_cov ? c[static_cast<std::size_t>(k * lay.size() + k)] * s2 : NAN;
-    if (lay.fit_n && k == lay.size() - 1) {
+    if (lay.fit_n && k == lay.modelSize() - 1) {
       e.value = theta[static_cast<std::size_t>(k)];
       e.sd = std::sqrt(var);
     } else {
@@ -275,14 +327,22 @@ IdentificationResult identifyModel(const ThermalModel& start,
   }
   out.estimates = est;
 
+  // Per node over the fitted runs, from the fitted initial states.
+  std::vector<double> fitted(static_cast<std::size_t>(cost->num_residuals()));
+  cost->residualsAt(theta.data(), fitted.data());
   Eigen::VectorXd sum = Eigen::VectorXd::Zero(lay.n);
-  double total = 0.0;
+  Eigen::VectorXd count = Eigen::VectorXd::Zero(lay.n);
+  std::size_t at = 0;
   for (const auto& r : runs) {
-    const Eigen::VectorXd rm = simulationRmse(out.parameters, out.pressure_exponent, r);
-    sum += rm.cwiseProduct(rm) * static_cast<double>(r.node_c.size());
-    total += static_cast<double>(r.node_c.size());
+    for (std::size_t k = 0; k < r.node_c.size(); ++k) {
+      for (int i = 0; i < lay.n; ++i, ++at) {
+        if (!std::isfinite(r.node_c[k][i])) continue;
+        sum[i] += fitted[at] * fitted[at];
+        count[i] += 1.0;
+      }
+    }
   }
-  out.fit_rmse_c = (sum / total).cwiseSqrt();
+  out.fit_rmse_c = (sum.array() / count.array().max(1.0)).sqrt();
   return out;
 }
 

@@ -25,6 +25,8 @@ struct IdentificationRun {
 
 struct IdentificationOptions {
   bool fit_pressure_exponent = true;
+  /// Fit each run's initial node temperatures too (offsets from its first readings, within 1 K).
+  bool fit_initial_state = true;
   double pressure_exponent = 0.317;  ///< start value, or the fixed value when not fitted
   double bound_factor = 5.0;         ///< each parameter stays within [p0 / f, p0 * f]
   int max_iterations = 100;
@@ -51,6 +53,12 @@ struct IdentificationResult {
 IdentificationResult identifyModel(const ThermalModel& start,
                                    const std::vector<IdentificationRun>& runs,
                                    const IdentificationOptions& options = {});
+
+/// The air as a first-order reference probe with time constant `tau_s` saw it: T_air = T_ref +
+/// tau dT_ref/dt, the slope a least-squares line through five samples (two either side; fewer at
+/// the ends and beside a missing reading). A probe in moving air lags by seconds; in a 1 K/s
+/// ramp that is as many kelvin of input error, which biases the fit (docs/estimator.md, 7.1).
+IdentificationRun withProbeLagRemoved(const IdentificationRun& run, double tau_s);
 
 /// RMSE per node of the model simulated over a run (for validation on a held-out run).
 Eigen::VectorXd simulationRmse(const ThermalParameters& parameters, double pressure_exponent,
