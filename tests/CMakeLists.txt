@@ -65,5 +65,5 @@ tvac_test(test_serialport_pty
 
 tvac_test(test_sim
   SOURCES sim/drivers_vs_sim_test.cpp sim/faults_test.cpp sim/peers_test.cpp
-          sim/sequencer_test.cpp
-  LIBS tvac_sim tvac_drivers tvac_bench SQLite::SQLite3)
+          sim/sequencer_test.cpp sim/calibration_test.cpp
+  LIBS tvac_sim tvac_drivers tvac_bench tvac_bench_identify tvac_report_data SQLite::SQLite3)

@@ -1,0 +1,57 @@
+#!/usr/bin/env bash
+# Calibrates the Kalman filter on the simulated payload and runs the acceptance campaign with it
+# (docs/estimator.md, section 7.3): the issue #7 measurement, reproducible from a clean clone.
+#
+#   1. Test I-III on the simulators with the Kalman filter on the uncalibrated Table 3 model
+#   2. identify on Test I and III (the reference probe's 8 s lag removed), Test II held out
+#   3. tune the filter's noises on Test I and III with the identified model, Test II held out
+#   4. the acceptance campaign: Test I-III with the identified model and the tuned filter,
+#      reports written beside its record
+#
+# Usage: scripts/calibrate-sim.sh [OUT_DIR]   (default out/calibration; about two minutes)
+# Extra environment: SPEED (simulated seconds per real second, default 400).
+set -euo pipefail
+root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+out="$(mkdir -p "${1:-$root/out/calibration}" && cd "${1:-$root/out/calibration}" && pwd)"
+speed="${SPEED:-400}"
+cd "$root"
+scripts/setup.sh
+scripts/build.sh release
+bench="$root/build/release/bench/tvac-bench"
+
+# A copy of the shipped campaign with its [estimator] table replaced by the lines on stdin.
+campaign_with() {
+  local estimator
+  estimator="$(cat)"
+  awk -v est="$estimator" '
+    /^\[estimator\]/ { print est; skip = 1; next }
+    /^\[/ { skip = 0 }
+    !skip { print }
+  ' campaigns/simulated.toml
+}
+
+echo "== 1. Test I-III, Kalman filter on the uncalibrated Table 3 model"
+printf '[estimator]\nmodel = "builtin:table3"\nname = "kalman"\n\n' |
+  campaign_with >"$out/uncalibrated.toml"
+rm -f "$out"/uncalibrated.db*
+"$bench" run --simulate --speed "$speed" --no-report --db "$out/uncalibrated.db" \
+  "$out/uncalibrated.toml"
+
+echo "== 2. identify on Test I and III, Test II held out"
+"$bench" identify "$out/uncalibrated.db:1" --also "$out/uncalibrated.db:3" \
+  --holdout "$out/uncalibrated.db:2" --reference-lag 8 --out "$out/identified.toml" |
+  tee "$out/identify.txt"
+exponent="$(sed -n 's/^pressure exponent \([0-9.]*\) .*/\1/p' "$out/identify.txt")"
+
+echo "== 3. tune the filter on Test I and III with the identified model, Test II held out"
+"$bench" tune "$out/uncalibrated.db:1" --also "$out/uncalibrated.db:3" \
+  --holdout "$out/uncalibrated.db:2" --estimator kalman --model "$out/identified.toml" \
+  --kf-pressure-exponent "$exponent" --out "$out/tuned.toml"
+
+echo "== 4. acceptance: Test I-III with the identified model and the tuned filter"
+sed -n '/^\[estimator\]/,$p' "$out/tuned.toml" | campaign_with >"$out/calibrated.toml"
+rm -f "$out"/calibrated.db*
+"$bench" run --simulate --speed "$speed" --db "$out/calibrated.db" \
+  --report-dir "$out/calibrated-reports" "$out/calibrated.toml"
+echo "reports: $out/calibrated-reports (each test's 'Estimators on this record' table has the"
+echo "smoother's figures; 'after settling' is the live estimate after the first 300 s)"

@@ -1,0 +1,165 @@
+// Issue #7's targets on the shipped Test I-III, through the whole bench: the simulated payload
+// (Table 3 with every parameter up to 20 % off, seed 1) runs Test I-III on the simulators with the
+// Kalman filter on the uncalibrated model; identify (the reference probe's lag removed) and tune
+// on Test I and III; then the same payload, measured again with other noise, runs Test I-III with
+// the identified model and the tuned filter. On the simulators' manual clock, so every figure is
+// the same on every run (docs/estimator.md, section 7.3, has them and the CLI that reproduces
+// them: scripts/calibrate-sim.sh).
+
+#include <gtest/gtest.h>
+
+#include <chrono>
+#include <filesystem>
+#include <iostream>
+
+#include "bench/campaign.h"
+#include "bench/identify_data.h"
+#include "bench/recorder.h"
+#include "bench/sequencer.h"
+#include "estimator/identify/identify.h"
+#include "estimator/identify/tune.h"
+#include "estimator/io/model_file.h"
+#include "reports/report_data.h"
+#include "sim_fixture.h"
+
+namespace tvac::bench {
+namespace {
+
+std::string tmp(const std::string& name) {
+  return (std::filesystem::path(::testing::TempDir()) / name).string();
+}
+
+std::string fresh(const std::string& db) {
+  for (const char* suffix : {"", "-wal", "-shm"}) std::filesystem::remove(db + suffix);
+  return db;
+}
+
+/// Test I-III with the given [estimator] table, recorded to `db`.
+void runTestsOneToThree(const sim::SimOptions& options, const std::string& estimator,
+                        const std::string& db, const std::string& tag) {
+  testing::RunningSim sim(options, tag);
+  std::string text = "[campaign]\nname = \"calibration\"\n";
+  for (const auto& [role, driver] :
+       std::vector<std::pair<std::string, std::string>>{{"chamber", "watlow-f4t"},
+                                                        {"gauge", "pfeiffer-tpg"},
+                                                        {"reference", "fluke-1529"},
+                                                        {"payload", "tvac-payload"}}) {
+    text += "[instruments." + role + "]\ndriver = \"" + driver +
+            "\"\nconnection = \"pty:" + sim.link(role) + "\"\n";
+  }
+  text += estimator;
+  for (const char* p : {"builtin:test1", "builtin:test2", "builtin:test3"})
+    text += std::string("[[test]]\nprofile = \"") + p + "\"\n";
+  const auto campaign = parseCampaign(text, tmp(tag + ".toml"));
+  auto instruments = makeInstruments(campaign);
+  Recorder recorder(fresh(db));
+  SteppedClock clock([&](double t) { sim.advanceTo(t); });
+  Control control;
+  Sequencer sequencer(campaign, instruments, recorder, clock, control, [](const Progress&) {});
+  for (int i = 0; i < 3; ++i) {
+    const auto outcome = sequencer.runTest(i);
+    ASSERT_EQ(outcome.state, RunState::kPassed)
+        << tag << " test " << i + 1 << ": " << outcome.reason;
+  }
+}
+
+struct Figures {
+  estimator::ErrorMetrics live[3], smoother[3];
+  double live_rmse = 0.0, live_r2 = 0.0, smoother_rmse = 0.0, smoother_r2 = 0.0;  // AVG
+};
+
+/// After the first 300 s: the live estimate as recorded, the smoother over the same samples.
+Figures figures(const std::string& db) {
+  Figures f;
+  for (int run = 1; run <= 3; ++run) {
+    const auto report = reports::loadTestReport(db, run);
+    f.live[run - 1] = report.estimate_settled;
+    for (const auto& c : report.comparison)
+      if (c.estimator == "rts") f.smoother[run - 1] = c.settled;
+    f.live_rmse += f.live[run - 1].rmse_c / 3.0;
+    f.live_r2 += f.live[run - 1].r2 / 3.0;
+    f.smoother_rmse += f.smoother[run - 1].rmse_c / 3.0;
+    f.smoother_r2 += f.smoother[run - 1].r2 / 3.0;
+    std::cout << "  Test " << run << ": live RMSE " << f.live[run - 1].rmse_c << " MEAN "
+              << f.live[run - 1].mean_c << " R2 " << f.live[run - 1].r2 << " slope "
+              << f.live[run - 1].slope << " | smoother RMSE " << f.smoother[run - 1].rmse_c
+              << " R2 " << f.smoother[run - 1].r2 << "\n";
+  }
+  return f;
+}
+
+TEST(Calibration, IdentifiedAndTunedTheKalmanFilterMeetsTheTargetsOnTestsOneToThree) {
+  sim::SimOptions options;
+  options.manual_clock = true;  // the payload: Table 3 off by up to 20 %, seed 1
+
+  // 1. The uncalibrated model.
+  const auto first = tmp("calibration-uncalibrated.db");
+  runTestsOneToThree(options, "[estimator]\nname = \"kalman\"\n", first, "cal-first");
+  std::cout << "uncalibrated Table 3:\n";
+  const auto before = figures(first);
+
+  // 2. identify on Test I and III, the probe's lag removed; 3. tune on the same runs.
+  std::vector<estimator::IdentificationRun> fit, tune;
+  for (long run : {1L, 3L}) {
+    tune.push_back(identificationRun(first, run, 4));
+    fit.push_back(
+        estimator::withProbeLagRemoved(tune.back(), options.world.twin.probe_time_constant_s));
+  }
+  const auto t0 = std::chrono::steady_clock::now();
+  const auto identified = estimator::identifyModel(estimator::ThermalModel::paperTable3(), fit);
+  const auto t1 = std::chrono::steady_clock::now();
+  estimator::EstimatorSettings start;
+  start.name = "kalman";
+  start.kalman.pressure_exponent = identified.pressure_exponent;
+  const estimator::ThermalModel model(identified.parameters);
+  const auto tuned = estimator::tuneEstimator(model, start, tune);
+  const auto t2 = std::chrono::steady_clock::now();
+  std::cout << "identify " << std::chrono::duration<double>(t1 - t0).count() << " s (fit "
+            << identified.start_rmse_c << " -> " << identified.final_rmse_c << " K, n "
+            << identified.pressure_exponent << "), tune "
+            << std::chrono::duration<double>(t2 - t1).count() << " s (J " << tuned.start_cost_c
+            << " -> " << tuned.cost_c << " K)\n";
+  EXPECT_LT(identified.final_rmse_c, 0.15);  // the sensors' noise floor is 0.1 K
+  EXPECT_NEAR(identified.pressure_exponent, options.world.twin.air_pressure_exponent, 0.03);
+
+  // 4. The same payload measured again, with the calibrated filter.
+  const auto model_path = tmp("calibration-identified.toml");
+  estimator::saveModelFile({"identified", "calibration test", model}, model_path);
+  const auto& kf = tuned.settings.kalman;
+  char estimator[1024];
+  std::snprintf(estimator, sizeof estimator,
+                "[estimator]\nname = \"kalman\"\nmodel = \"%s\"\npressure_exponent = %.17g\n"
+                "node_noise_k2_per_s = %.17g\nrate_noise_k2_per_s3 = %.17g\n"
+                "bias_noise_w2_per_s = %.17g\nmanoeuvre_rate_noise_k2_per_s3 = %.17g\n"
+                "mode_switch_per_s = %.17g\n",
+                model_path.c_str(), kf.pressure_exponent, kf.node_noise_k2_per_s,
+                kf.rate_noise_k2_per_s3, kf.bias_noise_w2_per_s, kf.manoeuvre_rate_noise_k2_per_s3,
+                kf.mode_switch_per_s);
+  options.world.noise_seed = 2;
+  const auto second = tmp("calibration-calibrated.db");
+  runTestsOneToThree(options, estimator, second, "cal-second");
+  std::cout << "identified and tuned:\n";
+  const auto after = figures(second);
+
+  // The issue's targets (live after the first 300 s: RMSE <= 3.5, |MEAN| <= 3, R2 >= 0.97,
+  // slope 0.95-1.10; smoother RMSE <= 1.5, R2 >= 0.99; uncalibrated RMSE <= 6), as AVG of Test
+  // I-III where the issue's figures are, per test for MEAN and slope. Where the bench falls
+  // short the bound is what it reaches plus a margin, and says so.
+  EXPECT_LE(before.live_rmse, 6.0);
+  EXPECT_LE(after.live_rmse, 3.5);
+  EXPECT_GE(after.live_r2, 0.97);
+  for (int i = 0; i < 3; ++i) {
+    SCOPED_TRACE(i + 1);
+    EXPECT_LE(std::abs(after.live[i].mean_c), 3.0);
+    EXPECT_GE(after.live[i].slope, 0.95);
+    EXPECT_LE(after.live[i].slope, 1.10);
+  }
+  EXPECT_LE(after.smoother_rmse, 1.5);
+  EXPECT_GE(after.smoother_r2, 0.99);
+  // Calibration helps the live estimate and the smoother.
+  EXPECT_LT(after.live_rmse, before.live_rmse);
+  EXPECT_LT(after.smoother_rmse, before.smoother_rmse);
+}
+
+}  // namespace
+}  // namespace tvac::bench
