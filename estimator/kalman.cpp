@@ -160,22 +160,17 @@ const KalmanT4Estimator::Discrete& KalmanT4Estimator::discreteAt(double pressure
   if (discrete_.f > 0.0 && std::abs(f - discrete_.f) <= 0.002 * discrete_.f) return discrete_;
   const auto& prm = model_.parameters();
   const int m = m_;
+  const auto payload = airLinkedSystem(prm, f);
   Eigen::MatrixXd a = Eigen::MatrixXd::Zero(m, m);
-  const Eigen::MatrixXd lap = conductanceLaplacian(prm.conductance_w_per_k);
-  for (int i = 0; i < n_; ++i) {
-    const double c = prm.capacity_j_per_k[i];
-    const double g4 = prm.air_conductance_w_per_k[i] * f;
-    for (int j = 0; j < n_; ++j) a(i, j) = -lap(i, j) / c;
-    a(i, i) -= g4 / c;
-    a(i, n_) = g4 / c;
-  }
+  a.topLeftCorner(n_, n_) = payload.a;
+  a.block(0, n_, n_, 1) = payload.b.col(1);  // T4, now a state
   a(n_, n_ + 1) = 1.0;
   for (std::size_t j = 0; j < settings_.bias_nodes.size(); ++j) {
     const int node = settings_.bias_nodes[j];
     a(node, n_ + 2 + static_cast<int>(j)) = 1.0 / prm.capacity_j_per_k[node];
   }
   Eigen::MatrixXd b = Eigen::MatrixXd::Zero(m, 1);
-  b(prm.heater_node, 0) = 1.0 / prm.capacity_j_per_k[prm.heater_node];
+  b.topRows(n_) = payload.b.col(0);
   const Eigen::MatrixXd zoh = zeroOrderHold(a, b, period_s_);
   discrete_.f = f;
   discrete_.phi = zoh.leftCols(m);

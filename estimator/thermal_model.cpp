@@ -134,11 +134,19 @@ ThermalModel ThermalModel::paperTable3() {
   return ThermalModel(std::move(p));
 }
 
-Eigen::MatrixXd ThermalModel::closedAirMatrix() const {
-  const Eigen::VectorXd inv_c = params_.capacity_j_per_k.cwiseInverse();
-  const Eigen::MatrixXd k = conductanceLaplacian(params_.conductance_w_per_k) +
-                            Eigen::MatrixXd(params_.air_conductance_w_per_k.asDiagonal());
-  return -(inv_c.asDiagonal() * k);
+Eigen::MatrixXd ThermalModel::closedAirMatrix() const { return airLinkedSystem(params_, 1.0).a; }
+
+AirLinkedSystem airLinkedSystem(const ThermalParameters& p, double air_factor) {
+  const auto n = static_cast<int>(p.capacity_j_per_k.size());
+  const Eigen::VectorXd inv_c = p.capacity_j_per_k.cwiseInverse();
+  const Eigen::VectorXd g4 = p.air_conductance_w_per_k * air_factor;
+  AirLinkedSystem s;
+  s.a = -(inv_c.asDiagonal() *
+          (conductanceLaplacian(p.conductance_w_per_k) + Eigen::MatrixXd(g4.asDiagonal())));
+  s.b = Eigen::MatrixXd::Zero(n, 2);
+  s.b(p.heater_node, 0) = inv_c[p.heater_node];
+  s.b.col(1) = inv_c.cwiseProduct(g4);
+  return s;
 }
 
 DiscreteSystem ThermalModel::discretize(double period_s) const {

@@ -81,6 +81,16 @@ class ThermalModel {
   ContinuousSystem continuous_;
 };
 
+/// The payload with its air links scaled by a factor f (the pressure law f(p) of the twin, the
+/// Kalman filter and identify), the air as an input: dx/dt = A x + B [u, T4] with
+/// A = -C^-1 (L + f diag(g_i4)), B = [e_h / c_h, f C^-1 g_4]. Plain parameters, not validated
+/// (identify evaluates trial parameters with it).
+struct AirLinkedSystem {
+  Eigen::MatrixXd a;  ///< N x N
+  Eigen::MatrixXd b;  ///< N x 2: heater power, then T4
+};
+AirLinkedSystem airLinkedSystem(const ThermalParameters& p, double air_factor);
+
 /// Laplacian L of a symmetric conductance matrix: L_ii = sum_j g_ij, L_ij = -g_ij.
 Eigen::MatrixXd conductanceLaplacian(const Eigen::MatrixXd& g);
 

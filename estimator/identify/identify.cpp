@@ -44,7 +44,6 @@ template <typename Out>
 void simulate(const ThermalParameters& p, double exponent, const IdentificationRun& run, Out out,
               const double* x0_offset = nullptr) {
   const int n = static_cast<int>(p.capacity_j_per_k.size());
-  const Eigen::MatrixXd lap = conductanceLaplacian(p.conductance_w_per_k);
   // The discrete model on a grid of the pressure factor f in steps of 0.25 % (a few dozen per
   // run), interpolated linearly between grid points: smooth in f, so the fit can move the
   // pressure exponent (a model snapped to the grid would have no slope in it).
@@ -53,17 +52,8 @@ void simulate(const ThermalParameters& p, double exponent, const IdentificationR
   auto at = [&](long key) -> const Pair& {
     auto it = cache.find(key);
     if (it != cache.end()) return it->second;
-    const double fq = static_cast<double>(key) / 400.0;
-    Eigen::MatrixXd a(n, n);
-    Eigen::MatrixXd b = Eigen::MatrixXd::Zero(n, 2);  // inputs: heater, T4
-    for (int i = 0; i < n; ++i) {
-      const double c = p.capacity_j_per_k[i], g4 = p.air_conductance_w_per_k[i] * fq;
-      for (int j = 0; j < n; ++j) a(i, j) = -lap(i, j) / c;
-      a(i, i) -= g4 / c;
-      b(i, 1) = g4 / c;
-    }
-    b(p.heater_node, 0) = 1.0 / p.capacity_j_per_k[p.heater_node];
-    const Eigen::MatrixXd z = zeroOrderHold(a, b, run.period_s);
+    const auto s = airLinkedSystem(p, static_cast<double>(key) / 400.0);  // inputs: heater, T4
+    const Eigen::MatrixXd z = zeroOrderHold(s.a, s.b, run.period_s);
     return cache.emplace(key, Pair(z.leftCols(n), z.rightCols(2))).first->second;
   };
   Pair blend(Eigen::MatrixXd(n, n), Eigen::MatrixXd(n, 2));

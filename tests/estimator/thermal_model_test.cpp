@@ -145,6 +145,24 @@ TEST(ThermalModel, RejectsNonPhysicalParameters) {
   EXPECT_THROW(ThermalModel{self}, std::invalid_argument);
 }
 
+// The air-linked system at a pressure factor: f = 0 is the isolated payload (A of eq. 18), f = 1
+// the air links closed; in between the air links scale, and a payload at the air's temperature
+// with the heater off stays there (A x + B [0, T4] = 0 for x = T4 1) at any f.
+TEST(ThermalModel, TheAirLinkedSystemScalesTheAirLinksAndConservesEquilibrium) {
+  const auto m = ThermalModel::paperTable3();
+  const auto& p = m.parameters();
+  EXPECT_TRUE(airLinkedSystem(p, 0.0).a.isApprox(m.continuous().a, 1e-12));
+  EXPECT_TRUE(airLinkedSystem(p, 1.0).a.isApprox(m.closedAirMatrix(), 1e-12));
+  for (double f : {0.3, 0.6, 1.0}) {
+    const auto s = airLinkedSystem(p, f);
+    for (int i = 0; i < 4; ++i)
+      EXPECT_NEAR(s.b(i, 1), f * p.air_conductance_w_per_k[i] / p.capacity_j_per_k[i], 1e-15);
+    EXPECT_DOUBLE_EQ(s.b(0, 0), 1.0 / 1.28);
+    const Eigen::Vector4d x = Eigen::Vector4d::Constant(-40.0);
+    EXPECT_LT((s.a * x + s.b.col(1) * -40.0).cwiseAbs().maxCoeff(), 1e-12);
+  }
+}
+
 TEST(ThermalModel, RejectsANonPositiveSamplePeriod) {
   EXPECT_THROW(ThermalModel::paperTable3().discretize(0.0), std::invalid_argument);
   EXPECT_THROW(ThermalModel::paperTable3().discretize(-1.0), std::invalid_argument);
