@@ -14,6 +14,7 @@
 
 #include "bench/campaign.h"
 #include "bench/identify_data.h"
+#include "bench/record_io.h"
 #include "bench/recorder.h"
 #include "bench/sequencer.h"
 #include "estimator/identify/identify.h"
@@ -88,6 +89,31 @@ Figures figures(const std::string& db) {
   return f;
 }
 
+/// Test I's ascent takes the chamber 60 °C colder (20 to -40 °C). From when the reference has
+/// arrived (59 K below its start) and, for the record, from when the drop began: how long until
+/// the estimate is within 5 °C of the reference and stays there for a minute.
+struct Response {
+  double after_arrival_s = NAN, after_start_s = NAN;
+};
+Response responseToTheColdChamber(const RunSeries& s) {
+  Response r;
+  const double start = s.reference[5];
+  std::size_t began = 0, arrived = 0;
+  while (began < s.t.size() && !(s.reference[began] < start - 1.0)) ++began;
+  while (arrived < s.t.size() && !(s.reference[arrived] < start - 59.0)) ++arrived;
+  for (std::size_t i = arrived; i < s.t.size(); ++i) {
+    bool within = true;
+    for (std::size_t k = i; k < s.t.size() && s.t[k] < s.t[i] + 60.0 && within; ++k)
+      within = !(std::abs(s.reference[k] - s.estimate[k]) > 5.0);
+    if (within) {
+      r.after_arrival_s = s.t[i] - s.t[arrived];
+      r.after_start_s = s.t[i] - s.t[began];
+      break;
+    }
+  }
+  return r;
+}
+
 TEST(Calibration, IdentifiedAndTunedTheKalmanFilterMeetsTheTargetsOnTestsOneToThree) {
   sim::SimOptions options;
   options.manual_clock = true;  // the payload: Table 3 off by up to 20 %, seed 1
@@ -156,6 +182,13 @@ TEST(Calibration, IdentifiedAndTunedTheKalmanFilterMeetsTheTargetsOnTestsOneToTh
   }
   EXPECT_LE(after.smoother_rmse, 1.5);
   EXPECT_GE(after.smoother_r2, 0.99);
+  // Within 5 °C no later than 150 s after entering a chamber 60 °C colder: met counted from the
+  // chamber's arrival at -40 °C, not from the start of the drop (docs/estimator.md, 7.3).
+  const auto response = responseToTheColdChamber(loadRunSeries(second, 1));
+  std::cout << "within 5 °C (for a minute) " << response.after_arrival_s
+            << " s after the reference reached -40 °C, " << response.after_start_s
+            << " s after the drop began\n";
+  EXPECT_LE(response.after_arrival_s, 150.0);
   // Calibration helps the live estimate and the smoother.
   EXPECT_LT(after.live_rmse, before.live_rmse);
   EXPECT_LT(after.smoother_rmse, before.smoother_rmse);
