@@ -5,6 +5,7 @@
 #include <stdexcept>
 
 #include "drivers/sim/server.h"
+#include "estimator/thermal_model.h"
 
 namespace tvac::bench {
 namespace {
@@ -24,7 +25,9 @@ EmbeddedSim::EmbeddedSim(const Campaign& c, double speed, std::uint64_t seed) : 
   o.world.twin.seed = seed;
   o.payload_rate_hz = 1.0 / c.payload_period_s;
   if (c.instruments.at("chamber").driver == "espec") o.chamber = sim::ChamberDialect::kEspec;
-  sim_ = std::make_unique<sim::BackgroundSim>(c.model.model, o);
+  // The simulated payload is the simulators' own (Table 3 off by up to 20 %, from the seed), not
+  // the model the campaign's estimator uses: calibrating that model must not change the payload.
+  sim_ = std::make_unique<sim::BackgroundSim>(estimator::ThermalModel::paperTable3(), o);
 }
 
 EmbeddedSim::~EmbeddedSim() {

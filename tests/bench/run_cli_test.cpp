@@ -10,9 +10,11 @@
 #include <unistd.h>
 
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <iterator>
 #include <thread>
 
 #include "common/run_command.h"
@@ -172,6 +174,52 @@ TEST(RunCli, TheShippedTestOneToThreeCampaignPassesItsLimitsOnTheSimulators) {
   }
   EXPECT_NE(r.output.find("summary: " + reports + "/campaign-summary.json"), std::string::npos)
       << r.output;
+}
+
+double queryDouble(const std::string& db, const std::string& sql) {
+  sqlite3* h = nullptr;
+  sqlite3_open_v2(db.c_str(), &h, SQLITE_OPEN_READONLY, nullptr);
+  sqlite3_stmt* st = nullptr;
+  sqlite3_prepare_v2(h, sql.c_str(), -1, &st, nullptr);
+  const double v = sqlite3_step(st) == SQLITE_ROW ? sqlite3_column_double(st, 0) : NAN;
+  sqlite3_finalize(st);
+  sqlite3_close(h);
+  return v;
+}
+
+// The simulated payload is the simulators' own: a campaign whose estimator uses another model (a
+// calibrated one) runs on the same payload. (It once took the campaign's model as the payload's
+// truth: air links five times stronger made the simulated surface cool five times faster.)
+TEST(RunCli, TheSimulatedPayloadDoesNotDependOnTheEstimatorsModel) {
+  std::ifstream table3(std::string(TVAC_SOURCE_DIR) + "/estimator/models/table3.toml");
+  std::string model((std::istreambuf_iterator<char>(table3)), std::istreambuf_iterator<char>());
+  for (const auto& [from, to] :
+       std::vector<std::pair<std::string, std::string>>{{"2.63e-4", "1.315e-3"},
+                                                        {"7.28e-3", "3.64e-2"},
+                                                        {"2.00e-2", "1.00e-1"},
+                                                        {"8.63e-2", "4.315e-1"}}) {
+    const auto at = model.find("air_conductance_w_per_k = " + from);
+    ASSERT_NE(at, std::string::npos) << from;
+    model.replace(at, 26 + from.size(), "air_conductance_w_per_k = " + to);
+  }
+  std::ofstream(temp("strong-air.toml")) << model;
+  const auto plain = writeCampaign("payload-plain", "");
+  const auto other =
+      writeCampaign("payload-other", "[estimator]\nmodel = \"" + temp("strong-air.toml") + "\"\n");
+  double surface[2];
+  int k = 0;
+  for (const auto& campaign : {plain, other}) {
+    const auto db = temp(std::string(k ? "payload-other" : "payload-plain") + ".db");
+    removeDb(db);
+    const auto r = run("run --simulate --speed 2000 --no-report --db " + db + " " + campaign);
+    ASSERT_EQ(r.code, 0) << r.output;
+    // The surface's mean over the last 30 s of the 240 s test (noise 0.1 K: 0.02 K on the mean).
+    surface[k++] = queryDouble(db,
+                               "SELECT AVG(t3_c) FROM samples WHERE t_s > (SELECT MAX(t_s) - 30 "
+                               "FROM samples)");
+  }
+  EXPECT_LT(surface[0], 19.7);  // it did cool
+  EXPECT_NEAR(surface[0], surface[1], 0.2);
 }
 
 TEST(RunCli, KillMinus9MidRunLosesNoCommittedSampleAndResumeFinishes) {
