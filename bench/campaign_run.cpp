@@ -8,16 +8,10 @@
 #include "bench/embedded_sim.h"
 #include "bench/tables.h"
 #include "common/input_error.h"
+#include "common/number_text.h"
 
 namespace tvac::bench {
 namespace {
-
-std::string fmt(double v, int decimals = 1) {
-  if (!std::isfinite(v)) return "-";
-  char buf[32];
-  std::snprintf(buf, sizeof buf, "%.*f", decimals, v);
-  return buf;
-}
 
 std::string clockText(double s) {
   const long t = static_cast<long>(std::max(0.0, s));
@@ -104,13 +98,13 @@ int runCampaign(const RunOptions& opt, Control& control, std::ostream& out) {
     if (opt.progress_line) {
       out << "\r" << p.test_name << " | " << p.segment_name << " | " << clockText(p.elapsed_s)
           << " (left " << clockText(p.remaining_s) << ")"
-          << " | T4 ref " << fmt(p.reference_c) << " est " << fmt(p.estimate_c) << " °C | RMSE "
-          << fmt(p.rmse_c, 2) << " | " << p.state << "      " << std::flush;
+          << " | T4 ref " << fixedText(p.reference_c, 1) << " est " << fixedText(p.estimate_c, 1)
+          << " °C | RMSE " << fixedText(p.rmse_c, 2) << " | " << p.state << "      " << std::flush;
     } else if (p.elapsed_s - last_log >= 60.0) {
       last_log = p.elapsed_s;
-      out << p.test_name << " t=" << fmt(p.elapsed_s, 0) << " s segment '" << p.segment_name
-          << "' ref " << fmt(p.reference_c) << " est " << fmt(p.estimate_c) << " RMSE "
-          << fmt(p.rmse_c, 2) << " (" << p.state << ")\n";
+      out << p.test_name << " t=" << fixedText(p.elapsed_s, 0) << " s segment '" << p.segment_name
+          << "' ref " << fixedText(p.reference_c, 1) << " est " << fixedText(p.estimate_c, 1)
+          << " RMSE " << fixedText(p.rmse_c, 2) << " (" << p.state << ")\n";
     }
   };
   Sequencer seq(c, in, rec, *clock, control, progress);
@@ -127,7 +121,7 @@ int runCampaign(const RunOptions& opt, Control& control, std::ostream& out) {
         << " samples, run " << o.run_id << ")\n";
     for (const auto& l : o.limits) {
       out << "    " << (l.passed ? "pass " : "FAIL ") << l.limit.describe() << ": "
-          << fmt(l.value, 3) << "\n";
+          << fixedText(l.value, 3) << "\n";
     }
     results.push_back(asResult(c.tests[i], o));
     rec.commit();

@@ -4,18 +4,9 @@
 #include <cstdio>
 
 #include "bench/embedded_sim.h"
+#include "common/number_text.h"
 
 namespace tvac::bench {
-namespace {
-
-std::string num(double v, int decimals) {
-  if (!std::isfinite(v)) return "-";
-  char buf[32];
-  std::snprintf(buf, sizeof buf, "%.*f", decimals, v);
-  return buf;
-}
-
-}  // namespace
 
 InstrumentSession::InstrumentSession(const Campaign& campaign, bool simulate, double speed)
     : campaign_(campaign) {
@@ -58,18 +49,18 @@ std::vector<InstrumentStatus> InstrumentSession::poll() {
   if (usable(in_.chamber.get())) {
     if (auto r = in_.chamber->read(); note("chamber", r)) {
       readings_["chamber"] =
-          "air " + num(r->air_c, 2) + " °C (set " + num(r->air_setpoint_c, 2) + " °C)";
+          "air " + fixedText(r->air_c, 2) + " °C (set " + fixedText(r->air_setpoint_c, 2) + " °C)";
     }
   }
   if (usable(in_.gauge.get())) {
     if (auto r = in_.gauge->read(); note("gauge", r)) {
-      readings_["gauge"] = num(r->pressure_kpa, 2) + " kPa (" + r->status_text + ")";
+      readings_["gauge"] = fixedText(r->pressure_kpa, 2) + " kPa (" + r->status_text + ")";
     }
   }
   if (usable(in_.reference.get())) {
     const int channel = campaign_.instruments.at("reference").channel;
     if (auto r = in_.reference->read(channel); note("reference", r)) {
-      readings_["reference"] = num(r->temperature_c, 3) + " °C, channel " +
+      readings_["reference"] = fixedText(r->temperature_c, 3) + " °C, channel " +
                                std::to_string(r->channel) + (r->fresh ? "" : " (repeat)");
     }
   }
@@ -77,9 +68,9 @@ std::vector<InstrumentStatus> InstrumentSession::poll() {
     if (auto r = in_.payload->read(drivers::Millis(200)); note("payload", r) && !r->empty()) {
       const auto& f = r->back();
       readings_["payload"] = "frame " + std::to_string(f.sequence) + ": T0-T3 " +
-                             num(f.node_c[0], 2) + " / " + num(f.node_c[1], 2) + " / " +
-                             num(f.node_c[2], 2) + " / " + num(f.node_c[3], 2) + " °C, heater " +
-                             num(f.heater_w, 2) + " W";
+                             fixedText(f.node_c[0], 2) + " / " + fixedText(f.node_c[1], 2) + " / " +
+                             fixedText(f.node_c[2], 2) + " / " + fixedText(f.node_c[3], 2) +
+                             " °C, heater " + fixedText(f.heater_w, 2) + " W";
     }
   }
   return statuses();

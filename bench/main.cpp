@@ -24,6 +24,7 @@
 #include "bench/tables.h"
 #include "common/args.h"
 #include "common/input_error.h"
+#include "common/number_text.h"
 #include "drivers/transport/serialport_transport.h"
 #include "estimator/estimator.h"
 #include "estimator/identify/identify.h"
@@ -50,11 +51,7 @@ using Argv = std::vector<std::string>;
 
 std::vector<OptionSpec> estimatorOptions() {
   const estimator::KalmanSettings kf;
-  auto g = [](double v) {
-    char buf[32];
-    std::snprintf(buf, sizeof buf, "%g", v);
-    return std::string(buf);
-  };
+  const auto g = shortText;
   return {
       {"model", "FILE", "thermal model file (default: builtin:table3, the paper's Table 3)"},
       {"estimator", "NAME",

@@ -4,17 +4,12 @@
 #include <cstdio>
 #include <sstream>
 
+#include "common/number_text.h"
+
 namespace tvac::bench {
 namespace {
 
 using estimator::ErrorMetrics;
-
-std::string fmt(double v, int decimals = 2) {
-  if (!std::isfinite(v)) return "-";
-  char buf[48];
-  std::snprintf(buf, sizeof buf, "%.*f", decimals, v);
-  return buf;
-}
 
 std::string pad(const std::string& s, std::size_t width) {
   // Width counted in code points, so "R²" lines up.
@@ -59,8 +54,8 @@ void printPairTable(std::ostream& out, const std::vector<std::string>& groups,
   for (const auto& row : kRows) {
     out << padRight(row.label, kLabel);
     for (const auto& [raw, est] : cols) {
-      out << pad(fmt(row.get(raw), row.decimals), kCell)
-          << pad(fmt(row.get(est), row.decimals), kCell);
+      out << pad(fixedText(row.get(raw), row.decimals), kCell)
+          << pad(fixedText(row.get(est), row.decimals), kCell);
     }
     out << "\n";
   }
@@ -144,10 +139,10 @@ void jsonTestMetrics(std::ostringstream& o, const estimator::TestMetrics& m,
 }  // namespace
 
 void printTestTable(std::ostream& out, const ReplayResult& r, double settle_s) {
-  out << r.test_name << ": " << r.samples << " samples every " << fmt(r.period_s, 3) << " s over "
-      << fmt(r.duration_s, 0) << " s (" << r.log_path << ")\n";
+  out << r.test_name << ": " << r.samples << " samples every " << fixedText(r.period_s, 3)
+      << " s over " << fixedText(r.duration_s, 0) << " s (" << r.log_path << ")\n";
   out << "errors e = T4_ref - value, °C\n";
-  printPairTable(out, {"whole test", "after " + fmt(settle_s, 0) + " s"},
+  printPairTable(out, {"whole test", "after " + fixedText(settle_s, 0) + " s"},
                  {{r.raw.whole, r.estimate.whole}, {r.raw.settled, r.estimate.settled}},
                  "raw " + std::string(r.raw_node == "surface" ? "T3" : r.raw_node));
   out << "\nper segment: RMSE raw / estimate, MEAN raw / estimate, °C\n";
@@ -156,9 +151,9 @@ void printTestTable(std::ostream& out, const ReplayResult& r, double settle_s) {
     auto it = r.segment_names.find(index);
     const std::string name =
         std::to_string(index) + " " + (it == r.segment_names.end() ? "" : it->second);
-    out << "  " << padRight(name, 20) << pad(fmt(raw.rmse_c), 8) << " / "
-        << padRight(fmt(est.rmse_c), 8) << pad(fmt(raw.mean_c), 8) << " / "
-        << padRight(fmt(est.mean_c), 8) << " (" << est.count << " samples)\n";
+    out << "  " << padRight(name, 20) << pad(fixedText(raw.rmse_c, 2), 8) << " / "
+        << padRight(fixedText(est.rmse_c, 2), 8) << pad(fixedText(raw.mean_c, 2), 8) << " / "
+        << padRight(fixedText(est.mean_c, 2), 8) << " (" << est.count << " samples)\n";
   }
 }
 

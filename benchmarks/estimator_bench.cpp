@@ -6,6 +6,7 @@
 #include <benchmark/benchmark.h>
 #include <sys/resource.h>
 
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <random>
@@ -13,6 +14,7 @@
 #include "bench/log_csv.h"
 #include "bench/replay.h"
 #include "estimator/dob_estimator.h"
+#include "estimator/estimator.h"
 #include "profiles/profile_file.h"
 #include "twin/twin.h"
 
@@ -43,6 +45,25 @@ void BM_EstimatorStep(benchmark::State& state) {
   state.SetItemsProcessed(state.iterations());
 }
 BENCHMARK(BM_EstimatorStep);
+
+// The Kalman filter's step through the interface at the bench's 1 s period, the pressure moving
+// as in an ascent (the discrete model is rebuilt when f(p) moves 0.2 %): the plain filter (0) and
+// the default two-mode IMM (1).
+void BM_KalmanStep(benchmark::State& state) {
+  const auto m = ThermalModel::paperTable3();
+  tvac::estimator::EstimatorSettings s;
+  s.name = "kalman";
+  if (state.range(0) == 0) s.kalman.manoeuvre_rate_noise_k2_per_s3 = 0.0;
+  const auto est = tvac::estimator::makeEstimator(s, m, 1.0);
+  const auto y = measurements(4096);
+  std::size_t k = 0;
+  for (auto _ : state) {
+    const double p = 20.0 + 80.0 * (0.5 + 0.5 * std::cos(static_cast<double>(k & 4095) * 1e-3));
+    benchmark::DoNotOptimize(est->step(0.5, y[k++ & 4095], p));
+  }
+  state.SetItemsProcessed(state.iterations());
+}
+BENCHMARK(BM_KalmanStep)->Arg(0)->Arg(1)->Unit(benchmark::kMicrosecond);
 
 void BM_DisturbanceObserverUpdate(benchmark::State& state) {
   const auto m = ThermalModel::paperTable3();
