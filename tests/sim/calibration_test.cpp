@@ -66,6 +66,7 @@ void runTestsOneToThree(const sim::SimOptions& options, const std::string& estim
 
 struct Figures {
   estimator::ErrorMetrics live[3], smoother[3];
+  int estimator_events = 0;  // what the filter flagged (nothing is wrong with this payload)
   double live_rmse = 0.0, live_r2 = 0.0, smoother_rmse = 0.0, smoother_r2 = 0.0;  // AVG
 };
 
@@ -75,6 +76,11 @@ Figures figures(const std::string& db) {
   for (int run = 1; run <= 3; ++run) {
     const auto report = reports::loadTestReport(db, run);
     f.live[run - 1] = report.estimate_settled;
+    for (const auto& e : report.events) {
+      if (e.kind != "estimator") continue;
+      ++f.estimator_events;
+      std::cout << "  Test " << run << " at " << e.t_s << " s: " << e.message << "\n";
+    }
     for (const auto& c : report.comparison)
       if (c.estimator == "rts") f.smoother[run - 1] = c.settled;
     f.live_rmse += f.live[run - 1].rmse_c / 3.0;
@@ -189,6 +195,10 @@ TEST(Calibration, IdentifiedAndTunedTheKalmanFilterMeetsTheTargetsOnTestsOneToTh
             << " s after the reference reached -40 °C, " << response.after_start_s
             << " s after the drop began\n";
   EXPECT_LE(response.after_arrival_s, 150.0);
+  // No false alarm from the calibrated filter. (The uncalibrated one flags about -0.5 W of
+  // unknown heat on the mainboard while Test III's heater runs: its model's heater response is
+  // 20 % off.)
+  EXPECT_EQ(after.estimator_events, 0);
   // Calibration helps the live estimate and the smoother.
   EXPECT_LT(after.live_rmse, before.live_rmse);
   EXPECT_LT(after.smoother_rmse, before.smoother_rmse);
