@@ -276,10 +276,15 @@ struct Sequencer::Impl {
         event("fault", "payload time went back (restart?): estimator restarted");
         est->reset();
       } else if (gap > 1) {
-        // Keep the estimator on its time base: hold the last measurement over missed frames.
+        // Keep the estimator on its time base over missed frames: nothing measured, for an
+        // estimator that predicts through that (the Kalman filter); else the last measurement
+        // held. The heater is taken to hold its last reported power.
         event("fault", "payload: " + std::to_string(gap - 1) + " frame(s) missing");
-        for (long k = 1; k < gap && k < 1000; ++k)
-          est->step(last_heater, last_y, latest.pressure_kpa);
+        const Eigen::Vector4d missing = Eigen::Vector4d::Constant(kNaN);
+        for (long k = 1; k < gap && k < 100000; ++k) {
+          est->step(last_heater, est->takesMissingReadings() ? missing : last_y,
+                    latest.pressure_kpa);
+        }
       }
     }
     have_frame = true;

@@ -68,6 +68,10 @@ class Estimator {
   /// heater that does not deliver, heat the model does not know): one line each, for the record's
   /// events. Most estimators notice nothing.
   virtual std::vector<std::string> takeFlags() { return {}; }
+
+  /// Whether step() takes NaN node readings as "not measured" (a frame that never came): the
+  /// Kalman filter predicts through them. Others are given the last measurement again.
+  virtual bool takesMissingReadings() const { return false; }
 };
 
 /// Names makeEstimator() accepts.

@@ -50,6 +50,7 @@ class KalmanT4Estimator final : public Estimator {
   /// 0.5 W for 60 s (heat the model does not know). Each is said once when it starts and once
   /// when it ends.
   std::vector<std::string> takeFlags() override;
+  bool takesMissingReadings() const override { return true; }
 
   const Eigen::VectorXd& state() const { return x_; }
   const Eigen::MatrixXd& covariance() const { return p_; }

@@ -256,6 +256,14 @@ class PayloadSim final : public DeviceSim {
   std::string onBytes(std::string_view, double) override { return {}; }  // it only talks
   std::string errorReply(std::string_view) override { return {}; }
   double nextDue() const override { return next_s_; }
+  /// The payload streamed into the void while nobody listened: those frames are gone (their
+  /// sequence numbers too), the next one is the next after the reconnection.
+  void onReconnect(double t_s) override {
+    while (next_s_ <= t_s) {
+      next_s_ += period_s_;
+      ++seq_;
+    }
+  }
   std::string poll(double t_s) override {
     std::string out;
     while (next_s_ <= t_s) {

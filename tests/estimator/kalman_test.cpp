@@ -270,6 +270,34 @@ TEST(Kalman, TheTwoModeFilterBeatsEitherOfItsModesAloneOnRampsAndSoaks) {
   ASSERT_EQ(b.modeProbabilities().size(), 1u);
 }
 
+// Two minutes without frames while the air ramps down 3 K a minute: told nothing was measured
+// (NaN), the filter predicts the ramp on; given the last frame again and again (what an estimator
+// that cannot skip a sample gets), it takes the payload as standing still and the air with it.
+TEST(Kalman, ThroughTwoMinutesWithoutFramesPredictingBeatsHoldingTheLastFrame) {
+  const auto s = scenario(-0.05, 0.0, 0.0, -1, 1200);
+  KalmanSettings defaults;
+  defaults.pressure_exponent = 0.0;
+  KalmanT4Estimator predict(ThermalModel::paperTable3(), defaults, 1.0);
+  KalmanT4Estimator hold(ThermalModel::paperTable3(), defaults, 1.0);
+  ASSERT_TRUE(predict.takesMissingReadings());
+  const Eigen::VectorXd missing = Eigen::VectorXd::Constant(4, std::nan(""));
+  double worst_predict = 0.0, worst_hold = 0.0;
+  for (int k = 0; k < 1200; ++k) {
+    const bool gap = k >= 700 && k < 820;
+    const auto& y = s.readings[static_cast<std::size_t>(gap ? 699 : k)];
+    const double truth = 20.0 - 0.05 * k;
+    const double a =
+        predict.step(0.0, gap ? missing : s.readings[static_cast<std::size_t>(k)], 101.325);
+    const double b = hold.step(0.0, y, 101.325);
+    if (k >= 700 && k < 900) {  // through the gap and the minute after it
+      worst_predict = std::max(worst_predict, std::abs(a - truth));
+      worst_hold = std::max(worst_hold, std::abs(b - truth));
+    }
+  }
+  EXPECT_LT(worst_predict, 0.5 * worst_hold) << worst_predict << " " << worst_hold;
+  EXPECT_LT(worst_predict, 3.0);
+}
+
 TEST(Kalman, TheFactoryBuildsItAndRefusesTheSmootherLive) {
   EstimatorSettings s;
   s.name = "kalman";

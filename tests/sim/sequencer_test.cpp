@@ -261,6 +261,33 @@ TEST(Sequencer, APayloadHangUpIsRiddenOut) {
   EXPECT_GE(out.samples, 215u);  // about ten seconds of frames are lost with the link
 }
 
+// A payload that stops talking for a minute in the middle of the ramp: its frames are lost (it
+// streams into the void), the bench records the gap and keeps the Kalman filter on its time base
+// through it (predicting, nothing measured: tests/estimator/kalman_test.cpp measures that this
+// beats holding the last frame), and the estimate goes on when the frames come back.
+TEST(Sequencer, AMinuteWithoutPayloadFramesIsRecordedAndTheKalmanFilterGoesOn) {
+  auto o = manual();
+  o.faults["payload"] = sim::parseFaultSpec("hangup_at_s=100,hangup_for_s=60");
+  testing::RunningSim sim(o, "seq-kalman-gap");
+  Bench b(sim, "[estimator]\nname = \"kalman\"\n[run]\nride_out_s = 90\n", tmp("kalman-gap.db"));
+  const auto out = b.run();
+  EXPECT_EQ(out.state, RunState::kPassed) << out.reason;
+  EXPECT_EQ(count(b.rec,
+                  "SELECT COUNT(*) FROM events WHERE kind = 'fault' AND message LIKE "
+                  "'payload: 6_ frame(s) missing'"),
+            1);
+  const auto series = loadRunSeries(tmp("kalman-gap.db"), 1);
+  std::size_t after = 0;
+  for (std::size_t k = 0; k < series.t.size(); ++k) {
+    if (series.t[k] > 100.0 && series.t[k] < 158.0) ADD_FAILURE() << "a sample at " << series.t[k];
+    if (series.t[k] > 165.0) {
+      ++after;
+      EXPECT_TRUE(std::isfinite(series.estimate[k])) << series.t[k];
+    }
+  }
+  EXPECT_GE(after, 70u);
+}
+
 TEST(Sequencer, AHangUpPastItsLimitAbortsSafely) {
   auto o = manual();
   o.faults["chamber"] = sim::parseFaultSpec("hangup_at_s=100,hangup_for_s=1000");
