@@ -211,7 +211,9 @@ TEST(RunCli, TheSimulatedPayloadDoesNotDependOnTheEstimatorsModel) {
   for (const auto& campaign : {plain, other}) {
     const auto db = temp(std::string(k ? "payload-other" : "payload-plain") + ".db");
     removeDb(db);
-    const auto r = run("run --simulate --speed 2000 --no-report --db " + db + " " + campaign);
+    // Real time at 200x (1.2 s a run): slow enough that the bench and the simulators keep step
+    // under a loaded CI machine (at 2000x the air's course differed by 0.8 K between runs).
+    const auto r = run("run --simulate --speed 200 --no-report --db " + db + " " + campaign);
     ASSERT_EQ(r.code, 0) << r.output;
     // The surface's mean over the last 30 s of the 240 s test (noise 0.1 K: 0.02 K on the mean).
     surface[k++] = queryDouble(db,
@@ -219,7 +221,9 @@ TEST(RunCli, TheSimulatedPayloadDoesNotDependOnTheEstimatorsModel) {
                                "FROM samples)");
   }
   EXPECT_LT(surface[0], 19.7);  // it did cool
-  EXPECT_NEAR(surface[0], surface[1], 0.2);
+  // The same payload: equal within timing and noise. A payload with the other model's air links
+  // would be about 4 K colder by now.
+  EXPECT_NEAR(surface[0], surface[1], 1.0);
 }
 
 TEST(RunCli, KillMinus9MidRunLosesNoCommittedSampleAndResumeFinishes) {
