@@ -30,30 +30,17 @@ std::string tmp(const std::string& name) {
   return (std::filesystem::path(::testing::TempDir()) / name).string();
 }
 
-std::string fresh(const std::string& db) {
-  for (const char* suffix : {"", "-wal", "-shm"}) std::filesystem::remove(db + suffix);
-  return db;
-}
-
 /// Test I-III with the given [estimator] table, recorded to `db`.
 void runTestsOneToThree(const sim::SimOptions& options, const std::string& estimator,
                         const std::string& db, const std::string& tag) {
   testing::RunningSim sim(options, tag);
-  std::string text = "[campaign]\nname = \"calibration\"\n";
-  for (const auto& [role, driver] :
-       std::vector<std::pair<std::string, std::string>>{{"chamber", "watlow-f4t"},
-                                                        {"gauge", "pfeiffer-tpg"},
-                                                        {"reference", "fluke-1529"},
-                                                        {"payload", "tvac-payload"}}) {
-    text += "[instruments." + role + "]\ndriver = \"" + driver +
-            "\"\nconnection = \"pty:" + sim.link(role) + "\"\n";
-  }
+  std::string text = "[campaign]\nname = \"calibration\"\n" + testing::instrumentTables(sim);
   text += estimator;
   for (const char* p : {"builtin:test1", "builtin:test2", "builtin:test3"})
     text += std::string("[[test]]\nprofile = \"") + p + "\"\n";
   const auto campaign = parseCampaign(text, tmp(tag + ".toml"));
   auto instruments = makeInstruments(campaign);
-  Recorder recorder(fresh(db));
+  Recorder recorder(testing::freshDatabase(db));
   SteppedClock clock([&](double t) { sim.advanceTo(t); });
   Control control;
   Sequencer sequencer(campaign, instruments, recorder, clock, control, [](const Progress&) {});

@@ -50,24 +50,12 @@ duration_s = 120
 }
 
 Campaign makeCampaign(const testing::RunningSim& sim, const std::string& extra) {
-  std::string text = "[campaign]\nname = \"seq\"\n";
-  for (const auto& [role, driver] :
-       std::vector<std::pair<std::string, std::string>>{{"chamber", "watlow-f4t"},
-                                                        {"gauge", "pfeiffer-tpg"},
-                                                        {"reference", "fluke-1529"},
-                                                        {"payload", "tvac-payload"}}) {
-    text += "[instruments." + role + "]\ndriver = \"" + driver +
-            "\"\nconnection = \"pty:" + sim.link(role) + "\"\n";
-  }
-  text += "[[test]]\nprofile = \"" + shortProfile() + "\"\n" + extra;
+  const std::string text = "[campaign]\nname = \"seq\"\n" + testing::instrumentTables(sim) +
+                           "[[test]]\nprofile = \"" + shortProfile() + "\"\n" + extra;
   return parseCampaign(text, tmp("seq.toml"));
 }
 
-// A WAL database is three files: remove them together (else SQLite replays the old log).
-std::string fresh(const std::string& db) {
-  for (const char* suffix : {"", "-wal", "-shm"}) std::filesystem::remove(db + suffix);
-  return db;
-}
+std::string fresh(const std::string& db) { return testing::freshDatabase(db); }
 
 struct Bench {
   testing::RunningSim& sim;

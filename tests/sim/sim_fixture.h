@@ -6,7 +6,10 @@
 
 #include <atomic>
 #include <filesystem>
+#include <string>
 #include <thread>
+#include <utility>
+#include <vector>
 
 #include "drivers/sim/server.h"
 #include "estimator/thermal_model.h"
@@ -34,5 +37,25 @@ class RunningSim {
   }
   sim::BackgroundSim sim_;
 };
+
+/// The [instruments.*] tables of a campaign whose instruments are this simulator's.
+inline std::string instrumentTables(const RunningSim& sim) {
+  std::string text;
+  for (const auto& [role, driver] :
+       std::vector<std::pair<std::string, std::string>>{{"chamber", "watlow-f4t"},
+                                                        {"gauge", "pfeiffer-tpg"},
+                                                        {"reference", "fluke-1529"},
+                                                        {"payload", "tvac-payload"}}) {
+    text += "[instruments." + role + "]\ndriver = \"" + driver +
+            "\"\nconnection = \"pty:" + sim.link(role) + "\"\n";
+  }
+  return text;
+}
+
+/// A WAL database is three files: removes them together (else SQLite replays the old log).
+inline std::string freshDatabase(const std::string& db) {
+  for (const char* suffix : {"", "-wal", "-shm"}) std::filesystem::remove(db + suffix);
+  return db;
+}
 
 }  // namespace tvac::testing
