@@ -169,7 +169,8 @@ struct Sequencer::Impl {
     if (!lost[name] && device(name).state() == drivers::LifecycleState::kError) {
       lost[name] = true;
       event("fault", name + ": " + r.error().message);
-    } else if (r.error().code != drivers::ErrorCode::kTimeout) {
+    } else if (!lost[name] && r.error().code != drivers::ErrorCode::kTimeout) {
+      // While it is lost, once is enough: its loss was recorded and its return will be.
       event("fault", name + ": " + r.error().message);
     }
     return false;

@@ -264,6 +264,9 @@ TEST(Sequencer, AMinuteWithoutPayloadFramesIsRecordedAndTheKalmanFilterGoesOn) {
                   "SELECT COUNT(*) FROM events WHERE kind = 'fault' AND message LIKE "
                   "'payload: 6_ frame(s) missing'"),
             1);
+  // The outage is one fault event (the hang-up), not one a second, and one link event back.
+  EXPECT_EQ(count(b.rec, "SELECT COUNT(*) FROM events WHERE kind = 'fault'"), 2);
+  EXPECT_EQ(count(b.rec, "SELECT COUNT(*) FROM events WHERE message = 'payload is back'"), 1);
   const auto series = loadRunSeries(tmp("kalman-gap.db"), 1);
   std::size_t after = 0;
   for (std::size_t k = 0; k < series.t.size(); ++k) {
