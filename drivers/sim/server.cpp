@@ -318,8 +318,9 @@ void SimServer::run(const std::atomic<bool>& stop) {
         const ssize_t n = ::write(e.master, p.bytes.data(), p.bytes.size());
         if (n < 0) {
           // Nobody reads (the pty buffer is full): like a serial line, let old output go
-          // rather than hold it forever.
-          while (e.out.size() > 64) e.out.pop_front();
+          // rather than hold it forever: the newest 63 replies or frames stay, and the first,
+          // which may be half written (tearing it would put a corrupt frame on the line).
+          if (e.out.size() > 64) e.out.erase(e.out.begin() + 1, e.out.end() - 63);
           break;
         }
         if (static_cast<std::size_t>(n) < p.bytes.size()) {

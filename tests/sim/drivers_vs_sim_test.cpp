@@ -160,9 +160,11 @@ TEST(DriversAgainstSimulators, PayloadFramesArriveInSequence) {
   // configure() flushes what queued before it and waits for a fresh frame: move the clock on
   // while it waits.
   std::atomic<bool> configured{false};
+  std::atomic<int> ticks{0};
   std::thread ticker([&] {
     for (int k = 1; !configured; ++k) {
       sim.setTime(0.2 * k);
+      ticks = k;
       std::this_thread::sleep_for(2ms);
     }
   });
@@ -171,7 +173,9 @@ TEST(DriversAgainstSimulators, PayloadFramesArriveInSequence) {
   ticker.join();
   ASSERT_TRUE(id.ok()) << id.error().message;
   std::vector<payload::Frame> frames;
-  const double t0 = 1000.0;  // past anything the ticker reached
+  // On from where the ticker left the clock (a jump of minutes would be thousands of frames into
+  // a pty nobody reads: the line keeps the newest, and the sequence jumps).
+  const double t0 = 0.2 * ticks;
   for (int i = 1; i <= 100 && frames.size() < 20; ++i) {
     sim.setTime(t0 + 0.2 * i);
     auto r = link->read(100ms);
