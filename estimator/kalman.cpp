@@ -49,10 +49,10 @@ void KalmanT4Estimator::reset() {
   started_ = false;
   x_ = Eigen::VectorXd::Zero(m_);
   p_ = Eigen::MatrixXd::Zero(m_, m_);
-  for (auto& mode : modes_) mode = {x_, p_, Eigen::VectorXd::Zero(n_), s_};
-  mu_.assign(modes_.size(), 1.0 / static_cast<double>(modes_.size()));
   nu_ = Eigen::VectorXd::Zero(n_);
   s_ = Eigen::MatrixXd::Identity(n_, n_);
+  for (auto& mode : modes_) mode = {x_, p_, nu_, s_};
+  mu_.assign(modes_.size(), 1.0 / static_cast<double>(modes_.size()));
   last_heater_ = 0.0;
   last_pressure_ = std::numeric_limits<double>::quiet_NaN();
   last_y_ = Eigen::VectorXd::Constant(n_, std::numeric_limits<double>::quiet_NaN());
@@ -281,8 +281,13 @@ bool KalmanT4Estimator::update(const Eigen::VectorXd& y) {
     // Bayes on the modes; a floor keeps either from being ruled out for good.
     const double top = std::max(log_l[0], log_l[1]);
     double total = 0.0;
-    for (std::size_t j = 0; j < 2; ++j) total += mu_[j] *= std::exp(log_l[j] - top);
+    for (std::size_t j = 0; j < 2; ++j) {
+      mu_[j] *= std::exp(log_l[j] - top);
+      total += mu_[j];
+    }
     for (double& mu : mu_) mu = std::max(mu / total, 1e-9);
+    const double sum = mu_[0] + mu_[1];
+    for (double& mu : mu_) mu /= sum;
   }
   combine();
   return true;
