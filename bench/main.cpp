@@ -66,12 +66,10 @@ std::vector<OptionSpec> estimatorOptions() {
        "kalman: T4 rate process noise (steady air), K^2/s^3 (default " +
            g(kf.rate_noise_k2_per_s3) + ")"},
       {"kf-manoeuvre-noise", "Q",
-       "kalman: T4 rate process noise when the air manoeuvres, K^2/s^3; 0 turns the two-mode "
-       "filter off (default " +
+       "kalman: T4 rate noise while the air manoeuvres, K^2/s^3; 0: one mode (default " +
            g(kf.manoeuvre_rate_noise_k2_per_s3) + ")"},
       {"kf-switch-rate", "R",
-       "kalman: how often the air switches between steady and manoeuvre, 1/s (default " +
-           g(kf.mode_switch_per_s) + ")"},
+       "kalman: steady/manoeuvre switches per second (default " + g(kf.mode_switch_per_s) + ")"},
       {"kf-sensor-noise", "S",
        "kalman: node sensor noise, K (default " + g(kf.sensor_noise_c) + ")"},
       {"kf-pressure-exponent", "N",
@@ -633,8 +631,7 @@ int cmdIdentify(const Argv& argv) {
        {"fixed-exponent", "N", "keep the pressure exponent at N instead of fitting it"},
        {"bound", "F", "each parameter stays within [start / F, start * F] (default 5)"},
        {"reference-lag", "S",
-        "the reference probe's time constant: fit to T_ref + S dT_ref/dt, the air it lagged "
-        "behind (default 0; the simulators' probe: 8)"}});
+        "reference probe lag, s: fit to T_ref + S dT_ref/dt (default 0; tvac-sim: 8)"}});
   if (!args.parse(argv)) return kExitOk;
   const auto start = modelFrom(args);
   const int nodes = start.model.size();
