@@ -20,8 +20,15 @@ RecordDb::RecordDb(const std::string& path) : path_(path) {
     throw InputError(path, 0, "", "cannot open the campaign database: " + why);
   }
   sqlite3_busy_timeout(db_, 5000);
-  // A file that is not a campaign record fails here, with a message saying so.
-  query("SELECT COUNT(*) FROM runs");
+  // A file that is not a campaign record fails here, with a message saying so. (A constructor
+  // that throws runs no destructor: the connection is closed here.)
+  try {
+    query("SELECT COUNT(*) FROM runs");
+  } catch (...) {
+    sqlite3_close(db_);
+    db_ = nullptr;
+    throw;
+  }
 }
 
 RecordDb::~RecordDb() { sqlite3_close(db_); }

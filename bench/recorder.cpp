@@ -115,23 +115,37 @@ Recorder::Recorder(const std::string& path) : path_(path) {
   }
   if (sqlite3_open_v2(path.c_str(), &db_, SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE, nullptr) !=
       SQLITE_OK) {
-    fail("cannot open the campaign database");
+    const std::string why = db_ ? sqlite3_errmsg(db_) : "cannot open";
+    sqlite3_close(db_);  // SQLite hands out a connection even when opening fails
+    db_ = nullptr;
+    throw InputError(path, 0, "", "cannot open the campaign database: " + why);
   }
-  sqlite3_busy_timeout(db_, 5000);
-  exec("PRAGMA journal_mode=WAL; PRAGMA synchronous=NORMAL; PRAGMA foreign_keys=ON;");
-  exec(kSchema);
-  exec("INSERT INTO schema_info SELECT 2 WHERE NOT EXISTS (SELECT 1 FROM schema_info);");
-  migrate();
-  // A run still 'running' belongs to a process that died: say so.
-  exec(
-      "UPDATE runs SET state = 'interrupted', reason = 'the bench stopped without closing the "
-      "run (crash, kill or power loss)', ended_utc = NULL WHERE state = 'running';");
-  interrupted_on_open_ = sqlite3_changes(db_);
-  insert_sample_ = prepare(
-      "INSERT INTO samples VALUES (?1,?2,?3,?4,?5,?6,?7,?8,?9,?10,?11,?12,?13,?14,?15,?16,?17,?18,"
-      "?19,?20)");
-  insert_event_ = prepare("INSERT INTO events VALUES (?1,?2,?3,?4)");
-  insert_reading_ = prepare("INSERT INTO readings VALUES (?1,?2,?3,?4,?5)");
+  // A constructor that throws runs no destructor: what was opened is closed here.
+  try {
+    sqlite3_busy_timeout(db_, 5000);
+    exec("PRAGMA journal_mode=WAL; PRAGMA synchronous=NORMAL; PRAGMA foreign_keys=ON;");
+    exec(kSchema);
+    exec("INSERT INTO schema_info SELECT 2 WHERE NOT EXISTS (SELECT 1 FROM schema_info);");
+    migrate();
+    // A run still 'running' belongs to a process that died: say so.
+    exec(
+        "UPDATE runs SET state = 'interrupted', reason = 'the bench stopped without closing the "
+        "run (crash, kill or power loss)', ended_utc = NULL WHERE state = 'running';");
+    interrupted_on_open_ = sqlite3_changes(db_);
+    insert_sample_ = prepare(
+        "INSERT INTO samples VALUES "
+        "(?1,?2,?3,?4,?5,?6,?7,?8,?9,?10,?11,?12,?13,?14,?15,?16,?17,?18,"
+        "?19,?20)");
+    insert_event_ = prepare("INSERT INTO events VALUES (?1,?2,?3,?4)");
+    insert_reading_ = prepare("INSERT INTO readings VALUES (?1,?2,?3,?4,?5)");
+  } catch (...) {
+    sqlite3_finalize(insert_sample_);
+    sqlite3_finalize(insert_event_);
+    sqlite3_finalize(insert_reading_);
+    sqlite3_close(db_);
+    db_ = nullptr;
+    throw;
+  }
   last_commit_ = std::chrono::steady_clock::now();
 }
 
