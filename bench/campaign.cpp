@@ -1,5 +1,6 @@
 #include "bench/campaign.h"
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <sstream>
@@ -102,7 +103,7 @@ Campaign parseCampaign(const std::string& text, const std::string& file,
                                                          {"payload", drivers::Role::kPayload}};
   for (const auto& [name, role] : roles) {
     const auto t = inst.table(name);
-    t.rejectUnknownKeys({"driver", "connection", "channel"});
+    t.rejectUnknownKeys({"driver", "connection", "channel", "stale_after_s", "reply_timeout_ms"});
     InstrumentConfig ic;
     ic.driver = t.string("driver");
     ic.connection = t.string("connection");
@@ -115,6 +116,16 @@ Campaign parseCampaign(const std::string& text, const std::string& file,
     if (auto ch = t.optionalNumber("channel")) {
       if (*ch < 1 || *ch > 4 || *ch != std::floor(*ch)) t.fail("channel", "is 1, 2, 3 or 4");
       ic.channel = static_cast<int>(*ch);
+    }
+    if (auto v = t.optionalNumber("stale_after_s")) {
+      if (!(*v > 0.0 && *v <= 3600.0))
+        t.fail("stale_after_s", "is a number of seconds in (0, 3600]");
+      ic.stale_after_s = *v;
+    }
+    if (auto v = t.optionalNumber("reply_timeout_ms")) {
+      if (!(*v >= 10.0 && *v <= 60000.0) || *v != std::floor(*v))
+        t.fail("reply_timeout_ms", "is a whole number of milliseconds in [10, 60000]");
+      ic.reply_timeout_ms = static_cast<int>(*v);
     }
     c.instruments[name] = ic;
   }
@@ -242,8 +253,8 @@ Campaign parseCampaign(const std::string& text, const std::string& file,
     c.limits.push_back(l);
   }
 
-  static const std::vector<std::string> kQuantities = {"air_c", "payload_c", "pressure_kpa",
-                                                       "air_rate_c_per_min", "link_silent_s"};
+  static const std::vector<std::string> kQuantities = {
+      "air_c", "payload_c", "pressure_kpa", "reference_c", "air_rate_c_per_min", "link_silent_s"};
   for (const auto& t : root.tableArray("safety")) {
     t.rejectUnknownKeys({"quantity", "device", "min", "max", "action"});
     SafetyLimit s;
@@ -252,7 +263,8 @@ Campaign parseCampaign(const std::string& text, const std::string& file,
     if (std::find(kQuantities.begin(), kQuantities.end(), s.quantity) == kQuantities.end()) {
       t.fail("quantity",
              "unknown quantity '" + s.quantity +
-                 "'; use air_c, payload_c, pressure_kpa, air_rate_c_per_min or link_silent_s");
+                 "'; use air_c, payload_c, pressure_kpa, reference_c, air_rate_c_per_min or "
+                 "link_silent_s");
     }
     if (s.quantity == "link_silent_s") {
       s.device = t.string("device");
@@ -270,6 +282,13 @@ Campaign parseCampaign(const std::string& text, const std::string& file,
     c.safety.push_back(s);
   }
   return c;
+}
+
+double Campaign::staleAfter(const std::string& role) const {
+  if (auto it = instruments.find(role); it != instruments.end() && it->second.stale_after_s > 0.0)
+    return it->second.stale_after_s;
+  if (role == "payload") return std::max(3.0 * tick_s, 3.0 * payload_period_s);
+  return std::max(3.0 * tick_s, 3.0);
 }
 
 Campaign loadCampaign(const std::string& path) { return parseCampaign(readTextFile(path), path); }

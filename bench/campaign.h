@@ -19,6 +19,9 @@ struct InstrumentConfig {
   std::string driver;
   std::string connection;
   int channel = 1;  ///< the reference thermometer's channel
+  double stale_after_s =
+      0;  ///< no fresh reading for longer: stale (0: Campaign::staleAfter's default)
+  int reply_timeout_ms = 0;  ///< 0: the driver's own
 };
 
 /// An acceptance limit on the estimate's error metrics.
@@ -36,8 +39,9 @@ const char* safetyActionName(SafetyAction a);
 
 /// A safety limit watched every tick.
 struct SafetyLimit {
-  std::string quantity;  ///< air_c, payload_c, pressure_kpa, air_rate_c_per_min, link_silent_s
-  std::string device;    ///< link_silent_s: chamber, gauge, reference or payload
+  /// air_c, payload_c, pressure_kpa, reference_c, air_rate_c_per_min, link_silent_s
+  std::string quantity;
+  std::string device;  ///< link_silent_s: chamber, gauge, reference or payload
   std::optional<double> min, max;
   SafetyAction action = SafetyAction::kAbort;
   int line = 0;
@@ -68,6 +72,10 @@ struct Campaign {
   double safe_pressure_kpa = 100.0;
   std::vector<AcceptanceLimit> limits;
   std::vector<SafetyLimit> safety;
+
+  /// The staleness bound of an instrument's stream: its stale_after_s, or by default three
+  /// ticks and at least 3 s (the payload: three ticks and at least three frame periods).
+  double staleAfter(const std::string& role) const;
 };
 
 /// What a record kept beside a campaign's text: the model and profile texts its runs used.

@@ -7,6 +7,7 @@
 
 #include "bench/embedded_sim.h"
 #include "bench/tables.h"
+#include "common/event_kinds.h"
 #include "common/input_error.h"
 #include "common/number_text.h"
 
@@ -18,6 +19,16 @@ std::string clockText(double s) {
   char buf[32];
   std::snprintf(buf, sizeof buf, "%02ld:%02ld", t / 60, t % 60);
   return buf;
+}
+
+// " | STALE reference 12 s" for the instruments without a fresh reading, "" when all are fresh.
+std::string staleText(const Progress& p) {
+  std::string out;
+  for (const auto& st : p.instruments) {
+    if (!st.stale) continue;
+    out += (out.empty() ? " | STALE " : ", ") + st.role + " " + fixedText(st.age_s, 0) + " s";
+  }
+  return out;
 }
 
 // The simulators, in-process: the same engine as tvac-sim, on ptys in a folder of the run's own
@@ -99,16 +110,24 @@ int runCampaign(const RunOptions& opt, Control& control, std::ostream& out) {
       out << "\r" << p.test_name << " | " << p.segment_name << " | " << clockText(p.elapsed_s)
           << " (left " << clockText(p.remaining_s) << ")"
           << " | T4 ref " << fixedText(p.reference_c, 1) << " est " << fixedText(p.estimate_c, 1)
-          << " °C | RMSE " << fixedText(p.rmse_c, 2) << " | " << p.state << "      " << std::flush;
+          << " °C | RMSE " << fixedText(p.rmse_c, 2) << " | " << p.state << staleText(p) << "      "
+          << std::flush;
     } else if (p.elapsed_s - last_log >= 60.0) {
       last_log = p.elapsed_s;
       out << p.test_name << " t=" << fixedText(p.elapsed_s, 0) << " s segment '" << p.segment_name
           << "' ref " << fixedText(p.reference_c, 1) << " est " << fixedText(p.estimate_c, 1)
-          << " RMSE " << fixedText(p.rmse_c, 2) << " (" << p.state << ")\n";
+          << " RMSE " << fixedText(p.rmse_c, 2) << " (" << p.state << ")" << staleText(p) << "\n";
     }
   };
   Sequencer seq(c, in, rec, *clock, control, progress);
-  if (opt.on_event) seq.onEvent(opt.on_event);
+  // What an operator must not miss goes to the output as it happens: alarms, faults, stale and
+  // fresh instruments, the safe state and its readback.
+  seq.onEvent([&](const RunEvent& e) {
+    if (opt.on_event) opt.on_event(e);
+    if (eventStyle(e.kind) != EventStyle::kAlarm) return;
+    out << (opt.progress_line ? "\n" : "") << "  t=" << fixedText(e.t_s, 1) << " s " << e.kind
+        << ": " << e.message << "\n";
+  });
   std::vector<ReplayResult> results;
   int code = kExitPassed;
   for (int i = first; i < static_cast<int>(c.tests.size()); ++i) {

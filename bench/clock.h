@@ -17,6 +17,9 @@ class Clock {
   virtual void sleepUntil(double t_s) = 0;
   /// Real seconds until bench time t_s (<= 0 once passed); a stepped clock has no real wait.
   virtual double realSecondsUntil(double t_s) const = 0;
+  /// Real seconds since the clock started. A stepped clock stands for a run at speed 1 and
+  /// answers its bench time.
+  virtual double realNow_s() const = 0;
 };
 
 /// steady_clock, scaled: `speed` bench seconds per real second.
@@ -34,6 +37,9 @@ class RealClock final : public Clock {
     std::this_thread::sleep_until(real);
   }
   double realSecondsUntil(double t_s) const override { return (t_s - now_s()) / speed_; }
+  double realNow_s() const override {
+    return std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
+  }
 
  private:
   double speed_;
@@ -52,6 +58,7 @@ class SteppedClock final : public Clock {
     on_advance_(t_s_);
   }
   double realSecondsUntil(double) const override { return 0.0; }
+  double realNow_s() const override { return t_s_; }
 
  private:
   std::function<void(double)> on_advance_;

@@ -2,11 +2,13 @@
 
 #include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <filesystem>
 #include <limits>
 #include <map>
 #include <thread>
 
+#include "bench/freshness.h"
 #include "drivers/registry.h"
 #include "estimator/estimator.h"
 #include "estimator/io/model_file.h"
@@ -20,10 +22,18 @@ Instruments makeInstruments(const Campaign& c, const std::string& dir) {
     return dir.empty() ? c.instruments.at(role).connection
                        : "pty:" + (std::filesystem::path(dir) / role).string();
   };
+  auto options = [&](const std::string& role) {
+    drivers::DriverOptions o;
+    o.reply_timeout = drivers::Millis(c.instruments.at(role).reply_timeout_ms);
+    return o;
+  };
   Instruments in;
-  in.chamber = drivers::makeChamber(c.instruments.at("chamber").driver, conn("chamber"));
-  in.gauge = drivers::makePressureGauge(c.instruments.at("gauge").driver, conn("gauge"));
-  in.reference = drivers::makeThermometer(c.instruments.at("reference").driver, conn("reference"));
+  in.chamber =
+      drivers::makeChamber(c.instruments.at("chamber").driver, conn("chamber"), options("chamber"));
+  in.gauge =
+      drivers::makePressureGauge(c.instruments.at("gauge").driver, conn("gauge"), options("gauge"));
+  in.reference = drivers::makeThermometer(c.instruments.at("reference").driver, conn("reference"),
+                                          options("reference"));
   in.payload = drivers::makePayloadLink(c.instruments.at("payload").driver, conn("payload"));
   return in;
 }
@@ -117,8 +127,11 @@ struct Sequencer::Impl {
   TestOutcome outcome;
   AlignedSample latest;  // the latest reading of every stream, and when it was taken
   bool have_reference = false;
-  std::map<std::string, double> last_ok;  // device -> bench time of its last good answer
-  std::map<std::string, bool> lost;       // device -> link down
+  Freshness fresh;                                  // each stream's last fresh, good reading
+  std::map<std::string, bool> down;                 // device -> its link broke (hang-up, I/O)
+  std::map<std::string, double> next_reconnect_s;   // device -> when to try again
+  std::map<std::string, int> reconnect_tries;       // device -> tries since it was lost
+  std::map<std::string, std::uint64_t> reasserted;  // device -> settings re-asserted, seen
   std::unique_ptr<estimator::Estimator> est;
   bool have_frame = false;
   std::uint64_t last_frame_ms = 0;
@@ -126,8 +139,9 @@ struct Sequencer::Impl {
   Eigen::Vector4d last_y = Eigen::Vector4d::Zero();
   estimator::TestMetricsAccumulator raw_acc, est_acc;
   double prev_air = kNaN, prev_air_t = 0.0;
-  bool safety_paused = false;
   std::map<const SafetyLimit*, bool> tripped;
+
+  static constexpr const char* kDevices[] = {"chamber", "gauge", "reference", "payload"};
 
   Impl(Sequencer& seq, const TestEntry& t, int i)
       : s(seq), test(t), index(i), raw_acc(seq.c_.settle_s), est_acc(seq.c_.settle_s) {
@@ -140,6 +154,7 @@ struct Sequencer::Impl {
   }
 
   double now() const { return s.clock_.now_s() - t0; }
+  double real() const { return s.clock_.realNow_s(); }
   void event(const std::string& kind, const std::string& message) {
     const double t = now();
     s.rec_.event(run, t, kind, message);
@@ -153,31 +168,38 @@ struct Sequencer::Impl {
     return *s.in_.payload;
   }
 
-  // Bookkeeping of every instrument answer: good answers refresh the link; a broken link is
-  // retried every tick until it is back or has been away longer than ride_out_s.
+  /// Lost: its link broke, or it has had no fresh reading within its bound. Either way it is
+  /// reconnected, ridden out, and then the run ends safely.
+  bool lost(const std::string& name) { return down[name] || fresh.stale(name); }
+  /// Its transport is open (a broken link is closed until a reconnect succeeds).
+  bool linkUp(const std::string& name) {
+    return device(name).state() != drivers::LifecycleState::kError;
+  }
+
+  // Bookkeeping of every instrument answer: a good answer after a broken link says it is back;
+  // a failure is recorded once while the device is lost (its loss was recorded, and its return
+  // will be).
   template <typename T>
   bool ok(const std::string& name, const drivers::Result<T>& r) {
     if (r) {
-      last_ok[name] = now();
-      if (lost[name]) {
-        lost[name] = false;
+      if (down[name]) {
+        down[name] = false;
         event("link", name + " is back");
       }
       return true;
     }
     last_error[name] = r.error().message;
-    if (!lost[name] && device(name).state() == drivers::LifecycleState::kError) {
-      lost[name] = true;
+    if (!down[name] && device(name).state() == drivers::LifecycleState::kError) {
+      down[name] = true;
       event("fault", name + ": " + r.error().message);
-    } else if (!lost[name] && r.error().code != drivers::ErrorCode::kTimeout) {
-      // While it is lost, once is enough: its loss was recorded and its return will be.
+    } else if (!lost(name) && r.error().code != drivers::ErrorCode::kTimeout) {
       event("fault", name + ": " + r.error().message);
     }
     return false;
   }
 
   std::string preCheck() {
-    for (const char* name : {"chamber", "gauge", "reference", "payload"}) {
+    for (const char* name : kDevices) {
       auto& d = device(name);
       if (d.state() != drivers::LifecycleState::kInactive &&
           d.state() != drivers::LifecycleState::kActive) {
@@ -185,8 +207,7 @@ struct Sequencer::Impl {
         if (!id) return std::string(name) + " does not answer: " + id.error().message;
         event("identified", std::string(name) + ": " + id->text() + " on " + d.connection());
       }
-      last_ok[name] = now();
-      lost[name] = false;
+      down[name] = false;
     }
     if (s.in_.chamber->state() != drivers::LifecycleState::kActive) {
       if (auto a = s.in_.chamber->activate(); !a)
@@ -231,39 +252,72 @@ struct Sequencer::Impl {
     if (!ref) return "reference: " + ref.error().message;
     if (!(ref->temperature_c > -100.0 && ref->temperature_c < 200.0))
       return "reference reading not plausible";
+    // Every stream starts fresh from here: each was just read.
+    for (const char* name : kDevices) fresh.watch(name, s.c_.staleAfter(name), now(), real());
+    for (const char* name : kDevices) reasserted[name] = device(name).counters().reasserted;
     return "";
   }
 
+  // ---- read ----
+
   void readInstruments() {
     const double t = now();
-    if (auto r = s.in_.chamber->read(); ok("chamber", r)) {
-      s.rec_.reading(run, t, "chamber", "air_c", r->air_c);
-      s.rec_.reading(run, t, "chamber", "air_setpoint_c", r->air_setpoint_c);
-      if (s.in_.chamber->controlsPressure()) {
-        s.rec_.reading(run, t, "chamber", "pressure_kpa", r->pressure_kpa);
+    if (linkUp("chamber")) {
+      if (auto r = s.in_.chamber->read(); ok("chamber", r)) {
+        s.rec_.reading(run, t, "chamber", "air_c", r->air_c);
+        s.rec_.reading(run, t, "chamber", "air_setpoint_c", r->air_setpoint_c);
+        if (s.in_.chamber->controlsPressure()) {
+          s.rec_.reading(run, t, "chamber", "pressure_kpa", r->pressure_kpa);
+        }
+        latest.air_c = r->air_c;
+        latest.air_t_s = t;
+        latest.air_setpoint_c = r->air_setpoint_c;
+        if (s.in_.chamber->controlsPressure())
+          latest.pressure_setpoint_kpa = r->pressure_setpoint_kpa;
+        if (std::isfinite(r->air_c)) fresh.fresh("chamber", t, real());
       }
-      latest.air_c = r->air_c;
-      latest.air_t_s = t;
-      latest.air_setpoint_c = r->air_setpoint_c;
-      if (s.in_.chamber->controlsPressure())
-        latest.pressure_setpoint_kpa = r->pressure_setpoint_kpa;
     }
-    if (auto r = s.in_.gauge->read(); ok("gauge", r) && std::isfinite(r->pressure_kpa)) {
-      s.rec_.reading(run, t, "gauge", "pressure_kpa", r->pressure_kpa);
-      latest.pressure_kpa = r->pressure_kpa;
-      latest.pressure_t_s = t;
+    if (linkUp("gauge")) {
+      if (auto r = s.in_.gauge->read(); ok("gauge", r)) {
+        if (std::isfinite(r->pressure_kpa)) {
+          s.rec_.reading(run, t, "gauge", "pressure_kpa", r->pressure_kpa);
+          latest.pressure_kpa = r->pressure_kpa;
+          latest.pressure_t_s = t;
+          fresh.fresh("gauge", t, real());
+        } else {
+          last_error["gauge"] = "the gauge reports " + r->status_text;
+        }
+      }
     }
-    if (auto r = s.in_.reference->read(s.c_.instruments.at("reference").channel);
-        ok("reference", r) && r->fresh) {
-      s.rec_.reading(run, t, "reference", "temperature_c", r->temperature_c);
-      latest.reference_c = r->temperature_c;
-      latest.reference_t_s = t;
-      have_reference = true;
+    if (linkUp("reference")) {
+      if (auto r = s.in_.reference->read(s.c_.instruments.at("reference").channel);
+          ok("reference", r)) {
+        if (r->fresh) {
+          s.rec_.reading(run, t, "reference", "temperature_c", r->temperature_c);
+          latest.reference_c = r->temperature_c;
+          latest.reference_t_s = t;
+          have_reference = true;
+          fresh.fresh("reference", t, real());
+        }
+      }
     }
-    auto frames = s.in_.payload->read(drivers::Millis(0));
-    if (!ok("payload", frames)) return;
-    if (frames->empty()) return;
-    for (const auto& f : *frames) onFrame(f);
+    if (linkUp("payload")) {
+      auto frames = s.in_.payload->read(drivers::Millis(0));
+      if (ok("payload", frames)) {
+        for (const auto& f : *frames) onFrame(f);
+      }
+    }
+    // A driver that found its device had lost a setting it made (a restart on a live line) has
+    // set it again: say so once each time.
+    for (const char* name : kDevices) {
+      const auto n = device(name).counters().reasserted;
+      if (n != reasserted[name]) {
+        reasserted[name] = n;
+        event("link", std::string(name) +
+                          ": the device had lost its settings (restarted on a live line?); "
+                          "the driver set them again");
+      }
+    }
   }
 
   void onFrame(const drivers::payload::Frame& f) {
@@ -296,6 +350,7 @@ struct Sequencer::Impl {
     for (const auto& flag : est->takeFlags()) event("estimator", flag);
     AlignedSample x = latest;
     x.t_s = now();
+    fresh.fresh("payload", x.t_s, real());
     x.segment = runner_segment;
     x.payload_seq = f.sequence;
     x.payload_t_ms = f.payload_time_ms;
@@ -303,14 +358,57 @@ struct Sequencer::Impl {
     x.heater_w = f.heater_w;
     x.status = f.status;
     x.estimate_c = estimate;
-    if (!have_reference) x.reference_c = x.reference_t_s = kNaN;
+    // The reference enters the sample, and with it the metrics, only while it is fresh.
+    const bool reference_fresh = have_reference && !fresh.staleAt("reference", x.t_s, real());
+    if (!reference_fresh) x.reference_c = x.reference_t_s = kNaN;
     s.rec_.sample(run, x);
     ++outcome.samples;
-    if (have_reference) {
+    if (reference_fresh) {
       raw_acc.add(x.t_s, x.segment, x.reference_c, f.node_c[3]);
       est_acc.add(x.t_s, x.segment, x.reference_c, estimate);
     }
     last_sample = x;
+  }
+
+  // ---- update ----
+
+  /// Streams that went stale or came back, as events.
+  void noteFreshness() {
+    const double t = now();
+    for (const auto& c : fresh.update(t, real())) {
+      char age[32];
+      std::snprintf(age, sizeof age, "%.1f", c.age_s);
+      if (c.stale) {
+        char bound[32];
+        std::snprintf(bound, sizeof bound, "%g", fresh.bound(c.stream));
+        const auto why = last_error.find(c.stream);
+        event("stale", c.stream + ": no fresh reading for " + age + " s (bound " + bound + " s)" +
+                           (why != last_error.end() ? ": " + why->second : ""));
+      } else {
+        event("fresh", c.stream + ": fresh again after " + age + " s");
+        reconnect_tries[c.stream] = 0;
+      }
+    }
+  }
+
+  /// A lost instrument is retried (at once, then at growing intervals up to 4 s); away longer
+  /// than ride_out_s since its last fresh reading, it ends the run. Returns the reason, or "".
+  std::string rideOut() {
+    const double t = now();
+    for (const char* name : kDevices) {
+      if (!lost(name)) continue;
+      if (t - fresh.last(name) > s.c_.ride_out_s) {
+        return std::string(name) + (down[name] ? " lost" : " without a fresh reading") +
+               " for more than " + number(s.c_.ride_out_s) + " s";
+      }
+      int& tries = reconnect_tries[name];
+      if (tries > 0 && t < next_reconnect_s[name]) continue;
+      ++tries;
+      next_reconnect_s[name] =
+          t + std::min(4.0, s.c_.tick_s * std::pow(2.0, std::min(tries - 1, 16)));
+      if (auto id = device(name).reconnect(); !id) last_error[name] = id.error().message;
+    }
+    return "";
   }
 
   // Returns a reason to abort, or "".
@@ -327,26 +425,35 @@ struct Sequencer::Impl {
     }
     for (const auto& l : s.c_.safety) {
       std::vector<double> values;
-      if (l.quantity == "air_c") values = {latest.air_c};
-      if (l.quantity == "pressure_kpa") values = {latest.pressure_kpa};
-      if (l.quantity == "air_rate_c_per_min") values = {std::abs(rate)};
-      if (l.quantity == "payload_c" && have_frame)
-        values = {last_y[0], last_y[1], last_y[2], last_y[3]};
-      if (l.quantity == "link_silent_s") values = {t - last_ok[l.device]};
+      std::string source;  // the stream the quantity comes from
+      if (l.quantity == "air_c") values = {latest.air_c}, source = "chamber";
+      if (l.quantity == "pressure_kpa") values = {latest.pressure_kpa}, source = "gauge";
+      if (l.quantity == "reference_c") values = {latest.reference_c}, source = "reference";
+      if (l.quantity == "air_rate_c_per_min") values = {std::abs(rate)}, source = "chamber";
+      if (l.quantity == "payload_c") {
+        source = "payload";
+        if (have_frame) values = {last_y[0], last_y[1], last_y[2], last_y[3]};
+      }
+      if (l.quantity == "link_silent_s") values = {t - fresh.last(l.device)};
       bool bad = false;
-      double worst = 0.0;
+      std::string what;
+      // A quantity with no fresh value cannot be judged: past its bound it counts as violated.
+      if (!source.empty() && fresh.stale(source)) {
+        bad = true;
+        what = "no fresh " + source + " reading for " + fixed(t - fresh.last(source), 1) + " s";
+      }
       for (double v : values) {
-        if (!std::isfinite(v)) continue;
+        if (bad || !std::isfinite(v)) continue;
         if ((l.min && v < *l.min) || (l.max && v > *l.max)) {
           bad = true;
-          worst = v;
+          what = std::to_string(v);
         }
       }
       if (bad && !tripped[&l]) {
         tripped[&l] = true;
-        event("alarm", "safety limit " + l.describe() + " crossed: " + std::to_string(worst));
+        event("alarm", "safety limit " + l.describe() + " crossed: " + what);
         if (l.action == SafetyAction::kAbort)
-          return "safety limit " + l.describe() + " crossed (" + std::to_string(worst) + ")";
+          return "safety limit " + l.describe() + " crossed (" + what + ")";
       }
       if (!bad && tripped[&l]) {
         tripped[&l] = false;
@@ -357,29 +464,67 @@ struct Sequencer::Impl {
     return "";
   }
 
-  void safeState(const std::string& why) {
+  /// The chamber's safe state, written in its controller's order and read back. False (with an
+  /// `error` event) unless the chamber confirms the safe set points under control.
+  bool safeState(const std::string& why) {
     event("safe_state", why);
-    // Best effort on every path: a failing write is recorded, the next one still tried.
-    if (auto r = s.in_.chamber->setTemperature(s.c_.safe_temperature_c); !r)
-      event("fault", r.error().message);
-    if (s.in_.chamber->controlsPressure()) {
-      if (auto r = s.in_.chamber->setPressure(s.c_.safe_pressure_kpa); !r)
-        event("fault", r.error().message);
+    auto& chamber = *s.in_.chamber;
+    if (chamber.state() == drivers::LifecycleState::kError ||
+        chamber.state() == drivers::LifecycleState::kUnconfigured) {
+      if (auto id = chamber.reconnect(); !id) {
+        event("error",
+              "safe state not written: the chamber does not answer: " + id.error().message);
+        return false;
+      }
     }
-    (void)s.in_.chamber->profile(drivers::ProfileAction::kTerminate);
+    auto r = chamber.enterSafeState(s.c_.safe_temperature_c, s.c_.safe_pressure_kpa);
+    if (!r) r = chamber.enterSafeState(s.c_.safe_temperature_c, s.c_.safe_pressure_kpa);
+    if (!r) {
+      event("error", "safe state not written: " + r.error().message);
+      return false;
+    }
+    for (const auto& note : r->notes) event("fault", "safe state: " + note);
+    auto near = [](double got, double want) { return std::abs(got - want) <= 0.051; };
+    const bool air_ok = near(r->air_setpoint_c, s.c_.safe_temperature_c);
+    const bool pressure_ok =
+        !chamber.controlsPressure() || near(r->pressure_setpoint_kpa, s.c_.safe_pressure_kpa);
+    const std::string readback =
+        "the chamber reads back air set point " + fixed(r->air_setpoint_c, 2) + " °C" +
+        (chamber.controlsPressure()
+             ? ", pressure set point " + fixed(r->pressure_setpoint_kpa, 2) + " kPa"
+             : std::string()) +
+        " (" + r->mode + ")";
+    if (air_ok && pressure_ok && r->controlling) {
+      event("safe_state", readback);
+      return true;
+    }
+    event("error",
+          "safe state not confirmed: " + readback + "; wanted " +
+              fixed(s.c_.safe_temperature_c, 2) + " °C" +
+              (chamber.controlsPressure() ? ", " + fixed(s.c_.safe_pressure_kpa, 2) + " kPa"
+                                          : std::string()) +
+              " under control");
+    return false;
   }
 
   int runner_segment = 0;
   AlignedSample last_sample;
   std::map<std::string, std::string> last_error;  // device -> its last failure
 
+  static std::string fixed(double v, int decimals) {
+    if (!std::isfinite(v)) return "-";
+    char buf[32];
+    std::snprintf(buf, sizeof buf, "%.*f", decimals, v);
+    return buf;
+  }
+  static std::string number(double v) {
+    char buf[32];
+    std::snprintf(buf, sizeof buf, "%g", v);
+    return buf;
+  }
+
   std::map<std::string, std::string> readingTexts() const {
-    auto f = [](double v, int decimals) {
-      if (!std::isfinite(v)) return std::string("-");
-      char buf[32];
-      std::snprintf(buf, sizeof buf, "%.*f", decimals, v);
-      return std::string(buf);
-    };
+    auto f = fixed;
     std::map<std::string, std::string> out;
     out["chamber"] = "air " + f(latest.air_c, 2) + " °C (set " + f(latest.air_setpoint_c, 2) +
                      " °C), pressure set " + f(latest.pressure_setpoint_kpa, 1) + " kPa";
@@ -431,6 +576,49 @@ struct Sequencer::Impl {
       }
     }
   }
+
+  Progress progress(const profiles::SetPoint& sp, const profiles::ProfileRunner& runner,
+                    bool paused, double t) {
+    Progress p;
+    p.test_index = index;
+    p.test_name = test.profile.name;
+    p.segment_name = test.profile.segments[sp.segment].name;
+    p.state = paused ? "paused" : (sp.holding ? "waiting for the air" : "running");
+    p.elapsed_s = t;
+    // What is left of the profile: it does not shrink while paused or while a guaranteed soak
+    // waits for the air.
+    double left = 0.0;
+    const auto& segs = test.profile.segments;
+    for (std::size_t j = static_cast<std::size_t>(sp.segment) + 1; j < segs.size(); ++j)
+      left += segs[j].duration_s;
+    if (static_cast<std::size_t>(sp.segment) < segs.size())
+      left += std::max(
+          0.0, segs[static_cast<std::size_t>(sp.segment)].duration_s - runner.segmentElapsed_s());
+    p.remaining_s = sp.finished ? 0.0 : left;
+    p.reference_c = fresh.stale("reference") ? kNaN : latest.reference_c;
+    p.estimate_c = last_sample.estimate_c;
+    p.raw_c = last_sample.node_c[3];
+    const auto m = est_acc.result().whole;
+    p.rmse_c = m.rmse_c;
+    p.r2 = m.r2;
+    p.mean_c = m.mean_c;
+    p.samples = outcome.samples;
+    p.test_count = static_cast<int>(s.c_.tests.size());
+    p.segment = sp.segment;
+    for (int i = 0; i < 4; ++i) p.node_c[i] = last_sample.node_c[i];
+    p.heater_w = last_sample.heater_w;
+    p.pressure_kpa = latest.pressure_kpa;
+    p.air_c = latest.air_c;
+    p.air_setpoint_c = latest.air_setpoint_c;
+    p.limits = evaluateLimits(s.c_, test.profile, est_acc.result());
+    p.instruments = instrumentStatuses(s.c_, s.in_, readingTexts(), last_error);
+    for (auto& st : p.instruments) {
+      st.age_s = fresh.age(st.role, t);
+      st.stale = fresh.stale(st.role);
+      if (st.stale) p.stale.push_back(st.role);
+    }
+    return p;
+  }
 };
 
 TestOutcome Sequencer::runTest(int index) {
@@ -462,6 +650,12 @@ TestOutcome Sequencer::runTest(int index) {
     rec_.endRun(x.run, state, reason);
     return x.outcome;
   };
+  // Ends the run in the safe state: a safe state the chamber does not confirm makes any ending
+  // an instrument error.
+  auto abortSafely = [&](RunState state, const std::string& why) {
+    if (!x.safeState(why)) return finish(RunState::kError, why + "; safe state not confirmed");
+    return finish(state, why);
+  };
 
   x.event("start", "test " + std::to_string(index + 1) + ": " + test.profile.name);
   if (auto why = x.preCheck(); !why.empty()) {
@@ -477,27 +671,18 @@ TestOutcome Sequencer::runTest(int index) {
   bool paused = false;
   for (long tick = 0;; ++tick) {
     const double t = x.now();
+    // read
     x.readInstruments();
-    // An instrument away too long ends the run, safely.
-    for (const auto& [name, down] : x.lost) {
-      if (!down) continue;
-      if (t - x.last_ok[name] > c_.ride_out_s) {
-        const auto why = name + " lost for more than " + std::to_string(c_.ride_out_s) + " s";
-        x.safeState(why);
-        return finish(RunState::kError, why);
-      }
-      (void)x.device(name).reconnect();  // retried every tick while it is away
-    }
+    // update: freshness, lost instruments, safety, operator commands, the profile
+    x.noteFreshness();
+    if (auto why = x.rideOut(); !why.empty()) return abortSafely(RunState::kError, why);
     bool safety_pause = false;
-    if (auto why = x.checkSafety(safety_pause); !why.empty()) {
-      x.safeState(why);
-      return finish(RunState::kAborted, why);
-    }
+    if (auto why = x.checkSafety(safety_pause); !why.empty())
+      return abortSafely(RunState::kAborted, why);
     if (control_.abort.load()) {
       const std::string why = control_.abort_reason.load();
       x.event("operator", why);
-      x.safeState(why);
-      return finish(RunState::kAborted, why);
+      return abortSafely(RunState::kAborted, why);
     }
     const bool want_pause = control_.pause.load() || safety_pause;
     if (want_pause != paused) {
@@ -507,57 +692,27 @@ TestOutcome Sequencer::runTest(int index) {
     if (sp.finished) break;
     if (!paused) {
       const auto before = sp.segment;
-      sp = runner.advance(c_.tick_s,
-                          std::isfinite(x.latest.air_c) ? x.latest.air_c : sp.temperature_c);
+      // A guaranteed soak's timer runs only on a fresh air reading.
+      const double air = x.fresh.stale("chamber") ? kNaN : x.latest.air_c;
+      sp = runner.advance(c_.tick_s, air);
       if (sp.segment != before) {
         x.event("segment",
                 std::to_string(sp.segment) + " " + test.profile.segments[sp.segment].name);
       }
       x.runner_segment = sp.segment;
     }
-    if (auto r = in_.chamber->setTemperature(sp.temperature_c); !r) x.ok("chamber", r);
-    if (in_.chamber->controlsPressure()) {
-      if (auto r = in_.chamber->setPressure(sp.pressure_kpa); !r) x.ok("chamber", r);
+    // write (a lost chamber gets no set points until it is back: they would fail, or land on a
+    // controller whose readings nobody can check)
+    if (!x.lost("chamber")) {
+      if (auto r = in_.chamber->setTemperature(sp.temperature_c); !r) x.ok("chamber", r);
+      if (in_.chamber->controlsPressure() && x.linkUp("chamber")) {
+        if (auto r = in_.chamber->setPressure(sp.pressure_kpa); !r) x.ok("chamber", r);
+      }
     }
-    if (progress_) {
-      Progress p;
-      p.test_index = index;
-      p.test_name = test.profile.name;
-      p.segment_name = test.profile.segments[sp.segment].name;
-      p.state = paused ? "paused" : (sp.holding ? "waiting for the air" : "running");
-      p.elapsed_s = t;
-      // What is left of the profile: it does not shrink while paused or while a guaranteed soak
-      // waits for the air.
-      double left = 0.0;
-      const auto& segs = test.profile.segments;
-      for (std::size_t j = static_cast<std::size_t>(sp.segment) + 1; j < segs.size(); ++j)
-        left += segs[j].duration_s;
-      if (static_cast<std::size_t>(sp.segment) < segs.size())
-        left += std::max(
-            0.0, segs[static_cast<std::size_t>(sp.segment)].duration_s - runner.segmentElapsed_s());
-      p.remaining_s = sp.finished ? 0.0 : left;
-      p.reference_c = x.latest.reference_c;
-      p.estimate_c = x.last_sample.estimate_c;
-      p.raw_c = x.last_sample.node_c[3];
-      const auto m = x.est_acc.result().whole;
-      p.rmse_c = m.rmse_c;
-      p.r2 = m.r2;
-      p.mean_c = m.mean_c;
-      p.samples = x.outcome.samples;
-      p.test_count = static_cast<int>(c_.tests.size());
-      p.segment = sp.segment;
-      for (int i = 0; i < 4; ++i) p.node_c[i] = x.last_sample.node_c[i];
-      p.heater_w = x.last_sample.heater_w;
-      p.pressure_kpa = x.latest.pressure_kpa;
-      p.air_c = x.latest.air_c;
-      p.air_setpoint_c = x.latest.air_setpoint_c;
-      p.limits = evaluateLimits(c_, test.profile, x.est_acc.result());
-      p.instruments = instrumentStatuses(c_, in_, x.readingTexts(), x.last_error);
-      progress_(p);
-    }
+    if (progress_) progress_(x.progress(sp, runner, paused, t));
     rec_.commitIfDue();
     const double tick_end = x.t0 + static_cast<double>(tick + 1) * c_.tick_s;
-    if (!x.lost["payload"]) x.serveFramesUntil(tick_end);
+    if (x.linkUp("payload")) x.serveFramesUntil(tick_end);
     clock_.sleepUntil(tick_end);
   }
   x.event("end", "profile complete");

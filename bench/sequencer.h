@@ -8,6 +8,7 @@
 
 #include <atomic>
 #include <functional>
+#include <limits>
 #include <map>
 #include <memory>
 #include <string>
@@ -28,8 +29,9 @@ struct Instruments {
   std::unique_ptr<drivers::PayloadLink> payload;
 };
 
-/// Builds the campaign's drivers (nothing is opened). `override_dir` non-empty points every
-/// instrument at <override_dir>/<role> (the simulator's links).
+/// Builds the campaign's drivers (nothing is opened), with each instrument's reply timeout.
+/// `override_dir` non-empty points every instrument at <override_dir>/<role> (the simulator's
+/// links).
 Instruments makeInstruments(const Campaign& c, const std::string& override_dir = "");
 
 /// Operator commands, settable from another thread or a signal handler.
@@ -54,6 +56,10 @@ struct InstrumentStatus {
   std::string reading;   ///< the last reading, with units ("-" before the first)
   std::string error;     ///< the last failure, if any
   drivers::LinkCounters counters;
+  /// During a run: seconds since the last fresh, good reading (NaN outside a run), and whether
+  /// that is past the instrument's staleness bound.
+  double age_s = std::numeric_limits<double>::quiet_NaN();
+  bool stale = false;
 };
 
 /// The state of a run after each tick (NaN where nothing is known yet).
@@ -70,6 +76,7 @@ struct Progress {
   std::size_t samples = 0;
   std::vector<LimitResult> limits;  ///< the acceptance limits on the metrics so far
   std::vector<InstrumentStatus> instruments;
+  std::vector<std::string> stale;  ///< the instruments with no fresh reading within their bound
 };
 
 /// An event as it is recorded (kinds in docs/record.md).

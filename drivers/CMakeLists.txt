@@ -8,6 +8,7 @@ add_library(tvac_drivers
   transport/pty_transport.cpp
   transport/serialport_transport.cpp
   transport/line_reader.cpp
+  transport/rtu_silence.cpp
   instrument.cpp
   registry.cpp
   payload/protocol.cpp

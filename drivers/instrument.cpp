@@ -1,6 +1,29 @@
 #include "drivers/instrument.h"
 
+#include <algorithm>
+#include <cstdio>
+
 namespace tvac::drivers {
+
+std::string quoted(std::string_view bytes) {
+  std::string out = "'";
+  std::size_t n = 0;
+  for (const char ch : bytes) {
+    if (++n > 80) {
+      out += "...";
+      break;
+    }
+    const auto c = static_cast<unsigned char>(ch);
+    if (c >= 0x20 && c < 0x7F && c != '\\') {
+      out += ch;
+    } else {
+      char buf[8];
+      std::snprintf(buf, sizeof buf, "\\x%02X", c);
+      out += buf;
+    }
+  }
+  return out + "'";
+}
 
 std::string Identity::text() const {
   std::string s = vendor + " " + model;
@@ -57,6 +80,90 @@ Result<std::string> Instrument::exchangeLine(LineReader& lines, std::string_view
   auto line = lines.readLine(*transport_, timeout);
   if (!line) noteError(line.error());
   return line;
+}
+
+Result<std::string> Instrument::clearLine(Millis window,
+                                          const std::function<bool(std::string_view)>& complete) {
+  std::string late;
+  if (late_reply_pending_) {
+    late_reply_pending_ = false;
+    // A late reply is still worth waiting for: once it is in, the line is in step again.
+    const auto deadline = std::chrono::steady_clock::now() + window;
+    while (!complete(late)) {
+      const auto left =
+          std::chrono::duration_cast<Millis>(deadline - std::chrono::steady_clock::now());
+      if (left.count() <= 0) break;
+      std::uint8_t buf[256];
+      auto r = transport_->read(buf, left);
+      if (!r) {
+        if (r.error().code == ErrorCode::kTimeout) break;
+        return r.error();
+      }
+      late.append(reinterpret_cast<const char*>(buf), *r);
+    }
+    if (!late.empty()) ++counters_.late_replies;
+  }
+  // What else is waiting nobody asked for: read it away (kept for the caller to judge, up to
+  // 4 KiB), then let the transport drop whatever is still in its buffers.
+  std::string waiting;
+  for (;;) {
+    std::uint8_t buf[256];
+    auto r = transport_->read(buf, Millis(0));
+    if (!r) {
+      if (r.error().code == ErrorCode::kTimeout) break;
+      return r.error();
+    }
+    if (waiting.size() < 4096) waiting.append(reinterpret_cast<const char*>(buf), *r);
+  }
+  if (auto f = transport_->flush(); !f) return f.error();
+  return waiting;
+}
+
+Result<std::string> Instrument::query(LineReader& lines, std::string_view command, Millis timeout,
+                                      const ReplyShape& shape, std::string_view what) {
+  if (!command.empty()) {
+    auto waiting = clearLine(timeout, [](std::string_view b) { return b.find('\n') != b.npos; });
+    if (!waiting) {
+      noteError(waiting.error());
+      return waiting.error();
+    }
+    // Whole lines that were waiting came unasked (a stream, a reply to nobody).
+    counters_.foreign_lines +=
+        static_cast<std::uint64_t>(std::count(waiting->begin(), waiting->end(), '\n'));
+    lines.clear();
+    ++counters_.requests;
+    if (auto w = writeText(*transport_, command, timeout); !w) {
+      noteError(w.error());
+      return w.error();
+    }
+  }
+  const auto deadline = std::chrono::steady_clock::now() + timeout;
+  std::string foreign;
+  for (int skipped = 0;;) {
+    const auto left = std::max(
+        Millis(0), std::chrono::duration_cast<Millis>(deadline - std::chrono::steady_clock::now()));
+    auto line = lines.readLine(*transport_, left);
+    if (!line) {
+      if (line.error().code == ErrorCode::kTimeout) expectLateReply();
+      Error e = line.error();
+      if (e.code == ErrorCode::kTimeout && skipped > 0) {
+        e = makeError(ErrorCode::kBadFrame, connection() + ": " + std::string(what) + " answered " +
+                                                quoted(foreign) + ", not its reply");
+      }
+      noteError(e);
+      return e;
+    }
+    if (shape(*line)) return line;
+    ++counters_.foreign_lines;
+    foreign = *line;
+    if (++skipped > kMaxForeignLines) {
+      Error e =
+          makeError(ErrorCode::kBadFrame, connection() + ": " + std::string(what) + " answered " +
+                                              quoted(foreign) + ", not its reply");
+      noteError(e);
+      return e;
+    }
+  }
 }
 
 Result<void> Instrument::send(std::string_view command, Millis timeout) {

@@ -9,6 +9,7 @@
 
 #include <array>
 #include <cstdint>
+#include <functional>
 #include <limits>
 #include <memory>
 #include <optional>
@@ -26,6 +27,9 @@ struct Identity {
   std::string text() const;
 };
 
+/// Bytes as a message can show them: in single quotes, non-printable bytes as \xNN, at most 80.
+std::string quoted(std::string_view bytes);
+
 enum class LifecycleState { kUnconfigured, kInactive, kActive, kError };
 const char* lifecycleName(LifecycleState s);
 
@@ -37,6 +41,9 @@ struct LinkCounters {
   std::uint64_t device_errors = 0;
   std::uint64_t hangups = 0;
   std::uint64_t reconnects = 0;
+  std::uint64_t late_replies = 0;   ///< replies that came after their request timed out, discarded
+  std::uint64_t foreign_lines = 0;  ///< lines that were not the reply asked for, skipped
+  std::uint64_t reasserted = 0;     ///< times the device had lost a setting the driver made
 };
 
 class Instrument {
@@ -70,6 +77,39 @@ class Instrument {
   /// For line protocols: writes `command` (if not empty) and reads one reply line, counting the
   /// request and noting any failure.
   Result<std::string> exchangeLine(LineReader& lines, std::string_view command, Millis timeout);
+
+  /// What a reply to a request must look like: true for the reply, false for a line that belongs
+  /// to something else (an unsolicited line, a late reply to an earlier request).
+  using ReplyShape = std::function<bool(std::string_view line)>;
+  /// A line protocol's request with its reply matched (PROTOCOLS.md, "How the instruments
+  /// misbehave"): what is waiting is discarded first (after a timeout, the late reply is
+  /// awaited and discarded too), then `command` is written and lines are read until one has
+  /// the reply's shape. Up to kMaxForeignLines other lines are skipped and counted; past that,
+  /// or if the time runs out after such lines, the request fails as a bad frame quoting the
+  /// last one. `command` empty: nothing is written (a second step of the same request).
+  Result<std::string> query(LineReader& lines, std::string_view command, Millis timeout,
+                            const ReplyShape& shape, std::string_view what);
+  static constexpr int kMaxForeignLines = 3;
+
+  /// Discards what is waiting on the line before a request, and returns what it discarded
+  /// besides a late reply (up to 4 KiB). After a timeout (expectLateReply()) it first waits up
+  /// to `window` for the late reply to be complete (`complete` on the bytes so far; for a line
+  /// protocol, a line end) and throws it away, so that it can never be taken for the reply to
+  /// the next request. Failures are returned, not noted: the caller notes them once.
+  Result<std::string> clearLine(Millis window,
+                                const std::function<bool(std::string_view bytes)>& complete);
+  void expectLateReply() { late_reply_pending_ = true; }
+  /// Runs `step` (a configure step) once more if it timed out or was garbled: one dropped reply
+  /// must not fail a pre-check.
+  template <typename F>
+  auto retryOnce(F&& step) -> decltype(step()) {
+    auto r = step();
+    if (r || (r.error().code != ErrorCode::kTimeout && r.error().code != ErrorCode::kBadFrame) ||
+        state_ == LifecycleState::kError) {
+      return r;
+    }
+    return step();
+  }
   /// Writes a command that has no reply.
   Result<void> send(std::string_view command, Millis timeout);
 
@@ -80,6 +120,7 @@ class Instrument {
   std::unique_ptr<Transport> transport_;
   LifecycleState state_ = LifecycleState::kUnconfigured;
   bool was_active_ = false;
+  bool late_reply_pending_ = false;
   Identity identity_;
 };
 
@@ -94,6 +135,16 @@ struct ChamberReading {
 
 enum class ProfileAction { kStart, kPause, kResume, kTerminate };
 
+/// What a chamber reports after the safe state was written: read back from the controller, not
+/// what was sent.
+struct SafeStateReadback {
+  double air_setpoint_c = std::numeric_limits<double>::quiet_NaN();
+  double pressure_setpoint_kpa = std::numeric_limits<double>::quiet_NaN();  ///< NaN: no loop
+  std::string mode;          ///< the control mode as the controller names it ("auto", "CONSTANT")
+  bool controlling = false;  ///< the loop(s) control to the set points (not off, not a program)
+  std::vector<std::string> notes;  ///< steps that failed but did not prevent the safe state
+};
+
 class Chamber : public Instrument {
  public:
   using Instrument::Instrument;
@@ -102,8 +153,14 @@ class Chamber : public Instrument {
   virtual Result<void> setTemperature(double setpoint_c) = 0;
   /// kDevice if the chamber has no pressure loop (controlsPressure() is false).
   virtual Result<void> setPressure(double setpoint_kpa) = 0;
-  /// The controller's own stored profile; kDevice where the dialect has none.
-  virtual Result<void> profile(ProfileAction action) = 0;
+  /// The controller's own stored profile; kDevice where the dialect has none. kStart runs
+  /// `number` from `step` (1-based).
+  virtual Result<void> profile(ProfileAction action, int number = 1, int step = 1) = 0;
+  /// Puts the chamber in its safe state in the order its controller needs (any stored program
+  /// ended first, so that its end action cannot override what follows; control on; the safe set
+  /// points written) and reads back what the controller now holds. The caller judges the
+  /// readback; a failure here means the safe state could not be written at all.
+  virtual Result<SafeStateReadback> enterSafeState(double temperature_c, double pressure_kpa) = 0;
 };
 
 struct GaugeReading {
@@ -122,6 +179,9 @@ struct ThermometerReading {
   int channel = 1;
   double temperature_c = std::numeric_limits<double>::quiet_NaN();
   bool fresh = false;  ///< a reading not seen before; stale repeats must not be used
+  /// The reading's own time stamp as the readout's clock has it (seconds since 1970, no time
+  /// zone); NaN if the readout gives none.
+  double device_time_s = std::numeric_limits<double>::quiet_NaN();
 };
 
 class Thermometer : public Instrument {

@@ -6,6 +6,7 @@
 #include "drivers/fluke_1529/instrument.h"
 #include "drivers/payload/instrument.h"
 #include "drivers/pfeiffer_tpg/instrument.h"
+#include "drivers/transport/rtu_silence.h"
 #include "drivers/watlow_f4t/instrument.h"
 
 namespace tvac::drivers {
@@ -64,22 +65,43 @@ std::unique_ptr<Transport> transportFor(const DriverInfo& d, const std::string& 
 }
 }  // namespace
 
-std::unique_ptr<Chamber> makeChamber(const std::string& driver, const std::string& connection) {
+std::unique_ptr<Chamber> makeChamber(const std::string& driver, const std::string& connection,
+                                     const DriverOptions& options) {
   const auto& d = findDriver(driver, Role::kChamber);
-  if (d.name == "espec") return std::make_unique<EspecChamber>(transportFor(d, connection));
-  return std::make_unique<WatlowF4t>(transportFor(d, connection));
+  const bool custom = options.reply_timeout.count() > 0;
+  if (d.name == "espec") {
+    EspecSettings s;
+    if (custom) s.reply_timeout = options.reply_timeout;
+    return std::make_unique<EspecChamber>(transportFor(d, connection), s);
+  }
+  F4tSettings s;
+  if (custom) s.reply_timeout = options.reply_timeout;
+  // Modbus RTU frames need their silent interval between them, from the line's baud rate. A
+  // pseudo-terminal has no line rate: it gets the interval only when its string names one (a
+  // bridge to a real line, or a peer that frames by silence).
+  const auto c = parseConnection(connection, d.defaults);
+  if (c.kind == TransportKind::kPty && !c.baud_given)
+    return std::make_unique<WatlowF4t>(makeTransport(c), s);
+  return std::make_unique<WatlowF4t>(
+      std::make_unique<RtuSilenceTransport>(makeTransport(c), c.settings.baud), s);
 }
 
 std::unique_ptr<PressureGauge> makePressureGauge(const std::string& driver,
-                                                 const std::string& connection) {
+                                                 const std::string& connection,
+                                                 const DriverOptions& options) {
   const auto& d = findDriver(driver, Role::kPressureGauge);
-  return std::make_unique<PfeifferTpg>(transportFor(d, connection));
+  TpgSettings s;
+  if (options.reply_timeout.count() > 0) s.reply_timeout = options.reply_timeout;
+  return std::make_unique<PfeifferTpg>(transportFor(d, connection), s);
 }
 
 std::unique_ptr<Thermometer> makeThermometer(const std::string& driver,
-                                             const std::string& connection) {
+                                             const std::string& connection,
+                                             const DriverOptions& options) {
   const auto& d = findDriver(driver, Role::kThermometer);
-  return std::make_unique<Fluke1529>(transportFor(d, connection));
+  Fluke1529Settings s;
+  if (options.reply_timeout.count() > 0) s.reply_timeout = options.reply_timeout;
+  return std::make_unique<Fluke1529>(transportFor(d, connection), s);
 }
 
 std::unique_ptr<PayloadLink> makePayloadLink(const std::string& driver,

@@ -25,14 +25,22 @@ struct DriverInfo {
 
 const std::vector<DriverInfo>& registeredDrivers();
 
+/// What a configuration may change of a driver's own settings.
+struct DriverOptions {
+  Millis reply_timeout{0};  ///< 0: the driver's default (F4T 500 ms, Espec 3 s, TPG and 1529 1 s)
+};
+
 /// The registered driver of that name for that role; throws listing the known names.
 const DriverInfo& findDriver(const std::string& name, Role role);
 
-std::unique_ptr<Chamber> makeChamber(const std::string& driver, const std::string& connection);
+std::unique_ptr<Chamber> makeChamber(const std::string& driver, const std::string& connection,
+                                     const DriverOptions& options = {});
 std::unique_ptr<PressureGauge> makePressureGauge(const std::string& driver,
-                                                 const std::string& connection);
+                                                 const std::string& connection,
+                                                 const DriverOptions& options = {});
 std::unique_ptr<Thermometer> makeThermometer(const std::string& driver,
-                                             const std::string& connection);
+                                             const std::string& connection,
+                                             const DriverOptions& options = {});
 std::unique_ptr<PayloadLink> makePayloadLink(const std::string& driver,
                                              const std::string& connection);
 

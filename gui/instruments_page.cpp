@@ -8,15 +8,19 @@
 #include <QTableWidget>
 #include <QTimer>
 #include <QVBoxLayout>
+#include <cmath>
 
 #include "gui/bench_worker.h"
 
 namespace tvac::gui {
 namespace {
 
-const QStringList kColumns = {
-    "role",     "driver",      "connection",    "state",    "identity",   "reading",   "requests",
-    "timeouts", "bad replies", "device errors", "hang-ups", "reconnects", "last error"};
+const QStringList kColumns = {"role",          "driver",          "connection",    "state",
+                              "fresh",         "identity",        "reading",       "requests",
+                              "timeouts",      "bad replies",     "device errors", "late replies",
+                              "skipped lines", "settings re-set", "hang-ups",      "reconnects",
+                              "last error"};
+constexpr int kFreshColumn = 4;
 
 }  // namespace
 
@@ -123,24 +127,34 @@ void InstrumentsPage::showStatuses(const std::vector<bench::InstrumentStatus>& s
       if (table_->item(r, 0)->text().toStdString() == s.role) row = r;
     if (row < 0) continue;
     const auto& c = s.counters;
+    // During a run: the age of the last fresh reading, and whether it is past its bound.
+    const QString fresh = !std::isfinite(s.age_s) ? QString("-")
+                          : s.stale               ? QString("STALE %1 s").arg(s.age_s, 0, 'f', 0)
+                                                  : QString("%1 s ago").arg(s.age_s, 0, 'f', 1);
     const QStringList cells = {QString::fromStdString(s.role),
                                QString::fromStdString(s.driver),
                                QString::fromStdString(s.connection),
                                QString::fromStdString(s.state),
+                               fresh,
                                QString::fromStdString(s.identity),
                                QString::fromStdString(s.reading.empty() ? "-" : s.reading),
                                QString::number(c.requests),
                                QString::number(c.timeouts),
                                QString::number(c.bad_replies),
                                QString::number(c.device_errors),
+                               QString::number(c.late_replies),
+                               QString::number(c.foreign_lines),
+                               QString::number(c.reasserted),
                                QString::number(c.hangups),
                                QString::number(c.reconnects),
                                QString::fromStdString(s.error)};
+    const int last_error_column = static_cast<int>(cells.size()) - 1;
     for (int col = 0; col < cells.size(); ++col) {
       auto* item = table_->item(row, col);
       if (!item) table_->setItem(row, col, item = new QTableWidgetItem);
       item->setText(cells[col]);
-      const bool bad = s.state == "error" || (col == 12 && !s.error.empty());
+      const bool bad = s.state == "error" || (col == last_error_column && !s.error.empty()) ||
+                       (col == kFreshColumn && s.stale);
       item->setForeground(bad ? QColor(190, 30, 30) : palette().color(QPalette::Text));
     }
   }

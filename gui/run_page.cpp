@@ -17,6 +17,7 @@
 #include <filesystem>
 
 #include "bench/campaign.h"
+#include "common/event_kinds.h"
 #include "gui/bench_worker.h"
 #include "gui/time_chart.h"
 #include "reports/report_writer.h"
@@ -37,10 +38,14 @@ QString clock(double s) {
 }
 
 QColor eventColour(const std::string& kind) {
-  if (kind == "alarm" || kind == "fault" || kind == "safe_state" || kind == "link")
-    return QColor(190, 30, 30);
-  if (kind == "operator") return QColor(255, 127, 14);
-  return QColor(150, 150, 150);
+  switch (eventStyle(kind)) {
+    case EventStyle::kAlarm:
+      return QColor(190, 30, 30);
+    case EventStyle::kOperator:
+      return QColor(255, 127, 14);
+    default:
+      return QColor(150, 150, 150);
+  }
 }
 
 }  // namespace
@@ -58,6 +63,7 @@ RunPage::RunPage(QWidget* parent)
       elapsed_(new QLabel("-")),
       metrics_(new QLabel("-")),
       verdict_(new QLabel("-")),
+      links_(new QLabel("-")),
       limits_(new QTableWidget(0, 3)),
       events_(new QTableWidget(0, 4)),
       log_(new QPlainTextEdit),
@@ -118,6 +124,8 @@ RunPage::RunPage(QWidget* parent)
   status->addWidget(metrics_, 1, 3, 1, 3);
   status->addWidget(new QLabel("<b>Verdict so far</b>"), 2, 0);
   status->addWidget(verdict_, 2, 1, 1, 5);
+  status->addWidget(new QLabel("<b>Instruments</b>"), 3, 0);
+  status->addWidget(links_, 3, 1, 1, 5);
   status->setColumnStretch(5, 1);
 
   auto* charts = new QWidget;
@@ -273,8 +281,21 @@ void RunPage::onProgress(const bench::Progress& p) {
                                                   "failing</b></span>")
                                         .arg(failed)
                                         .arg(p.limits.size()));
+  // Freshness: a stale instrument is lost, whatever the reason (docs/campaign.md).
+  QStringList stale;
+  for (const auto& st : p.instruments) {
+    if (st.stale)
+      stale << QString("%1 (no fresh reading for %2 s)")
+                   .arg(QString::fromStdString(st.role))
+                   .arg(num(st.age_s, 0));
+  }
+  links_->setText(stale.isEmpty() ? "every reading fresh"
+                                  : "<span style='color:#be1e1e'><b>STALE: " + stale.join(", ") +
+                                        "</b></span>");
   emit progressed(p);
 }
+
+QString RunPage::instrumentsText() const { return links_->text(); }
 
 void RunPage::onEvent(const bench::RunEvent& e) {
   const int row = events_->rowCount();
@@ -288,7 +309,7 @@ void RunPage::onEvent(const bench::RunEvent& e) {
     events_->setItem(row, col, item);
   }
   events_->scrollToBottom();
-  if (e.kind == "segment" || e.kind == "alarm" || e.kind == "fault" || e.kind == "operator") {
+  if (eventStyle(e.kind) != EventStyle::kNone) {
     if (e.test_index == current_test_ || current_test_ < 0) {
       for (auto* c : {t4_, nodes_, pressure_, heater_}) c->addMarker(e.t_s, eventColour(e.kind));
     }

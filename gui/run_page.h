@@ -45,6 +45,8 @@ class RunPage : public QWidget {
   std::size_t progressCount() const { return progress_count_; }
   const bench::Progress& lastProgress() const { return last_; }
   QString metricsText() const;
+  /// The instruments line: "every reading fresh", or which are stale and for how long.
+  QString instrumentsText() const;
   int eventCount() const;
   TimeChart* temperatureChart() const { return t4_; }
   TimeChart* nodesChart() const { return nodes_; }
@@ -71,7 +73,7 @@ class RunPage : public QWidget {
   std::function<bool(const QString&)> confirm_;
   QPushButton *start_, *pause_, *abort_;
   QDoubleSpinBox* speed_;
-  QLabel *test_, *segment_, *state_, *elapsed_, *metrics_, *verdict_;
+  QLabel *test_, *segment_, *state_, *elapsed_, *metrics_, *verdict_, *links_;
   QTableWidget* limits_;
   QTableWidget* events_;
   QPlainTextEdit* log_;

@@ -66,7 +66,8 @@ SetPoint ProfileRunner::advance(double dt_s, double air_temperature_c) {
     const Segment& s = segs[index_];
     if (s.kind == SegmentKind::kHold) break;
     if (s.kind == SegmentKind::kGuaranteedSoak) {
-      holding_ = std::abs(air_temperature_c - s.temperature_c) > s.band_c;
+      // An unknown air temperature (NaN: no fresh reading) is not within the band.
+      holding_ = !(std::abs(air_temperature_c - s.temperature_c) <= s.band_c);
       if (holding_) break;
     } else {
       holding_ = false;

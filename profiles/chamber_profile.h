@@ -83,7 +83,8 @@ class ProfileRunner {
 
   /// Set points at the current time, before any advance().
   SetPoint current() const;
-  /// Moves time on by dt_s with the air at air_temperature_c; returns the new set points.
+  /// Moves time on by dt_s with the air at air_temperature_c; returns the new set points. NaN
+  /// (no fresh reading of the air) holds a guaranteed soak's timer.
   SetPoint advance(double dt_s, double air_temperature_c);
   /// Seconds spent in the current segment's timer.
   double segmentElapsed_s() const { return elapsed_s_; }

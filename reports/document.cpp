@@ -81,15 +81,6 @@ std::string formatNumber(double v, int decimals) {
   return s;
 }
 
-EventStyle eventStyle(const std::string& kind) {
-  if (kind == "segment") return EventStyle::kSegment;
-  if (kind == "alarm" || kind == "fault" || kind == "safe_state" || kind == "link" ||
-      kind == "estimator")
-    return EventStyle::kAlarm;
-  if (kind == "operator") return EventStyle::kOperator;
-  return EventStyle::kNone;
-}
-
 Document testDocument(const TestReport& r) {
   const auto& h = r.header;
   Document d;

@@ -9,6 +9,7 @@
 #include <variant>
 #include <vector>
 
+#include "common/event_kinds.h"
 #include "reports/report_data.h"
 
 namespace tvac::reports {
@@ -92,8 +93,8 @@ Document campaignDocument(const CampaignSummary& summary);
 /// Numbers as the documents show them: fixed decimals, "-" for no value.
 std::string formatNumber(double v, int decimals);
 
-/// Which event kinds are marked on the time axis, and how.
-enum class EventStyle { kNone, kSegment, kAlarm, kOperator };
-EventStyle eventStyle(const std::string& kind);
+/// Which event kinds are marked on the time axis, and how: the one table of event kinds.
+using tvac::EventStyle;
+using tvac::eventStyle;
 
 }  // namespace tvac::reports

@@ -55,7 +55,7 @@ gtest_discover_tests(test_gui DISCOVERY_MODE PRE_TEST)
 tvac_test(test_drivers
   SOURCES drivers/transport_test.cpp drivers/payload_protocol_test.cpp
           drivers/instrument_protocols_test.cpp drivers/libmodbus_peer_test.cpp
-          drivers/scripted_device_test.cpp
+          drivers/scripted_device_test.cpp drivers/rtu_silence_test.cpp
   LIBS tvac_drivers util PkgConfig::libmodbus)
 
 # The libserialport path against a pty needs an ioctl() shim that only this executable carries.
@@ -65,5 +65,5 @@ tvac_test(test_serialport_pty
 
 tvac_test(test_sim
   SOURCES sim/drivers_vs_sim_test.cpp sim/faults_test.cpp sim/peers_test.cpp
-          sim/sequencer_test.cpp sim/calibration_test.cpp
+          sim/sequencer_test.cpp sim/calibration_test.cpp sim/line_upsets_test.cpp
   LIBS tvac_sim tvac_drivers tvac_bench tvac_bench_identify tvac_report_data SQLite::SQLite3)

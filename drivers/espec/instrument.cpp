@@ -1,17 +1,34 @@
 #include "drivers/espec/instrument.h"
 
+#include <cmath>
+
 namespace tvac::drivers {
 
-Result<void> EspecChamber::setting(const std::string& text) {
-  auto line = exchangeLine(lines_, espec::command(text, s_.address), s_.reply_timeout);
+template <typename T, typename Parse>
+Result<T> EspecChamber::ask(const std::string& text, Parse parse) {
+  auto line = query(
+      lines_, espec::command(text, s_.address), s_.reply_timeout,
+      [&](std::string_view l) { return parse(l).has_value() || l.starts_with("NA:"); }, text);
   if (!line) return line.error();
-  const auto ack = espec::parseAck(*line);
-  if (!ack) {
-    Error e =
-        makeError(ErrorCode::kBadFrame, connection() + ": '" + text + "' answered '" + *line + "'");
+  if (line->starts_with("NA:")) {
+    Error e = makeError(ErrorCode::kDevice,
+                        connection() + ": the chamber refused '" + text + "': " + line->substr(3));
     noteError(e);
     return e;
   }
+  return *parse(*line);
+}
+
+Result<void> EspecChamber::setting(const std::string& text) {
+  auto line = query(
+      lines_, espec::command(text, s_.address), s_.reply_timeout,
+      [&](std::string_view l) {
+        const auto ack = espec::parseAck(l);
+        return ack && (!ack->ok || espec::echoes(ack->text, text));
+      },
+      text);
+  if (!line) return line.error();
+  const auto ack = espec::parseAck(*line);
   if (!ack->ok) {
     Error e = makeError(ErrorCode::kDevice,
                         connection() + ": the chamber refused '" + text + "': " + ack->text);
@@ -22,34 +39,34 @@ Result<void> EspecChamber::setting(const std::string& text) {
 }
 
 Result<Identity> EspecChamber::onConfigure() {
-  if (auto f = transport().flush(); !f) return f.error();
   lines_.clear();
-  auto mode = exchangeLine(lines_, espec::command("MODE?", s_.address), s_.reply_timeout);
+  auto mode = retryOnce([&] { return ask<espec::Mode>("MODE?", espec::parseMode); });
   if (!mode) return mode.error();
-  if (!espec::parseMode(*mode)) {
-    return makeError(ErrorCode::kBadFrame,
-                     connection() + ": MODE? answered '" + *mode + "', not an Espec mode");
-  }
-  auto temp = exchangeLine(lines_, espec::command("TEMP?", s_.address), s_.reply_timeout);
+  auto temp = retryOnce([&] { return ask<espec::TempStatus>("TEMP?", espec::parseTemp); });
   if (!temp) return temp.error();
-  const auto t = espec::parseTemp(*temp);
-  if (!t) return makeError(ErrorCode::kBadFrame, connection() + ": TEMP? answered '" + *temp + "'");
   return Identity{"Espec", "P-300/SCP-220", "",
-                  "mode " + *mode + ", limits " + std::to_string(t->low_limit_c) + " .. " +
-                      std::to_string(t->high_limit_c) + " °C"};
+                  std::string("mode ") + espec::modeName(*mode) + ", limits " +
+                      std::to_string(temp->low_limit_c) + " .. " +
+                      std::to_string(temp->high_limit_c) + " °C"};
 }
 
-Result<void> EspecChamber::onActivate() { return setting("MODE, CONSTANT"); }
+Result<void> EspecChamber::onActivate() {
+  return retryOnce([&] { return setting("MODE, CONSTANT"); });
+}
 Result<void> EspecChamber::onDeactivate() { return setting("MODE, STANDBY"); }
 
 Result<ChamberReading> EspecChamber::read() {
-  auto line = exchangeLine(lines_, espec::command("TEMP?", s_.address), s_.reply_timeout);
-  if (!line) return line.error();
-  const auto t = espec::parseTemp(*line);
-  if (!t) {
-    Error e = makeError(ErrorCode::kBadFrame, connection() + ": TEMP? answered '" + *line + "'");
-    noteError(e);
-    return e;
+  auto t = ask<espec::TempStatus>("TEMP?", espec::parseTemp);
+  if (!t) return t.error();
+  if (state() == LifecycleState::kActive) {
+    // An active chamber controls at its set point. One that restarted on a live line comes up
+    // in STANDBY: put it back in CONSTANT, as activate() did.
+    auto mon = ask<espec::Monitor>("MON?", espec::parseMonitor);
+    if (!mon) return mon.error();
+    if (mon->mode != espec::Mode::kConstant) {
+      ++counters_.reasserted;
+      if (auto r = setting("MODE, CONSTANT"); !r) return r.error();
+    }
   }
   ChamberReading c;
   c.air_c = t->process_c;
@@ -65,9 +82,24 @@ Result<void> EspecChamber::setPressure(double) {
   return makeError(ErrorCode::kDevice, connection() + ": the Espec dialect has no pressure loop");
 }
 
-Result<void> EspecChamber::profile(ProfileAction) {
+Result<void> EspecChamber::profile(ProfileAction, int, int) {
   return makeError(ErrorCode::kDevice,
                    connection() + ": stored programs are not supported on the Espec dialect");
+}
+
+Result<SafeStateReadback> EspecChamber::enterSafeState(double temperature_c, double) {
+  // CONSTANT first: it ends a running program, whose end would otherwise move the set point.
+  if (auto r = retryOnce([&] { return setting("MODE, CONSTANT"); }); !r) return r.error();
+  if (auto r = retryOnce([&] { return setTemperature(temperature_c); }); !r) return r.error();
+  auto temp = retryOnce([&] { return ask<espec::TempStatus>("TEMP?", espec::parseTemp); });
+  if (!temp) return temp.error();
+  auto mode = retryOnce([&] { return ask<espec::Mode>("MODE?", espec::parseMode); });
+  if (!mode) return mode.error();
+  SafeStateReadback b;
+  b.air_setpoint_c = temp->setpoint_c;
+  b.mode = espec::modeName(*mode);
+  b.controlling = *mode == espec::Mode::kConstant;
+  return b;
 }
 
 }  // namespace tvac::drivers

@@ -23,11 +23,22 @@ enum class Mode { kOff, kStandby, kConstant, kRun };
 std::optional<Mode> parseMode(std::string_view line);
 const char* modeName(Mode m);
 
+struct Monitor {
+  double process_c = 0.0;
+  Mode mode = Mode::kOff;
+  int alarms = 0;
+};
+/// "25.0,,CONSTANT,0" (MON?: temperature, humidity (empty without), mode, alarm count).
+std::optional<Monitor> parseMonitor(std::string_view line);
+
 /// A reply to a setting: ok with the echo, or refused with the device's reason.
 struct Ack {
   bool ok = false;
   std::string text;  ///< the echo after "OK:" or the reason after "NA:"
 };
 std::optional<Ack> parseAck(std::string_view line);
+/// True if an OK: echo names `command` (spaces and letter case aside): "TEMP,S25.0" echoes
+/// "TEMP, S25.0"; an echo of another command or value does not.
+bool echoes(std::string_view echo, std::string_view command);
 
 }  // namespace tvac::drivers::espec

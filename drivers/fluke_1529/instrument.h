@@ -1,6 +1,12 @@
 #pragma once
-/// Fluke/Hart 1529 reference thermometer: FORM:STAM ON on connect so that every reading says
-/// whether it is new; read() reports stale repeats as not fresh.
+/// Fluke/Hart 1529 reference thermometer: FORM:STAM ON and UNIT:TEMP C on connect, so that every
+/// reading says whether it is new; read() reports stale repeats as not fresh.
+///
+/// On a live line (PROTOCOLS.md): every request discards what is waiting first (after a timeout
+/// the late reply too: a query in error gets no reply at all, so timeouts are ordinary here);
+/// a reading must be stamped, of the channel asked for, and not older than the last one taken
+/// from that channel. A bare number means the readout restarted (it powers up with FORM:STAM
+/// OFF): the driver sends its settings again and asks once more.
 
 #include "drivers/fluke_1529/protocol.h"
 #include "drivers/instrument.h"
@@ -22,8 +28,10 @@ class Fluke1529 final : public Thermometer {
   Result<Identity> onConfigure() override;
 
  private:
+  Result<void> sendSettings();
   Fluke1529Settings s_;
   LineReader lines_;
+  long last_stamp_[fluke1529::kChannels] = {-1, -1, -1, -1};  ///< per channel, seconds
 };
 
 }  // namespace tvac::drivers

@@ -49,6 +49,24 @@ std::optional<StampedReading> parseStamped(std::string_view line) {
   return r;
 }
 
+long stampSeconds(const StampedReading& r) {
+  // Days from civil (Howard Hinnant's algorithm), so that a month or year end orders correctly.
+  const long y = r.year - (r.month <= 2 ? 1 : 0);
+  const long era = (y >= 0 ? y : y - 399) / 400;
+  const long yoe = y - era * 400;
+  const long mp = (r.month + 9) % 12;
+  const long doy = (153 * mp + 2) / 5 + r.day - 1;
+  const long doe = yoe * 365 + yoe / 4 - yoe / 100 + doy;
+  const long days = era * 146097 + doe - 719468;  // since 1970-01-01
+  return days * 86400L + r.hour * 3600L + r.minute * 60L + r.second;
+}
+
+std::optional<double> parseNumber(std::string_view line) {
+  double v = 0.0;
+  if (line.find(',') != std::string_view::npos || !number(line, v)) return std::nullopt;
+  return v;
+}
+
 std::optional<double> toCelsius(double value, char unit) {
   switch (unit) {
     case 'C':

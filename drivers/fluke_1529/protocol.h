@@ -28,6 +28,12 @@ struct StampedReading {
 /// "1,1,-39.8712,C,14,5,35,2026,12,13".
 std::optional<StampedReading> parseStamped(std::string_view line);
 
+/// The reading's time stamp as seconds since 1970-01-01 (for ordering readings; no time zones).
+long stampSeconds(const StampedReading& r);
+
+/// A bare reading, as FETC? answers with FORM:STAM OFF: "10.5573".
+std::optional<double> parseNumber(std::string_view line);
+
 /// The value in °C for a unit letter (C, F, K); nullopt for another letter.
 std::optional<double> toCelsius(double value, char unit);
 

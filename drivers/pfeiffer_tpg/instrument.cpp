@@ -1,53 +1,76 @@
 #include "drivers/pfeiffer_tpg/instrument.h"
 
 namespace tvac::drivers {
+namespace {
 
-Result<std::string> PfeifferTpg::request(std::string_view mnemonic, int stale_lines) {
-  auto ack = exchangeLine(lines_, tpg::command(mnemonic), s_.reply_timeout);
+bool isHandshake(std::string_view line) {
+  return tpg::parseHandshake(line) != tpg::Handshake::kOther;
+}
+
+}  // namespace
+
+Result<std::string> PfeifferTpg::request(std::string_view mnemonic, const ReplyShape& shape) {
+  const std::string name(mnemonic);
+  const auto foreign_before = counters_.foreign_lines;
+  auto ack = query(lines_, tpg::command(mnemonic), s_.reply_timeout, isHandshake, name);
+  if (counters_.foreign_lines != foreign_before) stream_seen_ = true;
   if (!ack) return ack;
-  for (; stale_lines > 0 && tpg::parseHandshake(*ack) == tpg::Handshake::kOther; --stale_lines) {
-    ack = exchangeLine(lines_, "", s_.reply_timeout);
-    if (!ack) return ack;
-  }
-  const auto hs = tpg::parseHandshake(*ack);
-  if (hs == tpg::Handshake::kRefused) {
+  if (tpg::parseHandshake(*ack) == tpg::Handshake::kRefused) {
     // Ask why; a failure to ask leaves the plain NAK.
     std::string why = "NAK";
-    auto err_ack = exchangeLine(lines_, tpg::command("ERR"), s_.reply_timeout);
+    auto err_ack = query(lines_, tpg::command("ERR"), s_.reply_timeout, isHandshake, "ERR");
     if (err_ack && tpg::parseHandshake(*err_ack) == tpg::Handshake::kAcknowledged) {
-      if (auto word = exchangeLine(lines_, std::string(1, tpg::kEnq), s_.reply_timeout)) {
+      auto word = query(
+          lines_, std::string(1, tpg::kEnq), s_.reply_timeout,
+          [](std::string_view l) { return tpg::parseErrorWord(l).has_value(); }, "ERR");
+      if (word) {
         if (auto text = tpg::parseErrorWord(*word); text && !text->empty())
           why += " (" + *text + ")";
       }
     }
-    Error e = makeError(ErrorCode::kDevice,
-                        connection() + ": the TPG refused '" + std::string(mnemonic) + "': " + why);
+    Error e =
+        makeError(ErrorCode::kDevice, connection() + ": the TPG refused '" + name + "': " + why);
     noteError(e);
     return e;
   }
-  if (hs != tpg::Handshake::kAcknowledged) {
-    Error e = makeError(ErrorCode::kBadFrame, connection() + ": expected ACK or NAK to '" +
-                                                  std::string(mnemonic) + "', got '" + *ack + "'");
+  // The data: of the mnemonic's shape. A handshake here (a NAK: the controller lost the request,
+  // as after a restart between the mnemonic and ENQ) is a reply too, and an error.
+  ++counters_.requests;
+  if (auto w = writeText(transport(), std::string(1, tpg::kEnq), s_.reply_timeout); !w) {
+    noteError(w.error());
+    return w.error();
+  }
+  auto data = query(
+      lines_, "", s_.reply_timeout, [&](std::string_view l) { return shape(l) || isHandshake(l); },
+      name);
+  if (!data) return data;
+  if (isHandshake(*data)) {
+    Error e = makeError(ErrorCode::kDevice, connection() + ": the TPG answered ENQ after '" + name +
+                                                "' with a handshake, not data (did it restart?)");
     noteError(e);
     return e;
   }
-  return exchangeLine(lines_, std::string(1, tpg::kEnq), s_.reply_timeout);
+  return data;
+}
+
+Result<void> PfeifferTpg::readUnit() {
+  auto unit = request("UNI", [](std::string_view l) { return tpg::parseUnit(l).has_value(); });
+  if (!unit) return unit.error();
+  unit_ = *tpg::parseUnit(*unit);
+  return {};
 }
 
 Result<Identity> PfeifferTpg::onConfigure() {
   // At power-up the controller streams readings until it hears a character: ETX clears its
-  // input, then both sides drop what is in flight.
+  // input (and ends the stream); a reading already on its way is skipped as not a handshake.
   if (auto r = send(std::string(1, tpg::kEtx), s_.reply_timeout); !r) return r.error();
-  if (auto f = transport().flush(); !f) return f.error();
   lines_.clear();
-  // A reading already on its way when ETX arrived may still come in ahead of the ACK.
-  auto types = request("TID", 3);
+  auto types = retryOnce([&] {
+    return request("TID", [](std::string_view l) { return !tpg::parseReading(l).has_value(); });
+  });
   if (!types) return types.error();
-  auto unit = request("UNI");
-  if (!unit) return unit.error();
-  const auto u = tpg::parseUnit(*unit);
-  if (!u) return makeError(ErrorCode::kBadFrame, connection() + ": UNI answered '" + *unit + "'");
-  unit_ = *u;
+  if (auto u = retryOnce([&] { return readUnit(); }); !u) return u.error();
+  stream_seen_ = false;
   Identity id;
   id.vendor = "Pfeiffer";
   id.model = "TPG 26x";
@@ -56,15 +79,20 @@ Result<Identity> PfeifferTpg::onConfigure() {
 }
 
 Result<GaugeReading> PfeifferTpg::read() {
-  auto line = request(s_.gauge == 2 ? "PR2" : "PR1");
+  const char* mnemonic = s_.gauge == 2 ? "PR2" : "PR1";
+  auto isReading = [](std::string_view l) { return tpg::parseReading(l).has_value(); };
+  auto line = request(mnemonic, isReading);
   if (!line) return line.error();
-  const auto r = tpg::parseReading(*line);
-  if (!r) {
-    Error e =
-        makeError(ErrorCode::kBadFrame, connection() + ": unreadable pressure '" + *line + "'");
-    noteError(e);
-    return e;
+  if (stream_seen_) {
+    // A controller that streams without being asked has restarted: its unit may have changed
+    // under the reading just taken. Read the unit again, and the reading after it.
+    stream_seen_ = false;
+    ++counters_.reasserted;
+    if (auto u = readUnit(); !u) return u.error();
+    line = request(mnemonic, isReading);
+    if (!line) return line.error();
   }
+  const auto r = tpg::parseReading(*line);
   GaugeReading g;
   g.status = static_cast<int>(r->status);
   g.status_text = tpg::gaugeStatusText(r->status);

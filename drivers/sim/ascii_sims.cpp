@@ -52,12 +52,24 @@ class Lines {
 class EspecSim final : public DeviceSim {
  public:
   explicit EspecSim(World& w) : w_(w) {}
-  std::string onBytes(std::string_view in, double) override {
+  std::string onBytes(std::string_view in, double t_s) override {
     std::string out;
-    lines_.feed(in, [&](std::string line) { out += reply(trim(line)) + "\r\n"; });
+    lines_.feed(in, [&](std::string line) {
+      // Warming up after a restart: the controller refuses everything for a while.
+      out += (t_s < ready_at_s_ ? std::string("NA:CONT NOT READY-1") : reply(trim(line))) + "\r\n";
+    });
     return out;
   }
   std::string errorReply(std::string_view) override { return "NA:CONT NOT READY-1\r\n"; }
+  /// A stale echo: the confirmation of a set point long gone.
+  std::string unsolicited(double) override { return "OK:TEMP,S17.0\r\n"; }
+  /// The set point survives (it is stored); control does not: the controller comes up in
+  /// STANDBY after a few seconds of warm-up.
+  void powerCycle(double t_s) override {
+    mode_ = "STANDBY";
+    ready_at_s_ = t_s + 5.0;
+    lines_.clear();
+  }
 
  private:
   std::string reply(std::string line) {
@@ -94,6 +106,7 @@ class EspecSim final : public DeviceSim {
   Lines lines_;
   std::string mode_ = "STANDBY";
   double pv_ = 0.0;
+  double ready_at_s_ = -1.0;
 };
 
 // ---- Pfeiffer TPG 26x ----
@@ -129,7 +142,10 @@ class TpgSim final : public DeviceSim {
     streaming_ = true;  // a controller coming back powers up streaming
     next_stream_s_ = t_s;
     line_.clear();
+    last_.clear();  // no accepted request: an ENQ now gets a NAK
   }
+  /// A streamed reading, as a restarted controller sends them.
+  std::string unsolicited(double) override { return pressureText() + "\r\n"; }
 
   std::string errorReply(std::string_view) override { return std::string("\x15\r\n"); }
 
@@ -161,6 +177,7 @@ class TpgSim final : public DeviceSim {
     return "0," + fmt("%+.4E", v);
   }
   std::string data(double) {
+    if (last_.empty()) return "\x15";
     if (last_ == "PR1" || last_ == "PR2") return pressureText();
     if (last_ == "PRX") return pressureText() + ",5,+0.0000E+00";
     if (last_ == "UNI") return std::to_string(unit_);
@@ -173,7 +190,7 @@ class TpgSim final : public DeviceSim {
     return "0000";
   }
   World& w_;
-  std::string line_, last_ = "PR1", error_ = "0000";
+  std::string line_, last_, error_ = "0000";
   int unit_ = 0;  // mbar
   bool streaming_ = true;
   double next_stream_s_ = 0.0;
@@ -190,8 +207,24 @@ class Fluke1529Sim final : public DeviceSim {
     return out;
   }
   std::string errorReply(std::string_view) override { return "-113,\"Undefined header\"\r\n"; }
+  /// Another channel's reading, as a late reply to an earlier request would be.
+  std::string unsolicited(double t_s) override {
+    return stamped(last_channel_ % 4 + 1, false, t_s);
+  }
+  /// FORM:STAM is 0 at power-up: the stamps (and the new flags) are gone.
+  void powerCycle(double) override {
+    stamp_ = false;
+    lines_.clear();
+  }
 
  private:
+  std::string stamped(int ch, bool fresh, double t_s) const {
+    const long secs = static_cast<long>(t_s) + 14 * 3600;  // a clock starting at 14:00:00
+    char buf[96];
+    std::snprintf(buf, sizeof buf, "%d,%d,%.4f,C,%ld,%ld,%ld,2026,12,13\r\n", fresh ? 1 : 0, ch,
+                  value_[ch - 1], (secs / 3600) % 24, (secs / 60) % 60, secs % 60);
+    return buf;
+  }
   std::string handle(const std::string& cmd, double t_s) {
     if (cmd == "*IDN?") return "HART,1529,A1B2C3,1.20\r\n";
     if (cmd == "FORM:STAM ON") {
@@ -220,12 +253,9 @@ class Fluke1529Sim final : public DeviceSim {
       const bool fresh = sample != last_sample_[ch - 1];
       if (fresh && !stuck_) value_[ch - 1] = w_.probe_c() + 0.01 * (ch - 1);
       last_sample_[ch - 1] = sample;
+      last_channel_ = ch;
       if (!stamp_) return fmt("%.4f", value_[ch - 1]) + "\r\n";
-      const long secs = static_cast<long>(t_s) + 14 * 3600;  // a clock starting at 14:00:00
-      char buf[96];
-      std::snprintf(buf, sizeof buf, "%d,%d,%.4f,C,%ld,%ld,%ld,2026,12,13\r\n", fresh ? 1 : 0, ch,
-                    value_[ch - 1], (secs / 3600) % 24, (secs / 60) % 60, secs % 60);
-      return buf;
+      return stamped(ch, fresh, t_s);
     }
     error_ = "-113,\"Undefined header\"";
     return {};
@@ -236,6 +266,7 @@ class Fluke1529Sim final : public DeviceSim {
   std::string error_ = "0,\"No error\"";
   long last_sample_[4] = {-1, -1, -1, -1};
   double value_[4] = {0, 0, 0, 0};
+  int last_channel_ = 1;
 };
 
 // ---- payload telemetry ----
@@ -272,6 +303,13 @@ class PayloadSim final : public DeviceSim {
     }
     return out;
   }
+  /// The payload boots again: its sequence and its clock start from zero.
+  void powerCycle(double t_s) override {
+    boot_s_ = t_s;
+    seq_ = 0;
+    first_ = true;
+    next_s_ = t_s + period_s_;
+  }
 
  private:
   std::string frame(double t_s) {
@@ -284,8 +322,8 @@ class PayloadSim final : public DeviceSim {
     first_ = false;
     char body[160];
     std::snprintf(body, sizeof body, "TVP,%u,%llu,%.3f,%.3f,%.3f,%.3f,%.3f,%04X", seq_++,
-                  static_cast<unsigned long long>(std::llround(t_s * 1000.0)), t_[0], t_[1], t_[2],
-                  t_[3], q, status);
+                  static_cast<unsigned long long>(std::llround((t_s - boot_s_) * 1000.0)), t_[0],
+                  t_[1], t_[2], t_[3], q, status);
     char crc[8];
     std::snprintf(crc, sizeof crc, "%04X", ccittFalse(body));
     return std::string("$") + body + "*" + crc + "\r\n";
@@ -293,6 +331,7 @@ class PayloadSim final : public DeviceSim {
   World& w_;
   double period_s_;
   double next_s_ = 0.0;
+  double boot_s_ = 0.0;
   std::uint32_t seq_ = 0;
   bool first_ = true;
   double t_[4] = {0, 0, 0, 0};

@@ -12,6 +12,9 @@
 
 namespace tvac::sim {
 
+/// What a Watlow F4T does when its running profile is terminated (its Profile End Action).
+enum class EndAction { kUser, kOff, kHold };
+
 class DeviceSim {
  public:
   virtual ~DeviceSim() = default;
@@ -24,6 +27,14 @@ class DeviceSim {
   virtual double nextDue() const { return std::numeric_limits<double>::infinity(); }
   /// A host has (re)connected after a hang-up: e.g. a gauge powers up again.
   virtual void onReconnect(double /*t_s*/) {}
+  /// The device restarts with its line still connected (a power cycle on a live line): what does
+  /// not survive a restart goes back to its power-up value.
+  virtual void powerCycle(double t_s) { onReconnect(t_s); }
+  /// A line (for the F4T, a frame) that nobody asked for, of the device's own kind: a stale
+  /// echo, a streamed reading, another channel's reading, another slave's reply.
+  virtual std::string unsolicited(double /*t_s*/) { return {}; }
+  /// Chamber controllers with stored profiles: what terminating one does.
+  virtual void setEndAction(EndAction) {}
   /// The device's own way of refusing a request (an exception reply, NAK, NA:...), used by the
   /// error fault; empty when the device has none.
   virtual std::string errorReply(std::string_view request) = 0;

@@ -104,6 +104,17 @@ class F4tSim final : public DeviceSim {
     }
   }
 
+  /// Another slave's reply on the bus (address 2, two registers): a valid frame, not ours.
+  std::string unsolicited(double) override {
+    return frame({static_cast<std::uint8_t>(address_ + 1), 0x03, 0x04, 0x00, 0x00, 0x41, 0xC8});
+  }
+  /// The profile that was running is gone; set points, loop modes and ramps are stored.
+  void powerCycle(double) override {
+    regs_[16568] = 0;
+    buf_.clear();
+  }
+  void setEndAction(EndAction a) override { end_action_ = a; }
+
   std::string errorReply(std::string_view request) override {
     const std::uint8_t fn = request.size() > 1 ? static_cast<std::uint8_t>(request[1]) : 0x03;
     return exception(fn, 4);
@@ -224,12 +235,19 @@ class F4tSim final : public DeviceSim {
       case 2730 + 160:
         if (v != 10 && v != 54 && v != 62) return false;
         break;
+      case 16558:  // the profile to start: only profile 1 is stored here
+        if (v != 1) return false;
+        break;
+      case 16560:  // its first step: profile 1 has one
+        if (v != 1) return false;
+        break;
       case 16562:
         if (v != 1782) return false;
-        regs_[16568] = 149;
+        startProfile();
         break;
       case 16566:
         if (v != 146 && v != 147 && v != 148) return false;
+        if (v == 148 && (regs_[16568] == 149 || regs_[16568] == 146)) endProfile();
         regs_[16568] = v == 146 ? 146 : v == 147 ? 149 : 0;
         break;
       case 16568:
@@ -241,7 +259,44 @@ class F4tSim final : public DeviceSim {
     return true;
   }
 
+  // Stored profile 1: one soak step at 15 °C and 90 kPa (what "Hold" leaves behind).
+  static constexpr float kProfileAir = 15.0f, kProfilePressure = 90.0f;
+  void setPoint(int loop, float v) {
+    const auto reg = static_cast<std::uint16_t>(2782 + 160 * loop);
+    putFloat(reg, v);
+    wsp_[loop] = v;
+    if (loop == 0)
+      w_.setAirSetpoint(v);
+    else
+      w_.setPressureSetpoint(v);
+  }
+  void startProfile() {
+    before_[0] = getFloat(2782);
+    before_[1] = getFloat(2782 + 160);
+    setPoint(0, kProfileAir);
+    setPoint(1, kProfilePressure);
+    regs_[16568] = 149;  // running
+  }
+  // Profile End Action, applied when a running profile is terminated.
+  void endProfile() {
+    switch (end_action_) {
+      case EndAction::kUser:  // back to the set points from before the profile
+        setPoint(0, before_[0]);
+        setPoint(1, before_[1]);
+        break;
+      case EndAction::kOff:  // control off
+        regs_[2730] = regs_[2730 + 160] = 62;
+        break;
+      case EndAction::kHold:  // the profile's last set points stay
+        setPoint(0, kProfileAir);
+        setPoint(1, kProfilePressure);
+        break;
+    }
+  }
+
   World& w_;
+  EndAction end_action_ = EndAction::kUser;
+  float before_[2] = {20.0f, 100.0f};
   double wsp_[2] = {0.0, 0.0};
   double last_s_ = -1.0;
   std::uint8_t address_;

@@ -24,46 +24,83 @@ double realNow_s() {
   return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
 }
 
-void setField(FaultSpec& f, const std::string& key, double v, const std::string& where) {
-  auto prob = [&](double& field) {
-    if (v < 0.0 || v > 1.0)
-      throw std::invalid_argument(where + ": " + key + " is a probability in [0, 1]");
-    field = v;
-  };
-  if (key == "drop")
-    prob(f.drop);
-  else if (key == "corrupt")
-    prob(f.corrupt);
-  else if (key == "error")
-    prob(f.error);
-  else if (key == "delay_ms")
-    f.delay_ms = v;
-  else if (key == "stuck_at_s")
-    f.stuck_at_s = v;
-  else if (key == "stuck_sensor")
-    f.stuck_sensor = v;
-  else if (key == "stuck_for_s")
-    f.stuck_for_s = v;
-  else if (key == "heater_fail_at_s")
-    f.heater_fail_at_s = v;
-  else if (key == "hangup_at_s")
-    f.hangup_at_s = v;
-  else if (key == "hangup_for_s")
-    f.hangup_for_s = v;
-  else {
-    throw std::invalid_argument(
-        where + ": unknown fault '" + key +
-        "'; known: drop, delay_ms, corrupt, error, stuck_at_s, stuck_sensor, stuck_for_s, "
-        "heater_fail_at_s, hangup_at_s, hangup_for_s");
+// Every numeric fault key, as data: the parser, the TOML reader and the help read this table.
+enum class Kind { kProbability, kTime, kDuration, kDelay, kNode };
+struct FaultKey {
+  const char* name;
+  double FaultSpec::*field;
+  Kind kind;
+};
+constexpr FaultKey kFaultKeys[] = {
+    {"drop", &FaultSpec::drop, Kind::kProbability},
+    {"delay_ms", &FaultSpec::delay_ms, Kind::kDelay},
+    {"corrupt", &FaultSpec::corrupt, Kind::kProbability},
+    {"error", &FaultSpec::error, Kind::kProbability},
+    {"stuck_at_s", &FaultSpec::stuck_at_s, Kind::kTime},
+    {"stuck_sensor", &FaultSpec::stuck_sensor, Kind::kNode},
+    {"stuck_for_s", &FaultSpec::stuck_for_s, Kind::kDuration},
+    {"heater_fail_at_s", &FaultSpec::heater_fail_at_s, Kind::kTime},
+    {"hangup_at_s", &FaultSpec::hangup_at_s, Kind::kTime},
+    {"hangup_for_s", &FaultSpec::hangup_for_s, Kind::kDuration},
+    {"late", &FaultSpec::late, Kind::kProbability},
+    {"late_at_s", &FaultSpec::late_at_s, Kind::kTime},
+    {"late_ms", &FaultSpec::late_ms, Kind::kDelay},
+    {"unsolicited", &FaultSpec::unsolicited, Kind::kProbability},
+    {"unsolicited_at_s", &FaultSpec::unsolicited_at_s, Kind::kTime},
+    {"power_cycle_at_s", &FaultSpec::power_cycle_at_s, Kind::kTime},
+    {"mute_at_s", &FaultSpec::mute_at_s, Kind::kTime},
+    {"mute_for_s", &FaultSpec::mute_for_s, Kind::kDuration},
+    {"garbage_at_s", &FaultSpec::garbage_at_s, Kind::kTime},
+    {"garbage_for_s", &FaultSpec::garbage_for_s, Kind::kDuration},
+};
+constexpr const char* kEndAction = "end_action";
+
+void setNumber(FaultSpec& f, const std::string& key, double v, const std::string& where) {
+  for (const auto& k : kFaultKeys) {
+    if (key != k.name) continue;
+    bool good = std::isfinite(v);
+    switch (k.kind) {
+      case Kind::kProbability:
+        if (!(v >= 0.0 && v <= 1.0))
+          throw std::invalid_argument(where + ": " + key + " is a probability in [0, 1]");
+        break;
+      case Kind::kTime:
+        break;  // negative: never
+      case Kind::kDuration:
+        good = good && v > 0.0;
+        break;
+      case Kind::kDelay:
+        good = good && v >= 0.0 && v <= 600000.0;
+        break;
+      case Kind::kNode:
+        good = good && v >= 0 && v <= 3 && v == std::floor(v);
+        break;
+    }
+    if (!good) throw std::invalid_argument(where + ": bad value for " + key);
+    f.*k.field = v;
+    return;
   }
-  if (!std::isfinite(v) || (key == "delay_ms" && v < 0) || (key == "hangup_for_s" && v <= 0) ||
-      (key == "stuck_sensor" && (v < 0 || v > 3 || v != std::floor(v))) ||
-      (key == "stuck_for_s" && v <= 0)) {
-    throw std::invalid_argument(where + ": bad value for " + key);
-  }
+  throw std::invalid_argument(where + ": unknown fault '" + key + "'; known: " + faultKeys());
+}
+
+void setEndAction(FaultSpec& f, const std::string& v, const std::string& where) {
+  if (v == "user")
+    f.end_action = EndAction::kUser;
+  else if (v == "off")
+    f.end_action = EndAction::kOff;
+  else if (v == "hold")
+    f.end_action = EndAction::kHold;
+  else
+    throw std::invalid_argument(where + ": end_action is user, off or hold, not '" + v + "'");
 }
 
 }  // namespace
+
+std::string faultKeys() {
+  std::string out;
+  for (const auto& k : kFaultKeys) out += std::string(out.empty() ? "" : ", ") + k.name;
+  return out + ", " + kEndAction;
+}
 
 const std::vector<std::string>& deviceNames() {
   static const std::vector<std::string> kNames = {"chamber", "gauge", "reference", "payload"};
@@ -73,20 +110,28 @@ const std::vector<std::string>& deviceNames() {
 FaultSpec parseFaultSpec(const std::string& text) {
   FaultSpec f;
   std::size_t start = 0;
+  const std::string where = "fault '" + text + "'";
   while (start < text.size()) {
     const auto comma = text.find(',', start);
     const auto item =
         text.substr(start, comma == std::string::npos ? std::string::npos : comma - start);
     const auto eq = item.find('=');
     if (eq == std::string::npos)
-      throw std::invalid_argument("fault '" + text + "': '" + item + "' needs key=value");
-    double v = 0.0;
+      throw std::invalid_argument(where + ": '" + item + "' needs key=value");
+    const auto key = item.substr(0, eq);
     const auto value = item.substr(eq + 1);
-    const auto r = std::from_chars(value.data(), value.data() + value.size(), v);
-    if (r.ec != std::errc() || r.ptr != value.data() + value.size()) {
-      throw std::invalid_argument("fault '" + text + "': '" + value + "' is not a number");
+    if (key == kEndAction) {
+      setEndAction(f, value, where);
+    } else {
+      double v = 0.0;
+      const auto r = std::from_chars(value.data(), value.data() + value.size(), v);
+      if (r.ec != std::errc() || r.ptr != value.data() + value.size()) {
+        // The key first: a misspelt key is the likelier mistake.
+        setNumber(f, key, 0.0, where);
+        throw std::invalid_argument(where + ": '" + value + "' is not a number");
+      }
+      setNumber(f, key, v, where);
     }
-    setField(f, item.substr(0, eq), v, "fault '" + text + "'");
     if (comma == std::string::npos) break;
     start = comma + 1;
   }
@@ -98,23 +143,29 @@ std::map<std::string, FaultSpec> loadFaultFile(const std::string& path) {
   const auto root = doc.root();
   std::vector<std::string_view> names(deviceNames().begin(), deviceNames().end());
   root.rejectUnknownKeys(names);
+  std::vector<std::string_view> keys;
+  for (const auto& k : kFaultKeys) keys.push_back(k.name);
+  keys.push_back(kEndAction);
   std::map<std::string, FaultSpec> out;
   for (const auto& name : deviceNames()) {
     const auto t = root.optionalTable(name);
     if (!t) continue;
-    static const std::vector<std::string_view> kKeys = {
-        "drop",         "delay_ms",    "corrupt",          "error",       "stuck_at_s",
-        "stuck_sensor", "stuck_for_s", "heater_fail_at_s", "hangup_at_s", "hangup_for_s"};
-    t->rejectUnknownKeys(kKeys);
+    t->rejectUnknownKeys(keys);
     FaultSpec f;
-    for (std::string_view key_view : kKeys) {
-      const std::string key(key_view);
-      if (auto v = t->optionalNumber(key)) {
+    for (const auto& k : kFaultKeys) {
+      if (auto v = t->optionalNumber(k.name)) {
         try {
-          setField(f, key, *v, name);
+          setNumber(f, k.name, *v, name);
         } catch (const std::invalid_argument& e) {
-          t->fail(key, e.what());
+          t->fail(k.name, e.what());
         }
+      }
+    }
+    if (auto v = t->optionalString(kEndAction)) {
+      try {
+        setEndAction(f, *v, name);
+      } catch (const std::invalid_argument& e) {
+        t->fail(kEndAction, e.what());
       }
     }
     out[name] = f;
@@ -132,6 +183,14 @@ struct SimServer::Endpoint {
   int slave = -1;
   bool hung = false;
   bool hangup_done = false;
+  bool late_done = false;         // late_at_s has struck
+  bool unsolicited_done = false;  // unsolicited_at_s has struck
+  bool power_cycled = false;
+  static bool within(double now, double at, double length) {
+    return at >= 0.0 && now >= at && (length < 0.0 || now < at + length);
+  }
+  bool muted(double now) const { return within(now, fault.mute_at_s, fault.mute_for_s); }
+  bool garbled(double now) const { return within(now, fault.garbage_at_s, fault.garbage_for_s); }
   struct Pending {
     double due_real_s;
     std::string bytes;
@@ -164,6 +223,7 @@ SimServer::SimServer(const estimator::ThermalModel& model, SimOptions options)
       e->device = makePayloadSim(world_, o_.payload_rate_hz);
     }
     if (auto it = o_.faults.find(name); it != o_.faults.end()) e->fault = it->second;
+    e->device->setEndAction(e->fault.end_action);
     e->rng.seed(o_.world.twin.seed * 1000003ULL + ++k);
     endpoints_.push_back(std::move(e));
   }
@@ -250,12 +310,20 @@ void SimServer::waitUntilServed(double t_s) const {
   }
 }
 
-void SimServer::emit(Endpoint& e, std::string bytes, std::string_view request) {
-  if (bytes.empty()) return;
+void SimServer::emit(Endpoint& e, std::string bytes, std::string_view request, double now) {
+  if (bytes.empty() || e.muted(now)) return;
   std::uniform_real_distribution<double> u(0.0, 1.0);
-  if (!request.empty() && e.fault.error > 0.0 && u(e.rng) < e.fault.error) {
+  const bool reply = !request.empty();
+  if (reply && e.fault.error > 0.0 && u(e.rng) < e.fault.error) {
     std::string refusal = e.device->errorReply(request);
     if (!refusal.empty()) bytes = std::move(refusal);
+  }
+  if (e.garbled(now)) {
+    // What a wrong baud rate makes of a reply: bytes with the high bit set, the line end kept
+    // (a receiver still sees lines, none of them readable).
+    std::uniform_int_distribution<int> high(0x80, 0xFE);
+    const std::size_t keep = bytes.ends_with("\r\n") ? 2 : 0;
+    for (std::size_t i = 0; i + keep < bytes.size(); ++i) bytes[i] = static_cast<char>(high(e.rng));
   }
   if (e.fault.drop > 0.0 && u(e.rng) < e.fault.drop) return;
   if (e.fault.corrupt > 0.0 && u(e.rng) < e.fault.corrupt) {
@@ -263,7 +331,21 @@ void SimServer::emit(Endpoint& e, std::string bytes, std::string_view request) {
     std::uniform_int_distribution<int> bit(0, 7);
     bytes[at(e.rng)] ^= static_cast<char>(1 << bit(e.rng));
   }
-  e.out.push_back({realNow_s() + e.fault.delay_ms / 1000.0, std::move(bytes)});
+  double hold_ms = e.fault.delay_ms;
+  if (reply) {
+    const bool once =
+        e.fault.unsolicited_at_s >= 0.0 && now >= e.fault.unsolicited_at_s && !e.unsolicited_done;
+    if (once || (e.fault.unsolicited > 0.0 && u(e.rng) < e.fault.unsolicited)) {
+      e.unsolicited_done = e.unsolicited_done || once;
+      bytes = e.device->unsolicited(now) + bytes;
+    }
+    const bool late_once = e.fault.late_at_s >= 0.0 && now >= e.fault.late_at_s && !e.late_done;
+    if (late_once || (e.fault.late > 0.0 && u(e.rng) < e.fault.late)) {
+      e.late_done = e.late_done || late_once;
+      hold_ms += e.fault.late_ms;
+    }
+  }
+  e.out.push_back({realNow_s() + hold_ms / 1000.0, std::move(bytes)});
 }
 
 void SimServer::run(const std::atomic<bool>& stop) {
@@ -288,7 +370,7 @@ void SimServer::run(const std::atomic<bool>& stop) {
       }
       if (!next) break;
       world_.advanceTo(due);
-      emit(*next, next->device->poll(due), {});
+      emit(*next, next->device->poll(due), {}, due);
     }
     world_.advanceTo(now);
     for (auto& ep : endpoints_) {
@@ -300,6 +382,11 @@ void SimServer::run(const std::atomic<bool>& stop) {
       }
       if (e.name == "payload" && e.fault.heater_fail_at_s >= 0.0 && now >= e.fault.heater_fail_at_s)
         world_.setHeaterFailed(true);
+      if (!e.power_cycled && e.fault.power_cycle_at_s >= 0.0 && now >= e.fault.power_cycle_at_s) {
+        e.power_cycled = true;
+        e.out.clear();  // what the device had not sent yet dies with it
+        e.device->powerCycle(now);
+      }
       if (!e.hung && !e.hangup_done && e.fault.hangup_at_s >= 0.0 && now >= e.fault.hangup_at_s) {
         closePty(e);
         e.hung = true;
@@ -311,7 +398,7 @@ void SimServer::run(const std::atomic<bool>& stop) {
         e.device->onReconnect(now);
       }
       if (e.hung) continue;
-      emit(e, e.device->poll(now), {});
+      emit(e, e.device->poll(now), {}, now);
       const double real = realNow_s();
       while (!e.out.empty() && e.out.front().due_real_s <= real) {
         auto& p = e.out.front();
@@ -358,7 +445,7 @@ void SimServer::run(const std::atomic<bool>& stop) {
       const ssize_t n = ::read(fds[i].fd, buf, sizeof buf);
       if (n <= 0) continue;
       const std::string_view request(buf, static_cast<std::size_t>(n));
-      emit(*owners[i], owners[i]->device->onBytes(request, t), request);
+      emit(*owners[i], owners[i]->device->onBytes(request, t), request, t);
     }
   }
 }

@@ -18,7 +18,8 @@
 
 namespace tvac::sim {
 
-/// Faults for one device. Probabilities are per reply (per frame for the payload).
+/// Faults for one device. Probabilities are per reply (per frame for the payload); times are
+/// simulated seconds; a negative time means never.
 struct FaultSpec {
   double drop = 0.0;               ///< a reply is not sent
   double delay_ms = 0.0;           ///< every reply waits this long (real time) before it is sent
@@ -31,10 +32,27 @@ struct FaultSpec {
                                    ///< command is still reported (a broken element or wire)
   double hangup_at_s = -1.0;       ///< at this simulated time the device hangs up ...
   double hangup_for_s = 10.0;      ///< ... and comes back this much later (on a new pty)
+  // How instruments misbehave on a live line (PROTOCOLS.md):
+  double late = 0.0;               ///< a reply is held back late_ms, past the driver's timeout
+  double late_at_s = -1.0;         ///< ... or only the first reply from this time on
+  double late_ms = 1500.0;         ///< how late, real milliseconds
+  double unsolicited = 0.0;        ///< a line (a frame) nobody asked for comes before a reply
+  double unsolicited_at_s = -1.0;  ///< ... or only before the first reply from this time on
+  double power_cycle_at_s = -1.0;  ///< the device restarts with its line still connected
+  double mute_at_s = -1.0;         ///< from here the device keeps its line open and says nothing
+  double mute_for_s = -1.0;        ///< ... for this long (-1: for good)
+  double garbage_at_s = -1.0;      ///< from here every reply is garbage (as after a baud change)
+  double garbage_for_s = -1.0;     ///< ... for this long (-1: for good)
+  /// Chamber (F4T): what terminating its running profile does; the stored profile 1 holds
+  /// 15 °C and 90 kPa.
+  EndAction end_action = EndAction::kUser;
 };
 
-/// "drop=0.1,delay_ms=50"; throws std::invalid_argument naming the bad key or value.
+/// "drop=0.1,delay_ms=50,end_action=hold"; throws std::invalid_argument naming the bad key or
+/// value.
 FaultSpec parseFaultSpec(const std::string& text);
+/// Every fault key with its meaning, for help texts and error messages.
+std::string faultKeys();
 /// A TOML file with one table per device: [gauge] drop = 0.1. Throws InputError.
 std::map<std::string, FaultSpec> loadFaultFile(const std::string& path);
 
@@ -77,7 +95,7 @@ class SimServer {
   struct Endpoint;
   void openPty(Endpoint& e);
   void closePty(Endpoint& e);
-  void emit(Endpoint& e, std::string bytes, std::string_view request);
+  void emit(Endpoint& e, std::string bytes, std::string_view request, double now);
 
   SimOptions o_;
   World world_;

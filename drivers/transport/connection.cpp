@@ -70,6 +70,7 @@ Connection parseConnection(const std::string& text, const SerialSettings& defaul
     const auto key = item.substr(0, eq), value = item.substr(eq + 1);
     if (key == "baud") {
       c.settings.baud = parseInt(text, key, value);
+      c.baud_given = true;
       static constexpr int kRates[] = {1200, 2400, 4800, 9600, 19200, 38400, 57600, 115200};
       if (std::find(std::begin(kRates), std::end(kRates), c.settings.baud) == std::end(kRates)) {
         fail(text, "baud=" + value + " is not a standard rate (1200 ... 115200)");

@@ -22,7 +22,8 @@ struct Connection {
   TransportKind kind = TransportKind::kSerial;
   std::string path;
   SerialSettings settings;
-  std::string text;  ///< the string as given
+  bool baud_given = false;  ///< the string named a baud rate (else settings.baud is the default)
+  std::string text;         ///< the string as given
 };
 
 /// Parses a connection string; `defaults` supplies what the string leaves out (the driver's

@@ -3,12 +3,28 @@
 #include <cmath>
 
 namespace tvac::drivers {
+namespace {
+
+bool isWholeFrame(std::span<const std::uint8_t> f) {
+  if (f.size() < 5) return false;
+  const auto crc = static_cast<std::uint16_t>(f[f.size() - 2] | (f[f.size() - 1] << 8));
+  return f4t::crc16Modbus(f.first(f.size() - 2)) == crc;
+}
+
+}  // namespace
 
 Result<f4t::Reply> WatlowF4t::transactOnce(const std::vector<std::uint8_t>& request,
                                            std::uint8_t function, std::uint16_t reg) {
   auto& t = transport();
+  // A reply to a request that timed out can still come, with a valid CRC: wait for it (framed
+  // by the length its function gives) and drop it, with whatever else is waiting.
+  const std::uint8_t late_fn = late_function_;
+  auto cleared = clearLine(s_.reply_timeout, [late_fn](std::string_view b) {
+    const auto* p = reinterpret_cast<const std::uint8_t*>(b.data());
+    return b.size() >= 3 && b.size() >= f4t::replyLength(late_fn, std::span(p, b.size()));
+  });
+  if (!cleared) return cleared.error();
   ++counters_.requests;
-  if (auto f = t.flush(); !f) return f.error();
   if (auto w = t.write(request, s_.reply_timeout); !w) return w.error();
   // RTU replies are framed by length, never by silence: a pty delivers bytes in bursts.
   std::vector<std::uint8_t> reply;
@@ -18,6 +34,8 @@ Result<f4t::Reply> WatlowF4t::transactOnce(const std::vector<std::uint8_t>& requ
     const auto left =
         std::chrono::duration_cast<Millis>(deadline - std::chrono::steady_clock::now());
     if (left.count() <= 0) {
+      expectLateReply();
+      late_function_ = function;
       return makeError(ErrorCode::kTimeout,
                        t.name() + ": F4T at address " + std::to_string(s_.address) +
                            " did not answer for register " + std::to_string(reg) + " within " +
@@ -32,6 +50,13 @@ Result<f4t::Reply> WatlowF4t::transactOnce(const std::vector<std::uint8_t>& requ
     reply.insert(reply.end(), buf, buf + *r);
     if (reply.size() >= 3) need = f4t::replyLength(function, reply);
     if (need > 256) return makeError(ErrorCode::kBadFrame, t.name() + ": implausible reply length");
+    if (reply.size() == need && reply[0] != s_.address && isWholeFrame(reply)) {
+      // Another slave's reply on the bus (or one meant for another master): not ours; ours may
+      // still come.
+      ++counters_.foreign_lines;
+      reply.clear();
+      need = 3;
+    }
   }
   std::string why;
   auto parsed = f4t::parseReply(reply, s_.address, function, why);
@@ -178,9 +203,19 @@ Result<void> WatlowF4t::setRamp(int loop, std::optional<double> rate_per_minute)
   return writeRegister(f4t::loopRegister(f4t::kRampAction, loop), f4t::kRampSetPoint);
 }
 
-Result<void> WatlowF4t::profile(ProfileAction action) {
+Result<void> WatlowF4t::profile(ProfileAction action, int number, int step) {
   switch (action) {
     case ProfileAction::kStart:
+      if (number < 1 || number > 40 || step < 1 || step > 250) {
+        return makeError(ErrorCode::kDevice,
+                         connection() + ": profile " + std::to_string(number) + " step " +
+                             std::to_string(step) +
+                             " is not a stored F4T profile (1-40, steps 1-250)");
+      }
+      if (auto r = writeRegister(f4t::kProfileToStart, static_cast<std::uint16_t>(number)); !r)
+        return r;
+      if (auto r = writeRegister(f4t::kProfileStartStep, static_cast<std::uint16_t>(step)); !r)
+        return r;
       return writeRegister(f4t::kProfileStartAction, f4t::kStart);
     case ProfileAction::kPause:
       return writeRegister(f4t::kProfileAction, f4t::kPause);
@@ -190,6 +225,54 @@ Result<void> WatlowF4t::profile(ProfileAction action) {
       return writeRegister(f4t::kProfileAction, f4t::kTerminate);
   }
   return {};
+}
+
+Result<SafeStateReadback> WatlowF4t::enterSafeState(double temperature_c, double pressure_kpa) {
+  SafeStateReadback b;
+  // 1. End a running profile first: its end action (User, Off or Hold) acts on termination and
+  //    would otherwise replace the safe set points or switch the loops off.
+  auto state = readRegister(f4t::kProfileState);
+  if (!state || *state == f4t::kRunning || *state == f4t::kPause) {
+    if (auto r = profile(ProfileAction::kTerminate); !r) b.notes.push_back(r.error().message);
+  }
+  // 2. Every loop under automatic control, 3. the safe set points.
+  std::vector<int> loops{s_.temperature_loop};
+  if (controlsPressure()) loops.push_back(s_.pressure_loop);
+  for (const int loop : loops) {
+    if (auto r = writeRegister(f4t::loopRegister(f4t::kLoopMode, loop), f4t::kAuto); !r)
+      return r.error();
+  }
+  if (auto r = setTemperature(temperature_c); !r) return r.error();
+  if (controlsPressure()) {
+    if (auto r = setPressure(pressure_kpa); !r) return r.error();
+  }
+  // 4. What the controller holds now.
+  auto sp = readFloat(f4t::loopRegister(f4t::kSetPoint, s_.temperature_loop));
+  if (!sp) return sp.error();
+  b.air_setpoint_c = *sp;
+  if (controlsPressure()) {
+    auto psp = readFloat(f4t::loopRegister(f4t::kSetPoint, s_.pressure_loop));
+    if (!psp) return psp.error();
+    b.pressure_setpoint_kpa = *psp;
+  }
+  b.controlling = true;
+  for (const int loop : loops) {
+    auto mode = readRegister(f4t::loopRegister(f4t::kLoopMode, loop));
+    if (!mode) return mode.error();
+    const std::string name = *mode == f4t::kAuto     ? "auto"
+                             : *mode == f4t::kManual ? "manual"
+                             : *mode == f4t::kOff    ? "off"
+                                                     : std::to_string(*mode);
+    b.mode += (b.mode.empty() ? "" : ", ") + ("loop " + std::to_string(loop) + " " + name);
+    b.controlling = b.controlling && *mode == f4t::kAuto;
+  }
+  auto after = readRegister(f4t::kProfileState);
+  if (!after) return after.error();
+  if (*after == f4t::kRunning || *after == f4t::kPause) {
+    b.controlling = false;
+    b.mode += ", profile still " + std::string(*after == f4t::kRunning ? "running" : "paused");
+  }
+  return b;
 }
 
 }  // namespace tvac::drivers

@@ -24,7 +24,11 @@ class WatlowF4t final : public Chamber {
   Result<ChamberReading> read() override;
   Result<void> setTemperature(double setpoint_c) override;
   Result<void> setPressure(double setpoint_kpa) override;
-  Result<void> profile(ProfileAction action) override;
+  /// kStart writes the profile (16558) and step (16560) to run, then the start action (16562).
+  Result<void> profile(ProfileAction action, int number = 1, int step = 1) override;
+  /// Terminates a running profile, sets every loop to automatic, writes the safe set points, then
+  /// reads back the set points, loop modes and profile state.
+  Result<SafeStateReadback> enterSafeState(double temperature_c, double pressure_kpa) override;
 
   /// The controller's own set-point ramp on a loop (1 or 2): the working set point moves toward
   /// the set point at `rate_per_minute` (°C or kPa per minute); nullopt turns ramping off.
@@ -45,6 +49,7 @@ class WatlowF4t final : public Chamber {
   Result<f4t::Reply> transactOnce(const std::vector<std::uint8_t>& request, std::uint8_t function,
                                   std::uint16_t reg);
   F4tSettings s_;
+  std::uint8_t late_function_ = f4t::kReadHolding;  ///< of the request that last timed out
 };
 
 }  // namespace tvac::drivers

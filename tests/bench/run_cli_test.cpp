@@ -120,7 +120,13 @@ TEST(RunCli, CtrlCAbortsToTheSafeStateAndExitsWith5) {
                       "SELECT COUNT(*) FROM runs WHERE state = 'aborted' AND reason = "
                       "'operator abort (interrupt)'"),
             1);
-  EXPECT_EQ(queryLong(db, "SELECT COUNT(*) FROM events WHERE kind = 'safe_state'"), 1);
+  // Why, and then what the chamber reads back once the safe state is written.
+  EXPECT_EQ(queryLong(db, "SELECT COUNT(*) FROM events WHERE kind = 'safe_state'"), 2);
+  EXPECT_EQ(queryLong(db,
+                      "SELECT COUNT(*) FROM events WHERE kind = 'safe_state' AND message LIKE "
+                      "'the chamber reads back air set point 20.00 °C, pressure set point "
+                      "100.00 kPa%'"),
+            1);
 }
 
 TEST(RunCli, AMalformedCampaignIsRejectedBeforeAnyInstrumentIsTouched) {

@@ -24,6 +24,7 @@
 #include <filesystem>
 #include <fstream>
 
+#include "gui/bench_worker.h"
 #include "gui/campaign_page.h"
 #include "gui/instruments_page.h"
 #include "gui/main_window.h"
@@ -230,6 +231,46 @@ TEST_F(Gui, TheCampaignEditorMarksTheLineOfAProblem) {
   EXPECT_FALSE(window->runPage()->running());
 }
 
+/// The column of the instruments table with this header (the table grows columns).
+int col(const QTableWidget* table, const QString& header) {
+  for (int c = 0; c < table->columnCount(); ++c) {
+    if (table->horizontalHeaderItem(c)->text() == header) return c;
+  }
+  ADD_FAILURE() << "no column " << header.toStdString();
+  return 0;
+}
+
+TEST_F(Gui, AStaleInstrumentIsShownOnTheRunAndInstrumentsPages) {
+  // What the sequencer reports while the reference has had no fresh reading for 12 s.
+  bench::Progress p;
+  p.test_count = 1;
+  p.test_name = "Test I";
+  p.segment_name = "ground";
+  for (const char* role : {"chamber", "gauge", "reference", "payload"}) {
+    bench::InstrumentStatus st;
+    st.role = role;
+    st.state = "active";
+    st.age_s = std::string(role) == "reference" ? 12.0 : 0.4;
+    st.stale = std::string(role) == "reference";
+    p.instruments.push_back(st);
+  }
+  p.stale = {"reference"};
+  emit window->runPage()->worker()->progress(p);
+  QCoreApplication::processEvents();
+  EXPECT_NE(
+      window->runPage()->instrumentsText().indexOf("STALE: reference (no fresh reading for 12 s)"),
+      -1)
+      << window->runPage()->instrumentsText().toStdString();
+  auto* table = window->instrumentsPage()->table();
+  EXPECT_EQ(table->item(2, col(table, "fresh"))->text(), "STALE 12 s");
+  EXPECT_EQ(table->item(0, col(table, "fresh"))->text(), "0.4 s ago");
+  p.instruments[2].stale = false;
+  p.instruments[2].age_s = 0.2;
+  emit window->runPage()->worker()->progress(p);
+  QCoreApplication::processEvents();
+  EXPECT_EQ(window->runPage()->instrumentsText(), "every reading fresh");
+}
+
 TEST_F(Gui, SimulatedInstrumentsConnectIdentifyReadAndDisconnect) {
   const auto path = writeCampaign("gui-instruments");
   ASSERT_TRUE(window->openCampaign(QString::fromStdString(path)));
@@ -245,18 +286,23 @@ TEST_F(Gui, SimulatedInstrumentsConnectIdentifyReadAndDisconnect) {
   ASSERT_TRUE(QTest::qWaitFor(
       [&] {
         return all([&](int r) {
-          return table->item(r, 3)->text() == "inactive" && !table->item(r, 4)->text().isEmpty() &&
-                 table->item(r, 5)->text() != "-";
+          return table->item(r, col(table, "state"))->text() == "inactive" &&
+                 !table->item(r, col(table, "identity"))->text().isEmpty() &&
+                 table->item(r, col(table, "reading"))->text() != "-";
         });
       },
       20000))
-      << table->item(0, 3)->text().toStdString() << " " << table->item(3, 5)->text().toStdString();
-  EXPECT_GT(table->item(0, 6)->text().toInt(), 0);  // requests counted
+      << table->item(0, col(table, "state"))->text().toStdString() << " "
+      << table->item(3, col(table, "reading"))->text().toStdString();
+  EXPECT_GT(table->item(0, col(table, "requests"))->text().toInt(), 0);  // requests counted
   window->tabs()->setCurrentWidget(page);
   screenshot(*window, "instruments-connected");
   page->disconnectInstruments();
   ASSERT_TRUE(QTest::qWaitFor(
-      [&] { return all([&](int r) { return table->item(r, 3)->text() == "disconnected"; }); },
+      [&] {
+        return all(
+            [&](int r) { return table->item(r, col(table, "state"))->text() == "disconnected"; });
+      },
       10000));
 }
 
@@ -290,20 +336,22 @@ TEST_F(Gui, InstrumentsThatNeverAnswerDoNotFreezeTheWindow) {
   auto dump = [&] {
     std::string s;
     for (int r = 0; r < 4; ++r)
-      for (int c : {0, 3, 12})
+      for (int c : {col(table, "role"), col(table, "state"), col(table, "last error")})
         s += (table->item(r, c) ? table->item(r, c)->text().toStdString() : "") + " | ";
     return s;
   };
   ASSERT_TRUE(QTest::qWaitFor(
       [&] {
+        const int error = col(table, "last error");
         for (int r = 0; r < 3; ++r)
-          if (table->item(r, 12) == nullptr || table->item(r, 12)->text().isEmpty()) return false;
+          if (table->item(r, error) == nullptr || table->item(r, error)->text().isEmpty())
+            return false;
         return true;
       },
       60000))
       << dump();
   EXPECT_GE(ticks, 10) << "the window did not process events while the instruments timed out";
-  EXPECT_NE(table->item(0, 3)->text(), "inactive");
+  EXPECT_NE(table->item(0, col(table, "state"))->text(), "inactive");
   page->disconnectInstruments();
   close(master);
 }

@@ -49,6 +49,24 @@ TEST(DriversAgainstSimulators, F4tReadsWritesAndIsRefusedOutOfRange) {
   EXPECT_TRUE(chamber->profile(ProfileAction::kTerminate).ok());
 }
 
+TEST(DriversAgainstSimulators, F4tStartsTheProfileAndStepItIsToldTo) {
+  // Regression: profile start wrote only 16562 and ran whatever profile the panel had chosen.
+  testing::RunningSim sim(manual(), "f4t-profile");
+  WatlowF4t chamber(makeTransport(parseConnection(sim.link("chamber"))));
+  ASSERT_TRUE(chamber.configure().ok());
+  const auto other = chamber.profile(ProfileAction::kStart, 2, 1);  // the simulator stores one
+  ASSERT_FALSE(other.ok());
+  EXPECT_NE(other.error().message.find("register 16558"), std::string::npos)
+      << other.error().message;
+  EXPECT_EQ(*chamber.readRegister(16568), 0);                        // nothing started
+  EXPECT_FALSE(chamber.profile(ProfileAction::kStart, 41, 1).ok());  // refused before the wire
+  ASSERT_TRUE(chamber.profile(ProfileAction::kStart, 1, 1).ok());
+  EXPECT_EQ(*chamber.readRegister(16558), 1);
+  EXPECT_EQ(*chamber.readRegister(16560), 1);
+  EXPECT_EQ(*chamber.readRegister(16568), 149);      // running
+  EXPECT_FLOAT_EQ(*chamber.readFloat(2782), 15.0f);  // its step's set point
+}
+
 TEST(DriversAgainstSimulators, ChamberAirFollowsTheSetPointInTheSharedWorld) {
   testing::RunningSim sim(manual(), "follow");
   auto chamber = makeChamber("watlow-f4t", sim.link("chamber"));

@@ -8,6 +8,7 @@
 
 #include <filesystem>
 #include <fstream>
+#include <limits>
 
 #include "bench/campaign.h"
 #include "bench/record_io.h"
@@ -49,9 +50,11 @@ duration_s = 120
   return path;
 }
 
-Campaign makeCampaign(const testing::RunningSim& sim, const std::string& extra) {
-  const std::string text = "[campaign]\nname = \"seq\"\n" + testing::instrumentTables(sim) +
-                           "[[test]]\nprofile = \"" + shortProfile() + "\"\n" + extra;
+Campaign makeCampaign(const testing::RunningSim& sim, const std::string& extra,
+                      const std::map<std::string, std::string>& instruments = {}) {
+  const std::string text = "[campaign]\nname = \"seq\"\n" +
+                           testing::instrumentTables(sim, instruments) + "[[test]]\nprofile = \"" +
+                           shortProfile() + "\"\n" + extra;
   return parseCampaign(text, tmp("seq.toml"));
 }
 
@@ -65,9 +68,10 @@ struct Bench {
   SteppedClock clock;
   Control control;
   std::function<void(const Progress&)> on_progress;
-  Bench(testing::RunningSim& s, const std::string& extra, const std::string& db)
+  Bench(testing::RunningSim& s, const std::string& extra, const std::string& db,
+        const std::map<std::string, std::string>& instruments = {})
       : sim(s),
-        c(makeCampaign(s, extra)),
+        c(makeCampaign(s, extra, instruments)),
         in(makeInstruments(c)),
         rec(fresh(db)),
         clock([this](double t) { sim.advanceTo(t); }) {}
@@ -199,7 +203,13 @@ TEST(Sequencer, AbortPutsTheChamberInItsSafeStateAndRecordsWhy) {
       count(b.rec,
             "SELECT COUNT(*) FROM runs WHERE state = 'aborted' AND reason = 'operator abort'"),
       1);
-  EXPECT_EQ(count(b.rec, "SELECT COUNT(*) FROM events WHERE kind = 'safe_state'"), 1);
+  // Why, then what the chamber reads back.
+  EXPECT_EQ(count(b.rec, "SELECT COUNT(*) FROM events WHERE kind = 'safe_state'"), 2);
+  EXPECT_EQ(count(b.rec,
+                  "SELECT COUNT(*) FROM events WHERE kind = 'safe_state' AND message = 'the "
+                  "chamber reads back air set point 22.00 °C, pressure set point 101.00 kPa "
+                  "(loop 1 auto, loop 2 auto)'"),
+            1);
   EXPECT_GT(count(b.rec, "SELECT COUNT(*) FROM samples"), 90);  // what was recorded stays
 }
 
@@ -287,7 +297,13 @@ TEST(Sequencer, AHangUpPastItsLimitAbortsSafely) {
   const auto out = b.run();
   EXPECT_EQ(out.state, RunState::kError);
   EXPECT_NE(out.reason.find("chamber lost for more than 20"), std::string::npos) << out.reason;
+  // The chamber is gone, so its safe state cannot be confirmed: said, never silent.
+  EXPECT_NE(out.reason.find("safe state not confirmed"), std::string::npos) << out.reason;
   EXPECT_EQ(count(b.rec, "SELECT COUNT(*) FROM events WHERE kind = 'safe_state'"), 1);
+  EXPECT_EQ(count(b.rec,
+                  "SELECT COUNT(*) FROM events WHERE kind = 'error' AND message LIKE 'safe state "
+                  "not written: the chamber does not answer%'"),
+            1);
 }
 
 // What real payloads do, on the simulators: one sensor sticks for a minute while the heater node
@@ -326,6 +342,254 @@ TEST(Sequencer, ASilentInstrumentFailsThePreCheck) {
   EXPECT_EQ(out.state, RunState::kError);
   EXPECT_NE(out.reason.find("pre-check failed: gauge"), std::string::npos) << out.reason;
   EXPECT_EQ(out.samples, 0u);
+}
+
+// ---- freshness: a stream with no fresh, good reading is lost, whatever the reason ----
+
+double real(Recorder& rec, const std::string& sql) {
+  rec.commit();
+  sqlite3_stmt* st = nullptr;
+  sqlite3_prepare_v2(rec.handle(), sql.c_str(), -1, &st, nullptr);
+  double v = std::numeric_limits<double>::quiet_NaN();
+  if (sqlite3_step(st) == SQLITE_ROW && sqlite3_column_type(st, 0) != SQLITE_NULL)
+    v = sqlite3_column_double(st, 0);
+  sqlite3_finalize(st);
+  return v;
+}
+
+// Regression: a reference that answered garbage kept its last good value (10.653 °C from t = 90 s
+// while the air fell to 2.7 °C) in the safety limits and the metrics, and the run never ended.
+TEST(Sequencer, AReferenceAnsweringGarbageGoesStaleItsLimitActsAndTheRunEndsSafely) {
+  auto o = manual();
+  o.faults["reference"] = sim::parseFaultSpec("garbage_at_s=60");
+  testing::RunningSim sim(o, "seq-ref-garbage");
+  Bench b(sim,
+          "[run]\nride_out_s = 10\n[[safety]]\nquantity = \"reference_c\"\nmin = -80\n"
+          "action = \"warn\"\n",
+          tmp("ref-garbage.db"), {{"reference", "reply_timeout_ms = 100"}});
+  const auto out = b.run();
+  EXPECT_EQ(out.state, RunState::kError);  // exit 6
+  EXPECT_NE(out.reason.find("reference without a fresh reading for more than 10 s"),
+            std::string::npos)
+      << out.reason;
+  const double last = real(b.rec, "SELECT MAX(t_s) FROM readings WHERE device = 'reference'");
+  EXPECT_NEAR(last, 60.0, 1.01);
+  // Stale once its bound (3 s) has passed, seen at the next tick.
+  const double stale_at =
+      real(b.rec, "SELECT t_s FROM events WHERE kind = 'stale' AND message LIKE 'reference:%'");
+  EXPECT_GT(stale_at, last + 3.0);
+  EXPECT_LE(stale_at, last + 3.0 + 1.0 + 1e-9);
+  // The limit on the reference acts on a value it no longer has.
+  EXPECT_EQ(count(b.rec,
+                  "SELECT COUNT(*) FROM events WHERE kind = 'alarm' AND message LIKE "
+                  "'safety limit reference_c >= -80 (warn) crossed: no fresh reference reading%'"),
+            1);
+  // Ridden out for ride_out_s, then the safe state, confirmed by the chamber.
+  const double end_at = real(b.rec, "SELECT MAX(t_s) FROM events WHERE kind = 'safe_state'");
+  EXPECT_GT(end_at, last + 10.0);
+  EXPECT_LE(end_at, last + 10.0 + 1.0 + 1e-9);
+  EXPECT_EQ(count(b.rec,
+                  "SELECT COUNT(*) FROM events WHERE kind = 'safe_state' AND message LIKE "
+                  "'the chamber reads back air set point 20.00 °C%'"),
+            1);
+  // No stale reference entered a sample (and so the metrics).
+  EXPECT_EQ(count(b.rec,
+                  "SELECT COUNT(*) FROM samples WHERE reference_c IS NOT NULL AND "
+                  "t_s - reference_t_s > 3.0"),
+            0);
+  EXPECT_EQ(static_cast<long>(out.estimate.whole.count),
+            count(b.rec, "SELECT COUNT(*) FROM samples WHERE reference_c IS NOT NULL"));
+  EXPECT_GE(b.in.reference->counters().bad_replies, 3u);
+}
+
+// Regression: a chamber whose readings stopped at t = 24 s never caused an abort.
+TEST(Sequencer, AChamberThatStallsWithItsLineOpenIsLostAndTheRunEndsInAnError) {
+  auto o = manual();
+  o.faults["chamber"] = sim::parseFaultSpec("mute_at_s=60");
+  testing::RunningSim sim(o, "seq-chamber-mute");
+  Bench b(sim,
+          "[run]\nride_out_s = 8\n[[safety]]\nquantity = \"air_c\"\nmin = -60\n"
+          "action = \"warn\"\n",
+          tmp("chamber-mute.db"), {{"chamber", "reply_timeout_ms = 50"}});
+  const auto out = b.run();
+  EXPECT_EQ(out.state, RunState::kError);
+  EXPECT_NE(out.reason.find("chamber without a fresh reading for more than 8 s"), std::string::npos)
+      << out.reason;
+  // The chamber cannot confirm a safe state it does not hear: said, as an error, never silent.
+  EXPECT_NE(out.reason.find("safe state not confirmed"), std::string::npos) << out.reason;
+  EXPECT_EQ(count(b.rec,
+                  "SELECT COUNT(*) FROM events WHERE kind = 'error' AND message LIKE "
+                  "'safe state not written:%'"),
+            1);
+  const double last = real(b.rec, "SELECT MAX(t_s) FROM readings WHERE device = 'chamber'");
+  const double stale_at =
+      real(b.rec, "SELECT t_s FROM events WHERE kind = 'stale' AND message LIKE 'chamber:%'");
+  EXPECT_GT(stale_at, last + 3.0);
+  EXPECT_LE(stale_at, last + 4.0 + 1e-9);
+  EXPECT_EQ(count(b.rec,
+                  "SELECT COUNT(*) FROM events WHERE kind = 'alarm' AND message LIKE "
+                  "'%air_c >= -60 (warn) crossed: no fresh chamber reading%'"),
+            1);
+  const double end_at = real(b.rec, "SELECT MAX(t_s) FROM events WHERE kind = 'safe_state'");
+  EXPECT_LE(end_at, last + 8.0 + 1.0 + 1e-9);
+}
+
+TEST(Sequencer, APayloadThatStopsSendingWithItsLineOpenIsLost) {
+  auto o = manual();
+  o.faults["payload"] = sim::parseFaultSpec("mute_at_s=100");
+  testing::RunningSim sim(o, "seq-payload-mute");
+  Bench b(sim, "[run]\nride_out_s = 10\n", tmp("payload-mute.db"));
+  const auto out = b.run();
+  EXPECT_EQ(out.state, RunState::kError);
+  EXPECT_NE(out.reason.find("payload without a fresh reading for more than 10 s"),
+            std::string::npos)
+      << out.reason;
+  EXPECT_EQ(count(b.rec,
+                  "SELECT COUNT(*) FROM events WHERE kind = 'stale' AND message LIKE "
+                  "'payload: no fresh reading for%'"),
+            1);
+}
+
+// An upset that clears: stale, then fresh, the run goes on and passes, and the metrics hold
+// exactly the samples whose reference was fresh.
+TEST(Sequencer, AReferenceUpsetThatClearsIsFreshAgainAndNoStaleValueEntersTheMetrics) {
+  auto o = manual();
+  o.faults["reference"] = sim::parseFaultSpec("garbage_at_s=100,garbage_for_s=12");
+  testing::RunningSim sim(o, "seq-ref-clears");
+  Bench b(sim, "[run]\nride_out_s = 30\n", tmp("ref-clears.db"),
+          {{"reference", "reply_timeout_ms = 100"}});
+  std::vector<Progress> seen;
+  b.on_progress = [&](const Progress& p) { seen.push_back(p); };
+  const auto out = b.run();
+  EXPECT_EQ(out.state, RunState::kPassed) << out.reason;
+  EXPECT_EQ(count(b.rec, "SELECT COUNT(*) FROM events WHERE kind = 'stale'"), 1);
+  EXPECT_EQ(count(b.rec,
+                  "SELECT COUNT(*) FROM events WHERE kind = 'fresh' AND message LIKE "
+                  "'reference: fresh again after%'"),
+            1);
+  // Samples from the bound after the upset struck until it cleared carry no reference.
+  EXPECT_EQ(count(b.rec,
+                  "SELECT COUNT(*) FROM samples WHERE t_s > 103.5 AND t_s < 112 AND "
+                  "reference_c IS NOT NULL"),
+            0);
+  EXPECT_GT(count(b.rec,
+                  "SELECT COUNT(*) FROM samples WHERE t_s > 114 AND "
+                  "reference_c IS NOT NULL"),
+            100);
+  // The metrics are those of the samples with a reference: recomputed here from the record.
+  EXPECT_EQ(static_cast<long>(out.estimate.whole.count),
+            count(b.rec, "SELECT COUNT(*) FROM samples WHERE reference_c IS NOT NULL"));
+  const double rmse = std::sqrt(
+      real(b.rec,
+           "SELECT AVG((reference_c - estimate_c) * (reference_c - estimate_c)) FROM samples WHERE "
+           "reference_c IS NOT NULL"));
+  EXPECT_NEAR(out.estimate.whole.rmse_c, rmse, 1e-9);
+  // The operator saw it: the progress named the stale instrument while it lasted.
+  bool shown = false;
+  for (const auto& p : seen) {
+    for (const auto& st : p.instruments) {
+      if (st.role == "reference" && st.stale)
+        shown = p.stale == std::vector<std::string>{"reference"};
+    }
+  }
+  EXPECT_TRUE(shown);
+}
+
+TEST(Sequencer, ARestartedGaugeAndReadoutHaveTheirSettingsRestoredAndTheRunPasses) {
+  auto o = manual();
+  o.faults["gauge"] = sim::parseFaultSpec("power_cycle_at_s=80");
+  o.faults["reference"] = sim::parseFaultSpec("power_cycle_at_s=150");
+  testing::RunningSim sim(o, "seq-power-cycle");
+  Bench b(sim, "", tmp("power-cycle.db"));
+  const auto out = b.run();
+  EXPECT_EQ(out.state, RunState::kPassed) << out.reason;
+  EXPECT_EQ(count(b.rec,
+                  "SELECT COUNT(*) FROM events WHERE kind = 'link' AND message LIKE "
+                  "'gauge: the device had lost its settings%'"),
+            1);
+  EXPECT_EQ(count(b.rec,
+                  "SELECT COUNT(*) FROM events WHERE kind = 'link' AND message LIKE "
+                  "'reference: the device had lost its settings%'"),
+            1);
+  EXPECT_EQ(count(b.rec, "SELECT COUNT(*) FROM events WHERE kind = 'stale'"), 0);
+}
+
+// ---- the safe state, against each Profile End Action of the F4T ----
+
+class SafeStateEndAction : public ::testing::TestWithParam<std::string> {};
+
+TEST_P(SafeStateEndAction, TheSafeSetPointsAreWhatTheChamberReadsBack) {
+  auto o = manual();
+  o.faults["chamber"] = sim::parseFaultSpec("end_action=" + GetParam());
+  testing::RunningSim sim(o, "seq-end-" + GetParam());
+  {
+    // An operator left the controller's own profile 1 running (15 °C, 90 kPa).
+    drivers::WatlowF4t f4t(drivers::makeTransport(drivers::parseConnection(sim.link("chamber"))));
+    ASSERT_TRUE(f4t.configure().ok());
+    ASSERT_TRUE(f4t.profile(drivers::ProfileAction::kStart, 1, 1).ok());
+  }
+  Bench b(sim, "[safe_state]\ntemperature_c = 22.0\npressure_kpa = 101.0\n",
+          tmp("end-" + GetParam() + ".db"));
+  b.on_progress = [&](const Progress& p) {
+    if (p.elapsed_s >= 30.0) b.control.abort = true;
+  };
+  const auto out = b.run();
+  EXPECT_EQ(out.state, RunState::kAborted) << out.reason;
+  EXPECT_EQ(count(b.rec,
+                  "SELECT COUNT(*) FROM events WHERE kind = 'safe_state' AND message = 'the "
+                  "chamber reads back air set point 22.00 °C, pressure set point 101.00 kPa "
+                  "(loop 1 auto, loop 2 auto)'"),
+            1);
+  drivers::WatlowF4t probe(drivers::makeTransport(drivers::parseConnection(sim.link("chamber"))));
+  ASSERT_TRUE(probe.configure().ok());
+  EXPECT_FLOAT_EQ(*probe.readFloat(2782), 22.0f);
+  EXPECT_FLOAT_EQ(*probe.readFloat(2942), 101.0f);
+  EXPECT_EQ(*probe.readRegister(2730), 10);  // auto
+  EXPECT_EQ(*probe.readRegister(2890), 10);
+  EXPECT_EQ(*probe.readRegister(16568), 0);  // no profile running
+}
+
+// The trap the order avoids, on the same simulated controller: set points first, then the
+// profile terminated, and its end action decides what the chamber holds.
+TEST_P(SafeStateEndAction, SetPointsWrittenBeforeTheProfileEndsAreOverriddenByItsEndAction) {
+  auto o = manual();
+  o.faults["chamber"] = sim::parseFaultSpec("end_action=" + GetParam());
+  testing::RunningSim sim(o, "end-trap-" + GetParam());
+  drivers::WatlowF4t f4t(drivers::makeTransport(drivers::parseConnection(sim.link("chamber"))));
+  ASSERT_TRUE(f4t.configure().ok());
+  ASSERT_TRUE(f4t.activate().ok());
+  ASSERT_TRUE(f4t.setTemperature(-5.0).ok());
+  ASSERT_TRUE(f4t.profile(drivers::ProfileAction::kStart, 1, 1).ok());
+  ASSERT_TRUE(f4t.setTemperature(22.0).ok());
+  ASSERT_TRUE(f4t.profile(drivers::ProfileAction::kTerminate).ok());
+  const float sp = *f4t.readFloat(2782);
+  const auto mode = *f4t.readRegister(2730);
+  if (GetParam() == "user") {
+    EXPECT_FLOAT_EQ(sp, -5.0f);  // back to before the profile
+  } else if (GetParam() == "hold") {
+    EXPECT_FLOAT_EQ(sp, 15.0f);  // the profile's last set point
+  } else {
+    EXPECT_EQ(mode, 62);  // control off
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(EndActions, SafeStateEndAction, ::testing::Values("user", "off", "hold"));
+
+TEST(Sequencer, AnEspecChamberIsLeftInConstantAtTheSafeSetPointAndSaysSo) {
+  auto o = manual();
+  o.chamber = sim::ChamberDialect::kEspec;
+  testing::RunningSim sim(o, "seq-espec-safe");
+  Bench b(sim, "[safe_state]\ntemperature_c = 21.5\n", tmp("espec-safe.db"),
+          {{"chamber", "driver = \"espec\""}});
+  b.on_progress = [&](const Progress& p) {
+    if (p.elapsed_s >= 20.0) b.control.abort = true;
+  };
+  const auto out = b.run();
+  EXPECT_EQ(out.state, RunState::kAborted) << out.reason;
+  EXPECT_EQ(count(b.rec,
+                  "SELECT COUNT(*) FROM events WHERE kind = 'safe_state' AND message = "
+                  "'the chamber reads back air set point 21.50 °C (CONSTANT)'"),
+            1);
 }
 
 }  // namespace

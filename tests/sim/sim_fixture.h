@@ -6,6 +6,7 @@
 
 #include <atomic>
 #include <filesystem>
+#include <map>
 #include <string>
 #include <thread>
 #include <utility>
@@ -38,16 +39,24 @@ class RunningSim {
   sim::BackgroundSim sim_;
 };
 
-/// The [instruments.*] tables of a campaign whose instruments are this simulator's.
-inline std::string instrumentTables(const RunningSim& sim) {
+/// The [instruments.*] tables of a campaign whose instruments are this simulator's; `extra`
+/// adds lines to a role's table ("reply_timeout_ms = 100"), and may name another driver
+/// ("driver = \"espec\"").
+inline std::string instrumentTables(const RunningSim& sim,
+                                    const std::map<std::string, std::string>& extra = {}) {
   std::string text;
   for (const auto& [role, driver] :
        std::vector<std::pair<std::string, std::string>>{{"chamber", "watlow-f4t"},
                                                         {"gauge", "pfeiffer-tpg"},
                                                         {"reference", "fluke-1529"},
                                                         {"payload", "tvac-payload"}}) {
-    text += "[instruments." + role + "]\ndriver = \"" + driver +
-            "\"\nconnection = \"pty:" + sim.link(role) + "\"\n";
+    const auto more = extra.find(role);
+    const bool own_driver =
+        more != extra.end() && more->second.find("driver =") != std::string::npos;
+    text += "[instruments." + role + "]\n" +
+            (own_driver ? std::string() : "driver = \"" + driver + "\"\n") +
+            "connection = \"pty:" + sim.link(role) + "\"\n" +
+            (more != extra.end() ? more->second + "\n" : std::string());
   }
   return text;
 }

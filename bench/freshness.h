@@ -1,0 +1,61 @@
+#pragma once
+/// Freshness as a first-class fact (docs/campaign.md, "Freshness"): for each instrument stream,
+/// the bench time of its last good, new reading, and whether that is older than the stream's
+/// staleness bound. Whatever the reason a stream has no fresh reading (silence, bad frames,
+/// device errors, repeated old readings), it is stale once the bound has passed; a stale stream
+/// is lost (reconnected, ridden out, then the run aborts) and its value is used by nothing that
+/// judges (safety limits, guaranteed soaks, metrics). Pure: times come in as arguments.
+///
+/// The bound is judged on two clocks: a stream is stale when its last fresh reading is older
+/// than the bound in bench time *and* in real time. At speed 1 (a real chamber) the two agree.
+/// On an accelerated simulation the instruments' latencies (a reply timeout, a slow commit) are
+/// real time and must not count speed-fold; a stalled instrument is still found, after the bound
+/// in real seconds.
+
+#include <map>
+#include <string>
+#include <vector>
+
+namespace tvac::bench {
+
+class Freshness {
+ public:
+  /// A stream that became stale, or fresh again.
+  struct Change {
+    std::string stream;
+    bool stale = false;
+    double age_s = 0.0;  ///< since the last fresh reading, when the change was seen
+  };
+
+  /// Starts watching `stream` with staleness bound `bound_s`, as fresh at `now_s` (bench time)
+  /// and `real_s` (real time).
+  void watch(const std::string& stream, double bound_s, double now_s, double real_s);
+  /// A good, new reading of `stream` taken at bench time `t_s`, real time `real_s`.
+  void fresh(const std::string& stream, double t_s, double real_s);
+  /// The streams whose state changed since the last call, in the order they were watched.
+  std::vector<Change> update(double now_s, double real_s);
+
+  /// As of the last update().
+  bool stale(const std::string& stream) const { return at(stream).stale; }
+  /// Stale at these times (without waiting for update()).
+  bool staleAt(const std::string& stream, double t_s, double real_s) const {
+    const auto& s = at(stream);
+    return t_s - s.last_s > s.bound_s && real_s - s.last_real_s > s.bound_s;
+  }
+  double last(const std::string& stream) const { return at(stream).last_s; }
+  double age(const std::string& stream, double now_s) const { return now_s - last(stream); }
+  double bound(const std::string& stream) const { return at(stream).bound_s; }
+
+ private:
+  struct Stream {
+    double bound_s = 0.0;
+    double last_s = 0.0;
+    double last_real_s = 0.0;
+    bool stale = false;
+    int order = 0;
+  };
+  const Stream& at(const std::string& stream) const;
+  std::map<std::string, Stream> streams_;
+};
+
+}  // namespace tvac::bench
