@@ -6,11 +6,13 @@
 /// is lost (reconnected, ridden out, then the run aborts) and its value is used by nothing that
 /// judges (safety limits, guaranteed soaks, metrics). Pure: times come in as arguments.
 ///
-/// The bound is judged on two clocks: a stream is stale when its last fresh reading is older
-/// than the bound in bench time *and* in real time. At speed 1 (a real chamber) the two agree.
-/// On an accelerated simulation the instruments' latencies (a reply timeout, a slow commit) are
-/// real time and must not count speed-fold; a stalled instrument is still found, after the bound
-/// in real seconds.
+/// Whether a stream is lost (stale(): reconnect, ride out, abort; safety limits act) is judged
+/// on two clocks: its last fresh reading is older than the bound in bench time *and* in real
+/// time. At speed 1 (a real chamber) the two agree. On an accelerated simulation the
+/// instruments' latencies (a reply timeout, a slow commit) are real time and must not count
+/// speed-fold; a stalled instrument is still found, after the bound in real seconds. Whether a
+/// value is recent enough to be used as data (olderThanBound(): a sample's reference, a soak's
+/// air) is a question about the physics, judged in bench time alone.
 
 #include <map>
 #include <string>
@@ -37,10 +39,10 @@ class Freshness {
 
   /// As of the last update().
   bool stale(const std::string& stream) const { return at(stream).stale; }
-  /// Stale at these times (without waiting for update()).
-  bool staleAt(const std::string& stream, double t_s, double real_s) const {
+  /// The last fresh reading is older than the bound in bench time at `t_s`.
+  bool olderThanBound(const std::string& stream, double t_s) const {
     const auto& s = at(stream);
-    return t_s - s.last_s > s.bound_s && real_s - s.last_real_s > s.bound_s;
+    return t_s - s.last_s > s.bound_s;
   }
   double last(const std::string& stream) const { return at(stream).last_s; }
   double age(const std::string& stream, double now_s) const { return now_s - last(stream); }

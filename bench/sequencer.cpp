@@ -359,7 +359,7 @@ struct Sequencer::Impl {
     x.status = f.status;
     x.estimate_c = estimate;
     // The reference enters the sample, and with it the metrics, only while it is fresh.
-    const bool reference_fresh = have_reference && !fresh.staleAt("reference", x.t_s, real());
+    const bool reference_fresh = have_reference && !fresh.olderThanBound("reference", x.t_s);
     if (!reference_fresh) x.reference_c = x.reference_t_s = kNaN;
     s.rec_.sample(run, x);
     ++outcome.samples;
@@ -692,8 +692,8 @@ TestOutcome Sequencer::runTest(int index) {
     if (sp.finished) break;
     if (!paused) {
       const auto before = sp.segment;
-      // A guaranteed soak's timer runs only on a fresh air reading.
-      const double air = x.fresh.stale("chamber") ? kNaN : x.latest.air_c;
+      // A guaranteed soak's timer runs only on a recent air reading.
+      const double air = x.fresh.olderThanBound("chamber", t) ? kNaN : x.latest.air_c;
       sp = runner.advance(c_.tick_s, air);
       if (sp.segment != before) {
         x.event("segment",

@@ -79,6 +79,35 @@ TEST(Campaign, BadFilesNameFileLineAndField) {
   expectError("[campaign]\nname = \"c\"" + kInstruments, 1, "test", "at least one [[test]]");
 }
 
+TEST(Campaign, EachInstrumentMaySetItsStalenessBoundAndReplyTimeout) {
+  std::string inst = kInstruments;
+  inst.replace(
+      inst.find("connection = \"/tmp/tvac-sim/reference\""), 38,
+      "connection = \"/tmp/tvac-sim/reference\"\nstale_after_s = 5\nreply_timeout_ms = 250");
+  const auto c = parseCampaign(campaign("[run]\ntick_s = 2\n", inst), "c.toml");
+  EXPECT_EQ(c.staleAfter("reference"), 5.0);
+  EXPECT_EQ(c.instruments.at("reference").reply_timeout_ms, 250);
+  // Defaults: three ticks, at least 3 s; the payload at least three frame periods.
+  EXPECT_EQ(c.staleAfter("chamber"), 6.0);
+  EXPECT_EQ(parseCampaign(campaign(""), "c.toml").staleAfter("gauge"), 3.0);
+  const auto fast =
+      parseCampaign(campaign("[run]\ntick_s = 0.5\npayload_period_s = 4\n"), "c.toml");
+  EXPECT_EQ(fast.staleAfter("payload"), 12.0);
+  std::string bad = kInstruments;
+  bad.replace(bad.find("connection = \"/tmp/tvac-sim/gauge\""), 34,
+              "connection = \"/tmp/tvac-sim/gauge\"\nstale_after_s = 0");
+  expectError(campaign("", bad), 9, "instruments.gauge.stale_after_s", "(0, 3600]");
+  bad = kInstruments;
+  bad.replace(bad.find("connection = \"/tmp/tvac-sim/gauge\""), 34,
+              "connection = \"/tmp/tvac-sim/gauge\"\nreply_timeout_ms = 2.5");
+  expectError(campaign("", bad), 9, "instruments.gauge.reply_timeout_ms", "whole number");
+  // The reference's own temperature is a safety quantity.
+  EXPECT_EQ(parseCampaign(campaign("[[safety]]\nquantity = \"reference_c\"\nmin = -60\n"), "c.toml")
+                .safety.at(0)
+                .quantity,
+            "reference_c");
+}
+
 TEST(Campaign, AMissingProfileNamesTheCampaignLineAndTheProfile) {
   const auto text =
       "[campaign]\nname = \"c\"" + kInstruments + "[[test]]\nprofile = \"nope.toml\"\n";
