@@ -16,6 +16,23 @@ namespace {
 
 constexpr std::string_view kFormat = "tvac-campaign/1";
 
+// The ranges of a campaign's numbers (docs/campaign.md): what the bench can honour.
+constexpr Range kTick{0.05, 60.0, "s"};
+constexpr Range kPayloadPeriod{0.01, 60.0, "s"};
+constexpr Range kSettle{0.0, 86400.0, "s"};
+constexpr Range kRideOut{0.0, 3600.0, "s", true};
+constexpr Range kStaleAfter{0.0, 3600.0, "s", true};
+constexpr Range kReplyTimeout{10.0, 60000.0, "ms"};
+constexpr Range kChannel{1.0, 4.0, ""};
+constexpr Range kLimit{-1e6, 1e6, ""};
+constexpr Range kGain{0.0, 10.0, "W/(K s)", true};
+constexpr Range kNodeNoise{0.0, 1.0, "K^2/s"};
+constexpr Range kRateNoise{0.0, 1.0, "K^2/s^3"};
+constexpr Range kBiasNoise{0.0, 100.0, "W^2/s"};
+constexpr Range kSensorNoise{0.0, 10.0, "K", true};
+constexpr Range kPressureExponent{0.0, 2.0, ""};
+constexpr Range kSwitchRate{0.0, 1.0, "1/s", true};
+
 std::string num(double v) {
   std::ostringstream s;
   s << v;
@@ -29,18 +46,13 @@ std::string resolve(const std::string& base_dir, const std::string& spec) {
 }
 
 void minMax(const toml::Table& t, std::optional<double>& min, std::optional<double>& max) {
-  min = t.optionalNumber("min");
-  max = t.optionalNumber("max");
+  min = t.optionalNumber("min", kLimit);
+  max = t.optionalNumber("max", kLimit);
   if (!min && !max) t.fail("max", "a limit needs min, max or both");
   if (min && max && *min > *max) t.fail("min", "is above max");
 }
 
-double positive(const toml::Table& t, std::string_view key, double fallback) {
-  const auto v = t.optionalNumber(key);
-  if (!v) return fallback;
-  if (!(*v > 0.0) || !std::isfinite(*v)) t.fail(key, "must be a positive number");
-  return *v;
-}
+
 
 }  // namespace
 
@@ -76,7 +88,7 @@ Campaign parseCampaign(const std::string& text, const std::string& file,
   const auto doc = toml::Document::fromString(text, file);
   const auto root = doc.root();
   root.rejectUnknownKeys({"format", "campaign", "instruments", "estimator", "run", "test", "limit",
-                          "safety", "safe_state"});
+                          "safety", "safe_state", "chamber"});
   if (auto f = root.optionalString("format"); f && *f != kFormat) {
     root.fail("format",
               "unsupported format '" + *f + "'; this version reads '" + std::string(kFormat) + "'");
@@ -109,24 +121,18 @@ Campaign parseCampaign(const std::string& text, const std::string& file,
     ic.connection = t.string("connection");
     try {
       drivers::findDriver(ic.driver, role);
+    } catch (const std::invalid_argument& e) {
+      t.fail("driver", e.what());
+    }
+    try {
       drivers::parseConnection(ic.connection);
     } catch (const std::invalid_argument& e) {
-      t.fail(t.has("driver") ? "driver" : "", e.what());
+      t.fail("connection", e.what());
     }
-    if (auto ch = t.optionalNumber("channel")) {
-      if (*ch < 1 || *ch > 4 || *ch != std::floor(*ch)) t.fail("channel", "is 1, 2, 3 or 4");
-      ic.channel = static_cast<int>(*ch);
-    }
-    if (auto v = t.optionalNumber("stale_after_s")) {
-      if (!(*v > 0.0 && *v <= 3600.0))
-        t.fail("stale_after_s", "is a number of seconds in (0, 3600]");
-      ic.stale_after_s = *v;
-    }
-    if (auto v = t.optionalNumber("reply_timeout_ms")) {
-      if (!(*v >= 10.0 && *v <= 60000.0) || *v != std::floor(*v))
-        t.fail("reply_timeout_ms", "is a whole number of milliseconds in [10, 60000]");
+    if (auto ch = t.optionalInteger("channel", kChannel)) ic.channel = static_cast<int>(*ch);
+    if (auto v = t.optionalNumber("stale_after_s", kStaleAfter)) ic.stale_after_s = *v;
+    if (auto v = t.optionalInteger("reply_timeout_ms", kReplyTimeout))
       ic.reply_timeout_ms = static_cast<int>(*v);
-    }
     c.instruments[name] = ic;
   }
 
@@ -139,25 +145,20 @@ Campaign parseCampaign(const std::string& text, const std::string& file,
                             "mode_switch_per_s"});
     // The Kalman filter's noise model (docs/estimator.md); the observer ignores these.
     auto& kf = c.estimator.kalman;
-    auto nonNegative = [&](std::string_view key, double& into) {
-      if (auto v = est->optionalNumber(key)) {
-        if (!(*v >= 0.0) || !std::isfinite(*v)) est->fail(key, "must be a number >= 0");
-        into = *v;
-      }
+    auto read = [&](std::string_view key, const Range& range, double& into) {
+      if (auto v = est->optionalNumber(key, range)) into = *v;
     };
-    nonNegative("node_noise_k2_per_s", kf.node_noise_k2_per_s);
-    nonNegative("rate_noise_k2_per_s3", kf.rate_noise_k2_per_s3);
-    nonNegative("bias_noise_w2_per_s", kf.bias_noise_w2_per_s);
-    nonNegative("pressure_exponent", kf.pressure_exponent);
-    nonNegative("manoeuvre_rate_noise_k2_per_s3", kf.manoeuvre_rate_noise_k2_per_s3);
-    kf.mode_switch_per_s = positive(*est, "mode_switch_per_s", kf.mode_switch_per_s);
-    kf.sensor_noise_c = positive(*est, "sensor_noise_c", kf.sensor_noise_c);
+    read("node_noise_k2_per_s", kNodeNoise, kf.node_noise_k2_per_s);
+    read("rate_noise_k2_per_s3", kRateNoise, kf.rate_noise_k2_per_s3);
+    read("bias_noise_w2_per_s", kBiasNoise, kf.bias_noise_w2_per_s);
+    read("pressure_exponent", kPressureExponent, kf.pressure_exponent);
+    read("manoeuvre_rate_noise_k2_per_s3", kRateNoise, kf.manoeuvre_rate_noise_k2_per_s3);
+    read("mode_switch_per_s", kSwitchRate, kf.mode_switch_per_s);
+    read("sensor_noise_c", kSensorNoise, kf.sensor_noise_c);
     c.model_spec = resolve(base, est->optionalString("model").value_or(c.model_spec));
     c.estimator.name = est->optionalString("name").value_or(c.estimator.name);
-    if (est->has("gain_w_per_k_s")) {
-      if (auto g = est->optionalNumber("gain_w_per_k_s"); g) {
-        c.estimator.gain_w_per_k_s = Eigen::VectorXd::Constant(1, *g);
-      }
+    if (auto g = est->optionalNumber("gain_w_per_k_s", kGain)) {
+      c.estimator.gain_w_per_k_s = Eigen::VectorXd::Constant(1, *g);
     }
     const auto init = est->optionalString("initial").value_or("measured");
     if (init == "zero")
@@ -173,27 +174,82 @@ Campaign parseCampaign(const std::string& text, const std::string& file,
     if (est) est->fail("model", e.what());
     throw;
   }
+  // The live path measures the payload driver's nodes, with its heater on its heater node: a
+  // model of another shape cannot estimate from its frames.
+  {
+    const auto& payload =
+        drivers::findDriver(c.instruments.at("payload").driver, drivers::Role::kPayload);
+    const auto& p = c.model.model.parameters();
+    auto failModel = [&](const std::string& message) {
+      if (est && est->has("model")) est->fail("model", message);
+      throw InputError(file, est ? est->line() : 0, "estimator.model", message);
+    };
+    const auto nodes = static_cast<int>(p.node_names.size());
+    if (nodes != payload.nodes) {
+      failModel(c.model_spec + " has " + std::to_string(nodes) + " node(s); the " + payload.name +
+                " payload measures " + std::to_string(payload.nodes) + " (T0-T" +
+                std::to_string(payload.nodes - 1) +
+                "): use a model with one node per payload sensor");
+    }
+    if (p.heater_node != payload.heater_node) {
+      failModel(c.model_spec + " puts the heater on node '" + p.node_names[p.heater_node] +
+                "'; the " + payload.name + " payload's heater heats node " +
+                std::to_string(payload.heater_node) + " ('" +
+                p.node_names[payload.heater_node] + "')");
+    }
+  }
   try {
     (void)estimator::makeEstimator(c.estimator, c.model.model, 1.0);
   } catch (const std::invalid_argument& e) {
-    if (est) est->fail(est->has("name") ? "name" : "gain_w_per_k_s", e.what());
-    throw InputError(file, 0, "estimator", e.what());
+    // The ranges above leave the name and the observer's stability: say which field.
+    const bool known = c.estimator.name == "physical" || c.estimator.name == "paper" ||
+                       c.estimator.name == "kalman";
+    if (est && !known) est->fail("name", e.what());
+    if (est && est->has("gain_w_per_k_s")) est->fail("gain_w_per_k_s", e.what());
+    if (est && est->has("model")) est->fail("model", e.what());
+    throw InputError(file, est ? est->line() : 0, "estimator", e.what());
   }
 
   if (const auto run = root.optionalTable("run")) {
     run->rejectUnknownKeys({"tick_s", "payload_period_s", "settle_s", "ride_out_s"});
-    c.tick_s = positive(*run, "tick_s", c.tick_s);
-    c.payload_period_s = positive(*run, "payload_period_s", c.payload_period_s);
-    c.ride_out_s = positive(*run, "ride_out_s", c.ride_out_s);
-    if (auto s = run->optionalNumber("settle_s")) {
-      if (*s < 0.0) run->fail("settle_s", "must not be negative");
-      c.settle_s = *s;
-    }
+    c.tick_s = run->optionalNumber("tick_s", kTick).value_or(c.tick_s);
+    c.payload_period_s =
+        run->optionalNumber("payload_period_s", kPayloadPeriod).value_or(c.payload_period_s);
+    c.ride_out_s = run->optionalNumber("ride_out_s", kRideOut).value_or(c.ride_out_s);
+    c.settle_s = run->optionalNumber("settle_s", kSettle).value_or(c.settle_s);
   }
-  if (const auto safe = root.optionalTable("safe_state")) {
+  // What the chamber can do: every set point a test asks, and the safe state, lie within it.
+  const auto chamber = root.optionalTable("chamber");
+  if (chamber) c.chamber = profiles::parseChamberCapability(*chamber);
+  const std::string chamber_source =
+      chamber ? "this campaign's [chamber]" : "the default [chamber] (docs/campaign.md)";
+  const auto safe = root.optionalTable("safe_state");
+  if (safe) {
     safe->rejectUnknownKeys({"temperature_c", "pressure_kpa"});
-    c.safe_temperature_c = safe->optionalNumber("temperature_c").value_or(c.safe_temperature_c);
-    c.safe_pressure_kpa = safe->optionalNumber("pressure_kpa").value_or(c.safe_pressure_kpa);
+    c.safe_temperature_c =
+        safe->optionalNumber("temperature_c", ranges::kTemperatureC).value_or(c.safe_temperature_c);
+    c.safe_pressure_kpa =
+        safe->optionalNumber("pressure_kpa", ranges::kPressureKpa).value_or(c.safe_pressure_kpa);
+  }
+  {
+    const auto& ch = c.chamber;
+    auto failSafe = [&](std::string_view key, const std::string& message) {
+      if (safe && safe->has(key)) safe->fail(key, message);
+      root.fail(chamber ? "chamber" : "safe_state", message);
+    };
+    if (!(c.safe_temperature_c >= ch.min_temperature_c &&
+          c.safe_temperature_c <= ch.max_temperature_c)) {
+      failSafe("temperature_c", "the safe temperature " + num(c.safe_temperature_c) +
+                                    " °C is outside " + num(ch.min_temperature_c) + " .. " +
+                                    num(ch.max_temperature_c) + " °C, the limits of " +
+                                    chamber_source + ": the chamber would refuse it on abort");
+    }
+    if (!(c.safe_pressure_kpa >= ch.min_pressure_kpa && c.safe_pressure_kpa <= ch.max_pressure_kpa)) {
+      failSafe("pressure_kpa", "the safe pressure " + num(c.safe_pressure_kpa) + " kPa is outside " +
+                                   num(ch.min_pressure_kpa) + " .. " + num(ch.max_pressure_kpa) +
+                                   " kPa, the limits of " + chamber_source +
+                                   ": the chamber would refuse it on abort");
+    }
   }
 
   const auto tests = root.tableArray("test");
@@ -221,6 +277,9 @@ Campaign parseCampaign(const std::string& text, const std::string& file,
     } catch (const InputError& err) {
       // The profile's own message names its file and line; say which campaign line led there.
       t.fail("profile", err.what());
+    }
+    if (const auto why = profiles::outsideChamber(e.profile, c.chamber); !why.empty()) {
+      t.fail("profile", e.profile_spec + ": " + why + ", the limits of " + chamber_source);
     }
     for (const auto& d : e.profile.disturbances) {
       if (d.kind != profiles::DisturbanceKind::kHeatLoad) continue;

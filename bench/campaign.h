@@ -70,6 +70,9 @@ struct Campaign {
   double ride_out_s = 30.0;  ///< how long a lost instrument may be away before the run aborts
   double safe_temperature_c = 20.0;
   double safe_pressure_kpa = 100.0;
+  /// What the chamber can do ([chamber]; defaults after the paper's apparatus): the safe state
+  /// and every test's set points lie within its limits.
+  profiles::ChamberCapability chamber;
   std::vector<AcceptanceLimit> limits;
   std::vector<SafetyLimit> safety;
 

@@ -3,6 +3,7 @@
 #include <toml++/toml.h>
 
 #include <algorithm>
+#include <cmath>
 #include <sstream>
 
 #include "common/text_file.h"
@@ -98,8 +99,31 @@ std::optional<double> Table::optionalNumber(std::string_view key) const {
   const auto* n = asTable(node_).get(key);
   if (!n) return std::nullopt;
   if (n->is_integer()) return static_cast<double>(n->as_integer()->get());
-  if (n->is_floating_point()) return n->as_floating_point()->get();
+  if (n->is_floating_point()) {
+    const double v = n->as_floating_point()->get();
+    if (!std::isfinite(v)) fail(key, "must be a finite number, got " + std::string(v > 0 ? "inf" : v < 0 ? "-inf" : "nan"));
+    return v;
+  }
   fail(key, std::string("must be a number, got ") + typeName(*n));
+}
+
+std::optional<double> Table::optionalNumber(std::string_view key, const Range& range) const {
+  const auto v = optionalNumber(key);
+  if (v && !range.contains(*v)) fail(key, range.complaint(*v));
+  return v;
+}
+
+double Table::number(std::string_view key, const Range& range) const {
+  const double v = number(key);
+  if (!range.contains(v)) fail(key, range.complaint(v));
+  return v;
+}
+
+std::optional<long> Table::optionalInteger(std::string_view key, const Range& range) const {
+  const auto v = optionalNumber(key, range);
+  if (!v) return std::nullopt;
+  if (*v != std::floor(*v)) fail(key, "must be a whole number " + range.text() + ", got " + std::to_string(*v));
+  return static_cast<long>(*v);
 }
 
 double Table::number(std::string_view key) const {

@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "common/input_error.h"
+#include "common/number_rule.h"
 
 namespace tvac::toml {
 
@@ -22,8 +23,14 @@ class Table {
   int line() const;
   bool has(std::string_view key) const;
 
+  /// Numbers are finite (TOML's nan and inf are refused here, naming the field).
   double number(std::string_view key) const;
   std::optional<double> optionalNumber(std::string_view key) const;
+  /// ... and within `range` (a message with the value, the range and its unit).
+  double number(std::string_view key, const Range& range) const;
+  std::optional<double> optionalNumber(std::string_view key, const Range& range) const;
+  /// A whole number within `range`.
+  std::optional<long> optionalInteger(std::string_view key, const Range& range) const;
   std::string string(std::string_view key) const;
   std::optional<std::string> optionalString(std::string_view key) const;
   std::optional<bool> optionalBool(std::string_view key) const;

@@ -43,7 +43,12 @@ const std::vector<DriverInfo>& registeredDrivers() {
        Role::kThermometer,
        "Fluke/Hart 1529 Chub-E4 thermometer readout",
        {9600, 8, 'N', 1}},
-      {"tvac-payload", Role::kPayload, "the payload's $TVP telemetry frames", {115200, 8, 'N', 1}},
+      {"tvac-payload",
+       Role::kPayload,
+       "the payload's $TVP telemetry frames",
+       {115200, 8, 'N', 1},
+       payload::kNodes,
+       0},
   };
   return kDrivers;
 }

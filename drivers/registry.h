@@ -21,6 +21,8 @@ struct DriverInfo {
   Role role;
   std::string description;
   SerialSettings defaults;  ///< the instrument's factory line settings
+  int nodes = 0;            ///< payload: temperatures per frame (T0..T(n-1))
+  int heater_node = 0;      ///< payload: the node its heater heats
 };
 
 const std::vector<DriverInfo>& registeredDrivers();

@@ -20,29 +20,33 @@ std::string num(double v) {
   return s.str();
 }
 
-double positive(const toml::Table& t, std::string_view key, std::string_view unit) {
-  const double v = t.number(key);
-  if (!(v > 0.0) || !std::isfinite(v)) {
-    t.fail(key, "must be a positive number of " + std::string(unit) + ", got " + num(v));
-  }
-  return v;
-}
+// The ranges of a profile's numbers (docs/formats.md).
+constexpr Range kTemperatureRate{0.0, 1000.0, "°C/min", true};
+constexpr Range kPressureRate{0.0, 1000.0, "kPa/min", true};
+constexpr Range kBand{0.0, 100.0, "°C", true};
+constexpr Range kStart{0.0, 7.0 * 86400.0, "s"};
+constexpr Range kHeatPower{-100.0, 100.0, "W"};
 
-ChamberCapability parseChamber(const toml::Table& t) {
+}  // namespace
+
+ChamberCapability parseChamberCapability(const toml::Table& t) {
   t.rejectUnknownKeys({"min_temperature_c", "max_temperature_c", "min_pressure_kpa",
                        "max_pressure_kpa", "max_temperature_rate_c_per_min",
                        "max_pressure_rate_kpa_per_min"});
   ChamberCapability c;
-  c.min_temperature_c = t.optionalNumber("min_temperature_c").value_or(c.min_temperature_c);
-  c.max_temperature_c = t.optionalNumber("max_temperature_c").value_or(c.max_temperature_c);
-  c.min_pressure_kpa = t.optionalNumber("min_pressure_kpa").value_or(c.min_pressure_kpa);
-  c.max_pressure_kpa = t.optionalNumber("max_pressure_kpa").value_or(c.max_pressure_kpa);
-  if (t.has("max_temperature_rate_c_per_min")) {
-    c.max_temperature_rate_c_per_min = positive(t, "max_temperature_rate_c_per_min", "°C/min");
-  }
-  if (t.has("max_pressure_rate_kpa_per_min")) {
-    c.max_pressure_rate_kpa_per_min = positive(t, "max_pressure_rate_kpa_per_min", "kPa/min");
-  }
+  c.min_temperature_c =
+      t.optionalNumber("min_temperature_c", ranges::kTemperatureC).value_or(c.min_temperature_c);
+  c.max_temperature_c =
+      t.optionalNumber("max_temperature_c", ranges::kTemperatureC).value_or(c.max_temperature_c);
+  c.min_pressure_kpa =
+      t.optionalNumber("min_pressure_kpa", ranges::kPressureKpa).value_or(c.min_pressure_kpa);
+  c.max_pressure_kpa =
+      t.optionalNumber("max_pressure_kpa", ranges::kPressureKpa).value_or(c.max_pressure_kpa);
+  c.max_temperature_rate_c_per_min =
+      t.optionalNumber("max_temperature_rate_c_per_min", kTemperatureRate)
+          .value_or(c.max_temperature_rate_c_per_min);
+  c.max_pressure_rate_kpa_per_min = t.optionalNumber("max_pressure_rate_kpa_per_min", kPressureRate)
+                                        .value_or(c.max_pressure_rate_kpa_per_min);
   if (!(c.min_temperature_c < c.max_temperature_c)) {
     t.fail("min_temperature_c", "must be below max_temperature_c");
   }
@@ -51,6 +55,32 @@ ChamberCapability parseChamber(const toml::Table& t) {
   }
   return c;
 }
+
+std::string outsideChamber(const Profile& p, const ChamberCapability& c) {
+  auto out = [](double v, double lo, double hi) { return !(v >= lo && v <= hi); };
+  auto range = [](double lo, double hi, const char* unit) {
+    return "[" + num(lo) + ", " + num(hi) + "] " + unit;
+  };
+  if (out(p.start_temperature_c, c.min_temperature_c, c.max_temperature_c))
+    return "starts at " + num(p.start_temperature_c) + " °C, outside " +
+           range(c.min_temperature_c, c.max_temperature_c, "°C");
+  if (out(p.start_pressure_kpa, c.min_pressure_kpa, c.max_pressure_kpa))
+    return "starts at " + num(p.start_pressure_kpa) + " kPa, outside " +
+           range(c.min_pressure_kpa, c.max_pressure_kpa, "kPa");
+  for (const auto& s : p.segments) {
+    const std::string where =
+        "segment '" + s.name + "'" + (s.line > 0 ? " (line " + std::to_string(s.line) + ")" : "");
+    if (out(s.temperature_c, c.min_temperature_c, c.max_temperature_c))
+      return where + " asks " + num(s.temperature_c) + " °C, outside " +
+             range(c.min_temperature_c, c.max_temperature_c, "°C");
+    if (out(s.pressure_kpa, c.min_pressure_kpa, c.max_pressure_kpa))
+      return where + " asks " + num(s.pressure_kpa) + " kPa, outside " +
+             range(c.min_pressure_kpa, c.max_pressure_kpa, "kPa");
+  }
+  return "";
+}
+
+namespace {
 
 SegmentKind parseKind(const toml::Table& t) {
   const auto type = t.string("type");
@@ -74,8 +104,8 @@ Segment parseSegment(const toml::Table& t, double prev_t_c, double prev_p_kpa,
     case SegmentKind::kRamp: {
       t.rejectUnknownKeys({"type", "name", "temperature_c", "pressure_kpa", "duration_s",
                            "temperature_rate_c_per_min", "pressure_rate_kpa_per_min"});
-      s.temperature_c = t.optionalNumber("temperature_c").value_or(prev_t_c);
-      s.pressure_kpa = t.optionalNumber("pressure_kpa").value_or(prev_p_kpa);
+      s.temperature_c = t.optionalNumber("temperature_c", ranges::kTemperatureC).value_or(prev_t_c);
+      s.pressure_kpa = t.optionalNumber("pressure_kpa", ranges::kPressureKpa).value_or(prev_p_kpa);
       const double dt_c = std::abs(s.temperature_c - prev_t_c);
       const double dp_kpa = std::abs(s.pressure_kpa - prev_p_kpa);
       if (dt_c == 0.0 && dp_kpa == 0.0) {
@@ -90,17 +120,17 @@ Segment parseSegment(const toml::Table& t, double prev_t_c, double prev_p_kpa,
                "pressure_rate_kpa_per_min), not both and not neither");
       }
       if (by_time) {
-        s.duration_s = positive(t, "duration_s", "seconds");
+        s.duration_s = t.number("duration_s", ranges::kDurationS);
       } else {
         if (t.has("temperature_rate_c_per_min")) {
-          const double r = positive(t, "temperature_rate_c_per_min", "°C/min");
+          const double r = t.number("temperature_rate_c_per_min", kTemperatureRate);
           s.duration_s = std::max(s.duration_s, dt_c / r * 60.0);
         } else if (dt_c > 0.0) {
           t.fail("temperature_rate_c_per_min",
                  "is needed: this ramp changes the temperature but gives only a pressure rate");
         }
         if (t.has("pressure_rate_kpa_per_min")) {
-          const double r = positive(t, "pressure_rate_kpa_per_min", "kPa/min");
+          const double r = t.number("pressure_rate_kpa_per_min", kPressureRate);
           s.duration_s = std::max(s.duration_s, dp_kpa / r * 60.0);
         } else if (dp_kpa > 0.0) {
           t.fail("pressure_rate_kpa_per_min",
@@ -125,12 +155,12 @@ Segment parseSegment(const toml::Table& t, double prev_t_c, double prev_p_kpa,
     }
     case SegmentKind::kSoak:
       t.rejectUnknownKeys({"type", "name", "duration_s"});
-      s.duration_s = positive(t, "duration_s", "seconds");
+      s.duration_s = t.number("duration_s", ranges::kDurationS);
       break;
     case SegmentKind::kGuaranteedSoak:
       t.rejectUnknownKeys({"type", "name", "duration_s", "band_c"});
-      s.duration_s = positive(t, "duration_s", "seconds");
-      s.band_c = positive(t, "band_c", "°C");
+      s.duration_s = t.number("duration_s", ranges::kDurationS);
+      s.band_c = t.number("band_c", kBand);
       break;
     case SegmentKind::kHold:
       t.rejectUnknownKeys({"type", "name"});
@@ -163,11 +193,9 @@ Disturbance parseDisturbance(const toml::Table& t) {
   } else {
     t.fail("type", "unknown disturbance type '" + type + "'; use heater_power or heat_load");
   }
-  d.start_s = t.number("start_s");
-  if (d.start_s < 0.0) t.fail("start_s", "must be at least 0 s");
-  d.duration_s = positive(t, "duration_s", "seconds");
-  d.power_w = t.number("power_w");
-  if (!std::isfinite(d.power_w)) t.fail("power_w", "must be finite");
+  d.start_s = t.number("start_s", kStart);
+  d.duration_s = t.number("duration_s", ranges::kDurationS);
+  d.power_w = t.number("power_w", kHeatPower);
   if (d.kind == DisturbanceKind::kHeaterPower && d.power_w < 0.0) {
     t.fail("power_w", "a heater cannot draw negative power");
   }
@@ -189,9 +217,9 @@ Profile parseProfile(std::string_view text, const std::string& file) {
   head.rejectUnknownKeys({"name", "description", "start_temperature_c", "start_pressure_kpa"});
   p.name = head.string("name");
   p.description = head.optionalString("description").value_or("");
-  p.start_temperature_c = head.number("start_temperature_c");
-  p.start_pressure_kpa = head.number("start_pressure_kpa");
-  if (auto chamber = root.optionalTable("chamber")) p.chamber = parseChamber(*chamber);
+  p.start_temperature_c = head.number("start_temperature_c", ranges::kTemperatureC);
+  p.start_pressure_kpa = head.number("start_pressure_kpa", ranges::kPressureKpa);
+  if (auto chamber = root.optionalTable("chamber")) p.chamber = parseChamberCapability(*chamber);
   const auto& c = p.chamber;
   if (p.start_temperature_c < c.min_temperature_c || p.start_temperature_c > c.max_temperature_c) {
     head.fail("start_temperature_c", "is outside the chamber's temperature range");

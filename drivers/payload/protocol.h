@@ -31,10 +31,13 @@ enum StatusBit : std::uint16_t {
   kRebooted = 1u << 8,         ///< first frame after a payload reset
 };
 
+/// Temperatures in a frame: heater T0, mainboard T1, enclosed air T2, surface T3.
+inline constexpr int kNodes = 4;
+
 struct Frame {
   std::uint32_t sequence = 0;
   std::uint64_t payload_time_ms = 0;
-  std::array<double, 4> node_c{};
+  std::array<double, kNodes> node_c{};
   double heater_w = 0.0;
   std::uint16_t status = 0;
 };

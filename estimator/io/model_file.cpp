@@ -15,6 +15,11 @@ namespace {
 
 constexpr std::string_view kFormat = "tvac-model/1";
 
+// The ranges of a model's numbers (docs/formats.md): a payload from grams to a tonne.
+constexpr Range kCapacity{1e-2, 1e7, "J/K"};
+constexpr Range kConductance{0.0, 1e4, "W/K"};
+constexpr std::size_t kMaxNodes = 32;
+
 // Shortest text that reads back to the same double.
 std::string exact(double v) {
   char buf[64];
@@ -39,6 +44,9 @@ ModelFile parseModelFile(std::string_view text, const std::string& file) {
 
   const auto nodes = root.tableArray("node");
   if (nodes.empty()) root.fail("node", "needs at least one [[node]] table");
+  if (nodes.size() > kMaxNodes)
+    root.fail("node", "has " + std::to_string(nodes.size()) + " [[node]] tables; at most " +
+                          std::to_string(kMaxNodes));
   ThermalParameters p;
   const auto n = static_cast<Eigen::Index>(nodes.size());
   p.capacity_j_per_k.resize(n);
@@ -51,14 +59,15 @@ ModelFile parseModelFile(std::string_view text, const std::string& file) {
     const auto name = t.string("name");
     if (!index.emplace(name, i).second) t.fail("name", "node '" + name + "' is defined twice");
     p.node_names.push_back(name);
-    p.capacity_j_per_k[i] = t.number("capacity_j_per_k");
-    if (!(p.capacity_j_per_k[i] > 0.0)) t.fail("capacity_j_per_k", "must be positive (J/K)");
+    p.capacity_j_per_k[i] = t.number("capacity_j_per_k", kCapacity);
     p.air_conductance_w_per_k[i] = t.number("air_conductance_w_per_k");
     if (p.air_conductance_w_per_k[i] < 0.0) {
       t.fail("air_conductance_w_per_k",
              "must be a non-negative magnitude in W/K (the paper prints conductances negative; "
              "drop the sign)");
     }
+    if (!kConductance.contains(p.air_conductance_w_per_k[i]))
+      t.fail("air_conductance_w_per_k", kConductance.complaint(p.air_conductance_w_per_k[i]));
   }
   auto nodeIndex = [&](const toml::Table& t, std::string_view key, const std::string& name) {
     auto it = index.find(name);
@@ -78,6 +87,7 @@ ModelFile parseModelFile(std::string_view text, const std::string& file) {
              "must be a non-negative magnitude in W/K (the paper prints conductances negative; "
              "drop the sign)");
     }
+    if (!kConductance.contains(g)) t.fail("conductance_w_per_k", kConductance.complaint(g));
     if (p.conductance_w_per_k(i, j) != 0.0) {
       t.fail("between", "the link " + ends[0] + " - " + ends[1] + " is given twice");
     }

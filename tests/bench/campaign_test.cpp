@@ -63,7 +63,8 @@ TEST(Campaign, BadFilesNameFileLineAndField) {
               "known: watlow-f4t, espec");
   std::string bad_conn = kInstruments;
   bad_conn.replace(bad_conn.find("/tmp/tvac-sim/gauge"), 19, "usb:/dev/x");
-  expectError(campaign("", bad_conn), 7, "instruments.gauge.driver", "connection 'usb:/dev/x'");
+  // A bad connection string is the connection's fault, not the driver's.
+  expectError(campaign("", bad_conn), 8, "instruments.gauge.connection", "connection 'usb:/dev/x'");
   expectError(campaign("[[limit]]\nmetric = \"rsme_c\"\nmax = 1\n"), 18, "limit[1].metric",
               "unknown metric 'rsme_c'");
   expectError(campaign("[[limit]]\nmetric = \"rmse_c\"\n"), 17, "limit[1].max", "needs min, max");
@@ -71,11 +72,11 @@ TEST(Campaign, BadFilesNameFileLineAndField) {
               "unknown quantity");
   expectError(campaign("[[safety]]\nquantity = \"link_silent_s\"\nmax = 1\n"), 17,
               "safety[1].device", "is required");
-  expectError(campaign("[run]\ntick_s = 0\n"), 18, "run.tick_s", "positive");
+  expectError(campaign("[run]\ntick_s = 0\n"), 18, "run.tick_s", "is 0 s; must be in [0.05, 60] s");
   expectError(campaign("[estimator]\nname = \"unscented\"\n"), 18, "estimator.name",
               "unknown estimator 'unscented'");
   expectError(campaign("[estimator]\nname = \"kalman\"\nrate_noise_k2_per_s3 = -1\n"), 19,
-              "estimator.rate_noise_k2_per_s3", "must be a number >= 0");
+              "estimator.rate_noise_k2_per_s3", "is -1 K^2/s^3; must be in [0, 1] K^2/s^3");
   expectError("[campaign]\nname = \"c\"" + kInstruments, 1, "test", "at least one [[test]]");
 }
 
@@ -99,7 +100,7 @@ TEST(Campaign, EachInstrumentMaySetItsStalenessBoundAndReplyTimeout) {
   expectError(campaign("", bad), 9, "instruments.gauge.stale_after_s", "(0, 3600]");
   bad = kInstruments;
   bad.replace(bad.find("connection = \"/tmp/tvac-sim/gauge\""), 34,
-              "connection = \"/tmp/tvac-sim/gauge\"\nreply_timeout_ms = 2.5");
+              "connection = \"/tmp/tvac-sim/gauge\"\nreply_timeout_ms = 25.5");
   expectError(campaign("", bad), 9, "instruments.gauge.reply_timeout_ms", "whole number");
   // The reference's own temperature is a safety quantity.
   EXPECT_EQ(parseCampaign(campaign("[[safety]]\nquantity = \"reference_c\"\nmin = -60\n"), "c.toml")

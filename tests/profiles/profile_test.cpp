@@ -79,7 +79,7 @@ TEST(ProfileFile, BadFilesNameFileLineAndField) {
   expectError("[[segment]]\ntype = \"soak\"\nduration_s = \"long\"\n", 8, "segment[1].duration_s",
               "must be a number, got a string");
   expectError("[[segment]]\ntype = \"soak\"\nduration_s = -1\n", 8, "segment[1].duration_s",
-              "must be a positive number");
+              "is -1 s; must be in (0, 604800] s");
   expectError("[[segment]]\ntype = \"soak\"\nduration_s = 5 5\n", 8, "", "not valid TOML");
   expectError("", 1, "segment", "at least one [[segment]]");
   expectError(

@@ -6,6 +6,7 @@
 #include <gtest/gtest.h>
 #include <sqlite3.h>
 
+#include <algorithm>
 #include <filesystem>
 #include <fstream>
 #include <limits>
@@ -24,9 +25,13 @@ std::string tmp(const std::string& name) {
   return (std::filesystem::path(::testing::TempDir()) / name).string();
 }
 
-// A short profile: 60 s soak, 60 s ramp to -20 °C / 50 kPa, 120 s soak.
+// A short profile: 60 s soak, 60 s ramp to -20 °C / 50 kPa, 120 s soak. One file per test:
+// ctest runs tests in parallel processes that share the temporary folder.
 std::string shortProfile() {
-  const auto path = tmp("short-profile.toml");
+  const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
+  std::string name = std::string(info->test_suite_name()) + "-" + info->name();
+  std::replace(name.begin(), name.end(), '/', '_');  // parameterised tests: Suite/Name/0
+  const auto path = tmp("short-profile-" + name + ".toml");
   std::ofstream(path) << R"(
 [profile]
 name = "short"
