@@ -5,6 +5,7 @@
 #include <filesystem>
 #include <sstream>
 
+#include "bench/settings.h"
 #include "common/input_error.h"
 #include "common/text_file.h"
 #include "common/toml_reader.h"
@@ -25,13 +26,6 @@ constexpr Range kStaleAfter{0.0, 3600.0, "s", true};
 constexpr Range kReplyTimeout{10.0, 60000.0, "ms"};
 constexpr Range kChannel{1.0, 4.0, ""};
 constexpr Range kLimit{-1e6, 1e6, ""};
-constexpr Range kGain{0.0, 10.0, "W/(K s)", true};
-constexpr Range kNodeNoise{0.0, 1.0, "K^2/s"};
-constexpr Range kRateNoise{0.0, 1.0, "K^2/s^3"};
-constexpr Range kBiasNoise{0.0, 100.0, "W^2/s"};
-constexpr Range kSensorNoise{0.0, 10.0, "K", true};
-constexpr Range kPressureExponent{0.0, 2.0, ""};
-constexpr Range kSwitchRate{0.0, 1.0, "1/s", true};
 
 std::string num(double v) {
   std::ostringstream s;
@@ -51,8 +45,6 @@ void minMax(const toml::Table& t, std::optional<double>& min, std::optional<doub
   if (!min && !max) t.fail("max", "a limit needs min, max or both");
   if (min && max && *min > *max) t.fail("min", "is above max");
 }
-
-
 
 }  // namespace
 
@@ -139,25 +131,16 @@ Campaign parseCampaign(const std::string& text, const std::string& file,
   const auto est = root.optionalTable("estimator");
   c.model_spec = "builtin:table3";
   if (est) {
-    est->rejectUnknownKeys({"model", "name", "gain_w_per_k_s", "initial", "node_noise_k2_per_s",
-                            "rate_noise_k2_per_s3", "bias_noise_w2_per_s", "sensor_noise_c",
-                            "pressure_exponent", "manoeuvre_rate_noise_k2_per_s3",
-                            "mode_switch_per_s"});
+    std::vector<std::string_view> keys = {"model", "name", "gain_w_per_k_s", "initial"};
+    for (const auto& k : kalmanSettings()) keys.push_back(k.key);
+    est->rejectUnknownKeys(keys);
     // The Kalman filter's noise model (docs/estimator.md); the observer ignores these.
-    auto& kf = c.estimator.kalman;
-    auto read = [&](std::string_view key, const Range& range, double& into) {
-      if (auto v = est->optionalNumber(key, range)) into = *v;
-    };
-    read("node_noise_k2_per_s", kNodeNoise, kf.node_noise_k2_per_s);
-    read("rate_noise_k2_per_s3", kRateNoise, kf.rate_noise_k2_per_s3);
-    read("bias_noise_w2_per_s", kBiasNoise, kf.bias_noise_w2_per_s);
-    read("pressure_exponent", kPressureExponent, kf.pressure_exponent);
-    read("manoeuvre_rate_noise_k2_per_s3", kRateNoise, kf.manoeuvre_rate_noise_k2_per_s3);
-    read("mode_switch_per_s", kSwitchRate, kf.mode_switch_per_s);
-    read("sensor_noise_c", kSensorNoise, kf.sensor_noise_c);
+    for (const auto& k : kalmanSettings()) {
+      if (auto v = est->optionalNumber(k.key, k.range)) c.estimator.kalman.*k.field = *v;
+    }
     c.model_spec = resolve(base, est->optionalString("model").value_or(c.model_spec));
     c.estimator.name = est->optionalString("name").value_or(c.estimator.name);
-    if (auto g = est->optionalNumber("gain_w_per_k_s", kGain)) {
+    if (auto g = est->optionalNumber("gain_w_per_k_s", kGainRange)) {
       c.estimator.gain_w_per_k_s = Eigen::VectorXd::Constant(1, *g);
     }
     const auto init = est->optionalString("initial").value_or("measured");
@@ -194,8 +177,8 @@ Campaign parseCampaign(const std::string& text, const std::string& file,
     if (p.heater_node != payload.heater_node) {
       failModel(c.model_spec + " puts the heater on node '" + p.node_names[p.heater_node] +
                 "'; the " + payload.name + " payload's heater heats node " +
-                std::to_string(payload.heater_node) + " ('" +
-                p.node_names[payload.heater_node] + "')");
+                std::to_string(payload.heater_node) + " ('" + p.node_names[payload.heater_node] +
+                "')");
     }
   }
   try {
@@ -244,11 +227,12 @@ Campaign parseCampaign(const std::string& text, const std::string& file,
                                     num(ch.max_temperature_c) + " °C, the limits of " +
                                     chamber_source + ": the chamber would refuse it on abort");
     }
-    if (!(c.safe_pressure_kpa >= ch.min_pressure_kpa && c.safe_pressure_kpa <= ch.max_pressure_kpa)) {
-      failSafe("pressure_kpa", "the safe pressure " + num(c.safe_pressure_kpa) + " kPa is outside " +
-                                   num(ch.min_pressure_kpa) + " .. " + num(ch.max_pressure_kpa) +
-                                   " kPa, the limits of " + chamber_source +
-                                   ": the chamber would refuse it on abort");
+    if (!(c.safe_pressure_kpa >= ch.min_pressure_kpa &&
+          c.safe_pressure_kpa <= ch.max_pressure_kpa)) {
+      failSafe("pressure_kpa", "the safe pressure " + num(c.safe_pressure_kpa) +
+                                   " kPa is outside " + num(ch.min_pressure_kpa) + " .. " +
+                                   num(ch.max_pressure_kpa) + " kPa, the limits of " +
+                                   chamber_source + ": the chamber would refuse it on abort");
     }
   }
 

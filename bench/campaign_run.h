@@ -10,6 +10,7 @@
 #include <string>
 
 #include "bench/sequencer.h"
+#include "common/number_rule.h"
 
 namespace tvac::bench {
 
@@ -17,6 +18,10 @@ inline constexpr int kExitPassed = 0;
 inline constexpr int kExitFailedAcceptance = 4;
 inline constexpr int kExitAborted = 5;
 inline constexpr int kExitInstrumentError = 6;
+
+/// What --speed may ask: simulated seconds per real second. Whether the machine keeps up is
+/// measured during the run (a run that falls behind its profile ends as an error).
+inline constexpr Range kSpeedRange{0.01, 5000.0, "x"};
 
 struct RunOptions {
   std::string campaign_path;

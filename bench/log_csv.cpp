@@ -7,6 +7,7 @@
 #include <cstring>
 
 #include "common/input_error.h"
+#include "common/text_file.h"
 
 namespace tvac::bench {
 namespace {
@@ -65,10 +66,23 @@ void LogWriter::close() {
 }
 
 LogReader::LogReader(const std::string& path, int nodes) : path_(path) {
+  checkInputFile(path, kMaxLogBytes);
   file_ = std::fopen(path.c_str(), "rb");
   if (!file_) {
     throw InputError(path, 0, "", std::string("cannot open the log: ") + std::strerror(errno));
   }
+  // The destructor does not run for a constructor that throws: close the file here then.
+  try {
+    readHeader(nodes);
+  } catch (...) {
+    std::fclose(file_);
+    file_ = nullptr;
+    throw;
+  }
+}
+
+void LogReader::readHeader(int nodes) {
+  const std::string& path = path_;
   bool first = true;
   while (true) {
     if (!readLine()) throw InputError(path, line_, "", "no column header: the log is empty");
@@ -135,9 +149,16 @@ bool LogReader::readLine() {
     buf_.append(start, avail);
     chunk_pos_ = chunk_len_;
     pending_ = true;
+    if (buf_.size() > kMaxLogLine) {
+      ++line_;
+      fail("", "a line longer than " + std::to_string(kMaxLogLine) +
+                   " bytes: not a tvac-log (or a line end is missing)");
+    }
   }
   pending_ = false;
   if (!buf_.empty() && buf_.back() == '\r') buf_.pop_back();
+  // A UTF-8 byte order mark (what some spreadsheets write first) is not part of the text.
+  if (line_ == 0 && buf_.starts_with("\xEF\xBB\xBF")) buf_.erase(0, 3);
   ++line_;
   return true;
 }
@@ -157,13 +178,20 @@ bool LogReader::next(LogRow& row) {
     if (col >= columns_.size())
       fail("", "more fields than the header's " + std::to_string(columns_.size()) + " columns");
     while (p < end && *p == ' ') ++p;
-    double v = 0.0;
-    auto r = std::from_chars(p, end, v);
-    if (r.ec != std::errc()) {
-      fail(columns_[col], "not a number: '" + std::string(p, std::find(p, end, ',')) + "'");
+    double v = kMissing;
+    if (p == end || *p == ',') {
+      // An empty field: a missing value.
+    } else {
+      auto r = std::from_chars(p, end, v);
+      if (r.ec != std::errc()) {
+        fail(columns_[col], "not a number: '" + std::string(p, std::find(p, end, ',')) +
+                                "' (a missing value is an empty field or nan)");
+      }
+      if (std::isinf(v))
+        fail(columns_[col], "not a finite number: '" + std::string(p, r.ptr) + "'");
+      p = r.ptr;
     }
     fields_[col] = v;
-    p = r.ptr;
     while (p < end && *p == ' ') ++p;
     ++col;
     if (p == end) break;
@@ -175,15 +203,29 @@ bool LogReader::next(LogRow& row) {
                  std::to_string(columns_.size()) + " columns (a truncated line?)");
   }
   row.t_s = fields_[col_t_];
-  row.segment = col_segment_ >= 0 ? static_cast<int>(fields_[col_segment_]) : 0;
+  if (!std::isfinite(row.t_s)) fail(columns_[col_t_], "the time is missing: every row needs one");
+  if (have_time_ && !(row.t_s > last_t_s_)) {
+    fail(columns_[col_t_],
+         "time " + std::to_string(row.t_s) +
+             " s does not increase (the row before: " + std::to_string(last_t_s_) + " s)");
+  }
+  have_time_ = true;
+  last_t_s_ = row.t_s;
+  row.segment = 0;
+  if (col_segment_ >= 0) {
+    const double seg = fields_[col_segment_];
+    if (!(seg >= 0.0 && seg <= kMaxSegment) || seg != std::floor(seg)) {
+      fail(columns_[col_segment_], "a segment is a whole number in [0, " +
+                                       std::to_string(kMaxSegment) + "], got " +
+                                       std::to_string(seg));
+    }
+    row.segment = static_cast<int>(seg);
+  }
   row.node_c.resize(col_nodes_.size());
   for (std::size_t i = 0; i < col_nodes_.size(); ++i) row.node_c[i] = fields_[col_nodes_[i]];
   row.heater_w = fields_[col_heater_];
   row.reference_c = fields_[col_ref_];
   if (col_p_ >= 0) row.pressure_kpa = fields_[col_p_];
-  for (double v : {row.t_s, row.heater_w, row.reference_c}) {
-    if (!std::isfinite(v)) fail("", "values must be finite");
-  }
   return true;
 }
 

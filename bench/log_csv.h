@@ -3,6 +3,7 @@
 /// The writer is used by `tvac-bench simulate`; the reader streams a log row by row, so memory
 /// does not grow with its length.
 
+#include <cstdint>
 #include <cstdio>
 #include <functional>
 #include <limits>
@@ -38,6 +39,7 @@ class LogWriter {
 };
 
 /// One row of a log, as the estimator needs it.
+/// One row. A missing value (an empty field, or nan) is NaN; the time never is.
 struct LogRow {
   double t_s = 0.0;
   int segment = 0;
@@ -46,6 +48,12 @@ struct LogRow {
   double reference_c = 0.0;
   double pressure_kpa = std::numeric_limits<double>::quiet_NaN();  ///< NaN without a p_kpa column
 };
+
+/// A log is at most this big (24 h at 10 Hz is about 90 MB), one line at most kMaxLogLine.
+inline constexpr std::uintmax_t kMaxLogBytes = 4ull << 30;
+inline constexpr std::size_t kMaxLogLine = 64u << 10;
+/// Segments are numbered from 0; a profile has far fewer.
+inline constexpr int kMaxSegment = 10000;
 
 /// Streams a log. Throws InputError naming the file, line and column for anything malformed.
 class LogReader {
@@ -64,8 +72,10 @@ class LogReader {
   const std::string& path() const { return path_; }
 
  private:
+  void readHeader(int nodes);
   bool readLine();
   [[noreturn]] void fail(const std::string& column, const std::string& message) const;
+  static constexpr double kMissing = std::numeric_limits<double>::quiet_NaN();
 
   std::string path_;
   std::FILE* file_ = nullptr;
@@ -79,6 +89,8 @@ class LogReader {
   int col_t_ = -1, col_segment_ = -1, col_heater_ = -1, col_ref_ = -1, col_p_ = -1;
   std::vector<int> col_nodes_;
   std::vector<double> fields_;
+  bool have_time_ = false;
+  double last_t_s_ = 0.0;
 };
 
 }  // namespace tvac::bench

@@ -21,6 +21,7 @@
 #include "bench/offline.h"
 #include "bench/record_io.h"
 #include "bench/replay.h"
+#include "bench/settings.h"
 #include "bench/tables.h"
 #include "common/args.h"
 #include "common/input_error.h"
@@ -47,37 +48,24 @@ constexpr int kExitFailure = 1;
 constexpr int kExitUsage = 2;
 constexpr int kExitBadInput = 3;
 
+/// What a table a command prints may hold at most (profile and mission CSV).
+constexpr double kMaxRows = 1e6;
+
 using Argv = std::vector<std::string>;
 
 std::vector<OptionSpec> estimatorOptions() {
-  const estimator::KalmanSettings kf;
-  const auto g = shortText;
-  return {
+  std::vector<OptionSpec> out = {
       {"model", "FILE", "thermal model file (default: builtin:table3, the paper's Table 3)"},
       {"estimator", "NAME",
-       "physical (default) or paper (the DOB with that sensor estimator), or kalman"},
+       "physical (default) or paper (the DOB with that sensor estimator), kalman, or rts (the "
+       "smoother: replay and offline only)"},
       {"gain", "G",
        "observer gain, W/(K s): one value, or one per node as G0,G1,.. (default 0.05)"},
       {"init", "POLICY", "observer start: measured (default) or zero (as the paper)"},
       {"settle", "S", "'after settling' metrics skip the first S seconds (default 300)"},
-      {"kf-node-noise", "Q",
-       "kalman: node process noise, K^2/s (default " + g(kf.node_noise_k2_per_s) + ")"},
-      {"kf-rate-noise", "Q",
-       "kalman: T4 rate process noise (steady air), K^2/s^3 (default " +
-           g(kf.rate_noise_k2_per_s3) + ")"},
-      {"kf-manoeuvre-noise", "Q",
-       "kalman: T4 rate noise while the air manoeuvres, K^2/s^3; 0: one mode (default " +
-           g(kf.manoeuvre_rate_noise_k2_per_s3) + ")"},
-      {"kf-switch-rate", "R",
-       "kalman: steady/manoeuvre switches per second (default " + g(kf.mode_switch_per_s) + ")"},
-      {"kf-sensor-noise", "S",
-       "kalman: node sensor noise, K (default " + g(kf.sensor_noise_c) + ")"},
-      {"kf-pressure-exponent", "N",
-       "kalman: air conductance ~ (p/101.325 kPa)^N (default " + g(kf.pressure_exponent) + ")"},
-      {"kf-bias-noise", "Q",
-       "kalman: heat-bias process noise on heater and mainboard, W^2/s (default " +
-           g(kf.bias_noise_w2_per_s) + ")"},
   };
+  for (const auto& k : kalmanSettings()) out.push_back({std::string(k.flag), "X", helpText(k)});
+  return out;
 }
 
 std::vector<OptionSpec> twinOptions() {
@@ -100,16 +88,36 @@ estimator::ModelFile modelFrom(const Args& args) {
 }
 
 Eigen::VectorXd gainFrom(const Args& args) {
+  Eigen::VectorXd g;
   try {
-    return parseGain(args.value("gain", "0.05"));
+    g = parseGain(args.value("gain", "0.05"));
   } catch (const std::invalid_argument& e) {
     args.fail(std::string("--") + e.what());
+  }
+  for (const double v : g) {
+    if (!kGainRange.contains(v)) args.fail("--gain " + kGainRange.complaint(v));
+  }
+  return g;
+}
+
+/// One gain, or one per node of the model.
+void checkGainFits(const Args& args, const Eigen::VectorXd& gain, const estimator::ModelFile& m) {
+  if (gain.size() != 1 && gain.size() != m.model.size()) {
+    args.fail("--gain has " + std::to_string(gain.size()) + " values; give one, or one per node (" +
+              std::to_string(m.model.size()) + " for " + m.name + ")");
   }
 }
 
 ReplayOptions replayFrom(const Args& args) {
   ReplayOptions r;
   r.estimator.name = args.value("estimator", "physical");
+  auto names = estimator::estimatorNames();
+  names.push_back("rts");
+  if (std::find(names.begin(), names.end(), r.estimator.name) == names.end()) {
+    std::string known;
+    for (const auto& n : names) known += (known.empty() ? "" : ", ") + n;
+    args.fail("--estimator '" + r.estimator.name + "' is not one of: " + known);
+  }
   if (args.value("gain")) r.estimator.gain_w_per_k_s = gainFrom(args);
   const auto init = args.value("init", "measured");
   if (init == "measured") {
@@ -119,23 +127,10 @@ ReplayOptions replayFrom(const Args& args) {
   } else {
     args.fail("--init takes 'measured' or 'zero', got '" + init + "'");
   }
-  r.settle_s = args.number("settle", 300.0);
-  if (r.settle_s < 0.0) args.fail("--settle must not be negative");
-  auto& kf = r.estimator.kalman;
-  kf.node_noise_k2_per_s = args.number("kf-node-noise", kf.node_noise_k2_per_s);
-  kf.rate_noise_k2_per_s3 = args.number("kf-rate-noise", kf.rate_noise_k2_per_s3);
-  kf.sensor_noise_c = args.number("kf-sensor-noise", kf.sensor_noise_c);
-  kf.pressure_exponent = args.number("kf-pressure-exponent", kf.pressure_exponent);
-  kf.bias_noise_w2_per_s = args.number("kf-bias-noise", kf.bias_noise_w2_per_s);
-  kf.manoeuvre_rate_noise_k2_per_s3 =
-      args.number("kf-manoeuvre-noise", kf.manoeuvre_rate_noise_k2_per_s3);
-  kf.mode_switch_per_s = args.number("kf-switch-rate", kf.mode_switch_per_s);
-  if (kf.node_noise_k2_per_s < 0 || kf.rate_noise_k2_per_s3 < 0 || !(kf.sensor_noise_c > 0) ||
-      kf.bias_noise_w2_per_s < 0 || kf.pressure_exponent < 0 ||
-      kf.manoeuvre_rate_noise_k2_per_s3 < 0 || !(kf.mode_switch_per_s > 0)) {
-    args.fail(
-        "--kf-*: noises must not be negative, the sensor noise and the switch rate must be "
-        "positive");
+  r.settle_s = args.number("settle", 300.0, Range{0.0, 86400.0, "s"});
+  for (const auto& k : kalmanSettings()) {
+    auto& field = r.estimator.kalman.*k.field;
+    field = args.number(std::string(k.flag), field, k.range);
   }
   return r;
 }
@@ -319,6 +314,7 @@ int cmdReplay(const Argv& argv) {
     options.series_path = args.value("series", fallback.string());
   }
   const auto model = modelFrom(args);
+  checkGainFits(args, options.estimator.gain_w_per_k_s, model);
   const auto result = replayLog(log, model.model, options);
   if (args.flag("json")) {
     std::cout << toJson({result}, options.estimator, options.settle_s);
@@ -363,8 +359,13 @@ int cmdProfile(const Argv& argv) {
   if (!args.parse(Argv(argv.begin() + 1, argv.end()))) return kExitOk;
   const auto profile = profiles::loadProfile(args.positional()[0]);
   if (args.flag("csv")) {
-    const double step = args.number("step", 1.0);
-    if (!(step > 0.0)) args.fail("--step must be positive");
+    const double step = args.number("step", 1.0, Range{1e-3, 86400.0, "s"});
+    // A bound on the output, not only on the step: at most a million rows.
+    if (const double rows = profile.nominalDuration_s() / step; rows > kMaxRows) {
+      args.fail("--step " + shortText(step) + " s would print " + shortText(rows) +
+                " rows; at most " + shortText(kMaxRows) + ": use a step of at least " +
+                shortText(profile.nominalDuration_s() / kMaxRows) + " s");
+    }
     std::cout << "t_s,segment,temperature_c,pressure_kpa\n";
     for (const auto& [t, sp] : profiles::sampleNominal(profile, step)) {
       std::cout << fixed(t, 3) << "," << sp.segment << "," << fixed(sp.temperature_c, 3) << ","
@@ -420,8 +421,11 @@ int cmdMission(const Argv& argv) {
     s = profiles::scenarioII();
   else
     args.fail("SCENARIO is I or II, got '" + which + "'");
-  const double step = args.number("step", 10.0);
-  if (!(step > 0.0)) args.fail("--step must be positive");
+  const double step = args.number("step", 10.0, Range{1e-3, 86400.0, "s"});
+  if (s.total_s / step > kMaxRows) {
+    args.fail("--step " + shortText(step) + " s would print more than " + shortText(kMaxRows) +
+              " rows: use a step of at least " + shortText(s.total_s / kMaxRows) + " s");
+  }
   const profiles::MissionTrajectory traj(s);
   std::cout << "# " << s.name << ": apogee " << s.apogee_m << " m at "
             << fixed(traj.apogeeTime_s(), 1) << " s, wings at " << s.wing_altitude_m
@@ -491,6 +495,7 @@ int cmdModel(const Argv& argv) {
             << "\n";
   if (args.value("gain")) {
     const auto gain = gainFrom(args);
+    checkGainFits(args, gain, file);
     std::cout << "\nobserver poles at G = " << formatGain(gain)
               << " W/(K s) (envelope time constant, damping ratio):\n";
     for (const auto& p : estimator::observerPoles(m, gain)) {
@@ -542,8 +547,7 @@ int cmdRun(const Argv& argv) {
   }
   o.campaign_path = args.positional()[0];
   o.simulate = args.flag("simulate");
-  o.speed = args.number("speed", 100.0);
-  if (!(o.speed > 0.0)) args.fail("--speed must be positive");
+  o.speed = args.number("speed", 100.0, kSpeedRange);
   const long seed = args.integer("seed", 1);
   if (seed < 0) args.fail("--seed must not be negative");
   o.seed = static_cast<std::uint64_t>(seed);

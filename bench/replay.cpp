@@ -6,6 +6,7 @@
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
+#include <limits>
 #include <sstream>
 
 #include "bench/log_csv.h"
@@ -125,8 +126,15 @@ ReplayResult replayLog(const std::string& log_path, const estimator::ThermalMode
   result.period_s = period;
 
   Eigen::VectorXd y(n);
+  // Missing values are treated as the live bench treats them: an estimator that takes missing
+  // readings (the Kalman filter) gets NaN and predicts; the others get each node's last value.
+  Eigen::VectorXd held = Eigen::VectorXd::Constant(n, std::numeric_limits<double>::quiet_NaN());
+  double held_heater = 0.0;
+  const bool takes_missing = smooth || (est && est->takesMissingReadings());
   double t_prev = first.t_s;
   auto score = [&](const LogRow& r, double t4) {
+    // A row with no reference (or an estimate not yet there) scores nothing.
+    if (!std::isfinite(r.reference_c) || !std::isfinite(t4)) return;
     raw_acc.add(r.t_s, r.segment, r.reference_c, r.node_c[raw]);
     est_acc.add(r.t_s, r.segment, r.reference_c, t4);
     if (series) {
@@ -134,25 +142,65 @@ ReplayResult replayLog(const std::string& log_path, const estimator::ThermalMode
                    r.node_c[raw], t4);
     }
   };
-  auto process = [&](const LogRow& r) {
-    if (result.samples > 0) {
-      const double dt = r.t_s - t_prev;
-      if (!(dt > 0.0) || std::abs(dt - period) > 0.01 * period) {
-        throw InputError(log_path, reader.line(), "t_s",
-                         "sample interval " + std::to_string(dt) + " s differs from the log's " +
-                             std::to_string(period) +
-                             " s period; the estimator needs evenly spaced samples");
+  auto input = [&](const LogRow& r) {
+    bool any_missing = !std::isfinite(r.heater_w);
+    if (std::isfinite(r.heater_w)) held_heater = r.heater_w;
+    for (int i = 0; i < n; ++i) {
+      const double v = r.node_c[static_cast<std::size_t>(i)];
+      if (std::isfinite(v)) {
+        held[i] = v;
+        y[i] = v;
+      } else {
+        any_missing = true;
+        y[i] = takes_missing ? v : held[i];
       }
     }
+    if (any_missing) ++result.missing_values;
+    return held_heater;
+  };
+  auto process = [&](const LogRow& r) {
+    long skipped = 0;
+    if (result.samples > 0) {
+      // Rows missing from the log (a gap of whole periods) are stepped through with nothing
+      // measured, as the live bench steps through missed frames.
+      const double dt = r.t_s - t_prev;
+      const double periods = dt / period;
+      const long whole = std::lround(periods);
+      if (!(dt > 0.0) || whole < 1 || std::abs(periods - static_cast<double>(whole)) > 0.01 ||
+          whole > 1000000) {
+        throw InputError(log_path, reader.line(), "t_s",
+                         "sample interval " + std::to_string(dt) + " s is not a whole number of " +
+                             "the log's " + std::to_string(period) +
+                             " s periods; the estimator needs evenly spaced samples");
+      }
+      skipped = whole - 1;
+    }
     t_prev = r.t_s;
-    for (int i = 0; i < n; ++i) y[i] = r.node_c[i];
+    if (skipped > 0) {
+      result.missing_samples += static_cast<std::size_t>(skipped);
+      Eigen::VectorXd none =
+          takes_missing ? Eigen::VectorXd::Constant(n, std::numeric_limits<double>::quiet_NaN())
+                        : held;
+      for (long k = 0; k < skipped; ++k) {
+        if (smooth) {
+          LogRow gap = r;
+          gap.t_s = r.t_s - static_cast<double>(skipped - k) * period;
+          gap.reference_c = std::numeric_limits<double>::quiet_NaN();
+          kept.push_back(gap);
+          inputs.push_back({held_heater, none, std::numeric_limits<double>::quiet_NaN()});
+        } else {
+          (void)est->step(held_heater, none, std::numeric_limits<double>::quiet_NaN());
+        }
+      }
+    }
+    const double heater = input(r);
     ++result.samples;
     if (smooth) {
       kept.push_back(r);
-      inputs.push_back({r.heater_w, y, r.pressure_kpa});
+      inputs.push_back({heater, y, r.pressure_kpa});
       return;
     }
-    score(r, est->step(r.heater_w, y, r.pressure_kpa));
+    score(r, est->step(heater, y, r.pressure_kpa));
   };
   process(first);
   if (have_second) process(second);

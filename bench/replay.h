@@ -22,6 +22,8 @@ struct ReplayResult {
   std::string log_path;
   std::string test_name;  ///< from the log's metadata ("profile"), else the file name
   std::size_t samples = 0;
+  std::size_t missing_samples = 0;  ///< rows missing from the log (gaps of whole periods)
+  std::size_t missing_values = 0;   ///< rows with a missing node temperature or heater power
   double period_s = 0.0;
   double duration_s = 0.0;
   std::string raw_node;  ///< name of the node scored as the raw reading (the surface, T3)

@@ -141,6 +141,10 @@ void jsonTestMetrics(std::ostringstream& o, const estimator::TestMetrics& m,
 void printTestTable(std::ostream& out, const ReplayResult& r, double settle_s) {
   out << r.test_name << ": " << r.samples << " samples every " << fixedText(r.period_s, 3)
       << " s over " << fixedText(r.duration_s, 0) << " s (" << r.log_path << ")\n";
+  if (r.missing_samples > 0 || r.missing_values > 0) {
+    out << "missing: " << r.missing_samples << " sample(s) not in the log, " << r.missing_values
+        << " with a missing node temperature or heater power (estimated through, as live)\n";
+  }
   out << "errors e = T4_ref - value, °C\n";
   printPairTable(out, {"whole test", "after " + fixedText(settle_s, 0) + " s"},
                  {{r.raw.whole, r.estimate.whole}, {r.raw.settled, r.estimate.settled}},
@@ -198,7 +202,8 @@ std::string toJson(const std::vector<ReplayResult>& tests,
     jsonString(o, t.test_name);
     o << ",\"log\":";
     jsonString(o, t.log_path);
-    o << ",\"samples\":" << t.samples << ",\"period_s\":";
+    o << ",\"samples\":" << t.samples << ",\"missing_samples\":" << t.missing_samples
+      << ",\"missing_values\":" << t.missing_values << ",\"period_s\":";
     jsonNumber(o, t.period_s);
     o << ",\"duration_s\":";
     jsonNumber(o, t.duration_s);

@@ -86,6 +86,12 @@ double Args::number(const std::string& name, double fallback) const {
   return out;
 }
 
+double Args::number(const std::string& name, double fallback, const Range& range) const {
+  const double v = number(name, fallback);
+  if (!range.contains(v)) fail("--" + name + " " + range.complaint(v));
+  return v;
+}
+
 long Args::integer(const std::string& name, long fallback) const {
   auto v = value(name);
   if (!v) return fallback;

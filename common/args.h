@@ -8,6 +8,8 @@
 #include <string>
 #include <vector>
 
+#include "common/number_rule.h"
+
 namespace tvac {
 
 class UsageError : public std::runtime_error {
@@ -38,6 +40,8 @@ class Args {
   std::vector<std::string> values(const std::string& name) const;
   std::string value(const std::string& name, const std::string& fallback) const;
   double number(const std::string& name, double fallback) const;
+  /// A number within `range` (a usage error naming the option, the range and its unit).
+  double number(const std::string& name, double fallback, const Range& range) const;
   long integer(const std::string& name, long fallback) const;
 
   std::string help() const;

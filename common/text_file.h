@@ -1,4 +1,5 @@
 #pragma once
+#include <cstdint>
 #include <optional>
 #include <string>
 #include <string_view>
@@ -6,8 +7,18 @@
 
 namespace tvac {
 
-/// The whole content of a file; throws InputError naming the path when it cannot be read.
-std::string readTextFile(const std::string& path);
+/// Input files are at most this big unless a reader says otherwise (a campaign, profile or model
+/// is a few KiB; a cap keeps "/dev/zero" or a wrong file from eating memory).
+inline constexpr std::uintmax_t kMaxTextFileBytes = 4u << 20;
+
+/// Throws InputError naming the path unless it is a regular file (not a folder, FIFO, device or
+/// socket: checked before it is opened, so a FIFO with no writer cannot hang the reader) of at
+/// most `max_bytes`.
+void checkInputFile(const std::string& path, std::uintmax_t max_bytes = kMaxTextFileBytes);
+
+/// The whole content of a file (checked as above); throws InputError naming the path when it
+/// cannot be read.
+std::string readTextFile(const std::string& path, std::uintmax_t max_bytes = kMaxTextFileBytes);
 
 /// Files compiled into the binary (see tvac_embed in cmake/TvacTargets.cmake).
 struct EmbeddedFiles {

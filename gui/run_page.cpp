@@ -78,7 +78,7 @@ RunPage::RunPage(QWidget* parent)
   start_->setToolTip("Start the campaign (Ctrl+R)");
   pause_->setToolTip("Pause or resume: set points and the profile timer hold (Ctrl+P)");
   abort_->setToolTip("Abort to the safe state (Ctrl+Shift+A)");
-  speed_->setRange(1.0, 2000.0);
+  speed_->setRange(std::max(1.0, bench::kSpeedRange.min), bench::kSpeedRange.max);
   speed_->setValue(100.0);
   speed_->setPrefix("simulated x");
   speed_->setToolTip("With simulated instruments: simulated seconds per real second");
