@@ -1,6 +1,6 @@
 # tvac_bench: composes the estimator, profiles and twin: logs, replay, the offline campaign.
 configure_file(version.h.in ${CMAKE_CURRENT_BINARY_DIR}/version.h @ONLY)
-add_library(tvac_bench log_csv.cpp replay.cpp tables.cpp offline.cpp campaign.cpp settings.cpp recorder.cpp freshness.cpp sequencer.cpp
+add_library(tvac_bench log_csv.cpp replay.cpp tables.cpp offline.cpp campaign.cpp settings.cpp record_lock.cpp recorder.cpp freshness.cpp sequencer.cpp
             campaign_run.cpp record_io.cpp record_db.cpp embedded_sim.cpp
             instrument_session.cpp)
 target_include_directories(tvac_bench PUBLIC ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR})

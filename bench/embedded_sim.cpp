@@ -1,7 +1,13 @@
 #include "bench/embedded_sim.h"
 
+#include <signal.h>
+#include <unistd.h>
+
+#include <cerrno>
+#include <chrono>
 #include <cstdlib>
 #include <filesystem>
+#include <fstream>
 #include <stdexcept>
 
 #include "drivers/sim/server.h"
@@ -10,9 +16,37 @@
 namespace tvac::bench {
 namespace {
 
+constexpr const char* kPrefix = "tvac-bench-sim-";
+constexpr const char* kOwnerFile = "owner.pid";
+
+bool alive(long pid) { return pid > 0 && (::kill(static_cast<pid_t>(pid), 0) == 0 || errno == EPERM); }
+
+// A bench killed with -9 leaves its simulators' folder behind: the next one removes every
+// folder whose owner is gone (and, from versions without an owner file, any older than a day).
+void removeStaleFolders() {
+  std::error_code ec;
+  for (const auto& entry : std::filesystem::directory_iterator("/tmp", ec)) {
+    const auto name = entry.path().filename().string();
+    if (!name.starts_with(kPrefix) || !entry.is_directory(ec)) continue;
+    long pid = 0;
+    std::ifstream owner(entry.path() / kOwnerFile);
+    bool stale = false;
+    if (owner >> pid) {
+      stale = !alive(pid);
+    } else {
+      const auto age = std::filesystem::file_time_type::clock::now() -
+                       std::filesystem::last_write_time(entry.path(), ec);
+      stale = !ec && age > std::chrono::hours(24);
+    }
+    if (stale) std::filesystem::remove_all(entry.path(), ec);
+  }
+}
+
 std::string makeDir() {
-  char tmpl[] = "/tmp/tvac-bench-sim-XXXXXX";
-  if (!mkdtemp(tmpl)) throw std::runtime_error("cannot create a folder for the simulators");
+  removeStaleFolders();
+  std::string tmpl = std::string("/tmp/") + kPrefix + "XXXXXX";
+  if (!mkdtemp(tmpl.data())) throw std::runtime_error("cannot create a folder for the simulators");
+  std::ofstream(std::filesystem::path(tmpl) / kOwnerFile) << ::getpid() << "\n";
   return tmpl;
 }
 

@@ -5,6 +5,7 @@
 #include <filesystem>
 #include <limits>
 
+#include "bench/record_lock.h"
 #include "common/input_error.h"
 
 namespace tvac::bench {
@@ -23,7 +24,25 @@ RecordDb::RecordDb(const std::string& path) : path_(path) {
   // A file that is not a campaign record fails here, with a message saying so. (A constructor
   // that throws runs no destructor: the connection is closed here.)
   try {
+    auto tables = query(
+        "SELECT SUM(name = 'schema_info'), SUM(name = 'runs') FROM sqlite_schema WHERE type = "
+        "'table'");
+    tables.step();
+    if (tables.integer(1) == 0) {
+      throw InputError(path, 0, "", "not a tvac-bench campaign record (it has no runs table)");
+    }
+    if (tables.integer(0) > 0) {
+      auto v = query("SELECT MAX(version) FROM schema_info");
+      if (v.step() && !v.isNull(0)) schema_ = static_cast<int>(v.integer(0));
+    }
+    if (schema_ > kRecordSchema) {
+      throw InputError(path, 0, "",
+                       "was written by a newer tvac-bench (record schema " +
+                           std::to_string(schema_) + "); this version reads schema " +
+                           std::to_string(kRecordSchema) + " and older");
+    }
     query("SELECT COUNT(*) FROM runs");
+    writer_alive_ = RecordLock::writerAlive(path);
   } catch (...) {
     sqlite3_close(db_);
     db_ = nullptr;
@@ -32,6 +51,11 @@ RecordDb::RecordDb(const std::string& path) : path_(path) {
 }
 
 RecordDb::~RecordDb() { sqlite3_close(db_); }
+
+std::string RecordDb::runState(const std::string& recorded) const {
+  if (recorded == "running" && !writer_alive_) return "interrupted (not closed)";
+  return recorded;
+}
 
 RecordDb::Query RecordDb::query(const std::string& sql) {
   sqlite3_stmt* s = nullptr;

@@ -42,10 +42,17 @@ class RecordDb {
   Query query(const std::string& sql);
   bool hasColumn(const std::string& table, const std::string& column);
   const std::string& path() const { return path_; }
+  /// The record's schema version (1 before reports; this version writes kRecordSchema).
+  int schema() const { return schema_; }
+  /// A run's state as readers must show it: a run recorded as 'running' whose bench is gone
+  /// (nobody holds the record's lock) is "interrupted (not closed)".
+  std::string runState(const std::string& recorded) const;
 
  private:
   std::string path_;
   sqlite3* db_ = nullptr;
+  int schema_ = 1;
+  bool writer_alive_ = false;
 };
 
 }  // namespace tvac::bench

@@ -42,7 +42,7 @@ std::size_t exportRunCsv(const std::string& db_path, long run_id, const std::str
                "# tvac-export/1\n# record: %s\n# run: %ld\n# profile: %s\n# state: %s (%s)\n"
                "# started_utc: %s\n# software: %s\n"
                "# units: s, °C, W, kPa; *_t_s is when that stream's reading was taken\n",
-               db_path.c_str(), run_id, info.text(0).c_str(), info.text(1).c_str(),
+               db_path.c_str(), run_id, info.text(0).c_str(), db.runState(info.text(1)).c_str(),
                info.text(2).c_str(), info.text(3).c_str(), info.text(4).c_str());
   std::string header, select;
   for (const char* c : kColumns) {
@@ -132,7 +132,7 @@ std::vector<RecordReplay> replayRecord(const std::string& db_path,
     RecordReplay r;
     r.run_id = static_cast<long>(runs.integer(0));
     r.profile = runs.text(1);
-    r.state = runs.text(2);
+    r.state = db.runState(runs.text(2));
     estimator::ErrorAccumulator recorded, replayed;
     r.samples = replaySamples(
         db, r.run_id, model, settings, [&](std::size_t i, double e, const RecordDb::Query& q) {

@@ -4,6 +4,7 @@
 
 #include <cmath>
 #include <ctime>
+#include <memory>
 #include <filesystem>
 
 #include "common/input_error.h"
@@ -106,6 +107,13 @@ sqlite3_stmt* Recorder::prepare(const char* sql) {
 }
 
 Recorder::Recorder(const std::string& path) : path_(path) {
+  // One writer per record: a second bench recording into the same file would interleave runs.
+  lock_ = std::make_unique<RecordLock>(path);
+  if (!lock_->held()) {
+    throw InputError(path, 0, "",
+                     "another tvac-bench is recording to this database (it holds " +
+                         RecordLock::pathFor(path) + "); wait for it, or give another --db");
+  }
   // SQLite would replay a stale write-ahead log into a new database: old runs would reappear.
   if (!std::filesystem::exists(path) && std::filesystem::exists(path + "-wal")) {
     throw InputError(path, 0, "",
@@ -123,9 +131,12 @@ Recorder::Recorder(const std::string& path) : path_(path) {
   // A constructor that throws runs no destructor: what was opened is closed here.
   try {
     sqlite3_busy_timeout(db_, 5000);
+    checkIsRecord();
     exec("PRAGMA journal_mode=WAL; PRAGMA synchronous=NORMAL; PRAGMA foreign_keys=ON;");
     exec(kSchema);
-    exec("INSERT INTO schema_info SELECT 2 WHERE NOT EXISTS (SELECT 1 FROM schema_info);");
+    exec(("INSERT INTO schema_info SELECT " + std::to_string(kRecordSchema) +
+          " WHERE NOT EXISTS (SELECT 1 FROM schema_info);")
+             .c_str());
     migrate();
     // A run still 'running' belongs to a process that died: say so.
     exec(
@@ -194,6 +205,36 @@ void Recorder::setCampaign(const std::string& name, const std::string& op,
   const int rc = sqlite3_step(s);
   sqlite3_finalize(s);
   if (rc != SQLITE_DONE) fail("writing the campaign");
+}
+
+void Recorder::checkIsRecord() {
+  // Our schema goes only into a new database or one of our records: never into another SQLite
+  // file given by mistake.
+  auto* s = prepare(
+      "SELECT group_concat(name, ', '), SUM(name = 'schema_info') FROM sqlite_schema WHERE "
+      "type = 'table' AND name NOT LIKE 'sqlite_%'");
+  std::string tables;
+  bool ours = false;
+  if (sqlite3_step(s) == SQLITE_ROW) {
+    if (const auto* t = sqlite3_column_text(s, 0)) tables = reinterpret_cast<const char*>(t);
+    ours = sqlite3_column_int(s, 1) > 0;
+  }
+  sqlite3_finalize(s);
+  if (!tables.empty() && !ours) {
+    throw InputError(path_, 0, "",
+                     "is an SQLite database but not a tvac-bench record (its tables: " + tables +
+                         "); give a new file or a campaign record");
+  }
+  if (!ours) return;
+  auto* v = prepare("SELECT MAX(version) FROM schema_info");
+  const int version = sqlite3_step(v) == SQLITE_ROW ? sqlite3_column_int(v, 0) : 0;
+  sqlite3_finalize(v);
+  if (version > kRecordSchema) {
+    throw InputError(path_, 0, "",
+                     "was written by a newer tvac-bench (record schema " + std::to_string(version) +
+                         "); this version writes schema " + std::to_string(kRecordSchema) +
+                         " and will not append to it: record to a new file");
+  }
 }
 
 void Recorder::migrate() {

@@ -11,6 +11,9 @@
 #include <string>
 #include <vector>
 
+#include <memory>
+
+#include "bench/record_lock.h"
 #include "estimator/metrics.h"
 
 struct sqlite3;
@@ -88,8 +91,10 @@ class Recorder {
   void beginIfNeeded();
   sqlite3_stmt* prepare(const char* sql);
   [[noreturn]] void fail(const std::string& what);
+  void checkIsRecord();
 
   std::string path_;
+  std::unique_ptr<RecordLock> lock_;
   sqlite3* db_ = nullptr;
   sqlite3_stmt* insert_sample_ = nullptr;
   sqlite3_stmt* insert_event_ = nullptr;

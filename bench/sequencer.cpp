@@ -140,6 +140,12 @@ struct Sequencer::Impl {
   estimator::TestMetricsAccumulator raw_acc, est_acc;
   double prev_air = kNaN, prev_air_t = 0.0;
   std::map<const SafetyLimit*, bool> tripped;
+  // Keeping up (docs/campaign.md, "Falling behind"): how late each tick starts against its
+  // schedule, and payload frames lost while the bench was late.
+  double max_lag_s = 0.0;
+  double lag_s = 0.0;
+  bool lag_reported = false;
+  std::size_t frames_lost_lagging = 0;
 
   static constexpr const char* kDevices[] = {"chamber", "gauge", "reference", "payload"};
 
@@ -335,6 +341,9 @@ struct Sequencer::Impl {
         // estimator that predicts through that (the Kalman filter); else the last measurement
         // held. The heater is taken to hold its last reported power.
         event("fault", "payload: " + std::to_string(gap - 1) + " frame(s) missing");
+        // Frames the bench was too late to read are its own fault, not the payload's.
+        if (lag_s > std::max(s.c_.tick_s, s.c_.payload_period_s))
+          frames_lost_lagging += static_cast<std::size_t>(gap - 1);
         const Eigen::Vector4d missing = Eigen::Vector4d::Constant(kNaN);
         for (long k = 1; k < gap && k < 100000; ++k) {
           est->step(last_heater, est->takesMissingReadings() ? missing : last_y,
@@ -669,8 +678,21 @@ TestOutcome Sequencer::runTest(int index) {
   x.runner_segment = sp.segment;
   x.event("segment", "0 " + test.profile.segments.front().name);
   bool paused = false;
+  long ticks = 0;
+  // The schedule starts with the profile, after the pre-checks: tick k at start + k tick_s.
+  const double start = x.now();
   for (long tick = 0;; ++tick) {
     const double t = x.now();
+    ticks = tick;
+    // The schedule is absolute: a late tick is caught up by the next, and a lag that only grows
+    // means the bench cannot follow its clock.
+    x.lag_s = std::max(0.0, t - start - static_cast<double>(tick) * c_.tick_s);
+    x.max_lag_s = std::max(x.max_lag_s, x.lag_s);
+    if (!x.lag_reported && x.lag_s > std::max(5.0 * c_.tick_s, 0.02 * (t - start))) {
+      x.lag_reported = true;
+      x.event("fault", "the bench is " + Impl::fixed(x.lag_s, 1) +
+                           " s behind its schedule: it cannot follow its clock (lower --speed?)");
+    }
     // read
     x.readInstruments();
     // update: freshness, lost instruments, safety, operator commands, the profile
@@ -711,11 +733,25 @@ TestOutcome Sequencer::runTest(int index) {
     }
     if (progress_) progress_(x.progress(sp, runner, paused, t));
     rec_.commitIfDue();
-    const double tick_end = x.t0 + static_cast<double>(tick + 1) * c_.tick_s;
+    const double tick_end = x.t0 + start + static_cast<double>(tick + 1) * c_.tick_s;
     if (x.linkUp("payload")) x.serveFramesUntil(tick_end);
     clock_.sleepUntil(tick_end);
   }
   x.event("end", "profile complete");
+  // A profile the bench could not follow was not the test the limits were written for.
+  const double nominal = static_cast<double>(ticks) * c_.tick_s;
+  const double stretch = nominal > 0.0 ? x.lag_s / nominal : 0.0;
+  x.outcome.stretch = stretch;
+  x.outcome.frames_lost_lagging = x.frames_lost_lagging;
+  if (stretch > kMaxStretch || x.frames_lost_lagging > 0) {
+    const std::string why =
+        "the bench fell behind its clock: the profile took " + Impl::fixed(100.0 * stretch, 1) +
+        " % longer than it should (at most " + Impl::fixed(100.0 * kMaxStretch, 0) + " %), " +
+        std::to_string(x.frames_lost_lagging) +
+        " payload frame(s) lost while it lagged; lower --speed";
+    x.event("fault", why);
+    return abortSafely(RunState::kError, why);
+  }
   x.outcome.limits = evaluateLimits(c_, test.profile, x.est_acc.result());
   bool pass = true;
   for (const auto& l : x.outcome.limits) {

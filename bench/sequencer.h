@@ -95,7 +95,15 @@ struct TestOutcome {
   std::vector<LimitResult> limits;
   /// From a payload frame's arrival (its bytes read) to its estimate recorded, ms.
   double latency_p50_ms = 0.0, latency_p99_ms = 0.0, latency_max_ms = 0.0;
+  /// How much longer than scheduled the profile took (0.03: 3 %), and payload frames lost while
+  /// the bench lagged behind its clock.
+  double stretch = 0.0;
+  std::size_t frames_lost_lagging = 0;
 };
+
+/// A run whose profile took longer than this fraction beyond its schedule, or that lost a
+/// payload frame while lagging, ends as an error (docs/campaign.md, "Falling behind").
+inline constexpr double kMaxStretch = 0.02;
 
 class Sequencer {
  public:

@@ -166,7 +166,8 @@ void ReviewPage::openRecord(const QString& path) {
     runs_->addItem(QString("run %1: test %2, %3 (%4, %5)")
                        .arg(q.integer(0))
                        .arg(q.integer(1) + 1)
-                       .arg(QString::fromStdString(q.text(2)), QString::fromStdString(q.text(3)),
+                       .arg(QString::fromStdString(q.text(2)),
+                            QString::fromStdString(db.runState(q.text(3))),
                             QString::fromStdString(q.text(4))),
                    QVariant::fromValue<qlonglong>(q.integer(0)));
   }

@@ -51,7 +51,7 @@ RunRow readRun(bench::RecordDb& db, std::int64_t run_id) {
   h.test_index = static_cast<int>(q.integer(0));
   h.test_name = q.text(1);
   h.profile_spec = q.text(2);
-  h.state = q.text(3);
+  h.state = db.runState(q.text(3));
   h.reason = q.text(4);
   h.started_utc = q.text(5);
   h.ended_utc = q.text(6);

@@ -353,12 +353,17 @@ void SimServer::run(const std::atomic<bool>& stop) {
   std::vector<pollfd> fds;
   std::vector<Endpoint*> owners;
   while (!stop.load()) {
-    const double now = simTime();
+    // On the real clock one pass moves the world on by at most kMaxPass_s: a machine that cannot
+    // integrate as fast as the clock asks falls behind (measured) instead of never coming back to
+    // see `stop`. (A manual clock moves only as far as the test says.)
+    const double asked = simTime();
+    const double now = o_.manual_clock ? asked : std::min(asked, world_.now_s() + kMaxPass_s);
+    if (asked > now) behind_s_.store(asked - now);
     // Telemetry is sampled at its own instant: the world moves on to each frame's time (not past
     // it) before the frame is made. At a high speed one pass of this loop spans several frames,
     // and readings taken at the end of the pass would be late by up to that much (at the heater's
     // 2 K/s, 0.3 s late is 0.6 K).
-    for (;;) {
+    for (int frames = 0; frames < 4096; ++frames) {
       Endpoint* next = nullptr;
       double due = now;
       for (auto& ep : endpoints_) {
@@ -429,9 +434,12 @@ void SimServer::run(const std::atomic<bool>& stop) {
       owners.push_back(ep.get());
       if (!ep->out.empty()) next_due = std::min(next_due, ep->out.front().due_real_s);
     }
-    const int wait_ms = std::max(0, static_cast<int>((next_due - realNow_s()) * 1000.0));
+    // Behind the clock: no waiting, straight on with the next pass.
+    const int wait_ms =
+        asked > now ? 0 : std::max(0, static_cast<int>((next_due - realNow_s()) * 1000.0));
     if (::poll(fds.data(), fds.size(), wait_ms) <= 0) continue;
-    const double t = simTime();
+    const double t =
+        o_.manual_clock ? simTime() : std::min(simTime(), world_.now_s() + kMaxPass_s);
     world_.advanceTo(t);
     for (std::size_t i = 0; i < fds.size(); ++i) {
       if (!(fds[i].revents & POLLIN)) continue;

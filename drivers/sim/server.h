@@ -84,6 +84,8 @@ class SimServer {
   /// Device name -> symlink path.
   std::vector<std::pair<std::string, std::string>> links() const;
   double simTime() const;
+  /// How far the world last lagged the simulated clock (0 while it keeps up), simulated seconds.
+  double behind_s() const { return behind_s_.load(); }
   /// With manual_clock: moves simulated time to t_s (never backwards). Thread-safe; the
   /// simulators see it before they answer the next request.
   void setTime(double t_s);
@@ -103,6 +105,8 @@ class SimServer {
   double t0_real_s_ = 0.0;
   std::atomic<double> manual_time_s_{0.0};
   std::atomic<double> served_s_{-1.0};
+  std::atomic<double> behind_s_{0.0};
+  static constexpr double kMaxPass_s = 60.0;
   int wake_[2] = {-1, -1};  // setTime() wakes the loop through this pipe
   bool started_ = false;
 };

@@ -146,12 +146,12 @@ TEST(RunCli, AMalformedCampaignIsRejectedBeforeAnyInstrumentIsTouched) {
 TEST(RunCli, ASimulatedCampaignPassesAndAnImpossibleLimitExitsWith4) {
   removeDb(temp("pass.db"));
   removeDb(temp("fail.db"));
-  auto r = run("run --simulate --speed 2000 " +
+  auto r = run("run --simulate --speed 500 " +
                writeCampaign("pass", "[[limit]]\nmetric = \"rmse_c\"\nmax = 40\n"));
   EXPECT_EQ(r.code, 0) << r.output;
   EXPECT_NE(r.output.find("passed: all limits met"), std::string::npos) << r.output;
   EXPECT_NE(r.output.find("RMSE"), std::string::npos);
-  r = run("run --simulate --speed 2000 " +
+  r = run("run --simulate --speed 500 " +
           writeCampaign("fail", "[[limit]]\nmetric = \"rmse_c\"\nmax = 0.001\n"));
   EXPECT_EQ(r.code, 4) << r.output;
   EXPECT_NE(r.output.find("FAIL rmse_c (whole) <= 0.001"), std::string::npos) << r.output;
@@ -162,7 +162,7 @@ TEST(RunCli, TheShippedTestOneToThreeCampaignPassesItsLimitsOnTheSimulators) {
   const auto db = temp("shipped.db");
   removeDb(db);
   std::filesystem::remove_all(temp("shipped-reports"));
-  const auto r = run("run --simulate --speed 1000 --db " + db + " " + TVAC_SOURCE_DIR +
+  const auto r = run("run --simulate --speed 400 --db " + db + " " + TVAC_SOURCE_DIR +
                      "/campaigns/simulated.toml");
   EXPECT_EQ(r.code, 0) << r.output;
   EXPECT_EQ(queryLong(db, "SELECT COUNT(*) FROM runs WHERE state = 'passed'"), 3);
@@ -246,7 +246,7 @@ TEST(RunCli, KillMinus9MidRunLosesNoCommittedSampleAndResumeFinishes) {
   const long after = queryLong(db, "SELECT COUNT(*) FROM samples");
   EXPECT_GE(after, before) << "a committed sample was lost";
 
-  const auto r = run("run --resume --simulate --speed 2000 " + campaign);
+  const auto r = run("run --resume --simulate --speed 500 " + campaign);
   EXPECT_EQ(r.code, 0) << r.output;
   EXPECT_NE(r.output.find("marked interrupted"), std::string::npos) << r.output;
   EXPECT_NE(r.output.find("resuming crash at test 1"), std::string::npos) << r.output;
@@ -254,7 +254,7 @@ TEST(RunCli, KillMinus9MidRunLosesNoCommittedSampleAndResumeFinishes) {
   EXPECT_EQ(queryLong(db, "SELECT COUNT(*) FROM runs WHERE state = 'passed'"), 2);
   EXPECT_GE(queryLong(db, "SELECT COUNT(*) FROM samples WHERE run_id = 1"), before);
   // Nothing left to resume now.
-  const auto again = run("run --resume --simulate --speed 2000 " + campaign);
+  const auto again = run("run --resume --simulate --speed 500 " + campaign);
   EXPECT_EQ(again.code, 0);
   EXPECT_NE(again.output.find("nothing to resume"), std::string::npos) << again.output;
 }

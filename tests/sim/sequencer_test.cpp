@@ -597,5 +597,55 @@ TEST(Sequencer, AnEspecChamberIsLeftInConstantAtTheSafeSetPointAndSaysSo) {
             1);
 }
 
+// ---- falling behind: a run the bench cannot follow is not a pass ----
+
+/// A stepped clock on which every tick's work takes `work_s` of bench time: past tick_s, the
+/// bench cannot follow its schedule.
+class BusyClock final : public Clock {
+ public:
+  BusyClock(double work_s, std::function<void(double)> on_advance)
+      : work_s_(work_s), on_advance_(std::move(on_advance)) {}
+  double now_s() const override { return t_s_; }
+  void sleepUntil(double t_s) override {
+    t_s_ = std::max(t_s, t_s_ + work_s_);
+    on_advance_(t_s_);
+  }
+  double realSecondsUntil(double) const override { return 0.0; }
+  double realNow_s() const override { return t_s_; }
+
+ private:
+  double work_s_;
+  std::function<void(double)> on_advance_;
+  double t_s_ = 0.0;
+};
+
+TEST(Sequencer, ARunTheBenchCannotFollowEndsAsAnErrorNotAPass) {
+  // Regression: above about 2000x the profile stretched in simulated time (2.8x at 5000x) and
+  // every test still passed.
+  testing::RunningSim sim(manual(), "seq-behind");
+  Bench b(sim, "[[limit]]\nmetric = \"rmse_c\"\nmax = 100\n", tmp("behind.db"));
+  BusyClock clock(1.05, [&](double t) { sim.advanceTo(t); });  // 5 % more work than a tick
+  Sequencer seq(b.c, b.in, b.rec, clock, b.control, {});
+  const auto out = seq.runTest(0);
+  EXPECT_EQ(out.state, RunState::kError);
+  EXPECT_NEAR(out.stretch, 0.05, 0.005);
+  EXPECT_NE(out.reason.find("the bench fell behind its clock: the profile took 5.0 % longer"),
+            std::string::npos)
+      << out.reason;
+  EXPECT_EQ(count(b.rec, "SELECT COUNT(*) FROM events WHERE kind = 'fault' AND message LIKE "
+                         "'the bench is % s behind its schedule%'"),
+            1);
+}
+
+TEST(Sequencer, ATickThatTakesMostOfItsTimeIsStillFollowed) {
+  testing::RunningSim sim(manual(), "seq-busy");
+  Bench b(sim, "[[limit]]\nmetric = \"rmse_c\"\nmax = 100\n", tmp("busy.db"));
+  BusyClock clock(0.9, [&](double t) { sim.advanceTo(t); });
+  Sequencer seq(b.c, b.in, b.rec, clock, b.control, {});
+  const auto out = seq.runTest(0);
+  EXPECT_EQ(out.state, RunState::kPassed) << out.reason;
+  EXPECT_EQ(out.stretch, 0.0);
+}
+
 }  // namespace
 }  // namespace tvac::bench
