@@ -65,6 +65,15 @@ void LogWriter::close() {
   if (bad || rc != 0) throw InputError(path_, 0, "", "writing the log failed (disk full?)");
 }
 
+namespace {
+
+// A field as a message shows it: at most 40 characters.
+std::string shown(std::string_view field) {
+  return field.size() <= 40 ? std::string(field) : std::string(field.substr(0, 40)) + "...";
+}
+
+}  // namespace
+
 LogReader::LogReader(const std::string& path, int nodes) : path_(path) {
   checkInputFile(path, kMaxLogBytes);
   file_ = std::fopen(path.c_str(), "rb");
@@ -72,6 +81,17 @@ LogReader::LogReader(const std::string& path, int nodes) : path_(path) {
     throw InputError(path, 0, "", std::string("cannot open the log: ") + std::strerror(errno));
   }
   // The destructor does not run for a constructor that throws: close the file here then.
+  try {
+    readHeader(nodes);
+  } catch (...) {
+    std::fclose(file_);
+    file_ = nullptr;
+    throw;
+  }
+}
+
+LogReader::LogReader(std::FILE* file, std::string name, int nodes)
+    : path_(std::move(name)), file_(file) {
   try {
     readHeader(nodes);
   } catch (...) {
@@ -156,6 +176,11 @@ bool LogReader::readLine() {
     }
   }
   pending_ = false;
+  if (buf_.size() > kMaxLogLine) {
+    ++line_;
+    fail("", "a line longer than " + std::to_string(kMaxLogLine) +
+                 " bytes: not a tvac-log (or a line end is missing)");
+  }
   if (!buf_.empty() && buf_.back() == '\r') buf_.pop_back();
   // A UTF-8 byte order mark (what some spreadsheets write first) is not part of the text.
   if (line_ == 0 && buf_.starts_with("\xEF\xBB\xBF")) buf_.erase(0, 3);
@@ -184,11 +209,12 @@ bool LogReader::next(LogRow& row) {
     } else {
       auto r = std::from_chars(p, end, v);
       if (r.ec != std::errc()) {
-        fail(columns_[col], "not a number: '" + std::string(p, std::find(p, end, ',')) +
-                                "' (a missing value is an empty field or nan)");
+        fail(columns_[col],
+             "not a number: '" + shown(std::string_view(p, std::find(p, end, ',') - p)) +
+                 "' (a missing value is an empty field or nan)");
       }
       if (std::isinf(v))
-        fail(columns_[col], "not a finite number: '" + std::string(p, r.ptr) + "'");
+        fail(columns_[col], "not a finite number: '" + shown(std::string_view(p, r.ptr - p)) + "'");
       p = r.ptr;
     }
     fields_[col] = v;

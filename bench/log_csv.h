@@ -60,6 +60,9 @@ class LogReader {
  public:
   /// `nodes` is how many T<i>_c columns the estimator needs.
   LogReader(const std::string& path, int nodes);
+  /// A log already open (a pipe, memory through fmemopen): the reader owns and closes `file`;
+  /// `name` stands for it in messages.
+  LogReader(std::FILE* file, std::string name, int nodes);
   ~LogReader();
   LogReader(const LogReader&) = delete;
   LogReader& operator=(const LogReader&) = delete;

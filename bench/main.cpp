@@ -13,6 +13,7 @@
 #include <fstream>
 #include <iomanip>
 #include <iostream>
+#include <limits>
 #include <sstream>
 
 #include "bench/campaign_run.h"
@@ -26,6 +27,7 @@
 #include "common/args.h"
 #include "common/input_error.h"
 #include "common/number_text.h"
+#include "common/text_file.h"
 #include "drivers/transport/serialport_transport.h"
 #include "estimator/estimator.h"
 #include "estimator/identify/identify.h"
@@ -231,6 +233,7 @@ int cmdSimulate(const Argv& argv) {
 }
 
 bool isSqlite(const std::string& path) {
+  checkInputFile(path, std::numeric_limits<std::uintmax_t>::max());  // a FIFO is never opened
   std::ifstream in(path, std::ios::binary);
   char head[16] = {};
   in.read(head, sizeof head);

@@ -9,6 +9,13 @@ endif()
 if(TVAC_WERROR)
   target_compile_options(tvac_options INTERFACE -Werror)
 endif()
+if(TVAC_FUZZ)
+  # The libraries under test are instrumented for libFuzzer's coverage and checked by the address
+  # and undefined-behaviour sanitizers; only the fuzzers themselves link libFuzzer's main.
+  target_compile_options(tvac_options INTERFACE -fsanitize=fuzzer-no-link,address,undefined
+                                                -fno-omit-frame-pointer)
+  target_link_options(tvac_options INTERFACE -fsanitize=address,undefined)
+endif()
 if(TVAC_SANITIZE)
   target_compile_options(tvac_options INTERFACE -fsanitize=address,undefined -fno-omit-frame-pointer
                                                 -fno-sanitize-recover=undefined)

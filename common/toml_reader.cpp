@@ -1,5 +1,8 @@
 #include "common/toml_reader.h"
 
+// toml++ 3.3 asserts on some malformed input ("[\nx]") where its release build reports a parse
+// error: report it here too, whatever the build type.
+#define TOML_ASSERT(expr) static_cast<void>(0)
 #include <toml++/toml.h>
 
 #include <algorithm>
@@ -64,7 +67,55 @@ Document Document::fromFile(const std::string& path) {
   return fromString(readTextFile(path), path);
 }
 
+namespace {
+
+// TOML allows other than ASCII only inside strings and comments. toml++ 3.3 classifies such a
+// byte outside them through a table that reaches an "unreachable" point for some code points
+// ("a = \xd0\xbf9.0"): undefined behaviour, so it never sees them. Returns the line of the first
+// such byte, or 0.
+int nonAsciiOutsideStrings(std::string_view t) {
+  int line = 1;
+  std::size_t i = 0;
+  auto ends = [&](std::string_view closing) { return t.substr(i, closing.size()) == closing; };
+  while (i < t.size()) {
+    const char c = t[i];
+    if (c == '\n') {
+      ++line;
+      ++i;
+    } else if (c == '#') {
+      while (i < t.size() && t[i] != '\n') ++i;
+    } else if (c == '"' || c == '\'') {
+      const bool basic = c == '"';
+      const std::string_view closing = ends(basic ? "\"\"\"" : "'''")
+                                           ? (basic ? "\"\"\"" : "'''")
+                                           : (basic ? "\"" : "'");
+      const bool multi = closing.size() == 3;
+      i += closing.size();
+      while (i < t.size() && !ends(closing)) {
+        if (t[i] == '\n') {
+          if (!multi) break;  // an unterminated string: toml++ says so
+          ++line;
+        }
+        i += basic && t[i] == '\\' ? 2 : 1;
+      }
+      if (i < t.size() && ends(closing)) i += closing.size();
+    } else if (static_cast<unsigned char>(c) >= 0x80) {
+      return line;
+    } else {
+      ++i;
+    }
+  }
+  return 0;
+}
+
+}  // namespace
+
 Document Document::fromString(std::string_view text, std::string name) {
+  if (const int line = nonAsciiOutsideStrings(text)) {
+    throw InputError(name, line, "",
+                     "not valid TOML: a character other than ASCII outside a string or comment "
+                     "(names and values with such characters go in quotes)");
+  }
   auto impl = std::make_unique<Impl>();
   try {
     impl->root = ::toml::parse(text, name);

@@ -238,7 +238,10 @@ void paintTimePlot(QPainter& p, const QRectF& area, const TimePlot& plot, double
   if (plot.zero_line) left.add(0.0);
   left = left.padded();
   right = right.padded();
-  const auto [scale, time_label] = timeUnit(plot.t1_s - plot.t0_s);
+  // Not a structured binding: clang 14 cannot capture one in the lambdas below.
+  const auto time_unit = timeUnit(plot.t1_s - plot.t0_s);
+  const auto scale = time_unit.first;
+  const auto time_label = time_unit.second;
   const double t0 = plot.t0_s, t1 = plot.t1_s > plot.t0_s ? plot.t1_s : plot.t0_s + 1.0;
   auto x = [&](double t) { return f.plot.left() + (t - t0) / (t1 - t0) * f.plot.width(); };
   auto yl = [&](double v) {

@@ -26,7 +26,14 @@ if [ "$(id -u)" -ne 0 ]; then
   exit 1
 fi
 
-echo "setup: installing ${missing[*]}"
+# apt's output goes to a log; one line here, and the log's tail if it fails.
+log="${TVAC_SETUP_LOG:-$here/../build/setup.log}"
+mkdir -p "$(dirname "$log")"
+echo "setup: installing ${missing[*]} (log: $log)"
 export DEBIAN_FRONTEND=noninteractive
-apt-get update -qq
-apt-get install -y -qq --no-install-recommends "${missing[@]}"
+if ! { apt-get update -qq && apt-get install -y -qq --no-install-recommends "${missing[@]}"; } \
+    >"$log" 2>&1; then
+  tail -30 "$log" >&2
+  echo "setup: apt-get failed; the whole log: $log" >&2
+  exit 1
+fi

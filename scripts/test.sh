@@ -12,3 +12,9 @@ if [ "$preset" = asan ]; then
   export LSAN_OPTIONS="suppressions=$PWD/scripts/lsan.supp${LSAN_OPTIONS:+:$LSAN_OPTIONS}"
 fi
 ctest --preset "$preset"
+# The fuzzers: built with clang and run a few seconds each, so that the fuzz build cannot rot
+# (scripts/fuzz.sh 600 for a real run). TVAC_FUZZ_SECONDS=0 skips them.
+fuzz_seconds="${TVAC_FUZZ_SECONDS:-3}"
+if [ "$fuzz_seconds" != 0 ] && [ "$preset" != asan ]; then
+  scripts/fuzz.sh "$fuzz_seconds"
+fi

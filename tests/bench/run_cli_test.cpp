@@ -245,8 +245,26 @@ TEST(RunCli, KillMinus9MidRunLosesNoCommittedSampleAndResumeFinishes) {
   ASSERT_TRUE(WIFSIGNALED(status));
   const long after = queryLong(db, "SELECT COUNT(*) FROM samples");
   EXPECT_GE(after, before) << "a committed sample was lost";
+  // The dead bench's simulators left their folder behind; its run is still 'running' in the
+  // file. A reader says what it is: the bench died (nobody holds the record's lock).
+  const std::string left = "/tmp/tvac-bench-sim-";
+  std::vector<std::string> folders;
+  for (const auto& e : std::filesystem::directory_iterator("/tmp")) {
+    std::ifstream owner(e.path() / "owner.pid");
+    long owner_pid = 0;
+    if (e.path().string().starts_with(left) && owner >> owner_pid && owner_pid == pid)
+      folders.push_back(e.path().string());
+  }
+  EXPECT_EQ(folders.size(), 1u) << "the killed bench's simulator folder";
+  EXPECT_EQ(queryLong(db, "SELECT COUNT(*) FROM runs WHERE state = 'running'"), 1);
+  const auto exported = run("export " + db + " --out " + temp("crash-export"));
+  EXPECT_EQ(exported.code, 0) << exported.output;
+  std::ifstream csv(temp("crash-export") + "/run-1.csv");
+  std::string csv_text((std::istreambuf_iterator<char>(csv)), {});
+  EXPECT_NE(csv_text.find("# state: interrupted (not closed)"), std::string::npos) << csv_text.substr(0, 400);
 
   const auto r = run("run --resume --simulate --speed 500 " + campaign);
+  for (const auto& f : folders) EXPECT_FALSE(std::filesystem::exists(f)) << f << " was not cleaned up";
   EXPECT_EQ(r.code, 0) << r.output;
   EXPECT_NE(r.output.find("marked interrupted"), std::string::npos) << r.output;
   EXPECT_NE(r.output.find("resuming crash at test 1"), std::string::npos) << r.output;
@@ -257,6 +275,35 @@ TEST(RunCli, KillMinus9MidRunLosesNoCommittedSampleAndResumeFinishes) {
   const auto again = run("run --resume --simulate --speed 500 " + campaign);
   EXPECT_EQ(again.code, 0);
   EXPECT_NE(again.output.find("nothing to resume"), std::string::npos) << again.output;
+}
+
+// Regression: at --speed 1e9 the pre-check failed and the process never exited (the simulator's
+// thread was stuck integrating the world). Every way out at the fastest allowed speed ends
+// promptly: a run left to itself (which cannot keep up and says so), and one stopped at once.
+TEST(RunCli, AtTheFastestAllowedSpeedEveryWayOutEndsPromptly) {
+  const auto campaign = writeCampaign("fastest", "", 1);
+  removeDb(temp("fastest.db"));
+  const auto start = std::chrono::steady_clock::now();
+  const auto r = run("run --simulate --no-report --speed 5000 " + campaign);
+  EXPECT_LT(std::chrono::steady_clock::now() - start, std::chrono::seconds(60)) << r.output;
+  // It passes, or ends as an error because the bench fell behind: never a pass that did not
+  // keep up.
+  EXPECT_TRUE(r.code == 0 || (r.code == 6 && r.output.find("fell behind") != std::string::npos))
+      << r.output;
+  removeDb(temp("fastest.db"));
+  const pid_t pid = spawnBench({"run", "--simulate", "--no-report", "--speed", "5000", campaign});
+  // Stopped once it has its record open: simulators started, somewhere in its first test.
+  for (int i = 0; i < 2000 && !std::filesystem::exists(temp("fastest.db")); ++i)
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  const auto stop = std::chrono::steady_clock::now();
+  kill(pid, SIGTERM);
+  int status = 0;
+  for (int i = 0; i < 3000 && waitpid(pid, &status, WNOHANG) == 0; ++i)
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  const bool exited = WIFEXITED(status) || WIFSIGNALED(status);
+  if (!exited) kill(pid, SIGKILL);
+  EXPECT_TRUE(exited) << "not gone 30 s after SIGTERM";
+  EXPECT_LT(std::chrono::steady_clock::now() - stop, std::chrono::seconds(30));
 }
 
 }  // namespace
