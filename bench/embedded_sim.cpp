@@ -19,13 +19,21 @@ namespace {
 constexpr const char* kPrefix = "tvac-bench-sim-";
 constexpr const char* kOwnerFile = "owner.pid";
 
-bool alive(long pid) { return pid > 0 && (::kill(static_cast<pid_t>(pid), 0) == 0 || errno == EPERM); }
+bool alive(long pid) {
+  return pid > 0 && (::kill(static_cast<pid_t>(pid), 0) == 0 || errno == EPERM);
+}
+
+// Where the simulators' folders go: $TMPDIR, as for any temporary file, else /tmp.
+std::string tempBase() {
+  const char* t = std::getenv("TMPDIR");
+  return t && *t ? t : "/tmp";
+}
 
 // A bench killed with -9 leaves its simulators' folder behind: the next one removes every
 // folder whose owner is gone (and, from versions without an owner file, any older than a day).
 void removeStaleFolders() {
   std::error_code ec;
-  for (const auto& entry : std::filesystem::directory_iterator("/tmp", ec)) {
+  for (const auto& entry : std::filesystem::directory_iterator(tempBase(), ec)) {
     const auto name = entry.path().filename().string();
     if (!name.starts_with(kPrefix) || !entry.is_directory(ec)) continue;
     long pid = 0;
@@ -44,7 +52,7 @@ void removeStaleFolders() {
 
 std::string makeDir() {
   removeStaleFolders();
-  std::string tmpl = std::string("/tmp/") + kPrefix + "XXXXXX";
+  std::string tmpl = (std::filesystem::path(tempBase()) / kPrefix).string() + "XXXXXX";
   if (!mkdtemp(tmpl.data())) throw std::runtime_error("cannot create a folder for the simulators");
   std::ofstream(std::filesystem::path(tmpl) / kOwnerFile) << ::getpid() << "\n";
   return tmpl;

@@ -1,6 +1,7 @@
 #pragma once
 /// The instrument simulators of a campaign, served from a thread of this process on real
-/// pseudo-terminals in a private folder (removed again when this object goes): `run --simulate`
+/// pseudo-terminals in a private folder ($TMPDIR/tvac-bench-sim-XXXXXX, removed again when this
+/// object goes, and by the next bench if this one was killed): `run --simulate`
 /// and the GUI's "simulate" switch point every instrument at <dir()>/<role>. The simulated payload
 /// is tvac-sim's default (Table 3 off by up to 20 %, drawn from the seed) whatever model the
 /// campaign's estimator uses.

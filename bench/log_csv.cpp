@@ -209,9 +209,9 @@ bool LogReader::next(LogRow& row) {
     } else {
       auto r = std::from_chars(p, end, v);
       if (r.ec != std::errc()) {
-        fail(columns_[col],
-             "not a number: '" + shown(std::string_view(p, std::find(p, end, ',') - p)) +
-                 "' (a missing value is an empty field or nan)");
+        fail(columns_[col], "not a number: '" +
+                                shown(std::string_view(p, std::find(p, end, ',') - p)) +
+                                "' (a missing value is an empty field or nan)");
       }
       if (std::isinf(v))
         fail(columns_[col], "not a finite number: '" + shown(std::string_view(p, r.ptr - p)) + "'");

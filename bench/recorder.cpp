@@ -4,8 +4,8 @@
 
 #include <cmath>
 #include <ctime>
-#include <memory>
 #include <filesystem>
+#include <memory>
 
 #include "common/input_error.h"
 

@@ -8,10 +8,9 @@
 
 #include <chrono>
 #include <cstdint>
+#include <memory>
 #include <string>
 #include <vector>
-
-#include <memory>
 
 #include "bench/record_lock.h"
 #include "estimator/metrics.h"

@@ -134,9 +134,9 @@ ReplayResult replayLog(const std::string& log_path, const estimator::ThermalMode
   double t_prev = first.t_s;
   auto score = [&](const LogRow& r, double t4) {
     // A row with no reference (or an estimate not yet there) scores nothing.
-    if (!std::isfinite(r.reference_c) || !std::isfinite(t4)) return;
-    raw_acc.add(r.t_s, r.segment, r.reference_c, r.node_c[raw]);
-    est_acc.add(r.t_s, r.segment, r.reference_c, t4);
+    if (!std::isfinite(r.reference_c)) return;
+    if (std::isfinite(r.node_c[raw])) raw_acc.add(r.t_s, r.segment, r.reference_c, r.node_c[raw]);
+    if (std::isfinite(t4)) est_acc.add(r.t_s, r.segment, r.reference_c, t4);
     if (series) {
       std::fprintf(series, "%.3f,%d,%.4f,%.4f,%.4f\n", r.t_s, r.segment, r.reference_c,
                    r.node_c[raw], t4);

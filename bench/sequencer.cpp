@@ -744,11 +744,11 @@ TestOutcome Sequencer::runTest(int index) {
   x.outcome.stretch = stretch;
   x.outcome.frames_lost_lagging = x.frames_lost_lagging;
   if (stretch > kMaxStretch || x.frames_lost_lagging > 0) {
-    const std::string why =
-        "the bench fell behind its clock: the profile took " + Impl::fixed(100.0 * stretch, 1) +
-        " % longer than it should (at most " + Impl::fixed(100.0 * kMaxStretch, 0) + " %), " +
-        std::to_string(x.frames_lost_lagging) +
-        " payload frame(s) lost while it lagged; lower --speed";
+    const std::string why = "the bench fell behind its clock: the profile took " +
+                            Impl::fixed(100.0 * stretch, 1) + " % longer than it should (at most " +
+                            Impl::fixed(100.0 * kMaxStretch, 0) + " %), " +
+                            std::to_string(x.frames_lost_lagging) +
+                            " payload frame(s) lost while it lagged; lower --speed";
     x.event("fault", why);
     return abortSafely(RunState::kError, why);
   }

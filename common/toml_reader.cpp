@@ -86,9 +86,8 @@ int nonAsciiOutsideStrings(std::string_view t) {
       while (i < t.size() && t[i] != '\n') ++i;
     } else if (c == '"' || c == '\'') {
       const bool basic = c == '"';
-      const std::string_view closing = ends(basic ? "\"\"\"" : "'''")
-                                           ? (basic ? "\"\"\"" : "'''")
-                                           : (basic ? "\"" : "'");
+      const std::string_view closing =
+          ends(basic ? "\"\"\"" : "'''") ? (basic ? "\"\"\"" : "'''") : (basic ? "\"" : "'");
       const bool multi = closing.size() == 3;
       i += closing.size();
       while (i < t.size() && !ends(closing)) {
@@ -152,7 +151,10 @@ std::optional<double> Table::optionalNumber(std::string_view key) const {
   if (n->is_integer()) return static_cast<double>(n->as_integer()->get());
   if (n->is_floating_point()) {
     const double v = n->as_floating_point()->get();
-    if (!std::isfinite(v)) fail(key, "must be a finite number, got " + std::string(v > 0 ? "inf" : v < 0 ? "-inf" : "nan"));
+    if (!std::isfinite(v))
+      fail(key, "must be a finite number, got " + std::string(v > 0   ? "inf"
+                                                              : v < 0 ? "-inf"
+                                                                      : "nan"));
     return v;
   }
   fail(key, std::string("must be a number, got ") + typeName(*n));
@@ -173,7 +175,8 @@ double Table::number(std::string_view key, const Range& range) const {
 std::optional<long> Table::optionalInteger(std::string_view key, const Range& range) const {
   const auto v = optionalNumber(key, range);
   if (!v) return std::nullopt;
-  if (*v != std::floor(*v)) fail(key, "must be a whole number " + range.text() + ", got " + std::to_string(*v));
+  if (*v != std::floor(*v))
+    fail(key, "must be a whole number " + range.text() + ", got " + std::to_string(*v));
   return static_cast<long>(*v);
 }
 

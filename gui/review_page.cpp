@@ -163,13 +163,13 @@ void ReviewPage::openRecord(const QString& path) {
   auto q = db.query("SELECT id, test_index, profile, state, started_utc FROM runs ORDER BY id");
   runs_->clear();
   while (q.step()) {
-    runs_->addItem(QString("run %1: test %2, %3 (%4, %5)")
-                       .arg(q.integer(0))
-                       .arg(q.integer(1) + 1)
-                       .arg(QString::fromStdString(q.text(2)),
-                            QString::fromStdString(db.runState(q.text(3))),
-                            QString::fromStdString(q.text(4))),
-                   QVariant::fromValue<qlonglong>(q.integer(0)));
+    runs_->addItem(
+        QString("run %1: test %2, %3 (%4, %5)")
+            .arg(q.integer(0))
+            .arg(q.integer(1) + 1)
+            .arg(QString::fromStdString(q.text(2)), QString::fromStdString(db.runState(q.text(3))),
+                 QString::fromStdString(q.text(4))),
+        QVariant::fromValue<qlonglong>(q.integer(0)));
   }
   db_ = path;
   if (runs_->count() > 0) showRun(runs_->itemData(runs_->count() - 1).toLongLong());

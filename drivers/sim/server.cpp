@@ -438,8 +438,7 @@ void SimServer::run(const std::atomic<bool>& stop) {
     const int wait_ms =
         asked > now ? 0 : std::max(0, static_cast<int>((next_due - realNow_s()) * 1000.0));
     if (::poll(fds.data(), fds.size(), wait_ms) <= 0) continue;
-    const double t =
-        o_.manual_clock ? simTime() : std::min(simTime(), world_.now_s() + kMaxPass_s);
+    const double t = o_.manual_clock ? simTime() : std::min(simTime(), world_.now_s() + kMaxPass_s);
     world_.advanceTo(t);
     for (std::size_t i = 0; i < fds.size(); ++i) {
       if (!(fds[i].revents & POLLIN)) continue;

@@ -149,9 +149,83 @@ TEST(Log, MalformedLogsNameLineAndColumn) {
   expectLogError("t_s,T0_c,T1_c,T2_c,heater_w,T4_ref_c\n0,1,1,1,0,1\n", 1, "T3_c",
                  "no such column");
   expectLogError(head + "0,1,1,1,1,0,1\n4,1,1,1,1,0,1\n9,1,1,1,1,0,1\n", 4, "t_s", "evenly spaced");
+  expectLogError(head + "0,1,1,1,1,0,1\n4,1,1,1,1,0,1\n4,1,1,1,1,0,1\n", 4, "t_s",
+                 "does not increase");
   expectLogError("", 0, "", "empty");
   expectLogError(head, 1, "", "no samples");
   expectLogError("# tvac-log/9\n" + head, 1, "", "unsupported log format");
+}
+
+// Regression: an empty field was refused ("'T0_c': not a number: ''"), and with nan written
+// instead the DOB returned NaN from the first gap to the end of the log, exiting 0 unsaid.
+TEST(Log, MissingValuesAndRowsAreEstimatedThroughAsLiveAndCounted) {
+  const auto model = estimator::defaultModelFile();
+  const auto full = tempPath("full.csv");
+  simulateToLog(profiles::loadProfile("builtin:test1"), "builtin:test1", model, twin::TwinConfig{},
+                full);
+  // The same log with values missing (empty and nan) and a minute of rows left out.
+  std::ifstream in(full);
+  std::string text, line;
+  int row = 0;
+  while (std::getline(in, line)) {
+    if (line.empty() || line[0] == '#' || line.starts_with("t_s")) {
+      text += line + "\n";
+      continue;
+    }
+    ++row;
+    if (row >= 100 && row < 115) continue;  // 15 rows, 60 s at 4 s
+    std::vector<std::string> f;
+    std::size_t start = 0;
+    while (true) {
+      const auto c = line.find(',', start);
+      f.push_back(line.substr(start, c == std::string::npos ? std::string::npos : c - start));
+      if (c == std::string::npos) break;
+      start = c + 1;
+    }
+    if (row % 10 == 3) f[2] = "";     // T0_c empty
+    if (row % 10 == 7) f[5] = "nan";  // T3_c nan
+    if (row % 25 == 11) f[7] = "";    // no reference
+    std::string out;
+    for (std::size_t i = 0; i < f.size(); ++i) out += (i ? "," : "") + f[i];
+    text += out + "\n";
+  }
+  const auto gappy = writeFile("gappy.csv", text);
+  for (const std::string name : {"physical", "paper", "kalman", "rts"}) {
+    SCOPED_TRACE(name);
+    ReplayOptions o;
+    o.estimator.name = name;
+    const auto r = replayLog(gappy, model.model, o);
+    EXPECT_EQ(r.missing_samples, 15u);
+    EXPECT_GT(r.missing_values, 50u);
+    EXPECT_TRUE(std::isfinite(r.estimate.whole.rmse_c));
+    EXPECT_TRUE(std::isfinite(r.raw.whole.rmse_c));
+    // Against the full log's own figure: the gaps cost little, and never poison the rest.
+    const auto ref = replayLog(full, model.model, o);
+    EXPECT_LE(r.estimate.settled.rmse_c, 1.15 * ref.estimate.settled.rmse_c + 0.2);
+    EXPECT_GT(r.estimate.settled.count, ref.estimate.settled.count * 8 / 10);
+  }
+}
+
+TEST(Log, AByteOrderMarkIsNotPartOfTheFirstColumnsName) {
+  // Regression: "'t_s': the header has no such column".
+  const auto path = writeFile(
+      "bom.csv", "\xEF\xBB\xBFt_s,T0_c,T1_c,T2_c,T3_c,heater_w,T4_ref_c\n0,1,1,1,1,0,1\n");
+  LogReader reader(path, 4);
+  LogRow row;
+  ASSERT_TRUE(reader.next(row));
+  EXPECT_EQ(row.t_s, 0.0);
+}
+
+TEST(Log, AReaderThatRefusesItsFileClosesIt) {
+  // Regression: 2000 bad opens left 2000 open descriptors.
+  const auto path = writeFile("no-header.csv", "# only a comment\n");
+  auto descriptors = [] {
+    return std::distance(std::filesystem::directory_iterator("/proc/self/fd"),
+                         std::filesystem::directory_iterator());
+  };
+  const auto before = descriptors();
+  for (int i = 0; i < 2000; ++i) EXPECT_THROW(LogReader(path, 4), InputError);
+  EXPECT_LE(descriptors(), before + 2);
 }
 
 TEST(Log, MissingLogNamesThePath) {

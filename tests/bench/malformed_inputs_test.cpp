@@ -7,6 +7,7 @@
 #include <gtest/gtest.h>
 #include <sqlite3.h>
 #include <sys/stat.h>
+#include <unistd.h>
 
 #include <filesystem>
 #include <fstream>
@@ -20,18 +21,31 @@ namespace {
 
 namespace fs = std::filesystem;
 
+// Each test process writes only its own case's files (and the few several share), in a folder
+// of its own (ctest runs the cases in parallel processes), and removes it when it ends.
 std::string dir() {
   static const std::string d = [] {
-    const auto p = fs::path(testing::TempDir()) / "malformed";
-    fs::create_directories(p);
+    const auto p = fs::path(testing::TempDir()) / ("malformed-" + std::to_string(::getpid()));
     return p.string();
   }();
   return d;
 }
 
+// The table is built twice in each test process: once when the tests are listed (nothing is
+// written), and once to run case g_target (its own files, and those several cases share).
+bool g_writing = false;
+std::size_t g_building = 0;  // the index of the case whose arguments are being built
+std::size_t g_target = static_cast<std::size_t>(-1);
+bool g_shared = false;
+bool shouldWrite() { return g_writing && (g_shared || g_building == g_target); }
+struct Shared {
+  Shared() { g_shared = true; }
+  ~Shared() { g_shared = false; }
+};
+
 std::string write(const std::string& name, const std::string& text) {
   const auto path = (fs::path(dir()) / name).string();
-  std::ofstream(path, std::ios::binary) << text;
+  if (shouldWrite()) std::ofstream(path, std::ios::binary) << text;
   return path;
 }
 
@@ -41,9 +55,9 @@ std::string readFile(const std::string& path) {
 }
 
 struct Case {
-  std::string name;     ///< also the test's name
-  std::string command;  ///< tvac-bench's arguments
-  int code;             ///< the exit code it must give
+  std::string name;                    ///< also the test's name
+  std::string command;                 ///< tvac-bench's arguments
+  int code;                            ///< the exit code it must give
   std::vector<std::string> fragments;  ///< what the message must say
 };
 
@@ -51,11 +65,11 @@ struct Case {
 
 std::string instruments(const std::map<std::string, std::string>& extra = {}) {
   std::string text;
-  for (const auto& [role, driver] : std::vector<std::pair<std::string, std::string>>{
-           {"chamber", "watlow-f4t"},
-           {"gauge", "pfeiffer-tpg"},
-           {"reference", "fluke-1529"},
-           {"payload", "tvac-payload"}}) {
+  for (const auto& [role, driver] :
+       std::vector<std::pair<std::string, std::string>>{{"chamber", "watlow-f4t"},
+                                                        {"gauge", "pfeiffer-tpg"},
+                                                        {"reference", "fluke-1529"},
+                                                        {"payload", "tvac-payload"}}) {
     text += "[instruments." + role + "]\ndriver = \"" + driver + "\"\nconnection = \"/tmp/unused/" +
             role + "\"\n";
     if (auto it = extra.find(role); it != extra.end()) text += it->second + "\n";
@@ -136,9 +150,11 @@ std::string sim(const std::string& path) { return "run --simulate --no-report " 
 
 std::vector<Case> cases() {
   std::vector<Case> out;
+  g_building = 0;
   auto add = [&](std::string name, std::string command, int code,
                  std::vector<std::string> fragments) {
     out.push_back({slug(name), std::move(command), code, std::move(fragments)});
+    g_building = out.size();
   };
 
   // 1. Every number of a campaign, each bad number in turn: exit 3, naming the field.
@@ -183,8 +199,7 @@ std::vector<Case> cases() {
   for (const auto& key : {"channel", "stale_after_s", "reply_timeout_ms"}) {
     for (const auto& [value, says] : kBadNumbers) {
       const auto name = std::string("campaign_reference_") + key + "_" + value;
-      add(name,
-          sim(campaign(slug(name), "", {{"reference", std::string(key) + " = " + value}})), 3,
+      add(name, sim(campaign(slug(name), "", {{"reference", std::string(key) + " = " + value}})), 3,
           {"'instruments.reference." + std::string(key) + "': ", says});
     }
   }
@@ -194,30 +209,28 @@ std::vector<Case> cases() {
       {"'safe_state.temperature_c': ", "the safe temperature 500 °C is outside -40 .. 85 °C",
        "would refuse it on abort"});
   add("safe_state_beyond_own_chamber",
-      sim(campaign("safe_own", "[chamber]\nmax_temperature_c = 30\n[safe_state]\ntemperature_c = "
-                               "40\n")),
+      sim(campaign("safe_own",
+                   "[chamber]\nmax_temperature_c = 30\n[safe_state]\ntemperature_c = "
+                   "40\n")),
       3, {"'safe_state.temperature_c': ", "outside -40 .. 30 °C", "this campaign's [chamber]"});
-  add("safe_pressure_below_chamber",
-      sim(campaign("safe_p", "[safe_state]\npressure_kpa = 5\n")), 3,
+  add("safe_pressure_below_chamber", sim(campaign("safe_p", "[safe_state]\npressure_kpa = 5\n")), 3,
       {"'safe_state.pressure_kpa': ", "the safe pressure 5 kPa"});
   add("test_profile_colder_than_chamber",
       sim(campaign("cold_chamber", "[chamber]\nmin_temperature_c = -20\n")), 3,
       {"'test[1].profile': ", "builtin:test1: segment", "asks -40 °C, outside [-20, 85] °C"});
   add("tick_too_short", sim(campaign("tick_short", "[run]\ntick_s = 1e-300\n")), 3,
       {"'run.tick_s': ", "must be in [0.05, 60] s"});
-  add("payload_period_too_long",
-      sim(campaign("period_long", "[run]\npayload_period_s = 3600\n")), 3,
-      {"'run.payload_period_s': ", "must be in [0.01, 60] s"});
+  add("payload_period_too_long", sim(campaign("period_long", "[run]\npayload_period_s = 3600\n")),
+      3, {"'run.payload_period_s': ", "must be in [0.01, 60] s"});
   add("gain_negative", sim(campaign("gain_neg", "[estimator]\ngain_w_per_k_s = -1\n")), 3,
       {"'estimator.gain_w_per_k_s': ", "is -1 W/(K s)"});
-  add("unknown_estimator_names_name", sim(campaign("est_name", "[estimator]\nname = \"ukf\"\n")),
-      3, {"'estimator.name': ", "unknown estimator 'ukf'"});
-  add("bad_connection_names_connection",
-      sim(campaign("conn", "", {{"gauge", "baud = 1"}})), 3,
+  add("unknown_estimator_names_name", sim(campaign("est_name", "[estimator]\nname = \"ukf\"\n")), 3,
+      {"'estimator.name': ", "unknown estimator 'ukf'"});
+  add("bad_connection_names_connection", sim(campaign("conn", "", {{"gauge", "baud = 1"}})), 3,
       {"'instruments.gauge.baud': ", "unknown field"});
   {
-    std::string text = "[campaign]\nname = \"c\"\n" + instruments() +
-                       "[[test]]\nprofile = \"builtin:test1\"\n";
+    std::string text =
+        "[campaign]\nname = \"c\"\n" + instruments() + "[[test]]\nprofile = \"builtin:test1\"\n";
     text.replace(text.find("/tmp/unused/gauge"), 17, "usb:/dev/x");
     add("bad_connection_string", sim(write("badconn.toml", text)), 3,
         {"'instruments.gauge.connection': ", "unknown scheme 'usb'"});
@@ -251,14 +264,15 @@ std::vector<Case> cases() {
     }
   }
   {
-    const auto file = write("nan-ramp.toml", profileWith("temperature_c = 0.0", "temperature_c = nan"));
+    const auto file =
+        write("nan-ramp.toml", profileWith("temperature_c = 0.0", "temperature_c = nan"));
     add("profile_show_nan_ramp", "profile show " + file, 3,
         {file + ":10: 'segment[1].temperature_c': must be a finite number, got nan"});
   }
   add("profile_show_step_1e-6", "profile show builtin:test1 --csv --step 1e-6", 2,
       {"--step", "must be in [0.001, 86400] s"});
-  add("profile_show_step_1e-3_too_many_rows",
-      "profile show builtin:test1 --csv --step 0.001", 2, {"rows; at most 1e+06"});
+  add("profile_show_step_1e-3_too_many_rows", "profile show builtin:test1 --csv --step 0.001", 2,
+      {"rows; at most 1e+06"});
   add("profile_show_step_nan", "profile show builtin:test1 --csv --step nan", 2,
       {"--step needs a number, got 'nan'"});
   add("mission_step_zero", "mission I --step 0", 2, {"--step is 0 s; must be in [0.001"});
@@ -282,11 +296,13 @@ std::vector<Case> cases() {
     }
   }
   {
-    const auto tiny = write("tiny.model.toml", model("capacity_j_per_k = 1.28", "capacity_j_per_k = 1e-300"));
+    const auto tiny =
+        write("tiny.model.toml", model("capacity_j_per_k = 1.28", "capacity_j_per_k = 1e-300"));
     add("model_capacity_1e-300", sim(campaign("tiny", "[estimator]\nmodel = \"" + tiny + "\"\n")),
         3, {"'node[1].capacity_j_per_k': is 1e-300 J/K; must be in [0.01, 1e+07] J/K"});
-    std::string five = model() + "\n[[node]]\nname = \"fifth\"\ncapacity_j_per_k = 10\n"
-                                 "air_conductance_w_per_k = 1e-3\n";
+    std::string five = model() +
+                       "\n[[node]]\nname = \"fifth\"\ncapacity_j_per_k = 10\n"
+                       "air_conductance_w_per_k = 1e-3\n";
     const auto five_file = write("five.model.toml", five);
     add("model_five_nodes_against_a_four_sensor_payload",
         sim(campaign("five", "[estimator]\nmodel = \"" + five_file + "\"\n")), 3,
@@ -298,12 +314,13 @@ std::vector<Case> cases() {
     add("model_three_nodes_against_a_four_sensor_payload",
         sim(campaign("three", "[estimator]\nmodel = \"" + three_file + "\"\n")), 3,
         {"'estimator.model': ", "has 3 node(s)"});
-    const auto heater = write("heater.model.toml",
-                              model("heater_node = \"heater\"", "heater_node = \"surface\""));
+    const auto heater =
+        write("heater.model.toml", model("heater_node = \"heater\"", "heater_node = \"surface\""));
     add("model_heater_on_another_node",
         sim(campaign("heater", "[estimator]\nmodel = \"" + heater + "\"\n")), 3,
         {"'estimator.model': ", "puts the heater on node 'surface'"});
-    std::string many = "format = \"tvac-model/1\"\n[model]\nname = \"many\"\nheater_node = \"n0\"\n";
+    std::string many =
+        "format = \"tvac-model/1\"\n[model]\nname = \"many\"\nheater_node = \"n0\"\n";
     for (int i = 0; i < 33; ++i)
       many += "[[node]]\nname = \"n" + std::to_string(i) +
               "\"\ncapacity_j_per_k = 1\nair_conductance_w_per_k = 0.01\n";
@@ -314,18 +331,19 @@ std::vector<Case> cases() {
 
   // 5. Files that are not what they claim: refused by name before they are opened.
   const auto folder = (fs::path(dir()) / "a-folder").string();
-  fs::create_directories(folder);
+  if (Shared shared; shouldWrite()) fs::create_directories(folder);
   add("campaign_is_a_folder", sim(folder), 3, {folder + ": is a folder, not a file"});
   const auto fifo = (fs::path(dir()) / "a-fifo").string();
-  fs::remove(fifo);
-  ::mkfifo(fifo.c_str(), 0600);
+  if (Shared shared; shouldWrite()) {
+    fs::remove(fifo);
+    ::mkfifo(fifo.c_str(), 0600);
+  }
   add("campaign_is_a_fifo_without_a_writer", sim(fifo), 3,
       {fifo + ": is a FIFO, not a regular file"});
   add("profile_is_dev_zero", sim(campaign("zero", "", {}, "/dev/zero")), 3,
       {"'test[1].profile': ", "/dev/zero: is a character device, not a regular file"});
-  add("model_is_dev_urandom",
-      sim(campaign("urandom", "[estimator]\nmodel = \"/dev/urandom\"\n")), 3,
-      {"'estimator.model': ", "/dev/urandom: is a character device"});
+  add("model_is_dev_urandom", sim(campaign("urandom", "[estimator]\nmodel = \"/dev/urandom\"\n")),
+      3, {"'estimator.model': ", "/dev/urandom: is a character device"});
   add("profile_is_a_folder", sim(campaign("pfolder", "", {}, folder)), 3,
       {"'test[1].profile': ", "is a folder, not a file"});
   add("campaign_missing", sim(dir() + "/no-such.toml"), 3,
@@ -334,20 +352,28 @@ std::vector<Case> cases() {
       {"empty.toml:", "'campaign': is required (a [campaign] table) but missing"});
   {
     const auto big = (fs::path(dir()) / "big.toml").string();
-    std::ofstream(big) << std::string(5u << 20, '#');
-    add("campaign_over_the_size_cap", sim(big), 3, {"big.toml: is 5242880 bytes; a file of this kind is at most 4194304"});
+    if (shouldWrite()) std::ofstream(big) << std::string(5u << 20, '#');
+    add("campaign_over_the_size_cap", sim(big), 3,
+        {"big.toml: is 5242880 bytes; a file of this kind is at most 4194304"});
   }
-  add("campaign_binary_garbage", sim(write("garbage.toml", std::string("\x7f\x45\x4c\x46\x02\x01", 6))),
-      3, {"garbage.toml:1: not valid TOML"});
+  add("campaign_binary_garbage",
+      sim(write("garbage.toml", std::string("\x7f\x45\x4c\x46\x02\x01", 6))), 3,
+      {"garbage.toml:1: not valid TOML"});
   add("toml_newline_in_a_table_header", sim(write("header.toml", "[\nx]\n")), 3,
       {"header.toml:1: not valid TOML"});
-  add("toml_non_ascii_outside_a_string", sim(write("cyrillic.toml", "a = \xd0\xbf" "9.0\n")), 3,
-      {"cyrillic.toml:1: not valid TOML: a character other than ASCII outside a string"});
+  add("toml_non_ascii_outside_a_string",
+      sim(write("cyrillic.toml",
+                "a = \xd0\xbf"
+                "9.0\n")),
+      3, {"cyrillic.toml:1: not valid TOML: a character other than ASCII outside a string"});
   add("toml_non_ascii_bare_key", sim(write("key.toml", "[campaign]\n\xd0\xbf = 1\n")), 3,
       {"key.toml:2: not valid TOML"});
 
   // 6. Options: a bad value is a usage error (2), named.
-  const auto good = campaign("good", "");
+  const auto good = [] {
+    Shared shared;
+    return campaign("good", "");
+  }();
   for (const auto& [value, says] : std::vector<std::pair<std::string, std::string>>{
            {"0", "--speed is 0 x; must be in [0.01, 5000] x"},
            {"-1", "--speed is -1 x"},
@@ -360,9 +386,12 @@ std::vector<Case> cases() {
   add("run_seed_negative", "run --simulate --seed -1 " + good, 2, {"--seed must not be negative"});
   add("run_unknown_option", "run --simulate --sped 10 " + good, 2, {"unknown option '--sped'"});
   add("run_report_format", "run --simulate --report-format docx " + good, 2, {"--report-format"});
-  const auto log = write("ok-log.csv",
-                         "# tvac-log/1\n# sample_period_s: 4\nt_s,T0_c,T1_c,T2_c,T3_c,heater_w,"
-                         "T4_ref_c\n0,20,20,20,20,0,20\n4,20,20,20,20,0,20\n");
+  const auto log = [] {
+    Shared shared;
+    return write("ok-log.csv",
+                 "# tvac-log/1\n# sample_period_s: 4\nt_s,T0_c,T1_c,T2_c,T3_c,heater_w,"
+                 "T4_ref_c\n0,20,20,20,20,0,20\n4,20,20,20,20,0,20\n");
+  }();
   for (const auto& [value, says] : std::vector<std::pair<std::string, std::string>>{
            {"nan", "--gain must be a finite number in (0, 10] W/(K s), got nan"},
            {"-1", "--gain is -1 W/(K s)"},
@@ -382,7 +411,8 @@ std::vector<Case> cases() {
   add("replay_init_bad", "replay " + log + " --no-series --init soon", 2, {"--init takes"});
 
   // 7. Logs: what is malformed names its line and column; a missing value is not malformed.
-  const std::string head = "# tvac-log/1\n# sample_period_s: 4\nt_s,segment,T0_c,T1_c,T2_c,T3_c,heater_w,T4_ref_c\n";
+  const std::string head =
+      "# tvac-log/1\n# sample_period_s: 4\nt_s,segment,T0_c,T1_c,T2_c,T3_c,heater_w,T4_ref_c\n";
   auto logCase = [&](const std::string& name, const std::string& rows,
                      std::vector<std::string> says) {
     const auto file = write(name + ".csv", head + "0,0,20,20,20,20,0,20\n" + rows);
@@ -405,14 +435,13 @@ std::vector<Case> cases() {
   logCase("long_line", "4,0,20,20,20,20,0," + std::string(70000, '2') + "\n",
           {"a line longer than 65536 bytes"});
   add("log_is_a_fifo", "replay " + fifo + " --no-series", 3, {"is a FIFO, not a regular file"});
-  add("log_missing_column",
-      "replay " + write("nocol.csv", "t_s,T0_c\n0,1\n") + " --no-series", 3,
+  add("log_missing_column", "replay " + write("nocol.csv", "t_s,T0_c\n0,1\n") + " --no-series", 3,
       {"nocol.csv:1: 'T1_c': the header has no such column"});
 
   // 8. Records: another SQLite file, a newer schema.
   const auto other = (fs::path(dir()) / "other.sqlite").string();
-  fs::remove(other);
-  {
+  if (Shared shared; shouldWrite()) {
+    fs::remove(other);
     sqlite3* db = nullptr;
     sqlite3_open(other.c_str(), &db);
     sqlite3_exec(db, "CREATE TABLE inventory (item TEXT);", nullptr, nullptr, nullptr);
@@ -423,8 +452,8 @@ std::vector<Case> cases() {
   add("report_on_another_sqlite_file", "report " + other, 3,
       {other + ": not a tvac-bench campaign record"});
   const auto future = (fs::path(dir()) / "future.db").string();
-  fs::remove(future);
-  {
+  if (Shared shared; shouldWrite()) {
+    fs::remove(future);
     sqlite3* db = nullptr;
     sqlite3_open(future.c_str(), &db);
     sqlite3_exec(db,
@@ -434,8 +463,7 @@ std::vector<Case> cases() {
     sqlite3_close(db);
   }
   add("run_db_of_a_future_schema", "run --simulate --no-report --db " + future + " " + good, 3,
-      {future + ": was written by a newer tvac-bench (record schema 99)",
-       "will not append to it"});
+      {future + ": was written by a newer tvac-bench (record schema 99)", "will not append to it"});
   add("report_of_a_future_schema", "report " + future, 3,
       {future + ": was written by a newer tvac-bench (record schema 99)"});
   return out;
@@ -446,31 +474,33 @@ const std::vector<Case>& allCases() {
   return kCases;
 }
 
-std::size_t simulatorFolders() {
-  std::size_t n = 0;
-  std::error_code ec;
-  for (const auto& e : fs::directory_iterator("/tmp", ec)) {
-    if (e.path().filename().string().starts_with("tvac-bench-sim-")) ++n;
-  }
-  return n;
-}
-
 class MalformedInput : public ::testing::TestWithParam<std::size_t> {};
 
 TEST(MalformedInputs, TheTableHoldsAtLeastTheIssuesBreadth) { EXPECT_GE(allCases().size(), 178u); }
 
 TEST_P(MalformedInput, IsRefusedNamingWhereBeforeAnythingStarts) {
-  const auto& c = allCases()[GetParam()];
-  const auto before = simulatorFolders();
+  fs::create_directories(dir());
+  g_writing = true;
+  g_target = GetParam();
+  const auto built = cases();  // this time with this case's files
+  ASSERT_EQ(built.size(), allCases().size());
+  const auto& c = built[GetParam()];
+  ASSERT_EQ(c.name, allCases()[GetParam()].name);
+  // Simulators would make their folder in $TMPDIR: one of this case's own, which must stay empty.
+  const auto tmp = (fs::path(dir()) / "tmp").string();
+  fs::create_directories(tmp);
   // Bounded: a FIFO with no writer, or a busy loop, would hang a reader that opened it.
-  const auto r = tvac::testing::runCommand("timeout 20 " + std::string(TVAC_BENCH_EXE) + " " +
-                                           c.command + " </dev/null");
+  const auto r =
+      tvac::testing::runCommand("TMPDIR=" + tmp + " timeout 20 " + std::string(TVAC_BENCH_EXE) +
+                                " " + c.command + " </dev/null");
   EXPECT_EQ(r.code, c.code) << c.command << "\n" << r.output;
   for (const auto& f : c.fragments) {
     EXPECT_NE(r.output.find(f), std::string::npos) << "missing: " << f << "\n" << r.output;
   }
   EXPECT_EQ(r.output.find("simulators on"), std::string::npos) << "a simulator started";
-  EXPECT_EQ(simulatorFolders(), before) << "a simulator folder appeared";
+  EXPECT_TRUE(fs::is_empty(tmp)) << "a simulator folder appeared";
+  std::error_code ec;
+  fs::remove_all(dir(), ec);
 }
 
 INSTANTIATE_TEST_SUITE_P(Cases, MalformedInput, ::testing::Range<std::size_t>(0, allCases().size()),

@@ -146,12 +146,12 @@ TEST(RunCli, AMalformedCampaignIsRejectedBeforeAnyInstrumentIsTouched) {
 TEST(RunCli, ASimulatedCampaignPassesAndAnImpossibleLimitExitsWith4) {
   removeDb(temp("pass.db"));
   removeDb(temp("fail.db"));
-  auto r = run("run --simulate --speed 500 " +
+  auto r = run("run --simulate --speed 200 " +
                writeCampaign("pass", "[[limit]]\nmetric = \"rmse_c\"\nmax = 40\n"));
   EXPECT_EQ(r.code, 0) << r.output;
   EXPECT_NE(r.output.find("passed: all limits met"), std::string::npos) << r.output;
   EXPECT_NE(r.output.find("RMSE"), std::string::npos);
-  r = run("run --simulate --speed 500 " +
+  r = run("run --simulate --speed 200 " +
           writeCampaign("fail", "[[limit]]\nmetric = \"rmse_c\"\nmax = 0.001\n"));
   EXPECT_EQ(r.code, 4) << r.output;
   EXPECT_NE(r.output.find("FAIL rmse_c (whole) <= 0.001"), std::string::npos) << r.output;
@@ -162,7 +162,7 @@ TEST(RunCli, TheShippedTestOneToThreeCampaignPassesItsLimitsOnTheSimulators) {
   const auto db = temp("shipped.db");
   removeDb(db);
   std::filesystem::remove_all(temp("shipped-reports"));
-  const auto r = run("run --simulate --speed 400 --db " + db + " " + TVAC_SOURCE_DIR +
+  const auto r = run("run --simulate --speed 250 --db " + db + " " + TVAC_SOURCE_DIR +
                      "/campaigns/simulated.toml");
   EXPECT_EQ(r.code, 0) << r.output;
   EXPECT_EQ(queryLong(db, "SELECT COUNT(*) FROM runs WHERE state = 'passed'"), 3);
@@ -261,10 +261,12 @@ TEST(RunCli, KillMinus9MidRunLosesNoCommittedSampleAndResumeFinishes) {
   EXPECT_EQ(exported.code, 0) << exported.output;
   std::ifstream csv(temp("crash-export") + "/run-1.csv");
   std::string csv_text((std::istreambuf_iterator<char>(csv)), {});
-  EXPECT_NE(csv_text.find("# state: interrupted (not closed)"), std::string::npos) << csv_text.substr(0, 400);
+  EXPECT_NE(csv_text.find("# state: interrupted (not closed)"), std::string::npos)
+      << csv_text.substr(0, 400);
 
-  const auto r = run("run --resume --simulate --speed 500 " + campaign);
-  for (const auto& f : folders) EXPECT_FALSE(std::filesystem::exists(f)) << f << " was not cleaned up";
+  const auto r = run("run --resume --simulate --speed 200 " + campaign);
+  for (const auto& f : folders)
+    EXPECT_FALSE(std::filesystem::exists(f)) << f << " was not cleaned up";
   EXPECT_EQ(r.code, 0) << r.output;
   EXPECT_NE(r.output.find("marked interrupted"), std::string::npos) << r.output;
   EXPECT_NE(r.output.find("resuming crash at test 1"), std::string::npos) << r.output;
@@ -272,7 +274,7 @@ TEST(RunCli, KillMinus9MidRunLosesNoCommittedSampleAndResumeFinishes) {
   EXPECT_EQ(queryLong(db, "SELECT COUNT(*) FROM runs WHERE state = 'passed'"), 2);
   EXPECT_GE(queryLong(db, "SELECT COUNT(*) FROM samples WHERE run_id = 1"), before);
   // Nothing left to resume now.
-  const auto again = run("run --resume --simulate --speed 500 " + campaign);
+  const auto again = run("run --resume --simulate --speed 200 " + campaign);
   EXPECT_EQ(again.code, 0);
   EXPECT_NE(again.output.find("nothing to resume"), std::string::npos) << again.output;
 }

@@ -632,8 +632,9 @@ TEST(Sequencer, ARunTheBenchCannotFollowEndsAsAnErrorNotAPass) {
   EXPECT_NE(out.reason.find("the bench fell behind its clock: the profile took 5.0 % longer"),
             std::string::npos)
       << out.reason;
-  EXPECT_EQ(count(b.rec, "SELECT COUNT(*) FROM events WHERE kind = 'fault' AND message LIKE "
-                         "'the bench is % s behind its schedule%'"),
+  EXPECT_EQ(count(b.rec,
+                  "SELECT COUNT(*) FROM events WHERE kind = 'fault' AND message LIKE "
+                  "'the bench is % s behind its schedule%'"),
             1);
 }
 
