@@ -9,6 +9,7 @@
 #include <thread>
 
 #include "bench/freshness.h"
+#include "common/number_text.h"
 #include "drivers/registry.h"
 #include "estimator/estimator.h"
 #include "estimator/io/model_file.h"
@@ -520,17 +521,8 @@ struct Sequencer::Impl {
   AlignedSample last_sample;
   std::map<std::string, std::string> last_error;  // device -> its last failure
 
-  static std::string fixed(double v, int decimals) {
-    if (!std::isfinite(v)) return "-";
-    char buf[32];
-    std::snprintf(buf, sizeof buf, "%.*f", decimals, v);
-    return buf;
-  }
-  static std::string number(double v) {
-    char buf[32];
-    std::snprintf(buf, sizeof buf, "%g", v);
-    return buf;
-  }
+  static std::string fixed(double v, int decimals) { return fixedText(v, decimals); }
+  static std::string number(double v) { return shortText(v); }
 
   std::map<std::string, std::string> readingTexts() const {
     auto f = fixed;
