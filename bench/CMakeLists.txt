@@ -1,12 +1,12 @@
 # tvac_bench: composes the estimator, profiles and twin: logs, replay, the offline campaign.
 configure_file(version.h.in ${CMAKE_CURRENT_BINARY_DIR}/version.h @ONLY)
-add_library(tvac_bench log_csv.cpp replay.cpp tables.cpp offline.cpp campaign.cpp settings.cpp record_lock.cpp recorder.cpp freshness.cpp sequencer.cpp
-            campaign_run.cpp record_io.cpp record_db.cpp embedded_sim.cpp
+add_library(tvac_bench log_csv.cpp replay.cpp tables.cpp offline.cpp campaign.cpp settings.cpp freshness.cpp sequencer.cpp
+            campaign_run.cpp record_io.cpp embedded_sim.cpp
             instrument_session.cpp)
 target_include_directories(tvac_bench PUBLIC ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR})
 target_link_libraries(tvac_bench PUBLIC tvac_estimator tvac_model_io tvac_profiles tvac_twin
-                      tvac_drivers tvac_sim
-                      PRIVATE SQLite::SQLite3 tvac_options)
+                      tvac_drivers tvac_sim tvac_record
+                      PRIVATE tvac_options)
 
 # Identification data from logs and records, for identify, tune and the calibration tests.
 add_library(tvac_bench_identify identify_data.cpp)

@@ -10,6 +10,7 @@
 #include "common/text_file.h"
 #include "common/toml_reader.h"
 #include "drivers/registry.h"
+#include "estimator/metrics.h"
 #include "profiles/profile_file.h"
 
 namespace tvac::bench {
@@ -275,16 +276,17 @@ Campaign parseCampaign(const std::string& text, const std::string& file,
     c.tests.push_back(std::move(e));
   }
 
-  static const std::vector<std::string> kMetrics = {"rmse_c", "mean_abs_c", "max_abs_c",
-                                                    "r2",     "slope",      "intercept_abs_c"};
+  std::string limit_metrics;  // the metric table's names a limit may use
+  for (const auto& m : estimator::metricTable()) {
+    if (m.limit) limit_metrics += (limit_metrics.empty() ? "" : ", ") + std::string(m.name);
+  }
   for (const auto& t : root.tableArray("limit")) {
     t.rejectUnknownKeys({"metric", "scope", "segment", "min", "max"});
     AcceptanceLimit l;
     l.line = t.line();
     l.metric = t.string("metric");
-    if (std::find(kMetrics.begin(), kMetrics.end(), l.metric) == kMetrics.end()) {
-      t.fail("metric", "unknown metric '" + l.metric +
-                           "'; use rmse_c, mean_abs_c, max_abs_c, r2, slope or intercept_abs_c");
+    if (const auto* m = estimator::findMetric(l.metric); !m || !m->limit) {
+      t.fail("metric", "unknown metric '" + l.metric + "'; use one of: " + limit_metrics);
     }
     l.scope = t.optionalString("scope").value_or("whole");
     if (l.scope == "segment") {

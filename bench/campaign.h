@@ -26,7 +26,7 @@ struct InstrumentConfig {
 
 /// An acceptance limit on the estimate's error metrics.
 struct AcceptanceLimit {
-  std::string metric;   ///< rmse_c, mean_abs_c, max_abs_c, r2, slope, intercept_abs_c
+  std::string metric;   ///< a metric of estimator::metricTable() that limits may use
   std::string scope;    ///< whole, settled, or segment
   std::string segment;  ///< for scope = segment: the segment's name
   std::optional<double> min, max;

@@ -36,6 +36,7 @@
 #include "estimator/sensor_estimator.h"
 #include "profiles/mission.h"
 #include "profiles/profile_file.h"
+#include "record/export.h"
 #include "reports/report_writer.h"
 #include "version.h"
 
@@ -271,23 +272,24 @@ int cmdExport(const Argv& argv) {
        {"out", "PATH", "the CSV file (with --run) or folder (default: beside the database)"}});
   if (!args.parse(argv)) return kExitOk;
   const auto& db = args.positional()[0];
-  if (!std::filesystem::exists(db)) throw InputError(db, 0, "", "no such campaign database");
+  const record::RecordReader record(db);
   const long run = args.integer("run", 0);
   if (run > 0) {
     const auto out = args.value("out", std::filesystem::path(db).replace_extension("").string() +
                                            "-run-" + std::to_string(run) + ".csv");
-    const auto rows = exportRunCsv(db, run, out);
+    const auto rows = record::exportRunCsv(record, run, out);
     std::cout << "run " << run << ": " << rows << " samples -> " << out << "\n";
     return kExitOk;
   }
   const auto dir = args.value("out", std::filesystem::path(db).parent_path().string());
   std::error_code ec;
   std::filesystem::create_directories(dir.empty() ? "." : dir, ec);
-  for (long id : recordedRuns(db)) {
+  for (const auto& r : record.runs()) {
+    const auto id = r.id;
     const auto out =
         (std::filesystem::path(dir.empty() ? "." : dir) / ("run-" + std::to_string(id) + ".csv"))
             .string();
-    const auto rows = exportRunCsv(db, id, out);
+    const auto rows = record::exportRunCsv(record, id, out);
     std::cout << "run " << id << ": " << rows << " samples -> " << out << "\n";
   }
   return kExitOk;

@@ -1,24 +1,17 @@
 #pragma once
-/// Reading the campaign record back: CSV export (docs/record.md) and replay of recorded runs
-/// through the estimator, compared with what was recorded live.
+/// Recorded runs through the estimator again (replay), and a run's series for review; through the
+/// record's typed reader (record/reader.h), never SQL.
 
 #include <array>
-#include <ostream>
 #include <string>
 #include <vector>
 
 #include "estimator/estimator.h"
 #include "estimator/metrics.h"
 #include "estimator/thermal_model.h"
+#include "record/reader.h"
 
 namespace tvac::bench {
-
-/// Writes one run's aligned samples as CSV (columns and units in docs/record.md); returns the
-/// number of rows. Throws InputError naming the database or the output file.
-std::size_t exportRunCsv(const std::string& db_path, long run_id, const std::string& out_path);
-
-/// The ids of every run in a record, in order.
-std::vector<long> recordedRuns(const std::string& db_path);
 
 struct RecordReplay {
   long run_id = 0;
@@ -36,6 +29,9 @@ std::vector<RecordReplay> replayRecord(const std::string& db_path,
                                        long run_id = 0);
 
 /// The replayed estimate of one run, one value per recorded sample (record order).
+std::vector<double> replayRunEstimate(const record::RecordReader& record, long run_id,
+                                      const estimator::ThermalModel& model,
+                                      const estimator::EstimatorSettings& settings);
 std::vector<double> replayRunEstimate(const std::string& db_path, long run_id,
                                       const estimator::ThermalModel& model,
                                       const estimator::EstimatorSettings& settings);
@@ -46,6 +42,10 @@ struct RunSeries {
   std::array<std::vector<double>, 4> nodes;
   std::vector<int> segment;
 };
+RunSeries loadRunSeries(const record::RecordReader& record, long run_id);
 RunSeries loadRunSeries(const std::string& db_path, long run_id);
+
+/// The ids of every run in a record, in order.
+std::vector<long> recordedRuns(const std::string& db_path);
 
 }  // namespace tvac::bench

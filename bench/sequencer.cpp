@@ -70,16 +70,12 @@ std::vector<InstrumentStatus> instrumentStatuses(const Campaign& c, const Instru
 
 namespace {
 
-double metricValue(const AcceptanceLimit& l, const estimator::ErrorMetrics& m) {
-  if (l.metric == "rmse_c") return m.rmse_c;
-  if (l.metric == "mean_abs_c") return std::abs(m.mean_c);
-  if (l.metric == "max_abs_c") return std::max(std::abs(m.max_c), std::abs(m.min_c));
-  if (l.metric == "r2") return m.r2;
-  if (l.metric == "slope") return m.slope;
-  return std::abs(m.intercept_c);
-}
-
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+
+double metricValue(const AcceptanceLimit& l, const estimator::ErrorMetrics& m) {
+  const auto* def = estimator::findMetric(l.metric);
+  return def ? def->value(m) : kNaN;  // the campaign parser admits only the table's names
+}
 
 }  // namespace
 
@@ -105,6 +101,15 @@ std::vector<LimitResult> evaluateLimits(const Campaign& c, const profiles::Profi
     r.passed =
         std::isfinite(r.value) && (!l.min || r.value >= *l.min) && (!l.max || r.value <= *l.max);
     out.push_back(r);
+  }
+  return out;
+}
+
+std::vector<record::LimitRecord> limitRecords(const std::vector<LimitResult>& limits) {
+  std::vector<record::LimitRecord> out;
+  for (const auto& l : limits) {
+    out.push_back({l.limit.describe(), l.limit.metric, l.limit.scope, l.limit.segment, l.limit.min,
+                   l.limit.max, l.value, l.passed});
   }
   return out;
 }
@@ -751,6 +756,8 @@ TestOutcome Sequencer::runTest(int index) {
             l.limit.describe() + ": " + std::to_string(l.value) + (l.passed ? " pass" : " FAIL"));
     pass = pass && l.passed;
   }
+  // The verdict as judged now goes into the record: reports read it, they do not judge again.
+  rec_.limits(x.run, limitRecords(x.outcome.limits));
   auto out = finish(pass ? RunState::kPassed : RunState::kFailed,
                     pass ? "all limits met" : "acceptance limits not met");
   out.limits = x.outcome.limits;

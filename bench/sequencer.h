@@ -16,11 +16,17 @@
 
 #include "bench/campaign.h"
 #include "bench/clock.h"
-#include "bench/recorder.h"
 #include "drivers/instrument.h"
 #include "estimator/metrics.h"
+#include "record/writer.h"
 
 namespace tvac::bench {
+
+// The record's types, as the bench writes them.
+using AlignedSample = record::Sample;
+using record::Recorder;
+using record::RunState;
+using record::runStateName;
 
 struct Instruments {
   std::unique_ptr<drivers::Chamber> chamber;
@@ -136,5 +142,7 @@ std::vector<InstrumentStatus> instrumentStatuses(const Campaign& c, const Instru
 /// Checks a test's metrics against the campaign's limits.
 std::vector<LimitResult> evaluateLimits(const Campaign& c, const profiles::Profile& profile,
                                         const estimator::TestMetrics& estimate);
+/// The limits as the record keeps them.
+std::vector<record::LimitRecord> limitRecords(const std::vector<LimitResult>& limits);
 
 }  // namespace tvac::bench

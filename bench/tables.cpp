@@ -24,23 +24,6 @@ std::string padRight(const std::string& s, std::size_t width) {
   return cps >= width ? s : s + std::string(width - cps, ' ');
 }
 
-struct Row {
-  const char* label;
-  double (*get)(const ErrorMetrics&);
-  int decimals;
-};
-
-const Row kRows[] = {
-    {"MAX", [](const ErrorMetrics& m) { return m.max_c; }, 2},
-    {"MEAN", [](const ErrorMetrics& m) { return m.mean_c; }, 2},
-    {"MIN", [](const ErrorMetrics& m) { return m.min_c; }, 2},
-    {"RMSE", [](const ErrorMetrics& m) { return m.rmse_c; }, 2},
-    {"R²", [](const ErrorMetrics& m) { return m.r2; }, 3},
-    {"slope", [](const ErrorMetrics& m) { return m.slope; }, 3},
-    {"intercept", [](const ErrorMetrics& m) { return m.intercept_c; }, 2},
-    {"samples", [](const ErrorMetrics& m) { return static_cast<double>(m.count); }, 0},
-};
-
 void printPairTable(std::ostream& out, const std::vector<std::string>& groups,
                     const std::vector<std::pair<ErrorMetrics, ErrorMetrics>>& cols,
                     const std::string& raw_label) {
@@ -51,11 +34,17 @@ void printPairTable(std::ostream& out, const std::vector<std::string>& groups,
   for (std::size_t i = 0; i < groups.size(); ++i)
     out << pad(raw_label, kCell) << pad("estimate", kCell);
   out << "\n";
-  for (const auto& row : kRows) {
-    out << padRight(row.label, kLabel);
+  // The metric table's rows, the sample count last.
+  std::vector<const estimator::MetricDef*> rows;
+  for (const auto& def : estimator::metricTable()) {
+    if (def.shown && def.name != "count") rows.push_back(&def);
+  }
+  rows.push_back(estimator::findMetric("count"));
+  for (const auto* row : rows) {
+    out << padRight(std::string(row->label), kLabel);
     for (const auto& [raw, est] : cols) {
-      out << pad(fixedText(row.get(raw), row.decimals), kCell)
-          << pad(fixedText(row.get(est), row.decimals), kCell);
+      out << pad(fixedText(row->value(raw), row->decimals), kCell)
+          << pad(fixedText(row->value(est), row->decimals), kCell);
     }
     out << "\n";
   }
@@ -98,20 +87,12 @@ void jsonString(std::ostringstream& o, const std::string& s) {
 }
 
 void jsonMetrics(std::ostringstream& o, const ErrorMetrics& m) {
-  o << "{\"count\":" << m.count << ",\"max_c\":";
-  jsonNumber(o, m.max_c);
-  o << ",\"mean_c\":";
-  jsonNumber(o, m.mean_c);
-  o << ",\"min_c\":";
-  jsonNumber(o, m.min_c);
-  o << ",\"rmse_c\":";
-  jsonNumber(o, m.rmse_c);
-  o << ",\"r2\":";
-  jsonNumber(o, m.r2);
-  o << ",\"slope\":";
-  jsonNumber(o, m.slope);
-  o << ",\"intercept_c\":";
-  jsonNumber(o, m.intercept_c);
+  o << "{\"count\":" << m.count;
+  for (const auto& def : estimator::metricTable()) {
+    if (!def.shown || def.name == "count") continue;
+    o << ",\"" << def.name << "\":";
+    jsonNumber(o, def.value(m));
+  }
   o << "}";
 }
 

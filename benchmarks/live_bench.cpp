@@ -15,7 +15,6 @@
 #include <thread>
 
 #include "bench/campaign.h"
-#include "bench/recorder.h"
 #include "bench/sequencer.h"
 #include "drivers/sim/server.h"
 

@@ -13,7 +13,7 @@
 #include <fstream>
 #include <string>
 
-#include "bench/recorder.h"
+#include "bench/sequencer.h"
 #include "common/text_file.h"
 #include "estimator/io/model_file.h"
 #include "profiles/profile_file.h"

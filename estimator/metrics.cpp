@@ -1,6 +1,9 @@
 #include "estimator/metrics.h"
 
+#include <algorithm>
 #include <cmath>
+#include <stdexcept>
+#include <string>
 
 namespace tvac::estimator {
 
@@ -79,6 +82,50 @@ ErrorMetrics averageOverTests(const std::vector<ErrorMetrics>& tests) {
   avg.slope = slope / k;
   avg.intercept_c = intercept / k;
   return avg;
+}
+
+namespace {
+
+std::vector<MetricDef>& table() {
+  static std::vector<MetricDef> kTable = {
+      {"max_c", "MAX", "°C", 2, [](const ErrorMetrics& m) { return m.max_c; }},
+      {"mean_c", "MEAN", "°C", 2, [](const ErrorMetrics& m) { return m.mean_c; }},
+      {"min_c", "MIN", "°C", 2, [](const ErrorMetrics& m) { return m.min_c; }},
+      {"rmse_c", "RMSE", "°C", 2, [](const ErrorMetrics& m) { return m.rmse_c; }, true, true},
+      {"r2", "R²", "", 3, [](const ErrorMetrics& m) { return m.r2; }, true, true},
+      {"slope", "slope", "", 3, [](const ErrorMetrics& m) { return m.slope; }, true, true},
+      {"intercept_c", "intercept", "°C", 2, [](const ErrorMetrics& m) { return m.intercept_c; }},
+      {"count", "samples", "", 0,
+       [](const ErrorMetrics& m) { return static_cast<double>(m.count); }},
+      // For limits only: magnitudes of the signed ones.
+      {"mean_abs_c", "|MEAN|", "°C", 2, [](const ErrorMetrics& m) { return std::abs(m.mean_c); },
+       false, true},
+      {"max_abs_c", "max |e|", "°C", 2,
+       [](const ErrorMetrics& m) { return std::max(std::abs(m.max_c), std::abs(m.min_c)); }, false,
+       true},
+      {"intercept_abs_c", "|intercept|", "°C", 2,
+       [](const ErrorMetrics& m) { return std::abs(m.intercept_c); }, false, true},
+  };
+  return kTable;
+}
+
+}  // namespace
+
+const std::vector<MetricDef>& metricTable() { return table(); }
+
+const MetricDef* findMetric(std::string_view name) {
+  for (const auto& d : table()) {
+    if (d.name == name) return &d;
+  }
+  return nullptr;
+}
+
+void registerMetric(const MetricDef& def) {
+  if (findMetric(def.name) || !def.value) {
+    throw std::invalid_argument("metric '" + std::string(def.name) +
+                                "' is already in the table, or has no value function");
+  }
+  table().push_back(def);
 }
 
 }  // namespace tvac::estimator

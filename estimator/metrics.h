@@ -12,6 +12,7 @@
 #include <cstddef>
 #include <limits>
 #include <map>
+#include <string_view>
 #include <vector>
 
 namespace tvac::estimator {
@@ -71,5 +72,26 @@ class TestMetricsAccumulator {
 
 /// Table 5's AVG column: the arithmetic mean of each metric over tests (count is summed).
 ErrorMetrics averageOverTests(const std::vector<ErrorMetrics>& tests);
+
+/// One metric as every place that lists metrics knows it: the campaign's limits, the record, the
+/// JSON, PDF and HTML reports, the command line's tables. A new metric that follows from the
+/// accumulated statistics is one row of metricTable() (docs/reports.md).
+struct MetricDef {
+  std::string_view name;   ///< "rmse_c": in limits, the record and JSON
+  std::string_view label;  ///< "RMSE": a table row
+  std::string_view unit;   ///< "°C", "" for a pure number
+  int decimals = 2;        ///< in tables
+  double (*value)(const ErrorMetrics&) = nullptr;
+  bool shown = true;   ///< a row of the metrics tables and a key of the JSON metrics objects
+  bool limit = false;  ///< acceptance limits may name it
+};
+
+/// Every metric, in the order tables show them.
+const std::vector<MetricDef>& metricTable();
+/// The row of that name, or nullptr.
+const MetricDef* findMetric(std::string_view name);
+/// Adds a row (an extension, or a test's own metric); a name already there is refused
+/// (std::invalid_argument). Call it before anything reads the table.
+void registerMetric(const MetricDef& def);
 
 }  // namespace tvac::estimator

@@ -16,9 +16,9 @@
 #include <cmath>
 #include <thread>
 
-#include "bench/record_db.h"
 #include "estimator/io/model_file.h"
 #include "gui/time_chart.h"
+#include "record/reader.h"
 #include "reports/document.h"
 #include "reports/report_writer.h"
 
@@ -159,17 +159,15 @@ ReviewPage::~ReviewPage() {
 int ReviewPage::runCount() const { return runs_->count(); }
 
 void ReviewPage::openRecord(const QString& path) {
-  bench::RecordDb db(path.toStdString());  // InputError if it is not a record
-  auto q = db.query("SELECT id, test_index, profile, state, started_utc FROM runs ORDER BY id");
+  const record::RecordReader db(path.toStdString());  // InputError if it is not a record
   runs_->clear();
-  while (q.step()) {
-    runs_->addItem(
-        QString("run %1: test %2, %3 (%4, %5)")
-            .arg(q.integer(0))
-            .arg(q.integer(1) + 1)
-            .arg(QString::fromStdString(q.text(2)), QString::fromStdString(db.runState(q.text(3))),
-                 QString::fromStdString(q.text(4))),
-        QVariant::fromValue<qlonglong>(q.integer(0)));
+  for (const auto& r : db.runs()) {
+    runs_->addItem(QString("run %1: test %2, %3 (%4, %5)")
+                       .arg(r.id)
+                       .arg(r.test_index + 1)
+                       .arg(QString::fromStdString(r.profile), QString::fromStdString(r.state),
+                            QString::fromStdString(r.started_utc)),
+                   QVariant::fromValue<qlonglong>(r.id));
   }
   db_ = path;
   if (runs_->count() > 0) showRun(runs_->itemData(runs_->count() - 1).toLongLong());
@@ -235,9 +233,8 @@ void ReviewPage::rerun() {
   // The model the run used, as recorded with it.
   std::string model_text;
   {
-    bench::RecordDb db(db_.toStdString());
-    auto q = db.query("SELECT model_text FROM runs WHERE id = ?1");
-    if (q.bind(1, run_).step()) model_text = q.text(0);
+    const record::RecordReader db(db_.toStdString());
+    if (db.hasRun(run_)) model_text = db.run(run_, record::RecordReader::header()).model_text;
   }
   busy_ = true;
   rerun_button_->setEnabled(false);

@@ -42,21 +42,13 @@ std::string duration(double s) {
 /// Table 5's rows for a list of metric columns.
 void metricRows(Table& t, const std::vector<const estimator::ErrorMetrics*>& cols,
                 const std::string& prefix) {
-  struct Row {
-    const char* name;
-    double estimator::ErrorMetrics::*field;
-    int decimals;
-  };
-  static const Row rows[] = {{"MAX (°C)", &estimator::ErrorMetrics::max_c, 2},
-                             {"MEAN (°C)", &estimator::ErrorMetrics::mean_c, 2},
-                             {"MIN (°C)", &estimator::ErrorMetrics::min_c, 2},
-                             {"RMSE (°C)", &estimator::ErrorMetrics::rmse_c, 2},
-                             {"R²", &estimator::ErrorMetrics::r2, 3},
-                             {"slope", &estimator::ErrorMetrics::slope, 3},
-                             {"intercept (°C)", &estimator::ErrorMetrics::intercept_c, 2}};
-  for (const auto& r : rows) {
-    std::vector<Cell> cells{{prefix + r.name}};
-    for (const auto* m : cols) cells.push_back({formatNumber(m->*r.field, r.decimals)});
+  // The table's metrics, one row each; the sample count last.
+  for (const auto& def : estimator::metricTable()) {
+    if (!def.shown || def.name == "count") continue;
+    std::vector<Cell> cells{
+        {prefix + std::string(def.label) +
+         (def.unit.empty() ? std::string() : " (" + std::string(def.unit) + ")")}};
+    for (const auto* m : cols) cells.push_back({formatNumber(def.value(*m), def.decimals)});
     t.rows.push_back(cells);
   }
   std::vector<Cell> n{{prefix + "samples"}};

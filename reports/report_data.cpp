@@ -8,10 +8,10 @@
 #include <unordered_set>
 
 #include "bench/campaign.h"
-#include "bench/record_db.h"
 #include "bench/record_io.h"
 #include "common/input_error.h"
 #include "estimator/kalman.h"
+#include "record/reader.h"
 #include "reports/decimate.h"
 
 namespace tvac::reports {
@@ -19,11 +19,15 @@ namespace {
 
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
-bool sameMetrics(const estimator::ErrorMetrics& a, const estimator::ErrorMetrics& b) {
+/// The recorded values equal the recomputed ones, metric by metric (those both know).
+bool sameMetrics(const estimator::ErrorMetrics& computed,
+                 const std::map<std::string, double>& recorded) {
   auto same = [](double x, double y) { return x == y || (std::isnan(x) && std::isnan(y)); };
-  return a.count == b.count && same(a.max_c, b.max_c) && same(a.mean_c, b.mean_c) &&
-         same(a.min_c, b.min_c) && same(a.rmse_c, b.rmse_c) && same(a.r2, b.r2) &&
-         same(a.slope, b.slope) && same(a.intercept_c, b.intercept_c);
+  for (const auto& def : estimator::metricTable()) {
+    const auto it = recorded.find(std::string(def.name));
+    if (it != recorded.end() && !same(def.value(computed), it->second)) return false;
+  }
+  return true;
 }
 
 struct RunRow {
@@ -31,39 +35,27 @@ struct RunRow {
   std::string config_text, model_text, profile_text;
 };
 
-RunRow readRun(bench::RecordDb& db, std::int64_t run_id) {
-  const bool has_profile_text = db.hasColumn("runs", "profile_text");
-  auto q = db.query(
-      "SELECT r.test_index, r.profile, r.profile_spec, r.state, r.reason, r.started_utc, "
-      "r.ended_utc, r.config_text, r.model_text, r.software_version, " +
-      std::string(has_profile_text ? "r.profile_text" : "NULL") +
-      ", c.name, c.operator, c.payload_serial, c.chamber, c.notes FROM runs r LEFT JOIN campaign "
-      "c ON c.id = 1 WHERE r.id = ?1");
-  if (!q.bind(1, run_id).step()) {
-    throw InputError(db.path(), 0, "run",
-                     "no run " + std::to_string(run_id) + " in this record (tvac-bench replay " +
-                         db.path() + " lists them)");
-  }
+RunRow readRun(const record::RunRecord& rec, const std::string& path) {
   RunRow r;
   auto& h = r.header;
-  h.record = db.path();
-  h.run_id = run_id;
-  h.test_index = static_cast<int>(q.integer(0));
-  h.test_name = q.text(1);
-  h.profile_spec = q.text(2);
-  h.state = db.runState(q.text(3));
-  h.reason = q.text(4);
-  h.started_utc = q.text(5);
-  h.ended_utc = q.text(6);
-  r.config_text = q.text(7);
-  r.model_text = q.text(8);
-  h.software_version = q.text(9);
-  r.profile_text = q.text(10);
-  h.campaign = q.text(11);
-  h.operator_name = q.text(12);
-  h.payload_serial = q.text(13);
-  h.chamber = q.text(14);
-  h.notes = q.text(15);
+  h.record = path;
+  h.run_id = rec.run.id;
+  h.test_index = rec.run.test_index;
+  h.test_name = rec.run.profile;
+  h.profile_spec = rec.run.profile_spec;
+  h.state = rec.run.state;
+  h.reason = rec.run.reason;
+  h.started_utc = rec.run.started_utc;
+  h.ended_utc = rec.run.ended_utc;
+  r.config_text = rec.config_text;
+  r.model_text = rec.model_text;
+  h.software_version = rec.software_version;
+  r.profile_text = rec.profile_text;
+  h.campaign = rec.campaign.name;
+  h.operator_name = rec.campaign.operator_name;
+  h.payload_serial = rec.campaign.payload_serial;
+  h.chamber = rec.campaign.chamber;
+  h.notes = rec.campaign.notes;
   h.config_sha256 = sha256Hex(r.config_text);
   h.model_sha256 = sha256Hex(r.model_text);
   h.profile_sha256 = r.profile_text.empty() ? "" : sha256Hex(r.profile_text);
@@ -113,14 +105,14 @@ estimator::TestMetrics scoreSeries(const bench::RunSeries& s, const std::vector<
   return acc.result();
 }
 
-void compareEstimators(const std::string& db_path, std::int64_t run_id, const bench::Campaign& c,
-                       TestReport& r) {
-  const auto series = bench::loadRunSeries(db_path, static_cast<long>(run_id));
+void compareEstimators(const record::RecordReader& db, std::int64_t run_id,
+                       const bench::Campaign& c, TestReport& r) {
+  const auto series = bench::loadRunSeries(db, static_cast<long>(run_id));
   auto settings = c.estimator;
   settings.name = "kalman";
   if (c.estimator.name != "kalman") {
     const auto est =
-        bench::replayRunEstimate(db_path, static_cast<long>(run_id), c.model.model, settings);
+        bench::replayRunEstimate(db, static_cast<long>(run_id), c.model.model, settings);
     const auto m = scoreSeries(series, est, c.settle_s);
     r.comparison.push_back({"kalman", "replay", m.whole, m.settled});
   }
@@ -180,8 +172,11 @@ std::string sha256Hex(const std::string& text) {
 
 TestReport loadTestReport(const std::string& db_path, std::int64_t run_id,
                           const ReportOptions& options) {
-  bench::RecordDb db(db_path);
-  const RunRow row = readRun(db, run_id);
+  const record::RecordReader db(db_path);
+  auto parts = record::RecordReader::header();
+  parts.events = parts.metrics = parts.limits = true;  // the samples are streamed below
+  const auto rec = db.run(run_id, parts);
+  const RunRow row = readRun(rec, db_path);
   const bench::Campaign c = recordedCampaign(row);
   TestReport r;
   r.header = row.header;
@@ -194,11 +189,9 @@ TestReport loadTestReport(const std::string& db_path, std::int64_t run_id,
     profile = &c.tests[static_cast<std::size_t>(r.header.test_index)].profile;
   }
 
-  auto range = db.query("SELECT COUNT(*), MIN(t_s), MAX(t_s) FROM samples WHERE run_id = ?1");
-  range.bind(1, run_id).step();
-  r.samples = static_cast<std::size_t>(range.integer(0));
-  r.first_t_s = r.samples ? range.real(1) : 0.0;
-  r.last_t_s = r.samples ? range.real(2) : 0.0;
+  r.samples = static_cast<std::size_t>(rec.run.samples);
+  r.first_t_s = rec.run.first_t_s;
+  r.last_t_s = rec.run.last_t_s;
   const double mean_period =
       r.samples > 1 ? (r.last_t_s - r.first_t_s) / static_cast<double>(r.samples - 1) : 1.0;
   const double gap_s = std::max(10.0 * mean_period, 1e-9);
@@ -212,20 +205,16 @@ TestReport loadTestReport(const std::string& db_path, std::int64_t run_id,
   std::unordered_set<std::int64_t> cells;
   const double cell = options.scatter_cell_c > 0.0 ? options.scatter_cell_c : 0.125;
   r.scatter_cell_c = cell;
-  auto q = db.query(
-      "SELECT t_s, segment, t0_c, t1_c, t2_c, t3_c, heater_w, reference_c, pressure_kpa, "
-      "estimate_c FROM samples WHERE run_id = ?1 ORDER BY rowid");
-  q.bind(1, run_id);
-  while (q.step()) {
-    const double t = q.real(0);
-    const int segment = static_cast<int>(q.integer(1));
-    for (int i = 0; i < 4; ++i) nodes[static_cast<std::size_t>(i)].add(t, q.real(2 + i));
-    const double t3 = q.real(5), reference = q.real(7), estimate = q.real(9);
-    heater.add(t, q.real(6));
-    pressure.add(t, q.real(8));
+  db.forEachSample(run_id, [&](const record::Sample& x) {
+    const double t = x.t_s;
+    const int segment = x.segment;
+    for (int i = 0; i < 4; ++i) nodes[static_cast<std::size_t>(i)].add(t, x.node_c[i]);
+    const double t3 = x.node_c[3], reference = x.reference_c, estimate = x.estimate_c;
+    heater.add(t, x.heater_w);
+    pressure.add(t, x.pressure_kpa);
     raw.add(t, t3);
     est.add(t, estimate);
-    if (q.isNull(7)) continue;
+    if (std::isnan(reference)) return;
     ++r.with_reference;
     ref.add(t, reference);
     err_raw.add(t, reference - t3);
@@ -237,7 +226,7 @@ TestReport loadTestReport(const std::string& db_path, std::int64_t run_id,
       const auto iy = static_cast<std::int64_t>(std::floor(estimate / cell));
       if (cells.insert(ix * 1'000'003 + iy).second) r.scatter.push_back({reference, estimate});
     }
-  }
+  });
   r.reference = ref.finish();
   r.raw_t3 = raw.finish();
   r.estimate = est.finish();
@@ -270,45 +259,45 @@ TestReport loadTestReport(const std::string& db_path, std::int64_t run_id,
     r.segments.push_back(s);
   }
 
-  if (profile) r.limits = bench::evaluateLimits(c, *profile, est_m);
+  // The verdict as the run judged it when it closed (schema 3 on); a record from before that
+  // kept none, and its limits are judged again here from the recorded campaign.
+  if (rec.limits_recorded) {
+    r.limits_source = "recorded";
+    for (const auto& l : rec.limits) {
+      bench::LimitResult lr;
+      lr.limit.metric = l.metric;
+      lr.limit.scope = l.scope;
+      lr.limit.segment = l.segment;
+      lr.limit.min = l.min;
+      lr.limit.max = l.max;
+      lr.value = l.value;
+      lr.passed = l.passed;
+      r.limits.push_back(lr);
+    }
+  } else if (profile) {
+    r.limits_source = "judged again";
+    r.limits = bench::evaluateLimits(c, *profile, est_m);
+  }
   r.verdict = judge(r.header.state, r.limits, r.verdict_reason);
 
-  auto recorded = db.query(
-      "SELECT scope, series, count, max_c, mean_c, min_c, rmse_c, r2, slope, intercept_c FROM "
-      "metrics WHERE run_id = ?1");
-  recorded.bind(1, run_id);
+  // The metrics the live run wrote, against this recomputation from the samples.
   std::size_t rows = 0, equal = 0;
-  while (recorded.step()) {
+  for (const auto& m : rec.metrics) {
     ++rows;
-    estimator::ErrorMetrics m;
-    m.count = static_cast<std::size_t>(recorded.integer(2));
-    m.max_c = recorded.real(3);
-    m.mean_c = recorded.real(4);
-    m.min_c = recorded.real(5);
-    m.rmse_c = recorded.real(6);
-    m.r2 = recorded.real(7);
-    m.slope = recorded.real(8);
-    m.intercept_c = recorded.real(9);
-    auto it = computed.find(recorded.text(0) + "/" + recorded.text(1));
-    if (it != computed.end() && sameMetrics(it->second, m)) ++equal;
+    auto it = computed.find(m.scope + "/" + m.series);
+    if (it != computed.end() && sameMetrics(it->second, m.values)) ++equal;
   }
   r.recorded_metrics = rows == 0 ? "absent" : (equal == rows ? "equal" : "differ");
 
-  auto ev = db.query("SELECT t_s, kind, message FROM events WHERE run_id = ?1 ORDER BY rowid");
-  ev.bind(1, run_id);
-  while (ev.step()) r.events.push_back({ev.real(0), ev.text(1), ev.text(2)});
+  for (const auto& e : rec.events) r.events.push_back({e.t_s, e.kind, e.message});
 
   r.comparison.push_back({c.estimator.name, "live", r.estimate_whole, r.estimate_settled});
-  if (options.compare_estimators && r.samples > 1) compareEstimators(db_path, run_id, c, r);
+  if (options.compare_estimators && r.samples > 1) compareEstimators(db, run_id, c, r);
   return r;
 }
 
 std::vector<std::int64_t> latestRunPerTest(const std::string& db_path) {
-  bench::RecordDb db(db_path);
-  std::vector<std::int64_t> out;
-  auto q = db.query("SELECT MAX(id) FROM runs GROUP BY test_index ORDER BY test_index");
-  while (q.step()) out.push_back(q.integer(0));
-  return out;
+  return record::RecordReader(db_path).latestRunPerTest();
 }
 
 CampaignSummary loadCampaignSummary(const std::string& db_path) {

@@ -64,6 +64,9 @@ struct TestReport {
   std::vector<SegmentMetrics> segments;  ///< in profile order, those with samples
 
   std::vector<bench::LimitResult> limits;
+  /// "recorded" (as the run judged them when it closed) or "judged again" (a record from before
+  /// limits were recorded: from the recorded campaign and these metrics).
+  std::string limits_source = "recorded";
   Verdict verdict = Verdict::kIncomplete;
   std::string verdict_reason;
   /// How the metrics the live run wrote compare with this recomputation: "equal", "differ" (the

@@ -9,11 +9,13 @@ using nlohmann::ordered_json;
 
 ordered_json number(double v) { return std::isfinite(v) ? ordered_json(v) : ordered_json(); }
 
+// Every metric the table shows, "count" first (as tvac-report/1 has always had it).
 ordered_json metrics(const estimator::ErrorMetrics& m) {
-  return {{"count", m.count},           {"max_c", number(m.max_c)},
-          {"mean_c", number(m.mean_c)}, {"min_c", number(m.min_c)},
-          {"rmse_c", number(m.rmse_c)}, {"r2", number(m.r2)},
-          {"slope", number(m.slope)},   {"intercept_c", number(m.intercept_c)}};
+  ordered_json o = {{"count", m.count}};
+  for (const auto& def : estimator::metricTable()) {
+    if (def.shown && def.name != "count") o[std::string(def.name)] = number(def.value(m));
+  }
+  return o;
 }
 
 ordered_json pair(const estimator::ErrorMetrics& raw, const estimator::ErrorMetrics& estimate) {
@@ -110,6 +112,7 @@ std::string toJson(const TestReport& r) {
         {"settled", pair(r.raw_settled, r.estimate_settled)},
         {"segments", segments}}},
       {"recorded_metrics", r.recorded_metrics},
+      {"limits_source", r.limits_source},
       {"comparison", comparison(r)},
       {"events", events}};
   return j.dump(2) + "\n";

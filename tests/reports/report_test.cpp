@@ -13,7 +13,7 @@
 #include <sstream>
 
 #include "bench/record_io.h"
-#include "bench/recorder.h"
+#include "bench/sequencer.h"
 #include "common/input_error.h"
 #include "common/run_command.h"
 #include "common/text_file.h"
@@ -126,6 +126,10 @@ std::string writeRecord(const std::string& name) {
     rec.metrics(run, std::string("segment:") + names[seg], "estimate", m);
     rec.metrics(run, std::string("segment:") + names[seg], "raw", r.per_segment.at(seg));
   }
+  // The verdict as the sequencer judges and records it at the close.
+  const auto campaign = bench::parseCampaign(config, db + " (run 1)");
+  rec.limits(run,
+             bench::limitRecords(bench::evaluateLimits(campaign, campaign.tests.at(0).profile, e)));
   rec.endRun(run, bench::RunState::kFailed, "1 limit failed");
   rec.commit();
   return db;
@@ -309,12 +313,42 @@ TEST(Reports, Sha256MatchesTheStandardTestVectors) {
   EXPECT_EQ(sha256Hex("abc"), "ba7816bf8f01cfea414140de5dae2223b00361a396177a9cb410ff61f20015ad");
 }
 
+// Adding a metric is one row of the metric table: registered here (a test's own), it is in the
+// record the writer writes, in the JSON report and in the PDF/HTML metrics tables, and the
+// recorded and recomputed values agree.
+TEST(Reports, AMetricAddedAsOneRowReachesTheRecordAndTheJsonReport) {
+  estimator::registerMetric({"rmse_f", "RMSE in °F", "°F", 2,
+                             [](const estimator::ErrorMetrics& m) { return 1.8 * m.rmse_c; }});
+  const auto db = writeRecord("registered.db");
+  const auto report = loadTestReport(db, 1);
+  EXPECT_EQ(report.recorded_metrics, "equal");
+  const json j = json::parse(toJson(report));
+  const auto& whole = j["metrics"]["whole"]["estimate"];
+  ASSERT_TRUE(whole.contains("rmse_f")) << whole.dump();
+  EXPECT_DOUBLE_EQ(whole["rmse_f"].get<double>(), 1.8 * whole["rmse_c"].get<double>());
+  sqlite3* h = nullptr;
+  sqlite3_open(db.c_str(), &h);
+  sqlite3_stmt* st = nullptr;
+  sqlite3_prepare_v2(h,
+                     "SELECT value FROM metric_values WHERE scope = 'whole' AND series = "
+                     "'estimate' AND metric = 'rmse_f'",
+                     -1, &st, nullptr);
+  ASSERT_EQ(sqlite3_step(st), SQLITE_ROW);
+  EXPECT_DOUBLE_EQ(sqlite3_column_double(st, 0), whole["rmse_f"].get<double>());
+  sqlite3_finalize(st);
+  sqlite3_close(h);
+  // A limit may not name it (it was not registered as one): the campaign parser says which may.
+  EXPECT_FALSE(estimator::findMetric("rmse_f")->limit);
+}
+
 TEST(Reports, AnAlteredMetricsRowIsReportedAsDiffering) {
   const auto db = writeRecord("altered.db");
   sqlite3* h = nullptr;
   sqlite3_open(db.c_str(), &h);
-  sqlite3_exec(h, "UPDATE metrics SET rmse_c = rmse_c + 1 WHERE scope = 'whole'", nullptr, nullptr,
-               nullptr);
+  sqlite3_exec(h,
+               "UPDATE metric_values SET value = value + 1 WHERE scope = 'whole' AND metric = "
+               "'rmse_c'",
+               nullptr, nullptr, nullptr);
   sqlite3_close(h);
   EXPECT_EQ(loadTestReport(db, 1).recorded_metrics, "differ");
 }
@@ -397,8 +431,9 @@ TEST(Reports, AnInterruptedRunIsIncompleteNotPassed) {
   const auto db = writeRecord("interrupted.db");
   sqlite3* h = nullptr;
   sqlite3_open(db.c_str(), &h);
-  sqlite3_exec(h, "UPDATE runs SET state = 'interrupted'; DELETE FROM metrics", nullptr, nullptr,
-               nullptr);
+  sqlite3_exec(
+      h, "UPDATE runs SET state = 'interrupted'; DELETE FROM metric_values; DELETE FROM limits",
+      nullptr, nullptr, nullptr);
   sqlite3_close(h);
   const auto r = loadTestReport(db, 1);
   EXPECT_EQ(r.verdict, Verdict::kIncomplete);
@@ -406,22 +441,57 @@ TEST(Reports, AnInterruptedRunIsIncompleteNotPassed) {
   EXPECT_EQ(loadCampaignSummary(db).verdict, Verdict::kIncomplete);
 }
 
-TEST(Reports, ARecordOfTheFirstSchemaIsUpgradedAndStillReports) {
-  const auto db = writeRecord("schema1.db");
+/// Turns a record of this version into what schema 2 wrote (metrics as columns, no limits
+/// table) and, for schema 1, without the profile texts: the SQL of those versions' tables.
+void downgrade(const std::string& db, int to) {
   sqlite3* h = nullptr;
   sqlite3_open(db.c_str(), &h);
-  ASSERT_EQ(sqlite3_exec(h,
-                         "ALTER TABLE runs DROP COLUMN profile_text; "
-                         "UPDATE schema_info SET version = 1",
-                         nullptr, nullptr, nullptr),
-            SQLITE_OK);
+  std::string sql =
+      "CREATE TABLE metrics (run_id INTEGER NOT NULL, scope TEXT NOT NULL, series TEXT NOT "
+      "NULL, count INTEGER NOT NULL, max_c REAL, mean_c REAL, min_c REAL, rmse_c REAL, r2 REAL, "
+      "slope REAL, intercept_c REAL);"
+      "INSERT INTO metrics SELECT run_id, scope, series";
+  for (const char* m :
+       {"count", "max_c", "mean_c", "min_c", "rmse_c", "r2", "slope", "intercept_c"})
+    sql += std::string(", MAX(CASE metric WHEN '") + m + "' THEN value END)";
+  sql +=
+      " FROM metric_values GROUP BY run_id, scope, series;"
+      "DROP TABLE metric_values; DROP TABLE limits; UPDATE schema_info SET version = 2;";
+  if (to == 1)
+    sql += "ALTER TABLE runs DROP COLUMN profile_text; UPDATE schema_info SET version = 1;";
+  ASSERT_EQ(sqlite3_exec(h, sql.c_str(), nullptr, nullptr, nullptr), SQLITE_OK)
+      << sqlite3_errmsg(h);
   sqlite3_close(h);
-  // A first-schema run reads its profile from its spec (a built-in here).
+}
+
+TEST(Reports, ARecordOfTheFirstSchemaIsUpgradedAndStillReports) {
+  const auto db = writeRecord("schema1.db");
+  const auto now = loadTestReport(db, 1);
+  downgrade(db, 1);
+  // A first-schema run reads its profile from its spec (a built-in here), its metrics from
+  // their columns, and its limits are judged again (it kept none).
   const auto r = loadTestReport(db, 1);
   EXPECT_EQ(r.segments.at(1).name, "ascent");
   EXPECT_EQ(r.header.profile_sha256, "");
-  { bench::Recorder upgrade(db); }
-  EXPECT_EQ(loadTestReport(db, 1).segments.at(1).name, "ascent");
+  EXPECT_EQ(r.recorded_metrics, "equal");
+  EXPECT_EQ(r.limits_source, "judged again");
+  ASSERT_EQ(r.limits.size(), now.limits.size());
+  for (std::size_t i = 0; i < r.limits.size(); ++i) {
+    EXPECT_EQ(r.limits[i].passed, now.limits[i].passed);
+    EXPECT_DOUBLE_EQ(r.limits[i].value, now.limits[i].value);
+  }
+  { bench::Recorder upgrade(db); }  // migrates to this version's schema
+  const auto up = loadTestReport(db, 1);
+  EXPECT_EQ(up.segments.at(1).name, "ascent");
+  EXPECT_EQ(up.recorded_metrics, "equal");  // the columns became rows
+  sqlite3* h = nullptr;
+  sqlite3_open(db.c_str(), &h);
+  sqlite3_stmt* st = nullptr;
+  sqlite3_prepare_v2(h, "SELECT version FROM schema_info", -1, &st, nullptr);
+  ASSERT_EQ(sqlite3_step(st), SQLITE_ROW);
+  EXPECT_EQ(sqlite3_column_int(st, 0), 3);
+  sqlite3_finalize(st);
+  sqlite3_close(h);
 }
 
 // ---- the rendered files ----

@@ -15,7 +15,6 @@
 #include "bench/campaign.h"
 #include "bench/identify_data.h"
 #include "bench/record_io.h"
-#include "bench/recorder.h"
 #include "bench/sequencer.h"
 #include "estimator/identify/identify.h"
 #include "estimator/identify/tune.h"

@@ -16,6 +16,7 @@
 #include "common/input_error.h"
 #include "drivers/transport/connection.h"
 #include "drivers/watlow_f4t/instrument.h"
+#include "record/export.h"
 #include "sim_fixture.h"
 
 namespace tvac::bench {
@@ -116,7 +117,9 @@ TEST(Sequencer, RunsATestRecordsItAndPassesItsLimits) {
   EXPECT_EQ(count(b.rec, "SELECT COUNT(*) FROM samples"), static_cast<long>(o.samples));
   EXPECT_EQ(count(b.rec, "SELECT COUNT(*) FROM events WHERE kind = 'segment'"), 3);
   EXPECT_EQ(count(b.rec, "SELECT COUNT(*) FROM runs WHERE state = 'passed'"), 1);
-  EXPECT_GT(count(b.rec, "SELECT COUNT(*) FROM metrics WHERE scope = 'whole'"), 0);
+  EXPECT_GT(count(b.rec, "SELECT COUNT(*) FROM metric_values WHERE scope = 'whole'"), 0);
+  // The verdict as judged at the close is in the record.
+  EXPECT_EQ(count(b.rec, "SELECT COUNT(*) FROM limits WHERE passed = 1 AND metric = 'rmse_c'"), 1);
   // the chamber followed the profile: the last samples sit near -20 °C, 50 kPa
   EXPECT_EQ(count(b.rec,
                   "SELECT COUNT(*) FROM samples WHERE t_s > 230 AND abs(air_c + 20) < 1 "
@@ -151,7 +154,8 @@ TEST(Sequencer, AReplayOfTheRecordReproducesTheLiveEstimateAndExportsIt) {
   EXPECT_GT(changed[0].max_abs_difference_c, 0.01);
 
   const auto csv = tmp("replay-run.csv");
-  EXPECT_EQ(exportRunCsv(db, same[0].run_id, csv), static_cast<std::size_t>(samples));
+  const record::RecordReader reader(db);
+  EXPECT_EQ(record::exportRunCsv(reader, same[0].run_id, csv), static_cast<std::size_t>(samples));
   std::ifstream in(csv);
   std::string line, header;
   long rows = 0;
@@ -163,7 +167,7 @@ TEST(Sequencer, AReplayOfTheRecordReproducesTheLiveEstimateAndExportsIt) {
   }
   EXPECT_EQ(rows, samples);
   EXPECT_NE(header.find("reference_c,reference_t_s"), std::string::npos) << header;
-  EXPECT_THROW(exportRunCsv(db, 99, csv), InputError);
+  EXPECT_THROW(record::exportRunCsv(reader, 99, csv), InputError);
 }
 
 TEST(Recorder, RefusesAStaleWriteAheadLogBesideAMissingDatabase) {

@@ -1,8 +1,9 @@
 #pragma once
-/// The run record: one SQLite database per campaign, WAL mode (schema in docs/record.md).
+/// The run record's writer: one SQLite database per campaign, WAL mode (schema in docs/record.md).
 /// Samples are written inside a transaction committed about once a second, so after a kill -9
 /// the database opens and holds every sample up to about the last second; runs left 'running'
-/// are marked 'interrupted' the next time the database is opened.
+/// are marked 'interrupted' the next time the database is opened for writing. One writer per
+/// record (RecordLock); a file that is not a record, or a record of a newer schema, is refused.
 ///
 /// Thread contract: one thread writes (the sequencer's).
 
@@ -12,46 +13,19 @@
 #include <string>
 #include <vector>
 
-#include "bench/record_lock.h"
 #include "estimator/metrics.h"
+#include "record/lock.h"
+#include "record/types.h"
 
 struct sqlite3;
 struct sqlite3_stmt;
 
-namespace tvac::bench {
-
-/// One payload frame with every other stream put on its time base: the latest reading of each
-/// instrument at the frame's arrival, with that reading's own time stamp kept beside it.
-struct AlignedSample {
-  double t_s = 0.0;  ///< bench time at the frame's arrival
-  int segment = 0;
-  std::uint32_t payload_seq = 0;
-  std::uint64_t payload_t_ms = 0;
-  double node_c[4] = {0, 0, 0, 0};
-  double heater_w = 0.0;
-  std::uint16_t status = 0;
-  double reference_c = 0.0, reference_t_s = 0.0;
-  double pressure_kpa = 0.0, pressure_t_s = 0.0;
-  double air_c = 0.0, air_t_s = 0.0;
-  double air_setpoint_c = 0.0, pressure_setpoint_kpa = 0.0;
-  double estimate_c = 0.0;
-};
-
-enum class RunState { kRunning, kPassed, kFailed, kAborted, kInterrupted, kError };
-const char* runStateName(RunState s);
-
-struct RunInfo {
-  std::int64_t id = 0;
-  int test_index = 0;
-  std::string profile;
-  std::string state;
-  std::string reason;
-  std::int64_t samples = 0;
-};
+namespace tvac::record {
 
 class Recorder {
  public:
-  /// Opens or creates the database; throws InputError naming the path.
+  /// Opens or creates the database (migrating an older record); throws InputError naming the
+  /// path.
   explicit Recorder(const std::string& path);
   ~Recorder();
   Recorder(const Recorder&) = delete;
@@ -61,36 +35,39 @@ class Recorder {
   void setCampaign(const std::string& name, const std::string& operator_name,
                    const std::string& payload_serial, const std::string& chamber,
                    const std::string& notes, const std::string& file_text);
-
+  /// A new run in state 'running'; returns its id.
   std::int64_t beginRun(int test_index, const std::string& profile_name,
                         const std::string& profile_spec, const std::string& profile_text,
                         const std::string& config_text, const std::string& model_text,
                         const std::string& software_version);
-  void sample(std::int64_t run, const AlignedSample& s);
+  void sample(std::int64_t run, const Sample& s);
   void event(std::int64_t run, double t_s, const std::string& kind, const std::string& message);
   /// One raw instrument reading at its own time (device: chamber, gauge, reference).
   void reading(std::int64_t run, double t_s, const char* device, const char* quantity,
                double value);
+  /// Every metric of the table (estimator/metrics.h) of one scope and series.
   void metrics(std::int64_t run, const std::string& scope, const std::string& series,
                const estimator::ErrorMetrics& m);
+  /// The acceptance limits as judged at the close.
+  void limits(std::int64_t run, const std::vector<LimitRecord>& limits);
   void endRun(std::int64_t run, RunState state, const std::string& reason);
 
   /// Commits if a second (real time) has passed since the last commit.
   void commitIfDue();
   void commit();
 
-  std::vector<RunInfo> runs();
+  /// Every run so far, with its sample count.
+  std::vector<RunSummary> runs();
   /// Runs marked interrupted when this database was opened.
   int interruptedOnOpen() const { return interrupted_on_open_; }
+  /// The open connection, for tests that check what was written with SQL of their own.
   sqlite3* handle() { return db_; }
 
  private:
   void exec(const char* sql);
-  void migrate();
   void beginIfNeeded();
   sqlite3_stmt* prepare(const char* sql);
   [[noreturn]] void fail(const std::string& what);
-  void checkIsRecord();
 
   std::string path_;
   std::unique_ptr<RecordLock> lock_;
@@ -103,4 +80,4 @@ class Recorder {
   int interrupted_on_open_ = 0;
 };
 
-}  // namespace tvac::bench
+}  // namespace tvac::record

@@ -1,4 +1,4 @@
-#include "bench/recorder.h"
+#include "record/writer.h"
 
 #include <sqlite3.h>
 
@@ -8,43 +8,10 @@
 #include <memory>
 
 #include "common/input_error.h"
+#include "record/schema.h"
 
-namespace tvac::bench {
+namespace tvac::record {
 namespace {
-
-constexpr const char* kSchema = R"sql(
-CREATE TABLE IF NOT EXISTS schema_info (version INTEGER NOT NULL);
-CREATE TABLE IF NOT EXISTS campaign (
-  id INTEGER PRIMARY KEY CHECK (id = 1),
-  name TEXT NOT NULL, operator TEXT, payload_serial TEXT, chamber TEXT, notes TEXT,
-  file_text TEXT NOT NULL, created_utc TEXT NOT NULL);
-CREATE TABLE IF NOT EXISTS runs (
-  id INTEGER PRIMARY KEY,
-  test_index INTEGER NOT NULL, profile TEXT NOT NULL, profile_spec TEXT NOT NULL,
-  state TEXT NOT NULL, reason TEXT NOT NULL DEFAULT '',
-  started_utc TEXT NOT NULL, ended_utc TEXT,
-  config_text TEXT NOT NULL, model_text TEXT NOT NULL, software_version TEXT NOT NULL,
-  profile_text TEXT);
-CREATE TABLE IF NOT EXISTS samples (
-  run_id INTEGER NOT NULL REFERENCES runs(id),
-  t_s REAL NOT NULL, segment INTEGER NOT NULL,
-  payload_seq INTEGER NOT NULL, payload_t_ms INTEGER NOT NULL,
-  t0_c REAL, t1_c REAL, t2_c REAL, t3_c REAL, heater_w REAL, status INTEGER,
-  reference_c REAL, reference_t_s REAL, pressure_kpa REAL, pressure_t_s REAL,
-  air_c REAL, air_t_s REAL, air_setpoint_c REAL, pressure_setpoint_kpa REAL,
-  estimate_c REAL);
-CREATE INDEX IF NOT EXISTS samples_by_run ON samples(run_id, t_s);
-CREATE TABLE IF NOT EXISTS readings (
-  run_id INTEGER NOT NULL REFERENCES runs(id),
-  t_s REAL NOT NULL, device TEXT NOT NULL, quantity TEXT NOT NULL, value REAL);
-CREATE TABLE IF NOT EXISTS events (
-  run_id INTEGER NOT NULL REFERENCES runs(id),
-  t_s REAL NOT NULL, kind TEXT NOT NULL, message TEXT NOT NULL);
-CREATE TABLE IF NOT EXISTS metrics (
-  run_id INTEGER NOT NULL REFERENCES runs(id),
-  scope TEXT NOT NULL, series TEXT NOT NULL, count INTEGER NOT NULL,
-  max_c REAL, mean_c REAL, min_c REAL, rmse_c REAL, r2 REAL, slope REAL, intercept_c REAL);
-)sql";
 
 std::string utcNow() {
   const std::time_t t = std::time(nullptr);
@@ -131,13 +98,27 @@ Recorder::Recorder(const std::string& path) : path_(path) {
   // A constructor that throws runs no destructor: what was opened is closed here.
   try {
     sqlite3_busy_timeout(db_, 5000);
-    checkIsRecord();
+    // Our schema goes only into a new database or one of our records: never into another SQLite
+    // file given by mistake, nor appended to a record a newer version wrote.
+    const auto kind = inspect(db_);
+    if (!kind.empty && !kind.ours) {
+      throw InputError(path, 0, "",
+                       "is an SQLite database but not a tvac-bench record (its tables: " +
+                           kind.tables + "); give a new file or a campaign record");
+    }
+    if (kind.ours && kind.version > kRecordSchema) {
+      throw InputError(path, 0, "",
+                       "was written by a newer tvac-bench (record schema " +
+                           std::to_string(kind.version) + "); this version writes schema " +
+                           std::to_string(kRecordSchema) +
+                           " and will not append to it: record to a new file");
+    }
     exec("PRAGMA journal_mode=WAL; PRAGMA synchronous=NORMAL; PRAGMA foreign_keys=ON;");
-    exec(kSchema);
+    if (kind.ours) migrate(db_, path, kind.version);
+    exec(schemaSql());
     exec(("INSERT INTO schema_info SELECT " + std::to_string(kRecordSchema) +
           " WHERE NOT EXISTS (SELECT 1 FROM schema_info);")
              .c_str());
-    migrate();
     // A run still 'running' belongs to a process that died: say so.
     exec(
         "UPDATE runs SET state = 'interrupted', reason = 'the bench stopped without closing the "
@@ -207,45 +188,6 @@ void Recorder::setCampaign(const std::string& name, const std::string& op,
   if (rc != SQLITE_DONE) fail("writing the campaign");
 }
 
-void Recorder::checkIsRecord() {
-  // Our schema goes only into a new database or one of our records: never into another SQLite
-  // file given by mistake.
-  auto* s = prepare(
-      "SELECT group_concat(name, ', '), SUM(name = 'schema_info') FROM sqlite_schema WHERE "
-      "type = 'table' AND name NOT LIKE 'sqlite_%'");
-  std::string tables;
-  bool ours = false;
-  if (sqlite3_step(s) == SQLITE_ROW) {
-    if (const auto* t = sqlite3_column_text(s, 0)) tables = reinterpret_cast<const char*>(t);
-    ours = sqlite3_column_int(s, 1) > 0;
-  }
-  sqlite3_finalize(s);
-  if (!tables.empty() && !ours) {
-    throw InputError(path_, 0, "",
-                     "is an SQLite database but not a tvac-bench record (its tables: " + tables +
-                         "); give a new file or a campaign record");
-  }
-  if (!ours) return;
-  auto* v = prepare("SELECT MAX(version) FROM schema_info");
-  const int version = sqlite3_step(v) == SQLITE_ROW ? sqlite3_column_int(v, 0) : 0;
-  sqlite3_finalize(v);
-  if (version > kRecordSchema) {
-    throw InputError(path_, 0, "",
-                     "was written by a newer tvac-bench (record schema " + std::to_string(version) +
-                         "); this version writes schema " + std::to_string(kRecordSchema) +
-                         " and will not append to it: record to a new file");
-  }
-}
-
-void Recorder::migrate() {
-  // Version 1 (before reports) had no runs.profile_text: add it; such runs keep NULL there.
-  auto* s = prepare("SELECT version FROM schema_info");
-  const int version = sqlite3_step(s) == SQLITE_ROW ? sqlite3_column_int(s, 0) : 1;
-  sqlite3_finalize(s);
-  if (version >= 2) return;
-  exec("ALTER TABLE runs ADD COLUMN profile_text TEXT; UPDATE schema_info SET version = 2;");
-}
-
 std::int64_t Recorder::beginRun(int test_index, const std::string& profile, const std::string& spec,
                                 const std::string& profile_text, const std::string& config,
                                 const std::string& model, const std::string& version) {
@@ -267,7 +209,7 @@ std::int64_t Recorder::beginRun(int test_index, const std::string& profile, cons
   return sqlite3_last_insert_rowid(db_);
 }
 
-void Recorder::sample(std::int64_t run, const AlignedSample& x) {
+void Recorder::sample(std::int64_t run, const Sample& x) {
   beginIfNeeded();
   auto* s = insert_sample_;
   sqlite3_bind_int64(s, 1, run);
@@ -321,21 +263,53 @@ void Recorder::reading(std::int64_t run, double t_s, const char* device, const c
 
 void Recorder::metrics(std::int64_t run, const std::string& scope, const std::string& series,
                        const estimator::ErrorMetrics& m) {
-  auto* s = prepare("INSERT INTO metrics VALUES (?1,?2,?3,?4,?5,?6,?7,?8,?9,?10,?11)");
-  sqlite3_bind_int64(s, 1, run);
-  bindText(s, 2, scope);
-  bindText(s, 3, series);
-  sqlite3_bind_int64(s, 4, static_cast<sqlite3_int64>(m.count));
-  bindReal(s, 5, m.max_c);
-  bindReal(s, 6, m.mean_c);
-  bindReal(s, 7, m.min_c);
-  bindReal(s, 8, m.rmse_c);
-  bindReal(s, 9, m.r2);
-  bindReal(s, 10, m.slope);
-  bindReal(s, 11, m.intercept_c);
-  const int rc = sqlite3_step(s);
+  beginIfNeeded();
+  auto* s = prepare("INSERT INTO metric_values VALUES (?1,?2,?3,?4,?5)");
+  for (const auto& def : estimator::metricTable()) {
+    sqlite3_bind_int64(s, 1, run);
+    bindText(s, 2, scope);
+    bindText(s, 3, series);
+    bindText(s, 4, std::string(def.name));
+    bindReal(s, 5, def.value(m));
+    const int rc = sqlite3_step(s);
+    sqlite3_reset(s);
+    if (rc != SQLITE_DONE) {
+      sqlite3_finalize(s);
+      fail("writing metrics");
+    }
+  }
   sqlite3_finalize(s);
-  if (rc != SQLITE_DONE) fail("writing metrics");
+}
+
+void Recorder::limits(std::int64_t run, const std::vector<LimitRecord>& limits) {
+  beginIfNeeded();
+  auto* s = prepare("INSERT INTO limits VALUES (?1,?2,?3,?4,?5,?6,?7,?8,?9,?10)");
+  int position = 0;
+  for (const auto& l : limits) {
+    sqlite3_bind_int64(s, 1, run);
+    sqlite3_bind_int(s, 2, position++);
+    bindText(s, 3, l.description);
+    bindText(s, 4, l.metric);
+    bindText(s, 5, l.scope);
+    bindText(s, 6, l.segment);
+    if (l.min)
+      bindReal(s, 7, *l.min);
+    else
+      sqlite3_bind_null(s, 7);
+    if (l.max)
+      bindReal(s, 8, *l.max);
+    else
+      sqlite3_bind_null(s, 8);
+    bindReal(s, 9, l.value);
+    sqlite3_bind_int(s, 10, l.passed ? 1 : 0);
+    const int rc = sqlite3_step(s);
+    sqlite3_reset(s);
+    if (rc != SQLITE_DONE) {
+      sqlite3_finalize(s);
+      fail("writing limits");
+    }
+  }
+  sqlite3_finalize(s);
 }
 
 void Recorder::endRun(std::int64_t run, RunState state, const std::string& reason) {
@@ -350,19 +324,23 @@ void Recorder::endRun(std::int64_t run, RunState state, const std::string& reaso
   commit();
 }
 
-std::vector<RunInfo> Recorder::runs() {
+std::vector<RunSummary> Recorder::runs() {
   commit();
-  std::vector<RunInfo> out;
+  std::vector<RunSummary> out;
   auto* s = prepare(
       "SELECT id, test_index, profile, state, reason, (SELECT COUNT(*) FROM samples WHERE "
       "run_id = runs.id) FROM runs ORDER BY id");
+  auto text = [&](int col) {
+    const auto* t = sqlite3_column_text(s, col);
+    return std::string(t ? reinterpret_cast<const char*>(t) : "");
+  };
   while (sqlite3_step(s) == SQLITE_ROW) {
-    RunInfo r;
+    RunSummary r;
     r.id = sqlite3_column_int64(s, 0);
     r.test_index = sqlite3_column_int(s, 1);
-    r.profile = reinterpret_cast<const char*>(sqlite3_column_text(s, 2));
-    r.state = reinterpret_cast<const char*>(sqlite3_column_text(s, 3));
-    r.reason = reinterpret_cast<const char*>(sqlite3_column_text(s, 4));
+    r.profile = text(2);
+    r.state = r.recorded_state = text(3);
+    r.reason = text(4);
     r.samples = sqlite3_column_int64(s, 5);
     out.push_back(std::move(r));
   }
@@ -370,4 +348,4 @@ std::vector<RunInfo> Recorder::runs() {
   return out;
 }
 
-}  // namespace tvac::bench
+}  // namespace tvac::record

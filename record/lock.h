@@ -5,10 +5,7 @@
 
 #include <string>
 
-namespace tvac::bench {
-
-/// The record's schema this version writes (docs/record.md); readers read this and older.
-inline constexpr int kRecordSchema = 2;
+namespace tvac::record {
 
 class RecordLock {
  public:
@@ -27,4 +24,4 @@ class RecordLock {
   int fd_ = -1;
 };
 
-}  // namespace tvac::bench
+}  // namespace tvac::record

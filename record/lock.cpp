@@ -1,10 +1,10 @@
-#include "bench/record_lock.h"
+#include "record/lock.h"
 
 #include <fcntl.h>
 #include <sys/file.h>
 #include <unistd.h>
 
-namespace tvac::bench {
+namespace tvac::record {
 
 RecordLock::RecordLock(const std::string& record) {
   const int fd = ::open(pathFor(record).c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
@@ -31,4 +31,4 @@ bool RecordLock::writerAlive(const std::string& record) {
   return taken;
 }
 
-}  // namespace tvac::bench
+}  // namespace tvac::record

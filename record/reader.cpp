@@ -1,0 +1,277 @@
+#include "record/reader.h"
+
+#include <sqlite3.h>
+
+#include <filesystem>
+#include <limits>
+
+#include "common/input_error.h"
+#include "common/text_file.h"
+#include "record/lock.h"
+#include "record/schema.h"
+
+namespace tvac::record {
+
+/// One prepared statement, finalized when it goes out of scope.
+class RecordReader::Query {
+ public:
+  Query(sqlite3_stmt* s, const std::string& path) : s_(s), path_(path) {}
+  Query(Query&& other) noexcept : s_(other.s_), path_(other.path_) { other.s_ = nullptr; }
+  Query(const Query&) = delete;
+  Query& operator=(const Query&) = delete;
+  ~Query() { sqlite3_finalize(s_); }
+
+  Query& bind(int index, std::int64_t value) {
+    sqlite3_bind_int64(s_, index, value);
+    return *this;
+  }
+  bool step() {
+    const int rc = sqlite3_step(s_);
+    if (rc == SQLITE_ROW) return true;
+    if (rc == SQLITE_DONE) return false;
+    throw InputError(
+        path_, 0, "",
+        std::string("reading the record failed: ") + sqlite3_errmsg(sqlite3_db_handle(s_)));
+  }
+  bool isNull(int col) const { return sqlite3_column_type(s_, col) == SQLITE_NULL; }
+  double real(int col) const {
+    return isNull(col) ? std::numeric_limits<double>::quiet_NaN() : sqlite3_column_double(s_, col);
+  }
+  std::int64_t integer(int col) const { return sqlite3_column_int64(s_, col); }
+  std::string text(int col) const {
+    const auto* t = sqlite3_column_text(s_, col);
+    return t ? reinterpret_cast<const char*>(t) : "";
+  }
+
+ private:
+  sqlite3_stmt* s_;
+  const std::string& path_;
+};
+
+RecordReader::RecordReader(const std::string& path) : path_(path) {
+  if (!std::filesystem::exists(path)) {
+    throw InputError(path, 0, "", "no such campaign database (tvac-bench run writes one)");
+  }
+  checkInputFile(path, std::numeric_limits<std::uintmax_t>::max());  // not a FIFO, device
+  if (sqlite3_open_v2(path.c_str(), &db_, SQLITE_OPEN_READONLY, nullptr) != SQLITE_OK) {
+    const std::string why = db_ ? sqlite3_errmsg(db_) : "cannot open";
+    sqlite3_close(db_);
+    db_ = nullptr;
+    throw InputError(path, 0, "", "cannot open the campaign database: " + why);
+  }
+  sqlite3_busy_timeout(db_, 5000);
+  // A file that is not a campaign record fails here, with a message saying so. (A constructor
+  // that throws runs no destructor: the connection is closed here.)
+  try {
+    const auto kind = inspect(db_);
+    if (!kind.ours) {
+      throw InputError(path, 0, "",
+                       "not a tvac-bench campaign record" +
+                           (kind.tables.empty() ? std::string(" (it has no tables)")
+                                                : " (its tables: " + kind.tables + ")"));
+    }
+    schema_ = kind.version;
+    if (schema_ > kRecordSchema) {
+      throw InputError(path, 0, "",
+                       "was written by a newer tvac-bench (record schema " +
+                           std::to_string(schema_) + "); this version reads schema " +
+                           std::to_string(kRecordSchema) + " and older");
+    }
+    query("SELECT COUNT(*) FROM runs").step();
+    writer_alive_ = RecordLock::writerAlive(path);
+  } catch (...) {
+    sqlite3_close(db_);
+    db_ = nullptr;
+    throw;
+  }
+}
+
+RecordReader::~RecordReader() { sqlite3_close(db_); }
+
+RecordReader::Query RecordReader::query(const std::string& sql) const {
+  sqlite3_stmt* s = nullptr;
+  if (sqlite3_prepare_v2(db_, sql.c_str(), -1, &s, nullptr) != SQLITE_OK) {
+    throw InputError(path_, 0, "",
+                     std::string("not a tvac-bench campaign record (") + sqlite3_errmsg(db_) + ")");
+  }
+  return Query(s, path_);
+}
+
+CampaignInfo RecordReader::campaign() const {
+  CampaignInfo c;
+  auto q = query(
+      "SELECT name, operator, payload_serial, chamber, notes, file_text, created_utc FROM "
+      "campaign WHERE id = 1");
+  if (q.step()) {
+    c.name = q.text(0);
+    c.operator_name = q.text(1);
+    c.payload_serial = q.text(2);
+    c.chamber = q.text(3);
+    c.notes = q.text(4);
+    c.file_text = q.text(5);
+    c.created_utc = q.text(6);
+  }
+  return c;
+}
+
+RunSummary RecordReader::summary(Query& q) const {
+  RunSummary r;
+  r.id = q.integer(0);
+  r.test_index = static_cast<int>(q.integer(1));
+  r.profile = q.text(2);
+  r.profile_spec = q.text(3);
+  r.recorded_state = q.text(4);
+  r.state = r.recorded_state == "running" && !writer_alive_ ? "interrupted (not closed)"
+                                                            : r.recorded_state;
+  r.reason = q.text(5);
+  r.started_utc = q.text(6);
+  r.ended_utc = q.text(7);
+  r.samples = q.integer(8);
+  r.first_t_s = r.samples ? q.real(9) : 0.0;
+  r.last_t_s = r.samples ? q.real(10) : 0.0;
+  return r;
+}
+
+namespace {
+constexpr const char* kSummary =
+    "SELECT id, test_index, profile, profile_spec, state, reason, started_utc, ended_utc, "
+    "(SELECT COUNT(*) FROM samples WHERE run_id = runs.id), "
+    "(SELECT MIN(t_s) FROM samples WHERE run_id = runs.id), "
+    "(SELECT MAX(t_s) FROM samples WHERE run_id = runs.id) FROM runs";
+}  // namespace
+
+std::vector<RunSummary> RecordReader::runs() const {
+  std::vector<RunSummary> out;
+  auto q = query(std::string(kSummary) + " ORDER BY id");
+  while (q.step()) out.push_back(summary(q));
+  return out;
+}
+
+std::vector<std::int64_t> RecordReader::latestRunPerTest() const {
+  std::vector<std::int64_t> out;
+  auto q = query("SELECT MAX(id) FROM runs GROUP BY test_index ORDER BY test_index");
+  while (q.step()) out.push_back(q.integer(0));
+  return out;
+}
+
+bool RecordReader::hasRun(std::int64_t id) const {
+  return query("SELECT 1 FROM runs WHERE id = ?1").bind(1, id).step();
+}
+
+void RecordReader::forEachSample(std::int64_t id,
+                                 const std::function<void(const Sample&)>& visit) const {
+  auto q = query(
+      "SELECT t_s, segment, payload_seq, payload_t_ms, t0_c, t1_c, t2_c, t3_c, heater_w, status, "
+      "reference_c, reference_t_s, pressure_kpa, pressure_t_s, air_c, air_t_s, air_setpoint_c, "
+      "pressure_setpoint_kpa, estimate_c FROM samples WHERE run_id = ?1 ORDER BY rowid");
+  q.bind(1, id);
+  Sample x;
+  while (q.step()) {
+    x.t_s = q.real(0);
+    x.segment = static_cast<int>(q.integer(1));
+    x.payload_seq = static_cast<std::uint32_t>(q.integer(2));
+    x.payload_t_ms = static_cast<std::uint64_t>(q.integer(3));
+    for (int i = 0; i < 4; ++i) x.node_c[i] = q.real(4 + i);
+    x.heater_w = q.real(8);
+    x.status = static_cast<std::uint16_t>(q.integer(9));
+    x.reference_c = q.real(10);
+    x.reference_t_s = q.real(11);
+    x.pressure_kpa = q.real(12);
+    x.pressure_t_s = q.real(13);
+    x.air_c = q.real(14);
+    x.air_t_s = q.real(15);
+    x.air_setpoint_c = q.real(16);
+    x.pressure_setpoint_kpa = q.real(17);
+    x.estimate_c = q.real(18);
+    visit(x);
+  }
+}
+
+RunRecord RecordReader::run(std::int64_t id, Parts parts) const {
+  RunRecord r;
+  {
+    auto q = query(std::string(kSummary) + " WHERE id = ?1");
+    if (!q.bind(1, id).step()) {
+      throw InputError(path_, 0, "run",
+                       "no run " + std::to_string(id) + " in this record (tvac-bench replay " +
+                           path_ + " lists them)");
+    }
+    r.run = summary(q);
+  }
+  r.campaign = campaign();
+  {
+    auto q = query(std::string("SELECT config_text, model_text, software_version, ") +
+                   (schema_ >= 2 ? "profile_text" : "NULL") + " FROM runs WHERE id = ?1");
+    q.bind(1, id).step();
+    r.config_text = q.text(0);
+    r.model_text = q.text(1);
+    r.software_version = q.text(2);
+    r.profile_text = q.text(3);
+  }
+  if (parts.samples) forEachSample(id, [&](const Sample& s) { r.samples.push_back(s); });
+  if (parts.readings) {
+    auto q = query(
+        "SELECT t_s, device, quantity, value FROM readings WHERE run_id = ?1 ORDER BY "
+        "rowid");
+    q.bind(1, id);
+    while (q.step()) r.readings.push_back({q.real(0), q.text(1), q.text(2), q.real(3)});
+  }
+  if (parts.events) {
+    auto q = query("SELECT t_s, kind, message FROM events WHERE run_id = ?1 ORDER BY rowid");
+    q.bind(1, id);
+    while (q.step()) r.events.push_back({q.real(0), q.text(1), q.text(2)});
+  }
+  if (parts.metrics) {
+    auto find = [&](const std::string& scope, const std::string& series) -> MetricsRecord& {
+      for (auto& m : r.metrics) {
+        if (m.scope == scope && m.series == series) return m;
+      }
+      r.metrics.push_back({scope, series, {}});
+      return r.metrics.back();
+    };
+    if (schema_ >= 3) {
+      auto q = query(
+          "SELECT scope, series, metric, value FROM metric_values WHERE run_id = ?1 "
+          "ORDER BY rowid");
+      q.bind(1, id);
+      while (q.step()) find(q.text(0), q.text(1)).values[q.text(2)] = q.real(3);
+    } else {
+      // Before schema 3 the metrics were columns.
+      auto q = query(
+          "SELECT scope, series, count, max_c, mean_c, min_c, rmse_c, r2, slope, intercept_c "
+          "FROM metrics WHERE run_id = ?1 ORDER BY rowid");
+      q.bind(1, id);
+      const char* names[] = {"count",  "max_c", "mean_c", "min_c",
+                             "rmse_c", "r2",    "slope",  "intercept_c"};
+      while (q.step()) {
+        auto& m = find(q.text(0), q.text(1));
+        for (int i = 0; i < 8; ++i) m.values[names[i]] = q.real(2 + i);
+      }
+    }
+  }
+  if (parts.limits && schema_ >= 3) {
+    r.limits_recorded = true;
+    auto q = query(
+        "SELECT description, metric, scope, segment, min, max, value, passed FROM limits WHERE "
+        "run_id = ?1 ORDER BY position");
+    q.bind(1, id);
+    while (q.step()) {
+      LimitRecord l;
+      l.description = q.text(0);
+      l.metric = q.text(1);
+      l.scope = q.text(2);
+      l.segment = q.text(3);
+      if (!q.isNull(4)) l.min = q.real(4);
+      if (!q.isNull(5)) l.max = q.real(5);
+      l.value = q.real(6);
+      l.passed = q.integer(7) != 0;
+      r.limits.push_back(l);
+    }
+    // A run that did not close has no limits judged: it is not "recorded, none set".
+    if (r.run.recorded_state == "running" || r.run.recorded_state == "interrupted")
+      r.limits_recorded = false;
+  }
+  return r;
+}
+
+}  // namespace tvac::record

@@ -1,0 +1,62 @@
+#pragma once
+/// The run record's reader (docs/record.md): a campaign record opened read-only and given back as
+/// types (record/types.h). Opening checks that the file is a record this version reads (schema
+/// kRecordSchema or older); every failure is an InputError naming the database.
+
+#include <cstdint>
+#include <functional>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "record/types.h"
+
+struct sqlite3;
+
+namespace tvac::record {
+
+/// What RecordReader::run() reads besides the run's own row: the samples of a long run are
+/// millions of rows, so a caller asks for what it uses.
+struct RunParts {
+  bool samples = true, readings = true, events = true, metrics = true, limits = true;
+};
+
+class RecordReader {
+ public:
+  explicit RecordReader(const std::string& path);
+  ~RecordReader();
+  RecordReader(const RecordReader&) = delete;
+  RecordReader& operator=(const RecordReader&) = delete;
+
+  const std::string& path() const { return path_; }
+  /// The record's schema version (1 before reports, 2 before metrics by name and limits).
+  int schema() const { return schema_; }
+  /// True while a bench holds the record's lock (it is being written).
+  bool writerAlive() const { return writer_alive_; }
+
+  CampaignInfo campaign() const;
+  std::vector<RunSummary> runs() const;
+  /// The latest run of each test index, in test order.
+  std::vector<std::int64_t> latestRunPerTest() const;
+  bool hasRun(std::int64_t id) const;
+
+  using Parts = RunParts;
+  static Parts header() { return Parts{false, false, false, false, false}; }
+
+  /// One run; InputError naming the run if it is not there.
+  RunRecord run(std::int64_t id, Parts parts = Parts{}) const;
+  /// The run's samples in record order, one at a time (memory stays flat).
+  void forEachSample(std::int64_t id, const std::function<void(const Sample&)>& visit) const;
+
+ private:
+  class Query;
+  Query query(const std::string& sql) const;
+  RunSummary summary(Query& q) const;
+
+  std::string path_;
+  sqlite3* db_ = nullptr;
+  int schema_ = 1;
+  bool writer_alive_ = false;
+};
+
+}  // namespace tvac::record
