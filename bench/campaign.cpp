@@ -169,17 +169,17 @@ Campaign parseCampaign(const std::string& text, const std::string& file,
       throw InputError(file, est ? est->line() : 0, "estimator.model", message);
     };
     const auto nodes = static_cast<int>(p.node_names.size());
-    if (nodes != payload.nodes) {
+    if (nodes != payload.capabilities.nodes) {
       failModel(c.model_spec + " has " + std::to_string(nodes) + " node(s); the " + payload.name +
-                " payload measures " + std::to_string(payload.nodes) + " (T0-T" +
-                std::to_string(payload.nodes - 1) +
+                " payload measures " + std::to_string(payload.capabilities.nodes) + " (T0-T" +
+                std::to_string(payload.capabilities.nodes - 1) +
                 "): use a model with one node per payload sensor");
     }
-    if (p.heater_node != payload.heater_node) {
+    if (p.heater_node != payload.capabilities.heater_node) {
       failModel(c.model_spec + " puts the heater on node '" + p.node_names[p.heater_node] +
                 "'; the " + payload.name + " payload's heater heats node " +
-                std::to_string(payload.heater_node) + " ('" + p.node_names[payload.heater_node] +
-                "')");
+                std::to_string(payload.capabilities.heater_node) + " ('" +
+                p.node_names[payload.capabilities.heater_node] + "')");
     }
   }
   try {

@@ -10,8 +10,8 @@
 #include <fstream>
 #include <stdexcept>
 
-#include "drivers/sim/server.h"
 #include "estimator/thermal_model.h"
+#include "sim/server.h"
 
 namespace tvac::bench {
 namespace {
@@ -66,7 +66,9 @@ EmbeddedSim::EmbeddedSim(const Campaign& c, double speed, std::uint64_t seed) : 
   o.speed = speed;
   o.world.twin.seed = seed;
   o.payload_rate_hz = 1.0 / c.payload_period_s;
-  if (c.instruments.at("chamber").driver == "espec") o.chamber = sim::ChamberDialect::kEspec;
+  // Each instrument simulated as the driver the campaign names (a driver with no simulator is
+  // refused here, before anything starts).
+  for (const auto& [role, instrument] : c.instruments) o.drivers[role] = instrument.driver;
   // The simulated payload is the simulators' own (Table 3 off by up to 20 %, from the seed), not
   // the model the campaign's estimator uses: calibrating that model must not change the payload.
   sim_ = std::make_unique<sim::BackgroundSim>(estimator::ThermalModel::paperTable3(), o);

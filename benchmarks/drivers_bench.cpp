@@ -12,9 +12,9 @@
 
 #include "drivers/payload/protocol.h"
 #include "drivers/registry.h"
-#include "drivers/sim/server.h"
 #include "drivers/watlow_f4t/instrument.h"
 #include "estimator/thermal_model.h"
+#include "sim/server.h"
 
 namespace {
 

@@ -16,7 +16,7 @@
 
 #include "bench/campaign.h"
 #include "bench/sequencer.h"
-#include "drivers/sim/server.h"
+#include "sim/server.h"
 
 namespace {
 

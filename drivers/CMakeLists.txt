@@ -24,12 +24,3 @@ add_library(tvac_drivers
 )
 target_include_directories(tvac_drivers PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(tvac_drivers PRIVATE PkgConfig::libserialport Boost::headers tvac_options)
-
-# tvac_sim: instrument simulators on pseudo-terminals over one shared plant. They write their
-# own wire bytes: nothing here includes a driver's protocol header.
-add_library(tvac_sim sim/world.cpp sim/f4t_sim.cpp sim/ascii_sims.cpp sim/server.cpp)
-target_include_directories(tvac_sim PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(tvac_sim PUBLIC tvac_twin tvac_common PRIVATE util tvac_options)
-
-add_executable(tvac-sim sim/main.cpp)
-target_link_libraries(tvac-sim PRIVATE tvac_sim tvac_model_io tvac_options)

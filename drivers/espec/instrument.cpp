@@ -102,4 +102,17 @@ Result<SafeStateReadback> EspecChamber::enterSafeState(double temperature_c, dou
   return b;
 }
 
+DriverInfo especDriver() {
+  return {"espec",
+          Role::kChamber,
+          "Espec P-300 / SCP-220 ASCII dialect (temperature only)",
+          {9600, 8, 'N', 1},
+          {},
+          [](const Connection& c, const DriverOptions& o) -> std::unique_ptr<Instrument> {
+            EspecSettings s;
+            if (o.reply_timeout.count() > 0) s.reply_timeout = o.reply_timeout;
+            return std::make_unique<EspecChamber>(makeTransport(c), s);
+          }};
+}
+
 }  // namespace tvac::drivers

@@ -9,6 +9,7 @@
 /// active, every read also asks MON?: a controller that restarted comes up in STANDBY, and the
 /// driver puts it back in CONSTANT.
 
+#include "drivers/driver_info.h"
 #include "drivers/espec/protocol.h"
 #include "drivers/instrument.h"
 
@@ -45,5 +46,8 @@ class EspecChamber final : public Chamber {
   EspecSettings s_;
   LineReader lines_;
 };
+
+/// This instrument's row of the registry (drivers/driver_info.h).
+DriverInfo especDriver();
 
 }  // namespace tvac::drivers

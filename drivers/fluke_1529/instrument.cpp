@@ -65,4 +65,17 @@ Result<ThermometerReading> Fluke1529::read(int channel) {
   return t;
 }
 
+DriverInfo fluke1529Driver() {
+  return {"fluke-1529",
+          Role::kThermometer,
+          "Fluke/Hart 1529 Chub-E4 thermometer readout",
+          {9600, 8, 'N', 1},
+          {},
+          [](const Connection& c, const DriverOptions& o) -> std::unique_ptr<Instrument> {
+            Fluke1529Settings s;
+            if (o.reply_timeout.count() > 0) s.reply_timeout = o.reply_timeout;
+            return std::make_unique<Fluke1529>(makeTransport(c), s);
+          }};
+}
+
 }  // namespace tvac::drivers

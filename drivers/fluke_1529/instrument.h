@@ -8,6 +8,7 @@
 /// from that channel. A bare number means the readout restarted (it powers up with FORM:STAM
 /// OFF): the driver sends its settings again and asks once more.
 
+#include "drivers/driver_info.h"
 #include "drivers/fluke_1529/protocol.h"
 #include "drivers/instrument.h"
 
@@ -33,5 +34,8 @@ class Fluke1529 final : public Thermometer {
   LineReader lines_;
   long last_stamp_[fluke1529::kChannels] = {-1, -1, -1, -1};  ///< per channel, seconds
 };
+
+/// This instrument's row of the registry (drivers/driver_info.h).
+DriverInfo fluke1529Driver();
 
 }  // namespace tvac::drivers

@@ -41,4 +41,18 @@ Result<std::vector<payload::Frame>> PayloadTelemetry::read(Millis timeout) {
   }
 }
 
+DriverInfo payloadDriver() {
+  Capabilities caps;
+  caps.nodes = payload::kNodes;
+  caps.heater_node = 0;
+  return {"tvac-payload",
+          Role::kPayload,
+          "the payload's $TVP telemetry frames",
+          {115200, 8, 'N', 1},
+          caps,
+          [](const Connection& c, const DriverOptions&) -> std::unique_ptr<Instrument> {
+            return std::make_unique<PayloadTelemetry>(makeTransport(c));
+          }};
+}
+
 }  // namespace tvac::drivers

@@ -2,6 +2,7 @@
 /// The payload's telemetry link: frames stream in at the payload's rate; read() drains what
 /// has arrived through the resyncing parser.
 
+#include "drivers/driver_info.h"
 #include "drivers/instrument.h"
 
 namespace tvac::drivers {
@@ -28,5 +29,8 @@ class PayloadTelemetry final : public PayloadLink {
   payload::Parser parser_;
   std::vector<payload::Frame> pending_;
 };
+
+/// This instrument's row of the registry (drivers/driver_info.h).
+DriverInfo payloadDriver();
 
 }  // namespace tvac::drivers

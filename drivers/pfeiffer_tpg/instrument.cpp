@@ -100,4 +100,17 @@ Result<GaugeReading> PfeifferTpg::read() {
   return g;
 }
 
+DriverInfo tpgDriver() {
+  return {"pfeiffer-tpg",
+          Role::kPressureGauge,
+          "Pfeiffer TPG 261/262 (361/362) gauge controller",
+          {9600, 8, 'N', 1},
+          {},
+          [](const Connection& c, const DriverOptions& o) -> std::unique_ptr<Instrument> {
+            TpgSettings s;
+            if (o.reply_timeout.count() > 0) s.reply_timeout = o.reply_timeout;
+            return std::make_unique<PfeifferTpg>(makeTransport(c), s);
+          }};
+}
+
 }  // namespace tvac::drivers

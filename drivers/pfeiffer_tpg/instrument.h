@@ -8,6 +8,7 @@
 /// and takes after ENQ only data of the shape its mnemonic gives. A stream it did not ask for
 /// means the controller restarted: the driver then reads the unit again before it trusts a value.
 
+#include "drivers/driver_info.h"
 #include "drivers/instrument.h"
 #include "drivers/pfeiffer_tpg/protocol.h"
 
@@ -41,5 +42,8 @@ class PfeifferTpg final : public PressureGauge {
   tpg::Unit unit_ = tpg::Unit::kMbar;
   bool stream_seen_ = false;  ///< a reading arrived that nobody asked for
 };
+
+/// This instrument's row of the registry (drivers/driver_info.h).
+DriverInfo tpgDriver();
 
 }  // namespace tvac::drivers

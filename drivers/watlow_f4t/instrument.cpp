@@ -2,6 +2,8 @@
 
 #include <cmath>
 
+#include "drivers/transport/rtu_silence.h"
+
 namespace tvac::drivers {
 namespace {
 
@@ -273,6 +275,28 @@ Result<SafeStateReadback> WatlowF4t::enterSafeState(double temperature_c, double
     b.mode += ", profile still " + std::string(*after == f4t::kRunning ? "running" : "paused");
   }
   return b;
+}
+
+DriverInfo watlowF4tDriver() {
+  Capabilities caps;
+  caps.pressure_loop = true;
+  caps.stored_profiles = true;
+  return {"watlow-f4t",
+          Role::kChamber,
+          "Watlow F4T, Modbus RTU (loop 1 air °C, loop 2 pressure kPa)",
+          {9600, 8, 'N', 1},
+          caps,
+          [](const Connection& c, const DriverOptions& o) -> std::unique_ptr<Instrument> {
+            F4tSettings s;
+            if (o.reply_timeout.count() > 0) s.reply_timeout = o.reply_timeout;
+            // Modbus RTU frames need their silent interval, from the line's baud rate. A
+            // pseudo-terminal has no line rate: it gets the interval only when its string names
+            // one (a bridge to a real line, or a peer that frames by silence).
+            if (c.kind == TransportKind::kPty && !c.baud_given)
+              return std::make_unique<WatlowF4t>(makeTransport(c), s);
+            return std::make_unique<WatlowF4t>(
+                std::make_unique<RtuSilenceTransport>(makeTransport(c), c.settings.baud), s);
+          }};
 }
 
 }  // namespace tvac::drivers

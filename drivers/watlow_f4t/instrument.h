@@ -2,6 +2,7 @@
 /// Watlow F4T chamber controller over Modbus RTU: loop 1 air temperature (°C), loop 2 pressure
 /// (kPa). Lifecycle and transactions; the framing is in protocol.h.
 
+#include "drivers/driver_info.h"
 #include "drivers/instrument.h"
 #include "drivers/watlow_f4t/protocol.h"
 
@@ -51,5 +52,8 @@ class WatlowF4t final : public Chamber {
   F4tSettings s_;
   std::uint8_t late_function_ = f4t::kReadHolding;  ///< of the request that last timed out
 };
+
+/// This instrument's row of the registry (drivers/driver_info.h).
+DriverInfo watlowF4tDriver();
 
 }  // namespace tvac::drivers

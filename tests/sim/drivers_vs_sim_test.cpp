@@ -113,7 +113,7 @@ TEST(DriversAgainstSimulators, F4tRampsItsWorkingSetPointAtTheRampRate) {
 
 TEST(DriversAgainstSimulators, EspecDialect) {
   auto o = manual();
-  o.chamber = sim::ChamberDialect::kEspec;
+  o.drivers["chamber"] = "espec";
   testing::RunningSim sim(o, "espec");
   auto chamber = makeChamber("espec", sim.link("chamber"));
   ASSERT_TRUE(chamber->configure().ok());

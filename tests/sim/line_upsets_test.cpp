@@ -146,7 +146,7 @@ TEST_P(LineUpsets, F4tChamberReadsBackWhatWasWrittenThroughEachUpset) {
 
 TEST_P(LineUpsets, EspecChamberConfirmsOnlyItsOwnSetPointThroughEachUpset) {
   auto o = withUpset("chamber", upset());
-  o.chamber = sim::ChamberDialect::kEspec;
+  o.drivers["chamber"] = "espec";
   testing::RunningSim sim(o, "upset-espec-" + upset().name);
   DriverOptions d;
   d.reply_timeout = kTimeout;

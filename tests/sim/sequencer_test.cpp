@@ -586,7 +586,7 @@ INSTANTIATE_TEST_SUITE_P(EndActions, SafeStateEndAction, ::testing::Values("user
 
 TEST(Sequencer, AnEspecChamberIsLeftInConstantAtTheSafeSetPointAndSaysSo) {
   auto o = manual();
-  o.chamber = sim::ChamberDialect::kEspec;
+  o.drivers["chamber"] = "espec";
   testing::RunningSim sim(o, "seq-espec-safe");
   Bench b(sim, "[safe_state]\ntemperature_c = 21.5\n", tmp("espec-safe.db"),
           {{"chamber", "driver = \"espec\""}});

@@ -12,8 +12,8 @@
 #include <utility>
 #include <vector>
 
-#include "drivers/sim/server.h"
 #include "estimator/thermal_model.h"
+#include "sim/server.h"
 
 namespace tvac::testing {
 

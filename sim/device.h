@@ -7,8 +7,9 @@
 #include <memory>
 #include <string>
 #include <string_view>
+#include <vector>
 
-#include "drivers/sim/world.h"
+#include "sim/world.h"
 
 namespace tvac::sim {
 
@@ -50,13 +51,26 @@ class DeviceSim {
   int stuck_channel_ = -1;
 };
 
-enum class ChamberDialect { kWatlowF4t, kEspec };
+struct SimOptions;
 
-std::unique_ptr<DeviceSim> makeF4tSim(World& world, int address = 1);
-std::unique_ptr<DeviceSim> makeEspecSim(World& world);
-std::unique_ptr<DeviceSim> makeTpgSim(World& world);
-std::unique_ptr<DeviceSim> makeFluke1529Sim(World& world);
-/// Telemetry frames at `rate_hz` frames per simulated second.
-std::unique_ptr<DeviceSim> makePayloadSim(World& world, double rate_hz);
+/// One simulator, found by the name of the driver it stands in for (sim/registry.cpp): the
+/// device it plays (chamber, gauge, reference, payload) and how to make it on the shared world.
+struct SimInfo {
+  std::string driver;  ///< "watlow-f4t", as drivers/registry.cpp names the real one
+  std::string device;  ///< chamber, gauge, reference or payload
+  std::unique_ptr<DeviceSim> (*make)(World& world, const SimOptions& options);
+};
+
+const std::vector<SimInfo>& registeredSimulators();
+/// The simulator of that driver for that device; throws std::invalid_argument listing them.
+const SimInfo& findSimulator(const std::string& driver, const std::string& device);
+
+// The simulators themselves (each file's own).
+std::unique_ptr<DeviceSim> makeF4tSim(World& world, const SimOptions& options);
+std::unique_ptr<DeviceSim> makeEspecSim(World& world, const SimOptions& options);
+std::unique_ptr<DeviceSim> makeTpgSim(World& world, const SimOptions& options);
+std::unique_ptr<DeviceSim> makeFluke1529Sim(World& world, const SimOptions& options);
+/// Telemetry frames at SimOptions::payload_rate_hz frames per simulated second.
+std::unique_ptr<DeviceSim> makePayloadSim(World& world, const SimOptions& options);
 
 }  // namespace tvac::sim

@@ -9,8 +9,8 @@
 
 #include "common/args.h"
 #include "common/input_error.h"
-#include "drivers/sim/server.h"
 #include "estimator/io/model_file.h"
+#include "sim/server.h"
 
 namespace {
 
@@ -28,7 +28,7 @@ int run(const std::vector<std::string>& argv) {
       {{"dir", "DIR", "where the device links go (default /tmp/tvac-sim)"},
        {"speed", "N", "simulated seconds per real second (default 1)"},
        {"seed", "N", "random seed of noise, model mismatch and faults (default 1)"},
-       {"chamber", "DIALECT", "f4t (default) or espec"},
+       {"chamber", "DRIVER", "the chamber simulated: watlow-f4t (default; f4t) or espec"},
        {"payload-rate", "HZ", "telemetry frames per simulated second (default 1)"},
        {"mismatch", "M", "true payload off the model by up to +-M per parameter (default 0.2)"},
        {"model", "FILE", "thermal model (default builtin:table3)"},
@@ -46,11 +46,15 @@ int run(const std::vector<std::string>& argv) {
   o.world.twin.mismatch = args.number("mismatch", o.world.twin.mismatch);
   if (o.world.twin.mismatch < 0.0 || o.world.twin.mismatch >= 1.0)
     args.fail("--mismatch must be in [0, 1)");
-  const auto dialect = args.value("chamber", "f4t");
-  if (dialect == "espec")
-    o.chamber = tvac::sim::ChamberDialect::kEspec;
-  else if (dialect != "f4t")
-    args.fail("--chamber takes f4t or espec, got '" + dialect + "'");
+  // The chamber's driver name ("f4t" is short for watlow-f4t).
+  auto chamber = args.value("chamber", "watlow-f4t");
+  if (chamber == "f4t") chamber = "watlow-f4t";
+  try {
+    (void)tvac::sim::findSimulator(chamber, "chamber");
+  } catch (const std::invalid_argument& e) {
+    args.fail(std::string("--chamber: ") + e.what());
+  }
+  o.drivers["chamber"] = chamber;
   o.payload_rate_hz = args.number("payload-rate", 1.0);
   if (!(o.payload_rate_hz > 0.0)) args.fail("--payload-rate must be positive");
   if (auto f = args.value("faults")) o.faults = tvac::sim::loadFaultFile(*f);
@@ -68,10 +72,9 @@ int run(const std::vector<std::string>& argv) {
 
   tvac::sim::SimServer server(model.model, o);
   server.start();
-  std::cout << "tvac-sim: "
-            << (o.chamber == tvac::sim::ChamberDialect::kEspec ? "Espec" : "Watlow F4T")
-            << " chamber, TPG gauge, 1529 reference, payload at " << o.payload_rate_hz
-            << " Hz; speed x" << o.speed << ", seed " << seed << "\n";
+  std::cout << "tvac-sim: " << o.drivers.at("chamber") << " chamber, " << o.drivers.at("gauge")
+            << " gauge, " << o.drivers.at("reference") << " reference, payload at "
+            << o.payload_rate_hz << " Hz; speed x" << o.speed << ", seed " << seed << "\n";
   for (const auto& [name, link] : server.links()) std::cout << "  " << name << "  " << link << "\n";
   std::cout << "Point the bench at these paths (e.g. connection = \"" << o.dir
             << "/chamber\"), or look at one by hand:\n"

@@ -6,7 +6,8 @@
 #include <cstdio>
 #include <string>
 
-#include "drivers/sim/device.h"
+#include "sim/device.h"
+#include "sim/server.h"
 
 namespace tvac::sim {
 namespace {
@@ -339,11 +340,17 @@ class PayloadSim final : public DeviceSim {
 
 }  // namespace
 
-std::unique_ptr<DeviceSim> makeEspecSim(World& w) { return std::make_unique<EspecSim>(w); }
-std::unique_ptr<DeviceSim> makeTpgSim(World& w) { return std::make_unique<TpgSim>(w); }
-std::unique_ptr<DeviceSim> makeFluke1529Sim(World& w) { return std::make_unique<Fluke1529Sim>(w); }
-std::unique_ptr<DeviceSim> makePayloadSim(World& w, double rate_hz) {
-  return std::make_unique<PayloadSim>(w, rate_hz);
+std::unique_ptr<DeviceSim> makeEspecSim(World& w, const SimOptions&) {
+  return std::make_unique<EspecSim>(w);
+}
+std::unique_ptr<DeviceSim> makeTpgSim(World& w, const SimOptions&) {
+  return std::make_unique<TpgSim>(w);
+}
+std::unique_ptr<DeviceSim> makeFluke1529Sim(World& w, const SimOptions&) {
+  return std::make_unique<Fluke1529Sim>(w);
+}
+std::unique_ptr<DeviceSim> makePayloadSim(World& w, const SimOptions& o) {
+  return std::make_unique<PayloadSim>(w, o.payload_rate_hz);
 }
 
 }  // namespace tvac::sim

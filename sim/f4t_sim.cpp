@@ -8,7 +8,7 @@
 #include <map>
 #include <vector>
 
-#include "drivers/sim/device.h"
+#include "sim/device.h"
 
 namespace tvac::sim {
 namespace {
@@ -306,8 +306,8 @@ class F4tSim final : public DeviceSim {
 
 }  // namespace
 
-std::unique_ptr<DeviceSim> makeF4tSim(World& world, int address) {
-  return std::make_unique<F4tSim>(world, address);
+std::unique_ptr<DeviceSim> makeF4tSim(World& world, const SimOptions&) {
+  return std::make_unique<F4tSim>(world, 1);  // the F4T's factory address
 }
 
 }  // namespace tvac::sim

@@ -1,4 +1,4 @@
-#include "drivers/sim/server.h"
+#include "sim/server.h"
 
 #include <fcntl.h>
 #include <poll.h>
@@ -213,15 +213,9 @@ SimServer::SimServer(const estimator::ThermalModel& model, SimOptions options)
     auto e = std::make_unique<Endpoint>();
     e->name = name;
     e->link = (std::filesystem::path(o_.dir) / name).string();
-    if (name == "chamber") {
-      e->device = o_.chamber == ChamberDialect::kEspec ? makeEspecSim(world_) : makeF4tSim(world_);
-    } else if (name == "gauge") {
-      e->device = makeTpgSim(world_);
-    } else if (name == "reference") {
-      e->device = makeFluke1529Sim(world_);
-    } else {
-      e->device = makePayloadSim(world_, o_.payload_rate_hz);
-    }
+    const auto driver = o_.drivers.find(name);
+    if (driver == o_.drivers.end()) throw std::invalid_argument("no driver named for the " + name);
+    e->device = findSimulator(driver->second, name).make(world_, o_);
     if (auto it = o_.faults.find(name); it != o_.faults.end()) e->fault = it->second;
     e->device->setEndAction(e->fault.end_action);
     e->rng.seed(o_.world.twin.seed * 1000003ULL + ++k);

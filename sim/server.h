@@ -13,8 +13,8 @@
 #include <thread>
 #include <vector>
 
-#include "drivers/sim/device.h"
-#include "drivers/sim/world.h"
+#include "sim/device.h"
+#include "sim/world.h"
 
 namespace tvac::sim {
 
@@ -60,7 +60,11 @@ struct SimOptions {
   std::string dir = "/tmp/tvac-sim";  ///< where the stable symlinks go
   double speed = 1.0;                 ///< simulated seconds per real second
   WorldConfig world;
-  ChamberDialect chamber = ChamberDialect::kWatlowF4t;
+  /// The driver each device stands in for (device -> driver name, sim/registry.cpp).
+  std::map<std::string, std::string> drivers = {{"chamber", "watlow-f4t"},
+                                                {"gauge", "pfeiffer-tpg"},
+                                                {"reference", "fluke-1529"},
+                                                {"payload", "tvac-payload"}};
   double payload_rate_hz = 1.0;
   std::map<std::string, FaultSpec> faults;  ///< by device name
   /// Tests: simulated time moves only through setTime(), not with the real clock.

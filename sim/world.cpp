@@ -1,4 +1,4 @@
-#include "drivers/sim/world.h"
+#include "sim/world.h"
 
 #include <algorithm>
 #include <cmath>
