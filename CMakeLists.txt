@@ -32,6 +32,7 @@ add_subdirectory(record)
 add_subdirectory(bench)
 add_subdirectory(reports)
 add_subdirectory(gui)
+add_subdirectory(apps)
 
 if(TVAC_BUILD_TESTS)
   enable_testing()

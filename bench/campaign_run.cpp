@@ -5,7 +5,6 @@
 #include <filesystem>
 #include <thread>
 
-#include "bench/embedded_sim.h"
 #include "bench/tables.h"
 #include "common/event_kinds.h"
 #include "common/input_error.h"
@@ -92,16 +91,19 @@ int runCampaign(const RunOptions& opt, Control& control, std::ostream& out) {
         << ")\n";
   }
 
-  std::unique_ptr<EmbeddedSim> simulators;
+  Simulators simulators;
   std::unique_ptr<Clock> clock;
   if (opt.simulate) {
-    simulators = std::make_unique<EmbeddedSim>(c, opt.speed, opt.seed);
+    if (!opt.start_simulators) {
+      throw std::invalid_argument("this program cannot simulate instruments (tvac-bench run can)");
+    }
+    simulators = opt.start_simulators(c, opt.speed, opt.seed);
     clock = std::make_unique<RealClock>(opt.speed);
-    out << "simulators on " << simulators->dir() << " at x" << opt.speed << "\n";
+    out << "simulators on " << simulators.dir << " at x" << opt.speed << "\n";
   } else {
     clock = std::make_unique<RealClock>(1.0);
   }
-  Instruments in = makeInstruments(c, simulators ? simulators->dir() : "");
+  Instruments in = makeInstruments(c, simulators.dir);
 
   double last_log = -1e9;
   auto progress = [&](const Progress& p) {

@@ -10,6 +10,7 @@
 #include <string>
 
 #include "bench/sequencer.h"
+#include "bench/simulators.h"
 #include "common/number_rule.h"
 
 namespace tvac::bench {
@@ -26,6 +27,8 @@ inline constexpr Range kSpeedRange{0.01, 5000.0, "x"};
 struct RunOptions {
   std::string campaign_path;
   bool simulate = false;
+  /// How this program starts simulators (it must give one to simulate; bench/simulators.h).
+  StartSimulators start_simulators;
   double speed = 100.0;        ///< with simulate: simulated seconds per real second
   std::uint64_t seed = 1;      ///< with simulate
   bool resume = false;         ///< continue from the first test without a verdict

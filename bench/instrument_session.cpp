@@ -3,15 +3,15 @@
 #include <cmath>
 #include <cstdio>
 
-#include "bench/embedded_sim.h"
 #include "common/number_text.h"
 
 namespace tvac::bench {
 
-InstrumentSession::InstrumentSession(const Campaign& campaign, bool simulate, double speed)
+InstrumentSession::InstrumentSession(const Campaign& campaign,
+                                     const StartSimulators& start_simulators, double speed)
     : campaign_(campaign) {
-  if (simulate) sim_ = std::make_unique<EmbeddedSim>(campaign_, speed, 1);
-  in_ = makeInstruments(campaign_, sim_ ? sim_->dir() : "");
+  if (start_simulators) sim_ = start_simulators(campaign_, speed, 1);
+  in_ = makeInstruments(campaign_, sim_.dir);
 }
 
 InstrumentSession::~InstrumentSession() { disconnect(); }
@@ -83,7 +83,7 @@ std::vector<InstrumentStatus> InstrumentSession::disconnect() {
   }
   auto st = statuses();
   // Closing is destroying: fresh, unconfigured drivers take their place.
-  in_ = makeInstruments(campaign_, sim_ ? sim_->dir() : "");
+  in_ = makeInstruments(campaign_, sim_.dir);
   readings_.clear();
   for (auto& s : st) s.state = "disconnected";
   return st;

@@ -1,7 +1,8 @@
 #pragma once
 /// A campaign's instruments connected outside a run, for the operator's window: connect()
 /// identifies each one (configure), poll() takes one reading of each, disconnect() closes them.
-/// With `simulate` the session starts the simulators first and points every instrument at them.
+/// Given a StartSimulators the session starts the simulators first and points every instrument at
+/// them.
 /// Each instrument fails on its own: the others still connect and read.
 ///
 /// Thread contract: one thread uses a session (the GUI's worker, never the GUI thread: a silent
@@ -14,14 +15,15 @@
 
 #include "bench/campaign.h"
 #include "bench/sequencer.h"
+#include "bench/simulators.h"
 
 namespace tvac::bench {
 
-class EmbeddedSim;
-
 class InstrumentSession {
  public:
-  InstrumentSession(const Campaign& campaign, bool simulate, double speed = 1.0);
+  /// `start_simulators` empty: the campaign's own instruments; else they are started first.
+  InstrumentSession(const Campaign& campaign, const StartSimulators& start_simulators,
+                    double speed = 1.0);
   ~InstrumentSession();
   InstrumentSession(const InstrumentSession&) = delete;
   InstrumentSession& operator=(const InstrumentSession&) = delete;
@@ -34,7 +36,7 @@ class InstrumentSession {
 
  private:
   Campaign campaign_;
-  std::unique_ptr<EmbeddedSim> sim_;
+  Simulators sim_;
   Instruments in_;
   std::map<std::string, std::string> readings_, errors_;
 };

@@ -16,6 +16,7 @@
 #include <limits>
 #include <sstream>
 
+#include "apps/simulators.h"
 #include "bench/campaign_run.h"
 #include "bench/identify_data.h"
 #include "bench/log_csv.h"
@@ -552,6 +553,7 @@ int cmdRun(const Argv& argv) {
   }
   o.campaign_path = args.positional()[0];
   o.simulate = args.flag("simulate");
+  o.start_simulators = apps::startSimulators;
   o.speed = args.number("speed", 100.0, kSpeedRange);
   const long seed = args.integer("seed", 1);
   if (seed < 0) args.fail("--seed must not be negative");

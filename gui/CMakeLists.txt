@@ -9,4 +9,4 @@ target_link_libraries(tvac_gui PUBLIC tvac_reports tvac_bench Qt6::Widgets Qt6::
                       PRIVATE tvac_options)
 
 add_executable(tvac-bench-gui main.cpp)
-target_link_libraries(tvac-bench-gui PRIVATE tvac_gui tvac_options)
+target_link_libraries(tvac-bench-gui PRIVATE tvac_gui tvac_simulate tvac_options)

@@ -54,7 +54,9 @@ class SessionWorker : public QObject {
   explicit SessionWorker(QObject* parent = nullptr);
   ~SessionWorker() override;
 
-  void connectInstruments(const bench::Campaign& campaign, bool simulate);
+  /// `start_simulators` empty: the campaign's own instruments.
+  void connectInstruments(const bench::Campaign& campaign,
+                          const bench::StartSimulators& start_simulators);
   void poll();
   void disconnectInstruments();
   bool connected() const { return connected_; }

@@ -97,7 +97,12 @@ void InstrumentsPage::setCampaign(const std::optional<bench::Campaign>& campaign
 void InstrumentsPage::connectInstruments() {
   if (!campaign_ || run_active_) return;
   note_->setText(simulate() ? "Starting the simulators and connecting..." : "Connecting...");
-  session_->connectInstruments(*campaign_, simulate());
+  if (simulate() && !start_simulators_) {
+    note_->setText("This program cannot simulate instruments: clear the simulate switch.");
+    return;
+  }
+  session_->connectInstruments(*campaign_,
+                               simulate() ? start_simulators_ : bench::StartSimulators{});
   poll_->start();
   connect_->setEnabled(false);
   disconnect_->setEnabled(true);

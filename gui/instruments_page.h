@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "bench/sequencer.h"
+#include "bench/simulators.h"
 
 class QCheckBox;
 class QPushButton;
@@ -35,11 +36,14 @@ class InstrumentsPage : public QWidget {
   void connectInstruments();
   void disconnectInstruments();
   QTableWidget* table() const { return table_; }
+  /// How this program starts simulators (tvac-bench-gui: apps/simulators.h).
+  void setSimulatorStarter(bench::StartSimulators start) { start_simulators_ = std::move(start); }
 
  signals:
   void simulateChanged(bool on);
 
  private:
+  bench::StartSimulators start_simulators_;
   std::optional<bench::Campaign> campaign_;
   QCheckBox* simulate_;
   QPushButton* connect_;

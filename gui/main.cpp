@@ -4,6 +4,7 @@
 #include <QSettings>
 #include <iostream>
 
+#include "apps/simulators.h"
 #include "common/args.h"
 #include "gui/main_window.h"
 #include "version.h"
@@ -38,7 +39,7 @@ int main(int argc, char** argv) {
   QApplication::setOrganizationName("tvac-bench");
   QApplication::setApplicationName("tvac-bench-gui");
   QApplication::setApplicationVersion(tvac::kVersion);
-  tvac::gui::MainWindow window;
+  tvac::gui::MainWindow window(tvac::apps::startSimulators);
   const QSettings settings;
   const QString campaign = QString::fromStdString(
       args.value("campaign", settings.value("campaign").toString().toStdString()));

@@ -20,7 +20,7 @@
 
 namespace tvac::gui {
 
-MainWindow::MainWindow(QWidget* parent)
+MainWindow::MainWindow(bench::StartSimulators start_simulators, QWidget* parent)
     : QMainWindow(parent),
       tabs_(new QTabWidget),
       campaign_(new CampaignPage),
@@ -29,6 +29,8 @@ MainWindow::MainWindow(QWidget* parent)
       review_(new ReviewPage),
       status_(new QLabel) {
   setWindowTitle("tvac-bench");
+  instruments_->setSimulatorStarter(start_simulators);
+  run_->setSimulatorStarter(start_simulators);
   tabs_->addTab(campaign_, "&Campaign");
   tabs_->addTab(instruments_, "&Instruments");
   tabs_->addTab(run_, "&Run");

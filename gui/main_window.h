@@ -6,6 +6,8 @@
 
 #include <QMainWindow>
 
+#include "bench/simulators.h"
+
 class QTabWidget;
 class QLabel;
 
@@ -20,7 +22,8 @@ class MainWindow : public QMainWindow {
   Q_OBJECT
 
  public:
-  explicit MainWindow(QWidget* parent = nullptr);
+  /// `start_simulators`: how this program starts simulated instruments (empty: it cannot).
+  explicit MainWindow(bench::StartSimulators start_simulators = {}, QWidget* parent = nullptr);
 
   /// Opens a campaign file; a problem is shown, not thrown.
   bool openCampaign(const QString& path);

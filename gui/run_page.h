@@ -30,6 +30,8 @@ class RunPage : public QWidget {
   /// The campaign file to run and whether to start the simulators.
   void setCampaign(const QString& path, bool valid);
   void setSimulate(bool on) { simulate_ = on; }
+  /// How this program starts simulators (tvac-bench-gui: apps/simulators.h).
+  void setSimulatorStarter(bench::StartSimulators start) { start_simulators_ = std::move(start); }
   double speed() const;
   void setSpeed(double speed);
   /// Asks before an abort; tests answer for the operator.
@@ -69,6 +71,7 @@ class RunPage : public QWidget {
   QString campaign_path_, record_path_;
   bool campaign_valid_ = false;
   bool simulate_ = true;
+  bench::StartSimulators start_simulators_;
   RunWorker* worker_;
   std::function<bool(const QString&)> confirm_;
   QPushButton *start_, *pause_, *abort_;

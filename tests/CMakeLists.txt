@@ -49,7 +49,7 @@ add_dependencies(test_reports tvac-bench)
 # The GUI tests have their own main (a QApplication on the offscreen platform).
 find_package(Qt6 REQUIRED COMPONENTS Test)
 add_executable(test_gui gui/gui_test.cpp)
-target_link_libraries(test_gui PRIVATE tvac_gui Qt6::Test GTest::gtest tvac_options)
+target_link_libraries(test_gui PRIVATE tvac_gui tvac_simulate Qt6::Test GTest::gtest tvac_options)
 target_compile_definitions(test_gui PRIVATE TVAC_ARTIFACT_DIR="${CMAKE_BINARY_DIR}/test-artifacts")
 gtest_discover_tests(test_gui DISCOVERY_MODE PRE_TEST)
 

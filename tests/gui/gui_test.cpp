@@ -24,6 +24,7 @@
 #include <filesystem>
 #include <fstream>
 
+#include "apps/simulators.h"
 #include "gui/bench_worker.h"
 #include "gui/campaign_page.h"
 #include "gui/instruments_page.h"
@@ -89,7 +90,7 @@ void screenshot(QWidget& w, const std::string& name) {
 class Gui : public ::testing::Test {
  protected:
   void SetUp() override {
-    window = std::make_unique<MainWindow>();
+    window = std::make_unique<MainWindow>(apps::startSimulators);
     window->resize(1400, 900);
     window->show();
     ASSERT_TRUE(QTest::qWaitForWindowExposed(window.get()));

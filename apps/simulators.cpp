@@ -1,4 +1,4 @@
-#include "bench/embedded_sim.h"
+#include "apps/simulators.h"
 
 #include <signal.h>
 #include <unistd.h>
@@ -13,7 +13,7 @@
 #include "estimator/thermal_model.h"
 #include "sim/server.h"
 
-namespace tvac::bench {
+namespace tvac::apps {
 namespace {
 
 constexpr const char* kPrefix = "tvac-bench-sim-";
@@ -60,9 +60,26 @@ std::string makeDir() {
 
 }  // namespace
 
-EmbeddedSim::EmbeddedSim(const Campaign& c, double speed, std::uint64_t seed) : dir_(makeDir()) {
+namespace {
+
+// What keeps the simulators running: the server's thread, then the folder.
+struct Running {
+  std::string dir;
+  std::unique_ptr<sim::BackgroundSim> sim;
+  ~Running() {
+    sim.reset();
+    std::error_code ec;
+    std::filesystem::remove_all(dir, ec);
+  }
+};
+
+}  // namespace
+
+bench::Simulators startSimulators(const bench::Campaign& c, double speed, std::uint64_t seed) {
+  auto running = std::make_shared<Running>();
+  running->dir = makeDir();
   sim::SimOptions o;
-  o.dir = dir_;
+  o.dir = running->dir;
   o.speed = speed;
   o.world.twin.seed = seed;
   o.payload_rate_hz = 1.0 / c.payload_period_s;
@@ -71,13 +88,8 @@ EmbeddedSim::EmbeddedSim(const Campaign& c, double speed, std::uint64_t seed) : 
   for (const auto& [role, instrument] : c.instruments) o.drivers[role] = instrument.driver;
   // The simulated payload is the simulators' own (Table 3 off by up to 20 %, from the seed), not
   // the model the campaign's estimator uses: calibrating that model must not change the payload.
-  sim_ = std::make_unique<sim::BackgroundSim>(estimator::ThermalModel::paperTable3(), o);
+  running->sim = std::make_unique<sim::BackgroundSim>(estimator::ThermalModel::paperTable3(), o);
+  return {running->dir, running};
 }
 
-EmbeddedSim::~EmbeddedSim() {
-  sim_.reset();
-  std::error_code ec;
-  std::filesystem::remove_all(dir_, ec);
-}
-
-}  // namespace tvac::bench
+}  // namespace tvac::apps
