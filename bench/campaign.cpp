@@ -4,13 +4,15 @@
 #include <cmath>
 #include <filesystem>
 #include <sstream>
+#include <stdexcept>
 
-#include "bench/settings.h"
 #include "common/input_error.h"
+#include "common/number_text.h"
 #include "common/text_file.h"
 #include "common/toml_reader.h"
 #include "drivers/registry.h"
 #include "estimator/metrics.h"
+#include "estimator/settings.h"
 #include "profiles/profile_file.h"
 
 namespace tvac::bench {
@@ -55,6 +57,26 @@ std::string AcceptanceLimit::describe() const {
   if (min && max) s += " and";
   if (max) s += " <= " + num(*max);
   return s;
+}
+
+const std::vector<SafetyQuantity>& safetyQuantities() {
+  static const std::vector<SafetyQuantity> kQuantities = {
+      {"air_c", SafetyKind::kAir, "chamber", false, "the chamber's air, °C"},
+      {"payload_c", SafetyKind::kPayload, "payload", false, "every payload node, °C"},
+      {"pressure_kpa", SafetyKind::kPressure, "gauge", false, "the gauge's pressure, kPa"},
+      {"reference_c", SafetyKind::kReference, "reference", false, "the reference thermometer, °C"},
+      {"air_rate_c_per_min", SafetyKind::kAirRate, "chamber", false,
+       "the air's rate of change, magnitude, °C/min"},
+      {"link_silent_s", SafetyKind::kLinkSilent, "", true,
+       "seconds since the device's last good reading"},
+  };
+  return kQuantities;
+}
+
+const SafetyQuantity* findSafetyQuantity(std::string_view name) {
+  for (const auto& q : safetyQuantities())
+    if (q.name == name) return &q;
+  return nullptr;
 }
 
 const char* safetyActionName(SafetyAction a) {
@@ -133,15 +155,15 @@ Campaign parseCampaign(const std::string& text, const std::string& file,
   c.model_spec = "builtin:table3";
   if (est) {
     std::vector<std::string_view> keys = {"model", "name", "gain_w_per_k_s", "initial"};
-    for (const auto& k : kalmanSettings()) keys.push_back(k.key);
+    for (const auto& k : estimator::kalmanSettings()) keys.push_back(k.key);
     est->rejectUnknownKeys(keys);
     // The Kalman filter's noise model (docs/estimator.md); the observer ignores these.
-    for (const auto& k : kalmanSettings()) {
+    for (const auto& k : estimator::kalmanSettings()) {
       if (auto v = est->optionalNumber(k.key, k.range)) c.estimator.kalman.*k.field = *v;
     }
     c.model_spec = resolve(base, est->optionalString("model").value_or(c.model_spec));
     c.estimator.name = est->optionalString("name").value_or(c.estimator.name);
-    if (auto g = est->optionalNumber("gain_w_per_k_s", kGainRange)) {
+    if (auto g = est->optionalNumber("gain_w_per_k_s", estimator::kGainRange)) {
       c.estimator.gain_w_per_k_s = Eigen::VectorXd::Constant(1, *g);
     }
     const auto init = est->optionalString("initial").value_or("measured");
@@ -298,20 +320,24 @@ Campaign parseCampaign(const std::string& text, const std::string& file,
     c.limits.push_back(l);
   }
 
-  static const std::vector<std::string> kQuantities = {
-      "air_c", "payload_c", "pressure_kpa", "reference_c", "air_rate_c_per_min", "link_silent_s"};
   for (const auto& t : root.tableArray("safety")) {
     t.rejectUnknownKeys({"quantity", "device", "min", "max", "action"});
     SafetyLimit s;
     s.line = t.line();
     s.quantity = t.string("quantity");
-    if (std::find(kQuantities.begin(), kQuantities.end(), s.quantity) == kQuantities.end()) {
-      t.fail("quantity",
-             "unknown quantity '" + s.quantity +
-                 "'; use air_c, payload_c, pressure_kpa, reference_c, air_rate_c_per_min or "
-                 "link_silent_s");
+    const auto* q = findSafetyQuantity(s.quantity);
+    if (q == nullptr) {
+      std::string known;
+      const auto& all = safetyQuantities();
+      for (std::size_t i = 0; i < all.size(); ++i)
+        known += std::string(i == 0                ? ""
+                             : i + 1 == all.size() ? " or "
+                                                   : ", ") +
+                 std::string(all[i].name);
+      t.fail("quantity", "unknown quantity '" + s.quantity + "'; use " + known);
     }
-    if (s.quantity == "link_silent_s") {
+    s.kind = q->kind;
+    if (q->needs_device) {
       s.device = t.string("device");
       if (!c.instruments.count(s.device))
         t.fail("device", "is chamber, gauge, reference or payload");
@@ -337,5 +363,26 @@ double Campaign::staleAfter(const std::string& role) const {
 }
 
 Campaign loadCampaign(const std::string& path) { return parseCampaign(readTextFile(path), path); }
+
+std::string estimatorToml(const estimator::EstimatorSettings& settings,
+                          const std::string& model_spec) {
+  std::ostringstream out;
+  out << "[estimator]\nname = " << toml::quote(settings.name) << "\n";
+  if (!model_spec.empty()) out << "model = " << toml::quote(model_spec) << "\n";
+  out << "initial = "
+      << toml::quote(settings.initial == estimator::InitialState::kZero ? "zero" : "measured")
+      << "\n";
+  if (settings.name == "kalman") {
+    for (const auto& k : estimator::kalmanSettings())
+      out << k.key << " = " << exactText(settings.kalman.*k.field) << "\n";
+  } else {
+    if (settings.gain_w_per_k_s.size() != 1) {
+      throw std::invalid_argument("a campaign's [estimator] takes one gain for every node, not " +
+                                  std::to_string(settings.gain_w_per_k_s.size()));
+    }
+    out << "gain_w_per_k_s = " << exactText(settings.gain_w_per_k_s[0]) << "\n";
+  }
+  return out.str();
+}
 
 }  // namespace tvac::bench

@@ -7,6 +7,7 @@
 #include <map>
 #include <optional>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "estimator/estimator.h"
@@ -37,10 +38,24 @@ struct AcceptanceLimit {
 enum class SafetyAction { kWarn, kPause, kAbort };
 const char* safetyActionName(SafetyAction a);
 
+/// What a safety limit may watch (docs/campaign.md, [[safety]]): one row each, read by the
+/// campaign parser (names, messages) and the sequencer (the stream a value comes from; a switch
+/// on `kind` takes the value, so a new row without its value does not compile quietly).
+enum class SafetyKind { kAir, kPayload, kPressure, kReference, kAirRate, kLinkSilent };
+struct SafetyQuantity {
+  std::string_view name;  ///< "air_c"
+  SafetyKind kind;
+  std::string_view source;  ///< the instrument whose fresh reading it needs; "" for link_silent_s
+  bool needs_device;        ///< link_silent_s: which instrument's link
+  std::string_view help;
+};
+const std::vector<SafetyQuantity>& safetyQuantities();
+const SafetyQuantity* findSafetyQuantity(std::string_view name);
+
 /// A safety limit watched every tick.
 struct SafetyLimit {
-  /// air_c, payload_c, pressure_kpa, reference_c, air_rate_c_per_min, link_silent_s
-  std::string quantity;
+  std::string quantity;  ///< a name of safetyQuantities()
+  SafetyKind kind = SafetyKind::kAir;
   std::string device;  ///< link_silent_s: chamber, gauge, reference or payload
   std::optional<double> min, max;
   SafetyAction action = SafetyAction::kAbort;
@@ -94,5 +109,11 @@ struct RecordedTexts {
 Campaign loadCampaign(const std::string& path);
 Campaign parseCampaign(const std::string& text, const std::string& file,
                        const RecordedTexts* recorded = nullptr);
+
+/// The [estimator] table that parseCampaign reads back as `settings` with `model_spec` (empty:
+/// no model key): the name, the start, and G for the observer (one value for every node) or every
+/// Kalman setting of the settings table; numbers exact. What tune writes.
+std::string estimatorToml(const estimator::EstimatorSettings& settings,
+                          const std::string& model_spec);
 
 }  // namespace tvac::bench

@@ -6,7 +6,6 @@
 
 #include "bench/log_csv.h"
 #include "bench/record_io.h"
-#include "common/args.h"
 #include "common/input_error.h"
 
 namespace tvac::bench {
@@ -61,7 +60,7 @@ std::vector<estimator::IdentificationRun> identificationRuns(const std::string& 
                                     spec.substr(0, colon).ends_with(".db")) {
     path = spec.substr(0, colon);
     run = std::atol(spec.c_str() + colon + 1);
-    if (run <= 0) throw UsageError("'" + spec + "': the run after ':' is a run id (1, 2, ...)");
+    if (run <= 0) throw RunSpecError("'" + spec + "': the run after ':' is a run id (1, 2, ...)");
   }
   if (!std::filesystem::exists(path)) throw InputError(path, 0, "", "no such log or record");
   std::vector<estimator::IdentificationRun> out;

@@ -9,6 +9,7 @@
 #include <thread>
 
 #include "bench/freshness.h"
+#include "common/check.h"
 #include "common/number_text.h"
 #include "drivers/registry.h"
 #include "estimator/estimator.h"
@@ -316,7 +317,10 @@ struct Sequencer::Impl {
     if (linkUp("payload")) {
       auto frames = s.in_.payload->read(drivers::Millis(0));
       if (ok("payload", frames)) {
-        for (const auto& f : *frames) onFrame(f);
+        for (const auto& f : *frames) {
+          const long missed = readFrame(f);
+          writeSample(f, estimateFrame(f, missed));
+        }
       }
     }
     // A driver that found its device had lost a setting it made (a restart on a live line) has
@@ -332,8 +336,12 @@ struct Sequencer::Impl {
     }
   }
 
-  void onFrame(const drivers::payload::Frame& f) {
-    Eigen::Vector4d y(f.node_c[0], f.node_c[1], f.node_c[2], f.node_c[3]);
+  // A payload frame, like a tick, is read, then updates the estimate, then is written.
+
+  /// Read: the frame against the payload's own time base. Frames missed since the last one
+  /// (0: none), or -1 if the payload's clock went back (it restarted).
+  long readFrame(const drivers::payload::Frame& f) {
+    long missed = 0;
     if (have_frame) {
       const double periods =
           (static_cast<double>(f.payload_time_ms) - static_cast<double>(last_frame_ms)) /
@@ -341,28 +349,40 @@ struct Sequencer::Impl {
       const long gap = std::lround(periods);
       if (gap <= 0) {
         event("fault", "payload time went back (restart?): estimator restarted");
-        est->reset();
+        missed = -1;
       } else if (gap > 1) {
-        // Keep the estimator on its time base over missed frames: nothing measured, for an
-        // estimator that predicts through that (the Kalman filter); else the last measurement
-        // held. The heater is taken to hold its last reported power.
-        event("fault", "payload: " + std::to_string(gap - 1) + " frame(s) missing");
+        missed = gap - 1;
+        event("fault", "payload: " + std::to_string(missed) + " frame(s) missing");
         // Frames the bench was too late to read are its own fault, not the payload's.
         if (lag_s > std::max(s.c_.tick_s, s.c_.payload_period_s))
-          frames_lost_lagging += static_cast<std::size_t>(gap - 1);
-        const Eigen::Vector4d missing = Eigen::Vector4d::Constant(kNaN);
-        for (long k = 1; k < gap && k < 100000; ++k) {
-          est->step(last_heater, est->takesMissingReadings() ? missing : last_y,
-                    latest.pressure_kpa);
-        }
+          frames_lost_lagging += static_cast<std::size_t>(missed);
       }
     }
     have_frame = true;
     last_frame_ms = f.payload_time_ms;
+    return missed;
+  }
+
+  /// Update: the estimator through the missed frames, then on this one.
+  double estimateFrame(const drivers::payload::Frame& f, long missed) {
+    if (missed < 0) est->reset();
+    // Keep the estimator on its time base over missed frames: nothing measured, for an estimator
+    // that predicts through that (the Kalman filter); else the last measurement held. The heater
+    // is taken to hold its last reported power.
+    const Eigen::Vector4d missing = Eigen::Vector4d::Constant(kNaN);
+    for (long k = 0; k < missed && k < 100000; ++k) {
+      est->step(last_heater, est->takesMissingReadings() ? missing : last_y, latest.pressure_kpa);
+    }
+    const Eigen::Vector4d y(f.node_c[0], f.node_c[1], f.node_c[2], f.node_c[3]);
     last_heater = f.heater_w;
     last_y = y;
     const double estimate = est->step(f.heater_w, y, latest.pressure_kpa);
     for (const auto& flag : est->takeFlags()) event("estimator", flag);
+    return estimate;
+  }
+
+  /// Write: the frame aligned with the latest readings, into the record and the metrics.
+  void writeSample(const drivers::payload::Frame& f, double estimate) {
     AlignedSample x = latest;
     x.t_s = now();
     fresh.fresh("payload", x.t_s, real());
@@ -440,16 +460,29 @@ struct Sequencer::Impl {
     }
     for (const auto& l : s.c_.safety) {
       std::vector<double> values;
-      std::string source;  // the stream the quantity comes from
-      if (l.quantity == "air_c") values = {latest.air_c}, source = "chamber";
-      if (l.quantity == "pressure_kpa") values = {latest.pressure_kpa}, source = "gauge";
-      if (l.quantity == "reference_c") values = {latest.reference_c}, source = "reference";
-      if (l.quantity == "air_rate_c_per_min") values = {std::abs(rate)}, source = "chamber";
-      if (l.quantity == "payload_c") {
-        source = "payload";
-        if (have_frame) values = {last_y[0], last_y[1], last_y[2], last_y[3]};
+      switch (l.kind) {
+        case SafetyKind::kAir:
+          values = {latest.air_c};
+          break;
+        case SafetyKind::kPressure:
+          values = {latest.pressure_kpa};
+          break;
+        case SafetyKind::kReference:
+          values = {latest.reference_c};
+          break;
+        case SafetyKind::kAirRate:
+          values = {std::abs(rate)};
+          break;
+        case SafetyKind::kPayload:
+          if (have_frame) values = {last_y[0], last_y[1], last_y[2], last_y[3]};
+          break;
+        case SafetyKind::kLinkSilent:
+          values = {t - fresh.last(l.device)};
+          break;
       }
-      if (l.quantity == "link_silent_s") values = {t - fresh.last(l.device)};
+      const auto* quantity = findSafetyQuantity(l.quantity);
+      TVAC_CHECK(quantity != nullptr, "safety quantity '" + l.quantity + "' is not in the table");
+      const std::string source(quantity->source);  // the stream the quantity comes from
       bool bad = false;
       std::string what;
       // A quantity with no fresh value cannot be judged: past its bound it counts as violated.
@@ -572,7 +605,10 @@ struct Sequencer::Impl {
       auto frames = s.in_.payload->read(wait);
       const auto arrived = std::chrono::steady_clock::now();
       if (!ok("payload", frames)) return;
-      for (const auto& f : *frames) onFrame(f);
+      for (const auto& f : *frames) {
+        const long missed = readFrame(f);
+        writeSample(f, estimateFrame(f, missed));
+      }
       if (!frames->empty()) {
         s.rec_.commitIfDue();
         const double ms =

@@ -6,6 +6,7 @@ add_library(tvac_estimator
   metrics.cpp
   kalman.cpp
   estimator.cpp
+  settings.cpp
 )
 target_include_directories(tvac_estimator PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(tvac_estimator PUBLIC Eigen3::Eigen PRIVATE tvac_options)

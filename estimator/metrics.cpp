@@ -89,11 +89,12 @@ namespace {
 std::vector<MetricDef>& table() {
   static std::vector<MetricDef> kTable = {
       {"max_c", "MAX", "°C", 2, [](const ErrorMetrics& m) { return m.max_c; }},
-      {"mean_c", "MEAN", "°C", 2, [](const ErrorMetrics& m) { return m.mean_c; }},
+      {"mean_c", "MEAN", "°C", 2, [](const ErrorMetrics& m) { return m.mean_c; }, true, false,
+       true},
       {"min_c", "MIN", "°C", 2, [](const ErrorMetrics& m) { return m.min_c; }},
-      {"rmse_c", "RMSE", "°C", 2, [](const ErrorMetrics& m) { return m.rmse_c; }, true, true},
-      {"r2", "R²", "", 3, [](const ErrorMetrics& m) { return m.r2; }, true, true},
-      {"slope", "slope", "", 3, [](const ErrorMetrics& m) { return m.slope; }, true, true},
+      {"rmse_c", "RMSE", "°C", 2, [](const ErrorMetrics& m) { return m.rmse_c; }, true, true, true},
+      {"r2", "R²", "", 3, [](const ErrorMetrics& m) { return m.r2; }, true, true, true},
+      {"slope", "slope", "", 3, [](const ErrorMetrics& m) { return m.slope; }, true, true, true},
       {"intercept_c", "intercept", "°C", 2, [](const ErrorMetrics& m) { return m.intercept_c; }},
       {"count", "samples", "", 0,
        [](const ErrorMetrics& m) { return static_cast<double>(m.count); }},

@@ -84,6 +84,8 @@ struct MetricDef {
   double (*value)(const ErrorMetrics&) = nullptr;
   bool shown = true;   ///< a row of the metrics tables and a key of the JSON metrics objects
   bool limit = false;  ///< acceptance limits may name it
+  /// A column of the compact tables (the reports' estimator comparison, the review page).
+  bool compact = false;
 };
 
 /// Every metric, in the order tables show them.

@@ -1,6 +1,7 @@
 #include "estimator/thermal_model.h"
 
 #include <Eigen/Eigenvalues>
+#include <algorithm>
 #include <cmath>
 #include <sstream>
 #include <stdexcept>
@@ -135,6 +136,19 @@ ThermalModel ThermalModel::paperTable3() {
 }
 
 Eigen::MatrixXd ThermalModel::closedAirMatrix() const { return airLinkedSystem(params_, 1.0).a; }
+
+Eigen::VectorXcd ThermalModel::eigenvalues() const {
+  return Eigen::EigenSolver<Eigen::MatrixXd>(continuous_.a, false).eigenvalues();
+}
+
+std::vector<double> ThermalModel::timeConstants_s() const {
+  const Eigen::VectorXcd l =
+      Eigen::EigenSolver<Eigen::MatrixXd>(closedAirMatrix(), false).eigenvalues();
+  std::vector<double> out;
+  for (const auto& v : l) out.push_back(-1.0 / v.real());
+  std::sort(out.begin(), out.end());
+  return out;
+}
 
 AirLinkedSystem airLinkedSystem(const ThermalParameters& p, double air_factor) {
   const auto n = static_cast<int>(p.capacity_j_per_k.size());

@@ -67,6 +67,12 @@ class ThermalModel {
   /// A_air = -C^-1 (L + diag(g_i4)). Its eigenvalues are the model's time constants.
   Eigen::MatrixXd closedAirMatrix() const;
 
+  /// The eigenvalues of A (eq. 18), 1/s, in the solver's order.
+  Eigen::VectorXcd eigenvalues() const;
+
+  /// The time constants -1/Re(lambda) of closedAirMatrix(), s, shortest first.
+  std::vector<double> timeConstants_s() const;
+
   /// Sum of g_i4: the total conductance to the atmosphere, W/K.
   double totalAirConductance() const { return params_.air_conductance_w_per_k.sum(); }
 

@@ -7,6 +7,3 @@ set_target_properties(tvac_gui PROPERTIES AUTOMOC ON)
 target_include_directories(tvac_gui PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(tvac_gui PUBLIC tvac_reports tvac_bench Qt6::Widgets Qt6::Charts
                       PRIVATE tvac_options)
-
-add_executable(tvac-bench-gui main.cpp)
-target_link_libraries(tvac-bench-gui PRIVATE tvac_gui tvac_simulate tvac_options)

@@ -17,6 +17,7 @@
 #include <thread>
 
 #include "estimator/io/model_file.h"
+#include "estimator/metrics.h"
 #include "gui/time_chart.h"
 #include "record/reader.h"
 #include "reports/document.h"
@@ -53,7 +54,7 @@ ReviewPage::ReviewPage(QWidget* parent)
       play_button_(new QPushButton("Play")),
       slider_(new QSlider(Qt::Horizontal)),
       readout_(new QLabel("-")),
-      metrics_(new QTableWidget(0, 6)),
+      metrics_(new QTableWidget(0, 0)),
       chart_(
           new TimeChart("T4: reference, recorded estimate, rerun, raw T3", "°C", "pressure (kPa)")),
       nodes_(new TimeChart("Payload T0-T3 and heater", "°C", "heater (W)")),
@@ -69,7 +70,16 @@ ReviewPage::ReviewPage(QWidget* parent)
   init_->addItems({"measured", "zero"});
   play_speed_->addItems({"1x", "10x", "60x", "600x"});
   play_speed_->setCurrentIndex(2);
-  metrics_->setHorizontalHeaderLabels({"estimate", "RMSE (°C)", "MEAN (°C)", "R²", "slope", "n"});
+  // The compact metrics of the table (estimator/metrics.h), then the sample count.
+  QStringList header{"estimate"};
+  for (const auto& def : estimator::metricTable()) {
+    if (!def.compact) continue;
+    const std::string unit = def.unit.empty() ? "" : " (" + std::string(def.unit) + ")";
+    header << QString::fromStdString(std::string(def.label) + unit);
+  }
+  header << "n";
+  metrics_->setColumnCount(static_cast<int>(header.size()));
+  metrics_->setHorizontalHeaderLabels(header);
   metrics_->verticalHeader()->setVisible(false);
   metrics_->setEditTriggers(QAbstractItemView::NoEditTriggers);
   metrics_->horizontalHeader()->setSectionResizeMode(QHeaderView::Stretch);
@@ -218,9 +228,12 @@ void ReviewPage::showRun(std::int64_t run_id) {
 
 void ReviewPage::setMetricsRow(int row, const QString& name, const estimator::ErrorMetrics& m) {
   if (metrics_->rowCount() <= row) metrics_->setRowCount(row + 1);
-  const QString cells[] = {name,         num(m.rmse_c, 2), num(m.mean_c, 2),
-                           num(m.r2, 3), num(m.slope, 3),  QString::number(m.count)};
-  for (int col = 0; col < 6; ++col) metrics_->setItem(row, col, new QTableWidgetItem(cells[col]));
+  QStringList cells{name};
+  for (const auto& def : estimator::metricTable())
+    if (def.compact) cells << num(def.value(m), def.decimals);
+  cells << QString::number(m.count);
+  for (int col = 0; col < cells.size(); ++col)
+    metrics_->setItem(row, col, new QTableWidgetItem(cells[col]));
 }
 
 void ReviewPage::rerun() {

@@ -3,6 +3,7 @@
 #include <sqlite3.h>
 
 #include <filesystem>
+#include <fstream>
 #include <limits>
 
 #include "common/input_error.h"
@@ -11,6 +12,14 @@
 #include "record/schema.h"
 
 namespace tvac::record {
+
+bool isSqliteFile(const std::string& path) {
+  checkInputFile(path, std::numeric_limits<std::uintmax_t>::max());
+  std::ifstream in(path, std::ios::binary);
+  char head[16] = {};
+  in.read(head, sizeof head);
+  return in.gcount() == 16 && std::string(head, 15) == "SQLite format 3";
+}
 
 /// One prepared statement, finalized when it goes out of scope.
 class RecordReader::Query {

@@ -15,6 +15,10 @@ struct sqlite3;
 
 namespace tvac::record {
 
+/// True if `path` is an SQLite database (by its first 16 bytes), so a command can tell a record
+/// from a log. A missing file, a folder or a FIFO is an InputError (a FIFO is never opened).
+bool isSqliteFile(const std::string& path);
+
 /// What RecordReader::run() reads besides the run's own row: the samples of a long run are
 /// millions of rows, so a caller asks for what it uses.
 struct RunParts {

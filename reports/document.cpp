@@ -139,25 +139,26 @@ Document testDocument(const TestReport& r) {
   if (!r.segments.empty()) {
     d.blocks.push_back(Heading{"Per segment", 2});
     Table seg;
-    seg.header = {"segment", "series", "n", "MAX", "MEAN", "MIN", "RMSE", "R²", "slope"};
+    // Every shown metric of the table (estimator/metrics.h) after the sample count.
+    seg.header = {"segment", "series", "n"};
+    for (const auto& def : estimator::metricTable())
+      if (def.shown && def.name != "count") seg.header.emplace_back(def.label);
     seg.numeric = numericColumns(seg.header.size());
     seg.numeric[1] = false;
     for (const auto& s : r.segments) {
       for (int k = 0; k < 2; ++k) {
         const auto& m = k == 0 ? s.raw : s.estimate;
-        seg.rows.push_back({{k == 0 ? std::to_string(s.index + 1) + ". " + s.name : ""},
-                            {k == 0 ? "raw T3" : "estimate"},
-                            {std::to_string(m.count)},
-                            {formatNumber(m.max_c, 2)},
-                            {formatNumber(m.mean_c, 2)},
-                            {formatNumber(m.min_c, 2)},
-                            {formatNumber(m.rmse_c, 2)},
-                            {formatNumber(m.r2, 3)},
-                            {formatNumber(m.slope, 3)}});
+        std::vector<Cell> row{{k == 0 ? std::to_string(s.index + 1) + ". " + s.name : ""},
+                              {k == 0 ? "raw T3" : "estimate"},
+                              {std::to_string(m.count)}};
+        for (const auto& def : estimator::metricTable())
+          if (def.shown && def.name != "count")
+            row.push_back({formatNumber(def.value(m), def.decimals)});
+        seg.rows.push_back(std::move(row));
       }
     }
     seg.caption =
-        "°C except R² and slope. A segment's R² and slope say little when the "
+        "°C except R² and slope. A segment's R², slope and intercept say little when the "
         "reference barely moves in it (a soak).";
     d.blocks.push_back(seg);
   }
@@ -165,17 +166,19 @@ Document testDocument(const TestReport& r) {
   if (r.comparison.size() > 1) {
     d.blocks.push_back(Heading{"Estimators on this record", 2});
     Table cmp;
-    cmp.header = {"estimator", "how", "RMSE", "MEAN", "R²", "slope", "RMSE settled", "R² settled"};
-    cmp.numeric = {false, false, true, true, true, true, true, true};
+    // The compact metrics of the table, whole test and settled.
+    cmp.header = {"estimator", "how"};
+    for (const char* part : {"", " settled"})
+      for (const auto& def : estimator::metricTable())
+        if (def.compact) cmp.header.push_back(std::string(def.label) + part);
+    cmp.numeric = numericColumns(cmp.header.size());
+    cmp.numeric[1] = false;
     for (const auto& c : r.comparison) {
-      cmp.rows.push_back({{c.estimator},
-                          {c.mode},
-                          {formatNumber(c.whole.rmse_c, 2)},
-                          {formatNumber(c.whole.mean_c, 2)},
-                          {formatNumber(c.whole.r2, 3)},
-                          {formatNumber(c.whole.slope, 3)},
-                          {formatNumber(c.settled.rmse_c, 2)},
-                          {formatNumber(c.settled.r2, 3)}});
+      std::vector<Cell> row{{c.estimator}, {c.mode}};
+      for (const auto* m : {&c.whole, &c.settled})
+        for (const auto& def : estimator::metricTable())
+          if (def.compact) row.push_back({formatNumber(def.value(*m), def.decimals)});
+      cmp.rows.push_back(std::move(row));
     }
     cmp.caption = "°C. " + r.comparison_note + " The verdict judges the live estimate only.";
     d.blocks.push_back(cmp);

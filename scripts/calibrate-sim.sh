@@ -17,7 +17,7 @@ speed="${SPEED:-400}"
 cd "$root"
 scripts/setup.sh
 scripts/build.sh release
-bench="$root/build/release/bench/tvac-bench"
+bench="$root/build/release/bin/tvac-bench"
 
 # A copy of the shipped campaign with its [estimator] table replaced by the lines on stdin.
 campaign_with() {

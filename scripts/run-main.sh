@@ -7,4 +7,4 @@ set -euo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
 scripts/setup.sh
 scripts/build.sh release
-exec build/release/bench/tvac-bench run --simulate campaigns/simulated.toml --db out/campaign.db "$@"
+exec build/release/bin/tvac-bench run --simulate campaigns/simulated.toml --db out/campaign.db "$@"

@@ -4,6 +4,3 @@
 add_library(tvac_sim world.cpp f4t_sim.cpp ascii_sims.cpp registry.cpp server.cpp)
 target_include_directories(tvac_sim PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(tvac_sim PUBLIC tvac_twin tvac_common PRIVATE util tvac_options)
-
-add_executable(tvac-sim main.cpp)
-target_link_libraries(tvac-sim PRIVATE tvac_sim tvac_model_io tvac_options)

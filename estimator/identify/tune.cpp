@@ -1,24 +1,31 @@
 #include "estimator/identify/tune.h"
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <nlopt.hpp>
 #include <stdexcept>
 
+#include "estimator/settings.h"
+
 namespace tvac::estimator {
 namespace {
 
-/// The tuned gains of a settings object, by reference.
-std::vector<double*> gains(EstimatorSettings& s, std::vector<std::string>& names) {
+/// The tuned gains of a settings object, by reference: the Kalman filter's from the settings
+/// table (estimator/settings.h), the observer's G.
+std::vector<double*> gains(EstimatorSettings& s, std::vector<std::string>& names,
+                           std::vector<Range>& ranges) {
   names.clear();
+  ranges.clear();
   if (s.name == "kalman") {
-    auto& kf = s.kalman;
-    names = {"node_noise_k2_per_s", "rate_noise_k2_per_s3", "bias_noise_w2_per_s"};
-    std::vector<double*> out = {&kf.node_noise_k2_per_s, &kf.rate_noise_k2_per_s3,
-                                &kf.bias_noise_w2_per_s};
-    if (kf.manoeuvre_rate_noise_k2_per_s3 > 0.0) {  // the two-mode filter: its modes too
-      names.insert(names.end(), {"manoeuvre_rate_noise_k2_per_s3", "mode_switch_per_s"});
-      out.insert(out.end(), {&kf.manoeuvre_rate_noise_k2_per_s3, &kf.mode_switch_per_s});
+    std::vector<double*> out;
+    for (const auto& row : kalmanSettings()) {
+      if (!row.tuned) continue;
+      if (row.tuned_while_positive != nullptr && !(s.kalman.*row.tuned_while_positive > 0.0))
+        continue;
+      names.emplace_back(row.key);
+      ranges.push_back(row.range);
+      out.push_back(&(s.kalman.*row.field));
     }
     return out;
   }
@@ -28,6 +35,7 @@ std::vector<double*> gains(EstimatorSettings& s, std::vector<std::string>& names
                                 std::to_string(s.gain_w_per_k_s.size()));
   }
   names = {"gain_w_per_k_s"};
+  ranges = {kGainRange};
   return {&s.gain_w_per_k_s[0]};
 }
 
@@ -60,16 +68,24 @@ TuneResult tuneEstimator(const ThermalModel& model, const EstimatorSettings& sta
   TuneResult out;
   out.settings = start;
   EstimatorSettings work = start;
-  const auto slots = gains(work, out.names);
+  std::vector<Range> ranges;
+  const auto slots = gains(work, out.names, ranges);
   std::vector<double> x, lo, hi;
-  for (double* g : slots) {
-    if (!(*g > 0.0)) {
+  for (std::size_t i = 0; i < slots.size(); ++i) {
+    const double g = *slots[i];
+    if (!(g > 0.0)) {
       throw std::invalid_argument("a gain to tune must start above 0 (it is tuned in log space)");
     }
-    out.start.push_back(*g);
-    x.push_back(std::log10(*g));
+    if (!ranges[i].contains(g)) {
+      throw std::invalid_argument(out.names[i] + " starts outside its range");
+    }
+    out.start.push_back(g);
+    x.push_back(std::log10(g));
+    // Within the setting's own range too, so that the result is one a campaign accepts.
     lo.push_back(x.back() - options.bound_decades);
     hi.push_back(x.back() + options.bound_decades);
+    if (ranges[i].min > 0.0) lo.back() = std::max(lo.back(), std::log10(ranges[i].min));
+    hi.back() = std::min(hi.back(), std::log10(ranges[i].max));
   }
   out.start_cost_c = tuningCost(model, start, runs, options.settle_s);
   double best = out.start_cost_c;

@@ -6,6 +6,7 @@
 #include <map>
 #include <sstream>
 
+#include "common/number_text.h"
 #include "common/text_file.h"
 #include "common/toml_reader.h"
 #include "models_embedded.h"
@@ -19,15 +20,6 @@ constexpr std::string_view kFormat = "tvac-model/1";
 constexpr Range kCapacity{1e-2, 1e7, "J/K"};
 constexpr Range kConductance{0.0, 1e4, "W/K"};
 constexpr std::size_t kMaxNodes = 32;
-
-// Shortest text that reads back to the same double.
-std::string exact(double v) {
-  char buf[64];
-  auto r = std::to_chars(buf, buf + sizeof buf, v);
-  std::string s(buf, r.ptr);
-  if (s.find_first_of(".eEn") == std::string::npos) s += ".0";
-  return s;
-}
 
 }  // namespace
 
@@ -121,15 +113,15 @@ std::string formatModelFile(const ModelFile& file) {
   const auto n = file.model.size();
   for (int i = 0; i < n; ++i) {
     out << "\n[[node]]\nname = " << toml::quote(p.node_names[i]) << "\n"
-        << "capacity_j_per_k = " << exact(p.capacity_j_per_k[i]) << "\n"
-        << "air_conductance_w_per_k = " << exact(p.air_conductance_w_per_k[i]) << "\n";
+        << "capacity_j_per_k = " << exactText(p.capacity_j_per_k[i]) << "\n"
+        << "air_conductance_w_per_k = " << exactText(p.air_conductance_w_per_k[i]) << "\n";
   }
   for (int i = 0; i < n; ++i) {
     for (int j = i + 1; j < n; ++j) {
       if (p.conductance_w_per_k(i, j) == 0.0) continue;
       out << "\n[[link]]\nbetween = [" << toml::quote(p.node_names[i]) << ", "
           << toml::quote(p.node_names[j]) << "]\n"
-          << "conductance_w_per_k = " << exact(p.conductance_w_per_k(i, j)) << "\n";
+          << "conductance_w_per_k = " << exactText(p.conductance_w_per_k(i, j)) << "\n";
     }
   }
   return out.str();

@@ -6,6 +6,7 @@
 #include <fstream>
 
 #include "common/input_error.h"
+#include "estimator/settings.h"
 
 namespace tvac::bench {
 namespace {
@@ -54,6 +55,34 @@ TEST(Campaign, TheShippedExampleLoads) {
   // results resolve against the campaign's folder
   EXPECT_EQ(c.results_path, std::string(TVAC_SOURCE_DIR) + "/out/simulated-campaign.db");
   EXPECT_NE(c.source_text.find("tvac-campaign/1"), std::string::npos);
+}
+
+TEST(Campaign, TheEstimatorTableWrittenForASettingReadsBackAsThatSetting) {
+  // What tune writes is what a campaign reads: every Kalman row of the settings table, exactly.
+  estimator::EstimatorSettings kalman;
+  kalman.name = "kalman";
+  kalman.initial = estimator::InitialState::kZero;
+  double value = 1.0 / 3.0;
+  for (const auto& k : estimator::kalmanSettings()) {
+    value *= 0.7;  // a different, non-round value each, inside every range
+    kalman.kalman.*k.field = value;
+  }
+  const auto back = parseCampaign(campaign(estimatorToml(kalman, "")), "c.toml");
+  EXPECT_EQ(back.estimator.name, "kalman");
+  EXPECT_EQ(back.estimator.initial, estimator::InitialState::kZero);
+  for (const auto& k : estimator::kalmanSettings())
+    EXPECT_EQ(back.estimator.kalman.*k.field, kalman.kalman.*k.field) << k.key;
+
+  estimator::EstimatorSettings observer;
+  observer.name = "paper";
+  observer.gain_w_per_k_s = Eigen::VectorXd::Constant(1, 0.1 + 1e-12);
+  const auto dob = parseCampaign(campaign(estimatorToml(observer, "builtin:table3")), "c.toml");
+  EXPECT_EQ(dob.estimator.name, "paper");
+  EXPECT_EQ(dob.estimator.gain_w_per_k_s[0], 0.1 + 1e-12);
+  EXPECT_EQ(dob.model_spec, "builtin:table3");
+  // A gain per node has no campaign key: refused rather than written as something else.
+  observer.gain_w_per_k_s = Eigen::Vector4d(0.1, 0.1, 0.1, 0.2);
+  EXPECT_THROW(estimatorToml(observer, ""), std::invalid_argument);
 }
 
 TEST(Campaign, BadFilesNameFileLineAndField) {

@@ -7,7 +7,9 @@
 #include <filesystem>
 #include <fstream>
 
+#include "common/number_text.h"
 #include "common/run_command.h"
+#include "estimator/settings.h"
 
 namespace {
 
@@ -32,6 +34,20 @@ TEST(Cli, EveryCommandHasHelp) {
   EXPECT_EQ(run("").code, 2);
 }
 
+TEST(Cli, TheEstimatorsOptionsAndTheirDefaultsComeFromTheSettingsTable) {
+  using namespace tvac;
+  const estimator::KalmanSettings defaults;
+  for (const char* cmd : {"replay", "offline", "tune"}) {
+    const auto r = run(std::string(cmd) + " --help");
+    for (const auto& k : estimator::kalmanSettings()) {
+      EXPECT_NE(r.output.find("--" + std::string(k.flag)), std::string::npos)
+          << cmd << " " << k.flag;
+      EXPECT_NE(r.output.find("(default " + shortText(defaults.*k.field) + ")"), std::string::npos)
+          << cmd << " " << k.flag;
+    }
+  }
+}
+
 TEST(Cli, UsageErrorsExitWithCode2AndPointToHelp) {
   auto r = run("replay x.csv --gian 0.1");
   EXPECT_EQ(r.code, 2);
@@ -39,6 +55,16 @@ TEST(Cli, UsageErrorsExitWithCode2AndPointToHelp) {
   EXPECT_NE(r.output.find("--help"), std::string::npos) << r.output;
   r = run("frobnicate");
   EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.output.find("unknown command 'frobnicate'"), std::string::npos) << r.output;
+  r = run("replay");
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.output.find("LOG is required"), std::string::npos) << r.output;
+  r = run("replay a.csv b.csv");
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.output.find("unexpected argument 'b.csv'"), std::string::npos) << r.output;
+  r = run("profile");  // a group without its command: the group's help, as an error
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.output.find("show"), std::string::npos) << r.output;
   r = run("replay x.csv --gain 0.1,abc");
   EXPECT_EQ(r.code, 2);
   EXPECT_NE(r.output.find("'abc' is not a number"), std::string::npos) << r.output;

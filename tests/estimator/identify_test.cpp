@@ -12,6 +12,7 @@
 #include <cmath>
 
 #include "estimator/identify/tune.h"
+#include "estimator/settings.h"
 #include "profiles/profile_file.h"
 #include "twin/twin.h"
 
@@ -156,6 +157,37 @@ TEST(Tune, FromABadStartTheKalmanNoisesImproveTheCostAndNeverWorsenIt) {
   const auto imm = tuneEstimator(ThermalModel::paperTable3(), start, runs, few);
   EXPECT_EQ(imm.names.size(), 5u);
   EXPECT_LE(imm.cost_c, imm.start_cost_c);
+}
+
+TEST(Tune, SearchesTheTunedRowsOfTheSettingsTableAndStaysWithinTheirRanges) {
+  twin::TwinConfig config;
+  config.seed = 5;
+  const std::vector<IdentificationRun> runs = {
+      twinRun(profiles::loadProfile("builtin:test1"), config, false)};
+  EstimatorSettings start;
+  start.name = "kalman";  // the two-mode filter: every tuned row
+  std::vector<std::string> rows;
+  for (const auto& k : kalmanSettings()) {
+    if (!k.tuned) continue;
+    rows.emplace_back(k.key);
+    start.kalman.*k.field = 0.9 * k.range.max;  // within half a decade of the top
+  }
+  TuneOptions few;
+  few.max_evaluations = 12;
+  const auto r = tuneEstimator(ThermalModel::paperTable3(), start, runs, few);
+  EXPECT_EQ(r.names, rows);
+  for (const auto& k : kalmanSettings()) {
+    EXPECT_TRUE(k.range.contains(r.settings.kalman.*k.field))
+        << k.key << " " << r.settings.kalman.*k.field;
+  }
+  // A start the campaign would refuse is refused here too, by name.
+  start.kalman.node_noise_k2_per_s = 2.0;
+  try {
+    (void)tuneEstimator(ThermalModel::paperTable3(), start, runs, few);
+    FAIL() << "a start outside its range was tuned";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("node_noise_k2_per_s"), std::string::npos) << e.what();
+  }
 }
 
 TEST(Tune, TheObserverGainIsTunedToo) {

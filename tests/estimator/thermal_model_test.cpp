@@ -45,6 +45,22 @@ TEST(ThermalModel, TwoNodeMatricesEqualTheHandDerivation) {
   EXPECT_TRUE(m.continuous().b_d.isApprox(Eigen::Matrix2d{{0.5, 0.0}, {0.0, 0.2}}, 1e-15));
 }
 
+TEST(ThermalModel, TwoNodeTimeConstantsAreTheRootsOfTheCharacteristicPolynomial) {
+  const ThermalModel m(twoNodes());
+  // With the air held: -A_air = C^-1 (L + diag(g_air)) = [[0.4/2, -0.3/2], [-0.3/5, 0.5/5]],
+  // trace 0.3, determinant 0.011; the rates are (0.3 +- sqrt(0.09 - 0.044)) / 2.
+  const double fast = (0.3 + std::sqrt(0.046)) / 2.0, slow = (0.3 - std::sqrt(0.046)) / 2.0;
+  const auto tau = m.timeConstants_s();
+  ASSERT_EQ(tau.size(), 2u);
+  EXPECT_NEAR(tau[0], 1.0 / fast, 1e-12);
+  EXPECT_NEAR(tau[1], 1.0 / slow, 1e-12);
+  // The open A of the hand derivation above: 0 (the air is a disturbance) and -(0.15 + 0.06).
+  Eigen::VectorXd l = m.eigenvalues().real();
+  std::sort(l.begin(), l.end());
+  EXPECT_NEAR(l[0], -0.21, 1e-15);
+  EXPECT_NEAR(l[1], 0.0, 1e-15);
+}
+
 TEST(ThermalModel, Table3MatricesFollowEquation18WithSymmetricConductances) {
   const auto m = ThermalModel::paperTable3();
   const auto& a = m.continuous().a;
@@ -75,10 +91,8 @@ TEST(ThermalModel, Table3EigenvaluesAndTimeConstantsMatchTheReconstruction) {
   EXPECT_NEAR(lambda[2], -1.88e-3, 0.005e-3);
   EXPECT_NEAR(lambda[3], 0.0, 1e-15);  // marginal: the atmosphere sits in d
 
-  Eigen::EigenSolver<Eigen::MatrixXd> closed(m.closedAirMatrix());
-  std::vector<double> tau;
-  for (auto l : closed.eigenvalues()) tau.push_back(-1.0 / l.real());
-  std::sort(tau.begin(), tau.end());
+  const auto tau = m.timeConstants_s();
+  ASSERT_EQ(tau.size(), 4u);
   EXPECT_NEAR(tau[0], 25.0, 0.5);
   EXPECT_NEAR(tau[1], 70.0, 1.0);
   EXPECT_NEAR(tau[2], 495.0, 1.0);

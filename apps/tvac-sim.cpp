@@ -7,45 +7,40 @@
 #include <iostream>
 #include <thread>
 
-#include "common/args.h"
-#include "common/input_error.h"
+#include "apps/cli/cli.h"
 #include "estimator/io/model_file.h"
 #include "sim/server.h"
+#include "version.h"
 
 namespace {
+
+using tvac::cli::Options;
 
 std::atomic<bool> g_stop{false};
 extern "C" void onSignal(int) { g_stop = true; }
 
-int run(const std::vector<std::string>& argv) {
-  tvac::Args args(
-      "tvac-sim",
-      "Simulates the bench's instruments, each on a pseudo-terminal at a stable path, over one\n"
-      "shared physical model: the chamber (Watlow F4T Modbus RTU, or Espec ASCII), the Pfeiffer\n"
-      "TPG gauge, the Fluke 1529 reference thermometer and the payload's telemetry. The chamber's\n"
-      "air and pressure follow the set points it receives; the payload reacts physically.",
-      {},
-      {{"dir", "DIR", "where the device links go (default /tmp/tvac-sim)"},
-       {"speed", "N", "simulated seconds per real second (default 1)"},
-       {"seed", "N", "random seed of noise, model mismatch and faults (default 1)"},
-       {"chamber", "DRIVER", "the chamber simulated: watlow-f4t (default; f4t) or espec"},
-       {"payload-rate", "HZ", "telemetry frames per simulated second (default 1)"},
-       {"mismatch", "M", "true payload off the model by up to +-M per parameter (default 0.2)"},
-       {"model", "FILE", "thermal model (default builtin:table3)"},
-       {"fault", "DEV:SPEC", "e.g. gauge:drop=0.1,delay_ms=50 (repeatable; see docs/simulator.md)"},
-       {"faults", "FILE", "faults from a TOML file, one table per device"},
-       {"duration", "S", "stop after S real seconds (default: run until interrupted)"}});
-  if (!args.parse(argv)) return 0;
+void declare(Options& o) {
+  o.option("dir", "DIR", "where the device links go (default /tmp/tvac-sim)");
+  o.option("speed", "N", "simulated seconds per real second (default 1)");
+  o.option("seed", "N", "random seed of noise, model mismatch and faults (default 1)");
+  o.option("chamber", "DRIVER", "the chamber simulated: watlow-f4t (default; f4t) or espec");
+  o.option("payload-rate", "HZ", "telemetry frames per simulated second (default 1)");
+  o.option("mismatch", "M", "true payload off the model by up to +-M per parameter (default 0.2)");
+  o.option("model", "FILE", "thermal model (default builtin:table3)");
+  o.repeatable("fault", "DEV:SPEC", "e.g. gauge:drop=0.1,delay_ms=50 (see docs/simulator.md)");
+  o.option("faults", "FILE", "faults from a TOML file, one table per device");
+  o.option("duration", "S", "stop after S real seconds (default: run until interrupted)");
+}
+
+int run(const Options& args) {
   tvac::sim::SimOptions o;
   o.dir = args.value("dir", o.dir);
-  o.speed = args.number("speed", 1.0);
-  if (!(o.speed > 0.0)) args.fail("--speed must be positive");
+  o.speed = args.number("speed", 1.0, tvac::Range{0.0, 1e5, "x", true});
   const long seed = args.integer("seed", 1);
   if (seed < 0) args.fail("--seed must not be negative");
   o.world.twin.seed = static_cast<std::uint64_t>(seed);
-  o.world.twin.mismatch = args.number("mismatch", o.world.twin.mismatch);
-  if (o.world.twin.mismatch < 0.0 || o.world.twin.mismatch >= 1.0)
-    args.fail("--mismatch must be in [0, 1)");
+  o.world.twin.mismatch =
+      args.number("mismatch", o.world.twin.mismatch, tvac::Range{0.0, 1.0, "", false, true});
   // The chamber's driver name ("f4t" is short for watlow-f4t).
   auto chamber = args.value("chamber", "watlow-f4t");
   if (chamber == "f4t") chamber = "watlow-f4t";
@@ -55,8 +50,7 @@ int run(const std::vector<std::string>& argv) {
     args.fail(std::string("--chamber: ") + e.what());
   }
   o.drivers["chamber"] = chamber;
-  o.payload_rate_hz = args.number("payload-rate", 1.0);
-  if (!(o.payload_rate_hz > 0.0)) args.fail("--payload-rate must be positive");
+  o.payload_rate_hz = args.number("payload-rate", 1.0, tvac::Range{0.0, 1000.0, "Hz", true});
   if (auto f = args.value("faults")) o.faults = tvac::sim::loadFaultFile(*f);
   for (const auto& spec : args.values("fault")) {
     const auto colon = spec.find(':');
@@ -67,7 +61,7 @@ int run(const std::vector<std::string>& argv) {
       args.fail(std::string("--fault: ") + e.what());
     }
   }
-  const double duration = args.number("duration", -1.0);
+  const double duration = args.number("duration", 0.0, tvac::Range{0.0, 1e9, "s"});
   const auto model = tvac::estimator::loadModelFile(args.value("model", "builtin:table3"));
 
   tvac::sim::SimServer server(model.model, o);
@@ -106,16 +100,18 @@ int run(const std::vector<std::string>& argv) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  try {
-    return run(std::vector<std::string>(argv + 1, argv + argc));
-  } catch (const tvac::UsageError& e) {
-    std::cerr << e.what() << "\n";
-    return 2;
-  } catch (const tvac::InputError& e) {
-    std::cerr << "error: " << e.what() << "\n";
-    return 3;
-  } catch (const std::exception& e) {
-    std::cerr << "error: " << e.what() << "\n";
-    return 1;
-  }
+  const tvac::cli::Program program{
+      "tvac-sim",
+      "",
+      tvac::kVersion,
+      {{{},
+        "",
+        "Simulates the bench's instruments, each on a pseudo-terminal at a stable path, over one\n"
+        "shared physical model: the chamber (Watlow F4T Modbus RTU, or Espec ASCII), the Pfeiffer\n"
+        "TPG gauge, the Fluke 1529 reference thermometer and the payload's telemetry. The\n"
+        "chamber's air and pressure follow the set points it receives; the payload reacts\n"
+        "physically.",
+        declare,
+        run}}};
+  return tvac::cli::runProgram(program, argc, argv);
 }

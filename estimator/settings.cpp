@@ -1,11 +1,9 @@
-#include "bench/settings.h"
+#include "estimator/settings.h"
 
-#include "common/number_text.h"
-
-namespace tvac::bench {
+namespace tvac::estimator {
 
 const std::vector<KalmanSetting>& kalmanSettings() {
-  using K = estimator::KalmanSettings;
+  using K = KalmanSettings;
   static const std::vector<KalmanSetting> kSettings = {
       {"node_noise_k2_per_s",
        "kf-node-noise",
@@ -19,24 +17,26 @@ const std::vector<KalmanSetting>& kalmanSettings() {
        &K::rate_noise_k2_per_s3,
        "kalman: T4 rate process noise (steady air)",
        true},
-      {"manoeuvre_rate_noise_k2_per_s3",
-       "kf-manoeuvre-noise",
-       {0.0, 1.0, "K^2/s^3"},
-       &K::manoeuvre_rate_noise_k2_per_s3,
-       "kalman: T4 rate noise while the air manoeuvres; 0: one mode",
-       true},
-      {"mode_switch_per_s",
-       "kf-switch-rate",
-       {0.0, 1.0, "1/s", true},
-       &K::mode_switch_per_s,
-       "kalman: steady/manoeuvre switches per second",
-       true},
       {"bias_noise_w2_per_s",
        "kf-bias-noise",
        {0.0, 100.0, "W^2/s"},
        &K::bias_noise_w2_per_s,
        "kalman: heat-bias process noise on heater and mainboard",
        true},
+      {"manoeuvre_rate_noise_k2_per_s3",
+       "kf-manoeuvre-noise",
+       {0.0, 1.0, "K^2/s^3"},
+       &K::manoeuvre_rate_noise_k2_per_s3,
+       "kalman: T4 rate noise while the air manoeuvres; 0: one mode",
+       true,
+       &K::manoeuvre_rate_noise_k2_per_s3},
+      {"mode_switch_per_s",
+       "kf-switch-rate",
+       {0.0, 1.0, "1/s", true},
+       &K::mode_switch_per_s,
+       "kalman: steady/manoeuvre switches per second",
+       true,
+       &K::manoeuvre_rate_noise_k2_per_s3},
       {"sensor_noise_c",
        "kf-sensor-noise",
        {0.0, 10.0, "K", true},
@@ -51,10 +51,4 @@ const std::vector<KalmanSetting>& kalmanSettings() {
   return kSettings;
 }
 
-std::string helpText(const KalmanSetting& s) {
-  const estimator::KalmanSettings defaults;
-  return std::string(s.help) + (s.range.unit.empty() ? "" : ", " + std::string(s.range.unit)) +
-         " (default " + shortText(defaults.*s.field) + ")";
-}
-
-}  // namespace tvac::bench
+}  // namespace tvac::estimator

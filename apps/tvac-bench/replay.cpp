@@ -1,0 +1,79 @@
+// tvac-bench replay: the estimator over a sample log, or over every run of a campaign record.
+
+#include <cstdio>
+#include <filesystem>
+#include <iostream>
+
+#include "apps/tvac-bench/shared.h"
+#include "bench/record_io.h"
+#include "bench/tables.h"
+#include "record/reader.h"
+
+namespace tvac::apps {
+namespace {
+
+/// A campaign record: every run re-estimated and compared with what was recorded live.
+int replayRecord(const Options& args, const std::string& db, const bench::ReplayOptions& options) {
+  const auto model = modelFrom(args);
+  const auto runs =
+      bench::replayRecord(db, model.model, options.estimator, args.integer("run", 0, 0));
+  if (runs.empty()) {
+    std::cerr << "error: " << db << ": no such run in this record\n";
+    return cli::kExitBadInput;
+  }
+  describeEstimator(std::cout, model, options);
+  std::printf("%5s  %-12s %-12s %8s  %-24s %-24s %s\n", "run", "profile", "state", "samples",
+              "recorded RMSE / R²", "replayed RMSE / R²", "max |replayed - recorded|");
+  for (const auto& r : runs) {
+    char rec[40], rep[40];
+    std::snprintf(rec, sizeof rec, "%.2f / %.3f", r.recorded.rmse_c, r.recorded.r2);
+    std::snprintf(rep, sizeof rep, "%.2f / %.3f", r.replayed.rmse_c, r.replayed.r2);
+    std::printf("%5ld  %-12s %-12s %8zu  %-24s %-24s %.4f °C\n", r.run_id, r.profile.c_str(),
+                r.state.c_str(), r.samples, rec, rep, r.max_abs_difference_c);
+  }
+  return cli::kExitOk;
+}
+
+}  // namespace
+
+Command replayCommand() {
+  return {{"replay"},
+          "run the estimator over a log and print its metrics",
+          "Runs the estimator over a sample log and prints the Table 5 metrics of raw T3 and\n"
+          "the estimate against the reference: whole test, after settling, per segment.\n"
+          "Given a campaign database (CAMPAIGN.db), re-runs the estimator over each recorded run\n"
+          "and compares it with the estimate recorded live.",
+          [](Options& o) {
+            o.positional("LOG", "a sample log (tvac-log CSV) or a campaign record (CAMPAIGN.db)");
+            o.flag("json", "print the metrics as JSON");
+            o.option("run", "N", "with a database: only this run");
+            o.option("series", "FILE",
+                     "where the estimate series goes (default: LOG's name + -estimate.csv)");
+            o.flag("no-series", "do not write the estimate series");
+            declareEstimatorOptions(o);
+          },
+          [](const Options& args) {
+            auto options = replayFrom(args);
+            const auto& log = args.positional(0);
+            if (record::isSqliteFile(log)) return replayRecord(args, log, options);
+            if (!args.flag("no-series")) {
+              auto fallback = std::filesystem::path(log);
+              fallback.replace_filename(fallback.stem().string() + "-estimate.csv");
+              options.series_path = args.value("series", fallback.string());
+            }
+            const auto model = modelFrom(args);
+            checkGainFits(args, options.estimator.gain_w_per_k_s, model);
+            const auto result = bench::replayLog(log, model.model, options);
+            if (args.flag("json")) {
+              std::cout << bench::toJson({result}, options.estimator, options.settle_s);
+              return cli::kExitOk;
+            }
+            describeEstimator(std::cout, model, options);
+            bench::printTestTable(std::cout, result, options.settle_s);
+            if (!options.series_path.empty())
+              std::cout << "estimate series: " << options.series_path << "\n";
+            return cli::kExitOk;
+          }};
+}
+
+}  // namespace tvac::apps

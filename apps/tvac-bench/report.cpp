@@ -1,0 +1,56 @@
+// tvac-bench report: acceptance reports from a campaign record.
+
+#include <iostream>
+
+#include "apps/tvac-bench/shared.h"
+#include "bench/record_io.h"
+#include "common/input_error.h"
+#include "reports/report_writer.h"
+
+namespace tvac::apps {
+
+Command reportCommand() {
+  return {
+      {"report"},
+      "write acceptance reports (PDF, HTML, JSON) from a campaign record",
+      "Writes acceptance reports from a campaign record: for each run (or --run N) a report\n"
+      "with the header, the verdict against the campaign's acceptance limits, the Table 5\n"
+      "metrics (whole test, per segment, settled) and the plots; and the campaign summary\n"
+      "(the latest run of each test, and the AVG column). Formats: PDF (A4, for signing),\n"
+      "self-contained HTML, JSON (every number; docs/reports.md). Reads the record only.",
+      [](Options& o) {
+        o.positional("CAMPAIGN.db", "the campaign record");
+        o.option("run", "N", "only this run, and no summary (default: every run and the summary)");
+        o.option("out", "DIR", "the report folder (default: NAME-reports beside NAME.db)");
+        o.option("format", "LIST", "from pdf,html,json (default: all three)");
+      },
+      [](const Options& args) {
+        const auto& db = args.positional(0);
+        reports::Formats formats;
+        try {
+          formats = reports::parseFormats(args.value("format", "pdf,html,json"));
+        } catch (const std::invalid_argument& e) {
+          args.fail(std::string("--format: ") + e.what());
+        }
+        const auto dir = args.value("out", reports::defaultReportDir(db));
+        const long run = args.given("run") ? args.integer("run", 0, 1) : 0;
+        const std::vector<long> runs = run > 0 ? std::vector<long>{run} : bench::recordedRuns(db);
+        if (runs.empty())
+          throw InputError(db, 0, "runs", "the record holds no runs: nothing to report");
+        for (std::size_t i = 0; i < runs.size(); ++i) {
+          const auto files = reports::writeTestReport(db, runs[i], dir, formats);
+          std::cout << "run " << runs[i] << " (" << i + 1 << "/" << runs.size() << "):";
+          for (const auto& f : files) std::cout << " " << f;
+          std::cout << "\n" << std::flush;
+        }
+        if (run <= 0) {
+          std::cout << "summary:";
+          for (const auto& f : reports::writeCampaignReport(db, dir, formats))
+            std::cout << " " << f;
+          std::cout << "\n";
+        }
+        return cli::kExitOk;
+      }};
+}
+
+}  // namespace tvac::apps

@@ -1,0 +1,76 @@
+// tvac-bench run: a campaign on the instruments (or on the simulators it starts), recorded.
+
+#include <unistd.h>
+
+#include <csignal>
+#include <iostream>
+
+#include "apps/simulators.h"
+#include "apps/tvac-bench/shared.h"
+#include "bench/campaign_run.h"
+#include "reports/report_writer.h"
+
+namespace tvac::apps {
+namespace {
+
+bench::Control g_control;
+extern "C" void onInterrupt(int) {
+  g_control.abort_reason = "operator abort (interrupt)";
+  g_control.abort = true;
+}
+extern "C" void onPauseToggle(int) { g_control.pause = !g_control.pause.load(); }
+
+}  // namespace
+
+Command runCommand() {
+  return {
+      {"run"},
+      "run a campaign (optionally on simulators it starts) and record it",
+      "Runs a campaign: each test's pre-checks, then the profile on the chamber with the\n"
+      "live estimator, recorded to the campaign's SQLite database, and the verdict against\n"
+      "its acceptance limits. Ctrl-C aborts to the safe state. Exit codes: 0 passed, 4 failed\n"
+      "acceptance, 5 aborted, 6 instrument error, 3 bad campaign file, 2 usage. SIGUSR1 pauses\n"
+      "(set points and the profile timer hold) and resumes.",
+      [](Options& o) {
+        o.positional("CAMPAIGN", "the campaign file (TOML, docs/campaign.md)");
+        o.flag("simulate", "start the instrument simulators and point the campaign at them");
+        o.option("speed", "N", "with --simulate: simulated seconds per real second (default 100)");
+        o.option("seed", "N", "with --simulate: the simulators' seed (default 1)");
+        o.flag("resume", "continue from the first test without a verdict (after a crash)");
+        o.option("db", "FILE", "record to FILE instead of the campaign's results path");
+        o.option("report-dir", "DIR",
+                 "write the reports to DIR (default: NAME-reports beside NAME.db)");
+        o.option("report-format", "LIST",
+                 "report formats, from pdf,html,json (default: all three)");
+        o.flag("no-report", "write no reports (tvac-bench report writes them later)");
+      },
+      [](const Options& args) {
+        bench::RunOptions o;
+        if (!args.flag("no-report")) {
+          reports::Formats formats;
+          try {
+            formats = reports::parseFormats(args.value("report-format", "pdf,html,json"));
+          } catch (const std::invalid_argument& e) {
+            args.fail(std::string("--report-format: ") + e.what());
+          }
+          reports::reportAsTestsEnd(o, formats, args.value("report-dir", ""));
+        }
+        o.campaign_path = args.positional(0);
+        o.simulate = args.flag("simulate");
+        o.start_simulators = startSimulators;
+        o.speed = args.number("speed", 100.0, bench::kSpeedRange);
+        const long seed = args.integer("seed", 1);
+        if (seed < 0) args.fail("--seed must not be negative");
+        o.seed = static_cast<std::uint64_t>(seed);
+        o.resume = args.flag("resume");
+        o.db_path = args.value("db", "");
+        o.progress_line = isatty(STDOUT_FILENO) != 0;
+        std::signal(SIGINT, onInterrupt);
+        std::signal(SIGTERM, onInterrupt);
+        std::signal(SIGHUP, onInterrupt);     // a closed terminal: abort to the safe state
+        std::signal(SIGUSR1, onPauseToggle);  // kill -USR1 <pid> pauses, again resumes
+        return bench::runCampaign(o, g_control, std::cout);
+      }};
+}
+
+}  // namespace tvac::apps

@@ -1,0 +1,126 @@
+#include "apps/tvac-bench/shared.h"
+
+#include <algorithm>
+
+#include "bench/identify_data.h"
+#include "bench/replay.h"
+#include "common/number_text.h"
+#include "estimator/estimator.h"
+
+namespace tvac::apps {
+
+std::string helpText(const estimator::KalmanSetting& s) {
+  const estimator::KalmanSettings defaults;
+  return std::string(s.help) + (s.range.unit.empty() ? "" : ", " + std::string(s.range.unit)) +
+         " (default " + shortText(defaults.*s.field) + ")";
+}
+
+void declareEstimatorOptions(Options& o) {
+  o.option("model", "FILE", "thermal model file (default: builtin:table3, the paper's Table 3)");
+  o.option("estimator", "NAME",
+           "physical (default) or paper (the DOB with that sensor estimator), kalman, or rts (the "
+           "smoother: replay and offline only)");
+  o.option("gain", "G",
+           "observer gain, W/(K s): one value, or one per node as G0,G1,.. (default 0.05)");
+  o.option("init", "POLICY", "observer start: measured (default) or zero (as the paper)");
+  o.option("settle", "S", "'after settling' metrics skip the first S seconds (default 300)");
+  for (const auto& k : estimator::kalmanSettings()) o.option(std::string(k.flag), "X", helpText(k));
+}
+
+void declareTwinOptions(Options& o) {
+  o.option("seed", "N", "random seed of noise and model mismatch (default 1)");
+  o.option("mismatch", "M",
+           "truth differs from the model by up to +-M per parameter (default 0.2)");
+  o.option("period", "S", "sample period, s (default 4, the paper's 0.25 Hz)");
+  o.option("noise", "K", "payload sensor noise, standard deviation in K (default 0.1)");
+  o.option("pressure-exponent", "N", "air conductance scales as (p/101.325 kPa)^N (default 0.317)");
+}
+
+estimator::ModelFile modelFrom(const Options& o) {
+  return estimator::loadModelFile(o.value("model", "builtin:table3"));
+}
+
+Eigen::VectorXd gainFrom(const Options& o) {
+  Eigen::VectorXd g;
+  try {
+    g = bench::parseGain(o.value("gain", "0.05"));
+  } catch (const std::invalid_argument& e) {
+    o.fail(std::string("--") + e.what());
+  }
+  for (const double v : g) {
+    if (!estimator::kGainRange.contains(v)) o.fail("--gain " + estimator::kGainRange.complaint(v));
+  }
+  return g;
+}
+
+void checkGainFits(const Options& o, const Eigen::VectorXd& gain, const estimator::ModelFile& m) {
+  if (gain.size() != 1 && gain.size() != m.model.size()) {
+    o.fail("--gain has " + std::to_string(gain.size()) + " values; give one, or one per node (" +
+           std::to_string(m.model.size()) + " for " + m.name + ")");
+  }
+}
+
+bench::ReplayOptions replayFrom(const Options& o) {
+  bench::ReplayOptions r;
+  r.estimator.name = o.value("estimator", "physical");
+  auto names = estimator::estimatorNames();
+  names.push_back("rts");
+  if (std::find(names.begin(), names.end(), r.estimator.name) == names.end()) {
+    std::string known;
+    for (const auto& n : names) known += (known.empty() ? "" : ", ") + n;
+    o.fail("--estimator '" + r.estimator.name + "' is not one of: " + known);
+  }
+  if (o.given("gain")) r.estimator.gain_w_per_k_s = gainFrom(o);
+  const auto init = o.value("init", "measured");
+  if (init == "measured") {
+    r.estimator.initial = estimator::InitialState::kFirstMeasurement;
+  } else if (init == "zero") {
+    r.estimator.initial = estimator::InitialState::kZero;
+  } else {
+    o.fail("--init takes 'measured' or 'zero', got '" + init + "'");
+  }
+  r.settle_s = o.number("settle", 300.0, Range{0.0, 86400.0, "s"});
+  for (const auto& k : estimator::kalmanSettings()) {
+    auto& field = r.estimator.kalman.*k.field;
+    field = o.number(std::string(k.flag), field, k.range);
+  }
+  return r;
+}
+
+twin::TwinConfig twinFrom(const Options& o) {
+  twin::TwinConfig c;
+  const long seed = o.integer("seed", 1);
+  if (seed < 0) o.fail("--seed must not be negative");
+  c.seed = static_cast<std::uint64_t>(seed);
+  c.mismatch = o.number("mismatch", c.mismatch, Range{0.0, 1.0, "", false, true});
+  c.sample_period_s = o.number("period", c.sample_period_s, Range{0.01, 3600.0, "s"});
+  c.sensor_noise_c = o.number("noise", c.sensor_noise_c, Range{0.0, 10.0, "K"});
+  c.air_pressure_exponent =
+      o.number("pressure-exponent", c.air_pressure_exponent, Range{0.0, 2.0, ""});
+  return c;
+}
+
+std::vector<estimator::IdentificationRun> runsFrom(const Options& o, std::vector<std::string> first,
+                                                   const std::string& option, int nodes) {
+  for (const auto& v : o.values(option)) first.push_back(v);
+  std::vector<estimator::IdentificationRun> out;
+  try {
+    for (const auto& spec : first) {
+      auto more = bench::identificationRuns(spec, nodes);
+      out.insert(out.end(), more.begin(), more.end());
+    }
+  } catch (const bench::RunSpecError& e) {
+    o.fail(e.what());
+  }
+  return out;
+}
+
+void describeEstimator(std::ostream& out, const estimator::ModelFile& model,
+                       const bench::ReplayOptions& r) {
+  const bool zero = r.estimator.initial == estimator::InitialState::kZero;
+  out << "estimator: " << r.estimator.name
+      << ", G = " << bench::formatGain(r.estimator.gain_w_per_k_s) << " W/(K s), started from "
+      << (zero ? "zero" : "the first measurement") << "; model " << model.name << "\n";
+}
+
+}  // namespace tvac::apps

@@ -1,0 +1,61 @@
+#pragma once
+/// What several of tvac-bench's commands take: the estimator's options (from the settings
+/// table, estimator/settings.h), the twin's, the model; and the list of commands.
+
+#include <ostream>
+
+#include "apps/cli/cli.h"
+#include "bench/replay.h"
+#include "estimator/identify/identify.h"
+#include "estimator/io/model_file.h"
+#include "estimator/settings.h"
+#include "twin/twin.h"
+
+namespace tvac::apps {
+
+using cli::Command;
+using cli::Options;
+
+// The commands, one file each.
+Command runCommand();
+Command reportCommand();
+Command exportCommand();
+Command replayCommand();
+Command offlineCommand();
+Command simulateCommand();
+Command identifyCommand();
+Command tuneCommand();
+Command profileCommand();
+Command profileShowCommand();
+Command missionCommand();
+Command modelCommand();
+Command modelShowCommand();
+Command modelSaveCommand();
+Command portsCommand();
+
+/// What a table a command prints may hold at most (profile and mission CSV).
+inline constexpr double kMaxRows = 1e6;
+
+/// --model, --estimator, --gain, --init, --settle and every --kf-* of the settings table.
+void declareEstimatorOptions(Options& o);
+void declareTwinOptions(Options& o);
+/// "kalman: node process noise, K^2/s (default 4e-07)".
+std::string helpText(const estimator::KalmanSetting& s);
+
+estimator::ModelFile modelFrom(const Options& o);
+/// --gain as one value or one per node, each within its range.
+Eigen::VectorXd gainFrom(const Options& o);
+/// One gain, or one per node of the model.
+void checkGainFits(const Options& o, const Eigen::VectorXd& gain, const estimator::ModelFile& m);
+bench::ReplayOptions replayFrom(const Options& o);
+twin::TwinConfig twinFrom(const Options& o);
+
+/// The runs named by `first` and by every --`option` DATA (a log, a record, RECORD.db:N); a bad
+/// run number is a usage error.
+std::vector<estimator::IdentificationRun> runsFrom(const Options& o, std::vector<std::string> first,
+                                                   const std::string& option, int nodes);
+
+void describeEstimator(std::ostream& out, const estimator::ModelFile& model,
+                       const bench::ReplayOptions& r);
+
+}  // namespace tvac::apps
