@@ -50,10 +50,19 @@ LogWriter::~LogWriter() {
 }
 
 void LogWriter::write(const twin::TwinSample& s) {
+  // A value the bench did not get (a lost frame) is an empty field.
+  auto field = [this](double v) {
+    if (std::isfinite(v))
+      std::fprintf(file_, ",%.4f", v);
+    else
+      std::fputc(',', file_);
+  };
   std::fprintf(file_, "%.3f,%d", s.t_s, s.segment);
-  for (int i = 0; i < nodes_; ++i) std::fprintf(file_, ",%.4f", s.node_c[i]);
-  std::fprintf(file_, ",%.4f,%.4f,%.4f,%.4f,%.4f,%.4f\n", s.heater_w, s.reference_c, s.pressure_kpa,
-               s.air_setpoint_c, s.pressure_setpoint_kpa, s.air_true_c);
+  for (int i = 0; i < nodes_; ++i) field(s.node_c[i]);
+  for (double v : {s.heater_w, s.reference_c, s.pressure_kpa, s.air_setpoint_c,
+                   s.pressure_setpoint_kpa, s.air_true_c})
+    field(v);
+  std::fputc('\n', file_);
   std::fflush(file_);
 }
 

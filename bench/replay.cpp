@@ -69,6 +69,31 @@ int rawNode(const estimator::ThermalModel& model) {
   return model.size() - 1;
 }
 
+SampleFeed::SampleFeed(int nodes, bool takes_missing)
+    : takes_missing_(takes_missing),
+      y_(Eigen::VectorXd::Constant(nodes, std::numeric_limits<double>::quiet_NaN())),
+      held_(y_) {}
+
+bool SampleFeed::take(const double* node_c, double heater_w) {
+  bool any_missing = !std::isfinite(heater_w);
+  if (std::isfinite(heater_w)) heater_w_ = heater_w;
+  for (Eigen::Index i = 0; i < y_.size(); ++i) {
+    if (std::isfinite(node_c[i])) {
+      held_[i] = y_[i] = node_c[i];
+    } else {
+      any_missing = true;
+      y_[i] = takes_missing_ ? std::numeric_limits<double>::quiet_NaN() : held_[i];
+    }
+  }
+  return any_missing;
+}
+
+void SampleFeed::takeNothing() {
+  y_ = takes_missing_
+           ? Eigen::VectorXd::Constant(y_.size(), std::numeric_limits<double>::quiet_NaN())
+           : held_;
+}
+
 ReplayResult replayLog(const std::string& log_path, const estimator::ThermalModel& model,
                        const ReplayOptions& options) {
   const int n = model.size();
@@ -125,12 +150,8 @@ ReplayResult replayLog(const std::string& log_path, const estimator::ThermalMode
   std::vector<estimator::FilterInput> inputs;
   result.period_s = period;
 
-  Eigen::VectorXd y(n);
-  // Missing values are treated as the live bench treats them: an estimator that takes missing
-  // readings (the Kalman filter) gets NaN and predicts; the others get each node's last value.
-  Eigen::VectorXd held = Eigen::VectorXd::Constant(n, std::numeric_limits<double>::quiet_NaN());
-  double held_heater = 0.0;
   const bool takes_missing = smooth || (est && est->takesMissingReadings());
+  SampleFeed feed(n, takes_missing);
   double t_prev = first.t_s;
   auto score = [&](const LogRow& r, double t4) {
     // A row with no reference (or an estimate not yet there) scores nothing.
@@ -142,21 +163,8 @@ ReplayResult replayLog(const std::string& log_path, const estimator::ThermalMode
                    r.node_c[raw], t4);
     }
   };
-  auto input = [&](const LogRow& r) {
-    bool any_missing = !std::isfinite(r.heater_w);
-    if (std::isfinite(r.heater_w)) held_heater = r.heater_w;
-    for (int i = 0; i < n; ++i) {
-      const double v = r.node_c[static_cast<std::size_t>(i)];
-      if (std::isfinite(v)) {
-        held[i] = v;
-        y[i] = v;
-      } else {
-        any_missing = true;
-        y[i] = takes_missing ? v : held[i];
-      }
-    }
-    if (any_missing) ++result.missing_values;
-    return held_heater;
+  auto flags = [&](double t_s) {
+    for (auto& f : est->takeFlags()) result.events.emplace_back(t_s, std::move(f));
   };
   auto process = [&](const LogRow& r) {
     long skipped = 0;
@@ -178,36 +186,40 @@ ReplayResult replayLog(const std::string& log_path, const estimator::ThermalMode
     t_prev = r.t_s;
     if (skipped > 0) {
       result.missing_samples += static_cast<std::size_t>(skipped);
-      Eigen::VectorXd none =
-          takes_missing ? Eigen::VectorXd::Constant(n, std::numeric_limits<double>::quiet_NaN())
-                        : held;
+      feed.takeNothing();
       for (long k = 0; k < skipped; ++k) {
+        const double t_gap = r.t_s - static_cast<double>(skipped - k) * period;
         if (smooth) {
           LogRow gap = r;
-          gap.t_s = r.t_s - static_cast<double>(skipped - k) * period;
+          gap.t_s = t_gap;
           gap.reference_c = std::numeric_limits<double>::quiet_NaN();
           kept.push_back(gap);
-          inputs.push_back({held_heater, none, std::numeric_limits<double>::quiet_NaN()});
+          inputs.push_back({feed.heater(), feed.nodes(), std::numeric_limits<double>::quiet_NaN()});
         } else {
-          (void)est->step(held_heater, none, std::numeric_limits<double>::quiet_NaN());
+          (void)est->step(feed.heater(), feed.nodes(), std::numeric_limits<double>::quiet_NaN());
+          flags(t_gap);
         }
       }
     }
-    const double heater = input(r);
+    if (feed.take(r.node_c.data(), r.heater_w)) ++result.missing_values;
     ++result.samples;
     if (smooth) {
       kept.push_back(r);
-      inputs.push_back({heater, y, r.pressure_kpa});
+      inputs.push_back({feed.heater(), feed.nodes(), r.pressure_kpa});
       return;
     }
-    score(r, est->step(heater, y, r.pressure_kpa));
+    score(r, est->step(feed.heater(), feed.nodes(), r.pressure_kpa));
+    flags(r.t_s);
   };
   process(first);
   if (have_second) process(second);
   while (reader.next(row)) process(row);
   if (smooth) {
-    const auto t4 = estimator::smoothT4(model, options.estimator.kalman, period, inputs);
+    std::vector<estimator::SampleFlag> noticed;
+    const auto t4 =
+        estimator::smoothT4(model, options.estimator.kalman, period, inputs, nullptr, &noticed);
     for (std::size_t i = 0; i < kept.size(); ++i) score(kept[i], t4[i]);
+    for (auto& f : noticed) result.events.emplace_back(kept[f.sample].t_s, std::move(f.text));
   }
 
   result.duration_s = t_prev - first.t_s;

@@ -5,6 +5,8 @@
 #include <map>
 #include <optional>
 #include <string>
+#include <utility>
+#include <vector>
 
 #include "estimator/estimator.h"
 #include "estimator/metrics.h"
@@ -24,12 +26,34 @@ struct ReplayResult {
   std::size_t samples = 0;
   std::size_t missing_samples = 0;  ///< rows missing from the log (gaps of whole periods)
   std::size_t missing_values = 0;   ///< rows with a missing node temperature or heater power
+  /// What the estimator noticed (a stuck sensor, a failing heater, gated readings), each with
+  /// the time of the sample it was noticed at: the record's estimator events, in replay.
+  std::vector<std::pair<double, std::string>> events;
   double period_s = 0.0;
   double duration_s = 0.0;
   std::string raw_node;  ///< name of the node scored as the raw reading (the surface, T3)
   estimator::TestMetrics raw;
   estimator::TestMetrics estimate;
   std::map<int, std::string> segment_names;  ///< from the log's metadata, where present
+};
+
+/// The inputs an estimator gets for one sample, as the live bench gives them: one that takes
+/// missing readings (the Kalman filter) gets NaN for a node that was not measured and predicts;
+/// the others get that node's last value. A missing heater power is the last one reported.
+class SampleFeed {
+ public:
+  SampleFeed(int nodes, bool takes_missing);
+  /// Takes one sample's readings (NaN: missing); returns whether any value was missing.
+  bool take(const double* node_c, double heater_w);
+  /// A sample that never came (a gap in the log): every value missing.
+  void takeNothing();
+  const Eigen::VectorXd& nodes() const { return y_; }
+  double heater() const { return heater_w_; }
+
+ private:
+  bool takes_missing_;
+  Eigen::VectorXd y_, held_;
+  double heater_w_ = 0.0;
 };
 
 /// Streams the log through the estimator; memory stays flat in the log's length. Throws

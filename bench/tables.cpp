@@ -126,6 +126,11 @@ void printTestTable(std::ostream& out, const ReplayResult& r, double settle_s) {
     out << "missing: " << r.missing_samples << " sample(s) not in the log, " << r.missing_values
         << " with a missing node temperature or heater power (estimated through, as live)\n";
   }
+  if (!r.events.empty()) {
+    out << "estimator events (" << r.events.size() << "):\n";
+    for (const auto& [t, text] : r.events)
+      out << "  t = " << fixedText(t, 1) << " s: " << text << "\n";
+  }
   out << "errors e = T4_ref - value, °C\n";
   printPairTable(out, {"whole test", "after " + fixedText(settle_s, 0) + " s"},
                  {{r.raw.whole, r.estimate.whole}, {r.raw.settled, r.estimate.settled}},
@@ -190,6 +195,15 @@ std::string toJson(const std::vector<ReplayResult>& tests,
     jsonNumber(o, t.duration_s);
     o << ",\"raw_node\":";
     jsonString(o, t.raw_node);
+    o << ",\"events\":[";
+    for (std::size_t k = 0; k < t.events.size(); ++k) {
+      o << (k ? "," : "") << "{\"t_s\":";
+      jsonNumber(o, t.events[k].first);
+      o << ",\"text\":";
+      jsonString(o, t.events[k].second);
+      o << "}";
+    }
+    o << "]";
     o << ",\"raw\":";
     jsonTestMetrics(o, t.raw, t.segment_names);
     o << ",\"estimate\":";

@@ -53,7 +53,11 @@ void BM_KalmanStep(benchmark::State& state) {
   const auto m = ThermalModel::paperTable3();
   tvac::estimator::EstimatorSettings s;
   s.name = "kalman";
+  // 0: one mode; 1: the default (two modes, the gate); 2: without the gate (as before issue
+  // #14); 3: the default with the heater-efficiency state.
   if (state.range(0) == 0) s.kalman.manoeuvre_rate_noise_k2_per_s3 = 0.0;
+  if (state.range(0) == 2) s.kalman.gate_sd = 0.0;
+  if (state.range(0) == 3) s.kalman.heater_efficiency_noise_per_s = 1e-4;
   const auto est = tvac::estimator::makeEstimator(s, m, 1.0);
   const auto y = measurements(4096);
   std::size_t k = 0;
@@ -63,7 +67,7 @@ void BM_KalmanStep(benchmark::State& state) {
   }
   state.SetItemsProcessed(state.iterations());
 }
-BENCHMARK(BM_KalmanStep)->Arg(0)->Arg(1)->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_KalmanStep)->Arg(0)->Arg(1)->Arg(2)->Arg(3)->Unit(benchmark::kMicrosecond);
 
 void BM_DisturbanceObserverUpdate(benchmark::State& state) {
   const auto m = ThermalModel::paperTable3();

@@ -37,6 +37,17 @@ struct KalmanSettings {
   double manoeuvre_rate_noise_k2_per_s3 = 1.2e-3;
   /// How often the air switches between the two, per second (either way).
   double mode_switch_per_s = 7e-4;
+  /// The heater's efficiency eta (heat delivered = eta * reported power) as a state, a random walk
+  /// with this spectral density, 1/s; starts at 1 +- 0.1. A heater that fails while its command is
+  /// still reported drives eta to 0 instead of the estimate. 0 (the default): off; the heat bias
+  /// on the heater node takes a failing heater's missing heat (the suite measured no gain from
+  /// both, docs/estimator.md section 8).
+  double heater_efficiency_noise_per_s = 0.0;
+  /// A reading whose innovation is more than this many standard deviations off is left out of the
+  /// update (gated), counted and reported; after 2 gated samples in a row it is taken again
+  /// (a garbled frame is one sample; a sensor that stays off is telling the filter something).
+  /// 0: no gate.
+  double gate_sd = 6.0;
 };
 
 /// Settings that select and tune an estimator; the defaults are the ones simulation favoured

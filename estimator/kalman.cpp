@@ -12,6 +12,9 @@ namespace tvac::estimator {
 namespace {
 
 constexpr double kReferencePressureKpa = 101.325;
+/// A reading is gated at most this many samples in a row: a garbled frame is one sample; a
+/// sensor that stays off its prediction is telling the filter something (a failing heater).
+constexpr int kGateRun = 2;
 
 }  // namespace
 
@@ -38,7 +41,12 @@ KalmanT4Estimator::KalmanT4Estimator(const ThermalModel& model, const KalmanSett
         "Kalman filter: the manoeuvre rate noise must be >= 0, and with one the mode switch rate "
         "> 0");
   }
+  if (settings.heater_efficiency_noise_per_s < 0.0 || settings.gate_sd < 0.0) {
+    throw std::invalid_argument(
+        "Kalman filter: the heater-efficiency noise and the gate must be >= 0");
+  }
   m_ = n_ + 2 + static_cast<int>(settings.bias_nodes.size());
+  if (settings.heater_efficiency_noise_per_s > 0.0) eta_ = m_++;
   modes_.resize(settings.manoeuvre_rate_noise_k2_per_s3 > 0.0 ? 2 : 1);
   switch_probability_ = 1.0 - std::exp(-settings.mode_switch_per_s * period_s);
   r_ = Eigen::MatrixXd::Identity(n_, n_) * settings.sensor_noise_c * settings.sensor_noise_c;
@@ -61,6 +69,8 @@ void KalmanT4Estimator::reset() {
   stuck_.assign(static_cast<std::size_t>(n_), false);
   heater_low_ = heater_ok_ = 0;
   heater_flagged_ = false;
+  gated_run_.assign(static_cast<std::size_t>(n_), 0);
+  gated_total_ = 0;
   bias_high_.assign(settings_.bias_nodes.size(), 0);
   bias_flagged_.assign(settings_.bias_nodes.size(), false);
   flags_.clear();
@@ -76,8 +86,8 @@ void KalmanT4Estimator::detectStuck(const Eigen::VectorXd& y) {
   const auto& names = model_.parameters().node_names;
   char buf[200];
   // A sensor that sticks: exactly the same reading for 10 samples or more while another sensor
-  // has moved by more than 1 K since it stood still. (Quantised sensors repeat in a soak, but then
-  // the others stand still too; the nodes are coupled too tightly for one to stay put alone.)
+  // has moved by more than 0.3 K since it stood still. (Quantised sensors repeat in a soak, but
+  // then the others stand still too; the nodes are coupled too tightly for one to stay put alone.)
   for (int i = 0; i < n_; ++i) {
     const auto ui = static_cast<std::size_t>(i);
     if (!std::isfinite(y[i])) continue;
@@ -99,7 +109,7 @@ void KalmanT4Estimator::detectStuck(const Eigen::VectorXd& y) {
       if (j != i && std::isfinite(y[j]) && std::isfinite(anchor_[ui][j]))
         moved = std::max(moved, std::abs(y[j] - anchor_[ui][j]));
     }
-    if (moved > 1.0) {
+    if (moved > 0.3) {
       stuck_[ui] = true;
       std::snprintf(buf, sizeof buf,
                     "sensor %s stuck at %.2f °C for %d samples while the others moved %.1f K: "
@@ -115,26 +125,33 @@ void KalmanT4Estimator::detectHeat(double heater_w) {
   const auto& prm = model_.parameters();
   char buf[200];
   const int per_30s = std::max(1, static_cast<int>(std::ceil(30.0 / period_s_)));
+  // A heater that does not deliver: its efficiency falls, or its node's heat bias cancels most
+  // of the reported power (whichever of the two the filter carries).
+  int heater_bias = -1;
+  for (std::size_t j = 0; j < settings_.bias_nodes.size(); ++j)
+    if (settings_.bias_nodes[j] == prm.heater_node) heater_bias = n_ + 2 + static_cast<int>(j);
+  if (eta_ >= 0 || heater_bias >= 0) {
+    const double b = heater_bias >= 0 ? x_[heater_bias] : 0.0;
+    const double delivered = (eta_ >= 0 ? x_[eta_] : 1.0) * heater_w + b;
+    const bool low = heater_w > 0.5 && delivered < 0.4 * heater_w;
+    heater_low_ = low ? heater_low_ + 1 : 0;
+    heater_ok_ = (heater_w <= 0.5 || delivered > 0.7 * heater_w) ? heater_ok_ + 1 : 0;
+    if (!heater_flagged_ && heater_low_ >= per_30s) {
+      heater_flagged_ = true;
+      std::snprintf(buf, sizeof buf,
+                    "heater delivers about %.2f W of the %.2f W it reports (for 30 s or more)",
+                    std::max(0.0, delivered), heater_w);
+      flags_.push_back(buf);
+    } else if (heater_flagged_ && heater_ok_ >= per_30s) {
+      heater_flagged_ = false;
+      flags_.push_back("heater delivers what it reports again");
+    }
+  }
   for (std::size_t j = 0; j < settings_.bias_nodes.size(); ++j) {
     const int node = settings_.bias_nodes[j];
     const double b = x_[n_ + 2 + static_cast<int>(j)];
-    if (node == prm.heater_node) {
-      // A heater that does not deliver: its node's bias cancels most of the reported power.
-      const bool low = heater_w > 0.5 && b < -0.6 * heater_w;
-      heater_low_ = low ? heater_low_ + 1 : 0;
-      heater_ok_ = (heater_w <= 0.5 || b > -0.3 * heater_w) ? heater_ok_ + 1 : 0;
-      if (!heater_flagged_ && heater_low_ >= per_30s) {
-        heater_flagged_ = true;
-        std::snprintf(buf, sizeof buf,
-                      "heater delivers about %.2f W of the %.2f W it reports (for 30 s or more)",
-                      std::max(0.0, heater_w + b), heater_w);
-        flags_.push_back(buf);
-      } else if (heater_flagged_ && heater_ok_ >= per_30s) {
-        heater_flagged_ = false;
-        flags_.push_back("heater delivers what it reports again");
-      }
-      if (heater_flagged_ || heater_w > 0.5) continue;  // its bias is the heater's, not a load
-    }
+    // While the heater runs (or is flagged), its node's bias is the heater's, not a load.
+    if (node == prm.heater_node && (heater_flagged_ || heater_w > 0.5)) continue;
     // 0.5 W: a model 20 % off shows biases up to about 0.3 W in the simulated Test I-III.
     const bool high = std::abs(b) > 0.5;
     bias_high_[j] = high ? bias_high_[j] + 1 : (std::abs(b) < 0.25 ? 0 : bias_high_[j]);
@@ -182,7 +199,9 @@ const KalmanT4Estimator::Discrete& KalmanT4Estimator::discreteAt(double pressure
     for (int i = 0; i < n_; ++i) qc(i, i) = settings_.node_noise_k2_per_s;
     qc(n_ + 1, n_ + 1) =
         mode == 0 ? settings_.rate_noise_k2_per_s3 : settings_.manoeuvre_rate_noise_k2_per_s3;
-    for (int j = n_ + 2; j < m; ++j) qc(j, j) = settings_.bias_noise_w2_per_s;
+    for (int j = n_ + 2; j < n_ + 2 + static_cast<int>(settings_.bias_nodes.size()); ++j)
+      qc(j, j) = settings_.bias_noise_w2_per_s;
+    if (eta_ >= 0) qc(eta_, eta_) = settings_.heater_efficiency_noise_per_s;
     Eigen::MatrixXd vl = Eigen::MatrixXd::Zero(2 * m, 2 * m);
     vl.topLeftCorner(m, m) = -a;
     vl.topRightCorner(m, m) = qc;
@@ -205,7 +224,12 @@ void KalmanT4Estimator::initialise(const Eigen::VectorXd& y) {
   x_[n_] = x_[n_ - 1];
   p_(n_, n_) = settings_.t4_initial_sd_c * settings_.t4_initial_sd_c;
   p_(n_ + 1, n_ + 1) = settings_.rate_initial_sd_c_per_s * settings_.rate_initial_sd_c_per_s;
-  for (int j = n_ + 2; j < m_; ++j) p_(j, j) = 0.25;  // biases start at 0 W, +-0.5 W
+  for (int j = n_ + 2; j < n_ + 2 + static_cast<int>(settings_.bias_nodes.size()); ++j)
+    p_(j, j) = 0.25;  // biases start at 0 W, +-0.5 W
+  if (eta_ >= 0) {
+    x_[eta_] = 1.0;  // the heater delivers what it reports, +-10 %
+    p_(eta_, eta_) = 0.01;
+  }
   for (auto& mode : modes_) {
     mode.x = x_;
     mode.p = p_;
@@ -214,8 +238,22 @@ void KalmanT4Estimator::initialise(const Eigen::VectorXd& y) {
   started_ = true;
 }
 
+Eigen::MatrixXd KalmanT4Estimator::transition(const Discrete& d, double heater_w) const {
+  if (eta_ < 0) return d.phi;
+  Eigen::MatrixXd f = d.phi;
+  f.col(eta_) += d.gamma * heater_w;  // x[k+1] = phi x[k] + gamma u eta[k]
+  return f;
+}
+
+Eigen::VectorXd KalmanT4Estimator::inputTerm(const Discrete& d, double heater_w) const {
+  if (eta_ >= 0) return Eigen::VectorXd::Zero(m_);
+  return d.gamma * heater_w;
+}
+
 void KalmanT4Estimator::predict(double heater_w, double pressure_kpa) {
   const auto& d = discreteAt(pressure_kpa);
+  const Eigen::MatrixXd f = transition(d, heater_w);
+  const Eigen::VectorXd u = inputTerm(d, heater_w);
   if (modes_.size() == 2) {
     // Mixing: each mode starts this step from the mixture of where the modes could have come
     // from, weighted by the Markov switch (symmetric, probability `switch_probability_`).
@@ -238,8 +276,8 @@ void KalmanT4Estimator::predict(double heater_w, double pressure_kpa) {
   }
   for (std::size_t j = 0; j < modes_.size(); ++j) {
     auto& mode = modes_[j];
-    mode.x = d.phi * mode.x + d.gamma * heater_w;
-    mode.p = d.phi * mode.p * d.phi.transpose() + d.q[j];
+    mode.x = f * mode.x + u;
+    mode.p = f * mode.p * f.transpose() + d.q[j];
   }
   combine();
 }
@@ -272,8 +310,36 @@ double KalmanT4Estimator::updateMode(Mode& mode, const std::vector<int>& rows,
 bool KalmanT4Estimator::update(const Eigen::VectorXd& y) {
   // Only the finite readings: a sensor that dropped out is left out of this update.
   std::vector<int> rows;
-  for (int i = 0; i < n_; ++i)
-    if (std::isfinite(y[i]) && !stuck_[static_cast<std::size_t>(i)]) rows.push_back(i);
+  const auto& names = model_.parameters().node_names;
+  char buf[200];
+  for (int i = 0; i < n_; ++i) {
+    const auto ui = static_cast<std::size_t>(i);
+    if (!std::isfinite(y[i]) || stuck_[ui]) continue;
+    // The gate, on the prediction every mode shares (their mixture).
+    const double sd = std::sqrt(p_(i, i) + r_(i, i));
+    const double off = (y[i] - x_[i]) / sd;
+    if (settings_.gate_sd > 0.0 && std::abs(off) > settings_.gate_sd && gated_run_[ui] < kGateRun) {
+      if (gated_run_[ui] == 0) {
+        std::snprintf(buf, sizeof buf,
+                      "reading of %s %.2f °C is %.1f sd off its prediction: left out (gated)",
+                      names[ui].c_str(), y[i], off);
+        flags_.push_back(buf);
+      }
+      ++gated_run_[ui];
+      ++gated_total_;
+      continue;
+    }
+    if (gated_run_[ui] > 0) {
+      std::snprintf(buf, sizeof buf, "%s taken again after %d gated reading%s%s", names[ui].c_str(),
+                    gated_run_[ui], gated_run_[ui] == 1 ? "" : "s",
+                    gated_run_[ui] >= kGateRun
+                        ? " (it stayed off: the payload changed, not a garbled reading)"
+                        : "");
+      flags_.push_back(buf);
+      gated_run_[ui] = 0;
+    }
+    rows.push_back(i);
+  }
   if (rows.empty()) return false;
   std::vector<double> log_l(modes_.size());
   for (std::size_t j = 0; j < modes_.size(); ++j) log_l[j] = updateMode(modes_[j], rows, y);
@@ -312,6 +378,12 @@ void KalmanT4Estimator::combine() {
   s_ = top.s;
 }
 
+void KalmanT4Estimator::measure(const Eigen::VectorXd& y, double heater_w) {
+  detectStuck(y);
+  update(y);
+  detectHeat(heater_w);
+}
+
 double KalmanT4Estimator::step(double heater_w, const Eigen::Ref<const Eigen::VectorXd>& node_c,
                                double pressure_kpa) {
   const Eigen::VectorXd y = node_c;
@@ -321,9 +393,7 @@ double KalmanT4Estimator::step(double heater_w, const Eigen::Ref<const Eigen::Ve
     anchor_.assign(static_cast<std::size_t>(n_), y);
   } else {
     predict(last_heater_, std::isfinite(pressure_kpa) ? pressure_kpa : last_pressure_);
-    detectStuck(y);
-    update(y);
-    detectHeat(last_heater_);
+    measure(y, last_heater_);
   }
   last_heater_ = heater_w;
   if (std::isfinite(pressure_kpa)) last_pressure_ = pressure_kpa;
@@ -332,7 +402,7 @@ double KalmanT4Estimator::step(double heater_w, const Eigen::Ref<const Eigen::Ve
 
 std::vector<double> smoothT4(const ThermalModel& model, const KalmanSettings& settings,
                              double period_s, const std::vector<FilterInput>& samples,
-                             std::vector<double>* sd_c) {
+                             std::vector<double>* sd_c, std::vector<SampleFlag>* flags) {
   const std::size_t count = samples.size();
   std::vector<double> out(count, std::numeric_limits<double>::quiet_NaN());
   if (sd_c) sd_c->assign(count, std::numeric_limits<double>::quiet_NaN());
@@ -353,19 +423,22 @@ std::vector<double> smoothT4(const ThermalModel& model, const KalmanSettings& se
   for (std::size_t k = 0; k < count; ++k) {
     const auto& s = samples[k];
     if (k == 0) {
-      kf.initialise(s.node_c);
+      kf.step(s.heater_w, s.node_c, s.pressure_kpa);
     } else {
       const double p = std::isfinite(s.pressure_kpa) ? s.pressure_kpa : last_p;
       kf.predict(samples[k - 1].heater_w, p);
       const auto& d = kf.discreteAt(p);
       if (models.empty() || models.back().f != d.f) models.push_back(d);
       model_of[k - 1] = static_cast<std::uint32_t>(models.size() - 1);
-      kf.update(s.node_c);
+      kf.measure(s.node_c, samples[k - 1].heater_w);
       if (kf.modeProbabilities().size() == 2) manoeuvre[k - 1] = kf.modeProbabilities()[1];
     }
     if (std::isfinite(s.pressure_kpa)) last_p = s.pressure_kpa;
     xf[k] = kf.state();
     pf[k] = kf.covariance();
+    for (auto& text : kf.takeFlags()) {
+      if (flags) flags->push_back({k, std::move(text)});
+    }
   }
   // Backward pass (Rauch-Tung-Striebel): x_s[k] = x_f[k] + C (x_s[k+1] - x_p[k+1]),
   // C = P_f[k] Phi^T P_p[k+1]^-1, with the prediction recomputed from the filtered state.
@@ -375,12 +448,13 @@ std::vector<double> smoothT4(const ThermalModel& model, const KalmanSettings& se
   if (sd_c) (*sd_c)[count - 1] = std::sqrt(ps(t4, t4));
   for (std::size_t k = count - 1; k-- > 0;) {
     const auto& d = models[model_of[k]];
-    const Eigen::VectorXd xp = d.phi * xf[k] + d.gamma * samples[k].heater_w;
+    const Eigen::MatrixXd f = kf.transition(d, samples[k].heater_w);
+    const Eigen::VectorXd xp = f * xf[k] + kf.inputTerm(d, samples[k].heater_w);
     const Eigen::MatrixXd q =
         d.q.size() == 2 ? Eigen::MatrixXd((1.0 - manoeuvre[k]) * d.q[0] + manoeuvre[k] * d.q[1])
                         : d.q[0];
-    const Eigen::MatrixXd pp = d.phi * pf[k] * d.phi.transpose() + q;
-    const Eigen::MatrixXd c = pp.llt().solve(d.phi * pf[k]).transpose();  // P_f Phi^T P_p^-1
+    const Eigen::MatrixXd pp = f * pf[k] * f.transpose() + q;
+    const Eigen::MatrixXd c = pp.llt().solve(f * pf[k]).transpose();  // P_f F^T P_p^-1
     xs = xf[k] + c * (xs - xp);
     ps = pf[k] + c * (ps - pp) * c.transpose();
     out[k] = xs[t4];

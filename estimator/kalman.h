@@ -2,14 +2,17 @@
 /// An augmented-state Kalman filter for T4 (docs/estimator.md, "Kalman filter"): the atmosphere
 /// temperature and its rate are states beside the payload's nodes,
 ///
-///     x = [T_0 .. T_{N-1}, T4, r, b_1 .. b_M]
-///     dT_i/dt = (1/c_i) [ -sum_j L_ij T_j + f(p) g_i4 (T4 - T_i) + [i = h] u + b_i ] + w_i
-///     dT4/dt = r,   dr/dt = w_r,   db_i/dt = w_b,   f(p) = (p / 101.325 kPa)^n
+///     x = [T_0 .. T_{N-1}, T4, r, b_1 .. b_M, eta]
+///     dT_i/dt = (1/c_i) [ -sum_j L_ij T_j + f(p) g_i4 (T4 - T_i) + [i = h] eta u + b_i ] + w_i
+///     dT4/dt = r,   dr/dt = w_r,   db_i/dt = w_b,   deta/dt = w_eta,   f(p) = (p / 101.325 kPa)^n
 ///
 /// with the air conductances scaled by pressure (the twin's law; n = 0 turns it off), white
 /// process noise on the nodes (heat the model does not know) and on the rate (how fast the air may
 /// change its trend), heat biases b_i on chosen inner nodes (unknown heat, and the model's error in
-/// the heater's response), and the N node temperatures measured with white noise. The exact
+/// the heater's response), the heater's efficiency eta (what it delivers of what it reports; a
+/// heater that fails while still reporting its command drives eta, not T4), and the N node
+/// temperatures measured with white noise. Readings far outside their predicted spread are gated
+/// (left out, counted, reported). The exact
 /// zero-order-hold discretisation (transition and process covariance by Van Loan) is recomputed
 /// when f(p) moves by more than 0.2 %. The same model drives the fixed-interval
 /// (Rauch-Tung-Striebel) smoother for replay (smoothT4).
@@ -28,6 +31,12 @@
 #include "estimator/thermal_model.h"
 
 namespace tvac::estimator {
+
+/// Something the filter noticed at one sample (a smoother's detections, by sample index).
+struct SampleFlag {
+  std::size_t sample = 0;
+  std::string text;
+};
 
 /// One sample as the filter and the smoother take it.
 struct FilterInput {
@@ -70,10 +79,22 @@ class KalmanT4Estimator final : public Estimator {
   /// The measurement update alone (public for the smoother): returns false if y has no finite
   /// value.
   bool update(const Eigen::VectorXd& y);
+  /// The transition over one period with `heater_w` reported: phi, with the heater's input
+  /// through eta when the filter carries it (then the known input term is zero).
+  Eigen::MatrixXd transition(const Discrete& d, double heater_w) const;
+  /// The input term of the same step: gamma u without eta, 0 with it.
+  Eigen::VectorXd inputTerm(const Discrete& d, double heater_w) const;
   /// Mixing (with two modes) and the time update of every mode.
   void predict(double heater_w, double pressure_kpa);
+  /// One sample's readings after its prediction: the detections, then the update without the
+  /// readings they leave out. The live step and the smoother's forward pass both take this.
+  void measure(const Eigen::VectorXd& y, double heater_w);
   void initialise(const Eigen::VectorXd& y);
   bool initialised() const { return started_; }
+  /// Readings left out by the gate since the start.
+  std::size_t gatedReadings() const { return gated_total_; }
+  /// The index of eta in the state, or -1 without it.
+  int efficiencyIndex() const { return eta_; }
   /// Each mode's probability after the last update: {1} for the plain filter, {steady,
   /// manoeuvre} for the IMM.
   const std::vector<double>& modeProbabilities() const { return mu_; }
@@ -83,7 +104,8 @@ class KalmanT4Estimator final : public Estimator {
   KalmanSettings settings_;
   double period_s_;
   int n_;  // nodes
-  int m_;  // states: nodes, T4, its rate, the biases
+  int m_;  // states: nodes, T4, its rate, the biases, eta
+  int eta_ = -1;
   Discrete discrete_;
   /// One Gaussian per mode; x_, p_ are their mixture (the estimate), nu_, s_ the innovation of
   /// the most probable mode.
@@ -113,14 +135,19 @@ class KalmanT4Estimator final : public Estimator {
   std::vector<bool> stuck_;
   int heater_low_ = 0, heater_ok_ = 0;
   bool heater_flagged_ = false;
+  std::vector<int> gated_run_;  // per sensor: gated samples in a row
+  std::size_t gated_total_ = 0;
   std::vector<int> bias_high_;
   std::vector<bool> bias_flagged_;
 };
 
 /// The fixed-interval smoother over a whole record: every sample's T4 given all samples (and,
 /// if wanted, its standard deviation). Memory: the filtered state and covariance per sample.
+/// The forward pass is the live filter's, detections included: a sensor it leaves out is left out
+/// of the smoothed estimate too, and `flags` (if given) hears what it noticed, by sample.
 std::vector<double> smoothT4(const ThermalModel& model, const KalmanSettings& settings,
                              double period_s, const std::vector<FilterInput>& samples,
-                             std::vector<double>* sd_c = nullptr);
+                             std::vector<double>* sd_c = nullptr,
+                             std::vector<SampleFlag>* flags = nullptr);
 
 }  // namespace tvac::estimator

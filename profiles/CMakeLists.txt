@@ -5,4 +5,8 @@ target_link_libraries(tvac_profiles PUBLIC tvac_common PRIVATE tvac_options)
 tvac_embed(tvac_profiles profiles
   ${CMAKE_CURRENT_SOURCE_DIR}/data/test1.toml
   ${CMAKE_CURRENT_SOURCE_DIR}/data/test2.toml
-  ${CMAKE_CURRENT_SOURCE_DIR}/data/test3.toml)
+  ${CMAKE_CURRENT_SOURCE_DIR}/data/test3.toml
+  ${CMAKE_CURRENT_SOURCE_DIR}/data/radiosonde.toml
+  ${CMAKE_CURRENT_SOURCE_DIR}/data/sinusoid.toml
+  ${CMAKE_CURRENT_SOURCE_DIR}/data/step.toml
+  ${CMAKE_CURRENT_SOURCE_DIR}/data/pressure-cycle.toml)

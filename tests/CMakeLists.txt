@@ -37,7 +37,7 @@ tvac_test(test_twin
 tvac_test(test_bench
   SOURCES bench/log_replay_test.cpp bench/cli_test.cpp bench/campaign_test.cpp bench/freshness_test.cpp
           bench/malformed_inputs_test.cpp
-          bench/run_cli_test.cpp
+          bench/run_cli_test.cpp bench/suite_test.cpp
   LIBS tvac_bench SQLite::SQLite3)
 add_dependencies(test_bench tvac-bench tvac-sim)
 

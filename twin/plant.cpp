@@ -13,16 +13,20 @@ constexpr double kReferencePressureKpa = 101.325;
 }
 
 Plant::Plant(estimator::ThermalParameters payload, ChamberDynamics chamber,
-             double air_pressure_exponent, double probe_time_constant_s)
+             double air_pressure_exponent, double probe_time_constant_s, double air_pressure_floor)
     : payload_(std::move(payload)),
       chamber_(chamber),
       air_pressure_exponent_(air_pressure_exponent),
+      air_pressure_floor_(air_pressure_floor),
       probe_time_constant_s_(probe_time_constant_s) {
   estimator::ThermalModel check(payload_);  // validates the parameters
   payload_ = check.parameters();
   laplacian_ = estimator::conductanceLaplacian(payload_.conductance_w_per_k);
   if (!(probe_time_constant_s_ > 0.0)) {
     throw std::invalid_argument("reference probe time constant must be positive");
+  }
+  if (!(air_pressure_floor_ >= 0.0 && air_pressure_floor_ <= 1.0)) {
+    throw std::invalid_argument("the air conductances' pressure floor must be in [0, 1]");
   }
   if (!(chamber_.temperature_time_constant_s > 0.0 && chamber_.pressure_time_constant_s > 0.0 &&
         chamber_.max_temperature_rate_c_per_s > 0.0 &&
@@ -41,7 +45,7 @@ void Plant::derivative(const std::vector<double>& x, std::vector<double>& dxdt,
                  -chamber_.max_temperature_rate_c_per_s, chamber_.max_temperature_rate_c_per_s);
   dxdt[1] = std::clamp((in.pressure_setpoint_kpa - p) / chamber_.pressure_time_constant_s,
                        -chamber_.max_pressure_rate_kpa_per_s, chamber_.max_pressure_rate_kpa_per_s);
-  const double f = std::pow(std::max(p, 0.0) / kReferencePressureKpa, air_pressure_exponent_);
+  const double f = airFactor(p);
   for (int i = 0; i < n; ++i) {
     double q = 0.0;
     for (int j = 0; j < n; ++j) q -= laplacian_(i, j) * x[2 + j];
@@ -51,6 +55,12 @@ void Plant::derivative(const std::vector<double>& x, std::vector<double>& dxdt,
     dxdt[2 + i] = q / payload_.capacity_j_per_k[i];
   }
   dxdt[2 + n] = (air - x[2 + n]) / probe_time_constant_s_;
+}
+
+double Plant::airFactor(double pressure_kpa) const {
+  const double law =
+      std::pow(std::max(pressure_kpa, 0.0) / kReferencePressureKpa, air_pressure_exponent_);
+  return air_pressure_floor_ + (1.0 - air_pressure_floor_) * law;
 }
 
 void Plant::advance(PlantState& s, const PlantInputs& in, double dt_s) const {

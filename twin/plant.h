@@ -6,7 +6,8 @@
 ///   dT_air/dt = clamp((T_sp - T_air) / tau_T, -r_T, r_T)
 ///   dp/dt     = clamp((p_sp - p) / tau_p, -r_p, r_p)
 ///   c_i dT_i/dt = sum_j g_ij (T_j - T_i) + g_i4(p) (T_air - T_i) + [i = h] Q_heater + Q_load,i
-///   g_i4(p) = g_i4 (p / 101.325 kPa)^n      (thinner air carries less heat)
+///   g_i4(p) = g_i4 (f + (1 - f) (p / 101.325 kPa)^n)   (thinner air carries less heat; f is a
+///             floor that does not thin out, e.g. radiation; f = 0 is the estimator's pure law)
 ///   dT_probe/dt = (T_air - T_probe) / tau_probe
 
 #include <Eigen/Core>
@@ -42,7 +43,10 @@ struct PlantState {
 class Plant {
  public:
   Plant(estimator::ThermalParameters payload, ChamberDynamics chamber, double air_pressure_exponent,
-        double probe_time_constant_s);
+        double probe_time_constant_s, double air_pressure_floor = 0.0);
+
+  /// The factor f(p) on every air conductance.
+  double airFactor(double pressure_kpa) const;
 
   int nodes() const { return static_cast<int>(payload_.capacity_j_per_k.size()); }
   const estimator::ThermalParameters& payload() const { return payload_; }
@@ -61,6 +65,7 @@ class Plant {
   Eigen::MatrixXd laplacian_;
   ChamberDynamics chamber_;
   double air_pressure_exponent_;
+  double air_pressure_floor_;
   double probe_time_constant_s_;
 };
 

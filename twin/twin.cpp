@@ -52,7 +52,17 @@ void checkTwinRun(const profiles::Profile& profile, const estimator::ThermalMode
   check(c.sensor_quantum_c >= 0.0, "sensor_quantum_c", "must not be negative");
   check(c.heater.max_w >= 0.0, "heater.max_w", "must not be negative");
   check(c.mismatch >= 0.0 && c.mismatch < 1.0, "mismatch", "must be in [0, 1)");
+  check(c.air_pressure_floor >= 0.0 && c.air_pressure_floor <= 1.0, "air_pressure_floor",
+        "must be in [0, 1]");
   const auto& p = model.parameters();
+  const auto& f = c.faults;
+  check(f.stuck_node >= -1 && f.stuck_node < model.size(), "faults.stuck_node",
+        "must be a node of the model (or -1 for none)");
+  check(f.dropout_fraction >= 0.0 && f.dropout_fraction < 1.0, "faults.dropout_fraction",
+        "must be in [0, 1)");
+  check(f.gap_s >= 0.0, "faults.gap_s", "must not be negative");
+  check(f.sensor_bias_c.size() == 0 || f.sensor_bias_c.size() == model.size(),
+        "faults.sensor_bias_c", "must have one value per node");
   nodeIndex(p, c.heater.node, "heater controller");
   for (const auto& d : profile.disturbances) {
     if (d.kind == profiles::DisturbanceKind::kHeatLoad) {
@@ -65,7 +75,8 @@ void runTwin(const profiles::Profile& profile, const estimator::ThermalModel& mo
              const TwinConfig& c, const std::function<void(const TwinSample&)>& sink) {
   checkTwinRun(profile, model, c);
   const auto truth = perturbedParameters(model.parameters(), c.mismatch, c.seed);
-  const Plant plant(truth, c.chamber, c.air_pressure_exponent, c.probe_time_constant_s);
+  const Plant plant(truth, c.chamber, c.air_pressure_exponent, c.probe_time_constant_s,
+                    c.air_pressure_floor);
   const int n = plant.nodes();
   const int control_node = nodeIndex(truth, c.heater.node, "heater controller");
   std::vector<int> load_node;
@@ -77,6 +88,12 @@ void runTwin(const profiles::Profile& profile, const estimator::ThermalModel& mo
 
   std::mt19937_64 rng(c.seed);
   std::normal_distribution<double> normal(0.0, 1.0);
+  // The faults draw from a stream of their own: a scenario with dropouts sees the same payload
+  // noise as one without.
+  std::mt19937_64 fault_rng(c.seed ^ 0xd1b54a32d192ed03ULL);
+  std::uniform_real_distribution<double> uniform(0.0, 1.0);
+  const auto& faults = c.faults;
+  double stuck_value = std::numeric_limits<double>::quiet_NaN();
 
   PlantState state;
   state.air_c = profile.start_temperature_c;
@@ -102,7 +119,13 @@ void runTwin(const profiles::Profile& profile, const estimator::ThermalModel& mo
     s.segment = sp.segment;
     s.node_c.resize(n);
     for (int i = 0; i < n; ++i) {
-      s.node_c[i] = quantise(state.node_c[i] + c.sensor_noise_c * normal(rng), c.sensor_quantum_c);
+      const double bias = faults.sensor_bias_c.size() == n ? faults.sensor_bias_c[i] : 0.0;
+      s.node_c[i] =
+          quantise(state.node_c[i] + bias + c.sensor_noise_c * normal(rng), c.sensor_quantum_c);
+    }
+    if (faults.stuck_node >= 0 && t >= faults.stuck_from_s) {
+      if (std::isnan(stuck_value)) stuck_value = s.node_c[faults.stuck_node];
+      s.node_c[faults.stuck_node] = stuck_value;
     }
     s.reference_c = state.probe_c + c.probe_noise_c * normal(rng);
     s.pressure_kpa = state.pressure_kpa * (1.0 + c.gauge_noise_fraction * normal(rng));
@@ -136,6 +159,17 @@ void runTwin(const profiles::Profile& profile, const estimator::ThermalModel& mo
     }
     s.heater_w = in.heater_w;
     s.unmodelled_heat_w = in.heat_load_w.sum();
+    if (t >= faults.heater_open_from_s) in.heater_w = 0.0;  // the command is still reported
+    s.heater_delivered_w = in.heater_w;
+    const bool in_gap =
+        faults.gap_s > 0.0 && t >= faults.gap_from_s && t < faults.gap_from_s + faults.gap_s;
+    const bool dropped =
+        faults.dropout_fraction > 0.0 && uniform(fault_rng) < faults.dropout_fraction;
+    if (in_gap || dropped) {
+      // The bench never saw this frame (the payload's own loop ran on regardless).
+      s.node_c.setConstant(std::numeric_limits<double>::quiet_NaN());
+      s.heater_w = std::numeric_limits<double>::quiet_NaN();
+    }
     sink(s);
 
     if (sp.finished) break;

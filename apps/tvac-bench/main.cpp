@@ -12,6 +12,7 @@ int main(int argc, char** argv) {
       tvac::kVersion,
       {offlineCommand(), simulateCommand(), replayCommand(), profileCommand(), profileShowCommand(),
        missionCommand(), modelCommand(), modelShowCommand(), modelSaveCommand(), portsCommand(),
-       runCommand(), exportCommand(), reportCommand(), identifyCommand(), tuneCommand()}};
+       runCommand(), exportCommand(), reportCommand(), identifyCommand(), tuneCommand(),
+       suiteCommand()}};
   return tvac::cli::runProgram(program, argc, argv);
 }

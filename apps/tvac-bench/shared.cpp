@@ -1,6 +1,8 @@
 #include "apps/tvac-bench/shared.h"
 
 #include <algorithm>
+#include <charconv>
+#include <cmath>
 
 #include "bench/identify_data.h"
 #include "bench/replay.h"
@@ -20,6 +22,10 @@ void declareEstimatorOptions(Options& o) {
   o.option("estimator", "NAME",
            "physical (default) or paper (the DOB with that sensor estimator), kalman, or rts (the "
            "smoother: replay and offline only)");
+  declareEstimatorTuning(o);
+}
+
+void declareEstimatorTuning(Options& o) {
   o.option("gain", "G",
            "observer gain, W/(K s): one value, or one per node as G0,G1,.. (default 0.05)");
   o.option("init", "POLICY", "observer start: measured (default) or zero (as the paper)");
@@ -34,6 +40,13 @@ void declareTwinOptions(Options& o) {
   o.option("period", "S", "sample period, s (default 4, the paper's 0.25 Hz)");
   o.option("noise", "K", "payload sensor noise, standard deviation in K (default 0.1)");
   o.option("pressure-exponent", "N", "air conductance scales as (p/101.325 kPa)^N (default 0.317)");
+  o.option("pressure-floor", "F",
+           "a floor of the air conductance that does not thin out: g0 (F + (1-F) (p/p0)^N) "
+           "(default 0)");
+  o.option("dropouts", "F", "payload frames lost at random, a fraction (default 0)");
+  o.option("gap", "FROM,S", "every payload frame lost for S seconds from FROM");
+  o.option("stuck", "NODE,FROM", "node NODE's sensor repeats its reading from FROM s on");
+  o.option("heater-open", "FROM", "the heater delivers nothing from FROM s on, still reporting");
 }
 
 estimator::ModelFile modelFrom(const Options& o) {
@@ -70,6 +83,11 @@ bench::ReplayOptions replayFrom(const Options& o) {
     for (const auto& n : names) known += (known.empty() ? "" : ", ") + n;
     o.fail("--estimator '" + r.estimator.name + "' is not one of: " + known);
   }
+  tuningFrom(o, r);
+  return r;
+}
+
+void tuningFrom(const Options& o, bench::ReplayOptions& r) {
   if (o.given("gain")) r.estimator.gain_w_per_k_s = gainFrom(o);
   const auto init = o.value("init", "measured");
   if (init == "measured") {
@@ -84,7 +102,6 @@ bench::ReplayOptions replayFrom(const Options& o) {
     auto& field = r.estimator.kalman.*k.field;
     field = o.number(std::string(k.flag), field, k.range);
   }
-  return r;
 }
 
 twin::TwinConfig twinFrom(const Options& o) {
@@ -97,6 +114,39 @@ twin::TwinConfig twinFrom(const Options& o) {
   c.sensor_noise_c = o.number("noise", c.sensor_noise_c, Range{0.0, 10.0, "K"});
   c.air_pressure_exponent =
       o.number("pressure-exponent", c.air_pressure_exponent, Range{0.0, 2.0, ""});
+  c.air_pressure_floor = o.number("pressure-floor", 0.0, Range{0.0, 1.0, ""});
+  c.faults.dropout_fraction = o.number("dropouts", 0.0, Range{0.0, 1.0, "", false, true});
+  // "A,B": two numbers, each within its range.
+  auto pair = [&](const std::string& name, const Range& first, const Range& second) {
+    const auto text = o.value(name, "");
+    const auto comma = text.find(',');
+    double a = 0.0, b = 0.0;
+    auto parse = [&](const std::string& part, double& v, const Range& range) {
+      const auto r = std::from_chars(part.data(), part.data() + part.size(), v);
+      if (part.empty() || r.ec != std::errc() || r.ptr != part.data() + part.size() ||
+          !range.contains(v))
+        o.fail("--" + name + " '" + text + "': '" + part + "' " +
+               (r.ec == std::errc() && !part.empty() ? range.complaint(v) : "is not a number"));
+    };
+    if (comma == std::string::npos)
+      o.fail("--" + name + " takes two numbers as A,B, got '" + text + "'");
+    parse(text.substr(0, comma), a, first);
+    parse(text.substr(comma + 1), b, second);
+    return std::pair{a, b};
+  };
+  if (o.given("gap")) {
+    const auto [from, length] = pair("gap", {0.0, 1e7, "s"}, {0.0, 1e7, "s"});
+    c.faults.gap_from_s = from;
+    c.faults.gap_s = length;
+  }
+  if (o.given("stuck")) {
+    const auto [node, from] = pair("stuck", {0.0, 63.0, ""}, {0.0, 1e7, "s"});
+    if (node != std::floor(node)) o.fail("--stuck: the node is a number from 0");
+    c.faults.stuck_node = static_cast<int>(node);
+    c.faults.stuck_from_s = from;
+  }
+  if (o.given("heater-open"))
+    c.faults.heater_open_from_s = o.number("heater-open", 0.0, Range{0.0, 1e7, "s"});
   return c;
 }
 

@@ -32,12 +32,15 @@ Command modelCommand();
 Command modelShowCommand();
 Command modelSaveCommand();
 Command portsCommand();
+Command suiteCommand();
 
 /// What a table a command prints may hold at most (profile and mission CSV).
 inline constexpr double kMaxRows = 1e6;
 
 /// --model, --estimator, --gain, --init, --settle and every --kf-* of the settings table.
 void declareEstimatorOptions(Options& o);
+/// The same without --model and --estimator: --gain, --init, --settle and the --kf-* options.
+void declareEstimatorTuning(Options& o);
 void declareTwinOptions(Options& o);
 /// "kalman: node process noise, K^2/s (default 4e-07)".
 std::string helpText(const estimator::KalmanSetting& s);
@@ -48,6 +51,8 @@ Eigen::VectorXd gainFrom(const Options& o);
 /// One gain, or one per node of the model.
 void checkGainFits(const Options& o, const Eigen::VectorXd& gain, const estimator::ModelFile& m);
 bench::ReplayOptions replayFrom(const Options& o);
+/// What declareEstimatorTuning() declared, into r (its estimator's name untouched).
+void tuningFrom(const Options& o, bench::ReplayOptions& r);
 twin::TwinConfig twinFrom(const Options& o);
 
 /// The runs named by `first` and by every --`option` DATA (a log, a record, RECORD.db:N); a bad

@@ -267,3 +267,40 @@ TEST(Estimators, OnSimulatedTestsOneToThreeTheKalmanFilterBeatsTheObserverAndThe
 
 }  // namespace
 }  // namespace tvac::bench
+
+namespace tvac::bench {
+namespace {
+
+// A log with lost frames (20 % at random and a 120 s gap, written as empty fields) replays with
+// every estimator to a finite estimate on every scored sample, as live: the observer holds the
+// last readings, the filter and the smoother predict through; the summary counts the rows.
+TEST(Log, ALogWithGapsReplaysToAFiniteEstimateWithEveryEstimator) {
+  const auto model = estimator::defaultModelFile();
+  const auto profile = profiles::loadProfile("builtin:test1");
+  twin::TwinConfig config;
+  config.mismatch = 0.05;
+  config.faults.dropout_fraction = 0.2;
+  config.faults.gap_from_s = 700.0;
+  config.faults.gap_s = 120.0;
+  const auto path = tempPath("gaps.csv");
+  const auto rows = simulateToLog(profile, "builtin:test1", model, config, path);
+  std::size_t empty_rows = 0;
+  {
+    std::ifstream in(path);
+    std::string line;
+    while (std::getline(in, line)) empty_rows += line.find(",,,,,") != std::string::npos;
+  }
+  EXPECT_GT(empty_rows, 30u + rows / 8);  // the gap's 30 frames and about a fifth of the rest
+  for (const char* name : {"physical", "kalman", "rts"}) {
+    ReplayOptions options;
+    options.estimator.name = name;
+    const auto r = replayLog(path, model.model, options);
+    EXPECT_EQ(r.missing_values, empty_rows) << name;
+    EXPECT_EQ(r.estimate.whole.count, rows) << name;  // every row scored: no NaN estimate
+    EXPECT_TRUE(std::isfinite(r.estimate.whole.rmse_c)) << name;
+    EXPECT_LT(r.estimate.settled.rmse_c, 25.0) << name;
+  }
+}
+
+}  // namespace
+}  // namespace tvac::bench

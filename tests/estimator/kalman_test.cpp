@@ -17,12 +17,20 @@ namespace {
 
 KalmanSettings settings() {
   KalmanSettings s;
+  s.heater_efficiency_noise_per_s = 1e-4;  // the efficiency state on: its transition is exercised
   s.node_noise_k2_per_s = 1e-4;
   s.rate_noise_k2_per_s3 = 1e-4;
   s.bias_noise_w2_per_s = 1e-3;
   s.pressure_exponent = 0.0;
   s.sensor_noise_c = 0.1;
   s.manoeuvre_rate_noise_k2_per_s3 = 0.0;  // the plain filter: its covariance is exact
+  return s;
+}
+
+// The filter's physics without the heater-efficiency state: truths built by hand below carry
+// x = [nodes, T4, rate, two biases] and the heater as a known input.
+KalmanSettings plain(KalmanSettings s = settings()) {
+  s.heater_efficiency_noise_per_s = 0.0;
   return s;
 }
 
@@ -58,7 +66,7 @@ Simulation simulate(KalmanT4Estimator& kf, int steps, std::mt19937_64& rng) {
     sim.truth.push_back(x);
     sim.readings.push_back(y);
     sim.heater.push_back(u);
-    x = d.phi * x + d.gamma * u + draw(d.q[0]);
+    x = kf.transition(d, u) * x + kf.inputTerm(d, u) + draw(d.q[0]);
   }
   return sim;
 }
@@ -67,7 +75,7 @@ TEST(Kalman, ErrorsAreConsistentWithTheFiltersOwnCovariance) {
   const auto model = ThermalModel::paperTable3();
   std::mt19937_64 rng(7);
   const int runs = 40, steps = 600;
-  const int m = 4 + 2 + 2;  // nodes, T4, rate, two biases
+  const int m = 4 + 2 + 2 + 1;  // nodes, T4, rate, two biases, the heater's efficiency
   double nees_sum = 0.0, nis_sum = 0.0;
   long count = 0;
   for (int run = 0; run < runs; ++run) {
@@ -141,7 +149,7 @@ struct Scenario {
 };
 
 Scenario scenario(double rate, double reported, double bias0, int fail_at, int steps) {
-  KalmanT4Estimator model(ThermalModel::paperTable3(), settings(), 1.0);
+  KalmanT4Estimator model(ThermalModel::paperTable3(), plain(), 1.0);
   const auto d = model.discreteAt(101.325);
   Eigen::VectorXd x = Eigen::VectorXd::Zero(8);
   x.head(5).setConstant(20.0);
@@ -201,7 +209,7 @@ TEST(Kalman, AHeaterThatStopsDeliveringWhileItsCommandIsReportedIsFlagged) {
 
 TEST(Kalman, HeatTheModelDoesNotKnowIsFlaggedOnItsNode) {
   // 0.8 W more on the mainboard than the model has (bias state 1 of the truth).
-  KalmanT4Estimator model(ThermalModel::paperTable3(), settings(), 1.0);
+  KalmanT4Estimator model(ThermalModel::paperTable3(), plain(), 1.0);
   const auto d = model.discreteAt(101.325);
   Eigen::VectorXd x = Eigen::VectorXd::Zero(8);
   x.head(5).setConstant(20.0);
@@ -236,7 +244,7 @@ TEST(Kalman, TheTwoModeFilterBeatsEitherOfItsModesAloneOnRampsAndSoaks) {
     if (k < 1500) return -40.0;
     return -40.0 + 0.05 * (k - 1500);
   };
-  KalmanT4Estimator truth_model(model, quiet, 1.0);
+  KalmanT4Estimator truth_model(model, plain(quiet), 1.0);
   const auto d = truth_model.discreteAt(101.325);
   Eigen::VectorXd x = Eigen::VectorXd::Zero(8);
   x.head(5).setConstant(20.0);
@@ -313,6 +321,117 @@ TEST(Kalman, TheFactoryBuildsItAndRefusesTheSmootherLive) {
   s.name = "kalman";
   s.kalman.bias_nodes = {7};
   EXPECT_THROW(makeEstimator(s, ThermalModel::paperTable3(), 1.0), std::invalid_argument);
+}
+
+// One 30 K spike on one sensor (a garbled frame that still parsed): the gate leaves it out,
+// counts it and says so; without the gate the estimate jumps.
+TEST(Kalman, AReadingFarOffItsPredictionIsGatedCountedAndReported) {
+  const auto model = ThermalModel::paperTable3();
+  std::mt19937_64 rng(5);
+  KalmanT4Estimator truth(model, settings(), 4.0);
+  const auto sim = simulate(truth, 400, rng);
+  // spike: 0 none, 1 +30 K, 2 the reading missing instead.
+  auto run = [&](double gate, int spike, std::vector<std::string>* flags) {
+    auto s = settings();
+    s.gate_sd = gate;
+    KalmanT4Estimator kf(model, s, 4.0);
+    std::vector<double> t4;
+    for (std::size_t k = 0; k < sim.readings.size(); ++k) {
+      Eigen::VectorXd y = sim.readings[k];
+      if (spike == 1 && k == 300) y[2] += 30.0;
+      if (spike == 2 && k == 300) y[2] = std::numeric_limits<double>::quiet_NaN();
+      t4.push_back(kf.step(sim.heater[k], y, 101.325));
+      for (auto& f : kf.takeFlags())
+        if (flags) flags->push_back(f);
+    }
+    return std::pair{t4, kf.gatedReadings()};
+  };
+  std::vector<std::string> flags;
+  const auto [clean, none] = run(6.0, 2, nullptr);
+  const auto [gated, count] = run(6.0, 1, &flags);
+  const auto [open, zero] = run(0.0, 1, nullptr);
+  EXPECT_EQ(none, 0u);
+  EXPECT_EQ(count, 1u);
+  EXPECT_EQ(zero, 0u);
+  double gated_off = 0.0, open_off = 0.0;
+  for (std::size_t k = 300; k < 320; ++k) {
+    gated_off = std::max(gated_off, std::abs(gated[k] - clean[k]));
+    open_off = std::max(open_off, std::abs(open[k] - clean[k]));
+  }
+  EXPECT_LT(gated_off, 1e-9);  // the spike never entered: as if that reading were missing
+  EXPECT_GT(open_off, 2.0);
+  EXPECT_TRUE(has(flags, "reading of enclosed_air")) << ::testing::PrintToString(flags);
+  EXPECT_TRUE(has(flags, "enclosed_air taken again after 1 gated reading"))
+      << ::testing::PrintToString(flags);
+}
+
+// The heater stops delivering at sample 300 while its command is still reported: the truth is
+// the filter's own model with eta set to 0 there. With no heat bias on the heater node (the
+// default filter has one, which takes the missing heat as well; docs/estimator.md 8.2), the
+// efficiency state takes the missing heat; a filter that takes the heater at its word puts it
+// into T4.
+TEST(Kalman, AHeaterThatFailsDrivesItsEfficiencyNotTheEstimate) {
+  const auto model = ThermalModel::paperTable3();
+  KalmanSettings s = settings();
+  s.bias_nodes = {1};
+  s.heater_efficiency_noise_per_s = 1e-4;
+  KalmanT4Estimator truth_model(model, s, 4.0);
+  const auto d = truth_model.discreteAt(101.325);
+  const int eta = truth_model.efficiencyIndex();
+  ASSERT_GE(eta, 0);
+  Eigen::VectorXd x = Eigen::VectorXd::Zero(truth_model.state().size());
+  x.head(5).setConstant(10.0);
+  x[eta] = 1.0;
+  std::mt19937_64 rng(9);
+  std::normal_distribution<double> normal;
+  KalmanT4Estimator with(model, s, 4.0), without(model, plain(s), 4.0);
+  double se_with = 0.0, se_without = 0.0;
+  std::vector<std::string> flags;
+  for (int k = 0; k < 900; ++k) {
+    if (k == 300) x[eta] = 0.0;
+    const double u = 3.0;
+    Eigen::VectorXd y = x.head(4);
+    for (int i = 0; i < 4; ++i) y[i] += 0.1 * normal(rng);
+    const double a = with.step(u, y, 101.325), b = without.step(u, y, 101.325);
+    for (auto& f : with.takeFlags()) flags.push_back(f);
+    if (k >= 300) {
+      se_with += (a - x[4]) * (a - x[4]);
+      se_without += (b - x[4]) * (b - x[4]);
+    }
+    x = truth_model.transition(d, u) * x + truth_model.inputTerm(d, u);
+  }
+  EXPECT_LT(with.state()[eta], 0.3);
+  EXPECT_LT(se_with, 0.5 * se_without);
+  EXPECT_TRUE(has(flags, "heater delivers about")) << ::testing::PrintToString(flags);
+}
+
+// The smoother's forward pass is the live filter's, detections included: a sensor stuck from
+// sample 200 is flagged there and left out of the smoothed estimate, which then equals the
+// smoother over the same log with that sensor missing from the detection on.
+TEST(Kalman, TheSmootherLeavesOutTheSensorTheFilterFoundStuck) {
+  const auto model = ThermalModel::paperTable3();
+  const auto s = scenario(-0.05, 0.0, 0.0, -1, 900);
+  KalmanSettings k;
+  k.pressure_exponent = 0.0;
+  std::vector<FilterInput> stuck, missing;
+  for (std::size_t i = 0; i < s.readings.size(); ++i) {
+    Eigen::VectorXd y = s.readings[i];
+    if (i >= 200) y[2] = s.readings[200][2];
+    stuck.push_back({s.heater[i], y, 101.325});
+  }
+  std::vector<SampleFlag> flags;
+  const auto with_stuck = smoothT4(model, k, 1.0, stuck, nullptr, &flags);
+  ASSERT_FALSE(flags.empty());
+  EXPECT_NE(flags.front().text.find("sensor enclosed_air stuck"), std::string::npos);
+  const std::size_t found = flags.front().sample;
+  EXPECT_GE(found, 209u);  // ten repeats, and the others moving 0.3 K in the slow ramp
+  EXPECT_LE(found, 400u);
+  for (std::size_t i = 0; i < stuck.size(); ++i) {
+    missing.push_back(stuck[i]);
+    if (i >= found) missing.back().node_c[2] = std::numeric_limits<double>::quiet_NaN();
+  }
+  const auto without = smoothT4(model, k, 1.0, missing);
+  for (std::size_t i = 0; i < stuck.size(); ++i) EXPECT_NEAR(with_stuck[i], without[i], 1e-9) << i;
 }
 
 }  // namespace

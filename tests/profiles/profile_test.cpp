@@ -1,7 +1,10 @@
 #include <gtest/gtest.h>
 
+#include <cmath>
+
 #include "common/input_error.h"
 #include "profiles/chamber_profile.h"
+#include "profiles/isa.h"
 #include "profiles/profile_file.h"
 
 namespace tvac::profiles {
@@ -29,9 +32,37 @@ void expectError(const std::string& body, int line, const std::string& field,
   }
 }
 
+// The suite's radiosonde (scripts/suite-profiles.py wrote it) against the ISA of profiles/isa.h:
+// each 500 m ramp's targets are the ISA's at its top, within the chamber's limits.
+TEST(ProfileFile, TheRadiosondeAscentFollowsTheIsaWithinTheChambersLimits) {
+  const auto p = loadProfile("builtin:radiosonde");
+  ASSERT_EQ(p.segments.size(), 26u);
+  EXPECT_DOUBLE_EQ(p.nominalDuration_s(), 300.0 + 24 * 100.0 + 300.0);  // 5 m/s to 12 km
+  for (int k = 1; k <= 24; ++k) {
+    const auto& s = p.segments[static_cast<std::size_t>(k)];
+    const auto isa = isaAtGeometric(500.0 * k);
+    EXPECT_NEAR(s.temperature_c, std::max(isa.temperature_k - 273.15, -40.0), 0.006) << k;
+    EXPECT_NEAR(s.pressure_kpa, std::max(isa.pressure_pa / 1000.0, 20.0), 0.006) << k;
+    EXPECT_DOUBLE_EQ(s.duration_s, 100.0);
+  }
+}
+
+TEST(ProfileFile, TheSinusoidIsTheSineAtEveryCorner) {
+  const auto p = loadProfile("builtin:sinusoid");
+  double t = p.segments[0].duration_s;
+  for (std::size_t k = 1; k + 1 < p.segments.size(); ++k) {
+    t += p.segments[k].duration_s;
+    EXPECT_NEAR(p.segments[k].temperature_c,
+                -10.0 + 10.0 * std::sin(2.0 * 3.14159265358979 * (t - 300.0) / 600.0), 6e-4);
+    EXPECT_DOUBLE_EQ(p.segments[k].pressure_kpa, 50.0);
+  }
+  EXPECT_DOUBLE_EQ(t, 300.0 + 1800.0);
+}
+
 TEST(ProfileFile, ShippedTestProfilesLoad) {
   const auto names = builtinProfiles();
-  ASSERT_EQ(names.size(), 3u);
+  // Test I-III and the scenario suite's radiosonde, sinusoid, step and pressure cycle.
+  ASSERT_EQ(names.size(), 7u);
   const auto t1 = loadProfile("builtin:test1");
   EXPECT_EQ(t1.name, "Test I");
   EXPECT_DOUBLE_EQ(t1.nominalDuration_s(), 1560.0);

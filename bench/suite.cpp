@@ -1,0 +1,619 @@
+#include "bench/suite.h"
+
+#include <algorithm>
+#include <cerrno>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <filesystem>
+#include <map>
+#include <nlohmann/json.hpp>
+#include <ostream>
+#include <random>
+#include <stdexcept>
+
+#include "bench/replay.h"
+#include "common/input_error.h"
+#include "common/number_text.h"
+#include "estimator/kalman.h"
+#include "profiles/profile_file.h"
+
+namespace tvac::bench {
+namespace {
+
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+
+Scenario scenario(std::string name, std::string profile, ScenarioKind kind) {
+  Scenario s;
+  s.name = std::move(name);
+  s.profile = std::move(profile);
+  s.kind = kind;
+  return s;
+}
+
+/// The RMSE bound of each scenario for the ±5 % payloads (issue #14's table).
+double rmseBound(const std::string& scenario) {
+  static const std::map<std::string, double> kBounds = {
+      {"Test I", 3.0},         {"Test II", 3.0},    {"Test III", 3.0},       {"Radiosonde", 3.0},
+      {"Sinusoid", 4.5},       {"Step", 3.5},       {"Pressure cycle", 2.0}, {"T3 stuck", 4.0},
+      {"Dropouts + gap", 3.5}, {"Board heat", 3.0}, {"Sensor biases", 4.0},  {"Heater open", 3.5}};
+  const auto it = kBounds.find(scenario);
+  return it == kBounds.end() ? kNaN : it->second;
+}
+
+bool nominalSpread(double spread) { return spread <= 0.05 + 1e-12; }
+
+/// The truth's pressure law for one seed: a radiative floor f in [0.2, 0.4] and an exponent n
+/// in [0.4, 0.6], from a stream of their own.
+std::pair<double, double> pressureLaw(std::uint64_t seed) {
+  std::mt19937_64 rng(seed * 0x9e3779b97f4a7c15ULL + 0x632be59bd9b4e019ULL);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  const double f = 0.2 + 0.2 * u(rng);
+  const double n = 0.4 + 0.2 * u(rng);
+  return {f, n};
+}
+
+/// Sensor biases of +-size, the signs from the seed.
+Eigen::VectorXd biases(double size, int nodes, std::uint64_t seed) {
+  std::mt19937_64 rng(seed + 0x7f4a7c15ULL);
+  Eigen::VectorXd b(nodes);
+  for (int i = 0; i < nodes; ++i) b[i] = (rng() & 1u) ? size : -size;
+  return b;
+}
+
+struct Series {
+  std::vector<double> estimate;
+  std::vector<std::pair<double, std::string>> events;
+};
+
+Series runEstimator(const std::string& name, const SuiteOptions& options,
+                    const estimator::ThermalModel& model, double period_s,
+                    const std::vector<twin::TwinSample>& samples) {
+  Series out;
+  const int n = model.size();
+  if (name == "raw") {
+    SampleFeed feed(n, false);
+    const int raw = rawNode(model);
+    for (const auto& s : samples) {
+      feed.take(s.node_c.data(), s.heater_w);
+      out.estimate.push_back(feed.nodes()[raw]);
+    }
+    return out;
+  }
+  if (name == "rts") {
+    SampleFeed feed(n, true);
+    std::vector<estimator::FilterInput> inputs;
+    inputs.reserve(samples.size());
+    for (const auto& s : samples) {
+      feed.take(s.node_c.data(), s.heater_w);
+      inputs.push_back({feed.heater(), feed.nodes(), s.pressure_kpa});
+    }
+    std::vector<estimator::SampleFlag> flags;
+    out.estimate =
+        estimator::smoothT4(model, options.settings.kalman, period_s, inputs, nullptr, &flags);
+    for (auto& f : flags) out.events.emplace_back(samples[f.sample].t_s, std::move(f.text));
+    return out;
+  }
+  auto settings = options.settings;
+  settings.name = name;
+  const auto est = estimator::makeEstimator(settings, model, period_s);
+  SampleFeed feed(n, est->takesMissingReadings());
+  for (const auto& s : samples) {
+    feed.take(s.node_c.data(), s.heater_w);
+    out.estimate.push_back(est->step(feed.heater(), feed.nodes(), s.pressure_kpa));
+    for (auto& f : est->takeFlags()) out.events.emplace_back(s.t_s, std::move(f));
+  }
+  return out;
+}
+
+double mean(const std::vector<double>& v, std::size_t from, std::size_t to) {
+  double sum = 0.0;
+  std::size_t count = 0;
+  for (std::size_t i = from; i < to && i < v.size(); ++i) {
+    if (std::isfinite(v[i])) {
+      sum += v[i];
+      ++count;
+    }
+  }
+  return count ? sum / static_cast<double>(count) : kNaN;
+}
+
+void score(ScenarioScore& sc, const Scenario& scenario, const std::vector<twin::TwinSample>& s,
+           const Series& series, double settle_s) {
+  estimator::TestMetricsAccumulator acc(settle_s);
+  const std::size_t count = s.size();
+  std::vector<double> e(count, kNaN);
+  const double t0 = s.empty() ? 0.0 : s.front().t_s;
+  double max_abs = 0.0;
+  for (std::size_t i = 0; i < count; ++i) {
+    const double est = series.estimate[i];
+    if (!std::isfinite(est)) {
+      sc.finite = false;
+      continue;
+    }
+    e[i] = s[i].reference_c - est;
+    acc.add(s[i].t_s, s[i].segment, s[i].reference_c, est);
+    if (s[i].t_s - t0 >= settle_s) max_abs = std::max(max_abs, std::abs(e[i]));
+  }
+  sc.settled = acc.result().settled;
+  sc.max_abs_settled_c = max_abs;
+  sc.events = series.events.size();
+
+  // conv5: from the reference's first 5 K move away from where it started.
+  std::size_t start = count;
+  for (std::size_t i = 0; i < count; ++i) {
+    if (std::abs(s[i].reference_c - s.front().reference_c) > 5.0) {
+      start = i;
+      break;
+    }
+  }
+  for (std::size_t i = start; i < count; ++i) {
+    std::size_t j = i;
+    while (j < count && s[j].t_s - s[i].t_s <= 60.0 && std::isfinite(e[j]) && std::abs(e[j]) < 5.0)
+      ++j;
+    if (j < count && s[j].t_s - s[i].t_s > 60.0) {
+      sc.conv5_s = s[i].t_s - s[start].t_s;
+      break;
+    }
+    i = j;  // the window broke at j: no start before it can hold
+  }
+
+  if (scenario.kind == ScenarioKind::kStep && std::isfinite(scenario.step_at_s)) {
+    const double period = count > 1 ? s[1].t_s - s[0].t_s : 1.0;
+    auto index = [&](double t) {
+      return static_cast<std::size_t>(std::clamp((t - t0) / period, 0.0, double(count)));
+    };
+    const std::size_t step = index(scenario.step_at_s);
+    const double before = mean(series.estimate, index(scenario.step_at_s - 300.0), step);
+    const double after = mean(series.estimate, index(s.back().t_s - 300.0), count);
+    const double rise = after - before;
+    for (std::size_t i = step; i < count && std::abs(rise) > 0.0; ++i) {
+      const double done = (series.estimate[i] - before) / rise;
+      if (std::isnan(sc.t63_s) && done >= 0.632) sc.t63_s = s[i].t_s - scenario.step_at_s;
+      if (std::isnan(sc.t90_s) && done >= 0.9) {
+        sc.t90_s = s[i].t_s - scenario.step_at_s;
+        break;
+      }
+    }
+    const std::size_t from = index(scenario.step_at_s - 600.0);
+    const double m = mean(e, from, step);
+    double ss = 0.0;
+    std::size_t k = 0;
+    for (std::size_t i = from; i < step; ++i) {
+      if (std::isfinite(e[i])) {
+        ss += (e[i] - m) * (e[i] - m);
+        ++k;
+      }
+    }
+    sc.sd_c = k > 1 ? std::sqrt(ss / static_cast<double>(k - 1)) : kNaN;
+  }
+  if (std::isfinite(scenario.fault_at_s)) {
+    const char* sign = scenario.kind == ScenarioKind::kStuck ? "stuck" : "heater delivers about";
+    for (const auto& [t, text] : series.events) {
+      if (t >= scenario.fault_at_s && text.find(sign) != std::string::npos) {
+        sc.flagged_after_s = t - scenario.fault_at_s;
+        break;
+      }
+    }
+  }
+}
+
+std::string kText(double v, int decimals = 2) {
+  return std::isfinite(v) ? fixedText(v, decimals) : std::string("-");
+}
+
+/// One bound on one group of runs (the same scenario, spread and period over the seeds).
+struct Bound {
+  std::string what;
+  double (*value)(const ScenarioScore&);
+  bool upper;  ///< value <= limit (else >=)
+  double limit;
+  std::string unit;
+};
+
+std::vector<Bound> boundsFor(const Scenario& s) {
+  std::vector<Bound> b;
+  const double rmse = rmseBound(s.name);
+  auto rmse_of = [](const ScenarioScore& x) { return x.settled.rmse_c; };
+  switch (s.kind) {
+    case ScenarioKind::kTest:
+      b.push_back({"RMSE", rmse_of, true, rmse, " K"});
+      b.push_back({"|MEAN|", [](const ScenarioScore& x) { return std::abs(x.settled.mean_c); },
+                   true, 2.0, " K"});
+      b.push_back({"R²", [](const ScenarioScore& x) { return x.settled.r2; }, false, 0.98, ""});
+      b.push_back(
+          {"slope", [](const ScenarioScore& x) { return x.settled.slope; }, false, 0.95, ""});
+      b.push_back(
+          {"slope", [](const ScenarioScore& x) { return x.settled.slope; }, true, 1.05, ""});
+      if (s.conv5)
+        b.push_back({"conv5", [](const ScenarioScore& x) { return x.conv5_s; }, true, 150.0, " s"});
+      break;
+    case ScenarioKind::kStep:
+      b.push_back({"t63", [](const ScenarioScore& x) { return x.t63_s; }, true, 90.0, " s"});
+      b.push_back({"t90", [](const ScenarioScore& x) { return x.t90_s; }, true, 150.0, " s"});
+      b.push_back({"RMSE", rmse_of, true, rmse, " K"});
+      b.push_back({"sd", [](const ScenarioScore& x) { return x.sd_c; }, true, 1.2, " K"});
+      break;
+    case ScenarioKind::kStuck:
+      b.push_back({"flagged after", [](const ScenarioScore& x) { return x.flagged_after_s; }, true,
+                   40.0, " s"});
+      b.push_back({"RMSE", rmse_of, true, rmse, " K"});
+      break;
+    case ScenarioKind::kDropouts:
+      b.push_back(
+          {"finite", [](const ScenarioScore& x) { return x.finite ? 1.0 : 0.0; }, false, 1.0, ""});
+      b.push_back({"RMSE", rmse_of, true, rmse, " K"});
+      break;
+    case ScenarioKind::kHeaterOpen:
+      b.push_back({"flagged after", [](const ScenarioScore& x) { return x.flagged_after_s; }, true,
+                   1e9, " s"});
+      b.push_back({"RMSE", rmse_of, true, rmse, " K"});
+      b.push_back({"max |e|", [](const ScenarioScore& x) { return x.max_abs_settled_c; }, true,
+                   15.0, " K"});
+      break;
+    case ScenarioKind::kFlight:
+      b.push_back({"RMSE", rmse_of, true, rmse, " K"});
+      break;
+  }
+  return b;
+}
+
+std::string limitText(const Bound& b) {
+  if (b.limit >= 1e9) return b.what + " (any)";
+  return b.what + (b.upper ? " <= " : " >= ") + shortText(b.limit) + b.unit;
+}
+
+void addChecks(SuiteResult& result, const Scenario& scenario, double spread, double period,
+               const std::vector<const ScenarioScore*>& judged,
+               const std::vector<const ScenarioScore*>& smoothed) {
+  if (judged.empty()) return;
+  auto check = [&](std::string what, double worst_value, std::uint64_t seed, bool pass,
+                   const std::string& unit) {
+    BoundCheck c;
+    c.scenario = scenario.name;
+    c.spread = spread;
+    c.period_s = period;
+    c.what = std::move(what);
+    c.worst = kText(worst_value) + unit + (seed ? " (seed " + std::to_string(seed) + ")" : "");
+    c.pass = pass;
+    result.checks.push_back(std::move(c));
+  };
+  if (nominalSpread(spread)) {
+    for (const auto& b : boundsFor(scenario)) {
+      // The worst seed decides; a missing value (never converged, never flagged) fails.
+      const ScenarioScore* worst = nullptr;
+      double worst_value = 0.0;
+      bool pass = true;
+      for (const auto* sc : judged) {
+        const double v = b.value(*sc);
+        const bool ok = std::isfinite(v) && (b.upper ? v <= b.limit : v >= b.limit);
+        const bool worse = !worst || (!ok && pass) ||
+                           (ok == pass && (b.upper ? v > worst_value : v < worst_value));
+        if (worse) {
+          worst = sc;
+          worst_value = v;
+        }
+        pass = pass && ok;
+      }
+      check(limitText(b), worst_value, worst->seed, pass, b.unit);
+    }
+  } else if (scenario.kind == ScenarioKind::kTest) {
+    // Payloads ±20 % off: RMSE 5 K on average over the seeds, none above 8 K.
+    double sum = 0.0, worst = 0.0;
+    std::uint64_t worst_seed = 0;
+    bool finite = true;
+    for (const auto* sc : judged) {
+      const double v = sc->settled.rmse_c;
+      finite = finite && std::isfinite(v);
+      sum += v;
+      if (!(v <= worst)) {
+        worst = v;
+        worst_seed = sc->seed;
+      }
+    }
+    const double avg = sum / static_cast<double>(judged.size());
+    check("mean RMSE <= 5 K", avg, 0, finite && avg <= 5.0, " K");
+    check("RMSE <= 8 K", worst, worst_seed, finite && worst <= 8.0, " K");
+  }
+  // The smoother: at most half the live filter's RMSE, on each seed.
+  if (!smoothed.empty() && smoothed.size() == judged.size()) {
+    double worst = 0.0;
+    std::uint64_t worst_seed = 0;
+    bool pass = true;
+    for (std::size_t i = 0; i < judged.size(); ++i) {
+      const double ratio = smoothed[i]->settled.rmse_c / judged[i]->settled.rmse_c;
+      const bool ok = std::isfinite(ratio) && ratio <= 0.5;
+      if (!(ratio <= worst)) {
+        worst = ratio;
+        worst_seed = judged[i]->seed;
+      }
+      pass = pass && ok;
+    }
+    check("rts RMSE <= 0.5 x live", worst, worst_seed, pass, " x");
+  }
+}
+
+std::string spreadText(double spread) { return "±" + shortText(spread * 100.0) + " %"; }
+
+void writeSeries(const SuiteOptions& options, const Scenario& scenario, double spread,
+                 std::uint64_t seed, double period, const std::vector<twin::TwinSample>& samples,
+                 const std::vector<Series>& series) {
+  std::string stem = scenario.name;
+  for (char& c : stem) {
+    if (!std::isalnum(static_cast<unsigned char>(c))) c = '-';
+  }
+  const auto path = (std::filesystem::path(options.series_dir) /
+                     (stem + "-" + shortText(spread * 100.0) + "pc-seed" + std::to_string(seed) +
+                      "-" + shortText(period) + "s.csv"))
+                        .string();
+  std::error_code ec;
+  std::filesystem::create_directories(options.series_dir, ec);
+  std::FILE* f = std::fopen(path.c_str(), "wb");
+  if (!f) throw InputError(path, 0, "", std::string("cannot create: ") + std::strerror(errno));
+  std::fprintf(f, "t_s,segment,T4_ref_c,air_c,p_kpa,heater_w,delivered_w,unknown_w");
+  for (Eigen::Index i = 0; i < samples.front().node_c.size(); ++i)
+    std::fprintf(f, ",T%d_c", int(i));
+  for (const auto& e : options.estimators) std::fprintf(f, ",%s_c", e.c_str());
+  std::fprintf(f, "\n");
+  for (std::size_t k = 0; k < samples.size(); ++k) {
+    const auto& s = samples[k];
+    std::fprintf(f, "%.3f,%d,%.4f,%.4f,%.3f,%.4f,%.4f,%.4f", s.t_s, s.segment, s.reference_c,
+                 s.air_true_c, s.pressure_kpa, s.heater_w, s.heater_delivered_w,
+                 s.unmodelled_heat_w);
+    for (Eigen::Index i = 0; i < s.node_c.size(); ++i) std::fprintf(f, ",%.4f", s.node_c[i]);
+    for (const auto& e : series) std::fprintf(f, ",%.4f", e.estimate[k]);
+    std::fprintf(f, "\n");
+  }
+  const bool bad = std::ferror(f) != 0;
+  if (std::fclose(f) != 0 || bad) throw InputError(path, 0, "", "writing the series failed");
+}
+
+}  // namespace
+
+std::vector<Scenario> standardScenarios() {
+  std::vector<Scenario> out;
+  auto test1 = scenario("Test I", "builtin:test1", ScenarioKind::kTest);
+  test1.conv5 = true;
+  out.push_back(test1);
+  auto test2 = scenario("Test II", "builtin:test2", ScenarioKind::kTest);
+  test2.conv5 = true;
+  out.push_back(test2);
+  out.push_back(scenario("Test III", "builtin:test3", ScenarioKind::kTest));
+  out.push_back(scenario("Radiosonde", "builtin:radiosonde", ScenarioKind::kFlight));
+  out.push_back(scenario("Sinusoid", "builtin:sinusoid", ScenarioKind::kFlight));
+  auto step = scenario("Step", "builtin:step", ScenarioKind::kStep);
+  step.step_at_s = 1800.0;  // the end of the profile's soak
+  out.push_back(step);
+  out.push_back(scenario("Pressure cycle", "builtin:pressure-cycle", ScenarioKind::kFlight));
+  auto stuck = scenario("T3 stuck", "builtin:test1", ScenarioKind::kStuck);
+  stuck.faults.stuck_node = 3;
+  stuck.faults.stuck_from_s = stuck.fault_at_s = 600.0;
+  out.push_back(stuck);
+  auto drop = scenario("Dropouts + gap", "builtin:test1", ScenarioKind::kDropouts);
+  drop.faults.dropout_fraction = 0.2;
+  drop.faults.gap_from_s = 700.0;
+  drop.faults.gap_s = 120.0;
+  out.push_back(drop);
+  auto bursts = scenario("Board heat", "builtin:test1", ScenarioKind::kFlight);
+  bursts.burst_w = 1.0;
+  bursts.burst_from_s = 400.0;
+  bursts.burst_s = 120.0;
+  bursts.burst_every_s = 400.0;
+  out.push_back(bursts);
+  auto bias = scenario("Sensor biases", "builtin:test1", ScenarioKind::kFlight);
+  bias.sensor_bias_c = 0.3;
+  out.push_back(bias);
+  auto open = scenario("Heater open", "builtin:test1", ScenarioKind::kHeaterOpen);
+  open.faults.heater_open_from_s = open.fault_at_s = 600.0;
+  open.heater_setpoint_c = 20.0;  // at work from the ascent on
+  out.push_back(open);
+  return out;
+}
+
+bool SuiteResult::passed() const {
+  return std::all_of(checks.begin(), checks.end(), [](const BoundCheck& c) { return c.pass; });
+}
+
+SuiteResult runSuite(const SuiteOptions& options, const estimator::ThermalModel& model,
+                     const std::function<void(const std::string&)>& progress) {
+  SuiteResult result;
+  result.judged = options.judged;
+  if (result.judged.empty()) {
+    const auto& e = options.estimators;
+    if (std::find(e.begin(), e.end(), "kalman") != e.end()) {
+      result.judged = "kalman";
+    } else {
+      for (const auto& name : e)
+        if (name != "raw" && name != "rts") {
+          result.judged = name;
+          break;
+        }
+    }
+  }
+  // Everything read and checked before anything runs.
+  for (const auto& name : options.estimators) {
+    if (name == "raw" || name == "rts") continue;
+    auto settings = options.settings;
+    settings.name = name;
+    (void)estimator::makeEstimator(settings, model, 1.0);
+  }
+  std::vector<profiles::Profile> loaded;
+  for (const auto& sc : options.scenarios) loaded.push_back(profiles::loadProfile(sc.profile));
+
+  for (std::size_t k = 0; k < options.scenarios.size(); ++k) {
+    const auto& scenario = options.scenarios[k];
+    auto profile = loaded[k];
+    if (scenario.burst_w != 0.0 && scenario.burst_every_s > 0.0) {
+      for (double t = scenario.burst_from_s; t < profile.nominalDuration_s();
+           t += scenario.burst_every_s) {
+        profiles::Disturbance d;
+        d.kind = profiles::DisturbanceKind::kHeatLoad;
+        d.node = "mainboard";
+        d.start_s = t;
+        d.duration_s = scenario.burst_s;
+        d.power_w = scenario.burst_w;
+        profile.disturbances.push_back(d);
+      }
+    }
+    for (double spread : options.spreads) {
+      progress(scenario.name + ", payloads " + spreadText(spread));
+      for (double period : options.periods_s) {
+        std::vector<std::vector<ScenarioScore>> by_estimator(options.estimators.size());
+        for (std::uint64_t seed : options.seeds) {
+          twin::TwinConfig config;
+          config.sample_period_s = period;
+          config.seed = seed;
+          config.mismatch = spread;
+          auto [floor, exponent] = pressureLaw(seed);
+          if (std::isfinite(options.truth_floor)) floor = options.truth_floor;
+          if (std::isfinite(options.truth_exponent)) exponent = options.truth_exponent;
+          config.air_pressure_floor = floor;
+          config.air_pressure_exponent = exponent;
+          config.faults = scenario.faults;
+          if (std::isfinite(scenario.heater_setpoint_c))
+            config.heater.setpoint_c = scenario.heater_setpoint_c;
+          if (scenario.sensor_bias_c != 0.0)
+            config.faults.sensor_bias_c = biases(scenario.sensor_bias_c, model.size(), seed);
+          std::vector<twin::TwinSample> samples;
+          twin::runTwin(profile, model, config,
+                        [&](const twin::TwinSample& s) { samples.push_back(s); });
+          std::vector<Series> all;
+          for (std::size_t j = 0; j < options.estimators.size(); ++j) {
+            ScenarioScore sc;
+            sc.scenario = scenario.name;
+            sc.estimator = options.estimators[j];
+            sc.kind = scenario.kind;
+            sc.spread = spread;
+            sc.period_s = period;
+            sc.seed = seed;
+            sc.floor = floor;
+            sc.exponent = exponent;
+            const auto series = runEstimator(sc.estimator, options, model, period, samples);
+            score(sc, scenario, samples, series, options.settle_s);
+            by_estimator[j].push_back(sc);
+            result.scores.push_back(sc);
+            all.push_back(series);
+          }
+          if (!options.series_dir.empty()) {
+            writeSeries(options, scenario, spread, seed, period, samples, all);
+          }
+        }
+        std::vector<const ScenarioScore*> judged, smoothed;
+        for (std::size_t j = 0; j < options.estimators.size(); ++j) {
+          for (const auto& sc : by_estimator[j]) {
+            if (sc.estimator == result.judged) judged.push_back(&sc);
+            if (sc.estimator == "rts" && result.judged != "rts") smoothed.push_back(&sc);
+          }
+        }
+        addChecks(result, scenario, spread, period, judged, smoothed);
+      }
+    }
+  }
+  return result;
+}
+
+void printSuite(std::ostream& out, const SuiteResult& result, const SuiteOptions& options) {
+  char line[512];
+  out << "RMSE after " << exactText(options.settle_s)
+      << " s, e = T4_ref - estimate, K: mean over seeds " << options.seeds.size() << " (worst)\n\n";
+  std::snprintf(line, sizeof line, "%-16s %-7s %-6s", "scenario", "payload", "frames");
+  out << line;
+  for (const auto& e : options.estimators) {
+    std::snprintf(line, sizeof line, " %15s", (e == "raw" ? "raw T3" : e).c_str());
+    out << line;
+  }
+  out << "  bounds (" << result.judged << ")\n";
+  for (const auto& scenario : options.scenarios) {
+    for (double spread : options.spreads) {
+      for (double period : options.periods_s) {
+        std::snprintf(line, sizeof line, "%-16s %-7s %-6s", scenario.name.c_str(),
+                      spreadText(spread).c_str(), (shortText(period) + " s").c_str());
+        out << line;
+        for (const auto& e : options.estimators) {
+          double sum = 0.0, worst = 0.0;
+          std::size_t count = 0;
+          for (const auto& sc : result.scores) {
+            if (sc.scenario != scenario.name || sc.spread != spread || sc.period_s != period ||
+                sc.estimator != e)
+              continue;
+            sum += sc.settled.rmse_c;
+            worst = std::max(worst, sc.settled.rmse_c);
+            if (std::isnan(sc.settled.rmse_c)) worst = sc.settled.rmse_c;
+            ++count;
+          }
+          const std::string cell =
+              count ? kText(sum / static_cast<double>(count)) + " (" + kText(worst) + ")" : "-";
+          std::snprintf(line, sizeof line, " %15s", cell.c_str());
+          out << line;
+        }
+        std::size_t held = 0, total = 0;
+        std::string failed;
+        for (const auto& c : result.checks) {
+          if (c.scenario != scenario.name || c.spread != spread || c.period_s != period) continue;
+          ++total;
+          if (c.pass) {
+            ++held;
+          } else {
+            failed += "; " + c.what + ": " + c.worst;
+          }
+        }
+        out << "  " << held << "/" << total << failed << "\n";
+      }
+    }
+  }
+  std::size_t held = 0;
+  for (const auto& c : result.checks) held += c.pass;
+  out << "\n"
+      << held << " of " << result.checks.size() << " bounds hold"
+      << (result.passed() ? "" : " (the failing ones are listed after each row)") << "\n";
+}
+
+std::string suiteJson(const SuiteResult& result, const SuiteOptions& options) {
+  using nlohmann::json;
+  auto num = [](double v) { return std::isfinite(v) ? json(v) : json(nullptr); };
+  json runs = json::array();
+  for (const auto& s : result.scores) {
+    runs.push_back({{"scenario", s.scenario},
+                    {"estimator", s.estimator},
+                    {"spread", s.spread},
+                    {"seed", s.seed},
+                    {"period_s", s.period_s},
+                    {"truth_pressure_floor", s.floor},
+                    {"truth_pressure_exponent", s.exponent},
+                    {"rmse_c", num(s.settled.rmse_c)},
+                    {"mean_c", num(s.settled.mean_c)},
+                    {"max_c", num(s.settled.max_c)},
+                    {"min_c", num(s.settled.min_c)},
+                    {"r2", num(s.settled.r2)},
+                    {"slope", num(s.settled.slope)},
+                    {"samples", s.settled.count},
+                    {"conv5_s", num(s.conv5_s)},
+                    {"t63_s", num(s.t63_s)},
+                    {"t90_s", num(s.t90_s)},
+                    {"sd_c", num(s.sd_c)},
+                    {"max_abs_settled_c", num(s.max_abs_settled_c)},
+                    {"finite", s.finite},
+                    {"flagged_after_s", num(s.flagged_after_s)},
+                    {"events", s.events}});
+  }
+  json checks = json::array();
+  for (const auto& c : result.checks) {
+    checks.push_back({{"scenario", c.scenario},
+                      {"spread", c.spread},
+                      {"period_s", c.period_s},
+                      {"bound", c.what},
+                      {"worst", c.worst},
+                      {"pass", c.pass}});
+  }
+  json doc = {{"schema", "tvac-suite/1"},
+              {"error_definition", "T4_ref - estimate"},
+              {"settle_s", options.settle_s},
+              {"judged", result.judged},
+              {"estimators", options.estimators},
+              {"passed", result.passed()},
+              {"runs", runs},
+              {"checks", checks}};
+  return doc.dump(1) + "\n";
+}
+
+}  // namespace tvac::bench

@@ -1,0 +1,123 @@
+#pragma once
+/// The scenario suite (docs/estimator.md, section 8): flights and faults nobody tuned the
+/// estimator on, run on the offline twin with payloads drawn around the estimator's model and a
+/// pressure law of the air conductances that is not the estimator's, scored with fixed bounds.
+///
+/// Every scenario is run for each payload spread (±5 %, ±20 %), each seed and each frame period,
+/// and each estimator (raw T3, the paper's DOB, the Kalman filter, the smoother) sees the very
+/// same samples. The truth's pressure law is g(p) = g0 (f + (1 - f) (p / p0)^n) with f and n
+/// drawn per seed from [0.2, 0.4] and [0.4, 0.6].
+
+#include <cstdint>
+#include <functional>
+#include <limits>
+#include <string>
+#include <vector>
+
+#include "estimator/estimator.h"
+#include "estimator/metrics.h"
+#include "estimator/thermal_model.h"
+#include "twin/twin.h"
+
+namespace tvac::bench {
+
+/// What a scenario is judged on, beside the RMSE after settling.
+enum class ScenarioKind {
+  kTest,       ///< Test I-III: RMSE, MEAN, R², slope (and conv5 where asked)
+  kFlight,     ///< RMSE only
+  kStep,       ///< a +20 K step: t63, t90, the noise before it, RMSE
+  kStuck,      ///< a sensor sticks: flagged in time, RMSE
+  kDropouts,   ///< lost frames and a gap: every estimate finite, RMSE
+  kHeaterOpen  ///< the heater fails: flagged, RMSE, never far off after settling
+};
+
+struct Scenario {
+  std::string name;     ///< "Test I", "T3 stuck", ...
+  std::string profile;  ///< a profile spec, "builtin:test1"
+  ScenarioKind kind = ScenarioKind::kFlight;
+  twin::PayloadFaults faults;
+  /// Unknown heat on the mainboard: bursts of burst_w for burst_s every burst_every_s from
+  /// burst_from_s (0 W: none).
+  double burst_w = 0.0, burst_from_s = 0.0, burst_s = 0.0, burst_every_s = 0.0;
+  double step_at_s = std::numeric_limits<double>::quiet_NaN();   ///< kStep: the step's start
+  double fault_at_s = std::numeric_limits<double>::quiet_NaN();  ///< kStuck, kHeaterOpen
+  /// Signed sensor biases of this size, their signs drawn from the seed (0: none).
+  double sensor_bias_c = 0.0;
+  bool conv5 = false;  ///< kTest: judge the convergence time too
+  /// The payload's heater controller's set point, °C (NaN: the twin's default, 5 °C, which the
+  /// payload never falls below in Test I; the heater-open scenario needs a heater at work).
+  double heater_setpoint_c = std::numeric_limits<double>::quiet_NaN();
+};
+
+/// Issue #14's eleven scenarios (Test I-III, radiosonde, sinusoid, step, pressure cycle, T3
+/// stuck, dropouts and a gap, board heat bursts, sensor biases, heater open).
+std::vector<Scenario> standardScenarios();
+
+struct SuiteOptions {
+  /// "raw" (the surface reading), any live estimator's name, "rts" (the smoother).
+  std::vector<std::string> estimators = {"raw", "physical", "kalman", "rts"};
+  /// The estimator the bounds judge ("kalman" if listed, else the first live one); the smoother
+  /// is judged against it.
+  std::string judged;
+  estimator::EstimatorSettings settings;  ///< the DOB's gain and the Kalman filter's noises
+  std::vector<double> spreads = {0.05, 0.20};
+  std::vector<std::uint64_t> seeds = {1, 2, 3};
+  std::vector<double> periods_s = {4.0, 1.0};
+  double settle_s = 300.0;
+  std::vector<Scenario> scenarios = standardScenarios();
+  /// The truth's pressure law, if fixed (NaN: f and n drawn per seed).
+  double truth_floor = std::numeric_limits<double>::quiet_NaN();
+  double truth_exponent = std::numeric_limits<double>::quiet_NaN();
+  /// If set, each run's samples and every estimator's estimate go to a CSV file in this folder
+  /// (<scenario>-<spread>-seed<N>-<period>s.csv), for a closer look at a failing bound.
+  std::string series_dir;
+};
+
+/// One estimator on one scenario, payload, seed and period.
+struct ScenarioScore {
+  std::string scenario, estimator;
+  ScenarioKind kind = ScenarioKind::kFlight;
+  double spread = 0.0, period_s = 0.0, floor = 0.0, exponent = 0.0;
+  std::uint64_t seed = 0;
+  estimator::ErrorMetrics settled;  ///< e = T4_ref - estimate, t - t0 >= settle_s
+  /// The first time, s from the first 5 K move of the reference (the payload's insertion into
+  /// other air), from which |e| < 5 K holds for 60 s. NaN if never.
+  double conv5_s = std::numeric_limits<double>::quiet_NaN();
+  double t63_s = std::numeric_limits<double>::quiet_NaN();  ///< kStep, from the step's start
+  double t90_s = std::numeric_limits<double>::quiet_NaN();
+  double sd_c = std::numeric_limits<double>::quiet_NaN();  ///< kStep: sd of e, 600 s before
+  double max_abs_settled_c = std::numeric_limits<double>::quiet_NaN();  ///< max |e| after settling
+  bool finite = true;                                                   ///< every estimate a number
+  /// kStuck, kHeaterOpen: seconds from the fault to the estimator's flag of it (NaN: none).
+  double flagged_after_s = std::numeric_limits<double>::quiet_NaN();
+  std::size_t events = 0;  ///< estimator events in the run
+};
+
+/// One bound checked on one group of runs.
+struct BoundCheck {
+  std::string scenario;
+  double spread = 0.0, period_s = 0.0;
+  std::string what;   ///< "RMSE <= 3 K"
+  std::string worst;  ///< the value it was judged on ("2.71 K (seed 3)")
+  bool pass = false;
+};
+
+struct SuiteResult {
+  std::vector<ScenarioScore> scores;
+  std::vector<BoundCheck> checks;
+  std::string judged;
+  bool passed() const;
+};
+
+/// Runs the suite; `progress` hears one line per scenario and payload.
+SuiteResult runSuite(const SuiteOptions& options, const estimator::ThermalModel& model,
+                     const std::function<void(const std::string&)>& progress);
+
+/// The suite's table: per scenario, spread and period, each estimator's RMSE after settling
+/// (mean over seeds, worst in brackets), then the bounds that failed.
+void printSuite(std::ostream& out, const SuiteResult& result, const SuiteOptions& options);
+
+/// Every run and every check as JSON (docs/cli.md, "suite").
+std::string suiteJson(const SuiteResult& result, const SuiteOptions& options);
+
+}  // namespace tvac::bench

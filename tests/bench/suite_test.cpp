@@ -1,0 +1,158 @@
+// The scenario suite (docs/estimator.md, section 8): what it runs, that its faults are what they
+// say, and the bounds it judges. Deterministic: the twin, its payload draws and its faults are
+// seeded.
+
+#include "bench/suite.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <set>
+#include <tuple>
+
+#include "estimator/io/model_file.h"
+#include "profiles/profile_file.h"
+
+namespace tvac::bench {
+namespace {
+
+const SuiteResult& fullSuite() {
+  static const SuiteResult result = [] {
+    const SuiteOptions options;
+    return runSuite(options, estimator::defaultModelFile().model, [](const std::string&) {});
+  }();
+  return result;
+}
+
+TEST(Suite, EveryScenarioRunsOnEveryPayloadPeriodAndEstimatorWithTheBaselinesBeside) {
+  const SuiteOptions options;
+  const auto& r = fullSuite();
+  EXPECT_EQ(r.judged, "kalman");
+  ASSERT_EQ(options.scenarios.size(), 12u);
+  EXPECT_EQ(r.scores.size(), options.scenarios.size() * 2 * 3 * 2 * 4);
+  std::set<std::tuple<std::string, double, double>> judged_groups;
+  for (const auto& c : r.checks) judged_groups.insert({c.scenario, c.spread, c.period_s});
+  EXPECT_EQ(judged_groups.size(), options.scenarios.size() * 2 * 2);
+  for (const auto& s : r.scores) {
+    // Raw T3 is the reading itself: tens of kelvins off after the ascent, in every flight but the
+    // ones at constant or slowly moving air.
+    EXPECT_EQ(s.settled.count > 0, true) << s.scenario;
+    if (s.estimator == "raw" && s.scenario.rfind("Test", 0) == 0) {
+      EXPECT_GT(s.settled.rmse_c, 25.0);
+    }
+  }
+}
+
+// Bounds of issue #14 that the estimator meets today, on every seed: they must keep holding
+// (a change that breaks one is a regression). The ones it does not meet yet are listed in
+// docs/estimator.md section 8 with their figures.
+TEST(Suite, TheBoundsMetTodayKeepHolding) {
+  const std::vector<std::tuple<std::string, double, double, std::string>> held = {
+      {"Test I", 0.05, 1.0, "|MEAN| <= 2 K"},
+      {"Test II", 0.05, 4.0, "|MEAN| <= 2 K"},
+      {"Test II", 0.05, 1.0, "|MEAN| <= 2 K"},
+      {"Test I", 0.05, 4.0, "slope >= 0.95"},
+      {"Test II", 0.05, 1.0, "slope >= 0.95"},
+      {"Test III", 0.05, 1.0, "slope >= 0.95"},
+      {"Test II", 0.2, 1.0, "mean RMSE <= 5 K"},
+      {"Test II", 0.2, 1.0, "RMSE <= 8 K"},
+      {"Test I", 0.2, 1.0, "RMSE <= 8 K"},
+      {"Step", 0.05, 1.0, "t63 <= 90 s"},
+      {"Step", 0.05, 1.0, "t90 <= 150 s"},
+      {"Step", 0.05, 4.0, "t90 <= 150 s"},
+      {"T3 stuck", 0.05, 4.0, "flagged after <= 40 s"},
+      {"T3 stuck", 0.05, 1.0, "flagged after <= 40 s"},
+      {"Dropouts + gap", 0.05, 4.0, "finite >= 1"},
+      {"Dropouts + gap", 0.05, 1.0, "finite >= 1"},
+      {"Heater open", 0.05, 4.0, "flagged after (any)"},
+      {"Heater open", 0.05, 1.0, "flagged after (any)"},
+  };
+  const auto& r = fullSuite();
+  for (const auto& [scenario, spread, period, bound] : held) {
+    bool found = false;
+    for (const auto& c : r.checks) {
+      if (c.scenario == scenario && c.spread == spread && c.period_s == period && c.what == bound) {
+        found = true;
+        EXPECT_TRUE(c.pass) << scenario << " " << spread << " " << period << " s: " << bound
+                            << " — worst " << c.worst;
+      }
+    }
+    EXPECT_TRUE(found) << scenario << ": no check '" << bound << "'";
+  }
+}
+
+// Whatever the payload does, no estimator's estimate is ever NaN, and the smoother is never
+// worse than the live filter it smooths.
+TEST(Suite, EveryEstimateIsFiniteAndTheSmootherBeatsTheFilterEverywhere) {
+  const auto& r = fullSuite();
+  for (const auto& s : r.scores) {
+    EXPECT_TRUE(s.finite) << s.scenario << " " << s.estimator << " seed " << s.seed;
+    if (s.estimator != "rts") continue;
+    for (const auto& k : r.scores) {
+      if (k.estimator == "kalman" && k.scenario == s.scenario && k.spread == s.spread &&
+          k.seed == s.seed && k.period_s == s.period_s) {
+        EXPECT_LT(s.settled.rmse_c, k.settled.rmse_c) << s.scenario << " seed " << s.seed;
+      }
+    }
+  }
+}
+
+// The filter's fault handling, against the paper's observer, which has none: a stuck surface
+// sensor and a heater that fails are flagged, and the filter's estimate stays far closer than
+// the observer's.
+TEST(Suite, FlaggedFaultsLeaveTheFilterFarCloserThanTheObserver) {
+  const auto& r = fullSuite();
+  for (const auto* name : {"T3 stuck", "Heater open"}) {
+    for (const auto& k : r.scores) {
+      if (k.scenario != name || k.estimator != "kalman" || k.spread > 0.06) continue;
+      EXPECT_TRUE(std::isfinite(k.flagged_after_s)) << name << " seed " << k.seed;
+      for (const auto& d : r.scores) {
+        if (d.scenario == name && d.estimator == "physical" && d.spread == k.spread &&
+            d.seed == k.seed && d.period_s == k.period_s) {
+          EXPECT_LT(k.settled.rmse_c, 0.6 * d.settled.rmse_c) << name << " seed " << k.seed;
+        }
+      }
+    }
+  }
+}
+
+// The twin's faults, read off its samples (not off the suite's bookkeeping).
+TEST(Suite, TheTwinsFaultsAreWhatTheScenariosSay) {
+  const auto model = estimator::defaultModelFile().model;
+  const auto profile = profiles::loadProfile("builtin:test1");
+  twin::TwinConfig c;
+  c.mismatch = 0.05;
+  c.faults.stuck_node = 3;
+  c.faults.stuck_from_s = 600.0;
+  c.faults.dropout_fraction = 0.2;
+  c.faults.gap_from_s = 700.0;
+  c.faults.gap_s = 120.0;
+  c.faults.heater_open_from_s = 600.0;
+  c.heater.setpoint_c = 20.0;
+  std::size_t lost = 0, frames = 0, in_gap_lost = 0, in_gap = 0;
+  double stuck = std::nan("");
+  bool delivered_after_open = false, reported_after_open = false;
+  twin::runTwin(profile, model, c, [&](const twin::TwinSample& s) {
+    ++frames;
+    const bool missing = std::isnan(s.node_c[0]);
+    lost += missing;
+    if (s.t_s >= 700.0 && s.t_s < 820.0) {
+      ++in_gap;
+      in_gap_lost += missing;
+    }
+    if (!missing && s.t_s >= 600.0) {
+      if (std::isnan(stuck)) stuck = s.node_c[3];
+      EXPECT_EQ(s.node_c[3], stuck) << s.t_s;
+      reported_after_open = reported_after_open || s.heater_w > 0.5;
+    }
+    if (s.t_s >= 600.0) delivered_after_open = delivered_after_open || s.heater_delivered_w > 0.0;
+  });
+  EXPECT_EQ(in_gap_lost, in_gap);
+  const double fraction = static_cast<double>(lost - in_gap) / static_cast<double>(frames - in_gap);
+  EXPECT_NEAR(fraction, 0.2, 0.05);
+  EXPECT_TRUE(reported_after_open);
+  EXPECT_FALSE(delivered_after_open);
+}
+
+}  // namespace
+}  // namespace tvac::bench
