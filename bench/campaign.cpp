@@ -49,10 +49,33 @@ void minMax(const toml::Table& t, std::optional<double>& min, std::optional<doub
   if (min && max && *min > *max) t.fail("min", "is above max");
 }
 
+/// One estimator's settings from [estimator] or a [[companion]] (which has no model of its own,
+/// and a label).
+void readEstimatorTable(const toml::Table& t, estimator::EstimatorSettings& e, bool primary) {
+  std::vector<std::string_view> keys = {"name", "gain_w_per_k_s", "initial"};
+  keys.push_back(primary ? "model" : "label");
+  for (const auto& k : estimator::kalmanSettings()) keys.push_back(k.key);
+  t.rejectUnknownKeys(keys);
+  // The Kalman filter's noise model (docs/estimator.md); the observer ignores these.
+  for (const auto& k : estimator::kalmanSettings()) {
+    if (auto v = t.optionalNumber(k.key, k.range)) e.kalman.*k.field = *v;
+  }
+  e.name = t.optionalString("name").value_or(e.name);
+  if (auto g = t.optionalNumber("gain_w_per_k_s", estimator::kGainRange)) {
+    e.gain_w_per_k_s = Eigen::VectorXd::Constant(1, *g);
+  }
+  const auto init = t.optionalString("initial").value_or("measured");
+  if (init == "zero")
+    e.initial = estimator::InitialState::kZero;
+  else if (init != "measured")
+    t.fail("initial", "is 'measured' or 'zero'");
+}
+
 }  // namespace
 
 std::string AcceptanceLimit::describe() const {
-  std::string s = metric + " (" + (scope == "segment" ? "segment '" + segment + "'" : scope) + ")";
+  std::string s = (estimator.empty() ? "" : estimator + ": ") + metric + " (" +
+                  (scope == "segment" ? "segment '" + segment + "'" : scope) + ")";
   if (min) s += " >= " + num(*min);
   if (min && max) s += " and";
   if (max) s += " <= " + num(*max);
@@ -102,8 +125,8 @@ Campaign parseCampaign(const std::string& text, const std::string& file,
                        const RecordedTexts* recorded) {
   const auto doc = toml::Document::fromString(text, file);
   const auto root = doc.root();
-  root.rejectUnknownKeys({"format", "campaign", "instruments", "estimator", "run", "test", "limit",
-                          "safety", "safe_state", "chamber"});
+  root.rejectUnknownKeys({"format", "campaign", "instruments", "estimator", "companion", "run",
+                          "test", "limit", "safety", "safe_state", "chamber"});
   if (auto f = root.optionalString("format"); f && *f != kFormat) {
     root.fail("format",
               "unsupported format '" + *f + "'; this version reads '" + std::string(kFormat) + "'");
@@ -154,23 +177,8 @@ Campaign parseCampaign(const std::string& text, const std::string& file,
   const auto est = root.optionalTable("estimator");
   c.model_spec = "builtin:table3";
   if (est) {
-    std::vector<std::string_view> keys = {"model", "name", "gain_w_per_k_s", "initial"};
-    for (const auto& k : estimator::kalmanSettings()) keys.push_back(k.key);
-    est->rejectUnknownKeys(keys);
-    // The Kalman filter's noise model (docs/estimator.md); the observer ignores these.
-    for (const auto& k : estimator::kalmanSettings()) {
-      if (auto v = est->optionalNumber(k.key, k.range)) c.estimator.kalman.*k.field = *v;
-    }
+    readEstimatorTable(*est, c.estimator, true);
     c.model_spec = resolve(base, est->optionalString("model").value_or(c.model_spec));
-    c.estimator.name = est->optionalString("name").value_or(c.estimator.name);
-    if (auto g = est->optionalNumber("gain_w_per_k_s", estimator::kGainRange)) {
-      c.estimator.gain_w_per_k_s = Eigen::VectorXd::Constant(1, *g);
-    }
-    const auto init = est->optionalString("initial").value_or("measured");
-    if (init == "zero")
-      c.estimator.initial = estimator::InitialState::kZero;
-    else if (init != "measured")
-      est->fail("initial", "is 'measured' or 'zero'");
   }
   try {
     c.model = recorded && !recorded->model_text.empty()
@@ -214,6 +222,28 @@ Campaign parseCampaign(const std::string& text, const std::string& file,
     if (est && est->has("gain_w_per_k_s")) est->fail("gain_w_per_k_s", e.what());
     if (est && est->has("model")) est->fail("model", e.what());
     throw InputError(file, est ? est->line() : 0, "estimator", e.what());
+  }
+  std::vector<std::string> labels = {c.estimator.name};
+  for (const auto& t : root.tableArray("companion")) {
+    Companion k;
+    k.line = t.line();
+    readEstimatorTable(t, k.settings, false);
+    k.label = t.optionalString("label").value_or(k.settings.name);
+    if (!t.has("name"))
+      t.fail("name", "is required: the companion's estimator (physical, paper or kalman)");
+    if (std::find(labels.begin(), labels.end(), k.label) != labels.end()) {
+      t.fail(t.has("label") ? "label" : "name",
+             "'" + k.label + "' is already an estimator of this campaign (the primary is '" +
+                 c.estimator.name + "'): give each companion a label of its own");
+    }
+    try {
+      (void)estimator::makeEstimator(k.settings, c.model.model, 1.0);
+    } catch (const std::invalid_argument& e) {
+      t.fail(t.has("gain_w_per_k_s") && k.settings.name != "kalman" ? "gain_w_per_k_s" : "name",
+             e.what());
+    }
+    labels.push_back(k.label);
+    c.companions.push_back(std::move(k));
   }
 
   if (const auto run = root.optionalTable("run")) {
@@ -303,9 +333,22 @@ Campaign parseCampaign(const std::string& text, const std::string& file,
     if (m.limit) limit_metrics += (limit_metrics.empty() ? "" : ", ") + std::string(m.name);
   }
   for (const auto& t : root.tableArray("limit")) {
-    t.rejectUnknownKeys({"metric", "scope", "segment", "min", "max"});
+    t.rejectUnknownKeys({"estimator", "metric", "scope", "segment", "min", "max"});
     AcceptanceLimit l;
     l.line = t.line();
+    l.estimator = t.optionalString("estimator").value_or("");
+    if (!l.estimator.empty() && l.estimator != c.estimator.name) {
+      const bool companion =
+          std::any_of(c.companions.begin(), c.companions.end(),
+                      [&](const Companion& k) { return k.label == l.estimator; });
+      if (!companion) {
+        std::string known;
+        for (const auto& k : c.companions) known += ", " + k.label;
+        t.fail("estimator", "'" + l.estimator + "' is not an estimator of this campaign; use " +
+                                c.estimator.name + " (the primary)" + known);
+      }
+    }
+    if (l.estimator == c.estimator.name) l.estimator.clear();  // the primary
     l.metric = t.string("metric");
     if (const auto* m = estimator::findMetric(l.metric); !m || !m->limit) {
       t.fail("metric", "unknown metric '" + l.metric + "'; use one of: " + limit_metrics);

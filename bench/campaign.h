@@ -27,6 +27,8 @@ struct InstrumentConfig {
 
 /// An acceptance limit on the estimate's error metrics.
 struct AcceptanceLimit {
+  /// The estimator it judges: "" for the primary ([estimator]), else a companion's label.
+  std::string estimator;
   std::string metric;   ///< a metric of estimator::metricTable() that limits may use
   std::string scope;    ///< whole, settled, or segment
   std::string segment;  ///< for scope = segment: the segment's name
@@ -63,6 +65,14 @@ struct SafetyLimit {
   std::string describe() const;
 };
 
+/// An estimator run live beside the primary ([[companion]]): recorded per sample, compared in
+/// the report, judged by the limits that name it. It uses the primary's model.
+struct Companion {
+  std::string label;  ///< unique among the run's estimators; default: its name
+  estimator::EstimatorSettings settings;
+  int line = 0;
+};
+
 struct TestEntry {
   std::string profile_spec;
   std::string profile_text;  ///< the profile file's exact text, recorded with every run
@@ -79,6 +89,7 @@ struct Campaign {
   std::string model_spec;
   estimator::ModelFile model = estimator::defaultModelFile();
   estimator::EstimatorSettings estimator;
+  std::vector<Companion> companions;
   double tick_s = 1.0;            ///< control period, bench seconds
   double payload_period_s = 1.0;  ///< the payload's frame period (the estimator's sample period)
   double settle_s = 300.0;

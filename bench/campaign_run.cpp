@@ -131,6 +131,7 @@ int runCampaign(const RunOptions& opt, Control& control, std::ostream& out) {
         << ": " << e.message << "\n";
   });
   std::vector<ReplayResult> results;
+  std::vector<TestOutcome> outcomes;
   int code = kExitPassed;
   for (int i = first; i < static_cast<int>(c.tests.size()); ++i) {
     last_log = -1e9;
@@ -145,6 +146,7 @@ int runCampaign(const RunOptions& opt, Control& control, std::ostream& out) {
           << fixedText(l.value, 3) << "\n";
     }
     results.push_back(asResult(c.tests[i], o));
+    outcomes.push_back(o);
     rec.commit();
     if (opt.after_test) guarded(out, [&] { opt.after_test(db, o.run_id, out); });
     if (o.state == RunState::kFailed) code = std::max(code, kExitFailedAcceptance);
@@ -159,6 +161,39 @@ int runCampaign(const RunOptions& opt, Control& control, std::ostream& out) {
   }
   out << "\n";
   printCampaignTable(out, results);
+  if (!c.companions.empty() && !outcomes.empty()) {
+    // The primary and its companions side by side, on the same frames.
+    out << "\nestimators side by side, RMSE over the whole test / after "
+        << fixedText(c.settle_s, 0) << " s, °C\n";
+    char cell[64];
+    std::snprintf(cell, sizeof cell, "%-12s", "");
+    out << cell;
+    for (std::size_t i = 0; i < outcomes.size(); ++i) {
+      std::snprintf(cell, sizeof cell, " %16s", results[i].test_name.c_str());
+      out << cell;
+    }
+    out << "\n";
+    auto row = [&](const std::string& label, auto metrics_of) {
+      std::snprintf(cell, sizeof cell, "%-12s", label.c_str());
+      out << cell;
+      for (const auto& o : outcomes) {
+        const estimator::TestMetrics* m = metrics_of(o);
+        const std::string text =
+            m ? fixedText(m->whole.rmse_c, 2) + " / " + fixedText(m->settled.rmse_c, 2)
+              : std::string("-");
+        std::snprintf(cell, sizeof cell, " %16s", text.c_str());
+        out << cell;
+      }
+      out << "\n";
+    };
+    row(c.estimator.name, [](const TestOutcome& o) { return &o.estimate; });
+    for (const auto& k : c.companions) {
+      row(k.label, [&](const TestOutcome& o) -> const estimator::TestMetrics* {
+        const auto it = o.companions.find(k.label);
+        return it == o.companions.end() ? nullptr : &it->second;
+      });
+    }
+  }
   out << "\nrecord: " << db << "\n";
   if (opt.after_campaign) guarded(out, [&] { opt.after_campaign(db, out); });
   return code;

@@ -80,12 +80,20 @@ double metricValue(const AcceptanceLimit& l, const estimator::ErrorMetrics& m) {
 
 }  // namespace
 
-std::vector<LimitResult> evaluateLimits(const Campaign& c, const profiles::Profile& profile,
-                                        const estimator::TestMetrics& est) {
+std::vector<LimitResult> evaluateLimits(
+    const Campaign& c, const profiles::Profile& profile, const estimator::TestMetrics& primary,
+    const std::map<std::string, estimator::TestMetrics>& companions) {
   std::vector<LimitResult> out;
+  const estimator::TestMetrics absent;
   for (const auto& l : c.limits) {
     LimitResult r;
     r.limit = l;
+    const estimator::TestMetrics* judged = &primary;
+    if (!l.estimator.empty()) {
+      const auto it = companions.find(l.estimator);
+      judged = it == companions.end() ? &absent : &it->second;
+    }
+    const estimator::TestMetrics& est = *judged;
     const estimator::ErrorMetrics* m = &est.whole;
     estimator::ErrorMetrics none;
     if (l.scope == "settled") m = &est.settled;
@@ -140,6 +148,14 @@ struct Sequencer::Impl {
   std::map<std::string, int> reconnect_tries;       // device -> tries since it was lost
   std::map<std::string, std::uint64_t> reasserted;  // device -> settings re-asserted, seen
   std::unique_ptr<estimator::Estimator> est;
+  /// The estimators run beside the primary ([[companion]]), each with its own metrics.
+  struct CompanionRun {
+    std::string label;
+    std::unique_ptr<estimator::Estimator> est;
+    estimator::TestMetricsAccumulator acc;
+    double last = kNaN;
+  };
+  std::vector<CompanionRun> companions;
   bool have_frame = false;
   std::uint64_t last_frame_ms = 0;
   double last_heater = 0.0;
@@ -164,6 +180,12 @@ struct Sequencer::Impl {
     latest.air_c = latest.air_t_s = latest.air_setpoint_c = latest.pressure_setpoint_kpa = kNaN;
     last_sample.estimate_c = last_sample.heater_w = kNaN;
     for (double& v : last_sample.node_c) v = kNaN;
+  }
+
+  std::map<std::string, estimator::TestMetrics> companionMetrics() const {
+    std::map<std::string, estimator::TestMetrics> out;
+    for (const auto& k : companions) out[k.label] = k.acc.result();
+    return out;
   }
 
   double now() const { return s.clock_.now_s() - t0; }
@@ -363,21 +385,30 @@ struct Sequencer::Impl {
     return missed;
   }
 
-  /// Update: the estimator through the missed frames, then on this one.
+  /// Update: every estimator through the missed frames, then on this one; the companions'
+  /// estimates are kept in their `last`.
   double estimateFrame(const drivers::payload::Frame& f, long missed) {
-    if (missed < 0) est->reset();
+    const Eigen::Vector4d y(f.node_c[0], f.node_c[1], f.node_c[2], f.node_c[3]);
+    const double estimate = stepOne(*est, y, f.heater_w, missed, "");
+    for (auto& k : companions) k.last = stepOne(*k.est, y, f.heater_w, missed, k.label);
+    last_heater = f.heater_w;
+    last_y = y;
+    return estimate;
+  }
+
+  double stepOne(estimator::Estimator& e, const Eigen::Vector4d& y, double heater_w, long missed,
+                 const std::string& label) {
+    if (missed < 0) e.reset();
     // Keep the estimator on its time base over missed frames: nothing measured, for an estimator
     // that predicts through that (the Kalman filter); else the last measurement held. The heater
     // is taken to hold its last reported power.
     const Eigen::Vector4d missing = Eigen::Vector4d::Constant(kNaN);
     for (long k = 0; k < missed && k < 100000; ++k) {
-      est->step(last_heater, est->takesMissingReadings() ? missing : last_y, latest.pressure_kpa);
+      e.step(last_heater, e.takesMissingReadings() ? missing : last_y, latest.pressure_kpa);
     }
-    const Eigen::Vector4d y(f.node_c[0], f.node_c[1], f.node_c[2], f.node_c[3]);
-    last_heater = f.heater_w;
-    last_y = y;
-    const double estimate = est->step(f.heater_w, y, latest.pressure_kpa);
-    for (const auto& flag : est->takeFlags()) event("estimator", flag);
+    const double estimate = e.step(heater_w, y, latest.pressure_kpa);
+    for (const auto& flag : e.takeFlags())
+      event("estimator", label.empty() ? flag : "[" + label + "] " + flag);
     return estimate;
   }
 
@@ -397,10 +428,14 @@ struct Sequencer::Impl {
     const bool reference_fresh = have_reference && !fresh.olderThanBound("reference", x.t_s);
     if (!reference_fresh) x.reference_c = x.reference_t_s = kNaN;
     s.rec_.sample(run, x);
+    for (const auto& k : companions) s.rec_.estimate(run, x.t_s, k.label, k.last);
     ++outcome.samples;
     if (reference_fresh) {
       raw_acc.add(x.t_s, x.segment, x.reference_c, f.node_c[3]);
       est_acc.add(x.t_s, x.segment, x.reference_c, estimate);
+      for (auto& k : companions) {
+        if (std::isfinite(k.last)) k.acc.add(x.t_s, x.segment, x.reference_c, k.last);
+      }
     }
     last_sample = x;
   }
@@ -556,6 +591,50 @@ struct Sequencer::Impl {
   }
 
   int runner_segment = 0;
+
+  /// The profile's disturbances, commanded to the payload when they are due (t: seconds since
+  /// the profile started): the heater override as HEAT (the payload reports that power, a known
+  /// input), unknown heat on the mainboard as LOAD on the payload's test load (not reported).
+  std::vector<int> disturbance_tries;
+  void commandDisturbances(double t) {
+    const auto& list = test.profile.disturbances;
+    disturbance_tries.resize(list.size(), 0);
+    for (std::size_t i = 0; i < list.size(); ++i) {
+      const auto& d = list[i];
+      int& tries = disturbance_tries[i];
+      if (tries < 0 || t < d.start_s || tries >= 3) continue;
+      if (t >= d.start_s + d.duration_s) {  // missed entirely (the payload was away)
+        tries = -1;
+        event("fault",
+              "disturbance at " + fixed(d.start_s, 0) + " s not commanded: its time passed");
+        continue;
+      }
+      drivers::payload::Command c;
+      const bool heat = d.kind == profiles::DisturbanceKind::kHeaterPower;
+      if (!heat && d.node != "mainboard") {
+        tries = -1;
+        event("fault", "heat_load on '" + d.node +
+                           "' not applied: the payload's test load is on the mainboard");
+        continue;
+      }
+      c.kind =
+          heat ? drivers::payload::Command::Kind::kHeat : drivers::payload::Command::Kind::kLoad;
+      c.power_w = d.power_w;
+      c.duration_s = d.start_s + d.duration_s - t;  // what is left of it
+      if (lost("payload")) continue;
+      if (auto r = s.in_.payload->command(c); !r) {
+        ++tries;
+        event("fault", "payload command failed (" + r.error().message + ")" +
+                           (tries >= 3 ? ": given up" : ": tried again next tick"));
+        continue;
+      }
+      tries = -1;
+      event("disturbance",
+            std::string(heat ? "heater held at " : "test load on the mainboard at ") +
+                fixed(c.power_w, 2) + " W for " + fixed(c.duration_s, 0) + " s" +
+                (heat ? " (reported: a known input)" : " (not reported: unknown heat)"));
+    }
+  }
   AlignedSample last_sample;
   std::map<std::string, std::string> last_error;  // device -> its last failure
 
@@ -639,6 +718,7 @@ struct Sequencer::Impl {
     p.remaining_s = sp.finished ? 0.0 : left;
     p.reference_c = fresh.stale("reference") ? kNaN : latest.reference_c;
     p.estimate_c = last_sample.estimate_c;
+    for (const auto& k : companions) p.companions.emplace_back(k.label, k.last);
     p.raw_c = last_sample.node_c[3];
     const auto m = est_acc.result().whole;
     p.rmse_c = m.rmse_c;
@@ -652,7 +732,7 @@ struct Sequencer::Impl {
     p.pressure_kpa = latest.pressure_kpa;
     p.air_c = latest.air_c;
     p.air_setpoint_c = latest.air_setpoint_c;
-    p.limits = evaluateLimits(s.c_, test.profile, est_acc.result());
+    p.limits = evaluateLimits(s.c_, test.profile, est_acc.result(), companionMetrics());
     p.instruments = instrumentStatuses(s.c_, s.in_, readingTexts(), last_error);
     for (auto& st : p.instruments) {
       st.age_s = fresh.age(st.role, t);
@@ -672,6 +752,11 @@ TestOutcome Sequencer::runTest(int index) {
                     estimator::formatModelFile(c_.model), std::string("tvac-bench ") + kVersion);
   x.outcome.run_id = x.run;
   x.est = estimator::makeEstimator(c_.estimator, c_.model.model, c_.payload_period_s);
+  for (const auto& k : c_.companions) {
+    x.companions.push_back(
+        {k.label, estimator::makeEstimator(k.settings, c_.model.model, c_.payload_period_s),
+         estimator::TestMetricsAccumulator(c_.settle_s), kNaN});
+  }
   auto finish = [&](RunState state, const std::string& reason) {
     x.outcome.state = state;
     x.outcome.reason = reason;
@@ -684,6 +769,11 @@ TestOutcome Sequencer::runTest(int index) {
     rec_.metrics(x.run, "whole", "estimate", x.outcome.estimate.whole);
     rec_.metrics(x.run, "settled", "raw", x.outcome.raw.settled);
     rec_.metrics(x.run, "settled", "estimate", x.outcome.estimate.settled);
+    x.outcome.companions = x.companionMetrics();
+    for (const auto& [label, m] : x.outcome.companions) {
+      rec_.metrics(x.run, "whole", "estimate:" + label, m.whole);
+      rec_.metrics(x.run, "settled", "estimate:" + label, m.settled);
+    }
     for (const auto& [seg, m] : x.outcome.estimate.per_segment) {
       rec_.metrics(x.run, "segment:" + test.profile.segments[seg].name, "estimate", m);
       rec_.metrics(x.run, "segment:" + test.profile.segments[seg].name, "raw",
@@ -756,6 +846,7 @@ TestOutcome Sequencer::runTest(int index) {
       }
       x.runner_segment = sp.segment;
     }
+    x.commandDisturbances(t - start);
     // write (a lost chamber gets no set points until it is back: they would fail, or land on a
     // controller whose readings nobody can check)
     if (!x.lost("chamber")) {
@@ -785,7 +876,7 @@ TestOutcome Sequencer::runTest(int index) {
     x.event("fault", why);
     return abortSafely(RunState::kError, why);
   }
-  x.outcome.limits = evaluateLimits(c_, test.profile, x.est_acc.result());
+  x.outcome.limits = evaluateLimits(c_, test.profile, x.est_acc.result(), x.companionMetrics());
   bool pass = true;
   for (const auto& l : x.outcome.limits) {
     x.event("verdict",

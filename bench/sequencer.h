@@ -76,6 +76,8 @@ struct Progress {
   std::string test_name, segment_name, state;
   double elapsed_s = 0.0, remaining_s = 0.0;
   double reference_c = 0.0, estimate_c = 0.0, raw_c = 0.0;
+  /// Each companion estimator's latest estimate, by label, in the campaign's order.
+  std::vector<std::pair<std::string, double>> companions;
   double node_c[4] = {0, 0, 0, 0};  ///< the latest payload frame: T0..T3
   double heater_w = 0.0, pressure_kpa = 0.0, air_c = 0.0, air_setpoint_c = 0.0;
   double rmse_c = 0.0, r2 = 0.0, mean_c = 0.0;
@@ -98,6 +100,8 @@ struct TestOutcome {
   std::int64_t run_id = 0;
   std::size_t samples = 0;
   estimator::TestMetrics raw, estimate;
+  /// Each companion estimator's metrics, by label.
+  std::map<std::string, estimator::TestMetrics> companions;
   std::vector<LimitResult> limits;
   /// From a payload frame's arrival (its bytes read) to its estimate recorded, ms.
   double latency_p50_ms = 0.0, latency_p99_ms = 0.0, latency_max_ms = 0.0;
@@ -139,9 +143,11 @@ std::vector<InstrumentStatus> instrumentStatuses(const Campaign& c, const Instru
                                                  const std::map<std::string, std::string>& readings,
                                                  const std::map<std::string, std::string>& errors);
 
-/// Checks a test's metrics against the campaign's limits.
-std::vector<LimitResult> evaluateLimits(const Campaign& c, const profiles::Profile& profile,
-                                        const estimator::TestMetrics& estimate);
+/// Checks a test's metrics against the campaign's limits: the primary estimate's, or, for a limit
+/// that names a companion, that companion's (a companion without metrics fails its limits).
+std::vector<LimitResult> evaluateLimits(
+    const Campaign& c, const profiles::Profile& profile, const estimator::TestMetrics& estimate,
+    const std::map<std::string, estimator::TestMetrics>& companions = {});
 /// The limits as the record keeps them.
 std::vector<record::LimitRecord> limitRecords(const std::vector<LimitResult>& limits);
 

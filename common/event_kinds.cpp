@@ -8,6 +8,8 @@ const std::vector<EventKind>& eventKinds() {
       {"identified", EventStyle::kNone, "an instrument identified itself"},
       {"precheck", EventStyle::kNone, "every instrument answers and reads plausibly"},
       {"segment", EventStyle::kSegment, "the profile enters a segment"},
+      {"disturbance", EventStyle::kSegment,
+       "a profile disturbance commanded to the payload (heater override, test load)"},
       {"alarm", EventStyle::kAlarm, "a safety limit crossed or clear again, a pause for safety"},
       {"operator", EventStyle::kOperator, "pause, resume or abort by the operator"},
       {"fault", EventStyle::kAlarm, "an instrument failed a request, frames missing"},

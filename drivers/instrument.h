@@ -197,6 +197,9 @@ class PayloadLink : public Instrument {
   /// byte when none is pending); an empty vector when the link is quiet.
   virtual Result<std::vector<payload::Frame>> read(Millis timeout) = 0;
   virtual const payload::ParserStats& stats() const = 0;
+  /// Sends a command to the payload (drivers/payload/protocol.h); the payload confirms it in its
+  /// frames' status bits, which the caller watches.
+  virtual Result<void> command(const payload::Command& command) = 0;
 };
 
 }  // namespace tvac::drivers

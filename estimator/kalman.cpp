@@ -70,6 +70,7 @@ void KalmanT4Estimator::reset() {
   heater_low_ = heater_ok_ = 0;
   heater_flagged_ = false;
   gated_run_.assign(static_cast<std::size_t>(n_), 0);
+  gate_open_.assign(static_cast<std::size_t>(n_), false);
   gated_total_ = 0;
   bias_high_.assign(settings_.bias_nodes.size(), 0);
   bias_flagged_.assign(settings_.bias_nodes.size(), false);
@@ -318,7 +319,11 @@ bool KalmanT4Estimator::update(const Eigen::VectorXd& y) {
     // The gate, on the prediction every mode shares (their mixture).
     const double sd = std::sqrt(p_(i, i) + r_(i, i));
     const double off = (y[i] - x_[i]) / sd;
-    if (settings_.gate_sd > 0.0 && std::abs(off) > settings_.gate_sd && gated_run_[ui] < kGateRun) {
+    // After a run of gated readings was taken again, the gate stays open for that sensor until
+    // its innovations are back inside it: a payload that changed is followed, not fought.
+    if (gate_open_[ui] && std::abs(off) <= settings_.gate_sd) gate_open_[ui] = false;
+    if (settings_.gate_sd > 0.0 && !gate_open_[ui] && std::abs(off) > settings_.gate_sd &&
+        gated_run_[ui] < kGateRun) {
       if (gated_run_[ui] == 0) {
         std::snprintf(buf, sizeof buf,
                       "reading of %s %.2f °C is %.1f sd off its prediction: left out (gated)",
@@ -333,9 +338,11 @@ bool KalmanT4Estimator::update(const Eigen::VectorXd& y) {
       std::snprintf(buf, sizeof buf, "%s taken again after %d gated reading%s%s", names[ui].c_str(),
                     gated_run_[ui], gated_run_[ui] == 1 ? "" : "s",
                     gated_run_[ui] >= kGateRun
-                        ? " (it stayed off: the payload changed, not a garbled reading)"
+                        ? " (it stayed off: the payload changed, not a garbled reading; no gate "
+                          "for it until it agrees again)"
                         : "");
       flags_.push_back(buf);
+      gate_open_[ui] = gated_run_[ui] >= kGateRun;
       gated_run_[ui] = 0;
     }
     rows.push_back(i);

@@ -135,7 +135,8 @@ class KalmanT4Estimator final : public Estimator {
   std::vector<bool> stuck_;
   int heater_low_ = 0, heater_ok_ = 0;
   bool heater_flagged_ = false;
-  std::vector<int> gated_run_;  // per sensor: gated samples in a row
+  std::vector<int> gated_run_;   // per sensor: gated samples in a row
+  std::vector<bool> gate_open_;  // per sensor: gate suspended until it agrees again
   std::size_t gated_total_ = 0;
   std::vector<int> bias_high_;
   std::vector<bool> bias_flagged_;

@@ -13,6 +13,7 @@
 #include <QTableWidget>
 #include <QTimer>
 #include <QVBoxLayout>
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 
@@ -245,6 +246,20 @@ void RunPage::onProgress(const bench::Progress& p) {
   t4_->append(0, t, p.reference_c);
   t4_->append(1, t, p.estimate_c);
   t4_->append(2, t, p.raw_c);
+  // The companions beside the primary, one series each, in the campaign's order.
+  static const QColor kCompanionColours[] = {QColor(44, 160, 44), QColor(148, 103, 189),
+                                             QColor(140, 86, 75), QColor(227, 119, 194)};
+  for (const auto& [label, value] : p.companions) {
+    auto it = std::find_if(companion_series_.begin(), companion_series_.end(),
+                           [&](const auto& e) { return e.first == label; });
+    if (it == companion_series_.end()) {
+      const auto colour = kCompanionColours[companion_series_.size() % 4];
+      companion_series_.emplace_back(
+          label, t4_->addSeries(QString::fromStdString(label) + " estimate", colour));
+      it = companion_series_.end() - 1;
+    }
+    t4_->append(it->second, t, value);
+  }
   for (int i = 0; i < 4; ++i) nodes_->append(i, t, p.node_c[i]);
   pressure_->append(0, t, p.pressure_kpa);
   heater_->append(0, t, p.heater_w);

@@ -87,6 +87,8 @@ class RunPage : public QWidget {
   int last_code_ = -1;
   std::size_t progress_count_ = 0;
   bench::Progress last_;
+  /// The T4 chart's series of each companion estimator, by label (added as they first appear).
+  std::vector<std::pair<std::string, int>> companion_series_;
 };
 
 }  // namespace tvac::gui

@@ -182,6 +182,10 @@ void TimeChart::redraw() {
   if (right_) fitAxis(right_, rlo, rhi);
 }
 
+QString TimeChart::seriesName(int series) const {
+  return data_.at(static_cast<std::size_t>(series)).series->name();
+}
+
 std::size_t TimeChart::pointsShown() const {
   std::size_t n = 0;
   for (const auto& d : data_) n += static_cast<std::size_t>(d.series->count());

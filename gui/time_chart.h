@@ -49,6 +49,9 @@ class TimeChart : public QChartView {
   std::size_t samples(int series) const {
     return data_.at(static_cast<std::size_t>(series)).t.size();
   }
+  int seriesCount() const { return static_cast<int>(data_.size()); }
+  /// The series' name as its legend shows it.
+  QString seriesName(int series) const;
   double windowStart() const { return t0_; }
   double windowEnd() const { return t1_; }
 

@@ -167,6 +167,17 @@ bool RecordReader::hasRun(std::int64_t id) const {
   return query("SELECT 1 FROM runs WHERE id = ?1").bind(1, id).step();
 }
 
+std::map<std::string, std::vector<std::pair<double, double>>> RecordReader::companionEstimates(
+    std::int64_t run_id) const {
+  std::map<std::string, std::vector<std::pair<double, double>>> out;
+  if (schema_ < 4) return out;
+  auto q =
+      query("SELECT estimator, t_s, estimate_c FROM estimates WHERE run_id = ?1 ORDER BY rowid");
+  q.bind(1, run_id);
+  while (q.step()) out[q.text(0)].emplace_back(q.real(1), q.real(2));
+  return out;
+}
+
 void RecordReader::forEachSample(std::int64_t id,
                                  const std::function<void(const Sample&)>& visit) const {
   auto q = query(
@@ -218,6 +229,7 @@ RunRecord RecordReader::run(std::int64_t id, Parts parts) const {
     r.profile_text = q.text(3);
   }
   if (parts.samples) forEachSample(id, [&](const Sample& s) { r.samples.push_back(s); });
+  if (parts.samples) r.companions = companionEstimates(id);
   if (parts.readings) {
     auto q = query(
         "SELECT t_s, device, quantity, value FROM readings WHERE run_id = ?1 ORDER BY "

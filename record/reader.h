@@ -51,6 +51,10 @@ class RecordReader {
   RunRecord run(std::int64_t id, Parts parts = Parts{}) const;
   /// The run's samples in record order, one at a time (memory stays flat).
   void forEachSample(std::int64_t id, const std::function<void(const Sample&)>& visit) const;
+  /// The companion estimators' estimates of a run, by label, in sample order (empty before
+  /// schema 4 or without companions).
+  std::map<std::string, std::vector<std::pair<double, double>>> companionEstimates(
+      std::int64_t run_id) const;
 
  private:
   class Query;

@@ -38,6 +38,10 @@ CREATE TABLE IF NOT EXISTS events (
 CREATE TABLE IF NOT EXISTS metric_values (
   run_id INTEGER NOT NULL REFERENCES runs(id),
   scope TEXT NOT NULL, series TEXT NOT NULL, metric TEXT NOT NULL, value REAL);
+CREATE TABLE IF NOT EXISTS estimates (
+  run_id INTEGER NOT NULL REFERENCES runs(id),
+  t_s REAL NOT NULL, estimator TEXT NOT NULL, estimate_c REAL);
+CREATE INDEX IF NOT EXISTS estimates_by_run ON estimates(run_id, estimator, t_s);
 CREATE TABLE IF NOT EXISTS limits (
   run_id INTEGER NOT NULL REFERENCES runs(id), position INTEGER NOT NULL,
   description TEXT NOT NULL, metric TEXT NOT NULL, scope TEXT NOT NULL, segment TEXT,
@@ -115,6 +119,8 @@ void migrate(sqlite3* db, const std::string& path, int from) {
         exec(db, path, copy + "DROP TABLE metrics;");
       }
     }
+    // 3 -> 4: the companions' estimates (a new table: nothing to copy).
+    if (from < 4) exec(db, path, schemaSql());
     exec(db, path,
          "DELETE FROM schema_info; INSERT INTO schema_info VALUES (" +
              std::to_string(kRecordSchema) + "); COMMIT;");

@@ -1,7 +1,8 @@
 #pragma once
 /// The record's schema (docs/record.md) and its migrations. Schema 1: before reports (no
 /// runs.profile_text); 2: profile texts; 3: metrics one row per metric by name, and the
-/// acceptance limits as judged when the run closed.
+/// acceptance limits as judged when the run closed; 4: the companion estimators' estimates, one
+/// row per sample and estimator.
 
 struct sqlite3;
 
@@ -9,7 +10,7 @@ struct sqlite3;
 
 namespace tvac::record {
 
-inline constexpr int kRecordSchema = 3;
+inline constexpr int kRecordSchema = 4;
 
 /// The tables this version writes (CREATE ... IF NOT EXISTS).
 const char* schemaSql();

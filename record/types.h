@@ -7,6 +7,7 @@
 #include <map>
 #include <optional>
 #include <string>
+#include <utility>
 #include <vector>
 
 namespace tvac::record {
@@ -86,6 +87,9 @@ struct RunRecord {
   CampaignInfo campaign;
   std::string config_text, model_text, profile_text, software_version;
   std::vector<Sample> samples;
+  /// The companion estimators' estimates (schema 4 on), by estimator label: (t_s, estimate_c)
+  /// in sample order, one per sample of the run.
+  std::map<std::string, std::vector<std::pair<double, double>>> companions;
   std::vector<Reading> readings;
   std::vector<Event> events;
   std::vector<MetricsRecord> metrics;

@@ -130,7 +130,9 @@ Recorder::Recorder(const std::string& path) : path_(path) {
         "?19,?20)");
     insert_event_ = prepare("INSERT INTO events VALUES (?1,?2,?3,?4)");
     insert_reading_ = prepare("INSERT INTO readings VALUES (?1,?2,?3,?4,?5)");
+    insert_estimate_ = prepare("INSERT INTO estimates VALUES (?1,?2,?3,?4)");
   } catch (...) {
+    sqlite3_finalize(insert_estimate_);
     sqlite3_finalize(insert_sample_);
     sqlite3_finalize(insert_event_);
     sqlite3_finalize(insert_reading_);
@@ -150,6 +152,7 @@ Recorder::~Recorder() {
   sqlite3_finalize(insert_sample_);
   sqlite3_finalize(insert_event_);
   sqlite3_finalize(insert_reading_);
+  sqlite3_finalize(insert_estimate_);
   sqlite3_close(db_);
 }
 
@@ -259,6 +262,19 @@ void Recorder::reading(std::int64_t run, double t_s, const char* device, const c
   const int rc = sqlite3_step(s);
   sqlite3_reset(s);
   if (rc != SQLITE_DONE) fail("writing a reading");
+}
+
+void Recorder::estimate(std::int64_t run, double t_s, const std::string& estimator,
+                        double estimate_c) {
+  beginIfNeeded();
+  auto* s = insert_estimate_;
+  sqlite3_bind_int64(s, 1, run);
+  sqlite3_bind_double(s, 2, t_s);
+  sqlite3_bind_text(s, 3, estimator.c_str(), -1, SQLITE_TRANSIENT);
+  bindReal(s, 4, estimate_c);
+  const int rc = sqlite3_step(s);
+  sqlite3_reset(s);
+  if (rc != SQLITE_DONE) fail("writing an estimate");
 }
 
 void Recorder::metrics(std::int64_t run, const std::string& scope, const std::string& series,

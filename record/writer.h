@@ -41,6 +41,8 @@ class Recorder {
                         const std::string& config_text, const std::string& model_text,
                         const std::string& software_version);
   void sample(std::int64_t run, const Sample& s);
+  /// A companion estimator's estimate for the sample at t_s (the primary's is in the sample).
+  void estimate(std::int64_t run, double t_s, const std::string& estimator, double estimate_c);
   void event(std::int64_t run, double t_s, const std::string& kind, const std::string& message);
   /// One raw instrument reading at its own time (device: chamber, gauge, reference).
   void reading(std::int64_t run, double t_s, const char* device, const char* quantity,
@@ -75,6 +77,7 @@ class Recorder {
   sqlite3_stmt* insert_sample_ = nullptr;
   sqlite3_stmt* insert_event_ = nullptr;
   sqlite3_stmt* insert_reading_ = nullptr;
+  sqlite3_stmt* insert_estimate_ = nullptr;
   bool in_transaction_ = false;
   std::chrono::steady_clock::time_point last_commit_;
   int interrupted_on_open_ = 0;

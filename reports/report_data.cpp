@@ -110,7 +110,11 @@ void compareEstimators(const record::RecordReader& db, std::int64_t run_id,
   const auto series = bench::loadRunSeries(db, static_cast<long>(run_id));
   auto settings = c.estimator;
   settings.name = "kalman";
-  if (c.estimator.name != "kalman") {
+  const bool kalman_live =
+      c.estimator.name == "kalman" ||
+      std::any_of(c.companions.begin(), c.companions.end(),
+                  [](const bench::Companion& k) { return k.settings.name == "kalman"; });
+  if (!kalman_live) {
     const auto est =
         bench::replayRunEstimate(db, static_cast<long>(run_id), c.model.model, settings);
     const auto m = scoreSeries(series, est, c.settle_s);
@@ -202,12 +206,19 @@ TestReport loadTestReport(const std::string& db_path, std::int64_t run_id,
 
   // The same accumulators, fed in the same order, as the live run: the same numbers.
   estimator::TestMetricsAccumulator raw_acc(c.settle_s), est_acc(c.settle_s);
+  // The companions' estimates, one per sample in sample order (schema 4 on).
+  const auto companions = db.companionEstimates(run_id);
+  std::map<std::string, estimator::TestMetricsAccumulator> companion_acc;
+  for (const auto& [label, values] : companions)
+    companion_acc.emplace(label, estimator::TestMetricsAccumulator(c.settle_s));
+  std::size_t sample_index = 0;
   std::unordered_set<std::int64_t> cells;
   const double cell = options.scatter_cell_c > 0.0 ? options.scatter_cell_c : 0.125;
   r.scatter_cell_c = cell;
   db.forEachSample(run_id, [&](const record::Sample& x) {
     const double t = x.t_s;
     const int segment = x.segment;
+    const std::size_t k = sample_index++;
     for (int i = 0; i < 4; ++i) nodes[static_cast<std::size_t>(i)].add(t, x.node_c[i]);
     const double t3 = x.node_c[3], reference = x.reference_c, estimate = x.estimate_c;
     heater.add(t, x.heater_w);
@@ -221,6 +232,12 @@ TestReport loadTestReport(const std::string& db_path, std::int64_t run_id,
     err_est.add(t, reference - estimate);
     raw_acc.add(t, segment, reference, t3);
     est_acc.add(t, segment, reference, estimate);
+    for (auto& [label, acc] : companion_acc) {
+      const auto& values = companions.at(label);
+      // The live run scored a companion's estimate only where it was a number.
+      if (k < values.size() && values[k].first == t && std::isfinite(values[k].second))
+        acc.add(t, segment, reference, values[k].second);
+    }
     if (std::isfinite(estimate)) {
       const auto ix = static_cast<std::int64_t>(std::floor(reference / cell));
       const auto iy = static_cast<std::int64_t>(std::floor(estimate / cell));
@@ -246,6 +263,12 @@ TestReport loadTestReport(const std::string& db_path, std::int64_t run_id,
                                                              {"whole/estimate", est_m.whole},
                                                              {"settled/raw", raw_m.settled},
                                                              {"settled/estimate", est_m.settled}};
+  std::map<std::string, estimator::TestMetrics> companion_m;
+  for (const auto& [label, acc] : companion_acc) {
+    companion_m[label] = acc.result();
+    computed["whole/estimate:" + label] = companion_m[label].whole;
+    computed["settled/estimate:" + label] = companion_m[label].settled;
+  }
   for (const auto& [index, m] : est_m.per_segment) {
     SegmentMetrics s;
     s.index = index;
@@ -263,8 +286,12 @@ TestReport loadTestReport(const std::string& db_path, std::int64_t run_id,
   // kept none, and its limits are judged again here from the recorded campaign.
   if (rec.limits_recorded) {
     r.limits_source = "recorded";
-    for (const auto& l : rec.limits) {
+    for (std::size_t i = 0; i < rec.limits.size(); ++i) {
+      const auto& l = rec.limits[i];
       bench::LimitResult lr;
+      // The estimator a limit judged: the recorded campaign's limit at the same position.
+      if (i < c.limits.size() && c.limits[i].metric == l.metric)
+        lr.limit.estimator = c.limits[i].estimator;
       lr.limit.metric = l.metric;
       lr.limit.scope = l.scope;
       lr.limit.segment = l.segment;
@@ -276,7 +303,7 @@ TestReport loadTestReport(const std::string& db_path, std::int64_t run_id,
     }
   } else if (profile) {
     r.limits_source = "judged again";
-    r.limits = bench::evaluateLimits(c, *profile, est_m);
+    r.limits = bench::evaluateLimits(c, *profile, est_m, companion_m);
   }
   r.verdict = judge(r.header.state, r.limits, r.verdict_reason);
 
@@ -292,6 +319,9 @@ TestReport loadTestReport(const std::string& db_path, std::int64_t run_id,
   for (const auto& e : rec.events) r.events.push_back({e.t_s, e.kind, e.message});
 
   r.comparison.push_back({c.estimator.name, "live", r.estimate_whole, r.estimate_settled});
+  // The companions, as they ran live beside it (recorded per sample).
+  for (const auto& [label, m] : companion_m)
+    r.comparison.push_back({label, "live", m.whole, m.settled});
   if (options.compare_estimators && r.samples > 1) compareEstimators(db, run_id, c, r);
   return r;
 }

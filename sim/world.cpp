@@ -14,6 +14,8 @@ World::World(const estimator::ThermalModel& model, WorldConfig config)
   control_node_ =
       static_cast<int>(std::find(names.begin(), names.end(), c_.twin.heater.node) - names.begin());
   if (control_node_ >= plant_.nodes()) control_node_ = std::min(1, plant_.nodes() - 1);
+  load_node_ = static_cast<int>(std::find(names.begin(), names.end(), "mainboard") - names.begin());
+  if (load_node_ >= plant_.nodes()) load_node_ = control_node_;
   state_.air_c = state_.probe_c = c_.ambient_c;
   state_.pressure_kpa = c_.ambient_kpa;
   state_.node_c = Eigen::VectorXd::Constant(plant_.nodes(), c_.ambient_c);
@@ -44,8 +46,19 @@ void World::control() {
   next_control_s_ += period;
 }
 
+void World::commandHeater(double power_w, double until_s) {
+  heater_command_w_ = std::clamp(power_w, 0.0, c_.twin.heater.max_w);
+  heater_until_s_ = until_s;
+}
+
+void World::setTestLoad(double power_w, double until_s) {
+  load_w_ = std::max(power_w, 0.0);
+  load_until_s_ = until_s;
+}
+
 void World::step() {
-  inputs_.heater_w = heater_failed_ ? 0.0 : heater_w_;
+  inputs_.heater_w = heater_failed_ ? 0.0 : heater_w();
+  inputs_.heat_load_w[load_node_] = testLoadOn() ? load_w_ : 0.0;
   plant_.advance(state_, inputs_, c_.step_s);
   t_s_ += c_.step_s;
   if (t_s_ + 1e-9 >= next_control_s_) control();

@@ -41,12 +41,22 @@ class World {
   double pressure_kpa() const { return state_.pressure_kpa; }
 
   // Instruments' views, with their own noise.
-  double probe_c();                              ///< reference probe: lagging, noisy
-  double gauge_kpa();                            ///< gauge: noisy
-  double payloadSensor(int i);                   ///< payload node i: noisy, quantised
-  double heater_w() const { return heater_w_; }  ///< the command, as the payload reports it
+  double probe_c();             ///< reference probe: lagging, noisy
+  double gauge_kpa();           ///< gauge: noisy
+  double payloadSensor(int i);  ///< payload node i: noisy, quantised
+  /// The heater's power as the payload reports it: the bench's HEAT command while it lasts, else
+  /// the payload's own loop.
+  double heater_w() const { return heaterCommanded() ? heater_command_w_ : heater_w_; }
   /// A broken heater: the command goes on being computed and reported, nothing is delivered.
   void setHeaterFailed(bool failed) { heater_failed_ = failed; }
+  /// The bench's HEAT command: the heater at power_w (reported, a known input) until until_s;
+  /// the payload's own loop takes over again after it.
+  void commandHeater(double power_w, double until_s);
+  /// The bench's LOAD command: the test load (a resistor on the mainboard) dissipates power_w
+  /// until until_s; not reported (heat the estimator does not know).
+  void setTestLoad(double power_w, double until_s);
+  bool heaterCommanded() const { return t_s_ < heater_until_s_; }
+  bool testLoadOn() const { return t_s_ < load_until_s_ && load_w_ > 0.0; }
   int nodes() const { return plant_.nodes(); }
 
  private:
@@ -62,6 +72,9 @@ class World {
   double heater_w_ = 0.0, c_prev_ = 0.0, e_prev_ = 0.0, e_prev2_ = 0.0;
   bool first_control_ = true;
   bool heater_failed_ = false;
+  double heater_command_w_ = 0.0, heater_until_s_ = -1.0;
+  double load_w_ = 0.0, load_until_s_ = -1.0;
+  int load_node_ = 1;
   std::mt19937_64 rng_;
   std::normal_distribution<double> normal_{0.0, 1.0};
 };

@@ -1,5 +1,7 @@
 #include "drivers/payload/instrument.h"
 
+#include <stdexcept>
+
 namespace tvac::drivers {
 
 Result<Identity> PayloadTelemetry::onConfigure() {
@@ -39,6 +41,16 @@ Result<std::vector<payload::Frame>> PayloadTelemetry::read(Millis timeout) {
     parser_.feed(std::span(buf, *r), sink);
     wait = Millis(0);  // drain what is already there, then return
   }
+}
+
+Result<void> PayloadTelemetry::command(const payload::Command& c) {
+  std::string line;
+  try {
+    line = payload::encodeCommand(command_sequence_++, c);
+  } catch (const std::invalid_argument& e) {
+    return makeError(ErrorCode::kDevice, connection() + ": " + e.what());
+  }
+  return send(line, Millis(1000));
 }
 
 DriverInfo payloadDriver() {

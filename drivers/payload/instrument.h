@@ -20,6 +20,7 @@ class PayloadTelemetry final : public PayloadLink {
 
   Result<std::vector<payload::Frame>> read(Millis timeout) override;
   const payload::ParserStats& stats() const override { return parser_.stats(); }
+  Result<void> command(const payload::Command& command) override;
 
  protected:
   Result<Identity> onConfigure() override;
@@ -28,6 +29,7 @@ class PayloadTelemetry final : public PayloadLink {
   PayloadSettings s_;
   payload::Parser parser_;
   std::vector<payload::Frame> pending_;
+  std::uint32_t command_sequence_ = 0;
 };
 
 /// This instrument's row of the registry (drivers/driver_info.h).

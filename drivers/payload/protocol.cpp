@@ -2,7 +2,9 @@
 
 #include <boost/crc.hpp>
 #include <charconv>
+#include <cstdio>
 #include <cstring>
+#include <stdexcept>
 
 namespace tvac::drivers::payload {
 namespace {
@@ -142,6 +144,22 @@ void Parser::feed(std::span<const std::uint8_t> bytes, const Sink& sink) {
       }
     }
   }
+}
+
+std::string encodeCommand(std::uint32_t sequence, const Command& command) {
+  if (!(command.power_w >= 0.0 && command.power_w <= kMaxCommandPowerW))
+    throw std::invalid_argument("payload command: power must be in [0, 10] W");
+  if (!(command.duration_s >= 0.0 && command.duration_s <= kMaxCommandDurationS))
+    throw std::invalid_argument("payload command: duration must be in [0, 86400] s");
+  char body[96];
+  std::snprintf(body, sizeof body, "TVC,%u,%s,%.3f,%.1f", sequence,
+                command.kind == Command::Kind::kHeat ? "HEAT" : "LOAD", command.power_w,
+                command.duration_s);
+  const auto crc =
+      crc16CcittFalse(std::span(reinterpret_cast<const std::uint8_t*>(body), std::strlen(body)));
+  char line[128];
+  std::snprintf(line, sizeof line, "$%s*%04X\r\n", body, crc);
+  return line;
 }
 
 }  // namespace tvac::drivers::payload

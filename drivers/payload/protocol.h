@@ -15,6 +15,7 @@
 #include <functional>
 #include <span>
 #include <string>
+#include <string_view>
 
 namespace tvac::drivers::payload {
 
@@ -28,6 +29,8 @@ enum StatusBit : std::uint16_t {
   kSensor3Fault = 1u << 3,
   kHeaterFault = 1u << 4,      ///< heater commanded but no current drawn
   kHeaterSaturated = 1u << 5,  ///< controller output at its limit
+  kHeaterCommanded = 1u << 6,  ///< the heater runs at the bench's HEAT command, not its own loop
+  kTestLoadOn = 1u << 7,       ///< the test load (a resistor on the mainboard) runs (LOAD)
   kRebooted = 1u << 8,         ///< first frame after a payload reset
 };
 
@@ -83,5 +86,22 @@ class Parser {
 
 /// Parses one complete line (without CR LF); false if it is not a valid frame.
 bool parseFrameLine(std::string_view line, Frame& out, bool& crc_ok);
+
+/// A command from the bench to the payload (docs/protocols.md, "Commands"):
+///     $TVC,<seq>,HEAT,<power_w>,<duration_s>*<crc>\r\n   the heater at power_w for duration_s
+///     $TVC,<seq>,LOAD,<power_w>,<duration_s>*<crc>\r\n   the test load at power_w for duration_s
+/// The heater's commanded power is reported in the frames (a known input, status bit 6); the
+/// test load's is not (heat the estimator does not know, status bit 7). Duration 0 ends one.
+struct Command {
+  enum class Kind { kHeat, kLoad } kind = Kind::kHeat;
+  double power_w = 0.0;
+  double duration_s = 0.0;
+};
+inline constexpr double kMaxCommandPowerW = 10.0;
+inline constexpr double kMaxCommandDurationS = 86400.0;
+
+/// The command's line, CRC and CR LF included. Throws std::invalid_argument for a power outside
+/// [0, kMaxCommandPowerW] W or a duration outside [0, kMaxCommandDurationS] s.
+std::string encodeCommand(std::uint32_t sequence, const Command& command);
 
 }  // namespace tvac::drivers::payload

@@ -49,7 +49,14 @@ TEST(Campaign, TheShippedExampleLoads) {
   EXPECT_EQ(c.tests.size(), 3u);
   EXPECT_EQ(c.tests[2].profile.name, "Test III");
   EXPECT_EQ(c.instruments.at("chamber").driver, "watlow-f4t");
-  EXPECT_EQ(c.limits.size(), 3u);
+  // The Kalman filter as primary, the paper's observer beside it, a limit on each.
+  EXPECT_EQ(c.estimator.name, "kalman");
+  ASSERT_EQ(c.companions.size(), 1u);
+  EXPECT_EQ(c.companions[0].label, "physical");
+  EXPECT_EQ(c.companions[0].settings.name, "physical");
+  EXPECT_EQ(c.limits.size(), 5u);
+  EXPECT_EQ(c.limits[2].estimator, "physical");
+  EXPECT_EQ(c.limits[0].estimator, "");
   EXPECT_EQ(c.safety.size(), 4u);
   EXPECT_EQ(c.model.name, "paper-table3");
   // results resolve against the campaign's folder
@@ -83,6 +90,36 @@ TEST(Campaign, TheEstimatorTableWrittenForASettingReadsBackAsThatSetting) {
   // A gain per node has no campaign key: refused rather than written as something else.
   observer.gain_w_per_k_s = Eigen::Vector4d(0.1, 0.1, 0.1, 0.2);
   EXPECT_THROW(estimatorToml(observer, ""), std::invalid_argument);
+}
+
+TEST(Campaign, CompanionsHaveLabelsOfTheirOwnAndLimitsNameThem) {
+  const auto c = parseCampaign(
+      campaign("[estimator]\nname = \"kalman\"\n[[companion]]\nname = \"physical\"\n"
+               "gain_w_per_k_s = 0.1\n[[companion]]\nname = \"kalman\"\nlabel = \"stiff\"\n"
+               "rate_noise_k2_per_s3 = 1e-12\n[[limit]]\nestimator = \"stiff\"\n"
+               "metric = \"rmse_c\"\nmax = 9\n[[limit]]\nestimator = \"kalman\"\n"
+               "metric = \"rmse_c\"\nmax = 5\n"),
+      "c.toml");
+  ASSERT_EQ(c.companions.size(), 2u);
+  EXPECT_EQ(c.companions[0].label, "physical");
+  EXPECT_DOUBLE_EQ(c.companions[0].settings.gain_w_per_k_s[0], 0.1);
+  EXPECT_EQ(c.companions[1].label, "stiff");
+  EXPECT_DOUBLE_EQ(c.companions[1].settings.kalman.rate_noise_k2_per_s3, 1e-12);
+  EXPECT_EQ(c.limits[0].estimator, "stiff");
+  EXPECT_EQ(c.limits[1].estimator, "");  // naming the primary is the primary
+  EXPECT_EQ(c.limits[0].describe(), "stiff: rmse_c (whole) <= 9");
+  // Lines: the first table of `extra` is line 17.
+  expectError(campaign("[estimator]\nname = \"kalman\"\n[[companion]]\nname = \"kalman\"\n"), 20,
+              "companion[1].name", "already an estimator of this campaign");
+  expectError(campaign("[[companion]]\ngain_w_per_k_s = 0.1\n"), 17, "companion[1].name",
+              "is required");
+  expectError(campaign("[[companion]]\nname = \"unscented\"\n"), 18, "companion[1].name",
+              "unknown estimator 'unscented'");
+  // A companion runs on the primary's model.
+  expectError(campaign("[[companion]]\nname = \"kalman\"\nmodel = \"x.toml\"\n"), 19,
+              "companion[1].model", "unknown field");
+  expectError(campaign("[[limit]]\nestimator = \"dob\"\nmetric = \"rmse_c\"\nmax = 1\n"), 18,
+              "limit[1].estimator", "'dob' is not an estimator of this campaign");
 }
 
 TEST(Campaign, BadFilesNameFileLineAndField) {

@@ -15,6 +15,8 @@
 #include <filesystem>
 #include <fstream>
 #include <iterator>
+#include <nlohmann/json.hpp>
+#include <set>
 #include <thread>
 
 #include "common/run_command.h"
@@ -158,6 +160,17 @@ TEST(RunCli, ASimulatedCampaignPassesAndAnImpossibleLimitExitsWith4) {
   EXPECT_EQ(queryLong(temp("fail.db"), "SELECT COUNT(*) FROM runs WHERE state = 'failed'"), 1);
 }
 
+double queryDouble(const std::string& db, const std::string& sql) {
+  sqlite3* h = nullptr;
+  sqlite3_open_v2(db.c_str(), &h, SQLITE_OPEN_READONLY, nullptr);
+  sqlite3_stmt* st = nullptr;
+  sqlite3_prepare_v2(h, sql.c_str(), -1, &st, nullptr);
+  const double v = sqlite3_step(st) == SQLITE_ROW ? sqlite3_column_double(st, 0) : NAN;
+  sqlite3_finalize(st);
+  sqlite3_close(h);
+  return v;
+}
+
 TEST(RunCli, TheShippedTestOneToThreeCampaignPassesItsLimitsOnTheSimulators) {
   const auto db = temp("shipped.db");
   removeDb(db);
@@ -167,6 +180,45 @@ TEST(RunCli, TheShippedTestOneToThreeCampaignPassesItsLimitsOnTheSimulators) {
   EXPECT_EQ(r.code, 0) << r.output;
   EXPECT_EQ(queryLong(db, "SELECT COUNT(*) FROM runs WHERE state = 'passed'"), 3);
   EXPECT_NE(r.output.find("AVG"), std::string::npos);
+  // Two estimates per sample: the primary (the Kalman filter) in the sample, the paper's observer
+  // beside it, at the same instants; each with its metrics and its limit.
+  for (int run_id = 1; run_id <= 3; ++run_id) {
+    const auto id = std::to_string(run_id);
+    const long samples = queryLong(db, "SELECT COUNT(*) FROM samples WHERE run_id = " + id);
+    EXPECT_GT(samples, 1000);
+    EXPECT_EQ(queryLong(db, "SELECT COUNT(*) FROM estimates WHERE run_id = " + id +
+                                " AND estimator = 'physical' AND estimate_c IS NOT NULL"),
+              samples);
+    EXPECT_EQ(queryLong(db,
+                        "SELECT COUNT(*) FROM estimates e JOIN samples s ON s.run_id = "
+                        "e.run_id AND s.rowid - (SELECT MIN(rowid) FROM samples WHERE run_id "
+                        "= " +
+                            id +
+                            ") = e.rowid - (SELECT MIN(rowid) FROM estimates WHERE "
+                            "run_id = " +
+                            id + ") WHERE e.run_id = " + id + " AND s.t_s = e.t_s"),
+              samples);
+    EXPECT_EQ(queryLong(db, "SELECT COUNT(*) FROM limits WHERE run_id = " + id +
+                                " AND description LIKE 'physical: %' AND passed = 1"),
+              1);
+    // The filter beats the paper's observer on every test, as recorded.
+    EXPECT_LT(queryDouble(db, "SELECT value FROM metric_values WHERE run_id = " + id +
+                                  " AND scope = 'whole' AND series = 'estimate' AND metric = "
+                                  "'rmse_c'"),
+              queryDouble(db, "SELECT value FROM metric_values WHERE run_id = " + id +
+                                  " AND scope = 'whole' AND series = 'estimate:physical' AND "
+                                  "metric = 'rmse_c'"));
+  }
+  // The report compares them: both live, from the record.
+  {
+    std::ifstream in(std::filesystem::path(temp("shipped-reports")) / "report-run-1-test-i.json");
+    const auto report = nlohmann::json::parse(in);
+    std::set<std::string> live;
+    for (const auto& e : report.at("comparison").at("estimators"))
+      if (e.at("mode") == "live") live.insert(e.at("estimator").get<std::string>());
+    EXPECT_EQ(live, (std::set<std::string>{"kalman", "physical"}));
+    EXPECT_EQ(report.at("recorded_metrics"), "equal");
+  }
   // Each test's report as it ends, and the summary at the end, beside the record.
   const auto reports = temp("shipped-reports");
   for (const char* name : {"report-run-1-test-i", "report-run-2-test-ii", "report-run-3-test-iii",
@@ -180,17 +232,6 @@ TEST(RunCli, TheShippedTestOneToThreeCampaignPassesItsLimitsOnTheSimulators) {
   }
   EXPECT_NE(r.output.find("summary: " + reports + "/campaign-summary.json"), std::string::npos)
       << r.output;
-}
-
-double queryDouble(const std::string& db, const std::string& sql) {
-  sqlite3* h = nullptr;
-  sqlite3_open_v2(db.c_str(), &h, SQLITE_OPEN_READONLY, nullptr);
-  sqlite3_stmt* st = nullptr;
-  sqlite3_prepare_v2(h, sql.c_str(), -1, &st, nullptr);
-  const double v = sqlite3_step(st) == SQLITE_ROW ? sqlite3_column_double(st, 0) : NAN;
-  sqlite3_finalize(st);
-  sqlite3_close(h);
-  return v;
 }
 
 // The simulated payload is the simulators' own: a campaign whose estimator uses another model (a

@@ -161,14 +161,20 @@ TEST_F(Gui, ASimulatedCampaignStartsPausesResumesAndAbortsFromTheKeyboard) {
 }
 
 TEST_F(Gui, AFinishedRunIsReviewedRerunWithAnotherGainAndReported) {
-  const auto path = writeCampaign("gui-review");
+  // The paper's observer as primary, the Kalman filter beside it: both plotted live.
+  const auto path = writeCampaign("gui-review", "[[companion]]\nname = \"kalman\"\n");
   ASSERT_TRUE(window->openCampaign(QString::fromStdString(path)));
   window->instrumentsPage()->setSimulate(true);
   auto* run = window->runPage();
-  run->setSpeed(400);
+  run->setSpeed(200);  // 400 fell behind its clock once under a loaded CI machine (exit 6)
   run->start();
   ASSERT_TRUE(QTest::qWaitFor([&] { return run->lastExitCode() >= 0; }, 60000));
   EXPECT_EQ(run->lastExitCode(), 0) << run->stateText().toStdString();
+  auto* t4 = run->temperatureChart();
+  ASSERT_EQ(t4->seriesCount(), 4);
+  EXPECT_EQ(t4->seriesName(3), "kalman estimate");
+  EXPECT_GT(t4->samples(3), 100u);
+  EXPECT_EQ(t4->samples(3), t4->samples(1));  // one companion estimate per primary estimate
   // Reports were written as the test ended.
   EXPECT_TRUE(fs::exists(temp("gui-review-reports/report-run-1-short.pdf")));
 

@@ -19,6 +19,7 @@
 #include "common/text_file.h"
 #include "estimator/io/model_file.h"
 #include "profiles/profile_file.h"
+#include "record/schema.h"
 #include "reports/report_data.h"
 #include "reports/report_json.h"
 #include "reports/report_writer.h"
@@ -50,7 +51,7 @@ constexpr int kNoReferenceYet = 7;  // the first frames arrive before the first 
 // The shipped campaign's text plus two segment limits: 'ascent' RMSE <= 0.01 fails, 'ground'
 // RMSE <= 50 passes.
 std::string campaignText() {
-  return readTextFile(std::string(TVAC_SOURCE_DIR) + "/campaigns/simulated.toml") +
+  return readTextFile(std::string(TVAC_SOURCE_DIR) + "/tests/reports/data/dob-campaign.toml") +
          "\n[[limit]]\nmetric = \"rmse_c\"\nscope = \"segment\"\nsegment = \"ascent\"\n"
          "max = 0.01\n\n[[limit]]\nmetric = \"rmse_c\"\nscope = \"segment\"\n"
          "segment = \"ground\"\nmax = 50\n";
@@ -489,7 +490,7 @@ TEST(Reports, ARecordOfTheFirstSchemaIsUpgradedAndStillReports) {
   sqlite3_stmt* st = nullptr;
   sqlite3_prepare_v2(h, "SELECT version FROM schema_info", -1, &st, nullptr);
   ASSERT_EQ(sqlite3_step(st), SQLITE_ROW);
-  EXPECT_EQ(sqlite3_column_int(st, 0), 3);
+  EXPECT_EQ(sqlite3_column_int(st, 0), record::kRecordSchema);
   sqlite3_finalize(st);
   sqlite3_close(h);
 }
@@ -637,7 +638,7 @@ TEST(Reports, TheCampaignSummaryHasOneColumnPerTestAndTheAverage) {
     bench::Recorder rec(db);
     // The shipped limits only: every recorded test passes them.
     const std::string config =
-        readTextFile(std::string(TVAC_SOURCE_DIR) + "/campaigns/simulated.toml");
+        readTextFile(std::string(TVAC_SOURCE_DIR) + "/tests/reports/data/dob-campaign.toml");
     rec.setCampaign("summary", "", "", "", "", config);
     for (int run = 0; run < 3; ++run) {
       const int test = run == 2 ? 1 : 0;

@@ -209,5 +209,76 @@ TEST(DriversAgainstSimulators, PayloadFramesArriveInSequence) {
   EXPECT_EQ(link->stats().bad_crc + link->stats().malformed, 0u);
 }
 
+// The command frame, from the driver to the simulated payload over a real pty (the simulator
+// checks the CRC with its own code): HEAT holds the heater at its power, reported in the frames
+// with status bit 6, for its duration, then the payload's loop takes over; LOAD runs the test
+// load (status bit 7) without touching the reported heater power; a corrupted line is ignored.
+TEST(DriversAgainstSimulators, PayloadObeysHeatAndLoadCommandsAndReportsThemInItsStatus) {
+  testing::RunningSim sim(manual(), "payload");
+  auto link = makePayloadLink("tvac-payload", sim.link("payload"));
+  std::atomic<bool> configured{false};
+  std::atomic<int> ticks{0};
+  std::thread ticker([&] {
+    for (int k = 1; !configured; ++k) {
+      sim.setTime(0.2 * k);
+      ticks = k;
+      std::this_thread::sleep_for(2ms);
+    }
+  });
+  const auto id = link->configure();
+  configured = true;
+  ticker.join();
+  ASSERT_TRUE(id.ok()) << id.error().message;
+  double t = 0.2 * ticks;
+  auto framesFor = [&](double seconds) {
+    std::vector<payload::Frame> frames;
+    for (double end = t + seconds; t < end;) {
+      t += 0.2;
+      sim.setTime(t);
+      auto r = link->read(100ms);
+      EXPECT_TRUE(r.ok());
+      if (r.ok()) frames.insert(frames.end(), r->begin(), r->end());
+    }
+    return frames;
+  };
+  auto before = framesFor(2.0);
+  ASSERT_FALSE(before.empty());
+  EXPECT_EQ(before.back().status & payload::kHeaterCommanded, 0);
+  // The payload's own loop keeps a 20 °C payload's heater off (its set point is 5 °C).
+  EXPECT_DOUBLE_EQ(before.back().heater_w, 0.0);
+
+  ASSERT_TRUE(link->command({payload::Command::Kind::kHeat, 2.5, 3.0}).ok());
+  auto during = framesFor(2.0);
+  ASSERT_GE(during.size(), 5u);
+  const auto& held = during.back();
+  EXPECT_DOUBLE_EQ(held.heater_w, 2.5);
+  EXPECT_NE(held.status & payload::kHeaterCommanded, 0);
+  auto after = framesFor(2.0);
+  EXPECT_DOUBLE_EQ(after.back().heater_w, 0.0);
+  EXPECT_EQ(after.back().status & payload::kHeaterCommanded, 0);
+
+  ASSERT_TRUE(link->command({payload::Command::Kind::kLoad, 1.0, 2.0}).ok());
+  auto loaded = framesFor(1.0);
+  ASSERT_FALSE(loaded.empty());
+  EXPECT_NE(loaded.back().status & payload::kTestLoadOn, 0);
+  EXPECT_DOUBLE_EQ(loaded.back().heater_w, 0.0);  // unknown heat: not in the report
+
+  // Out of range: refused by the driver, nothing sent.
+  EXPECT_EQ(link->command({payload::Command::Kind::kHeat, 50.0, 1.0}).error().code,
+            ErrorCode::kDevice);
+  EXPECT_THROW(payload::encodeCommand(0, {payload::Command::Kind::kHeat, 1.0, -1.0}),
+               std::invalid_argument);
+  // The line's CRC covers what lies between '$' and '*' (the check string of the CRC in the
+  // protocol tests); one flipped digit and the simulator ignores the line.
+  const auto line = payload::encodeCommand(7, {payload::Command::Kind::kHeat, 1.5, 10.0});
+  EXPECT_EQ(line.substr(0, 23), "$TVC,7,HEAT,1.500,10.0*");
+  const std::string body = line.substr(1, line.find('*') - 1);
+  char crc[8];
+  std::snprintf(crc, sizeof crc, "%04X",
+                payload::crc16CcittFalse(
+                    std::span(reinterpret_cast<const std::uint8_t*>(body.data()), body.size())));
+  EXPECT_EQ(line.substr(line.find('*') + 1, 4), crc);
+}
+
 }  // namespace
 }  // namespace tvac::drivers

@@ -342,6 +342,59 @@ TEST(Sequencer, AStuckSensorAndABrokenHeaterOnThePayloadAreRecordedAsEstimatorEv
             0);
 }
 
+// The profile's disturbances act live: the heater override goes to the payload as HEAT (the
+// frames report it: a known input), unknown heat on the mainboard as LOAD on its test load (not
+// reported); a heat load on a node without a test load is not applied and says so. A companion
+// estimator runs beside the primary on every frame.
+TEST(Sequencer, TheProfilesDisturbancesAreCommandedToThePayloadAndACompanionRunsBeside) {
+  testing::RunningSim sim(manual(), "seq-disturbances");
+  Bench b(sim, "[[companion]]\nname = \"kalman\"\n", tmp("disturbances.db"));
+  auto& d = b.c.tests.at(0).profile.disturbances;
+  d.push_back({profiles::DisturbanceKind::kHeaterPower, "", 90.0, 30.0, 2.0, 0});
+  d.push_back({profiles::DisturbanceKind::kHeatLoad, "mainboard", 150.0, 40.0, 1.0, 0});
+  d.push_back({profiles::DisturbanceKind::kHeatLoad, "surface", 200.0, 10.0, 1.0, 0});
+  const auto out = b.run();
+  EXPECT_EQ(out.state, RunState::kPassed) << out.reason;
+  EXPECT_EQ(count(b.rec,
+                  "SELECT COUNT(*) FROM events WHERE kind = 'disturbance' AND message LIKE "
+                  "'heater held at 2.00 W for 30 s%'"),
+            1);
+  EXPECT_EQ(count(b.rec,
+                  "SELECT COUNT(*) FROM events WHERE kind = 'disturbance' AND message LIKE "
+                  "'test load on the mainboard at 1.00 W for 40 s%'"),
+            1);
+  EXPECT_EQ(count(b.rec,
+                  "SELECT COUNT(*) FROM events WHERE kind = 'fault' AND message LIKE "
+                  "'heat_load on ''surface'' not applied%'"),
+            1);
+  // While held, every frame reports 2 W and the commanded bit; outside, the payload's own loop.
+  const long held = count(b.rec, "SELECT COUNT(*) FROM samples WHERE t_s >= 92 AND t_s < 119");
+  EXPECT_GT(held, 20);
+  EXPECT_EQ(count(b.rec,
+                  "SELECT COUNT(*) FROM samples WHERE t_s >= 92 AND t_s < 119 AND "
+                  "heater_w = 2.0 AND (status & 64) != 0"),
+            held);
+  EXPECT_EQ(count(b.rec,
+                  "SELECT COUNT(*) FROM samples WHERE (t_s < 89 OR t_s > 122) AND "
+                  "(status & 64) != 0"),
+            0);
+  const long loaded = count(b.rec, "SELECT COUNT(*) FROM samples WHERE t_s >= 152 AND t_s < 189");
+  EXPECT_GT(loaded, 30);
+  EXPECT_EQ(count(b.rec,
+                  "SELECT COUNT(*) FROM samples WHERE t_s >= 152 AND t_s < 189 AND "
+                  "(status & 128) != 0 AND heater_w != 1.0"),
+            loaded);
+  // The companion: one estimate per sample, its metrics beside the primary's.
+  EXPECT_EQ(count(b.rec, "SELECT COUNT(*) FROM estimates WHERE estimator = 'kalman'"),
+            count(b.rec, "SELECT COUNT(*) FROM samples"));
+  EXPECT_EQ(count(b.rec,
+                  "SELECT COUNT(*) FROM metric_values WHERE series = 'estimate:kalman' AND "
+                  "metric = 'rmse_c'"),
+            2);
+  ASSERT_EQ(out.companions.count("kalman"), 1u);
+  EXPECT_GT(out.companions.at("kalman").whole.count, 100u);
+}
+
 TEST(Sequencer, ASilentInstrumentFailsThePreCheck) {
   auto o = manual();
   o.faults["gauge"] = sim::parseFaultSpec("drop=1");
