@@ -2,7 +2,9 @@
 # Calibrates the Kalman filter on the simulated payload and runs the acceptance campaign with it
 # (docs/estimator.md, section 7.3): the issue #7 measurement, reproducible from a clean clone.
 #
-#   1. Test I-III on the simulators with the Kalman filter on the uncalibrated Table 3 model
+#   1. Test I-III on the simulators with the Kalman filter on the uncalibrated Table 3 model,
+#      Test III without its unknown heat (a calibration run is one in which every watt is known:
+#      identify has no place for heat it is not told of, and the profile's test load acts live)
 #   2. identify on Test I and III (the reference probe's 8 s lag removed), Test II held out
 #   3. tune the filter's noises on Test I and III with the identified model, Test II held out
 #   4. the acceptance campaign: Test I-III with the identified model and the tuned filter,
@@ -30,9 +32,19 @@ campaign_with() {
   ' campaigns/simulated.toml
 }
 
-echo "== 1. Test I-III, Kalman filter on the uncalibrated Table 3 model"
+echo "== 1. Test I-III, Kalman filter on the uncalibrated Table 3 model (Test III without its test load)"
+# Test III's profile without its heat_load disturbance (its heater pulse, a known input, stays).
+awk '
+  function flush() { if (block != "" && block !~ /type = "heat_load"/) printf "%s", block; block = "" }
+  /^\[\[/ { flush() }
+  /^\[\[disturbance\]\]/ { inblock = 1 }
+  /^\[\[/ && !/^\[\[disturbance\]\]/ { inblock = 0 }
+  inblock { block = block $0 "\n"; next }
+  { print }
+  END { flush() }
+' profiles/data/test3.toml >"$out/test3-calibration.toml"
 printf '[estimator]\nmodel = "builtin:table3"\nname = "kalman"\n\n' |
-  campaign_with >"$out/uncalibrated.toml"
+  campaign_with | sed "s#builtin:test3#$out/test3-calibration.toml#" >"$out/uncalibrated.toml"
 rm -f "$out"/uncalibrated.db*
 "$bench" run --simulate --speed "$speed" --no-report --db "$out/uncalibrated.db" \
   "$out/uncalibrated.toml"
