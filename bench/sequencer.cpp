@@ -596,6 +596,16 @@ struct Sequencer::Impl {
   /// the profile started): the heater override as HEAT (the payload reports that power, a known
   /// input), unknown heat on the mainboard as LOAD on the payload's test load (not reported).
   std::vector<int> disturbance_tries;
+  /// The model node the payload driver's test load heats ("" if it has none).
+  std::string testLoadNode() const {
+    const auto& info =
+        drivers::findDriver(s.c_.instruments.at("payload").driver, drivers::Role::kPayload);
+    const auto& names = s.c_.model.model.parameters().node_names;
+    const int node = info.capabilities.test_load_node;
+    return node >= 0 && node < static_cast<int>(names.size())
+               ? names[static_cast<std::size_t>(node)]
+               : std::string();
+  }
   void commandDisturbances(double t) {
     const auto& list = test.profile.disturbances;
     disturbance_tries.resize(list.size(), 0);
@@ -611,10 +621,12 @@ struct Sequencer::Impl {
       }
       drivers::payload::Command c;
       const bool heat = d.kind == profiles::DisturbanceKind::kHeaterPower;
-      if (!heat && d.node != "mainboard") {
+      if (!heat && d.node != testLoadNode()) {
         tries = -1;
-        event("fault", "heat_load on '" + d.node +
-                           "' not applied: the payload's test load is on the mainboard");
+        const auto where = testLoadNode();
+        event("fault", "heat_load on '" + d.node + "' not applied: " +
+                           (where.empty() ? std::string("the payload has no test load")
+                                          : "the payload's test load is on the " + where));
         continue;
       }
       c.kind =

@@ -27,6 +27,7 @@ struct Capabilities {
   bool stored_profiles = false;  ///< chamber: runs profiles of its own (and has an end action)
   int nodes = 0;                 ///< payload: temperatures per frame (T0..T(n-1))
   int heater_node = 0;           ///< payload: the node its heater heats
+  int test_load_node = -1;       ///< payload: the node its test load (LOAD) heats; -1: none
 };
 
 struct DriverInfo {

@@ -57,6 +57,7 @@ DriverInfo payloadDriver() {
   Capabilities caps;
   caps.nodes = payload::kNodes;
   caps.heater_node = 0;
+  caps.test_load_node = 1;  // the mainboard (docs/protocols.md, "Commands")
   return {"tvac-payload",
           Role::kPayload,
           "the payload's $TVP telemetry frames",

@@ -219,6 +219,25 @@ TEST(RunCli, TheShippedTestOneToThreeCampaignPassesItsLimitsOnTheSimulators) {
     EXPECT_EQ(live, (std::set<std::string>{"kalman", "physical"}));
     EXPECT_EQ(report.at("recorded_metrics"), "equal");
   }
+  // The export carries the companion beside the primary, a number on every row.
+  const auto exported = run("export " + db + " --run 1 --out " + temp("shipped-run-1.csv"));
+  ASSERT_EQ(exported.code, 0) << exported.output;
+  std::ifstream csv(temp("shipped-run-1.csv"));
+  std::string line, header;
+  long rows = 0, with_companion = 0;
+  while (std::getline(csv, line)) {
+    if (line.empty() || line[0] == '#') continue;
+    if (header.empty()) {
+      header = line;
+      continue;
+    }
+    ++rows;
+    const auto last = line.substr(line.rfind(',') + 1);
+    with_companion += !last.empty() && std::isfinite(std::stod(last));
+  }
+  EXPECT_NE(header.find(",estimate_c,estimate_physical_c"), std::string::npos) << header;
+  EXPECT_GT(rows, 1000);
+  EXPECT_EQ(with_companion, rows);
   // Each test's report as it ends, and the summary at the end, beside the record.
   const auto reports = temp("shipped-reports");
   for (const char* name : {"report-run-1-test-i", "report-run-2-test-ii", "report-run-3-test-iii",
