@@ -10,6 +10,35 @@
 
 namespace tvac::bench {
 
+namespace {
+
+constexpr std::size_t kMaxBridgedSamples = 10;
+
+void bridgeReferenceGaps(estimator::IdentificationRun& r) {
+  auto& t4 = r.t4_c;
+  while (!t4.empty() && !std::isfinite(t4.back())) {  // the run ended without a reference
+    t4.pop_back();
+    r.node_c.pop_back();
+    r.heater_w.pop_back();
+    r.pressure_kpa.pop_back();
+  }
+  for (std::size_t k = 1; k < t4.size(); ++k) {
+    if (std::isfinite(t4[k])) continue;
+    std::size_t end = k;
+    while (end < t4.size() && !std::isfinite(t4[end])) ++end;
+    if (end - k <= kMaxBridgedSamples && end < t4.size() && std::isfinite(t4[k - 1])) {
+      for (std::size_t j = k; j < end; ++j) {
+        const double a = static_cast<double>(j - k + 1) / static_cast<double>(end - k + 1);
+        t4[j] = t4[k - 1] + a * (t4[end] - t4[k - 1]);
+      }
+      r.bridged_references += end - k;
+    }
+    k = end;
+  }
+}
+
+}  // namespace
+
 /// A log (tvac-log CSV) or one run of a campaign record as identification data.
 estimator::IdentificationRun identificationRun(const std::string& source, long run_id, int nodes) {
   estimator::IdentificationRun r;
@@ -29,6 +58,10 @@ estimator::IdentificationRun identificationRun(const std::string& source, long r
       r.t4_c.push_back(s.reference[k]);
       r.pressure_kpa.push_back(s.pressure[k]);
     }
+    // A reference missing for a few samples (a reading that was not fresh when a late burst of
+    // frames arrived) is bridged linearly; longer gaps stay and are refused by name, as are
+    // missing references at the end (they are dropped).
+    bridgeReferenceGaps(r);
     // Frames arrive on the payload's clock; the bench stamps their arrival. The median spacing is
     // the payload's period.
     std::sort(dt.begin(), dt.end());
@@ -49,6 +82,7 @@ estimator::IdentificationRun identificationRun(const std::string& source, long r
   }
   r.period_s =
       r.node_c.size() > 1 ? (last - first) / static_cast<double>(r.node_c.size() - 1) : 1.0;
+  bridgeReferenceGaps(r);
   return r;
 }
 

@@ -38,7 +38,7 @@ tvac_test(test_bench
   SOURCES bench/log_replay_test.cpp bench/cli_test.cpp bench/campaign_test.cpp bench/freshness_test.cpp
           bench/malformed_inputs_test.cpp
           bench/run_cli_test.cpp bench/suite_test.cpp
-  LIBS tvac_bench SQLite::SQLite3 nlohmann_json::nlohmann_json)
+  LIBS tvac_bench tvac_bench_identify SQLite::SQLite3 nlohmann_json::nlohmann_json)
 add_dependencies(test_bench tvac-bench tvac-sim)
 
 tvac_test(test_reports

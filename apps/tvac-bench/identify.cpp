@@ -51,6 +51,12 @@ Command identifyCommand() {
         o.bound_factor = args.number("bound", 5.0, Range{1.0, 1e6, "", true});
         std::size_t samples = 0;
         for (const auto& r : fit) samples += r.node_c.size();
+        for (const auto& run : fit) {
+          if (run.bridged_references > 0)
+            std::cout << run.name << ": " << run.bridged_references
+                      << " missing reference reading(s) bridged linearly (gaps of at most 10 "
+                         "samples)\n";
+        }
         std::cout << "fitting " << start.name << " to " << fit.size() << " run(s), " << samples
                   << " samples...\n"
                   << std::flush;

@@ -21,6 +21,9 @@ struct IdentificationRun {
   double period_s = 1.0;
   std::vector<double> heater_w, t4_c, pressure_kpa;  ///< inputs per sample
   std::vector<Eigen::VectorXd> node_c;               ///< outputs per sample
+  /// Reference readings that were missing for a few samples and bridged linearly (by whoever
+  /// built the run; identification itself needs t4_c at every sample).
+  std::size_t bridged_references = 0;
 };
 
 struct IdentificationOptions {

@@ -4,6 +4,7 @@
 #include <filesystem>
 #include <fstream>
 
+#include "bench/identify_data.h"
 #include "bench/log_csv.h"
 #include "bench/offline.h"
 #include "bench/replay.h"
@@ -300,6 +301,42 @@ TEST(Log, ALogWithGapsReplaysToAFiniteEstimateWithEveryEstimator) {
     EXPECT_TRUE(std::isfinite(r.estimate.whole.rmse_c)) << name;
     EXPECT_LT(r.estimate.settled.rmse_c, 25.0) << name;
   }
+}
+
+// Identification needs T4 at every sample: a reference missing for a few samples (a late burst of
+// frames found the reading stale) is bridged linearly and counted; a longer gap is left for
+// identify to refuse by name; missing references at the end are dropped.
+TEST(Log, IdentificationBridgesShortReferenceGapsOnlyAndSaysHowMany) {
+  const auto model = estimator::defaultModelFile();
+  const auto profile = profiles::loadProfile("builtin:test1");
+  twin::TwinConfig config;
+  const auto path = tempPath("reference-gaps.csv");
+  simulateToLog(profile, "builtin:test1", model, config, path);
+  // Blank the reference (column 8, T4_ref_c) on rows 100-104, 200-219 and the last 3.
+  std::ifstream in(path);
+  std::vector<std::string> lines;
+  for (std::string line; std::getline(in, line);) lines.push_back(line);
+  std::size_t header = 0;
+  while (lines[header].rfind("#", 0) == 0) ++header;
+  const std::size_t rows = lines.size() - header - 1;
+  auto blank = [&](std::size_t row) {
+    auto& l = lines[header + 1 + row];
+    std::size_t at = 0;
+    for (int c = 0; c < 7; ++c) at = l.find(',', at) + 1;
+    l.erase(at, l.find(',', at) - at);
+  };
+  for (std::size_t k = 100; k < 105; ++k) blank(k);
+  for (std::size_t k = 200; k < 220; ++k) blank(k);
+  for (std::size_t k = rows - 3; k < rows; ++k) blank(k);
+  std::ofstream out(tempPath("reference-gaps-blanked.csv"));
+  for (const auto& l : lines) out << l << "\n";
+  out.close();
+  const auto r = identificationRun(tempPath("reference-gaps-blanked.csv"), 0, 4);
+  EXPECT_EQ(r.bridged_references, 5u);
+  EXPECT_EQ(r.t4_c.size(), rows - 3);
+  // Linear between the neighbours.
+  EXPECT_NEAR(r.t4_c[102], r.t4_c[99] + 0.5 * (r.t4_c[105] - r.t4_c[99]), 1e-12);
+  EXPECT_TRUE(std::isnan(r.t4_c[210]));  // twenty samples: not bridged
 }
 
 }  // namespace
