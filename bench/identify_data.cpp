@@ -12,7 +12,7 @@ namespace tvac::bench {
 
 namespace {
 
-constexpr std::size_t kMaxBridgedSamples = 10;
+constexpr std::size_t kMaxBridgedSamples = 30;
 
 void bridgeReferenceGaps(estimator::IdentificationRun& r) {
   auto& t4 = r.t4_c;
@@ -58,8 +58,9 @@ estimator::IdentificationRun identificationRun(const std::string& source, long r
       r.t4_c.push_back(s.reference[k]);
       r.pressure_kpa.push_back(s.pressure[k]);
     }
-    // A reference missing for a few samples (a reading that was not fresh when a late burst of
-    // frames arrived) is bridged linearly; longer gaps stay and are refused by name, as are
+    // A reference missing for up to 30 samples (a reading that was not fresh when a late burst
+    // of frames arrived: at --speed 400 a 30 ms stall of the bench is 13 samples) is bridged
+    // linearly; longer gaps stay and are refused by name, as are
     // missing references at the end (they are dropped).
     bridgeReferenceGaps(r);
     // Frames arrive on the payload's clock; the bench stamps their arrival. The median spacing is

@@ -54,7 +54,7 @@ Command identifyCommand() {
         for (const auto& run : fit) {
           if (run.bridged_references > 0)
             std::cout << run.name << ": " << run.bridged_references
-                      << " missing reference reading(s) bridged linearly (gaps of at most 10 "
+                      << " missing reference reading(s) bridged linearly (gaps of at most 30 "
                          "samples)\n";
         }
         std::cout << "fitting " << start.name << " to " << fit.size() << " run(s), " << samples

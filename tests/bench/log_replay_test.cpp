@@ -303,8 +303,9 @@ TEST(Log, ALogWithGapsReplaysToAFiniteEstimateWithEveryEstimator) {
   }
 }
 
-// Identification needs T4 at every sample: a reference missing for a few samples (a late burst of
-// frames found the reading stale) is bridged linearly and counted; a longer gap is left for
+// Identification needs T4 at every sample: a reference missing for up to 30 samples (a late burst
+// of frames found the reading stale: at --speed 400 a 30 ms stall of the bench is 13 samples) is
+// bridged linearly and counted; a longer gap is left for
 // identify to refuse by name; missing references at the end are dropped.
 TEST(Log, IdentificationBridgesShortReferenceGapsOnlyAndSaysHowMany) {
   const auto model = estimator::defaultModelFile();
@@ -312,7 +313,7 @@ TEST(Log, IdentificationBridgesShortReferenceGapsOnlyAndSaysHowMany) {
   twin::TwinConfig config;
   const auto path = tempPath("reference-gaps.csv");
   simulateToLog(profile, "builtin:test1", model, config, path);
-  // Blank the reference (column 8, T4_ref_c) on rows 100-104, 200-219 and the last 3.
+  // Blank the reference (column 8, T4_ref_c) on rows 100-104, 200-239 and the last 3.
   std::ifstream in(path);
   std::vector<std::string> lines;
   for (std::string line; std::getline(in, line);) lines.push_back(line);
@@ -326,7 +327,7 @@ TEST(Log, IdentificationBridgesShortReferenceGapsOnlyAndSaysHowMany) {
     l.erase(at, l.find(',', at) - at);
   };
   for (std::size_t k = 100; k < 105; ++k) blank(k);
-  for (std::size_t k = 200; k < 220; ++k) blank(k);
+  for (std::size_t k = 200; k < 240; ++k) blank(k);
   for (std::size_t k = rows - 3; k < rows; ++k) blank(k);
   std::ofstream out(tempPath("reference-gaps-blanked.csv"));
   for (const auto& l : lines) out << l << "\n";
@@ -336,7 +337,7 @@ TEST(Log, IdentificationBridgesShortReferenceGapsOnlyAndSaysHowMany) {
   EXPECT_EQ(r.t4_c.size(), rows - 3);
   // Linear between the neighbours.
   EXPECT_NEAR(r.t4_c[102], r.t4_c[99] + 0.5 * (r.t4_c[105] - r.t4_c[99]), 1e-12);
-  EXPECT_TRUE(std::isnan(r.t4_c[210]));  // twenty samples: not bridged
+  EXPECT_TRUE(std::isnan(r.t4_c[210]));  // forty samples: not bridged
 }
 
 }  // namespace
