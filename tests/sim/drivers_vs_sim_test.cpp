@@ -1,8 +1,11 @@
 // Each driver against its simulator over a real pseudo-terminal.
 
+#include <fcntl.h>
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <atomic>
+#include <cmath>
 #include <thread>
 
 #include "drivers/registry.h"
@@ -172,11 +175,9 @@ TEST(DriversAgainstSimulators, Fluke1529MarksRepeatedReadingsStale) {
   EXPECT_EQ(ref->read(5).error().code, ErrorCode::kDevice);
 }
 
-TEST(DriversAgainstSimulators, PayloadFramesArriveInSequence) {
-  testing::RunningSim sim(manual(), "payload");
-  auto link = makePayloadLink("tvac-payload", sim.link("payload"));
-  // configure() flushes what queued before it and waits for a fresh frame: move the clock on
-  // while it waits.
+// configure() flushes what queued before it and waits for a fresh frame: the clock moves on
+// while it waits. Returns the simulated time it stopped at (NaN if configure failed).
+double configurePayload(testing::RunningSim& sim, PayloadLink& link) {
   std::atomic<bool> configured{false};
   std::atomic<int> ticks{0};
   std::thread ticker([&] {
@@ -186,14 +187,22 @@ TEST(DriversAgainstSimulators, PayloadFramesArriveInSequence) {
       std::this_thread::sleep_for(2ms);
     }
   });
-  const auto id = link->configure();
+  const auto id = link.configure();
   configured = true;
   ticker.join();
-  ASSERT_TRUE(id.ok()) << id.error().message;
+  EXPECT_TRUE(id.ok()) << id.error().message;
+  return id.ok() ? 0.2 * ticks : std::nan("");
+}
+
+TEST(DriversAgainstSimulators, PayloadFramesArriveInSequence) {
+  testing::RunningSim sim(manual(), "payload");
+  auto link = makePayloadLink("tvac-payload", sim.link("payload"));
+  const double t_configured = configurePayload(sim, *link);
+  ASSERT_FALSE(std::isnan(t_configured));
   std::vector<payload::Frame> frames;
   // On from where the ticker left the clock (a jump of minutes would be thousands of frames into
   // a pty nobody reads: the line keeps the newest, and the sequence jumps).
-  const double t0 = 0.2 * ticks;
+  const double t0 = t_configured;
   for (int i = 1; i <= 100 && frames.size() < 20; ++i) {
     sim.setTime(t0 + 0.2 * i);
     auto r = link->read(100ms);
@@ -216,20 +225,8 @@ TEST(DriversAgainstSimulators, PayloadFramesArriveInSequence) {
 TEST(DriversAgainstSimulators, PayloadObeysHeatAndLoadCommandsAndReportsThemInItsStatus) {
   testing::RunningSim sim(manual(), "payload");
   auto link = makePayloadLink("tvac-payload", sim.link("payload"));
-  std::atomic<bool> configured{false};
-  std::atomic<int> ticks{0};
-  std::thread ticker([&] {
-    for (int k = 1; !configured; ++k) {
-      sim.setTime(0.2 * k);
-      ticks = k;
-      std::this_thread::sleep_for(2ms);
-    }
-  });
-  const auto id = link->configure();
-  configured = true;
-  ticker.join();
-  ASSERT_TRUE(id.ok()) << id.error().message;
-  double t = 0.2 * ticks;
+  double t = configurePayload(sim, *link);
+  ASSERT_FALSE(std::isnan(t));
   auto framesFor = [&](double seconds) {
     std::vector<payload::Frame> frames;
     for (double end = t + seconds; t < end;) {
@@ -278,6 +275,26 @@ TEST(DriversAgainstSimulators, PayloadObeysHeatAndLoadCommandsAndReportsThemInIt
                 payload::crc16CcittFalse(
                     std::span(reinterpret_cast<const std::uint8_t*>(body.data()), body.size())));
   EXPECT_EQ(line.substr(line.find('*') + 1, 4), crc);
+  // The same line with one CRC digit changed, written onto the line beside the driver: ignored.
+  std::string bad = line;
+  bad[line.find('*') + 1] = bad[line.find('*') + 1] == '0' ? '1' : '0';
+  const int fd = ::open(sim.link("payload").c_str(), O_WRONLY | O_NOCTTY);
+  ASSERT_GE(fd, 0);
+  ASSERT_EQ(::write(fd, bad.data(), bad.size()), static_cast<ssize_t>(bad.size()));
+  ::close(fd);
+  auto ignored = framesFor(1.0);
+  ASSERT_FALSE(ignored.empty());
+  EXPECT_EQ(ignored.back().status & payload::kHeaterCommanded, 0);
+  EXPECT_DOUBLE_EQ(ignored.back().heater_w, 0.0);
+  // And the intact line by the same way is obeyed: the path reaches the payload.
+  const int fd2 = ::open(sim.link("payload").c_str(), O_WRONLY | O_NOCTTY);
+  ASSERT_GE(fd2, 0);
+  ASSERT_EQ(::write(fd2, line.data(), line.size()), static_cast<ssize_t>(line.size()));
+  ::close(fd2);
+  auto obeyed = framesFor(1.0);
+  ASSERT_FALSE(obeyed.empty());
+  EXPECT_NE(obeyed.back().status & payload::kHeaterCommanded, 0);
+  EXPECT_DOUBLE_EQ(obeyed.back().heater_w, 1.5);
 }
 
 }  // namespace
