@@ -188,6 +188,16 @@ Campaign parseCampaign(const std::string& text, const std::string& file,
     if (est) est->fail("model", e.what());
     throw;
   }
+  // A model with its own air law drives the filter with it: a pressure_exponent beside it would
+  // be silently ignored.
+  if (const auto& law = c.model.model.parameters().air_law;
+      law && est && est->has("pressure_exponent")) {
+    est->fail("pressure_exponent", "the model " + c.model_spec +
+                                       " carries its own air law ([air_law]: exponent " +
+                                       num(law->exponent) + ", floor " + num(law->floor) +
+                                       "), which the filter uses; pressure_exponent is for models "
+                                       "without one: remove it");
+  }
   // The live path measures the payload driver's nodes, with its heater on its heater node: a
   // model of another shape cannot estimate from its frames.
   {
@@ -408,7 +418,7 @@ double Campaign::staleAfter(const std::string& role) const {
 Campaign loadCampaign(const std::string& path) { return parseCampaign(readTextFile(path), path); }
 
 std::string estimatorToml(const estimator::EstimatorSettings& settings,
-                          const std::string& model_spec) {
+                          const std::string& model_spec, bool model_has_air_law) {
   std::ostringstream out;
   out << "[estimator]\nname = " << toml::quote(settings.name) << "\n";
   if (!model_spec.empty()) out << "model = " << toml::quote(model_spec) << "\n";
@@ -416,8 +426,10 @@ std::string estimatorToml(const estimator::EstimatorSettings& settings,
       << toml::quote(settings.initial == estimator::InitialState::kZero ? "zero" : "measured")
       << "\n";
   if (settings.name == "kalman") {
-    for (const auto& k : estimator::kalmanSettings())
+    for (const auto& k : estimator::kalmanSettings()) {
+      if (model_has_air_law && k.field == &estimator::KalmanSettings::pressure_exponent) continue;
       out << k.key << " = " << exactText(settings.kalman.*k.field) << "\n";
+    }
   } else {
     if (settings.gain_w_per_k_s.size() != 1) {
       throw std::invalid_argument("a campaign's [estimator] takes one gain for every node, not " +

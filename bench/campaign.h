@@ -123,8 +123,9 @@ Campaign parseCampaign(const std::string& text, const std::string& file,
 
 /// The [estimator] table that parseCampaign reads back as `settings` with `model_spec` (empty:
 /// no model key): the name, the start, and G for the observer (one value for every node) or every
-/// Kalman setting of the settings table; numbers exact. What tune writes.
+/// Kalman setting of the settings table (but pressure_exponent when the model carries its own air
+/// law, which the campaign would refuse beside it); numbers exact. What tune writes.
 std::string estimatorToml(const estimator::EstimatorSettings& settings,
-                          const std::string& model_spec);
+                          const std::string& model_spec, bool model_has_air_law = false);
 
 }  // namespace tvac::bench

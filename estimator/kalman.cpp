@@ -11,7 +11,6 @@
 namespace tvac::estimator {
 namespace {
 
-constexpr double kReferencePressureKpa = 101.325;
 /// A reading is gated at most this many samples in a row: a garbled frame is one sample; a
 /// sensor that stays off its prediction is telling the filter something (a failing heater).
 constexpr int kGateRun = 2;
@@ -20,7 +19,11 @@ constexpr int kGateRun = 2;
 
 KalmanT4Estimator::KalmanT4Estimator(const ThermalModel& model, const KalmanSettings& settings,
                                      double period_s)
-    : model_(model), settings_(settings), period_s_(period_s), n_(model.size()) {
+    : model_(model),
+      settings_(settings),
+      law_(model.parameters().air_law.value_or(AirLaw{settings.pressure_exponent, 0.0})),
+      period_s_(period_s),
+      n_(model.size()) {
   if (!(period_s > 0.0)) throw std::invalid_argument("the Kalman filter needs a period > 0");
   if (!(settings.sensor_noise_c > 0.0) || settings.node_noise_k2_per_s < 0.0 ||
       settings.rate_noise_k2_per_s3 < 0.0 || settings.pressure_exponent < 0.0) {
@@ -171,10 +174,7 @@ void KalmanT4Estimator::detectHeat(double heater_w) {
 }
 
 const KalmanT4Estimator::Discrete& KalmanT4Estimator::discreteAt(double pressure_kpa) {
-  double f = 1.0;
-  if (settings_.pressure_exponent > 0.0 && std::isfinite(pressure_kpa)) {
-    f = std::pow(std::max(pressure_kpa, 0.1) / kReferencePressureKpa, settings_.pressure_exponent);
-  }
+  const double f = std::isfinite(pressure_kpa) ? law_.factor(pressure_kpa) : 1.0;
   if (discrete_.f > 0.0 && std::abs(f - discrete_.f) <= 0.002 * discrete_.f) return discrete_;
   const auto& prm = model_.parameters();
   const int m = m_;

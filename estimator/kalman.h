@@ -4,9 +4,10 @@
 ///
 ///     x = [T_0 .. T_{N-1}, T4, r, b_1 .. b_M, eta]
 ///     dT_i/dt = (1/c_i) [ -sum_j L_ij T_j + f(p) g_i4 (T4 - T_i) + [i = h] eta u + b_i ] + w_i
-///     dT4/dt = r,   dr/dt = w_r,   db_i/dt = w_b,   deta/dt = w_eta,   f(p) = (p / 101.325 kPa)^n
+///     dT4/dt = r,   dr/dt = w_r,   db_i/dt = w_b,   deta/dt = w_eta,
 ///
-/// with the air conductances scaled by pressure (the twin's law; n = 0 turns it off), white
+/// with the air conductances scaled by pressure, f(p) the model's AirLaw (an identified model
+/// carries one; else (p / 101.325 kPa)^n with the settings' pressure_exponent), white
 /// process noise on the nodes (heat the model does not know) and on the rate (how fast the air may
 /// change its trend), heat biases b_i on chosen inner nodes (unknown heat, and the model's error in
 /// the heater's response), the heater's efficiency eta (what it delivers of what it reports; a
@@ -102,6 +103,7 @@ class KalmanT4Estimator final : public Estimator {
  private:
   ThermalModel model_;
   KalmanSettings settings_;
+  AirLaw law_;  // the model's, else a power law with the settings' pressure exponent
   double period_s_;
   int n_;  // nodes
   int m_;  // states: nodes, T4, its rate, the biases, eta

@@ -38,6 +38,14 @@ void validate(ThermalParameters& p) {
   if (p.air_conductance_w_per_k.size() != n) {
     fail("needs one air conductance per node (" + std::to_string(n) + ")");
   }
+  if (p.air_law) {
+    if (!(p.air_law->exponent >= 0.0 && p.air_law->exponent <= 2.0)) {
+      fail("the air law's pressure exponent must be in [0, 2]");
+    }
+    if (!(p.air_law->floor >= 0.0 && p.air_law->floor <= 1.0)) {
+      fail("the air law's floor must be in [0, 1]");
+    }
+  }
   if (p.heater_node < 0 || p.heater_node >= n) {
     fail("heater node " + std::to_string(p.heater_node) + " is not one of the " +
          std::to_string(n) + " nodes");
@@ -74,6 +82,11 @@ void validate(ThermalParameters& p) {
 }
 
 }  // namespace
+
+double AirLaw::factor(double pressure_kpa) const {
+  const double law = std::pow(std::max(pressure_kpa, 0.1) / kReferencePressureKpa, exponent);
+  return floor + (1.0 - floor) * law;
+}
 
 Eigen::MatrixXd conductanceLaplacian(const Eigen::MatrixXd& g) {
   Eigen::MatrixXd l = -g;

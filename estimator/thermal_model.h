@@ -17,10 +17,26 @@
 /// Temperatures are in degrees Celsius, heat flows in W, capacities in J/K, conductances in W/K.
 
 #include <Eigen/Core>
+#include <optional>
 #include <string>
 #include <vector>
 
 namespace tvac::estimator {
+
+/// How the air conductances scale with the chamber pressure p:
+///
+///     g_i4(p) = g_i4 (f + (1 - f) (p / p0)^n),   p0 = 101.325 kPa,
+///
+/// the pure power law with f = 0 (the paper's convection and conduction through thinning air),
+/// a floor f > 0 for what does not need air (radiation to the chamber walls). n = 0 or f = 1:
+/// conductances that do not depend on pressure. Pressures below 0.1 kPa count as 0.1 kPa.
+struct AirLaw {
+  double exponent = 0.317;  ///< n, in [0, 2]
+  double floor = 0.0;       ///< f, in [0, 1]
+  static constexpr double kReferencePressureKpa = 101.325;
+  double factor(double pressure_kpa) const;
+  bool operator==(const AirLaw&) const = default;
+};
 
 /// Plain parameters of a thermal model, as read from a model file.
 struct ThermalParameters {
@@ -29,6 +45,9 @@ struct ThermalParameters {
   Eigen::MatrixXd conductance_w_per_k;      ///< g_ij >= 0, symmetric, zero diagonal
   Eigen::VectorXd air_conductance_w_per_k;  ///< g_i4 >= 0, node to atmosphere
   int heater_node = 0;                      ///< node the heater power u enters
+  /// The air conductances' pressure law, when the model carries one (an identified model does);
+  /// without it, whoever uses the model decides (the Kalman filter's pressure_exponent).
+  std::optional<AirLaw> air_law;
 };
 
 /// Continuous-time linear system dx/dt = A x + B u + B_d d.

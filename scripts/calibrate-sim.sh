@@ -53,12 +53,11 @@ echo "== 2. identify on Test I and III, Test II held out"
 "$bench" identify "$out/uncalibrated.db:1" --also "$out/uncalibrated.db:3" \
   --holdout "$out/uncalibrated.db:2" --reference-lag 8 --out "$out/identified.toml" |
   tee "$out/identify.txt"
-exponent="$(sed -n 's/^pressure exponent \([0-9.]*\) .*/\1/p' "$out/identify.txt")"
 
 echo "== 3. tune the filter on Test I and III with the identified model, Test II held out"
 "$bench" tune "$out/uncalibrated.db:1" --also "$out/uncalibrated.db:3" \
   --holdout "$out/uncalibrated.db:2" --estimator kalman --model "$out/identified.toml" \
-  --kf-pressure-exponent "$exponent" --out "$out/tuned.toml"
+  --out "$out/tuned.toml"
 
 echo "== 4. acceptance: Test I-III with the identified model and the tuned filter"
 sed -n '/^\[estimator\]/,$p' "$out/tuned.toml" | campaign_with >"$out/calibrated.toml"

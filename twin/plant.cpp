@@ -8,10 +8,6 @@
 #include <stdexcept>
 
 namespace tvac::twin {
-namespace {
-constexpr double kReferencePressureKpa = 101.325;
-}
-
 Plant::Plant(estimator::ThermalParameters payload, ChamberDynamics chamber,
              double air_pressure_exponent, double probe_time_constant_s, double air_pressure_floor)
     : payload_(std::move(payload)),
@@ -58,9 +54,7 @@ void Plant::derivative(const std::vector<double>& x, std::vector<double>& dxdt,
 }
 
 double Plant::airFactor(double pressure_kpa) const {
-  const double law =
-      std::pow(std::max(pressure_kpa, 0.0) / kReferencePressureKpa, air_pressure_exponent_);
-  return air_pressure_floor_ + (1.0 - air_pressure_floor_) * law;
+  return estimator::AirLaw{air_pressure_exponent_, air_pressure_floor_}.factor(pressure_kpa);
 }
 
 void Plant::advance(PlantState& s, const PlantInputs& in, double dt_s) const {

@@ -12,28 +12,53 @@
 
 namespace tvac::apps {
 
+namespace {
+
+std::vector<std::string> names(const std::vector<estimator::IdentificationRun>& runs) {
+  std::vector<std::string> out;
+  for (const auto& r : runs) out.push_back(r.name);
+  return out;
+}
+
+}  // namespace
+
 Command identifyCommand() {
   return {
       {"identify"},
       "fit the payload's thermal parameters to recorded runs",
-      "Fits the payload's heat capacities, conductances and air conductances (and the air\n"
-      "conductances' pressure exponent) to recorded runs with T4 measured, by bounded\n"
-      "nonlinear least squares (Ceres Solver): the model simulated from each run's first\n"
+      "Fits the payload's heat capacities, conductances, air conductances and their pressure\n"
+      "law to recorded runs with T4 measured: the model simulated from each run's first\n"
       "reading with the recorded heater power and reference T4 as inputs, against the node\n"
-      "temperatures. Prints the fit (RMSE per node, each parameter with its standard\n"
-      "deviation), validates on --holdout runs, and writes the fitted model.\n"
+      "temperatures. A maximum a posteriori fit (Ceres Solver): the starting model is a prior\n"
+      "(each capacity and conductance +-30 % at 1 sd, the exponent +-0.15), the data weighted\n"
+      "by their noise and its correlation, so what the runs do not inform stays near the\n"
+      "prior. Both air laws are fitted, the pure power law and the radiative floor, and the\n"
+      "evidence (BIC) chooses. Prints each parameter with prior, fit and sd, and names those\n"
+      "at a bound or with an sd larger than their value. Validates on --holdout runs per node\n"
+      "against the prior; if any node is predicted worse (by more than 1 %), says so, writes\n"
+      "no model and exits 1, unless --accept-worse. The model written (--out) carries the law and "
+      "the fit, so every\n"
+      "command given it with --model uses them as they are.\n"
       "DATA is a log (tvac-log CSV), a campaign record (every run), or RECORD.db:N (run N).",
       [](Options& o) {
         o.positional("DATA", "a log, a campaign record, or RECORD.db:N");
         o.repeatable("also", "DATA", "more runs to fit");
         o.repeatable("holdout", "DATA", "runs to validate on, not fitted");
-        o.option("model", "FILE",
-                 "starting model (default builtin:table3); its links are the ones fitted");
+        o.option(
+            "model", "FILE",
+            "starting model and prior (default builtin:table3); its links are the ones fitted");
         o.option("out", "FILE", "write the fitted model here (default: print only)");
+        o.option("law", "FORM", "air law: power, floor or choose (default: choose by evidence)");
         o.option("fixed-exponent", "N", "keep the pressure exponent at N instead of fitting it");
+        o.option("prior-sd", "S",
+                 "prior spread of each capacity and conductance, 1 sd in log space (default 0.3; "
+                 "0: no prior, plain least squares)");
         o.option("bound", "F", "each parameter stays within [start / F, start * F] (default 5)");
         o.option("reference-lag", "S",
                  "reference probe lag, s: fit to T_ref + S dT_ref/dt (default 0; tvac-sim: 8)");
+        o.flag("accept-worse",
+               "write the model and exit 0 even if a held-out node is predicted worse than by "
+               "the prior");
       },
       [](const Options& args) {
         const auto start = modelFrom(args);
@@ -48,6 +73,15 @@ Command identifyCommand() {
           o.fit_pressure_exponent = false;
           o.pressure_exponent = args.number("fixed-exponent", 0.317, Range{0.0, 2.0, ""});
         }
+        const auto law = args.value("law", "choose");
+        if (law == "power") {
+          o.law = estimator::AirLawForm::kPower;
+        } else if (law == "floor") {
+          o.law = estimator::AirLawForm::kFloor;
+        } else if (law != "choose") {
+          throw cli::UsageError("--law: '" + law + "' is not one of power, floor, choose");
+        }
+        o.prior_sd_log = args.number("prior-sd", 0.3, Range{0.0, 10.0, ""});
         o.bound_factor = args.number("bound", 5.0, Range{1.0, 1e6, "", true});
         std::size_t samples = 0;
         for (const auto& r : fit) samples += r.node_c.size();
@@ -70,37 +104,100 @@ Command identifyCommand() {
         const double seconds =
             std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
         std::cout << result.solver_report << "\n"
-                  << "took " << std::fixed << std::setprecision(2) << seconds << " s\n\n";
-        std::printf("%-32s %12s %12s %12s\n", "parameter", "start", "fitted", "sd");
+                  << "took " << std::fixed << std::setprecision(2) << seconds << " s, "
+                  << result.iterations << " iterations\n\n";
+        std::printf("%-32s %12s %12s %12s %12s\n", "parameter", "prior", "prior sd", "fitted",
+                    "sd");
+        std::vector<std::string> flagged;
         for (const auto& e : result.estimates) {
-          std::printf("%-32s %12.5g %12.5g %12.2g\n", e.name.c_str(), e.start, e.value, e.sd);
+          std::printf("%-32s %12.5g %12.2g %12.5g %12.2g%s%s\n", e.name.c_str(), e.start,
+                      e.prior_sd, e.value, e.sd, e.flag.empty() ? "" : "  <- ", e.flag.c_str());
+          if (!e.flag.empty()) flagged.push_back(e.name + " " + e.flag);
         }
-        std::printf("\nsimulation RMSE over the fitted runs: %.3f -> %.3f K\n", result.start_rmse_c,
-                    result.final_rmse_c);
-        const auto& names = start.model.parameters().node_names;
-        for (int i = 0; i < nodes; ++i)
-          std::printf("  %-14s %.3f K\n", names[static_cast<std::size_t>(i)].c_str(),
-                      result.fit_rmse_c[i]);
-        for (const auto& h : holdout) {
-          const auto before =
-              estimator::simulationRmse(start.model.parameters(), o.pressure_exponent, h);
-          const auto after =
-              estimator::simulationRmse(result.parameters, result.pressure_exponent, h);
-          std::printf("held out %s: RMSE per node", h.name.c_str());
-          for (int i = 0; i < nodes; ++i) std::printf(" %.3f->%.3f", before[i], after[i]);
-          std::printf(" K\n");
-        }
+        std::printf("\nair law: %s\n", result.law_choice.c_str());
+        for (const auto& l : result.laws)
+          std::printf("  %-16s n %.4f, f %.4f: RMSE %.4f K\n", estimator::airLawFormName(l.form),
+                      l.law.exponent, l.law.floor, l.rmse_c);
         std::printf(
-            "pressure exponent %.4f (set pressure_exponent in the campaign's [estimator] for the "
-            "Kalman filter)\n",
-            result.pressure_exponent);
-        if (auto out = args.value("out")) {
-          estimator::ModelFile file{"identified", "tvac-bench identify from " + args.positional(0),
-                                    estimator::ThermalModel(result.parameters)};
-          estimator::saveModelFile(file, *out);
-          std::cout << "model written to " << *out << "\n";
+            "data noise as weighted %.4f K (residuals correlated over %.1f samples: %.0f "
+            "effective samples)\n",
+            result.noise_sd_c, result.autocorrelation_samples, result.effective_samples);
+        std::printf("simulation RMSE over the fitted runs: %.3f -> %.3f K\n", result.start_rmse_c,
+                    result.final_rmse_c);
+        const auto& node_names = start.model.parameters().node_names;
+        estimator::FitRecord record;
+        record.runs = names(fit);
+        record.holdout = names(holdout);
+        record.law = result.law_choice;
+        for (const auto& e : result.estimates)
+          record.parameters.push_back({e.name, e.start, e.value, e.sd, e.flag});
+        for (int i = 0; i < nodes; ++i) {
+          std::printf("  %-14s %.3f K\n", node_names[static_cast<std::size_t>(i)].c_str(),
+                      result.fit_rmse_c[i]);
+          record.nodes.push_back({node_names[static_cast<std::size_t>(i)], result.fit_rmse_c[i],
+                                  std::nullopt, std::nullopt});
         }
-        return cli::kExitOk;
+        // Held out: the fitted model against the prior (the start model with its own law, or
+        // the exponent identify started from), node by node, over every held-out sample.
+        std::vector<std::string> worse;
+        if (!holdout.empty()) {
+          auto prior = start.model.parameters();
+          const auto prior_law =
+              prior.air_law.value_or(estimator::AirLaw{o.pressure_exponent, 0.0});
+          Eigen::VectorXd before = Eigen::VectorXd::Zero(nodes), after = before;
+          double total = 0.0;
+          for (const auto& h : holdout) {
+            const auto b = estimator::simulationRmse(prior, prior_law, h);
+            const auto a =
+                estimator::simulationRmse(result.parameters, *result.parameters.air_law, h);
+            std::printf("held out %s: RMSE per node, prior -> fitted:", h.name.c_str());
+            for (int i = 0; i < nodes; ++i) std::printf(" %.3f->%.3f", b[i], a[i]);
+            std::printf(" K\n");
+            const double w = static_cast<double>(h.node_c.size());
+            before += w * b.array().square().matrix();
+            after += w * a.array().square().matrix();
+            total += w;
+          }
+          for (int i = 0; i < nodes; ++i) {
+            auto& node = record.nodes[static_cast<std::size_t>(i)];
+            node.prior_holdout_rmse_c = std::sqrt(before[i] / total);
+            node.holdout_rmse_c = std::sqrt(after[i] / total);
+            // Worse by more than 1 %: a fit at the noise floor moves the last digit either way.
+            if (*node.holdout_rmse_c > 1.01 * *node.prior_holdout_rmse_c) {
+              char buf[160];
+              std::snprintf(buf, sizeof buf, "%s %.3f K -> %.3f K", node.name.c_str(),
+                            *node.prior_holdout_rmse_c, *node.holdout_rmse_c);
+              worse.push_back(buf);
+            }
+          }
+        }
+        if (!flagged.empty()) {
+          std::printf("\nnot pinned by these runs (the model file's comments say so too):\n");
+          for (const auto& f : flagged) std::printf("  %s\n", f.c_str());
+        }
+        if (!worse.empty()) {
+          std::fprintf(stderr,
+                       "\nWORSE THAN THE PRIOR on held-out runs, node by node (RMSE prior -> "
+                       "fitted):\n");
+          for (const auto& w : worse) std::fprintf(stderr, "  %s\n", w.c_str());
+          std::fprintf(stderr,
+                       "the fit does not generalise to the held-out runs; fit on runs that excite "
+                       "these nodes, or pass --accept-worse to keep it anyway\n");
+        }
+        const bool refused = !worse.empty() && !args.flag("accept-worse");
+        if (auto out = args.value("out")) {
+          if (refused) {
+            std::fprintf(stderr, "model not written to %s\n", out->c_str());
+          } else {
+            estimator::ModelFile file{"identified",
+                                      "tvac-bench identify from " + args.positional(0),
+                                      estimator::ThermalModel(result.parameters), record};
+            estimator::saveModelFile(file, *out);
+            std::cout << "model written to " << *out
+                      << " (with its air law; --model uses it as it is)\n";
+          }
+        }
+        return refused ? cli::kExitFailure : cli::kExitOk;
       }};
 }
 

@@ -63,6 +63,7 @@ Command replayCommand() {
             }
             const auto model = modelFrom(args);
             checkGainFits(args, options.estimator.gain_w_per_k_s, model);
+            checkAirLawFlag(args, model);
             const auto result = bench::replayLog(log, model.model, options);
             if (args.flag("json")) {
               std::cout << bench::toJson({result}, options.estimator, options.settle_s);

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <charconv>
 #include <cmath>
+#include <cstdio>
 
 #include "bench/identify_data.h"
 #include "bench/replay.h"
@@ -70,6 +71,16 @@ void checkGainFits(const Options& o, const Eigen::VectorXd& gain, const estimato
   if (gain.size() != 1 && gain.size() != m.model.size()) {
     o.fail("--gain has " + std::to_string(gain.size()) + " values; give one, or one per node (" +
            std::to_string(m.model.size()) + " for " + m.name + ")");
+  }
+}
+
+void checkAirLawFlag(const Options& o, const estimator::ModelFile& m) {
+  const auto& law = m.model.parameters().air_law;
+  if (law && o.given("kf-pressure-exponent")) {
+    char buf[200];
+    std::snprintf(buf, sizeof buf, "exponent %.4g, floor %.4g", law->exponent, law->floor);
+    o.fail("--kf-pressure-exponent: the model " + m.name + " carries its own air law (" + buf +
+           "), which the filter uses; the flag is for models without one");
   }
 }
 

@@ -50,6 +50,8 @@ estimator::ModelFile modelFrom(const Options& o);
 Eigen::VectorXd gainFrom(const Options& o);
 /// One gain, or one per node of the model.
 void checkGainFits(const Options& o, const Eigen::VectorXd& gain, const estimator::ModelFile& m);
+/// --kf-pressure-exponent with a model that carries its own air law is refused (the law wins).
+void checkAirLawFlag(const Options& o, const estimator::ModelFile& m);
 bench::ReplayOptions replayFrom(const Options& o);
 /// What declareEstimatorTuning() declared, into r (its estimator's name untouched).
 void tuningFrom(const Options& o, bench::ReplayOptions& r);

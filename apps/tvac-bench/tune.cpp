@@ -33,6 +33,7 @@ Command tuneCommand() {
       },
       [](const Options& args) {
         const auto model = modelFrom(args);
+        checkAirLawFlag(args, model);
         const auto ro = replayFrom(args);
         const auto runs = runsFrom(args, {args.positional(0)}, "also", model.model.size());
         const auto holdout = runsFrom(args, {}, "holdout", model.model.size());
@@ -64,7 +65,8 @@ Command tuneCommand() {
           std::ofstream f(*out);
           f << "# tuned by tvac-bench tune on " << args.positional(0) << ": J " << r.start_cost_c
             << " -> " << r.cost_c << " K\n"
-            << bench::estimatorToml(r.settings, args.value("model", ""));
+            << bench::estimatorToml(r.settings, args.value("model", ""),
+                                    model.model.parameters().air_law.has_value());
           f.close();
           if (!f) throw InputError(*out, 0, "", "cannot write the tuned settings");
           std::cout << "settings written to " << *out

@@ -20,13 +20,45 @@ constexpr std::string_view kFormat = "tvac-model/1";
 constexpr Range kCapacity{1e-2, 1e7, "J/K"};
 constexpr Range kConductance{0.0, 1e4, "W/K"};
 constexpr std::size_t kMaxNodes = 32;
+constexpr Range kExponent{0.0, 2.0, ""};
+constexpr Range kFloor{0.0, 1.0, ""};
+constexpr Range kRmse{0.0, 1e4, "K"};
+
+FitRecord parseFit(const toml::Table& t, const std::map<std::string, int>& nodes) {
+  t.rejectUnknownKeys({"runs", "holdout", "law", "parameter", "node"});
+  FitRecord fit;
+  if (t.has("runs")) fit.runs = t.stringArray("runs");
+  if (t.has("holdout")) fit.holdout = t.stringArray("holdout");
+  fit.law = t.optionalString("law").value_or("");
+  for (const auto& q : t.tableArray("parameter")) {
+    q.rejectUnknownKeys({"name", "prior", "value", "sd", "flag"});
+    fit.parameters.push_back({q.string("name"), q.number("prior"), q.number("value"),
+                              q.optionalNumber("sd", Range{0.0, 1e12, ""}).value_or(std::nan("")),
+                              q.optionalString("flag").value_or("")});
+  }
+  for (const auto& q : t.tableArray("node")) {
+    q.rejectUnknownKeys({"name", "fit_rmse_c", "holdout_rmse_c", "prior_holdout_rmse_c"});
+    FitRecord::Node node{q.string("name"), q.number("fit_rmse_c", kRmse),
+                         q.optionalNumber("holdout_rmse_c", kRmse),
+                         q.optionalNumber("prior_holdout_rmse_c", kRmse)};
+    if (!nodes.count(node.name)) q.fail("name", "names no [[node]]: '" + node.name + "'");
+    fit.nodes.push_back(std::move(node));
+  }
+  return fit;
+}
+
+std::string stringArray(const std::vector<std::string>& v) {
+  std::string out = "[";
+  for (std::size_t i = 0; i < v.size(); ++i) out += (i ? ", " : "") + toml::quote(v[i]);
+  return out + "]";
+}
 
 }  // namespace
 
 ModelFile parseModelFile(std::string_view text, const std::string& file) {
   const auto doc = toml::Document::fromString(text, file);
   const auto root = doc.root();
-  root.rejectUnknownKeys({"format", "model", "node", "link"});
+  root.rejectUnknownKeys({"format", "model", "node", "link", "air_law", "fit"});
   if (auto f = root.optionalString("format"); f && *f != kFormat) {
     root.fail("format",
               "unsupported format '" + *f + "'; this version reads '" + std::string(kFormat) + "'");
@@ -86,9 +118,17 @@ ModelFile parseModelFile(std::string_view text, const std::string& file) {
     p.conductance_w_per_k(i, j) = p.conductance_w_per_k(j, i) = g;
   }
   p.heater_node = nodeIndex(model, "heater_node", model.string("heater_node"));
+  if (const auto law = root.optionalTable("air_law")) {
+    law->rejectUnknownKeys({"exponent", "floor"});
+    p.air_law = AirLaw{law->number("exponent", kExponent),
+                       law->optionalNumber("floor", kFloor).value_or(0.0)};
+  }
+  std::optional<FitRecord> fit;
+  if (const auto t = root.optionalTable("fit")) fit = parseFit(*t, index);
   try {
     return ModelFile{model.optionalString("name").value_or(""),
-                     model.optionalString("source").value_or(""), ThermalModel(std::move(p))};
+                     model.optionalString("source").value_or(""), ThermalModel(std::move(p)),
+                     std::move(fit)};
   } catch (const std::invalid_argument& e) {
     throw InputError(file, 0, "", e.what());
   }
@@ -122,6 +162,33 @@ std::string formatModelFile(const ModelFile& file) {
       out << "\n[[link]]\nbetween = [" << toml::quote(p.node_names[i]) << ", "
           << toml::quote(p.node_names[j]) << "]\n"
           << "conductance_w_per_k = " << exactText(p.conductance_w_per_k(i, j)) << "\n";
+    }
+  }
+  if (const auto& law = p.air_law) {
+    out << "\n# The air conductances scale as g4 (floor + (1 - floor) (p / 101.325 "
+           "kPa)^exponent).\n"
+        << "[air_law]\nexponent = " << exactText(law->exponent) << "\n"
+        << "floor = " << exactText(law->floor) << "\n";
+  }
+  if (const auto& fit = file.fit) {
+    out << "\n# What the identification saw (tvac-bench identify; docs/estimator.md, section 7).\n";
+    for (const auto& q : fit->parameters)
+      if (!q.flag.empty()) out << "# NOTE: " << q.name << " is " << q.flag << "\n";
+    out << "[fit]\nruns = " << stringArray(fit->runs) << "\n"
+        << "holdout = " << stringArray(fit->holdout) << "\n"
+        << "law = " << toml::quote(fit->law) << "\n";
+    for (const auto& q : fit->parameters) {
+      out << "\n[[fit.parameter]]\nname = " << toml::quote(q.name) << "\n"
+          << "prior = " << exactText(q.prior) << "\nvalue = " << exactText(q.value) << "\n"
+          << (std::isfinite(q.sd) ? "sd = " + exactText(q.sd) + "\n" : "");
+      if (!q.flag.empty()) out << "flag = " << toml::quote(q.flag) << "\n";
+    }
+    for (const auto& q : fit->nodes) {
+      out << "\n[[fit.node]]\nname = " << toml::quote(q.name) << "\n"
+          << "fit_rmse_c = " << exactText(q.fit_rmse_c) << "\n";
+      if (q.holdout_rmse_c) out << "holdout_rmse_c = " << exactText(*q.holdout_rmse_c) << "\n";
+      if (q.prior_holdout_rmse_c)
+        out << "prior_holdout_rmse_c = " << exactText(*q.prior_holdout_rmse_c) << "\n";
     }
   }
   return out.str();

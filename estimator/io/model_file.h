@@ -2,17 +2,42 @@
 /// Thermal model files (TOML, format "tvac-model/1"; docs/formats.md). Every error names the
 /// file, line and field.
 
+#include <optional>
 #include <string>
 #include <string_view>
+#include <vector>
 
 #include "estimator/thermal_model.h"
 
 namespace tvac::estimator {
 
+/// What an identification left in the model file ([fit], docs/formats.md): the evidence a
+/// reader needs to judge the numbers, kept through a read and a write.
+struct FitRecord {
+  std::vector<std::string> runs;     ///< fitted on
+  std::vector<std::string> holdout;  ///< validated on
+  std::string law;                   ///< which air law was chosen, and why
+  struct Parameter {
+    std::string name;  ///< as identify prints it, e.g. "g4 surface (W/K)"
+    double prior = 0.0, value = 0.0;
+    double sd = 0.0;   ///< NaN when the fit could not tell (written as no sd)
+    std::string flag;  ///< "at its bound", "sd larger than its value", or empty
+  };
+  std::vector<Parameter> parameters;
+  struct Node {
+    std::string name;
+    double fit_rmse_c = 0.0;
+    /// Simulation RMSE over the held-out runs with the fitted model and with the prior.
+    std::optional<double> holdout_rmse_c, prior_holdout_rmse_c;
+  };
+  std::vector<Node> nodes;
+};
+
 struct ModelFile {
   std::string name;    ///< [model].name
   std::string source;  ///< [model].source: where the numbers come from
-  ThermalModel model;
+  ThermalModel model;  ///< with its air law when the file has [air_law]
+  std::optional<FitRecord> fit;
 };
 
 /// Parses model text; `file` names it in messages.

@@ -6,6 +6,7 @@
 #include <fstream>
 
 #include "common/input_error.h"
+#include "estimator/io/model_file.h"
 #include "estimator/settings.h"
 
 namespace tvac::bench {
@@ -186,6 +187,36 @@ TEST(Campaign, AMissingProfileNamesTheCampaignLineAndTheProfile) {
     EXPECT_EQ(e.field(), "test[1].profile");
     EXPECT_NE(std::string(e.what()).find("/tmp/dir/nope.toml"), std::string::npos) << e.what();
   }
+}
+
+}  // namespace
+}  // namespace tvac::bench
+
+namespace tvac::bench {
+namespace {
+
+// A model that carries its air law (an identified one) and a pressure_exponent beside it: the
+// setting would be silently ignored, so the campaign is refused naming the field; tune's
+// [estimator] table leaves the setting out for such a model, and that campaign loads.
+TEST(Campaign, APressureExponentBesideAModelWithItsOwnAirLawIsRefused) {
+  auto p = estimator::ThermalModel::paperTable3().parameters();
+  p.air_law = estimator::AirLaw{0.41, 0.1};
+  const auto path = (std::filesystem::path(testing::TempDir()) / "with-law.toml").string();
+  estimator::saveModelFile({"with-law", "test", estimator::ThermalModel(p), std::nullopt}, path);
+  estimator::EstimatorSettings kalman;
+  kalman.name = "kalman";
+  const auto with = estimatorToml(kalman, path);
+  try {
+    (void)parseCampaign(campaign(with), "c.toml");
+    FAIL() << "accepted";
+  } catch (const InputError& e) {
+    EXPECT_EQ(e.field(), "estimator.pressure_exponent") << e.what();
+    EXPECT_NE(std::string(e.what()).find("carries its own air law"), std::string::npos);
+  }
+  const auto without = estimatorToml(kalman, path, true);
+  EXPECT_EQ(without.find("pressure_exponent"), std::string::npos);
+  const auto c = parseCampaign(campaign(without), "c.toml");
+  EXPECT_EQ(*c.model.model.parameters().air_law, *p.air_law);
 }
 
 }  // namespace

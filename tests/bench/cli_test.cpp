@@ -184,3 +184,59 @@ TEST(SimCli, AFaultFileWithATypoNamesFileLineAndField) {
 }
 
 }  // namespace
+
+namespace {
+
+std::string slurp(const std::string& path) {
+  std::ifstream in(path);
+  return std::string(std::istreambuf_iterator<char>(in), {});
+}
+
+// identify as a user meets it: a fit on a run with heat the model does not know (Test III's
+// 0.5 W on the twin) of a payload that is exactly the prior (no mismatch) predicts the held-out
+// Test II worse on every node; identify says so, writes nothing and exits 1, and writes the model
+// with --accept-worse. The model file carries its air law and fit, so replay with --model alone
+// is the calibrated filter: bit for bit the same as the law given by hand to a model without it,
+// and --kf-pressure-exponent beside such a model is refused.
+TEST(Cli, IdentifyRefusesAFitWorseThanItsPriorAndItsModelCarriesTheLaw) {
+  const auto dir = temp("cli-identify");
+  std::filesystem::remove_all(dir);
+  for (const char* p : {"test2", "test3"}) {
+    const auto r =
+        run(std::string("simulate builtin:") + p + " --out " + dir + " --mismatch 0 --seed 2");
+    ASSERT_EQ(r.code, 0) << r.output;
+  }
+  const auto model = dir + "/fitted.toml";
+  const auto fit =
+      "identify " + dir + "/test3.csv --holdout " + dir + "/test2.csv --law power --out " + model;
+  auto r = run(fit);
+  EXPECT_EQ(r.code, 1) << r.output;
+  EXPECT_NE(r.output.find("WORSE THAN THE PRIOR"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("model not written to " + model), std::string::npos) << r.output;
+  EXPECT_FALSE(std::filesystem::exists(model));
+  r = run(fit + " --accept-worse");
+  ASSERT_EQ(r.code, 0) << r.output;
+  const auto text = slurp(model);
+  EXPECT_NE(text.find("[air_law]"), std::string::npos) << text;
+  EXPECT_NE(text.find("prior_holdout_rmse_c"), std::string::npos) << text;
+
+  // The same numbers without [air_law] and [fit], the exponent given by hand.
+  const auto law_at = text.find("\n# The air conductances scale");
+  ASSERT_NE(law_at, std::string::npos);
+  const auto bare = dir + "/bare.toml";
+  std::ofstream(bare) << text.substr(0, law_at + 1);
+  const auto exponent_at = text.find("exponent = ", law_at);
+  const auto exponent =
+      text.substr(exponent_at + 11, text.find('\n', exponent_at) - exponent_at - 11);
+  const auto replay = "replay " + dir + "/test2.csv --estimator kalman --json --model ";
+  const auto with_law = run(replay + model);
+  const auto by_hand = run(replay + bare + " --kf-pressure-exponent " + exponent);
+  ASSERT_EQ(with_law.code, 0) << with_law.output;
+  ASSERT_EQ(by_hand.code, 0) << by_hand.output;
+  EXPECT_EQ(with_law.output, by_hand.output);
+  r = run(replay + model + " --kf-pressure-exponent 0.3");
+  EXPECT_EQ(r.code, 2) << r.output;
+  EXPECT_NE(r.output.find("carries its own air law"), std::string::npos) << r.output;
+}
+
+}  // namespace

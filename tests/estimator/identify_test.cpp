@@ -10,6 +10,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
 
 #include "estimator/identify/tune.h"
 #include "estimator/settings.h"
@@ -53,13 +54,15 @@ TEST(Identify, RecoversTheSimulatedPayloadsParametersAndPredictsAHeldOutRun) {
   // The pressure law is known here (the twin's); fitting it too is the next test.
   IdentificationOptions options;
   options.fit_pressure_exponent = false;
+  options.law = AirLawForm::kPower;
   const auto result = identifyModel(ThermalModel::paperTable3(), fit, options);
   EXPECT_LT(result.final_rmse_c, 0.5 * result.start_rmse_c) << result.solver_report;
   // The fit is at the noise floor (0.1 K sensor noise, 0.0625 K steps).
   EXPECT_LT(result.final_rmse_c, 0.2) << result.solver_report;
   // Held out: the fitted model predicts Test II far better than the starting one.
-  const auto before = simulationRmse(ThermalModel::paperTable3().parameters(), 0.317, held_out);
-  const auto after = simulationRmse(result.parameters, result.pressure_exponent, held_out);
+  const auto before =
+      simulationRmse(ThermalModel::paperTable3().parameters(), AirLaw{0.317, 0.0}, held_out);
+  const auto after = simulationRmse(result.parameters, *result.parameters.air_law, held_out);
   EXPECT_LT(after.maxCoeff(), 0.3) << after.transpose();
   EXPECT_LT(after.maxCoeff(), 0.5 * before.maxCoeff()) << before.transpose();
   // What a 30-minute run determines comes back close to the truth: every capacity and the air
@@ -101,12 +104,155 @@ TEST(Identify, ThePressureExponentIsFittedToWithinItsUncertainty) {
   config.seed = 3;
   const auto result =
       identifyModel(ThermalModel::paperTable3(), {twinRun(excitingProfile(), config)});
+  // The twin's law is a pure power law: the evidence chooses it over the radiative floor.
+  EXPECT_EQ(result.laws.front().form, AirLawForm::kPower) << result.law_choice;
   const auto& n = result.estimates.back();
   EXPECT_EQ(n.name, "n (pressure exponent)");
   EXPECT_GT(n.sd, 0.0);
   EXPECT_LT(n.sd, 0.05);
   EXPECT_NEAR(n.value, config.air_pressure_exponent, std::max(3.0 * n.sd, 0.05));
   EXPECT_LT(result.final_rmse_c, 0.2);
+}
+
+// The truth's value of each estimate, by the estimate's name (as identify names them).
+double truthOf(const ParameterEstimate& e, const ThermalParameters& truth, const AirLaw& law) {
+  const auto& names = truth.node_names;
+  auto node = [&](const std::string& name) {
+    for (std::size_t i = 0; i < names.size(); ++i)
+      if (names[i] == name) return static_cast<int>(i);
+    ADD_FAILURE() << "no node " << name;
+    return 0;
+  };
+  const auto unit = e.name.find(" (");
+  const auto what = e.name.substr(0, unit);
+  if (what == "n") return law.exponent;
+  if (what == "f") return law.floor;
+  const auto space = what.find(' ');
+  const auto kind = what.substr(0, space), rest = what.substr(space + 1);
+  if (kind == "c") return truth.capacity_j_per_k[node(rest)];
+  if (kind == "g4") return truth.air_conductance_w_per_k[node(rest)];
+  const auto dash = rest.find('-');
+  return truth.conductance_w_per_k(node(rest.substr(0, dash)), node(rest.substr(dash + 1)));
+}
+
+// The stated sd means what an sd means: over payloads drawn 20 % around the prior, about 68 %
+// of the parameters lie within 1 sd of the truth and nearly all within 2 sd (the MAP estimate's
+// posterior covariance, the data weighted by the noise the fit finds). 4 payloads x 15
+// parameters; a binomial at 68 % gives 0.56-0.80 for 95 % of such draws.
+TEST(Identify, TheStatedUncertaintiesCoverTheTruthAsOftenAsTheySay) {
+  int within1 = 0, within2 = 0, total = 0;
+  for (std::uint64_t seed = 11; seed <= 14; ++seed) {
+    twin::TwinConfig config;
+    config.seed = seed;
+    config.mismatch = 0.2;
+    const auto truth = twin::perturbedParameters(ThermalModel::paperTable3().parameters(),
+                                                 config.mismatch, config.seed);
+    IdentificationOptions options;
+    options.law = AirLawForm::kPower;
+    const auto result =
+        identifyModel(ThermalModel::paperTable3(), {twinRun(excitingProfile(), config)}, options);
+    for (const auto& e : result.estimates) {
+      const double t = truthOf(e, truth, AirLaw{config.air_pressure_exponent, 0.0});
+      const double z = (e.value - t) / e.sd;
+      std::printf("seed %2lu %-30s truth %10.5g fit %10.5g sd %9.2g z %+6.2f\n",
+                  static_cast<unsigned long>(seed), e.name.c_str(), t, e.value, e.sd, z);
+      ++total;
+      within1 += std::abs(z) <= 1.0;
+      within2 += std::abs(z) <= 2.0;
+    }
+  }
+  const double f1 = static_cast<double>(within1) / total, f2 = static_cast<double>(within2) / total;
+  std::printf("within 1 sd: %.2f, within 2 sd: %.2f of %d\n", f1, f2, total);
+  EXPECT_GE(f1, 0.5);
+  EXPECT_LE(f1, 0.9);
+  EXPECT_GE(f2, 0.85);
+}
+
+// A profile of 300 s ramps to each (temperature, pressure), each followed by a 300 s soak, with a
+// 3 W heater pulse at 700 s: the air links excited at the pressures given.
+profiles::Profile swings(const std::vector<std::pair<double, double>>& targets,
+                         const std::string& name) {
+  std::string text = "format = \"tvac-profile/1\"\n[profile]\nname = \"" + name +
+                     "\"\nstart_temperature_c = 20.0\nstart_pressure_kpa = 100.0\n"
+                     "[chamber]\nmin_temperature_c = -40.0\nmin_pressure_kpa = 1.0\n";
+  char buf[256];
+  for (const auto& [t, p] : targets) {
+    std::snprintf(buf, sizeof buf,
+                  "[[segment]]\ntype = \"ramp\"\nname = \"to %g C %g kPa\"\ntemperature_c = %g\n"
+                  "pressure_kpa = %g\nduration_s = 300\n"
+                  "[[segment]]\ntype = \"soak\"\nname = \"at %g C %g kPa\"\nduration_s = 300\n",
+                  t, p, t, p, t, p);
+    text += buf;
+  }
+  text +=
+      "[[disturbance]]\ntype = \"heater_power\"\nstart_s = 700\nduration_s = 120\n"
+      "power_w = 3.0\n";
+  return profiles::parseProfile(text, name);
+}
+
+// A parameter the runs cannot inform stays at its prior, with the prior's spread: at one pressure
+// (100 kPa throughout) the air law's exponent changes the air links by under 2 % for any n the
+// prior allows. What the run does inform (every capacity) is pinned far tighter than the prior.
+TEST(Identify, AParameterTheDataCannotInformStaysAtItsPrior) {
+  twin::TwinConfig config;
+  config.seed = 3;
+  config.mismatch = 0.2;
+  IdentificationOptions options;
+  options.law = AirLawForm::kPower;
+  const auto result = identifyModel(
+      ThermalModel::paperTable3(),
+      {twinRun(swings({{-30, 100}, {10, 100}, {-20, 100}}, "one pressure"), config)}, options);
+  const auto& n = result.estimates.back();
+  ASSERT_EQ(n.name, "n (pressure exponent)");
+  std::printf("n %.4f +- %.4f (prior %.3f +- %.3f)\n", n.value, n.sd, n.start, n.prior_sd);
+  EXPECT_NEAR(n.value, n.start, 0.3 * n.prior_sd);
+  EXPECT_GT(n.sd, 0.7 * n.prior_sd);
+  EXPECT_LE(n.sd, 1.0001 * n.prior_sd);  // the data never make it less certain
+  for (const auto& e : result.estimates) {
+    if (e.name.rfind("c ", 0) == 0) {
+      EXPECT_LT(e.sd, 0.3 * e.prior_sd) << e.name;
+    }
+  }
+}
+
+// Between 20 and 100 kPa (Tests I-III) a radiative floor and a pure power law with its own
+// exponent are the same curve within 2 %: with the floor in the truth (g4 (0.3 + 0.7
+// (p/p0)^0.5)), the evidence keeps the simpler power law there, and its fitted curve follows the
+// truth's. Down to 2 kPa they part (0.35 against 0.18 of g4), and there the evidence chooses the
+// floor, whose floor and exponent come back within their stated uncertainty.
+TEST(Identify, TheEvidenceChoosesTheRadiativeFloorOnlyWhereTheRunsCanTellIt) {
+  twin::TwinConfig config;
+  config.seed = 3;
+  config.air_pressure_floor = 0.3;
+  config.air_pressure_exponent = 0.5;
+  const AirLaw truth{0.5, 0.3};
+  {
+    const auto result =
+        identifyModel(ThermalModel::paperTable3(), {twinRun(excitingProfile(), config)});
+    ASSERT_EQ(result.laws.size(), 2u);
+    std::printf("20-100 kPa: %s\n", result.law_choice.c_str());
+    EXPECT_EQ(result.laws[0].form, AirLawForm::kPower) << result.law_choice;
+    for (double p : {20.0, 35.0, 50.0, 75.0, 100.0}) {
+      EXPECT_NEAR(result.parameters.air_law->factor(p), truth.factor(p), 0.02 * truth.factor(p))
+          << p << " kPa";
+    }
+  }
+  const auto result = identifyModel(
+      ThermalModel::paperTable3(),
+      {twinRun(swings({{-30, 100}, {10, 2}, {-20, 2}, {15, 20}}, "to 2 kPa"), config)});
+  ASSERT_EQ(result.laws.size(), 2u);
+  EXPECT_EQ(result.laws[0].form, AirLawForm::kFloor) << result.law_choice;
+  EXPECT_LT(result.laws[0].rmse_c, result.laws[1].rmse_c);
+  const auto& law = *result.parameters.air_law;
+  double sd_f = 0, sd_n = 0;
+  for (const auto& e : result.estimates) {
+    if (e.name.rfind("f ", 0) == 0) sd_f = e.sd;
+    if (e.name.rfind("n ", 0) == 0) sd_n = e.sd;
+  }
+  std::printf("to 2 kPa: %s; f %.3f +- %.3f, n %.3f +- %.3f\n", result.law_choice.c_str(),
+              law.floor, sd_f, law.exponent, sd_n);
+  EXPECT_NEAR(law.floor, 0.3, 3.0 * sd_f);
+  EXPECT_NEAR(law.exponent, 0.5, 3.0 * sd_n);
 }
 
 TEST(Identify, ARunWithoutTheReferenceIsRefusedWithItsName) {

@@ -436,3 +436,36 @@ TEST(Kalman, TheSmootherLeavesOutTheSensorTheFilterFoundStuck) {
 
 }  // namespace
 }  // namespace tvac::estimator
+
+namespace tvac::estimator {
+namespace {
+
+// A model that carries its air law (an identified one) drives the filter with it, whatever the
+// settings' pressure_exponent says: the same estimates, bit for bit, as the same model without a
+// law and the exponent given as a setting; and a radiative floor changes them.
+TEST(Kalman, AModelsOwnAirLawIsTheOneTheFilterUses) {
+  auto bare = ThermalModel::paperTable3().parameters();
+  auto with_law = bare;
+  with_law.air_law = AirLaw{0.47, 0.0};
+  KalmanSettings by_setting;
+  by_setting.pressure_exponent = 0.47;
+  KalmanSettings ignored;
+  ignored.pressure_exponent = 0.1;  // not used: the model has its law
+  KalmanT4Estimator a(ThermalModel(bare), by_setting, 4.0);
+  KalmanT4Estimator b(ThermalModel(with_law), ignored, 4.0);
+  auto floored = with_law;
+  floored.air_law->floor = 0.3;
+  KalmanT4Estimator c(ThermalModel(floored), ignored, 4.0);
+  double largest_floor_change = 0.0;
+  for (int k = 0; k < 200; ++k) {
+    const double p = 100.0 - 0.4 * k;  // 100 -> 20 kPa
+    Eigen::VectorXd y = Eigen::VectorXd::Constant(4, 20.0 - 0.01 * k);
+    const double ea = a.step(0.0, y, p), eb = b.step(0.0, y, p), ec = c.step(0.0, y, p);
+    ASSERT_EQ(ea, eb) << k;
+    largest_floor_change = std::max(largest_floor_change, std::abs(ec - eb));
+  }
+  EXPECT_GT(largest_floor_change, 0.1);
+}
+
+}  // namespace
+}  // namespace tvac::estimator

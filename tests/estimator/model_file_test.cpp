@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 
@@ -61,6 +62,55 @@ TEST(ModelFile, SavedModelLoadsBackToTheSameNumbers) {
             f.model.parameters().air_conductance_w_per_k);
   EXPECT_EQ(back.model.parameters().heater_node, 0);
   EXPECT_EQ(back.source, f.source);
+}
+
+// An identified model keeps everything the estimator needs and what the fit saw: the air law
+// (the radiative floor too) and the [fit] record, exactly, through a write and a read; an sd the
+// fit could not tell stays unknown.
+TEST(ModelFile, AnIdentifiedModelKeepsItsAirLawAndItsFit) {
+  auto p = defaultModelFile().model.parameters();
+  p.air_law = AirLaw{0.4731234567891234, 0.2718281828459045};
+  FitRecord fit;
+  fit.runs = {"test1.csv", "rec.db:3"};
+  fit.holdout = {"test2.csv"};
+  fit.law = "radiative floor (BIC -1 against 2)";
+  fit.parameters = {{"c heater (J/K)", 1.28, 1.3456789, 0.0123, ""},
+                    {"g4 heater (W/K)", 2.63e-4, 2.1e-4, 3.3e-4, "sd larger than its value"},
+                    {"f (radiative floor)", 0.2, 0.27, std::nan(""), "sd unknown"}};
+  fit.nodes = {{"heater", 0.101, 0.2, 0.3}, {"surface", 0.05, std::nullopt, std::nullopt}};
+  const ModelFile f{"identified", "unit test", ThermalModel(p), fit};
+  const auto text = formatModelFile(f);
+  EXPECT_NE(text.find("# NOTE: g4 heater (W/K) is sd larger than its value"), std::string::npos)
+      << text;
+  const auto back = parseModelFile(text, "m.toml");
+  ASSERT_TRUE(back.model.parameters().air_law.has_value());
+  EXPECT_EQ(*back.model.parameters().air_law, *p.air_law);
+  ASSERT_TRUE(back.fit.has_value());
+  const auto& b = *back.fit;
+  EXPECT_EQ(b.runs, fit.runs);
+  EXPECT_EQ(b.holdout, fit.holdout);
+  EXPECT_EQ(b.law, fit.law);
+  ASSERT_EQ(b.parameters.size(), 3u);
+  for (std::size_t i = 0; i < 3; ++i) {
+    EXPECT_EQ(b.parameters[i].name, fit.parameters[i].name);
+    EXPECT_EQ(b.parameters[i].prior, fit.parameters[i].prior);
+    EXPECT_EQ(b.parameters[i].value, fit.parameters[i].value);
+    EXPECT_EQ(b.parameters[i].flag, fit.parameters[i].flag);
+  }
+  EXPECT_EQ(b.parameters[1].sd, 3.3e-4);
+  EXPECT_TRUE(std::isnan(b.parameters[2].sd));
+  ASSERT_EQ(b.nodes.size(), 2u);
+  EXPECT_EQ(b.nodes[0].holdout_rmse_c, 0.2);
+  EXPECT_EQ(b.nodes[0].prior_holdout_rmse_c, 0.3);
+  EXPECT_FALSE(b.nodes[1].holdout_rmse_c.has_value());
+  // A model without a law stays without one (the estimator's setting decides then).
+  EXPECT_FALSE(parseModelFile(tableText(), "m.toml").model.parameters().air_law.has_value());
+  // The law's numbers are checked like every other.
+  expectError(tableText() + "[air_law]\nexponent = 2.5\n", 17, "air_law.exponent", "2.5");
+  expectError(tableText() + "[air_law]\nexponent = 0.3\nfloor = -0.1\n", 18, "air_law.floor",
+              "-0.1");
+  expectError(tableText() + "[fit]\n[[fit.node]]\nname = \"c\"\nfit_rmse_c = 0.1\n", 18,
+              "fit.node[1].name", "'c'");
 }
 
 TEST(ModelFile, ParsesATwoNodeModel) {

@@ -147,31 +147,32 @@ TEST(Calibration, IdentifiedAndTunedTheKalmanFilterMeetsTheTargetsOnTestsOneToTh
   const auto t1 = std::chrono::steady_clock::now();
   estimator::EstimatorSettings start;
   start.name = "kalman";
-  start.kalman.pressure_exponent = identified.pressure_exponent;
+  start.kalman.pressure_exponent = identified.parameters.air_law->exponent;
   const estimator::ThermalModel model(identified.parameters);
   const auto tuned = estimator::tuneEstimator(model, start, tune);
   const auto t2 = std::chrono::steady_clock::now();
   std::cout << "identify " << std::chrono::duration<double>(t1 - t0).count() << " s (fit "
             << identified.start_rmse_c << " -> " << identified.final_rmse_c << " K, n "
-            << identified.pressure_exponent << "), tune "
-            << std::chrono::duration<double>(t2 - t1).count() << " s (J " << tuned.start_cost_c
-            << " -> " << tuned.cost_c << " K)\n";
+            << identified.parameters.air_law->exponent << ", " << identified.law_choice
+            << "), tune " << std::chrono::duration<double>(t2 - t1).count() << " s (J "
+            << tuned.start_cost_c << " -> " << tuned.cost_c << " K)\n";
   EXPECT_LT(identified.final_rmse_c, 0.15);  // the sensors' noise floor is 0.1 K
-  EXPECT_NEAR(identified.pressure_exponent, options.world.twin.air_pressure_exponent, 0.03);
+  EXPECT_NEAR(identified.parameters.air_law->exponent, options.world.twin.air_pressure_exponent,
+              0.03);
 
-  // 4. The same payload measured again, with the calibrated filter.
+  // 4. The same payload measured again, with the calibrated filter (the model file carries the
+  // fitted air law: no pressure_exponent beside it).
   const auto model_path = tmp("calibration-identified.toml");
-  estimator::saveModelFile({"identified", "calibration test", model}, model_path);
+  estimator::saveModelFile({"identified", "calibration test", model, std::nullopt}, model_path);
   const auto& kf = tuned.settings.kalman;
   char estimator[1024];
   std::snprintf(estimator, sizeof estimator,
-                "[estimator]\nname = \"kalman\"\nmodel = \"%s\"\npressure_exponent = %.17g\n"
+                "[estimator]\nname = \"kalman\"\nmodel = \"%s\"\n"
                 "node_noise_k2_per_s = %.17g\nrate_noise_k2_per_s3 = %.17g\n"
                 "bias_noise_w2_per_s = %.17g\nmanoeuvre_rate_noise_k2_per_s3 = %.17g\n"
                 "mode_switch_per_s = %.17g\n",
-                model_path.c_str(), kf.pressure_exponent, kf.node_noise_k2_per_s,
-                kf.rate_noise_k2_per_s3, kf.bias_noise_w2_per_s, kf.manoeuvre_rate_noise_k2_per_s3,
-                kf.mode_switch_per_s);
+                model_path.c_str(), kf.node_noise_k2_per_s, kf.rate_noise_k2_per_s3,
+                kf.bias_noise_w2_per_s, kf.manoeuvre_rate_noise_k2_per_s3, kf.mode_switch_per_s);
   options.world.noise_seed = 2;
   const auto second = tmp("calibration-calibrated.db");
   runTestsOneToThree(options, estimator, second, "cal-second");
