@@ -67,9 +67,20 @@ struct Series {
 };
 
 Series runEstimator(const std::string& name, const SuiteOptions& options,
-                    const estimator::ThermalModel& model, double period_s,
-                    const std::vector<twin::TwinSample>& samples) {
+                    const estimator::ThermalModel& model, const estimator::ThermalModel& truth,
+                    double period_s, const std::vector<twin::TwinSample>& samples) {
   Series out;
+  if (name == "oracle") {  // the Kalman filter given the payload's own parameters and air law
+    auto settings = options.settings;
+    settings.name = "kalman";
+    const auto est = estimator::makeEstimator(settings, truth, period_s);
+    SampleFeed feed(truth.size(), true);
+    for (const auto& s : samples) {
+      feed.take(s.node_c.data(), s.heater_w);
+      out.estimate.push_back(est->step(feed.heater(), feed.nodes(), s.pressure_kpa));
+    }
+    return out;
+  }
   const int n = model.size();
   if (name == "raw") {
     SampleFeed feed(n, false);
@@ -432,7 +443,7 @@ SuiteResult runSuite(const SuiteOptions& options, const estimator::ThermalModel&
   }
   // Everything read and checked before anything runs.
   for (const auto& name : options.estimators) {
-    if (name == "raw" || name == "rts") continue;
+    if (name == "raw" || name == "rts" || name == "oracle") continue;
     auto settings = options.settings;
     settings.name = name;
     (void)estimator::makeEstimator(settings, model, 1.0);
@@ -477,6 +488,9 @@ SuiteResult runSuite(const SuiteOptions& options, const estimator::ThermalModel&
           std::vector<twin::TwinSample> samples;
           twin::runTwin(profile, model, config,
                         [&](const twin::TwinSample& s) { samples.push_back(s); });
+          auto truth_parameters = twin::perturbedParameters(model.parameters(), spread, seed);
+          truth_parameters.air_law = estimator::AirLaw{exponent, floor};
+          const estimator::ThermalModel truth(truth_parameters);
           std::vector<Series> all;
           for (std::size_t j = 0; j < options.estimators.size(); ++j) {
             ScenarioScore sc;
@@ -488,7 +502,7 @@ SuiteResult runSuite(const SuiteOptions& options, const estimator::ThermalModel&
             sc.seed = seed;
             sc.floor = floor;
             sc.exponent = exponent;
-            const auto series = runEstimator(sc.estimator, options, model, period, samples);
+            const auto series = runEstimator(sc.estimator, options, model, truth, period, samples);
             score(sc, scenario, samples, series, options.settle_s);
             by_estimator[j].push_back(sc);
             result.scores.push_back(sc);

@@ -25,8 +25,9 @@ Command suiteCommand() {
                  "the estimator's thermal model; the payloads are drawn around it (default: "
                  "builtin:table3)");
         o.repeatable("estimator", "NAME",
-                     "raw (the surface reading), physical, paper, kalman, rts (default: raw, "
-                     "physical, kalman, rts)");
+                     "raw (the surface reading), physical, paper, kalman, rts, oracle (the "
+                     "Kalman filter given each payload's own parameters and air law: what the "
+                     "bounds ask of a perfect model) (default: raw, physical, kalman, rts)");
         o.option("judge", "NAME",
                  "the estimator the bounds judge (default: kalman if run, else the first live "
                  "one)");
@@ -47,6 +48,7 @@ Command suiteCommand() {
         auto known = estimator::estimatorNames();
         known.push_back("raw");
         known.push_back("rts");
+        known.push_back("oracle");
         for (const auto& name : s.estimators) {
           if (std::find(known.begin(), known.end(), name) == known.end()) {
             std::string list;

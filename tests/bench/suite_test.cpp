@@ -156,3 +156,42 @@ TEST(Suite, TheTwinsFaultsAreWhatTheScenariosSay) {
 
 }  // namespace
 }  // namespace tvac::bench
+
+namespace tvac::bench {
+namespace {
+
+// The oracle (the Kalman filter given each payload's own parameters and air law) is what the
+// bounds ask of a perfect model: on the fault-free flights it beats the nominal filter on every
+// payload, and a payload 20 % off is no harder for it than one 5 % off (its error is the filter's
+// own, not the model's).
+TEST(Suite, TheOracleWithThePayloadsOwnModelBeatsTheNominalFilter) {
+  SuiteOptions options;
+  options.estimators = {"kalman", "oracle"};
+  options.periods_s = {1.0};
+  std::vector<Scenario> flights;
+  for (const auto& s : options.scenarios)
+    if (s.name == "Test I" || s.name == "Radiosonde" || s.name == "Pressure cycle")
+      flights.push_back(s);
+  ASSERT_EQ(flights.size(), 3u);
+  options.scenarios = flights;
+  const auto r = runSuite(options, estimator::defaultModelFile().model, [](const std::string&) {});
+  double oracle5 = 0.0, oracle20 = 0.0;
+  int n5 = 0, n20 = 0;
+  for (const auto& o : r.scores) {
+    if (o.estimator != "oracle") continue;
+    (o.spread < 0.1 ? oracle5 : oracle20) += o.settled.rmse_c;
+    ++(o.spread < 0.1 ? n5 : n20);
+    for (const auto& k : r.scores) {
+      if (k.estimator == "kalman" && k.scenario == o.scenario && k.spread == o.spread &&
+          k.seed == o.seed) {
+        EXPECT_LT(o.settled.rmse_c, k.settled.rmse_c) << o.scenario << " seed " << o.seed;
+      }
+    }
+  }
+  ASSERT_GT(n5, 0);
+  ASSERT_GT(n20, 0);
+  EXPECT_LT(oracle20 / n20, 1.2 * oracle5 / n5);
+}
+
+}  // namespace
+}  // namespace tvac::bench
