@@ -68,16 +68,21 @@ struct Series {
 
 Series runEstimator(const std::string& name, const SuiteOptions& options,
                     const estimator::ThermalModel& model, const estimator::ThermalModel& truth,
+                    const std::function<const estimator::ThermalModel&()>& calibrated,
                     double period_s, const std::vector<twin::TwinSample>& samples) {
   Series out;
-  if (name == "oracle") {  // the Kalman filter given the payload's own parameters and air law
+  // The Kalman filter given the payload's own parameters and air law, or the model a calibration
+  // of this payload made.
+  if (name == "oracle" || name == "calibrated") {
     auto settings = options.settings;
     settings.name = "kalman";
-    const auto est = estimator::makeEstimator(settings, truth, period_s);
-    SampleFeed feed(truth.size(), true);
+    const auto& m = name == "oracle" ? truth : calibrated();
+    const auto est = estimator::makeEstimator(settings, m, period_s);
+    SampleFeed feed(m.size(), true);
     for (const auto& s : samples) {
       feed.take(s.node_c.data(), s.heater_w);
       out.estimate.push_back(est->step(feed.heater(), feed.nodes(), s.pressure_kpa));
+      for (auto& f : est->takeFlags()) out.events.emplace_back(s.t_s, std::move(f));
     }
     return out;
   }
@@ -91,7 +96,8 @@ Series runEstimator(const std::string& name, const SuiteOptions& options,
     }
     return out;
   }
-  if (name == "rts") {
+  if (name == "rts" || name == "calibrated-rts") {
+    const auto& m = name == "rts" ? model : calibrated();
     SampleFeed feed(n, true);
     std::vector<estimator::FilterInput> inputs;
     inputs.reserve(samples.size());
@@ -101,7 +107,7 @@ Series runEstimator(const std::string& name, const SuiteOptions& options,
     }
     std::vector<estimator::SampleFlag> flags;
     out.estimate =
-        estimator::smoothT4(model, options.settings.kalman, period_s, inputs, nullptr, &flags);
+        estimator::smoothT4(m, options.settings.kalman, period_s, inputs, nullptr, &flags);
     for (auto& f : flags) out.events.emplace_back(samples[f.sample].t_s, std::move(f.text));
     return out;
   }
@@ -441,15 +447,29 @@ SuiteResult runSuite(const SuiteOptions& options, const estimator::ThermalModel&
         }
     }
   }
+  // The smoother judged against the live estimate: on the same model.
+  const std::string smoother =
+      result.judged == "calibrated" &&
+              std::find(options.estimators.begin(), options.estimators.end(), "calibrated-rts") !=
+                  options.estimators.end()
+          ? "calibrated-rts"
+          : "rts";
   // Everything read and checked before anything runs.
   for (const auto& name : options.estimators) {
-    if (name == "raw" || name == "rts" || name == "oracle") continue;
+    if ((name == "calibrated" || name == "calibrated-rts") && !options.calibrate) {
+      throw std::invalid_argument("the 'calibrated' estimator needs SuiteOptions::calibrate");
+    }
+    if (name == "raw" || name == "rts" || name == "oracle" || name == "calibrated" ||
+        name == "calibrated-rts")
+      continue;
     auto settings = options.settings;
     settings.name = name;
     (void)estimator::makeEstimator(settings, model, 1.0);
   }
   std::vector<profiles::Profile> loaded;
   for (const auto& sc : options.scenarios) loaded.push_back(profiles::loadProfile(sc.profile));
+  // One calibration per payload (spread and seed), whatever the scenario and period.
+  std::map<std::pair<double, std::uint64_t>, estimator::ThermalModel> calibrations;
 
   for (std::size_t k = 0; k < options.scenarios.size(); ++k) {
     const auto& scenario = options.scenarios[k];
@@ -491,6 +511,20 @@ SuiteResult runSuite(const SuiteOptions& options, const estimator::ThermalModel&
           auto truth_parameters = twin::perturbedParameters(model.parameters(), spread, seed);
           truth_parameters.air_law = estimator::AirLaw{exponent, floor};
           const estimator::ThermalModel truth(truth_parameters);
+          auto calibrated = [&]() -> const estimator::ThermalModel& {
+            const auto key = std::make_pair(spread, seed);
+            auto it = calibrations.find(key);
+            if (it == calibrations.end()) {
+              progress("calibrating payload " + spreadText(spread) + " seed " +
+                       std::to_string(seed));
+              twin::TwinConfig clean;
+              clean.seed = seed;
+              clean.air_pressure_floor = floor;
+              clean.air_pressure_exponent = exponent;
+              it = calibrations.emplace(key, options.calibrate(truth_parameters, clean)).first;
+            }
+            return it->second;
+          };
           std::vector<Series> all;
           for (std::size_t j = 0; j < options.estimators.size(); ++j) {
             ScenarioScore sc;
@@ -502,7 +536,8 @@ SuiteResult runSuite(const SuiteOptions& options, const estimator::ThermalModel&
             sc.seed = seed;
             sc.floor = floor;
             sc.exponent = exponent;
-            const auto series = runEstimator(sc.estimator, options, model, truth, period, samples);
+            const auto series =
+                runEstimator(sc.estimator, options, model, truth, calibrated, period, samples);
             score(sc, scenario, samples, series, options.settle_s);
             by_estimator[j].push_back(sc);
             result.scores.push_back(sc);
@@ -516,7 +551,7 @@ SuiteResult runSuite(const SuiteOptions& options, const estimator::ThermalModel&
         for (std::size_t j = 0; j < options.estimators.size(); ++j) {
           for (const auto& sc : by_estimator[j]) {
             if (sc.estimator == result.judged) judged.push_back(&sc);
-            if (sc.estimator == "rts" && result.judged != "rts") smoothed.push_back(&sc);
+            if (sc.estimator == smoother && result.judged != smoother) smoothed.push_back(&sc);
           }
         }
         addChecks(result, scenario, spread, period, judged, smoothed);

@@ -53,9 +53,19 @@ struct Scenario {
 /// stuck, dropouts and a gap, board heat bursts, sensor biases, heater open).
 std::vector<Scenario> standardScenarios();
 
+/// How the "calibrated" estimator gets its model: given one payload's truth (its parameters with
+/// its air law) and the twin's configuration for it, the model a calibration of that payload
+/// ends with (bench/suite_calibration.h: Test I and III on the twin, then identify). Called once
+/// per payload.
+using SuiteCalibration = std::function<estimator::ThermalModel(
+    const estimator::ThermalParameters& truth, const twin::TwinConfig& config)>;
+
 struct SuiteOptions {
-  /// "raw" (the surface reading), any live estimator's name, "rts" (the smoother).
+  /// "raw" (the surface reading), any live estimator's name, "rts" (the smoother), "oracle" (the
+  /// Kalman filter given each payload's own parameters and law), "calibrated" (the Kalman filter
+  /// on the model `calibrate` makes for each payload).
   std::vector<std::string> estimators = {"raw", "physical", "kalman", "rts"};
+  SuiteCalibration calibrate;
   /// The estimator the bounds judge ("kalman" if listed, else the first live one); the smoother
   /// is judged against it.
   std::string judged;

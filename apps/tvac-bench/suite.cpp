@@ -6,6 +6,7 @@
 #include <iostream>
 
 #include "apps/tvac-bench/shared.h"
+#include "bench/suite_calibration.h"
 #include "common/number_rule.h"
 
 namespace tvac::apps {
@@ -27,7 +28,10 @@ Command suiteCommand() {
         o.repeatable("estimator", "NAME",
                      "raw (the surface reading), physical, paper, kalman, rts, oracle (the "
                      "Kalman filter given each payload's own parameters and air law: what the "
-                     "bounds ask of a perfect model) (default: raw, physical, kalman, rts)");
+                     "bounds ask of a perfect model), calibrated (the Kalman filter on the model "
+                     "identify fits to each payload's Test I and III, from --model as the prior), "
+                     "calibrated-rts (the smoother on that model) "
+                     "(default: raw, physical, kalman, rts)");
         o.option("judge", "NAME",
                  "the estimator the bounds judge (default: kalman if run, else the first live "
                  "one)");
@@ -49,6 +53,8 @@ Command suiteCommand() {
         known.push_back("raw");
         known.push_back("rts");
         known.push_back("oracle");
+        known.push_back("calibrated");
+        known.push_back("calibrated-rts");
         for (const auto& name : s.estimators) {
           if (std::find(known.begin(), known.end(), name) == known.end()) {
             std::string list;
@@ -89,6 +95,9 @@ Command suiteCommand() {
         s.settings = r.estimator;
         s.settle_s = r.settle_s;
         const auto model = modelFrom(args);
+        checkAirLawFlag(args, model);
+        for (const auto& e : s.estimators)
+          if (e.rfind("calibrated", 0) == 0) s.calibrate = bench::twinCalibration(model.model);
         const bool json = args.flag("json");
         const auto result = bench::runSuite(s, model.model, [&](const std::string& line) {
           if (!json) std::cerr << "suite: " << line << std::endl;

@@ -6,10 +6,13 @@
 
 #include <gtest/gtest.h>
 
+#include <array>
 #include <cmath>
+#include <map>
 #include <set>
 #include <tuple>
 
+#include "bench/suite_calibration.h"
 #include "estimator/io/model_file.h"
 #include "profiles/profile_file.h"
 
@@ -191,6 +194,58 @@ TEST(Suite, TheOracleWithThePayloadsOwnModelBeatsTheNominalFilter) {
   ASSERT_GT(n5, 0);
   ASSERT_GT(n20, 0);
   EXPECT_LT(oracle20 / n20, 1.2 * oracle5 / n5);
+}
+
+}  // namespace
+}  // namespace tvac::bench
+
+namespace tvac::bench {
+namespace {
+
+// Issue #15's guard: each payload calibrated as a test engineer would (Test I and III without
+// unknown heat, at 1 s, identify from Table 3 as the prior), then the whole suite with the
+// calibrated filter, every spread, seed and frame period. No scenario gets worse than with the
+// nominal model by more than 0.3 K (mean over seeds), the calibrated filter is within 0.3 K of the
+// oracle's (the payload's own model) on the fault-free flights, and after the first 300 s no
+// sample is further from the truth than the nominal filter's worst on the same flight plus 3 K,
+// except with sensor biases (docs/estimator.md, section 8.5: a filter that trusts its model more
+// trusts a biased sensor more; nothing estimates the offsets).
+TEST(Suite, ACalibratedFilterIsNeverWorseThanTheNominalOneAndAsGoodAsTheOracle) {
+  SuiteOptions options;
+  options.estimators = {"kalman", "calibrated", "oracle"};
+  options.judged = "calibrated";
+  const auto model = estimator::defaultModelFile().model;
+  options.calibrate = twinCalibration(model);
+  const auto r = runSuite(options, model, [](const std::string&) {});
+  std::map<std::tuple<std::string, double, double>, std::array<double, 3>> mean;
+  for (const auto& c : r.scores) {
+    if (c.estimator != "calibrated") continue;
+    for (const auto& k : r.scores) {
+      if (k.scenario != c.scenario || k.spread != c.spread || k.seed != c.seed ||
+          k.period_s != c.period_s)
+        continue;
+      auto& m = mean[{c.scenario, c.spread, c.period_s}];
+      if (k.estimator == "kalman") {
+        m[0] += k.settled.rmse_c / 3.0;
+        if (c.scenario != "Sensor biases") {
+          EXPECT_LE(c.max_abs_settled_c, k.max_abs_settled_c + 3.0)
+              << c.scenario << " " << c.spread << " " << c.period_s << " s seed " << c.seed;
+        }
+      }
+      if (k.estimator == "calibrated") m[1] += k.settled.rmse_c / 3.0;
+      if (k.estimator == "oracle") m[2] += k.settled.rmse_c / 3.0;
+    }
+  }
+  ASSERT_EQ(mean.size(), options.scenarios.size() * 2 * 2);
+  for (const auto& [key, m] : mean) {
+    const auto& [scenario, spread, period] = key;
+    SCOPED_TRACE(scenario + " " + std::to_string(spread) + " " + std::to_string(period) + " s");
+    EXPECT_LE(m[1], m[0] + 0.3) << "nominal " << m[0] << ", calibrated " << m[1];
+    if (scenario.rfind("Test", 0) == 0 || scenario == "Radiosonde" || scenario == "Step" ||
+        scenario == "Pressure cycle" || scenario == "Sinusoid") {
+      EXPECT_LE(m[1], m[2] + 0.3) << "oracle " << m[2] << ", calibrated " << m[1];
+    }
+  }
 }
 
 }  // namespace

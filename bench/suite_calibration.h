@@ -1,0 +1,18 @@
+#pragma once
+/// The calibration of one payload as a test engineer would run it, on the offline twin: the
+/// "calibrated" estimator of the scenario suite (bench/suite.h; docs/estimator.md, section 8.5).
+/// In the solver-linking target (tvac_bench_identify), so the suite itself does not link them.
+
+#include "bench/suite.h"
+#include "estimator/identify/identify.h"
+
+namespace tvac::bench {
+
+/// Test I and Test III without its unknown heat load (identify has no place for heat it is not
+/// told of), recorded at 1 s as the bench records them (the reference probe with its lag, the
+/// sensors' noise and resolution, the gauge's noise), then identify from `prior` with the probe's
+/// lag removed. The payload is the truth the suite hands over (its parameters and air law).
+SuiteCalibration twinCalibration(const estimator::ThermalModel& prior,
+                                 const estimator::IdentificationOptions& options = {});
+
+}  // namespace tvac::bench
