@@ -8,5 +8,5 @@ target_link_libraries(tvac_bench PUBLIC tvac_estimator tvac_model_io tvac_profil
                       PRIVATE tvac_options nlohmann_json::nlohmann_json)
 
 # Identification data from logs and records, for identify, tune and the calibration tests.
-add_library(tvac_bench_identify identify_data.cpp suite_calibration.cpp)
+add_library(tvac_bench_identify identify_data.cpp calibration.cpp suite_calibration.cpp suite_tune.cpp)
 target_link_libraries(tvac_bench_identify PUBLIC tvac_bench tvac_identify PRIVATE tvac_options)

@@ -431,6 +431,87 @@ bool SuiteResult::passed() const {
   return std::all_of(checks.begin(), checks.end(), [](const BoundCheck& c) { return c.pass; });
 }
 
+namespace {
+
+/// The profile a scenario flies: its own, with the board heat bursts added.
+profiles::Profile scenarioProfile(const Scenario& scenario) {
+  auto profile = profiles::loadProfile(scenario.profile);
+  if (scenario.burst_w != 0.0 && scenario.burst_every_s > 0.0) {
+    for (double t = scenario.burst_from_s; t < profile.nominalDuration_s();
+         t += scenario.burst_every_s) {
+      profiles::Disturbance d;
+      d.kind = profiles::DisturbanceKind::kHeatLoad;
+      d.node = "mainboard";
+      d.start_s = t;
+      d.duration_s = scenario.burst_s;
+      d.power_w = scenario.burst_w;
+      profile.disturbances.push_back(d);
+    }
+  }
+  return profile;
+}
+
+}  // namespace
+
+void forEachFlight(const SuiteOptions& options, const estimator::ThermalModel& model,
+                   const std::function<void(const std::string&)>& progress,
+                   const std::function<void(const SuiteFlight&)>& sink) {
+  std::vector<profiles::Profile> loaded;
+  for (const auto& sc : options.scenarios) loaded.push_back(scenarioProfile(sc));
+  for (std::size_t k = 0; k < options.scenarios.size(); ++k) {
+    const auto& scenario = options.scenarios[k];
+    for (double spread : options.spreads) {
+      progress(scenario.name + ", payloads " + spreadText(spread));
+      for (double period : options.periods_s) {
+        for (std::uint64_t seed : options.seeds) {
+          SuiteFlight flight;
+          flight.scenario = &scenario;
+          flight.spread = spread;
+          flight.period_s = period;
+          flight.seed = seed;
+          if (options.draw) {
+            flight.truth = options.draw(model.parameters(), spread, seed);
+          } else {
+            flight.truth = twin::perturbedParameters(model.parameters(), spread, seed);
+            auto [floor, exponent] = pressureLaw(seed);
+            if (std::isfinite(options.truth_floor)) floor = options.truth_floor;
+            if (std::isfinite(options.truth_exponent)) exponent = options.truth_exponent;
+            flight.truth.air_law = estimator::AirLaw{exponent, floor};
+          }
+          const auto law = flight.truth.air_law.value_or(estimator::AirLaw{});
+          twin::TwinConfig config;
+          config.sample_period_s = period;
+          config.seed = seed;
+          config.mismatch = 0.0;  // the twin's payload is the truth drawn above
+          config.air_pressure_floor = law.floor;
+          config.air_pressure_exponent = law.exponent;
+          config.faults = scenario.faults;
+          if (std::isfinite(scenario.heater_setpoint_c))
+            config.heater.setpoint_c = scenario.heater_setpoint_c;
+          if (scenario.sensor_bias_c != 0.0)
+            config.faults.sensor_bias_c = biases(scenario.sensor_bias_c, model.size(), seed);
+          twin::runTwin(loaded[k], estimator::ThermalModel(flight.truth), config,
+                        [&](const twin::TwinSample& s) { flight.samples.push_back(s); });
+          sink(flight);
+        }
+      }
+    }
+  }
+}
+
+double flightRmse(const SuiteFlight& flight, const estimator::ThermalModel& model,
+                  const estimator::EstimatorSettings& settings, double settle_s) {
+  SuiteOptions options;
+  options.settings = settings;
+  const estimator::ThermalModel truth(flight.truth);
+  const auto series = runEstimator(
+      settings.name, options, model, truth,
+      [&]() -> const estimator::ThermalModel& { return model; }, flight.period_s, flight.samples);
+  ScenarioScore sc;
+  score(sc, *flight.scenario, flight.samples, series, settle_s);
+  return sc.settled.rmse_c;
+}
+
 SuiteResult runSuite(const SuiteOptions& options, const estimator::ThermalModel& model,
                      const std::function<void(const std::string&)>& progress) {
   SuiteResult result;
@@ -466,98 +547,75 @@ SuiteResult runSuite(const SuiteOptions& options, const estimator::ThermalModel&
     settings.name = name;
     (void)estimator::makeEstimator(settings, model, 1.0);
   }
-  std::vector<profiles::Profile> loaded;
-  for (const auto& sc : options.scenarios) loaded.push_back(profiles::loadProfile(sc.profile));
+  for (const auto& sc : options.scenarios) (void)profiles::loadProfile(sc.profile);
   // One calibration per payload (spread and seed), whatever the scenario and period.
   std::map<std::pair<double, std::uint64_t>, estimator::ThermalModel> calibrations;
 
-  for (std::size_t k = 0; k < options.scenarios.size(); ++k) {
-    const auto& scenario = options.scenarios[k];
-    auto profile = loaded[k];
-    if (scenario.burst_w != 0.0 && scenario.burst_every_s > 0.0) {
-      for (double t = scenario.burst_from_s; t < profile.nominalDuration_s();
-           t += scenario.burst_every_s) {
-        profiles::Disturbance d;
-        d.kind = profiles::DisturbanceKind::kHeatLoad;
-        d.node = "mainboard";
-        d.start_s = t;
-        d.duration_s = scenario.burst_s;
-        d.power_w = scenario.burst_w;
-        profile.disturbances.push_back(d);
+  // The checks judge each group of runs (one scenario, spread and period over the seeds).
+  const Scenario* group_scenario = nullptr;
+  double group_spread = 0.0, group_period = 0.0;
+  std::vector<std::vector<ScenarioScore>> by_estimator(options.estimators.size());
+  auto closeGroup = [&] {
+    if (!group_scenario) return;
+    std::vector<const ScenarioScore*> judged, smoothed;
+    for (std::size_t j = 0; j < options.estimators.size(); ++j) {
+      for (const auto& sc : by_estimator[j]) {
+        if (sc.estimator == result.judged) judged.push_back(&sc);
+        if (sc.estimator == smoother && result.judged != smoother) smoothed.push_back(&sc);
       }
     }
-    for (double spread : options.spreads) {
-      progress(scenario.name + ", payloads " + spreadText(spread));
-      for (double period : options.periods_s) {
-        std::vector<std::vector<ScenarioScore>> by_estimator(options.estimators.size());
-        for (std::uint64_t seed : options.seeds) {
-          twin::TwinConfig config;
-          config.sample_period_s = period;
-          config.seed = seed;
-          config.mismatch = spread;
-          auto [floor, exponent] = pressureLaw(seed);
-          if (std::isfinite(options.truth_floor)) floor = options.truth_floor;
-          if (std::isfinite(options.truth_exponent)) exponent = options.truth_exponent;
-          config.air_pressure_floor = floor;
-          config.air_pressure_exponent = exponent;
-          config.faults = scenario.faults;
-          if (std::isfinite(scenario.heater_setpoint_c))
-            config.heater.setpoint_c = scenario.heater_setpoint_c;
-          if (scenario.sensor_bias_c != 0.0)
-            config.faults.sensor_bias_c = biases(scenario.sensor_bias_c, model.size(), seed);
-          std::vector<twin::TwinSample> samples;
-          twin::runTwin(profile, model, config,
-                        [&](const twin::TwinSample& s) { samples.push_back(s); });
-          auto truth_parameters = twin::perturbedParameters(model.parameters(), spread, seed);
-          truth_parameters.air_law = estimator::AirLaw{exponent, floor};
-          const estimator::ThermalModel truth(truth_parameters);
-          auto calibrated = [&]() -> const estimator::ThermalModel& {
-            const auto key = std::make_pair(spread, seed);
-            auto it = calibrations.find(key);
-            if (it == calibrations.end()) {
-              progress("calibrating payload " + spreadText(spread) + " seed " +
-                       std::to_string(seed));
-              twin::TwinConfig clean;
-              clean.seed = seed;
-              clean.air_pressure_floor = floor;
-              clean.air_pressure_exponent = exponent;
-              it = calibrations.emplace(key, options.calibrate(truth_parameters, clean)).first;
-            }
-            return it->second;
-          };
-          std::vector<Series> all;
-          for (std::size_t j = 0; j < options.estimators.size(); ++j) {
-            ScenarioScore sc;
-            sc.scenario = scenario.name;
-            sc.estimator = options.estimators[j];
-            sc.kind = scenario.kind;
-            sc.spread = spread;
-            sc.period_s = period;
-            sc.seed = seed;
-            sc.floor = floor;
-            sc.exponent = exponent;
-            const auto series =
-                runEstimator(sc.estimator, options, model, truth, calibrated, period, samples);
-            score(sc, scenario, samples, series, options.settle_s);
-            by_estimator[j].push_back(sc);
-            result.scores.push_back(sc);
-            all.push_back(series);
-          }
-          if (!options.series_dir.empty()) {
-            writeSeries(options, scenario, spread, seed, period, samples, all);
-          }
-        }
-        std::vector<const ScenarioScore*> judged, smoothed;
-        for (std::size_t j = 0; j < options.estimators.size(); ++j) {
-          for (const auto& sc : by_estimator[j]) {
-            if (sc.estimator == result.judged) judged.push_back(&sc);
-            if (sc.estimator == smoother && result.judged != smoother) smoothed.push_back(&sc);
-          }
-        }
-        addChecks(result, scenario, spread, period, judged, smoothed);
-      }
+    addChecks(result, *group_scenario, group_spread, group_period, judged, smoothed);
+    for (auto& v : by_estimator) v.clear();
+  };
+  forEachFlight(options, model, progress, [&](const SuiteFlight& flight) {
+    const auto& scenario = *flight.scenario;
+    if (flight.scenario != group_scenario || flight.spread != group_spread ||
+        flight.period_s != group_period) {
+      closeGroup();
+      group_scenario = flight.scenario;
+      group_spread = flight.spread;
+      group_period = flight.period_s;
     }
-  }
+    const auto law = flight.truth.air_law.value_or(estimator::AirLaw{});
+    const estimator::ThermalModel truth(flight.truth);
+    auto calibrated = [&]() -> const estimator::ThermalModel& {
+      const auto key = std::make_pair(flight.spread, flight.seed);
+      auto it = calibrations.find(key);
+      if (it == calibrations.end()) {
+        progress("calibrating payload " + spreadText(flight.spread) + " seed " +
+                 std::to_string(flight.seed));
+        twin::TwinConfig clean;
+        clean.seed = flight.seed;
+        clean.air_pressure_floor = law.floor;
+        clean.air_pressure_exponent = law.exponent;
+        it = calibrations.emplace(key, options.calibrate(flight.truth, clean)).first;
+      }
+      return it->second;
+    };
+    std::vector<Series> all;
+    for (std::size_t j = 0; j < options.estimators.size(); ++j) {
+      ScenarioScore sc;
+      sc.scenario = scenario.name;
+      sc.estimator = options.estimators[j];
+      sc.kind = scenario.kind;
+      sc.spread = flight.spread;
+      sc.period_s = flight.period_s;
+      sc.seed = flight.seed;
+      sc.floor = law.floor;
+      sc.exponent = law.exponent;
+      const auto series = runEstimator(sc.estimator, options, model, truth, calibrated,
+                                       flight.period_s, flight.samples);
+      score(sc, scenario, flight.samples, series, options.settle_s);
+      by_estimator[j].push_back(sc);
+      result.scores.push_back(sc);
+      all.push_back(series);
+    }
+    if (!options.series_dir.empty()) {
+      writeSeries(options, scenario, flight.spread, flight.seed, flight.period_s, flight.samples,
+                  all);
+    }
+  });
+  closeGroup();
   return result;
 }
 

@@ -66,6 +66,12 @@ struct SuiteOptions {
   /// on the model `calibrate` makes for each payload).
   std::vector<std::string> estimators = {"raw", "physical", "kalman", "rts"};
   SuiteCalibration calibrate;
+  /// How each payload is drawn around the model (its parameters and its air law) for a spread and
+  /// a seed. Unset: every capacity and conductance uniform within ±spread, the law's floor and
+  /// exponent drawn per seed (or fixed by truth_floor, truth_exponent).
+  std::function<estimator::ThermalParameters(const estimator::ThermalParameters& model,
+                                             double spread, std::uint64_t seed)>
+      draw;
   /// The estimator the bounds judge ("kalman" if listed, else the first live one); the smoother
   /// is judged against it.
   std::string judged;
@@ -118,6 +124,27 @@ struct SuiteResult {
   std::string judged;
   bool passed() const;
 };
+
+/// One flight of the suite: a scenario flown by one payload at one frame period, as the twin
+/// recorded it.
+struct SuiteFlight {
+  const Scenario* scenario = nullptr;  ///< into the options' scenarios
+  double spread = 0.0, period_s = 0.0;
+  std::uint64_t seed = 0;
+  estimator::ThermalParameters truth;  ///< the payload, with its air law
+  std::vector<twin::TwinSample> samples;
+};
+
+/// Flies every scenario for each spread, period and seed (in that order) and hands each flight
+/// to `sink`; `progress` hears one line per scenario and spread.
+void forEachFlight(const SuiteOptions& options, const estimator::ThermalModel& model,
+                   const std::function<void(const std::string&)>& progress,
+                   const std::function<void(const SuiteFlight&)>& sink);
+
+/// The RMSE after settle_s of one live estimator (settings.name) on `model` over a flight,
+/// scored as the suite scores (what tuning on the suite minimises).
+double flightRmse(const SuiteFlight& flight, const estimator::ThermalModel& model,
+                  const estimator::EstimatorSettings& settings, double settle_s);
 
 /// Runs the suite; `progress` hears one line per scenario and payload.
 SuiteResult runSuite(const SuiteOptions& options, const estimator::ThermalModel& model,

@@ -8,19 +8,10 @@
 #include <iostream>
 
 #include "apps/tvac-bench/shared.h"
+#include "bench/calibration.h"
 #include "common/input_error.h"
 
 namespace tvac::apps {
-
-namespace {
-
-std::vector<std::string> names(const std::vector<estimator::IdentificationRun>& runs) {
-  std::vector<std::string> out;
-  for (const auto& r : runs) out.push_back(r.name);
-  return out;
-}
-
-}  // namespace
 
 Command identifyCommand() {
   return {
@@ -125,51 +116,20 @@ Command identifyCommand() {
         std::printf("simulation RMSE over the fitted runs: %.3f -> %.3f K\n", result.start_rmse_c,
                     result.final_rmse_c);
         const auto& node_names = start.model.parameters().node_names;
-        estimator::FitRecord record;
-        record.runs = names(fit);
-        record.holdout = names(holdout);
-        record.law = result.law_choice;
-        for (const auto& e : result.estimates)
-          record.parameters.push_back({e.name, e.start, e.value, e.sd, e.flag});
-        for (int i = 0; i < nodes; ++i) {
+        for (int i = 0; i < nodes; ++i)
           std::printf("  %-14s %.3f K\n", node_names[static_cast<std::size_t>(i)].c_str(),
                       result.fit_rmse_c[i]);
-          record.nodes.push_back({node_names[static_cast<std::size_t>(i)], result.fit_rmse_c[i],
-                                  std::nullopt, std::nullopt});
-        }
         // Held out: the fitted model against the prior (the start model with its own law, or
         // the exponent identify started from), node by node, over every held-out sample.
-        std::vector<std::string> worse;
-        if (!holdout.empty()) {
-          auto prior = start.model.parameters();
-          const auto prior_law =
-              prior.air_law.value_or(estimator::AirLaw{o.pressure_exponent, 0.0});
-          Eigen::VectorXd before = Eigen::VectorXd::Zero(nodes), after = before;
-          double total = 0.0;
-          for (const auto& h : holdout) {
-            const auto b = estimator::simulationRmse(prior, prior_law, h);
-            const auto a =
-                estimator::simulationRmse(result.parameters, *result.parameters.air_law, h);
-            std::printf("held out %s: RMSE per node, prior -> fitted:", h.name.c_str());
-            for (int i = 0; i < nodes; ++i) std::printf(" %.3f->%.3f", b[i], a[i]);
-            std::printf(" K\n");
-            const double w = static_cast<double>(h.node_c.size());
-            before += w * b.array().square().matrix();
-            after += w * a.array().square().matrix();
-            total += w;
-          }
-          for (int i = 0; i < nodes; ++i) {
-            auto& node = record.nodes[static_cast<std::size_t>(i)];
-            node.prior_holdout_rmse_c = std::sqrt(before[i] / total);
-            node.holdout_rmse_c = std::sqrt(after[i] / total);
-            // Worse by more than 1 %: a fit at the noise floor moves the last digit either way.
-            if (*node.holdout_rmse_c > 1.01 * *node.prior_holdout_rmse_c) {
-              char buf[160];
-              std::snprintf(buf, sizeof buf, "%s %.3f K -> %.3f K", node.name.c_str(),
-                            *node.prior_holdout_rmse_c, *node.holdout_rmse_c);
-              worse.push_back(buf);
-            }
-          }
+        const auto check = bench::checkHeldOut(result, start.model.parameters(),
+                                               o.pressure_exponent, fit, holdout);
+        const auto& record = check.record;
+        const auto& worse = check.worse;
+        for (std::size_t k = 0; k < holdout.size(); ++k) {
+          const auto& [b, a] = check.per_run[k];
+          std::printf("held out %s: RMSE per node, prior -> fitted:", holdout[k].name.c_str());
+          for (int i = 0; i < nodes; ++i) std::printf(" %.3f->%.3f", b[i], a[i]);
+          std::printf(" K\n");
         }
         if (!flagged.empty()) {
           std::printf("\nnot pinned by these runs (the model file's comments say so too):\n");

@@ -247,6 +247,15 @@ IdentificationRun withProbeLagRemoved(const IdentificationRun& run, double tau_s
   return out;
 }
 
+std::vector<Eigen::VectorXd> simulatedNodes(const ThermalParameters& parameters, const AirLaw& law,
+                                            const IdentificationRun& run) {
+  std::vector<Eigen::VectorXd> out;
+  out.reserve(run.node_c.size());
+  simulate(parameters, airFactors(law, run), run,
+           [&](std::size_t, const Eigen::VectorXd& x) { out.push_back(x); });
+  return out;
+}
+
 Eigen::VectorXd simulationRmse(const ThermalParameters& parameters, const AirLaw& law,
                                const IdentificationRun& run) {
   const int n = static_cast<int>(parameters.capacity_j_per_k.size());

@@ -108,6 +108,11 @@ IdentificationResult identifyModel(const ThermalModel& start,
 /// ramp that is as many kelvin of input error, which biases the fit (docs/estimator.md, 7.1).
 IdentificationRun withProbeLagRemoved(const IdentificationRun& run, double tau_s);
 
+/// The nodes as the model simulates them over a run, from its first reading (one vector per
+/// sample): the fit's residuals are the readings minus these.
+std::vector<Eigen::VectorXd> simulatedNodes(const ThermalParameters& parameters, const AirLaw& law,
+                                            const IdentificationRun& run);
+
 /// RMSE per node of the model simulated over a run (for validation on a held-out run).
 Eigen::VectorXd simulationRmse(const ThermalParameters& parameters, const AirLaw& law,
                                const IdentificationRun& run);

@@ -65,8 +65,15 @@ double tuningCost(const ThermalModel& model, const EstimatorSettings& settings,
 TuneResult tuneEstimator(const ThermalModel& model, const EstimatorSettings& start,
                          const std::vector<IdentificationRun>& runs, const TuneOptions& options) {
   if (runs.empty()) throw std::invalid_argument("tuning needs at least one run");
+  return tuneEstimatorWith(
+      start,
+      [&](const EstimatorSettings& s) { return tuningCost(model, s, runs, options.settle_s); },
+      options);
+}
+
+TuneResult tuneEstimatorWith(const EstimatorSettings& start, const TuneCost& costOf,
+                             const TuneOptions& options) {
   TuneResult out;
-  out.settings = start;
   EstimatorSettings work = start;
   std::vector<Range> ranges;
   const auto slots = gains(work, out.names, ranges);
@@ -79,21 +86,30 @@ TuneResult tuneEstimator(const ThermalModel& model, const EstimatorSettings& sta
     if (!ranges[i].contains(g)) {
       throw std::invalid_argument(out.names[i] + " starts outside its range");
     }
-    out.start.push_back(g);
-    x.push_back(std::log10(g));
+    double floor = 0.0;
+    for (const auto& [key, value] : options.floors)
+      if (key == out.names[i]) floor = value;
+    if (g < floor) {
+      *slots[i] = floor;
+      out.raised.push_back(out.names[i]);
+    }
+    out.start.push_back(*slots[i]);
+    x.push_back(std::log10(*slots[i]));
     // Within the setting's own range too, so that the result is one a campaign accepts.
     lo.push_back(x.back() - options.bound_decades);
     hi.push_back(x.back() + options.bound_decades);
     if (ranges[i].min > 0.0) lo.back() = std::max(lo.back(), std::log10(ranges[i].min));
+    if (floor > 0.0) lo.back() = std::max(lo.back(), std::log10(floor));
     hi.back() = std::min(hi.back(), std::log10(ranges[i].max));
   }
-  out.start_cost_c = tuningCost(model, start, runs, options.settle_s);
+  out.settings = work;  // the start, raised to its floors
+  out.start_cost_c = costOf(work);
   double best = out.start_cost_c;
   std::vector<double> best_x = x;
   auto cost = [&](const std::vector<double>& v) {
     for (std::size_t i = 0; i < slots.size(); ++i) *slots[i] = std::pow(10.0, v[i]);
     ++out.evaluations;
-    const double j = tuningCost(model, work, runs, options.settle_s);
+    const double j = costOf(work);
     if (j < best) {
       best = j;
       best_x = v;

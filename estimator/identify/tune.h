@@ -9,7 +9,9 @@
 /// from the sensors' quantisation) over the logarithms of the gains within stated bounds. The
 /// result is never worse than the start: the start is evaluated and kept if nothing beats it.
 
+#include <functional>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "estimator/estimator.h"
@@ -21,6 +23,9 @@ struct TuneOptions {
   double settle_s = 300.0;
   int max_evaluations = 200;
   double bound_decades = 3.0;  ///< each gain within [start / 10^d, start * 10^d]
+  /// Physical floors of tuned settings, by key, above their ranges' minimum (e.g. the heat-bias
+  /// noise a 0.5 W step needs). A start below its floor starts at the floor.
+  std::vector<std::pair<std::string, double>> floors;
 };
 
 struct TuneResult {
@@ -29,7 +34,15 @@ struct TuneResult {
   std::vector<double> start, value;  ///< the tuned gains, start and end
   double start_cost_c = 0.0, cost_c = 0.0;
   int evaluations = 0;
+  std::vector<std::string> raised;  ///< settings whose start was below their floor
 };
+
+/// The cost a tune minimises, of one candidate's settings.
+using TuneCost = std::function<double(const EstimatorSettings&)>;
+
+/// Tunes `start` against any cost (the suite's, bench/suite_tune.h); as tuneEstimator.
+TuneResult tuneEstimatorWith(const EstimatorSettings& start, const TuneCost& cost,
+                             const TuneOptions& options = {});
 
 /// The cost J of `settings` on `runs`.
 double tuningCost(const ThermalModel& model, const EstimatorSettings& settings,

@@ -13,6 +13,7 @@
 #include <tuple>
 
 #include "bench/suite_calibration.h"
+#include "bench/suite_tune.h"
 #include "estimator/io/model_file.h"
 #include "profiles/profile_file.h"
 
@@ -246,6 +247,74 @@ TEST(Suite, ACalibratedFilterIsNeverWorseThanTheNominalOneAndAsGoodAsTheOracle) 
       EXPECT_LE(m[1], m[2] + 0.3) << "oracle " << m[2] << ", calibrated " << m[1];
     }
   }
+}
+
+}  // namespace
+}  // namespace tvac::bench
+
+namespace tvac::bench {
+namespace {
+
+// Payloads drawn from a fit's uncertainty: each named parameter log-normal with its relative sd
+// (the spread of 400 draws within 10 % of it), the exponent normal with its sd; parameters the
+// fit does not name stay; the same seed draws the same payload.
+TEST(SuiteTune, PayloadsAreDrawnFromTheFitsUncertainty) {
+  auto p = estimator::ThermalModel::paperTable3().parameters();
+  p.air_law = estimator::AirLaw{0.3, 0.0};
+  estimator::FitRecord fit;
+  fit.parameters = {{"c surface (J/K)", 381, 381, 0.1 * 381, ""},
+                    {"g mainboard-surface (W/K)", 0.738, 0.738, 0.2 * 0.738, ""},
+                    {"n (pressure exponent)", 0.3, 0.3, 0.05, ""},
+                    {"g4 heater (W/K)", 2.63e-4, 2.63e-4, std::nan(""), "sd unknown"}};
+  double s_c = 0, s_g = 0, s_n = 0;
+  const int draws = 400;
+  for (int k = 0; k < draws; ++k) {
+    const auto d = drawFromFit(p, fit, static_cast<std::uint64_t>(k));
+    s_c += std::pow(std::log(d.capacity_j_per_k[3] / 381.0), 2);
+    s_g += std::pow(std::log(d.conductance_w_per_k(1, 3) / 0.738), 2);
+    EXPECT_EQ(d.conductance_w_per_k(3, 1), d.conductance_w_per_k(1, 3));
+    s_n += std::pow(d.air_law->exponent - 0.3, 2);
+    EXPECT_EQ(d.capacity_j_per_k[0], p.capacity_j_per_k[0]);
+    EXPECT_EQ(d.air_conductance_w_per_k[0], p.air_conductance_w_per_k[0]);  // sd unknown: kept
+  }
+  EXPECT_NEAR(std::sqrt(s_c / draws), 0.1, 0.01);
+  EXPECT_NEAR(std::sqrt(s_g / draws), 0.2, 0.02);
+  EXPECT_NEAR(std::sqrt(s_n / draws), 0.05, 0.005);
+  EXPECT_EQ(drawFromFit(p, fit, 7).capacity_j_per_k, drawFromFit(p, fit, 7).capacity_j_per_k);
+}
+
+// The rules of tuning on the suite: a heat-bias noise below its physical floor starts at the
+// floor (and says so), J never ends above its start, the rows are each scenario before and
+// after, and a result that does not clear the refusal margin keeps the start (here a margin no
+// tune can meet: every scenario must improve by 5 K).
+TEST(SuiteTune, AStartBelowTheFloorIsRaisedAndAWorseResultIsRefused) {
+  SuiteTuneOptions o;
+  std::vector<Scenario> chosen;
+  for (const auto& s : o.scenarios)
+    if (s.name == "Test I" || s.name == "Pressure cycle") chosen.push_back(s);
+  o.scenarios = chosen;
+  o.seeds = {1};
+  o.period_s = 4.0;
+  o.max_evaluations = 8;
+  o.max_worse_c = -5.0;
+  estimator::EstimatorSettings start;
+  start.name = "kalman";
+  start.kalman.bias_noise_w2_per_s = 1e-7;
+  const auto model = estimator::ThermalModel::paperTable3();
+  const auto r = tuneOnSuite(model, std::nullopt, start, {}, o, [](const std::string&) {});
+  ASSERT_EQ(r.tune.raised, std::vector<std::string>{"bias_noise_w2_per_s"});
+  EXPECT_GE(r.tune.settings.kalman.bias_noise_w2_per_s, o.bias_noise_floor_w2_per_s);
+  EXPECT_LE(r.tune.cost_c, r.tune.start_cost_c);
+  ASSERT_EQ(r.rows.size(), 2u);
+  EXPECT_EQ(r.rows[0].name, "Test I");
+  EXPECT_EQ(r.flights, 2u);
+  EXPECT_TRUE(r.refused);
+  EXPECT_NE(r.why.find("Test I"), std::string::npos) << r.why;
+  EXPECT_EQ(r.settings.kalman.bias_noise_w2_per_s, 1e-7);  // the start, as it was
+  // Tuning a DOB on the suite is refused by name.
+  estimator::EstimatorSettings dob;
+  EXPECT_THROW(tuneOnSuite(model, std::nullopt, dob, {}, o, [](const std::string&) {}),
+               std::invalid_argument);
 }
 
 }  // namespace
