@@ -461,7 +461,8 @@ void forEachFlight(const SuiteOptions& options, const estimator::ThermalModel& m
   for (std::size_t k = 0; k < options.scenarios.size(); ++k) {
     const auto& scenario = options.scenarios[k];
     for (double spread : options.spreads) {
-      progress(scenario.name + ", payloads " + spreadText(spread));
+      progress(scenario.name +
+               (options.draw ? ", payloads as drawn" : ", payloads " + spreadText(spread)));
       for (double period : options.periods_s) {
         for (std::uint64_t seed : options.seeds) {
           SuiteFlight flight;

@@ -1,7 +1,8 @@
 # tvac_report_data: the report's content from the campaign record, and its JSON (no Qt).
 # tvac_reports: the PDF and HTML renderers (QtGui for QPdfWriter/QPainter, QtSvg for the HTML's
 # inline plots), and the file writer the CLI and the GUI call.
-add_library(tvac_report_data report_data.cpp report_json.cpp document.cpp decimate.cpp)
+add_library(tvac_report_data report_data.cpp report_json.cpp document.cpp decimate.cpp
+            calibration_report.cpp)
 target_include_directories(tvac_report_data PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(tvac_report_data PUBLIC tvac_bench tvac_record
                       PRIVATE OpenSSL::Crypto nlohmann_json::nlohmann_json tvac_options)

@@ -81,6 +81,13 @@ std::vector<std::string> writeAll(const std::string& base, const Document& doc,
 
 }  // namespace
 
+std::vector<std::string> writeCalibrationReport(const CalibrationReport& report,
+                                                const std::string& dir, const Formats& formats) {
+  makeDir(dir);
+  return writeAll((fs::path(dir) / "calibration").string(), calibrationDocument(report),
+                  toJson(report), formats);
+}
+
 Formats parseFormats(const std::string& list) {
   Formats f{false, false, false};
   std::size_t start = 0;

@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "bench/campaign_run.h"
+#include "reports/calibration_report.h"
 #include "reports/report_data.h"
 
 namespace tvac::reports {
@@ -30,6 +31,10 @@ std::vector<std::string> writeTestReport(const std::string& db_path, std::int64_
 /// Writes the campaign summary (the latest run of each test); returns the files written.
 std::vector<std::string> writeCampaignReport(const std::string& db_path, const std::string& dir,
                                              const Formats& formats);
+
+/// Writes the calibration report as DIR/calibration.{json,html,pdf}; returns the files written.
+std::vector<std::string> writeCalibrationReport(const CalibrationReport& report,
+                                                const std::string& dir, const Formats& formats);
 
 /// Sets a run's hooks so that each test's report is written when its run closes and the summary
 /// at the end, into `dir` (empty: defaultReportDir of the record); the files written are listed on

@@ -5,12 +5,14 @@
 #   1. Test I-III on the simulators with the Kalman filter on the uncalibrated Table 3 model,
 #      Test III without its unknown heat (a calibration run is one in which every watt is known:
 #      identify has no place for heat it is not told of, and the profile's test load acts live)
-#   2. identify on Test I and III (the reference probe's 8 s lag removed), Test II held out
-#   3. tune the filter's noises on Test I and III with the identified model, Test II held out
-#   4. the acceptance campaign: Test I-III with the identified model and the tuned filter,
+#   2. tvac-bench calibrate on Test I and III (the reference probe's 8 s lag removed), Test II
+#      held out: identify (a maximum a posteriori fit, Table 3 the prior), tune the filter's
+#      noises on the scenario suite and the two runs, and the calibration report
+#      (OUT_DIR/calibration/calibration.pdf, .html, .json)
+#   3. the acceptance campaign: Test I-III with the identified model and the tuned filter,
 #      reports written beside its record
 #
-# Usage: scripts/calibrate-sim.sh [OUT_DIR]   (default out/calibration; about two minutes)
+# Usage: scripts/calibrate-sim.sh [OUT_DIR]   (default out/calibration; about three minutes)
 # Extra environment: SPEED (simulated seconds per real second, default 400).
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
@@ -49,18 +51,12 @@ rm -f "$out"/uncalibrated.db*
 "$bench" run --simulate --speed "$speed" --no-report --db "$out/uncalibrated.db" \
   "$out/uncalibrated.toml"
 
-echo "== 2. identify on Test I and III, Test II held out"
-"$bench" identify "$out/uncalibrated.db:1" --also "$out/uncalibrated.db:3" \
-  --holdout "$out/uncalibrated.db:2" --reference-lag 8 --out "$out/identified.toml" |
-  tee "$out/identify.txt"
+echo "== 2. calibrate on Test I and III, Test II held out: identify, tune on the suite, report"
+"$bench" calibrate "$out/uncalibrated.db:1" --also "$out/uncalibrated.db:3" \
+  --holdout "$out/uncalibrated.db:2" --reference-lag 8 --out "$out/calibration"
 
-echo "== 3. tune the filter on Test I and III with the identified model, Test II held out"
-"$bench" tune "$out/uncalibrated.db:1" --also "$out/uncalibrated.db:3" \
-  --holdout "$out/uncalibrated.db:2" --estimator kalman --model "$out/identified.toml" \
-  --out "$out/tuned.toml"
-
-echo "== 4. acceptance: Test I-III with the identified model and the tuned filter"
-sed -n '/^\[estimator\]/,$p' "$out/tuned.toml" | campaign_with >"$out/calibrated.toml"
+echo "== 3. acceptance: Test I-III with the identified model and the tuned filter"
+sed -n '/^\[estimator\]/,$p' "$out/calibration/estimator.toml" | campaign_with >"$out/calibrated.toml"
 rm -f "$out"/calibrated.db*
 "$bench" run --simulate --speed "$speed" --db "$out/calibrated.db" \
   --report-dir "$out/calibrated-reports" "$out/calibrated.toml"

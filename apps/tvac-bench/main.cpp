@@ -13,6 +13,6 @@ int main(int argc, char** argv) {
       {offlineCommand(), simulateCommand(), replayCommand(), profileCommand(), profileShowCommand(),
        missionCommand(), modelCommand(), modelShowCommand(), modelSaveCommand(), portsCommand(),
        runCommand(), exportCommand(), reportCommand(), identifyCommand(), tuneCommand(),
-       suiteCommand()}};
+       calibrateCommand(), suiteCommand()}};
   return tvac::cli::runProgram(program, argc, argv);
 }

@@ -24,6 +24,7 @@ Command replayCommand();
 Command offlineCommand();
 Command simulateCommand();
 Command identifyCommand();
+Command calibrateCommand();
 Command tuneCommand();
 Command profileCommand();
 Command profileShowCommand();

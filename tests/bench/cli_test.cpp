@@ -24,8 +24,9 @@ std::string temp(const std::string& name) {
 }
 
 TEST(Cli, EveryCommandHasHelp) {
-  for (const char* cmd : {"offline", "simulate", "replay", "profile", "profile show", "mission",
-                          "model", "model show", "model save", "ports"}) {
+  for (const char* cmd :
+       {"offline", "simulate", "replay", "profile", "profile show", "mission", "model",
+        "model show", "model save", "ports", "identify", "tune", "calibrate", "suite"}) {
     const auto r = run(std::string(cmd) + " --help");
     EXPECT_EQ(r.code, 0) << cmd << "\n" << r.output;
     EXPECT_NE(r.output.find("usage: tvac-bench"), std::string::npos) << cmd << "\n" << r.output;
@@ -237,6 +238,63 @@ TEST(Cli, IdentifyRefusesAFitWorseThanItsPriorAndItsModelCarriesTheLaw) {
   r = run(replay + model + " --kf-pressure-exponent 0.3");
   EXPECT_EQ(r.code, 2) << r.output;
   EXPECT_NE(r.output.find("carries its own air law"), std::string::npos) << r.output;
+}
+
+}  // namespace
+
+namespace {
+
+// calibrate as a user meets it: on a payload 20 % off Table 3 it identifies, tunes on the suite
+// (a few evaluations here), and writes the model, the [estimator] table a campaign loads, and
+// the report: JSON with every parameter, node and scenario; a PDF whose text says ACCEPTED and
+// names every node; HTML. On the payload with unknown heat in its fitted run (no mismatch, so
+// the prior is the truth), the held-out run is predicted worse: REFUSED, exit 1, the report
+// written and saying why, no model.
+TEST(Cli, CalibrateWritesTheModelTheSettingsAndTheReportOrRefuses) {
+  const auto dir = temp("cli-calibrate");
+  std::filesystem::remove_all(dir);
+  for (const char* p : {"test1", "test2", "test3"}) {
+    auto r = run(std::string("simulate builtin:") + p + " --out " + dir + "/off --seed 4");
+    ASSERT_EQ(r.code, 0) << r.output;
+    r = run(std::string("simulate builtin:") + p + " --out " + dir +
+            "/exact --seed 2 --mismatch 0");
+    ASSERT_EQ(r.code, 0) << r.output;
+  }
+  const auto quick = " --seeds 1 --period 4 --max-evaluations 6 --reference-lag 8";
+  const auto out = dir + "/cal";
+  auto r = run("calibrate " + dir + "/off/test1.csv --holdout " + dir + "/off/test2.csv --out " +
+               out + quick);
+  ASSERT_EQ(r.code, 0) << r.output;
+  for (const char* f :
+       {"model.toml", "estimator.toml", "calibration.json", "calibration.html", "calibration.pdf"})
+    EXPECT_TRUE(std::filesystem::exists(out + "/" + f)) << f << "\n" << r.output;
+  const auto json = slurp(out + "/calibration.json");
+  EXPECT_NE(json.find("\"schema\": \"tvac-calibration/1\""), std::string::npos) << json;
+  EXPECT_NE(json.find("\"accepted\": true"), std::string::npos);
+  EXPECT_NE(json.find("\"g4 surface (W/K)\""), std::string::npos);
+  EXPECT_NE(json.find("\"scenario\": \"Heater open\""), std::string::npos);
+  EXPECT_NE(json.find("\"scenario\": \"recorded runs\""), std::string::npos);
+  const auto text =
+      tvac::testing::runCommand("pdftotext -layout '" + out + "/calibration.pdf' -").output;
+  for (const char* s : {"ACCEPTED", "Parameters", "Residuals, ", "heater", "mainboard",
+                        "enclosed_air", "surface", "tuned on the scenario suite"})
+    EXPECT_NE(text.find(s), std::string::npos) << s << "\n" << text;
+  // The settings load as a campaign's [estimator]: replay takes the model they name.
+  const auto settings = slurp(out + "/estimator.toml");
+  EXPECT_NE(settings.find("model = '" + std::filesystem::absolute(out + "/model.toml").string()),
+            std::string::npos)
+      << settings;
+  EXPECT_EQ(settings.find("pressure_exponent"), std::string::npos) << settings;
+
+  const auto refused = dir + "/refused";
+  r = run("calibrate " + dir + "/exact/test3.csv --holdout " + dir + "/exact/test2.csv --out " +
+          refused + quick);
+  EXPECT_EQ(r.code, 1) << r.output;
+  EXPECT_NE(r.output.find("REFUSED"), std::string::npos) << r.output;
+  EXPECT_FALSE(std::filesystem::exists(refused + "/model.toml"));
+  const auto why = slurp(refused + "/calibration.json");
+  EXPECT_NE(why.find("\"accepted\": false"), std::string::npos) << why;
+  EXPECT_NE(why.find("predicted worse than by the prior"), std::string::npos) << why;
 }
 
 }  // namespace

@@ -1,0 +1,227 @@
+// tvac-bench calibrate: identify + tune on the suite, and the calibration report.
+
+#include <chrono>
+#include <cstdio>
+#include <ctime>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+
+#include "apps/tvac-bench/shared.h"
+#include "bench/calibration.h"
+#include "bench/campaign.h"
+#include "bench/suite_tune.h"
+#include "common/input_error.h"
+#include "common/number_text.h"
+#include "estimator/identify/identify.h"
+#include "reports/report_writer.h"
+#include "version.h"
+
+namespace tvac::apps {
+namespace {
+
+namespace fs = std::filesystem;
+
+std::string utcNow() {
+  const std::time_t t = std::time(nullptr);
+  std::tm tm{};
+  gmtime_r(&t, &tm);
+  char buf[32];
+  std::strftime(buf, sizeof buf, "%Y-%m-%dT%H:%M:%SZ", &tm);
+  return buf;
+}
+
+double secondsSince(std::chrono::steady_clock::time_point t0) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
+
+/// Each fitted run's residuals per node (reading - simulation), decimated for the plots.
+std::vector<reports::CalibrationReport::RunResiduals> residuals(
+    const estimator::ThermalParameters& fitted,
+    const std::vector<estimator::IdentificationRun>& runs) {
+  std::vector<reports::CalibrationReport::RunResiduals> out;
+  for (const auto& run : runs) {
+    const auto sim = estimator::simulatedNodes(fitted, *fitted.air_law, run);
+    const double t1 = run.period_s * static_cast<double>(run.node_c.size());
+    reports::CalibrationReport::RunResiduals r;
+    r.run = run.name;
+    r.nodes = fitted.node_names;
+    for (std::size_t i = 0; i < fitted.node_names.size(); ++i) {
+      reports::Decimator d(0.0, t1, 600, 10.0 * run.period_s);
+      for (std::size_t k = 0; k < sim.size(); ++k) {
+        d.add(run.period_s * static_cast<double>(k),
+              run.node_c[k][static_cast<Eigen::Index>(i)] - sim[k][static_cast<Eigen::Index>(i)]);
+      }
+      r.traces.push_back(d.finish());
+    }
+    out.push_back(std::move(r));
+  }
+  return out;
+}
+
+}  // namespace
+
+Command calibrateCommand() {
+  return {
+      {"calibrate"},
+      "identify the payload, tune the filter on the suite, and write the calibration report",
+      "The calibration a test engineer files with the payload (docs/estimator.md, section 7.4):\n"
+      "1. identify on DATA (and --also) from --model as the prior, with --holdout runs\n"
+      "   predicted per node against the prior (a worse node refuses the calibration unless\n"
+      "   --accept-worse); 2. tune the Kalman filter on the scenario suite flown by payloads\n"
+      "   drawn from the fit's uncertainty, plus the fitted runs (a scenario worse by more than\n"
+      "   0.3 K refuses the tune; the default settings are kept then); 3. write into --out the\n"
+      "   model (model.toml, with its air law and fit), the campaign's [estimator] table\n"
+      "   (estimator.toml) and the report (calibration.pdf, .html, .json: parameters with\n"
+      "   prior, fit and sd, residual plots per node, held-out per node, the suite before and\n"
+      "   after). Exit 1 when refused (the report says why; no model is written).\n"
+      "DATA is a log (tvac-log CSV), a campaign record (every run), or RECORD.db:N (run N).",
+      [](Options& o) {
+        o.positional("DATA", "a log, a campaign record, or RECORD.db:N");
+        o.repeatable("also", "DATA", "more runs to fit");
+        o.repeatable("holdout", "DATA", "runs to validate on, not fitted");
+        o.option("out", "DIR", "where the model, the settings and the report go (required)");
+        o.option("model", "FILE", "the prior (default builtin:table3)");
+        o.option("reference-lag", "S",
+                 "reference probe lag, s, removed before fitting (default 0; tvac-sim: 8)");
+        o.flag("accept-worse",
+               "go on even if a held-out node is predicted worse than by the prior");
+        o.option("seeds", "N", "suite payloads per scenario for the tune (default 2)");
+        o.option("period", "S", "frame period of the suite's flights, s (default 1)");
+        o.option("max-evaluations", "N", "the tune's cost evaluations at most (default 60)");
+        o.option("formats", "LIST", "report formats, any of pdf,html,json (default all three)");
+        o.option("settle", "S", "'after settling' skips the first S seconds (default 300)");
+      },
+      [](const Options& args) {
+        if (!args.given("out")) args.fail("--out DIR is required");
+        const auto dir = *args.value("out");
+        reports::Formats formats;
+        try {
+          formats = reports::parseFormats(args.value("formats", "pdf,html,json"));
+        } catch (const std::invalid_argument& e) {
+          args.fail(std::string("--formats: ") + e.what());
+        }
+        const auto prior = modelFrom(args);
+        const int nodes = prior.model.size();
+        const auto recorded = runsFrom(args, {args.positional(0)}, "also", nodes);
+        auto fit = recorded;
+        auto holdout = runsFrom(args, {}, "holdout", nodes);
+        const double lag_s = args.number("reference-lag", 0.0, Range{0.0, 3600.0, "s"});
+        for (auto* runs : {&fit, &holdout})
+          for (auto& r : *runs) r = estimator::withProbeLagRemoved(r, lag_s);
+        const double settle_s = args.number("settle", 300.0, Range{0.0, 86400.0, "s"});
+
+        reports::CalibrationReport report;
+        report.prior_model = prior.name;
+        report.created_utc = utcNow();
+        report.software_version = std::string("tvac-bench ") + kVersion;
+        for (const auto& r : fit) report.runs.push_back(r.name);
+        for (const auto& r : holdout) report.holdout.push_back(r.name);
+
+        // 1. identify.
+        std::cout << "1. identify " << prior.name << " on " << fit.size() << " run(s)...\n"
+                  << std::flush;
+        auto t0 = std::chrono::steady_clock::now();
+        estimator::IdentificationOptions io;
+        estimator::IdentificationResult result;
+        try {
+          result = estimator::identifyModel(prior.model, fit, io);
+        } catch (const std::invalid_argument& e) {
+          throw InputError(args.positional(0), 0, "", e.what());
+        }
+        const double identify_s = secondsSince(t0);
+        const auto check = bench::checkHeldOut(result, prior.model.parameters(),
+                                               io.pressure_exponent, fit, holdout);
+        char buf[256];
+        std::snprintf(buf, sizeof buf, "%.3f -> %.3f K over the fitted runs, %.1f s",
+                      result.start_rmse_c, result.final_rmse_c, identify_s);
+        report.facts.push_back({"Simulation RMSE", buf});
+        report.facts.push_back({"Air law", result.law_choice});
+        std::snprintf(buf, sizeof buf,
+                      "%.4f K (residuals correlated over %.1f samples: %.0f effective samples)",
+                      result.noise_sd_c, result.autocorrelation_samples, result.effective_samples);
+        report.facts.push_back({"Data noise as weighted", buf});
+        if (lag_s > 0.0) report.facts.push_back({"Reference lag removed", shortText(lag_s) + " s"});
+        for (const auto& e : result.estimates)
+          report.parameters.push_back({e.name, e.start, e.prior_sd, e.value, e.sd, e.flag});
+        for (const auto& n : check.record.nodes)
+          report.nodes.push_back({n.name, n.fit_rmse_c, n.prior_holdout_rmse_c, n.holdout_rmse_c});
+        report.residuals = residuals(result.parameters, fit);
+        std::printf("   fit %.3f -> %.3f K, %s, %.1f s\n", result.start_rmse_c, result.final_rmse_c,
+                    result.law_choice.c_str(), identify_s);
+        for (const auto& e : result.estimates)
+          if (!e.flag.empty()) std::printf("   %s: %s\n", e.name.c_str(), e.flag.c_str());
+
+        auto finish = [&](bool accepted, const std::string& detail) {
+          report.accepted = accepted;
+          report.verdict_detail = detail;
+          const auto files = reports::writeCalibrationReport(report, dir, formats);
+          std::cout << (accepted ? "calibrated: " : "REFUSED: ") << detail << "\n";
+          for (const auto& f : files) std::cout << "report: " << f << "\n";
+          return accepted ? cli::kExitOk : cli::kExitFailure;
+        };
+        if (!check.worse.empty() && !args.flag("accept-worse")) {
+          std::string detail = "held-out nodes predicted worse than by the prior:";
+          for (const auto& w : check.worse) detail += " " + w + ";";
+          detail += " fit on runs that excite these nodes, or pass --accept-worse";
+          std::fprintf(stderr, "%s\n", detail.c_str());
+          return finish(false, detail);
+        }
+
+        // 2. tune on the suite.
+        const estimator::ModelFile identified{
+            "identified", "tvac-bench calibrate from " + args.positional(0),
+            estimator::ThermalModel(result.parameters), check.record};
+        bench::SuiteTuneOptions to;
+        to.settle_s = settle_s;
+        to.max_evaluations =
+            static_cast<int>(args.number("max-evaluations", 60, Range{1, 1e5, ""}));
+        to.period_s = args.number("period", 1.0, Range{0.1, 60.0, "s"});
+        const long seeds = args.integer("seeds", 2, 1);
+        if (seeds > 20) args.fail("--seeds: at most 20");
+        to.seeds.clear();
+        for (long i = 1; i <= seeds; ++i) to.seeds.push_back(static_cast<std::uint64_t>(i));
+        estimator::EstimatorSettings start;
+        start.name = "kalman";
+        std::cout << "2. tune the Kalman filter on the scenario suite...\n" << std::flush;
+        t0 = std::chrono::steady_clock::now();
+        const auto tuned = bench::tuneOnSuite(
+            identified.model, identified.fit, start, recorded, to,
+            [](const std::string& line) { std::cerr << "   " << line << std::endl; });
+        const double tune_s = secondsSince(t0);
+        report.suite_payloads = tuned.payloads;
+        for (const auto& row : tuned.rows)
+          report.suite.push_back({row.name, row.before_c, row.after_c});
+        for (std::size_t i = 0; i < tuned.tune.names.size(); ++i)
+          report.settings.push_back({tuned.tune.names[i], tuned.tune.start[i],
+                                     tuned.refused ? tuned.tune.start[i] : tuned.tune.value[i]});
+        std::snprintf(
+            buf, sizeof buf, "J %.3f -> %.3f K over %zu flights, %d evaluations, %.1f s%s",
+            tuned.tune.start_cost_c, tuned.tune.cost_c, tuned.flights, tuned.tune.evaluations,
+            tune_s, tuned.refused ? (" (refused: " + tuned.why + "; defaults kept)").c_str() : "");
+        report.facts.push_back({"Tune on the suite", buf});
+        std::printf("   %s\n", buf);
+
+        // 3. the model, the settings, the report.
+        std::error_code ec;
+        fs::create_directories(dir, ec);
+        if (ec) throw InputError(dir, 0, "", "cannot create the folder: " + ec.message());
+        const auto model_path = fs::absolute(fs::path(dir) / "model.toml").string();
+        const auto settings_path = (fs::path(dir) / "estimator.toml").string();
+        estimator::saveModelFile(identified, model_path);
+        {
+          std::ofstream f(settings_path);
+          f << "# tvac-bench calibrate: the identified model and the settings tuned on the "
+               "suite\n"
+            << bench::estimatorToml(tuned.settings, model_path, true);
+          f.close();
+          if (!f) throw InputError(settings_path, 0, "", "cannot write the settings");
+        }
+        report.files = {model_path, settings_path};
+        return finish(true,
+                      "model and [estimator] settings written (paste estimator.toml into "
+                      "the campaign)");
+      }};
+}
+
+}  // namespace tvac::apps
