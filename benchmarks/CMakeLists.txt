@@ -28,3 +28,9 @@ add_executable(bench_gui gui_bench.cpp)
 target_link_libraries(bench_gui PRIVATE tvac_gui benchmark::benchmark tvac_options)
 add_test(NAME bench_gui_smoke COMMAND bench_gui --benchmark_filter=PanOneHour
          --benchmark_min_time=0.01)
+
+add_executable(bench_calibration calibration_bench.cpp)
+target_link_libraries(bench_calibration PRIVATE tvac_bench_identify benchmark::benchmark
+                      tvac_options)
+add_test(NAME bench_calibration_smoke
+         COMMAND bench_calibration --benchmark_filter=BM_Identify/0)

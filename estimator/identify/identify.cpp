@@ -63,16 +63,21 @@ std::vector<double> airFactors(const AirLaw& law, const IdentificationRun& run) 
 /// The grid of the pressure factor the discrete models are computed on: steps of 1 %.
 constexpr double kFactorGrid = 100.0;
 
-template <typename Out>
-void simulate(const ThermalParameters& p, const std::vector<double>& factors,
-              const IdentificationRun& run, Out out, const double* x0_offset = nullptr) {
+/// simulate() for N nodes known at compile time (Eigen's fixed-size matrices: no loops over a
+/// runtime size in the inner step), or Eigen::Dynamic.
+template <int N, typename Out>
+void simulateSized(const ThermalParameters& p, const std::vector<double>& factors,
+                   const IdentificationRun& run, Out& out, const double* x0_offset) {
   const int n = static_cast<int>(p.capacity_j_per_k.size());
+  using Phi = Eigen::Matrix<double, N, N>;
+  using Gamma = Eigen::Matrix<double, N, 2>;
+  using State = Eigen::Matrix<double, N, 1>;
   // The discrete model on a grid of the pressure factor f in steps of 1 % (a few dozen per run),
   // interpolated linearly between grid points: smooth in f, so the fit can move the pressure law
   // (a model snapped to the grid would have no slope in it). The discrete model is nearly linear
   // in f over a step (its curvature is of order (T g4 / c)^2, 1e-7 at 1 s), so the interpolation
   // error is far below the sensors' resolution.
-  using Pair = std::pair<Eigen::MatrixXd, Eigen::MatrixXd>;
+  using Pair = std::pair<Phi, Gamma>;
   std::map<long, Pair> cache;
   auto at = [&](long key) -> const Pair& {
     auto it = cache.find(key);
@@ -81,7 +86,7 @@ void simulate(const ThermalParameters& p, const std::vector<double>& factors,
     const Eigen::MatrixXd z = zeroOrderHold(s.a, s.b, run.period_s);
     return cache.emplace(key, Pair(z.leftCols(n), z.rightCols(2))).first->second;
   };
-  Pair blend(Eigen::MatrixXd(n, n), Eigen::MatrixXd(n, 2));
+  Pair blend(Phi::Zero(n, n), Gamma::Zero(n, 2));
   long blended_lo = -1;
   double blended_w = -1.0;
   const Pair* lo_pair = nullptr;
@@ -101,8 +106,8 @@ void simulate(const ThermalParameters& p, const std::vector<double>& factors,
     blended_w = w;
     return blend;
   };
-  Eigen::VectorXd x = run.node_c[0];
-  Eigen::VectorXd next(n);
+  State x = run.node_c[0];
+  State next = State::Zero(n);
   if (x0_offset)
     for (int i = 0; i < n; ++i) x[i] += x0_offset[i];
   for (std::size_t k = 0; k < run.node_c.size(); ++k) {
@@ -114,7 +119,17 @@ void simulate(const ThermalParameters& p, const std::vector<double>& factors,
     next.noalias() = phi * x;
     next.noalias() += gamma.col(0) * run.heater_w[k];
     next.noalias() += gamma.col(1) * t4;
-    x.swap(next);
+    x = next;
+  }
+}
+
+template <typename Out>
+void simulate(const ThermalParameters& p, const std::vector<double>& factors,
+              const IdentificationRun& run, Out out, const double* x0_offset = nullptr) {
+  if (p.capacity_j_per_k.size() == 4) {
+    simulateSized<4>(p, factors, run, out, x0_offset);  // the payload of the paper
+  } else {
+    simulateSized<Eigen::Dynamic>(p, factors, run, out, x0_offset);
   }
 }
 
@@ -197,7 +212,7 @@ class OutputError final : public ceres::CostFunction {
           lay_.initial_runs ? theta + lay_.modelSize() + static_cast<int>(r) * lay_.n : nullptr;
       simulate(
           p, factors_[r], run,
-          [&](std::size_t k, const Eigen::VectorXd& x) {
+          [&](std::size_t k, const auto& x) {
             for (int i = 0; i < lay_.n; ++i) {
               const double y = run.node_c[k][i];
               residuals[at++] = std::isfinite(y) ? weight_ * (y - x[i]) : 0.0;
@@ -252,7 +267,7 @@ std::vector<Eigen::VectorXd> simulatedNodes(const ThermalParameters& parameters,
   std::vector<Eigen::VectorXd> out;
   out.reserve(run.node_c.size());
   simulate(parameters, airFactors(law, run), run,
-           [&](std::size_t, const Eigen::VectorXd& x) { out.push_back(x); });
+           [&](std::size_t, const auto& x) { out.push_back(Eigen::VectorXd(x)); });
   return out;
 }
 
@@ -261,7 +276,7 @@ Eigen::VectorXd simulationRmse(const ThermalParameters& parameters, const AirLaw
   const int n = static_cast<int>(parameters.capacity_j_per_k.size());
   Eigen::VectorXd sum = Eigen::VectorXd::Zero(n);
   Eigen::VectorXi count = Eigen::VectorXi::Zero(n);
-  simulate(parameters, airFactors(law, run), run, [&](std::size_t k, const Eigen::VectorXd& x) {
+  simulate(parameters, airFactors(law, run), run, [&](std::size_t k, const auto& x) {
     for (int i = 0; i < n; ++i) {
       const double y = run.node_c[k][i];
       if (!std::isfinite(y)) continue;
