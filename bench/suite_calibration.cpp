@@ -8,37 +8,39 @@
 
 namespace tvac::bench {
 
+std::vector<estimator::IdentificationRun> twinCalibrationRuns(
+    const estimator::ThermalParameters& truth, const twin::TwinConfig& payload) {
+  std::vector<estimator::IdentificationRun> runs;
+  for (const char* spec : {"builtin:test1", "builtin:test3"}) {
+    auto profile = profiles::loadProfile(spec);
+    std::erase_if(profile.disturbances, [](const profiles::Disturbance& x) {
+      return x.kind == profiles::DisturbanceKind::kHeatLoad;
+    });
+    twin::TwinConfig config = payload;
+    config.mismatch = 0.0;  // the model handed to the twin is the truth itself
+    config.sample_period_s = 1.0;
+    config.faults = {};
+    estimator::IdentificationRun run;
+    run.name = profile.name;
+    run.period_s = config.sample_period_s;
+    twin::runTwin(profile, estimator::ThermalModel(truth), config, [&](const twin::TwinSample& s) {
+      run.heater_w.push_back(s.heater_w);
+      run.t4_c.push_back(s.reference_c);
+      run.pressure_kpa.push_back(s.pressure_kpa);
+      run.node_c.push_back(s.node_c);
+    });
+    runs.push_back(estimator::withProbeLagRemoved(run, config.probe_time_constant_s));
+  }
+  return runs;
+}
+
 SuiteCalibration twinCalibration(const estimator::ThermalModel& prior,
                                  const estimator::IdentificationOptions& options) {
-  return
-      [prior, options](const estimator::ThermalParameters& truth, const twin::TwinConfig& payload) {
-        std::vector<estimator::IdentificationRun> runs;
-        for (const char* spec : {"builtin:test1", "builtin:test3"}) {
-          auto profile = profiles::loadProfile(spec);
-          auto& d = profile.disturbances;
-          d.erase(std::remove_if(d.begin(), d.end(),
-                                 [](const profiles::Disturbance& x) {
-                                   return x.kind == profiles::DisturbanceKind::kHeatLoad;
-                                 }),
-                  d.end());
-          twin::TwinConfig config = payload;
-          config.mismatch = 0.0;  // the model handed to the twin is the truth itself
-          config.sample_period_s = 1.0;
-          config.faults = {};
-          estimator::IdentificationRun run;
-          run.name = profile.name;
-          run.period_s = config.sample_period_s;
-          twin::runTwin(profile, estimator::ThermalModel(truth), config,
-                        [&](const twin::TwinSample& s) {
-                          run.heater_w.push_back(s.heater_w);
-                          run.t4_c.push_back(s.reference_c);
-                          run.pressure_kpa.push_back(s.pressure_kpa);
-                          run.node_c.push_back(s.node_c);
-                        });
-          runs.push_back(estimator::withProbeLagRemoved(run, config.probe_time_constant_s));
-        }
-        return estimator::ThermalModel(estimator::identifyModel(prior, runs, options).parameters);
-      };
+  return [prior, options](const estimator::ThermalParameters& truth,
+                          const twin::TwinConfig& payload) {
+    return estimator::ThermalModel(
+        estimator::identifyModel(prior, twinCalibrationRuns(truth, payload), options).parameters);
+  };
 }
 
 }  // namespace tvac::bench

@@ -12,6 +12,10 @@ namespace tvac::bench {
 /// told of), recorded at 1 s as the bench records them (the reference probe with its lag, the
 /// sensors' noise and resolution, the gauge's noise), then identify from `prior` with the probe's
 /// lag removed. The payload is the truth the suite hands over (its parameters and air law).
+/// The two runs of that calibration, as identify takes them (the probe's lag removed).
+std::vector<estimator::IdentificationRun> twinCalibrationRuns(
+    const estimator::ThermalParameters& truth, const twin::TwinConfig& payload);
+
 SuiteCalibration twinCalibration(const estimator::ThermalModel& prior,
                                  const estimator::IdentificationOptions& options = {});
 

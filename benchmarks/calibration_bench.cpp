@@ -6,10 +6,10 @@
 
 #include <benchmark/benchmark.h>
 
+#include "bench/suite_calibration.h"
 #include "bench/suite_tune.h"
 #include "estimator/identify/identify.h"
 #include "estimator/io/model_file.h"
-#include "profiles/profile_file.h"
 #include "twin/twin.h"
 
 namespace {
@@ -17,30 +17,13 @@ namespace {
 using namespace tvac;
 
 std::vector<estimator::IdentificationRun> twinRuns() {
-  std::vector<estimator::IdentificationRun> runs;
   twin::TwinConfig config;
   config.seed = 4;
-  config.sample_period_s = 1.0;
   config.air_pressure_floor = 0.3;
   config.air_pressure_exponent = 0.5;
-  for (const char* spec : {"builtin:test1", "builtin:test3"}) {
-    auto profile = profiles::loadProfile(spec);
-    std::erase_if(profile.disturbances, [](const profiles::Disturbance& d) {
-      return d.kind == profiles::DisturbanceKind::kHeatLoad;
-    });
-    estimator::IdentificationRun run;
-    run.name = spec;
-    run.period_s = 1.0;
-    twin::runTwin(profile, estimator::ThermalModel::paperTable3(), config,
-                  [&](const twin::TwinSample& s) {
-                    run.heater_w.push_back(s.heater_w);
-                    run.t4_c.push_back(s.reference_c);
-                    run.pressure_kpa.push_back(s.pressure_kpa);
-                    run.node_c.push_back(s.node_c);
-                  });
-    runs.push_back(estimator::withProbeLagRemoved(run, config.probe_time_constant_s));
-  }
-  return runs;
+  const auto truth = twin::perturbedParameters(estimator::ThermalModel::paperTable3().parameters(),
+                                               0.2, config.seed);
+  return bench::twinCalibrationRuns(truth, config);
 }
 
 void BM_Identify(benchmark::State& state) {

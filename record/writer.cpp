@@ -8,19 +8,11 @@
 #include <memory>
 
 #include "common/input_error.h"
+#include "common/utc_text.h"
 #include "record/schema.h"
 
 namespace tvac::record {
 namespace {
-
-std::string utcNow() {
-  const std::time_t t = std::time(nullptr);
-  std::tm tm{};
-  gmtime_r(&t, &tm);
-  char buf[32];
-  std::strftime(buf, sizeof buf, "%Y-%m-%dT%H:%M:%SZ", &tm);
-  return buf;
-}
 
 void bindText(sqlite3_stmt* s, int i, const std::string& v) {
   sqlite3_bind_text(s, i, v.c_str(), static_cast<int>(v.size()), SQLITE_TRANSIENT);
@@ -185,7 +177,7 @@ void Recorder::setCampaign(const std::string& name, const std::string& op,
   bindText(s, 4, chamber);
   bindText(s, 5, notes);
   bindText(s, 6, text);
-  bindText(s, 7, utcNow());
+  bindText(s, 7, utcNowText());
   const int rc = sqlite3_step(s);
   sqlite3_finalize(s);
   if (rc != SQLITE_DONE) fail("writing the campaign");
@@ -201,7 +193,7 @@ std::int64_t Recorder::beginRun(int test_index, const std::string& profile, cons
   sqlite3_bind_int(s, 1, test_index);
   bindText(s, 2, profile);
   bindText(s, 3, spec);
-  bindText(s, 4, utcNow());
+  bindText(s, 4, utcNowText());
   bindText(s, 5, config);
   bindText(s, 6, model);
   bindText(s, 7, version);
@@ -332,7 +324,7 @@ void Recorder::endRun(std::int64_t run, RunState state, const std::string& reaso
   auto* s = prepare("UPDATE runs SET state = ?1, reason = ?2, ended_utc = ?3 WHERE id = ?4");
   bindText(s, 1, runStateName(state));
   bindText(s, 2, reason);
-  bindText(s, 3, utcNow());
+  bindText(s, 3, utcNowText());
   sqlite3_bind_int64(s, 4, run);
   const int rc = sqlite3_step(s);
   sqlite3_finalize(s);

@@ -2,7 +2,6 @@
 
 #include <chrono>
 #include <cstdio>
-#include <ctime>
 #include <filesystem>
 #include <fstream>
 #include <iostream>
@@ -13,6 +12,7 @@
 #include "bench/suite_tune.h"
 #include "common/input_error.h"
 #include "common/number_text.h"
+#include "common/utc_text.h"
 #include "estimator/identify/identify.h"
 #include "reports/report_writer.h"
 #include "version.h"
@@ -21,15 +21,6 @@ namespace tvac::apps {
 namespace {
 
 namespace fs = std::filesystem;
-
-std::string utcNow() {
-  const std::time_t t = std::time(nullptr);
-  std::tm tm{};
-  gmtime_r(&t, &tm);
-  char buf[32];
-  std::strftime(buf, sizeof buf, "%Y-%m-%dT%H:%M:%SZ", &tm);
-  return buf;
-}
 
 double secondsSince(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
@@ -113,7 +104,7 @@ Command calibrateCommand() {
 
         reports::CalibrationReport report;
         report.prior_model = prior.name;
-        report.created_utc = utcNow();
+        report.created_utc = utcNowText();
         report.software_version = std::string("tvac-bench ") + kVersion;
         for (const auto& r : fit) report.runs.push_back(r.name);
         for (const auto& r : holdout) report.holdout.push_back(r.name);
