@@ -110,6 +110,16 @@ RunSeries loadRunSeries(const record::RecordReader& db, long run_id) {
     s.pressure.push_back(x.pressure_kpa);
     s.estimate.push_back(x.estimate_c);
   });
+  // Companions by sample time, both in sample order.
+  for (const auto& [label, values] : db.companionEstimates(run_id)) {
+    auto& v = s.companions[label];
+    v.assign(s.t.size(), std::numeric_limits<double>::quiet_NaN());
+    std::size_t k = 0;
+    for (const auto& [t, e] : values) {
+      while (k < s.t.size() && s.t[k] < t) ++k;
+      if (k < s.t.size() && s.t[k] == t) v[k] = e;
+    }
+  }
   return s;
 }
 

@@ -3,6 +3,7 @@
 /// record's typed reader (record/reader.h), never SQL.
 
 #include <array>
+#include <map>
 #include <string>
 #include <vector>
 
@@ -41,6 +42,9 @@ struct RunSeries {
   std::vector<double> t, reference, raw, estimate, pressure, heater;
   std::array<std::vector<double>, 4> nodes;
   std::vector<int> segment;
+  /// Each companion estimator's recorded estimate by label, one value per sample of t (NaN
+  /// where it has none).
+  std::map<std::string, std::vector<double>> companions;
 };
 RunSeries loadRunSeries(const record::RecordReader& record, long run_id);
 RunSeries loadRunSeries(const std::string& db_path, long run_id);

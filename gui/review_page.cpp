@@ -200,6 +200,22 @@ void ReviewPage::showRun(std::int64_t run_id) {
   chart_->setData(4, s.t, s.pressure);
   for (int i = 0; i < 4; ++i) nodes_->setData(i, s.t, s.nodes[static_cast<std::size_t>(i)]);
   nodes_->setData(4, s.t, s.heater);
+  // The companions as recorded, one series each (made the first time a label is seen).
+  for (const auto& [label, index] : companion_series_) chart_->setSeriesVisible(index, false);
+  for (const auto& [label, values] : s.companions) {
+    auto it = companion_series_.find(label);
+    if (it == companion_series_.end()) {
+      static const QColor kColours[] = {QColor(148, 103, 189), QColor(140, 86, 75),
+                                        QColor(227, 119, 194), QColor(188, 189, 34)};
+      const auto colour = kColours[companion_series_.size() % 4];
+      it = companion_series_
+               .emplace(label,
+                        chart_->addSeries(QString::fromStdString(label + " (recorded)"), colour))
+               .first;
+    }
+    chart_->setData(it->second, s.t, values);
+    chart_->setSeriesVisible(it->second, true);
+  }
   for (const auto& e : report_->events) {
     const auto style = reports::eventStyle(e.kind);
     if (style == reports::EventStyle::kNone) continue;
@@ -220,6 +236,10 @@ void ReviewPage::showRun(std::int64_t run_id) {
   slider_->setValue(0);
   metrics_->setRowCount(0);
   setMetricsRow(0, "recorded (live)", metricsOf(s, s.estimate));
+  int row = 1;
+  for (const auto& [label, values] : s.companions)
+    setMetricsRow(row++, QString::fromStdString(label + " (recorded, companion)"),
+                  metricsOf(s, values));
   rerun_button_->setEnabled(!s.t.empty());
   report_button_->setEnabled(true);
   play_button_->setEnabled(!s.t.empty());
@@ -278,7 +298,7 @@ void ReviewPage::rerun() {
           chart_->setData(2, series_.t, rerun_estimate_);
           chart_->redraw();
           rerun_shown_ = true;
-          setMetricsRow(1,
+          setMetricsRow(1 + static_cast<int>(series_.companions.size()),
                         QString("rerun: %1, G = %2")
                             .arg(QString::fromStdString(settings.name))
                             .arg(settings.gain_w_per_k_s[0]),
@@ -363,6 +383,8 @@ void ReviewPage::updateReadout() {
                      .arg(series_.t[i], 0, 'f', 1)
                      .arg(num(series_.reference[i], 2), num(series_.estimate[i], 2),
                           num(series_.raw[i], 2), num(series_.pressure[i], 1));
+  for (const auto& [label, values] : series_.companions)
+    text += QString(", %1 %2 °C").arg(QString::fromStdString(label), num(values[i], 2));
   if (rerun_shown_ && i < rerun_estimate_.size())
     text += ", rerun estimate " + num(rerun_estimate_[i], 2) + " °C";
   readout_->setText(text);

@@ -4,6 +4,7 @@
 /// with both sets of metrics, generate the run's report and open it.
 
 #include <QWidget>
+#include <map>
 #include <optional>
 #include <thread>
 
@@ -65,6 +66,8 @@ class ReviewPage : public QWidget {
   std::int64_t run_ = 0;
   bench::RunSeries series_;
   std::vector<double> rerun_estimate_;
+  /// The chart's series of each companion label seen so far (hidden when a run has none).
+  std::map<std::string, int> companion_series_;
   std::optional<reports::TestReport> report_;
   bool rerun_shown_ = false, busy_ = false;
   QString last_report_;

@@ -182,6 +182,10 @@ TEST_F(Gui, AFinishedRunIsReviewedRerunWithAnotherGainAndReported) {
   ASSERT_TRUE(QTest::qWaitFor([&] { return review->runCount() == 1; }, 5000));
   window->tabs()->setCurrentWidget(review);
   EXPECT_GT(review->chart()->pointsShown(), 100u);
+  // The companion is on the review chart too, as recorded, one value per sample.
+  ASSERT_EQ(review->chart()->seriesCount(), 6);
+  EXPECT_EQ(review->chart()->seriesName(5), "kalman (recorded)");
+  EXPECT_EQ(review->chart()->samples(5), review->chart()->samples(1));
   // Scrubbing moves the cursor and the readout.
   review->slider()->setValue(review->slider()->maximum() / 2);
   EXPECT_TRUE(review->readout().startsWith("t = ")) << review->readout().toStdString();
@@ -200,8 +204,10 @@ TEST_F(Gui, AFinishedRunIsReviewedRerunWithAnotherGainAndReported) {
   QObject::connect(review, &ReviewPage::rerunDone, [&] { done = true; });
   ASSERT_TRUE(QTest::qWaitFor([&] { return done; }, 20000));
   EXPECT_TRUE(review->rerunShown());
-  ASSERT_EQ(review->metricsTable()->rowCount(), 2);
-  EXPECT_TRUE(review->metricsTable()->item(1, 0)->text().contains("G = 0.2"));
+  // The primary as recorded, the companion as recorded, the rerun.
+  ASSERT_EQ(review->metricsTable()->rowCount(), 3);
+  EXPECT_TRUE(review->metricsTable()->item(1, 0)->text().startsWith("kalman (recorded"));
+  EXPECT_TRUE(review->metricsTable()->item(2, 0)->text().contains("G = 0.2"));
   // Another gain, other numbers.
   EXPECT_NE(review->metricsTable()->item(0, 1)->text(), review->metricsTable()->item(1, 1)->text());
   EXPECT_TRUE(review->readout().contains("rerun estimate"));
