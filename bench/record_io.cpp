@@ -13,7 +13,8 @@ namespace {
 template <typename Visit>
 std::size_t replaySamples(const record::RecordReader& db, long run_id,
                           const estimator::ThermalModel& model,
-                          const estimator::EstimatorSettings& settings, Visit visit) {
+                          const estimator::EstimatorSettings& settings, Visit visit,
+                          std::vector<std::pair<double, std::string>>* flags = nullptr) {
   std::unique_ptr<estimator::Estimator> est;
   double period_ms = 0.0, last_ms = 0.0, last_heater = 0.0, last_p = 0.0;
   Eigen::Vector4d y, last_y;
@@ -36,6 +37,8 @@ std::size_t replaySamples(const record::RecordReader& db, long run_id,
         if (gap <= 0) est->reset();
       }
       visit(n, est->step(heater, y, p), s);
+      if (flags)
+        for (auto& f : est->takeFlags()) flags->emplace_back(s.t_s, std::move(f));
     }
     last_ms = t_ms;
     last_y = y;
@@ -68,12 +71,14 @@ std::vector<RecordReplay> replayRecord(const std::string& db_path,
     r.state = run.state;
     estimator::ErrorAccumulator recorded, replayed;
     r.samples = replaySamples(
-        db, r.run_id, model, settings, [&](std::size_t, double e, const record::Sample& s) {
+        db, r.run_id, model, settings,
+        [&](std::size_t, double e, const record::Sample& s) {
           if (std::isnan(s.reference_c)) return;
           recorded.add(s.reference_c, s.estimate_c);
           replayed.add(s.reference_c, e);
           r.max_abs_difference_c = std::max(r.max_abs_difference_c, std::abs(e - s.estimate_c));
-        });
+        },
+        &r.events);
     r.recorded = recorded.result();
     r.replayed = replayed.result();
     out.push_back(r);

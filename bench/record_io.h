@@ -5,6 +5,7 @@
 #include <array>
 #include <map>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "estimator/estimator.h"
@@ -21,6 +22,8 @@ struct RecordReplay {
   estimator::ErrorMetrics recorded;   ///< the live estimate against the reference
   estimator::ErrorMetrics replayed;   ///< the replayed estimate against the reference
   double max_abs_difference_c = 0.0;  ///< largest |replayed - recorded| over the run
+  /// What the replayed estimator noticed (its events, as the record's), by sample time.
+  std::vector<std::pair<double, std::string>> events;
 };
 
 /// Re-runs the estimator over each recorded run (all runs, or `run_id` if > 0).

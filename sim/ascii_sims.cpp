@@ -344,9 +344,14 @@ class PayloadSim final : public DeviceSim {
     if (w_.testLoadOn()) status |= 0x0080;
     first_ = false;
     char body[160];
+    double reported[4] = {t_[0], t_[1], t_[2], t_[3]};  // a spike is in this frame only
+    if (spike_channel_ >= 0 && spike_channel_ < 4) {
+      reported[spike_channel_] += spike_c_;
+      spike_channel_ = -1;
+    }
     std::snprintf(body, sizeof body, "TVP,%u,%llu,%.3f,%.3f,%.3f,%.3f,%.3f,%04X", seq_++,
-                  static_cast<unsigned long long>(std::llround((t_s - boot_s_) * 1000.0)), t_[0],
-                  t_[1], t_[2], t_[3], q, status);
+                  static_cast<unsigned long long>(std::llround((t_s - boot_s_) * 1000.0)),
+                  reported[0], reported[1], reported[2], reported[3], q, status);
     char crc[8];
     std::snprintf(crc, sizeof crc, "%04X", ccittFalse(body));
     return std::string("$") + body + "*" + crc + "\r\n";

@@ -45,10 +45,18 @@ class DeviceSim {
     stuck_ = stuck;
     stuck_channel_ = channel;
   }
+  /// The next reading of `channel` is off by `kelvin`, once (a glitch the device's checksum
+  /// does not catch); devices with one value ignore the channel.
+  void setSpike(int channel, double kelvin) {
+    spike_channel_ = channel;
+    spike_c_ = kelvin;
+  }
 
  protected:
   bool stuck_ = false;
   int stuck_channel_ = -1;
+  int spike_channel_ = -1;
+  double spike_c_ = 0.0;
 };
 
 struct SimOptions;

@@ -25,7 +25,7 @@ double realNow_s() {
 }
 
 // Every numeric fault key, as data: the parser, the TOML reader and the help read this table.
-enum class Kind { kProbability, kTime, kDuration, kDelay, kNode };
+enum class Kind { kProbability, kTime, kDuration, kDelay, kNode, kKelvin };
 struct FaultKey {
   const char* name;
   double FaultSpec::*field;
@@ -40,6 +40,9 @@ constexpr FaultKey kFaultKeys[] = {
     {"stuck_sensor", &FaultSpec::stuck_sensor, Kind::kNode},
     {"stuck_for_s", &FaultSpec::stuck_for_s, Kind::kDuration},
     {"heater_fail_at_s", &FaultSpec::heater_fail_at_s, Kind::kTime},
+    {"spike_at_s", &FaultSpec::spike_at_s, Kind::kTime},
+    {"spike_sensor", &FaultSpec::spike_sensor, Kind::kNode},
+    {"spike_c", &FaultSpec::spike_c, Kind::kKelvin},
     {"hangup_at_s", &FaultSpec::hangup_at_s, Kind::kTime},
     {"hangup_for_s", &FaultSpec::hangup_for_s, Kind::kDuration},
     {"late", &FaultSpec::late, Kind::kProbability},
@@ -74,6 +77,9 @@ void setNumber(FaultSpec& f, const std::string& key, double v, const std::string
         break;
       case Kind::kNode:
         good = good && v >= 0 && v <= 3 && v == std::floor(v);
+        break;
+      case Kind::kKelvin:
+        good = good && std::abs(v) <= 1000.0;
         break;
     }
     if (!good) throw std::invalid_argument(where + ": bad value for " + key);
@@ -186,6 +192,7 @@ struct SimServer::Endpoint {
   bool late_done = false;         // late_at_s has struck
   bool unsolicited_done = false;  // unsolicited_at_s has struck
   bool power_cycled = false;
+  bool spiked = false;
   static bool within(double now, double at, double length) {
     return at >= 0.0 && now >= at && (length < 0.0 || now < at + length);
   }
@@ -381,6 +388,10 @@ void SimServer::run(const std::atomic<bool>& stop) {
       }
       if (e.name == "payload" && e.fault.heater_fail_at_s >= 0.0 && now >= e.fault.heater_fail_at_s)
         world_.setHeaterFailed(true);
+      if (!e.spiked && e.fault.spike_at_s >= 0.0 && now >= e.fault.spike_at_s) {
+        e.spiked = true;
+        e.device->setSpike(static_cast<int>(e.fault.spike_sensor), e.fault.spike_c);
+      }
       if (!e.power_cycled && e.fault.power_cycle_at_s >= 0.0 && now >= e.fault.power_cycle_at_s) {
         e.power_cycled = true;
         e.out.clear();  // what the device had not sent yet dies with it

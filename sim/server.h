@@ -30,6 +30,9 @@ struct FaultSpec {
   double stuck_for_s = -1.0;       ///< ... and moves again this much later (-1: never)
   double heater_fail_at_s = -1.0;  ///< payload: from here the heater delivers nothing, while its
                                    ///< command is still reported (a broken element or wire)
+  double spike_at_s = -1.0;        ///< payload: the first frame from here reports one node off,
+  double spike_sensor = 3.0;       ///< ... this node (default the surface),
+  double spike_c = 10.0;           ///< ... by this much, K (a glitch with a valid checksum)
   double hangup_at_s = -1.0;       ///< at this simulated time the device hangs up ...
   double hangup_for_s = 10.0;      ///< ... and comes back this much later (on a new pty)
   // How instruments misbehave on a live line (PROTOCOLS.md):

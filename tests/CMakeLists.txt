@@ -68,3 +68,4 @@ tvac_test(test_sim
   SOURCES sim/drivers_vs_sim_test.cpp sim/faults_test.cpp sim/peers_test.cpp
           sim/sequencer_test.cpp sim/calibration_test.cpp sim/line_upsets_test.cpp
   LIBS tvac_sim tvac_drivers tvac_bench tvac_bench_identify tvac_report_data SQLite::SQLite3)
+add_dependencies(test_sim tvac-bench)

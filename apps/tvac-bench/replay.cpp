@@ -30,6 +30,8 @@ int replayRecord(const Options& args, const std::string& db, const bench::Replay
     std::snprintf(rep, sizeof rep, "%.2f / %.3f", r.replayed.rmse_c, r.replayed.r2);
     std::printf("%5ld  %-12s %-12s %8zu  %-24s %-24s %.4f °C\n", r.run_id, r.profile.c_str(),
                 r.state.c_str(), r.samples, rec, rep, r.max_abs_difference_c);
+    for (const auto& [t, text] : r.events)
+      std::printf("         t=%.1f s estimator: %s\n", t, text.c_str());
   }
   return cli::kExitOk;
 }

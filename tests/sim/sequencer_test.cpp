@@ -14,6 +14,7 @@
 #include "bench/campaign.h"
 #include "bench/record_io.h"
 #include "common/input_error.h"
+#include "common/run_command.h"
 #include "drivers/transport/connection.h"
 #include "drivers/watlow_f4t/instrument.h"
 #include "record/export.h"
@@ -703,6 +704,73 @@ TEST(Sequencer, ATickThatTakesMostOfItsTimeIsStillFollowed) {
   const auto out = seq.runTest(0);
   EXPECT_EQ(out.state, RunState::kPassed) << out.reason;
   EXPECT_EQ(out.stretch, 0.0);
+}
+
+}  // namespace
+}  // namespace tvac::bench
+
+namespace tvac::bench {
+namespace {
+
+// A glitch with a valid checksum (one frame's surface reading 15 K off) is gated by the live
+// Kalman filter: one event when it is left out, one when the sensor is taken again, both in the
+// record; the replay of the record gates it the same way and lists both. Against the same run
+// without the glitch, the gated estimate moves by at most 3 K (one surface reading fewer in the
+// middle of the ascent), the ungated one (gate_sd = 0) by several times that.
+TEST(Sequencer, AGlitchOnOneFrameIsGatedLiveRecordedAndGatedAgainInReplay) {
+  auto run = [](const std::string& fault, const std::string& name, const std::string& extra = "") {
+    auto o = manual();
+    if (!fault.empty()) o.faults["payload"] = sim::parseFaultSpec(fault);
+    testing::RunningSim sim(o, "seq-" + name);
+    Bench b(sim, "[estimator]\nname = \"kalman\"\n" + extra, tmp(name + ".db"));
+    const auto out = b.run();
+    EXPECT_EQ(out.state, RunState::kPassed) << out.reason;
+    return tmp(name + ".db");
+  };
+  const auto db = run("spike_at_s=200,spike_sensor=3,spike_c=15", "payload-spike");
+  const auto clean = run("", "payload-no-spike");
+  const auto ungated =
+      run("spike_at_s=200,spike_sensor=3,spike_c=15", "payload-spike-ungated", "gate_sd = 0\n");
+  sqlite3* rec = nullptr;
+  ASSERT_EQ(sqlite3_open(db.c_str(), &rec), SQLITE_OK);
+  auto query = [&](const std::string& sql) {
+    sqlite3_stmt* st = nullptr;
+    sqlite3_prepare_v2(rec, sql.c_str(), -1, &st, nullptr);
+    long n = -1;
+    if (sqlite3_step(st) == SQLITE_ROW) n = sqlite3_column_int64(st, 0);
+    sqlite3_finalize(st);
+    return n;
+  };
+  auto events = [&](const std::string& like) {
+    return query("SELECT COUNT(*) FROM events WHERE kind = 'estimator' AND message LIKE '" + like +
+                 "'");
+  };
+  EXPECT_EQ(events("reading of surface % sd off its prediction: left out (gated)%"), 1);
+  EXPECT_EQ(events("surface taken again after 1 gated reading%"), 1);
+  for (const auto& [path, alias] : {std::pair{clean, "clean"}, std::pair{ungated, "ungated"}}) {
+    ASSERT_EQ(sqlite3_exec(rec, ("ATTACH DATABASE '" + path + "' AS " + alias).c_str(), nullptr,
+                           nullptr, nullptr),
+              SQLITE_OK);
+  }
+  // The largest departure from the clean run, K x 1000 (the query returns a whole number).
+  auto departure = [&](const std::string& schema) {
+    return query("SELECT CAST(1000 * max(abs(a.estimate_c - b.estimate_c)) AS INTEGER) FROM " +
+                 schema + ".samples a JOIN clean.samples b ON b.t_s = a.t_s");
+  };
+  const long gated_mk = departure("main"), ungated_mk = departure("ungated");
+  EXPECT_LE(gated_mk, 3000);
+  EXPECT_GE(ungated_mk, 3 * gated_mk) << "gated " << gated_mk << " mK, ungated " << ungated_mk;
+  EXPECT_EQ(query("SELECT COUNT(*) FROM ungated.events WHERE kind = 'estimator' AND message LIKE "
+                  "'%gated%'"),
+            0);
+  sqlite3_close(rec);
+  // Replay re-runs the filter over the recorded frames: the same two events.
+  const auto r = tvac::testing::runCommand(std::string(TVAC_BENCH_EXE) + " replay " + db +
+                                           " --estimator kalman");
+  EXPECT_EQ(r.code, 0) << r.output;
+  EXPECT_NE(r.output.find("left out (gated)"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("surface taken again after 1 gated reading"), std::string::npos)
+      << r.output;
 }
 
 }  // namespace
