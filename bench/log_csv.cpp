@@ -131,23 +131,29 @@ void LogReader::readHeader(int nodes) {
     break;
   }
   columns_ = splitHeader(buf_);
-  auto find = [&](const std::string& name, bool required) {
+  // Each column by its log name, or by the name `tvac-bench export` gives it (so that an export
+  // of a recorded run replays as it is).
+  auto find = [&](const std::string& name, const std::string& alias, bool required) {
     for (std::size_t i = 0; i < columns_.size(); ++i) {
-      if (columns_[i] == name) return static_cast<int>(i);
+      if (columns_[i] == name || (!alias.empty() && columns_[i] == alias))
+        return static_cast<int>(i);
     }
     if (required) {
       throw InputError(path, line_, name,
                        "the header has no such column; a log needs t_s, T0_c..T" +
-                           std::to_string(nodes - 1) + "_c, heater_w and T4_ref_c");
+                           std::to_string(nodes - 1) +
+                           "_c, heater_w and T4_ref_c (an export's t0_c.., reference_c do too)");
     }
     return -1;
   };
-  col_t_ = find("t_s", true);
-  col_segment_ = find("segment", false);
-  for (int i = 0; i < nodes; ++i) col_nodes_.push_back(find("T" + std::to_string(i) + "_c", true));
-  col_heater_ = find("heater_w", true);
-  col_ref_ = find("T4_ref_c", true);
-  col_p_ = find("p_kpa", false);
+  col_t_ = find("t_s", "", true);
+  col_segment_ = find("segment", "", false);
+  for (int i = 0; i < nodes; ++i)
+    col_nodes_.push_back(
+        find("T" + std::to_string(i) + "_c", "t" + std::to_string(i) + "_c", true));
+  col_heater_ = find("heater_w", "", true);
+  col_ref_ = find("T4_ref_c", "reference_c", true);
+  col_p_ = find("p_kpa", "pressure_kpa", false);
   fields_.resize(columns_.size());
 }
 

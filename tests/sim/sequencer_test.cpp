@@ -771,6 +771,17 @@ TEST(Sequencer, AGlitchOnOneFrameIsGatedLiveRecordedAndGatedAgainInReplay) {
   EXPECT_NE(r.output.find("left out (gated)"), std::string::npos) << r.output;
   EXPECT_NE(r.output.find("surface taken again after 1 gated reading"), std::string::npos)
       << r.output;
+  // An export of the record replays as a log: the same glitch, gated the same way.
+  const auto dir = tmp("payload-spike-export");
+  std::filesystem::remove_all(dir);
+  const auto e =
+      tvac::testing::runCommand(std::string(TVAC_BENCH_EXE) + " export " + db + " --out " + dir);
+  ASSERT_EQ(e.code, 0) << e.output;
+  const auto l = tvac::testing::runCommand(std::string(TVAC_BENCH_EXE) + " replay " + dir +
+                                           "/run-1.csv --estimator kalman");
+  EXPECT_EQ(l.code, 0) << l.output;
+  EXPECT_NE(l.output.find("surface taken again after 1 gated reading"), std::string::npos)
+      << l.output;
 }
 
 }  // namespace
