@@ -70,7 +70,7 @@ Command identifyCommand() {
         } else if (law == "floor") {
           o.law = estimator::AirLawForm::kFloor;
         } else if (law != "choose") {
-          throw cli::UsageError("--law: '" + law + "' is not one of power, floor, choose");
+          args.fail("--law: '" + law + "' is not one of power, floor, choose");
         }
         o.prior_sd_log = args.number("prior-sd", 0.3, Range{0.0, 10.0, ""});
         o.bound_factor = args.number("bound", 5.0, Range{1.0, 1e6, "", true});

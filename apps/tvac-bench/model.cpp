@@ -68,6 +68,18 @@ Command modelShowCommand() {
                   << " W/K; physical sensor estimator: a = 1/sum g_i4 = "
                   << s.disturbance_weight_k_per_w[0] << " K/W, node weights g_i4/sum g_i4 ="
                   << s.temperature_weight.transpose().format(f) << "\n";
+        if (const auto& law = m.parameters().air_law) {
+          std::cout << "air law: g_i4 (" << shortText(law->floor) << " + (1 - "
+                    << shortText(law->floor) << ") (p / 101.325 kPa)^" << shortText(law->exponent)
+                    << "): " << fixedText(law->factor(20.0), 3) << " of g_i4 at 20 kPa\n";
+        } else {
+          std::cout << "air law: none in the model (the Kalman filter's pressure_exponent)\n";
+        }
+        if (file.fit) {
+          for (const auto& q : file.fit->parameters)
+            if (!q.flag.empty()) std::cout << "fit: " << q.name << " " << q.flag << "\n";
+          std::cout << "fit: on " << file.fit->runs.size() << " run(s); " << file.fit->law << "\n";
+        }
         if (args.given("gain")) {
           const auto gain = gainFrom(args);
           checkGainFits(args, gain, file);
