@@ -68,15 +68,16 @@ struct Series {
 
 Series runEstimator(const std::string& name, const SuiteOptions& options,
                     const estimator::ThermalModel& model, const estimator::ThermalModel& truth,
-                    const std::function<const estimator::ThermalModel&()>& calibrated,
-                    double period_s, const std::vector<twin::TwinSample>& samples) {
+                    const std::function<const SuiteCalibrated&()>& calibrated, double period_s,
+                    const std::vector<twin::TwinSample>& samples) {
   Series out;
   // The Kalman filter given the payload's own parameters and air law, or the model a calibration
   // of this payload made.
   if (name == "oracle" || name == "calibrated") {
     auto settings = options.settings;
     settings.name = "kalman";
-    const auto& m = name == "oracle" ? truth : calibrated();
+    if (name == "calibrated" && calibrated().kalman) settings.kalman = *calibrated().kalman;
+    const auto& m = name == "oracle" ? truth : calibrated().model;
     const auto est = estimator::makeEstimator(settings, m, period_s);
     SampleFeed feed(m.size(), true);
     for (const auto& s : samples) {
@@ -97,7 +98,9 @@ Series runEstimator(const std::string& name, const SuiteOptions& options,
     return out;
   }
   if (name == "rts" || name == "calibrated-rts") {
-    const auto& m = name == "rts" ? model : calibrated();
+    const auto& m = name == "rts" ? model : calibrated().model;
+    const auto& kalman = name == "calibrated-rts" && calibrated().kalman ? *calibrated().kalman
+                                                                         : options.settings.kalman;
     SampleFeed feed(n, true);
     std::vector<estimator::FilterInput> inputs;
     inputs.reserve(samples.size());
@@ -106,8 +109,7 @@ Series runEstimator(const std::string& name, const SuiteOptions& options,
       inputs.push_back({feed.heater(), feed.nodes(), s.pressure_kpa});
     }
     std::vector<estimator::SampleFlag> flags;
-    out.estimate =
-        estimator::smoothT4(m, options.settings.kalman, period_s, inputs, nullptr, &flags);
+    out.estimate = estimator::smoothT4(m, kalman, period_s, inputs, nullptr, &flags);
     for (auto& f : flags) out.events.emplace_back(samples[f.sample].t_s, std::move(f.text));
     return out;
   }
@@ -507,7 +509,10 @@ double flightRmse(const SuiteFlight& flight, const estimator::ThermalModel& mode
   const estimator::ThermalModel truth(flight.truth);
   const auto series = runEstimator(
       settings.name, options, model, truth,
-      [&]() -> const estimator::ThermalModel& { return model; }, flight.period_s, flight.samples);
+      []() -> const SuiteCalibrated& {
+        throw std::invalid_argument("flightRmse scores a live estimator on its model");
+      },
+      flight.period_s, flight.samples);
   ScenarioScore sc;
   score(sc, *flight.scenario, flight.samples, series, settle_s);
   return sc.settled.rmse_c;
@@ -550,7 +555,7 @@ SuiteResult runSuite(const SuiteOptions& options, const estimator::ThermalModel&
   }
   for (const auto& sc : options.scenarios) (void)profiles::loadProfile(sc.profile);
   // One calibration per payload (spread and seed), whatever the scenario and period.
-  std::map<std::pair<double, std::uint64_t>, estimator::ThermalModel> calibrations;
+  std::map<std::pair<double, std::uint64_t>, SuiteCalibrated> calibrations;
 
   // The checks judge each group of runs (one scenario, spread and period over the seeds).
   const Scenario* group_scenario = nullptr;
@@ -579,7 +584,7 @@ SuiteResult runSuite(const SuiteOptions& options, const estimator::ThermalModel&
     }
     const auto law = flight.truth.air_law.value_or(estimator::AirLaw{});
     const estimator::ThermalModel truth(flight.truth);
-    auto calibrated = [&]() -> const estimator::ThermalModel& {
+    auto calibrated = [&]() -> const SuiteCalibrated& {
       const auto key = std::make_pair(flight.spread, flight.seed);
       auto it = calibrations.find(key);
       if (it == calibrations.end()) {

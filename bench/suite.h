@@ -11,6 +11,7 @@
 #include <cstdint>
 #include <functional>
 #include <limits>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -53,12 +54,19 @@ struct Scenario {
 /// stuck, dropouts and a gap, board heat bursts, sensor biases, heater open).
 std::vector<Scenario> standardScenarios();
 
+/// What a calibration of one payload ends with: its model and, when the calibration tunes too,
+/// the Kalman filter's settings (else the suite's own).
+struct SuiteCalibrated {
+  estimator::ThermalModel model;
+  std::optional<estimator::KalmanSettings> kalman;
+};
+
 /// How the "calibrated" estimator gets its model: given one payload's truth (its parameters with
-/// its air law) and the twin's configuration for it, the model a calibration of that payload
-/// ends with (bench/suite_calibration.h: Test I and III on the twin, then identify). Called once
-/// per payload.
-using SuiteCalibration = std::function<estimator::ThermalModel(
-    const estimator::ThermalParameters& truth, const twin::TwinConfig& config)>;
+/// its air law) and the twin's configuration for it, what a calibration of that payload ends with
+/// (bench/suite_calibration.h: Test I and III on the twin, then identify, and optionally the
+/// tune on the suite). Called once per payload.
+using SuiteCalibration = std::function<SuiteCalibrated(const estimator::ThermalParameters& truth,
+                                                       const twin::TwinConfig& config)>;
 
 struct SuiteOptions {
   /// "raw" (the surface reading), any live estimator's name, "rts" (the smoother), "oracle" (the

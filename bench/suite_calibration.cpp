@@ -2,6 +2,7 @@
 
 #include <algorithm>
 
+#include "bench/calibration.h"
 #include "profiles/chamber_profile.h"
 #include "profiles/profile_file.h"
 #include "twin/twin.h"
@@ -35,11 +36,23 @@ std::vector<estimator::IdentificationRun> twinCalibrationRuns(
 }
 
 SuiteCalibration twinCalibration(const estimator::ThermalModel& prior,
-                                 const estimator::IdentificationOptions& options) {
-  return [prior, options](const estimator::ThermalParameters& truth,
-                          const twin::TwinConfig& payload) {
-    return estimator::ThermalModel(
-        estimator::identifyModel(prior, twinCalibrationRuns(truth, payload), options).parameters);
+                                 const estimator::IdentificationOptions& options,
+                                 std::optional<SuiteTuneOptions> tune) {
+  return [prior, options, tune](const estimator::ThermalParameters& truth,
+                                const twin::TwinConfig& payload) {
+    const auto runs = twinCalibrationRuns(truth, payload);
+    const auto result = estimator::identifyModel(prior, runs, options);
+    SuiteCalibrated out{estimator::ThermalModel(result.parameters), std::nullopt};
+    if (tune) {
+      const auto record =
+          checkHeldOut(result, prior.parameters(), options.pressure_exponent, runs, {}).record;
+      estimator::EstimatorSettings start;
+      start.name = "kalman";
+      const auto tuned =
+          tuneOnSuite(out.model, record, start, {}, *tune, [](const std::string&) {});
+      out.kalman = tuned.settings.kalman;
+    }
+    return out;
   };
 }
 

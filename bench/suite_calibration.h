@@ -3,7 +3,10 @@
 /// "calibrated" estimator of the scenario suite (bench/suite.h; docs/estimator.md, section 8.5).
 /// In the solver-linking target (tvac_bench_identify), so the suite itself does not link them.
 
+#include <optional>
+
 #include "bench/suite.h"
+#include "bench/suite_tune.h"
 #include "estimator/identify/identify.h"
 
 namespace tvac::bench {
@@ -16,7 +19,11 @@ namespace tvac::bench {
 std::vector<estimator::IdentificationRun> twinCalibrationRuns(
     const estimator::ThermalParameters& truth, const twin::TwinConfig& payload);
 
+/// With `tune`, the Kalman filter is then tuned on the suite too (bench/suite_tune.h), flown by
+/// payloads drawn from the fit (tvac-bench calibrate's second step); a refused tune keeps the
+/// default settings.
 SuiteCalibration twinCalibration(const estimator::ThermalModel& prior,
-                                 const estimator::IdentificationOptions& options = {});
+                                 const estimator::IdentificationOptions& options = {},
+                                 std::optional<SuiteTuneOptions> tune = std::nullopt);
 
 }  // namespace tvac::bench

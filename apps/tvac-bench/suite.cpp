@@ -43,6 +43,9 @@ Command suiteCommand() {
         o.option("truth-exponent", "N",
                  "the truth's air-law exponent n, fixed (default: drawn per seed from 0.4-0.6)");
         o.option("series", "DIR", "write each run's samples and estimates as CSV into DIR");
+        o.flag("calibrate-tune",
+               "the calibrated estimators also tune the filter on the suite per payload, as "
+               "calibrate does (about 25 s per payload)");
         o.flag("json", "print every run and every check as JSON instead of the table");
         declareEstimatorTuning(o);
       },
@@ -97,7 +100,11 @@ Command suiteCommand() {
         const auto model = modelFrom(args);
         checkAirLawFlag(args, model);
         for (const auto& e : s.estimators)
-          if (e.rfind("calibrated", 0) == 0) s.calibrate = bench::twinCalibration(model.model);
+          if (e.rfind("calibrated", 0) == 0)
+            s.calibrate = bench::twinCalibration(model.model, {},
+                                                 args.flag("calibrate-tune")
+                                                     ? std::optional(bench::SuiteTuneOptions{})
+                                                     : std::nullopt);
         const bool json = args.flag("json");
         const auto result = bench::runSuite(s, model.model, [&](const std::string& line) {
           if (!json) std::cerr << "suite: " << line << std::endl;
