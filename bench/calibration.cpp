@@ -37,7 +37,7 @@ HeldOutCheck checkHeldOut(const estimator::IdentificationResult& result,
     auto& node = record.nodes[static_cast<std::size_t>(i)];
     node.prior_holdout_rmse_c = std::sqrt(before[i] / total);
     node.holdout_rmse_c = std::sqrt(after[i] / total);
-    if (*node.holdout_rmse_c > 1.01 * *node.prior_holdout_rmse_c) {
+    if (node.worseThanPrior()) {
       char buf[160];
       std::snprintf(buf, sizeof buf, "%s %.3f K -> %.3f K", node.name.c_str(),
                     *node.prior_holdout_rmse_c, *node.holdout_rmse_c);

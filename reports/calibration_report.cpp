@@ -77,8 +77,7 @@ Document calibrationDocument(const CalibrationReport& r) {
       "first reading. A held-out node predicted worse than by the prior (by more than 1 %) "
       "refuses the calibration.";
   for (const auto& n : r.nodes) {
-    const bool worse = n.holdout_rmse_c && n.prior_holdout_rmse_c &&
-                       *n.holdout_rmse_c > 1.01 * *n.prior_holdout_rmse_c;
+    const bool worse = n.worseThanPrior();
     nodes.rows.push_back({{n.name},
                           {formatNumber(n.fit_rmse_c, 3)},
                           {n.prior_holdout_rmse_c ? formatNumber(*n.prior_holdout_rmse_c, 3) : "-"},

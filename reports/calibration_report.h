@@ -9,6 +9,7 @@
 #include <string>
 #include <vector>
 
+#include "estimator/io/model_file.h"
 #include "reports/decimate.h"
 #include "reports/document.h"
 
@@ -25,11 +26,8 @@ struct CalibrationReport {
     std::string flag;
   };
   std::vector<Parameter> parameters;
-  struct Node {
-    std::string name;
-    double fit_rmse_c = 0.0;
-    std::optional<double> prior_holdout_rmse_c, holdout_rmse_c;
-  };
+  /// Each node's fit and held-out RMSE, as the model file's [fit] keeps them.
+  using Node = estimator::FitRecord::Node;
   std::vector<Node> nodes;
   /// One plot per fitted run: each node's residual (reading - simulation), K.
   struct RunResiduals {

@@ -135,8 +135,7 @@ Command calibrateCommand() {
         if (lag_s > 0.0) report.facts.push_back({"Reference lag removed", shortText(lag_s) + " s"});
         for (const auto& e : result.estimates)
           report.parameters.push_back({e.name, e.start, e.prior_sd, e.value, e.sd, e.flag});
-        for (const auto& n : check.record.nodes)
-          report.nodes.push_back({n.name, n.fit_rmse_c, n.prior_holdout_rmse_c, n.holdout_rmse_c});
+        report.nodes = check.record.nodes;
         report.residuals = residuals(result.parameters, fit);
         std::printf("   fit %.3f -> %.3f K, %s, %.1f s\n", result.start_rmse_c, result.final_rmse_c,
                     result.law_choice.c_str(), identify_s);

@@ -29,6 +29,12 @@ struct FitRecord {
     double fit_rmse_c = 0.0;
     /// Simulation RMSE over the held-out runs with the fitted model and with the prior.
     std::optional<double> holdout_rmse_c, prior_holdout_rmse_c;
+    /// The refusal rule: held out, worse than the prior by more than 1 % (a fit at the noise
+    /// floor moves the last digit either way).
+    bool worseThanPrior() const {
+      return holdout_rmse_c && prior_holdout_rmse_c &&
+             *holdout_rmse_c > 1.01 * *prior_holdout_rmse_c;
+    }
   };
   std::vector<Node> nodes;
 };
