@@ -12,7 +12,8 @@
 #   3. the acceptance campaign: Test I-III with the identified model and the tuned filter,
 #      reports written beside its record
 #
-# Usage: scripts/calibrate-sim.sh [OUT_DIR]   (default out/calibration; about three minutes)
+# Usage: scripts/calibrate-sim.sh [OUT_DIR]   (default out/calibration; about a minute after the
+# release build: the runs 13 s each at x400, calibrate 25 s)
 # Extra environment: SPEED (simulated seconds per real second, default 400).
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
