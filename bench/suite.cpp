@@ -66,7 +66,7 @@ struct Series {
   std::vector<std::pair<double, std::string>> events;
 };
 
-Series runEstimator(const std::string& name, const SuiteOptions& options,
+Series runEstimator(const std::string& name, const estimator::EstimatorSettings& base,
                     const estimator::ThermalModel& model, const estimator::ThermalModel& truth,
                     const std::function<const SuiteCalibrated&()>& calibrated, double period_s,
                     const std::vector<twin::TwinSample>& samples) {
@@ -74,7 +74,7 @@ Series runEstimator(const std::string& name, const SuiteOptions& options,
   // The Kalman filter given the payload's own parameters and air law, or the model a calibration
   // of this payload made.
   if (name == "oracle" || name == "calibrated") {
-    auto settings = options.settings;
+    auto settings = base;
     settings.name = "kalman";
     if (name == "calibrated" && calibrated().kalman) settings.kalman = *calibrated().kalman;
     const auto& m = name == "oracle" ? truth : calibrated().model;
@@ -99,8 +99,8 @@ Series runEstimator(const std::string& name, const SuiteOptions& options,
   }
   if (name == "rts" || name == "calibrated-rts") {
     const auto& m = name == "rts" ? model : calibrated().model;
-    const auto& kalman = name == "calibrated-rts" && calibrated().kalman ? *calibrated().kalman
-                                                                         : options.settings.kalman;
+    const auto& kalman =
+        name == "calibrated-rts" && calibrated().kalman ? *calibrated().kalman : base.kalman;
     SampleFeed feed(n, true);
     std::vector<estimator::FilterInput> inputs;
     inputs.reserve(samples.size());
@@ -113,7 +113,7 @@ Series runEstimator(const std::string& name, const SuiteOptions& options,
     for (auto& f : flags) out.events.emplace_back(samples[f.sample].t_s, std::move(f.text));
     return out;
   }
-  auto settings = options.settings;
+  auto settings = base;
   settings.name = name;
   const auto est = estimator::makeEstimator(settings, model, period_s);
   SampleFeed feed(n, est->takesMissingReadings());
@@ -504,11 +504,9 @@ void forEachFlight(const SuiteOptions& options, const estimator::ThermalModel& m
 
 double flightRmse(const SuiteFlight& flight, const estimator::ThermalModel& model,
                   const estimator::EstimatorSettings& settings, double settle_s) {
-  SuiteOptions options;
-  options.settings = settings;
   const estimator::ThermalModel truth(flight.truth);
   const auto series = runEstimator(
-      settings.name, options, model, truth,
+      settings.name, settings, model, truth,
       []() -> const SuiteCalibrated& {
         throw std::invalid_argument("flightRmse scores a live estimator on its model");
       },
@@ -609,7 +607,7 @@ SuiteResult runSuite(const SuiteOptions& options, const estimator::ThermalModel&
       sc.seed = flight.seed;
       sc.floor = law.floor;
       sc.exponent = law.exponent;
-      const auto series = runEstimator(sc.estimator, options, model, truth, calibrated,
+      const auto series = runEstimator(sc.estimator, options.settings, model, truth, calibrated,
                                        flight.period_s, flight.samples);
       score(sc, scenario, flight.samples, series, options.settle_s);
       by_estimator[j].push_back(sc);

@@ -77,8 +77,7 @@ Command calibrateCommand() {
                  "reference probe lag, s, removed before fitting (default 0; tvac-sim: 8)");
         o.flag("accept-worse",
                "go on even if a held-out node is predicted worse than by the prior");
-        o.option("seeds", "N", "suite payloads per scenario for the tune (default 2)");
-        o.option("period", "S", "frame period of the suite's flights, s (default 1)");
+        declareSuiteTune(o, "the tune on the suite: ");
         o.option("max-evaluations", "N", "the tune's cost evaluations at most (default 60)");
         o.option("formats", "LIST", "report formats, any of pdf,html,json (default all three)");
         o.option("settle", "S", "'after settling' skips the first S seconds (default 300)");
@@ -162,15 +161,7 @@ Command calibrateCommand() {
         const estimator::ModelFile identified{
             "identified", "tvac-bench calibrate from " + args.positional(0),
             estimator::ThermalModel(result.parameters), check.record};
-        bench::SuiteTuneOptions to;
-        to.settle_s = settle_s;
-        to.max_evaluations =
-            static_cast<int>(args.number("max-evaluations", 60, Range{1, 1e5, ""}));
-        to.period_s = args.number("period", 1.0, Range{0.1, 60.0, "s"});
-        const long seeds = args.integer("seeds", 2, 1);
-        if (seeds > 20) args.fail("--seeds: at most 20");
-        to.seeds.clear();
-        for (long i = 1; i <= seeds; ++i) to.seeds.push_back(static_cast<std::uint64_t>(i));
+        const auto to = suiteTuneFrom(args, settle_s);
         estimator::EstimatorSettings start;
         start.name = "kalman";
         std::cout << "2. tune the Kalman filter on the scenario suite...\n" << std::flush;

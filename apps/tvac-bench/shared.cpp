@@ -74,6 +74,27 @@ void checkGainFits(const Options& o, const Eigen::VectorXd& gain, const estimato
   }
 }
 
+void declareSuiteTune(Options& o, const std::string& prefix) {
+  const bench::SuiteTuneOptions d;
+  o.option("seeds", "N",
+           prefix + "payloads per scenario (default " + std::to_string(d.seeds.size()) + ")");
+  o.option("period", "S",
+           prefix + "frame period of the flights, s (default " + shortText(d.period_s) + ")");
+}
+
+bench::SuiteTuneOptions suiteTuneFrom(const Options& o, double settle_s) {
+  bench::SuiteTuneOptions t;
+  t.settle_s = settle_s;
+  t.max_evaluations =
+      static_cast<int>(o.number("max-evaluations", t.max_evaluations, Range{1, 1e5, ""}));
+  t.period_s = o.number("period", t.period_s, Range{0.1, 60.0, "s"});
+  const long seeds = o.integer("seeds", static_cast<long>(t.seeds.size()), 1);
+  if (seeds > 20) o.fail("--seeds: at most 20");
+  t.seeds.clear();
+  for (long i = 1; i <= seeds; ++i) t.seeds.push_back(static_cast<std::uint64_t>(i));
+  return t;
+}
+
 void checkAirLawFlag(const Options& o, const estimator::ModelFile& m) {
   const auto& law = m.model.parameters().air_law;
   if (law && o.given("kf-pressure-exponent")) {

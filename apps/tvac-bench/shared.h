@@ -6,6 +6,7 @@
 
 #include "apps/cli/cli.h"
 #include "bench/replay.h"
+#include "bench/suite_tune.h"
 #include "estimator/identify/identify.h"
 #include "estimator/io/model_file.h"
 #include "estimator/settings.h"
@@ -51,6 +52,10 @@ estimator::ModelFile modelFrom(const Options& o);
 Eigen::VectorXd gainFrom(const Options& o);
 /// One gain, or one per node of the model.
 void checkGainFits(const Options& o, const Eigen::VectorXd& gain, const estimator::ModelFile& m);
+/// The suite tune's options (--seeds, --period, --max-evaluations) as `tune --suite` and
+/// `calibrate` take them.
+void declareSuiteTune(Options& o, const std::string& prefix);
+bench::SuiteTuneOptions suiteTuneFrom(const Options& o, double settle_s);
 /// --kf-pressure-exponent with a model that carries its own air law is refused (the law wins).
 void checkAirLawFlag(const Options& o, const estimator::ModelFile& m);
 bench::ReplayOptions replayFrom(const Options& o);

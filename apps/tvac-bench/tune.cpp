@@ -36,14 +36,7 @@ int tuneOnTheSuite(const Options& args, const estimator::ModelFile& model,
   std::vector<estimator::IdentificationRun> recorded;
   if (args.hasPositional(0))
     recorded = runsFrom(args, {args.positional(0)}, "also", model.model.size());
-  bench::SuiteTuneOptions o;
-  o.settle_s = ro.settle_s;
-  o.max_evaluations = static_cast<int>(args.number("max-evaluations", 60, Range{1, 1e5, ""}));
-  o.period_s = args.number("period", 1.0, Range{0.1, 60.0, "s"});
-  const long seeds = args.integer("seeds", 2, 1);
-  if (seeds > 20) args.fail("--seeds: at most 20");
-  o.seeds.clear();
-  for (long i = 1; i <= seeds; ++i) o.seeds.push_back(static_cast<std::uint64_t>(i));
+  const auto o = suiteTuneFrom(args, ro.settle_s);
   const auto t0 = std::chrono::steady_clock::now();
   bench::SuiteTuneResult r;
   try {
@@ -103,8 +96,7 @@ Command tuneCommand() {
         o.positional("DATA", "a log, a campaign record, or RECORD.db:N (optional with --suite)",
                      false);
         o.flag("suite", "tune the Kalman filter on the scenario suite (and DATA, if given)");
-        o.option("seeds", "N", "--suite: payloads per scenario (default 2)");
-        o.option("period", "S", "--suite: frame period of the flights, s (default 1)");
+        declareSuiteTune(o, "--suite: ");
         o.repeatable("also", "DATA", "more runs to tune on");
         o.repeatable("holdout", "DATA", "runs to check the tuned settings on, not tuned on");
         o.option("out", "FILE", "write the tuned [estimator] settings (TOML) here");
