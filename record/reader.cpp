@@ -109,8 +109,8 @@ RecordReader::Query RecordReader::query(const std::string& sql) const {
 CampaignInfo RecordReader::campaign() const {
   CampaignInfo c;
   auto q = query(
-      "SELECT name, operator, payload_serial, chamber, notes, file_text, created_utc FROM "
-      "campaign WHERE id = 1");
+      std::string("SELECT name, operator, payload_serial, chamber, notes, file_text, created_utc, ") +
+      (schema_ >= 5 ? "uuid" : "NULL") + " FROM campaign WHERE id = 1");
   if (q.step()) {
     c.name = q.text(0);
     c.operator_name = q.text(1);
@@ -119,6 +119,7 @@ CampaignInfo RecordReader::campaign() const {
     c.notes = q.text(4);
     c.file_text = q.text(5);
     c.created_utc = q.text(6);
+    c.uuid = q.text(7);
   }
   return c;
 }
@@ -138,20 +139,24 @@ RunSummary RecordReader::summary(Query& q) const {
   r.samples = q.integer(8);
   r.first_t_s = r.samples ? q.real(9) : 0.0;
   r.last_t_s = r.samples ? q.real(10) : 0.0;
+  r.uuid = q.text(11);
   return r;
 }
 
 namespace {
-constexpr const char* kSummary =
-    "SELECT id, test_index, profile, profile_spec, state, reason, started_utc, ended_utc, "
-    "(SELECT COUNT(*) FROM samples WHERE run_id = runs.id), "
-    "(SELECT MIN(t_s) FROM samples WHERE run_id = runs.id), "
-    "(SELECT MAX(t_s) FROM samples WHERE run_id = runs.id) FROM runs";
+std::string summarySql(int schema) {
+  return std::string(
+             "SELECT id, test_index, profile, profile_spec, state, reason, started_utc, "
+             "ended_utc, (SELECT COUNT(*) FROM samples WHERE run_id = runs.id), "
+             "(SELECT MIN(t_s) FROM samples WHERE run_id = runs.id), "
+             "(SELECT MAX(t_s) FROM samples WHERE run_id = runs.id), ") +
+         (schema >= 5 ? "uuid" : "NULL") + " FROM runs";
+}
 }  // namespace
 
 std::vector<RunSummary> RecordReader::runs() const {
   std::vector<RunSummary> out;
-  auto q = query(std::string(kSummary) + " ORDER BY id");
+  auto q = query(summarySql(schema_) + " ORDER BY id");
   while (q.step()) out.push_back(summary(q));
   return out;
 }
@@ -210,7 +215,7 @@ void RecordReader::forEachSample(std::int64_t id,
 RunRecord RecordReader::run(std::int64_t id, Parts parts) const {
   RunRecord r;
   {
-    auto q = query(std::string(kSummary) + " WHERE id = ?1");
+    auto q = query(summarySql(schema_) + " WHERE id = ?1");
     if (!q.bind(1, id).step()) {
       throw InputError(path_, 0, "run",
                        "no run " + std::to_string(id) + " in this record (tvac-bench replay " +

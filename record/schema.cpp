@@ -12,14 +12,14 @@ CREATE TABLE IF NOT EXISTS schema_info (version INTEGER NOT NULL);
 CREATE TABLE IF NOT EXISTS campaign (
   id INTEGER PRIMARY KEY CHECK (id = 1),
   name TEXT NOT NULL, operator TEXT, payload_serial TEXT, chamber TEXT, notes TEXT,
-  file_text TEXT NOT NULL, created_utc TEXT NOT NULL);
+  file_text TEXT NOT NULL, created_utc TEXT NOT NULL, uuid TEXT);
 CREATE TABLE IF NOT EXISTS runs (
   id INTEGER PRIMARY KEY,
   test_index INTEGER NOT NULL, profile TEXT NOT NULL, profile_spec TEXT NOT NULL,
   state TEXT NOT NULL, reason TEXT NOT NULL DEFAULT '',
   started_utc TEXT NOT NULL, ended_utc TEXT,
   config_text TEXT NOT NULL, model_text TEXT NOT NULL, software_version TEXT NOT NULL,
-  profile_text TEXT);
+  profile_text TEXT, uuid TEXT);
 CREATE TABLE IF NOT EXISTS samples (
   run_id INTEGER NOT NULL REFERENCES runs(id),
   t_s REAL NOT NULL, segment INTEGER NOT NULL,
@@ -60,6 +60,14 @@ void exec(sqlite3* db, const std::string& path, const std::string& sql) {
 }  // namespace
 
 const char* schemaSql() { return kSchema; }
+
+const char* uuidSql() {
+  // Version 4 (random), as RFC 9562 lays it out: 8-4-4-4-12 hex digits, the version nibble 4,
+  // the variant bits 10.
+  return "(lower(hex(randomblob(4))) || '-' || lower(hex(randomblob(2))) || '-4' || "
+         "substr(lower(hex(randomblob(2))), 2) || '-' || substr('89ab', 1 + abs(random() % 4), "
+         "1) || substr(lower(hex(randomblob(2))), 2) || '-' || lower(hex(randomblob(6))))";
+}
 
 Kind inspect(sqlite3* db) {
   Kind k;
@@ -121,6 +129,14 @@ void migrate(sqlite3* db, const std::string& path, int from) {
     }
     // 3 -> 4: the companions' estimates (a new table: nothing to copy).
     if (from < 4) exec(db, path, schemaSql());
+    // 4 -> 5: a UUID for the campaign and each run, so a lab database can hold runs of many
+    // benches (docs/lab.md); older runs get theirs now.
+    if (from < 5) {
+      exec(db, path,
+           std::string("ALTER TABLE campaign ADD COLUMN uuid TEXT; ALTER TABLE runs ADD COLUMN "
+                       "uuid TEXT; UPDATE campaign SET uuid = ") +
+               uuidSql() + "; UPDATE runs SET uuid = " + uuidSql() + ";");
+    }
     exec(db, path,
          "DELETE FROM schema_info; INSERT INTO schema_info VALUES (" +
              std::to_string(kRecordSchema) + "); COMMIT;");

@@ -2,7 +2,7 @@
 /// The record's schema (docs/record.md) and its migrations. Schema 1: before reports (no
 /// runs.profile_text); 2: profile texts; 3: metrics one row per metric by name, and the
 /// acceptance limits as judged when the run closed; 4: the companion estimators' estimates, one
-/// row per sample and estimator.
+/// row per sample and estimator; 5: a UUID for the campaign and for each run.
 
 struct sqlite3;
 
@@ -10,10 +10,13 @@ struct sqlite3;
 
 namespace tvac::record {
 
-inline constexpr int kRecordSchema = 4;
+inline constexpr int kRecordSchema = 5;
 
 /// The tables this version writes (CREATE ... IF NOT EXISTS).
 const char* schemaSql();
+
+/// An SQL expression that gives a new random (version 4) UUID as text.
+const char* uuidSql();
 
 /// What a database holds: nothing yet, one of our records (its version), or something else.
 struct Kind {

@@ -45,12 +45,14 @@ struct RunSummary {
   std::string started_utc, ended_utc;
   std::int64_t samples = 0;
   double first_t_s = 0.0, last_t_s = 0.0;  ///< of its samples (0 without any)
+  std::string uuid;                         ///< schema 5 on: the run's identity across benches
 };
 
 struct CampaignInfo {
   std::string name, operator_name, payload_serial, chamber, notes;
   std::string file_text;  ///< the campaign file's exact text
   std::string created_utc;
+  std::string uuid;  ///< schema 5 on
 };
 
 struct Event {

@@ -168,9 +168,13 @@ void Recorder::setCampaign(const std::string& name, const std::string& op,
                            const std::string& serial, const std::string& chamber,
                            const std::string& notes, const std::string& text) {
   auto* s = prepare(
-      "INSERT INTO campaign VALUES (1,?1,?2,?3,?4,?5,?6,?7) ON CONFLICT(id) DO UPDATE SET "
+      (std::string("INSERT INTO campaign (id, name, operator, payload_serial, chamber, notes, "
+                   "file_text, created_utc, uuid) VALUES (1,?1,?2,?3,?4,?5,?6,?7,") +
+       uuidSql() +
+       ") ON CONFLICT(id) DO UPDATE SET "
       "name=excluded.name, operator=excluded.operator, payload_serial=excluded.payload_serial, "
-      "chamber=excluded.chamber, notes=excluded.notes, file_text=excluded.file_text");
+       "chamber=excluded.chamber, notes=excluded.notes, file_text=excluded.file_text")
+          .c_str());
   bindText(s, 1, name);
   bindText(s, 2, op);
   bindText(s, 3, serial);
@@ -188,8 +192,11 @@ std::int64_t Recorder::beginRun(int test_index, const std::string& profile, cons
                                 const std::string& model, const std::string& version) {
   commit();
   auto* s = prepare(
-      "INSERT INTO runs (test_index, profile, profile_spec, state, started_utc, config_text, "
-      "model_text, software_version, profile_text) VALUES (?1,?2,?3,'running',?4,?5,?6,?7,?8)");
+      (std::string("INSERT INTO runs (test_index, profile, profile_spec, state, started_utc, "
+                   "config_text, model_text, software_version, profile_text, uuid) VALUES "
+                   "(?1,?2,?3,'running',?4,?5,?6,?7,?8,") +
+       uuidSql() + ")")
+          .c_str());
   sqlite3_bind_int(s, 1, test_index);
   bindText(s, 2, profile);
   bindText(s, 3, spec);

@@ -10,6 +10,7 @@
 #include <fstream>
 #include <nlohmann/json.hpp>
 #include <regex>
+#include <set>
 #include <sstream>
 
 #include "bench/record_io.h"
@@ -19,6 +20,7 @@
 #include "common/text_file.h"
 #include "estimator/io/model_file.h"
 #include "profiles/profile_file.h"
+#include "record/reader.h"
 #include "record/schema.h"
 #include "reports/report_data.h"
 #include "reports/report_json.h"
@@ -448,6 +450,7 @@ void downgrade(const std::string& db, int to) {
   sqlite3* h = nullptr;
   sqlite3_open(db.c_str(), &h);
   std::string sql =
+      "ALTER TABLE runs DROP COLUMN uuid; ALTER TABLE campaign DROP COLUMN uuid;"
       "CREATE TABLE metrics (run_id INTEGER NOT NULL, scope TEXT NOT NULL, series TEXT NOT "
       "NULL, count INTEGER NOT NULL, max_c REAL, mean_c REAL, min_c REAL, rmse_c REAL, r2 REAL, "
       "slope REAL, intercept_c REAL);"
@@ -493,6 +496,34 @@ TEST(Reports, ARecordOfTheFirstSchemaIsUpgradedAndStillReports) {
   EXPECT_EQ(sqlite3_column_int(st, 0), record::kRecordSchema);
   sqlite3_finalize(st);
   sqlite3_close(h);
+  // Schema 5: the upgrade gave the campaign and the run a UUID of their own (version 4).
+  const record::RecordReader reader(db);
+  const std::regex v4("[0-9a-f]{8}-[0-9a-f]{4}-4[0-9a-f]{3}-[89ab][0-9a-f]{3}-[0-9a-f]{12}");
+  EXPECT_TRUE(std::regex_match(reader.campaign().uuid, v4)) << reader.campaign().uuid;
+  ASSERT_FALSE(reader.runs().empty());
+  EXPECT_TRUE(std::regex_match(reader.runs()[0].uuid, v4)) << reader.runs()[0].uuid;
+  EXPECT_NE(reader.runs()[0].uuid, reader.campaign().uuid);
+}
+
+TEST(Reports, EveryNewRunHasItsOwnVersion4Uuid) {
+  const auto db = writeRecord("uuids.db");
+  std::string first;
+  {
+    bench::Recorder rec(db);
+    const auto a = rec.beginRun(0, "p", "spec", "", "", "", "v");
+    const auto b = rec.beginRun(1, "p", "spec", "", "", "", "v");
+    rec.endRun(a, record::RunState::kAborted, "test");
+    rec.endRun(b, record::RunState::kAborted, "test");
+  }
+  const record::RecordReader reader(db);
+  const std::regex v4("[0-9a-f]{8}-[0-9a-f]{4}-4[0-9a-f]{3}-[89ab][0-9a-f]{3}-[0-9a-f]{12}");
+  std::set<std::string> seen;
+  for (const auto& r : reader.runs()) {
+    EXPECT_TRUE(std::regex_match(r.uuid, v4)) << r.uuid;
+    seen.insert(r.uuid);
+  }
+  EXPECT_EQ(seen.size(), reader.runs().size());
+  EXPECT_GE(seen.size(), 3u);
 }
 
 // ---- the rendered files ----
