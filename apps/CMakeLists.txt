@@ -13,13 +13,18 @@ add_library(tvac_simulate simulators.cpp)
 target_include_directories(tvac_simulate PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(tvac_simulate PUBLIC tvac_bench tvac_sim PRIVATE tvac_options)
 
+# tvac_lab_link: a run's link to the lab (telemetry and sync) as the bench's observer.
+add_library(tvac_lab_link lab_link.cpp)
+target_include_directories(tvac_lab_link PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(tvac_lab_link PUBLIC tvac_bench PRIVATE tvac_lab tvac_options)
+
 add_executable(tvac-bench
-  tvac-bench/main.cpp tvac-bench/shared.cpp
+  tvac-bench/main.cpp tvac-bench/lab.cpp tvac-bench/shared.cpp
   tvac-bench/run.cpp tvac-bench/report.cpp tvac-bench/export.cpp tvac-bench/replay.cpp
   tvac-bench/offline.cpp tvac-bench/simulate.cpp tvac-bench/identify.cpp tvac-bench/tune.cpp tvac-bench/calibrate.cpp
   tvac-bench/profile.cpp tvac-bench/mission.cpp tvac-bench/model.cpp tvac-bench/ports.cpp tvac-bench/suite.cpp)
 target_link_libraries(tvac-bench PRIVATE tvac_cli tvac_bench tvac_bench_identify tvac_reports
-                      tvac_simulate tvac_options)
+                      tvac_simulate tvac_lab tvac_lab_link tvac_options)
 
 add_executable(tvac-sim tvac-sim.cpp)
 target_link_libraries(tvac-sim PRIVATE tvac_cli tvac_sim tvac_model_io tvac_options)

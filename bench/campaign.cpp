@@ -1,6 +1,7 @@
 #include "bench/campaign.h"
 
 #include <algorithm>
+#include <cctype>
 #include <cmath>
 #include <filesystem>
 #include <sstream>
@@ -10,6 +11,7 @@
 #include "common/number_text.h"
 #include "common/text_file.h"
 #include "common/toml_reader.h"
+#include "common/url.h"
 #include "drivers/registry.h"
 #include "estimator/metrics.h"
 #include "estimator/settings.h"
@@ -121,12 +123,64 @@ std::string SafetyLimit::describe() const {
   return s + " (" + safetyActionName(action) + ")";
 }
 
+namespace {
+
+// [lab] (docs/lab.md): addresses, never passwords.
+LabSettings parseLab(const toml::Table& t, const std::string& base) {
+  for (const char* key : {"password", "mqtt_password", "database_password"}) {
+    if (t.has(key)) {
+      t.fail(key,
+             "passwords do not belong in a campaign file (it is recorded with every run); put "
+             "it in the environment (TVAC_LAB_MQTT_PASSWORD, TVAC_LAB_DATABASE_PASSWORD) or in "
+             "the owner-only file named by 'secrets' (docs/lab.md)");
+    }
+  }
+  t.rejectUnknownKeys({"bench", "broker", "ca_file", "database", "secrets"});
+  LabSettings lab;
+  lab.bench = t.optionalString("bench").value_or("");
+  if (!lab.bench.empty()) {
+    for (const char ch : lab.bench) {
+      if (!(std::isalnum(static_cast<unsigned char>(ch)) || ch == '-' || ch == '_' || ch == '.'))
+        t.fail(
+            "bench",
+            "'" + lab.bench +
+                "': a bench id is letters, digits, '-', '_' and '.' (it is an MQTT topic level)");
+    }
+  }
+  auto address = [&](const char* key, std::initializer_list<const char*> schemes) {
+    const auto text = t.optionalString(key).value_or("");
+    if (text.empty()) return text;
+    const auto url = parseUrl(text);
+    bool known = false;
+    for (const char* sc : schemes) known = known || (url && url->scheme == sc);
+    if (!known) {
+      std::string list;
+      for (const char* sc : schemes) list += std::string(list.empty() ? "" : " or ") + sc + "://";
+      t.fail(key,
+             "'" + redactedUrl(text) + "' is not a server address: use " + list + "host[:port]");
+    }
+    if (url->has_password) {
+      t.fail(key, "'" + redactedUrl(text) +
+                      "' carries a password; a campaign file is recorded with every run, so give "
+                      "the password in the environment or the secrets file (docs/lab.md)");
+    }
+    return text;
+  };
+  lab.broker = address("broker", {"mqtt", "mqtts"});
+  lab.database = address("database", {"postgresql", "postgres"});
+  if (const auto ca = t.optionalString("ca_file")) lab.ca_file = resolve(base, *ca);
+  if (const auto sec = t.optionalString("secrets")) lab.secrets = resolve(base, *sec);
+  return lab;
+}
+
+}  // namespace
+
 Campaign parseCampaign(const std::string& text, const std::string& file,
                        const RecordedTexts* recorded) {
   const auto doc = toml::Document::fromString(text, file);
   const auto root = doc.root();
   root.rejectUnknownKeys({"format", "campaign", "instruments", "estimator", "companion", "run",
-                          "test", "limit", "safety", "safe_state", "chamber"});
+                          "test", "limit", "safety", "safe_state", "chamber", "lab"});
   if (auto f = root.optionalString("format"); f && *f != kFormat) {
     root.fail("format",
               "unsupported format '" + *f + "'; this version reads '" + std::string(kFormat) + "'");
@@ -264,6 +318,7 @@ Campaign parseCampaign(const std::string& text, const std::string& file,
     c.ride_out_s = run->optionalNumber("ride_out_s", kRideOut).value_or(c.ride_out_s);
     c.settle_s = run->optionalNumber("settle_s", kSettle).value_or(c.settle_s);
   }
+  if (const auto lab = root.optionalTable("lab")) c.lab = parseLab(*lab, base);
   // What the chamber can do: every set point a test asks, and the safe state, lie within it.
   const auto chamber = root.optionalTable("chamber");
   if (chamber) c.chamber = profiles::parseChamberCapability(*chamber);

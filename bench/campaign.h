@@ -79,6 +79,17 @@ struct TestEntry {
   profiles::Profile profile;
 };
 
+/// Where this bench reports to a lab ([lab], docs/lab.md): never a password (those come from
+/// the environment or the secrets file).
+struct LabSettings {
+  std::string bench;     ///< this bench's id on the broker and in the lab database
+  std::string broker;    ///< mqtt://host[:port] or mqtts://host[:port]; empty: no telemetry
+  std::string ca_file;   ///< mqtts: the CA certificate (PEM) the broker's certificate is checked
+                         ///< against, resolved against the campaign file's folder
+  std::string database;  ///< postgresql://user@host[:port]/db; empty: no lab database
+  std::string secrets;   ///< a TOML file with mqtt_password / database_password, owner-only
+};
+
 struct Campaign {
   std::string file;         ///< path as given
   std::string source_text;  ///< the file's exact text, recorded with every run
@@ -101,6 +112,7 @@ struct Campaign {
   profiles::ChamberCapability chamber;
   std::vector<AcceptanceLimit> limits;
   std::vector<SafetyLimit> safety;
+  std::optional<LabSettings> lab;  ///< [lab]; none: the embedded default (SQLite only)
 
   /// The staleness bound of an instrument's stream: its stale_after_s, or by default three
   /// ticks and at least 3 s (the payload: three ticks and at least three frame periods).

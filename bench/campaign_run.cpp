@@ -91,6 +91,10 @@ int runCampaign(const RunOptions& opt, Control& control, std::ostream& out) {
         << ")\n";
   }
 
+  // The lab's link before the instruments: a refused password stops here, touching nothing.
+  std::unique_ptr<RunObserver> observer;
+  if (opt.make_observer) observer = opt.make_observer(c, db, out);
+
   Simulators simulators;
   std::unique_ptr<Clock> clock;
   if (opt.simulate) {
@@ -122,6 +126,7 @@ int runCampaign(const RunOptions& opt, Control& control, std::ostream& out) {
     }
   };
   Sequencer seq(c, in, rec, *clock, control, progress);
+  seq.observe(observer.get());
   // What an operator must not miss goes to the output as it happens: alarms, faults, stale and
   // fresh instruments, the safe state and its readback.
   seq.onEvent([&](const RunEvent& e) {

@@ -6,6 +6,7 @@
 
 #include <atomic>
 #include <functional>
+#include <memory>
 #include <ostream>
 #include <string>
 
@@ -42,6 +43,12 @@ struct RunOptions {
   /// Every tick's progress and every recorded event, on the run's thread (the GUI marshals them).
   std::function<void(const Progress&)> on_progress;
   std::function<void(const RunEvent&)> on_event;
+  /// Made once the record is open (its path given), told everything on the run's thread: the
+  /// lab's link (docs/lab.md). May return null. A throw stops the run before any instrument is
+  /// touched (a refused password, say).
+  std::function<std::unique_ptr<RunObserver>(const Campaign&, const std::string& db,
+                                             std::ostream& out)>
+      make_observer;
 };
 
 /// Runs the campaign; `control` may be set from a signal handler. Output goes to `out`.

@@ -194,6 +194,7 @@ struct Sequencer::Impl {
     const double t = now();
     s.rec_.event(run, t, kind, message);
     if (s.on_event_) s.on_event_(RunEvent{index, t, kind, message});
+    if (s.observer_) s.observer_->event(RunEvent{index, t, kind, message});
   }
 
   drivers::Instrument& device(const std::string& name) {
@@ -429,6 +430,12 @@ struct Sequencer::Impl {
     if (!reference_fresh) x.reference_c = x.reference_t_s = kNaN;
     s.rec_.sample(run, x);
     for (const auto& k : companions) s.rec_.estimate(run, x.t_s, k.label, k.last);
+    if (s.observer_) {
+      std::vector<std::pair<std::string, double>> others;
+      others.reserve(companions.size());
+      for (const auto& k : companions) others.emplace_back(k.label, k.last);
+      s.observer_->sample(x, others);
+    }
     ++outcome.samples;
     if (reference_fresh) {
       raw_acc.add(x.t_s, x.segment, x.reference_c, f.node_c[3]);
@@ -763,6 +770,10 @@ TestOutcome Sequencer::runTest(int index) {
       rec_.beginRun(index, test.profile.name, test.profile_spec, test.profile_text, c_.source_text,
                     estimator::formatModelFile(c_.model), std::string("tvac-bench ") + kVersion);
   x.outcome.run_id = x.run;
+  if (observer_) {
+    observer_->runStarted({index, static_cast<int>(c_.tests.size()), test.profile.name,
+                           rec_.runUuid(x.run), c_.estimator.name, x.run});
+  }
   x.est = estimator::makeEstimator(c_.estimator, c_.model.model, c_.payload_period_s);
   for (const auto& k : c_.companions) {
     x.companions.push_back(
@@ -792,6 +803,7 @@ TestOutcome Sequencer::runTest(int index) {
                    x.outcome.raw.per_segment.at(seg));
     }
     rec_.endRun(x.run, state, reason);
+    if (observer_) observer_->runEnded(x.outcome);
     return x.outcome;
   };
   // Ends the run in the safe state: a safe state the chamber does not confirm makes any ending
@@ -867,7 +879,14 @@ TestOutcome Sequencer::runTest(int index) {
         if (auto r = in_.chamber->setPressure(sp.pressure_kpa); !r) x.ok("chamber", r);
       }
     }
-    if (progress_) progress_(x.progress(sp, runner, paused, t));
+    if (progress_ || observer_) {
+      const auto p = x.progress(sp, runner, paused, t);
+      if (progress_) progress_(p);
+      if (observer_) observer_->progress(p);
+    }
+    if (observer_) {
+      for (const auto& notice : observer_->takeNotices()) x.event("lab", notice);
+    }
     rec_.commitIfDue();
     const double tick_end = x.t0 + start + static_cast<double>(tick + 1) * c_.tick_s;
     if (x.linkUp("payload")) x.serveFramesUntil(tick_end);

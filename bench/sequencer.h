@@ -115,6 +115,27 @@ struct TestOutcome {
 /// payload frame while lagging, ends as an error (docs/campaign.md, "Falling behind").
 inline constexpr double kMaxStretch = 0.02;
 
+/// What a live run tells beyond its record: the lab's telemetry and sync (docs/lab.md). Called
+/// on the sequencer's thread, so nothing here may block or take long (hand the work to a thread
+/// of your own).
+class RunObserver {
+ public:
+  virtual ~RunObserver() = default;
+  struct RunStart {
+    int test_index = 0, test_count = 0;
+    std::string test_name, run_uuid, primary_label;
+    std::int64_t run_id = 0;
+  };
+  virtual void runStarted(const RunStart&) {}
+  /// Each recorded sample, with each companion's estimate (label, value) for it.
+  virtual void sample(const AlignedSample&, const std::vector<std::pair<std::string, double>>&) {}
+  virtual void progress(const Progress&) {}
+  virtual void event(const RunEvent&) {}
+  virtual void runEnded(const TestOutcome&) {}
+  /// Lines to record as events of kind "lab" (an outage that ended, a refusal), taken each tick.
+  virtual std::vector<std::string> takeNotices() { return {}; }
+};
+
 class Sequencer {
  public:
   Sequencer(const Campaign& campaign, Instruments& instruments, Recorder& recorder, Clock& clock,
@@ -125,6 +146,8 @@ class Sequencer {
 
   /// Also hands every recorded event to `listener` (on the sequencer's thread).
   void onEvent(std::function<void(const RunEvent&)> listener) { on_event_ = std::move(listener); }
+  /// Tells `observer` (may be null; not owned) what happens, on the sequencer's thread.
+  void observe(RunObserver* observer) { observer_ = observer; }
 
  private:
   struct Impl;
@@ -135,6 +158,7 @@ class Sequencer {
   Control& control_;
   std::function<void(const Progress&)> progress_;
   std::function<void(const RunEvent&)> on_event_;
+  RunObserver* observer_ = nullptr;
 };
 
 /// The status of each instrument of `in` (roles in the campaign's order), with the last readings

@@ -22,6 +22,8 @@ const std::vector<EventKind>& eventKinds() {
       {"safe_state", EventStyle::kAlarm,
        "the safe state: why it was entered, then what the chamber reads back"},
       {"error", EventStyle::kAlarm, "the safe state could not be written or confirmed"},
+      {"lab", EventStyle::kNone,
+       "the lab's broker or database lost or back (docs/lab.md): how long, what was dropped"},
       {"verdict", EventStyle::kNone, "an acceptance limit judged at the end"},
       {"end", EventStyle::kNone, "the profile is complete"},
   };

@@ -108,9 +108,10 @@ RecordReader::Query RecordReader::query(const std::string& sql) const {
 
 CampaignInfo RecordReader::campaign() const {
   CampaignInfo c;
-  auto q = query(
-      std::string("SELECT name, operator, payload_serial, chamber, notes, file_text, created_utc, ") +
-      (schema_ >= 5 ? "uuid" : "NULL") + " FROM campaign WHERE id = 1");
+  auto q =
+      query(std::string(
+                "SELECT name, operator, payload_serial, chamber, notes, file_text, created_utc, ") +
+            (schema_ >= 5 ? "uuid" : "NULL") + " FROM campaign WHERE id = 1");
   if (q.step()) {
     c.name = q.text(0);
     c.operator_name = q.text(1);
@@ -183,13 +184,14 @@ std::map<std::string, std::vector<std::pair<double, double>>> RecordReader::comp
   return out;
 }
 
-void RecordReader::forEachSample(std::int64_t id,
-                                 const std::function<void(const Sample&)>& visit) const {
+void RecordReader::forEachSample(std::int64_t id, const std::function<void(const Sample&)>& visit,
+                                 std::int64_t offset) const {
   auto q = query(
       "SELECT t_s, segment, payload_seq, payload_t_ms, t0_c, t1_c, t2_c, t3_c, heater_w, status, "
       "reference_c, reference_t_s, pressure_kpa, pressure_t_s, air_c, air_t_s, air_setpoint_c, "
-      "pressure_setpoint_kpa, estimate_c FROM samples WHERE run_id = ?1 ORDER BY rowid");
-  q.bind(1, id);
+      "pressure_setpoint_kpa, estimate_c FROM samples WHERE run_id = ?1 ORDER BY rowid LIMIT -1 "
+      "OFFSET ?2");
+  q.bind(1, id).bind(2, offset);
   Sample x;
   while (q.step()) {
     x.t_s = q.real(0);
@@ -210,6 +212,34 @@ void RecordReader::forEachSample(std::int64_t id,
     x.estimate_c = q.real(18);
     visit(x);
   }
+}
+
+void RecordReader::forEachReading(std::int64_t id, std::int64_t offset,
+                                  const std::function<void(const Reading&)>& visit) const {
+  auto q = query(
+      "SELECT t_s, device, quantity, value FROM readings WHERE run_id = ?1 ORDER BY rowid LIMIT "
+      "-1 OFFSET ?2");
+  q.bind(1, id).bind(2, offset);
+  while (q.step()) visit({q.real(0), q.text(1), q.text(2), q.real(3)});
+}
+
+void RecordReader::forEachEvent(std::int64_t id, std::int64_t offset,
+                                const std::function<void(const Event&)>& visit) const {
+  auto q = query(
+      "SELECT t_s, kind, message FROM events WHERE run_id = ?1 ORDER BY rowid LIMIT -1 OFFSET "
+      "?2");
+  q.bind(1, id).bind(2, offset);
+  while (q.step()) visit({q.real(0), q.text(1), q.text(2)});
+}
+
+void RecordReader::forEachEstimate(std::int64_t id, std::int64_t offset,
+                                   const std::function<void(const EstimateRow&)>& visit) const {
+  if (schema_ < 4) return;
+  auto q = query(
+      "SELECT t_s, estimator, estimate_c FROM estimates WHERE run_id = ?1 ORDER BY rowid LIMIT "
+      "-1 OFFSET ?2");
+  q.bind(1, id).bind(2, offset);
+  while (q.step()) visit({q.real(0), q.text(1), q.real(2)});
 }
 
 RunRecord RecordReader::run(std::int64_t id, Parts parts) const {
@@ -235,18 +265,8 @@ RunRecord RecordReader::run(std::int64_t id, Parts parts) const {
   }
   if (parts.samples) forEachSample(id, [&](const Sample& s) { r.samples.push_back(s); });
   if (parts.samples) r.companions = companionEstimates(id);
-  if (parts.readings) {
-    auto q = query(
-        "SELECT t_s, device, quantity, value FROM readings WHERE run_id = ?1 ORDER BY "
-        "rowid");
-    q.bind(1, id);
-    while (q.step()) r.readings.push_back({q.real(0), q.text(1), q.text(2), q.real(3)});
-  }
-  if (parts.events) {
-    auto q = query("SELECT t_s, kind, message FROM events WHERE run_id = ?1 ORDER BY rowid");
-    q.bind(1, id);
-    while (q.step()) r.events.push_back({q.real(0), q.text(1), q.text(2)});
-  }
+  if (parts.readings) forEachReading(id, 0, [&](const Reading& x) { r.readings.push_back(x); });
+  if (parts.events) forEachEvent(id, 0, [&](const Event& e) { r.events.push_back(e); });
   if (parts.metrics) {
     auto find = [&](const std::string& scope, const std::string& series) -> MetricsRecord& {
       for (auto& m : r.metrics) {

@@ -49,8 +49,23 @@ class RecordReader {
 
   /// One run; InputError naming the run if it is not there.
   RunRecord run(std::int64_t id, Parts parts = Parts{}) const;
-  /// The run's samples in record order, one at a time (memory stays flat).
-  void forEachSample(std::int64_t id, const std::function<void(const Sample&)>& visit) const;
+  /// The run's samples in record order, one at a time (memory stays flat), from the
+  /// `offset`-th on (what a copy of the record elsewhere still lacks: the lab's sync).
+  void forEachSample(std::int64_t id, const std::function<void(const Sample&)>& visit,
+                     std::int64_t offset = 0) const;
+  /// A companion's estimate as one row of the record.
+  struct EstimateRow {
+    double t_s = 0.0;
+    std::string estimator;
+    double estimate_c = 0.0;
+  };
+  /// The run's readings, events and companion estimates in record order from the `offset`-th on.
+  void forEachReading(std::int64_t id, std::int64_t offset,
+                      const std::function<void(const Reading&)>& visit) const;
+  void forEachEvent(std::int64_t id, std::int64_t offset,
+                    const std::function<void(const Event&)>& visit) const;
+  void forEachEstimate(std::int64_t id, std::int64_t offset,
+                       const std::function<void(const EstimateRow&)>& visit) const;
   /// The companion estimators' estimates of a run, by label, in sample order (empty before
   /// schema 4 or without companions).
   std::map<std::string, std::vector<std::pair<double, double>>> companionEstimates(

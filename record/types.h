@@ -45,7 +45,7 @@ struct RunSummary {
   std::string started_utc, ended_utc;
   std::int64_t samples = 0;
   double first_t_s = 0.0, last_t_s = 0.0;  ///< of its samples (0 without any)
-  std::string uuid;                         ///< schema 5 on: the run's identity across benches
+  std::string uuid;                        ///< schema 5 on: the run's identity across benches
 };
 
 struct CampaignInfo {

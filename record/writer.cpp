@@ -172,7 +172,7 @@ void Recorder::setCampaign(const std::string& name, const std::string& op,
                    "file_text, created_utc, uuid) VALUES (1,?1,?2,?3,?4,?5,?6,?7,") +
        uuidSql() +
        ") ON CONFLICT(id) DO UPDATE SET "
-      "name=excluded.name, operator=excluded.operator, payload_serial=excluded.payload_serial, "
+       "name=excluded.name, operator=excluded.operator, payload_serial=excluded.payload_serial, "
        "chamber=excluded.chamber, notes=excluded.notes, file_text=excluded.file_text")
           .c_str());
   bindText(s, 1, name);
@@ -209,6 +209,17 @@ std::int64_t Recorder::beginRun(int test_index, const std::string& profile, cons
   sqlite3_finalize(s);
   if (rc != SQLITE_DONE) fail("starting a run");
   return sqlite3_last_insert_rowid(db_);
+}
+
+std::string Recorder::runUuid(std::int64_t run) {
+  auto* s = prepare("SELECT uuid FROM runs WHERE id = ?1");
+  sqlite3_bind_int64(s, 1, run);
+  std::string out;
+  if (sqlite3_step(s) == SQLITE_ROW) {
+    if (const auto* t = sqlite3_column_text(s, 0)) out = reinterpret_cast<const char*>(t);
+  }
+  sqlite3_finalize(s);
+  return out;
 }
 
 void Recorder::sample(std::int64_t run, const Sample& x) {

@@ -40,6 +40,8 @@ class Recorder {
                         const std::string& profile_spec, const std::string& profile_text,
                         const std::string& config_text, const std::string& model_text,
                         const std::string& software_version);
+  /// The run's UUID (schema 5): its identity beyond this record.
+  std::string runUuid(std::int64_t run);
   void sample(std::int64_t run, const Sample& s);
   /// A companion estimator's estimate for the sample at t_s (the primary's is in the sample).
   void estimate(std::int64_t run, double t_s, const std::string& estimator, double estimate_c);

@@ -5,6 +5,7 @@
 #include <csignal>
 #include <iostream>
 
+#include "apps/lab_link.h"
 #include "apps/simulators.h"
 #include "apps/tvac-bench/shared.h"
 #include "bench/campaign_run.h"
@@ -43,6 +44,14 @@ Command runCommand() {
         o.option("report-format", "LIST",
                  "report formats, from pdf,html,json (default: all three)");
         o.flag("no-report", "write no reports (tvac-bench report writes them later)");
+        o.option("lab-broker", "URL",
+                 "publish live telemetry to this MQTT broker (mqtt://host[:port]; replaces [lab] "
+                 "broker; docs/lab.md)");
+        o.option("lab-database", "URL",
+                 "sync the record into this lab database (postgresql://user@host/db; replaces "
+                 "[lab] database)");
+        o.option("lab-bench", "ID",
+                 "this bench's id in the lab (default: [lab] bench, the host name)");
       },
       [](const Options& args) {
         bench::RunOptions o;
@@ -65,6 +74,14 @@ Command runCommand() {
         o.resume = args.flag("resume");
         o.db_path = args.value("db", "");
         o.progress_line = isatty(STDOUT_FILENO) != 0;
+        const LabOverrides lab{args.value("lab-broker", ""), args.value("lab-database", ""),
+                               args.value("lab-bench", "")};
+        o.make_observer = [lab](const bench::Campaign& c, const std::string& db,
+                                std::ostream& out) -> std::unique_ptr<bench::RunObserver> {
+          const auto settings = labSettings(c, lab);
+          if (!settings) return nullptr;
+          return makeLabLink(*settings, c, db, out);
+        };
         std::signal(SIGINT, onInterrupt);
         std::signal(SIGTERM, onInterrupt);
         std::signal(SIGHUP, onInterrupt);     // a closed terminal: abort to the safe state

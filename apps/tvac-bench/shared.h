@@ -35,6 +35,10 @@ Command modelShowCommand();
 Command modelSaveCommand();
 Command portsCommand();
 Command suiteCommand();
+Command labCommand();
+Command labInitCommand();
+Command labSyncCommand();
+Command labRunsCommand();
 
 /// What a table a command prints may hold at most (profile and mission CSV).
 inline constexpr double kMaxRows = 1e6;

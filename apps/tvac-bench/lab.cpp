@@ -1,0 +1,154 @@
+// tvac-bench lab: the lab database (docs/lab.md): create it, sync records into it, list its runs.
+
+#include <unistd.h>
+
+#include <iostream>
+
+#include "apps/tvac-bench/shared.h"
+#include "common/number_text.h"
+#include "common/url.h"
+#include "lab/lab_database.h"
+#include "lab/payloads.h"
+#include "lab/secrets.h"
+#include "record/reader.h"
+
+namespace tvac::apps {
+namespace {
+
+void secretsOption(Options& o) {
+  o.option("secrets", "FILE",
+           "the owner-only TOML file with database_password (default: TVAC_LAB_SECRETS; the "
+           "environment's TVAC_LAB_DATABASE_PASSWORD comes first)");
+}
+
+lab::LabDatabase connect(const Options& args, const std::string& url) {
+  const auto secrets = lab::loadSecrets(args.value("secrets", ""));
+  return lab::LabDatabase(url, secrets.database_password);
+}
+
+}  // namespace
+
+Command labCommand() {
+  return {{"lab"},
+          "the lab database: create it, sync records into it, list its runs",
+          "The lab's PostgreSQL database holds the records of every bench (docs/lab.md).\n"
+          "Passwords come from the environment or an owner-only secrets file, never from\n"
+          "the command line.",
+          nullptr,
+          nullptr};
+}
+
+Command labInitCommand() {
+  return {{"lab", "init"},
+          "create or migrate the lab schema in a PostgreSQL database",
+          "Creates the schema 'tvac' (or brings an older one up to this version) and, with\n"
+          "--grant, lets a bench role read and insert (and nothing else: the lab's records are\n"
+          "append-only). Run it as a role that may create schemas.",
+          [](Options& o) {
+            o.positional("URL", "the lab database, postgresql://user@host[:port]/db");
+            o.option("grant", "ROLE", "the role the benches connect as: USAGE, SELECT, INSERT");
+            secretsOption(o);
+          },
+          [](const Options& args) {
+            auto db = connect(args, args.positional(0));
+            const int found = db.init(args.value("grant", ""));
+            std::cout << "lab schema " << lab::kLabSchema << " in " << db.where()
+                      << (found == 0 ? " (created)"
+                          : found == lab::kLabSchema
+                              ? " (already there)"
+                              : " (migrated from " + std::to_string(found) + ")")
+                      << "\n";
+            if (args.given("grant")) {
+              std::cout << "role " << *args.value("grant") << " may read and insert\n";
+            }
+            return 0;
+          }};
+}
+
+Command labSyncCommand() {
+  return {{"lab", "sync"},
+          "copy what the lab database lacks of a campaign record",
+          "Copies the runs, samples, readings, events, estimates, metrics and limits of the\n"
+          "record DB that the lab database does not hold yet, in bulk, one transaction per run.\n"
+          "Running it again, after a crash or a resume, copies only what is new: every row is\n"
+          "there exactly once.",
+          [](Options& o) {
+            o.positional("DB", "the campaign record (SQLite)");
+            o.positional("URL", "the lab database, postgresql://user@host[:port]/db");
+            o.option("bench", "ID", "the bench that wrote the record (default: the host name)");
+            secretsOption(o);
+          },
+          [](const Options& args) {
+            const std::string record = args.positional(0);
+            (void)record::RecordReader(record);  // a clear error for a file that is not one
+            auto db = connect(args, args.positional(1));
+            std::string bench = args.value("bench", "");
+            if (bench.empty()) {
+              char host[256] = {};
+              bench = gethostname(host, sizeof host - 1) == 0 && host[0] ? host : "bench";
+            }
+            const auto r = db.sync(
+                record, bench, [](const std::string& line) { std::cout << "  " << line << "\n"; });
+            std::cout << "synced " << record << " into " << db.where() << ": " << r.runs
+                      << " run(s), " << r.runs_new << " new; copied " << r.samples << " sample(s), "
+                      << r.readings << " reading(s), " << r.events << " event(s), " << r.estimates
+                      << " estimate(s), " << r.states << " state change(s) in "
+                      << fixedText(r.seconds, 2) << " s\n";
+            return 0;
+          }};
+}
+
+Command labRunsCommand() {
+  return {{"lab", "runs"},
+          "list the runs in the lab database, across benches",
+          "Lists the lab's runs (oldest first): UUID, bench, campaign, payload serial, test,\n"
+          "state and samples. The filters combine.",
+          [](Options& o) {
+            o.positional("URL", "the lab database, postgresql://user@host[:port]/db");
+            o.option("payload", "SERIAL", "only runs of this payload serial");
+            o.option("since", "DATE", "only runs started on or after DATE (ISO 8601, UTC)");
+            o.option("verdict", "STATE",
+                     "only runs in this state: passed, failed, aborted, error, interrupted, "
+                     "running");
+            o.option("bench", "ID", "only runs of this bench");
+            o.flag("json", "print a JSON array instead of the table");
+            secretsOption(o);
+          },
+          [](const Options& args) {
+            auto db = connect(args, args.positional(0));
+            lab::RunFilter f;
+            f.payload_serial = args.value("payload", "");
+            f.since_utc = args.value("since", "");
+            f.state = args.value("verdict", "");
+            f.bench = args.value("bench", "");
+            const auto runs = db.runs(f);
+            if (args.flag("json")) {
+              std::cout << "[";
+              for (std::size_t i = 0; i < runs.size(); ++i) {
+                const auto& r = runs[i];
+                std::cout << (i ? ",\n " : "") << "{\"uuid\":" << lab::jsonString(r.uuid)
+                          << ",\"bench\":" << lab::jsonString(r.bench)
+                          << ",\"campaign\":" << lab::jsonString(r.campaign)
+                          << ",\"payload_serial\":" << lab::jsonString(r.payload_serial)
+                          << ",\"test_index\":" << r.test_index
+                          << ",\"profile\":" << lab::jsonString(r.profile)
+                          << ",\"state\":" << lab::jsonString(r.state)
+                          << ",\"started_utc\":" << lab::jsonString(r.started_utc)
+                          << ",\"ended_utc\":" << lab::jsonString(r.ended_utc)
+                          << ",\"samples\":" << r.samples << "}";
+              }
+              std::cout << "]\n";
+              return 0;
+            }
+            std::cout << runs.size() << " run(s) in " << db.where() << "\n";
+            for (const auto& r : runs) {
+              std::cout << r.uuid << "  " << r.bench << "  " << r.campaign << " ["
+                        << (r.payload_serial.empty() ? "-" : r.payload_serial) << "]  test "
+                        << r.test_index + 1 << " " << r.profile << "  " << r.state << "  "
+                        << r.samples << " samples  " << r.started_utc << "\n";
+            }
+            return 0;
+          }};
+}
+
+}  // namespace tvac::apps

@@ -1,0 +1,527 @@
+#include "lab/lab_database.h"
+
+#include <charconv>
+#include <chrono>
+#include <cmath>
+#include <pqxx/pqxx>
+#include <tuple>
+
+#include "common/url.h"
+#include "record/reader.h"
+
+// A double that is NULL when it is NaN ("no value", as the record keeps it), written in the
+// shortest form that reads back to the same double.
+namespace tvac::lab {
+struct Real {
+  double v;
+};
+}  // namespace tvac::lab
+
+namespace pqxx {
+template <>
+struct string_traits<tvac::lab::Real> {
+  static constexpr const char* name() noexcept { return "tvac::lab::Real"; }
+  static constexpr bool has_null() noexcept { return true; }
+  static bool is_null(tvac::lab::Real r) { return std::isnan(r.v); }
+  static tvac::lab::Real null() { return {std::numeric_limits<double>::quiet_NaN()}; }
+  static void from_string(const char s[], tvac::lab::Real& r) {
+    string_traits<double>::from_string(s, r.v);
+  }
+  static std::string to_string(tvac::lab::Real r) {
+    if (std::isinf(r.v)) return r.v > 0 ? "Infinity" : "-Infinity";
+    char buf[32];
+    const auto res = std::to_chars(buf, buf + sizeof buf, r.v);
+    return std::string(buf, res.ptr);
+  }
+};
+}  // namespace pqxx
+
+namespace tvac::lab {
+namespace {
+
+constexpr const char* kSchemaSql = R"sql(
+CREATE SCHEMA IF NOT EXISTS tvac;
+CREATE TABLE IF NOT EXISTS tvac.schema_info (
+  version integer NOT NULL, applied timestamptz NOT NULL DEFAULT now());
+CREATE TABLE IF NOT EXISTS tvac.campaigns (
+  uuid uuid PRIMARY KEY, bench text NOT NULL, name text NOT NULL, operator text NOT NULL,
+  payload_serial text NOT NULL, chamber text NOT NULL, notes text NOT NULL,
+  file_text text NOT NULL, created_utc text NOT NULL, synced timestamptz NOT NULL DEFAULT now());
+CREATE TABLE IF NOT EXISTS tvac.models (sha256 text PRIMARY KEY, text text NOT NULL);
+CREATE TABLE IF NOT EXISTS tvac.runs (
+  uuid uuid PRIMARY KEY, campaign_uuid uuid NOT NULL REFERENCES tvac.campaigns,
+  bench text NOT NULL, local_id bigint NOT NULL, test_index integer NOT NULL,
+  profile text NOT NULL, profile_spec text NOT NULL, profile_text text, started_utc text NOT NULL,
+  config_text text NOT NULL, model_sha256 text NOT NULL REFERENCES tvac.models,
+  software_version text NOT NULL);
+CREATE TABLE IF NOT EXISTS tvac.run_states (
+  run_uuid uuid NOT NULL REFERENCES tvac.runs, position integer NOT NULL, state text NOT NULL,
+  reason text NOT NULL, ended_utc text, synced timestamptz NOT NULL DEFAULT now(),
+  PRIMARY KEY (run_uuid, position));
+CREATE TABLE IF NOT EXISTS tvac.samples (
+  run_uuid uuid NOT NULL REFERENCES tvac.runs, n integer NOT NULL,
+  t_s double precision NOT NULL, segment integer NOT NULL, payload_seq bigint NOT NULL,
+  payload_t_ms bigint NOT NULL, t0_c double precision, t1_c double precision,
+  t2_c double precision, t3_c double precision, heater_w double precision, status integer,
+  reference_c double precision, reference_t_s double precision, pressure_kpa double precision,
+  pressure_t_s double precision, air_c double precision, air_t_s double precision,
+  air_setpoint_c double precision, pressure_setpoint_kpa double precision,
+  estimate_c double precision, PRIMARY KEY (run_uuid, n));
+CREATE TABLE IF NOT EXISTS tvac.estimates (
+  run_uuid uuid NOT NULL REFERENCES tvac.runs, n integer NOT NULL,
+  t_s double precision NOT NULL, estimator text NOT NULL, estimate_c double precision,
+  PRIMARY KEY (run_uuid, n));
+CREATE TABLE IF NOT EXISTS tvac.readings (
+  run_uuid uuid NOT NULL REFERENCES tvac.runs, n integer NOT NULL,
+  t_s double precision NOT NULL, device text NOT NULL, quantity text NOT NULL,
+  value double precision, PRIMARY KEY (run_uuid, n));
+CREATE TABLE IF NOT EXISTS tvac.events (
+  run_uuid uuid NOT NULL REFERENCES tvac.runs, n integer NOT NULL,
+  t_s double precision NOT NULL, kind text NOT NULL, message text NOT NULL,
+  PRIMARY KEY (run_uuid, n));
+CREATE TABLE IF NOT EXISTS tvac.metric_values (
+  run_uuid uuid NOT NULL REFERENCES tvac.runs, scope text NOT NULL, series text NOT NULL,
+  metric text NOT NULL, value double precision, PRIMARY KEY (run_uuid, scope, series, metric));
+CREATE TABLE IF NOT EXISTS tvac.limits (
+  run_uuid uuid NOT NULL REFERENCES tvac.runs, position integer NOT NULL,
+  description text NOT NULL, metric text NOT NULL, scope text NOT NULL, segment text,
+  min double precision, max double precision, value double precision, passed boolean NOT NULL,
+  PRIMARY KEY (run_uuid, position));
+CREATE INDEX IF NOT EXISTS campaigns_by_serial ON tvac.campaigns (payload_serial);
+CREATE OR REPLACE VIEW tvac.run_list AS
+  SELECT r.uuid, r.bench, c.name AS campaign, c.payload_serial, r.test_index, r.profile,
+         r.started_utc, s.state, s.reason, s.ended_utc,
+         (SELECT count(*) FROM tvac.samples x WHERE x.run_uuid = r.uuid) AS samples
+  FROM tvac.runs r JOIN tvac.campaigns c ON c.uuid = r.campaign_uuid
+  LEFT JOIN LATERAL (SELECT state, reason, ended_utc FROM tvac.run_states
+                     WHERE run_uuid = r.uuid ORDER BY position DESC LIMIT 1) s ON true;
+)sql";
+
+// A libpq keyword value, quoted.
+std::string quoted(const std::string& v) {
+  std::string out = "'";
+  for (const char ch : v) {
+    if (ch == '\'' || ch == '\\') out += '\\';
+    out += ch;
+  }
+  return out + "'";
+}
+
+// A parameter for NULLIF($n, '')::double precision: "" for NaN ("no value").
+std::string numParam(double v) { return std::isnan(v) ? std::string() : pqxx::to_string(Real{v}); }
+
+std::string text(const pqxx::field& f) { return f.is_null() ? std::string() : f.c_str(); }
+double real(const pqxx::field& f) {
+  return f.is_null() ? std::numeric_limits<double>::quiet_NaN() : f.as<double>();
+}
+
+}  // namespace
+
+struct LabDatabase::Connection : pqxx::connection {
+  using pqxx::connection::connection;
+};
+
+LabDatabase::LabDatabase(const std::string& url_text, const std::string& password)
+    : where_(redactedUrl(url_text)) {
+  const auto url = parseUrl(url_text);
+  if (!url || (url->scheme != "postgresql" && url->scheme != "postgres")) {
+    throw LabDatabaseError("'" + where_ +
+                           "' is not a lab database address: use postgresql://user@host[:port]/db");
+  }
+  if (url->has_password) {
+    throw LabDatabaseError("'" + where_ +
+                           "': give the password in TVAC_LAB_DATABASE_PASSWORD or the secrets "
+                           "file, not in the address (it would show in shell histories and "
+                           "process lists)");
+  }
+  user_ = url->user;
+  std::string info = "host=" + quoted(url->host);
+  if (url->port) info += " port=" + std::to_string(url->port);
+  if (!url->path.empty()) info += " dbname=" + quoted(url->path);
+  if (!user_.empty()) info += " user=" + quoted(user_);
+  if (!password.empty()) info += " password=" + quoted(password);
+  info += " connect_timeout=5 application_name='tvac-bench'";
+  // ?sslmode=verify-full&sslrootcert=/path: libpq's own keywords.
+  std::string q = url->query;
+  while (!q.empty()) {
+    const auto amp = q.find('&');
+    const std::string kv = q.substr(0, amp);
+    q = amp == std::string::npos ? "" : q.substr(amp + 1);
+    const auto eq = kv.find('=');
+    if (eq == std::string::npos) continue;
+    const std::string key = kv.substr(0, eq);
+    if (key == "password") {
+      throw LabDatabaseError("'" + where_ + "': a password does not go in the address");
+    }
+    info += " " + key + "=" + quoted(kv.substr(eq + 1));
+  }
+  try {
+    conn_ = std::make_unique<Connection>(info);
+  } catch (const std::exception& e) {
+    std::string why = redactedUrl(e.what());
+    while (!why.empty() && (why.back() == '\n' || why.back() == ' ')) why.pop_back();
+    std::string hint;
+    const bool refused = why.find("FATAL") != std::string::npos;
+    if (why.find("password authentication failed") != std::string::npos ||
+        why.find("no password supplied") != std::string::npos) {
+      hint = "; check TVAC_LAB_DATABASE_PASSWORD or the secrets file (docs/lab.md)";
+    }
+    throw LabDatabaseError("lab database " + where_ + " (host " + url->host + ", user " +
+                               (user_.empty() ? std::string("(default)") : user_) + "): " + why +
+                               hint,
+                           refused);
+  }
+}
+
+LabDatabase::~LabDatabase() = default;
+
+int LabDatabase::init(const std::string& bench_role) {
+  pqxx::work w(*conn_);
+  int found = 0;
+  const auto exists = w.exec(
+      "SELECT 1 FROM information_schema.tables WHERE table_schema = 'tvac' AND table_name = "
+      "'schema_info'");
+  if (!exists.empty()) {
+    const auto v = w.exec("SELECT max(version) FROM tvac.schema_info");
+    if (!v.empty() && !v[0][0].is_null()) found = v[0][0].as<int>();
+  }
+  if (found > kLabSchema) {
+    throw LabDatabaseError("lab database " + where_ + " has schema " + std::to_string(found) +
+                           ", newer than this version's " + std::to_string(kLabSchema));
+  }
+  w.exec(kSchemaSql);
+  if (found < kLabSchema)
+    w.exec("INSERT INTO tvac.schema_info (version) VALUES (" + std::to_string(kLabSchema) + ")");
+  if (!bench_role.empty()) {
+    const std::string role = w.quote_name(bench_role);
+    w.exec("GRANT USAGE ON SCHEMA tvac TO " + role);
+    w.exec("GRANT SELECT, INSERT ON ALL TABLES IN SCHEMA tvac TO " + role);
+  }
+  w.commit();
+  return found;
+}
+
+SyncResult LabDatabase::sync(const std::string& record_path, const std::string& bench,
+                             const std::function<void(const std::string&)>& progress) {
+  const auto start = std::chrono::steady_clock::now();
+  SyncResult res;
+  const record::RecordReader reader(record_path);
+  const auto campaign = reader.campaign();
+  if (campaign.uuid.empty()) {
+    throw LabDatabaseError(record_path + ": this record has no campaign yet (nothing to sync)");
+  }
+  for (const auto& run : reader.runs()) {
+    ++res.runs;
+    pqxx::work w(*conn_);
+    w.exec("SET LOCAL search_path TO tvac");
+    w.exec_params(
+        "INSERT INTO campaigns (uuid, bench, name, operator, payload_serial, chamber, notes, "
+        "file_text, created_utc) VALUES ($1,$2,$3,$4,$5,$6,$7,$8,$9) ON CONFLICT DO NOTHING",
+        campaign.uuid, bench, campaign.name, campaign.operator_name, campaign.payload_serial,
+        campaign.chamber, campaign.notes, campaign.file_text, campaign.created_utc);
+    const auto head = reader.run(run.id, record::RecordReader::header());
+    w.exec_params(
+        "INSERT INTO models (sha256, text) VALUES (encode(sha256(convert_to($1, 'UTF8')), "
+        "'hex'), $1) ON CONFLICT DO NOTHING",
+        head.model_text);
+    const auto inserted = w.exec_params(
+        "INSERT INTO runs (uuid, campaign_uuid, bench, local_id, test_index, profile, "
+        "profile_spec, profile_text, started_utc, config_text, model_sha256, software_version) "
+        "VALUES ($1,$2,$3,$4,$5,$6,$7,$8,$9,$10,encode(sha256(convert_to($11, 'UTF8')), 'hex'),"
+        "$12) ON CONFLICT DO NOTHING",
+        run.uuid, campaign.uuid, bench, run.id, run.test_index, run.profile, run.profile_spec,
+        head.profile_text, run.started_utc, head.config_text, head.model_text,
+        head.software_version);
+    if (inserted.affected_rows() > 0) ++res.runs_new;
+    const auto have = w.exec_params(
+        "SELECT (SELECT count(*) FROM samples WHERE run_uuid = $1), (SELECT count(*) FROM "
+        "readings WHERE run_uuid = $1), (SELECT count(*) FROM events WHERE run_uuid = $1), "
+        "(SELECT count(*) FROM estimates WHERE run_uuid = $1), (SELECT count(*) FROM run_states "
+        "WHERE run_uuid = $1), (SELECT state FROM run_states WHERE run_uuid = $1 ORDER BY "
+        "position DESC LIMIT 1), (SELECT count(*) FROM metric_values WHERE run_uuid = $1)",
+        run.uuid)[0];
+    const std::int64_t have_samples = have[0].as<std::int64_t>();
+    const std::int64_t have_readings = have[1].as<std::int64_t>();
+    const std::int64_t have_events = have[2].as<std::int64_t>();
+    const std::int64_t have_estimates = have[3].as<std::int64_t>();
+    const int have_states = have[4].as<int>();
+    const std::string lab_state = text(have[5]);
+    const std::int64_t have_metrics = have[6].as<std::int64_t>();
+    {
+      pqxx::stream_to out(
+          w, "samples",
+          std::vector<std::string>{
+              "run_uuid",     "n",      "t_s",         "segment",        "payload_seq",
+              "payload_t_ms", "t0_c",   "t1_c",        "t2_c",           "t3_c",
+              "heater_w",     "status", "reference_c", "reference_t_s",  "pressure_kpa",
+              "pressure_t_s", "air_c",  "air_t_s",     "air_setpoint_c", "pressure_setpoint_kpa",
+              "estimate_c"});
+      std::int64_t n = have_samples;
+      reader.forEachSample(
+          run.id,
+          [&](const record::Sample& s) {
+            out << std::make_tuple(
+                run.uuid, n++, Real{s.t_s}, s.segment, static_cast<std::int64_t>(s.payload_seq),
+                static_cast<std::int64_t>(s.payload_t_ms), Real{s.node_c[0]}, Real{s.node_c[1]},
+                Real{s.node_c[2]}, Real{s.node_c[3]}, Real{s.heater_w}, int{s.status},
+                Real{s.reference_c}, Real{s.reference_t_s}, Real{s.pressure_kpa},
+                Real{s.pressure_t_s}, Real{s.air_c}, Real{s.air_t_s}, Real{s.air_setpoint_c},
+                Real{s.pressure_setpoint_kpa}, Real{s.estimate_c});
+          },
+          have_samples);
+      out.complete();
+      res.samples += n - have_samples;
+    }
+    {
+      pqxx::stream_to out(
+          w, "readings",
+          std::vector<std::string>{"run_uuid", "n", "t_s", "device", "quantity", "value"});
+      std::int64_t n = have_readings;
+      reader.forEachReading(run.id, have_readings, [&](const record::Reading& x) {
+        out << std::make_tuple(run.uuid, n++, Real{x.t_s}, x.device, x.quantity, Real{x.value});
+      });
+      out.complete();
+      res.readings += n - have_readings;
+    }
+    {
+      pqxx::stream_to out(w, "events",
+                          std::vector<std::string>{"run_uuid", "n", "t_s", "kind", "message"});
+      std::int64_t n = have_events;
+      reader.forEachEvent(run.id, have_events, [&](const record::Event& e) {
+        out << std::make_tuple(run.uuid, n++, Real{e.t_s}, e.kind, e.message);
+      });
+      out.complete();
+      res.events += n - have_events;
+    }
+    {
+      pqxx::stream_to out(
+          w, "estimates",
+          std::vector<std::string>{"run_uuid", "n", "t_s", "estimator", "estimate_c"});
+      std::int64_t n = have_estimates;
+      reader.forEachEstimate(
+          run.id, have_estimates, [&](const record::RecordReader::EstimateRow& e) {
+            out << std::make_tuple(run.uuid, n++, Real{e.t_s}, e.estimator, Real{e.estimate_c});
+          });
+      out.complete();
+      res.estimates += n - have_estimates;
+    }
+    if (run.recorded_state != lab_state) {
+      w.exec_params(
+          "INSERT INTO run_states (run_uuid, position, state, reason, ended_utc) VALUES "
+          "($1,$2,$3,$4,NULLIF($5, ''))",
+          run.uuid, have_states, run.recorded_state, run.reason, run.ended_utc);
+      ++res.states;
+    }
+    // A closed run's metrics and limits, once.
+    if (run.recorded_state != "running" && have_metrics == 0) {
+      const auto closed = reader.run(run.id, record::RunParts{false, false, false, true, true});
+      for (const auto& m : closed.metrics) {
+        for (const auto& [metric, value] : m.values) {
+          w.exec_params(
+              "INSERT INTO metric_values (run_uuid, scope, series, metric, value) VALUES "
+              "($1,$2,$3,$4,NULLIF($5, '')::double precision)",
+              run.uuid, m.scope, m.series, metric, numParam(value));
+        }
+      }
+      int position = 0;
+      for (const auto& l : closed.limits) {
+        w.exec_params(
+            "INSERT INTO limits (run_uuid, position, description, metric, scope, segment, min, "
+            "max, value, passed) VALUES ($1,$2,$3,$4,$5,$6,NULLIF($7, '')::double precision,"
+            "NULLIF($8, '')::double precision,NULLIF($9, '')::double precision,$10)",
+            run.uuid, position++, l.description, l.metric, l.scope, l.segment,
+            l.min ? numParam(*l.min) : std::string(), l.max ? numParam(*l.max) : std::string(),
+            numParam(l.value), l.passed);
+      }
+    }
+    w.commit();
+    if (progress) {
+      progress("run " + std::to_string(run.id) + " (" + run.uuid + "): " + run.recorded_state);
+    }
+  }
+  res.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  return res;
+}
+
+std::vector<LabRun> LabDatabase::runs(const RunFilter& f) {
+  pqxx::work w(*conn_);
+  const auto rows = w.exec_params(
+      "SELECT uuid, bench, campaign, payload_serial, profile, coalesce(state, ''), "
+      "coalesce(reason, ''), started_utc, coalesce(ended_utc, ''), test_index, samples FROM "
+      "tvac.run_list WHERE ($1 = '' OR payload_serial = $1) AND ($2 = '' OR started_utc >= $2) "
+      "AND ($3 = '' OR state = $3) AND ($4 = '' OR bench = $4) ORDER BY started_utc, bench, "
+      "test_index",
+      f.payload_serial, f.since_utc, f.state, f.bench);
+  std::vector<LabRun> out;
+  for (const auto& r : rows) {
+    LabRun x;
+    x.uuid = text(r[0]);
+    x.bench = text(r[1]);
+    x.campaign = text(r[2]);
+    x.payload_serial = text(r[3]);
+    x.profile = text(r[4]);
+    x.state = text(r[5]);
+    x.reason = text(r[6]);
+    x.started_utc = text(r[7]);
+    x.ended_utc = text(r[8]);
+    x.test_index = r[9].as<int>();
+    x.samples = r[10].as<std::int64_t>();
+    out.push_back(std::move(x));
+  }
+  return out;
+}
+
+std::optional<LabDatabase::RunCounts> LabDatabase::counts(const std::string& uuid) {
+  pqxx::work w(*conn_);
+  const auto rows = w.exec_params(
+      "SELECT (SELECT count(*) FROM tvac.samples WHERE run_uuid = $1), (SELECT count(*) FROM "
+      "tvac.readings WHERE run_uuid = $1), (SELECT count(*) FROM tvac.events WHERE run_uuid = "
+      "$1), (SELECT count(*) FROM tvac.estimates WHERE run_uuid = $1), (SELECT count(*) FROM "
+      "tvac.metric_values WHERE run_uuid = $1), (SELECT count(*) FROM tvac.limits WHERE "
+      "run_uuid = $1), (SELECT count(*) FROM tvac.run_states WHERE run_uuid = $1), (SELECT "
+      "coalesce(sum((n + 1) * (coalesce(t_s, 0) + coalesce(estimate_c, 0))), 0) FROM "
+      "tvac.samples WHERE run_uuid = $1), (SELECT state FROM tvac.run_states WHERE run_uuid = $1 "
+      "ORDER BY position DESC LIMIT 1), EXISTS (SELECT 1 FROM tvac.runs WHERE uuid = $1)",
+      uuid);
+  const auto r = rows[0];
+  if (!r[9].as<bool>()) return std::nullopt;
+  RunCounts c;
+  c.samples = r[0].as<std::int64_t>();
+  c.readings = r[1].as<std::int64_t>();
+  c.events = r[2].as<std::int64_t>();
+  c.estimates = r[3].as<std::int64_t>();
+  c.metrics = r[4].as<std::int64_t>();
+  c.limits = r[5].as<std::int64_t>();
+  c.states = r[6].as<int>();
+  c.checksum = r[7].as<double>();
+  c.state = text(r[8]);
+  return c;
+}
+
+record::RunRecord LabDatabase::run(const std::string& uuid) {
+  pqxx::work w(*conn_);
+  w.exec("SET LOCAL search_path TO tvac");
+  const auto head = w.exec_params(
+      "SELECT r.local_id, r.test_index, r.profile, r.profile_spec, r.started_utc, r.config_text, "
+      "m.text, r.software_version, r.profile_text, c.name, c.operator, c.payload_serial, "
+      "c.chamber, c.notes, c.file_text, c.created_utc, c.uuid, l.state, l.reason, l.ended_utc "
+      "FROM runs r JOIN campaigns c ON c.uuid = r.campaign_uuid JOIN models m ON m.sha256 = "
+      "r.model_sha256 JOIN run_list l ON l.uuid = r.uuid WHERE r.uuid::text = $1",
+      uuid);
+  if (head.empty()) {
+    throw LabDatabaseError("lab database " + where_ + ": no run " + uuid +
+                           " (tvac-bench lab runs lists them)");
+  }
+  record::RunRecord r;
+  const auto h = head[0];
+  r.run.id = h[0].as<std::int64_t>();
+  r.run.test_index = h[1].as<int>();
+  r.run.profile = text(h[2]);
+  r.run.profile_spec = text(h[3]);
+  r.run.started_utc = text(h[4]);
+  r.config_text = text(h[5]);
+  r.model_text = text(h[6]);
+  r.software_version = text(h[7]);
+  r.profile_text = text(h[8]);
+  r.campaign.name = text(h[9]);
+  r.campaign.operator_name = text(h[10]);
+  r.campaign.payload_serial = text(h[11]);
+  r.campaign.chamber = text(h[12]);
+  r.campaign.notes = text(h[13]);
+  r.campaign.file_text = text(h[14]);
+  r.campaign.created_utc = text(h[15]);
+  r.campaign.uuid = text(h[16]);
+  r.run.state = r.run.recorded_state = text(h[17]);
+  r.run.reason = text(h[18]);
+  r.run.ended_utc = text(h[19]);
+  r.run.uuid = uuid;
+  for (const auto& x : w.exec_params(
+           "SELECT t_s, segment, payload_seq, payload_t_ms, t0_c, t1_c, t2_c, t3_c, heater_w, "
+           "status, reference_c, reference_t_s, pressure_kpa, pressure_t_s, air_c, air_t_s, "
+           "air_setpoint_c, pressure_setpoint_kpa, estimate_c FROM samples WHERE run_uuid::text "
+           "= $1 ORDER BY n",
+           uuid)) {
+    record::Sample s;
+    s.t_s = real(x[0]);
+    s.segment = x[1].as<int>();
+    s.payload_seq = static_cast<std::uint32_t>(x[2].as<std::int64_t>());
+    s.payload_t_ms = static_cast<std::uint64_t>(x[3].as<std::int64_t>());
+    for (int i = 0; i < 4; ++i) s.node_c[i] = real(x[4 + i]);
+    s.heater_w = real(x[8]);
+    s.status = static_cast<std::uint16_t>(x[9].is_null() ? 0 : x[9].as<int>());
+    s.reference_c = real(x[10]);
+    s.reference_t_s = real(x[11]);
+    s.pressure_kpa = real(x[12]);
+    s.pressure_t_s = real(x[13]);
+    s.air_c = real(x[14]);
+    s.air_t_s = real(x[15]);
+    s.air_setpoint_c = real(x[16]);
+    s.pressure_setpoint_kpa = real(x[17]);
+    s.estimate_c = real(x[18]);
+    r.samples.push_back(s);
+  }
+  r.run.samples = static_cast<std::int64_t>(r.samples.size());
+  if (!r.samples.empty()) {
+    r.run.first_t_s = r.samples.front().t_s;
+    r.run.last_t_s = r.samples.back().t_s;
+  }
+  for (const auto& x : w.exec_params(
+           "SELECT estimator, t_s, estimate_c FROM estimates WHERE run_uuid::text = $1 ORDER BY n",
+           uuid)) {
+    r.companions[text(x[0])].emplace_back(real(x[1]), real(x[2]));
+  }
+  for (const auto& x : w.exec_params(
+           "SELECT t_s, device, quantity, value FROM readings WHERE run_uuid::text = $1 ORDER BY n",
+           uuid)) {
+    r.readings.push_back({real(x[0]), text(x[1]), text(x[2]), real(x[3])});
+  }
+  for (const auto& x : w.exec_params(
+           "SELECT t_s, kind, message FROM events WHERE run_uuid::text = $1 ORDER BY n", uuid)) {
+    r.events.push_back({real(x[0]), text(x[1]), text(x[2])});
+  }
+  for (const auto& x : w.exec_params(
+           "SELECT scope, series, metric, value FROM metric_values WHERE run_uuid::text = $1 "
+           "ORDER BY scope, series, metric",
+           uuid)) {
+    const std::string scope = text(x[0]), series = text(x[1]);
+    record::MetricsRecord* m = nullptr;
+    for (auto& have : r.metrics) {
+      if (have.scope == scope && have.series == series) m = &have;
+    }
+    if (!m) {
+      r.metrics.push_back({scope, series, {}});
+      m = &r.metrics.back();
+    }
+    m->values[text(x[2])] = real(x[3]);
+  }
+  for (const auto& x : w.exec_params(
+           "SELECT description, metric, scope, segment, min, max, value, passed FROM limits "
+           "WHERE run_uuid::text = $1 ORDER BY position",
+           uuid)) {
+    record::LimitRecord l;
+    l.description = text(x[0]);
+    l.metric = text(x[1]);
+    l.scope = text(x[2]);
+    l.segment = text(x[3]);
+    if (!x[4].is_null()) l.min = x[4].as<double>();
+    if (!x[5].is_null()) l.max = x[5].as<double>();
+    l.value = real(x[6]);
+    l.passed = x[7].as<bool>();
+    r.limits.push_back(l);
+  }
+  r.limits_recorded = r.run.recorded_state != "running" && r.run.recorded_state != "interrupted" &&
+                      !r.run.recorded_state.empty();
+  return r;
+}
+
+double recordChecksum(const std::vector<record::Sample>& samples) {
+  double sum = 0.0;
+  for (std::size_t i = 0; i < samples.size(); ++i) {
+    const double t = std::isnan(samples[i].t_s) ? 0.0 : samples[i].t_s;
+    const double e = std::isnan(samples[i].estimate_c) ? 0.0 : samples[i].estimate_c;
+    sum += static_cast<double>(i + 1) * (t + e);
+  }
+  return sum;
+}
+
+}  // namespace tvac::lab

@@ -1,0 +1,108 @@
+#pragma once
+/// The lab database (docs/lab.md, "Schema"): the records of every bench in one PostgreSQL
+/// schema `tvac`, on libpqxx. The schema is append-only: a run's later states are new rows
+/// (run_states), so the benches' role needs only INSERT and SELECT. A bench's SQLite record stays
+/// the source of truth; sync() copies what the lab lacks, in bulk (COPY), in one transaction per
+/// run, so after a lost connection, a killed bench, a resume or a second sync every row is there
+/// exactly once (each table's rows are numbered per run; the number is the primary key).
+///
+/// Thread contract: one LabDatabase per thread.
+
+#include <cstdint>
+#include <functional>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "record/types.h"
+
+namespace tvac::lab {
+
+inline constexpr int kLabSchema = 1;
+
+/// A PostgreSQL error said with the server's address (password redacted) and user.
+class LabDatabaseError : public std::runtime_error {
+ public:
+  /// refused: the server answered and said no (password, role, database): retrying will not help.
+  explicit LabDatabaseError(const std::string& what, bool refused = false)
+      : std::runtime_error(what), refused_(refused) {}
+  bool refused() const { return refused_; }
+
+ private:
+  bool refused_;
+};
+
+/// What one sync copied.
+struct SyncResult {
+  int runs = 0;      ///< runs looked at
+  int runs_new = 0;  ///< runs the lab did not have
+  std::int64_t samples = 0, readings = 0, events = 0, estimates = 0;
+  int states = 0;  ///< run state changes recorded
+  double seconds = 0.0;
+};
+
+/// A run as `lab runs` lists it.
+struct LabRun {
+  std::string uuid, bench, campaign, payload_serial, profile, state, reason;
+  std::string started_utc, ended_utc;
+  int test_index = 0;
+  std::int64_t samples = 0;
+};
+
+struct RunFilter {
+  std::string payload_serial;  ///< empty: any
+  std::string since_utc;       ///< ISO 8601 date or time; empty: any
+  std::string state;           ///< "passed", "failed", ...; empty: any
+  std::string bench;           ///< empty: any
+};
+
+class LabDatabase {
+ public:
+  /// Connects to `url` (postgresql://user@host[:port]/db[?sslmode=...]) with `password` (may be
+  /// empty: libpq's own PGPASSWORD or ~/.pgpass then apply). Throws LabDatabaseError naming the
+  /// server and user, never the password.
+  LabDatabase(const std::string& url, const std::string& password);
+  ~LabDatabase();
+  LabDatabase(const LabDatabase&) = delete;
+  LabDatabase& operator=(const LabDatabase&) = delete;
+
+  /// The address as messages show it.
+  const std::string& where() const { return where_; }
+
+  /// Creates or migrates the schema (needs a role that may create it); grants `bench_role` (if
+  /// not empty) USAGE and SELECT, INSERT on every table. Returns the schema version it found
+  /// (0: none).
+  int init(const std::string& bench_role);
+
+  /// Copies what the lab lacks of the record at `record_path`, written by bench `bench`.
+  /// `progress` (if set) is told each run as it is done.
+  SyncResult sync(const std::string& record_path, const std::string& bench,
+                  const std::function<void(const std::string&)>& progress = {});
+
+  std::vector<LabRun> runs(const RunFilter& filter);
+
+  /// One run as the lab holds it, in the record's types (reports read it as a local record).
+  record::RunRecord run(const std::string& uuid);
+
+  /// Per-table row counts and a checksum of a run's samples as the lab holds them, for checks:
+  /// "samples", "readings", "events", "estimates" -> count; checksum = sum over samples of
+  /// (n+1) * (t_s + estimate_c) in double precision, NaN and NULL as 0.
+  struct RunCounts {
+    std::int64_t samples = 0, readings = 0, events = 0, estimates = 0, metrics = 0, limits = 0;
+    int states = 0;
+    double checksum = 0.0;
+    std::string state;  ///< the latest
+  };
+  std::optional<RunCounts> counts(const std::string& uuid);
+
+ private:
+  struct Connection;  // pqxx::connection, kept out of this header
+  std::unique_ptr<Connection> conn_;
+  std::string where_, user_;
+};
+
+/// The same checksum over a run of a local record, to compare with LabDatabase::counts().
+double recordChecksum(const std::vector<record::Sample>& samples);
+
+}  // namespace tvac::lab

@@ -1,0 +1,255 @@
+#include "lab/telemetry.h"
+
+#include <mosquitto.h>
+
+#include <cmath>
+#include <mutex>
+
+#include "common/input_error.h"
+#include "common/url.h"
+
+namespace tvac::lab {
+namespace {
+
+std::once_flag g_lib_init;
+
+std::string seconds(double s) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.1f", s);
+  return buf;
+}
+
+}  // namespace
+
+std::string brokerText(const TelemetryOptions& o) { return redactedUrl(o.broker); }
+
+Telemetry::Telemetry(TelemetryOptions options) : options_(std::move(options)) {
+  const auto url = parseUrl(options_.broker);
+  if (!url || (url->scheme != "mqtt" && url->scheme != "mqtts")) {
+    throw InputError(
+        "--lab-broker", 0, "",
+        "'" + redactedUrl(options_.broker) +
+            "' is not a broker address: use mqtt://host[:port] or mqtts://host[:port]");
+  }
+  const bool tls = url->scheme == "mqtts";
+  host_ = url->host;
+  user_ = url->user;
+  port_ = url->port ? url->port : (tls ? 8883 : 1883);
+  if (options_.bench.empty()) throw InputError("[lab]", 0, "bench", "a bench id is needed");
+  std::call_once(g_lib_init, [] { mosquitto_lib_init(); });
+  // A persistent session under a fixed client id: QoS 1 messages in flight when the link drops
+  // are sent again on the next connection.
+  const std::string client = "tvac-bench-" + options_.bench;
+  mosq_ = mosquitto_new(client.c_str(), false, this);
+  if (!mosq_) throw std::runtime_error("libmosquitto: cannot create a client");
+  auto fail = [&](const std::string& what, int rc) {
+    mosquitto_destroy(mosq_);
+    mosq_ = nullptr;
+    throw InputError(brokerText(options_), 0, "", what + ": " + mosquitto_strerror(rc));
+  };
+  if (!user_.empty() || !options_.password.empty()) {
+    const int rc =
+        mosquitto_username_pw_set(mosq_, user_.empty() ? nullptr : user_.c_str(),
+                                  options_.password.empty() ? nullptr : options_.password.c_str());
+    if (rc != MOSQ_ERR_SUCCESS) fail("user name and password", rc);
+  }
+  if (tls) {
+    if (options_.ca_file.empty()) {
+      mosquitto_destroy(mosq_);
+      mosq_ = nullptr;
+      throw InputError(brokerText(options_), 0, "ca_file",
+                       "an mqtts:// broker needs [lab] ca_file (the CA certificate, PEM)");
+    }
+    const int rc =
+        mosquitto_tls_set(mosq_, options_.ca_file.c_str(), nullptr, nullptr, nullptr, nullptr);
+    if (rc != MOSQ_ERR_SUCCESS) fail("TLS with CA file " + options_.ca_file, rc);
+  }
+  // If this bench vanishes (crash, pulled cable), the broker tells every watcher.
+  const std::string will_topic = topicRoot() + "/status";
+  const std::string will = R"({"bench":")" + options_.bench + R"(","state":"offline"})";
+  mosquitto_will_set(mosq_, will_topic.c_str(), static_cast<int>(will.size()), will.data(), 1,
+                     true);
+  mosquitto_connect_callback_set(mosq_, &Telemetry::onConnect);
+  mosquitto_disconnect_callback_set(mosq_, &Telemetry::onDisconnect);
+  mosquitto_reconnect_delay_set(mosq_, 1, 30, true);
+  outage_start_ = std::chrono::steady_clock::now();
+  // An unreachable broker is not an error here: the loop keeps trying.
+  mosquitto_connect_async(mosq_, host_.c_str(), port_, options_.keepalive_s);
+  if (const int rc = mosquitto_loop_start(mosq_); rc != MOSQ_ERR_SUCCESS)
+    fail("starting the network thread", rc);
+  worker_ = std::thread([this] { run(); });
+}
+
+Telemetry::~Telemetry() {
+  {
+    std::unique_lock lock(mu_);
+    Message off{topicRoot() + "/status",
+                R"({"bench":")" + options_.bench + R"(","state":"offline"})", 1, true};
+    queue_.push_back(off);
+    cv_.notify_all();
+    // What is queued goes out if the broker is there (at most 2 s).
+    cv_.wait_for(lock, std::chrono::seconds(2), [&] { return queue_.empty() || !connected_; });
+    stop_ = true;
+    cv_.notify_all();
+  }
+  worker_.join();
+  mosquitto_disconnect(mosq_);
+  mosquitto_loop_stop(mosq_, false);
+  mosquitto_destroy(mosq_);
+}
+
+void Telemetry::onConnect(mosquitto*, void* self, int rc) {
+  auto* t = static_cast<Telemetry*>(self);
+  std::lock_guard lock(t->mu_);
+  if (rc != 0) {
+    // The broker answered and refused: say it once per refusal code.
+    if (t->refused_rc_ != rc) {
+      t->notices_.push_back("broker " + brokerText(t->options_) + " refused user '" +
+                            (t->user_.empty() ? std::string("(none)") : t->user_) +
+                            "': " + mosquitto_connack_string(rc));
+    }
+    t->refused_rc_ = rc;
+    t->cv_.notify_all();
+    return;
+  }
+  t->refused_rc_ = 0;
+  t->connected_ = t->counters_.connected = true;
+  if (t->ever_connected_) {
+    const double away =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - t->outage_start_).count();
+    t->notices_.push_back("broker " + brokerText(t->options_) + " back after " + seconds(away) +
+                          " s; " + std::to_string(t->counters_.dropped - t->dropped_at_outage_) +
+                          " sample/progress message(s) dropped while it was away, events kept");
+  }
+  t->ever_connected_ = true;
+  t->resend_status_ = true;  // the will may have replaced it while we were away
+  t->cv_.notify_all();
+}
+
+void Telemetry::onDisconnect(mosquitto*, void* self, int) {
+  auto* t = static_cast<Telemetry*>(self);
+  std::lock_guard lock(t->mu_);
+  if (t->connected_) {
+    ++t->counters_.outages;
+    t->outage_start_ = std::chrono::steady_clock::now();
+    t->dropped_at_outage_ = t->counters_.dropped;
+  }
+  t->connected_ = t->counters_.connected = false;
+  t->cv_.notify_all();
+}
+
+std::optional<Telemetry::ConnectProblem> Telemetry::waitConnected(
+    std::chrono::milliseconds timeout) {
+  std::unique_lock lock(mu_);
+  cv_.wait_for(lock, timeout, [&] { return connected_ || refused_rc_ != 0; });
+  if (connected_) return std::nullopt;
+  if (refused_rc_ != 0) {
+    return ConnectProblem{true, "broker " + brokerText(options_) + " refused user '" +
+                                    (user_.empty() ? std::string("(none)") : user_) +
+                                    "': " + mosquitto_connack_string(refused_rc_) +
+                                    " (the password comes from TVAC_LAB_MQTT_PASSWORD or the "
+                                    "secrets file, docs/lab.md)"};
+  }
+  return ConnectProblem{false, "broker " + brokerText(options_) + " not reachable within " +
+                                   seconds(std::chrono::duration<double>(timeout).count()) +
+                                   " s; the run goes on and telemetry follows when it answers"};
+}
+
+void Telemetry::push(Message m) {
+  std::lock_guard lock(mu_);
+  if (m.qos == 0 && !connected_) {
+    ++counters_.dropped;
+    return;
+  }
+  if (queue_.size() >= options_.queue_capacity) {
+    // Full: a sample gives way first; a QoS 1 message pushes out the oldest sample, else the
+    // oldest message.
+    if (m.qos == 0) {
+      ++counters_.dropped;
+      return;
+    }
+    auto victim = queue_.begin();
+    for (auto it = queue_.begin(); it != queue_.end(); ++it) {
+      if (it->qos == 0) {
+        victim = it;
+        break;
+      }
+    }
+    queue_.erase(victim);
+    ++counters_.dropped;
+  }
+  queue_.push_back(std::move(m));
+  ++counters_.queued;
+  cv_.notify_all();
+}
+
+void Telemetry::status(const std::string& json) {
+  Message m{topicRoot() + "/status", json, 1, true};
+  {
+    std::lock_guard lock(mu_);
+    last_status_ = m;
+  }
+  push(std::move(m));
+}
+
+void Telemetry::sample(const std::string& run, const std::string& json) {
+  push({topicRoot() + "/run/" + run + "/sample", json, 0, false});
+}
+
+void Telemetry::progress(const std::string& run, const std::string& json) {
+  push({topicRoot() + "/run/" + run + "/progress", json, 0, false});
+}
+
+void Telemetry::event(const std::string& run, const std::string& json) {
+  push({topicRoot() + "/run/" + run + "/event", json, 1, false});
+}
+
+void Telemetry::verdict(const std::string& run, const std::string& json) {
+  push({topicRoot() + "/run/" + run + "/verdict", json, 1, true});
+}
+
+std::vector<std::string> Telemetry::takeNotices() {
+  std::lock_guard lock(mu_);
+  std::vector<std::string> out;
+  out.swap(notices_);
+  return out;
+}
+
+TelemetryCounters Telemetry::counters() const {
+  std::lock_guard lock(mu_);
+  return counters_;
+}
+
+void Telemetry::run() {
+  std::unique_lock lock(mu_);
+  for (;;) {
+    cv_.wait(lock, [&] { return stop_ || (connected_ && (!queue_.empty() || resend_status_)); });
+    if (stop_) return;
+    Message m;
+    if (resend_status_) {
+      resend_status_ = false;
+      if (!last_status_) continue;
+      m = *last_status_;
+    } else {
+      m = std::move(queue_.front());
+      queue_.pop_front();
+    }
+    lock.unlock();
+    const int rc =
+        mosquitto_publish(mosq_, nullptr, m.topic.c_str(), static_cast<int>(m.payload.size()),
+                          m.payload.data(), m.qos, m.retain);
+    lock.lock();
+    if (rc == MOSQ_ERR_SUCCESS) {
+      ++counters_.published;
+    } else if (m.qos > 0 && (rc == MOSQ_ERR_NO_CONN || rc == MOSQ_ERR_CONN_LOST)) {
+      // Lost the link between the check and the send: keep it for the next connection.
+      queue_.push_front(std::move(m));
+      connected_ = counters_.connected = false;
+    } else {
+      ++counters_.dropped;
+    }
+    cv_.notify_all();  // the destructor waits for the queue to drain
+  }
+}
+
+}  // namespace tvac::lab

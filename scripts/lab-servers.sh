@@ -1,0 +1,139 @@
+#!/usr/bin/env bash
+# A local lab for tests and the lab demo (docs/lab.md): a Mosquitto broker and a PostgreSQL 15
+# cluster in DIR, on loopback, with passwords of their own:
+#   scripts/lab-servers.sh start DIR MQTT_PORT PG_PORT   set up (first time) and start both
+#   scripts/lab-servers.sh fresh DIR                     stop, remove DIR, set up on free ports
+#   scripts/lab-servers.sh stop DIR                      stop both, keep DIR
+#   scripts/lab-servers.sh mqtt-start|mqtt-kill|pg-start|pg-stop DIR   one server only
+# DIR/env then holds TVAC_LAB_BROKER, TVAC_LAB_DATABASE, TVAC_LAB_ADMIN_DATABASE and the secrets
+# files: DIR/secrets.toml (the benches' MQTT user and database role: insert and read only) and
+# DIR/admin-secrets.toml (the database owner, for tvac-bench lab init). PostgreSQL refuses to
+# run as root: as root, the cluster runs as the user tvac-lab (created here if needed).
+set -euo pipefail
+cmd="${1:?usage: lab-servers.sh start DIR MQTT_PORT PG_PORT, or stop DIR}"
+dir="${2:?the folder of the lab}"
+pgbin=/usr/lib/postgresql/15/bin
+pg_user=tvac-lab
+
+# A TCP port nothing listens on, from a range of its own (not the ephemeral one).
+free_port() {
+  local p
+  for _ in $(seq 200); do
+    p=$((20000 + RANDOM % 20000))
+    if ! (exec 3<>"/dev/tcp/127.0.0.1/$p") 2>/dev/null; then
+      echo "$p"
+      return 0
+    fi
+  done
+  echo "lab-servers: no free port found" >&2
+  return 1
+}
+
+as_pg() {
+  if [ "$(id -u)" -eq 0 ]; then runuser -u "$pg_user" -- "$@"; else "$@"; fi
+}
+
+mqtt_start() {
+  # shellcheck disable=SC1091
+  . "$dir/env"
+  mosquitto -c "$dir/mosquitto.conf" -d 2>>"$dir/mosquitto.log"
+  for _ in $(seq 100); do
+    [ -s "$dir/mosquitto.pid" ] && mosquitto_sub -h 127.0.0.1 -p "$MQTT_PORT" -u bench \
+      -P "$(cat "$dir/mqtt.password")" -t tvac/probe -W 1 -C 1 -E 2>/dev/null && return 0
+    sleep 0.1
+  done
+  echo "lab-servers: mosquitto did not start; its log: $dir/mosquitto.log" >&2
+  return 1
+}
+
+mqtt_kill() {
+  [ -s "$dir/mosquitto.pid" ] || return 0
+  kill -9 "$(cat "$dir/mosquitto.pid")" 2>/dev/null || true
+  rm -f "$dir/mosquitto.pid"
+}
+
+pg_start() {
+  # shellcheck disable=SC1091
+  . "$dir/env"
+  as_pg "$pgbin/pg_ctl" -D "$dir/pg/data" -l "$dir/pg/log" -w -t 30 \
+    -o "-p $PG_PORT -k $dir/pg -c listen_addresses=127.0.0.1" start >/dev/null
+}
+
+pg_stop() {
+  [ -f "$dir/pg/data/postmaster.pid" ] || return 0
+  as_pg "$pgbin/pg_ctl" -D "$dir/pg/data" -m fast -w stop >/dev/null || true
+}
+
+setup() {
+  local mqtt_port="$1" pg_port="$2"
+  mkdir -p "$dir"
+  chmod 755 "$dir"
+  if [ "$(id -u)" -eq 0 ] && ! id "$pg_user" >/dev/null 2>&1; then
+    useradd --system --no-create-home --shell /usr/sbin/nologin "$pg_user"
+  fi
+  local mqtt_pw pg_pw admin_pw
+  mqtt_pw="$(head -c 12 /dev/urandom | od -An -tx1 | tr -d ' \n')"
+  pg_pw="$(head -c 12 /dev/urandom | od -An -tx1 | tr -d ' \n')"
+  admin_pw="$(head -c 12 /dev/urandom | od -An -tx1 | tr -d ' \n')"
+  (umask 077
+   printf '%s' "$mqtt_pw" >"$dir/mqtt.password"
+   printf 'mqtt_password = "%s"\ndatabase_password = "%s"\n' "$mqtt_pw" "$pg_pw" >"$dir/secrets.toml"
+   printf 'database_password = "%s"\n' "$admin_pw" >"$dir/admin-secrets.toml")
+  # The broker: loopback, passwords required, nothing kept across restarts (a killed broker
+  # forgets, as a real one that lost its disk would).
+  mosquitto_passwd -b -c "$dir/mosquitto.passwd" bench "$mqtt_pw" 2>/dev/null
+  chmod 644 "$dir/mosquitto.passwd"
+  cat >"$dir/mosquitto.conf" <<CONF
+listener $mqtt_port 127.0.0.1
+allow_anonymous false
+password_file $dir/mosquitto.passwd
+persistence false
+pid_file $dir/mosquitto.pid
+log_dest file $dir/mosquitto.log
+$( [ "$(id -u)" -eq 0 ] && echo "user root" )
+CONF
+  # The database: a cluster of its own; TCP logins by password (SCRAM), the socket for the owner.
+  mkdir -p "$dir/pg"
+  [ "$(id -u)" -eq 0 ] && chown "$pg_user" "$dir/pg"
+  (umask 077; printf '%s\n' "$admin_pw" >"$dir/pg/pw")
+  [ "$(id -u)" -eq 0 ] && chown "$pg_user" "$dir/pg/pw"
+  as_pg "$pgbin/initdb" -D "$dir/pg/data" -U tvac_admin --pwfile="$dir/pg/pw" \
+    --auth-local=trust --auth-host=scram-sha-256 -E UTF8 --locale=C.UTF-8 >"$dir/pg/initdb.log"
+  rm -f "$dir/pg/pw"
+  cat >"$dir/env" <<ENV
+MQTT_PORT=$mqtt_port
+PG_PORT=$pg_port
+TVAC_LAB_BROKER=mqtt://bench@127.0.0.1:$mqtt_port
+TVAC_LAB_DATABASE=postgresql://tvac_bench@127.0.0.1:$pg_port/lab
+TVAC_LAB_ADMIN_DATABASE=postgresql://tvac_admin@127.0.0.1:$pg_port/lab
+ENV
+  pg_start
+  as_pg "$pgbin/psql" -q -h "$dir/pg" -p "$pg_port" -U tvac_admin -d postgres \
+    -c "CREATE DATABASE lab" \
+    -c "CREATE ROLE tvac_bench LOGIN PASSWORD '$pg_pw'" >/dev/null
+  pg_stop
+}
+
+case "$cmd" in
+  start)
+    [ -f "$dir/env" ] || setup "${3:?MQTT_PORT}" "${4:?PG_PORT}"
+    mqtt_start
+    pg_start
+    ;;
+  fresh)
+    if [ -f "$dir/env" ]; then mqtt_kill; pg_stop; fi
+    rm -rf "$dir"
+    mqtt_port="$(free_port)"
+    pg_port="$(free_port)"
+    while [ "$pg_port" = "$mqtt_port" ]; do pg_port="$(free_port)"; done
+    setup "$mqtt_port" "$pg_port"
+    mqtt_start
+    pg_start
+    ;;
+  stop) mqtt_kill; pg_stop ;;
+  mqtt-start) mqtt_start ;;
+  mqtt-kill) mqtt_kill ;;
+  pg-start) pg_start ;;
+  pg-stop) pg_stop ;;
+  *) echo "lab-servers: unknown command '$cmd'" >&2; exit 2 ;;
+esac
