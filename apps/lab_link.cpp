@@ -51,7 +51,11 @@ class LabSync {
     thread_ = std::thread([this] { loop(); });
   }
 
-  ~LabSync() {
+  ~LabSync() { finish(); }
+
+  /// The last sync, then the thread ends (takeNotices() still tells what happened).
+  void finish() {
+    if (!thread_.joinable()) return;
     {
       std::lock_guard lock(mu_);
       stop_ = true;
@@ -116,7 +120,7 @@ class LabLink : public bench::RunObserver {
  public:
   LabLink(const bench::LabSettings& lab, const bench::Campaign& c, const std::string& db,
           std::ostream& out)
-      : campaign_(c.name), serial_(c.payload_serial) {
+      : out_(out), campaign_(c.name), serial_(c.payload_serial) {
     const auto secrets = lab::loadSecrets(lab.secrets);
     if (!lab.broker.empty()) {
       lab::TelemetryOptions o;
@@ -143,8 +147,18 @@ class LabLink : public bench::RunObserver {
   }
 
   ~LabLink() override {
-    sync_.reset();  // the last sync, after the record's close
+    // The last sync, after the record's close; what happened after the last tick is said here,
+    // since no run records it any more.
+    std::vector<std::string> late;
+    if (sync_) {
+      sync_->finish();
+      late = sync_->takeNotices();
+    }
+    if (telemetry_) {
+      for (auto& n : telemetry_->takeNotices()) late.push_back(std::move(n));
+    }
     telemetry_.reset();
+    for (const auto& n : late) out_ << "lab: " << n << "\n";
   }
 
   void runStarted(const RunStart& s) override {
@@ -233,6 +247,7 @@ class LabLink : public bench::RunObserver {
     telemetry_->status(lab::statusJson(telemetry_->bench(), s));
   }
 
+  std::ostream& out_;
   std::string campaign_, serial_;
   std::unique_ptr<lab::Telemetry> telemetry_;
   std::unique_ptr<LabSync> sync_;

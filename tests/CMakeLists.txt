@@ -69,3 +69,22 @@ tvac_test(test_sim
           sim/sequencer_test.cpp sim/calibration_test.cpp sim/line_upsets_test.cpp
   LIBS tvac_sim tvac_drivers tvac_bench tvac_bench_identify tvac_report_data SQLite::SQLite3)
 add_dependencies(test_sim tvac-bench)
+
+# The lab against real servers: the fixture starts a Mosquitto broker and a PostgreSQL 15 cluster
+# of its own (scripts/lab-servers.sh, on free ports, in the build folder) and stops them after.
+# The lab's tests share them and stop and restart them, so they run one at a time.
+set(TVAC_LAB_DIR ${CMAKE_BINARY_DIR}/lab-servers)
+add_test(NAME lab_servers_start
+         COMMAND ${PROJECT_SOURCE_DIR}/scripts/lab-servers.sh fresh ${TVAC_LAB_DIR})
+add_test(NAME lab_servers_stop COMMAND ${PROJECT_SOURCE_DIR}/scripts/lab-servers.sh stop ${TVAC_LAB_DIR})
+set_tests_properties(lab_servers_start PROPERTIES FIXTURES_SETUP lab_servers RESOURCE_LOCK lab)
+set_tests_properties(lab_servers_stop PROPERTIES FIXTURES_CLEANUP lab_servers RESOURCE_LOCK lab)
+add_executable(test_lab lab/lab_test.cpp)
+target_link_libraries(test_lab PRIVATE tvac_lab tvac_bench GTest::gtest GTest::gtest_main tvac_options
+                      nlohmann_json::nlohmann_json)
+target_include_directories(test_lab PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+target_compile_definitions(test_lab PRIVATE TVAC_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+                           TVAC_BENCH_EXE="$<TARGET_FILE:tvac-bench>" TVAC_LAB_DIR="${TVAC_LAB_DIR}")
+add_dependencies(test_lab tvac-bench)
+gtest_discover_tests(test_lab DISCOVERY_MODE PRE_TEST
+                     PROPERTIES FIXTURES_REQUIRED lab_servers RESOURCE_LOCK lab TIMEOUT 180)

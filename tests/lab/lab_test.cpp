@@ -1,0 +1,574 @@
+// The lab (docs/lab.md) against real servers: a Mosquitto broker and a PostgreSQL 15 cluster
+// that the test fixture starts (scripts/lab-servers.sh fresh, in TVAC_LAB_DIR), independent
+// peers to check what arrived (mosquitto_sub, psql), and `tvac-bench run` as a user starts it.
+
+#include <fcntl.h>
+#include <gtest/gtest.h>
+#include <signal.h>
+#include <spawn.h>
+#include <sys/stat.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <cmath>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <nlohmann/json.hpp>
+#include <set>
+#include <sstream>
+#include <thread>
+
+#include "bench/campaign.h"
+#include "common/input_error.h"
+#include "common/run_command.h"
+#include "common/url.h"
+#include "lab/lab_database.h"
+#include "lab/secrets.h"
+#include "record/reader.h"
+#include "record/writer.h"
+
+extern char** environ;
+
+namespace {
+
+using tvac::testing::runCommand;
+namespace fs = std::filesystem;
+
+std::string temp(const std::string& name) { return (fs::path(testing::TempDir()) / name).string(); }
+
+std::string readFile(const std::string& path) {
+  std::ifstream in(path);
+  return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
+}
+
+// ---- without servers ----
+
+TEST(LabUrl, APasswordIsNeverShownWhereverItWasWritten) {
+  EXPECT_EQ(tvac::redactedUrl("postgresql://bob:s3cret@db.lab:5432/tvac"),
+            "postgresql://bob:***@db.lab:5432/tvac");
+  EXPECT_EQ(tvac::redactedUrl("host=db password=s3cret user=bob"), "host=db password=*** user=bob");
+  EXPECT_EQ(tvac::redactedUrl("host=db password='s3 cret' user=bob"),
+            "host=db password=*** user=bob");
+  EXPECT_EQ(tvac::redactedUrl("mqtt://bench@broker:1883"), "mqtt://bench@broker:1883");
+  const auto u = tvac::parseUrl("mqtts://bench@[::1]:8883");
+  ASSERT_TRUE(u);
+  EXPECT_EQ(u->host, "::1");
+  EXPECT_EQ(u->port, 8883);
+  EXPECT_EQ(u->user, "bench");
+  EXPECT_FALSE(tvac::parseUrl("broker:1883"));
+  EXPECT_FALSE(tvac::parseUrl("mqtt://broker:99999"));
+}
+
+TEST(LabSecrets, AFileOthersMayReadIsRefusedAndTheEnvironmentComesFirst) {
+  const auto path = temp("secrets.toml");
+  std::ofstream(path) << "mqtt_password = \"from-file\"\ndatabase_password = \"db-file\"\n";
+  chmod(path.c_str(), 0644);
+  try {
+    (void)tvac::lab::loadSecrets(path);
+    FAIL() << "a mode 0644 secrets file was read";
+  } catch (const tvac::InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("mode 0644"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("chmod 600"), std::string::npos) << e.what();
+  }
+  chmod(path.c_str(), 0600);
+  unsetenv("TVAC_LAB_MQTT_PASSWORD");
+  setenv("TVAC_LAB_DATABASE_PASSWORD", "db-env", 1);
+  const auto s = tvac::lab::loadSecrets(path);
+  unsetenv("TVAC_LAB_DATABASE_PASSWORD");
+  EXPECT_EQ(s.mqtt_password, "from-file");
+  EXPECT_EQ(s.database_password, "db-env");
+  // A malformed file: the line, never what is on it.
+  std::ofstream(path) << "mqtt_password = hunter2\n";
+  try {
+    (void)tvac::lab::loadSecrets(path);
+    FAIL() << "a malformed secrets file was read";
+  } catch (const tvac::InputError& e) {
+    EXPECT_EQ(std::string(e.what()).find("hunter2"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find(":1"), std::string::npos) << e.what();
+  }
+}
+
+std::string campaignText(const std::string& name, const std::string& lab_table, int tests = 1,
+                         int soak_s = 120) {
+  const auto profile = temp(name + "-profile.toml");
+  std::ofstream(profile) << "[profile]\nname = \"short\"\nstart_temperature_c = 20.0\n"
+                            "start_pressure_kpa = 100.0\n"
+                            "[[segment]]\ntype = \"soak\"\nduration_s = 60\n"
+                            "[[segment]]\ntype = \"ramp\"\ntemperature_c = -20.0\nduration_s = 60\n"
+                            "[[segment]]\ntype = \"soak\"\nduration_s = "
+                         << soak_s << "\n";
+  std::string text = "[campaign]\nname = \"" + name + "\"\npayload_serial = \"SN-" + name +
+                     "\"\nresults = \"" + name + ".db\"\n";
+  for (const char* role : {"chamber", "gauge", "reference", "payload"}) {
+    const std::string r = role;
+    const std::string driver = r == "chamber"     ? "watlow-f4t"
+                               : r == "gauge"     ? "pfeiffer-tpg"
+                               : r == "reference" ? "fluke-1529"
+                                                  : "tvac-payload";
+    text += "[instruments." + r + "]\ndriver = \"" + driver + "\"\nconnection = \"/tmp/unused/" +
+            r + "\"\n";
+  }
+  for (int i = 0; i < tests; ++i) text += "[[test]]\nprofile = \"" + profile + "\"\n";
+  return text + lab_table;
+}
+
+TEST(LabCampaign, APasswordInTheCampaignIsRefusedNamingTheFieldAndNotShowingIt) {
+  auto refused = [](const std::string& table, const std::string& field) {
+    try {
+      (void)tvac::bench::parseCampaign(campaignText("pw", table), temp("pw.toml"));
+      ADD_FAILURE() << "accepted: " << table;
+    } catch (const tvac::InputError& e) {
+      const std::string what = e.what();
+      EXPECT_NE(what.find(field), std::string::npos) << what;
+      EXPECT_EQ(what.find("s3cret"), std::string::npos) << what;
+    }
+  };
+  refused("[lab]\nbench = \"b\"\ndatabase = \"postgresql://bob:s3cret@db/lab\"\n", "lab.database");
+  refused("[lab]\nbench = \"b\"\nbroker = \"mqtt://bench:s3cret@broker\"\n", "lab.broker");
+  refused("[lab]\nbench = \"b\"\nmqtt_password = \"s3cret\"\n", "lab.mqtt_password");
+  refused("[lab]\nbench = \"b/c\"\nbroker = \"mqtt://broker\"\n", "lab.bench");
+  const auto c = tvac::bench::parseCampaign(
+      campaignText("ok",
+                   "[lab]\nbench = \"b-1\"\nbroker = \"mqtt://broker\"\nsecrets = "
+                   "\"s.toml\"\n"),
+      temp("ok.toml"));
+  ASSERT_TRUE(c.lab);
+  EXPECT_EQ(c.lab->bench, "b-1");
+  EXPECT_EQ(c.lab->secrets, temp("s.toml"));
+}
+
+// ---- with the servers ----
+
+struct LabEnv {
+  std::string dir;
+  std::map<std::string, std::string> vars;
+  std::string mqtt_password, bench_db_password;
+  const std::string& operator[](const std::string& k) const { return vars.at(k); }
+};
+
+const LabEnv& labEnv() {
+  static const LabEnv env = [] {
+    LabEnv e;
+    e.dir = TVAC_LAB_DIR;
+    std::istringstream in(readFile(e.dir + "/env"));
+    std::string line;
+    while (std::getline(in, line)) {
+      const auto eq = line.find('=');
+      if (eq != std::string::npos) e.vars[line.substr(0, eq)] = line.substr(eq + 1);
+    }
+    e.mqtt_password = readFile(e.dir + "/mqtt.password");
+    // Every bench role may read and insert: the owner creates the schema once.
+    const auto init =
+        runCommand(std::string(TVAC_BENCH_EXE) + " lab init '" + e.vars["TVAC_LAB_ADMIN_DATABASE"] +
+                   "' --grant tvac_bench " + "--secrets '" + e.dir + "/admin-secrets.toml'");
+    EXPECT_EQ(init.code, 0) << init.output;
+    e.bench_db_password = tvac::lab::loadSecrets(e.dir + "/secrets.toml").database_password;
+    return e;
+  }();
+  return env;
+}
+
+#define REQUIRE_LAB()                                                                        \
+  if (!fs::exists(std::string(TVAC_LAB_DIR) + "/env")) {                                     \
+    FAIL() << "the lab servers are not running (the lab_servers fixture: " TVAC_LAB_DIR ")"; \
+  }
+
+tvac::lab::LabDatabase labDb() {
+  return tvac::lab::LabDatabase(labEnv()["TVAC_LAB_DATABASE"], labEnv().bench_db_password);
+}
+
+void server(const std::string& what) {
+  const auto r = runCommand(std::string(TVAC_SOURCE_DIR) + "/scripts/lab-servers.sh " + what +
+                            " '" + labEnv().dir + "'");
+  ASSERT_EQ(r.code, 0) << what << ": " << r.output;
+}
+
+pid_t spawn(const std::vector<std::string>& args, const std::string& out_file,
+            const std::vector<std::string>& extra_env = {}) {
+  std::vector<std::string> a = args;
+  std::vector<char*> argv;
+  for (auto& s : a) argv.push_back(s.data());
+  argv.push_back(nullptr);
+  std::vector<std::string> env_store;
+  for (char** e = environ; *e; ++e) env_store.emplace_back(*e);
+  for (const auto& e : extra_env) env_store.push_back(e);
+  std::vector<char*> envp;
+  for (auto& e : env_store) envp.push_back(e.data());
+  envp.push_back(nullptr);
+  posix_spawn_file_actions_t actions;
+  posix_spawn_file_actions_init(&actions);
+  posix_spawn_file_actions_addopen(&actions, STDOUT_FILENO, out_file.c_str(),
+                                   O_WRONLY | O_CREAT | O_APPEND, 0644);
+  posix_spawn_file_actions_adddup2(&actions, STDOUT_FILENO, STDERR_FILENO);
+  pid_t pid = 0;
+  EXPECT_EQ(posix_spawnp(&pid, argv[0], &actions, nullptr, argv.data(), envp.data()), 0);
+  posix_spawn_file_actions_destroy(&actions);
+  return pid;
+}
+
+int waitExit(pid_t pid) {
+  int status = 0;
+  waitpid(pid, &status, 0);
+  return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+}
+
+/// mosquitto_sub on everything under tvac/v1/<bench>/, QoS 1, one "topic payload" per line.
+pid_t subscribe(const std::string& bench, const std::string& out_file) {
+  const pid_t pid =
+      spawn({"mosquitto_sub", "-h", "127.0.0.1", "-p", labEnv()["MQTT_PORT"], "-u", "bench", "-P",
+             labEnv().mqtt_password, "-q", "1", "-v", "-t", "tvac/v1/" + bench + "/#"},
+            out_file);
+  // Subscribed once its first retained message or a probe arrives; a short, bounded wait.
+  std::this_thread::sleep_for(std::chrono::milliseconds(300));
+  return pid;
+}
+
+void stop(pid_t pid) {
+  kill(pid, SIGTERM);
+  waitExit(pid);
+}
+
+/// What a subscriber saw, per run UUID: the events (t_s, kind, message) and the verdicts.
+struct Seen {
+  std::map<std::string, std::set<std::tuple<double, std::string, std::string>>> events;
+  std::map<std::string, std::string> verdicts;
+  std::vector<std::string> statuses;
+  std::map<std::string, long> samples;
+};
+
+Seen parseSubscription(const std::string& text) {
+  Seen seen;
+  std::istringstream in(text);
+  std::string line;
+  while (std::getline(in, line)) {
+    const auto space = line.find(' ');
+    if (space == std::string::npos) continue;
+    const std::string topic = line.substr(0, space);
+    const auto j = nlohmann::json::parse(line.substr(space + 1), nullptr, false);
+    if (j.is_discarded()) continue;
+    const auto run_at = topic.find("/run/");
+    if (topic.ends_with("/status")) {
+      seen.statuses.push_back(j.value("state", ""));
+      continue;
+    }
+    if (run_at == std::string::npos) continue;
+    const std::string uuid = topic.substr(run_at + 5, 36);
+    if (topic.ends_with("/event")) {
+      seen.events[uuid].insert({j["t_s"].get<double>(), j["kind"], j["message"]});
+    } else if (topic.ends_with("/verdict")) {
+      seen.verdicts[uuid] = j.value("state", "");
+    } else if (topic.ends_with("/sample")) {
+      ++seen.samples[uuid];
+    }
+  }
+  return seen;
+}
+
+/// The lab holds exactly the record: every run, with the same rows and sample checksum.
+void expectLabEqualsRecord(const std::string& db_path) {
+  const tvac::record::RecordReader reader(db_path);
+  auto lab = labDb();
+  const auto runs = reader.runs();
+  ASSERT_FALSE(runs.empty()) << db_path;
+  for (const auto& run : runs) {
+    SCOPED_TRACE(db_path + " run " + std::to_string(run.id));
+    const auto full = reader.run(run.id);
+    const auto got = lab.counts(run.uuid);
+    ASSERT_TRUE(got) << "the lab lacks run " << run.uuid;
+    EXPECT_EQ(got->samples, static_cast<std::int64_t>(full.samples.size()));
+    EXPECT_EQ(got->readings, static_cast<std::int64_t>(full.readings.size()));
+    EXPECT_EQ(got->events, static_cast<std::int64_t>(full.events.size()));
+    std::int64_t estimates = 0;
+    for (const auto& [label, v] : full.companions) estimates += static_cast<std::int64_t>(v.size());
+    EXPECT_EQ(got->estimates, estimates);
+    EXPECT_EQ(got->state, run.recorded_state);
+    const double want = tvac::lab::recordChecksum(full.samples);
+    EXPECT_NEAR(got->checksum, want, 1e-9 * std::max(1.0, std::abs(want)));
+    if (run.recorded_state != "running" && run.recorded_state != "interrupted") {
+      std::int64_t metrics = 0;
+      for (const auto& m : full.metrics) metrics += static_cast<std::int64_t>(m.values.size());
+      EXPECT_EQ(got->metrics, metrics);
+      EXPECT_EQ(got->limits, static_cast<std::int64_t>(full.limits.size()));
+    }
+  }
+}
+
+std::string writeCampaign(const std::string& name, int tests = 1, int soak_s = 120) {
+  const auto path = temp(name + ".toml");
+  std::ofstream(path) << campaignText(name,
+                                      "[lab]\nbench = \"" + name + "\"\nbroker = \"" +
+                                          labEnv()["TVAC_LAB_BROKER"] + "\"\ndatabase = \"" +
+                                          labEnv()["TVAC_LAB_DATABASE"] + "\"\nsecrets = \"" +
+                                          labEnv().dir + "/secrets.toml\"\n",
+                                      tests, soak_s);
+  for (const char* suffix : {".db", ".db-wal", ".db-shm"}) fs::remove(temp(name + suffix));
+  return path;
+}
+
+pid_t spawnBench(const std::string& campaign, const std::string& log, const std::string& speed,
+                 std::vector<std::string> extra = {}) {
+  std::vector<std::string> args{TVAC_BENCH_EXE, "run",         "--simulate", "--speed",
+                                speed,          "--no-report", campaign};
+  args.insert(args.end(), extra.begin(), extra.end());
+  return spawn(args, log);
+}
+
+long recordSamples(const std::string& db) {
+  try {
+    const tvac::record::RecordReader r(db);
+    long n = 0;
+    for (const auto& run : r.runs()) n += run.samples;
+    return n;
+  } catch (const std::exception&) {
+    return 0;
+  }
+}
+
+void waitForSamples(const std::string& db, long n) {
+  for (int i = 0; i < 1500 && recordSamples(db) < n; ++i)
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  ASSERT_GE(recordSamples(db), n) << db;
+}
+
+TEST(LabDatabase, ASyncCopiesEveryRowOnceHoweverOftenItRuns) {
+  REQUIRE_LAB();
+  const auto db = temp("sync-once.db");
+  for (const char* s : {"", "-wal", "-shm"}) fs::remove(db + s);
+  auto lab = labDb();
+  tvac::record::Recorder rec(db);
+  rec.setCampaign("sync-once", "op", "SN-1", "ch", "", "[campaign]\n");
+  const auto run = rec.beginRun(0, "p", "spec", "", "cfg", "model", "v");
+  auto add = [&](int from, int to) {
+    for (int i = from; i < to; ++i) {
+      tvac::record::Sample s;
+      s.t_s = i;
+      s.estimate_c = i % 7 == 0 ? std::nan("") : 0.5 * i;  // "no value" goes as NULL
+      s.reference_c = 1.0 / (i + 1);
+      rec.sample(run, s);
+      rec.estimate(run, s.t_s, "kalman", 0.25 * i);
+      if (i % 10 == 0) rec.event(run, s.t_s, "segment", "e" + std::to_string(i));
+      rec.reading(run, s.t_s, "gauge", "pressure_kpa", 100.0 - i);
+    }
+    rec.commit();
+  };
+  add(0, 500);
+  auto r1 = lab.sync(db, "sync-bench");
+  EXPECT_EQ(r1.runs_new, 1);
+  EXPECT_EQ(r1.samples, 500);
+  EXPECT_EQ(r1.estimates, 500);
+  EXPECT_EQ(r1.events, 50);
+  EXPECT_EQ(lab.sync(db, "sync-bench").samples, 0);  // again: nothing new
+  add(500, 800);
+  EXPECT_EQ(lab.sync(db, "sync-bench").samples, 300);
+  rec.endRun(run, tvac::record::RunState::kPassed, "all limits met");
+  const auto r3 = lab.sync(db, "sync-bench");
+  EXPECT_EQ(r3.samples, 0);
+  EXPECT_EQ(r3.states, 1);
+  expectLabEqualsRecord(db);
+  // The lab's copy reads back as the record's types, NULL as NaN.
+  const auto back = lab.run(tvac::record::RecordReader(db).runs()[0].uuid);
+  ASSERT_EQ(back.samples.size(), 800u);
+  EXPECT_TRUE(std::isnan(back.samples[7].estimate_c));
+  EXPECT_EQ(back.samples[3].estimate_c, 1.5);
+  EXPECT_EQ(back.samples[2].reference_c, 1.0 / 3.0);  // exact: shortest round-trip text
+  EXPECT_EQ(back.run.recorded_state, "passed");
+  EXPECT_EQ(back.campaign.payload_serial, "SN-1");
+}
+
+TEST(LabDatabase, TheBenchRoleMayInsertAndReadButNeverChangeOrDelete) {
+  REQUIRE_LAB();
+  labEnv();
+  // psql, an independent client, as the benches' role.
+  const std::string psql = "PGPASSWORD='" + labEnv().bench_db_password + "' psql -X -q '" +
+                           labEnv()["TVAC_LAB_DATABASE"] + "' -c ";
+  EXPECT_EQ(runCommand(psql + "'SELECT count(*) FROM tvac.runs'").code, 0);
+  for (const char* sql : {"UPDATE tvac.runs SET bench = bench", "DELETE FROM tvac.samples",
+                          "DROP TABLE tvac.events", "TRUNCATE tvac.samples"}) {
+    const auto r = runCommand(psql + "'" + sql + "'");
+    EXPECT_NE(r.output.find("ERROR"), std::string::npos) << sql << ": " << r.output;
+  }
+}
+
+TEST(LabDatabase, AWrongPasswordNamesHostAndUserAndNeverThePassword) {
+  REQUIRE_LAB();
+  try {
+    tvac::lab::LabDatabase bad(labEnv()["TVAC_LAB_DATABASE"], "not-the-Password-42");
+    FAIL() << "connected with a wrong password";
+  } catch (const tvac::lab::LabDatabaseError& e) {
+    const std::string what = e.what();
+    EXPECT_TRUE(e.refused());
+    EXPECT_NE(what.find("host 127.0.0.1"), std::string::npos) << what;
+    EXPECT_NE(what.find("user tvac_bench"), std::string::npos) << what;
+    EXPECT_NE(what.find("password authentication failed"), std::string::npos) << what;
+    EXPECT_EQ(what.find("not-the-Password-42"), std::string::npos) << what;
+  }
+}
+
+TEST(LabRun, AWrongBrokerPasswordStopsTheRunBeforeAnyInstrumentAndLeaksNothing) {
+  REQUIRE_LAB();
+  const auto campaign = writeCampaign("wrongpw");
+  const std::string secret = "Wrong-Secret-314";
+  const auto r = runCommand("TVAC_LAB_MQTT_PASSWORD=" + secret + " " + TVAC_BENCH_EXE +
+                            " run --simulate --speed 50 --no-report '" + campaign + "'");
+  EXPECT_EQ(r.code, 3) << r.output;
+  EXPECT_NE(r.output.find("refused user 'bench'"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("127.0.0.1:" + labEnv()["MQTT_PORT"]), std::string::npos) << r.output;
+  EXPECT_EQ(r.output.find(secret), std::string::npos) << r.output;
+  EXPECT_EQ(r.output.find("simulators on"), std::string::npos) << "instruments were started";
+  for (const auto& f : fs::directory_iterator(testing::TempDir())) {
+    if (f.path().filename().string().starts_with("wrongpw")) {
+      EXPECT_EQ(readFile(f.path().string()).find(secret), std::string::npos) << f.path();
+    }
+  }
+}
+
+TEST(LabRun, ThreeBenchesAtOnceLandExactlyInOneDatabaseAndEveryEventReachesTheBroker) {
+  REQUIRE_LAB();
+  std::vector<std::string> names{"bench-a", "bench-b", "bench-c"};
+  std::vector<pid_t> subs, benches;
+  for (const auto& n : names) {
+    fs::remove(temp(n + ".log"));
+    fs::remove(temp(n + ".mqtt"));
+  }
+  for (const auto& n : names) subs.push_back(subscribe(n, temp(n + ".mqtt")));
+  for (const auto& n : names)
+    benches.push_back(spawnBench(writeCampaign(n, 2), temp(n + ".log"), "50"));
+  for (std::size_t i = 0; i < names.size(); ++i) {
+    EXPECT_EQ(waitExit(benches[i]), 0) << readFile(temp(names[i] + ".log"));
+  }
+  std::this_thread::sleep_for(std::chrono::milliseconds(300));
+  for (const pid_t p : subs) stop(p);
+  for (const auto& n : names) {
+    SCOPED_TRACE(n);
+    const auto db = temp(n + ".db");
+    expectLabEqualsRecord(db);
+    Seen seen = parseSubscription(readFile(temp(n + ".mqtt")));
+    const tvac::record::RecordReader reader(db);
+    for (const auto& run : reader.runs()) {
+      const auto full = reader.run(run.id);
+      std::size_t found = 0;
+      for (const auto& e : full.events)
+        found += seen.events[run.uuid].count({e.t_s, e.kind, e.message});
+      EXPECT_EQ(found, full.events.size()) << "events of run " << run.uuid << " not seen";
+      EXPECT_EQ(seen.verdicts.at(run.uuid), run.recorded_state);
+      EXPECT_GT(seen.samples.at(run.uuid), 0);
+    }
+    ASSERT_FALSE(seen.statuses.empty());
+    EXPECT_EQ(seen.statuses.back(), "offline");  // a clean exit says so
+  }
+  // The lab's own query finds them by payload serial and across benches.
+  const auto list = runCommand(std::string(TVAC_BENCH_EXE) + " lab runs '" +
+                               labEnv()["TVAC_LAB_DATABASE"] + "' --payload SN-bench-b --json " +
+                               "--secrets '" + labEnv().dir + "/secrets.toml'");
+  ASSERT_EQ(list.code, 0) << list.output;
+  const auto j = nlohmann::json::parse(list.output);
+  ASSERT_EQ(j.size(), 2u);
+  EXPECT_EQ(j[0]["bench"], "bench-b");
+  EXPECT_EQ(j[0]["state"], "passed");
+}
+
+TEST(LabRun, ABrokerKilledMidRunComesBackWithTheStatusAndTheEventsItMissed) {
+  REQUIRE_LAB();
+  const std::string name = "broker-kill";
+  const auto campaign = writeCampaign(name, 1, 300);
+  const auto db = temp(name + ".db");
+  fs::remove(temp(name + ".mqtt"));
+  fs::remove(temp(name + ".log"));
+  pid_t sub = subscribe(name, temp(name + ".mqtt"));
+  const pid_t bench = spawnBench(campaign, temp(name + ".log"), "40");
+  waitForSamples(db, 30);
+  server("mqtt-kill");  // kill -9: no goodbye, nothing kept
+  stop(sub);            // it would reconnect: a new one subscribes after the restart
+  std::this_thread::sleep_for(std::chrono::milliseconds(2500));  // events happen meanwhile
+  server("mqtt-start");
+  sub = subscribe(name, temp(name + ".mqtt"));
+  // The status returns (retained) while the run goes on.
+  const auto status =
+      runCommand("mosquitto_sub -h 127.0.0.1 -p " + labEnv()["MQTT_PORT"] + " -u bench -P " +
+                 labEnv().mqtt_password + " -t tvac/v1/" + name + "/status -C 1 -W 10");
+  EXPECT_NE(status.output.find("\"state\":\"running\""), std::string::npos) << status.output;
+  EXPECT_EQ(waitExit(bench), 0) << readFile(temp(name + ".log"));
+  std::this_thread::sleep_for(std::chrono::milliseconds(300));
+  stop(sub);
+  const Seen seen = parseSubscription(readFile(temp(name + ".mqtt")));
+  const tvac::record::RecordReader reader(db);
+  const auto full = reader.run(reader.runs().at(0).id);
+  const auto uuid = full.run.uuid;
+  std::size_t found = 0;
+  bool outage_recorded = false;
+  for (const auto& e : full.events) {
+    found += seen.events.count(uuid) ? seen.events.at(uuid).count({e.t_s, e.kind, e.message}) : 0;
+    outage_recorded =
+        outage_recorded || (e.kind == "lab" && e.message.find("back after") != std::string::npos);
+  }
+  EXPECT_EQ(found, full.events.size()) << "QoS 1 events lost across the outage";
+  EXPECT_TRUE(outage_recorded) << "the outage is not in the record";
+  EXPECT_EQ(seen.verdicts.count(uuid), 1u);
+  expectLabEqualsRecord(db);
+}
+
+TEST(LabRun, ADatabaseStoppedMidRunIsCaughtUpWhenItReturns) {
+  REQUIRE_LAB();
+  const std::string name = "db-stop";
+  const auto campaign = writeCampaign(name, 1, 300);
+  const auto db = temp(name + ".db");
+  fs::remove(temp(name + ".log"));
+  const pid_t bench = spawnBench(campaign, temp(name + ".log"), "40");
+  waitForSamples(db, 30);
+  server("pg-stop");
+  std::this_thread::sleep_for(std::chrono::milliseconds(3000));
+  server("pg-start");
+  EXPECT_EQ(waitExit(bench), 0) << readFile(temp(name + ".log"));
+  expectLabEqualsRecord(db);
+  const tvac::record::RecordReader reader(db);
+  const auto full = reader.run(reader.runs().at(0).id);
+  int lost = 0, back = 0;
+  for (const auto& e : full.events) {
+    lost += e.kind == "lab" && e.message.find(" lost: ") != std::string::npos;
+    back += e.kind == "lab" && e.message.find(" back; copied") != std::string::npos;
+  }
+  EXPECT_EQ(lost, 1);
+  EXPECT_EQ(back, 1);
+}
+
+TEST(LabRun, ABenchKilledAndResumedLeavesNoSampleMissingOrDoubled) {
+  REQUIRE_LAB();
+  const std::string name = "kill-resume";
+  const auto campaign = writeCampaign(name, 2);
+  const auto db = temp(name + ".db");
+  fs::remove(temp(name + ".log"));
+  const pid_t bench = spawnBench(campaign, temp(name + ".log"), "40");
+  waitForSamples(db, 20);
+  // Killed once the lab holds part of the first run (the sync runs every 2 s).
+  auto lab = labDb();
+  const auto uuid = tvac::record::RecordReader(db).runs().at(0).uuid;
+  for (int i = 0; i < 500; ++i) {
+    const auto c = lab.counts(uuid);
+    if (c && c->samples > 0) break;
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+  kill(bench, SIGKILL);
+  waitExit(bench);
+  const auto partial = lab.counts(uuid);
+  ASSERT_TRUE(partial);
+  EXPECT_GT(partial->samples, 0);
+  EXPECT_EQ(partial->state, "running");
+  const pid_t resumed = spawnBench(campaign, temp(name + ".log"), "50", {"--resume"});
+  EXPECT_EQ(waitExit(resumed), 0) << readFile(temp(name + ".log"));
+  expectLabEqualsRecord(db);
+  const auto after = lab.counts(uuid);
+  ASSERT_TRUE(after);
+  EXPECT_EQ(after->state, "interrupted");
+  EXPECT_EQ(after->states, 2);  // running, then interrupted: appended, never changed
+  // And once more by hand: nothing to copy.
+  const auto again = runCommand(std::string(TVAC_BENCH_EXE) + " lab sync '" + db + "' '" +
+                                labEnv()["TVAC_LAB_DATABASE"] + "' --bench " + name +
+                                " --secrets '" + labEnv().dir + "/secrets.toml'");
+  EXPECT_EQ(again.code, 0) << again.output;
+  EXPECT_NE(again.output.find("copied 0 sample(s)"), std::string::npos) << again.output;
+}
+
+}  // namespace
