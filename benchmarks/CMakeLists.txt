@@ -14,7 +14,10 @@ add_test(NAME bench_drivers_smoke
          COMMAND bench_drivers --benchmark_filter=Parser --benchmark_min_time=0.01)
 
 add_executable(bench_live live_bench.cpp)
-target_link_libraries(bench_live PRIVATE tvac_bench tvac_sim benchmark::benchmark tvac_options)
+target_link_libraries(bench_live PRIVATE tvac_bench tvac_sim tvac_lab tvac_lab_link benchmark::benchmark
+                      tvac_options)
+target_compile_definitions(bench_live PRIVATE TVAC_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+                           TVAC_BENCH_EXE="$<TARGET_FILE:tvac-bench>")
 add_test(NAME bench_live_smoke
          COMMAND bench_live --benchmark_filter=RecorderInsert --benchmark_min_time=0.01)
 
@@ -34,3 +37,14 @@ target_link_libraries(bench_calibration PRIVATE tvac_bench_identify benchmark::b
                       tvac_options)
 add_test(NAME bench_calibration_smoke
          COMMAND bench_calibration --benchmark_filter=BM_Identify/0)
+
+# The lab's figures: against a broker and a database of its own (or TVAC_LAB_DIR's).
+add_executable(bench_lab lab_bench.cpp)
+target_link_libraries(bench_lab PRIVATE tvac_lab SQLite::SQLite3 benchmark::benchmark tvac_options)
+target_compile_definitions(bench_lab PRIVATE TVAC_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+                           TVAC_BENCH_EXE="$<TARGET_FILE:tvac-bench>")
+add_dependencies(bench_lab tvac-bench)
+add_test(NAME bench_lab_smoke COMMAND bench_lab --benchmark_filter=BM_Sync/1000
+         --benchmark_min_time=0.01)
+set_tests_properties(bench_lab_smoke PROPERTIES FIXTURES_REQUIRED lab_servers RESOURCE_LOCK lab
+                     ENVIRONMENT TVAC_LAB_DIR=${CMAKE_BINARY_DIR}/lab-servers)

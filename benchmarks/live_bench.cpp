@@ -4,6 +4,9 @@
 // thread of this process; cpu_percent is the sequencer thread's own CPU time over the wall time
 // (the simulators' CPU is not counted). Targets: under 2 % of a core at a 1 Hz payload, under
 // 10 % at 50 Hz; latency from a frame's arrival to its estimate recorded, p99 under 5 ms.
+// BM_LiveRun/RATE/1: the same with the lab's link (telemetry on a broker, the record synced into
+// a lab database; lab_servers.h starts them): the tick's p99 with and without it (issue #16:
+// publishing adds under 0.2 ms at 50 Hz).
 // BM_RecorderInsert: samples per second into SQLite (WAL, one commit a second); target 200,000.
 
 #include <benchmark/benchmark.h>
@@ -12,10 +15,13 @@
 #include <atomic>
 #include <filesystem>
 #include <fstream>
+#include <sstream>
 #include <thread>
 
+#include "apps/lab_link.h"
 #include "bench/campaign.h"
 #include "bench/sequencer.h"
+#include "lab_servers.h"
 #include "sim/server.h"
 
 namespace {
@@ -31,6 +37,9 @@ double threadCpu_s() {
 
 void BM_LiveRun(benchmark::State& state) {
   const double rate_hz = static_cast<double>(state.range(0));
+  // 0: no lab; 1: telemetry and sync; 2: telemetry only; 3: sync only.
+  const auto lab_mode = state.range(1);
+  const bool with_lab = lab_mode != 0;
   const auto dir = std::filesystem::temp_directory_path() / "tvac-bench-live";
   std::filesystem::create_directories(dir);
   const auto model = estimator::ThermalModel::paperTable3();
@@ -55,6 +64,12 @@ void BM_LiveRun(benchmark::State& state) {
             "/" + role + "\"\n";
   }
   text += "[[test]]\nprofile = \"" + profile + "\"\n";
+  if (with_lab) {
+    const auto& lab = benchmarks::labServers();
+    text += "[lab]\nbench = \"live-bench\"\nsecrets = \"" + lab.dir + "/secrets.toml\"\n";
+    if (lab_mode != 3) text += "broker = \"" + lab.env.at("TVAC_LAB_BROKER") + "\"\n";
+    if (lab_mode != 2) text += "database = \"" + lab.env.at("TVAC_LAB_DATABASE") + "\"\n";
+  }
   const auto c = bench::parseCampaign(text, (dir / "live.toml").string());
 
   for (auto _ : state) {
@@ -65,6 +80,10 @@ void BM_LiveRun(benchmark::State& state) {
     bench::RealClock clock(1.0);
     bench::Control control;
     bench::Sequencer seq(c, in, rec, clock, control, nullptr);
+    std::ostringstream lab_out;
+    std::unique_ptr<bench::RunObserver> link;
+    if (with_lab) link = apps::makeLabLink(*c.lab, c, db, lab_out);
+    seq.observe(link.get());
     const double cpu0 = threadCpu_s();
     const auto t0 = std::chrono::steady_clock::now();
     const auto out = seq.runTest(0);
@@ -79,7 +98,15 @@ void BM_LiveRun(benchmark::State& state) {
     if (out.state != bench::RunState::kPassed) state.SkipWithError(out.reason.c_str());
   }
 }
-BENCHMARK(BM_LiveRun)->Arg(1)->Arg(50)->Iterations(1)->Unit(benchmark::kSecond)->UseRealTime();
+BENCHMARK(BM_LiveRun)
+    ->Args({1, 0})
+    ->Args({50, 0})
+    ->Args({50, 1})
+    ->Args({50, 2})
+    ->Args({50, 3})
+    ->Iterations(1)
+    ->Unit(benchmark::kSecond)
+    ->UseRealTime();
 
 void BM_RecorderInsert(benchmark::State& state) {
   const auto db = (std::filesystem::temp_directory_path() / "tvac-bench-insert.db").string();

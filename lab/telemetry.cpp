@@ -1,6 +1,8 @@
 #include "lab/telemetry.h"
 
 #include <mosquitto.h>
+#include <pthread.h>
+#include <sched.h>
 
 #include <cmath>
 #include <mutex>
@@ -13,10 +15,20 @@ namespace {
 
 std::once_flag g_lib_init;
 
+// How long a sample may wait for the publisher's next round.
+constexpr auto kBatch = std::chrono::milliseconds(20);
+
 std::string seconds(double s) {
   char buf[32];
   std::snprintf(buf, sizeof buf, "%.1f", s);
   return buf;
+}
+
+// The publisher's threads yield to the bench's: SCHED_BATCH is never woken ahead of a running
+// thread (Linux's sched(7)), so a sample handed over does not preempt the tick that made it.
+void yieldToTheTick() {
+  sched_param none{};
+  pthread_setschedparam(pthread_self(), SCHED_BATCH, &none);
 }
 
 }  // namespace
@@ -99,6 +111,7 @@ Telemetry::~Telemetry() {
 }
 
 void Telemetry::onConnect(mosquitto*, void* self, int rc) {
+  yieldToTheTick();  // libmosquitto's network thread, the one that calls back
   auto* t = static_cast<Telemetry*>(self);
   std::lock_guard lock(t->mu_);
   if (rc != 0) {
@@ -178,9 +191,12 @@ void Telemetry::push(Message m) {
     queue_.erase(victim);
     ++counters_.dropped;
   }
+  const bool urgent = m.qos > 0;
   queue_.push_back(std::move(m));
   ++counters_.queued;
-  cv_.notify_all();
+  // Samples and progress wait for the publisher's next round (kBatch): waking it for each one
+  // would hand the CPU to it in the middle of the tick. Events and status go at once.
+  if (urgent) cv_.notify_all();
 }
 
 void Telemetry::status(const std::string& json) {
@@ -221,9 +237,14 @@ TelemetryCounters Telemetry::counters() const {
 }
 
 void Telemetry::run() {
+  yieldToTheTick();
   std::unique_lock lock(mu_);
   for (;;) {
-    cv_.wait(lock, [&] { return stop_ || (connected_ && (!queue_.empty() || resend_status_)); });
+    auto ready = [&] { return stop_ || (connected_ && (!queue_.empty() || resend_status_)); };
+    if (!ready()) {
+      cv_.wait_for(lock, kBatch);
+      continue;
+    }
     if (stop_) return;
     Message m;
     if (resend_status_) {
