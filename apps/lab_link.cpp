@@ -237,7 +237,7 @@ class LabLink : public bench::RunObserver {
     s.state = state;
     s.campaign = campaign_;
     s.payload_serial = serial_;
-    if (state != "idle") {
+    if (!run_.run_uuid.empty()) {  // idle: the last run, whose verdict is retained beside it
       s.test_index = run_.test_index;
       s.test_count = run_.test_count;
       s.test = run_.test_name;

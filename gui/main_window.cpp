@@ -14,6 +14,7 @@
 #include "gui/bench_worker.h"
 #include "gui/campaign_page.h"
 #include "gui/instruments_page.h"
+#include "gui/lab_page.h"
 #include "gui/review_page.h"
 #include "gui/run_page.h"
 #include "version.h"
@@ -27,6 +28,7 @@ MainWindow::MainWindow(bench::StartSimulators start_simulators, QWidget* parent)
       instruments_(new InstrumentsPage),
       run_(new RunPage),
       review_(new ReviewPage),
+      lab_(new LabPage),
       status_(new QLabel) {
   setWindowTitle("tvac-bench");
   instruments_->setSimulatorStarter(start_simulators);
@@ -35,6 +37,7 @@ MainWindow::MainWindow(bench::StartSimulators start_simulators, QWidget* parent)
   tabs_->addTab(instruments_, "&Instruments");
   tabs_->addTab(run_, "&Run");
   tabs_->addTab(review_, "Re&view");
+  tabs_->addTab(lab_, "&Lab");
   setCentralWidget(tabs_);
   statusBar()->addWidget(status_, 1);
   buildMenus();
@@ -58,6 +61,7 @@ MainWindow::MainWindow(bench::StartSimulators start_simulators, QWidget* parent)
     if (!run_->recordPath().isEmpty()) openRecord(run_->recordPath());
   });
   connect(review_, &ReviewPage::message, this, &MainWindow::showMessage);
+  connect(lab_, &LabPage::message, this, &MainWindow::showMessage);
   restoreSettings();
 }
 

@@ -1,5 +1,5 @@
 #pragma once
-/// The operator's window: Campaign, Instruments, Run and Review tabs, a menu with the file and
+/// The operator's window: Campaign, Instruments, Run, Review and Lab tabs, a menu with the file and
 /// run commands and their shortcuts (Ctrl+O open, Ctrl+S save, Ctrl+R start, Ctrl+P pause or
 /// resume, Ctrl+Shift+A abort, Ctrl+Shift+O open a record), settings kept between sessions
 /// (QSettings: window geometry, last campaign and record, simulate, speed, tab).
@@ -17,6 +17,7 @@ class CampaignPage;
 class InstrumentsPage;
 class RunPage;
 class ReviewPage;
+class LabPage;
 
 class MainWindow : public QMainWindow {
   Q_OBJECT
@@ -33,6 +34,7 @@ class MainWindow : public QMainWindow {
   InstrumentsPage* instrumentsPage() const { return instruments_; }
   RunPage* runPage() const { return run_; }
   ReviewPage* reviewPage() const { return review_; }
+  LabPage* labPage() const { return lab_; }
   QTabWidget* tabs() const { return tabs_; }
   QString statusText() const;
 
@@ -50,6 +52,7 @@ class MainWindow : public QMainWindow {
   InstrumentsPage* instruments_;
   RunPage* run_;
   ReviewPage* review_;
+  LabPage* lab_;
   QLabel* status_;
 };
 

@@ -28,6 +28,7 @@
 #include "gui/bench_worker.h"
 #include "gui/campaign_page.h"
 #include "gui/instruments_page.h"
+#include "gui/lab_page.h"
 #include "gui/main_window.h"
 #include "gui/review_page.h"
 #include "gui/run_page.h"
@@ -398,6 +399,60 @@ TEST(TimeChartTest, A24HourRecordIsDrawnAsAtMostFourPointsPerPixelColumn) {
     EXPECT_GE(p.x(), 36000 - 0.1);
     EXPECT_LE(p.x(), 39600 + 0.1);
   }
+}
+
+TEST_F(Gui, TheLabTabShowsEveryBenchOnTheBrokerAndTheSelectedOnesT4) {
+  auto* page = window->labPage();
+  window->tabs()->setCurrentWidget(page);
+  // What the broker delivers, as docs/lab.md writes it, through the watcher's own parser (no
+  // broker: nothing listens on port 9, so it only tries).
+  lab::LabWatcher w({"mqtt://127.0.0.1:9", "", ""});
+  const std::string a = "11111111-1111-4111-8111-111111111111";
+  const std::string b = "22222222-2222-4222-8222-222222222222";
+  w.handle(
+      "tvac/v1/chamber-1/status",
+      R"({"bench":"chamber-1","state":"running","campaign":"Acceptance","payload_serial":"SN-7",)"
+      R"("test_index":1,"test_count":3,"test":"Test II","segment":"ascent","run":")" +
+          a + "\"}");
+  for (int i = 0; i < 30; ++i) {
+    w.handle(
+        "tvac/v1/chamber-1/run/" + a + "/progress",
+        R"({"test_index":1,"test":"Test II","segment":"ascent","state":"running","elapsed_s":)" +
+            std::to_string(i) + R"(,"remaining_s":100,"reference_c":)" + std::to_string(20 - i) +
+            R"(,"estimate_c":)" + std::to_string(21 - i) + R"(,"rmse_c":1.25,"samples":)" +
+            std::to_string(i) + "}");
+  }
+  w.handle("tvac/v1/chamber-2/status",
+           R"({"bench":"chamber-2","state":"idle","campaign":"Other","test_index":0,)"
+           R"("test_count":1,"test":"Test I","run":")" +
+               b + "\"}");
+  w.handle("tvac/v1/chamber-2/run/" + b + "/verdict",
+           R"({"test_index":0,"test":"Test I","state":"failed","reason":"x","samples":9,)"
+           R"("rmse_c":7.5,"settled_rmse_c":null,"limits":[]})");
+  w.handle("tvac/v1/chamber-2/run/00000000-0000-4000-8000-000000000000/verdict",
+           R"({"state":"passed"})");  // an older run's retained verdict: not shown
+  page->showBenches(w.snapshot());
+  auto* t = page->table();
+  ASSERT_EQ(t->rowCount(), 2);
+  EXPECT_EQ(t->item(0, 0)->text(), "chamber-1");
+  EXPECT_EQ(t->item(0, 1)->text(), "running");
+  EXPECT_EQ(t->item(0, 3)->text(), "2/3 Test II");
+  EXPECT_EQ(t->item(0, 5)->text(), "-9.0");  // the latest reference
+  EXPECT_EQ(t->item(0, 7)->text(), "1.25");
+  EXPECT_EQ(t->item(1, 0)->text(), "chamber-2");
+  EXPECT_EQ(t->item(1, 8)->text(), "failed");
+  EXPECT_EQ(t->item(1, 7)->text(), "7.50");
+  // The first bench is selected and charted: every progress point, reference and estimate.
+  EXPECT_EQ(page->selectedBench(), "chamber-1");
+  EXPECT_EQ(page->chart()->samples(0), 30u);
+  EXPECT_EQ(page->chart()->samples(1), 30u);
+  EXPECT_EQ(t->item(1, 5)->text(), "-");  // no progress yet: no value, not 0
+  screenshot(*window, "lab");
+  page->selectBench("chamber-2");
+  EXPECT_EQ(page->selectedBench(), "chamber-2");
+  EXPECT_EQ(page->chart()->samples(0), 0u);
+  page->showBenches(w.snapshot());
+  EXPECT_EQ(page->chart()->samples(0), 0u);
 }
 
 }  // namespace

@@ -27,6 +27,7 @@
 #include "common/url.h"
 #include "lab/lab_database.h"
 #include "lab/secrets.h"
+#include "lab/watcher.h"
 #include "record/reader.h"
 #include "record/writer.h"
 
@@ -434,6 +435,8 @@ TEST(LabRun, ThreeBenchesAtOnceLandExactlyInOneDatabaseAndEveryEventReachesTheBr
     fs::remove(temp(n + ".mqtt"));
   }
   for (const auto& n : names) subs.push_back(subscribe(n, temp(n + ".mqtt")));
+  // The operator window's Lab tab watches through this.
+  tvac::lab::LabWatcher watcher({labEnv()["TVAC_LAB_BROKER"], labEnv().mqtt_password, ""});
   for (const auto& n : names)
     benches.push_back(spawnBench(writeCampaign(n, 2), temp(n + ".log"), "50"));
   for (std::size_t i = 0; i < names.size(); ++i) {
@@ -458,6 +461,16 @@ TEST(LabRun, ThreeBenchesAtOnceLandExactlyInOneDatabaseAndEveryEventReachesTheBr
     }
     ASSERT_FALSE(seen.statuses.empty());
     EXPECT_EQ(seen.statuses.back(), "offline");  // a clean exit says so
+  }
+  // The watcher saw each bench's runs to their verdicts, and each going offline at the end.
+  std::map<std::string, tvac::lab::BenchView> views;
+  for (const auto& v : watcher.snapshot()) views[v.bench] = v;
+  for (const auto& n : names) {
+    ASSERT_EQ(views.count(n), 1u) << n;
+    EXPECT_EQ(views[n].state, "offline");
+    EXPECT_EQ(views[n].verdict, "passed");
+    EXPECT_EQ(views[n].test_index, 1);
+    EXPECT_GE(views[n].points.size(), 2u);  // progress at 1 Hz of a ~5 s test
   }
   // The lab's own query finds them by payload serial and across benches.
   const auto list = runCommand(std::string(TVAC_BENCH_EXE) + " lab runs '" +

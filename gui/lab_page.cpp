@@ -1,0 +1,182 @@
+#include "gui/lab_page.h"
+
+#include <QFormLayout>
+#include <QHBoxLayout>
+#include <QHeaderView>
+#include <QLabel>
+#include <QLineEdit>
+#include <QPushButton>
+#include <QSettings>
+#include <QTableWidget>
+#include <QTimer>
+#include <QVBoxLayout>
+#include <cmath>
+
+#include "common/url.h"
+#include "gui/time_chart.h"
+#include "lab/secrets.h"
+
+namespace tvac::gui {
+namespace {
+
+QString number(double v, int decimals) {
+  return std::isfinite(v) ? QString::number(v, 'f', decimals) : QString("-");
+}
+
+enum Column { kBench, kState, kCampaign, kTest, kSegment, kRef, kEst, kRmse, kVerdict, kLink };
+
+}  // namespace
+
+LabPage::LabPage(QWidget* parent)
+    : QWidget(parent),
+      broker_(new QLineEdit),
+      secrets_(new QLineEdit),
+      connect_(new QPushButton("&Watch")),
+      link_(new QLabel("not watching")),
+      table_(new QTableWidget(0, 10)),
+      chart_(new TimeChart("T4 of the selected bench: reference and estimate", "°C")),
+      timer_(new QTimer(this)) {
+  const QSettings settings;
+  broker_->setPlaceholderText("mqtt://user@broker.lab:1883");
+  broker_->setText(
+      settings.value("lab/broker", qEnvironmentVariable("TVAC_LAB_BROKER")).toString());
+  secrets_->setPlaceholderText("secrets file (or TVAC_LAB_MQTT_PASSWORD)");
+  secrets_->setText(settings.value("lab/secrets").toString());
+  auto* form = new QHBoxLayout;
+  form->addWidget(new QLabel("Broker"));
+  form->addWidget(broker_, 2);
+  form->addWidget(new QLabel("Secrets"));
+  form->addWidget(secrets_, 1);
+  form->addWidget(connect_);
+  table_->setHorizontalHeaderLabels({"Bench", "State", "Campaign", "Test", "Segment", "T4 ref °C",
+                                     "Estimate °C", "RMSE °C", "Verdict", "Link"});
+  table_->horizontalHeader()->setStretchLastSection(true);
+  table_->setSelectionBehavior(QAbstractItemView::SelectRows);
+  table_->setSelectionMode(QAbstractItemView::SingleSelection);
+  table_->setEditTriggers(QAbstractItemView::NoEditTriggers);
+  table_->verticalHeader()->hide();
+  chart_->addSeries("reference", QColor(30, 30, 30));
+  chart_->addSeries("estimate", QColor(200, 40, 40));
+  chart_->follow(true);
+  auto* layout = new QVBoxLayout(this);
+  layout->addLayout(form);
+  layout->addWidget(link_);
+  layout->addWidget(table_, 1);
+  layout->addWidget(chart_, 2);
+  connect(connect_, &QPushButton::clicked, this, [this] {
+    const QString problem = watch(broker_->text(), secrets_->text());
+    if (!problem.isEmpty()) emit message(problem);
+  });
+  connect(table_, &QTableWidget::itemSelectionChanged, this, [this] {
+    const auto rows = table_->selectionModel()->selectedRows();
+    if (rows.isEmpty()) return;
+    const auto* item = table_->item(rows.front().row(), kBench);
+    if (item && item->text() != selected_) {
+      selected_ = item->text();
+      shown_points_ = 0;
+      shown_run_.clear();
+      chart_->clearData();
+      refresh();
+    }
+  });
+  connect(timer_, &QTimer::timeout, this, &LabPage::refresh);
+}
+
+LabPage::~LabPage() = default;
+
+QString LabPage::watch(const QString& url, const QString& secrets_file) {
+  timer_->stop();
+  watcher_.reset();
+  try {
+    const auto secrets = lab::loadSecrets(secrets_file.toStdString());
+    lab::WatcherOptions o;
+    o.broker = url.toStdString();
+    o.password = secrets.mqtt_password;
+    watcher_ = std::make_unique<lab::LabWatcher>(o);
+  } catch (const std::exception& e) {
+    link_->setText(QString::fromStdString(e.what()));
+    return link_->text();
+  }
+  QSettings settings;
+  settings.setValue("lab/broker", url);
+  settings.setValue("lab/secrets", secrets_file);
+  timer_->start(1000);
+  link_->setText("watching " + QString::fromStdString(tvac::redactedUrl(url.toStdString())));
+  return {};
+}
+
+void LabPage::selectBench(const QString& bench) {
+  for (int r = 0; r < table_->rowCount(); ++r) {
+    if (table_->item(r, kBench) && table_->item(r, kBench)->text() == bench) {
+      table_->selectRow(r);
+      return;
+    }
+  }
+}
+
+void LabPage::refresh() {
+  if (!watcher_) return;
+  const std::string problem = watcher_->problem();
+  link_->setText(problem.empty()
+                     ? "watching " +
+                           QString::fromStdString(tvac::redactedUrl(broker_->text().toStdString()))
+                     : QString::fromStdString(problem));
+  showBenches(watcher_->snapshot());
+}
+
+void LabPage::showBenches(const std::vector<lab::BenchView>& benches) {
+  const bool first = selected_.isEmpty() && !benches.empty();
+  if (first) selected_ = QString::fromStdString(benches[0].bench);
+  if (table_->rowCount() != static_cast<int>(benches.size()))
+    table_->setRowCount(static_cast<int>(benches.size()));
+  auto set = [this](int row, int col, const QString& text) {
+    auto* item = table_->item(row, col);
+    if (!item) {
+      table_->setItem(row, col, new QTableWidgetItem(text));
+    } else if (item->text() != text) {
+      item->setText(text);
+    }
+  };
+  for (int r = 0; r < static_cast<int>(benches.size()); ++r) {
+    const auto& b = benches[static_cast<std::size_t>(r)];
+    set(r, kBench, QString::fromStdString(b.bench));
+    set(r, kState, QString::fromStdString(b.state));
+    set(r, kCampaign,
+        QString::fromStdString(b.campaign +
+                               (b.payload_serial.empty() ? "" : " [" + b.payload_serial + "]")));
+    set(r, kTest,
+        b.test_index >= 0 ? QString("%1/%2 %3")
+                                .arg(b.test_index + 1)
+                                .arg(b.test_count)
+                                .arg(QString::fromStdString(b.test))
+                          : QString("-"));
+    set(r, kSegment, QString::fromStdString(b.segment));
+    set(r, kRef, number(b.reference_c, 1));
+    set(r, kEst, number(b.estimate_c, 1));
+    set(r, kRmse, number(b.rmse_c, 2));
+    set(r, kVerdict, b.verdict.empty() ? QString("-") : QString::fromStdString(b.verdict));
+    // Link health: a running bench says something every second.
+    const bool quiet = b.state == "running" && b.silent_s > 5.0;
+    set(r, kLink,
+        b.state == "offline" ? "offline"
+        : quiet              ? QString("silent %1 s").arg(b.silent_s, 0, 'f', 0)
+                             : QString("ok"));
+    if (QString::fromStdString(b.bench) == selected_) {
+      // The chart takes the new points only (a new run starts it again).
+      if (b.run != shown_run_ || b.points.size() < shown_points_) {
+        chart_->clearData();
+        shown_points_ = 0;
+        shown_run_ = b.run;
+      }
+      for (std::size_t i = shown_points_; i < b.points.size(); ++i) {
+        chart_->append(0, b.points[i].t_s, b.points[i].reference_c);
+        chart_->append(1, b.points[i].t_s, b.points[i].estimate_c);
+      }
+      shown_points_ = b.points.size();
+      chart_->redraw();
+    }
+  }
+  if (first) selectBench(selected_);
+}
+
+}  // namespace tvac::gui

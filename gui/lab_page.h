@@ -1,0 +1,60 @@
+#pragma once
+/// The Lab tab (docs/gui.md, docs/lab.md): every bench on the lab's broker with its status,
+/// test, segment, T4 reference and estimate, RMSE so far, verdict and link health, refreshed
+/// once a second; the selected bench's T4 reference and estimate as a live chart. Read-only:
+/// control (start, pause, abort) stays on each bench's own machine.
+
+#include <QWidget>
+#include <memory>
+#include <vector>
+
+#include "lab/watcher.h"
+
+class QLabel;
+class QLineEdit;
+class QPushButton;
+class QTableWidget;
+class QTimer;
+
+namespace tvac::gui {
+
+class TimeChart;
+
+class LabPage : public QWidget {
+  Q_OBJECT
+
+ public:
+  explicit LabPage(QWidget* parent = nullptr);
+  ~LabPage() override;
+
+  /// Watches the broker at `url` (the password from TVAC_LAB_MQTT_PASSWORD or the secrets file,
+  /// docs/lab.md); a problem is shown on the page, and returned.
+  QString watch(const QString& url, const QString& secrets_file = {});
+  /// Shows `benches` (what a refresh does with the watcher's snapshot; public for the tests).
+  void showBenches(const std::vector<lab::BenchView>& benches);
+
+  QTableWidget* table() const { return table_; }
+  TimeChart* chart() const { return chart_; }
+  QString selectedBench() const { return selected_; }
+  void selectBench(const QString& bench);
+
+ signals:
+  void message(const QString& text);
+
+ private:
+  void refresh();
+
+  QLineEdit* broker_;
+  QLineEdit* secrets_;
+  QPushButton* connect_;
+  QLabel* link_;
+  QTableWidget* table_;
+  TimeChart* chart_;
+  QTimer* timer_;
+  std::unique_ptr<lab::LabWatcher> watcher_;
+  QString selected_;
+  std::size_t shown_points_ = 0;
+  std::string shown_run_;
+};
+
+}  // namespace tvac::gui
