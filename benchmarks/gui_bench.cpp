@@ -10,10 +10,14 @@
 
 #include <QApplication>
 #include <QPixmap>
+#include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <memory>
 
+#include "gui/lab_page.h"
 #include "gui/time_chart.h"
+#include "lab/watcher.h"
 
 namespace {
 
@@ -102,6 +106,54 @@ void BM_PaintOnly(benchmark::State& state) {
   for (auto _ : state) f.chart.QWidget::render(&f.frame);
 }
 BENCHMARK(BM_PaintOnly)->Unit(benchmark::kMillisecond);
+
+// The Lab tab watching 20 benches at 1 Hz (issue #16: under 5 % of a core). One iteration is one
+// second's work: each bench's progress message parsed by the watcher (status every 10 s), then
+// the page's refresh (the table and the selected bench's chart) painted. Its time per iteration
+// over 1 s is the share of a core.
+void BM_LabTab20Benches(benchmark::State& state) {
+  tvac::gui::LabPage page;
+  page.resize(1400, 900);
+  page.show();
+  QPixmap frame(1400, 900);
+  tvac::lab::LabWatcher watcher({"mqtt://127.0.0.1:9", "", ""});  // fed by hand below
+  const int benches = 20;
+  auto uuid = [](int b) {
+    char buf[40];
+    std::snprintf(buf, sizeof buf, "%08d-0000-4000-8000-000000000000", b);
+    return std::string(buf);
+  };
+  long second = 0;
+  double busy_s = 0.0;
+  for (auto _ : state) {
+    const auto t0 = std::chrono::steady_clock::now();
+    for (int b = 0; b < benches; ++b) {
+      const std::string bench = "chamber-" + std::to_string(b);
+      if (second % 10 == 0) {
+        watcher.handle("tvac/v1/" + bench + "/status",
+                       R"({"bench":")" + bench +
+                           R"(","state":"running","campaign":"Acceptance","test_index":0,)"
+                           R"("test_count":3,"test":"Test I","segment":"ascent","run":")" +
+                           uuid(b) + "\"}");
+      }
+      const double x = static_cast<double>(second);
+      watcher.handle("tvac/v1/" + bench + "/run/" + uuid(b) + "/progress",
+                     R"({"test_index":0,"test":"Test I","segment":"ascent","state":"running",)"
+                     R"("elapsed_s":)" +
+                         std::to_string(x) + R"(,"remaining_s":100,"reference_c":)" +
+                         std::to_string(20 - 0.01 * x) + R"(,"estimate_c":)" +
+                         std::to_string(21 - 0.01 * x) + R"(,"rmse_c":1.5,"samples":)" +
+                         std::to_string(second) + "}");
+    }
+    page.showBenches(watcher.snapshot());
+    page.render(&frame);
+    busy_s += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    ++second;
+  }
+  // One iteration a second: its time over a second is the share of a core.
+  state.counters["core_percent_at_1Hz"] = 100.0 * busy_s / static_cast<double>(state.iterations());
+}
+BENCHMARK(BM_LabTab20Benches)->Unit(benchmark::kMillisecond);
 
 }  // namespace
 
