@@ -30,7 +30,8 @@ add_executable(tvac-sim tvac-sim.cpp)
 target_link_libraries(tvac-sim PRIVATE tvac_cli tvac_sim tvac_model_io tvac_options)
 
 add_executable(tvac-bench-gui tvac-bench-gui.cpp)
-target_link_libraries(tvac-bench-gui PRIVATE tvac_cli tvac_gui tvac_simulate tvac_options)
+target_link_libraries(tvac-bench-gui PRIVATE tvac_cli tvac_gui tvac_simulate tvac_lab_link
+                      tvac_options)
 
 set_target_properties(tvac-bench tvac-sim tvac-bench-gui PROPERTIES
                       RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)

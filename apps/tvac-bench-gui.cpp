@@ -4,6 +4,7 @@
 #include <QSettings>
 
 #include "apps/cli/cli.h"
+#include "apps/lab_link.h"
 #include "apps/simulators.h"
 #include "gui/main_window.h"
 #include "version.h"
@@ -26,7 +27,16 @@ int main(int argc, char** argv) {
         QApplication::setOrganizationName("tvac-bench");
         QApplication::setApplicationName("tvac-bench-gui");
         QApplication::setApplicationVersion(tvac::kVersion);
-        tvac::gui::MainWindow main_window(tvac::apps::startSimulators);
+        // A campaign with [lab] runs from the window as from the command line: live on the
+        // broker and synced into the lab database.
+        tvac::gui::MainWindow main_window(
+            tvac::apps::startSimulators,
+            [](const tvac::bench::Campaign& c, const std::string& db,
+               std::ostream& out) -> std::unique_ptr<tvac::bench::RunObserver> {
+              const auto lab = tvac::apps::labSettings(c, {});
+              if (!lab) return nullptr;
+              return tvac::apps::makeLabLink(*lab, c, db, out);
+            });
         const QSettings settings;
         const QString campaign = QString::fromStdString(
             args.value("campaign", settings.value("campaign").toString().toStdString()));

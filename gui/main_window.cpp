@@ -3,7 +3,9 @@
 #include <QAction>
 #include <QApplication>
 #include <QCloseEvent>
+#include <QDir>
 #include <QFileDialog>
+#include <QInputDialog>
 #include <QLabel>
 #include <QMenuBar>
 #include <QMessageBox>
@@ -11,17 +13,21 @@
 #include <QStatusBar>
 #include <QTabWidget>
 
+#include "common/url.h"
 #include "gui/bench_worker.h"
 #include "gui/campaign_page.h"
 #include "gui/instruments_page.h"
 #include "gui/lab_page.h"
 #include "gui/review_page.h"
 #include "gui/run_page.h"
+#include "lab/lab_database.h"
+#include "lab/secrets.h"
 #include "version.h"
 
 namespace tvac::gui {
 
-MainWindow::MainWindow(bench::StartSimulators start_simulators, QWidget* parent)
+MainWindow::MainWindow(bench::StartSimulators start_simulators,
+                       decltype(bench::RunOptions::make_observer) make_observer, QWidget* parent)
     : QMainWindow(parent),
       tabs_(new QTabWidget),
       campaign_(new CampaignPage),
@@ -33,6 +39,7 @@ MainWindow::MainWindow(bench::StartSimulators start_simulators, QWidget* parent)
   setWindowTitle("tvac-bench");
   instruments_->setSimulatorStarter(start_simulators);
   run_->setSimulatorStarter(start_simulators);
+  run_->setObserverMaker(std::move(make_observer));
   tabs_->addTab(campaign_, "&Campaign");
   tabs_->addTab(instruments_, "&Instruments");
   tabs_->addTab(run_, "&Run");
@@ -88,6 +95,13 @@ void MainWindow::buildMenus() {
                                      "Campaign records (*.db);;All files (*)");
     if (!path.isEmpty()) openRecord(path);
   });
+  add(file, "Open a run of the &lab database...", QKeySequence("Ctrl+Shift+L"), [this] {
+    const QString url = QInputDialog::getText(
+        this, "Open a run of the lab database",
+        "postgresql://user@host/db/run/UUID (the password from TVAC_LAB_DATABASE_PASSWORD or "
+        "TVAC_LAB_SECRETS; tvac-bench lab runs lists the runs)");
+    if (!url.isEmpty()) openRecord(url);
+  });
   file->addSeparator();
   add(file, "&Quit", QKeySequence::Quit, [this] { close(); });
   auto* run = menuBar()->addMenu("&Run");
@@ -120,6 +134,15 @@ bool MainWindow::openCampaign(const QString& path) {
 
 bool MainWindow::openRecord(const QString& path) {
   try {
+    if (lab::isLabAddress(path.toStdString())) {
+      // A run of the lab database, copied into a record of its own (docs/lab.md).
+      const auto secrets = lab::loadSecrets("");
+      const auto dir = QDir::temp().filePath("tvac-bench-lab-runs").toStdString();
+      review_->openRecord(QString::fromStdString(
+          lab::fetchRun(path.toStdString(), secrets.database_password, dir)));
+      showMessage("opened " + QString::fromStdString(redactedUrl(path.toStdString())));
+      return true;
+    }
     review_->openRecord(path);
   } catch (const std::exception& e) {
     showMessage(QString::fromStdString(e.what()));

@@ -6,6 +6,7 @@
 
 #include <QMainWindow>
 
+#include "bench/campaign_run.h"
 #include "bench/simulators.h"
 
 class QTabWidget;
@@ -24,7 +25,10 @@ class MainWindow : public QMainWindow {
 
  public:
   /// `start_simulators`: how this program starts simulated instruments (empty: it cannot).
-  explicit MainWindow(bench::StartSimulators start_simulators = {}, QWidget* parent = nullptr);
+  /// `make_observer`: how it links a run to the lab (empty: it does not).
+  explicit MainWindow(bench::StartSimulators start_simulators = {},
+                      decltype(bench::RunOptions::make_observer) make_observer = {},
+                      QWidget* parent = nullptr);
 
   /// Opens a campaign file; a problem is shown, not thrown.
   bool openCampaign(const QString& path);

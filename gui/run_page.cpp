@@ -197,6 +197,7 @@ void RunPage::start() {
   o.campaign_path = campaign_path_.toStdString();
   o.simulate = simulate_;
   o.start_simulators = start_simulators_;
+  o.make_observer = make_observer_;
   o.speed = speed_->value();
   // Reports as the tests end, next to the record, as the command line does.
   reports::reportAsTestsEnd(o, reports::Formats{});

@@ -32,6 +32,10 @@ class RunPage : public QWidget {
   void setSimulate(bool on) { simulate_ = on; }
   /// How this program starts simulators (tvac-bench-gui: apps/simulators.h).
   void setSimulatorStarter(bench::StartSimulators start) { start_simulators_ = std::move(start); }
+  /// How this program links a run to the lab (a campaign's [lab], docs/lab.md); empty: it does not.
+  void setObserverMaker(decltype(bench::RunOptions::make_observer) make) {
+    make_observer_ = std::move(make);
+  }
   double speed() const;
   void setSpeed(double speed);
   /// Asks before an abort; tests answer for the operator.
@@ -72,6 +76,7 @@ class RunPage : public QWidget {
   bool campaign_valid_ = false;
   bool simulate_ = true;
   bench::StartSimulators start_simulators_;
+  decltype(bench::RunOptions::make_observer) make_observer_;
   RunWorker* worker_;
   std::function<bool(const QString&)> confirm_;
   QPushButton *start_, *pause_, *abort_;

@@ -3,11 +3,14 @@
 #include <charconv>
 #include <chrono>
 #include <cmath>
+#include <filesystem>
 #include <pqxx/pqxx>
 #include <tuple>
 
+#include "common/input_error.h"
 #include "common/url.h"
 #include "record/reader.h"
+#include "record/writer.h"
 
 // A double that is NULL when it is NaN ("no value", as the record keeps it), written in the
 // shortest form that reads back to the same double.
@@ -98,7 +101,7 @@ CREATE OR REPLACE VIEW tvac.run_list AS
 )sql";
 
 // A libpq keyword value, quoted.
-std::string quoted(const std::string& v) {
+std::string keywordValue(const std::string& v) {
   std::string out = "'";
   for (const char ch : v) {
     if (ch == '\'' || ch == '\\') out += '\\';
@@ -135,11 +138,11 @@ LabDatabase::LabDatabase(const std::string& url_text, const std::string& passwor
                            "process lists)");
   }
   user_ = url->user;
-  std::string info = "host=" + quoted(url->host);
+  std::string info = "host=" + keywordValue(url->host);
   if (url->port) info += " port=" + std::to_string(url->port);
-  if (!url->path.empty()) info += " dbname=" + quoted(url->path);
-  if (!user_.empty()) info += " user=" + quoted(user_);
-  if (!password.empty()) info += " password=" + quoted(password);
+  if (!url->path.empty()) info += " dbname=" + keywordValue(url->path);
+  if (!user_.empty()) info += " user=" + keywordValue(user_);
+  if (!password.empty()) info += " password=" + keywordValue(password);
   info += " connect_timeout=5 application_name='tvac-bench'";
   // ?sslmode=verify-full&sslrootcert=/path: libpq's own keywords.
   std::string q = url->query;
@@ -153,7 +156,7 @@ LabDatabase::LabDatabase(const std::string& url_text, const std::string& passwor
     if (key == "password") {
       throw LabDatabaseError("'" + where_ + "': a password does not go in the address");
     }
-    info += " " + key + "=" + quoted(kv.substr(eq + 1));
+    info += " " + key + "=" + keywordValue(kv.substr(eq + 1));
   }
   try {
     conn_ = std::make_unique<Connection>(info);
@@ -512,6 +515,30 @@ record::RunRecord LabDatabase::run(const std::string& uuid) {
   r.limits_recorded = r.run.recorded_state != "running" && r.run.recorded_state != "interrupted" &&
                       !r.run.recorded_state.empty();
   return r;
+}
+
+bool isLabAddress(const std::string& text) {
+  return text.starts_with("postgresql://") || text.starts_with("postgres://");
+}
+
+std::string fetchRun(const std::string& url, const std::string& password, const std::string& dir) {
+  const auto at = url.rfind("/run/");
+  const std::string uuid = at == std::string::npos ? std::string() : url.substr(at + 5);
+  if (uuid.size() != 36) {
+    throw InputError(redactedUrl(url), 0, "",
+                     "a run in the lab database is postgresql://user@host/db/run/<uuid> "
+                     "(tvac-bench lab runs lists them)");
+  }
+  LabDatabase db(url.substr(0, at), password);
+  const auto run = db.run(uuid);
+  std::filesystem::create_directories(dir);
+  const std::string path = (std::filesystem::path(dir) / ("lab-run-" + uuid + ".db")).string();
+  for (const char* suffix : {"", "-wal", "-shm"}) std::filesystem::remove(path + suffix);
+  {
+    record::Recorder rec(path);
+    rec.importRun(run);
+  }
+  return path;
 }
 
 double recordChecksum(const std::vector<record::Sample>& samples) {

@@ -102,6 +102,16 @@ class LabDatabase {
   std::string where_, user_;
 };
 
+/// A run of the lab database as a record of its own: `url` names the database and the run,
+/// postgresql://user@host[:port]/db/run/<uuid>. The run is copied into a new SQLite record in
+/// `dir` (its id, UUID, state, metrics and limits as the lab holds them), whose path is returned:
+/// reports and the window's review read it as they read a bench's own. InputError for an address
+/// without /run/<uuid>.
+std::string fetchRun(const std::string& url, const std::string& password, const std::string& dir);
+
+/// True if `text` is a lab database address (postgresql:// or postgres://).
+bool isLabAddress(const std::string& text);
+
 /// The same checksum over a run of a local record, to compare with LabDatabase::counts().
 double recordChecksum(const std::vector<record::Sample>& samples);
 

@@ -350,6 +350,91 @@ void Recorder::endRun(std::int64_t run, RunState state, const std::string& reaso
   commit();
 }
 
+std::int64_t Recorder::importRun(const RunRecord& r) {
+  commit();
+  exec("BEGIN;");
+  in_transaction_ = true;
+  {
+    auto* s = prepare(
+        "INSERT INTO campaign (id, name, operator, payload_serial, chamber, notes, file_text, "
+        "created_utc, uuid) VALUES (1,?1,?2,?3,?4,?5,?6,?7,?8) ON CONFLICT(id) DO NOTHING");
+    bindText(s, 1, r.campaign.name);
+    bindText(s, 2, r.campaign.operator_name);
+    bindText(s, 3, r.campaign.payload_serial);
+    bindText(s, 4, r.campaign.chamber);
+    bindText(s, 5, r.campaign.notes);
+    bindText(s, 6, r.campaign.file_text);
+    bindText(s, 7, r.campaign.created_utc);
+    bindText(s, 8, r.campaign.uuid);
+    const int rc = sqlite3_step(s);
+    sqlite3_finalize(s);
+    if (rc != SQLITE_DONE) fail("importing the campaign");
+  }
+  std::int64_t id = 0;
+  {
+    auto* s = prepare(
+        "INSERT INTO runs (id, test_index, profile, profile_spec, state, reason, started_utc, "
+        "ended_utc, config_text, model_text, software_version, profile_text, uuid) VALUES "
+        "(?1,?2,?3,?4,?5,?6,?7,NULLIF(?8, ''),?9,?10,?11,?12,?13)");
+    // The run keeps its id unless this record already has one of that id.
+    if (r.run.id > 0 && !hasRunId(r.run.id)) sqlite3_bind_int64(s, 1, r.run.id);
+    sqlite3_bind_int(s, 2, r.run.test_index);
+    bindText(s, 3, r.run.profile);
+    bindText(s, 4, r.run.profile_spec);
+    bindText(s, 5, r.run.recorded_state);
+    bindText(s, 6, r.run.reason);
+    bindText(s, 7, r.run.started_utc);
+    bindText(s, 8, r.run.ended_utc);
+    bindText(s, 9, r.config_text);
+    bindText(s, 10, r.model_text);
+    bindText(s, 11, r.software_version);
+    bindText(s, 12, r.profile_text);
+    bindText(s, 13, r.run.uuid);
+    const int rc = sqlite3_step(s);
+    sqlite3_finalize(s);
+    if (rc != SQLITE_DONE) fail("importing a run");
+    id = sqlite3_last_insert_rowid(db_);
+  }
+  for (const auto& x : r.samples) sample(id, x);
+  for (const auto& [label, values] : r.companions) {
+    for (const auto& [t, v] : values) estimate(id, t, label, v);
+  }
+  // reading() binds its texts without copying: each is bound again before the next step.
+  for (const auto& x : r.readings)
+    reading(id, x.t_s, x.device.c_str(), x.quantity.c_str(), x.value);
+  for (const auto& e : r.events) event(id, e.t_s, e.kind, e.message);
+  {
+    auto* s = prepare("INSERT INTO metric_values VALUES (?1,?2,?3,?4,?5)");
+    for (const auto& m : r.metrics) {
+      for (const auto& [metric, value] : m.values) {
+        sqlite3_bind_int64(s, 1, id);
+        bindText(s, 2, m.scope);
+        bindText(s, 3, m.series);
+        bindText(s, 4, metric);
+        bindReal(s, 5, value);
+        const int rc = sqlite3_step(s);
+        sqlite3_reset(s);
+        if (rc != SQLITE_DONE) {
+          sqlite3_finalize(s);
+          fail("importing metrics");
+        }
+      }
+    }
+    sqlite3_finalize(s);
+  }
+  if (r.limits_recorded) limits(id, r.limits);
+  commit();
+  return id;
+}
+
+bool Recorder::hasRunId(std::int64_t id) {
+  auto* s = prepare("SELECT 1 FROM runs WHERE id = ?1");
+  sqlite3_bind_int64(s, 1, id);
+  const bool found = sqlite3_step(s) == SQLITE_ROW;
+  sqlite3_finalize(s);
+  return found;
+}
+
 std::vector<RunSummary> Recorder::runs() {
   commit();
   std::vector<RunSummary> out;

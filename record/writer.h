@@ -56,6 +56,11 @@ class Recorder {
   void limits(std::int64_t run, const std::vector<LimitRecord>& limits);
   void endRun(std::int64_t run, RunState state, const std::string& reason);
 
+  /// A whole run of another record (a lab database's copy, say) into this one, with its own id,
+  /// UUID, state and metrics as they were; the campaign row too if this record has none.
+  /// Returns the run's id here.
+  std::int64_t importRun(const RunRecord& run);
+
   /// Commits if a second (real time) has passed since the last commit.
   void commitIfDue();
   void commit();
@@ -69,6 +74,7 @@ class Recorder {
 
  private:
   void exec(const char* sql);
+  bool hasRunId(std::int64_t id);
   void beginIfNeeded();
   sqlite3_stmt* prepare(const char* sql);
   [[noreturn]] void fail(const std::string& what);

@@ -472,6 +472,37 @@ TEST(LabRun, ThreeBenchesAtOnceLandExactlyInOneDatabaseAndEveryEventReachesTheBr
     EXPECT_EQ(views[n].test_index, 1);
     EXPECT_GE(views[n].points.size(), 2u);  // progress at 1 Hz of a ~5 s test
   }
+  // A run's report from the lab database says what the report from the bench's record says.
+  {
+    const auto db = temp("bench-a.db");
+    const tvac::record::RecordReader reader(db);
+    const auto run = reader.runs().at(1);
+    const auto local =
+        runCommand(std::string(TVAC_BENCH_EXE) + " report '" + db + "' --run " +
+                   std::to_string(run.id) + " --format json --out '" + temp("local-reports") + "'");
+    ASSERT_EQ(local.code, 0) << local.output;
+    const auto remote =
+        runCommand(std::string(TVAC_BENCH_EXE) + " report '" + labEnv()["TVAC_LAB_DATABASE"] +
+                   "/run/" + run.uuid + "' --format json --out '" + temp("lab-reports") +
+                   "' --secrets '" + labEnv().dir + "/secrets.toml'");
+    ASSERT_EQ(remote.code, 0) << remote.output;
+    auto jsonIn = [](const std::string& dir) {
+      for (const auto& f : fs::directory_iterator(dir)) {
+        if (f.path().extension() == ".json") return nlohmann::json::parse(readFile(f.path()));
+      }
+      return nlohmann::json();
+    };
+    auto a = jsonIn(temp("local-reports"));
+    auto b = jsonIn(temp("lab-reports"));
+    ASSERT_FALSE(a.is_null());
+    ASSERT_FALSE(b.is_null());
+    // Everything but where the record was read from: verdict, metrics, limits, events, plots.
+    EXPECT_NE(a["run"]["record"], b["run"]["record"]);
+    a["run"].erase("record");
+    b["run"].erase("record");
+    EXPECT_EQ(a, b);
+    EXPECT_EQ(b["recorded_metrics"], "equal");
+  }
   // The lab's own query finds them by payload serial and across benches.
   const auto list = runCommand(std::string(TVAC_BENCH_EXE) + " lab runs '" +
                                labEnv()["TVAC_LAB_DATABASE"] + "' --payload SN-bench-b --json " +
