@@ -262,19 +262,8 @@ std::optional<bench::LabSettings> labSettings(const bench::Campaign& c, const La
   bench::LabSettings lab = c.lab.value_or(bench::LabSettings{});
   auto check = [](const std::string& flag, const std::string& text,
                   std::initializer_list<const char*> schemes) {
-    const auto url = parseUrl(text);
-    bool known = false;
-    for (const char* sc : schemes) known = known || (url && url->scheme == sc);
-    if (!known) {
-      throw InputError(flag, 0, "",
-                       "'" + redactedUrl(text) + "' is not a server address (docs/lab.md)");
-    }
-    if (url->has_password) {
-      throw InputError(flag, 0, "",
-                       "'" + redactedUrl(text) +
-                           "' carries a password; give it in the environment or the secrets "
-                           "file (docs/lab.md), not on the command line");
-    }
+    if (const auto problem = serverAddressProblem(text, schemes); !problem.empty())
+      throw InputError(flag, 0, "", problem);
   };
   if (!o.broker.empty()) check("--lab-broker", o.broker, {"mqtt", "mqtts"});
   if (!o.database.empty()) check("--lab-database", o.database, {"postgresql", "postgres"});

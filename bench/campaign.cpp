@@ -149,21 +149,9 @@ LabSettings parseLab(const toml::Table& t, const std::string& base) {
   }
   auto address = [&](const char* key, std::initializer_list<const char*> schemes) {
     const auto text = t.optionalString(key).value_or("");
-    if (text.empty()) return text;
-    const auto url = parseUrl(text);
-    bool known = false;
-    for (const char* sc : schemes) known = known || (url && url->scheme == sc);
-    if (!known) {
-      std::string list;
-      for (const char* sc : schemes) list += std::string(list.empty() ? "" : " or ") + sc + "://";
-      t.fail(key,
-             "'" + redactedUrl(text) + "' is not a server address: use " + list + "host[:port]");
-    }
-    if (url->has_password) {
-      t.fail(key, "'" + redactedUrl(text) +
-                      "' carries a password; a campaign file is recorded with every run, so give "
-                      "the password in the environment or the secrets file (docs/lab.md)");
-    }
+    if (const auto problem = text.empty() ? "" : serverAddressProblem(text, schemes);
+        !problem.empty())
+      t.fail(key, problem);
     return text;
   };
   lab.broker = address("broker", {"mqtt", "mqtts"});

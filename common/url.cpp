@@ -68,3 +68,26 @@ std::string redactedUrl(const std::string& text) {
 }
 
 }  // namespace tvac
+
+namespace tvac {
+
+std::string serverAddressProblem(const std::string& text,
+                                 std::initializer_list<const char*> schemes) {
+  const auto url = parseUrl(text);
+  bool known = false;
+  std::string list;
+  for (const char* sc : schemes) {
+    known = known || (url && url->scheme == sc);
+    list += std::string(list.empty() ? "" : " or ") + sc + "://";
+  }
+  if (!known)
+    return "'" + redactedUrl(text) + "' is not a server address: use " + list + "host[:port]";
+  if (url->has_password) {
+    return "'" + redactedUrl(text) +
+           "' carries a password; give it in the environment or the secrets file (docs/lab.md): "
+           "a campaign file is recorded with every run, a command line shows in process lists";
+  }
+  return "";
+}
+
+}  // namespace tvac

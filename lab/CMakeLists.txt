@@ -5,7 +5,8 @@ find_package(PkgConfig REQUIRED)
 find_package(Threads REQUIRED)
 pkg_check_modules(libmosquitto REQUIRED IMPORTED_TARGET libmosquitto)
 pkg_check_modules(libpqxx REQUIRED IMPORTED_TARGET libpqxx)
-add_library(tvac_lab secrets.cpp payloads.cpp telemetry.cpp lab_database.cpp watcher.cpp)
+add_library(tvac_lab secrets.cpp payloads.cpp mqtt_client.cpp telemetry.cpp lab_database.cpp
+            watcher.cpp)
 target_include_directories(tvac_lab PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(tvac_lab PUBLIC tvac_record tvac_common
                       PRIVATE PkgConfig::libmosquitto PkgConfig::libpqxx Threads::Threads nlohmann_json::nlohmann_json

@@ -9,11 +9,10 @@
 
 #include "common/input_error.h"
 #include "common/url.h"
+#include "lab/mqtt_client.h"
 
 namespace tvac::lab {
 namespace {
-
-std::once_flag g_lib_init;
 
 // How long a sample may wait for the publisher's next round.
 constexpr auto kBatch = std::chrono::milliseconds(20);
@@ -36,46 +35,15 @@ void yieldToTheTick() {
 std::string brokerText(const TelemetryOptions& o) { return redactedUrl(o.broker); }
 
 Telemetry::Telemetry(TelemetryOptions options) : options_(std::move(options)) {
-  const auto url = parseUrl(options_.broker);
-  if (!url || (url->scheme != "mqtt" && url->scheme != "mqtts")) {
-    throw InputError(
-        "--lab-broker", 0, "",
-        "'" + redactedUrl(options_.broker) +
-            "' is not a broker address: use mqtt://host[:port] or mqtts://host[:port]");
-  }
-  const bool tls = url->scheme == "mqtts";
-  host_ = url->host;
-  user_ = url->user;
-  port_ = url->port ? url->port : (tls ? 8883 : 1883);
   if (options_.bench.empty()) throw InputError("[lab]", 0, "bench", "a bench id is needed");
-  std::call_once(g_lib_init, [] { mosquitto_lib_init(); });
+  const auto broker = parseBroker(options_.broker, "--lab-broker");
+  host_ = broker.host;
+  user_ = broker.user;
+  port_ = broker.port;
   // A persistent session under a fixed client id: QoS 1 messages in flight when the link drops
   // are sent again on the next connection.
-  const std::string client = "tvac-bench-" + options_.bench;
-  mosq_ = mosquitto_new(client.c_str(), false, this);
-  if (!mosq_) throw std::runtime_error("libmosquitto: cannot create a client");
-  auto fail = [&](const std::string& what, int rc) {
-    mosquitto_destroy(mosq_);
-    mosq_ = nullptr;
-    throw InputError(brokerText(options_), 0, "", what + ": " + mosquitto_strerror(rc));
-  };
-  if (!user_.empty() || !options_.password.empty()) {
-    const int rc =
-        mosquitto_username_pw_set(mosq_, user_.empty() ? nullptr : user_.c_str(),
-                                  options_.password.empty() ? nullptr : options_.password.c_str());
-    if (rc != MOSQ_ERR_SUCCESS) fail("user name and password", rc);
-  }
-  if (tls) {
-    if (options_.ca_file.empty()) {
-      mosquitto_destroy(mosq_);
-      mosq_ = nullptr;
-      throw InputError(brokerText(options_), 0, "ca_file",
-                       "an mqtts:// broker needs [lab] ca_file (the CA certificate, PEM)");
-    }
-    const int rc =
-        mosquitto_tls_set(mosq_, options_.ca_file.c_str(), nullptr, nullptr, nullptr, nullptr);
-    if (rc != MOSQ_ERR_SUCCESS) fail("TLS with CA file " + options_.ca_file, rc);
-  }
+  mosq_ = newClient(broker, "tvac-bench-" + options_.bench, false, options_.password,
+                    options_.ca_file, this);
   // If this bench vanishes (crash, pulled cable), the broker tells every watcher.
   const std::string will_topic = topicRoot() + "/status";
   const std::string will = R"({"bench":")" + options_.bench + R"(","state":"offline"})";
@@ -83,12 +51,14 @@ Telemetry::Telemetry(TelemetryOptions options) : options_(std::move(options)) {
                      true);
   mosquitto_connect_callback_set(mosq_, &Telemetry::onConnect);
   mosquitto_disconnect_callback_set(mosq_, &Telemetry::onDisconnect);
-  mosquitto_reconnect_delay_set(mosq_, 1, 30, true);
   outage_start_ = std::chrono::steady_clock::now();
   // An unreachable broker is not an error here: the loop keeps trying.
   mosquitto_connect_async(mosq_, host_.c_str(), port_, options_.keepalive_s);
-  if (const int rc = mosquitto_loop_start(mosq_); rc != MOSQ_ERR_SUCCESS)
-    fail("starting the network thread", rc);
+  if (const int rc = mosquitto_loop_start(mosq_); rc != MOSQ_ERR_SUCCESS) {
+    mosquitto_destroy(mosq_);
+    throw std::runtime_error(std::string("libmosquitto: no network thread: ") +
+                             mosquitto_strerror(rc));
+  }
   worker_ = std::thread([this] { run(); });
 }
 

@@ -8,6 +8,7 @@
 
 #include "common/input_error.h"
 #include "common/url.h"
+#include "lab/mqtt_client.h"
 
 namespace tvac::lab {
 namespace {
@@ -26,37 +27,13 @@ std::string text(const nlohmann::json& j, const char* key) {
 }  // namespace
 
 LabWatcher::LabWatcher(WatcherOptions options) : options_(std::move(options)) {
-  const auto url = parseUrl(options_.broker);
-  if (!url || (url->scheme != "mqtt" && url->scheme != "mqtts")) {
-    throw InputError(
-        "broker", 0, "",
-        "'" + redactedUrl(options_.broker) +
-            "' is not a broker address: use mqtt://host[:port] or mqtts://host[:port]");
-  }
-  const bool tls = url->scheme == "mqtts";
-  mosquitto_lib_init();
-  mosq_ = mosquitto_new(nullptr, true, this);
-  if (!mosq_) throw std::runtime_error("libmosquitto: cannot create a client");
-  if (!url->user.empty() || !options_.password.empty()) {
-    mosquitto_username_pw_set(mosq_, url->user.empty() ? nullptr : url->user.c_str(),
-                              options_.password.empty() ? nullptr : options_.password.c_str());
-  }
-  if (tls) {
-    if (options_.ca_file.empty() ||
-        mosquitto_tls_set(mosq_, options_.ca_file.c_str(), nullptr, nullptr, nullptr, nullptr) !=
-            MOSQ_ERR_SUCCESS) {
-      mosquitto_destroy(mosq_);
-      throw InputError(redactedUrl(options_.broker), 0, "ca_file",
-                       "an mqtts:// broker needs a readable CA file (PEM)");
-    }
-  }
+  const auto broker = parseBroker(options_.broker, "broker");
+  mosq_ = newClient(broker, "", true, options_.password, options_.ca_file, this);
   mosquitto_connect_callback_set(mosq_, &LabWatcher::onConnect);
   mosquitto_disconnect_callback_set(mosq_, &LabWatcher::onDisconnect);
   mosquitto_message_callback_set(mosq_, &LabWatcher::onMessage);
-  mosquitto_reconnect_delay_set(mosq_, 1, 30, true);
-  problem_ = "connecting to " + redactedUrl(options_.broker);
-  mosquitto_connect_async(mosq_, url->host.c_str(), url->port ? url->port : (tls ? 8883 : 1883),
-                          10);
+  problem_ = "connecting to " + broker.text;
+  mosquitto_connect_async(mosq_, broker.host.c_str(), broker.port, 10);
   mosquitto_loop_start(mosq_);
 }
 
