@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # A local lab for tests and the lab demo (docs/lab.md): a Mosquitto broker and a PostgreSQL 15
 # cluster in DIR, on loopback, with passwords of their own:
-#   scripts/lab-servers.sh start DIR MQTT_PORT PG_PORT   set up (first time) and start both
+#   scripts/lab-servers.sh start DIR MQTT_PORT PG_PORT MQTTS_PORT   set up (first time), start both
 #   scripts/lab-servers.sh fresh DIR                     stop, remove DIR, set up on free ports
 #   scripts/lab-servers.sh stop DIR                      stop both, keep DIR
 #   scripts/lab-servers.sh mqtt-start|mqtt-kill|pg-start|pg-stop DIR   one server only
@@ -10,7 +10,7 @@
 # DIR/admin-secrets.toml (the database owner, for tvac-bench lab init). PostgreSQL refuses to
 # run as root: as root, the cluster runs as the user tvac-lab (created here if needed).
 set -euo pipefail
-cmd="${1:?usage: lab-servers.sh start DIR MQTT_PORT PG_PORT, or stop DIR}"
+cmd="${1:?usage: lab-servers.sh fresh DIR, start DIR MQTT_PORT PG_PORT MQTTS_PORT, or stop DIR}"
 dir="${2:?the folder of the lab}"
 pgbin=/usr/lib/postgresql/15/bin
 pg_user=tvac-lab
@@ -65,7 +65,7 @@ pg_stop() {
 }
 
 setup() {
-  local mqtt_port="$1" pg_port="$2"
+  local mqtt_port="$1" pg_port="$2" mqtts_port="$3"
   mkdir -p "$dir"
   chmod 755 "$dir"
   if [ "$(id -u)" -eq 0 ] && ! id "$pg_user" >/dev/null 2>&1; then
@@ -83,14 +83,33 @@ setup() {
   # forgets, as a real one that lost its disk would).
   mosquitto_passwd -b -c "$dir/mosquitto.passwd" bench "$mqtt_pw" 2>/dev/null
   chmod 644 "$dir/mosquitto.passwd"
+  # TLS beside it (mqtts://, docs/lab.md): a CA of the lab's own and the broker's certificate for
+  # 127.0.0.1 and localhost, signed by it.
+  mkdir -p "$dir/tls"
+  openssl req -x509 -newkey rsa:2048 -nodes -days 2 -subj "/CN=tvac lab test CA" \
+    -keyout "$dir/tls/ca.key" -out "$dir/tls/ca.pem" 2>/dev/null
+  openssl req -newkey rsa:2048 -nodes -subj "/CN=localhost" -keyout "$dir/tls/broker.key" \
+    -out "$dir/tls/broker.csr" 2>/dev/null
+  printf 'subjectAltName = IP:127.0.0.1, DNS:localhost\n' >"$dir/tls/san.ext"
+  openssl x509 -req -in "$dir/tls/broker.csr" -CA "$dir/tls/ca.pem" -CAkey "$dir/tls/ca.key" \
+    -CAcreateserial -days 2 -extfile "$dir/tls/san.ext" -out "$dir/tls/broker.pem" 2>/dev/null
+  chmod 644 "$dir/tls/broker.key"
+  # A CA that vouches for nothing here: what a client checking against the wrong file meets.
+  openssl req -x509 -newkey rsa:2048 -nodes -days 2 -subj "/CN=some other CA" \
+    -keyout "$dir/tls/other-ca.key" -out "$dir/tls/other-ca.pem" 2>/dev/null
   cat >"$dir/mosquitto.conf" <<CONF
-listener $mqtt_port 127.0.0.1
+per_listener_settings false
 allow_anonymous false
 password_file $dir/mosquitto.passwd
 persistence false
 pid_file $dir/mosquitto.pid
 log_dest file $dir/mosquitto.log
 $( [ "$(id -u)" -eq 0 ] && echo "user root" )
+listener $mqtt_port 127.0.0.1
+listener $mqtts_port 127.0.0.1
+cafile $dir/tls/ca.pem
+certfile $dir/tls/broker.pem
+keyfile $dir/tls/broker.key
 CONF
   # The database: a cluster of its own; TCP logins by password (SCRAM), the socket for the owner.
   mkdir -p "$dir/pg"
@@ -102,8 +121,12 @@ CONF
   rm -f "$dir/pg/pw"
   cat >"$dir/env" <<ENV
 MQTT_PORT=$mqtt_port
+MQTTS_PORT=$mqtts_port
 PG_PORT=$pg_port
 TVAC_LAB_BROKER=mqtt://bench@127.0.0.1:$mqtt_port
+TVAC_LAB_BROKER_TLS=mqtts://bench@127.0.0.1:$mqtts_port
+TVAC_LAB_CA_FILE=$dir/tls/ca.pem
+TVAC_LAB_OTHER_CA_FILE=$dir/tls/other-ca.pem
 TVAC_LAB_DATABASE=postgresql://tvac_bench@127.0.0.1:$pg_port/lab
 TVAC_LAB_ADMIN_DATABASE=postgresql://tvac_admin@127.0.0.1:$pg_port/lab
 ENV
@@ -116,7 +139,7 @@ ENV
 
 case "$cmd" in
   start)
-    [ -f "$dir/env" ] || setup "${3:?MQTT_PORT}" "${4:?PG_PORT}"
+    [ -f "$dir/env" ] || setup "${3:?MQTT_PORT}" "${4:?PG_PORT}" "${5:?MQTTS_PORT}"
     mqtt_start
     pg_start
     ;;
@@ -126,7 +149,11 @@ case "$cmd" in
     mqtt_port="$(free_port)"
     pg_port="$(free_port)"
     while [ "$pg_port" = "$mqtt_port" ]; do pg_port="$(free_port)"; done
-    setup "$mqtt_port" "$pg_port"
+    mqtts_port="$(free_port)"
+    while [ "$mqtts_port" = "$mqtt_port" ] || [ "$mqtts_port" = "$pg_port" ]; do
+      mqtts_port="$(free_port)"
+    done
+    setup "$mqtt_port" "$pg_port" "$mqtts_port"
     mqtt_start
     pg_start
     ;;

@@ -27,6 +27,7 @@
 #include "common/url.h"
 #include "lab/lab_database.h"
 #include "lab/secrets.h"
+#include "lab/telemetry.h"
 #include "lab/watcher.h"
 #include "record/reader.h"
 #include "record/writer.h"
@@ -406,6 +407,35 @@ TEST(LabDatabase, AWrongPasswordNamesHostAndUserAndNeverThePassword) {
     EXPECT_NE(what.find("password authentication failed"), std::string::npos) << what;
     EXPECT_EQ(what.find("not-the-Password-42"), std::string::npos) << what;
   }
+}
+
+TEST(LabTelemetry, OverTlsTheBrokerIsCheckedAgainstTheCaFile) {
+  REQUIRE_LAB();
+  tvac::lab::TelemetryOptions o;
+  o.broker = labEnv()["TVAC_LAB_BROKER_TLS"];
+  o.bench = "tls-bench";
+  o.password = labEnv().mqtt_password;
+  o.ca_file = labEnv()["TVAC_LAB_CA_FILE"];
+  {
+    tvac::lab::Telemetry t(o);
+    const auto problem = t.waitConnected(std::chrono::seconds(5));
+    ASSERT_FALSE(problem) << problem->message;
+    t.status(R"({"bench":"tls-bench","state":"idle"})");
+  }
+  // An independent client, over TLS too, reads what was left retained.
+  const auto got = runCommand("mosquitto_sub -h 127.0.0.1 -p " + labEnv()["MQTTS_PORT"] +
+                              " --cafile '" + labEnv()["TVAC_LAB_CA_FILE"] + "' -u bench -P " +
+                              labEnv().mqtt_password + " -t tvac/v1/tls-bench/status -C 1 -W 5");
+  EXPECT_NE(got.output.find("\"state\":\"offline\""), std::string::npos) << got.output;
+  // A broker whose certificate the CA file does not vouch for is never talked to.
+  o.ca_file = labEnv()["TVAC_LAB_OTHER_CA_FILE"];
+  tvac::lab::Telemetry stranger(o);
+  const auto problem = stranger.waitConnected(std::chrono::seconds(3));
+  ASSERT_TRUE(problem);
+  EXPECT_FALSE(problem->refused);  // TLS failed before the broker could answer
+  // And mqtts:// without a CA file is refused before any connection.
+  o.ca_file.clear();
+  EXPECT_THROW(tvac::lab::Telemetry bad(o), tvac::InputError);
 }
 
 TEST(LabRun, AWrongBrokerPasswordStopsTheRunBeforeAnyInstrumentAndLeaksNothing) {
