@@ -101,6 +101,42 @@ void BM_Sync(benchmark::State& state) {
 }
 BENCHMARK(BM_Sync)->Arg(1000)->Arg(100000)->Unit(benchmark::kMillisecond)->UseRealTime();
 
+// A sync during a long run, when little is new: what the bench's sync thread pays every 2 s once
+// the lab holds a run of `n` samples (10 new ones each round). Target: flat in n.
+void BM_SyncAgain(benchmark::State& state) {
+  const auto& lab = benchmarks::labServers();
+  const std::int64_t n = state.range(0);
+  const auto path = makeRecord(n) + ".again";
+  std::filesystem::copy_file(makeRecord(n), path,
+                             std::filesystem::copy_options::overwrite_existing);
+  {
+    sqlite3* h = nullptr;
+    sqlite3_open(path.c_str(), &h);
+    const std::string sql = std::string("UPDATE runs SET uuid = ") + record::uuidSql() +
+                            ", state = 'running'; UPDATE campaign SET uuid = " + record::uuidSql() +
+                            ";";
+    sqlite3_exec(h, sql.c_str(), nullptr, nullptr, nullptr);
+    sqlite3_close(h);
+  }
+  lab::LabDatabase db(lab.env.at("TVAC_LAB_DATABASE"), lab.bench.database_password);
+  db.sync(path, "bench-benchmark");
+  record::Recorder rec(path);
+  const auto run = rec.runs().at(0).id;
+  record::Sample s;
+  std::int64_t i = n;
+  for (auto _ : state) {
+    state.PauseTiming();
+    for (int k = 0; k < 10; ++k, ++i) {
+      s.t_s = 0.02 * static_cast<double>(i);
+      rec.sample(run, s);
+    }
+    rec.commit();
+    state.ResumeTiming();
+    if (db.sync(path, "bench-benchmark").samples != 10) state.SkipWithError("not 10 new samples");
+  }
+}
+BENCHMARK(BM_SyncAgain)->Arg(1000)->Arg(100000)->Unit(benchmark::kMillisecond)->UseRealTime();
+
 }  // namespace
 
 BENCHMARK_MAIN();

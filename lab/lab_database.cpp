@@ -213,10 +213,34 @@ SyncResult LabDatabase::sync(const std::string& record_path, const std::string& 
   if (campaign.uuid.empty()) {
     throw LabDatabaseError(record_path + ": this record has no campaign yet (nothing to sync)");
   }
-  for (const auto& run : reader.runs()) {
+  // Without the samples' counts: those read every sample, and the marks make them unneeded.
+  for (const auto& run : reader.runs(false)) {
     ++res.runs;
-    pqxx::work w(*conn_);
-    w.exec("SET LOCAL search_path TO tvac");
+    auto known = marks_.find(run.uuid);
+    if (known != marks_.end() && known->second.done) continue;  // closed and all there
+    try {
+      syncRun(reader, campaign, run, bench, res);
+    } catch (...) {
+      marks_.erase(run.uuid);  // the next sync counts again what the lab holds
+      throw;
+    }
+    if (progress) {
+      progress("run " + std::to_string(run.id) + " (" + run.uuid + "): " + run.recorded_state);
+    }
+  }
+  res.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  return res;
+}
+
+void LabDatabase::syncRun(const record::RecordReader& reader, const record::CampaignInfo& campaign,
+                          const record::RunSummary& run, const std::string& bench,
+                          SyncResult& res) {
+  pqxx::work w(*conn_);
+  w.exec("SET LOCAL search_path TO tvac");
+  auto it = marks_.find(run.uuid);
+  if (it == marks_.end()) {
+    // First time on this connection: the campaign, model and run rows if the lab lacks them,
+    // and how far the lab's copy goes.
     w.exec_params(
         "INSERT INTO campaigns (uuid, bench, name, operator, payload_serial, chamber, notes, "
         "file_text, created_utc) VALUES ($1,$2,$3,$4,$5,$6,$7,$8,$9) ON CONFLICT DO NOTHING",
@@ -243,107 +267,119 @@ SyncResult LabDatabase::sync(const std::string& record_path, const std::string& 
         "WHERE run_uuid = $1), (SELECT state FROM run_states WHERE run_uuid = $1 ORDER BY "
         "position DESC LIMIT 1), (SELECT count(*) FROM metric_values WHERE run_uuid = $1)",
         run.uuid)[0];
-    const std::int64_t have_samples = have[0].as<std::int64_t>();
-    const std::int64_t have_readings = have[1].as<std::int64_t>();
-    const std::int64_t have_events = have[2].as<std::int64_t>();
-    const std::int64_t have_estimates = have[3].as<std::int64_t>();
-    const int have_states = have[4].as<int>();
-    const std::string lab_state = text(have[5]);
-    const std::int64_t have_metrics = have[6].as<std::int64_t>();
-    {
-      pqxx::stream_to out(
-          w, "samples",
-          std::vector<std::string>{
-              "run_uuid",     "n",      "t_s",         "segment",        "payload_seq",
-              "payload_t_ms", "t0_c",   "t1_c",        "t2_c",           "t3_c",
-              "heater_w",     "status", "reference_c", "reference_t_s",  "pressure_kpa",
-              "pressure_t_s", "air_c",  "air_t_s",     "air_setpoint_c", "pressure_setpoint_kpa",
-              "estimate_c"});
-      std::int64_t n = have_samples;
-      reader.forEachSample(
-          run.id,
-          [&](const record::Sample& s) {
-            out << std::make_tuple(
-                run.uuid, n++, Real{s.t_s}, s.segment, static_cast<std::int64_t>(s.payload_seq),
-                static_cast<std::int64_t>(s.payload_t_ms), Real{s.node_c[0]}, Real{s.node_c[1]},
-                Real{s.node_c[2]}, Real{s.node_c[3]}, Real{s.heater_w}, int{s.status},
-                Real{s.reference_c}, Real{s.reference_t_s}, Real{s.pressure_kpa},
-                Real{s.pressure_t_s}, Real{s.air_c}, Real{s.air_t_s}, Real{s.air_setpoint_c},
-                Real{s.pressure_setpoint_kpa}, Real{s.estimate_c});
-          },
-          have_samples);
-      out.complete();
-      res.samples += n - have_samples;
-    }
-    {
-      pqxx::stream_to out(
-          w, "readings",
-          std::vector<std::string>{"run_uuid", "n", "t_s", "device", "quantity", "value"});
-      std::int64_t n = have_readings;
-      reader.forEachReading(run.id, have_readings, [&](const record::Reading& x) {
-        out << std::make_tuple(run.uuid, n++, Real{x.t_s}, x.device, x.quantity, Real{x.value});
-      });
-      out.complete();
-      res.readings += n - have_readings;
-    }
-    {
-      pqxx::stream_to out(w, "events",
-                          std::vector<std::string>{"run_uuid", "n", "t_s", "kind", "message"});
-      std::int64_t n = have_events;
-      reader.forEachEvent(run.id, have_events, [&](const record::Event& e) {
-        out << std::make_tuple(run.uuid, n++, Real{e.t_s}, e.kind, e.message);
-      });
-      out.complete();
-      res.events += n - have_events;
-    }
-    {
-      pqxx::stream_to out(
-          w, "estimates",
-          std::vector<std::string>{"run_uuid", "n", "t_s", "estimator", "estimate_c"});
-      std::int64_t n = have_estimates;
-      reader.forEachEstimate(
-          run.id, have_estimates, [&](const record::RecordReader::EstimateRow& e) {
-            out << std::make_tuple(run.uuid, n++, Real{e.t_s}, e.estimator, Real{e.estimate_c});
-          });
-      out.complete();
-      res.estimates += n - have_estimates;
-    }
-    if (run.recorded_state != lab_state) {
-      w.exec_params(
-          "INSERT INTO run_states (run_uuid, position, state, reason, ended_utc) VALUES "
-          "($1,$2,$3,$4,NULLIF($5, ''))",
-          run.uuid, have_states, run.recorded_state, run.reason, run.ended_utc);
-      ++res.states;
-    }
-    // A closed run's metrics and limits, once.
-    if (run.recorded_state != "running" && have_metrics == 0) {
-      const auto closed = reader.run(run.id, record::RunParts{false, false, false, true, true});
-      for (const auto& m : closed.metrics) {
-        for (const auto& [metric, value] : m.values) {
-          w.exec_params(
-              "INSERT INTO metric_values (run_uuid, scope, series, metric, value) VALUES "
-              "($1,$2,$3,$4,NULLIF($5, '')::double precision)",
-              run.uuid, m.scope, m.series, metric, numParam(value));
-        }
-      }
-      int position = 0;
-      for (const auto& l : closed.limits) {
-        w.exec_params(
-            "INSERT INTO limits (run_uuid, position, description, metric, scope, segment, min, "
-            "max, value, passed) VALUES ($1,$2,$3,$4,$5,$6,NULLIF($7, '')::double precision,"
-            "NULLIF($8, '')::double precision,NULLIF($9, '')::double precision,$10)",
-            run.uuid, position++, l.description, l.metric, l.scope, l.segment,
-            l.min ? numParam(*l.min) : std::string(), l.max ? numParam(*l.max) : std::string(),
-            numParam(l.value), l.passed);
-      }
-    }
-    w.commit();
-    if (progress) {
-      progress("run " + std::to_string(run.id) + " (" + run.uuid + "): " + run.recorded_state);
-    }
+    Mark m;
+    for (int k = 0; k < 4; ++k) m.rows[k] = have[k].as<std::int64_t>();
+    m.states = have[4].as<int>();
+    m.state = text(have[5]);
+    m.metrics = have[6].as<std::int64_t>() > 0;
+    it = marks_.emplace(run.uuid, m).first;
   }
-  res.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-  return res;
+  Mark m = it->second;  // written back only once the transaction commits
+  // From where the lab's copy ends: the k-th row the first time, after the last row copied since.
+  auto from = [&](int k) {
+    return m.rowid[k] > 0 ? record::RecordReader::RowsFrom{0, m.rowid[k]}
+                          : record::RecordReader::RowsFrom{m.rows[k], 0};
+  };
+  {
+    pqxx::stream_to out(
+        w, "samples",
+        std::vector<std::string>{
+            "run_uuid",     "n",      "t_s",         "segment",        "payload_seq",
+            "payload_t_ms", "t0_c",   "t1_c",        "t2_c",           "t3_c",
+            "heater_w",     "status", "reference_c", "reference_t_s",  "pressure_kpa",
+            "pressure_t_s", "air_c",  "air_t_s",     "air_setpoint_c", "pressure_setpoint_kpa",
+            "estimate_c"});
+    std::int64_t& n = m.rows[kSamples];
+    const std::int64_t before = n;
+    m.rowid[kSamples] = reader.forEachSample(
+        run.id,
+        [&](const record::Sample& s) {
+          out << std::make_tuple(
+              run.uuid, n++, Real{s.t_s}, s.segment, static_cast<std::int64_t>(s.payload_seq),
+              static_cast<std::int64_t>(s.payload_t_ms), Real{s.node_c[0]}, Real{s.node_c[1]},
+              Real{s.node_c[2]}, Real{s.node_c[3]}, Real{s.heater_w}, int{s.status},
+              Real{s.reference_c}, Real{s.reference_t_s}, Real{s.pressure_kpa},
+              Real{s.pressure_t_s}, Real{s.air_c}, Real{s.air_t_s}, Real{s.air_setpoint_c},
+              Real{s.pressure_setpoint_kpa}, Real{s.estimate_c});
+        },
+        from(kSamples));
+    out.complete();
+    res.samples += n - before;
+  }
+  {
+    pqxx::stream_to out(
+        w, "readings",
+        std::vector<std::string>{"run_uuid", "n", "t_s", "device", "quantity", "value"});
+    std::int64_t& n = m.rows[kReadings];
+    const std::int64_t before = n;
+    m.rowid[kReadings] =
+        reader.forEachReading(run.id, from(kReadings), [&](const record::Reading& x) {
+          out << std::make_tuple(run.uuid, n++, Real{x.t_s}, x.device, x.quantity, Real{x.value});
+        });
+    out.complete();
+    res.readings += n - before;
+  }
+  {
+    pqxx::stream_to out(w, "events",
+                        std::vector<std::string>{"run_uuid", "n", "t_s", "kind", "message"});
+    std::int64_t& n = m.rows[kEvents];
+    const std::int64_t before = n;
+    m.rowid[kEvents] = reader.forEachEvent(run.id, from(kEvents), [&](const record::Event& e) {
+      out << std::make_tuple(run.uuid, n++, Real{e.t_s}, e.kind, e.message);
+    });
+    out.complete();
+    res.events += n - before;
+  }
+  {
+    pqxx::stream_to out(
+        w, "estimates",
+        std::vector<std::string>{"run_uuid", "n", "t_s", "estimator", "estimate_c"});
+    std::int64_t& n = m.rows[kEstimates];
+    const std::int64_t before = n;
+    m.rowid[kEstimates] = reader.forEachEstimate(
+        run.id, from(kEstimates), [&](const record::RecordReader::EstimateRow& e) {
+          out << std::make_tuple(run.uuid, n++, Real{e.t_s}, e.estimator, Real{e.estimate_c});
+        });
+    out.complete();
+    res.estimates += n - before;
+  }
+  if (run.recorded_state != m.state) {
+    w.exec_params(
+        "INSERT INTO run_states (run_uuid, position, state, reason, ended_utc) VALUES "
+        "($1,$2,$3,$4,NULLIF($5, ''))",
+        run.uuid, m.states++, run.recorded_state, run.reason, run.ended_utc);
+    m.state = run.recorded_state;
+    ++res.states;
+  }
+  // A closed run's metrics and limits, once.
+  const bool closed = run.recorded_state != "running";
+  if (closed && !m.metrics) {
+    const auto rec = reader.run(run.id, record::RunParts{false, false, false, true, true});
+    for (const auto& metrics : rec.metrics) {
+      for (const auto& [metric, value] : metrics.values) {
+        w.exec_params(
+            "INSERT INTO metric_values (run_uuid, scope, series, metric, value) VALUES "
+            "($1,$2,$3,$4,NULLIF($5, '')::double precision)",
+            run.uuid, metrics.scope, metrics.series, metric, numParam(value));
+      }
+    }
+    int position = 0;
+    for (const auto& l : rec.limits) {
+      w.exec_params(
+          "INSERT INTO limits (run_uuid, position, description, metric, scope, segment, min, "
+          "max, value, passed) VALUES ($1,$2,$3,$4,$5,$6,NULLIF($7, '')::double precision,"
+          "NULLIF($8, '')::double precision,NULLIF($9, '')::double precision,$10)",
+          run.uuid, position++, l.description, l.metric, l.scope, l.segment,
+          l.min ? numParam(*l.min) : std::string(), l.max ? numParam(*l.max) : std::string(),
+          numParam(l.value), l.passed);
+    }
+    m.metrics = true;
+  }
+  w.commit();
+  // An interrupted run may still be resumed into (its bench reopens the record), so only a run
+  // with a verdict is done for good.
+  m.done = closed && m.metrics && run.recorded_state != "interrupted";
+  it->second = m;
 }
 
 std::vector<LabRun> LabDatabase::runs(const RunFilter& f) {

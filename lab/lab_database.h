@@ -10,12 +10,17 @@
 
 #include <cstdint>
 #include <functional>
+#include <map>
 #include <memory>
 #include <optional>
 #include <string>
 #include <vector>
 
 #include "record/types.h"
+
+namespace tvac::record {
+class RecordReader;
+}
 
 namespace tvac::lab {
 
@@ -99,6 +104,20 @@ class LabDatabase {
  private:
   struct Connection;  // pqxx::connection, kept out of this header
   std::unique_ptr<Connection> conn_;
+  /// Where this connection's last sync of each run left off: the lab's row count and the
+  /// record's last rowid copied, per table (so a sync during a long run reads only what is new),
+  /// the run's state in the lab, whether its metrics are in; `done`: a closed run, all there.
+  enum Table { kSamples, kReadings, kEvents, kEstimates };
+  struct Mark {
+    std::int64_t rows[4] = {0, 0, 0, 0};
+    std::int64_t rowid[4] = {0, 0, 0, 0};
+    std::string state;
+    int states = 0;
+    bool metrics = false, done = false;
+  };
+  std::map<std::string, Mark> marks_;
+  void syncRun(const record::RecordReader& reader, const record::CampaignInfo& campaign,
+               const record::RunSummary& run, const std::string& bench, SyncResult& res);
   std::string where_, user_;
 };
 

@@ -145,19 +145,30 @@ RunSummary RecordReader::summary(Query& q) const {
 }
 
 namespace {
-std::string summarySql(int schema) {
+// A run's rows from `from` on. After a rowid, the rowid's own order is the fastest way there
+// ('+run_id' keeps SQLite off the run's index, which would visit every row of the run first);
+// from the start, the run's index is (it skips the other runs' rows).
+std::string rowsOfRun(const RowsFrom& from) {
+  return from.after_rowid > 0
+             ? " WHERE +run_id = ?1 AND rowid > ?3 ORDER BY rowid LIMIT -1 OFFSET ?2"
+             : " WHERE run_id = ?1 AND rowid > ?3 ORDER BY rowid LIMIT -1 OFFSET ?2";
+}
+
+std::string summarySql(int schema, bool counts = true) {
   return std::string(
              "SELECT id, test_index, profile, profile_spec, state, reason, started_utc, "
-             "ended_utc, (SELECT COUNT(*) FROM samples WHERE run_id = runs.id), "
-             "(SELECT MIN(t_s) FROM samples WHERE run_id = runs.id), "
-             "(SELECT MAX(t_s) FROM samples WHERE run_id = runs.id), ") +
+             "ended_utc, ") +
+         (counts ? "(SELECT COUNT(*) FROM samples WHERE run_id = runs.id), "
+                   "(SELECT MIN(t_s) FROM samples WHERE run_id = runs.id), "
+                   "(SELECT MAX(t_s) FROM samples WHERE run_id = runs.id), "
+                 : "0, 0, 0, ") +
          (schema >= 5 ? "uuid" : "NULL") + " FROM runs";
 }
 }  // namespace
 
-std::vector<RunSummary> RecordReader::runs() const {
+std::vector<RunSummary> RecordReader::runs(bool counts) const {
   std::vector<RunSummary> out;
-  auto q = query(summarySql(schema_) + " ORDER BY id");
+  auto q = query(summarySql(schema_, counts) + " ORDER BY id");
   while (q.step()) out.push_back(summary(q));
   return out;
 }
@@ -184,14 +195,16 @@ std::map<std::string, std::vector<std::pair<double, double>>> RecordReader::comp
   return out;
 }
 
-void RecordReader::forEachSample(std::int64_t id, const std::function<void(const Sample&)>& visit,
-                                 std::int64_t offset) const {
-  auto q = query(
-      "SELECT t_s, segment, payload_seq, payload_t_ms, t0_c, t1_c, t2_c, t3_c, heater_w, status, "
-      "reference_c, reference_t_s, pressure_kpa, pressure_t_s, air_c, air_t_s, air_setpoint_c, "
-      "pressure_setpoint_kpa, estimate_c FROM samples WHERE run_id = ?1 ORDER BY rowid LIMIT -1 "
-      "OFFSET ?2");
-  q.bind(1, id).bind(2, offset);
+std::int64_t RecordReader::forEachSample(std::int64_t id,
+                                         const std::function<void(const Sample&)>& visit,
+                                         RowsFrom from) const {
+  auto q = query(std::string("SELECT t_s, segment, payload_seq, payload_t_ms, t0_c, t1_c, t2_c, "
+                             "t3_c, heater_w, status, reference_c, reference_t_s, pressure_kpa, "
+                             "pressure_t_s, air_c, air_t_s, air_setpoint_c, "
+                             "pressure_setpoint_kpa, estimate_c, rowid FROM samples") +
+                 rowsOfRun(from));
+  q.bind(1, id).bind(2, from.offset).bind(3, from.after_rowid);
+  std::int64_t last = from.after_rowid;
   Sample x;
   while (q.step()) {
     x.t_s = q.real(0);
@@ -210,36 +223,49 @@ void RecordReader::forEachSample(std::int64_t id, const std::function<void(const
     x.air_setpoint_c = q.real(16);
     x.pressure_setpoint_kpa = q.real(17);
     x.estimate_c = q.real(18);
+    last = q.integer(19);
     visit(x);
   }
+  return last;
 }
 
-void RecordReader::forEachReading(std::int64_t id, std::int64_t offset,
-                                  const std::function<void(const Reading&)>& visit) const {
-  auto q = query(
-      "SELECT t_s, device, quantity, value FROM readings WHERE run_id = ?1 ORDER BY rowid LIMIT "
-      "-1 OFFSET ?2");
-  q.bind(1, id).bind(2, offset);
-  while (q.step()) visit({q.real(0), q.text(1), q.text(2), q.real(3)});
+std::int64_t RecordReader::forEachReading(std::int64_t id, RowsFrom from,
+                                          const std::function<void(const Reading&)>& visit) const {
+  auto q = query(std::string("SELECT t_s, device, quantity, value, rowid FROM readings") +
+                 rowsOfRun(from));
+  q.bind(1, id).bind(2, from.offset).bind(3, from.after_rowid);
+  std::int64_t last = from.after_rowid;
+  while (q.step()) {
+    last = q.integer(4);
+    visit({q.real(0), q.text(1), q.text(2), q.real(3)});
+  }
+  return last;
 }
 
-void RecordReader::forEachEvent(std::int64_t id, std::int64_t offset,
-                                const std::function<void(const Event&)>& visit) const {
-  auto q = query(
-      "SELECT t_s, kind, message FROM events WHERE run_id = ?1 ORDER BY rowid LIMIT -1 OFFSET "
-      "?2");
-  q.bind(1, id).bind(2, offset);
-  while (q.step()) visit({q.real(0), q.text(1), q.text(2)});
+std::int64_t RecordReader::forEachEvent(std::int64_t id, RowsFrom from,
+                                        const std::function<void(const Event&)>& visit) const {
+  auto q = query(std::string("SELECT t_s, kind, message, rowid FROM events") + rowsOfRun(from));
+  q.bind(1, id).bind(2, from.offset).bind(3, from.after_rowid);
+  std::int64_t last = from.after_rowid;
+  while (q.step()) {
+    last = q.integer(3);
+    visit({q.real(0), q.text(1), q.text(2)});
+  }
+  return last;
 }
 
-void RecordReader::forEachEstimate(std::int64_t id, std::int64_t offset,
-                                   const std::function<void(const EstimateRow&)>& visit) const {
-  if (schema_ < 4) return;
-  auto q = query(
-      "SELECT t_s, estimator, estimate_c FROM estimates WHERE run_id = ?1 ORDER BY rowid LIMIT "
-      "-1 OFFSET ?2");
-  q.bind(1, id).bind(2, offset);
-  while (q.step()) visit({q.real(0), q.text(1), q.real(2)});
+std::int64_t RecordReader::forEachEstimate(
+    std::int64_t id, RowsFrom from, const std::function<void(const EstimateRow&)>& visit) const {
+  if (schema_ < 4) return from.after_rowid;
+  auto q = query(std::string("SELECT t_s, estimator, estimate_c, rowid FROM estimates") +
+                 rowsOfRun(from));
+  q.bind(1, id).bind(2, from.offset).bind(3, from.after_rowid);
+  std::int64_t last = from.after_rowid;
+  while (q.step()) {
+    last = q.integer(3);
+    visit({q.real(0), q.text(1), q.real(2)});
+  }
+  return last;
 }
 
 RunRecord RecordReader::run(std::int64_t id, Parts parts) const {
@@ -265,8 +291,8 @@ RunRecord RecordReader::run(std::int64_t id, Parts parts) const {
   }
   if (parts.samples) forEachSample(id, [&](const Sample& s) { r.samples.push_back(s); });
   if (parts.samples) r.companions = companionEstimates(id);
-  if (parts.readings) forEachReading(id, 0, [&](const Reading& x) { r.readings.push_back(x); });
-  if (parts.events) forEachEvent(id, 0, [&](const Event& e) { r.events.push_back(e); });
+  if (parts.readings) forEachReading(id, {}, [&](const Reading& x) { r.readings.push_back(x); });
+  if (parts.events) forEachEvent(id, {}, [&](const Event& e) { r.events.push_back(e); });
   if (parts.metrics) {
     auto find = [&](const std::string& scope, const std::string& series) -> MetricsRecord& {
       for (auto& m : r.metrics) {

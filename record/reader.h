@@ -25,6 +25,13 @@ struct RunParts {
   bool samples = true, readings = true, events = true, metrics = true, limits = true;
 };
 
+/// Where a copy of the record elsewhere left off (the lab's sync): from the `offset`-th row of a
+/// run on, or, with after_rowid > 0, from the row after that one (no rows skipped over).
+struct RowsFrom {
+  std::int64_t offset = 0;
+  std::int64_t after_rowid = 0;
+};
+
 class RecordReader {
  public:
   explicit RecordReader(const std::string& path);
@@ -39,7 +46,8 @@ class RecordReader {
   bool writerAlive() const { return writer_alive_; }
 
   CampaignInfo campaign() const;
-  std::vector<RunSummary> runs() const;
+  /// `counts` false: without the samples' count and time span (which read every sample).
+  std::vector<RunSummary> runs(bool counts = true) const;
   /// The latest run of each test index, in test order.
   std::vector<std::int64_t> latestRunPerTest() const;
   bool hasRun(std::int64_t id) const;
@@ -49,23 +57,25 @@ class RecordReader {
 
   /// One run; InputError naming the run if it is not there.
   RunRecord run(std::int64_t id, Parts parts = Parts{}) const;
-  /// The run's samples in record order, one at a time (memory stays flat), from the
-  /// `offset`-th on (what a copy of the record elsewhere still lacks: the lab's sync).
-  void forEachSample(std::int64_t id, const std::function<void(const Sample&)>& visit,
-                     std::int64_t offset = 0) const;
+  using RowsFrom = record::RowsFrom;
+  /// The run's samples in record order, one at a time (memory stays flat), from `from` on.
+  /// Returns the last visited row's rowid (from.after_rowid if none).
+  std::int64_t forEachSample(std::int64_t id, const std::function<void(const Sample&)>& visit,
+                             RowsFrom from = {}) const;
   /// A companion's estimate as one row of the record.
   struct EstimateRow {
     double t_s = 0.0;
     std::string estimator;
     double estimate_c = 0.0;
   };
-  /// The run's readings, events and companion estimates in record order from the `offset`-th on.
-  void forEachReading(std::int64_t id, std::int64_t offset,
-                      const std::function<void(const Reading&)>& visit) const;
-  void forEachEvent(std::int64_t id, std::int64_t offset,
-                    const std::function<void(const Event&)>& visit) const;
-  void forEachEstimate(std::int64_t id, std::int64_t offset,
-                       const std::function<void(const EstimateRow&)>& visit) const;
+  /// The run's readings, events and companion estimates in record order from `from` on; each
+  /// returns the last visited row's rowid.
+  std::int64_t forEachReading(std::int64_t id, RowsFrom from,
+                              const std::function<void(const Reading&)>& visit) const;
+  std::int64_t forEachEvent(std::int64_t id, RowsFrom from,
+                            const std::function<void(const Event&)>& visit) const;
+  std::int64_t forEachEstimate(std::int64_t id, RowsFrom from,
+                               const std::function<void(const EstimateRow&)>& visit) const;
   /// The companion estimators' estimates of a run, by label, in sample order (empty before
   /// schema 4 or without companions).
   std::map<std::string, std::vector<std::pair<double, double>>> companionEstimates(
