@@ -32,7 +32,7 @@ inline const LabServers& labServers() {
       s.dir = (std::filesystem::temp_directory_path() / "tvac-bench-lab").string();
       if (std::system((script + " fresh '" + s.dir + "' >/dev/null").c_str()) != 0)
         throw std::runtime_error("cannot start the lab's servers in " + s.dir);
-      static const std::string stop = script + " stop '" + s.dir + "' >/dev/null";
+      static const std::string stop = script + " remove '" + s.dir + "' >/dev/null";
       std::atexit([] { (void)std::system(stop.c_str()); });
     }
     std::ifstream in(s.dir + "/env");

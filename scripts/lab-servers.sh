@@ -4,6 +4,7 @@
 #   scripts/lab-servers.sh start DIR MQTT_PORT PG_PORT MQTTS_PORT   set up (first time), start both
 #   scripts/lab-servers.sh fresh DIR                     stop, remove DIR, set up on free ports
 #   scripts/lab-servers.sh stop DIR                      stop both, keep DIR
+#   scripts/lab-servers.sh remove DIR                    stop both, remove DIR and the cluster
 #   scripts/lab-servers.sh mqtt-start|mqtt-kill|pg-start|pg-stop DIR   one server only
 # DIR/env then holds TVAC_LAB_BROKER, TVAC_LAB_DATABASE, TVAC_LAB_ADMIN_DATABASE and the secrets
 # files: DIR/secrets.toml (the benches' MQTT user and database role: insert and read only) and
@@ -55,13 +56,16 @@ mqtt_kill() {
 pg_start() {
   # shellcheck disable=SC1091
   . "$dir/env"
-  as_pg "$pgbin/pg_ctl" -D "$dir/pg/data" -l "$dir/pg/log" -w -t 30 \
-    -o "-p $PG_PORT -k $dir/pg -c listen_addresses=127.0.0.1" start >/dev/null
+  as_pg "$pgbin/pg_ctl" -D "$PG_DIR/data" -l "$PG_DIR/log" -w -t 30 \
+    -o "-p $PG_PORT -k $PG_DIR -c listen_addresses=127.0.0.1" start >/dev/null
 }
 
 pg_stop() {
-  [ -f "$dir/pg/data/postmaster.pid" ] || return 0
-  as_pg "$pgbin/pg_ctl" -D "$dir/pg/data" -m fast -w stop >/dev/null || true
+  # shellcheck disable=SC1091
+  . "$dir/env"
+  PG_DIR="${PG_DIR:-$dir/pg}"
+  [ -f "$PG_DIR/data/postmaster.pid" ] || return 0
+  as_pg "$pgbin/pg_ctl" -D "$PG_DIR/data" -m fast -w stop >/dev/null || true
 }
 
 setup() {
@@ -112,17 +116,22 @@ certfile $dir/tls/broker.pem
 keyfile $dir/tls/broker.key
 CONF
   # The database: a cluster of its own; TCP logins by password (SCRAM), the socket for the owner.
-  mkdir -p "$dir/pg"
-  [ "$(id -u)" -eq 0 ] && chown "$pg_user" "$dir/pg"
-  (umask 077; printf '%s\n' "$admin_pw" >"$dir/pg/pw")
-  [ "$(id -u)" -eq 0 ] && chown "$pg_user" "$dir/pg/pw"
-  as_pg "$pgbin/initdb" -D "$dir/pg/data" -U tvac_admin --pwfile="$dir/pg/pw" \
-    --auth-local=trust --auth-host=scram-sha-256 -E UTF8 --locale=C.UTF-8 >"$dir/pg/initdb.log"
-  rm -f "$dir/pg/pw"
+  # In a temporary folder of its own: the cluster's user must reach it, and DIR may lie below a
+  # home it cannot enter.
+  local pg_dir
+  pg_dir="$(mktemp -d /tmp/tvac-lab-pg.XXXXXX)"
+  chmod 755 "$pg_dir"
+  [ "$(id -u)" -eq 0 ] && chown "$pg_user" "$pg_dir"
+  (umask 077; printf '%s\n' "$admin_pw" >"$pg_dir/pw")
+  [ "$(id -u)" -eq 0 ] && chown "$pg_user" "$pg_dir/pw"
+  as_pg "$pgbin/initdb" -D "$pg_dir/data" -U tvac_admin --pwfile="$pg_dir/pw" \
+    --auth-local=trust --auth-host=scram-sha-256 -E UTF8 --locale=C.UTF-8 >"$dir/initdb.log"
+  rm -f "$pg_dir/pw"
   cat >"$dir/env" <<ENV
 MQTT_PORT=$mqtt_port
 MQTTS_PORT=$mqtts_port
 PG_PORT=$pg_port
+PG_DIR=$pg_dir
 TVAC_LAB_BROKER=mqtt://bench@127.0.0.1:$mqtt_port
 TVAC_LAB_BROKER_TLS=mqtts://bench@127.0.0.1:$mqtts_port
 TVAC_LAB_CA_FILE=$dir/tls/ca.pem
@@ -131,7 +140,7 @@ TVAC_LAB_DATABASE=postgresql://tvac_bench@127.0.0.1:$pg_port/lab
 TVAC_LAB_ADMIN_DATABASE=postgresql://tvac_admin@127.0.0.1:$pg_port/lab
 ENV
   pg_start
-  as_pg "$pgbin/psql" -q -h "$dir/pg" -p "$pg_port" -U tvac_admin -d postgres \
+  as_pg "$pgbin/psql" -q -h "$pg_dir" -p "$pg_port" -U tvac_admin -d postgres \
     -c "CREATE DATABASE lab" \
     -c "CREATE ROLE tvac_bench LOGIN PASSWORD '$pg_pw'" >/dev/null
   pg_stop
@@ -144,7 +153,12 @@ case "$cmd" in
     pg_start
     ;;
   fresh)
-    if [ -f "$dir/env" ]; then mqtt_kill; pg_stop; fi
+    if [ -f "$dir/env" ]; then
+      mqtt_kill
+      pg_stop
+      old_pg="$(sed -n 's/^PG_DIR=//p' "$dir/env")"
+      case "$old_pg" in /tmp/tvac-lab-pg.*) rm -rf "$old_pg" ;; esac
+    fi
     rm -rf "$dir"
     mqtt_port="$(free_port)"
     pg_port="$(free_port)"
@@ -158,6 +172,14 @@ case "$cmd" in
     pg_start
     ;;
   stop) mqtt_kill; pg_stop ;;
+  remove)
+    [ -f "$dir/env" ] || exit 0
+    mqtt_kill
+    pg_stop
+    old_pg="$(sed -n 's/^PG_DIR=//p' "$dir/env")"
+    case "$old_pg" in /tmp/tvac-lab-pg.*) rm -rf "$old_pg" ;; esac
+    rm -rf "$dir"
+    ;;
   mqtt-start) mqtt_start ;;
   mqtt-kill) mqtt_kill ;;
   pg-start) pg_start ;;

@@ -76,7 +76,8 @@ add_dependencies(test_sim tvac-bench)
 set(TVAC_LAB_DIR ${CMAKE_BINARY_DIR}/lab-servers)
 add_test(NAME lab_servers_start
          COMMAND ${PROJECT_SOURCE_DIR}/scripts/lab-servers.sh fresh ${TVAC_LAB_DIR})
-add_test(NAME lab_servers_stop COMMAND ${PROJECT_SOURCE_DIR}/scripts/lab-servers.sh stop ${TVAC_LAB_DIR})
+add_test(NAME lab_servers_stop
+         COMMAND ${PROJECT_SOURCE_DIR}/scripts/lab-servers.sh remove ${TVAC_LAB_DIR})
 set_tests_properties(lab_servers_start PROPERTIES FIXTURES_SETUP lab_servers RESOURCE_LOCK lab)
 set_tests_properties(lab_servers_stop PROPERTIES FIXTURES_CLEANUP lab_servers RESOURCE_LOCK lab)
 add_executable(test_lab lab/lab_test.cpp)
