@@ -542,6 +542,18 @@ TEST(LabRun, ThreeBenchesAtOnceLandExactlyInOneDatabaseAndEveryEventReachesTheBr
   ASSERT_EQ(j.size(), 2u);
   EXPECT_EQ(j[0]["bench"], "bench-b");
   EXPECT_EQ(j[0]["state"], "passed");
+  auto listed = [&](const std::string& filters) {
+    const auto r =
+        runCommand(std::string(TVAC_BENCH_EXE) + " lab runs '" + labEnv()["TVAC_LAB_DATABASE"] +
+                   "' --json " + filters + " --secrets '" + labEnv().dir + "/secrets.toml'");
+    EXPECT_EQ(r.code, 0) << r.output;
+    return nlohmann::json::parse(r.output, nullptr, false).size();
+  };
+  EXPECT_EQ(listed("--bench bench-c"), 2u);
+  EXPECT_EQ(listed("--bench bench-c --verdict passed"), 2u);
+  EXPECT_EQ(listed("--bench bench-c --verdict failed"), 0u);
+  EXPECT_EQ(listed("--bench bench-c --since 2000-01-01"), 2u);
+  EXPECT_EQ(listed("--bench bench-c --since 2999-01-01"), 0u);
 }
 
 TEST(LabRun, ABrokerKilledMidRunComesBackWithTheStatusAndTheEventsItMissed) {
