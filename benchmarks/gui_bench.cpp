@@ -108,15 +108,16 @@ void BM_PaintOnly(benchmark::State& state) {
 BENCHMARK(BM_PaintOnly)->Unit(benchmark::kMillisecond);
 
 // The Lab tab watching 20 benches at 1 Hz (issue #16: under 5 % of a core). One iteration is one
-// second's work: each bench's progress message parsed by the watcher (status every 10 s), then
-// the page's refresh (the table and the selected bench's chart) painted. Its time per iteration
-// over 1 s is the share of a core.
+// second's work: each bench's progress message parsed by the watcher (status every 10 s), the
+// shown bench's 50 samples, then the page's refresh (the table and its two charts) painted. Its
+// time per iteration over 1 s is the share of a core.
 void BM_LabTab20Benches(benchmark::State& state) {
   tvac::gui::LabPage page;
   page.resize(1400, 900);
   page.show();
   QPixmap frame(1400, 900);
   tvac::lab::LabWatcher watcher({"mqtt://127.0.0.1:9", "", ""});  // fed by hand below
+  watcher.follow("chamber-0");
   const int benches = 20;
   auto uuid = [](int b) {
     char buf[40];
@@ -145,7 +146,22 @@ void BM_LabTab20Benches(benchmark::State& state) {
                          std::to_string(21 - 0.01 * x) + R"(,"rmse_c":1.5,"samples":)" +
                          std::to_string(second) + "}");
     }
+    // The bench the page shows publishes every sample: 50 Hz.
+    for (int k = 0; k < 50; ++k) {
+      watcher.handle("tvac/v1/chamber-0/run/" + uuid(0) + "/sample",
+                     R"({"t_s":)" + std::to_string(static_cast<double>(second) + 0.02 * k) +
+                         R"(,"segment":1,"payload_seq":1,"node_c":[30,25,20,15],"heater_w":1.5,)"
+                         R"("status":0,"reference_c":)" +
+                         std::to_string(20 - 0.01 * static_cast<double>(second)) +
+                         R"(,"pressure_kpa":80,"air_c":null,"air_setpoint_c":-40,)"
+                         R"("pressure_setpoint_kpa":20,"estimate_c":)" +
+                         std::to_string(21 - 0.01 * static_cast<double>(second)) +
+                         R"(,"estimates":{}})");
+    }
     page.showBenches(watcher.snapshot());
+    std::string run;
+    const auto samples = watcher.takeSamples(&run);
+    page.showSamples(run, samples);
     page.render(&frame);
     busy_s += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     ++second;

@@ -34,7 +34,8 @@ LabPage::LabPage(QWidget* parent)
       connect_(new QPushButton("&Watch")),
       link_(new QLabel("not watching")),
       table_(new QTableWidget(0, 10)),
-      chart_(new TimeChart("T4 of the selected bench: reference and estimate", "°C")),
+      chart_(new TimeChart("T4 of the selected bench: reference, estimate, raw T3", "°C")),
+      nodes_(new TimeChart("Payload T0-T3 and pressure", "°C", "kPa")),
       timer_(new QTimer(this)) {
   const QSettings settings;
   broker_->setPlaceholderText("mqtt://user@broker.lab:1883");
@@ -57,12 +58,21 @@ LabPage::LabPage(QWidget* parent)
   table_->verticalHeader()->hide();
   chart_->addSeries("reference", QColor(30, 30, 30));
   chart_->addSeries("estimate", QColor(200, 40, 40));
+  chart_->addSeries("raw T3", QColor(120, 120, 220), false, true);
+  const QColor node_colours[] = {QColor(220, 120, 0), QColor(0, 140, 70), QColor(0, 110, 200),
+                                 QColor(150, 60, 170)};
+  for (int i = 0; i < 4; ++i) nodes_->addSeries(QString("T%1").arg(i), node_colours[i]);
+  nodes_->addSeries("pressure", QColor(110, 110, 110), true, true);
   chart_->follow(true);
+  nodes_->follow(true);
+  auto* charts = new QHBoxLayout;
+  charts->addWidget(chart_);
+  charts->addWidget(nodes_);
   auto* layout = new QVBoxLayout(this);
   layout->addLayout(form);
   layout->addWidget(link_);
   layout->addWidget(table_, 1);
-  layout->addWidget(chart_, 2);
+  layout->addLayout(charts, 2);
   connect(connect_, &QPushButton::clicked, this, [this] {
     const QString problem = watch(broker_->text(), secrets_->text());
     if (!problem.isEmpty()) emit message(problem);
@@ -73,10 +83,10 @@ LabPage::LabPage(QWidget* parent)
     const auto* item = table_->item(rows.front().row(), kBench);
     if (item && item->text() != selected_) {
       selected_ = item->text();
-      shown_points_ = 0;
       shown_run_.clear();
       chart_->clearData();
-      refresh();
+      nodes_->clearData();
+      if (watcher_) watcher_->follow(selected_.toStdString());
     }
   });
   connect(timer_, &QTimer::timeout, this, &LabPage::refresh);
@@ -100,6 +110,7 @@ QString LabPage::watch(const QString& url, const QString& secrets_file) {
   QSettings settings;
   settings.setValue("lab/broker", url);
   settings.setValue("lab/secrets", secrets_file);
+  if (!selected_.isEmpty()) watcher_->follow(selected_.toStdString());
   timer_->start(1000);
   link_->setText("watching " + QString::fromStdString(tvac::redactedUrl(url.toStdString())));
   return {};
@@ -122,11 +133,36 @@ void LabPage::refresh() {
                            QString::fromStdString(tvac::redactedUrl(broker_->text().toStdString()))
                      : QString::fromStdString(problem));
   showBenches(watcher_->snapshot());
+  std::string run;
+  const auto samples = watcher_->takeSamples(&run);
+  showSamples(run, samples);
+}
+
+void LabPage::showSamples(const std::string& run, const std::vector<lab::SamplePoint>& samples) {
+  if (run != shown_run_) {
+    chart_->clearData();
+    nodes_->clearData();
+    shown_run_ = run;
+  }
+  for (const auto& p : samples) {
+    chart_->append(0, p.t_s, p.reference_c);
+    chart_->append(1, p.t_s, p.estimate_c);
+    chart_->append(2, p.t_s, p.node_c[3]);
+    for (int i = 0; i < 4; ++i) nodes_->append(i, p.t_s, p.node_c[i]);
+    nodes_->append(4, p.t_s, p.pressure_kpa);
+  }
+  if (!samples.empty()) {
+    chart_->redraw();
+    nodes_->redraw();
+  }
 }
 
 void LabPage::showBenches(const std::vector<lab::BenchView>& benches) {
   const bool first = selected_.isEmpty() && !benches.empty();
-  if (first) selected_ = QString::fromStdString(benches[0].bench);
+  if (first) {
+    selected_ = QString::fromStdString(benches[0].bench);
+    if (watcher_) watcher_->follow(selected_.toStdString());
+  }
   if (table_->rowCount() != static_cast<int>(benches.size()))
     table_->setRowCount(static_cast<int>(benches.size()));
   auto set = [this](int row, int col, const QString& text) {
@@ -161,20 +197,6 @@ void LabPage::showBenches(const std::vector<lab::BenchView>& benches) {
         b.state == "offline" ? "offline"
         : quiet              ? QString("silent %1 s").arg(b.silent_s, 0, 'f', 0)
                              : QString("ok"));
-    if (QString::fromStdString(b.bench) == selected_) {
-      // The chart takes the new points only (a new run starts it again).
-      if (b.run != shown_run_ || b.points.size() < shown_points_) {
-        chart_->clearData();
-        shown_points_ = 0;
-        shown_run_ = b.run;
-      }
-      for (std::size_t i = shown_points_; i < b.points.size(); ++i) {
-        chart_->append(0, b.points[i].t_s, b.points[i].reference_c);
-        chart_->append(1, b.points[i].t_s, b.points[i].estimate_c);
-      }
-      shown_points_ = b.points.size();
-      chart_->redraw();
-    }
   }
   if (first) selectBench(selected_);
 }

@@ -1,7 +1,8 @@
 #pragma once
 /// The Lab tab (docs/gui.md, docs/lab.md): every bench on the lab's broker with its status,
 /// test, segment, T4 reference and estimate, RMSE so far, verdict and link health, refreshed
-/// once a second; the selected bench's T4 reference and estimate as a live chart. Read-only:
+/// once a second; the selected bench's live charts from every sample it publishes (T4 reference,
+/// estimate and raw T3; T0-T3 and pressure). Read-only:
 /// control (start, pause, abort) stays on each bench's own machine.
 
 #include <QWidget>
@@ -32,9 +33,14 @@ class LabPage : public QWidget {
   QString watch(const QString& url, const QString& secrets_file = {});
   /// Shows `benches` (what a refresh does with the watcher's snapshot; public for the tests).
   void showBenches(const std::vector<lab::BenchView>& benches);
+  /// Adds the selected bench's new samples of run `run` to its charts (a new run clears them).
+  void showSamples(const std::string& run, const std::vector<lab::SamplePoint>& samples);
+  /// The watcher the page uses (null before watch()).
+  lab::LabWatcher* watcher() const { return watcher_.get(); }
 
   QTableWidget* table() const { return table_; }
   TimeChart* chart() const { return chart_; }
+  TimeChart* nodesChart() const { return nodes_; }
   QString selectedBench() const { return selected_; }
   void selectBench(const QString& bench);
 
@@ -50,10 +56,10 @@ class LabPage : public QWidget {
   QLabel* link_;
   QTableWidget* table_;
   TimeChart* chart_;
+  TimeChart* nodes_;
   QTimer* timer_;
   std::unique_ptr<lab::LabWatcher> watcher_;
   QString selected_;
-  std::size_t shown_points_ = 0;
   std::string shown_run_;
 };
 

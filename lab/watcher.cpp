@@ -57,6 +57,40 @@ void LabWatcher::onConnect(mosquitto* m, void* self, int rc) {
        {"tvac/v1/+/status", "tvac/v1/+/run/+/progress", "tvac/v1/+/run/+/verdict"}) {
     mosquitto_subscribe(m, nullptr, topic, 1);
   }
+  std::string followed;
+  {
+    std::lock_guard lock(w->mu_);
+    followed = w->followed_;
+  }
+  if (!followed.empty()) {
+    mosquitto_subscribe(m, nullptr, ("tvac/v1/" + followed + "/run/+/sample").c_str(), 0);
+  }
+}
+
+void LabWatcher::follow(const std::string& bench) {
+  std::string old;
+  {
+    std::lock_guard lock(mu_);
+    if (bench == followed_) return;
+    old = followed_;
+    followed_ = bench;
+    followed_run_.clear();
+    samples_.clear();
+  }
+  // Safe from any thread (libmosquitto's threaded mode); while not connected, onConnect does it.
+  if (!old.empty())
+    mosquitto_unsubscribe(mosq_, nullptr, ("tvac/v1/" + old + "/run/+/sample").c_str());
+  if (!bench.empty()) {
+    mosquitto_subscribe(mosq_, nullptr, ("tvac/v1/" + bench + "/run/+/sample").c_str(), 0);
+  }
+}
+
+std::vector<SamplePoint> LabWatcher::takeSamples(std::string* run) {
+  std::lock_guard lock(mu_);
+  if (run) *run = followed_run_;
+  std::vector<SamplePoint> out;
+  out.swap(samples_);
+  return out;
 }
 
 void LabWatcher::onDisconnect(mosquitto*, void* self, int) {
@@ -113,7 +147,27 @@ void LabWatcher::handle(const std::string& topic, const std::string& payload) {
   const std::string run = rest.substr(4, run_end - 4);
   const std::string kind = rest.substr(run_end + 1);
   if (run != v.run) return;  // an older run's retained verdict: not what the bench does now
-  if (kind == "progress") {
+  if (kind == "sample") {
+    if (bench != followed_) return;
+    if (run != followed_run_) {
+      followed_run_ = run;
+      samples_.clear();
+    }
+    if (samples_.size() >= kMaxSamples) return;  // nobody takes them: the window is not looking
+    SamplePoint p;
+    p.t_s = number(j, "t_s");
+    p.reference_c = number(j, "reference_c");
+    p.estimate_c = number(j, "estimate_c");
+    p.pressure_kpa = number(j, "pressure_kpa");
+    p.heater_w = number(j, "heater_w");
+    if (const auto n = j.find("node_c"); n != j.end() && n->is_array() && n->size() == 4) {
+      for (int i = 0; i < 4; ++i) {
+        const auto& x = (*n)[static_cast<std::size_t>(i)];
+        p.node_c[i] = x.is_number() ? x.get<double>() : BenchView::kNone;
+      }
+    }
+    samples_.push_back(p);
+  } else if (kind == "progress") {
     v.elapsed_s = number(j, "elapsed_s");
     v.remaining_s = number(j, "remaining_s");
     v.reference_c = number(j, "reference_c");

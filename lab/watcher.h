@@ -35,6 +35,12 @@ struct BenchView {
   static constexpr std::size_t kPoints = 3600;
 };
 
+/// One sample of the followed bench (its .../sample topic).
+struct SamplePoint {
+  double t_s = 0, reference_c = 0, estimate_c = 0, pressure_kpa = 0, heater_w = 0;
+  double node_c[4] = {0, 0, 0, 0};
+};
+
 struct WatcherOptions {
   std::string broker;  ///< mqtt://[user@]host[:port] or mqtts://...
   std::string password, ca_file;
@@ -54,6 +60,13 @@ class LabWatcher {
   /// Why the broker is not connected ("" when it is): unreachable, or refused and why.
   std::string problem() const;
 
+  /// Also takes every sample of `bench` (its current run's; "" stops): what the window charts
+  /// for the bench it shows. The samples collected so far are dropped.
+  void follow(const std::string& bench);
+  /// The followed bench's samples that arrived since the last call, and its run (a new run
+  /// starts the charts again).
+  std::vector<SamplePoint> takeSamples(std::string* run = nullptr);
+
   /// One message as the broker delivers it (public for the tests and the benchmark).
   void handle(const std::string& topic, const std::string& payload);
 
@@ -69,6 +82,9 @@ class LabWatcher {
   std::map<std::string, std::chrono::steady_clock::time_point> last_heard_;
   bool connected_ = false;
   std::string problem_;
+  std::string followed_, followed_run_;
+  std::vector<SamplePoint> samples_;  ///< of the followed bench, not yet taken
+  static constexpr std::size_t kMaxSamples = 200000;
 };
 
 }  // namespace tvac::lab

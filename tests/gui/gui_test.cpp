@@ -442,16 +442,36 @@ TEST_F(Gui, TheLabTabShowsEveryBenchOnTheBrokerAndTheSelectedOnesT4) {
   EXPECT_EQ(t->item(1, 0)->text(), "chamber-2");
   EXPECT_EQ(t->item(1, 8)->text(), "failed");
   EXPECT_EQ(t->item(1, 7)->text(), "7.50");
-  // The first bench is selected and charted: every progress point, reference and estimate.
+  // The first bench is selected; its samples are charted: T4 reference, estimate and raw T3,
+  // T0-T3 and pressure, every one.
   EXPECT_EQ(page->selectedBench(), "chamber-1");
-  EXPECT_EQ(page->chart()->samples(0), 30u);
-  EXPECT_EQ(page->chart()->samples(1), 30u);
+  w.follow("chamber-1");
+  for (int i = 0; i < 50; ++i) {
+    w.handle("tvac/v1/chamber-1/run/" + a + "/sample",
+             R"({"t_s":)" + std::to_string(i) + R"(,"segment":1,"payload_seq":)" +
+                 std::to_string(i) + R"(,"node_c":[30,25,)" + std::to_string(20 - 0.2 * i) +
+                 R"(,null],"heater_w":1.5,"status":0,"reference_c":)" +
+                 std::to_string(20 - 0.5 * i) + R"(,"pressure_kpa":)" + std::to_string(100 - i) +
+                 R"(,"air_c":null,"air_setpoint_c":-40,"pressure_setpoint_kpa":20,)"
+                 R"("estimate_c":)" +
+                 std::to_string(21 - 0.5 * i) + R"(,"estimates":{}})");
+  }
+  w.handle("tvac/v1/chamber-2/run/" + b + "/sample", R"({"t_s":1})");  // not followed
+  std::string run;
+  const auto samples = w.takeSamples(&run);
+  EXPECT_EQ(run, a);
+  ASSERT_EQ(samples.size(), 50u);
+  EXPECT_TRUE(std::isnan(samples[0].node_c[3]));  // null: no value
+  page->showSamples(run, samples);
+  EXPECT_EQ(page->chart()->samples(0), 50u);
+  EXPECT_EQ(page->chart()->samples(1), 50u);
+  EXPECT_EQ(page->nodesChart()->samples(2), 50u);
+  EXPECT_EQ(page->nodesChart()->samples(4), 50u);
+  EXPECT_TRUE(w.takeSamples().empty());   // taken once
   EXPECT_EQ(t->item(1, 5)->text(), "-");  // no progress yet: no value, not 0
   screenshot(*window, "lab");
   page->selectBench("chamber-2");
   EXPECT_EQ(page->selectedBench(), "chamber-2");
-  EXPECT_EQ(page->chart()->samples(0), 0u);
-  page->showBenches(w.snapshot());
   EXPECT_EQ(page->chart()->samples(0), 0u);
 }
 

@@ -467,6 +467,7 @@ TEST(LabRun, ThreeBenchesAtOnceLandExactlyInOneDatabaseAndEveryEventReachesTheBr
   for (const auto& n : names) subs.push_back(subscribe(n, temp(n + ".mqtt")));
   // The operator window's Lab tab watches through this.
   tvac::lab::LabWatcher watcher({labEnv()["TVAC_LAB_BROKER"], labEnv().mqtt_password, ""});
+  watcher.follow("bench-a");  // the window's charts of the bench it shows
   for (const auto& n : names)
     benches.push_back(spawnBench(writeCampaign(n, 2), temp(n + ".log"), "50"));
   for (std::size_t i = 0; i < names.size(); ++i) {
@@ -501,6 +502,17 @@ TEST(LabRun, ThreeBenchesAtOnceLandExactlyInOneDatabaseAndEveryEventReachesTheBr
     EXPECT_EQ(views[n].verdict, "passed");
     EXPECT_EQ(views[n].test_index, 1);
     EXPECT_GE(views[n].points.size(), 2u);  // progress at 1 Hz of a ~5 s test
+  }
+  {
+    // The followed bench's samples of its last run (QoS 0: all of them on a quiet local broker,
+    // but not promised).
+    std::string run;
+    const auto samples = watcher.takeSamples(&run);
+    const tvac::record::RecordReader reader(temp("bench-a.db"));
+    const auto last = reader.runs().back();
+    EXPECT_EQ(run, last.uuid);
+    EXPECT_LE(samples.size(), static_cast<std::size_t>(last.samples));
+    EXPECT_GE(samples.size(), static_cast<std::size_t>(0.9 * static_cast<double>(last.samples)));
   }
   // A run's report from the lab database says what the report from the bench's record says.
   {
