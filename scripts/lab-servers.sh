@@ -11,6 +11,8 @@
 # DIR/admin-secrets.toml (the database owner, for tvac-bench lab init). PostgreSQL refuses to
 # run as root: as root, the cluster runs as the user tvac-lab (created here if needed).
 set -euo pipefail
+# mosquitto and useradd live in /usr/sbin, which a non-login shell's PATH may lack.
+export PATH="$PATH:/usr/sbin:/sbin"
 cmd="${1:?usage: lab-servers.sh fresh DIR, start DIR MQTT_PORT PG_PORT MQTTS_PORT, or stop DIR}"
 dir="${2:?the folder of the lab}"
 pgbin=/usr/lib/postgresql/15/bin
