@@ -16,9 +16,9 @@
 #include "lab/telemetry.h"
 
 namespace tvac::apps {
-namespace {
+namespace {}  // namespace
 
-std::string hostName() {
+std::string defaultBenchId() {
   char buf[256] = {};
   if (gethostname(buf, sizeof buf - 1) != 0 || buf[0] == '\0') return "bench";
   std::string out;
@@ -29,6 +29,8 @@ std::string hostName() {
   }
   return out;
 }
+
+namespace {
 
 /// The record's copy in the lab database, kept up by a thread of its own: every 2 s while the run
 /// goes on, once more at the end. A lost database is said once (a notice for the record) and
@@ -276,7 +278,7 @@ std::optional<bench::LabSettings> labSettings(const bench::Campaign& c, const La
   if (!o.database.empty()) lab.database = o.database;
   if (!o.bench.empty()) lab.bench = o.bench;
   if (lab.broker.empty() && lab.database.empty()) return std::nullopt;
-  if (lab.bench.empty()) lab.bench = hostName();
+  if (lab.bench.empty()) lab.bench = defaultBenchId();
   return lab;
 }
 

@@ -19,6 +19,10 @@ struct LabOverrides {
   std::string broker, database, bench;
 };
 
+/// This machine's host name as a bench id (characters a topic level may not hold become '_'):
+/// the default of [lab] bench and of `lab sync --bench`, so both name the bench alike.
+std::string defaultBenchId();
+
 /// The campaign's [lab] with the overrides; nullopt: no lab (neither a broker nor a database).
 /// The bench id defaults to the host name.
 std::optional<bench::LabSettings> labSettings(const bench::Campaign& c, const LabOverrides& o);

@@ -1,9 +1,8 @@
 // tvac-bench lab: the lab database (docs/lab.md): create it, sync records into it, list its runs.
 
-#include <unistd.h>
-
 #include <iostream>
 
+#include "apps/lab_link.h"
 #include "apps/tvac-bench/shared.h"
 #include "common/number_text.h"
 #include "common/url.h"
@@ -82,11 +81,7 @@ Command labSyncCommand() {
             const std::string record = args.positional(0);
             (void)record::RecordReader(record);  // a clear error for a file that is not one
             auto db = connect(args, args.positional(1));
-            std::string bench = args.value("bench", "");
-            if (bench.empty()) {
-              char host[256] = {};
-              bench = gethostname(host, sizeof host - 1) == 0 && host[0] ? host : "bench";
-            }
+            const std::string bench = args.value("bench", defaultBenchId());
             const auto r = db.sync(
                 record, bench, [](const std::string& line) { std::cout << "  " << line << "\n"; });
             std::cout << "synced " << record << " into " << db.where() << ": " << r.runs
