@@ -43,13 +43,22 @@ double rmseBound(const std::string& scenario) {
 
 bool nominalSpread(double spread) { return spread <= 0.05 + 1e-12; }
 
+/// The radical inverse of k in `base` (the Halton sequence): 1/2, 1/4, 3/4, 1/8, ... in base 2.
+double radicalInverse(std::uint64_t k, std::uint64_t base) {
+  double out = 0.0, scale = 1.0 / static_cast<double>(base);
+  for (; k > 0; k /= base, scale /= static_cast<double>(base))
+    out += static_cast<double>(k % base) * scale;
+  return out;
+}
+
 /// The truth's pressure law for one seed: a radiative floor f in [0.2, 0.4] and an exponent n
-/// in [0.4, 0.6], from a stream of their own.
+/// in [0.4, 0.6], from the seed's point of a Halton sequence (bases 2 and 3), so that the first
+/// few seeds already spread over both ranges (seeds 1-3: f 0.30, 0.25, 0.35; n 0.47, 0.53,
+/// 0.42). A pseudo-random draw per seed did not: mt19937_64 seeded with seed * K + C gave
+/// f 0.387, 0.380, 0.386 and n 0.45, 0.43, 0.46 for seeds 1-3, one law three times.
 std::pair<double, double> pressureLaw(std::uint64_t seed) {
-  std::mt19937_64 rng(seed * 0x9e3779b97f4a7c15ULL + 0x632be59bd9b4e019ULL);
-  std::uniform_real_distribution<double> u(0.0, 1.0);
-  const double f = 0.2 + 0.2 * u(rng);
-  const double n = 0.4 + 0.2 * u(rng);
+  const double f = 0.2 + 0.2 * radicalInverse(seed, 2);
+  const double n = 0.4 + 0.2 * radicalInverse(seed, 3);
   return {f, n};
 }
 

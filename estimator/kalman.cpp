@@ -44,9 +44,10 @@ KalmanT4Estimator::KalmanT4Estimator(const ThermalModel& model, const KalmanSett
         "Kalman filter: the manoeuvre rate noise must be >= 0, and with one the mode switch rate "
         "> 0");
   }
-  if (settings.heater_efficiency_noise_per_s < 0.0 || settings.gate_sd < 0.0) {
+  if (settings.heater_efficiency_noise_per_s < 0.0 || settings.gate_sd < 0.0 ||
+      settings.rate_decay_s < 0.0) {
     throw std::invalid_argument(
-        "Kalman filter: the heater-efficiency noise and the gate must be >= 0");
+        "Kalman filter: the heater-efficiency noise, the gate and the rate decay must be >= 0");
   }
   m_ = n_ + 2 + static_cast<int>(settings.bias_nodes.size());
   if (settings.heater_efficiency_noise_per_s > 0.0) eta_ = m_++;
@@ -87,11 +88,16 @@ std::vector<std::string> KalmanT4Estimator::takeFlags() {
 }
 
 void KalmanT4Estimator::detectStuck(const Eigen::VectorXd& y) {
+  // A live sensor with 0.1 K noise on a 1/16 K grid repeats its last reading with a probability
+  // of about 0.18, nine times in a row about 2e-7: once in some thousand 25-minute runs of four
+  // sensors at 1 s. Nine repeats at 4 s frames are 36 s, inside the 40 s the suite asks for.
+  constexpr int kStuckRepeats = 9;
   const auto& names = model_.parameters().node_names;
   char buf[200];
-  // A sensor that sticks: exactly the same reading for 10 samples or more while another sensor
-  // has moved by more than 0.3 K since it stood still. (Quantised sensors repeat in a soak, but
-  // then the others stand still too; the nodes are coupled too tightly for one to stay put alone.)
+  // A sensor that sticks: exactly the same reading kStuckRepeats times or more while another
+  // sensor has moved by more than 0.3 K since it stood still. (Quantised sensors repeat in a soak,
+  // but then the others stand still too; the nodes are coupled too tightly for one to stay put
+  // alone.)
   for (int i = 0; i < n_; ++i) {
     const auto ui = static_cast<std::size_t>(i);
     if (!std::isfinite(y[i])) continue;
@@ -107,7 +113,7 @@ void KalmanT4Estimator::detectStuck(const Eigen::VectorXd& y) {
       continue;
     }
     ++same_count_[ui];
-    if (stuck_[ui] || same_count_[ui] < 10) continue;
+    if (stuck_[ui] || same_count_[ui] < kStuckRepeats) continue;
     double moved = 0.0;
     for (int j = 0; j < n_; ++j) {
       if (j != i && std::isfinite(y[j]) && std::isfinite(anchor_[ui][j]))
@@ -183,6 +189,7 @@ const KalmanT4Estimator::Discrete& KalmanT4Estimator::discreteAt(double pressure
   a.topLeftCorner(n_, n_) = payload.a;
   a.block(0, n_, n_, 1) = payload.b.col(1);  // T4, now a state
   a(n_, n_ + 1) = 1.0;
+  if (settings_.rate_decay_s > 0.0) a(n_ + 1, n_ + 1) = -1.0 / settings_.rate_decay_s;
   for (std::size_t j = 0; j < settings_.bias_nodes.size(); ++j) {
     const int node = settings_.bias_nodes[j];
     a(node, n_ + 2 + static_cast<int>(j)) = 1.0 / prm.capacity_j_per_k[node];

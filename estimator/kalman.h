@@ -4,7 +4,7 @@
 ///
 ///     x = [T_0 .. T_{N-1}, T4, r, b_1 .. b_M, eta]
 ///     dT_i/dt = (1/c_i) [ -sum_j L_ij T_j + f(p) g_i4 (T4 - T_i) + [i = h] eta u + b_i ] + w_i
-///     dT4/dt = r,   dr/dt = w_r,   db_i/dt = w_b,   deta/dt = w_eta,
+///     dT4/dt = r,   dr/dt = -r / tau_r + w_r,   db_i/dt = w_b,   deta/dt = w_eta,
 ///
 /// with the air conductances scaled by pressure, f(p) the model's AirLaw (an identified model
 /// carries one; else (p / 101.325 kPa)^n with the settings' pressure_exponent), white

@@ -149,7 +149,9 @@ struct Scenario {
 };
 
 Scenario scenario(double rate, double reported, double bias0, int fail_at, int steps) {
-  KalmanT4Estimator model(ThermalModel::paperTable3(), plain(), 1.0);
+  auto ramp = plain();
+  ramp.rate_decay_s = 0.0;  // the truth's ramp runs on (the filter's rate would relax)
+  KalmanT4Estimator model(ThermalModel::paperTable3(), ramp, 1.0);
   const auto d = model.discreteAt(101.325);
   Eigen::VectorXd x = Eigen::VectorXd::Zero(8);
   x.head(5).setConstant(20.0);
@@ -276,6 +278,58 @@ TEST(Kalman, TheTwoModeFilterBeatsEitherOfItsModesAloneOnRampsAndSoaks) {
   EXPECT_GT(manoeuvre_after_corner, 0.5);
   EXPECT_LT(manoeuvre_in_soak, 0.2);
   ASSERT_EQ(b.modeProbabilities().size(), 1u);
+}
+
+// The rate that relaxes (rate_decay_s, a Singer model) on the same air: after the 60 K fall the
+// filter whose rate never relaxes carries the ramp on past the corner until the slow readings
+// object; with the rate relaxing over 300 s it overshoots less and settles sooner. The price is
+// a long slow ramp, which the relaxing rate must be told again and again: there it lags more.
+// (Off by default for that reason.)
+TEST(Kalman, ARateThatRelaxesOvershootsTheCornerLessAndLagsALongRampMore) {
+  const auto model = ThermalModel::paperTable3();
+  KalmanSettings holds;
+  holds.pressure_exponent = 0.0;
+  holds.rate_decay_s = 0.0;
+  KalmanSettings relaxes = holds;
+  relaxes.rate_decay_s = 300.0;
+  auto air = [](int k) {
+    if (k < 600) return 20.0;
+    if (k < 660) return 20.0 - (k - 600);
+    if (k < 1500) return -40.0;
+    return -40.0 + 0.05 * (k - 1500);
+  };
+  KalmanT4Estimator truth_model(model, plain(holds), 1.0);
+  const auto d = truth_model.discreteAt(101.325);
+  Eigen::VectorXd x = Eigen::VectorXd::Zero(8);
+  x.head(5).setConstant(20.0);
+  std::mt19937_64 rng(3);
+  std::normal_distribution<double> normal;
+  KalmanT4Estimator a(model, holds, 1.0), b(model, relaxes, 1.0);
+  double over_a = 0.0, over_b = 0.0, se_corner_a = 0.0, se_corner_b = 0.0, se_ramp_a = 0.0,
+         se_ramp_b = 0.0;
+  for (int k = 0; k < 2700; ++k) {
+    x[4] = air(k);
+    Eigen::VectorXd y = x.head(4);
+    for (int i = 0; i < 4; ++i) y[i] = std::round((y[i] + 0.1 * normal(rng)) * 16.0) / 16.0;
+    const double ea = a.step(0.0, y, 101.325) - x[4];
+    const double eb = b.step(0.0, y, 101.325) - x[4];
+    if (k >= 660 && k < 1500) {
+      over_a = std::max(over_a, -ea);  // below -40 °C: past the corner
+      over_b = std::max(over_b, -eb);
+      se_corner_a += ea * ea;
+      se_corner_b += eb * eb;
+    }
+    if (k >= 1800) {
+      se_ramp_a += ea * ea;
+      se_ramp_b += eb * eb;
+    }
+    x = d.phi * x;
+  }
+  // Seed 3: overshoot 25.2 -> 23.2 K, squared error over the corner and soak 0.84x, over the
+  // climb 3x. A modest gain at 1 s frames and full pressure (the suite's figures: section 8.6).
+  EXPECT_LT(over_b, over_a - 1.0) << over_b << " " << over_a;
+  EXPECT_LT(se_corner_b, 0.9 * se_corner_a) << se_corner_b << " " << se_corner_a;
+  EXPECT_GT(se_ramp_b, 2.0 * se_ramp_a) << se_ramp_b << " " << se_ramp_a;
 }
 
 // Two minutes without frames while the air ramps down 3 K a minute: told nothing was measured
