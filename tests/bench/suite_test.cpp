@@ -47,6 +47,32 @@ TEST(Suite, EveryScenarioRunsOnEveryPayloadPeriodAndEstimatorWithTheBaselinesBes
   }
 }
 
+// The seeds' air laws spread over their ranges: three seeds, three different laws, at 20 kPa
+// some above the estimator's own law (p/p0)^0.317 and some below it. (A seeded pseudo-random
+// draw once gave seeds 1-3 one law, 14 % above ours, three times.)
+TEST(Suite, TheSeedsAirLawsLieOnBothSidesOfTheEstimatorsLaw) {
+  const auto& r = fullSuite();
+  std::map<std::uint64_t, std::pair<double, double>> laws;
+  for (const auto& s : r.scores) laws[s.seed] = {s.floor, s.exponent};
+  ASSERT_EQ(laws.size(), 3u);
+  const double x = 20.0 / 101.325, ours = std::pow(x, 0.317);
+  int above = 0, below = 0;
+  std::set<double> floors;
+  for (const auto& [seed, law] : laws) {
+    const auto [f, n] = law;
+    EXPECT_GE(f, 0.2);
+    EXPECT_LE(f, 0.4);
+    EXPECT_GE(n, 0.4);
+    EXPECT_LE(n, 0.6);
+    floors.insert(f);
+    const double ratio = (f + (1.0 - f) * std::pow(x, n)) / ours;
+    (ratio > 1.0 ? above : below) += 1;
+  }
+  EXPECT_EQ(floors.size(), 3u);
+  EXPECT_GE(above, 1);
+  EXPECT_GE(below, 1);
+}
+
 // Bounds of issue #14 that the estimator meets today, on every seed: they must keep holding
 // (a change that breaks one is a regression). The ones it does not meet yet are listed in
 // docs/estimator.md section 8 with their figures.
@@ -70,6 +96,18 @@ TEST(Suite, TheBoundsMetTodayKeepHolding) {
       {"Dropouts + gap", 0.05, 1.0, "finite >= 1"},
       {"Heater open", 0.05, 4.0, "flagged after (any)"},
       {"Heater open", 0.05, 1.0, "flagged after (any)"},
+      // Since the laws spread over their ranges (Halton draws; December 2026), with a margin.
+      {"Test I", 0.2, 4.0, "RMSE <= 8 K"},
+      {"Test I", 0.2, 1.0, "mean RMSE <= 5 K"},
+      {"Test II", 0.2, 4.0, "RMSE <= 8 K"},
+      {"Test III", 0.2, 1.0, "RMSE <= 8 K"},
+      {"Test III", 0.05, 4.0, "slope >= 0.95"},
+      {"Test I", 0.05, 4.0, "rts RMSE <= 0.5 x live"},
+      {"Test II", 0.05, 4.0, "rts RMSE <= 0.5 x live"},
+      {"Test III", 0.05, 4.0, "rts RMSE <= 0.5 x live"},
+      {"T3 stuck", 0.05, 4.0, "rts RMSE <= 0.5 x live"},
+      {"Dropouts + gap", 0.05, 4.0, "rts RMSE <= 0.5 x live"},
+      {"Dropouts + gap", 0.05, 1.0, "rts RMSE <= 0.5 x live"},
   };
   const auto& r = fullSuite();
   for (const auto& [scenario, spread, period, bound] : held) {
