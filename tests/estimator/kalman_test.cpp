@@ -228,10 +228,43 @@ TEST(Kalman, HeatTheModelDoesNotKnowIsFlaggedOnItsNode) {
       << ::testing::PrintToString(flags);
 }
 
-// The two-mode filter (IMM) on air that soaks, falls 60 K in a minute, soaks, then climbs slowly:
-// the truth from the filter's own model with the air set by hand, readings noisy (0.1 K) and
-// quantised. Neither single model does as well: the quiet one is late at the corners, the quick
-// one noisy in between; and the manoeuvre mode takes over at a corner and lets go in a soak.
+// Air that soaks, falls 60 K in a minute, soaks, then climbs slowly, 2700 s at 1 s: the truth
+// from the filter's own model with the air set by hand, readings noisy (0.1 K) and quantised.
+struct AirFlight {
+  std::vector<Eigen::VectorXd> readings;
+  std::vector<double> air;
+};
+
+AirFlight soakFallSoakClimb(const ThermalModel& model, std::uint64_t seed) {
+  auto air = [](int k) {
+    if (k < 600) return 20.0;
+    if (k < 660) return 20.0 - (k - 600);
+    if (k < 1500) return -40.0;
+    return -40.0 + 0.05 * (k - 1500);
+  };
+  KalmanSettings physics;
+  physics.pressure_exponent = 0.0;
+  KalmanT4Estimator truth_model(model, plain(physics), 1.0);
+  const auto d = truth_model.discreteAt(101.325);
+  Eigen::VectorXd x = Eigen::VectorXd::Zero(8);
+  x.head(5).setConstant(20.0);
+  std::mt19937_64 rng(seed);
+  std::normal_distribution<double> normal;
+  AirFlight out;
+  for (int k = 0; k < 2700; ++k) {
+    x[4] = air(k);
+    Eigen::VectorXd y = x.head(4);
+    for (int i = 0; i < 4; ++i) y[i] = std::round((y[i] + 0.1 * normal(rng)) * 16.0) / 16.0;
+    out.readings.push_back(y);
+    out.air.push_back(x[4]);
+    x = d.phi * x;
+  }
+  return out;
+}
+
+// The two-mode filter (IMM) on air that soaks, falls 60 K in a minute, soaks, then climbs slowly
+// (soakFallSoakClimb). Neither single model does as well: the quiet one is late at the corners, the
+// quick one noisy in between; and the manoeuvre mode takes over at a corner and lets go in a soak.
 TEST(Kalman, TheTwoModeFilterBeatsEitherOfItsModesAloneOnRampsAndSoaks) {
   const auto model = ThermalModel::paperTable3();
   KalmanSettings imm;
@@ -240,28 +273,16 @@ TEST(Kalman, TheTwoModeFilterBeatsEitherOfItsModesAloneOnRampsAndSoaks) {
   quiet.manoeuvre_rate_noise_k2_per_s3 = 0.0;
   quick.rate_noise_k2_per_s3 = imm.manoeuvre_rate_noise_k2_per_s3;
   quick.manoeuvre_rate_noise_k2_per_s3 = 0.0;
-  auto air = [](int k) {
-    if (k < 600) return 20.0;
-    if (k < 660) return 20.0 - (k - 600);
-    if (k < 1500) return -40.0;
-    return -40.0 + 0.05 * (k - 1500);
-  };
-  KalmanT4Estimator truth_model(model, plain(quiet), 1.0);
-  const auto d = truth_model.discreteAt(101.325);
-  Eigen::VectorXd x = Eigen::VectorXd::Zero(8);
-  x.head(5).setConstant(20.0);
-  std::mt19937_64 rng(3);
-  std::normal_distribution<double> normal;
+  const auto flight = soakFallSoakClimb(model, 3);
   KalmanT4Estimator a(model, imm, 1.0), b(model, quiet, 1.0), c(model, quick, 1.0);
   double se_imm = 0.0, se_quiet = 0.0, se_quick = 0.0;
   double manoeuvre_after_corner = 0.0, manoeuvre_in_soak = 1.0;
-  for (int k = 0; k < 2700; ++k) {
-    x[4] = air(k);
-    Eigen::VectorXd y = x.head(4);
-    for (int i = 0; i < 4; ++i) y[i] = std::round((y[i] + 0.1 * normal(rng)) * 16.0) / 16.0;
-    const double ea = a.step(0.0, y, 101.325) - x[4];
-    const double eb = b.step(0.0, y, 101.325) - x[4];
-    const double ec = c.step(0.0, y, 101.325) - x[4];
+  for (int k = 0; k < static_cast<int>(flight.air.size()); ++k) {
+    const auto& y = flight.readings[static_cast<std::size_t>(k)];
+    const double t4 = flight.air[static_cast<std::size_t>(k)];
+    const double ea = a.step(0.0, y, 101.325) - t4;
+    const double eb = b.step(0.0, y, 101.325) - t4;
+    const double ec = c.step(0.0, y, 101.325) - t4;
     if (k >= 300) {
       se_imm += ea * ea;
       se_quiet += eb * eb;
@@ -270,7 +291,6 @@ TEST(Kalman, TheTwoModeFilterBeatsEitherOfItsModesAloneOnRampsAndSoaks) {
     if (k >= 600 && k < 700)
       manoeuvre_after_corner = std::max(manoeuvre_after_corner, a.modeProbabilities()[1]);
     if (k == 1400) manoeuvre_in_soak = a.modeProbabilities()[1];
-    x = d.phi * x;
   }
   // Seeds 3-6: 0.06 of the quiet model's squared error, 0.62-0.78 of the quick one's.
   EXPECT_LT(se_imm, 0.5 * se_quiet) << se_imm << " " << se_quiet;
@@ -292,27 +312,15 @@ TEST(Kalman, ARateThatRelaxesOvershootsTheCornerLessAndLagsALongRampMore) {
   holds.rate_decay_s = 0.0;
   KalmanSettings relaxes = holds;
   relaxes.rate_decay_s = 300.0;
-  auto air = [](int k) {
-    if (k < 600) return 20.0;
-    if (k < 660) return 20.0 - (k - 600);
-    if (k < 1500) return -40.0;
-    return -40.0 + 0.05 * (k - 1500);
-  };
-  KalmanT4Estimator truth_model(model, plain(holds), 1.0);
-  const auto d = truth_model.discreteAt(101.325);
-  Eigen::VectorXd x = Eigen::VectorXd::Zero(8);
-  x.head(5).setConstant(20.0);
-  std::mt19937_64 rng(3);
-  std::normal_distribution<double> normal;
+  const auto flight = soakFallSoakClimb(model, 3);
   KalmanT4Estimator a(model, holds, 1.0), b(model, relaxes, 1.0);
   double over_a = 0.0, over_b = 0.0, se_corner_a = 0.0, se_corner_b = 0.0, se_ramp_a = 0.0,
          se_ramp_b = 0.0;
-  for (int k = 0; k < 2700; ++k) {
-    x[4] = air(k);
-    Eigen::VectorXd y = x.head(4);
-    for (int i = 0; i < 4; ++i) y[i] = std::round((y[i] + 0.1 * normal(rng)) * 16.0) / 16.0;
-    const double ea = a.step(0.0, y, 101.325) - x[4];
-    const double eb = b.step(0.0, y, 101.325) - x[4];
+  for (int k = 0; k < static_cast<int>(flight.air.size()); ++k) {
+    const auto& y = flight.readings[static_cast<std::size_t>(k)];
+    const double t4 = flight.air[static_cast<std::size_t>(k)];
+    const double ea = a.step(0.0, y, 101.325) - t4;
+    const double eb = b.step(0.0, y, 101.325) - t4;
     if (k >= 660 && k < 1500) {
       over_a = std::max(over_a, -ea);  // below -40 °C: past the corner
       over_b = std::max(over_b, -eb);
@@ -323,7 +331,6 @@ TEST(Kalman, ARateThatRelaxesOvershootsTheCornerLessAndLagsALongRampMore) {
       se_ramp_a += ea * ea;
       se_ramp_b += eb * eb;
     }
-    x = d.phi * x;
   }
   // Seed 3: overshoot 25.2 -> 23.2 K, squared error over the corner and soak 0.84x, over the
   // climb 3x. A modest gain at 1 s frames and full pressure (the suite's figures: section 8.6).
