@@ -48,8 +48,10 @@ SuiteCalibration twinCalibration(const estimator::ThermalModel& prior,
           checkHeldOut(result, prior.parameters(), options.pressure_exponent, runs, {}).record;
       estimator::EstimatorSettings start;
       start.name = "kalman";
+      // With the two runs it was identified on as the recorded runs, as `calibrate` does: they
+      // enter the cost and the refusal rule.
       const auto tuned =
-          tuneOnSuite(out.model, record, start, {}, *tune, [](const std::string&) {});
+          tuneOnSuite(out.model, record, start, runs, *tune, [](const std::string&) {});
       out.kalman = tuned.settings.kalman;
     }
     return out;

@@ -20,8 +20,8 @@ std::vector<estimator::IdentificationRun> twinCalibrationRuns(
     const estimator::ThermalParameters& truth, const twin::TwinConfig& payload);
 
 /// With `tune`, the Kalman filter is then tuned on the suite too (bench/suite_tune.h), flown by
-/// payloads drawn from the fit (tvac-bench calibrate's second step); a refused tune keeps the
-/// default settings.
+/// payloads drawn from the fit, plus the two calibration runs as recorded runs (tvac-bench
+/// calibrate's second step); a refused tune keeps the default settings.
 SuiteCalibration twinCalibration(const estimator::ThermalModel& prior,
                                  const estimator::IdentificationOptions& options = {},
                                  std::optional<SuiteTuneOptions> tune = std::nullopt);
