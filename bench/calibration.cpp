@@ -14,6 +14,7 @@ HeldOutCheck checkHeldOut(const estimator::IdentificationResult& result,
   for (const auto& r : fit) record.runs.push_back(r.name);
   for (const auto& r : holdout) record.holdout.push_back(r.name);
   record.law = result.law_choice;
+  if (result.laws.size() > 1) record.other_law = result.laws[1].law;
   for (const auto& e : result.estimates)
     record.parameters.push_back({e.name, e.start, e.value, e.sd, e.flag});
   const auto nodes = static_cast<int>(prior.node_names.size());

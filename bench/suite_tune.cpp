@@ -29,7 +29,10 @@ std::string between(const std::string& s, const std::string& prefix) {
 estimator::ThermalParameters drawFromFit(const estimator::ThermalParameters& fitted,
                                          const estimator::FitRecord& fit, std::uint64_t seed) {
   auto p = fitted;
-  auto law = p.air_law.value_or(estimator::AirLaw{});
+  // Every second payload flies the form of the law identify did not choose (as fitted), the
+  // others the chosen one drawn with its sds: the law's form is uncertain too.
+  const bool other_form = fit.other_law && seed % 2 == 0;
+  auto law = other_form ? *fit.other_law : p.air_law.value_or(estimator::AirLaw{});
   std::mt19937_64 rng(seed * 0x9e3779b97f4a7c15ULL + 0x2545f4914f6cdd1dULL);
   std::normal_distribution<double> normal;
   for (const auto& q : fit.parameters) {
@@ -37,9 +40,9 @@ estimator::ThermalParameters drawFromFit(const estimator::ThermalParameters& fit
     const double z = normal(rng);
     const double rel = q.value > 0.0 ? q.sd / q.value : 0.0;
     if (q.name.rfind("n (", 0) == 0) {
-      law.exponent = std::clamp(law.exponent + q.sd * z, 0.0, 2.0);
+      if (!other_form) law.exponent = std::clamp(law.exponent + q.sd * z, 0.0, 2.0);
     } else if (q.name.rfind("f (", 0) == 0) {
-      law.floor = std::clamp(law.floor + q.sd * z, 0.0, 1.0);
+      if (!other_form) law.floor = std::clamp(law.floor + q.sd * z, 0.0, 1.0);
     } else if (const auto c = nodeNamed(p, between(q.name, "c ")); c >= 0) {
       p.capacity_j_per_k[c] *= std::exp(rel * z);
     } else if (const auto a = nodeNamed(p, between(q.name, "g4 ")); a >= 0) {

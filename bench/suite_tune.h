@@ -48,7 +48,8 @@ struct SuiteTuneResult {
 
 /// A payload drawn from a fit's uncertainty: each fitted capacity and conductance log-normal
 /// with the fit's relative sd, the law's exponent and floor normal with theirs (within their
-/// ranges). Parameters the record does not name stay as they are.
+/// ranges); with even seeds, when the record has the form identify did not choose, that law
+/// as fitted instead. Parameters the record does not name stay as they are.
 estimator::ThermalParameters drawFromFit(const estimator::ThermalParameters& fitted,
                                          const estimator::FitRecord& fit, std::uint64_t seed);
 

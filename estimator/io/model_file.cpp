@@ -25,11 +25,16 @@ constexpr Range kFloor{0.0, 1.0, ""};
 constexpr Range kRmse{0.0, 1e4, "K"};
 
 FitRecord parseFit(const toml::Table& t, const std::map<std::string, int>& nodes) {
-  t.rejectUnknownKeys({"runs", "holdout", "law", "parameter", "node"});
+  t.rejectUnknownKeys({"runs", "holdout", "law", "other_law", "parameter", "node"});
   FitRecord fit;
   if (t.has("runs")) fit.runs = t.stringArray("runs");
   if (t.has("holdout")) fit.holdout = t.stringArray("holdout");
   fit.law = t.optionalString("law").value_or("");
+  if (const auto other = t.optionalTable("other_law")) {
+    other->rejectUnknownKeys({"exponent", "floor"});
+    fit.other_law = AirLaw{other->number("exponent", kExponent),
+                           other->optionalNumber("floor", kFloor).value_or(0.0)};
+  }
   for (const auto& q : t.tableArray("parameter")) {
     q.rejectUnknownKeys({"name", "prior", "value", "sd", "flag"});
     fit.parameters.push_back({q.string("name"), q.number("prior"), q.number("value"),
@@ -177,6 +182,11 @@ std::string formatModelFile(const ModelFile& file) {
     out << "[fit]\nruns = " << stringArray(fit->runs) << "\n"
         << "holdout = " << stringArray(fit->holdout) << "\n"
         << "law = " << toml::quote(fit->law) << "\n";
+    if (const auto& other = fit->other_law) {
+      out << "\n[fit.other_law]                # the form not chosen, as fitted\n"
+          << "exponent = " << exactText(other->exponent) << "\n"
+          << "floor = " << exactText(other->floor) << "\n";
+    }
     for (const auto& q : fit->parameters) {
       out << "\n[[fit.parameter]]\nname = " << toml::quote(q.name) << "\n"
           << "prior = " << exactText(q.prior) << "\nvalue = " << exactText(q.value) << "\n"

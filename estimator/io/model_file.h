@@ -17,6 +17,10 @@ struct FitRecord {
   std::vector<std::string> runs;     ///< fitted on
   std::vector<std::string> holdout;  ///< validated on
   std::string law;                   ///< which air law was chosen, and why
+  /// The form identify did not choose, as it was fitted (its floor and exponent): the suite's
+  /// tune flies some of its payloads with it, so that the settings do not trust the chosen
+  /// form more than the evidence does.
+  std::optional<AirLaw> other_law;
   struct Parameter {
     std::string name;  ///< as identify prints it, e.g. "g4 surface (W/K)"
     double prior = 0.0, value = 0.0;

@@ -321,6 +321,35 @@ TEST(SuiteTune, PayloadsAreDrawnFromTheFitsUncertainty) {
   EXPECT_EQ(drawFromFit(p, fit, 7).capacity_j_per_k, drawFromFit(p, fit, 7).capacity_j_per_k);
 }
 
+// With the form identify did not choose in the record, every second payload flies that law as it
+// was fitted, the others the chosen law drawn with its sd: the law's form is uncertain too.
+TEST(SuiteTune, EverySecondPayloadFliesTheLawsOtherForm) {
+  auto p = estimator::ThermalModel::paperTable3().parameters();
+  p.air_law = estimator::AirLaw{0.3, 0.0};
+  estimator::FitRecord fit;
+  fit.parameters = {{"n (pressure exponent)", 0.3, 0.3, 0.05, ""},
+                    {"c surface (J/K)", 381, 381, 0.1 * 381, ""}};
+  fit.other_law = estimator::AirLaw{0.45, 0.3};
+  int other = 0, chosen = 0;
+  for (std::uint64_t k = 1; k <= 40; ++k) {
+    const auto d = drawFromFit(p, fit, k);
+    ASSERT_TRUE(d.air_law.has_value());
+    if (k % 2 == 0) {
+      EXPECT_EQ(*d.air_law, *fit.other_law);
+      ++other;
+    } else {
+      EXPECT_EQ(d.air_law->floor, 0.0);
+      EXPECT_NE(d.air_law->exponent, 0.3);  // drawn with its sd
+      ++chosen;
+    }
+    EXPECT_NE(d.capacity_j_per_k[3], 381.0);  // the other parameters are drawn either way
+  }
+  EXPECT_EQ(other, 20);
+  EXPECT_EQ(chosen, 20);
+  fit.other_law.reset();
+  EXPECT_EQ(drawFromFit(p, fit, 2).air_law->floor, 0.0);
+}
+
 // The rules of tuning on the suite: a heat-bias noise below its physical floor starts at the
 // floor (and says so), J never ends above its start, the rows are each scenario before and
 // after, and a result that does not clear the refusal margin keeps the start (here a margin no

@@ -74,6 +74,7 @@ TEST(ModelFile, AnIdentifiedModelKeepsItsAirLawAndItsFit) {
   fit.runs = {"test1.csv", "rec.db:3"};
   fit.holdout = {"test2.csv"};
   fit.law = "radiative floor (BIC -1 against 2)";
+  fit.other_law = AirLaw{0.3170000000000001, 0.0};
   fit.parameters = {{"c heater (J/K)", 1.28, 1.3456789, 0.0123, ""},
                     {"g4 heater (W/K)", 2.63e-4, 2.1e-4, 3.3e-4, "sd larger than its value"},
                     {"f (radiative floor)", 0.2, 0.27, std::nan(""), "sd unknown"}};
@@ -90,6 +91,8 @@ TEST(ModelFile, AnIdentifiedModelKeepsItsAirLawAndItsFit) {
   EXPECT_EQ(b.runs, fit.runs);
   EXPECT_EQ(b.holdout, fit.holdout);
   EXPECT_EQ(b.law, fit.law);
+  ASSERT_TRUE(b.other_law.has_value());
+  EXPECT_EQ(*b.other_law, *fit.other_law);
   ASSERT_EQ(b.parameters.size(), 3u);
   for (std::size_t i = 0; i < 3; ++i) {
     EXPECT_EQ(b.parameters[i].name, fit.parameters[i].name);
