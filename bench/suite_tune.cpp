@@ -83,7 +83,10 @@ SuiteTuneResult tuneOnSuite(const estimator::ThermalModel& model,
     suite.draw = [&](const estimator::ThermalParameters& m, double, std::uint64_t seed) {
       return drawFromFit(m, *fit, seed);
     };
-    out.payloads = "drawn from the fit's uncertainty (each parameter with its sd)";
+    out.payloads = fit->other_law
+                       ? "drawn from the fit's uncertainty (each parameter with its sd; every "
+                         "second payload with the air law's other form, as fitted)"
+                       : "drawn from the fit's uncertainty (each parameter with its sd)";
   } else {
     suite.spreads = {0.05};
     out.payloads = "drawn ±5 % around the model, the suite's air laws";
