@@ -41,9 +41,9 @@ struct KalmanSettings {
   /// zero with this time constant (dr/dt = -r / tau + w_r, a Singer model). Air in a chamber or
   /// on a flight ramps for minutes and then holds; a rate that never relaxes (0: off) carries a
   /// ramp past its end until the slow readings object, the overshoot at every corner. Off by
-  /// default: it helps a filter with a good model at corners and holds (the suite's oracle and
-  /// calibrated filters gain 0.1-0.7 K) but costs the nominal filter's mean on Test I and II and
-  /// makes a long slow ramp lag, also through a gap (docs/estimator.md, section 8.6).
+  /// default: it helps at corners and holds (the suite's mean 0.3 K better for the nominal, the
+  /// oracle and the calibrated filter) but costs the nominal filter bounds (|MEAN|, t63) and makes
+  /// a long slow ramp lag, also through a gap (docs/estimator.md, section 8.6).
   double rate_decay_s = 0.0;
   /// The heater's efficiency eta (heat delivered = eta * reported power) as a state, a random walk
   /// with this spectral density, 1/s; starts at 1 +- 0.1. A heater that fails while its command is
