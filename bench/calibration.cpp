@@ -16,7 +16,7 @@ HeldOutCheck checkHeldOut(const estimator::IdentificationResult& result,
   record.law = result.law_choice;
   if (result.laws.size() > 1) record.other_law = result.laws[1].law;
   for (const auto& e : result.estimates)
-    record.parameters.push_back({e.name, e.start, e.value, e.sd, e.flag});
+    record.parameters.push_back({e.name, e.start, e.value, e.sd, e.flag, e.correlation});
   const auto nodes = static_cast<int>(prior.node_names.size());
   for (int i = 0; i < nodes; ++i)
     record.nodes.push_back(

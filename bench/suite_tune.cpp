@@ -1,5 +1,6 @@
 #include "bench/suite_tune.h"
 
+#include <Eigen/Cholesky>
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -35,9 +36,32 @@ estimator::ThermalParameters drawFromFit(const estimator::ThermalParameters& fit
   auto law = other_form ? *fit.other_law : p.air_law.value_or(estimator::AirLaw{});
   std::mt19937_64 rng(seed * 0x9e3779b97f4a7c15ULL + 0x2545f4914f6cdd1dULL);
   std::normal_distribution<double> normal;
-  for (const auto& q : fit.parameters) {
-    if (!(std::isfinite(q.sd) && q.sd > 0.0)) continue;
-    const double z = normal(rng);
+  // One standard normal per parameter with an sd, then correlated as the fit's posterior is
+  // (z = L xi, L L^T the correlation over those parameters) when the record has its rows.
+  std::vector<std::size_t> drawn;
+  for (std::size_t k = 0; k < fit.parameters.size(); ++k) {
+    const auto& q = fit.parameters[k];
+    if (std::isfinite(q.sd) && q.sd > 0.0) drawn.push_back(k);
+  }
+  const auto m = static_cast<Eigen::Index>(drawn.size());
+  Eigen::VectorXd xi(m);
+  for (Eigen::Index i = 0; i < m; ++i) xi[i] = normal(rng);
+  Eigen::VectorXd zs = xi;
+  bool rows = m > 0;
+  for (const auto k : drawn)
+    rows = rows && fit.parameters[k].correlation.size() == fit.parameters.size();
+  if (rows) {
+    Eigen::MatrixXd r(m, m);
+    for (Eigen::Index i = 0; i < m; ++i)
+      for (Eigen::Index j = 0; j < m; ++j)
+        r(i, j) = fit.parameters[drawn[static_cast<std::size_t>(i)]]
+                      .correlation[drawn[static_cast<std::size_t>(j)]];
+    const Eigen::LLT<Eigen::MatrixXd> llt(0.5 * (r + r.transpose()));
+    if (llt.info() == Eigen::Success) zs = llt.matrixL() * xi;
+  }
+  for (Eigen::Index d = 0; d < m; ++d) {
+    const auto& q = fit.parameters[drawn[static_cast<std::size_t>(d)]];
+    const double z = zs[d];
     const double rel = q.value > 0.0 ? q.sd / q.value : 0.0;
     if (q.name.rfind("n (", 0) == 0) {
       if (!other_form) law.exponent = std::clamp(law.exponent + q.sd * z, 0.0, 2.0);

@@ -219,6 +219,29 @@ std::vector<std::string> Table::stringArray(std::string_view key) const {
   return out;
 }
 
+std::vector<double> Table::numberArray(std::string_view key, const Range& range) const {
+  const auto* n = asTable(node_).get(key);
+  if (!n) fail(key, "is required (an array of numbers) but missing");
+  const auto* arr = n->as_array();
+  if (!arr) fail(key, std::string("must be an array of numbers, got ") + typeName(*n));
+  std::vector<double> out;
+  for (const auto& item : *arr) {
+    double v = 0.0;
+    if (item.is_integer()) {
+      v = static_cast<double>(item.as_integer()->get());
+    } else if (item.is_floating_point()) {
+      v = item.as_floating_point()->get();
+    } else {
+      fail(key, "must contain only numbers, got " + std::string(typeName(item)));
+    }
+    if (!std::isfinite(v)) fail(key, "must contain only finite numbers");
+    if (!range.contains(v))
+      fail(key, "item " + std::to_string(out.size() + 1) + ": " + range.complaint(v));
+    out.push_back(v);
+  }
+  return out;
+}
+
 std::optional<Table> Table::optionalTable(std::string_view key) const {
   const auto* n = asTable(node_).get(key);
   if (!n) return std::nullopt;

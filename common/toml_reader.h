@@ -36,6 +36,8 @@ class Table {
   std::optional<bool> optionalBool(std::string_view key) const;
   /// A string array such as ["heater", "mainboard"].
   std::vector<std::string> stringArray(std::string_view key) const;
+  /// An array of finite numbers, each within `range` (integers taken as numbers).
+  std::vector<double> numberArray(std::string_view key, const Range& range) const;
 
   std::optional<Table> optionalTable(std::string_view key) const;
   Table table(std::string_view key) const;

@@ -371,7 +371,7 @@ FormFit fitForm(AirLawForm form, const ThermalParameters& base,
   const double s_log = options.prior_sd_log;
   auto add = [&](std::string name, double value) {
     theta.push_back(std::log(value));
-    est.push_back({std::move(name), value, 0.0, 0.0, s_log * value, ""});
+    est.push_back({std::move(name), value, 0.0, 0.0, s_log * value, "", {}});
   };
   for (int i = 0; i < lay.n; ++i)
     add("c " + base.node_names[static_cast<std::size_t>(i)] + " (J/K)", base.capacity_j_per_k[i]);
@@ -385,11 +385,11 @@ FormFit fitForm(AirLawForm form, const ThermalParameters& base,
         base.air_conductance_w_per_k[i]);
   if (lay.fit_n) {
     theta.push_back(n_prior);
-    est.push_back({"n (pressure exponent)", n_prior, 0.0, 0.0, options.exponent_prior_sd, ""});
+    est.push_back({"n (pressure exponent)", n_prior, 0.0, 0.0, options.exponent_prior_sd, "", {}});
   }
   if (lay.fit_floor) {
     theta.push_back(f_prior);
-    est.push_back({"f (radiative floor)", f_prior, 0.0, 0.0, options.floor_prior_sd, ""});
+    est.push_back({"f (radiative floor)", f_prior, 0.0, 0.0, options.floor_prior_sd, "", {}});
   }
   // Each run's initial state: its first readings are noisy (0.1 K), and an error in the slow
   // modes (the payload's mean temperature decays with c3 / g34, over an hour) lasts the whole run;
@@ -492,6 +492,15 @@ FormFit fitForm(AirLawForm form, const ThermalParameters& base,
       if (!(lay.fit_floor && k == lay.modelSize() - 1 && th - lo < tol)) e.flag = "at its bound";
     } else if (!(e.sd <= std::abs(e.value))) {
       e.flag = std::isfinite(e.sd) ? "sd larger than its value" : "sd unknown";
+    }
+    e.correlation.clear();
+    if (have_cov && var > 0.0) {
+      for (int j = 0; j < lay.modelSize(); ++j) {
+        const double vj = c[static_cast<std::size_t>(j * lay.size() + j)];
+        const double r =
+            vj > 0.0 ? c[static_cast<std::size_t>(k * lay.size() + j)] / std::sqrt(var * vj) : 0.0;
+        e.correlation.push_back(std::clamp(r, -1.0, 1.0));
+      }
     }
   }
   out.parameters = unpack(lay, base, theta.data(), fixed);

@@ -69,6 +69,10 @@ struct ParameterEstimate {
   double prior_sd = 0.0;  ///< the prior's, same unit (0: no prior)
   /// "at its bound" or "sd larger than its value" (the data did not pin it), else empty.
   std::string flag;
+  /// This parameter's row of the posterior correlation matrix over the estimates (in the space
+  /// it is fitted in: log for capacities and conductances); empty when the covariance is not
+  /// known.
+  std::vector<double> correlation;
 };
 
 /// One form of the air law as fitted.

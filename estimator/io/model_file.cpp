@@ -36,10 +36,23 @@ FitRecord parseFit(const toml::Table& t, const std::map<std::string, int>& nodes
                            other->optionalNumber("floor", kFloor).value_or(0.0)};
   }
   for (const auto& q : t.tableArray("parameter")) {
-    q.rejectUnknownKeys({"name", "prior", "value", "sd", "flag"});
+    q.rejectUnknownKeys({"name", "prior", "value", "sd", "flag", "correlation"});
     fit.parameters.push_back({q.string("name"), q.number("prior"), q.number("value"),
                               q.optionalNumber("sd", Range{0.0, 1e12, ""}).value_or(std::nan("")),
-                              q.optionalString("flag").value_or("")});
+                              q.optionalString("flag").value_or(""),
+                              q.has("correlation")
+                                  ? q.numberArray("correlation", Range{-1.0, 1.0, ""})
+                                  : std::vector<double>{}});
+  }
+  // A correlation row per parameter, each as long as there are parameters, or none at all.
+  const auto& ps = fit.parameters;
+  for (std::size_t i = 0; i < ps.size(); ++i) {
+    if (!ps[i].correlation.empty() && ps[i].correlation.size() != ps.size()) {
+      t.tableArray("parameter")[i].fail("correlation",
+                                        "has " + std::to_string(ps[i].correlation.size()) +
+                                            " numbers; it needs one per [[fit.parameter]] (" +
+                                            std::to_string(ps.size()) + ")");
+    }
   }
   for (const auto& q : t.tableArray("node")) {
     q.rejectUnknownKeys({"name", "fit_rmse_c", "holdout_rmse_c", "prior_holdout_rmse_c"});
@@ -192,6 +205,12 @@ std::string formatModelFile(const ModelFile& file) {
           << "prior = " << exactText(q.prior) << "\nvalue = " << exactText(q.value) << "\n"
           << (std::isfinite(q.sd) ? "sd = " + exactText(q.sd) + "\n" : "");
       if (!q.flag.empty()) out << "flag = " << toml::quote(q.flag) << "\n";
+      if (!q.correlation.empty()) {
+        out << "correlation = [";
+        for (std::size_t j = 0; j < q.correlation.size(); ++j)
+          out << (j ? ", " : "") << exactText(q.correlation[j]);
+        out << "]\n";
+      }
     }
     for (const auto& q : fit->nodes) {
       out << "\n[[fit.node]]\nname = " << toml::quote(q.name) << "\n"

@@ -26,6 +26,9 @@ struct FitRecord {
     double prior = 0.0, value = 0.0;
     double sd = 0.0;   ///< NaN when the fit could not tell (written as no sd)
     std::string flag;  ///< "at its bound", "sd larger than its value", or empty
+    /// Its row of the fit's correlation matrix over `parameters` (log space for capacities and
+    /// conductances); empty when not known. The suite's tune draws correlated payloads with it.
+    std::vector<double> correlation = {};
   };
   std::vector<Parameter> parameters;
   struct Node {

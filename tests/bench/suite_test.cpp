@@ -350,6 +350,54 @@ TEST(SuiteTune, EverySecondPayloadFliesTheLawsOtherForm) {
   EXPECT_EQ(drawFromFit(p, fit, 2).air_law->floor, 0.0);
 }
 
+// With the fit's correlation rows in the record, the draws are correlated as the posterior is:
+// the sample correlation of two parameters' log draws comes out as the record's (0.9 here, and
+// -0.6 for a third), their spreads still their sds.
+TEST(SuiteTune, PayloadsAreDrawnWithTheFitsCorrelations) {
+  auto p = estimator::ThermalModel::paperTable3().parameters();
+  p.air_law = estimator::AirLaw{0.3, 0.0};
+  estimator::FitRecord fit;
+  fit.parameters = {{"c surface (J/K)", 381, 381, 0.1 * 381, "", {1.0, 0.9, -0.6}},
+                    {"g4 surface (W/K)", 0.0863, 0.0863, 0.2 * 0.0863, "", {0.9, 1.0, -0.6}},
+                    {"n (pressure exponent)", 0.3, 0.3, 0.05, "", {-0.6, -0.6, 1.0}}};
+  const int draws = 4000;
+  std::vector<double> a, b, c;
+  for (int k = 0; k < draws; ++k) {
+    const auto d = drawFromFit(p, fit, static_cast<std::uint64_t>(k) + 1);
+    a.push_back(std::log(d.capacity_j_per_k[3] / 381.0));
+    b.push_back(std::log(d.air_conductance_w_per_k[3] / p.air_conductance_w_per_k[3]));
+    c.push_back(d.air_law->exponent - 0.3);
+  }
+  auto corr = [&](const std::vector<double>& x, const std::vector<double>& y) {
+    double sx = 0, sy = 0, sxy = 0;
+    for (std::size_t i = 0; i < x.size(); ++i) {
+      sx += x[i] * x[i];
+      sy += y[i] * y[i];
+      sxy += x[i] * y[i];
+    }
+    return sxy / std::sqrt(sx * sy);
+  };
+  EXPECT_NEAR(corr(a, b), 0.9, 0.03);
+  EXPECT_NEAR(corr(a, c), -0.6, 0.05);
+  double s_a = 0, s_b = 0;
+  for (int k = 0; k < draws; ++k) {
+    s_a += a[static_cast<std::size_t>(k)] * a[static_cast<std::size_t>(k)];
+    s_b += b[static_cast<std::size_t>(k)] * b[static_cast<std::size_t>(k)];
+  }
+  EXPECT_NEAR(std::sqrt(s_a / draws), 0.1, 0.01);
+  EXPECT_NEAR(std::sqrt(s_b / draws), 0.2, 0.02);
+  // Without the rows the same seeds draw independently.
+  for (auto& q : fit.parameters) q.correlation.clear();
+  a.clear();
+  b.clear();
+  for (int k = 0; k < draws; ++k) {
+    const auto d = drawFromFit(p, fit, static_cast<std::uint64_t>(k) + 1);
+    a.push_back(std::log(d.capacity_j_per_k[3] / 381.0));
+    b.push_back(std::log(d.air_conductance_w_per_k[3] / p.air_conductance_w_per_k[3]));
+  }
+  EXPECT_NEAR(corr(a, b), 0.0, 0.05);
+}
+
 // The rules of tuning on the suite: a heat-bias noise below its physical floor starts at the
 // floor (and says so), J never ends above its start, the rows are each scenario before and
 // after, and a result that does not clear the refusal margin keeps the start (here a margin no

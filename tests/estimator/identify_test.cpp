@@ -9,6 +9,7 @@
 
 #include <gtest/gtest.h>
 
+#include <Eigen/Cholesky>
 #include <cmath>
 #include <cstdio>
 
@@ -91,6 +92,29 @@ TEST(Identify, RecoversTheSimulatedPayloadsParametersAndPredictsAHeldOutRun) {
     EXPECT_GT(result.estimates[k].sd, 0.0);
     EXPECT_LT(result.estimates[k].sd, 0.1 * result.estimates[k].value);
   }
+  // Each estimate carries its row of the posterior correlation: a symmetric matrix with a unit
+  // diagonal, positive definite. A node's capacity and its air link are told apart only by how
+  // fast the node follows the air, so the surface's two come out correlated.
+  const auto m = result.estimates.size();
+  Eigen::MatrixXd r(static_cast<Eigen::Index>(m), static_cast<Eigen::Index>(m));
+  for (std::size_t i = 0; i < m; ++i) {
+    ASSERT_EQ(result.estimates[i].correlation.size(), m) << result.estimates[i].name;
+    for (std::size_t j = 0; j < m; ++j)
+      r(static_cast<Eigen::Index>(i), static_cast<Eigen::Index>(j)) =
+          result.estimates[i].correlation[j];
+  }
+  EXPECT_LT((r - r.transpose()).cwiseAbs().maxCoeff(), 1e-9);
+  EXPECT_LT((r.diagonal().array() - 1.0).abs().maxCoeff(), 1e-9);
+  EXPECT_EQ(Eigen::LLT<Eigen::MatrixXd>(r).info(), Eigen::Success);
+  std::size_t c3 = m, g34 = m;
+  for (std::size_t k = 0; k < m; ++k) {
+    if (result.estimates[k].name == "c surface (J/K)") c3 = k;
+    if (result.estimates[k].name == "g4 surface (W/K)") g34 = k;
+  }
+  ASSERT_LT(c3, m);
+  ASSERT_LT(g34, m);
+  EXPECT_GT(result.estimates[c3].correlation[g34], 0.5);  // 0.97 here
+  EXPECT_NEAR(result.estimates[g34].correlation[c3], result.estimates[c3].correlation[g34], 1e-12);
   std::printf("%s, %d iterations\n", result.solver_report.c_str(), result.iterations);
   for (const auto& e : result.estimates)
     std::printf("%-30s start %9.4f fit %9.4f sd %7.4f\n", e.name.c_str(), e.start, e.value, e.sd);

@@ -75,9 +75,15 @@ TEST(ModelFile, AnIdentifiedModelKeepsItsAirLawAndItsFit) {
   fit.holdout = {"test2.csv"};
   fit.law = "radiative floor (BIC -1 against 2)";
   fit.other_law = AirLaw{0.3170000000000001, 0.0};
-  fit.parameters = {{"c heater (J/K)", 1.28, 1.3456789, 0.0123, ""},
-                    {"g4 heater (W/K)", 2.63e-4, 2.1e-4, 3.3e-4, "sd larger than its value"},
-                    {"f (radiative floor)", 0.2, 0.27, std::nan(""), "sd unknown"}};
+  fit.parameters = {
+      {"c heater (J/K)", 1.28, 1.3456789, 0.0123, "", {1.0, -0.4123456789012345, 0.0}},
+      {"g4 heater (W/K)",
+       2.63e-4,
+       2.1e-4,
+       3.3e-4,
+       "sd larger than its value",
+       {-0.4123456789012345, 1.0, 0.0}},
+      {"f (radiative floor)", 0.2, 0.27, std::nan(""), "sd unknown"}};
   fit.nodes = {{"heater", 0.101, 0.2, 0.3}, {"surface", 0.05, std::nullopt, std::nullopt}};
   const ModelFile f{"identified", "unit test", ThermalModel(p), fit};
   const auto text = formatModelFile(f);
@@ -99,6 +105,23 @@ TEST(ModelFile, AnIdentifiedModelKeepsItsAirLawAndItsFit) {
     EXPECT_EQ(b.parameters[i].prior, fit.parameters[i].prior);
     EXPECT_EQ(b.parameters[i].value, fit.parameters[i].value);
     EXPECT_EQ(b.parameters[i].flag, fit.parameters[i].flag);
+    EXPECT_EQ(b.parameters[i].correlation, fit.parameters[i].correlation);
+  }
+  // A correlation row must have one number per parameter, each within [-1, 1].
+  {
+    auto bad = text;
+    const std::string row = "correlation = [1.0, ";
+    const auto at = bad.find(row);
+    ASSERT_NE(at, std::string::npos) << text;
+    bad.replace(at, row.size(), "correlation = [");
+    try {
+      parseModelFile(bad, "m.toml");
+      ADD_FAILURE() << "a short correlation row was accepted";
+    } catch (const InputError& e) {
+      EXPECT_EQ(e.field(), "fit.parameter[1].correlation") << e.what();
+      EXPECT_NE(std::string(e.what()).find("one per [[fit.parameter]] (3)"), std::string::npos)
+          << e.what();
+    }
   }
   EXPECT_EQ(b.parameters[1].sd, 3.3e-4);
   EXPECT_TRUE(std::isnan(b.parameters[2].sd));
