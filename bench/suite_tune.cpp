@@ -1,6 +1,6 @@
 #include "bench/suite_tune.h"
 
-#include <Eigen/Cholesky>
+#include <Eigen/Eigenvalues>
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -37,7 +37,10 @@ estimator::ThermalParameters drawFromFit(const estimator::ThermalParameters& fit
   std::mt19937_64 rng(seed * 0x9e3779b97f4a7c15ULL + 0x2545f4914f6cdd1dULL);
   std::normal_distribution<double> normal;
   // One standard normal per parameter with an sd, then correlated as the fit's posterior is
-  // (z = L xi, L L^T the correlation over those parameters) when the record has its rows.
+  // (z = V sqrt(L) xi with V L V^T the correlation over those parameters) when the record has
+  // its rows. The eigen-decomposition, not a Cholesky factor: a posterior with a direction the
+  // runs pinned exactly (or a parameter at its bound) is only semidefinite, and a Cholesky
+  // factorisation would fail there and leave the draws independent.
   std::vector<std::size_t> drawn;
   for (std::size_t k = 0; k < fit.parameters.size(); ++k) {
     const auto& q = fit.parameters[k];
@@ -56,8 +59,9 @@ estimator::ThermalParameters drawFromFit(const estimator::ThermalParameters& fit
       for (Eigen::Index j = 0; j < m; ++j)
         r(i, j) = fit.parameters[drawn[static_cast<std::size_t>(i)]]
                       .correlation[drawn[static_cast<std::size_t>(j)]];
-    const Eigen::LLT<Eigen::MatrixXd> llt(0.5 * (r + r.transpose()));
-    if (llt.info() == Eigen::Success) zs = llt.matrixL() * xi;
+    const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(0.5 * (r + r.transpose()));
+    if (eig.info() == Eigen::Success)
+      zs = eig.eigenvectors() * eig.eigenvalues().cwiseMax(0.0).cwiseSqrt().asDiagonal() * xi;
   }
   for (Eigen::Index d = 0; d < m; ++d) {
     const auto& q = fit.parameters[drawn[static_cast<std::size_t>(d)]];

@@ -396,6 +396,19 @@ TEST(SuiteTune, PayloadsAreDrawnWithTheFitsCorrelations) {
     b.push_back(std::log(d.air_conductance_w_per_k[3] / p.air_conductance_w_per_k[3]));
   }
   EXPECT_NEAR(corr(a, b), 0.0, 0.05);
+  // A semidefinite posterior (the two pinned together exactly, so no Cholesky factor exists)
+  // still draws them together, not independently.
+  fit.parameters.resize(2);
+  fit.parameters[0].correlation = {1.0, 1.0};
+  fit.parameters[1].correlation = {1.0, 1.0};
+  a.clear();
+  b.clear();
+  for (int k = 0; k < 400; ++k) {
+    const auto d = drawFromFit(p, fit, static_cast<std::uint64_t>(k) + 1);
+    a.push_back(std::log(d.capacity_j_per_k[3] / 381.0));
+    b.push_back(std::log(d.air_conductance_w_per_k[3] / p.air_conductance_w_per_k[3]));
+  }
+  EXPECT_GT(corr(a, b), 0.999);
 }
 
 // The rules of tuning on the suite: a heat-bias noise below its physical floor starts at the
