@@ -283,6 +283,7 @@ void SimServer::start() {
   for (auto& e : endpoints_) openPty(*e);
   t0_real_s_ = realNow_s();
   started_ = true;
+  serving_ = true;  // from here a lockstep caller may wait for run()
 }
 
 std::vector<std::pair<std::string, std::string>> SimServer::links() const {
@@ -304,10 +305,19 @@ void SimServer::setTime(double t_s) {
   if (wake_[1] >= 0) (void)!::write(wake_[1], &b, 1);
 }
 
-void SimServer::waitUntilServed(double t_s) const {
-  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(2);
-  while (served_s_.load() < t_s && std::chrono::steady_clock::now() < deadline) {
-    std::this_thread::yield();
+bool SimServer::waitUntilServed(double t_s, double watchdog_s) const {
+  std::unique_lock lock(served_mutex_);
+  return served_cv_.wait_for(lock, std::chrono::duration<double>(watchdog_s), [&] {
+    return served_s_.load() >= t_s || !serving_.load();
+  }) && served_s_.load() >= t_s;
+}
+
+void SimServer::advanceTo(double t_s) {
+  setTime(t_s);
+  if (!waitUntilServed(t_s)) {
+    throw std::runtime_error(serving_.load() ? "the simulators did not serve simulated time " +
+                                                   std::to_string(t_s) + " s within a minute"
+                                             : std::string("the simulators have stopped"));
   }
 }
 
@@ -351,6 +361,16 @@ void SimServer::emit(Endpoint& e, std::string bytes, std::string_view request, d
 
 void SimServer::run(const std::atomic<bool>& stop) {
   if (!started_) start();
+  struct Stopped {  // however run() ends, a lockstep waiter is told
+    SimServer& s;
+    ~Stopped() {
+      {
+        std::lock_guard lock(s.served_mutex_);
+        s.serving_ = false;
+      }
+      s.served_cv_.notify_all();
+    }
+  } stopped{*this};
   std::vector<pollfd> fds;
   std::vector<Endpoint*> owners;
   while (!stop.load()) {
@@ -427,7 +447,11 @@ void SimServer::run(const std::atomic<bool>& stop) {
         e.out.pop_front();
       }
     }
-    served_s_.store(now);
+    {
+      std::lock_guard lock(served_mutex_);  // so that a waiter cannot miss the notification
+      served_s_.store(now);
+    }
+    served_cv_.notify_all();
     fds.clear();
     owners.clear();
     fds.push_back({wake_[0], POLLIN, 0});

@@ -6,8 +6,10 @@
 /// instruments over their pseudo-terminals (and may set the stop flag).
 
 #include <atomic>
+#include <condition_variable>
 #include <map>
 #include <memory>
+#include <mutex>
 #include <random>
 #include <string>
 #include <thread>
@@ -96,9 +98,14 @@ class SimServer {
   /// With manual_clock: moves simulated time to t_s (never backwards). Thread-safe; the
   /// simulators see it before they answer the next request.
   void setTime(double t_s);
-  /// With manual_clock: waits (up to 2 s real) until the simulators have caught up with t_s and
-  /// written everything due by then (telemetry frames, streams).
-  void waitUntilServed(double t_s) const;
+  /// With manual_clock: waits until the simulators have caught up with t_s and written
+  /// everything due by then (telemetry frames, streams). False if that took longer than
+  /// `watchdog_s` real seconds, or the server stopped: it is not waiting for anything slow,
+  /// only for its own thread to be scheduled.
+  bool waitUntilServed(double t_s, double watchdog_s = 60.0) const;
+  /// Lockstep (DESIGN.md, "Time"): setTime(t_s), then waitUntilServed(t_s). Throws
+  /// std::runtime_error when the simulators do not serve it (stopped, or stuck past the watchdog).
+  void advanceTo(double t_s);
 
  private:
   struct Endpoint;
@@ -112,6 +119,9 @@ class SimServer {
   double t0_real_s_ = 0.0;
   std::atomic<double> manual_time_s_{0.0};
   std::atomic<double> served_s_{-1.0};
+  std::atomic<bool> serving_{false};
+  mutable std::mutex served_mutex_;
+  mutable std::condition_variable served_cv_;
   std::atomic<double> behind_s_{0.0};
   static constexpr double kMaxPass_s = 60.0;
   int wake_[2] = {-1, -1};  // setTime() wakes the loop through this pipe

@@ -3,10 +3,12 @@
 /// the set points the chamber simulator receives (lag and rate limits), the payload reacting
 /// physically with its own heater controller, the reference probe lagging the air. Time is
 /// simulated: advance() moves it on in fixed steps, so a run is deterministic for a seed and
-/// the same sequence of set points.
+/// the same sequence of set points. Each instrument's noise is a function of the seed, the
+/// instrument (and channel) and the step it is read in, not a draw from one shared generator:
+/// how often and in what order the instruments are asked changes no reading (a retried
+/// request, an instrument served by a thread of its own).
 
 #include <cstdint>
-#include <random>
 
 #include "estimator/thermal_model.h"
 #include "twin/plant.h"
@@ -75,8 +77,11 @@ class World {
   double heater_command_w_ = 0.0, heater_until_s_ = -1.0;
   double load_w_ = 0.0, load_until_s_ = -1.0;
   int load_node_ = 1;
-  std::mt19937_64 rng_;
-  std::normal_distribution<double> normal_{0.0, 1.0};
+  /// A standard normal number fixed by the noise seed, the stream (an instrument's channel)
+  /// and the current step: the same however often it is asked for.
+  double noise(std::uint64_t stream) const;
+  std::uint64_t noise_seed_ = 0;
+  std::uint64_t steps_ = 0;  // whole steps since the start
 };
 
 }  // namespace tvac::sim

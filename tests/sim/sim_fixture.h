@@ -24,11 +24,8 @@ class RunningSim {
 
   /// Simulated time (the options must ask for a manual clock).
   void setTime(double t_s) { sim_.server().setTime(t_s); }
-  /// setTime() and wait until the simulators have served that instant.
-  void advanceTo(double t_s) {
-    sim_.server().setTime(t_s);
-    sim_.server().waitUntilServed(t_s);
-  }
+  /// setTime() and wait until the simulators have served that instant (lockstep).
+  void advanceTo(double t_s) { sim_.server().advanceTo(t_s); }
   std::string link(const std::string& device) const { return sim_.link(device); }
 
  private:
