@@ -75,12 +75,14 @@ struct Running {
 
 }  // namespace
 
-bench::Simulators startSimulators(const bench::Campaign& c, double speed, std::uint64_t seed) {
+bench::Simulators startSimulators(const bench::Campaign& c, const bench::SimulatorTiming& timing,
+                                  std::uint64_t seed) {
   auto running = std::make_shared<Running>();
   running->dir = makeDir();
   sim::SimOptions o;
   o.dir = running->dir;
-  o.speed = speed;
+  o.manual_clock = timing.lockstep;  // lockstep: the bench's clock moves theirs
+  if (!timing.lockstep) o.speed = timing.speed;
   o.world.twin.seed = seed;
   o.payload_rate_hz = 1.0 / c.payload_period_s;
   // Each instrument simulated as the driver the campaign names (a driver with no simulator is
@@ -89,7 +91,12 @@ bench::Simulators startSimulators(const bench::Campaign& c, double speed, std::u
   // The simulated payload is the simulators' own (Table 3 off by up to 20 %, from the seed), not
   // the model the campaign's estimator uses: calibrating that model must not change the payload.
   running->sim = std::make_unique<sim::BackgroundSim>(estimator::ThermalModel::paperTable3(), o);
-  return {running->dir, running};
+  bench::Simulators out{running->dir, running, {}};
+  if (timing.lockstep) {
+    sim::SimServer* server = &running->sim->server();  // lives as long as `running`
+    out.advance = [server](double t_s) { server->advanceTo(t_s); };
+  }
+  return out;
 }
 
 }  // namespace tvac::apps

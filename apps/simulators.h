@@ -15,7 +15,7 @@ namespace tvac::apps {
 
 /// A bench::StartSimulators; throws std::invalid_argument for a driver with no simulator and
 /// std::runtime_error if the folder or a pty cannot be made.
-bench::Simulators startSimulators(const bench::Campaign& campaign, double speed,
-                                  std::uint64_t seed);
+bench::Simulators startSimulators(const bench::Campaign& campaign,
+                                  const bench::SimulatorTiming& timing, std::uint64_t seed);
 
 }  // namespace tvac::apps

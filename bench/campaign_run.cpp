@@ -52,6 +52,29 @@ void guarded(std::ostream& out, F hook) {
   }
 }
 
+/// A run that used fewer samples than its test should have says how many and why.
+void printShortfall(std::ostream& out, const TestOutcome& o) {
+  const std::size_t got = o.samples, want = o.frames_expected;
+  // A frame may still be in flight as the profile ends: one short is no shortfall.
+  if (want > got + 1 || o.frames_missing > 0) {
+    out << "    " << got << " of " << want << " payload frames expected";
+    std::string why;
+    if (o.frames_missing > o.frames_lost_lagging)
+      why += std::to_string(o.frames_missing - o.frames_lost_lagging) + " missing on the link";
+    if (o.frames_lost_lagging > 0) {
+      why += (why.empty() ? "" : ", ") + std::to_string(o.frames_lost_lagging) +
+             " lost while the bench lagged behind its clock";
+    }
+    const std::size_t unseen = want > got + o.frames_missing ? want - got - o.frames_missing : 0;
+    if (unseen > 1) why += (why.empty() ? "" : ", ") + std::to_string(unseen) + " never arrived";
+    out << (why.empty() ? "" : " (" + why + ")") << "\n";
+  }
+  if (o.samples_judged + 1 < got) {
+    out << "    metrics on " << o.samples_judged << " of " << got << " samples ("
+        << got - o.samples_judged << " without a fresh reference reading)\n";
+  }
+}
+
 }  // namespace
 
 int runCampaign(const RunOptions& opt, Control& control, std::ostream& out) {
@@ -101,9 +124,17 @@ int runCampaign(const RunOptions& opt, Control& control, std::ostream& out) {
     if (!opt.start_simulators) {
       throw std::invalid_argument("this program cannot simulate instruments (tvac-bench run can)");
     }
-    simulators = opt.start_simulators(c, opt.speed, opt.seed);
-    clock = std::make_unique<RealClock>(opt.speed);
-    out << "simulators on " << simulators.dir << " at x" << opt.speed << "\n";
+    simulators = opt.start_simulators(c, opt.timing, opt.seed);
+    if (simulators.advance) {
+      clock = std::make_unique<LockstepClock>(simulators.advance, opt.timing.speed);
+      out << "simulators on " << simulators.dir << " in lockstep"
+          << (opt.timing.speed > 0.0 ? ", at most x" + shortText(opt.timing.speed) : std::string())
+          << " (seed " << opt.seed << ")\n";
+    } else {
+      clock = std::make_unique<RealClock>(opt.timing.speed);
+      out << "simulators on " << simulators.dir << " in real time at x" << opt.timing.speed
+          << " (seed " << opt.seed << ")\n";
+    }
   } else {
     clock = std::make_unique<RealClock>(1.0);
   }
@@ -144,8 +175,10 @@ int runCampaign(const RunOptions& opt, Control& control, std::ostream& out) {
         << c.tests[i].profile_spec << ")\n";
     const auto o = seq.runTest(i);
     if (opt.progress_line) out << "\n";
-    out << "  " << runStateName(o.state) << ": " << o.reason << " (" << o.samples
-        << " samples, run " << o.run_id << ")\n";
+    // An invalid run's reason names its verdict ("invalid (overload): ...").
+    out << "  " << (o.state == RunState::kInvalid ? "" : runStateName(o.state) + std::string(": "))
+        << o.reason << " (" << o.samples << " samples, run " << o.run_id << ")\n";
+    printShortfall(out, o);
     for (const auto& l : o.limits) {
       out << "    " << (l.passed ? "pass " : "FAIL ") << l.limit.describe() << ": "
           << fixedText(l.value, 3) << "\n";
@@ -161,6 +194,10 @@ int runCampaign(const RunOptions& opt, Control& control, std::ostream& out) {
     }
     if (o.state == RunState::kError) {
       code = kExitInstrumentError;
+      break;
+    }
+    if (o.state == RunState::kInvalid) {
+      code = kExitOverload;
       break;
     }
   }

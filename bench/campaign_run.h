@@ -1,8 +1,9 @@
 #pragma once
 /// `tvac-bench run`: a campaign from its file to its verdict, optionally on simulators the bench
 /// starts itself. Exit codes (docs/cli.md): 0 every test passed, 4 a test failed its acceptance
-/// limits, 5 aborted (operator or safety), 6 instrument error; a bad campaign file throws
-/// InputError (exit 3) before any instrument is touched.
+/// limits, 5 aborted (operator or safety), 6 instrument error, 7 invalid (overload: a real-time
+/// run that could not keep up with its clock); a bad campaign file throws InputError (exit 3)
+/// before any instrument is touched.
 
 #include <atomic>
 #include <functional>
@@ -20,9 +21,10 @@ inline constexpr int kExitPassed = 0;
 inline constexpr int kExitFailedAcceptance = 4;
 inline constexpr int kExitAborted = 5;
 inline constexpr int kExitInstrumentError = 6;
+inline constexpr int kExitOverload = 7;
 
 /// What --speed may ask: simulated seconds per real second. Whether the machine keeps up is
-/// measured during the run (a run that falls behind its profile ends as an error).
+/// measured during the run (a real-time run that falls behind its profile is invalid).
 inline constexpr Range kSpeedRange{0.01, 5000.0, "x"};
 
 struct RunOptions {
@@ -30,7 +32,9 @@ struct RunOptions {
   bool simulate = false;
   /// How this program starts simulators (it must give one to simulate; bench/simulators.h).
   StartSimulators start_simulators;
-  double speed = 100.0;        ///< with simulate: simulated seconds per real second
+  /// With simulate: lockstep (the default: as fast as the machine allows, reproducible) or real
+  /// time at a speed (DESIGN.md, "Time").
+  SimulatorTiming timing;
   std::uint64_t seed = 1;      ///< with simulate
   bool resume = false;         ///< continue from the first test without a verdict
   std::string db_path;         ///< overrides the campaign's results path

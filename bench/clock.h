@@ -1,6 +1,7 @@
 #pragma once
 /// One clock interface for the bench (DESIGN.md, "Time"): a real monotonic clock, optionally
-/// accelerated to match a simulator's --speed, and a stepped clock for tests.
+/// accelerated to match a simulator's --speed, and a lockstep clock that moves only when the
+/// bench asks it to, taking the simulators with it.
 
 #include <chrono>
 #include <functional>
@@ -15,9 +16,9 @@ class Clock {
   virtual double now_s() const = 0;
   /// Waits until bench time t_s (returns at once if it has passed).
   virtual void sleepUntil(double t_s) = 0;
-  /// Real seconds until bench time t_s (<= 0 once passed); a stepped clock has no real wait.
+  /// Real seconds until bench time t_s (<= 0 once passed); a lockstep clock has no real wait.
   virtual double realSecondsUntil(double t_s) const = 0;
-  /// Real seconds since the clock started. A stepped clock stands for a run at speed 1 and
+  /// Real seconds since the clock started. A lockstep clock stands for a run at speed 1 and
   /// answers its bench time.
   virtual double realNow_s() const = 0;
 };
@@ -46,22 +47,35 @@ class RealClock final : public Clock {
   std::chrono::steady_clock::time_point start_;
 };
 
-/// Moves only when told: sleepUntil() jumps there and calls the hook (a test drives a
-/// simulator's manual clock with it).
-class SteppedClock final : public Clock {
+/// Lockstep (as ArduPilot SITL and Gazebo run): time moves only when the bench has done with
+/// the present. sleepUntil() jumps there and calls `advance`, which moves the simulators' clock
+/// to the same instant and returns once they have served it (their replies and telemetry due by
+/// then written), so a run is as fast as the machine allows, never behind, and reproducible.
+/// With `max_speed` > 0 it also goes no faster than that many bench seconds per real second
+/// (to watch a run): the record is the same, only the pace differs.
+class LockstepClock final : public Clock {
  public:
-  template <typename F>
-  explicit SteppedClock(F&& on_advance) : on_advance_(std::forward<F>(on_advance)) {}
+  explicit LockstepClock(std::function<void(double)> advance, double max_speed = 0.0)
+      : on_advance_(std::move(advance)),
+        max_speed_(max_speed),
+        start_(std::chrono::steady_clock::now()) {}
   double now_s() const override { return t_s_; }
   void sleepUntil(double t_s) override {
     if (t_s > t_s_) t_s_ = t_s;
     on_advance_(t_s_);
+    if (max_speed_ > 0.0) {
+      std::this_thread::sleep_until(start_ +
+                                    std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+                                        std::chrono::duration<double>(t_s_ / max_speed_)));
+    }
   }
   double realSecondsUntil(double) const override { return 0.0; }
   double realNow_s() const override { return t_s_; }
 
  private:
   std::function<void(double)> on_advance_;
+  double max_speed_;
+  std::chrono::steady_clock::time_point start_;
   double t_s_ = 0.0;
 };
 

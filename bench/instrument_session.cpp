@@ -10,7 +10,8 @@ namespace tvac::bench {
 InstrumentSession::InstrumentSession(const Campaign& campaign,
                                      const StartSimulators& start_simulators, double speed)
     : campaign_(campaign) {
-  if (start_simulators) sim_ = start_simulators(campaign_, speed, 1);
+  // The instruments' live readings: the simulators in real time (nobody steps a lockstep clock).
+  if (start_simulators) sim_ = start_simulators(campaign_, SimulatorTiming{false, speed}, 1);
   in_ = makeInstruments(campaign_, sim_.dir);
 }
 

@@ -114,6 +114,16 @@ std::vector<LimitResult> evaluateLimits(
   return out;
 }
 
+std::map<std::string, double> TestOutcome::counts() const {
+  return {{"frames_expected", static_cast<double>(frames_expected)},
+          {"frames", static_cast<double>(samples)},
+          {"frames_missing", static_cast<double>(frames_missing)},
+          {"frames_lost_lagging", static_cast<double>(frames_lost_lagging)},
+          {"samples_judged", static_cast<double>(samples_judged)},
+          {"max_lag_s", max_lag_s},
+          {"stretch", stretch}};
+}
+
 std::vector<record::LimitRecord> limitRecords(const std::vector<LimitResult>& limits) {
   std::vector<record::LimitRecord> out;
   for (const auto& l : limits) {
@@ -169,6 +179,7 @@ struct Sequencer::Impl {
   double lag_s = 0.0;
   bool lag_reported = false;
   std::size_t frames_lost_lagging = 0;
+  double profile_start = -1.0;  // bench time the profile started (after the pre-checks)
 
   static constexpr const char* kDevices[] = {"chamber", "gauge", "reference", "payload"};
 
@@ -265,14 +276,14 @@ struct Sequencer::Impl {
     // loaded machine look like a dead link).
     const double wait_s = std::max(10.0 * s.c_.tick_s, 5.0 * s.c_.payload_period_s);
     const double wait_until = now() + wait_s;
-    const auto real_floor = std::chrono::steady_clock::now() + std::chrono::seconds(2);
+    const double real_floor = real() + 2.0;  // a lockstep clock's real time is its own
     bool got_frame = false;
     while (!got_frame) {
       auto frames = s.in_.payload->read(drivers::Millis(0));
       if (!frames) return "payload: " + frames.error().message;
       got_frame = !frames->empty();
       if (got_frame) break;
-      if (now() >= wait_until && std::chrono::steady_clock::now() >= real_floor) break;
+      if (now() >= wait_until && real() >= real_floor) break;
       if (now() < wait_until) {
         s.clock_.sleepUntil(t0 + now() + s.c_.tick_s);
       } else {
@@ -375,6 +386,7 @@ struct Sequencer::Impl {
         missed = -1;
       } else if (gap > 1) {
         missed = gap - 1;
+        outcome.frames_missing += static_cast<std::size_t>(missed);
         event("fault", "payload: " + std::to_string(missed) + " frame(s) missing");
         // Frames the bench was too late to read are its own fault, not the payload's.
         if (lag_s > std::max(s.c_.tick_s, s.c_.payload_period_s))
@@ -788,6 +800,13 @@ TestOutcome Sequencer::runTest(int index) {
     x.outcome.latency_p50_ms = x.latencyQuantile(0.50);
     x.outcome.latency_p99_ms = x.latencyQuantile(0.99);
     x.outcome.latency_max_ms = x.latency_max_ms;
+    x.outcome.samples_judged = x.outcome.estimate.whole.count;
+    x.outcome.max_lag_s = x.max_lag_s;
+    if (x.profile_start >= 0.0 && c_.payload_period_s > 0.0) {
+      x.outcome.frames_expected = static_cast<std::size_t>(
+          std::floor((x.now() - x.profile_start) / c_.payload_period_s + 1e-9));
+    }
+    rec_.counts(x.run, x.outcome.counts());
     rec_.metrics(x.run, "whole", "raw", x.outcome.raw.whole);
     rec_.metrics(x.run, "whole", "estimate", x.outcome.estimate.whole);
     rec_.metrics(x.run, "settled", "raw", x.outcome.raw.settled);
@@ -828,6 +847,7 @@ TestOutcome Sequencer::runTest(int index) {
   long ticks = 0;
   // The schedule starts with the profile, after the pre-checks: tick k at start + k tick_s.
   const double start = x.now();
+  x.profile_start = start;
   for (long tick = 0;; ++tick) {
     const double t = x.now();
     ticks = tick;
@@ -837,8 +857,10 @@ TestOutcome Sequencer::runTest(int index) {
     x.max_lag_s = std::max(x.max_lag_s, x.lag_s);
     if (!x.lag_reported && x.lag_s > std::max(5.0 * c_.tick_s, 0.02 * (t - start))) {
       x.lag_reported = true;
-      x.event("fault", "the bench is " + Impl::fixed(x.lag_s, 1) +
-                           " s behind its schedule: it cannot follow its clock (lower --speed?)");
+      x.event("fault",
+              "the bench is " + Impl::fixed(x.lag_s, 1) +
+                  " s behind its schedule: it cannot follow its clock (run in lockstep, or "
+                  "at a lower --speed)");
     }
     // read
     x.readInstruments();
@@ -899,13 +921,14 @@ TestOutcome Sequencer::runTest(int index) {
   x.outcome.stretch = stretch;
   x.outcome.frames_lost_lagging = x.frames_lost_lagging;
   if (stretch > kMaxStretch || x.frames_lost_lagging > 0) {
-    const std::string why = "the bench fell behind its clock: the profile took " +
-                            Impl::fixed(100.0 * stretch, 1) + " % longer than it should (at most " +
-                            Impl::fixed(100.0 * kMaxStretch, 0) + " %), " +
-                            std::to_string(x.frames_lost_lagging) +
-                            " payload frame(s) lost while it lagged; lower --speed";
+    const std::string why =
+        "invalid (overload): the bench fell behind its clock: the profile took " +
+        Impl::fixed(100.0 * stretch, 1) + " % longer than it should (at most " +
+        Impl::fixed(100.0 * kMaxStretch, 0) + " %), " + std::to_string(x.frames_lost_lagging) +
+        " payload frame(s) lost while it lagged; run simulations in lockstep "
+        "or at a lower --speed";
     x.event("fault", why);
-    return abortSafely(RunState::kError, why);
+    return abortSafely(RunState::kInvalid, why);
   }
   x.outcome.limits = evaluateLimits(c_, test.profile, x.est_acc.result(), x.companionMetrics());
   bool pass = true;

@@ -109,10 +109,19 @@ struct TestOutcome {
   /// the bench lagged behind its clock.
   double stretch = 0.0;
   std::size_t frames_lost_lagging = 0;
+  /// Payload frames the test's time should have brought (from the profile's start to the run's
+  /// end), and those missing from the payload's sequence (frames_lost_lagging among them).
+  std::size_t frames_expected = 0, frames_missing = 0;
+  /// Samples the metrics judged: those with a fresh reference.
+  std::size_t samples_judged = 0;
+  double max_lag_s = 0.0;  ///< how far the bench lagged behind its schedule at worst
+  /// The counts above as the record keeps them (RunRecord::counts).
+  std::map<std::string, double> counts() const;
 };
 
 /// A run whose profile took longer than this fraction beyond its schedule, or that lost a
-/// payload frame while lagging, ends as an error (docs/campaign.md, "Falling behind").
+/// payload frame while lagging, is invalid (overload), never passed (docs/campaign.md,
+/// "Falling behind").
 inline constexpr double kMaxStretch = 0.02;
 
 /// What a live run tells beyond its record: the lab's telemetry and sync (docs/lab.md). Called

@@ -12,13 +12,26 @@ namespace tvac::bench {
 
 struct Campaign;
 
+/// How the simulators' clock moves (DESIGN.md, "Time").
+struct SimulatorTiming {
+  /// Lockstep: simulated time moves only when the bench's clock does (Simulators::advance), as
+  /// fast as the machine allows and reproducibly. Otherwise real time at `speed`.
+  bool lockstep = true;
+  /// Real time: simulated seconds per real second. Lockstep: at most that many (to watch a run;
+  /// the record is the same), 0 for as fast as the machine allows.
+  double speed = 0.0;
+};
+
 struct Simulators {
   std::string dir;                ///< a link per role: <dir>/chamber, <dir>/gauge, ...
   std::shared_ptr<void> running;  ///< they serve until this is released
+  /// Lockstep only: moves simulated time to t_s and returns once the simulators have served it;
+  /// throws std::runtime_error if they stopped. Empty in real time.
+  std::function<void(double t_s)> advance;
 };
 
-/// Starts the campaign's instruments simulated, at `speed` simulated seconds per real second.
-using StartSimulators =
-    std::function<Simulators(const Campaign& campaign, double speed, std::uint64_t seed)>;
+/// Starts the campaign's instruments simulated.
+using StartSimulators = std::function<Simulators(
+    const Campaign& campaign, const SimulatorTiming& timing, std::uint64_t seed)>;
 
 }  // namespace tvac::bench

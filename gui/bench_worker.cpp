@@ -48,7 +48,11 @@ void RunWorker::join() {
 
 void RunWorker::abort() {
   control_.abort_reason = "operator abort (window)";
-  control_.abort = true;
+  {
+    std::lock_guard lock(pending_mutex_);  // a run waiting for the window sees it
+    control_.abort = true;
+  }
+  pending_cv_.notify_all();
 }
 
 bool RunWorker::start(const bench::RunOptions& base) {
@@ -59,10 +63,8 @@ bool RunWorker::start(const bench::RunOptions& base) {
   running_ = true;
   bench::RunOptions o = base;
   o.progress_line = false;
-  o.on_progress = [this](const bench::Progress& p) {
-    QMetaObject::invokeMethod(
-        this, [this, p] { emit progress(p); }, Qt::QueuedConnection);
-  };
+  const bool lockstep = o.simulate && o.timing.lockstep;
+  o.on_progress = [this, lockstep](const bench::Progress& p) { deliverProgress(p, lockstep); };
   o.on_event = [this](const bench::RunEvent& e) {
     QMetaObject::invokeMethod(
         this, [this, e] { emit event(e); }, Qt::QueuedConnection);
@@ -89,6 +91,30 @@ bool RunWorker::start(const bench::RunOptions& base) {
         this, [this, code, message] { emit finished(code, message); }, Qt::QueuedConnection);
   });
   return true;
+}
+
+void RunWorker::deliverProgress(const bench::Progress& p, bool lockstep) {
+  constexpr int kLockstepAhead = 2, kRealTimeBacklog = 16;
+  {
+    std::unique_lock lock(pending_mutex_);
+    if (lockstep) {
+      pending_cv_.wait(lock, [&] { return pending_ < kLockstepAhead || control_.abort.load(); });
+    } else if (pending_ >= kRealTimeBacklog) {
+      return;
+    }
+    ++pending_;
+  }
+  QMetaObject::invokeMethod(
+      this,
+      [this, p] {
+        emit progress(p);
+        {
+          std::lock_guard lock(pending_mutex_);
+          --pending_;
+        }
+        pending_cv_.notify_all();
+      },
+      Qt::QueuedConnection);
 }
 
 SessionWorker::SessionWorker(QObject* parent) : QObject(parent), thread_([this] { loop(); }) {}

@@ -41,9 +41,16 @@ class RunWorker : public QObject {
 
  private:
   void join();
+  /// Lockstep has no pace of its own: the run waits while the window has more than a couple of
+  /// its progress reports still to draw (it goes as fast as the window, never ahead of it). In
+  /// real time the run never waits for the window: reports it has no time for are skipped.
+  void deliverProgress(const bench::Progress& p, bool lockstep);
   bench::Control control_;
   std::thread thread_;
   std::atomic<bool> running_{false};
+  std::mutex pending_mutex_;
+  std::condition_variable pending_cv_;
+  int pending_ = 0;  // progress reports queued to the GUI thread, not yet drawn
 };
 
 /// A serial queue of instrument jobs on one thread.

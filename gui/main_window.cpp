@@ -175,7 +175,7 @@ void MainWindow::restoreSettings() {
   restoreGeometry(s.value("geometry").toByteArray());
   instruments_->setSimulate(s.value("simulate", true).toBool());
   run_->setSimulate(instruments_->simulate());
-  run_->setSpeed(s.value("speed", 100.0).toDouble());
+  run_->setTiming({s.value("lockstep", true).toBool(), s.value("pace", 0.0).toDouble()});
   tabs_->setCurrentIndex(s.value("tab", 0).toInt());
 }
 
@@ -193,7 +193,8 @@ void MainWindow::closeEvent(QCloseEvent* event) {
   QSettings s;
   s.setValue("geometry", saveGeometry());
   s.setValue("simulate", instruments_->simulate());
-  s.setValue("speed", run_->speed());
+  s.setValue("lockstep", run_->timing().lockstep);
+  s.setValue("pace", run_->timing().speed);
   s.setValue("tab", tabs_->currentIndex());
   event->accept();
 }

@@ -1,5 +1,6 @@
 #include "gui/run_page.h"
 
+#include <QComboBox>
 #include <QDoubleSpinBox>
 #include <QGridLayout>
 #include <QGroupBox>
@@ -57,6 +58,7 @@ RunPage::RunPage(QWidget* parent)
       start_(new QPushButton("Start")),
       pause_(new QPushButton("Pause")),
       abort_(new QPushButton("Abort")),
+      pace_(new QComboBox),
       speed_(new QDoubleSpinBox),
       test_(new QLabel("-")),
       segment_(new QLabel("-")),
@@ -79,10 +81,23 @@ RunPage::RunPage(QWidget* parent)
   start_->setToolTip("Start the campaign (Ctrl+R)");
   pause_->setToolTip("Pause or resume: set points and the profile timer hold (Ctrl+P)");
   abort_->setToolTip("Abort to the safe state (Ctrl+Shift+A)");
-  speed_->setRange(std::max(1.0, bench::kSpeedRange.min), bench::kSpeedRange.max);
-  speed_->setValue(100.0);
-  speed_->setPrefix("simulated x");
-  speed_->setToolTip("With simulated instruments: simulated seconds per real second");
+  pace_->addItems({"lockstep", "real time"});
+  pace_->setToolTip(
+      "With simulated instruments: lockstep (simulated time moves with the bench's ticks: never "
+      "behind, the same record however busy the machine) or the real clock at a speed");
+  speed_->setRange(0.0, bench::kSpeedRange.max);
+  speed_->setDecimals(0);
+  speed_->setValue(0.0);
+  speed_->setPrefix("x");
+  speed_->setSpecialValueText("as fast as it goes");
+  speed_->setToolTip(
+      "Lockstep: at most this many simulated seconds per real second. Real time: exactly this "
+      "many (a machine that cannot keep up makes the run invalid)");
+  connect(pace_, &QComboBox::currentIndexChanged, this, [this](int index) {
+    // Real time needs a speed.
+    speed_->setMinimum(index == 1 ? std::max(1.0, bench::kSpeedRange.min) : 0.0);
+    if (index == 1 && speed_->value() < 1.0) speed_->setValue(100.0);
+  });
 
   t4_->addSeries("T4 reference", QColor(20, 20, 20));
   t4_->addSeries("T4 estimate", QColor(214, 39, 40));
@@ -110,6 +125,7 @@ RunPage::RunPage(QWidget* parent)
   controls->addWidget(start_);
   controls->addWidget(pause_);
   controls->addWidget(abort_);
+  controls->addWidget(pace_);
   controls->addWidget(speed_);
   controls->addStretch(1);
   auto* status = new QGridLayout;
@@ -175,8 +191,14 @@ void RunPage::setCampaign(const QString& path, bool valid) {
   updateButtons();
 }
 
-double RunPage::speed() const { return speed_->value(); }
-void RunPage::setSpeed(double speed) { speed_->setValue(speed); }
+bench::SimulatorTiming RunPage::timing() const {
+  return {pace_->currentIndex() == 0, speed_->value()};
+}
+
+void RunPage::setTiming(const bench::SimulatorTiming& timing) {
+  pace_->setCurrentIndex(timing.lockstep ? 0 : 1);
+  speed_->setValue(timing.speed);
+}
 bool RunPage::running() const { return worker_->running(); }
 QString RunPage::stateText() const { return state_->text(); }
 QString RunPage::metricsText() const { return metrics_->text(); }
@@ -187,6 +209,7 @@ void RunPage::updateButtons() {
   start_->setEnabled(!running && campaign_valid_ && !campaign_path_.isEmpty());
   pause_->setEnabled(running);
   abort_->setEnabled(running);
+  pace_->setEnabled(!running && simulate_);
   speed_->setEnabled(!running && simulate_);
   pause_->setText(worker_->paused() ? "Resume" : "Pause");
 }
@@ -198,7 +221,7 @@ void RunPage::start() {
   o.simulate = simulate_;
   o.start_simulators = start_simulators_;
   o.make_observer = make_observer_;
-  o.speed = speed_->value();
+  o.timing = timing();
   // Reports as the tests end, next to the record, as the command line does.
   reports::reportAsTestsEnd(o, reports::Formats{});
   try {
@@ -340,6 +363,7 @@ void RunPage::onFinished(int code, const QString& message) {
                      : code == 4 ? "finished: a test failed its acceptance limits"
                      : code == 5 ? "aborted"
                      : code == 6 ? "stopped: instrument error"
+                     : code == 7 ? "invalid (overload): the machine could not keep up"
                      : code == 3 ? "not started: the campaign file has a problem"
                                  : "stopped";
   state_->setText(QString("%1 (exit code %2)").arg(what).arg(code));

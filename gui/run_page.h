@@ -9,6 +9,7 @@
 
 #include "bench/campaign_run.h"
 
+class QComboBox;
 class QDoubleSpinBox;
 class QLabel;
 class QPlainTextEdit;
@@ -36,8 +37,10 @@ class RunPage : public QWidget {
   void setObserverMaker(decltype(bench::RunOptions::make_observer) make) {
     make_observer_ = std::move(make);
   }
-  double speed() const;
-  void setSpeed(double speed);
+  /// How simulated instruments keep time: lockstep (the default; `speed` caps it, 0 for as fast
+  /// as it goes) or real time at `speed` (bench/simulators.h).
+  bench::SimulatorTiming timing() const;
+  void setTiming(const bench::SimulatorTiming& timing);
   /// Asks before an abort; tests answer for the operator.
   void setConfirm(std::function<bool(const QString&)> confirm) { confirm_ = std::move(confirm); }
 
@@ -80,6 +83,7 @@ class RunPage : public QWidget {
   RunWorker* worker_;
   std::function<bool(const QString&)> confirm_;
   QPushButton *start_, *pause_, *abort_;
+  QComboBox* pace_;
   QDoubleSpinBox* speed_;
   QLabel *test_, *segment_, *state_, *elapsed_, *metrics_, *verdict_, *links_;
   QTableWidget* limits_;

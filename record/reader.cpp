@@ -343,6 +343,11 @@ RunRecord RecordReader::run(std::int64_t id, Parts parts) const {
     if (r.run.recorded_state == "running" || r.run.recorded_state == "interrupted")
       r.limits_recorded = false;
   }
+  if (parts.metrics && schema_ >= 6) {
+    auto q = query("SELECT name, value FROM run_counts WHERE run_id = ?1 ORDER BY rowid");
+    q.bind(1, id);
+    while (q.step()) r.counts[q.text(0)] = q.real(1);
+  }
   return r;
 }
 

@@ -46,6 +46,8 @@ CREATE TABLE IF NOT EXISTS limits (
   run_id INTEGER NOT NULL REFERENCES runs(id), position INTEGER NOT NULL,
   description TEXT NOT NULL, metric TEXT NOT NULL, scope TEXT NOT NULL, segment TEXT,
   min REAL, max REAL, value REAL, passed INTEGER NOT NULL);
+CREATE TABLE IF NOT EXISTS run_counts (
+  run_id INTEGER NOT NULL REFERENCES runs(id), name TEXT NOT NULL, value REAL);
 )sql";
 
 void exec(sqlite3* db, const std::string& path, const std::string& sql) {
@@ -137,6 +139,8 @@ void migrate(sqlite3* db, const std::string& path, int from) {
                        "uuid TEXT; UPDATE campaign SET uuid = ") +
                uuidSql() + "; UPDATE runs SET uuid = " + uuidSql() + ";");
     }
+    // 5 -> 6: what each run counted as it closed (a new table: older runs have none).
+    if (from < 6) exec(db, path, schemaSql());
     exec(db, path,
          "DELETE FROM schema_info; INSERT INTO schema_info VALUES (" +
              std::to_string(kRecordSchema) + "); COMMIT;");

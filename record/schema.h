@@ -10,7 +10,7 @@ struct sqlite3;
 
 namespace tvac::record {
 
-inline constexpr int kRecordSchema = 5;
+inline constexpr int kRecordSchema = 6;
 
 /// The tables this version writes (CREATE ... IF NOT EXISTS).
 const char* schemaSql();

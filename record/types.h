@@ -30,7 +30,9 @@ struct Sample {
   double estimate_c = 0.0;
 };
 
-enum class RunState { kRunning, kPassed, kFailed, kAborted, kInterrupted, kError };
+/// kInvalid: the run cannot be judged (a real-time run that could not keep up with its clock:
+/// "invalid (overload)"); never a pass, never an instrument error.
+enum class RunState { kRunning, kPassed, kFailed, kAborted, kInterrupted, kError, kInvalid };
 const char* runStateName(RunState s);
 
 /// A run as a list shows it.
@@ -97,6 +99,10 @@ struct RunRecord {
   std::vector<MetricsRecord> metrics;
   bool limits_recorded = false;  ///< schema 3 on: the limits below are as judged at the close
   std::vector<LimitRecord> limits;
+  /// Schema 6 on: what the run counted as it closed, by name (docs/record.md, "run_counts"):
+  /// payload frames expected, received, missing, lost while the bench lagged; samples the
+  /// metrics used; how far the bench lagged.
+  std::map<std::string, double> counts;
 };
 
 }  // namespace tvac::record

@@ -42,6 +42,8 @@ const char* runStateName(RunState s) {
       return "interrupted";
     case RunState::kError:
       return "error";
+    case RunState::kInvalid:
+      return "invalid";
   }
   return "?";
 }
@@ -307,6 +309,23 @@ void Recorder::metrics(std::int64_t run, const std::string& scope, const std::st
   sqlite3_finalize(s);
 }
 
+void Recorder::counts(std::int64_t run, const std::map<std::string, double>& counts) {
+  beginIfNeeded();
+  auto* s = prepare("INSERT INTO run_counts VALUES (?1,?2,?3)");
+  for (const auto& [name, value] : counts) {
+    sqlite3_bind_int64(s, 1, run);
+    bindText(s, 2, name);
+    bindReal(s, 3, value);
+    const int rc = sqlite3_step(s);
+    sqlite3_reset(s);
+    if (rc != SQLITE_DONE) {
+      sqlite3_finalize(s);
+      fail("writing the run's counts");
+    }
+  }
+  sqlite3_finalize(s);
+}
+
 void Recorder::limits(std::int64_t run, const std::vector<LimitRecord>& limits) {
   beginIfNeeded();
   auto* s = prepare("INSERT INTO limits VALUES (?1,?2,?3,?4,?5,?6,?7,?8,?9,?10)");
@@ -423,6 +442,7 @@ std::int64_t Recorder::importRun(const RunRecord& r) {
     sqlite3_finalize(s);
   }
   if (r.limits_recorded) limits(id, r.limits);
+  counts(id, r.counts);
   commit();
   return id;
 }

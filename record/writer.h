@@ -9,6 +9,7 @@
 
 #include <chrono>
 #include <cstdint>
+#include <map>
 #include <memory>
 #include <string>
 #include <vector>
@@ -52,6 +53,8 @@ class Recorder {
   /// Every metric of the table (estimator/metrics.h) of one scope and series.
   void metrics(std::int64_t run, const std::string& scope, const std::string& series,
                const estimator::ErrorMetrics& m);
+  /// What the run counted (RunRecord::counts), once as it closes.
+  void counts(std::int64_t run, const std::map<std::string, double>& counts);
   /// The acceptance limits as judged at the close.
   void limits(std::int64_t run, const std::vector<LimitRecord>& limits);
   void endRun(std::int64_t run, RunState state, const std::string& reason);

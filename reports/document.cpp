@@ -2,6 +2,7 @@
 
 #include <cmath>
 #include <cstdio>
+#include <map>
 
 namespace tvac::reports {
 namespace {
@@ -37,6 +38,29 @@ std::string duration(double s) {
   const long total = std::lround(s);
   std::snprintf(buf, sizeof buf, "%ld:%02ld:%02ld", total / 3600, (total / 60) % 60, total % 60);
   return buf;
+}
+
+/// What the run counted of its payload frames (record schema 6): "1581 of 1581 expected", and
+/// where the rest went.
+std::string framesText(const std::map<std::string, double>& counts) {
+  auto count = [&](const char* name) {
+    const auto it = counts.find(name);
+    return it == counts.end() ? -1L : std::lround(it->second);
+  };
+  const long got = count("frames"), want = count("frames_expected");
+  if (got < 0 || want < 0) return "(not counted: recorded before schema 6)";
+  std::string text = std::to_string(got) + " of " + std::to_string(want) + " expected";
+  const long missing = count("frames_missing"), lagging = count("frames_lost_lagging");
+  if (missing > 0) {
+    text += "; " + std::to_string(missing) + " missing from the payload's sequence";
+    if (lagging > 0) text += " (" + std::to_string(lagging) + " lost while the bench lagged)";
+  }
+  const auto stretch = counts.find("stretch");
+  if (stretch != counts.end() && stretch->second > 0.0) {
+    text += "; the profile took " + formatNumber(100.0 * stretch->second, 1) +
+            " % longer than scheduled";
+  }
+  return text;
 }
 
 /// Table 5's rows for a list of metric columns.
@@ -99,6 +123,7 @@ Document testDocument(const TestReport& r) {
                       duration(r.last_t_s - r.first_t_s) + ", " + std::to_string(r.with_reference) +
                       " with a reference reading; settled after " + formatNumber(h.settle_s, 0) +
                       " s"},
+      {"Payload frames", framesText(h.counts)},
       {"Configuration SHA-256", h.config_sha256},
       {"Model SHA-256", h.model_sha256},
       {"Profile SHA-256",

@@ -47,6 +47,7 @@ RunRow readRun(const record::RunRecord& rec, const std::string& path) {
   h.reason = rec.run.reason;
   h.started_utc = rec.run.started_utc;
   h.ended_utc = rec.run.ended_utc;
+  h.counts = rec.counts;
   r.config_text = rec.config_text;
   r.model_text = rec.model_text;
   h.software_version = rec.software_version;
@@ -79,6 +80,12 @@ bench::Campaign recordedCampaign(const RunRow& r) {
 
 Verdict judge(const std::string& state, const std::vector<bench::LimitResult>& limits,
               std::string& reason) {
+  if (state == "invalid") {
+    reason =
+        "the run cannot be judged: invalid (overload: the bench could not keep up with its "
+        "clock)";
+    return Verdict::kIncomplete;
+  }
   if (state != "passed" && state != "failed") {
     reason = "the run did not finish (" + state + ")";
     return Verdict::kIncomplete;

@@ -8,6 +8,7 @@
 
 #include <array>
 #include <cstdint>
+#include <map>
 #include <string>
 #include <vector>
 
@@ -35,6 +36,9 @@ struct RunHeader {
   estimator::EstimatorSettings estimator;
   std::string model_name;
   double settle_s = 0.0;
+  /// What the run counted as it closed (record schema 6; empty before): frames expected,
+  /// received, missing, lost while the bench lagged, samples judged, lag.
+  std::map<std::string, double> counts;
 };
 
 enum class Verdict { kPass, kFail, kIncomplete };

@@ -87,6 +87,7 @@ std::string toJson(const TestReport& r) {
         {"profile_spec", h.profile_spec},
         {"state", h.state},
         {"reason", h.reason},
+        {"counts", h.counts},
         {"started_utc", h.started_utc},
         {"ended_utc", h.ended_utc},
         {"software_version", h.software_version},

@@ -12,13 +12,12 @@
 #   3. the acceptance campaign: Test I-III with the identified model and the tuned filter,
 #      reports written beside its record
 #
-# Usage: scripts/calibrate-sim.sh [OUT_DIR]   (default out/calibration; about a minute after the
-# release build: the runs 13 s each at x400, calibrate 25 s)
-# Extra environment: SPEED (simulated seconds per real second, default 400).
+# Usage: scripts/calibrate-sim.sh [OUT_DIR]   (default out/calibration; about half a minute after
+# the release build: the runs in lockstep with the simulators, a few seconds each, calibrate 25 s;
+# the same figures on every machine)
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 out="$(mkdir -p "${1:-$root/out/calibration}" && cd "${1:-$root/out/calibration}" && pwd)"
-speed="${SPEED:-400}"
 cd "$root"
 scripts/setup.sh
 scripts/build.sh release
@@ -49,7 +48,7 @@ awk '
 printf '[estimator]\nmodel = "builtin:table3"\nname = "kalman"\n\n' |
   campaign_with | sed "s#builtin:test3#$out/test3-calibration.toml#" >"$out/uncalibrated.toml"
 rm -f "$out"/uncalibrated.db*
-"$bench" run --simulate --speed "$speed" --no-report --db "$out/uncalibrated.db" \
+"$bench" run --simulate --no-report --db "$out/uncalibrated.db" \
   "$out/uncalibrated.toml"
 
 echo "== 2. calibrate on Test I and III, Test II held out: identify, tune on the suite, report"
@@ -59,7 +58,7 @@ echo "== 2. calibrate on Test I and III, Test II held out: identify, tune on the
 echo "== 3. acceptance: Test I-III with the identified model and the tuned filter"
 sed -n '/^\[estimator\]/,$p' "$out/calibration/estimator.toml" | campaign_with >"$out/calibrated.toml"
 rm -f "$out"/calibrated.db*
-"$bench" run --simulate --speed "$speed" --db "$out/calibrated.db" \
+"$bench" run --simulate --db "$out/calibrated.db" \
   --report-dir "$out/calibrated-reports" "$out/calibrated.toml"
 echo "reports: $out/calibrated-reports (each test's 'Estimators on this record' table has the"
 echo "smoother's figures; 'after settling' is the live estimate after the first 300 s)"

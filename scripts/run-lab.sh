@@ -4,14 +4,16 @@
 # Test I-III campaign at once into them, a subscriber printing what the lab sees live, and the
 # lab database's run list at the end. The servers stay up for a look around; the script says how
 # to reach them and how to stop them.
-#   TVAC_LAB_SPEED  simulated seconds per real second (default 200)
+# The benches run in lockstep with their simulators (never behind, the same records however busy
+# the machine), at most TVAC_LAB_PACE simulated seconds per real second (default 200, so that the
+# lab can be watched; 0: as fast as the machine allows).
 set -euo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
 scripts/setup.sh
 scripts/build.sh release
 bin=build/release/bin/tvac-bench
 lab="$PWD/out/lab"
-speed="${TVAC_LAB_SPEED:-200}"
+pace="${TVAC_LAB_PACE:-200}"
 scripts/lab-servers.sh fresh "$lab"
 # shellcheck disable=SC1091
 . "$lab/env"
@@ -28,7 +30,9 @@ trap 'kill $watcher 2>/dev/null || true' EXIT
 pids=()
 for bench in chamber-1 chamber-2 chamber-3; do
   mkdir -p "out/$bench"
-  "$bin" run --simulate --speed "$speed" --seed "${bench#chamber-}" --no-report \
+  pace_args=()
+  [ "$pace" != 0 ] && pace_args=(--pace "$pace")
+  "$bin" run --simulate "${pace_args[@]}" --seed "${bench#chamber-}" --no-report \
     --db "out/$bench/campaign.db" --lab-bench "$bench" --lab-broker "$TVAC_LAB_BROKER" \
     --lab-database "$TVAC_LAB_DATABASE" campaigns/simulated.toml >"out/$bench/run.log" 2>&1 &
   pids+=($!)

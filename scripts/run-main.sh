@@ -1,8 +1,9 @@
 #!/usr/bin/env bash
 # Quick start 1: install dependencies, build, and run the main job on the embedded defaults:
-# the Test I-III campaign on the simulated instruments (tvac-sim's engine on pseudo-terminals),
-# at 100x, recorded to SQLite, with the Table 5 metrics printed at the end (about a minute).
-# Extra arguments go to 'tvac-bench run' (try --help; e.g. --speed 400).
+# the Test I-III campaign on the simulated instruments (tvac-sim's engine on pseudo-terminals) in
+# lockstep with the bench (seed 1: the same figures on every machine, a few seconds), recorded to
+# SQLite, with the Table 5 metrics printed at the end.
+# Extra arguments go to 'tvac-bench run' (try --help; e.g. --pace 100 to watch it, --realtime).
 set -euo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
 scripts/setup.sh

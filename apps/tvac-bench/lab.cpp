@@ -103,8 +103,8 @@ Command labRunsCommand() {
             o.option("payload", "SERIAL", "only runs of this payload serial");
             o.option("since", "DATE", "only runs started on or after DATE (ISO 8601, UTC)");
             o.option("verdict", "STATE",
-                     "only runs in this state: passed, failed, aborted, error, interrupted, "
-                     "running");
+                     "only runs in this state: passed, failed, aborted, error, invalid, "
+                     "interrupted, running");
             o.option("bench", "ID", "only runs of this bench");
             o.flag("json", "print a JSON array instead of the table");
             secretsOption(o);

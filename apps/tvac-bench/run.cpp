@@ -30,12 +30,26 @@ Command runCommand() {
       "Runs a campaign: each test's pre-checks, then the profile on the chamber with the\n"
       "live estimator, recorded to the campaign's SQLite database, and the verdict against\n"
       "its acceptance limits. Ctrl-C aborts to the safe state. Exit codes: 0 passed, 4 failed\n"
-      "acceptance, 5 aborted, 6 instrument error, 3 bad campaign file, 2 usage. SIGUSR1 pauses\n"
-      "(set points and the profile timer hold) and resumes.",
+      "acceptance, 5 aborted, 6 instrument error, 7 invalid (overload: a real-time run that\n"
+      "could not keep up), 3 bad campaign file, 2 usage. SIGUSR1 pauses (set points and the\n"
+      "profile timer hold) and resumes.\n"
+      "With --simulate the simulators run in lockstep with the bench: simulated time moves\n"
+      "only when the bench has read every instrument for the present tick, so a campaign runs\n"
+      "as fast as the machine allows and the same --seed gives the same record, however busy\n"
+      "the machine is. --realtime (or --speed N) runs them on the real clock instead, at N\n"
+      "simulated seconds per real second (default 100), to show the live pace.",
       [](Options& o) {
         o.positional("CAMPAIGN", "the campaign file (TOML, docs/campaign.md)");
         o.flag("simulate", "start the instrument simulators and point the campaign at them");
-        o.option("speed", "N", "with --simulate: simulated seconds per real second (default 100)");
+        o.flag("lockstep",
+               "with --simulate: simulated time moves with the bench's ticks (the default)");
+        o.flag("realtime", "with --simulate: the simulators on the real clock, at --speed");
+        o.option("speed", "N",
+                 "with --simulate: real time at N simulated seconds per real second (implies "
+                 "--realtime; default 100)");
+        o.option("pace", "N",
+                 "with lockstep: at most N simulated seconds per real second, to watch a run "
+                 "(the record is the same; default: as fast as the machine allows)");
         o.option("seed", "N", "with --simulate: the simulators' seed (default 1)");
         o.flag("resume", "continue from the first test without a verdict (after a crash)");
         o.option("db", "FILE", "record to FILE instead of the campaign's results path");
@@ -67,7 +81,20 @@ Command runCommand() {
         o.campaign_path = args.positional(0);
         o.simulate = args.flag("simulate");
         o.start_simulators = startSimulators;
-        o.speed = args.number("speed", 100.0, bench::kSpeedRange);
+        const bool realtime = args.flag("realtime") || args.given("speed");
+        if (realtime && args.flag("lockstep"))
+          args.fail(
+              "--lockstep runs as fast as the machine allows: it takes no --speed or "
+              "--realtime");
+        if (realtime && args.given("pace"))
+          args.fail("--pace is for lockstep; in real time --speed sets the pace");
+        if (!o.simulate &&
+            (realtime || args.flag("lockstep") || args.given("seed") || args.given("pace")))
+          args.fail("--lockstep, --realtime, --speed, --pace and --seed are for --simulate");
+        o.timing.lockstep = !realtime;
+        o.timing.speed =
+            realtime ? args.number("speed", 100.0, bench::kSpeedRange)
+                     : (args.given("pace") ? args.number("pace", 0.0, bench::kSpeedRange) : 0.0);
         const long seed = args.integer("seed", 1);
         if (seed < 0) args.fail("--seed must not be negative");
         o.seed = static_cast<std::uint64_t>(seed);

@@ -9,6 +9,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <atomic>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -111,7 +112,8 @@ TEST(RunCli, CtrlCAbortsToTheSafeStateAndExitsWith5) {
   const auto campaign = writeCampaign("interrupt", "");
   const auto db = temp("interrupt.db");
   removeDb(db);
-  const pid_t pid = spawnBench({"run", "--simulate", "--speed", "40", campaign});
+  // Lockstep at most x40: time to catch it mid-run; a busy machine only makes it slower.
+  const pid_t pid = spawnBench({"run", "--simulate", "--pace", "40", campaign});
   ASSERT_GE(waitForSamples(db, 30), 30);
   kill(pid, SIGINT);
   int status = 0;
@@ -148,12 +150,12 @@ TEST(RunCli, AMalformedCampaignIsRejectedBeforeAnyInstrumentIsTouched) {
 TEST(RunCli, ASimulatedCampaignPassesAndAnImpossibleLimitExitsWith4) {
   removeDb(temp("pass.db"));
   removeDb(temp("fail.db"));
-  auto r = run("run --simulate --speed 200 " +
-               writeCampaign("pass", "[[limit]]\nmetric = \"rmse_c\"\nmax = 40\n"));
+  auto r =
+      run("run --simulate " + writeCampaign("pass", "[[limit]]\nmetric = \"rmse_c\"\nmax = 40\n"));
   EXPECT_EQ(r.code, 0) << r.output;
   EXPECT_NE(r.output.find("passed: all limits met"), std::string::npos) << r.output;
   EXPECT_NE(r.output.find("RMSE"), std::string::npos);
-  r = run("run --simulate --speed 200 " +
+  r = run("run --simulate " +
           writeCampaign("fail", "[[limit]]\nmetric = \"rmse_c\"\nmax = 0.001\n"));
   EXPECT_EQ(r.code, 4) << r.output;
   EXPECT_NE(r.output.find("FAIL rmse_c (whole) <= 0.001"), std::string::npos) << r.output;
@@ -175,8 +177,8 @@ TEST(RunCli, TheShippedTestOneToThreeCampaignPassesItsLimitsOnTheSimulators) {
   const auto db = temp("shipped.db");
   removeDb(db);
   std::filesystem::remove_all(temp("shipped-reports"));
-  const auto r = run("run --simulate --speed 250 --db " + db + " " + TVAC_SOURCE_DIR +
-                     "/campaigns/simulated.toml");
+  const auto r =
+      run("run --simulate --db " + db + " " + TVAC_SOURCE_DIR + "/campaigns/simulated.toml");
   EXPECT_EQ(r.code, 0) << r.output;
   EXPECT_EQ(queryLong(db, "SELECT COUNT(*) FROM runs WHERE state = 'passed'"), 3);
   EXPECT_NE(r.output.find("AVG"), std::string::npos);
@@ -253,6 +255,60 @@ TEST(RunCli, TheShippedTestOneToThreeCampaignPassesItsLimitsOnTheSimulators) {
       << r.output;
 }
 
+// Lockstep (DESIGN.md, "Time"): two runs of the shipped campaign with one seed give the same
+// record, row for row, though the second runs beside a thread that keeps a core busy.
+TEST(RunCli, TwoLockstepRunsWithOneSeedRecordTheSameRowsHoweverBusyTheMachine) {
+  const auto campaign = std::string(TVAC_SOURCE_DIR) + "/campaigns/simulated.toml";
+  const auto a = temp("lockstep-a.db"), b = temp("lockstep-b.db");
+  removeDb(a);
+  removeDb(b);
+  const auto first = run("run --simulate --seed 7 --no-report --db " + a + " " + campaign);
+  ASSERT_EQ(first.code, 0) << first.output;
+  std::atomic<bool> stop{false};
+  std::vector<std::thread> hogs;
+  for (int i = 0; i < 1; ++i) {
+    hogs.emplace_back([&] {
+      volatile double x = 1.0;
+      while (!stop.load(std::memory_order_relaxed)) x = x * 1.0000001 + 1e-9;
+    });
+  }
+  const auto second = run("run --simulate --seed 7 --no-report --db " + b + " " + campaign);
+  stop = true;
+  for (auto& t : hogs) t.join();
+  ASSERT_EQ(second.code, 0) << second.output;
+  sqlite3* h = nullptr;
+  ASSERT_EQ(sqlite3_open_v2(a.c_str(), &h, SQLITE_OPEN_READONLY, nullptr), SQLITE_OK);
+  ASSERT_EQ(sqlite3_exec(h, ("ATTACH '" + b + "' AS b").c_str(), nullptr, nullptr, nullptr),
+            SQLITE_OK);
+  auto scalar = [&](const std::string& sql) {
+    sqlite3_stmt* st = nullptr;
+    EXPECT_EQ(sqlite3_prepare_v2(h, sql.c_str(), -1, &st, nullptr), SQLITE_OK) << sql;
+    const long n = sqlite3_step(st) == SQLITE_ROW ? sqlite3_column_int64(st, 0) : -1;
+    sqlite3_finalize(st);
+    return n;
+  };
+  // Every column of every row; the events but the links' names (the simulators' folder).
+  for (const std::string table :
+       {"samples", "estimates", "metric_values", "readings", "limits", "run_counts"}) {
+    const std::string all = "SELECT * FROM main." + table, other = "SELECT * FROM b." + table;
+    EXPECT_GT(scalar("SELECT COUNT(*) FROM main." + table), 0) << table;
+    EXPECT_EQ(scalar("SELECT COUNT(*) FROM main." + table),
+              scalar("SELECT COUNT(*) FROM b." + table))
+        << table;
+    EXPECT_EQ(scalar("SELECT COUNT(*) FROM (" + all + " EXCEPT " + other + ")"), 0) << table;
+  }
+  EXPECT_EQ(scalar("SELECT COUNT(*) FROM (SELECT run_id, t_s, kind, message FROM main.events "
+                   "WHERE kind <> 'identified' EXCEPT SELECT run_id, t_s, kind, message FROM "
+                   "b.events WHERE kind <> 'identified')"),
+            0);
+  EXPECT_EQ(scalar("SELECT COUNT(*) FROM main.runs WHERE state = 'passed'"), 3);
+  sqlite3_close(h);
+  // And what the user reads: the same figures (but the simulators' folder).
+  auto figures = [](const std::string& text) { return text.substr(text.find("test 1/3")); };
+  EXPECT_EQ(figures(first.output).substr(0, figures(first.output).find("record:")),
+            figures(second.output).substr(0, figures(second.output).find("record:")));
+}
+
 // The simulated payload is the simulators' own: a campaign whose estimator uses another model (a
 // calibrated one) runs on the same payload. (It once took the campaign's model as the payload's
 // truth: air links five times stronger made the simulated surface cool five times faster.)
@@ -277,9 +333,8 @@ TEST(RunCli, TheSimulatedPayloadDoesNotDependOnTheEstimatorsModel) {
   for (const auto& campaign : {plain, other}) {
     const auto db = temp(std::string(k ? "payload-other" : "payload-plain") + ".db");
     removeDb(db);
-    // Real time at 200x (1.2 s a run): slow enough that the bench and the simulators keep step
-    // under a loaded CI machine (at 2000x the air's course differed by 0.8 K between runs).
-    const auto r = run("run --simulate --speed 200 --no-report --db " + db + " " + campaign);
+    // Lockstep: the same seed, the same payload, whatever the machine does meanwhile.
+    const auto r = run("run --simulate --no-report --db " + db + " " + campaign);
     ASSERT_EQ(r.code, 0) << r.output;
     // The surface's mean over the last 30 s of the 240 s test (noise 0.1 K: 0.02 K on the mean).
     surface[k++] = queryDouble(db,
@@ -287,16 +342,16 @@ TEST(RunCli, TheSimulatedPayloadDoesNotDependOnTheEstimatorsModel) {
                                "FROM samples)");
   }
   EXPECT_LT(surface[0], 19.7);  // it did cool
-  // The same payload: equal within timing and noise. A payload with the other model's air links
-  // would be about 4 K colder by now.
-  EXPECT_NEAR(surface[0], surface[1], 1.0);
+  // The same payload, reading for reading (lockstep: nothing the estimator does reaches the
+  // simulated payload). One with the other model's air links would be about 4 K colder by now.
+  EXPECT_EQ(surface[0], surface[1]);
 }
 
 TEST(RunCli, KillMinus9MidRunLosesNoCommittedSampleAndResumeFinishes) {
   const auto campaign = writeCampaign("crash", "", 2);
   const auto db = temp("crash.db");
   removeDb(db);
-  const pid_t pid = spawnBench({"run", "--simulate", "--speed", "40", campaign});
+  const pid_t pid = spawnBench({"run", "--simulate", "--pace", "40", campaign});
   const long before = waitForSamples(db, 60);
   ASSERT_GE(before, 60) << "the run never got going";
   kill(pid, SIGKILL);
@@ -324,7 +379,7 @@ TEST(RunCli, KillMinus9MidRunLosesNoCommittedSampleAndResumeFinishes) {
   EXPECT_NE(csv_text.find("# state: interrupted (not closed)"), std::string::npos)
       << csv_text.substr(0, 400);
 
-  const auto r = run("run --resume --simulate --speed 200 " + campaign);
+  const auto r = run("run --resume --simulate " + campaign);
   for (const auto& f : folders)
     EXPECT_FALSE(std::filesystem::exists(f)) << f << " was not cleaned up";
   EXPECT_EQ(r.code, 0) << r.output;
@@ -334,24 +389,30 @@ TEST(RunCli, KillMinus9MidRunLosesNoCommittedSampleAndResumeFinishes) {
   EXPECT_EQ(queryLong(db, "SELECT COUNT(*) FROM runs WHERE state = 'passed'"), 2);
   EXPECT_GE(queryLong(db, "SELECT COUNT(*) FROM samples WHERE run_id = 1"), before);
   // Nothing left to resume now.
-  const auto again = run("run --resume --simulate --speed 200 " + campaign);
+  const auto again = run("run --resume --simulate " + campaign);
   EXPECT_EQ(again.code, 0);
   EXPECT_NE(again.output.find("nothing to resume"), std::string::npos) << again.output;
 }
 
 // Regression: at --speed 1e9 the pre-check failed and the process never exited (the simulator's
-// thread was stuck integrating the world). Every way out at the fastest allowed speed ends
-// promptly: a run left to itself (which cannot keep up and says so), and one stopped at once.
+// thread was stuck integrating the world). Every way out at the fastest allowed real-time speed
+// ends promptly: a run left to itself, which cannot keep up and is invalid (overload, exit 7:
+// never a pass, never an instrument error), and one stopped at once.
 TEST(RunCli, AtTheFastestAllowedSpeedEveryWayOutEndsPromptly) {
   const auto campaign = writeCampaign("fastest", "", 1);
   removeDb(temp("fastest.db"));
   const auto start = std::chrono::steady_clock::now();
   const auto r = run("run --simulate --no-report --speed 5000 " + campaign);
   EXPECT_LT(std::chrono::steady_clock::now() - start, std::chrono::seconds(60)) << r.output;
-  // It passes, or ends as an error because the bench fell behind: never a pass that did not
-  // keep up.
-  EXPECT_TRUE(r.code == 0 || (r.code == 6 && r.output.find("fell behind") != std::string::npos))
+  // 240 s at x5000 is 48 ms: no machine of this kind reads four instruments 240 times in that.
+  EXPECT_EQ(r.code, 7) << r.output;
+  EXPECT_NE(r.output.find("  invalid (overload): the bench fell behind its clock"),
+            std::string::npos)
       << r.output;
+  EXPECT_EQ(queryLong(temp("fastest.db"), "SELECT COUNT(*) FROM runs WHERE state = 'invalid'"), 1);
+  // How far behind it fell, in the record.
+  EXPECT_GT(queryDouble(temp("fastest.db"), "SELECT value FROM run_counts WHERE name = 'stretch'"),
+            0.02);
   removeDb(temp("fastest.db"));
   const pid_t pid = spawnBench({"run", "--simulate", "--no-report", "--speed", "5000", campaign});
   // Stopped once it has its record open: simulators started, somewhere in its first test.

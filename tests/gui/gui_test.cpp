@@ -108,7 +108,9 @@ TEST_F(Gui, ASimulatedCampaignStartsPausesResumesAndAbortsFromTheKeyboard) {
   screenshot(*window, "campaign");
   window->instrumentsPage()->setSimulate(true);
   auto* run = window->runPage();
-  run->setSpeed(40);  // 240 s of profile in about 6 s: time to pause and resume
+  // Lockstep at most x40: 240 s of profile in about 6 s, time to pause and resume (the record
+  // does not depend on the pace; a busy machine only makes it slower).
+  run->setTiming({true, 40.0});
   QString asked;
   run->setConfirm([&](const QString& q) {
     asked = q;
@@ -167,7 +169,9 @@ TEST_F(Gui, AFinishedRunIsReviewedRerunWithAnotherGainAndReported) {
   ASSERT_TRUE(window->openCampaign(QString::fromStdString(path)));
   window->instrumentsPage()->setSimulate(true);
   auto* run = window->runPage();
-  run->setSpeed(200);  // 400 fell behind its clock once under a loaded CI machine (exit 6)
+  // Lockstep, as fast as the window draws: a busy machine cannot make it fall behind (at x200 in
+  // real time it did, exit 6 on a loaded CI machine).
+  run->setTiming({true, 0.0});
   run->start();
   ASSERT_TRUE(QTest::qWaitFor([&] { return run->lastExitCode() >= 0; }, 60000));
   EXPECT_EQ(run->lastExitCode(), 0) << run->stateText().toStdString();

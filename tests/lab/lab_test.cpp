@@ -310,10 +310,12 @@ std::string writeCampaign(const std::string& name, int tests = 1, int soak_s = 1
   return path;
 }
 
-pid_t spawnBench(const std::string& campaign, const std::string& log, const std::string& speed,
+// Lockstep at most `pace` x: slow enough for a test to act mid-run, and a busy machine only
+// makes it slower (the record is the same).
+pid_t spawnBench(const std::string& campaign, const std::string& log, const std::string& pace,
                  std::vector<std::string> extra = {}) {
-  std::vector<std::string> args{TVAC_BENCH_EXE, "run",         "--simulate", "--speed",
-                                speed,          "--no-report", campaign};
+  std::vector<std::string> args{TVAC_BENCH_EXE, "run",         "--simulate", "--pace",
+                                pace,           "--no-report", campaign};
   args.insert(args.end(), extra.begin(), extra.end());
   return spawn(args, log);
 }
@@ -443,7 +445,7 @@ TEST(LabRun, AWrongBrokerPasswordStopsTheRunBeforeAnyInstrumentAndLeaksNothing) 
   const auto campaign = writeCampaign("wrongpw");
   const std::string secret = "Wrong-Secret-314";
   const auto r = runCommand("TVAC_LAB_MQTT_PASSWORD=" + secret + " " + TVAC_BENCH_EXE +
-                            " run --simulate --speed 50 --no-report '" + campaign + "'");
+                            " run --simulate --no-report '" + campaign + "'");
   EXPECT_EQ(r.code, 3) << r.output;
   EXPECT_NE(r.output.find("refused user 'bench'"), std::string::npos) << r.output;
   EXPECT_NE(r.output.find("127.0.0.1:" + labEnv()["MQTT_PORT"]), std::string::npos) << r.output;

@@ -133,6 +133,14 @@ std::string writeRecord(const std::string& name) {
   const auto campaign = bench::parseCampaign(config, db + " (run 1)");
   rec.limits(run,
              bench::limitRecords(bench::evaluateLimits(campaign, campaign.tests.at(0).profile, e)));
+  // What the sequencer counts as it closes: here two frames missing from the sequence.
+  rec.counts(run, {{"frames_expected", kSamples + 2},
+                   {"frames", kSamples},
+                   {"frames_missing", 2},
+                   {"frames_lost_lagging", 0},
+                   {"samples_judged", kSamples - kNoReferenceYet},
+                   {"max_lag_s", 0},
+                   {"stretch", 0}});
   rec.endRun(run, bench::RunState::kFailed, "1 limit failed");
   rec.commit();
   return db;
@@ -235,6 +243,8 @@ TEST(Reports, EveryJsonNumberEqualsAnIndependentComputationFromTheRecordedSample
   const auto rows = recordedRows(db);
   ASSERT_EQ(rows.size(), static_cast<std::size_t>(kSamples - kNoReferenceYet));
   EXPECT_EQ(j["samples"]["count"], kSamples);
+  EXPECT_EQ(j["run"]["counts"]["frames_expected"], kSamples + 2);
+  EXPECT_EQ(j["run"]["counts"]["frames_missing"], 2);
   EXPECT_EQ(j["samples"]["with_reference"], kSamples - kNoReferenceYet);
   EXPECT_DOUBLE_EQ(j["samples"]["first_t_s"].get<double>(), 0.5);
   EXPECT_DOUBLE_EQ(j["samples"]["last_t_s"].get<double>(), kSamples - 0.5);
@@ -639,6 +649,9 @@ TEST(Reports, TheHtmlIsSelfContainedWithInlineVectorPlots) {
   const auto files = writeTestReport(db, 1, dir, {false, true, false});
   const std::string html = readFile(files.at(0));
   EXPECT_TRUE(html.starts_with("<!DOCTYPE html>"));
+  // The header says what the run counted of its frames.
+  EXPECT_NE(html.find("1500 of 1502 expected; 2 missing from the payload's sequence"),
+            std::string::npos);
   // Four plots, each an inline <svg>.
   std::size_t svgs = 0;
   for (auto at = html.find("<svg"); at != std::string::npos; at = html.find("<svg", at + 1)) ++svgs;

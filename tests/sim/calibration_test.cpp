@@ -53,7 +53,7 @@ void runTestsOneToThree(const sim::SimOptions& options, const std::string& estim
   }
   auto instruments = makeInstruments(campaign);
   Recorder recorder(testing::freshDatabase(db));
-  SteppedClock clock([&](double t) { sim.advanceTo(t); });
+  LockstepClock clock([&](double t) { sim.advanceTo(t); });
   Control control;
   Sequencer sequencer(campaign, instruments, recorder, clock, control, [](const Progress&) {});
   for (int i = 0; i < 3; ++i) {

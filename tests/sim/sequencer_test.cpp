@@ -1,4 +1,4 @@
-// The sequencer against the simulators on real ptys, on a stepped clock that drives the
+// The sequencer against the simulators on real ptys, on a lockstep clock that drives the
 // simulators' manual clock: a 5-minute test runs in well under a second, and nothing sleeps.
 
 #include "bench/sequencer.h"
@@ -72,7 +72,7 @@ struct Bench {
   Campaign c;
   Instruments in;
   Recorder rec;
-  SteppedClock clock;
+  LockstepClock clock;
   Control control;
   std::function<void(const Progress&)> on_progress;
   Bench(testing::RunningSim& s, const std::string& extra, const std::string& db,
@@ -657,7 +657,7 @@ TEST(Sequencer, AnEspecChamberIsLeftInConstantAtTheSafeSetPointAndSaysSo) {
 
 // ---- falling behind: a run the bench cannot follow is not a pass ----
 
-/// A stepped clock on which every tick's work takes `work_s` of bench time: past tick_s, the
+/// A lockstep clock on which every tick's work takes `work_s` of bench time: past tick_s, the
 /// bench cannot follow its schedule.
 class BusyClock final : public Clock {
  public:
@@ -677,23 +677,33 @@ class BusyClock final : public Clock {
   double t_s_ = 0.0;
 };
 
-TEST(Sequencer, ARunTheBenchCannotFollowEndsAsAnErrorNotAPass) {
+TEST(Sequencer, ARunTheBenchCannotFollowIsInvalidNeverAPassNorAnInstrumentError) {
   // Regression: above about 2000x the profile stretched in simulated time (2.8x at 5000x) and
-  // every test still passed.
+  // every test still passed; then it ended as an instrument error (exit 6), which it is not.
   testing::RunningSim sim(manual(), "seq-behind");
   Bench b(sim, "[[limit]]\nmetric = \"rmse_c\"\nmax = 100\n", tmp("behind.db"));
   BusyClock clock(1.05, [&](double t) { sim.advanceTo(t); });  // 5 % more work than a tick
   Sequencer seq(b.c, b.in, b.rec, clock, b.control, {});
   const auto out = seq.runTest(0);
-  EXPECT_EQ(out.state, RunState::kError);
+  EXPECT_EQ(out.state, RunState::kInvalid);
   EXPECT_NEAR(out.stretch, 0.05, 0.005);
-  EXPECT_NE(out.reason.find("the bench fell behind its clock: the profile took 5.0 % longer"),
+  EXPECT_NE(out.reason.find("invalid (overload): the bench fell behind its clock: the profile "
+                            "took 5.0 % longer"),
             std::string::npos)
       << out.reason;
   EXPECT_EQ(count(b.rec,
                   "SELECT COUNT(*) FROM events WHERE kind = 'fault' AND message LIKE "
                   "'the bench is % s behind its schedule%'"),
             1);
+  // The record keeps what it counted: how far behind, and the frames its time should have had.
+  EXPECT_EQ(count(b.rec, "SELECT COUNT(*) FROM runs WHERE state = 'invalid'"), 1);
+  EXPECT_EQ(count(b.rec,
+                  "SELECT COUNT(*) FROM run_counts WHERE name = 'stretch' AND value BETWEEN "
+                  "0.045 AND 0.055"),
+            1);
+  EXPECT_EQ(count(b.rec, "SELECT value FROM run_counts WHERE name = 'frames_expected'"),
+            static_cast<long>(out.frames_expected));
+  EXPECT_GE(out.frames_expected, out.samples);
 }
 
 TEST(Sequencer, ATickThatTakesMostOfItsTimeIsStillFollowed) {
