@@ -1,6 +1,9 @@
 #include "apps/simulators.h"
 
+#include <fcntl.h>
 #include <signal.h>
+#include <spawn.h>
+#include <sys/wait.h>
 #include <unistd.h>
 
 #include <cerrno>
@@ -12,6 +15,8 @@
 
 #include "estimator/thermal_model.h"
 #include "sim/server.h"
+
+extern char** environ;
 
 namespace tvac::apps {
 namespace {
@@ -58,18 +63,51 @@ std::string makeDir() {
   return tmpl;
 }
 
-}  // namespace
+/// Removes `dir` once this process is gone, however it goes (kill -9 included): a shell that
+/// waits for the end of a pipe only this process writes to. The kernel closes the pipe when the
+/// process dies, the shell's `read` returns and `rm` runs. Returns the pipe's write end (-1 if no
+/// watcher could be started: then the next bench's removeStaleFolders() is the fallback).
+int watchFolder(const std::string& dir, pid_t& watcher) {
+  int fds[2];
+  if (::pipe2(fds, O_CLOEXEC) != 0) return -1;
+  posix_spawn_file_actions_t actions;
+  posix_spawn_file_actions_init(&actions);
+  posix_spawn_file_actions_adddup2(&actions, fds[0], STDIN_FILENO);  // dup2 clears CLOEXEC
+  posix_spawn_file_actions_addclosefrom_np(&actions, 3);  // no record lock nor pty held open
+  const char* argv[] = {"sh", "-c", "read _; rm -rf -- \"$0\"", dir.c_str(), nullptr};
+  // A process group of its own: a Ctrl-C at the terminal goes to the bench, which cleans up
+  // itself, not to its watcher.
+  posix_spawnattr_t attr;
+  posix_spawnattr_init(&attr);
+  posix_spawnattr_setflags(&attr, POSIX_SPAWN_SETPGROUP);
+  posix_spawnattr_setpgroup(&attr, 0);
+  const int rc =
+      ::posix_spawn(&watcher, "/bin/sh", &actions, &attr, const_cast<char* const*>(argv), environ);
+  posix_spawnattr_destroy(&attr);
+  posix_spawn_file_actions_destroy(&actions);
+  ::close(fds[0]);
+  if (rc != 0) {
+    ::close(fds[1]);
+    return -1;
+  }
+  return fds[1];
+}
 
-namespace {
-
-// What keeps the simulators running: the server's thread, then the folder.
+// What keeps the simulators running: the server's thread, then the folder (and its watcher).
 struct Running {
   std::string dir;
   std::unique_ptr<sim::BackgroundSim> sim;
+  int watch_fd = -1;
+  pid_t watcher = -1;
   ~Running() {
     sim.reset();
     std::error_code ec;
     std::filesystem::remove_all(dir, ec);
+    if (watch_fd >= 0) {
+      ::close(watch_fd);  // the watcher finds nothing left to remove and ends
+      int status = 0;
+      ::waitpid(watcher, &status, 0);
+    }
   }
 };
 
@@ -79,6 +117,7 @@ bench::Simulators startSimulators(const bench::Campaign& c, const bench::Simulat
                                   std::uint64_t seed) {
   auto running = std::make_shared<Running>();
   running->dir = makeDir();
+  running->watch_fd = watchFolder(running->dir, running->watcher);
   sim::SimOptions o;
   o.dir = running->dir;
   o.manual_clock = timing.lockstep;  // lockstep: the bench's clock moves theirs

@@ -360,17 +360,22 @@ TEST(RunCli, KillMinus9MidRunLosesNoCommittedSampleAndResumeFinishes) {
   ASSERT_TRUE(WIFSIGNALED(status));
   const long after = queryLong(db, "SELECT COUNT(*) FROM samples");
   EXPECT_GE(after, before) << "a committed sample was lost";
-  // The dead bench's simulators left their folder behind; its run is still 'running' in the
-  // file. A reader says what it is: the bench died (nobody holds the record's lock).
+  // The dead bench's simulators' folder goes with it (its watcher removes it); its run is still
+  // 'running' in the file. A reader says what it is: the bench died (nobody holds the lock).
   const std::string left = "/tmp/tvac-bench-sim-";
-  std::vector<std::string> folders;
-  for (const auto& e : std::filesystem::directory_iterator("/tmp")) {
-    std::ifstream owner(e.path() / "owner.pid");
-    long owner_pid = 0;
-    if (e.path().string().starts_with(left) && owner >> owner_pid && owner_pid == pid)
-      folders.push_back(e.path().string());
-  }
-  EXPECT_EQ(folders.size(), 1u) << "the killed bench's simulator folder";
+  auto folders = [&] {
+    std::vector<std::string> out;
+    for (const auto& e : std::filesystem::directory_iterator("/tmp")) {
+      std::ifstream owner(e.path() / "owner.pid");
+      long owner_pid = 0;
+      if (e.path().string().starts_with(left) && owner >> owner_pid && owner_pid == pid)
+        out.push_back(e.path().string());
+    }
+    return out;
+  };
+  for (int i = 0; i < 500 && !folders().empty(); ++i)  // bounded: 10 s on a loaded machine
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  EXPECT_TRUE(folders().empty()) << "the killed bench's simulator folder is still there";
   EXPECT_EQ(queryLong(db, "SELECT COUNT(*) FROM runs WHERE state = 'running'"), 1);
   const auto exported = run("export " + db + " --out " + temp("crash-export"));
   EXPECT_EQ(exported.code, 0) << exported.output;
@@ -380,8 +385,6 @@ TEST(RunCli, KillMinus9MidRunLosesNoCommittedSampleAndResumeFinishes) {
       << csv_text.substr(0, 400);
 
   const auto r = run("run --resume --simulate " + campaign);
-  for (const auto& f : folders)
-    EXPECT_FALSE(std::filesystem::exists(f)) << f << " was not cleaned up";
   EXPECT_EQ(r.code, 0) << r.output;
   EXPECT_NE(r.output.find("marked interrupted"), std::string::npos) << r.output;
   EXPECT_NE(r.output.find("resuming crash at test 1"), std::string::npos) << r.output;
