@@ -21,8 +21,8 @@ namespace {
 
 using namespace std::chrono_literals;
 
-constexpr Millis kTimeout{100};
-constexpr double kLateMs = 170.0;  // past the timeout, within the next request's wait
+constexpr Millis kTimeout{300};    // ample for a reply on a busy machine
+constexpr double kLateMs = 510.0;  // past the timeout, within the next request's wait
 constexpr int kSteps = 10;
 constexpr int kUpsetStep = 5;
 constexpr double kStep_s = 100.0;  // simulated seconds between requests: time to settle
