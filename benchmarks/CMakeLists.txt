@@ -14,8 +14,8 @@ add_test(NAME bench_drivers_smoke
          COMMAND bench_drivers --benchmark_filter=Parser --benchmark_min_time=0.01)
 
 add_executable(bench_live live_bench.cpp)
-target_link_libraries(bench_live PRIVATE tvac_bench tvac_sim tvac_lab tvac_lab_link benchmark::benchmark
-                      tvac_options)
+target_link_libraries(bench_live PRIVATE tvac_bench tvac_sim tvac_simulate tvac_lab tvac_lab_link
+                      tvac_reports benchmark::benchmark tvac_options)
 target_compile_definitions(bench_live PRIVATE TVAC_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
                            TVAC_BENCH_EXE="$<TARGET_FILE:tvac-bench>")
 add_test(NAME bench_live_smoke
@@ -28,7 +28,8 @@ add_test(NAME bench_report_smoke
          COMMAND bench_report --benchmark_filter=BM_Report/1500)
 
 add_executable(bench_gui gui_bench.cpp)
-target_link_libraries(bench_gui PRIVATE tvac_gui benchmark::benchmark tvac_options)
+target_link_libraries(bench_gui PRIVATE tvac_gui tvac_simulate benchmark::benchmark tvac_options)
+target_compile_definitions(bench_gui PRIVATE TVAC_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 add_test(NAME bench_gui_smoke COMMAND bench_gui --benchmark_filter=PanOneHour
          --benchmark_min_time=0.01)
 

@@ -13,11 +13,16 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <filesystem>
+#include <fstream>
 #include <memory>
 
+#include "apps/simulators.h"
 #include "gui/lab_page.h"
+#include "gui/run_page.h"
 #include "gui/time_chart.h"
 #include "lab/watcher.h"
+#include "record/reader.h"
 
 namespace {
 
@@ -170,6 +175,46 @@ void BM_LabTab20Benches(benchmark::State& state) {
   state.counters["core_percent_at_1Hz"] = 100.0 * busy_s / static_cast<double>(state.iterations());
 }
 BENCHMARK(BM_LabTab20Benches)->Unit(benchmark::kMillisecond);
+
+// The shipped Test I-III campaign run from the Run tab on simulators in lockstep, as fast as it
+// goes: the run never gets ahead of what the window has drawn (gui/bench_worker.h), so this is
+// the lockstep pace with the window in the loop (with each test's reports written as it ends).
+// Simulated seconds per real second; bench_live's BM_LockstepCampaign is the same without it.
+void BM_LockstepCampaignInTheWindow(benchmark::State& state) {
+  const auto dir = std::filesystem::temp_directory_path() / "tvac-bench-gui-lockstep";
+  std::filesystem::create_directories(dir);
+  std::ifstream in(std::string(TVAC_SOURCE_DIR) + "/campaigns/simulated.toml");
+  std::string text((std::istreambuf_iterator<char>(in)), {});
+  const auto at = text.find("results = ");
+  text.replace(at, text.find('\n', at) - at, "results = \"campaign.db\"");
+  const auto campaign = (dir / "campaign.toml").string();
+  std::ofstream(campaign) << text;
+  for (auto _ : state) {
+    for (const char* suffix : {"", "-wal", "-shm"})
+      std::filesystem::remove((dir / "campaign.db").string() + suffix);
+    tvac::gui::RunPage page;
+    page.resize(1400, 900);
+    page.show();
+    page.setSimulatorStarter(tvac::apps::startSimulators);
+    page.setCampaign(QString::fromStdString(campaign), true);
+    page.setSimulate(true);
+    page.setTiming({true, 0.0});
+    int code = -1;
+    QObject::connect(&page, &tvac::gui::RunPage::finished, [&](int c) { code = c; });
+    const auto t0 = std::chrono::steady_clock::now();
+    page.start();
+    while (code < 0) QApplication::processEvents(QEventLoop::WaitForMoreEvents, 50);
+    const double wall =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    double simulated_s = 0.0;
+    const tvac::record::RecordReader r((dir / "campaign.db").string());
+    for (const auto& run : r.runs()) simulated_s += run.last_t_s;
+    state.counters["sim_s_per_real_s"] = simulated_s / wall;
+    state.counters["progress_drawn"] = static_cast<double>(page.progressCount());
+    if (code != 0) state.SkipWithError("the campaign did not pass");
+  }
+}
+BENCHMARK(BM_LockstepCampaignInTheWindow)->Iterations(1)->Unit(benchmark::kSecond)->UseRealTime();
 
 }  // namespace
 

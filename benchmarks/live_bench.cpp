@@ -8,6 +8,9 @@
 // a lab database; lab_servers.h starts them): the tick's p99 with and without it (issue #16:
 // publishing adds under 0.2 ms at 50 Hz).
 // BM_RecorderInsert: samples per second into SQLite (WAL, one commit a second); target 200,000.
+// BM_LockstepCampaign: the shipped Test I-III campaign (campaigns/simulated.toml) on simulators in
+// lockstep, as `tvac-bench run --simulate` runs it: simulated seconds per real second (issue #25;
+// the window's figure is bench_gui's BM_LockstepCampaignInTheWindow).
 
 #include <benchmark/benchmark.h>
 #include <sys/resource.h>
@@ -19,9 +22,13 @@
 #include <thread>
 
 #include "apps/lab_link.h"
+#include "apps/simulators.h"
 #include "bench/campaign.h"
+#include "bench/campaign_run.h"
 #include "bench/sequencer.h"
 #include "lab_servers.h"
+#include "record/reader.h"
+#include "reports/report_writer.h"
 #include "sim/server.h"
 
 namespace {
@@ -127,6 +134,45 @@ void BM_RecorderInsert(benchmark::State& state) {
   state.SetItemsProcessed(n);
 }
 BENCHMARK(BM_RecorderInsert);
+
+void BM_LockstepCampaign(benchmark::State& state) {
+  const auto db =
+      (std::filesystem::temp_directory_path() / "tvac-bench-lockstep-campaign.db").string();
+  for (auto _ : state) {
+    for (const char* suffix : {"", "-wal", "-shm"}) std::filesystem::remove(db + suffix);
+    bench::RunOptions o;
+    o.campaign_path = std::string(TVAC_SOURCE_DIR) + "/campaigns/simulated.toml";
+    o.simulate = true;
+    o.start_simulators = apps::startSimulators;
+    o.db_path = db;
+    if (state.range(0) == 1) reports::reportAsTestsEnd(o, reports::Formats{});
+    double total_s = 0.0;
+    std::size_t samples = 0;
+    bench::Control control;
+    std::ostringstream out;
+    const auto t0 = std::chrono::steady_clock::now();
+    const int code = bench::runCampaign(o, control, out);
+    const double wall =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    const tvac::record::RecordReader r(db);
+    for (const auto& run : r.runs()) {
+      total_s += run.last_t_s;
+      samples += static_cast<std::size_t>(run.samples);
+    }
+    state.counters["simulated_s"] = total_s;
+    state.counters["sim_s_per_real_s"] = total_s / wall;
+    state.counters["samples"] = static_cast<double>(samples);
+    if (code != 0) state.SkipWithError(out.str().c_str());
+  }
+}
+// Arg 0: no reports (`run --no-report`); 1: each test's reports as it ends (PDF, HTML, JSON), as
+// the window writes them.
+BENCHMARK(BM_LockstepCampaign)
+    ->Arg(0)
+    ->Arg(1)
+    ->Iterations(3)
+    ->Unit(benchmark::kSecond)
+    ->UseRealTime();
 
 }  // namespace
 
