@@ -90,6 +90,9 @@ CREATE TABLE IF NOT EXISTS tvac.limits (
   description text NOT NULL, metric text NOT NULL, scope text NOT NULL, segment text,
   min double precision, max double precision, value double precision, passed boolean NOT NULL,
   PRIMARY KEY (run_uuid, position));
+CREATE TABLE IF NOT EXISTS tvac.run_counts (
+  run_uuid uuid NOT NULL REFERENCES tvac.runs, name text NOT NULL, value double precision,
+  PRIMARY KEY (run_uuid, name));
 CREATE INDEX IF NOT EXISTS campaigns_by_serial ON tvac.campaigns (payload_serial);
 CREATE OR REPLACE VIEW tvac.run_list AS
   SELECT r.uuid, r.bench, c.name AS campaign, c.payload_serial, r.test_index, r.profile,
@@ -373,6 +376,12 @@ void LabDatabase::syncRun(const record::RecordReader& reader, const record::Camp
           l.min ? numParam(*l.min) : std::string(), l.max ? numParam(*l.max) : std::string(),
           numParam(l.value), l.passed);
     }
+    for (const auto& [name, value] : rec.counts) {
+      w.exec_params(
+          "INSERT INTO run_counts (run_uuid, name, value) VALUES ($1,$2,NULLIF($3, '')::double "
+          "precision)",
+          run.uuid, name, numParam(value));
+    }
     m.metrics = true;
   }
   w.commit();
@@ -547,6 +556,10 @@ record::RunRecord LabDatabase::run(const std::string& uuid) {
     l.value = real(x[6]);
     l.passed = x[7].as<bool>();
     r.limits.push_back(l);
+  }
+  for (const auto& x : w.exec_params(
+           "SELECT name, value FROM run_counts WHERE run_uuid::text = $1 ORDER BY name", uuid)) {
+    r.counts[text(x[0])] = real(x[1]);
   }
   r.limits_recorded = r.run.recorded_state != "running" && r.run.recorded_state != "interrupted" &&
                       !r.run.recorded_state.empty();

@@ -24,7 +24,7 @@ class RecordReader;
 
 namespace tvac::lab {
 
-inline constexpr int kLabSchema = 1;
+inline constexpr int kLabSchema = 2;  // 2: run_counts
 
 /// A PostgreSQL error said with the server's address (password redacted) and user.
 class LabDatabaseError : public std::runtime_error {
