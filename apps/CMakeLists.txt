@@ -23,7 +23,7 @@ add_executable(tvac-bench
   tvac-bench/run.cpp tvac-bench/report.cpp tvac-bench/export.cpp tvac-bench/replay.cpp
   tvac-bench/offline.cpp tvac-bench/simulate.cpp tvac-bench/identify.cpp tvac-bench/tune.cpp tvac-bench/calibrate.cpp
   tvac-bench/profile.cpp tvac-bench/mission.cpp tvac-bench/model.cpp tvac-bench/ports.cpp tvac-bench/suite.cpp)
-target_link_libraries(tvac-bench PRIVATE tvac_cli tvac_bench tvac_bench_identify tvac_reports
+target_link_libraries(tvac-bench PRIVATE tvac_cli tvac_bench tvac_analysis_identify tvac_reports
                       tvac_simulate tvac_lab tvac_lab_link tvac_options)
 
 add_executable(tvac-sim tvac-sim.cpp)

@@ -120,7 +120,7 @@ class LabSync {
 
 class LabLink : public bench::RunObserver {
  public:
-  LabLink(const bench::LabSettings& lab, const bench::Campaign& c, const std::string& db,
+  LabLink(const campaign::LabSettings& lab, const campaign::Campaign& c, const std::string& db,
           std::ostream& out)
       : out_(out), campaign_(c.name), serial_(c.payload_serial) {
     const auto secrets = lab::loadSecrets(lab.secrets);
@@ -260,8 +260,9 @@ class LabLink : public bench::RunObserver {
 
 }  // namespace
 
-std::optional<bench::LabSettings> labSettings(const bench::Campaign& c, const LabOverrides& o) {
-  bench::LabSettings lab = c.lab.value_or(bench::LabSettings{});
+std::optional<campaign::LabSettings> labSettings(const campaign::Campaign& c,
+                                                 const LabOverrides& o) {
+  campaign::LabSettings lab = c.lab.value_or(campaign::LabSettings{});
   auto check = [](const std::string& flag, const std::string& text,
                   std::initializer_list<const char*> schemes) {
     if (const auto problem = serverAddressProblem(text, schemes); !problem.empty())
@@ -282,8 +283,8 @@ std::optional<bench::LabSettings> labSettings(const bench::Campaign& c, const La
   return lab;
 }
 
-std::unique_ptr<bench::RunObserver> makeLabLink(const bench::LabSettings& lab,
-                                                const bench::Campaign& c, const std::string& db,
+std::unique_ptr<bench::RunObserver> makeLabLink(const campaign::LabSettings& lab,
+                                                const campaign::Campaign& c, const std::string& db,
                                                 std::ostream& out) {
   return std::make_unique<LabLink>(lab, c, db, out);
 }

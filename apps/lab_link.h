@@ -9,8 +9,8 @@
 #include <ostream>
 #include <string>
 
-#include "bench/campaign.h"
 #include "bench/sequencer.h"
+#include "campaign/campaign.h"
 
 namespace tvac::apps {
 
@@ -25,14 +25,15 @@ std::string defaultBenchId();
 
 /// The campaign's [lab] with the overrides; nullopt: no lab (neither a broker nor a database).
 /// The bench id defaults to the host name.
-std::optional<bench::LabSettings> labSettings(const bench::Campaign& c, const LabOverrides& o);
+std::optional<campaign::LabSettings> labSettings(const campaign::Campaign& c,
+                                                 const LabOverrides& o);
 
 /// Connects (up to 3 s for the broker's first answer; the database is tried at once). A refused
 /// user name or password throws (InputError, naming the server and the user); an unreachable
 /// server is a warning on `out` and the run goes on, the link catching up when it answers.
 /// `db` is the record the run writes (the sync reads it).
-std::unique_ptr<bench::RunObserver> makeLabLink(const bench::LabSettings& lab,
-                                                const bench::Campaign& c, const std::string& db,
+std::unique_ptr<bench::RunObserver> makeLabLink(const campaign::LabSettings& lab,
+                                                const campaign::Campaign& c, const std::string& db,
                                                 std::ostream& out);
 
 }  // namespace tvac::apps

@@ -113,7 +113,7 @@ struct Running {
 
 }  // namespace
 
-bench::Simulators startSimulators(const bench::Campaign& c, const bench::SimulatorTiming& timing,
+bench::Simulators startSimulators(const campaign::Campaign& c, const bench::SimulatorTiming& timing,
                                   std::uint64_t seed) {
   auto running = std::make_shared<Running>();
   running->dir = makeDir();

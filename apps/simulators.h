@@ -9,14 +9,14 @@
 
 #include <cstdint>
 
-#include "bench/campaign.h"
 #include "bench/simulators.h"
+#include "campaign/campaign.h"
 
 namespace tvac::apps {
 
 /// A bench::StartSimulators; throws std::invalid_argument for a driver with no simulator and
 /// std::runtime_error if the folder or a pty cannot be made.
-bench::Simulators startSimulators(const bench::Campaign& campaign,
-                                  const bench::SimulatorTiming& timing, std::uint64_t seed);
+bench::Simulators startSimulators(const campaign::Campaign& c, const bench::SimulatorTiming& timing,
+                                  std::uint64_t seed);
 
 }  // namespace tvac::apps

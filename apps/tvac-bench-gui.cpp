@@ -31,7 +31,7 @@ int main(int argc, char** argv) {
         // broker and synced into the lab database.
         tvac::gui::MainWindow main_window(
             tvac::apps::startSimulators,
-            [](const tvac::bench::Campaign& c, const std::string& db,
+            [](const tvac::campaign::Campaign& c, const std::string& db,
                std::ostream& out) -> std::unique_ptr<tvac::bench::RunObserver> {
               const auto lab = tvac::apps::labSettings(c, {});
               if (!lab) return nullptr;

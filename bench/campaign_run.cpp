@@ -5,7 +5,7 @@
 #include <filesystem>
 #include <thread>
 
-#include "bench/tables.h"
+#include "campaign/table5.h"
 #include "common/event_kinds.h"
 #include "common/input_error.h"
 #include "common/number_text.h"
@@ -32,14 +32,8 @@ std::string staleText(const Progress& p) {
 
 // The simulators, in-process: the same engine as tvac-sim, on ptys in a folder of the run's own
 // (removed afterwards).
-ReplayResult asResult(const TestEntry& t, const TestOutcome& o) {
-  ReplayResult r;
-  r.test_name = t.profile.name;
-  r.samples = o.samples;
-  r.raw = o.raw;
-  r.estimate = o.estimate;
-  r.raw_node = "surface";
-  return r;
+campaign::Table5Column asColumn(const campaign::TestEntry& t, const TestOutcome& o) {
+  return {t.profile.name, o.raw.whole, o.estimate.whole};
 }
 
 /// Runs a report hook; its failure is said, not fatal.
@@ -78,7 +72,8 @@ void printShortfall(std::ostream& out, const TestOutcome& o) {
 }  // namespace
 
 int runCampaign(const RunOptions& opt, Control& control, std::ostream& out) {
-  const Campaign c = loadCampaign(opt.campaign_path);  // everything checked before any I/O
+  const campaign::Campaign c =
+      campaign::loadCampaign(opt.campaign_path);  // everything checked before any I/O
   const std::string db = opt.db_path.empty() ? c.results_path : opt.db_path;
   if (auto parent = std::filesystem::path(db).parent_path(); !parent.empty()) {
     std::error_code ec;
@@ -166,7 +161,7 @@ int runCampaign(const RunOptions& opt, Control& control, std::ostream& out) {
     out << (opt.progress_line ? "\n" : "") << "  t=" << fixedText(e.t_s, 1) << " s " << e.kind
         << ": " << e.message << "\n";
   });
-  std::vector<ReplayResult> results;
+  std::vector<campaign::Table5Column> results;
   std::vector<TestOutcome> outcomes;
   int code = kExitPassed;
   for (int i = first; i < static_cast<int>(c.tests.size()); ++i) {
@@ -183,7 +178,7 @@ int runCampaign(const RunOptions& opt, Control& control, std::ostream& out) {
       out << "    " << (l.passed ? "pass " : "FAIL ") << l.limit.describe() << ": "
           << fixedText(l.value, 3) << "\n";
     }
-    results.push_back(asResult(c.tests[i], o));
+    results.push_back(asColumn(c.tests[i], o));
     outcomes.push_back(o);
     rec.commit();
     if (opt.after_test) guarded(out, [&] { opt.after_test(db, o.run_id, out); });
@@ -202,7 +197,7 @@ int runCampaign(const RunOptions& opt, Control& control, std::ostream& out) {
     }
   }
   out << "\n";
-  printCampaignTable(out, results);
+  campaign::printCampaignTable(out, results);
   if (!c.companions.empty() && !outcomes.empty()) {
     // The primary and its companions side by side, on the same frames.
     out << "\nestimators side by side, RMSE over the whole test / after "

@@ -50,7 +50,7 @@ struct RunOptions {
   /// Made once the record is open (its path given), told everything on the run's thread: the
   /// lab's link (docs/lab.md). May return null. A throw stops the run before any instrument is
   /// touched (a refused password, say).
-  std::function<std::unique_ptr<RunObserver>(const Campaign&, const std::string& db,
+  std::function<std::unique_ptr<RunObserver>(const campaign::Campaign&, const std::string& db,
                                              std::ostream& out)>
       make_observer;
 };

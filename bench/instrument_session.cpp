@@ -7,9 +7,9 @@
 
 namespace tvac::bench {
 
-InstrumentSession::InstrumentSession(const Campaign& campaign,
+InstrumentSession::InstrumentSession(const campaign::Campaign& c,
                                      const StartSimulators& start_simulators, double speed)
-    : campaign_(campaign) {
+    : campaign_(c) {
   // The instruments' live readings: the simulators in real time (nobody steps a lockstep clock).
   if (start_simulators) sim_ = start_simulators(campaign_, SimulatorTiming{false, speed}, 1);
   in_ = makeInstruments(campaign_, sim_.dir);

@@ -13,16 +13,16 @@
 #include <string>
 #include <vector>
 
-#include "bench/campaign.h"
 #include "bench/sequencer.h"
 #include "bench/simulators.h"
+#include "campaign/campaign.h"
 
 namespace tvac::bench {
 
 class InstrumentSession {
  public:
   /// `start_simulators` empty: the campaign's own instruments; else they are started first.
-  InstrumentSession(const Campaign& campaign, const StartSimulators& start_simulators,
+  InstrumentSession(const campaign::Campaign& c, const StartSimulators& start_simulators,
                     double speed = 1.0);
   ~InstrumentSession();
   InstrumentSession(const InstrumentSession&) = delete;
@@ -35,7 +35,7 @@ class InstrumentSession {
   std::vector<InstrumentStatus> statuses() const;
 
  private:
-  Campaign campaign_;
+  campaign::Campaign campaign_;
   Simulators sim_;
   Instruments in_;
   std::map<std::string, std::string> readings_, errors_;

@@ -19,7 +19,7 @@
 
 namespace tvac::bench {
 
-Instruments makeInstruments(const Campaign& c, const std::string& dir) {
+Instruments makeInstruments(const campaign::Campaign& c, const std::string& dir) {
   auto conn = [&](const std::string& role) {
     return dir.empty() ? c.instruments.at(role).connection
                        : "pty:" + (std::filesystem::path(dir) / role).string();
@@ -40,7 +40,7 @@ Instruments makeInstruments(const Campaign& c, const std::string& dir) {
   return in;
 }
 
-std::vector<InstrumentStatus> instrumentStatuses(const Campaign& c, const Instruments& in,
+std::vector<InstrumentStatus> instrumentStatuses(const campaign::Campaign& c, const Instruments& in,
                                                  const std::map<std::string, std::string>& readings,
                                                  const std::map<std::string, std::string>& errors) {
   std::vector<InstrumentStatus> out;
@@ -70,49 +70,8 @@ std::vector<InstrumentStatus> instrumentStatuses(const Campaign& c, const Instru
 }
 
 namespace {
-
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
-
-double metricValue(const AcceptanceLimit& l, const estimator::ErrorMetrics& m) {
-  const auto* def = estimator::findMetric(l.metric);
-  return def ? def->value(m) : kNaN;  // the campaign parser admits only the table's names
-}
-
 }  // namespace
-
-std::vector<LimitResult> evaluateLimits(
-    const Campaign& c, const profiles::Profile& profile, const estimator::TestMetrics& primary,
-    const std::map<std::string, estimator::TestMetrics>& companions) {
-  std::vector<LimitResult> out;
-  const estimator::TestMetrics absent;
-  for (const auto& l : c.limits) {
-    LimitResult r;
-    r.limit = l;
-    const estimator::TestMetrics* judged = &primary;
-    if (!l.estimator.empty()) {
-      const auto it = companions.find(l.estimator);
-      judged = it == companions.end() ? &absent : &it->second;
-    }
-    const estimator::TestMetrics& est = *judged;
-    const estimator::ErrorMetrics* m = &est.whole;
-    estimator::ErrorMetrics none;
-    if (l.scope == "settled") m = &est.settled;
-    if (l.scope == "segment") {
-      m = &none;
-      for (std::size_t i = 0; i < profile.segments.size(); ++i) {
-        if (profile.segments[i].name != l.segment) continue;
-        if (auto it = est.per_segment.find(static_cast<int>(i)); it != est.per_segment.end()) {
-          m = &it->second;
-        }
-      }
-    }
-    r.value = metricValue(l, *m);
-    r.passed =
-        std::isfinite(r.value) && (!l.min || r.value >= *l.min) && (!l.max || r.value <= *l.max);
-    out.push_back(r);
-  }
-  return out;
-}
 
 std::map<std::string, double> TestOutcome::counts() const {
   return {{"frames_expected", static_cast<double>(frames_expected)},
@@ -124,7 +83,7 @@ std::map<std::string, double> TestOutcome::counts() const {
           {"stretch", stretch}};
 }
 
-std::vector<record::LimitRecord> limitRecords(const std::vector<LimitResult>& limits) {
+std::vector<record::LimitRecord> limitRecords(const std::vector<campaign::LimitResult>& limits) {
   std::vector<record::LimitRecord> out;
   for (const auto& l : limits) {
     out.push_back({l.limit.describe(), l.limit.metric, l.limit.scope, l.limit.segment, l.limit.min,
@@ -133,9 +92,9 @@ std::vector<record::LimitRecord> limitRecords(const std::vector<LimitResult>& li
   return out;
 }
 
-Sequencer::Sequencer(const Campaign& campaign, Instruments& instruments, Recorder& recorder,
+Sequencer::Sequencer(const campaign::Campaign& c, Instruments& instruments, Recorder& recorder,
                      Clock& clock, Control& control, std::function<void(const Progress&)> progress)
-    : c_(campaign),
+    : c_(c),
       in_(instruments),
       rec_(recorder),
       clock_(clock),
@@ -145,7 +104,7 @@ Sequencer::Sequencer(const Campaign& campaign, Instruments& instruments, Recorde
 // The state of one test run.
 struct Sequencer::Impl {
   Sequencer& s;
-  const TestEntry& test;
+  const campaign::TestEntry& test;
   int index;
   std::int64_t run = 0;
   double t0 = 0.0;
@@ -172,7 +131,7 @@ struct Sequencer::Impl {
   Eigen::Vector4d last_y = Eigen::Vector4d::Zero();
   estimator::TestMetricsAccumulator raw_acc, est_acc;
   double prev_air = kNaN, prev_air_t = 0.0;
-  std::map<const SafetyLimit*, bool> tripped;
+  std::map<const campaign::SafetyLimit*, bool> tripped;
   // Keeping up (docs/campaign.md, "Falling behind"): how late each tick starts against its
   // schedule, and payload frames lost while the bench was late.
   double max_lag_s = 0.0;
@@ -183,7 +142,7 @@ struct Sequencer::Impl {
 
   static constexpr const char* kDevices[] = {"chamber", "gauge", "reference", "payload"};
 
-  Impl(Sequencer& seq, const TestEntry& t, int i)
+  Impl(Sequencer& seq, const campaign::TestEntry& t, int i)
       : s(seq), test(t), index(i), raw_acc(seq.c_.settle_s), est_acc(seq.c_.settle_s) {
     // Nothing is known before the first readings: show and record "no value", not 0.
     latest.reference_c = latest.reference_t_s = kNaN;
@@ -515,26 +474,26 @@ struct Sequencer::Impl {
     for (const auto& l : s.c_.safety) {
       std::vector<double> values;
       switch (l.kind) {
-        case SafetyKind::kAir:
+        case campaign::SafetyKind::kAir:
           values = {latest.air_c};
           break;
-        case SafetyKind::kPressure:
+        case campaign::SafetyKind::kPressure:
           values = {latest.pressure_kpa};
           break;
-        case SafetyKind::kReference:
+        case campaign::SafetyKind::kReference:
           values = {latest.reference_c};
           break;
-        case SafetyKind::kAirRate:
+        case campaign::SafetyKind::kAirRate:
           values = {std::abs(rate)};
           break;
-        case SafetyKind::kPayload:
+        case campaign::SafetyKind::kPayload:
           if (have_frame) values = {last_y[0], last_y[1], last_y[2], last_y[3]};
           break;
-        case SafetyKind::kLinkSilent:
+        case campaign::SafetyKind::kLinkSilent:
           values = {t - fresh.last(l.device)};
           break;
       }
-      const auto* quantity = findSafetyQuantity(l.quantity);
+      const auto* quantity = campaign::findSafetyQuantity(l.quantity);
       TVAC_CHECK(quantity != nullptr, "safety quantity '" + l.quantity + "' is not in the table");
       const std::string source(quantity->source);  // the stream the quantity comes from
       bool bad = false;
@@ -554,14 +513,14 @@ struct Sequencer::Impl {
       if (bad && !tripped[&l]) {
         tripped[&l] = true;
         event("alarm", "safety limit " + l.describe() + " crossed: " + what);
-        if (l.action == SafetyAction::kAbort)
+        if (l.action == campaign::SafetyAction::kAbort)
           return "safety limit " + l.describe() + " crossed (" + what + ")";
       }
       if (!bad && tripped[&l]) {
         tripped[&l] = false;
         event("alarm", "safety limit " + l.describe() + " clear again");
       }
-      if (bad && l.action == SafetyAction::kPause) pause_now = true;
+      if (bad && l.action == campaign::SafetyAction::kPause) pause_now = true;
     }
     return "";
   }
@@ -763,7 +722,8 @@ struct Sequencer::Impl {
     p.pressure_kpa = latest.pressure_kpa;
     p.air_c = latest.air_c;
     p.air_setpoint_c = latest.air_setpoint_c;
-    p.limits = evaluateLimits(s.c_, test.profile, est_acc.result(), companionMetrics());
+    p.limits =
+        campaign::evaluateLimits(s.c_.limits, test.profile, est_acc.result(), companionMetrics());
     p.instruments = instrumentStatuses(s.c_, s.in_, readingTexts(), last_error);
     for (auto& st : p.instruments) {
       st.age_s = fresh.age(st.role, t);
@@ -930,7 +890,8 @@ TestOutcome Sequencer::runTest(int index) {
     x.event("fault", why);
     return abortSafely(RunState::kInvalid, why);
   }
-  x.outcome.limits = evaluateLimits(c_, test.profile, x.est_acc.result(), x.companionMetrics());
+  x.outcome.limits =
+      campaign::evaluateLimits(c_.limits, test.profile, x.est_acc.result(), x.companionMetrics());
   bool pass = true;
   for (const auto& l : x.outcome.limits) {
     x.event("verdict",

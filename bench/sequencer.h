@@ -14,8 +14,8 @@
 #include <string>
 #include <vector>
 
-#include "bench/campaign.h"
 #include "bench/clock.h"
+#include "campaign/campaign.h"
 #include "drivers/instrument.h"
 #include "estimator/metrics.h"
 #include "record/writer.h"
@@ -38,19 +38,13 @@ struct Instruments {
 /// Builds the campaign's drivers (nothing is opened), with each instrument's reply timeout.
 /// `override_dir` non-empty points every instrument at <override_dir>/<role> (the simulator's
 /// links).
-Instruments makeInstruments(const Campaign& c, const std::string& override_dir = "");
+Instruments makeInstruments(const campaign::Campaign& c, const std::string& override_dir = "");
 
 /// Operator commands, settable from another thread or a signal handler.
 struct Control {
   std::atomic<bool> pause{false};  ///< true: hold the set points and the profile timer
   std::atomic<bool> abort{false};
   std::atomic<const char*> abort_reason{"operator abort"};
-};
-
-struct LimitResult {
-  AcceptanceLimit limit;
-  double value = 0.0;
-  bool passed = false;
 };
 
 /// One instrument as the operator's window shows it.
@@ -82,7 +76,7 @@ struct Progress {
   double heater_w = 0.0, pressure_kpa = 0.0, air_c = 0.0, air_setpoint_c = 0.0;
   double rmse_c = 0.0, r2 = 0.0, mean_c = 0.0;
   std::size_t samples = 0;
-  std::vector<LimitResult> limits;  ///< the acceptance limits on the metrics so far
+  std::vector<campaign::LimitResult> limits;  ///< the acceptance limits on the metrics so far
   std::vector<InstrumentStatus> instruments;
   std::vector<std::string> stale;  ///< the instruments with no fresh reading within their bound
 };
@@ -102,7 +96,7 @@ struct TestOutcome {
   estimator::TestMetrics raw, estimate;
   /// Each companion estimator's metrics, by label.
   std::map<std::string, estimator::TestMetrics> companions;
-  std::vector<LimitResult> limits;
+  std::vector<campaign::LimitResult> limits;
   /// From a payload frame's arrival (its bytes read) to its estimate recorded, ms.
   double latency_p50_ms = 0.0, latency_p99_ms = 0.0, latency_max_ms = 0.0;
   /// How much longer than scheduled the profile took (0.03: 3 %), and payload frames lost while
@@ -147,7 +141,7 @@ class RunObserver {
 
 class Sequencer {
  public:
-  Sequencer(const Campaign& campaign, Instruments& instruments, Recorder& recorder, Clock& clock,
+  Sequencer(const campaign::Campaign& c, Instruments& instruments, Recorder& recorder, Clock& clock,
             Control& control, std::function<void(const Progress&)> progress);
 
   /// Runs test `index` of the campaign from the start and records it.
@@ -160,7 +154,7 @@ class Sequencer {
 
  private:
   struct Impl;
-  const Campaign& c_;
+  const campaign::Campaign& c_;
   Instruments& in_;
   Recorder& rec_;
   Clock& clock_;
@@ -172,16 +166,11 @@ class Sequencer {
 
 /// The status of each instrument of `in` (roles in the campaign's order), with the last readings
 /// `readings` (role -> text) where known.
-std::vector<InstrumentStatus> instrumentStatuses(const Campaign& c, const Instruments& in,
+std::vector<InstrumentStatus> instrumentStatuses(const campaign::Campaign& c, const Instruments& in,
                                                  const std::map<std::string, std::string>& readings,
                                                  const std::map<std::string, std::string>& errors);
 
-/// Checks a test's metrics against the campaign's limits: the primary estimate's, or, for a limit
-/// that names a companion, that companion's (a companion without metrics fails its limits).
-std::vector<LimitResult> evaluateLimits(
-    const Campaign& c, const profiles::Profile& profile, const estimator::TestMetrics& estimate,
-    const std::map<std::string, estimator::TestMetrics>& companions = {});
 /// The limits as the record keeps them.
-std::vector<record::LimitRecord> limitRecords(const std::vector<LimitResult>& limits);
+std::vector<record::LimitRecord> limitRecords(const std::vector<campaign::LimitResult>& limits);
 
 }  // namespace tvac::bench

@@ -8,9 +8,11 @@
 #include <memory>
 #include <string>
 
-namespace tvac::bench {
-
+namespace tvac::campaign {
 struct Campaign;
+}
+
+namespace tvac::bench {
 
 /// How the simulators' clock moves (DESIGN.md, "Time").
 struct SimulatorTiming {
@@ -32,6 +34,6 @@ struct Simulators {
 
 /// Starts the campaign's instruments simulated.
 using StartSimulators = std::function<Simulators(
-    const Campaign& campaign, const SimulatorTiming& timing, std::uint64_t seed)>;
+    const campaign::Campaign& c, const SimulatorTiming& timing, std::uint64_t seed)>;
 
 }  // namespace tvac::bench

@@ -1,7 +1,7 @@
 # Google Benchmark targets; built in every configuration so that a figure in a note can be rerun:
 #   build/release/benchmarks/bench_estimator
 add_executable(bench_estimator estimator_bench.cpp)
-target_link_libraries(bench_estimator PRIVATE tvac_bench benchmark::benchmark tvac_options)
+target_link_libraries(bench_estimator PRIVATE tvac_analysis benchmark::benchmark tvac_options)
 
 # A smoke run in the test suite keeps the benchmarks compiling and running; the figures come
 # from a release build run by hand.
@@ -34,7 +34,7 @@ add_test(NAME bench_gui_smoke COMMAND bench_gui --benchmark_filter=PanOneHour
          --benchmark_min_time=0.01)
 
 add_executable(bench_calibration calibration_bench.cpp)
-target_link_libraries(bench_calibration PRIVATE tvac_bench_identify benchmark::benchmark
+target_link_libraries(bench_calibration PRIVATE tvac_analysis_identify benchmark::benchmark
                       tvac_options)
 add_test(NAME bench_calibration_smoke
          COMMAND bench_calibration --benchmark_filter=BM_Identify/0)

@@ -6,8 +6,8 @@
 
 #include <benchmark/benchmark.h>
 
-#include "bench/suite_calibration.h"
-#include "bench/suite_tune.h"
+#include "analysis/suite_calibration.h"
+#include "analysis/suite_tune.h"
 #include "estimator/identify/identify.h"
 #include "estimator/io/model_file.h"
 #include "twin/twin.h"
@@ -23,7 +23,7 @@ std::vector<estimator::IdentificationRun> twinRuns() {
   config.air_pressure_exponent = 0.5;
   const auto truth = twin::perturbedParameters(estimator::ThermalModel::paperTable3().parameters(),
                                                0.2, config.seed);
-  return bench::twinCalibrationRuns(truth, config);
+  return analysis::twinCalibrationRuns(truth, config);
 }
 
 void BM_Identify(benchmark::State& state) {
@@ -45,10 +45,11 @@ void BM_TuneOnSuite(benchmark::State& state) {
   const auto model = estimator::ThermalModel::paperTable3();
   estimator::EstimatorSettings start;
   start.name = "kalman";
-  bench::SuiteTuneOptions o;
+  analysis::SuiteTuneOptions o;
   o.max_evaluations = static_cast<int>(state.range(0));
   for (auto _ : state) {
-    const auto r = bench::tuneOnSuite(model, std::nullopt, start, {}, o, [](const std::string&) {});
+    const auto r =
+        analysis::tuneOnSuite(model, std::nullopt, start, {}, o, [](const std::string&) {});
     benchmark::DoNotOptimize(r.tune.cost_c);
     state.counters["flights"] = static_cast<double>(r.flights);
     state.counters["evaluations"] = r.tune.evaluations;

@@ -11,8 +11,8 @@
 #include <filesystem>
 #include <random>
 
-#include "bench/log_csv.h"
-#include "bench/replay.h"
+#include "analysis/log_csv.h"
+#include "analysis/replay.h"
 #include "estimator/dob_estimator.h"
 #include "estimator/estimator.h"
 #include "profiles/profile_file.h"
@@ -94,7 +94,7 @@ std::string makeLog(std::size_t rows) {
                       [&](const tvac::twin::TwinSample& s) { one.push_back(s); });
   const auto tmp = path + ".part";
   {
-    tvac::bench::LogWriter w(tmp, {{"sample_period_s", "4"}, {"profile", "Test I, tiled"}}, 4);
+    tvac::analysis::LogWriter w(tmp, {{"sample_period_s", "4"}, {"profile", "Test I, tiled"}}, 4);
     for (std::size_t k = 0; k < rows; ++k) {
       auto s = one[k % one.size()];
       s.t_s = 4.0 * static_cast<double>(k);
@@ -117,7 +117,7 @@ void BM_Replay(benchmark::State& state) {
   const auto path = makeLog(rows);
   const auto model = ThermalModel::paperTable3();
   for (auto _ : state) {
-    const auto r = tvac::bench::replayLog(path, model, {});
+    const auto r = tvac::analysis::replayLog(path, model, {});
     benchmark::DoNotOptimize(r.estimate.whole.rmse_c);
   }
   state.SetItemsProcessed(state.iterations() * static_cast<std::int64_t>(rows));

@@ -23,9 +23,9 @@
 
 #include "apps/lab_link.h"
 #include "apps/simulators.h"
-#include "bench/campaign.h"
 #include "bench/campaign_run.h"
 #include "bench/sequencer.h"
+#include "campaign/campaign.h"
 #include "lab_servers.h"
 #include "record/reader.h"
 #include "reports/report_writer.h"
@@ -77,7 +77,7 @@ void BM_LiveRun(benchmark::State& state) {
     if (lab_mode != 3) text += "broker = \"" + lab.env.at("TVAC_LAB_BROKER") + "\"\n";
     if (lab_mode != 2) text += "database = \"" + lab.env.at("TVAC_LAB_DATABASE") + "\"\n";
   }
-  const auto c = bench::parseCampaign(text, (dir / "live.toml").string());
+  const auto c = campaign::parseCampaign(text, (dir / "live.toml").string());
 
   for (auto _ : state) {
     const auto db = (dir / "live.db").string();

@@ -33,4 +33,17 @@ inline std::string exactText(double v) {
   return s;
 }
 
+/// Pads `s` to `width` code points, on the left (right-aligned) or on the right: "R²" lines up.
+inline std::string padLeft(const std::string& s, std::size_t width) {
+  std::size_t cps = 0;
+  for (unsigned char c : s) cps += (c & 0xC0) != 0x80;
+  return cps >= width ? s : std::string(width - cps, ' ') + s;
+}
+
+inline std::string padRight(const std::string& s, std::size_t width) {
+  std::size_t cps = 0;
+  for (unsigned char c : s) cps += (c & 0xC0) != 0x80;
+  return cps >= width ? s : s + std::string(width - cps, ' ');
+}
+
 }  // namespace tvac

@@ -157,11 +157,11 @@ void SessionWorker::loop() {
   session_.reset();  // closes the instruments and stops the simulators on this thread
 }
 
-void SessionWorker::connectInstruments(const bench::Campaign& campaign,
+void SessionWorker::connectInstruments(const campaign::Campaign& c,
                                        const bench::StartSimulators& start_simulators) {
-  post([this, campaign, start_simulators] {
+  post([this, c, start_simulators] {
     session_.reset();
-    session_ = std::make_unique<bench::InstrumentSession>(campaign, start_simulators, 1.0);
+    session_ = std::make_unique<bench::InstrumentSession>(c, start_simulators, 1.0);
     connected_ = true;
     auto st = session_->connect();
     QMetaObject::invokeMethod(

@@ -62,7 +62,7 @@ class SessionWorker : public QObject {
   ~SessionWorker() override;
 
   /// `start_simulators` empty: the campaign's own instruments.
-  void connectInstruments(const bench::Campaign& campaign,
+  void connectInstruments(const campaign::Campaign& c,
                           const bench::StartSimulators& start_simulators);
   void poll();
   void disconnectInstruments();

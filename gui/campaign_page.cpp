@@ -120,7 +120,7 @@ void CampaignPage::validate() {
   QList<QTextEdit::ExtraSelection> marks;
   const QString file = path_.isEmpty() ? QStringLiteral("untitled.toml") : path_;
   try {
-    campaign_ = bench::parseCampaign(editor_->toPlainText().toStdString(), file.toStdString());
+    campaign_ = campaign::parseCampaign(editor_->toPlainText().toStdString(), file.toStdString());
   } catch (const InputError& e) {
     campaign_.reset();
     auto* item = new QListWidgetItem(QString::fromStdString(e.what()));

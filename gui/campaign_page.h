@@ -6,7 +6,7 @@
 #include <QWidget>
 #include <optional>
 
-#include "bench/campaign.h"
+#include "campaign/campaign.h"
 
 class QComboBox;
 class QLabel;
@@ -34,7 +34,7 @@ class CampaignPage : public QWidget {
   QString text() const;
   bool modified() const;
   /// The campaign as last validated, if it is valid.
-  const std::optional<bench::Campaign>& campaign() const { return campaign_; }
+  const std::optional<campaign::Campaign>& campaign() const { return campaign_; }
   /// The problems found by the last validation ("line N: ..."), empty when valid.
   QStringList problems() const;
   /// Validates now (normally done 300 ms after the last keystroke).
@@ -56,7 +56,7 @@ class CampaignPage : public QWidget {
   QComboBox* tests_;
   TimeChart* preview_;
   QTimer* debounce_;
-  std::optional<bench::Campaign> campaign_;
+  std::optional<campaign::Campaign> campaign_;
 };
 
 }  // namespace tvac::gui

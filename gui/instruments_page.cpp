@@ -74,7 +74,7 @@ InstrumentsPage::InstrumentsPage(QWidget* parent)
 bool InstrumentsPage::simulate() const { return simulate_->isChecked(); }
 void InstrumentsPage::setSimulate(bool on) { simulate_->setChecked(on); }
 
-void InstrumentsPage::setCampaign(const std::optional<bench::Campaign>& campaign) {
+void InstrumentsPage::setCampaign(const std::optional<campaign::Campaign>& campaign) {
   campaign_ = campaign;
   connect_->setEnabled(campaign_.has_value() && !run_active_ && !poll_->isActive());
   if (!campaign_) {

@@ -28,7 +28,7 @@ class InstrumentsPage : public QWidget {
 
   bool simulate() const;
   void setSimulate(bool on);
-  void setCampaign(const std::optional<bench::Campaign>& campaign);
+  void setCampaign(const std::optional<campaign::Campaign>& campaign);
   /// Shows statuses (from the session, or from a running run's progress).
   void showStatuses(const std::vector<bench::InstrumentStatus>& statuses);
   /// A run takes the instruments: the session disconnects and the buttons wait.
@@ -44,7 +44,7 @@ class InstrumentsPage : public QWidget {
 
  private:
   bench::StartSimulators start_simulators_;
-  std::optional<bench::Campaign> campaign_;
+  std::optional<campaign::Campaign> campaign_;
   QCheckBox* simulate_;
   QPushButton* connect_;
   QPushButton* disconnect_;

@@ -30,7 +30,7 @@ QString num(double v, int decimals) {
   return std::isfinite(v) ? QString::number(v, 'f', decimals) : QStringLiteral("-");
 }
 
-estimator::ErrorMetrics metricsOf(const bench::RunSeries& s, const std::vector<double>& values) {
+estimator::ErrorMetrics metricsOf(const analysis::RunSeries& s, const std::vector<double>& values) {
   estimator::ErrorAccumulator acc;
   for (std::size_t i = 0; i < s.t.size() && i < values.size(); ++i) {
     if (std::isfinite(s.reference[i]) && std::isfinite(values[i]))
@@ -187,7 +187,7 @@ void ReviewPage::openRecord(const QString& path) {
 void ReviewPage::showRun(std::int64_t run_id) {
   play(false);
   report_ = reports::loadTestReport(db_.toStdString(), run_id);
-  series_ = bench::loadRunSeries(db_.toStdString(), static_cast<long>(run_id));
+  series_ = analysis::loadRunSeries(db_.toStdString(), static_cast<long>(run_id));
   run_ = run_id;
   rerun_estimate_.clear();
   rerun_shown_ = false;
@@ -280,7 +280,7 @@ void ReviewPage::rerun() {
     try {
       const auto model = model_text.empty() ? estimator::defaultModelFile()
                                             : estimator::parseModelFile(model_text, db);
-      values = bench::replayRunEstimate(db, run, model.model, settings);
+      values = analysis::replayRunEstimate(db, run, model.model, settings);
     } catch (const std::exception& e) {
       error = QString::fromStdString(e.what());
     }

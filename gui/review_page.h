@@ -8,7 +8,7 @@
 #include <optional>
 #include <thread>
 
-#include "bench/record_io.h"
+#include "analysis/record_io.h"
 #include "reports/report_data.h"
 
 class QComboBox;
@@ -64,7 +64,7 @@ class ReviewPage : public QWidget {
 
   QString db_;
   std::int64_t run_ = 0;
-  bench::RunSeries series_;
+  analysis::RunSeries series_;
   std::vector<double> rerun_estimate_;
   /// The chart's series of each companion label seen so far (hidden when a run has none).
   std::map<std::string, int> companion_series_;

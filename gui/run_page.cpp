@@ -18,7 +18,7 @@
 #include <cmath>
 #include <filesystem>
 
-#include "bench/campaign.h"
+#include "campaign/campaign.h"
 #include "common/event_kinds.h"
 #include "gui/bench_worker.h"
 #include "gui/time_chart.h"
@@ -225,7 +225,7 @@ void RunPage::start() {
   // Reports as the tests end, next to the record, as the command line does.
   reports::reportAsTestsEnd(o, reports::Formats{});
   try {
-    record_path_ = QString::fromStdString(bench::loadCampaign(o.campaign_path).results_path);
+    record_path_ = QString::fromStdString(campaign::loadCampaign(o.campaign_path).results_path);
   } catch (const std::exception& e) {
     log_->appendPlainText(QString::fromStdString(e.what()));
     return;

@@ -7,8 +7,8 @@
 #include <map>
 #include <unordered_set>
 
-#include "bench/campaign.h"
-#include "bench/record_io.h"
+#include "analysis/record_io.h"
+#include "campaign/campaign.h"
 #include "common/input_error.h"
 #include "estimator/kalman.h"
 #include "record/reader.h"
@@ -64,13 +64,13 @@ RunRow readRun(const record::RunRecord& rec, const std::string& path) {
 }
 
 /// The campaign as the run saw it: its recorded text, model and profile.
-bench::Campaign recordedCampaign(const RunRow& r) {
-  bench::RecordedTexts kept;
+campaign::Campaign recordedCampaign(const RunRow& r) {
+  campaign::RecordedTexts kept;
   kept.model_text = r.model_text;
   if (!r.profile_text.empty()) kept.test_profiles[r.header.test_index] = r.profile_text;
   const std::string where = r.header.record + " (run " + std::to_string(r.header.run_id) + ")";
   try {
-    return bench::parseCampaign(r.config_text, where, &kept);
+    return campaign::parseCampaign(r.config_text, where, &kept);
   } catch (const InputError& e) {
     throw InputError(r.header.record, 0, "runs.config_text",
                      "the campaign recorded with run " + std::to_string(r.header.run_id) +
@@ -78,7 +78,7 @@ bench::Campaign recordedCampaign(const RunRow& r) {
   }
 }
 
-Verdict judge(const std::string& state, const std::vector<bench::LimitResult>& limits,
+Verdict judge(const std::string& state, const std::vector<campaign::LimitResult>& limits,
               std::string& reason) {
   if (state == "invalid") {
     reason =
@@ -103,8 +103,8 @@ Verdict judge(const std::string& state, const std::vector<bench::LimitResult>& l
 }
 
 /// Metrics of an estimate series over the run's samples, as the live ones are computed.
-estimator::TestMetrics scoreSeries(const bench::RunSeries& s, const std::vector<double>& estimate,
-                                   double settle_s) {
+estimator::TestMetrics scoreSeries(const analysis::RunSeries& s,
+                                   const std::vector<double>& estimate, double settle_s) {
   estimator::TestMetricsAccumulator acc(settle_s);
   for (std::size_t k = 0; k < s.t.size() && k < estimate.size(); ++k) {
     if (std::isfinite(s.reference[k])) acc.add(s.t[k], s.segment[k], s.reference[k], estimate[k]);
@@ -113,17 +113,17 @@ estimator::TestMetrics scoreSeries(const bench::RunSeries& s, const std::vector<
 }
 
 void compareEstimators(const record::RecordReader& db, std::int64_t run_id,
-                       const bench::Campaign& c, TestReport& r) {
-  const auto series = bench::loadRunSeries(db, static_cast<long>(run_id));
+                       const campaign::Campaign& c, TestReport& r) {
+  const auto series = analysis::loadRunSeries(db, static_cast<long>(run_id));
   auto settings = c.estimator;
   settings.name = "kalman";
   const bool kalman_live =
       c.estimator.name == "kalman" ||
       std::any_of(c.companions.begin(), c.companions.end(),
-                  [](const bench::Companion& k) { return k.settings.name == "kalman"; });
+                  [](const campaign::Companion& k) { return k.settings.name == "kalman"; });
   if (!kalman_live) {
     const auto est =
-        bench::replayRunEstimate(db, static_cast<long>(run_id), c.model.model, settings);
+        analysis::replayRunEstimate(db, static_cast<long>(run_id), c.model.model, settings);
     const auto m = scoreSeries(series, est, c.settle_s);
     r.comparison.push_back({"kalman", "replay", m.whole, m.settled});
   }
@@ -188,7 +188,7 @@ TestReport loadTestReport(const std::string& db_path, std::int64_t run_id,
   parts.events = parts.metrics = parts.limits = true;  // the samples are streamed below
   const auto rec = db.run(run_id, parts);
   const RunRow row = readRun(rec, db_path);
-  const bench::Campaign c = recordedCampaign(row);
+  const campaign::Campaign c = recordedCampaign(row);
   TestReport r;
   r.header = row.header;
   r.header.test_count = static_cast<int>(c.tests.size());
@@ -295,7 +295,7 @@ TestReport loadTestReport(const std::string& db_path, std::int64_t run_id,
     r.limits_source = "recorded";
     for (std::size_t i = 0; i < rec.limits.size(); ++i) {
       const auto& l = rec.limits[i];
-      bench::LimitResult lr;
+      campaign::LimitResult lr;
       // The estimator a limit judged: the recorded campaign's limit at the same position.
       if (i < c.limits.size() && c.limits[i].metric == l.metric)
         lr.limit.estimator = c.limits[i].estimator;
@@ -310,7 +310,7 @@ TestReport loadTestReport(const std::string& db_path, std::int64_t run_id,
     }
   } else if (profile) {
     r.limits_source = "judged again";
-    r.limits = bench::evaluateLimits(c, *profile, est_m, companion_m);
+    r.limits = campaign::evaluateLimits(c.limits, *profile, est_m, companion_m);
   }
   r.verdict = judge(r.header.state, r.limits, r.verdict_reason);
 

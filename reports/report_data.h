@@ -67,7 +67,7 @@ struct TestReport {
   estimator::ErrorMetrics raw_whole, estimate_whole, raw_settled, estimate_settled;
   std::vector<SegmentMetrics> segments;  ///< in profile order, those with samples
 
-  std::vector<bench::LimitResult> limits;
+  std::vector<campaign::LimitResult> limits;
   /// "recorded" (as the run judged them when it closed) or "judged again" (a record from before
   /// limits were recorded: from the recorded campaign and these metrics).
   std::string limits_source = "recorded";

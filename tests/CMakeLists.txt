@@ -34,11 +34,19 @@ tvac_test(test_twin
   SOURCES twin/twin_test.cpp
   LIBS tvac_twin tvac_model_io)
 
+tvac_test(test_campaign
+  SOURCES campaign/campaign_test.cpp
+  LIBS tvac_campaign)
+
+tvac_test(test_analysis
+  SOURCES analysis/log_replay_test.cpp analysis/suite_test.cpp
+  LIBS tvac_analysis_identify SQLite::SQLite3 nlohmann_json::nlohmann_json)
+add_dependencies(test_analysis tvac-bench)
+
 tvac_test(test_bench
-  SOURCES bench/log_replay_test.cpp bench/cli_test.cpp bench/campaign_test.cpp bench/freshness_test.cpp
-          bench/malformed_inputs_test.cpp
-          bench/run_cli_test.cpp bench/suite_test.cpp
-  LIBS tvac_bench tvac_bench_identify SQLite::SQLite3 nlohmann_json::nlohmann_json)
+  SOURCES bench/cli_test.cpp bench/freshness_test.cpp bench/malformed_inputs_test.cpp
+          bench/run_cli_test.cpp
+  LIBS tvac_bench SQLite::SQLite3 nlohmann_json::nlohmann_json)
 add_dependencies(test_bench tvac-bench tvac-sim)
 
 tvac_test(test_reports
@@ -67,7 +75,7 @@ tvac_test(test_serialport_pty
 tvac_test(test_sim
   SOURCES sim/drivers_vs_sim_test.cpp sim/faults_test.cpp sim/peers_test.cpp
           sim/sequencer_test.cpp sim/calibration_test.cpp sim/line_upsets_test.cpp
-  LIBS tvac_sim tvac_drivers tvac_bench tvac_bench_identify tvac_report_data SQLite::SQLite3)
+  LIBS tvac_sim tvac_drivers tvac_bench tvac_analysis_identify tvac_report_data SQLite::SQLite3)
 add_dependencies(test_sim tvac-bench)
 
 # The lab against real servers: the fixture starts a Mosquitto broker and a PostgreSQL 15 cluster

@@ -6,10 +6,10 @@
 #include <fstream>
 #include <iostream>
 
+#include "analysis/calibration.h"
+#include "analysis/suite_tune.h"
 #include "apps/tvac-bench/shared.h"
-#include "bench/calibration.h"
-#include "bench/campaign.h"
-#include "bench/suite_tune.h"
+#include "campaign/campaign.h"
 #include "common/input_error.h"
 #include "common/number_text.h"
 #include "common/utc_text.h"
@@ -120,8 +120,8 @@ Command calibrateCommand() {
           throw InputError(args.positional(0), 0, "", e.what());
         }
         const double identify_s = secondsSince(t0);
-        const auto check = bench::checkHeldOut(result, prior.model.parameters(),
-                                               io.pressure_exponent, fit, holdout);
+        const auto check = analysis::checkHeldOut(result, prior.model.parameters(),
+                                                  io.pressure_exponent, fit, holdout);
         char buf[256];
         std::snprintf(buf, sizeof buf, "%.3f -> %.3f K over the fitted runs, %.1f s",
                       result.start_rmse_c, result.final_rmse_c, identify_s);
@@ -166,7 +166,7 @@ Command calibrateCommand() {
         start.name = "kalman";
         std::cout << "2. tune the Kalman filter on the scenario suite...\n" << std::flush;
         t0 = std::chrono::steady_clock::now();
-        const auto tuned = bench::tuneOnSuite(
+        const auto tuned = analysis::tuneOnSuite(
             identified.model, identified.fit, start, recorded, to,
             [](const std::string& line) { std::cerr << "   " << line << std::endl; });
         const double tune_s = secondsSince(t0);
@@ -194,7 +194,7 @@ Command calibrateCommand() {
           std::ofstream f(settings_path);
           f << "# tvac-bench calibrate: the identified model and the settings tuned on the "
                "suite\n"
-            << bench::estimatorToml(tuned.settings, model_path, true);
+            << campaign::estimatorToml(tuned.settings, model_path, true);
           f.close();
           if (!f) throw InputError(settings_path, 0, "", "cannot write the settings");
         }

@@ -7,8 +7,8 @@
 #include <iomanip>
 #include <iostream>
 
+#include "analysis/calibration.h"
 #include "apps/tvac-bench/shared.h"
-#include "bench/calibration.h"
 #include "common/input_error.h"
 
 namespace tvac::apps {
@@ -121,8 +121,8 @@ Command identifyCommand() {
                       result.fit_rmse_c[i]);
         // Held out: the fitted model against the prior (the start model with its own law, or
         // the exponent identify started from), node by node, over every held-out sample.
-        const auto check = bench::checkHeldOut(result, start.model.parameters(),
-                                               o.pressure_exponent, fit, holdout);
+        const auto check = analysis::checkHeldOut(result, start.model.parameters(),
+                                                  o.pressure_exponent, fit, holdout);
         const auto& record = check.record;
         const auto& worse = check.worse;
         for (std::size_t k = 0; k < holdout.size(); ++k) {

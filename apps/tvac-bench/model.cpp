@@ -3,8 +3,8 @@
 #include <Eigen/Core>
 #include <iostream>
 
+#include "analysis/replay.h"
 #include "apps/tvac-bench/shared.h"
-#include "bench/replay.h"
 #include "common/number_text.h"
 #include "estimator/disturbance_observer.h"
 #include "estimator/sensor_estimator.h"
@@ -83,7 +83,7 @@ Command modelShowCommand() {
         if (args.given("gain")) {
           const auto gain = gainFrom(args);
           checkGainFits(args, gain, file);
-          std::cout << "\nobserver poles at G = " << bench::formatGain(gain)
+          std::cout << "\nobserver poles at G = " << analysis::formatGain(gain)
                     << " W/(K s) (envelope time constant, damping ratio):\n";
           for (const auto& p : estimator::observerPoles(m, gain)) {
             if (p.imag() < 0.0) continue;

@@ -1,11 +1,11 @@
 // tvac-bench offline: Test I-III on the payload twin, replayed, as the paper's Table 5.
 
-#include "bench/offline.h"
+#include "analysis/offline.h"
 
 #include <iostream>
 
+#include "analysis/tables.h"
 #include "apps/tvac-bench/shared.h"
-#include "bench/tables.h"
 #include "version.h"
 
 namespace tvac::apps {
@@ -26,7 +26,7 @@ Command offlineCommand() {
         declareTwinOptions(o);
       },
       [](const Options& args) {
-        bench::OfflineOptions o;
+        analysis::OfflineOptions o;
         o.out_dir = args.value("out", o.out_dir);
         if (auto p = args.values("profile"); !p.empty()) o.profiles = p;
         o.twin = twinFrom(args);
@@ -43,13 +43,13 @@ Command offlineCommand() {
                     << o.twin.sample_period_s << " s\n";
           describeEstimator(std::cout, model, o.replay);
         }
-        const auto results = bench::runOffline(o, model, progress);
+        const auto results = analysis::runOffline(o, model, progress);
         if (json) {
-          std::cout << bench::toJson(results, o.replay.estimator, o.replay.settle_s);
+          std::cout << analysis::replayJson(results, o.replay.estimator, o.replay.settle_s);
           return cli::kExitOk;
         }
         std::cout << "\n";
-        bench::printCampaignTable(std::cout, results);
+        analysis::printCampaignTable(std::cout, results);
         std::cout << "\nPer test, per segment and after settling: tvac-bench replay " << o.out_dir
                   << "/test1.csv (and test2, test3).\nPaper, Table 5 AVG: RMSE 28.67 (raw T3) -> "
                      "15.76 (estimate), R² 0.02 -> 0.76.\n";

@@ -4,19 +4,20 @@
 #include <filesystem>
 #include <iostream>
 
+#include "analysis/record_io.h"
+#include "analysis/tables.h"
 #include "apps/tvac-bench/shared.h"
-#include "bench/record_io.h"
-#include "bench/tables.h"
 #include "record/reader.h"
 
 namespace tvac::apps {
 namespace {
 
 /// A campaign record: every run re-estimated and compared with what was recorded live.
-int replayRecord(const Options& args, const std::string& db, const bench::ReplayOptions& options) {
+int replayRecord(const Options& args, const std::string& db,
+                 const analysis::ReplayOptions& options) {
   const auto model = modelFrom(args);
   const auto runs =
-      bench::replayRecord(db, model.model, options.estimator, args.integer("run", 0, 0));
+      analysis::replayRecord(db, model.model, options.estimator, args.integer("run", 0, 0));
   if (runs.empty()) {
     std::cerr << "error: " << db << ": no such run in this record\n";
     return cli::kExitBadInput;
@@ -66,13 +67,13 @@ Command replayCommand() {
             const auto model = modelFrom(args);
             checkGainFits(args, options.estimator.gain_w_per_k_s, model);
             checkAirLawFlag(args, model);
-            const auto result = bench::replayLog(log, model.model, options);
+            const auto result = analysis::replayLog(log, model.model, options);
             if (args.flag("json")) {
-              std::cout << bench::toJson({result}, options.estimator, options.settle_s);
+              std::cout << analysis::replayJson({result}, options.estimator, options.settle_s);
               return cli::kExitOk;
             }
             describeEstimator(std::cout, model, options);
-            bench::printTestTable(std::cout, result, options.settle_s);
+            analysis::printTestTable(std::cout, result, options.settle_s);
             if (!options.series_path.empty())
               std::cout << "estimate series: " << options.series_path << "\n";
             return cli::kExitOk;

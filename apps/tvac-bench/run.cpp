@@ -103,7 +103,7 @@ Command runCommand() {
         o.progress_line = isatty(STDOUT_FILENO) != 0;
         const LabOverrides lab{args.value("lab-broker", ""), args.value("lab-database", ""),
                                args.value("lab-bench", "")};
-        o.make_observer = [lab](const bench::Campaign& c, const std::string& db,
+        o.make_observer = [lab](const campaign::Campaign& c, const std::string& db,
                                 std::ostream& out) -> std::unique_ptr<bench::RunObserver> {
           const auto settings = labSettings(c, lab);
           if (!settings) return nullptr;

@@ -5,8 +5,8 @@
 #include <cmath>
 #include <cstdio>
 
-#include "bench/identify_data.h"
-#include "bench/replay.h"
+#include "analysis/identify_data.h"
+#include "analysis/replay.h"
 #include "common/number_text.h"
 #include "estimator/estimator.h"
 
@@ -57,7 +57,7 @@ estimator::ModelFile modelFrom(const Options& o) {
 Eigen::VectorXd gainFrom(const Options& o) {
   Eigen::VectorXd g;
   try {
-    g = bench::parseGain(o.value("gain", "0.05"));
+    g = analysis::parseGain(o.value("gain", "0.05"));
   } catch (const std::invalid_argument& e) {
     o.fail(std::string("--") + e.what());
   }
@@ -75,15 +75,15 @@ void checkGainFits(const Options& o, const Eigen::VectorXd& gain, const estimato
 }
 
 void declareSuiteTune(Options& o, const std::string& prefix) {
-  const bench::SuiteTuneOptions d;
+  const analysis::SuiteTuneOptions d;
   o.option("seeds", "N",
            prefix + "payloads per scenario (default " + std::to_string(d.seeds.size()) + ")");
   o.option("period", "S",
            prefix + "frame period of the flights, s (default " + shortText(d.period_s) + ")");
 }
 
-bench::SuiteTuneOptions suiteTuneFrom(const Options& o, double settle_s) {
-  bench::SuiteTuneOptions t;
+analysis::SuiteTuneOptions suiteTuneFrom(const Options& o, double settle_s) {
+  analysis::SuiteTuneOptions t;
   t.settle_s = settle_s;
   t.max_evaluations =
       static_cast<int>(o.number("max-evaluations", t.max_evaluations, Range{1, 1e5, ""}));
@@ -105,8 +105,8 @@ void checkAirLawFlag(const Options& o, const estimator::ModelFile& m) {
   }
 }
 
-bench::ReplayOptions replayFrom(const Options& o) {
-  bench::ReplayOptions r;
+analysis::ReplayOptions replayFrom(const Options& o) {
+  analysis::ReplayOptions r;
   r.estimator.name = o.value("estimator", "physical");
   auto names = estimator::estimatorNames();
   names.push_back("rts");
@@ -119,7 +119,7 @@ bench::ReplayOptions replayFrom(const Options& o) {
   return r;
 }
 
-void tuningFrom(const Options& o, bench::ReplayOptions& r) {
+void tuningFrom(const Options& o, analysis::ReplayOptions& r) {
   if (o.given("gain")) r.estimator.gain_w_per_k_s = gainFrom(o);
   const auto init = o.value("init", "measured");
   if (init == "measured") {
@@ -188,20 +188,20 @@ std::vector<estimator::IdentificationRun> runsFrom(const Options& o, std::vector
   std::vector<estimator::IdentificationRun> out;
   try {
     for (const auto& spec : first) {
-      auto more = bench::identificationRuns(spec, nodes);
+      auto more = analysis::identificationRuns(spec, nodes);
       out.insert(out.end(), more.begin(), more.end());
     }
-  } catch (const bench::RunSpecError& e) {
+  } catch (const analysis::RunSpecError& e) {
     o.fail(e.what());
   }
   return out;
 }
 
 void describeEstimator(std::ostream& out, const estimator::ModelFile& model,
-                       const bench::ReplayOptions& r) {
+                       const analysis::ReplayOptions& r) {
   const bool zero = r.estimator.initial == estimator::InitialState::kZero;
   out << "estimator: " << r.estimator.name
-      << ", G = " << bench::formatGain(r.estimator.gain_w_per_k_s) << " W/(K s), started from "
+      << ", G = " << analysis::formatGain(r.estimator.gain_w_per_k_s) << " W/(K s), started from "
       << (zero ? "zero" : "the first measurement") << "; model " << model.name << "\n";
 }
 

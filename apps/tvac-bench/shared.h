@@ -4,9 +4,9 @@
 
 #include <ostream>
 
+#include "analysis/replay.h"
+#include "analysis/suite_tune.h"
 #include "apps/cli/cli.h"
-#include "bench/replay.h"
-#include "bench/suite_tune.h"
 #include "estimator/identify/identify.h"
 #include "estimator/io/model_file.h"
 #include "estimator/settings.h"
@@ -59,12 +59,12 @@ void checkGainFits(const Options& o, const Eigen::VectorXd& gain, const estimato
 /// The suite tune's options (--seeds, --period, --max-evaluations) as `tune --suite` and
 /// `calibrate` take them.
 void declareSuiteTune(Options& o, const std::string& prefix);
-bench::SuiteTuneOptions suiteTuneFrom(const Options& o, double settle_s);
+analysis::SuiteTuneOptions suiteTuneFrom(const Options& o, double settle_s);
 /// --kf-pressure-exponent with a model that carries its own air law is refused (the law wins).
 void checkAirLawFlag(const Options& o, const estimator::ModelFile& m);
-bench::ReplayOptions replayFrom(const Options& o);
+analysis::ReplayOptions replayFrom(const Options& o);
 /// What declareEstimatorTuning() declared, into r (its estimator's name untouched).
-void tuningFrom(const Options& o, bench::ReplayOptions& r);
+void tuningFrom(const Options& o, analysis::ReplayOptions& r);
 twin::TwinConfig twinFrom(const Options& o);
 
 /// The runs named by `first` and by every --`option` DATA (a log, a record, RECORD.db:N); a bad
@@ -73,6 +73,6 @@ std::vector<estimator::IdentificationRun> runsFrom(const Options& o, std::vector
                                                    const std::string& option, int nodes);
 
 void describeEstimator(std::ostream& out, const estimator::ModelFile& model,
-                       const bench::ReplayOptions& r);
+                       const analysis::ReplayOptions& r);
 
 }  // namespace tvac::apps

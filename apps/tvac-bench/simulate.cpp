@@ -3,8 +3,8 @@
 #include <filesystem>
 #include <iostream>
 
+#include "analysis/offline.h"
 #include "apps/tvac-bench/shared.h"
-#include "bench/offline.h"
 #include "common/input_error.h"
 #include "profiles/profile_file.h"
 
@@ -35,7 +35,7 @@ Command simulateCommand() {
                                          ? spec.substr(8)
                                          : std::filesystem::path(spec).stem().string();
             const auto log = (std::filesystem::path(dir) / (stem + ".csv")).string();
-            const auto n = bench::simulateToLog(profile, spec, model, config, log);
+            const auto n = analysis::simulateToLog(profile, spec, model, config, log);
             std::cout << "wrote " << n << " samples of " << profile.name << " to " << log << "\n";
             return cli::kExitOk;
           }};

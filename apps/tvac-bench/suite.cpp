@@ -1,12 +1,12 @@
 // tvac-bench suite: the scenario suite on the twin, one table, fixed bounds.
 
-#include "bench/suite.h"
+#include "analysis/suite.h"
 
 #include <algorithm>
 #include <iostream>
 
+#include "analysis/suite_calibration.h"
 #include "apps/tvac-bench/shared.h"
-#include "bench/suite_calibration.h"
 #include "common/number_rule.h"
 
 namespace tvac::apps {
@@ -50,7 +50,7 @@ Command suiteCommand() {
         declareEstimatorTuning(o);
       },
       [](const Options& args) {
-        bench::SuiteOptions s;
+        analysis::SuiteOptions s;
         if (auto e = args.values("estimator"); !e.empty()) s.estimators = e;
         auto known = estimator::estimatorNames();
         known.push_back("raw");
@@ -70,10 +70,10 @@ Command suiteCommand() {
             std::find(s.estimators.begin(), s.estimators.end(), s.judged) == s.estimators.end())
           args.fail("--judge '" + s.judged + "' is not one of the estimators run");
         if (auto names = args.values("scenario"); !names.empty()) {
-          std::vector<bench::Scenario> chosen;
+          std::vector<analysis::Scenario> chosen;
           for (const auto& name : names) {
             auto it = std::find_if(s.scenarios.begin(), s.scenarios.end(),
-                                   [&](const bench::Scenario& x) { return x.name == name; });
+                                   [&](const analysis::Scenario& x) { return x.name == name; });
             if (it == s.scenarios.end()) {
               std::string list;
               for (const auto& x : s.scenarios) list += (list.empty() ? "" : ", ") + x.name;
@@ -93,7 +93,7 @@ Command suiteCommand() {
           s.truth_floor = args.number("truth-floor", 0.0, Range{0.0, 1.0, ""});
         if (args.given("truth-exponent"))
           s.truth_exponent = args.number("truth-exponent", 0.0, Range{0.0, 2.0, ""});
-        bench::ReplayOptions r;
+        analysis::ReplayOptions r;
         tuningFrom(args, r);
         s.settings = r.estimator;
         s.settle_s = r.settle_s;
@@ -101,22 +101,22 @@ Command suiteCommand() {
         checkAirLawFlag(args, model);
         for (const auto& e : s.estimators)
           if (e.rfind("calibrated", 0) == 0)
-            s.calibrate = bench::twinCalibration(model.model, {},
-                                                 args.flag("calibrate-tune")
-                                                     ? std::optional(bench::SuiteTuneOptions{})
-                                                     : std::nullopt);
+            s.calibrate = analysis::twinCalibration(
+                model.model, {},
+                args.flag("calibrate-tune") ? std::optional(analysis::SuiteTuneOptions{})
+                                            : std::nullopt);
         const bool json = args.flag("json");
-        const auto result = bench::runSuite(s, model.model, [&](const std::string& line) {
+        const auto result = analysis::runSuite(s, model.model, [&](const std::string& line) {
           if (!json) std::cerr << "suite: " << line << std::endl;
         });
         if (json) {
-          std::cout << bench::suiteJson(result, s);
+          std::cout << analysis::suiteJson(result, s);
         } else {
           std::cout << "tvac-bench suite on the twin: model " << model.name << ", "
                     << s.seeds.size()
                     << " payload(s) per spread; truth's air law g0 (f + (1 - f) "
                        "(p/p0)^n), f 0.2-0.4, n 0.4-0.6\n";
-          bench::printSuite(std::cout, result, s);
+          analysis::printSuite(std::cout, result, s);
         }
         return result.passed() ? cli::kExitOk : cli::kExitFailure;
       }};

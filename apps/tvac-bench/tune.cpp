@@ -7,9 +7,9 @@
 #include <fstream>
 #include <iostream>
 
+#include "analysis/suite_tune.h"
 #include "apps/tvac-bench/shared.h"
-#include "bench/campaign.h"
-#include "bench/suite_tune.h"
+#include "campaign/campaign.h"
 #include "common/input_error.h"
 #include "common/number_text.h"
 
@@ -23,8 +23,8 @@ void writeSettings(const Options& args, const estimator::ModelFile& model,
   if (!out) return;
   std::ofstream f(*out);
   f << "# " << comment << "\n"
-    << bench::estimatorToml(settings, args.value("model", ""),
-                            model.model.parameters().air_law.has_value());
+    << campaign::estimatorToml(settings, args.value("model", ""),
+                               model.model.parameters().air_law.has_value());
   f.close();
   if (!f) throw InputError(*out, 0, "", "cannot write the tuned settings");
   std::cout << "settings written to " << *out << " (paste into the campaign's [estimator])\n";
@@ -32,16 +32,16 @@ void writeSettings(const Options& args, const estimator::ModelFile& model,
 
 /// tune --suite: the Kalman filter's noises on the scenario suite (bench/suite_tune.h).
 int tuneOnTheSuite(const Options& args, const estimator::ModelFile& model,
-                   const bench::ReplayOptions& ro) {
+                   const analysis::ReplayOptions& ro) {
   std::vector<estimator::IdentificationRun> recorded;
   if (args.hasPositional(0))
     recorded = runsFrom(args, {args.positional(0)}, "also", model.model.size());
   const auto o = suiteTuneFrom(args, ro.settle_s);
   const auto t0 = std::chrono::steady_clock::now();
-  bench::SuiteTuneResult r;
+  analysis::SuiteTuneResult r;
   try {
-    r = bench::tuneOnSuite(model.model, model.fit, ro.estimator, recorded, o,
-                           [](const std::string& line) { std::cerr << line << std::endl; });
+    r = analysis::tuneOnSuite(model.model, model.fit, ro.estimator, recorded, o,
+                              [](const std::string& line) { std::cerr << line << std::endl; });
   } catch (const std::invalid_argument& e) {
     args.fail(e.what());
   }

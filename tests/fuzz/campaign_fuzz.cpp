@@ -5,13 +5,13 @@
 #include <cstdint>
 #include <string>
 
-#include "bench/campaign.h"
+#include "campaign/campaign.h"
 #include "common/input_error.h"
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   const std::string text(reinterpret_cast<const char*>(data), size);
   try {
-    (void)tvac::bench::parseCampaign(text, "/nonexistent-fuzz/campaign.toml");
+    (void)tvac::campaign::parseCampaign(text, "/nonexistent-fuzz/campaign.toml");
   } catch (const tvac::InputError&) {
   }
   return 0;

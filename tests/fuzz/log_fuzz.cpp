@@ -5,7 +5,7 @@
 #include <cstdint>
 #include <cstdio>
 
-#include "bench/log_csv.h"
+#include "analysis/log_csv.h"
 #include "common/input_error.h"
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
@@ -13,8 +13,8 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   std::FILE* f = fmemopen(const_cast<std::uint8_t*>(data), size, "rb");
   if (!f) return 0;
   try {
-    tvac::bench::LogReader reader(f, "fuzz.csv", 4);
-    tvac::bench::LogRow row;
+    tvac::analysis::LogReader reader(f, "fuzz.csv", 4);
+    tvac::analysis::LogRow row;
     double last = -INFINITY;
     while (reader.next(row)) {
       if (!std::isfinite(row.t_s) || !(row.t_s > last) || row.segment < 0) __builtin_trap();

@@ -21,7 +21,7 @@
 #include <sstream>
 #include <thread>
 
-#include "bench/campaign.h"
+#include "campaign/campaign.h"
 #include "common/input_error.h"
 #include "common/run_command.h"
 #include "common/url.h"
@@ -120,7 +120,7 @@ std::string campaignText(const std::string& name, const std::string& lab_table, 
 TEST(LabCampaign, APasswordInTheCampaignIsRefusedNamingTheFieldAndNotShowingIt) {
   auto refused = [](const std::string& table, const std::string& field) {
     try {
-      (void)tvac::bench::parseCampaign(campaignText("pw", table), temp("pw.toml"));
+      (void)tvac::campaign::parseCampaign(campaignText("pw", table), temp("pw.toml"));
       ADD_FAILURE() << "accepted: " << table;
     } catch (const tvac::InputError& e) {
       const std::string what = e.what();
@@ -132,7 +132,7 @@ TEST(LabCampaign, APasswordInTheCampaignIsRefusedNamingTheFieldAndNotShowingIt) 
   refused("[lab]\nbench = \"b\"\nbroker = \"mqtt://bench:s3cret@broker\"\n", "lab.broker");
   refused("[lab]\nbench = \"b\"\nmqtt_password = \"s3cret\"\n", "lab.mqtt_password");
   refused("[lab]\nbench = \"b/c\"\nbroker = \"mqtt://broker\"\n", "lab.bench");
-  const auto c = tvac::bench::parseCampaign(
+  const auto c = tvac::campaign::parseCampaign(
       campaignText("ok",
                    "[lab]\nbench = \"b-1\"\nbroker = \"mqtt://broker\"\nsecrets = "
                    "\"s.toml\"\n"),

@@ -13,7 +13,7 @@
 #include <set>
 #include <sstream>
 
-#include "bench/record_io.h"
+#include "analysis/record_io.h"
 #include "bench/sequencer.h"
 #include "common/input_error.h"
 #include "common/run_command.h"
@@ -130,9 +130,9 @@ std::string writeRecord(const std::string& name) {
     rec.metrics(run, std::string("segment:") + names[seg], "raw", r.per_segment.at(seg));
   }
   // The verdict as the sequencer judges and records it at the close.
-  const auto campaign = bench::parseCampaign(config, db + " (run 1)");
+  const auto c = campaign::parseCampaign(config, db + " (run 1)");
   rec.limits(run,
-             bench::limitRecords(bench::evaluateLimits(campaign, campaign.tests.at(0).profile, e)));
+             bench::limitRecords(campaign::evaluateLimits(c.limits, c.tests.at(0).profile, e)));
   // What the sequencer counts as it closes: here two frames missing from the sequence.
   rec.counts(run, {{"frames_expected", kSamples + 2},
                    {"frames", kSamples},
@@ -309,7 +309,7 @@ TEST(Reports, OtherEstimatorsAreScoredOnTheSameSamplesBesideTheLiveOne) {
   for (const auto& r : rows) EXPECT_EQ(r["whole"]["count"], kSamples - kNoReferenceYet);
   // The replayed filter's numbers are those of its estimate series from the record, scored by
   // the independent two-pass formulas.
-  const auto est = bench::replayRunEstimate(db, 1, estimator::ThermalModel::paperTable3(), [] {
+  const auto est = analysis::replayRunEstimate(db, 1, estimator::ThermalModel::paperTable3(), [] {
     estimator::EstimatorSettings s;
     s.name = "kalman";
     return s;

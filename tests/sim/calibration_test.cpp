@@ -15,10 +15,10 @@
 #include <filesystem>
 #include <iostream>
 
-#include "bench/campaign.h"
-#include "bench/identify_data.h"
-#include "bench/record_io.h"
+#include "analysis/identify_data.h"
+#include "analysis/record_io.h"
 #include "bench/sequencer.h"
+#include "campaign/campaign.h"
 #include "estimator/identify/identify.h"
 #include "estimator/identify/tune.h"
 #include "estimator/io/model_file.h"
@@ -27,6 +27,11 @@
 
 namespace tvac::bench {
 namespace {
+
+using analysis::identificationRun;
+using analysis::loadRunSeries;
+using analysis::RunSeries;
+using campaign::parseCampaign;
 
 std::string tmp(const std::string& name) {
   return (std::filesystem::path(::testing::TempDir()) / name).string();

@@ -11,8 +11,8 @@
 #include <fstream>
 #include <limits>
 
-#include "bench/campaign.h"
-#include "bench/record_io.h"
+#include "analysis/record_io.h"
+#include "campaign/campaign.h"
 #include "common/input_error.h"
 #include "common/run_command.h"
 #include "drivers/transport/connection.h"
@@ -22,6 +22,12 @@
 
 namespace tvac::bench {
 namespace {
+
+using campaign::parseCampaign;
+
+using analysis::loadRunSeries;
+using analysis::replayRecord;
+using campaign::Campaign;
 
 std::string tmp(const std::string& name) {
   return (std::filesystem::path(::testing::TempDir()) / name).string();

@@ -12,7 +12,7 @@
 #include "estimator/metrics.h"
 #include "estimator/thermal_model.h"
 
-namespace tvac::bench {
+namespace tvac::analysis {
 
 struct ReplayOptions {
   estimator::EstimatorSettings estimator;
@@ -70,4 +70,4 @@ Eigen::VectorXd parseGain(const std::string& text);
 /// The node scored as the raw reading: "surface" if the model has one, else the last node.
 int rawNode(const estimator::ThermalModel& model);
 
-}  // namespace tvac::bench
+}  // namespace tvac::analysis

@@ -1,10 +1,10 @@
-#include "bench/record_io.h"
+#include "analysis/record_io.h"
 
 #include <cmath>
 #include <limits>
 #include <memory>
 
-namespace tvac::bench {
+namespace tvac::analysis {
 namespace {
 
 /// Replays one run's samples through a new estimator; calls visit(index, replayed, sample) for
@@ -132,4 +132,4 @@ RunSeries loadRunSeries(const std::string& db_path, long run_id) {
   return loadRunSeries(record::RecordReader(db_path), run_id);
 }
 
-}  // namespace tvac::bench
+}  // namespace tvac::analysis

@@ -1,9 +1,9 @@
-#include "bench/calibration.h"
+#include "analysis/calibration.h"
 
 #include <cmath>
 #include <cstdio>
 
-namespace tvac::bench {
+namespace tvac::analysis {
 
 HeldOutCheck checkHeldOut(const estimator::IdentificationResult& result,
                           const estimator::ThermalParameters& prior, double prior_exponent,
@@ -48,4 +48,4 @@ HeldOutCheck checkHeldOut(const estimator::IdentificationResult& result,
   return out;
 }
 
-}  // namespace tvac::bench
+}  // namespace tvac::analysis

@@ -13,7 +13,7 @@
 #include "estimator/thermal_model.h"
 #include "record/reader.h"
 
-namespace tvac::bench {
+namespace tvac::analysis {
 
 struct RecordReplay {
   long run_id = 0;
@@ -55,4 +55,4 @@ RunSeries loadRunSeries(const std::string& db_path, long run_id);
 /// The ids of every run in a record, in order.
 std::vector<long> recordedRuns(const std::string& db_path);
 
-}  // namespace tvac::bench
+}  // namespace tvac::analysis

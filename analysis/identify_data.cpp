@@ -1,14 +1,14 @@
-#include "bench/identify_data.h"
+#include "analysis/identify_data.h"
 
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
 
-#include "bench/log_csv.h"
-#include "bench/record_io.h"
+#include "analysis/log_csv.h"
+#include "analysis/record_io.h"
 #include "common/input_error.h"
 
-namespace tvac::bench {
+namespace tvac::analysis {
 
 namespace {
 
@@ -109,4 +109,4 @@ std::vector<estimator::IdentificationRun> identificationRuns(const std::string& 
   return out;
 }
 
-}  // namespace tvac::bench
+}  // namespace tvac::analysis

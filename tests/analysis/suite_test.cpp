@@ -2,7 +2,7 @@
 // say, and the bounds it judges. Deterministic: the twin, its payload draws and its faults are
 // seeded.
 
-#include "bench/suite.h"
+#include "analysis/suite.h"
 
 #include <gtest/gtest.h>
 
@@ -12,12 +12,12 @@
 #include <set>
 #include <tuple>
 
-#include "bench/suite_calibration.h"
-#include "bench/suite_tune.h"
+#include "analysis/suite_calibration.h"
+#include "analysis/suite_tune.h"
 #include "estimator/io/model_file.h"
 #include "profiles/profile_file.h"
 
-namespace tvac::bench {
+namespace tvac::analysis {
 namespace {
 
 const SuiteResult& fullSuite() {
@@ -197,9 +197,9 @@ TEST(Suite, TheTwinsFaultsAreWhatTheScenariosSay) {
 }
 
 }  // namespace
-}  // namespace tvac::bench
+}  // namespace tvac::analysis
 
-namespace tvac::bench {
+namespace tvac::analysis {
 namespace {
 
 // The oracle (the Kalman filter given each payload's own parameters and air law) is what the
@@ -236,9 +236,9 @@ TEST(Suite, TheOracleWithThePayloadsOwnModelBeatsTheNominalFilter) {
 }
 
 }  // namespace
-}  // namespace tvac::bench
+}  // namespace tvac::analysis
 
-namespace tvac::bench {
+namespace tvac::analysis {
 namespace {
 
 // Issue #15's guard: each payload calibrated as a test engineer would (Test I and III without
@@ -288,9 +288,9 @@ TEST(Suite, ACalibratedFilterIsNeverWorseThanTheNominalOneAndAsGoodAsTheOracle) 
 }
 
 }  // namespace
-}  // namespace tvac::bench
+}  // namespace tvac::analysis
 
-namespace tvac::bench {
+namespace tvac::analysis {
 namespace {
 
 // Payloads drawn from a fit's uncertainty: each named parameter log-normal with its relative sd
@@ -446,4 +446,4 @@ TEST(SuiteTune, AStartBelowTheFloorIsRaisedAndAWorseResultIsRefused) {
 }
 
 }  // namespace
-}  // namespace tvac::bench
+}  // namespace tvac::analysis

@@ -10,11 +10,12 @@
 #include <string_view>
 #include <vector>
 
+#include "campaign/limits.h"
 #include "estimator/estimator.h"
 #include "estimator/io/model_file.h"
 #include "profiles/chamber_profile.h"
 
-namespace tvac::bench {
+namespace tvac::campaign {
 
 struct InstrumentConfig {
   std::string driver;
@@ -23,46 +24,6 @@ struct InstrumentConfig {
   double stale_after_s =
       0;  ///< no fresh reading for longer: stale (0: Campaign::staleAfter's default)
   int reply_timeout_ms = 0;  ///< 0: the driver's own
-};
-
-/// An acceptance limit on the estimate's error metrics.
-struct AcceptanceLimit {
-  /// The estimator it judges: "" for the primary ([estimator]), else a companion's label.
-  std::string estimator;
-  std::string metric;   ///< a metric of estimator::metricTable() that limits may use
-  std::string scope;    ///< whole, settled, or segment
-  std::string segment;  ///< for scope = segment: the segment's name
-  std::optional<double> min, max;
-  int line = 0;
-  std::string describe() const;  ///< "RMSE (whole test) <= 20"
-};
-
-enum class SafetyAction { kWarn, kPause, kAbort };
-const char* safetyActionName(SafetyAction a);
-
-/// What a safety limit may watch (docs/campaign.md, [[safety]]): one row each, read by the
-/// campaign parser (names, messages) and the sequencer (the stream a value comes from; a switch
-/// on `kind` takes the value, so a new row without its value does not compile quietly).
-enum class SafetyKind { kAir, kPayload, kPressure, kReference, kAirRate, kLinkSilent };
-struct SafetyQuantity {
-  std::string_view name;  ///< "air_c"
-  SafetyKind kind;
-  std::string_view source;  ///< the instrument whose fresh reading it needs; "" for link_silent_s
-  bool needs_device;        ///< link_silent_s: which instrument's link
-  std::string_view help;
-};
-const std::vector<SafetyQuantity>& safetyQuantities();
-const SafetyQuantity* findSafetyQuantity(std::string_view name);
-
-/// A safety limit watched every tick.
-struct SafetyLimit {
-  std::string quantity;  ///< a name of safetyQuantities()
-  SafetyKind kind = SafetyKind::kAir;
-  std::string device;  ///< link_silent_s: chamber, gauge, reference or payload
-  std::optional<double> min, max;
-  SafetyAction action = SafetyAction::kAbort;
-  int line = 0;
-  std::string describe() const;
 };
 
 /// An estimator run live beside the primary ([[companion]]): recorded per sample, compared in
@@ -140,4 +101,4 @@ Campaign parseCampaign(const std::string& text, const std::string& file,
 std::string estimatorToml(const estimator::EstimatorSettings& settings,
                           const std::string& model_spec, bool model_has_air_law = false);
 
-}  // namespace tvac::bench
+}  // namespace tvac::campaign

@@ -1,4 +1,4 @@
-#include "bench/suite_tune.h"
+#include "analysis/suite_tune.h"
 
 #include <Eigen/Eigenvalues>
 #include <algorithm>
@@ -9,7 +9,7 @@
 
 #include "estimator/settings.h"
 
-namespace tvac::bench {
+namespace tvac::analysis {
 namespace {
 
 /// The node named by `text` ("c heater (J/K)" -> "heater" after the prefix, before the unit).
@@ -182,4 +182,4 @@ SuiteTuneResult tuneOnSuite(const estimator::ThermalModel& model,
   return out;
 }
 
-}  // namespace tvac::bench
+}  // namespace tvac::analysis

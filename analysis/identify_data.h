@@ -9,7 +9,7 @@
 
 #include "estimator/identify/identify.h"
 
-namespace tvac::bench {
+namespace tvac::analysis {
 
 /// A data spec whose run part is not a run id ("RECORD.db:x"): the user's typing, not the file.
 class RunSpecError : public std::invalid_argument {
@@ -25,4 +25,4 @@ estimator::IdentificationRun identificationRun(const std::string& source, long r
 /// number, InputError for a missing file.
 std::vector<estimator::IdentificationRun> identificationRuns(const std::string& spec, int nodes);
 
-}  // namespace tvac::bench
+}  // namespace tvac::analysis

@@ -1,54 +1,16 @@
-#include "bench/tables.h"
+#include "analysis/tables.h"
 
 #include <cmath>
 #include <cstdio>
 #include <sstream>
 
+#include "campaign/table5.h"
 #include "common/number_text.h"
 
-namespace tvac::bench {
+namespace tvac::analysis {
 namespace {
 
 using estimator::ErrorMetrics;
-
-std::string pad(const std::string& s, std::size_t width) {
-  // Width counted in code points, so "R²" lines up.
-  std::size_t cps = 0;
-  for (unsigned char c : s) cps += (c & 0xC0) != 0x80;
-  return cps >= width ? s : std::string(width - cps, ' ') + s;
-}
-
-std::string padRight(const std::string& s, std::size_t width) {
-  std::size_t cps = 0;
-  for (unsigned char c : s) cps += (c & 0xC0) != 0x80;
-  return cps >= width ? s : s + std::string(width - cps, ' ');
-}
-
-void printPairTable(std::ostream& out, const std::vector<std::string>& groups,
-                    const std::vector<std::pair<ErrorMetrics, ErrorMetrics>>& cols,
-                    const std::string& raw_label) {
-  constexpr std::size_t kLabel = 10, kCell = 10;
-  out << padRight("", kLabel);
-  for (const auto& g : groups) out << pad(g, 2 * kCell);
-  out << "\n" << padRight("metric", kLabel);
-  for (std::size_t i = 0; i < groups.size(); ++i)
-    out << pad(raw_label, kCell) << pad("estimate", kCell);
-  out << "\n";
-  // The metric table's rows, the sample count last.
-  std::vector<const estimator::MetricDef*> rows;
-  for (const auto& def : estimator::metricTable()) {
-    if (def.shown && def.name != "count") rows.push_back(&def);
-  }
-  rows.push_back(estimator::findMetric("count"));
-  for (const auto* row : rows) {
-    out << padRight(std::string(row->label), kLabel);
-    for (const auto& [raw, est] : cols) {
-      out << pad(fixedText(row->value(raw), row->decimals), kCell)
-          << pad(fixedText(row->value(est), row->decimals), kCell);
-    }
-    out << "\n";
-  }
-}
 
 void jsonNumber(std::ostringstream& o, double v) {
   if (!std::isfinite(v)) {
@@ -119,6 +81,12 @@ void jsonTestMetrics(std::ostringstream& o, const estimator::TestMetrics& m,
 
 }  // namespace
 
+void printCampaignTable(std::ostream& out, const std::vector<ReplayResult>& tests) {
+  std::vector<campaign::Table5Column> columns;
+  for (const auto& t : tests) columns.push_back({t.test_name, t.raw.whole, t.estimate.whole});
+  campaign::printCampaignTable(out, columns);
+}
+
 void printTestTable(std::ostream& out, const ReplayResult& r, double settle_s) {
   out << r.test_name << ": " << r.samples << " samples every " << fixedText(r.period_s, 3)
       << " s over " << fixedText(r.duration_s, 0) << " s (" << r.log_path << ")\n";
@@ -132,41 +100,23 @@ void printTestTable(std::ostream& out, const ReplayResult& r, double settle_s) {
       out << "  t = " << fixedText(t, 1) << " s: " << text << "\n";
   }
   out << "errors e = T4_ref - value, °C\n";
-  printPairTable(out, {"whole test", "after " + fixedText(settle_s, 0) + " s"},
-                 {{r.raw.whole, r.estimate.whole}, {r.raw.settled, r.estimate.settled}},
-                 "raw " + std::string(r.raw_node == "surface" ? "T3" : r.raw_node));
+  campaign::printMetricPairs(out, {"whole test", "after " + fixedText(settle_s, 0) + " s"},
+                             {{r.raw.whole, r.estimate.whole}, {r.raw.settled, r.estimate.settled}},
+                             "raw " + std::string(r.raw_node == "surface" ? "T3" : r.raw_node));
   out << "\nper segment: RMSE raw / estimate, MEAN raw / estimate, °C\n";
   for (const auto& [index, est] : r.estimate.per_segment) {
     const auto& raw = r.raw.per_segment.at(index);
     auto it = r.segment_names.find(index);
     const std::string name =
         std::to_string(index) + " " + (it == r.segment_names.end() ? "" : it->second);
-    out << "  " << padRight(name, 20) << pad(fixedText(raw.rmse_c, 2), 8) << " / "
-        << padRight(fixedText(est.rmse_c, 2), 8) << pad(fixedText(raw.mean_c, 2), 8) << " / "
+    out << "  " << padRight(name, 20) << padLeft(fixedText(raw.rmse_c, 2), 8) << " / "
+        << padRight(fixedText(est.rmse_c, 2), 8) << padLeft(fixedText(raw.mean_c, 2), 8) << " / "
         << padRight(fixedText(est.mean_c, 2), 8) << " (" << est.count << " samples)\n";
   }
 }
 
-void printCampaignTable(std::ostream& out, const std::vector<ReplayResult>& tests) {
-  std::vector<std::string> groups;
-  std::vector<std::pair<ErrorMetrics, ErrorMetrics>> cols;
-  std::vector<ErrorMetrics> raws, ests;
-  for (const auto& t : tests) {
-    groups.push_back(t.test_name);
-    cols.emplace_back(t.raw.whole, t.estimate.whole);
-    raws.push_back(t.raw.whole);
-    ests.push_back(t.estimate.whole);
-  }
-  if (tests.size() > 1) {
-    groups.push_back("AVG");
-    cols.emplace_back(estimator::averageOverTests(raws), estimator::averageOverTests(ests));
-  }
-  out << "errors e = T4_ref - value, °C, over each whole test (as the paper's Table 5)\n";
-  printPairTable(out, groups, cols, "raw T3");
-}
-
-std::string toJson(const std::vector<ReplayResult>& tests,
-                   const estimator::EstimatorSettings& estimator, double settle_s) {
+std::string replayJson(const std::vector<ReplayResult>& tests,
+                       const estimator::EstimatorSettings& estimator, double settle_s) {
   std::ostringstream o;
   o << "{\"schema\":\"tvac-metrics/1\",\"error_definition\":\"T4_ref - value\",\"estimator\":{";
   o << "\"name\":";
@@ -220,4 +170,4 @@ std::string toJson(const std::vector<ReplayResult>& tests,
   return o.str();
 }
 
-}  // namespace tvac::bench
+}  // namespace tvac::analysis

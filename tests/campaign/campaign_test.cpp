@@ -1,4 +1,4 @@
-#include "bench/campaign.h"
+#include "campaign/campaign.h"
 
 #include <gtest/gtest.h>
 
@@ -9,7 +9,7 @@
 #include "estimator/io/model_file.h"
 #include "estimator/settings.h"
 
-namespace tvac::bench {
+namespace tvac::campaign {
 namespace {
 
 const std::string kInstruments = R"(
@@ -190,9 +190,9 @@ TEST(Campaign, AMissingProfileNamesTheCampaignLineAndTheProfile) {
 }
 
 }  // namespace
-}  // namespace tvac::bench
+}  // namespace tvac::campaign
 
-namespace tvac::bench {
+namespace tvac::campaign {
 namespace {
 
 // A model that carries its air law (an identified one) and a pressure_exponent beside it: the
@@ -220,4 +220,4 @@ TEST(Campaign, APressureExponentBesideAModelWithItsOwnAirLawIsRefused) {
 }
 
 }  // namespace
-}  // namespace tvac::bench
+}  // namespace tvac::campaign

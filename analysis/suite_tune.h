@@ -9,11 +9,11 @@
 #include <string>
 #include <vector>
 
-#include "bench/suite.h"
+#include "analysis/suite.h"
 #include "estimator/identify/tune.h"
 #include "estimator/io/model_file.h"
 
-namespace tvac::bench {
+namespace tvac::analysis {
 
 struct SuiteTuneOptions {
   std::vector<Scenario> scenarios = standardScenarios();
@@ -62,4 +62,4 @@ SuiteTuneResult tuneOnSuite(const estimator::ThermalModel& model,
                             const SuiteTuneOptions& options,
                             const std::function<void(const std::string&)>& progress);
 
-}  // namespace tvac::bench
+}  // namespace tvac::analysis

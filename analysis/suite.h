@@ -20,7 +20,7 @@
 #include "estimator/thermal_model.h"
 #include "twin/twin.h"
 
-namespace tvac::bench {
+namespace tvac::analysis {
 
 /// What a scenario is judged on, beside the RMSE after settling.
 enum class ScenarioKind {
@@ -165,4 +165,4 @@ void printSuite(std::ostream& out, const SuiteResult& result, const SuiteOptions
 /// Every run and every check as JSON (docs/cli.md, "suite").
 std::string suiteJson(const SuiteResult& result, const SuiteOptions& options);
 
-}  // namespace tvac::bench
+}  // namespace tvac::analysis

@@ -1,14 +1,14 @@
-#include "bench/offline.h"
+#include "analysis/offline.h"
 
 #include <cstdio>
 #include <filesystem>
 
-#include "bench/log_csv.h"
+#include "analysis/log_csv.h"
 #include "common/input_error.h"
 #include "profiles/profile_file.h"
 #include "version.h"
 
-namespace tvac::bench {
+namespace tvac::analysis {
 namespace {
 
 std::string num(double v) {
@@ -85,4 +85,4 @@ std::vector<ReplayResult> runOffline(const OfflineOptions& options,
   return results;
 }
 
-}  // namespace tvac::bench
+}  // namespace tvac::analysis

@@ -1,4 +1,4 @@
-#include "bench/replay.h"
+#include "analysis/replay.h"
 
 #include <cerrno>
 #include <charconv>
@@ -9,11 +9,11 @@
 #include <limits>
 #include <sstream>
 
-#include "bench/log_csv.h"
+#include "analysis/log_csv.h"
 #include "common/input_error.h"
 #include "estimator/kalman.h"
 
-namespace tvac::bench {
+namespace tvac::analysis {
 namespace {
 
 std::map<int, std::string> parseSegmentNames(const std::string& text) {
@@ -234,4 +234,4 @@ ReplayResult replayLog(const std::string& log_path, const estimator::ThermalMode
   return result;
 }
 
-}  // namespace tvac::bench
+}  // namespace tvac::analysis

@@ -5,11 +5,11 @@
 
 #include <optional>
 
-#include "bench/suite.h"
-#include "bench/suite_tune.h"
+#include "analysis/suite.h"
+#include "analysis/suite_tune.h"
 #include "estimator/identify/identify.h"
 
-namespace tvac::bench {
+namespace tvac::analysis {
 
 /// Test I and Test III without its unknown heat load (identify has no place for heat it is not
 /// told of), recorded at 1 s as the bench records them (the reference probe with its lag, the
@@ -26,4 +26,4 @@ SuiteCalibration twinCalibration(const estimator::ThermalModel& prior,
                                  const estimator::IdentificationOptions& options = {},
                                  std::optional<SuiteTuneOptions> tune = std::nullopt);
 
-}  // namespace tvac::bench
+}  // namespace tvac::analysis

@@ -1,4 +1,4 @@
-#include "bench/campaign.h"
+#include "campaign/campaign.h"
 
 #include <algorithm>
 #include <cctype>
@@ -17,7 +17,7 @@
 #include "estimator/settings.h"
 #include "profiles/profile_file.h"
 
-namespace tvac::bench {
+namespace tvac::campaign {
 namespace {
 
 constexpr std::string_view kFormat = "tvac-campaign/1";
@@ -74,54 +74,6 @@ void readEstimatorTable(const toml::Table& t, estimator::EstimatorSettings& e, b
 }
 
 }  // namespace
-
-std::string AcceptanceLimit::describe() const {
-  std::string s = (estimator.empty() ? "" : estimator + ": ") + metric + " (" +
-                  (scope == "segment" ? "segment '" + segment + "'" : scope) + ")";
-  if (min) s += " >= " + num(*min);
-  if (min && max) s += " and";
-  if (max) s += " <= " + num(*max);
-  return s;
-}
-
-const std::vector<SafetyQuantity>& safetyQuantities() {
-  static const std::vector<SafetyQuantity> kQuantities = {
-      {"air_c", SafetyKind::kAir, "chamber", false, "the chamber's air, °C"},
-      {"payload_c", SafetyKind::kPayload, "payload", false, "every payload node, °C"},
-      {"pressure_kpa", SafetyKind::kPressure, "gauge", false, "the gauge's pressure, kPa"},
-      {"reference_c", SafetyKind::kReference, "reference", false, "the reference thermometer, °C"},
-      {"air_rate_c_per_min", SafetyKind::kAirRate, "chamber", false,
-       "the air's rate of change, magnitude, °C/min"},
-      {"link_silent_s", SafetyKind::kLinkSilent, "", true,
-       "seconds since the device's last good reading"},
-  };
-  return kQuantities;
-}
-
-const SafetyQuantity* findSafetyQuantity(std::string_view name) {
-  for (const auto& q : safetyQuantities())
-    if (q.name == name) return &q;
-  return nullptr;
-}
-
-const char* safetyActionName(SafetyAction a) {
-  switch (a) {
-    case SafetyAction::kWarn:
-      return "warn";
-    case SafetyAction::kPause:
-      return "pause";
-    case SafetyAction::kAbort:
-      return "abort";
-  }
-  return "?";
-}
-
-std::string SafetyLimit::describe() const {
-  std::string s = quantity + (device.empty() ? "" : " of " + device);
-  if (min) s += " >= " + num(*min);
-  if (max) s += " <= " + num(*max);
-  return s + " (" + safetyActionName(action) + ")";
-}
 
 namespace {
 
@@ -483,4 +435,4 @@ std::string estimatorToml(const estimator::EstimatorSettings& settings,
   return out.str();
 }
 
-}  // namespace tvac::bench
+}  // namespace tvac::campaign

@@ -6,18 +6,18 @@
 #include <string>
 #include <vector>
 
-#include "bench/replay.h"
+#include "analysis/replay.h"
 
-namespace tvac::bench {
+namespace tvac::analysis {
 
 /// One test: whole test, after settling, and per segment.
 void printTestTable(std::ostream& out, const ReplayResult& r, double settle_s);
 
-/// Several tests side by side plus the AVG column, as Table 5.
+/// Several tests side by side plus the AVG column, as Table 5 (campaign/table5.h).
 void printCampaignTable(std::ostream& out, const std::vector<ReplayResult>& tests);
 
 /// JSON with every number of the results (schema in docs/formats.md). NaN becomes null.
-std::string toJson(const std::vector<ReplayResult>& tests,
-                   const estimator::EstimatorSettings& estimator, double settle_s);
+std::string replayJson(const std::vector<ReplayResult>& tests,
+                       const estimator::EstimatorSettings& estimator, double settle_s);
 
-}  // namespace tvac::bench
+}  // namespace tvac::analysis

@@ -6,12 +6,12 @@
 #include <string>
 #include <vector>
 
-#include "bench/replay.h"
+#include "analysis/replay.h"
 #include "estimator/io/model_file.h"
 #include "profiles/chamber_profile.h"
 #include "twin/twin.h"
 
-namespace tvac::bench {
+namespace tvac::analysis {
 
 /// Simulates one profile on the twin and writes its log to `log_path` (metadata: profile,
 /// source, model, seed, mismatch, sample period, segment names). Returns the sample count.
@@ -32,4 +32,4 @@ std::vector<ReplayResult> runOffline(const OfflineOptions& options,
                                      const estimator::ModelFile& model,
                                      const std::function<void(const std::string&)>& progress);
 
-}  // namespace tvac::bench
+}  // namespace tvac::analysis

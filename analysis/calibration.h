@@ -9,7 +9,7 @@
 #include "estimator/identify/identify.h"
 #include "estimator/io/model_file.h"
 
-namespace tvac::bench {
+namespace tvac::analysis {
 
 struct HeldOutCheck {
   estimator::FitRecord record;
@@ -27,4 +27,4 @@ HeldOutCheck checkHeldOut(const estimator::IdentificationResult& result,
                           const std::vector<estimator::IdentificationRun>& fit,
                           const std::vector<estimator::IdentificationRun>& holdout);
 
-}  // namespace tvac::bench
+}  // namespace tvac::analysis

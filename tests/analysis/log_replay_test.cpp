@@ -4,16 +4,16 @@
 #include <filesystem>
 #include <fstream>
 
-#include "bench/identify_data.h"
-#include "bench/log_csv.h"
-#include "bench/offline.h"
-#include "bench/replay.h"
+#include "analysis/identify_data.h"
+#include "analysis/log_csv.h"
+#include "analysis/offline.h"
+#include "analysis/replay.h"
 #include "common/input_error.h"
 #include "estimator/dob_estimator.h"
 #include "estimator/io/model_file.h"
 #include "profiles/profile_file.h"
 
-namespace tvac::bench {
+namespace tvac::analysis {
 namespace {
 
 std::string tempPath(const std::string& name) {
@@ -235,9 +235,9 @@ TEST(Log, MissingLogNamesThePath) {
 }
 
 }  // namespace
-}  // namespace tvac::bench
+}  // namespace tvac::analysis
 
-namespace tvac::bench {
+namespace tvac::analysis {
 namespace {
 
 // The estimators side by side on the shipped Test I-III on the offline twin (model 20 % off,
@@ -267,9 +267,9 @@ TEST(Estimators, OnSimulatedTestsOneToThreeTheKalmanFilterBeatsTheObserverAndThe
 }
 
 }  // namespace
-}  // namespace tvac::bench
+}  // namespace tvac::analysis
 
-namespace tvac::bench {
+namespace tvac::analysis {
 namespace {
 
 // A log with lost frames (20 % at random and a 120 s gap, written as empty fields) replays with
@@ -341,4 +341,4 @@ TEST(Log, IdentificationBridgesShortReferenceGapsOnlyAndSaysHowMany) {
 }
 
 }  // namespace
-}  // namespace tvac::bench
+}  // namespace tvac::analysis

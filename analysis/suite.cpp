@@ -1,4 +1,4 @@
-#include "bench/suite.h"
+#include "analysis/suite.h"
 
 #include <algorithm>
 #include <cerrno>
@@ -12,13 +12,13 @@
 #include <random>
 #include <stdexcept>
 
-#include "bench/replay.h"
+#include "analysis/replay.h"
 #include "common/input_error.h"
 #include "common/number_text.h"
 #include "estimator/kalman.h"
 #include "profiles/profile_file.h"
 
-namespace tvac::bench {
+namespace tvac::analysis {
 namespace {
 
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
@@ -736,4 +736,4 @@ std::string suiteJson(const SuiteResult& result, const SuiteOptions& options) {
   return doc.dump(1) + "\n";
 }
 
-}  // namespace tvac::bench
+}  // namespace tvac::analysis

@@ -1,13 +1,13 @@
-#include "bench/suite_calibration.h"
+#include "analysis/suite_calibration.h"
 
 #include <algorithm>
 
-#include "bench/calibration.h"
+#include "analysis/calibration.h"
 #include "profiles/chamber_profile.h"
 #include "profiles/profile_file.h"
 #include "twin/twin.h"
 
-namespace tvac::bench {
+namespace tvac::analysis {
 
 std::vector<estimator::IdentificationRun> twinCalibrationRuns(
     const estimator::ThermalParameters& truth, const twin::TwinConfig& payload) {
@@ -58,4 +58,4 @@ SuiteCalibration twinCalibration(const estimator::ThermalModel& prior,
   };
 }
 
-}  // namespace tvac::bench
+}  // namespace tvac::analysis

@@ -1,4 +1,4 @@
-#include "bench/log_csv.h"
+#include "analysis/log_csv.h"
 
 #include <algorithm>
 #include <cerrno>
@@ -9,7 +9,7 @@
 #include "common/input_error.h"
 #include "common/text_file.h"
 
-namespace tvac::bench {
+namespace tvac::analysis {
 namespace {
 
 std::vector<std::string> splitHeader(const std::string& line) {
@@ -270,4 +270,4 @@ bool LogReader::next(LogRow& row) {
   return true;
 }
 
-}  // namespace tvac::bench
+}  // namespace tvac::analysis

@@ -13,7 +13,7 @@
 
 #include "twin/twin.h"
 
-namespace tvac::bench {
+namespace tvac::analysis {
 
 inline constexpr const char* kLogFormat = "tvac-log/1";
 
@@ -96,4 +96,4 @@ class LogReader {
   double last_t_s_ = 0.0;
 };
 
-}  // namespace tvac::bench
+}  // namespace tvac::analysis
