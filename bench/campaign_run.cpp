@@ -196,6 +196,16 @@ int runCampaign(const RunOptions& opt, Control& control, std::ostream& out) {
       break;
     }
   }
+  const bool unsafe = !outcomes.empty() && outcomes.back().safe_state_needed &&
+                      !outcomes.back().safe_state_confirmed;
+  const std::string unsafe_line =
+      "SAFE STATE NOT CONFIRMED: the chamber did not confirm its safe set points (" +
+      fixedText(c.safe_temperature_c, 1) + " °C, " + fixedText(c.safe_pressure_kpa, 1) +
+      " kPa) after every retry; check the chamber before anything else\n";
+  if (unsafe) {
+    code = kExitSafeStateUnconfirmed;
+    out << "\n" << unsafe_line;
+  }
   out << "\n";
   campaign::printCampaignTable(out, results);
   if (!c.companions.empty() && !outcomes.empty()) {
@@ -233,6 +243,7 @@ int runCampaign(const RunOptions& opt, Control& control, std::ostream& out) {
   }
   out << "\nrecord: " << db << "\n";
   if (opt.after_campaign) guarded(out, [&] { opt.after_campaign(db, out); });
+  if (unsafe) out << unsafe_line;  // the last line too: nobody may miss it
   return code;
 }
 

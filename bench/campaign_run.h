@@ -2,8 +2,8 @@
 /// `tvac-bench run`: a campaign from its file to its verdict, optionally on simulators the bench
 /// starts itself. Exit codes (docs/cli.md): 0 every test passed, 4 a test failed its acceptance
 /// limits, 5 aborted (operator or safety), 6 instrument error, 7 invalid (overload: a real-time
-/// run that could not keep up with its clock); a bad campaign file throws InputError (exit 3)
-/// before any instrument is touched.
+/// run that could not keep up with its clock), 8 the safe state was needed and never confirmed;
+/// a bad campaign file throws InputError (exit 3) before any instrument is touched.
 
 #include <atomic>
 #include <functional>
@@ -22,6 +22,9 @@ inline constexpr int kExitFailedAcceptance = 4;
 inline constexpr int kExitAborted = 5;
 inline constexpr int kExitInstrumentError = 6;
 inline constexpr int kExitOverload = 7;
+/// The run needed the chamber's safe state and the chamber never confirmed it: look at the
+/// chamber before anything else.
+inline constexpr int kExitSafeStateUnconfirmed = 8;
 
 /// What --speed may ask: simulated seconds per real second. Whether the machine keeps up is
 /// measured during the run (a real-time run that falls behind its profile is invalid).

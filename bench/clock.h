@@ -21,6 +21,9 @@ class Clock {
   /// Real seconds since the clock started. A lockstep clock stands for a run at speed 1 and
   /// answers its bench time.
   virtual double realNow_s() const = 0;
+  /// Lockstep: time stands still until the bench moves it, so the bench waits for every
+  /// instrument's answer to the present before it does (real time waits for no one).
+  virtual bool lockstep() const { return false; }
 };
 
 /// steady_clock, scaled: `speed` bench seconds per real second.
@@ -71,6 +74,7 @@ class LockstepClock final : public Clock {
   }
   double realSecondsUntil(double) const override { return 0.0; }
   double realNow_s() const override { return t_s_; }
+  bool lockstep() const override { return true; }
 
  private:
   std::function<void(double)> on_advance_;

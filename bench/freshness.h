@@ -14,9 +14,9 @@
 /// value is recent enough to be used as data (olderThanBound(): a sample's reference, a soak's
 /// air) is a question about the physics, judged in bench time alone.
 
-#include <map>
-#include <string>
 #include <vector>
+
+#include "bench/roles.h"
 
 namespace tvac::bench {
 
@@ -24,40 +24,41 @@ class Freshness {
  public:
   /// A stream that became stale, or fresh again.
   struct Change {
-    std::string stream;
+    Role stream = Role::kChamber;
     bool stale = false;
     double age_s = 0.0;  ///< since the last fresh reading, when the change was seen
   };
 
   /// Starts watching `stream` with staleness bound `bound_s`, as fresh at `now_s` (bench time)
   /// and `real_s` (real time).
-  void watch(const std::string& stream, double bound_s, double now_s, double real_s);
+  void watch(Role stream, double bound_s, double now_s, double real_s);
   /// A good, new reading of `stream` taken at bench time `t_s`, real time `real_s`.
-  void fresh(const std::string& stream, double t_s, double real_s);
-  /// The streams whose state changed since the last call, in the order they were watched.
+  void fresh(Role stream, double t_s, double real_s);
+  /// The streams whose state changed since the last call, in role order.
   std::vector<Change> update(double now_s, double real_s);
 
   /// As of the last update().
-  bool stale(const std::string& stream) const { return at(stream).stale; }
+  bool stale(Role stream) const { return at(stream).stale; }
   /// The last fresh reading is older than the bound in bench time at `t_s`.
-  bool olderThanBound(const std::string& stream, double t_s) const {
+  bool olderThanBound(Role stream, double t_s) const {
     const auto& s = at(stream);
     return t_s - s.last_s > s.bound_s;
   }
-  double last(const std::string& stream) const { return at(stream).last_s; }
-  double age(const std::string& stream, double now_s) const { return now_s - last(stream); }
-  double bound(const std::string& stream) const { return at(stream).bound_s; }
+  double last(Role stream) const { return at(stream).last_s; }
+  double age(Role stream, double now_s) const { return now_s - last(stream); }
+  double bound(Role stream) const { return at(stream).bound_s; }
 
  private:
   struct Stream {
+    bool watched = false;
     double bound_s = 0.0;
     double last_s = 0.0;
     double last_real_s = 0.0;
     bool stale = false;
-    int order = 0;
   };
-  const Stream& at(const std::string& stream) const;
-  std::map<std::string, Stream> streams_;
+  /// Throws std::logic_error for a stream that is not watched (a bug, not an input).
+  const Stream& at(Role stream) const;
+  PerRole<Stream> streams_;
 };
 
 }  // namespace tvac::bench

@@ -1,10 +1,13 @@
 #pragma once
-/// The run sequencer: for each test, pre-checks, then every tick read all instruments, put the
-/// streams on one time base, run the estimator, record, check safety, compute the chamber's set
-/// points from the profile and write them (read -> compute -> write, after ros2_control).
-/// Abort and fatal faults put the chamber into the configured safe state and record why.
+/// The run sequencer: for each test, pre-checks, then every tick read -> update -> write (after
+/// ros2_control): take the readings each instrument's own I/O thread brought (bench/link.h), put
+/// the streams on one time base, run the estimators, record, judge freshness and safety, and
+/// write the chamber's set points from the profile. A stalled instrument costs only its own
+/// readings. Abort and fatal faults put the chamber into the safe state, retried until it is
+/// confirmed (bench/safe_state.h), and record why.
 ///
-/// Thread contract: runTest() runs on one thread (the bench's); Control may be set from any.
+/// Thread contract: runTest() runs on one thread (the tick's); each instrument is used by its own
+/// I/O thread during a run; Control may be set from any thread.
 
 #include <atomic>
 #include <functional>
@@ -15,6 +18,7 @@
 #include <vector>
 
 #include "bench/clock.h"
+#include "bench/instruments.h"
 #include "campaign/campaign.h"
 #include "drivers/instrument.h"
 #include "estimator/metrics.h"
@@ -28,38 +32,13 @@ using record::Recorder;
 using record::RunState;
 using record::runStateName;
 
-struct Instruments {
-  std::unique_ptr<drivers::Chamber> chamber;
-  std::unique_ptr<drivers::PressureGauge> gauge;
-  std::unique_ptr<drivers::Thermometer> reference;
-  std::unique_ptr<drivers::PayloadLink> payload;
-};
-
-/// Builds the campaign's drivers (nothing is opened), with each instrument's reply timeout.
-/// `override_dir` non-empty points every instrument at <override_dir>/<role> (the simulator's
-/// links).
-Instruments makeInstruments(const campaign::Campaign& c, const std::string& override_dir = "");
-
 /// Operator commands, settable from another thread or a signal handler.
 struct Control {
   std::atomic<bool> pause{false};  ///< true: hold the set points and the profile timer
   std::atomic<bool> abort{false};
   std::atomic<const char*> abort_reason{"operator abort"};
-};
-
-/// One instrument as the operator's window shows it.
-struct InstrumentStatus {
-  std::string role;  ///< chamber, gauge, reference, payload
-  std::string driver, connection;
-  std::string state;     ///< the lifecycle state: unconfigured, inactive, active, error
-  std::string identity;  ///< as the device identified itself
-  std::string reading;   ///< the last reading, with units ("-" before the first)
-  std::string error;     ///< the last failure, if any
-  drivers::LinkCounters counters;
-  /// During a run: seconds since the last fresh, good reading (NaN outside a run), and whether
-  /// that is past the instrument's staleness bound.
-  double age_s = std::numeric_limits<double>::quiet_NaN();
-  bool stale = false;
+  /// Set (a second interrupt, a second abort) while the safe state is being retried: stop trying.
+  std::atomic<bool> give_up{false};
 };
 
 /// The state of a run after each tick (NaN where nothing is known yet).
@@ -109,6 +88,12 @@ struct TestOutcome {
   /// Samples the metrics judged: those with a fresh reference.
   std::size_t samples_judged = 0;
   double max_lag_s = 0.0;  ///< how far the bench lagged behind its schedule at worst
+  /// Readings a link gave but the bench did not trust (an implausible jump: docs/protocols.md,
+  /// "Confirmed reads"), dropped.
+  std::size_t suspect_readings = 0;
+  /// The run ended in the safe state, and the chamber confirmed it (false: a safe state was
+  /// needed and never confirmed; the run's exit code says so, kExitSafeStateUnconfirmed).
+  bool safe_state_needed = false, safe_state_confirmed = false;
   /// The counts above as the record keeps them (RunRecord::counts).
   std::map<std::string, double> counts() const;
 };
@@ -153,7 +138,7 @@ class Sequencer {
   void observe(RunObserver* observer) { observer_ = observer; }
 
  private:
-  struct Impl;
+  friend class TestRun;
   const campaign::Campaign& c_;
   Instruments& in_;
   Recorder& rec_;
@@ -163,12 +148,6 @@ class Sequencer {
   std::function<void(const RunEvent&)> on_event_;
   RunObserver* observer_ = nullptr;
 };
-
-/// The status of each instrument of `in` (roles in the campaign's order), with the last readings
-/// `readings` (role -> text) where known.
-std::vector<InstrumentStatus> instrumentStatuses(const campaign::Campaign& c, const Instruments& in,
-                                                 const std::map<std::string, std::string>& readings,
-                                                 const std::map<std::string, std::string>& errors);
 
 /// The limits as the record keeps them.
 std::vector<record::LimitRecord> limitRecords(const std::vector<campaign::LimitResult>& limits);

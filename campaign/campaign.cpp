@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cctype>
+#include <chrono>
 #include <cmath>
 #include <filesystem>
 #include <sstream>
@@ -27,6 +28,7 @@ constexpr Range kTick{0.05, 60.0, "s"};
 constexpr Range kPayloadPeriod{0.01, 60.0, "s"};
 constexpr Range kSettle{0.0, 86400.0, "s"};
 constexpr Range kRideOut{0.0, 3600.0, "s", true};
+constexpr Range kSafeRetry{0.0, 86400.0, "s"};
 constexpr Range kStaleAfter{0.0, 3600.0, "s", true};
 constexpr Range kReplyTimeout{10.0, 60000.0, "ms"};
 constexpr Range kChannel{1.0, 4.0, ""};
@@ -251,7 +253,14 @@ Campaign parseCampaign(const std::string& text, const std::string& file,
   }
 
   if (const auto run = root.optionalTable("run")) {
-    run->rejectUnknownKeys({"tick_s", "payload_period_s", "settle_s", "ride_out_s"});
+    run->rejectUnknownKeys({"tick_s", "payload_period_s", "settle_s", "ride_out_s", "uncommanded"});
+    if (const auto u = run->optionalString("uncommanded")) {
+      if (*u == "abort")
+        c.uncommanded_abort = true;
+      else if (*u != "warn")
+        run->fail("uncommanded",
+                  "is 'warn' (an event) or 'abort' (the run ends in the safe state)");
+    }
     c.tick_s = run->optionalNumber("tick_s", kTick).value_or(c.tick_s);
     c.payload_period_s =
         run->optionalNumber("payload_period_s", kPayloadPeriod).value_or(c.payload_period_s);
@@ -266,7 +275,9 @@ Campaign parseCampaign(const std::string& text, const std::string& file,
       chamber ? "this campaign's [chamber]" : "the default [chamber] (docs/campaign.md)";
   const auto safe = root.optionalTable("safe_state");
   if (safe) {
-    safe->rejectUnknownKeys({"temperature_c", "pressure_kpa"});
+    safe->rejectUnknownKeys({"temperature_c", "pressure_kpa", "retry_s"});
+    c.safe_state_retry_s =
+        safe->optionalNumber("retry_s", kSafeRetry).value_or(c.safe_state_retry_s);
     c.safe_temperature_c =
         safe->optionalNumber("temperature_c", ranges::kTemperatureC).value_or(c.safe_temperature_c);
     c.safe_pressure_kpa =
@@ -403,11 +414,21 @@ Campaign parseCampaign(const std::string& text, const std::string& file,
   return c;
 }
 
+double Campaign::replyTimeout_s(const std::string& role) const {
+  const auto it = instruments.find(role);
+  if (it == instruments.end()) return 0.0;
+  if (it->second.reply_timeout_ms > 0) return it->second.reply_timeout_ms / 1000.0;
+  for (const auto& d : drivers::registeredDrivers()) {
+    if (d.name == it->second.driver) return std::chrono::duration<double>(d.reply_timeout).count();
+  }
+  return 0.0;
+}
+
 double Campaign::staleAfter(const std::string& role) const {
   if (auto it = instruments.find(role); it != instruments.end() && it->second.stale_after_s > 0.0)
     return it->second.stale_after_s;
   if (role == "payload") return std::max(3.0 * tick_s, 3.0 * payload_period_s);
-  return std::max(3.0 * tick_s, 3.0);
+  return std::max(3.0 * tick_s + 2.0 * replyTimeout_s(role), 3.0);
 }
 
 Campaign loadCampaign(const std::string& path) { return parseCampaign(readTextFile(path), path); }

@@ -66,8 +66,13 @@ struct Campaign {
   double payload_period_s = 1.0;  ///< the payload's frame period (the estimator's sample period)
   double settle_s = 300.0;
   double ride_out_s = 30.0;  ///< how long a lost instrument may be away before the run aborts
+  /// A chamber that follows set points the bench did not write ends the run ([run] uncommanded =
+  /// "abort"); by default it is an event only ("warn").
+  bool uncommanded_abort = false;
   double safe_temperature_c = 20.0;
   double safe_pressure_kpa = 100.0;
+  /// How long a safe state the chamber does not confirm is tried again, bench seconds.
+  double safe_state_retry_s = 300.0;
   /// What the chamber can do ([chamber]; defaults after the paper's apparatus): the safe state
   /// and every test's set points lie within its limits.
   profiles::ChamberCapability chamber;
@@ -75,9 +80,13 @@ struct Campaign {
   std::vector<SafetyLimit> safety;
   std::optional<LabSettings> lab;  ///< [lab]; none: the embedded default (SQLite only)
 
-  /// The staleness bound of an instrument's stream: its stale_after_s, or by default three
-  /// ticks and at least 3 s (the payload: three ticks and at least three frame periods).
+  /// The staleness bound of an instrument's stream: its stale_after_s, or by default three ticks
+  /// plus twice its reply timeout (one late reply and the retry that confirms the next), and at
+  /// least 3 s; the payload, which is not asked: three ticks and at least three frame periods
+  /// (docs/protocols.md, "Defaults").
   double staleAfter(const std::string& role) const;
+  /// The instrument's reply timeout: its reply_timeout_ms, else its driver's default.
+  double replyTimeout_s(const std::string& role) const;
 };
 
 /// What a record kept beside a campaign's text: the model and profile texts its runs used.

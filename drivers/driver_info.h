@@ -38,6 +38,9 @@ struct DriverInfo {
   Capabilities capabilities;
   /// The instrument on an unopened transport for `connection` (parsed with `defaults`).
   std::function<std::unique_ptr<Instrument>(const Connection&, const DriverOptions&)> make;
+  /// How long it waits for a reply by default (DriverOptions::reply_timeout replaces it); a
+  /// streaming instrument (the payload) asks nothing and waits for nothing.
+  Millis reply_timeout{0};
 };
 
 }  // namespace tvac::drivers

@@ -47,6 +47,8 @@ void RunWorker::join() {
 }
 
 void RunWorker::abort() {
+  // A second abort while the safe state is being retried stops the retries.
+  if (control_.abort.load()) control_.give_up = true;
   control_.abort_reason = "operator abort (window)";
   {
     std::lock_guard lock(pending_mutex_);  // a run waiting for the window sees it
@@ -59,6 +61,7 @@ bool RunWorker::start(const bench::RunOptions& base) {
   if (running_) return false;
   join();
   control_.abort = false;
+  control_.give_up = false;
   control_.pause = false;
   running_ = true;
   bench::RunOptions o = base;

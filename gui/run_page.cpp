@@ -364,6 +364,7 @@ void RunPage::onFinished(int code, const QString& message) {
                      : code == 5 ? "aborted"
                      : code == 6 ? "stopped: instrument error"
                      : code == 7 ? "invalid (overload): the machine could not keep up"
+                     : code == 8 ? "SAFE STATE NOT CONFIRMED: check the chamber"
                      : code == 3 ? "not started: the campaign file has a problem"
                                  : "stopped";
   state_->setText(QString("%1 (exit code %2)").arg(what).arg(code));

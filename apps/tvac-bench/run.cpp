@@ -15,7 +15,13 @@ namespace tvac::apps {
 namespace {
 
 bench::Control g_control;
+// The first interrupt aborts to the safe state; one more while the safe state is being
+// retried stops the retries.
 extern "C" void onInterrupt(int) {
+  if (g_control.abort.load()) {
+    g_control.give_up = true;
+    return;
+  }
   g_control.abort_reason = "operator abort (interrupt)";
   g_control.abort = true;
 }
@@ -31,8 +37,9 @@ Command runCommand() {
       "live estimator, recorded to the campaign's SQLite database, and the verdict against\n"
       "its acceptance limits. Ctrl-C aborts to the safe state. Exit codes: 0 passed, 4 failed\n"
       "acceptance, 5 aborted, 6 instrument error, 7 invalid (overload: a real-time run that\n"
-      "could not keep up), 3 bad campaign file, 2 usage. SIGUSR1 pauses (set points and the\n"
-      "profile timer hold) and resumes.\n"
+      "could not keep up), 8 the safe state was never confirmed, 3 bad campaign file, 2 usage.\n"
+      "A second Ctrl-C while the safe state is retried stops the retries. SIGUSR1 pauses (set\n"
+      "points and the profile timer hold) and resumes.\n"
       "With --simulate the simulators run in lockstep with the bench: simulated time moves\n"
       "only when the bench has read every instrument for the present tick, so a campaign runs\n"
       "as fast as the machine allows and the same --seed gives the same record, however busy\n"

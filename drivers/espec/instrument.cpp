@@ -112,7 +112,8 @@ DriverInfo especDriver() {
             EspecSettings s;
             if (o.reply_timeout.count() > 0) s.reply_timeout = o.reply_timeout;
             return std::make_unique<EspecChamber>(makeTransport(c), s);
-          }};
+          },
+          EspecSettings{}.reply_timeout};
 }
 
 }  // namespace tvac::drivers

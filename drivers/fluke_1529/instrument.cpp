@@ -75,7 +75,8 @@ DriverInfo fluke1529Driver() {
             Fluke1529Settings s;
             if (o.reply_timeout.count() > 0) s.reply_timeout = o.reply_timeout;
             return std::make_unique<Fluke1529>(makeTransport(c), s);
-          }};
+          },
+          Fluke1529Settings{}.reply_timeout};
 }
 
 }  // namespace tvac::drivers

@@ -110,7 +110,8 @@ DriverInfo tpgDriver() {
             TpgSettings s;
             if (o.reply_timeout.count() > 0) s.reply_timeout = o.reply_timeout;
             return std::make_unique<PfeifferTpg>(makeTransport(c), s);
-          }};
+          },
+          TpgSettings{}.reply_timeout};
 }
 
 }  // namespace tvac::drivers

@@ -296,7 +296,8 @@ DriverInfo watlowF4tDriver() {
               return std::make_unique<WatlowF4t>(makeTransport(c), s);
             return std::make_unique<WatlowF4t>(
                 std::make_unique<RtuSilenceTransport>(makeTransport(c), c.settings.baud), s);
-          }};
+          },
+          F4tSettings{}.reply_timeout};
 }
 
 }  // namespace tvac::drivers

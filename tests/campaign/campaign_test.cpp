@@ -155,9 +155,15 @@ TEST(Campaign, EachInstrumentMaySetItsStalenessBoundAndReplyTimeout) {
   const auto c = parseCampaign(campaign("[run]\ntick_s = 2\n", inst), "c.toml");
   EXPECT_EQ(c.staleAfter("reference"), 5.0);
   EXPECT_EQ(c.instruments.at("reference").reply_timeout_ms, 250);
-  // Defaults: three ticks, at least 3 s; the payload at least three frame periods.
-  EXPECT_EQ(c.staleAfter("chamber"), 6.0);
-  EXPECT_EQ(parseCampaign(campaign(""), "c.toml").staleAfter("gauge"), 3.0);
+  // Defaults: three ticks plus twice the reply timeout (a late reply and the retry after it),
+  // at least 3 s; the payload, which is not asked, at least three frame periods. The F4T waits
+  // 0.5 s for a reply, the TPG 1 s, the Espec 3 s.
+  EXPECT_EQ(c.staleAfter("chamber"), 7.0);
+  EXPECT_EQ(c.replyTimeout_s("reference"), 0.25);
+  EXPECT_EQ(parseCampaign(campaign(""), "c.toml").staleAfter("gauge"), 5.0);
+  std::string espec = kInstruments;
+  espec.replace(espec.find("driver = \"watlow-f4t\""), 21, "driver = \"espec\"");
+  EXPECT_EQ(parseCampaign(campaign("", espec), "c.toml").staleAfter("chamber"), 9.0);
   const auto fast =
       parseCampaign(campaign("[run]\ntick_s = 0.5\npayload_period_s = 4\n"), "c.toml");
   EXPECT_EQ(fast.staleAfter("payload"), 12.0);

@@ -309,16 +309,28 @@ TEST(Sequencer, AHangUpPastItsLimitAbortsSafely) {
   auto o = manual();
   o.faults["chamber"] = sim::parseFaultSpec("hangup_at_s=100,hangup_for_s=1000");
   testing::RunningSim sim(o, "seq-lost");
-  Bench b(sim, "[run]\nride_out_s = 20\n", tmp("lost.db"));
+  Bench b(sim, "[run]\nride_out_s = 20\n[safe_state]\nretry_s = 20\n", tmp("lost.db"));
   const auto out = b.run();
   EXPECT_EQ(out.state, RunState::kError);
   EXPECT_NE(out.reason.find("chamber lost for more than 20"), std::string::npos) << out.reason;
-  // The chamber is gone, so its safe state cannot be confirmed: said, never silent.
-  EXPECT_NE(out.reason.find("safe state not confirmed"), std::string::npos) << out.reason;
+  // The chamber is gone, so its safe state cannot be confirmed: said first, never silent.
+  EXPECT_TRUE(out.reason.starts_with("SAFE STATE NOT CONFIRMED")) << out.reason;
+  EXPECT_TRUE(out.safe_state_needed);
+  EXPECT_FALSE(out.safe_state_confirmed);
   EXPECT_EQ(count(b.rec, "SELECT COUNT(*) FROM events WHERE kind = 'safe_state'"), 1);
+  // Tried at 0, 1, 3, 7 and 15 s after the abort (the back-off doubles), then given up at 20 s.
   EXPECT_EQ(count(b.rec,
                   "SELECT COUNT(*) FROM events WHERE kind = 'error' AND message LIKE 'safe state "
-                  "not written: the chamber does not answer%'"),
+                  "not written: the chamber does not answer%trying again in %'"),
+            4);
+  EXPECT_EQ(count(b.rec,
+                  "SELECT COUNT(*) FROM events WHERE kind = 'error' AND message LIKE 'SAFE STATE "
+                  "NOT CONFIRMED after 5 tries over 15 s: not written: the chamber does not "
+                  "answer%'"),
+            1);
+  EXPECT_EQ(count(b.rec,
+                  "SELECT COUNT(*) FROM run_counts WHERE name = 'safe_state_confirmed' AND value "
+                  "= 0"),
             1);
 }
 
@@ -477,18 +489,18 @@ TEST(Sequencer, AChamberThatStallsWithItsLineOpenIsLostAndTheRunEndsInAnError) {
   o.faults["chamber"] = sim::parseFaultSpec("mute_at_s=60");
   testing::RunningSim sim(o, "seq-chamber-mute");
   Bench b(sim,
-          "[run]\nride_out_s = 8\n[[safety]]\nquantity = \"air_c\"\nmin = -60\n"
-          "action = \"warn\"\n",
+          "[run]\nride_out_s = 8\n[safe_state]\nretry_s = 5\n[[safety]]\nquantity = "
+          "\"air_c\"\nmin = -60\naction = \"warn\"\n",
           tmp("chamber-mute.db"), {{"chamber", "reply_timeout_ms = 50"}});
   const auto out = b.run();
   EXPECT_EQ(out.state, RunState::kError);
   EXPECT_NE(out.reason.find("chamber without a fresh reading for more than 8 s"), std::string::npos)
       << out.reason;
   // The chamber cannot confirm a safe state it does not hear: said, as an error, never silent.
-  EXPECT_NE(out.reason.find("safe state not confirmed"), std::string::npos) << out.reason;
+  EXPECT_TRUE(out.reason.starts_with("SAFE STATE NOT CONFIRMED")) << out.reason;
   EXPECT_EQ(count(b.rec,
                   "SELECT COUNT(*) FROM events WHERE kind = 'error' AND message LIKE "
-                  "'safe state not written:%'"),
+                  "'SAFE STATE NOT CONFIRMED after % tries%: not written:%'"),
             1);
   const double last = real(b.rec, "SELECT MAX(t_s) FROM readings WHERE device = 'chamber'");
   const double stale_at =
@@ -676,6 +688,7 @@ class BusyClock final : public Clock {
   }
   double realSecondsUntil(double) const override { return 0.0; }
   double realNow_s() const override { return t_s_; }
+  bool lockstep() const override { return true; }
 
  private:
   double work_s_;

@@ -1,0 +1,65 @@
+#pragma once
+/// The estimators of a live run: the primary ([estimator]) and its companions ([[companion]]),
+/// each stepped on every payload frame (through the frames the payload missed, predicted or held
+/// as replay holds them), each with its own metrics against the fresh reference. Frames are
+/// put on the payload's own time base here: a gap in it is frames missing, a step back a restart.
+
+#include <map>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "campaign/campaign.h"
+#include "drivers/payload/protocol.h"
+#include "estimator/estimator.h"
+#include "estimator/metrics.h"
+
+namespace tvac::bench {
+
+class LiveEstimators {
+ public:
+  explicit LiveEstimators(const campaign::Campaign& c);
+
+  /// Where a frame falls on the payload's time base: frames missing since the last one (0: none),
+  /// or -1 if the payload's clock went back (it restarted).
+  long placeFrame(const drivers::payload::Frame& f);
+  /// Steps every estimator over `missed` frames and then this one; returns the primary's
+  /// estimate. What an estimator noticed is in flags() until the next call.
+  double step(const drivers::payload::Frame& f, long missed, double pressure_kpa);
+  /// Every estimator's flags from the last step, the companions' prefixed "[label] ".
+  const std::vector<std::string>& flags() const { return flags_; }
+  /// Scores the last step's estimates against a fresh reference at bench time t_s.
+  void score(double t_s, int segment, double reference_c, double raw_c);
+
+  double primaryEstimate() const { return primary_.last; }
+  /// Each companion's latest estimate (label, value), in the campaign's order.
+  std::vector<std::pair<std::string, double>> companionEstimates() const;
+  estimator::TestMetrics raw() const { return raw_.result(); }
+  estimator::TestMetrics primary() const { return primary_.acc.result(); }
+  std::map<std::string, estimator::TestMetrics> companions() const;
+  bool haveFrame() const { return have_frame_; }
+  /// The latest frame's node readings.
+  const Eigen::Vector4d& lastNodes() const { return last_y_; }
+
+ private:
+  struct Running {
+    std::string label;  // "" for the primary
+    std::unique_ptr<estimator::Estimator> est;
+    estimator::TestMetricsAccumulator acc;
+    double last;
+  };
+  double stepOne(Running& r, const Eigen::Vector4d& y, double heater_w, long missed,
+                 double pressure_kpa);
+
+  double period_s_;
+  Running primary_;
+  std::vector<Running> companions_;
+  estimator::TestMetricsAccumulator raw_;
+  std::vector<std::string> flags_;
+  bool have_frame_ = false;
+  std::uint64_t last_frame_ms_ = 0;
+  double last_heater_w_ = 0.0;
+  Eigen::Vector4d last_y_ = Eigen::Vector4d::Zero();
+};
+
+}  // namespace tvac::bench
