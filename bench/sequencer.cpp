@@ -10,6 +10,7 @@
 #include "bench/freshness.h"
 #include "bench/link.h"
 #include "bench/live_estimators.h"
+#include "bench/plausibility.h"
 #include "bench/safe_state.h"
 #include "bench/safety.h"
 #include "common/number_text.h"
@@ -124,6 +125,9 @@ class TestRun {
   void noteReasserted();
   template <typename T>
   bool ok(Role role, const drivers::Result<T>& r, drivers::LifecycleState state);
+  /// A reading no chamber could make since the last trusted one: dropped, counted, the link
+  /// asked to confirm its next. True if `v` is plausible.
+  bool plausible(Role role, Plausibility& p, double v, double t_s, const char* quantity);
 
   // ---- update ----
   void noteFreshness();
@@ -153,6 +157,9 @@ class TestRun {
   SafetyMonitor safety_;
   std::optional<Disturbances> disturbances_;
   CommandWatch watch_;
+  // The fastest the chamber can move its air and pressure, with a margin: no reading may imply
+  // more since the last one trusted.
+  Plausibility air_plausible_, pressure_plausible_, reference_plausible_;
   Freshness fresh_;
   LatencyHistogram latency_;
 
@@ -182,7 +189,10 @@ TestRun::TestRun(Sequencer& s, int index)
       test_(s.c_.tests.at(static_cast<std::size_t>(index))),
       index_(index),
       estimators_(s.c_),
-      safety_(s.c_.safety) {
+      safety_(s.c_.safety),
+      air_plausible_(1.5 * s.c_.chamber.max_temperature_rate_c_per_min / 60.0, 1.0),
+      pressure_plausible_(1.5 * s.c_.chamber.max_pressure_rate_kpa_per_min / 60.0, 0.5, 0.02),
+      reference_plausible_(1.5 * s.c_.chamber.max_temperature_rate_c_per_min / 60.0, 1.0) {
   // Nothing is known before the first readings: show and record "no value", not 0.
   latest_.reference_c = latest_.reference_t_s = kNaN;
   latest_.pressure_kpa = latest_.pressure_t_s = kNaN;
@@ -283,8 +293,25 @@ void TestRun::gather() {
   noteReasserted();
 }
 
+bool TestRun::plausible(Role role, Plausibility& p, double v, double t_s, const char* quantity) {
+  if (p.accept(v, t_s)) return true;
+  ++outcome_.suspect_readings;
+  event("suspect", roleText(role) + ": " + quantity + " " + fixedText(v, 3) +
+                       " dropped: a change no chamber makes in the time since the last trusted "
+                       "reading (a late or stray reply?); the next reading is confirmed");
+  auto* device = s_.in_.at(role);
+  link(role).post(
+      [device] {
+        device->markSuspect();
+        return true;
+      },
+      [](bool, Stamp) {});
+  return false;
+}
+
 void TestRun::onChamber(drivers::Result<drivers::ChamberReading> r, Stamp at) {
   if (!ok(Role::kChamber, r, at.state)) return;
+  if (!plausible(Role::kChamber, air_plausible_, r->air_c, at.t_s, "air")) return;
   const bool pressure = s_.in_.chamber->controlsPressure();
   s_.rec_.reading(run_, at.t_s, "chamber", "air_c", r->air_c);
   s_.rec_.reading(run_, at.t_s, "chamber", "air_setpoint_c", r->air_setpoint_c);
@@ -306,6 +333,7 @@ void TestRun::onGauge(drivers::Result<drivers::GaugeReading> r, Stamp at) {
     last_error_[Role::kGauge] = "the gauge reports " + r->status_text;
     return;
   }
+  if (!plausible(Role::kGauge, pressure_plausible_, r->pressure_kpa, at.t_s, "pressure")) return;
   s_.rec_.reading(run_, at.t_s, "gauge", "pressure_kpa", r->pressure_kpa);
   latest_.pressure_kpa = r->pressure_kpa;
   latest_.pressure_t_s = at.t_s;
@@ -314,6 +342,8 @@ void TestRun::onGauge(drivers::Result<drivers::GaugeReading> r, Stamp at) {
 
 void TestRun::onReference(drivers::Result<drivers::ThermometerReading> r, Stamp at) {
   if (!ok(Role::kReference, r, at.state) || !r->fresh) return;
+  if (!plausible(Role::kReference, reference_plausible_, r->temperature_c, at.t_s, "temperature"))
+    return;
   s_.rec_.reading(run_, at.t_s, "reference", "temperature_c", r->temperature_c);
   latest_.reference_c = r->temperature_c;
   latest_.reference_t_s = at.t_s;

@@ -19,9 +19,17 @@ const std::vector<EventKind>& eventKinds() {
       {"estimator", EventStyle::kAlarm,
        "what the estimator detected: a stuck sensor, a heater that does not deliver, unknown "
        "heat"},
+      {"suspect", EventStyle::kAlarm,
+       "a reading dropped as implausible (a jump no chamber makes: a late or stray reply), or "
+       "two readings after an upset that disagree"},
+      {"uncommanded", EventStyle::kAlarm,
+       "the chamber follows a set point the bench did not write (a controller profile, the "
+       "panel), or the bench's again"},
       {"safe_state", EventStyle::kAlarm,
        "the safe state: why it was entered, then what the chamber reads back"},
-      {"error", EventStyle::kAlarm, "the safe state could not be written or confirmed"},
+      {"error", EventStyle::kAlarm,
+       "the safe state could not be written or confirmed (each try, then SAFE STATE NOT "
+       "CONFIRMED when the retries are over)"},
       {"lab", EventStyle::kNone,
        "the lab's broker or database lost or back (docs/lab.md): how long, what was dropped"},
       {"verdict", EventStyle::kNone, "an acceptance limit judged at the end"},

@@ -50,9 +50,11 @@ void Instrument::noteError(const Error& e) {
   switch (e.code) {
     case ErrorCode::kTimeout:
       ++counters_.timeouts;
+      suspect_ = true;  // its reply may still come, and be taken for the next one's
       break;
     case ErrorCode::kBadFrame:
       ++counters_.bad_replies;
+      suspect_ = true;
       break;
     case ErrorCode::kDevice:
       ++counters_.device_errors;
@@ -116,7 +118,25 @@ Result<std::string> Instrument::clearLine(Millis window,
     if (waiting.size() < 4096) waiting.append(reinterpret_cast<const char*>(buf), *r);
   }
   if (auto f = transport_->flush(); !f) return f.error();
+  if (!waiting.empty()) suspect_ = true;  // something came that nobody asked for
   return waiting;
+}
+
+Result<void> Instrument::drainUntilQuiet(Millis quiet, Millis limit) {
+  const auto deadline = std::chrono::steady_clock::now() + limit;
+  for (;;) {
+    const auto left =
+        std::chrono::duration_cast<Millis>(deadline - std::chrono::steady_clock::now());
+    if (left.count() <= 0) return {};
+    std::uint8_t buf[256];
+    auto r = transport_->read(buf, std::min(quiet, left));
+    if (!r) {
+      if (r.error().code == ErrorCode::kTimeout) return {};  // quiet
+      noteError(r.error());
+      return r.error();
+    }
+    ++counters_.foreign_lines;
+  }
 }
 
 Result<std::string> Instrument::query(LineReader& lines, std::string_view command, Millis timeout,
@@ -153,8 +173,13 @@ Result<std::string> Instrument::query(LineReader& lines, std::string_view comman
       noteError(e);
       return e;
     }
-    if (shape(*line)) return line;
+    if (shape(*line)) {
+      // A second reply right behind this one: which of them answers the request?
+      if (lines.more(*transport_)) suspect_ = true;
+      return line;
+    }
     ++counters_.foreign_lines;
+    suspect_ = true;
     foreign = *line;
     if (++skipped > kMaxForeignLines) {
       Error e =

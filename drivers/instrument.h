@@ -44,6 +44,10 @@ struct LinkCounters {
   std::uint64_t late_replies = 0;   ///< replies that came after their request timed out, discarded
   std::uint64_t foreign_lines = 0;  ///< lines that were not the reply asked for, skipped
   std::uint64_t reasserted = 0;     ///< times the device had lost a setting the driver made
+  /// After an upset (docs/protocols.md, "Confirmed reads"): readings taken only once a second
+  /// request agreed, and pairs that disagreed (neither taken).
+  std::uint64_t confirmed = 0;
+  std::uint64_t unconfirmed = 0;
 };
 
 class Instrument {
@@ -61,6 +65,13 @@ class Instrument {
   Result<Identity> reconnect();
 
   LifecycleState state() const { return state_; }
+  /// After an upset on the line (a timeout, a late reply, a line or frame nobody asked for, a
+  /// garbled reply, a second reply right behind one) nothing in the next reply proves which
+  /// request it answers: the link is suspect until a reading is confirmed by a second request
+  /// that agrees with it (docs/protocols.md, "Confirmed reads").
+  bool suspect() const { return suspect_; }
+  /// The bench found a reading implausible (a jump no chamber makes): confirm the next one.
+  void markSuspect() { suspect_ = true; }
   const Identity& identity() const { return identity_; }
   const LinkCounters& counters() const { return counters_; }
   const std::string& connection() const { return transport_->name(); }
@@ -113,6 +124,15 @@ class Instrument {
   /// Writes a command that has no reply.
   Result<void> send(std::string_view command, Millis timeout);
 
+  /// A role's reading through `read`. On a suspect link (or one `read` itself finds upset) the
+  /// line is first drained until it has been quiet for `quiet`, then the reading is taken twice;
+  /// only a pair that `agree(first, second)` counts, and then the first is returned and the link
+  /// is trusted again. A pair that disagrees is a bad frame (neither is taken; still suspect).
+  template <typename T, typename Read, typename Agree>
+  Result<T> confirmed(Read read, Agree agree, std::string_view what, Millis quiet);
+  /// Reads and discards until nothing has come for `quiet`, for at most `limit`.
+  Result<void> drainUntilQuiet(Millis quiet, Millis limit);
+
   Transport& transport() { return *transport_; }
   LinkCounters counters_;
 
@@ -121,8 +141,34 @@ class Instrument {
   LifecycleState state_ = LifecycleState::kUnconfigured;
   bool was_active_ = false;
   bool late_reply_pending_ = false;
+  bool suspect_ = false;
   Identity identity_;
 };
+
+template <typename T, typename Read, typename Agree>
+Result<T> Instrument::confirmed(Read read, Agree agree, std::string_view what, Millis quiet) {
+  if (!suspect_) {
+    auto r = read();
+    if (!r || !suspect_) return r;  // a clean reading on a clean line, or a failure
+  }
+  if (auto d = drainUntilQuiet(quiet, Millis(20) * 50); !d) return d.error();
+  auto first = read();
+  if (!first) return first;
+  auto second = read();
+  if (!second) return second;
+  if (!agree(*first, *second)) {
+    ++counters_.unconfirmed;
+    suspect_ = true;
+    Error e = makeError(ErrorCode::kBadFrame, connection() + ": after an upset on the line two " +
+                                                  std::string(what) +
+                                                  " readings disagree: neither is taken");
+    noteError(e);
+    return e;
+  }
+  ++counters_.confirmed;
+  suspect_ = false;
+  return first;
+}
 
 // ---- roles ----
 

@@ -105,6 +105,15 @@ Document testDocument(const TestReport& r) {
   d.title = "Acceptance report: " + h.campaign + ", " + test + " (" + h.test_name + ")";
   d.footer = h.campaign + " · " + h.test_name + " · run " + std::to_string(h.run_id);
   d.creator = h.software_version;
+  // A chamber left without its confirmed safe state is what a reader must see first.
+  if (const auto it = h.counts.find("safe_state_confirmed");
+      it != h.counts.end() && it->second == 0.0) {
+    d.blocks.push_back(Banner{"SAFE STATE NOT CONFIRMED",
+                              "the run needed the chamber's safe state and the chamber never "
+                              "confirmed it after every retry: check the chamber (" +
+                                  h.reason + ")",
+                              Mark::kFail});
+  }
   d.blocks.push_back(Heading{d.title, 1});
   d.blocks.push_back(KeyValues{{
       {"Campaign", h.campaign},
@@ -269,6 +278,15 @@ Document campaignDocument(const CampaignSummary& s) {
   d.title = "Campaign summary: " + h.campaign;
   d.footer = h.campaign + " · summary";
   d.creator = h.software_version;
+  // A chamber left without its confirmed safe state is what a reader must see first.
+  if (const auto it = h.counts.find("safe_state_confirmed");
+      it != h.counts.end() && it->second == 0.0) {
+    d.blocks.push_back(Banner{"SAFE STATE NOT CONFIRMED",
+                              "the run needed the chamber's safe state and the chamber never "
+                              "confirmed it after every retry: check the chamber (" +
+                                  h.reason + ")",
+                              Mark::kFail});
+  }
   d.blocks.push_back(Heading{d.title, 1});
   d.blocks.push_back(KeyValues{{
       {"Campaign", h.campaign},

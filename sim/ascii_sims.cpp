@@ -62,15 +62,21 @@ class EspecSim final : public DeviceSim {
     return out;
   }
   std::string errorReply(std::string_view) override { return "NA:CONT NOT READY-1\r\n"; }
-  /// A stale echo: the confirmation of a set point long gone.
-  std::string unsolicited(double) override { return "OK:TEMP,S17.0\r\n"; }
+  /// Of the right shape: a TEMP? reply 5 K off (another instant's, as a late reply is), or a
+  /// stale echo, the confirmation of a set point long gone.
+  std::string unsolicited(double) override {
+    odd_ = !odd_;
+    if (odd_) return "OK:TEMP,S17.0\r\n";
+    return fmt("%.1f", w_.air_c() + 5.0) + "," + fmt("%.1f", w_.airSetpoint()) + ",180.0,-70.0\r\n";
+  }
   /// The set point survives (it is stored); control does not: the controller comes up in
-  /// STANDBY after a few seconds of warm-up.
+  /// STANDBY after its warm-up, refusing everything until then.
   void powerCycle(double t_s) override {
     mode_ = "STANDBY";
-    ready_at_s_ = t_s + 5.0;
+    ready_at_s_ = t_s + warm_up_s_;
     lines_.clear();
   }
+  void setWarmUp(double s) override { warm_up_s_ = s; }
 
  private:
   std::string reply(std::string line) {
@@ -108,6 +114,8 @@ class EspecSim final : public DeviceSim {
   std::string mode_ = "STANDBY";
   double pv_ = 0.0;
   double ready_at_s_ = -1.0;
+  double warm_up_s_ = 5.0;
+  bool odd_ = false;
 };
 
 // ---- Pfeiffer TPG 26x ----
@@ -145,8 +153,13 @@ class TpgSim final : public DeviceSim {
     line_.clear();
     last_.clear();  // no accepted request: an ENQ now gets a NAK
   }
-  /// A streamed reading, as a restarted controller sends them.
-  std::string unsolicited(double) override { return pressureText() + "\r\n"; }
+  /// Of the right shape: a reading of 1.5 times the pressure and 10 kPa more (another gauge's,
+  /// another instant's), as a stream or a late reply brings one.
+  std::string unsolicited(double) override {
+    const double kpa = 1.5 * w_.pressure_kpa() + 10.0;
+    const double v = unit_ == 0 ? kpa * 10.0 : unit_ == 1 ? kpa / 0.133322368 : kpa * 1000.0;
+    return "0," + fmt("%+.4E", v) + "\r\n";
+  }
 
   std::string errorReply(std::string_view) override { return std::string("\x15\r\n"); }
 
@@ -209,8 +222,16 @@ class Fluke1529Sim final : public DeviceSim {
   }
   std::string errorReply(std::string_view) override { return "-113,\"Undefined header\"\r\n"; }
   /// Another channel's reading, as a late reply to an earlier request would be.
+  /// Another channel's reading, or (every second time) one of the right shape: this channel,
+  /// the current stamp, 5 K off.
   std::string unsolicited(double t_s) override {
-    return stamped(last_channel_ % 4 + 1, false, t_s);
+    odd_ = !odd_;
+    if (odd_) return stamped(last_channel_ % 4 + 1, false, t_s);
+    const double keep = value_[last_channel_ - 1];
+    value_[last_channel_ - 1] = keep + 5.0;
+    auto line = stamped(last_channel_, true, t_s);
+    value_[last_channel_ - 1] = keep;
+    return line;
   }
   /// FORM:STAM is 0 at power-up: the stamps (and the new flags) are gone.
   void powerCycle(double) override {
@@ -268,6 +289,7 @@ class Fluke1529Sim final : public DeviceSim {
   long last_sample_[4] = {-1, -1, -1, -1};
   double value_[4] = {0, 0, 0, 0};
   int last_channel_ = 1;
+  bool odd_ = false;
 };
 
 // ---- payload telemetry ----

@@ -36,6 +36,10 @@ class DeviceSim {
   virtual std::string unsolicited(double /*t_s*/) { return {}; }
   /// Chamber controllers with stored profiles: what terminating one does.
   virtual void setEndAction(EndAction) {}
+  /// A chamber controller's stored profile started at its panel, behind the bench's back.
+  virtual void startStoredProfile(double /*t_s*/) {}
+  /// How long the device refuses requests after a power cycle (a controller warming up).
+  virtual void setWarmUp(double /*s*/) {}
   /// The device's own way of refusing a request (an exception reply, NAK, NA:...), used by the
   /// error fault; empty when the device has none.
   virtual std::string errorReply(std::string_view request) = 0;

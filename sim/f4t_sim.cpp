@@ -85,6 +85,7 @@ class F4tSim final : public DeviceSim {
   void advanceRamp(double t_s) {
     const double dt = last_s_ < 0.0 ? 0.0 : t_s - last_s_;
     last_s_ = t_s;
+    if (regs_[16568] == 149) return;  // a running profile holds the working set points
     for (int loop = 0; loop < 2; ++loop) {
       const std::uint16_t off = static_cast<std::uint16_t>(160 * loop);
       const double sp = getFloat(static_cast<std::uint16_t>(2782 + off));
@@ -105,8 +106,14 @@ class F4tSim final : public DeviceSim {
   }
 
   /// Another slave's reply on the bus (address 2, two registers): a valid frame, not ours.
+  /// Of the right shape: a read reply from this address (99.0, a value no request asked for),
+  /// as a reply late by a request looks.
   std::string unsolicited(double) override {
-    return frame({static_cast<std::uint8_t>(address_ + 1), 0x03, 0x04, 0x00, 0x00, 0x41, 0xC8});
+    return frame({address_, 0x03, 0x04, 0x00, 0x00, 0x42, 0xC6});
+  }
+  /// Someone at the panel starts stored profile 1.
+  void startStoredProfile(double) override {
+    if (regs_[16568] != 149) startProfile();
   }
   /// The profile that was running is gone; set points, loop modes and ramps are stored.
   void powerCycle(double) override {
@@ -209,9 +216,10 @@ class F4tSim final : public DeviceSim {
       if (!(v >= getFloat(base) && v <= getFloat(static_cast<std::uint16_t>(base + 2))))
         return false;
       putFloat(reg, v);
+      // A running profile drives the working set point: the static set point is stored only.
       // 2782 + 12 is the loop's ramp action: without a ramp the working set point follows at
       // once; with one, poll() moves it.
-      if (regs_[static_cast<std::uint16_t>(reg + 12)] != 85) {
+      if (regs_[16568] != 149 && regs_[static_cast<std::uint16_t>(reg + 12)] != 85) {
         wsp_[reg == 2782 ? 0 : 1] = v;
         if (reg == 2782) {
           w_.setAirSetpoint(v);

@@ -55,6 +55,9 @@ constexpr FaultKey kFaultKeys[] = {
     {"mute_for_s", &FaultSpec::mute_for_s, Kind::kDuration},
     {"garbage_at_s", &FaultSpec::garbage_at_s, Kind::kTime},
     {"garbage_for_s", &FaultSpec::garbage_for_s, Kind::kDuration},
+    {"shift_at_s", &FaultSpec::shift_at_s, Kind::kTime},
+    {"warm_up_s", &FaultSpec::warm_up_s, Kind::kDuration},
+    {"profile_at_s", &FaultSpec::profile_at_s, Kind::kTime},
 };
 constexpr const char* kEndAction = "end_action";
 
@@ -193,6 +196,9 @@ struct SimServer::Endpoint {
   bool unsolicited_done = false;  // unsolicited_at_s has struck
   bool power_cycled = false;
   bool spiked = false;
+  bool shift_done = false;  // shift_at_s has struck
+  bool profile_done = false;
+  std::string held;  // the reply held back by the shift, sent before the next one
   static bool within(double now, double at, double length) {
     return at >= 0.0 && now >= at && (length < 0.0 || now < at + length);
   }
@@ -225,6 +231,7 @@ SimServer::SimServer(const estimator::ThermalModel& model, SimOptions options)
     e->device = findSimulator(driver->second, name).make(world_, o_);
     if (auto it = o_.faults.find(name); it != o_.faults.end()) e->fault = it->second;
     e->device->setEndAction(e->fault.end_action);
+    e->device->setWarmUp(e->fault.warm_up_s);
     e->rng.seed(o_.world.twin.seed * 1000003ULL + ++k);
     endpoints_.push_back(std::move(e));
   }
@@ -350,6 +357,14 @@ void SimServer::emit(Endpoint& e, std::string bytes, std::string_view request, d
       e.unsolicited_done = e.unsolicited_done || once;
       bytes = e.device->unsolicited(now) + bytes;
     }
+    if (!e.held.empty()) {
+      bytes = std::move(e.held) + bytes;  // the one held back, then this request's own
+      e.held.clear();
+    } else if (e.fault.shift_at_s >= 0.0 && now >= e.fault.shift_at_s && !e.shift_done) {
+      e.shift_done = true;
+      e.held = std::move(bytes);
+      return;
+    }
     const bool late_once = e.fault.late_at_s >= 0.0 && now >= e.fault.late_at_s && !e.late_done;
     if (late_once || (e.fault.late > 0.0 && u(e.rng) < e.fault.late)) {
       e.late_done = e.late_done || late_once;
@@ -408,6 +423,10 @@ void SimServer::run(const std::atomic<bool>& stop) {
       }
       if (e.name == "payload" && e.fault.heater_fail_at_s >= 0.0 && now >= e.fault.heater_fail_at_s)
         world_.setHeaterFailed(true);
+      if (!e.profile_done && e.fault.profile_at_s >= 0.0 && now >= e.fault.profile_at_s) {
+        e.profile_done = true;
+        e.device->startStoredProfile(now);
+      }
       if (!e.spiked && e.fault.spike_at_s >= 0.0 && now >= e.fault.spike_at_s) {
         e.spiked = true;
         e.device->setSpike(static_cast<int>(e.fault.spike_sensor), e.fault.spike_c);

@@ -48,6 +48,11 @@ struct FaultSpec {
   double mute_for_s = -1.0;        ///< ... for this long (-1: for good)
   double garbage_at_s = -1.0;      ///< from here every reply is garbage (as after a baud change)
   double garbage_for_s = -1.0;     ///< ... for this long (-1: for good)
+  /// From here one reply is held back and sent just before the next one: late by one request,
+  /// arriving in the next reply's place with a shape the next request accepts.
+  double shift_at_s = -1.0;
+  double warm_up_s = 5.0;      ///< how long a power-cycled device refuses requests
+  double profile_at_s = -1.0;  ///< chamber: its stored profile starts at its panel
   /// Chamber (F4T): what terminating its running profile does; the stored profile 1 holds
   /// 15 °C and 90 kPa.
   EndAction end_action = EndAction::kUser;

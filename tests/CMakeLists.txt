@@ -45,7 +45,7 @@ add_dependencies(test_analysis tvac-bench)
 
 tvac_test(test_bench
   SOURCES bench/cli_test.cpp bench/freshness_test.cpp bench/malformed_inputs_test.cpp
-          bench/run_cli_test.cpp
+          bench/plausibility_test.cpp bench/run_cli_test.cpp
   LIBS tvac_bench SQLite::SQLite3 nlohmann_json::nlohmann_json)
 add_dependencies(test_bench tvac-bench tvac-sim)
 
@@ -75,6 +75,7 @@ tvac_test(test_serialport_pty
 tvac_test(test_sim
   SOURCES sim/drivers_vs_sim_test.cpp sim/faults_test.cpp sim/peers_test.cpp
           sim/sequencer_test.cpp sim/calibration_test.cpp sim/line_upsets_test.cpp
+          sim/links_test.cpp
   LIBS tvac_sim tvac_drivers tvac_bench tvac_analysis_identify tvac_report_data SQLite::SQLite3)
 add_dependencies(test_sim tvac-bench)
 

@@ -24,7 +24,8 @@ Command exportCommand() {
           [](const Options& args) {
             const auto& db = args.positional(0);
             const record::RecordReader record(db);
-            const long run = args.integer("run", 0, 0);
+            // A run id is 1 or more; without --run, every run.
+            const long run = args.given("run") ? args.integer("run", 0, 1) : 0;
             if (run > 0) {
               const auto out =
                   args.value("out", std::filesystem::path(db).replace_extension("").string() +

@@ -56,6 +56,17 @@ Result<void> EspecChamber::onActivate() {
 Result<void> EspecChamber::onDeactivate() { return setting("MODE, STANDBY"); }
 
 Result<ChamberReading> EspecChamber::read() {
+  // Two readings agree when the set point is the same and the air within what it can do in the
+  // moment between them (and the display's 0.1 K).
+  return confirmed<ChamberReading>([&] { return readOnce(); },
+                                   [](const ChamberReading& a, const ChamberReading& b) {
+                                     return a.air_setpoint_c == b.air_setpoint_c &&
+                                            std::abs(a.air_c - b.air_c) <= 0.5;
+                                   },
+                                   "TEMP?", Millis(30));
+}
+
+Result<ChamberReading> EspecChamber::readOnce() {
   auto t = ask<espec::TempStatus>("TEMP?", espec::parseTemp);
   if (!t) return t.error();
   if (state() == LifecycleState::kActive) {

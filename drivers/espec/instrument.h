@@ -39,6 +39,7 @@ class EspecChamber final : public Chamber {
   Result<void> onDeactivate() override;
 
  private:
+  Result<ChamberReading> readOnce();
   Result<void> setting(const std::string& text);
   /// A query whose reply `parse` must accept; NA: is a device error.
   template <typename T, typename Parse>

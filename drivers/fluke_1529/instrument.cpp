@@ -1,5 +1,7 @@
 #include "drivers/fluke_1529/instrument.h"
 
+#include <cmath>
+
 namespace tvac::drivers {
 
 Result<void> Fluke1529::sendSettings() {
@@ -30,6 +32,20 @@ Result<ThermometerReading> Fluke1529::read(int channel) {
     return makeError(ErrorCode::kDevice, connection() + ": channel " + std::to_string(channel) +
                                              " does not exist (1-4)");
   }
+  // The readout measures each channel once a second: two readings a moment apart are the same
+  // one (the second no longer flagged new) or, across a second, one second apart and within
+  // what the air does in a second.
+  return confirmed<ThermometerReading>(
+      [&] { return readOnce(channel); },
+      [](const ThermometerReading& a, const ThermometerReading& b) {
+        if (a.device_time_s == b.device_time_s) return a.temperature_c == b.temperature_c;
+        return b.device_time_s - a.device_time_s <= 1.0 &&
+               std::abs(a.temperature_c - b.temperature_c) <= 1.5;
+      },
+      "reference", Millis(30));
+}
+
+Result<ThermometerReading> Fluke1529::readOnce(int channel) {
   long& last = last_stamp_[channel - 1];
   // A reply to this request: stamped, this channel, not older than the last one taken (a late
   // reply to an earlier request is); or a bare number, from a readout that lost its settings.

@@ -29,6 +29,7 @@ class Fluke1529 final : public Thermometer {
   Result<Identity> onConfigure() override;
 
  private:
+  Result<ThermometerReading> readOnce(int channel);
   Result<void> sendSettings();
   Fluke1529Settings s_;
   LineReader lines_;

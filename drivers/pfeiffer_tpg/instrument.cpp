@@ -1,5 +1,8 @@
 #include "drivers/pfeiffer_tpg/instrument.h"
 
+#include <algorithm>
+#include <cmath>
+
 namespace tvac::drivers {
 namespace {
 
@@ -79,6 +82,20 @@ Result<Identity> PfeifferTpg::onConfigure() {
 }
 
 Result<GaugeReading> PfeifferTpg::read() {
+  // Two readings agree within 2 % (and 0.05 kPa): the gauge's noise and a pump-down's change in
+  // the moment between them, far below what a reading of another instant is off by.
+  return confirmed<GaugeReading>(
+      [&] { return readOnce(); },
+      [](const GaugeReading& a, const GaugeReading& b) {
+        if (a.status != b.status) return false;
+        if (!std::isfinite(a.pressure_kpa) || !std::isfinite(b.pressure_kpa)) return true;
+        return std::abs(a.pressure_kpa - b.pressure_kpa) <=
+               0.05 + 0.02 * std::max(std::abs(a.pressure_kpa), std::abs(b.pressure_kpa));
+      },
+      "pressure", Millis(30));
+}
+
+Result<GaugeReading> PfeifferTpg::readOnce() {
   const char* mnemonic = s_.gauge == 2 ? "PR2" : "PR1";
   auto isReading = [](std::string_view l) { return tpg::parseReading(l).has_value(); };
   auto line = request(mnemonic, isReading);

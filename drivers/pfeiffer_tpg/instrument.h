@@ -36,6 +36,7 @@ class PfeifferTpg final : public PressureGauge {
   Result<Identity> onConfigure() override;
 
  private:
+  Result<GaugeReading> readOnce();
   Result<void> readUnit();
   TpgSettings s_;
   LineReader lines_;

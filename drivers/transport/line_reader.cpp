@@ -36,4 +36,14 @@ Result<std::string> LineReader::readLine(Transport& t, Millis timeout) {
   }
 }
 
+bool LineReader::more(Transport& t) {
+  std::uint8_t chunk[256];
+  while (buffer_.size() <= max_line_) {
+    auto r = t.read(chunk, Millis(0));
+    if (!r) break;
+    buffer_.append(reinterpret_cast<const char*>(chunk), *r);
+  }
+  return !buffer_.empty();
+}
+
 }  // namespace tvac::drivers

@@ -17,6 +17,9 @@ class LineReader {
   Result<std::string> readLine(Transport& t, Millis timeout);
   /// Forgets buffered bytes (after a flush or reconnect).
   void clear() { buffer_.clear(); }
+  /// Takes what the line has right now (no wait) into the buffer; true when anything is buffered:
+  /// bytes right behind a reply are a second reply to one request.
+  bool more(Transport& t);
 
  private:
   std::size_t max_line_;

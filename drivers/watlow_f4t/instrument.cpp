@@ -56,10 +56,15 @@ Result<f4t::Reply> WatlowF4t::transactOnce(const std::vector<std::uint8_t>& requ
       // Another slave's reply on the bus (or one meant for another master): not ours; ours may
       // still come.
       ++counters_.foreign_lines;
+      markSuspect();
       reply.clear();
       need = 3;
     }
   }
+  // A frame right behind this one is a second reply to one request (a late one and ours): which
+  // is which, no field of an RTU reply tells. Drop it; the next reading is confirmed.
+  std::uint8_t extra[64];
+  if (auto more = t.read(extra, Millis(0)); more) markSuspect();
   std::string why;
   auto parsed = f4t::parseReply(reply, s_.address, function, why);
   if (!parsed) return makeError(ErrorCode::kBadFrame, t.name() + ": " + why);
@@ -157,6 +162,24 @@ Result<void> WatlowF4t::onActivate() {
 }
 
 Result<ChamberReading> WatlowF4t::read() {
+  // Four registers, each its own request: a reply late by one register shifts every value of
+  // the read. Two reads agree when the set points are the same and the process values within
+  // what the chamber does in the moment between them.
+  return confirmed<ChamberReading>(
+      [&] { return readOnce(); },
+      [](const ChamberReading& a, const ChamberReading& b) {
+        auto same = [](double x, double y) { return x == y || (std::isnan(x) && std::isnan(y)); };
+        auto near = [](double x, double y) {
+          return (std::isnan(x) && std::isnan(y)) || std::abs(x - y) <= 0.5;
+        };
+        return same(a.air_setpoint_c, b.air_setpoint_c) &&
+               same(a.pressure_setpoint_kpa, b.pressure_setpoint_kpa) && near(a.air_c, b.air_c) &&
+               near(a.pressure_kpa, b.pressure_kpa);
+      },
+      "chamber", Millis(30));
+}
+
+Result<ChamberReading> WatlowF4t::readOnce() {
   ChamberReading c;
   auto pv = readFloat(f4t::loopRegister(f4t::kProcessValue, s_.temperature_loop));
   if (!pv) return pv.error();

@@ -45,6 +45,7 @@ class WatlowF4t final : public Chamber {
   Result<void> onActivate() override;
 
  private:
+  Result<ChamberReading> readOnce();
   Result<f4t::Reply> transact(const std::vector<std::uint8_t>& request, std::uint8_t function,
                               std::uint16_t reg);
   Result<f4t::Reply> transactOnce(const std::vector<std::uint8_t>& request, std::uint8_t function,

@@ -170,7 +170,11 @@ TEST(ScriptedDevice, A1529ReadingOlderThanTheLastOneTakenIsNotTakenForTheReply) 
   auto second = ref->read(1);
   ASSERT_TRUE(second.ok()) << second.error().message;
   EXPECT_EQ(second->temperature_c, 11.0);
-  EXPECT_EQ(ref->counters().foreign_lines, 1u);
+  // The older reading is skipped; the line is then suspect, and the reading is taken only once
+  // two more requests (which the script answers alike, the old line first) agree with it.
+  EXPECT_EQ(ref->counters().foreign_lines, 3u);
+  EXPECT_EQ(ref->counters().confirmed, 1u);
+  EXPECT_FALSE(ref->suspect());
 }
 
 TEST(ScriptedDevice, A1529ThatLostItsStampsGetsThemBackAndIsAskedAgain) {

@@ -642,6 +642,29 @@ TEST(Reports, AFailedLimitShowsFailedInThePdfTheHtmlAndTheJson) {
       << page1;
 }
 
+TEST(Reports, ASafeStateNeverConfirmedIsTheReportsFirstBlock) {
+  const auto db = writeRecord("unsafe.db");
+  {
+    sqlite3* h = nullptr;
+    ASSERT_EQ(sqlite3_open(db.c_str(), &h), SQLITE_OK);
+    ASSERT_EQ(sqlite3_exec(h,
+                           "INSERT INTO run_counts VALUES (1, 'safe_state_confirmed', 0); UPDATE "
+                           "runs SET state = 'error', reason = 'SAFE STATE NOT CONFIRMED: chamber "
+                           "lost for more than 30 s'",
+                           nullptr, nullptr, nullptr),
+              SQLITE_OK);
+    sqlite3_close(h);
+  }
+  const auto dir = temp("unsafe-reports");
+  fs::remove_all(dir);
+  const auto files = writeTestReport(db, 1, dir, {false, true, false});
+  const std::string html = readFile(files.at(0));
+  const auto banner = html.find("SAFE STATE NOT CONFIRMED</span>");
+  ASSERT_NE(banner, std::string::npos);
+  EXPECT_LT(banner, html.find("<h1")) << "before the title";
+  EXPECT_NE(html.find("chamber lost for more than 30 s"), std::string::npos);
+}
+
 TEST(Reports, TheHtmlIsSelfContainedWithInlineVectorPlots) {
   const auto db = writeRecord("html.db");
   const auto dir = temp("html-reports");

@@ -1,10 +1,11 @@
 // Every driver through every line upset tvac-sim makes (PROTOCOLS.md, "How the instruments
 // misbehave on a live line"), on real pseudo-terminals and the simulators' manual clock: a reply
-// later than the driver's timeout (then the late reply arrives), a line nobody asked for, a
-// restart with the line still connected, a device that keeps its line open and says nothing, and
-// one that answers garbage. The driver recovers within two requests, and no reply is ever taken
-// for another request's: every value a driver returns is checked against what that request must
-// answer (a set point the test wrote, a pressure the test commanded, a time stamp of the
+// later than the driver's timeout (then the late reply arrives), a line nobody asked for (of the
+// right shape, with a wrong value), a restart with the line still connected, a device that keeps
+// its line open and says nothing, one that answers garbage, and a reply late by one request
+// (arriving in the next one's place). The driver recovers within two requests, and no reply is ever
+// taken for another request's: every value a driver returns is checked against what that request
+// must answer (a set point the test wrote, a pressure the test commanded, a time stamp of the
 // simulated instant).
 
 #include <gtest/gtest.h>
@@ -48,6 +49,9 @@ const std::vector<Upset>& upsets() {
       {"power_cycle", "power_cycle_at_s=UPSET", 50},  // the Espec warms up for 5 s
       {"mute", "mute_at_s=UPSET,mute_for_s=150", 150},
       {"garbage", "garbage_at_s=UPSET,garbage_for_s=150", 150},
+      // A reply late by one request: held back, then sent just before the next request's own,
+      // in its place and of its shape.
+      {"shift", "shift_at_s=UPSET", 0},
   };
   return kUpsets;
 }
@@ -61,6 +65,15 @@ struct Probe {
   std::vector<std::function<Result<void>(int k)>> requests;
   std::function<const LinkCounters&()> counters;
 };
+
+// An upset that puts a reply of the right shape in another's place makes the link suspect: the
+// reading after it is taken only once a second request agrees (docs/protocols.md, "Confirmed
+// reads").
+void expectConfirmed(const Upset& u, const LinkCounters& c, const std::string& device) {
+  if (u.name == "shift" || u.name == "unsolicited" || u.name == "late") {
+    EXPECT_GE(c.confirmed, 1u) << device << " " << u.name;
+  }
+}
 
 // Distinct values per step: a reply taken for the wrong request shows.
 double airSetpoint(int k) { return -30.0 + 7.0 * k; }  // one decimal, never 17.0 (a stale echo)
@@ -134,6 +147,7 @@ TEST_P(LineUpsets, F4tChamberReadsBackWhatWasWrittenThroughEachUpset) {
         return {};
       }};
   runSteps(sim, p, upset());
+  expectConfirmed(upset(), chamber.counters(), "F4T");
   if (upset().name == "late") {
     EXPECT_EQ(chamber.counters().late_replies, 1u);
   }
@@ -164,6 +178,7 @@ TEST_P(LineUpsets, EspecChamberConfirmsOnlyItsOwnSetPointThroughEachUpset) {
                   return {};
                 }};
   runSteps(sim, p, upset());
+  expectConfirmed(upset(), chamber->counters(), "Espec");
   if (upset().name == "power_cycle") {
     // It came back in STANDBY; the driver put it back in CONSTANT, once.
     EXPECT_EQ(chamber->counters().reasserted, 1u);
@@ -195,6 +210,7 @@ TEST_P(LineUpsets, TpgGaugeReadsThePressureOfItsOwnInstantThroughEachUpset) {
     return {};
   }};
   runSteps(sim, p, upset());
+  expectConfirmed(upset(), gauge->counters(), "TPG");
   if (upset().name == "power_cycle") {
     EXPECT_EQ(gauge->counters().reasserted, 1u);
   }
@@ -221,6 +237,7 @@ TEST_P(LineUpsets, Fluke1529ReadsTheStampOfItsOwnInstantThroughEachUpset) {
     return {};
   }};
   runSteps(sim, p, upset());
+  expectConfirmed(upset(), ref->counters(), "1529");
   if (upset().name == "power_cycle") {
     EXPECT_EQ(ref->counters().reasserted, 1u);
   }
@@ -229,7 +246,7 @@ TEST_P(LineUpsets, Fluke1529ReadsTheStampOfItsOwnInstantThroughEachUpset) {
   }
 }
 
-INSTANTIATE_TEST_SUITE_P(Upsets, LineUpsets, ::testing::Range<std::size_t>(0, 5),
+INSTANTIATE_TEST_SUITE_P(Upsets, LineUpsets, ::testing::Range<std::size_t>(0, 6),
                          [](const ::testing::TestParamInfo<std::size_t>& param) {
                            return upsets()[param.param].name;
                          });
