@@ -1,5 +1,6 @@
 #include "lab/lab_database.h"
 
+#include <array>
 #include <charconv>
 #include <chrono>
 #include <cmath>
@@ -10,6 +11,7 @@
 #include "common/input_error.h"
 #include "common/url.h"
 #include "record/reader.h"
+#include "record/sample_columns.h"
 #include "record/writer.h"
 
 // A double that is NULL when it is NaN ("no value", as the record keeps it), written in the
@@ -17,6 +19,11 @@
 namespace tvac::lab {
 struct Real {
   double v;
+};
+/// A field of a COPY row as text, or NULL.
+struct CopyField {
+  std::string text;
+  bool null = false;
 };
 }  // namespace tvac::lab
 
@@ -37,12 +44,21 @@ struct string_traits<tvac::lab::Real> {
     return std::string(buf, res.ptr);
   }
 };
+template <>
+struct string_traits<tvac::lab::CopyField> {
+  static constexpr const char* name() noexcept { return "tvac::lab::CopyField"; }
+  static constexpr bool has_null() noexcept { return true; }
+  static bool is_null(const tvac::lab::CopyField& f) { return f.null; }
+  static tvac::lab::CopyField null() { return {"", true}; }
+  static void from_string(const char s[], tvac::lab::CopyField& f) { f = {s, false}; }
+  static std::string to_string(const tvac::lab::CopyField& f) { return f.text; }
+};
 }  // namespace pqxx
 
 namespace tvac::lab {
 namespace {
 
-constexpr const char* kSchemaSql = R"sql(
+constexpr const char* kSchemaTemplate = R"sql(
 CREATE SCHEMA IF NOT EXISTS tvac;
 CREATE TABLE IF NOT EXISTS tvac.schema_info (
   version integer NOT NULL, applied timestamptz NOT NULL DEFAULT now());
@@ -61,15 +77,7 @@ CREATE TABLE IF NOT EXISTS tvac.run_states (
   run_uuid uuid NOT NULL REFERENCES tvac.runs, position integer NOT NULL, state text NOT NULL,
   reason text NOT NULL, ended_utc text, synced timestamptz NOT NULL DEFAULT now(),
   PRIMARY KEY (run_uuid, position));
-CREATE TABLE IF NOT EXISTS tvac.samples (
-  run_uuid uuid NOT NULL REFERENCES tvac.runs, n integer NOT NULL,
-  t_s double precision NOT NULL, segment integer NOT NULL, payload_seq bigint NOT NULL,
-  payload_t_ms bigint NOT NULL, t0_c double precision, t1_c double precision,
-  t2_c double precision, t3_c double precision, heater_w double precision, status integer,
-  reference_c double precision, reference_t_s double precision, pressure_kpa double precision,
-  pressure_t_s double precision, air_c double precision, air_t_s double precision,
-  air_setpoint_c double precision, pressure_setpoint_kpa double precision,
-  estimate_c double precision, PRIMARY KEY (run_uuid, n));
+@SAMPLES@
 CREATE TABLE IF NOT EXISTS tvac.estimates (
   run_uuid uuid NOT NULL REFERENCES tvac.runs, n integer NOT NULL,
   t_s double precision NOT NULL, estimator text NOT NULL, estimate_c double precision,
@@ -102,6 +110,32 @@ CREATE OR REPLACE VIEW tvac.run_list AS
   LEFT JOIN LATERAL (SELECT state, reason, ended_utc FROM tvac.run_states
                      WHERE run_uuid = r.uuid ORDER BY position DESC LIMIT 1) s ON true;
 )sql";
+
+// The lab's schema, its samples table from the record's column table.
+const std::string& schemaSql() {
+  static const std::string kSql = [] {
+    std::string samples =
+        "CREATE TABLE IF NOT EXISTS tvac.samples (\n  run_uuid uuid NOT NULL REFERENCES tvac.runs, "
+        "n "
+        "integer NOT NULL";
+    for (const auto& c : record::sampleColumns()) {
+      samples += ",\n  " + std::string(c.name) + (c.integer ? " bigint" : " double precision") +
+                 (c.required ? " NOT NULL" : "");
+    }
+    samples += ",\n  PRIMARY KEY (run_uuid, n));";
+    std::string sql = kSchemaTemplate;
+    sql.replace(sql.find("@SAMPLES@"), 9, samples);
+    return sql;
+  }();
+  return kSql;
+}
+
+// One sample field as the COPY stream writes it: no value, an integer, or a real exactly.
+CopyField copyField(const record::SampleColumn& c, double v) {
+  if (std::isnan(v)) return {"", true};
+  if (c.integer) return {std::to_string(static_cast<long long>(v)), false};
+  return {pqxx::string_traits<Real>::to_string(Real{v}), false};
+}
 
 // A libpq keyword value, quoted.
 std::string keywordValue(const std::string& v) {
@@ -195,7 +229,7 @@ int LabDatabase::init(const std::string& bench_role) {
     throw LabDatabaseError("lab database " + where_ + " has schema " + std::to_string(found) +
                            ", newer than this version's " + std::to_string(kLabSchema));
   }
-  w.exec(kSchemaSql);
+  w.exec(schemaSql());
   if (found < kLabSchema)
     w.exec("INSERT INTO tvac.schema_info (version) VALUES (" + std::to_string(kLabSchema) + ")");
   if (!bench_role.empty()) {
@@ -284,26 +318,21 @@ void LabDatabase::syncRun(const record::RecordReader& reader, const record::Camp
                           : record::RecordReader::RowsFrom{m.rows[k], 0};
   };
   {
-    pqxx::stream_to out(
-        w, "samples",
-        std::vector<std::string>{
-            "run_uuid",     "n",      "t_s",         "segment",        "payload_seq",
-            "payload_t_ms", "t0_c",   "t1_c",        "t2_c",           "t3_c",
-            "heater_w",     "status", "reference_c", "reference_t_s",  "pressure_kpa",
-            "pressure_t_s", "air_c",  "air_t_s",     "air_setpoint_c", "pressure_setpoint_kpa",
-            "estimate_c"});
+    // The record's sample columns, as the column table lists them (record/sample_columns.h).
+    std::vector<std::string> columns{"run_uuid", "n"};
+    for (const auto& c : record::sampleColumns()) columns.emplace_back(c.name);
+    pqxx::stream_to out(w, "samples", columns);
     std::int64_t& n = m.rows[kSamples];
     const std::int64_t before = n;
+    std::array<CopyField, 2 + record::kSampleColumns.size()> row;
     m.rowid[kSamples] = reader.forEachSample(
         run.id,
         [&](const record::Sample& s) {
-          out << std::make_tuple(
-              run.uuid, n++, Real{s.t_s}, s.segment, static_cast<std::int64_t>(s.payload_seq),
-              static_cast<std::int64_t>(s.payload_t_ms), Real{s.node_c[0]}, Real{s.node_c[1]},
-              Real{s.node_c[2]}, Real{s.node_c[3]}, Real{s.heater_w}, int{s.status},
-              Real{s.reference_c}, Real{s.reference_t_s}, Real{s.pressure_kpa},
-              Real{s.pressure_t_s}, Real{s.air_c}, Real{s.air_t_s}, Real{s.air_setpoint_c},
-              Real{s.pressure_setpoint_kpa}, Real{s.estimate_c});
+          row[0] = {run.uuid, false};
+          row[1] = {std::to_string(n++), false};
+          for (std::size_t c = 0; c < record::kSampleColumns.size(); ++c)
+            row[2 + c] = copyField(record::kSampleColumns[c], record::kSampleColumns[c].get(s));
+          out << row;
         },
         from(kSamples));
     out.complete();
@@ -483,29 +512,14 @@ record::RunRecord LabDatabase::run(const std::string& uuid) {
   r.run.reason = text(h[18]);
   r.run.ended_utc = text(h[19]);
   r.run.uuid = uuid;
-  for (const auto& x : w.exec_params(
-           "SELECT t_s, segment, payload_seq, payload_t_ms, t0_c, t1_c, t2_c, t3_c, heater_w, "
-           "status, reference_c, reference_t_s, pressure_kpa, pressure_t_s, air_c, air_t_s, "
-           "air_setpoint_c, pressure_setpoint_kpa, estimate_c FROM samples WHERE run_uuid::text "
-           "= $1 ORDER BY n",
-           uuid)) {
+  const auto& columns = record::sampleColumns();
+  for (const auto& x : w.exec_params("SELECT " + record::sampleColumnList() +
+                                         " FROM samples WHERE run_uuid::text = $1 "
+                                         "ORDER BY n",
+                                     uuid)) {
     record::Sample s;
-    s.t_s = real(x[0]);
-    s.segment = x[1].as<int>();
-    s.payload_seq = static_cast<std::uint32_t>(x[2].as<std::int64_t>());
-    s.payload_t_ms = static_cast<std::uint64_t>(x[3].as<std::int64_t>());
-    for (int i = 0; i < 4; ++i) s.node_c[i] = real(x[4 + i]);
-    s.heater_w = real(x[8]);
-    s.status = static_cast<std::uint16_t>(x[9].is_null() ? 0 : x[9].as<int>());
-    s.reference_c = real(x[10]);
-    s.reference_t_s = real(x[11]);
-    s.pressure_kpa = real(x[12]);
-    s.pressure_t_s = real(x[13]);
-    s.air_c = real(x[14]);
-    s.air_t_s = real(x[15]);
-    s.air_setpoint_c = real(x[16]);
-    s.pressure_setpoint_kpa = real(x[17]);
-    s.estimate_c = real(x[18]);
+    for (std::size_t c = 0; c < columns.size(); ++c)
+      columns[c].set(s, real(x[static_cast<int>(c)]));
     r.samples.push_back(s);
   }
   r.run.samples = static_cast<std::int64_t>(r.samples.size());

@@ -9,7 +9,9 @@
 #include "common/input_error.h"
 #include "common/text_file.h"
 #include "record/lock.h"
+#include "record/sample_columns.h"
 #include "record/schema.h"
+#include "record/statement.h"
 
 namespace tvac::record {
 
@@ -20,42 +22,6 @@ bool isSqliteFile(const std::string& path) {
   in.read(head, sizeof head);
   return in.gcount() == 16 && std::string(head, 15) == "SQLite format 3";
 }
-
-/// One prepared statement, finalized when it goes out of scope.
-class RecordReader::Query {
- public:
-  Query(sqlite3_stmt* s, const std::string& path) : s_(s), path_(path) {}
-  Query(Query&& other) noexcept : s_(other.s_), path_(other.path_) { other.s_ = nullptr; }
-  Query(const Query&) = delete;
-  Query& operator=(const Query&) = delete;
-  ~Query() { sqlite3_finalize(s_); }
-
-  Query& bind(int index, std::int64_t value) {
-    sqlite3_bind_int64(s_, index, value);
-    return *this;
-  }
-  bool step() {
-    const int rc = sqlite3_step(s_);
-    if (rc == SQLITE_ROW) return true;
-    if (rc == SQLITE_DONE) return false;
-    throw InputError(
-        path_, 0, "",
-        std::string("reading the record failed: ") + sqlite3_errmsg(sqlite3_db_handle(s_)));
-  }
-  bool isNull(int col) const { return sqlite3_column_type(s_, col) == SQLITE_NULL; }
-  double real(int col) const {
-    return isNull(col) ? std::numeric_limits<double>::quiet_NaN() : sqlite3_column_double(s_, col);
-  }
-  std::int64_t integer(int col) const { return sqlite3_column_int64(s_, col); }
-  std::string text(int col) const {
-    const auto* t = sqlite3_column_text(s_, col);
-    return t ? reinterpret_cast<const char*>(t) : "";
-  }
-
- private:
-  sqlite3_stmt* s_;
-  const std::string& path_;
-};
 
 RecordReader::RecordReader(const std::string& path) : path_(path) {
   if (!std::filesystem::exists(path)) {
@@ -97,13 +63,8 @@ RecordReader::RecordReader(const std::string& path) : path_(path) {
 
 RecordReader::~RecordReader() { sqlite3_close(db_); }
 
-RecordReader::Query RecordReader::query(const std::string& sql) const {
-  sqlite3_stmt* s = nullptr;
-  if (sqlite3_prepare_v2(db_, sql.c_str(), -1, &s, nullptr) != SQLITE_OK) {
-    throw InputError(path_, 0, "",
-                     std::string("not a tvac-bench campaign record (") + sqlite3_errmsg(db_) + ")");
-  }
-  return Query(s, path_);
+Statement RecordReader::query(const std::string& sql) const {
+  return Statement(db_, sql, path_, "reading the record (is it a tvac-bench campaign record?)");
 }
 
 CampaignInfo RecordReader::campaign() const {
@@ -125,7 +86,7 @@ CampaignInfo RecordReader::campaign() const {
   return c;
 }
 
-RunSummary RecordReader::summary(Query& q) const {
+RunSummary RecordReader::summary(Statement& q) const {
   RunSummary r;
   r.id = q.integer(0);
   r.test_index = static_cast<int>(q.integer(1));
@@ -198,32 +159,16 @@ std::map<std::string, std::vector<std::pair<double, double>>> RecordReader::comp
 std::int64_t RecordReader::forEachSample(std::int64_t id,
                                          const std::function<void(const Sample&)>& visit,
                                          RowsFrom from) const {
-  auto q = query(std::string("SELECT t_s, segment, payload_seq, payload_t_ms, t0_c, t1_c, t2_c, "
-                             "t3_c, heater_w, status, reference_c, reference_t_s, pressure_kpa, "
-                             "pressure_t_s, air_c, air_t_s, air_setpoint_c, "
-                             "pressure_setpoint_kpa, estimate_c, rowid FROM samples") +
-                 rowsOfRun(from));
+  // The columns of the column table this record has (NULL for those newer than it), then rowid.
+  auto q = query("SELECT " + sampleColumnList(schema_) + ", rowid FROM samples" + rowsOfRun(from));
   q.bind(1, id).bind(2, from.offset).bind(3, from.after_rowid);
+  const auto& columns = sampleColumns();
+  const int rowid = static_cast<int>(columns.size());
   std::int64_t last = from.after_rowid;
   Sample x;
   while (q.step()) {
-    x.t_s = q.real(0);
-    x.segment = static_cast<int>(q.integer(1));
-    x.payload_seq = static_cast<std::uint32_t>(q.integer(2));
-    x.payload_t_ms = static_cast<std::uint64_t>(q.integer(3));
-    for (int i = 0; i < 4; ++i) x.node_c[i] = q.real(4 + i);
-    x.heater_w = q.real(8);
-    x.status = static_cast<std::uint16_t>(q.integer(9));
-    x.reference_c = q.real(10);
-    x.reference_t_s = q.real(11);
-    x.pressure_kpa = q.real(12);
-    x.pressure_t_s = q.real(13);
-    x.air_c = q.real(14);
-    x.air_t_s = q.real(15);
-    x.air_setpoint_c = q.real(16);
-    x.pressure_setpoint_kpa = q.real(17);
-    x.estimate_c = q.real(18);
-    last = q.integer(19);
+    for (int c = 0; c < rowid; ++c) columns[static_cast<std::size_t>(c)].set(x, q.real(c));
+    last = q.integer(rowid);
     visit(x);
   }
   return last;

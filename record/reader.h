@@ -15,6 +15,8 @@ struct sqlite3;
 
 namespace tvac::record {
 
+class Statement;
+
 /// True if `path` is an SQLite database (by its first 16 bytes), so a command can tell a record
 /// from a log. A missing file, a folder or a FIFO is an InputError (a FIFO is never opened).
 bool isSqliteFile(const std::string& path);
@@ -82,9 +84,8 @@ class RecordReader {
       std::int64_t run_id) const;
 
  private:
-  class Query;
-  Query query(const std::string& sql) const;
-  RunSummary summary(Query& q) const;
+  Statement query(const std::string& sql) const;
+  RunSummary summary(Statement& q) const;
 
   std::string path_;
   sqlite3* db_ = nullptr;

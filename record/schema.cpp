@@ -3,6 +3,7 @@
 #include <sqlite3.h>
 
 #include "common/input_error.h"
+#include "record/sample_columns.h"
 
 namespace tvac::record {
 namespace {
@@ -20,14 +21,7 @@ CREATE TABLE IF NOT EXISTS runs (
   started_utc TEXT NOT NULL, ended_utc TEXT,
   config_text TEXT NOT NULL, model_text TEXT NOT NULL, software_version TEXT NOT NULL,
   profile_text TEXT, uuid TEXT);
-CREATE TABLE IF NOT EXISTS samples (
-  run_id INTEGER NOT NULL REFERENCES runs(id),
-  t_s REAL NOT NULL, segment INTEGER NOT NULL,
-  payload_seq INTEGER NOT NULL, payload_t_ms INTEGER NOT NULL,
-  t0_c REAL, t1_c REAL, t2_c REAL, t3_c REAL, heater_w REAL, status INTEGER,
-  reference_c REAL, reference_t_s REAL, pressure_kpa REAL, pressure_t_s REAL,
-  air_c REAL, air_t_s REAL, air_setpoint_c REAL, pressure_setpoint_kpa REAL,
-  estimate_c REAL);
+@SAMPLES@
 CREATE INDEX IF NOT EXISTS samples_by_run ON samples(run_id, t_s);
 CREATE TABLE IF NOT EXISTS readings (
   run_id INTEGER NOT NULL REFERENCES runs(id),
@@ -61,7 +55,22 @@ void exec(sqlite3* db, const std::string& path, const std::string& sql) {
 
 }  // namespace
 
-const char* schemaSql() { return kSchema; }
+const std::string& schemaSql() {
+  // The samples table from the column table (record/sample_columns.cpp).
+  static const std::string kSql = [] {
+    std::string samples =
+        "CREATE TABLE IF NOT EXISTS samples (\n  run_id INTEGER NOT NULL REFERENCES runs(id)";
+    for (const auto& c : sampleColumns()) {
+      samples += ",\n  " + std::string(c.name) + (c.integer ? " INTEGER" : " REAL") +
+                 (c.required ? " NOT NULL" : "");
+    }
+    samples += ");";
+    std::string sql = kSchema;
+    sql.replace(sql.find("@SAMPLES@"), 9, samples);
+    return sql;
+  }();
+  return kSql;
+}
 
 const char* uuidSql() {
   // Version 4 (random), as RFC 9562 lays it out: 8-4-4-4-12 hex digits, the version nibble 4,

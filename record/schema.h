@@ -2,7 +2,8 @@
 /// The record's schema (docs/record.md) and its migrations. Schema 1: before reports (no
 /// runs.profile_text); 2: profile texts; 3: metrics one row per metric by name, and the
 /// acceptance limits as judged when the run closed; 4: the companion estimators' estimates, one
-/// row per sample and estimator; 5: a UUID for the campaign and for each run.
+/// row per sample and estimator; 5: a UUID for the campaign and for each run; 6: what each run
+/// counted as it closed (run_counts).
 
 struct sqlite3;
 
@@ -13,7 +14,7 @@ namespace tvac::record {
 inline constexpr int kRecordSchema = 6;
 
 /// The tables this version writes (CREATE ... IF NOT EXISTS).
-const char* schemaSql();
+const std::string& schemaSql();
 
 /// An SQL expression that gives a new random (version 4) UUID as text.
 const char* uuidSql();

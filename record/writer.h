@@ -19,9 +19,10 @@
 #include "record/types.h"
 
 struct sqlite3;
-struct sqlite3_stmt;
 
 namespace tvac::record {
+
+class Statement;
 
 class Recorder {
  public:
@@ -76,19 +77,15 @@ class Recorder {
   sqlite3* handle() { return db_; }
 
  private:
-  void exec(const char* sql);
+  void exec(const std::string& sql);
   bool hasRunId(std::int64_t id);
   void beginIfNeeded();
-  sqlite3_stmt* prepare(const char* sql);
-  [[noreturn]] void fail(const std::string& what);
+  Statement prepare(const std::string& sql, std::string what);
 
   std::string path_;
   std::unique_ptr<RecordLock> lock_;
   sqlite3* db_ = nullptr;
-  sqlite3_stmt* insert_sample_ = nullptr;
-  sqlite3_stmt* insert_event_ = nullptr;
-  sqlite3_stmt* insert_reading_ = nullptr;
-  sqlite3_stmt* insert_estimate_ = nullptr;
+  std::unique_ptr<Statement> insert_sample_, insert_event_, insert_reading_, insert_estimate_;
   bool in_transaction_ = false;
   std::chrono::steady_clock::time_point last_commit_;
   int interrupted_on_open_ = 0;
