@@ -12,6 +12,7 @@
 #include "analysis/log_csv.h"
 #include "common/input_error.h"
 #include "estimator/kalman.h"
+#include "estimator/registry.h"
 
 namespace tvac::analysis {
 namespace {
@@ -142,9 +143,9 @@ ReplayResult replayLog(const std::string& log_path, const estimator::ThermalMode
                        "time does not increase between the first two samples");
     }
   }
-  // "rts" is the fixed-interval smoother: it needs the whole log, so the rows are kept and
-  // scored at the end (memory grows with the log, unlike the live estimators' flat replay).
-  const bool smooth = options.estimator.name == "rts";
+  // An offline estimator (the fixed-interval smoother) needs the whole log, so the rows are kept
+  // and scored at the end (memory grows with the log, unlike the live estimators' flat replay).
+  const bool smooth = !estimator::estimatorKind(options.estimator.name).live;
   const auto est = smooth ? nullptr : estimator::makeEstimator(options.estimator, model, period);
   std::vector<LogRow> kept;
   std::vector<estimator::FilterInput> inputs;

@@ -13,9 +13,11 @@
 #include <stdexcept>
 
 #include "analysis/replay.h"
+#include "common/check.h"
 #include "common/input_error.h"
 #include "common/number_text.h"
 #include "estimator/kalman.h"
+#include "estimator/registry.h"
 #include "profiles/profile_file.h"
 
 namespace tvac::analysis {
@@ -80,24 +82,10 @@ Series runEstimator(const std::string& name, const estimator::EstimatorSettings&
                     const std::function<const SuiteCalibrated&()>& calibrated, double period_s,
                     const std::vector<twin::TwinSample>& samples) {
   Series out;
-  // The Kalman filter given the payload's own parameters and air law, or the model a calibration
-  // of this payload made.
-  if (name == "oracle" || name == "calibrated") {
-    auto settings = base;
-    settings.name = "kalman";
-    if (name == "calibrated" && calibrated().kalman) settings.kalman = *calibrated().kalman;
-    const auto& m = name == "oracle" ? truth : calibrated().model;
-    const auto est = estimator::makeEstimator(settings, m, period_s);
-    SampleFeed feed(m.size(), true);
-    for (const auto& s : samples) {
-      feed.take(s.node_c.data(), s.heater_w);
-      out.estimate.push_back(est->step(feed.heater(), feed.nodes(), s.pressure_kpa));
-      for (auto& f : est->takeFlags()) out.events.emplace_back(s.t_s, std::move(f));
-    }
-    return out;
-  }
+  const auto which = findSuiteEstimator(name);
+  TVAC_CHECK(which.has_value(), "suite estimator '" + name + "' was checked before the run");
   const int n = model.size();
-  if (name == "raw") {
+  if (which->kind.empty()) {  // the raw reading
     SampleFeed feed(n, false);
     const int raw = rawNode(model);
     for (const auto& s : samples) {
@@ -106,11 +94,18 @@ Series runEstimator(const std::string& name, const estimator::EstimatorSettings&
     }
     return out;
   }
-  if (name == "rts" || name == "calibrated-rts") {
-    const auto& m = name == "rts" ? model : calibrated().model;
-    const auto& kalman =
-        name == "calibrated-rts" && calibrated().kalman ? *calibrated().kalman : base.kalman;
-    SampleFeed feed(n, true);
+  // The row on its model: the nominal one, the payload's own, or a calibration's (with the
+  // settings the calibration's tune found, where it tuned).
+  auto settings = base;
+  settings.name = std::string(which->kind);
+  const estimator::ThermalModel* m = &model;
+  if (which->model == SuiteModel::kTruth) m = &truth;
+  if (which->model == SuiteModel::kCalibrated) {
+    m = &calibrated().model;
+    if (calibrated().kalman) settings.kalman = *calibrated().kalman;
+  }
+  if (!estimator::estimatorKind(settings.name).live) {  // the smoother: the whole record at once
+    SampleFeed feed(m->size(), true);
     std::vector<estimator::FilterInput> inputs;
     inputs.reserve(samples.size());
     for (const auto& s : samples) {
@@ -118,14 +113,12 @@ Series runEstimator(const std::string& name, const estimator::EstimatorSettings&
       inputs.push_back({feed.heater(), feed.nodes(), s.pressure_kpa});
     }
     std::vector<estimator::SampleFlag> flags;
-    out.estimate = estimator::smoothT4(m, kalman, period_s, inputs, nullptr, &flags);
+    out.estimate = estimator::smoothT4(*m, settings.kalman, period_s, inputs, nullptr, &flags);
     for (auto& f : flags) out.events.emplace_back(samples[f.sample].t_s, std::move(f.text));
     return out;
   }
-  auto settings = base;
-  settings.name = name;
-  const auto est = estimator::makeEstimator(settings, model, period_s);
-  SampleFeed feed(n, est->takesMissingReadings());
+  const auto est = estimator::makeEstimator(settings, *m, period_s);
+  SampleFeed feed(m->size(), est->takesMissingReadings());
   for (const auto& s : samples) {
     feed.take(s.node_c.data(), s.heater_w);
     out.estimate.push_back(est->step(feed.heater(), feed.nodes(), s.pressure_kpa));
@@ -525,40 +518,82 @@ double flightRmse(const SuiteFlight& flight, const estimator::ThermalModel& mode
   return sc.settled.rmse_c;
 }
 
+const std::vector<SuiteEstimator>& suiteEstimators() {
+  static const std::vector<SuiteEstimator> kVariants = {
+      {"raw", "", SuiteModel::kNominal, "the surface reading"},
+      {"oracle", estimator::kKalmanFilter, SuiteModel::kTruth,
+       "the Kalman filter given each payload's own parameters and air law: what the bounds ask "
+       "of a perfect model"},
+      {"calibrated", estimator::kKalmanFilter, SuiteModel::kCalibrated,
+       "the Kalman filter on the model identify fits to each payload's Test I and III, from "
+       "--model as the prior"},
+      {"calibrated-rts", estimator::kSmoother, SuiteModel::kCalibrated,
+       "the smoother on that model"},
+  };
+  return kVariants;
+}
+
+std::optional<SuiteEstimator> findSuiteEstimator(std::string_view name) {
+  for (const auto& v : suiteEstimators())
+    if (v.name == name) return v;
+  if (const auto* k = estimator::findEstimator(name))
+    return SuiteEstimator{k->name, k->name, SuiteModel::kNominal, k->help};
+  return std::nullopt;
+}
+
+std::string suiteEstimatorList() {
+  std::string out = "raw, " + estimator::estimatorList(false);
+  for (const auto& v : suiteEstimators())
+    if (!v.kind.empty()) out += ", " + std::string(v.name);
+  return out;
+}
+
 SuiteResult runSuite(const SuiteOptions& options, const estimator::ThermalModel& model,
                      const std::function<void(const std::string&)>& progress) {
   SuiteResult result;
   result.judged = options.judged;
+  const auto& e = options.estimators;
+  auto listed = [&](std::string_view name) {
+    return std::find(e.begin(), e.end(), name) != e.end();
+  };
+  // Everything read and checked before anything runs.
+  for (const auto& name : e) {
+    const auto which = findSuiteEstimator(name);
+    if (!which) {
+      throw std::invalid_argument("unknown suite estimator '" + name +
+                                  "'; choose one of: " + suiteEstimatorList());
+    }
+    if (which->model == SuiteModel::kCalibrated && !options.calibrate) {
+      throw std::invalid_argument("the '" + name + "' estimator needs SuiteOptions::calibrate");
+    }
+    if (which->kind.empty() || which->model != SuiteModel::kNominal) continue;
+    auto settings = options.settings;
+    settings.name = std::string(which->kind);
+    const auto& kind = estimator::estimatorKind(settings.name);
+    if (const auto p = kind.problem(settings, model, 1.0))
+      throw std::invalid_argument(name + ": " + p->key + " " + p->message);
+  }
+  // The judged one: the Kalman filter if run, else the first live one.
   if (result.judged.empty()) {
-    const auto& e = options.estimators;
-    if (std::find(e.begin(), e.end(), "kalman") != e.end()) {
-      result.judged = "kalman";
+    if (listed(estimator::kKalmanFilter)) {
+      result.judged = std::string(estimator::kKalmanFilter);
     } else {
-      for (const auto& name : e)
-        if (name != "raw" && name != "rts") {
+      for (const auto& name : e) {
+        const auto which = findSuiteEstimator(name);
+        if (!which->kind.empty() && estimator::estimatorKind(which->kind).live) {
           result.judged = name;
           break;
         }
+      }
     }
   }
   // The smoother judged against the live estimate: on the same model.
-  const std::string smoother =
-      result.judged == "calibrated" &&
-              std::find(options.estimators.begin(), options.estimators.end(), "calibrated-rts") !=
-                  options.estimators.end()
-          ? "calibrated-rts"
-          : "rts";
-  // Everything read and checked before anything runs.
-  for (const auto& name : options.estimators) {
-    if ((name == "calibrated" || name == "calibrated-rts") && !options.calibrate) {
-      throw std::invalid_argument("the 'calibrated' estimator needs SuiteOptions::calibrate");
-    }
-    if (name == "raw" || name == "rts" || name == "oracle" || name == "calibrated" ||
-        name == "calibrated-rts")
-      continue;
-    auto settings = options.settings;
-    settings.name = name;
-    (void)estimator::makeEstimator(settings, model, 1.0);
+  const auto judged_kind = findSuiteEstimator(result.judged);
+  std::string smoother(estimator::kSmoother);
+  for (const auto& v : suiteEstimators()) {
+    if (judged_kind && v.kind == estimator::kSmoother && v.model == judged_kind->model &&
+        listed(v.name))
+      smoother = std::string(v.name);
   }
   for (const auto& sc : options.scenarios) (void)profiles::loadProfile(sc.profile);
   // One calibration per payload (spread and seed), whatever the scenario and period.

@@ -13,6 +13,7 @@
 #include <limits>
 #include <optional>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "estimator/estimator.h"
@@ -60,6 +61,25 @@ struct SuiteCalibrated {
   estimator::ThermalModel model;
   std::optional<estimator::KalmanSettings> kalman;
 };
+
+/// The suite's estimators beyond the registry's (estimator/registry.h): "raw" (the surface
+/// reading), and registry rows run on another model than the nominal one: the payload's own
+/// (the oracle), or the one a calibration of the payload made.
+enum class SuiteModel { kNominal, kTruth, kCalibrated };
+struct SuiteEstimator {
+  std::string_view name;
+  std::string_view kind;  ///< the registry row it runs ("" for the raw reading)
+  SuiteModel model;
+  std::string_view help;
+};
+/// The raw reading first, then the variants; a registry row's own name is the row on the nominal
+/// model.
+const std::vector<SuiteEstimator>& suiteEstimators();
+/// The suite estimator `name` names (a variant, or a registry row on the nominal model); null
+/// for an unknown name.
+std::optional<SuiteEstimator> findSuiteEstimator(std::string_view name);
+/// Every name --estimator takes.
+std::string suiteEstimatorList();
 
 /// How the "calibrated" estimator gets its model: given one payload's truth (its parameters with
 /// its air law) and the twin's configuration for it, what a calibration of that payload ends with

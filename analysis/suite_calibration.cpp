@@ -3,6 +3,7 @@
 #include <algorithm>
 
 #include "analysis/calibration.h"
+#include "estimator/registry.h"
 #include "profiles/chamber_profile.h"
 #include "profiles/profile_file.h"
 #include "twin/twin.h"
@@ -46,8 +47,7 @@ SuiteCalibration twinCalibration(const estimator::ThermalModel& prior,
     if (tune) {
       const auto record =
           checkHeldOut(result, prior.parameters(), options.pressure_exponent, runs, {}).record;
-      estimator::EstimatorSettings start;
-      start.name = "kalman";
+      const auto start = estimator::kalmanFilterSettings();
       // With the two runs it was identified on as the recorded runs, as `calibrate` does: they
       // enter the cost and the refusal rule.
       const auto tuned =

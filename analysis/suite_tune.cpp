@@ -7,6 +7,7 @@
 #include <random>
 #include <stdexcept>
 
+#include "estimator/registry.h"
 #include "estimator/settings.h"
 
 namespace tvac::analysis {
@@ -96,7 +97,7 @@ SuiteTuneResult tuneOnSuite(const estimator::ThermalModel& model,
                             const std::vector<estimator::IdentificationRun>& recorded,
                             const SuiteTuneOptions& options,
                             const std::function<void(const std::string&)>& progress) {
-  if (start.name != "kalman") {
+  if (start.name != estimator::kKalmanFilter) {
     throw std::invalid_argument(
         "tuning on the suite is for the Kalman filter (--estimator kalman)");
   }

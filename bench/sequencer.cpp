@@ -705,7 +705,7 @@ TestOutcome TestRun::run() {
   auto& rec = s_.rec_;
   run_ = rec.beginRun(index_, test_.profile.name, test_.profile_spec, test_.profile_text,
                       c_.source_text, estimator::formatModelFile(c_.model),
-                      std::string("tvac-bench ") + kVersion);
+                      std::string("tvac-bench ") + kVersion, campaign::runSettingsToml(c_));
   outcome_.run_id = run_;
   if (s_.observer_) {
     s_.observer_->runStarted({index_, static_cast<int>(c_.tests.size()), test_.profile.name,

@@ -145,7 +145,11 @@ void BM_LockstepCampaign(benchmark::State& state) {
     o.simulate = true;
     o.start_simulators = apps::startSimulators;
     o.db_path = db;
-    if (state.range(0) == 1) reports::reportAsTestsEnd(o, reports::Formats{});
+    if (state.range(0) == 1) {
+      auto hooks = reports::reportAsTestsEnd(reports::Formats{});
+      o.after_test = std::move(hooks.after_test);
+      o.after_campaign = std::move(hooks.after_campaign);
+    }
     double total_s = 0.0;
     std::size_t samples = 0;
     bench::Control control;

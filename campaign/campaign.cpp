@@ -15,6 +15,7 @@
 #include "common/url.h"
 #include "drivers/registry.h"
 #include "estimator/metrics.h"
+#include "estimator/registry.h"
 #include "estimator/settings.h"
 #include "profiles/profile_file.h"
 
@@ -22,6 +23,7 @@ namespace tvac::campaign {
 namespace {
 
 constexpr std::string_view kFormat = "tvac-campaign/1";
+constexpr std::string_view kRunSettingsFormat = "tvac-run-settings/1";
 
 // The ranges of a campaign's numbers (docs/campaign.md): what the bench can honour.
 constexpr Range kTick{0.05, 60.0, "s"};
@@ -46,33 +48,29 @@ std::string resolve(const std::string& base_dir, const std::string& spec) {
   return p.is_absolute() ? spec : (std::filesystem::path(base_dir) / p).lexically_normal().string();
 }
 
+// Where a campaign's chamber limits come from, for messages.
+std::string chamberSource(const toml::Table& root) {
+  return root.optionalTable("chamber") ? "this campaign's [chamber]"
+                                       : "the default [chamber] (docs/campaign.md)";
+}
+
+// "air_c, payload_c, ... or link_silent_s"
+std::string safetyQuantityList() {
+  std::string known;
+  const auto& all = safetyQuantities();
+  for (std::size_t i = 0; i < all.size(); ++i)
+    known += std::string(i == 0                ? ""
+                         : i + 1 == all.size() ? " or "
+                                               : ", ") +
+             std::string(all[i].name);
+  return known;
+}
+
 void minMax(const toml::Table& t, std::optional<double>& min, std::optional<double>& max) {
   min = t.optionalNumber("min", kLimit);
   max = t.optionalNumber("max", kLimit);
   if (!min && !max) t.fail("max", "a limit needs min, max or both");
   if (min && max && *min > *max) t.fail("min", "is above max");
-}
-
-/// One estimator's settings from [estimator] or a [[companion]] (which has no model of its own,
-/// and a label).
-void readEstimatorTable(const toml::Table& t, estimator::EstimatorSettings& e, bool primary) {
-  std::vector<std::string_view> keys = {"name", "gain_w_per_k_s", "initial"};
-  keys.push_back(primary ? "model" : "label");
-  for (const auto& k : estimator::kalmanSettings()) keys.push_back(k.key);
-  t.rejectUnknownKeys(keys);
-  // The Kalman filter's noise model (docs/estimator.md); the observer ignores these.
-  for (const auto& k : estimator::kalmanSettings()) {
-    if (auto v = t.optionalNumber(k.key, k.range)) e.kalman.*k.field = *v;
-  }
-  e.name = t.optionalString("name").value_or(e.name);
-  if (auto g = t.optionalNumber("gain_w_per_k_s", estimator::kGainRange)) {
-    e.gain_w_per_k_s = Eigen::VectorXd::Constant(1, *g);
-  }
-  const auto init = t.optionalString("initial").value_or("measured");
-  if (init == "zero")
-    e.initial = estimator::InitialState::kZero;
-  else if (init != "measured")
-    t.fail("initial", "is 'measured' or 'zero'");
 }
 
 }  // namespace
@@ -117,21 +115,11 @@ LabSettings parseLab(const toml::Table& t, const std::string& base) {
 
 }  // namespace
 
-Campaign parseCampaign(const std::string& text, const std::string& file,
-                       const RecordedTexts* recorded) {
-  const auto doc = toml::Document::fromString(text, file);
-  const auto root = doc.root();
-  root.rejectUnknownKeys({"format", "campaign", "instruments", "estimator", "companion", "run",
-                          "test", "limit", "safety", "safe_state", "chamber", "lab"});
-  if (auto f = root.optionalString("format"); f && *f != kFormat) {
-    root.fail("format",
-              "unsupported format '" + *f + "'; this version reads '" + std::string(kFormat) + "'");
-  }
-  const std::string base = std::filesystem::path(file).parent_path().string();
-  Campaign c;
-  c.file = file;
-  c.source_text = text;
+namespace {
 
+// ---- one parser per section ----
+
+void parseHead(const toml::Table& root, const std::string& base, Campaign& c) {
   const auto head = root.table("campaign");
   head.rejectUnknownKeys({"name", "operator", "payload_serial", "chamber", "notes", "results"});
   c.name = head.string("name");
@@ -140,7 +128,9 @@ Campaign parseCampaign(const std::string& text, const std::string& file,
   c.chamber_name = head.optionalString("chamber").value_or("");
   c.notes = head.optionalString("notes").value_or("");
   c.results_path = resolve(base, head.optionalString("results").value_or("campaign.db"));
+}
 
+void parseInstruments(const toml::Table& root, Campaign& c) {
   const auto inst = root.table("instruments");
   inst.rejectUnknownKeys({"chamber", "gauge", "reference", "payload"});
   const std::pair<const char*, drivers::Role> roles[] = {{"chamber", drivers::Role::kChamber},
@@ -153,35 +143,86 @@ Campaign parseCampaign(const std::string& text, const std::string& file,
     InstrumentConfig ic;
     ic.driver = t.string("driver");
     ic.connection = t.string("connection");
-    try {
-      drivers::findDriver(ic.driver, role);
-    } catch (const std::invalid_argument& e) {
-      t.fail("driver", e.what());
-    }
-    try {
-      drivers::parseConnection(ic.connection);
-    } catch (const std::invalid_argument& e) {
-      t.fail("connection", e.what());
-    }
+    if (const auto why = drivers::driverProblem(ic.driver, role)) t.fail("driver", *why);
+    if (const auto why = drivers::connectionProblem(ic.connection)) t.fail("connection", *why);
     if (auto ch = t.optionalInteger("channel", kChannel)) ic.channel = static_cast<int>(*ch);
     if (auto v = t.optionalNumber("stale_after_s", kStaleAfter)) ic.stale_after_s = *v;
     if (auto v = t.optionalInteger("reply_timeout_ms", kReplyTimeout))
       ic.reply_timeout_ms = static_cast<int>(*v);
     c.instruments[name] = ic;
   }
+}
 
-  const auto est = root.optionalTable("estimator");
-  c.model_spec = "builtin:table3";
-  if (est) {
-    readEstimatorTable(*est, c.estimator, true);
-    c.model_spec = resolve(base, est->optionalString("model").value_or(c.model_spec));
+void parseRun(const toml::Table& root, Campaign& c) {
+  const auto run = root.optionalTable("run");
+  if (!run) return;
+  run->rejectUnknownKeys({"tick_s", "payload_period_s", "settle_s", "ride_out_s", "uncommanded"});
+  if (const auto u = run->optionalString("uncommanded")) {
+    if (*u == "abort")
+      c.uncommanded_abort = true;
+    else if (*u != "warn")
+      run->fail("uncommanded", "is 'warn' (an event) or 'abort' (the run ends in the safe state)");
   }
+  c.tick_s = run->optionalNumber("tick_s", kTick).value_or(c.tick_s);
+  c.payload_period_s =
+      run->optionalNumber("payload_period_s", kPayloadPeriod).value_or(c.payload_period_s);
+  c.ride_out_s = run->optionalNumber("ride_out_s", kRideOut).value_or(c.ride_out_s);
+  c.settle_s = run->optionalNumber("settle_s", kSettle).value_or(c.settle_s);
+}
+
+/// One estimator's settings from [estimator] or a [[companion]] (which has no model of its own,
+/// and a label): every key from the registry's settings (estimator/settings.h).
+void readEstimatorTable(const toml::Table& t, estimator::EstimatorSettings& e, bool primary) {
+  std::vector<std::string_view> keys = {"name", "gain_w_per_k_s", "initial"};
+  keys.push_back(primary ? "model" : "label");
+  for (const auto& k : estimator::kalmanSettings()) keys.push_back(k.key);
+  t.rejectUnknownKeys(keys);
+  for (const auto& k : estimator::kalmanSettings()) {
+    if (k.isNumber()) {
+      if (auto v = t.optionalNumber(k.key, k.range)) e.kalman.*k.field = *v;
+    } else if (t.has(k.key)) {
+      std::vector<int> nodes;
+      for (const double v : t.numberArray(k.key, k.range)) {
+        if (v != std::floor(v)) t.fail(k.key, "a node is a whole number, got " + num(v));
+        nodes.push_back(static_cast<int>(v));
+      }
+      e.kalman.*k.nodes = nodes;
+    }
+  }
+  e.name = t.optionalString("name").value_or(e.name);
+  if (auto g = t.optionalNumber("gain_w_per_k_s", estimator::kGainRange)) {
+    e.gain_w_per_k_s = Eigen::VectorXd::Constant(1, *g);
+  }
+  const auto init = t.optionalString("initial").value_or("measured");
+  if (init == "zero")
+    e.initial = estimator::InitialState::kZero;
+  else if (init != "measured")
+    t.fail("initial", "is 'measured' or 'zero'");
+}
+
+/// An estimator the live bench can run on this model at the payload's period, the field to blame
+/// named by the registry (`t` null: the default [estimator], blamed on the file).
+void checkEstimator(const toml::Table* t, const estimator::EstimatorSettings& e, const Campaign& c,
+                    const std::string& file) {
+  auto fail = [&](std::string_view key, const std::string& message) {
+    if (t) t->fail(key, message);
+    throw InputError(file, 0, "estimator." + std::string(key), message);
+  };
+  if (const auto why = estimator::liveEstimatorProblem(e.name)) fail("name", *why);
+  const auto& kind = estimator::estimatorKind(e.name, true);
+  if (const auto p = kind.problem(e, c.model.model, c.payload_period_s)) fail(p->key, p->message);
+}
+
+void parseModel(const toml::Table* est, const std::string& base, const RecordedTexts* recorded,
+                const std::string& file, Campaign& c) {
+  c.model_spec = "builtin:table3";
+  if (est) c.model_spec = resolve(base, est->optionalString("model").value_or(c.model_spec));
   try {
     c.model = recorded && !recorded->model_text.empty()
                   ? estimator::parseModelFile(recorded->model_text, c.model_spec)
                   : estimator::loadModelFile(c.model_spec);
   } catch (const InputError& e) {
-    if (est) est->fail("model", e.what());
+    if (est) est->fail("model", e.what());  // the model's own message, at the line that named it
     throw;
   }
   // A model with its own air law drives the filter with it: a pressure_exponent beside it would
@@ -196,83 +237,59 @@ Campaign parseCampaign(const std::string& text, const std::string& file,
   }
   // The live path measures the payload driver's nodes, with its heater on its heater node: a
   // model of another shape cannot estimate from its frames.
-  {
-    const auto& payload =
-        drivers::findDriver(c.instruments.at("payload").driver, drivers::Role::kPayload);
-    const auto& p = c.model.model.parameters();
-    auto failModel = [&](const std::string& message) {
-      if (est && est->has("model")) est->fail("model", message);
-      throw InputError(file, est ? est->line() : 0, "estimator.model", message);
-    };
-    const auto nodes = static_cast<int>(p.node_names.size());
-    if (nodes != payload.capabilities.nodes) {
-      failModel(c.model_spec + " has " + std::to_string(nodes) + " node(s); the " + payload.name +
-                " payload measures " + std::to_string(payload.capabilities.nodes) + " (T0-T" +
-                std::to_string(payload.capabilities.nodes - 1) +
-                "): use a model with one node per payload sensor");
-    }
-    if (p.heater_node != payload.capabilities.heater_node) {
-      failModel(c.model_spec + " puts the heater on node '" + p.node_names[p.heater_node] +
-                "'; the " + payload.name + " payload's heater heats node " +
-                std::to_string(payload.capabilities.heater_node) + " ('" +
-                p.node_names[payload.capabilities.heater_node] + "')");
-    }
+  const auto& payload =
+      drivers::findDriver(c.instruments.at("payload").driver, drivers::Role::kPayload);
+  const auto& p = c.model.model.parameters();
+  auto failModel = [&](const std::string& message) {
+    if (est && est->has("model")) est->fail("model", message);
+    throw InputError(file, est ? est->line() : 0, "estimator.model", message);
+  };
+  const auto nodes = static_cast<int>(p.node_names.size());
+  if (nodes != payload.capabilities.nodes) {
+    failModel(c.model_spec + " has " + std::to_string(nodes) + " node(s); the " + payload.name +
+              " payload measures " + std::to_string(payload.capabilities.nodes) + " (T0-T" +
+              std::to_string(payload.capabilities.nodes - 1) +
+              "): use a model with one node per payload sensor");
   }
-  try {
-    (void)estimator::makeEstimator(c.estimator, c.model.model, 1.0);
-  } catch (const std::invalid_argument& e) {
-    // The ranges above leave the name and the observer's stability: say which field.
-    const bool known = c.estimator.name == "physical" || c.estimator.name == "paper" ||
-                       c.estimator.name == "kalman";
-    if (est && !known) est->fail("name", e.what());
-    if (est && est->has("gain_w_per_k_s")) est->fail("gain_w_per_k_s", e.what());
-    if (est && est->has("model")) est->fail("model", e.what());
-    throw InputError(file, est ? est->line() : 0, "estimator", e.what());
+  if (p.heater_node != payload.capabilities.heater_node) {
+    failModel(c.model_spec + " puts the heater on node '" + p.node_names[p.heater_node] +
+              "'; the " + payload.name + " payload's heater heats node " +
+              std::to_string(payload.capabilities.heater_node) + " ('" +
+              p.node_names[payload.capabilities.heater_node] + "')");
   }
+}
+
+void parseEstimators(const toml::Table& root, const std::string& base,
+                     const RecordedTexts* recorded, const std::string& file, Campaign& c) {
+  const auto est = root.optionalTable("estimator");
+  if (est) readEstimatorTable(*est, c.estimator, true);
+  parseModel(est ? &*est : nullptr, base, recorded, file, c);
+  checkEstimator(est ? &*est : nullptr, c.estimator, c, file);
   std::vector<std::string> labels = {c.estimator.name};
   for (const auto& t : root.tableArray("companion")) {
     Companion k;
     k.line = t.line();
     readEstimatorTable(t, k.settings, false);
     k.label = t.optionalString("label").value_or(k.settings.name);
-    if (!t.has("name"))
-      t.fail("name", "is required: the companion's estimator (physical, paper or kalman)");
+    if (!t.has("name")) {
+      t.fail("name",
+             "is required: the companion's estimator (" + estimator::estimatorList(true) + ")");
+    }
     if (std::find(labels.begin(), labels.end(), k.label) != labels.end()) {
       t.fail(t.has("label") ? "label" : "name",
              "'" + k.label + "' is already an estimator of this campaign (the primary is '" +
                  c.estimator.name + "'): give each companion a label of its own");
     }
-    try {
-      (void)estimator::makeEstimator(k.settings, c.model.model, 1.0);
-    } catch (const std::invalid_argument& e) {
-      t.fail(t.has("gain_w_per_k_s") && k.settings.name != "kalman" ? "gain_w_per_k_s" : "name",
-             e.what());
-    }
+    checkEstimator(&t, k.settings, c, file);
     labels.push_back(k.label);
     c.companions.push_back(std::move(k));
   }
+}
 
-  if (const auto run = root.optionalTable("run")) {
-    run->rejectUnknownKeys({"tick_s", "payload_period_s", "settle_s", "ride_out_s", "uncommanded"});
-    if (const auto u = run->optionalString("uncommanded")) {
-      if (*u == "abort")
-        c.uncommanded_abort = true;
-      else if (*u != "warn")
-        run->fail("uncommanded",
-                  "is 'warn' (an event) or 'abort' (the run ends in the safe state)");
-    }
-    c.tick_s = run->optionalNumber("tick_s", kTick).value_or(c.tick_s);
-    c.payload_period_s =
-        run->optionalNumber("payload_period_s", kPayloadPeriod).value_or(c.payload_period_s);
-    c.ride_out_s = run->optionalNumber("ride_out_s", kRideOut).value_or(c.ride_out_s);
-    c.settle_s = run->optionalNumber("settle_s", kSettle).value_or(c.settle_s);
-  }
-  if (const auto lab = root.optionalTable("lab")) c.lab = parseLab(*lab, base);
-  // What the chamber can do: every set point a test asks, and the safe state, lie within it.
+/// [chamber] (what it can do) and [safe_state], which must lie within it.
+void parseChamber(const toml::Table& root, Campaign& c) {
   const auto chamber = root.optionalTable("chamber");
   if (chamber) c.chamber = profiles::parseChamberCapability(*chamber);
-  const std::string chamber_source =
-      chamber ? "this campaign's [chamber]" : "the default [chamber] (docs/campaign.md)";
   const auto safe = root.optionalTable("safe_state");
   if (safe) {
     safe->rejectUnknownKeys({"temperature_c", "pressure_kpa", "retry_s"});
@@ -283,67 +300,74 @@ Campaign parseCampaign(const std::string& text, const std::string& file,
     c.safe_pressure_kpa =
         safe->optionalNumber("pressure_kpa", ranges::kPressureKpa).value_or(c.safe_pressure_kpa);
   }
-  {
-    const auto& ch = c.chamber;
-    auto failSafe = [&](std::string_view key, const std::string& message) {
-      if (safe && safe->has(key)) safe->fail(key, message);
-      root.fail(chamber ? "chamber" : "safe_state", message);
-    };
-    if (!(c.safe_temperature_c >= ch.min_temperature_c &&
-          c.safe_temperature_c <= ch.max_temperature_c)) {
-      failSafe("temperature_c", "the safe temperature " + num(c.safe_temperature_c) +
-                                    " °C is outside " + num(ch.min_temperature_c) + " .. " +
-                                    num(ch.max_temperature_c) + " °C, the limits of " +
-                                    chamber_source + ": the chamber would refuse it on abort");
-    }
-    if (!(c.safe_pressure_kpa >= ch.min_pressure_kpa &&
-          c.safe_pressure_kpa <= ch.max_pressure_kpa)) {
-      failSafe("pressure_kpa", "the safe pressure " + num(c.safe_pressure_kpa) +
-                                   " kPa is outside " + num(ch.min_pressure_kpa) + " .. " +
-                                   num(ch.max_pressure_kpa) + " kPa, the limits of " +
-                                   chamber_source + ": the chamber would refuse it on abort");
-    }
+  const auto& ch = c.chamber;
+  const std::string source = chamberSource(root);
+  auto failSafe = [&](std::string_view key, const std::string& message) {
+    if (safe && safe->has(key)) safe->fail(key, message);
+    root.fail(chamber ? "chamber" : "safe_state", message);
+  };
+  if (!(c.safe_temperature_c >= ch.min_temperature_c &&
+        c.safe_temperature_c <= ch.max_temperature_c)) {
+    failSafe("temperature_c", "the safe temperature " + num(c.safe_temperature_c) +
+                                  " °C is outside " + num(ch.min_temperature_c) + " .. " +
+                                  num(ch.max_temperature_c) + " °C, the limits of " + source +
+                                  ": the chamber would refuse it on abort");
   }
+  if (!(c.safe_pressure_kpa >= ch.min_pressure_kpa && c.safe_pressure_kpa <= ch.max_pressure_kpa)) {
+    failSafe("pressure_kpa", "the safe pressure " + num(c.safe_pressure_kpa) + " kPa is outside " +
+                                 num(ch.min_pressure_kpa) + " .. " + num(ch.max_pressure_kpa) +
+                                 " kPa, the limits of " + source +
+                                 ": the chamber would refuse it on abort");
+  }
+}
 
+/// One [[test]]'s profile text: the file's, or the recorded one (a recorded campaign's files may
+/// be gone); none when neither is there.
+std::optional<std::string> profileTextOf(const std::string& spec, int index,
+                                         const RecordedTexts* recorded) {
+  if (!recorded) return profiles::profileText(spec);
+  if (auto it = recorded->test_profiles.find(index); it != recorded->test_profiles.end())
+    return it->second;
+  if (std::filesystem::exists(spec) || spec.starts_with("builtin:"))
+    return profiles::profileText(spec);
+  return std::nullopt;
+}
+
+void parseTests(const toml::Table& root, const std::string& base, const RecordedTexts* recorded,
+                Campaign& c) {
   const auto tests = root.tableArray("test");
   if (tests.empty()) root.fail("test", "a campaign needs at least one [[test]] with a profile");
+  const std::string source = chamberSource(root);
   for (const auto& t : tests) {
     t.rejectUnknownKeys({"profile"});
     TestEntry e;
     e.profile_spec = resolve(base, t.string("profile"));
     try {
-      const int index = static_cast<int>(c.tests.size());
-      if (!recorded) {
-        e.profile_text = profiles::profileText(e.profile_spec);
-      } else if (auto it = recorded->test_profiles.find(index);
-                 it != recorded->test_profiles.end()) {
-        e.profile_text = it->second;
-      } else if (std::filesystem::exists(e.profile_spec) ||
-                 e.profile_spec.starts_with("builtin:")) {
-        e.profile_text = profiles::profileText(e.profile_spec);
-      } else {
+      const auto text = profileTextOf(e.profile_spec, static_cast<int>(c.tests.size()), recorded);
+      if (!text) {
         e.profile.name = "(profile not recorded)";
         c.tests.push_back(std::move(e));
         continue;
       }
+      e.profile_text = *text;
       e.profile = profiles::parseProfile(e.profile_text, e.profile_spec);
     } catch (const InputError& err) {
       // The profile's own message names its file and line; say which campaign line led there.
       t.fail("profile", err.what());
     }
-    if (const auto why = profiles::outsideChamber(e.profile, c.chamber); !why.empty()) {
-      t.fail("profile", e.profile_spec + ": " + why + ", the limits of " + chamber_source);
-    }
+    if (const auto why = profiles::outsideChamber(e.profile, c.chamber); !why.empty())
+      t.fail("profile", e.profile_spec + ": " + why + ", the limits of " + source);
     for (const auto& d : e.profile.disturbances) {
       if (d.kind != profiles::DisturbanceKind::kHeatLoad) continue;
       const auto& names = c.model.model.parameters().node_names;
-      if (std::find(names.begin(), names.end(), d.node) == names.end()) {
+      if (std::find(names.begin(), names.end(), d.node) == names.end())
         t.fail("profile", "its heat_load names node '" + d.node + "', which the model lacks");
-      }
     }
     c.tests.push_back(std::move(e));
   }
+}
 
+void parseLimits(const toml::Table& root, Campaign& c) {
   std::string limit_metrics;  // the metric table's names a limit may use
   for (const auto& m : estimator::metricTable()) {
     if (m.limit) limit_metrics += (limit_metrics.empty() ? "" : ", ") + std::string(m.name);
@@ -366,9 +390,8 @@ Campaign parseCampaign(const std::string& text, const std::string& file,
     }
     if (l.estimator == c.estimator.name) l.estimator.clear();  // the primary
     l.metric = t.string("metric");
-    if (const auto* m = estimator::findMetric(l.metric); !m || !m->limit) {
+    if (const auto* m = estimator::findMetric(l.metric); !m || !m->limit)
       t.fail("metric", "unknown metric '" + l.metric + "'; use one of: " + limit_metrics);
-    }
     l.scope = t.optionalString("scope").value_or("whole");
     if (l.scope == "segment") {
       l.segment = t.string("segment");
@@ -378,23 +401,17 @@ Campaign parseCampaign(const std::string& text, const std::string& file,
     minMax(t, l.min, l.max);
     c.limits.push_back(l);
   }
+}
 
+void parseSafety(const toml::Table& root, Campaign& c) {
   for (const auto& t : root.tableArray("safety")) {
     t.rejectUnknownKeys({"quantity", "device", "min", "max", "action"});
     SafetyLimit s;
     s.line = t.line();
     s.quantity = t.string("quantity");
     const auto* q = findSafetyQuantity(s.quantity);
-    if (q == nullptr) {
-      std::string known;
-      const auto& all = safetyQuantities();
-      for (std::size_t i = 0; i < all.size(); ++i)
-        known += std::string(i == 0                ? ""
-                             : i + 1 == all.size() ? " or "
-                                                   : ", ") +
-                 std::string(all[i].name);
-      t.fail("quantity", "unknown quantity '" + s.quantity + "'; use " + known);
-    }
+    if (q == nullptr)
+      t.fail("quantity", "unknown quantity '" + s.quantity + "'; use " + safetyQuantityList());
     s.kind = q->kind;
     if (q->needs_device) {
       s.device = t.string("device");
@@ -411,6 +428,33 @@ Campaign parseCampaign(const std::string& text, const std::string& file,
       t.fail("action", "is warn, pause or abort");
     c.safety.push_back(s);
   }
+}
+
+}  // namespace
+
+Campaign parseCampaign(const std::string& text, const std::string& file,
+                       const RecordedTexts* recorded) {
+  const auto doc = toml::Document::fromString(text, file);
+  const auto root = doc.root();
+  root.rejectUnknownKeys({"format", "campaign", "instruments", "estimator", "companion", "run",
+                          "test", "limit", "safety", "safe_state", "chamber", "lab"});
+  if (auto f = root.optionalString("format"); f && *f != kFormat) {
+    root.fail("format",
+              "unsupported format '" + *f + "'; this version reads '" + std::string(kFormat) + "'");
+  }
+  const std::string base = std::filesystem::path(file).parent_path().string();
+  Campaign c;
+  c.file = file;
+  c.source_text = text;
+  parseHead(root, base, c);
+  parseInstruments(root, c);
+  parseRun(root, c);  // before the estimators: they are checked at the payload's period
+  parseEstimators(root, base, recorded, file, c);
+  if (const auto lab = root.optionalTable("lab")) c.lab = parseLab(*lab, base);
+  parseChamber(root, c);
+  parseTests(root, base, recorded, c);
+  parseLimits(root, c);
+  parseSafety(root, c);
   return c;
 }
 
@@ -433,27 +477,95 @@ double Campaign::staleAfter(const std::string& role) const {
 
 Campaign loadCampaign(const std::string& path) { return parseCampaign(readTextFile(path), path); }
 
-std::string estimatorToml(const estimator::EstimatorSettings& settings,
-                          const std::string& model_spec, bool model_has_air_law) {
+namespace {
+
+// The body of an [estimator] or [[companion]] table after its first lines: the start, and G for
+// the observer (one value for every node) or every Kalman setting of the settings table (but the
+// pressure exponent beside a model's own air law); numbers exact.
+std::string estimatorBody(const estimator::EstimatorSettings& settings, bool model_has_air_law) {
   std::ostringstream out;
-  out << "[estimator]\nname = " << toml::quote(settings.name) << "\n";
-  if (!model_spec.empty()) out << "model = " << toml::quote(model_spec) << "\n";
   out << "initial = "
       << toml::quote(settings.initial == estimator::InitialState::kZero ? "zero" : "measured")
       << "\n";
-  if (settings.name == "kalman") {
+  if (estimator::estimatorKind(settings.name).settings == estimator::SettingsKind::kKalman) {
     for (const auto& k : estimator::kalmanSettings()) {
       if (model_has_air_law && k.field == &estimator::KalmanSettings::pressure_exponent) continue;
+      if (!k.isNumber()) {
+        out << k.key << " = [" << estimator::nodeListText(settings.kalman.*k.nodes) << "]\n";
+        continue;
+      }
       out << k.key << " = " << exactText(settings.kalman.*k.field) << "\n";
     }
-  } else {
-    if (settings.gain_w_per_k_s.size() != 1) {
-      throw std::invalid_argument("a campaign's [estimator] takes one gain for every node, not " +
-                                  std::to_string(settings.gain_w_per_k_s.size()));
-    }
-    out << "gain_w_per_k_s = " << exactText(settings.gain_w_per_k_s[0]) << "\n";
+    return out.str();
+  }
+  if (settings.gain_w_per_k_s.size() != 1) {
+    throw std::invalid_argument("a campaign's [estimator] takes one gain for every node, not " +
+                                std::to_string(settings.gain_w_per_k_s.size()));
+  }
+  out << "gain_w_per_k_s = " << exactText(settings.gain_w_per_k_s[0]) << "\n";
+  return out.str();
+}
+
+}  // namespace
+
+std::string estimatorToml(const estimator::EstimatorSettings& settings,
+                          const std::string& model_spec, bool model_has_air_law) {
+  std::string out = "[estimator]\nname = " + toml::quote(settings.name) + "\n";
+  if (!model_spec.empty()) out += "model = " + toml::quote(model_spec) + "\n";
+  return out + estimatorBody(settings, model_has_air_law);
+}
+
+std::string runSettingsToml(const Campaign& c) {
+  const bool own_law = c.model.model.parameters().air_law.has_value();
+  std::ostringstream out;
+  out << "format = " << toml::quote(kRunSettingsFormat) << "\ntests = " << c.tests.size()
+      << "\nmodel = " << toml::quote(c.model.name) << "\n[run]\ntick_s = " << exactText(c.tick_s)
+      << "\npayload_period_s = " << exactText(c.payload_period_s)
+      << "\nsettle_s = " << exactText(c.settle_s)
+      << "\n[estimator]\nname = " << toml::quote(c.estimator.name) << "\n"
+      << estimatorBody(c.estimator, own_law);
+  for (const auto& k : c.companions) {
+    out << "[[companion]]\nlabel = " << toml::quote(k.label)
+        << "\nname = " << toml::quote(k.settings.name) << "\n"
+        << estimatorBody(k.settings, own_law);
+  }
+  for (const auto& l : c.limits) {
+    out << "[[limit]]\n";
+    if (!l.estimator.empty()) out << "estimator = " << toml::quote(l.estimator) << "\n";
+    out << "metric = " << toml::quote(l.metric) << "\nscope = " << toml::quote(l.scope) << "\n";
+    if (!l.segment.empty()) out << "segment = " << toml::quote(l.segment) << "\n";
+    if (l.min) out << "min = " << exactText(*l.min) << "\n";
+    if (l.max) out << "max = " << exactText(*l.max) << "\n";
   }
   return out.str();
+}
+
+RunSettings parseRunSettings(const std::string& text, const std::string& where) {
+  const auto doc = toml::Document::fromString(text, where);
+  const auto root = doc.root();
+  root.rejectUnknownKeys({"format", "tests", "model", "run", "estimator", "companion", "limit"});
+  if (root.optionalString("format").value_or("") != kRunSettingsFormat)
+    root.fail("format", "is not " + std::string(kRunSettingsFormat));
+  Campaign c;  // the parts of one that the settings hold
+  parseRun(root, c);
+  readEstimatorTable(root.table("estimator"), c.estimator, false);
+  for (const auto& t : root.tableArray("companion")) {
+    Companion k;
+    readEstimatorTable(t, k.settings, false);
+    k.label = t.string("label");
+    c.companions.push_back(std::move(k));
+  }
+  parseLimits(root, c);
+  RunSettings r;
+  r.tests = static_cast<int>(root.optionalInteger("tests", Range{0, 1e6, ""}).value_or(0));
+  r.model_name = root.optionalString("model").value_or("");
+  r.tick_s = c.tick_s;
+  r.payload_period_s = c.payload_period_s;
+  r.settle_s = c.settle_s;
+  r.estimator = c.estimator;
+  r.companions = std::move(c.companions);
+  r.limits = std::move(c.limits);
+  return r;
 }
 
 }  // namespace tvac::campaign

@@ -103,6 +103,23 @@ Campaign loadCampaign(const std::string& path);
 Campaign parseCampaign(const std::string& text, const std::string& file,
                        const RecordedTexts* recorded = nullptr);
 
+/// What a run ran with, resolved: the bench records it with every run (docs/record.md,
+/// runs.settings_text), so that a report reads what was live without parsing the campaign
+/// (whose model and profile files may be gone): the test count, the model's name, [run], the
+/// primary estimator and the companions with every setting exact, and the acceptance limits.
+struct RunSettings {
+  int tests = 0;
+  std::string model_name;
+  double tick_s = 1.0, payload_period_s = 1.0, settle_s = 300.0;
+  estimator::EstimatorSettings estimator;
+  std::vector<Companion> companions;
+  std::vector<AcceptanceLimit> limits;
+};
+/// The settings of `c` as the record keeps them ("tvac-run-settings/1", TOML).
+std::string runSettingsToml(const Campaign& c);
+/// Reads them back; InputError naming `where`.
+RunSettings parseRunSettings(const std::string& text, const std::string& where);
+
 /// The [estimator] table that parseCampaign reads back as `settings` with `model_spec` (empty:
 /// no model key): the name, the start, and G for the observer (one value for every node) or every
 /// Kalman setting of the settings table (but pressure_exponent when the model carries its own air

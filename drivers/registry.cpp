@@ -33,15 +33,23 @@ const std::vector<DriverInfo>& registeredDrivers() {
   return kDrivers;
 }
 
-const DriverInfo& findDriver(const std::string& name, Role role) {
+std::optional<std::string> driverProblem(const std::string& name, Role role) {
   std::string known;
   for (const auto& d : registeredDrivers()) {
     if (d.role != role) continue;
-    if (d.name == name) return d;
+    if (d.name == name) return std::nullopt;
     known += (known.empty() ? "" : ", ") + d.name;
   }
-  throw std::invalid_argument("no " + std::string(roleName(role)) + " driver named '" + name +
-                              "'; known: " + known);
+  return "no " + std::string(roleName(role)) + " driver named '" + name + "'; known: " + known;
+}
+
+const DriverInfo& findDriver(const std::string& name, Role role) {
+  if (const auto why = driverProblem(name, role)) throw std::invalid_argument(*why);
+  for (const auto& d : registeredDrivers()) {
+    if (d.role == role && d.name == name) return d;
+  }
+  TVAC_CHECK(false, "driver '" + name + "' found and not found");
+  std::abort();
 }
 
 namespace {

@@ -6,6 +6,7 @@
 /// anything is opened.
 
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -19,6 +20,8 @@ const std::vector<DriverInfo>& registeredDrivers();
 
 /// The registered driver of that name for that role; throws listing the known names.
 const DriverInfo& findDriver(const std::string& name, Role role);
+/// Why there is no driver `name` for `role` (with the ones there are); none when there is.
+std::optional<std::string> driverProblem(const std::string& name, Role role);
 
 std::unique_ptr<Chamber> makeChamber(const std::string& driver, const std::string& connection,
                                      const DriverOptions& options = {});

@@ -5,7 +5,7 @@ add_library(tvac_estimator
   sensor_estimator.cpp
   metrics.cpp
   kalman.cpp
-  estimator.cpp
+  registry.cpp
   settings.cpp
 )
 target_include_directories(tvac_estimator PUBLIC ${PROJECT_SOURCE_DIR})

@@ -4,27 +4,35 @@
 #include <cmath>
 #include <stdexcept>
 #include <string>
+#include <unsupported/Eigen/MatrixFunctions>
 
 namespace tvac::estimator {
 namespace {
 
-Eigen::VectorXd perNodeGain(const ThermalModel& model, const Eigen::VectorXd& gain) {
+/// The gain per node, or why there is none.
+std::optional<std::string> perNodeGain(const ThermalModel& model, const Eigen::VectorXd& gain,
+                                       Eigen::VectorXd& g) {
   const int n = model.size();
-  Eigen::VectorXd g;
   if (gain.size() == 1) {
     g = Eigen::VectorXd::Constant(n, gain[0]);
   } else if (gain.size() == n) {
     g = gain;
   } else {
-    throw std::invalid_argument("observer gain: give one value or one per node (" +
-                                std::to_string(n) + "), got " + std::to_string(gain.size()));
+    return "observer gain: give one value or one per node (" + std::to_string(n) + "), got " +
+           std::to_string(gain.size());
   }
   for (int i = 0; i < n; ++i) {
     if (!std::isfinite(g[i]) || g[i] <= 0.0) {
-      throw std::invalid_argument("observer gain of " + model.nodeName(i) +
-                                  " must be positive, got " + std::to_string(g[i]) + " W/(K s)");
+      return "observer gain of " + model.nodeName(i) + " must be positive, got " +
+             std::to_string(g[i]) + " W/(K s)";
     }
   }
+  return std::nullopt;
+}
+
+Eigen::VectorXd perNodeGain(const ThermalModel& model, const Eigen::VectorXd& gain) {
+  Eigen::VectorXd g;
+  if (auto problem = perNodeGain(model, gain, g)) throw std::invalid_argument(*problem);
   return g;
 }
 
@@ -38,7 +46,25 @@ Eigen::MatrixXd observerMatrix(const ThermalModel& model, const Eigen::VectorXd&
   return f;
 }
 
+std::string unstable(const Eigen::VectorXd& g, double period_s, double radius) {
+  return "observer gain " + std::to_string(g.maxCoeff()) + " W/(K s) at a " +
+         std::to_string(period_s) +
+         " s sample period gives an unstable observer (spectral radius " + std::to_string(radius) +
+         "); lower the gain or sample faster";
+}
+
 }  // namespace
+
+std::optional<std::string> observerProblem(const ThermalModel& model, const Eigen::VectorXd& gain,
+                                           double period_s) {
+  Eigen::VectorXd g;
+  if (auto problem = perNodeGain(model, gain, g)) return problem;
+  const Eigen::MatrixXd f = observerMatrix(model, g);
+  const Eigen::MatrixXd phi = (f * period_s).exp();
+  const double radius = phi.eigenvalues().cwiseAbs().maxCoeff();
+  if (!(radius < 1.0)) return unstable(g, period_s, radius);
+  return std::nullopt;
+}
 
 Eigen::VectorXcd observerPoles(const ThermalModel& model, const Eigen::VectorXd& gain) {
   return observerMatrix(model, perNodeGain(model, gain)).eigenvalues();
@@ -62,12 +88,8 @@ DisturbanceObserver::DisturbanceObserver(const ThermalModel& model,
 
   const Eigen::MatrixXd phi = step_.leftCols(2 * n_);
   spectral_radius_ = phi.eigenvalues().cwiseAbs().maxCoeff();
-  if (!(spectral_radius_ < 1.0)) {
-    throw std::invalid_argument(
-        "observer gain " + std::to_string(g.maxCoeff()) + " W/(K s) at a " +
-        std::to_string(period_s) + " s sample period gives an unstable observer (spectral radius " +
-        std::to_string(spectral_radius_) + "); lower the gain or sample faster");
-  }
+  if (!(spectral_radius_ < 1.0))
+    throw std::invalid_argument(unstable(g, period_s, spectral_radius_));
   input_ = Eigen::VectorXd::Zero(3 * n_ + 1);
   z_ = Eigen::VectorXd::Zero(2 * n_);
   x_hat_ = Eigen::VectorXd::Zero(n_);

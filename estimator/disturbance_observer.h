@@ -16,6 +16,8 @@
 /// observer is unstable. Pure: time enters only through the sample period.
 
 #include <Eigen/Core>
+#include <optional>
+#include <string>
 
 #include "estimator/thermal_model.h"
 
@@ -70,5 +72,11 @@ class DisturbanceObserver {
 
 /// Poles of the continuous-time observer, eig([A B_d; -G 0]), 1/s; `gain_w_per_k_s` as above.
 Eigen::VectorXcd observerPoles(const ThermalModel& model, const Eigen::VectorXd& gain_w_per_k_s);
+
+/// Why an observer with this gain (one value, or one per node) cannot run on `model` at
+/// `period_s`: a gain that is not positive, the wrong count, or an unstable discrete observer;
+/// none when it can. The one check: the campaign parser asks it, the constructor throws it.
+std::optional<std::string> observerProblem(const ThermalModel& model,
+                                           const Eigen::VectorXd& gain_w_per_k_s, double period_s);
 
 }  // namespace tvac::estimator

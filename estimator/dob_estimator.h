@@ -10,10 +10,12 @@ namespace tvac::estimator {
 
 class DobT4Estimator final : public Estimator {
  public:
-  /// `settings.name` selects the sensor estimator variant ("physical" or "paper").
-  DobT4Estimator(const ThermalModel& model, const EstimatorSettings& settings, double period_s)
+  /// `variant` selects the sensor estimator; `name` is the registry row's.
+  DobT4Estimator(const ThermalModel& model, const EstimatorSettings& settings, double period_s,
+                 SensorVariant variant, std::string name)
       : observer_(model, settings.gain_w_per_k_s, period_s, settings.initial),
-        sensor_(makeSensorEstimator(settings.name, model)) {}
+        sensor_(makeSensorEstimator(variant, model)),
+        name_(std::move(name)) {}
 
   double step(double heater_w, const Eigen::Ref<const Eigen::VectorXd>& node_c,
               double /*pressure_kpa*/ = 0.0) override {
@@ -22,7 +24,7 @@ class DobT4Estimator final : public Estimator {
   }
 
   void reset() override { observer_.reset(); }
-  std::string name() const override { return sensor_.name; }
+  std::string name() const override { return name_; }
 
   const DisturbanceObserver& observer() const { return observer_; }
   const SensorEstimator& sensor() const { return sensor_; }
@@ -30,6 +32,7 @@ class DobT4Estimator final : public Estimator {
  private:
   DisturbanceObserver observer_;
   SensorEstimator sensor_;
+  std::string name_;
 };
 
 }  // namespace tvac::estimator

@@ -1,8 +1,7 @@
 #pragma once
-/// The interface every live T4 estimator implements, and the factory that builds one by name.
-/// The paper's disturbance observer with the "physical" or the "paper" sensor estimator, and the
-/// augmented-state Kalman filter "kalman" (its smoother, smoothT4, needs the whole record and is
-/// not a live estimator).
+/// The interface every live T4 estimator implements, and the factory that builds one by name
+/// from the registry (estimator/registry.h: the paper's observer with either reading of eq. 20,
+/// the augmented-state Kalman filter, and its smoother, which needs the whole record).
 
 #include <Eigen/Core>
 #include <limits>
@@ -61,7 +60,7 @@ struct KalmanSettings {
 /// Settings that select and tune an estimator; the defaults are the ones simulation favoured
 /// (ESTIMATOR.md).
 struct EstimatorSettings {
-  std::string name = "physical";  ///< see estimatorNames()
+  std::string name = "physical";  ///< a row of the registry (estimator/registry.h)
   /// Observer gain G, W/(K s): one value for every node, or one per node.
   Eigen::VectorXd gain_w_per_k_s = Eigen::VectorXd::Constant(1, 0.05);
   InitialState initial = InitialState::kFirstMeasurement;
@@ -93,11 +92,9 @@ class Estimator {
   virtual bool takesMissingReadings() const { return false; }
 };
 
-/// Names makeEstimator() accepts.
-std::vector<std::string> estimatorNames();
-
-/// Builds the named estimator for `model` at a sample period. Throws std::invalid_argument for
-/// an unknown name (listing the known ones) or bad settings.
+/// Builds the named live estimator for `model` at a sample period (estimator/registry.cpp).
+/// Throws std::invalid_argument for an unknown or offline name (listing the live ones) or bad
+/// settings.
 std::unique_ptr<Estimator> makeEstimator(const EstimatorSettings& settings,
                                          const ThermalModel& model, double period_s);
 

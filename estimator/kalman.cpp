@@ -8,6 +8,8 @@
 #include <stdexcept>
 #include <unsupported/Eigen/MatrixFunctions>
 
+#include "estimator/settings.h"
+
 namespace tvac::estimator {
 namespace {
 
@@ -18,36 +20,17 @@ constexpr int kGateRun = 2;
 }  // namespace
 
 KalmanT4Estimator::KalmanT4Estimator(const ThermalModel& model, const KalmanSettings& settings,
-                                     double period_s)
-    : model_(model),
+                                     double period_s, std::string name)
+    : name_(std::move(name)),
+      model_(model),
       settings_(settings),
       law_(model.parameters().air_law.value_or(AirLaw{settings.pressure_exponent, 0.0})),
       period_s_(period_s),
       n_(model.size()) {
   if (!(period_s > 0.0)) throw std::invalid_argument("the Kalman filter needs a period > 0");
-  if (!(settings.sensor_noise_c > 0.0) || settings.node_noise_k2_per_s < 0.0 ||
-      settings.rate_noise_k2_per_s3 < 0.0 || settings.pressure_exponent < 0.0) {
-    throw std::invalid_argument(
-        "Kalman filter noise settings: sensor noise must be > 0, process noises and the pressure "
-        "exponent >= 0");
-  }
-  for (int node : settings.bias_nodes) {
-    if (node < 0 || node >= n_) {
-      throw std::invalid_argument("Kalman filter: bias node " + std::to_string(node) +
-                                  " is not a node of the model (0.." + std::to_string(n_ - 1) +
-                                  ")");
-    }
-  }
-  if (settings.manoeuvre_rate_noise_k2_per_s3 < 0.0 ||
-      (settings.manoeuvre_rate_noise_k2_per_s3 > 0.0 && !(settings.mode_switch_per_s > 0.0))) {
-    throw std::invalid_argument(
-        "Kalman filter: the manoeuvre rate noise must be >= 0, and with one the mode switch rate "
-        "> 0");
-  }
-  if (settings.heater_efficiency_noise_per_s < 0.0 || settings.gate_sd < 0.0 ||
-      settings.rate_decay_s < 0.0) {
-    throw std::invalid_argument(
-        "Kalman filter: the heater-efficiency noise, the gate and the rate decay must be >= 0");
+  // The settings table's ranges and the model's nodes: the one check (estimator/settings.h).
+  if (const auto problem = kalmanSettingsProblem(settings, n_)) {
+    throw std::invalid_argument("Kalman filter: " + problem->key + " " + problem->message);
   }
   m_ = n_ + 2 + static_cast<int>(settings.bias_nodes.size());
   if (settings.heater_efficiency_noise_per_s > 0.0) eta_ = m_++;
@@ -421,7 +404,7 @@ std::vector<double> smoothT4(const ThermalModel& model, const KalmanSettings& se
   std::vector<double> out(count, std::numeric_limits<double>::quiet_NaN());
   if (sd_c) sd_c->assign(count, std::numeric_limits<double>::quiet_NaN());
   if (count == 0) return out;
-  KalmanT4Estimator kf(model, settings, period_s);
+  KalmanT4Estimator kf(model, settings, period_s, "the smoother's forward pass");
   const int t4 = model.size();  // the T4 state's index
   std::vector<Eigen::VectorXd> xf(count);
   std::vector<Eigen::MatrixXd> pf(count);

@@ -48,12 +48,14 @@ struct FilterInput {
 
 class KalmanT4Estimator final : public Estimator {
  public:
-  KalmanT4Estimator(const ThermalModel& model, const KalmanSettings& settings, double period_s);
+  /// `name` is the registry row's (estimator/registry.h).
+  KalmanT4Estimator(const ThermalModel& model, const KalmanSettings& settings, double period_s,
+                    std::string name);
 
   double step(double heater_w, const Eigen::Ref<const Eigen::VectorXd>& node_c,
               double pressure_kpa) override;
   void reset() override;
-  std::string name() const override { return "kalman"; }
+  std::string name() const override { return name_; }
   /// Detections (docs/estimator.md, section 6): a sensor whose reading stays exactly the same
   /// while the others move by more than 1 K (left out of the updates until it moves again); a
   /// heater whose node's heat bias cancels most of the reported power for 30 s; a heat bias above
@@ -101,6 +103,7 @@ class KalmanT4Estimator final : public Estimator {
   const std::vector<double>& modeProbabilities() const { return mu_; }
 
  private:
+  std::string name_;
   ThermalModel model_;
   KalmanSettings settings_;
   AirLaw law_;  // the model's, else a power law with the settings' pressure exponent

@@ -32,7 +32,7 @@ const std::vector<KalmanSetting>& kalmanSettings() {
        &K::manoeuvre_rate_noise_k2_per_s3},
       {"mode_switch_per_s",
        "kf-switch-rate",
-       {0.0, 1.0, "1/s", true},
+       {0.0, 1.0, "1/s"},
        &K::mode_switch_per_s,
        "kalman: steady/manoeuvre switches per second",
        true,
@@ -64,8 +64,57 @@ const std::vector<KalmanSetting>& kalmanSettings() {
        {0.0, 2.0, ""},
        &K::pressure_exponent,
        "kalman: air conductance ~ (p/101.325 kPa)^N"},
+      {"t4_initial_sd_c",
+       "kf-t4-initial-sd",
+       {0.0, 1000.0, "K", true},
+       &K::t4_initial_sd_c,
+       "kalman: uncertainty of T4 at the first frame (it starts at the surface reading)"},
+      {"rate_initial_sd_c_per_s",
+       "kf-rate-initial-sd",
+       {0.0, 100.0, "K/s"},
+       &K::rate_initial_sd_c_per_s,
+       "kalman: uncertainty of the air's rate at the first frame"},
+      {"bias_nodes",
+       "kf-bias-nodes",
+       {0.0, 63.0, ""},
+       nullptr,
+       "kalman: the nodes with a heat-bias state of their own (0: the heater, 1: the mainboard)",
+       false,
+       nullptr,
+       &K::bias_nodes},
   };
   return kSettings;
+}
+
+std::string nodeListText(const std::vector<int>& nodes, std::string_view separator) {
+  std::string out;
+  for (const int n : nodes) out += (out.empty() ? "" : std::string(separator)) + std::to_string(n);
+  return out;
+}
+
+std::optional<SettingProblem> kalmanSettingsProblem(const KalmanSettings& s, int model_nodes) {
+  for (const auto& row : kalmanSettings()) {
+    if (row.isNumber()) {
+      const double v = s.*row.field;
+      if (!row.range.contains(v))
+        return SettingProblem{std::string(row.key), row.range.complaint(v)};
+      continue;
+    }
+    for (const int node : s.*row.nodes) {
+      if (node < 0 || node >= model_nodes) {
+        return SettingProblem{std::string(row.key), "node " + std::to_string(node) +
+                                                        " is not a node of the model (0.." +
+                                                        std::to_string(model_nodes - 1) + ")"};
+      }
+    }
+  }
+  if (s.manoeuvre_rate_noise_k2_per_s3 > 0.0 && !(s.mode_switch_per_s > 0.0)) {
+    return SettingProblem{"mode_switch_per_s",
+                          "must be above 0 with a manoeuvre noise (the two-mode filter switches "
+                          "between its modes at this rate); or set manoeuvre_rate_noise_k2_per_s3 "
+                          "to 0 for one mode"};
+  }
+  return std::nullopt;
 }
 
 }  // namespace tvac::estimator

@@ -18,6 +18,7 @@
 
 #include "estimator/io/model_file.h"
 #include "estimator/metrics.h"
+#include "estimator/registry.h"
 #include "gui/time_chart.h"
 #include "record/reader.h"
 #include "reports/document.h"
@@ -59,8 +60,9 @@ ReviewPage::ReviewPage(QWidget* parent)
           new TimeChart("T4: reference, recorded estimate, rerun, raw T3", "°C", "pressure (kPa)")),
       nodes_(new TimeChart("Payload T0-T3 and heater", "°C", "heater (W)")),
       player_(new QTimer(this)) {
-  for (const auto& name : estimator::estimatorNames())
-    estimator_->addItem(QString::fromStdString(name));
+  for (const auto& kind : estimator::estimatorKinds()) {
+    if (kind.live) estimator_->addItem(QString::fromStdString(std::string(kind.name)));
+  }
   gain_->setRange(0.0001, 10.0);
   gain_->setDecimals(4);
   gain_->setSingleStep(0.01);

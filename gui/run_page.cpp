@@ -223,7 +223,9 @@ void RunPage::start() {
   o.make_observer = make_observer_;
   o.timing = timing();
   // Reports as the tests end, next to the record, as the command line does.
-  reports::reportAsTestsEnd(o, reports::Formats{});
+  auto hooks = reports::reportAsTestsEnd(reports::Formats{});
+  o.after_test = std::move(hooks.after_test);
+  o.after_campaign = std::move(hooks.after_campaign);
   try {
     record_path_ = QString::fromStdString(campaign::loadCampaign(o.campaign_path).results_path);
   } catch (const std::exception& e) {

@@ -72,7 +72,8 @@ CREATE TABLE IF NOT EXISTS tvac.runs (
   bench text NOT NULL, local_id bigint NOT NULL, test_index integer NOT NULL,
   profile text NOT NULL, profile_spec text NOT NULL, profile_text text, started_utc text NOT NULL,
   config_text text NOT NULL, model_sha256 text NOT NULL REFERENCES tvac.models,
-  software_version text NOT NULL);
+  software_version text NOT NULL, settings_text text);
+ALTER TABLE tvac.runs ADD COLUMN IF NOT EXISTS settings_text text;
 CREATE TABLE IF NOT EXISTS tvac.run_states (
   run_uuid uuid NOT NULL REFERENCES tvac.runs, position integer NOT NULL, state text NOT NULL,
   reason text NOT NULL, ended_utc text, synced timestamptz NOT NULL DEFAULT now(),
@@ -290,12 +291,12 @@ void LabDatabase::syncRun(const record::RecordReader& reader, const record::Camp
         head.model_text);
     const auto inserted = w.exec_params(
         "INSERT INTO runs (uuid, campaign_uuid, bench, local_id, test_index, profile, "
-        "profile_spec, profile_text, started_utc, config_text, model_sha256, software_version) "
-        "VALUES ($1,$2,$3,$4,$5,$6,$7,$8,$9,$10,encode(sha256(convert_to($11, 'UTF8')), 'hex'),"
-        "$12) ON CONFLICT DO NOTHING",
+        "profile_spec, profile_text, started_utc, config_text, model_sha256, software_version, "
+        "settings_text) VALUES ($1,$2,$3,$4,$5,$6,$7,$8,$9,$10,encode(sha256(convert_to($11, "
+        "'UTF8')), 'hex'),$12,$13) ON CONFLICT DO NOTHING",
         run.uuid, campaign.uuid, bench, run.id, run.test_index, run.profile, run.profile_spec,
         head.profile_text, run.started_utc, head.config_text, head.model_text,
-        head.software_version);
+        head.software_version, head.settings_text);
     if (inserted.affected_rows() > 0) ++res.runs_new;
     const auto have = w.exec_params(
         "SELECT (SELECT count(*) FROM samples WHERE run_uuid = $1), (SELECT count(*) FROM "
@@ -481,8 +482,9 @@ record::RunRecord LabDatabase::run(const std::string& uuid) {
   const auto head = w.exec_params(
       "SELECT r.local_id, r.test_index, r.profile, r.profile_spec, r.started_utc, r.config_text, "
       "m.text, r.software_version, r.profile_text, c.name, c.operator, c.payload_serial, "
-      "c.chamber, c.notes, c.file_text, c.created_utc, c.uuid, l.state, l.reason, l.ended_utc "
-      "FROM runs r JOIN campaigns c ON c.uuid = r.campaign_uuid JOIN models m ON m.sha256 = "
+      "c.chamber, c.notes, c.file_text, c.created_utc, c.uuid, l.state, l.reason, l.ended_utc, "
+      "coalesce(r.settings_text, '') FROM runs r JOIN campaigns c ON c.uuid = r.campaign_uuid JOIN "
+      "models m ON m.sha256 = "
       "r.model_sha256 JOIN run_list l ON l.uuid = r.uuid WHERE r.uuid::text = $1",
       uuid);
   if (head.empty()) {
@@ -508,6 +510,7 @@ record::RunRecord LabDatabase::run(const std::string& uuid) {
   r.campaign.file_text = text(h[14]);
   r.campaign.created_utc = text(h[15]);
   r.campaign.uuid = text(h[16]);
+  r.settings_text = text(h[20]);
   r.run.state = r.run.recorded_state = text(h[17]);
   r.run.reason = text(h[18]);
   r.run.ended_utc = text(h[19]);

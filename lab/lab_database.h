@@ -24,7 +24,7 @@ class RecordReader;
 
 namespace tvac::lab {
 
-inline constexpr int kLabSchema = 2;  // 2: run_counts
+inline constexpr int kLabSchema = 3;  // 2: run_counts; 3: runs.settings_text
 
 /// A PostgreSQL error said with the server's address (password redacted) and user.
 class LabDatabaseError : public std::runtime_error {

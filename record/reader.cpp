@@ -227,12 +227,14 @@ RunRecord RecordReader::run(std::int64_t id, Parts parts) const {
   r.campaign = campaign();
   {
     auto q = query(std::string("SELECT config_text, model_text, software_version, ") +
-                   (schema_ >= 2 ? "profile_text" : "NULL") + " FROM runs WHERE id = ?1");
+                   (schema_ >= 2 ? "profile_text" : "NULL") + ", " +
+                   (schema_ >= 7 ? "settings_text" : "NULL") + " FROM runs WHERE id = ?1");
     q.bind(1, id).step();
     r.config_text = q.text(0);
     r.model_text = q.text(1);
     r.software_version = q.text(2);
     r.profile_text = q.text(3);
+    r.settings_text = q.text(4);
   }
   if (parts.samples) forEachSample(id, [&](const Sample& s) { r.samples.push_back(s); });
   if (parts.samples) r.companions = companionEstimates(id);

@@ -20,7 +20,7 @@ CREATE TABLE IF NOT EXISTS runs (
   state TEXT NOT NULL, reason TEXT NOT NULL DEFAULT '',
   started_utc TEXT NOT NULL, ended_utc TEXT,
   config_text TEXT NOT NULL, model_text TEXT NOT NULL, software_version TEXT NOT NULL,
-  profile_text TEXT, uuid TEXT);
+  profile_text TEXT, uuid TEXT, settings_text TEXT);
 @SAMPLES@
 CREATE INDEX IF NOT EXISTS samples_by_run ON samples(run_id, t_s);
 CREATE TABLE IF NOT EXISTS readings (
@@ -150,6 +150,9 @@ void migrate(sqlite3* db, const std::string& path, int from) {
     }
     // 5 -> 6: what each run counted as it closed (a new table: older runs have none).
     if (from < 6) exec(db, path, schemaSql());
+    // 6 -> 7: what each run ran with, resolved (older runs have none: readers fall back on the
+    // recorded campaign text).
+    if (from < 7) exec(db, path, "ALTER TABLE runs ADD COLUMN settings_text TEXT;");
     exec(db, path,
          "DELETE FROM schema_info; INSERT INTO schema_info VALUES (" +
              std::to_string(kRecordSchema) + "); COMMIT;");

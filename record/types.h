@@ -90,6 +90,9 @@ struct RunRecord {
   RunSummary run;
   CampaignInfo campaign;
   std::string config_text, model_text, profile_text, software_version;
+  /// Schema 7 on: what the run ran with, resolved (campaign::runSettingsToml,
+  /// "tvac-run-settings/1"); empty before.
+  std::string settings_text;
   std::vector<Sample> samples;
   /// The companion estimators' estimates (schema 4 on), by estimator label: (t_s, estimate_c)
   /// in sample order, one per sample of the run.

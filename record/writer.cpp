@@ -180,13 +180,15 @@ void Recorder::setCampaign(const std::string& name, const std::string& op,
 
 std::int64_t Recorder::beginRun(int test_index, const std::string& profile, const std::string& spec,
                                 const std::string& profile_text, const std::string& config,
-                                const std::string& model, const std::string& version) {
+                                const std::string& model, const std::string& version,
+                                const std::string& settings) {
   commit();
   prepare(std::string("INSERT INTO runs (test_index, profile, profile_spec, state, started_utc, "
-                      "config_text, model_text, software_version, profile_text, uuid) VALUES "
-                      "(?1,?2,?3,'running',?4,?5,?6,?7,?8,") +
+                      "config_text, model_text, software_version, profile_text, settings_text, "
+                      "uuid) VALUES (?1,?2,?3,'running',?4,?5,?6,?7,?8,?9,") +
               uuidSql() + ")",
           "starting a run")
+      .bind(9, settings)
       .bind(1, test_index)
       .bind(2, profile)
       .bind(3, spec)
@@ -310,8 +312,8 @@ std::int64_t Recorder::importRun(const RunRecord& r) {
       .run();
   auto run = prepare(
       "INSERT INTO runs (id, test_index, profile, profile_spec, state, reason, started_utc, "
-      "ended_utc, config_text, model_text, software_version, profile_text, uuid) VALUES "
-      "(?1,?2,?3,?4,?5,?6,?7,NULLIF(?8, ''),?9,?10,?11,?12,?13)",
+      "ended_utc, config_text, model_text, software_version, profile_text, uuid, settings_text) "
+      "VALUES (?1,?2,?3,?4,?5,?6,?7,NULLIF(?8, ''),?9,?10,?11,?12,?13,?14)",
       "importing a run");
   // The run keeps its id unless this record already has one of that id.
   if (r.run.id > 0 && !hasRunId(r.run.id)) run.bind(1, r.run.id);
@@ -327,6 +329,7 @@ std::int64_t Recorder::importRun(const RunRecord& r) {
       .bind(11, r.software_version)
       .bind(12, r.profile_text)
       .bind(13, r.run.uuid)
+      .bind(14, r.settings_text)
       .run();
   const std::int64_t id = sqlite3_last_insert_rowid(db_);
   for (const auto& x : r.samples) sample(id, x);

@@ -41,7 +41,7 @@ class Recorder {
   std::int64_t beginRun(int test_index, const std::string& profile_name,
                         const std::string& profile_spec, const std::string& profile_text,
                         const std::string& config_text, const std::string& model_text,
-                        const std::string& software_version);
+                        const std::string& software_version, const std::string& settings_text = "");
   /// The run's UUID (schema 5): its identity beyond this record.
   std::string runUuid(std::int64_t run);
   void sample(std::int64_t run, const Sample& s);

@@ -4,7 +4,7 @@
 add_library(tvac_report_data report_data.cpp report_json.cpp document.cpp decimate.cpp
             calibration_report.cpp)
 target_include_directories(tvac_report_data PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(tvac_report_data PUBLIC tvac_analysis tvac_bench tvac_record
+target_link_libraries(tvac_report_data PUBLIC tvac_analysis tvac_campaign tvac_record
                       PRIVATE OpenSSL::Crypto nlohmann_json::nlohmann_json tvac_options)
 
 add_library(tvac_reports plot_painter.cpp render_pdf.cpp render_html.cpp report_writer.cpp)

@@ -5,12 +5,16 @@
 #include <cmath>
 #include <cstdio>
 #include <map>
+#include <optional>
 #include <unordered_set>
 
 #include "analysis/record_io.h"
 #include "campaign/campaign.h"
 #include "common/input_error.h"
+#include "estimator/io/model_file.h"
 #include "estimator/kalman.h"
+#include "estimator/registry.h"
+#include "profiles/profile_file.h"
 #include "record/reader.h"
 #include "reports/decimate.h"
 
@@ -63,19 +67,61 @@ RunRow readRun(const record::RunRecord& rec, const std::string& path) {
   return r;
 }
 
-/// The campaign as the run saw it: its recorded text, model and profile.
-campaign::Campaign recordedCampaign(const RunRow& r) {
+/// What the run ran with, as the report needs it: read from the record's resolved settings
+/// (schema 7: what was live, exactly), or, in a record from before them, from the campaign text
+/// it kept (parsed with its recorded model and profile: the files it names may be gone).
+struct RunContext {
+  int tests = 0;
+  std::string model_name;
+  double settle_s = 300.0;
+  estimator::EstimatorSettings estimator;
+  std::vector<campaign::Companion> companions;
+  std::vector<campaign::AcceptanceLimit> limits;
+  std::optional<profiles::Profile> profile;
+  estimator::ThermalModel model = estimator::ThermalModel::paperTable3();
+};
+
+RunContext fromCampaign(const RunRow& r) {
   campaign::RecordedTexts kept;
   kept.model_text = r.model_text;
   if (!r.profile_text.empty()) kept.test_profiles[r.header.test_index] = r.profile_text;
   const std::string where = r.header.record + " (run " + std::to_string(r.header.run_id) + ")";
+  campaign::Campaign c;
   try {
-    return campaign::parseCampaign(r.config_text, where, &kept);
+    c = campaign::parseCampaign(r.config_text, where, &kept);
   } catch (const InputError& e) {
     throw InputError(r.header.record, 0, "runs.config_text",
                      "the campaign recorded with run " + std::to_string(r.header.run_id) +
                          " no longer reads: " + e.what());
   }
+  RunContext x{static_cast<int>(c.tests.size()),
+               c.model.name,
+               c.settle_s,
+               c.estimator,
+               c.companions,
+               c.limits,
+               std::nullopt,
+               c.model.model};
+  if (r.header.test_index >= 0 && r.header.test_index < x.tests)
+    x.profile = c.tests[static_cast<std::size_t>(r.header.test_index)].profile;
+  return x;
+}
+
+RunContext runContext(const RunRow& r, const record::RunRecord& rec) {
+  if (rec.settings_text.empty()) return fromCampaign(r);
+  const std::string where = r.header.record + " (run " + std::to_string(r.header.run_id) + ")";
+  const auto s = campaign::parseRunSettings(rec.settings_text, where + " runs.settings_text");
+  RunContext x;
+  x.tests = s.tests;
+  x.model_name = s.model_name;
+  x.settle_s = s.settle_s;
+  x.estimator = s.estimator;
+  x.companions = s.companions;
+  x.limits = s.limits;
+  x.model = estimator::parseModelFile(rec.model_text, where + " runs.model_text").model;
+  if (!rec.profile_text.empty())
+    x.profile = profiles::parseProfile(rec.profile_text, r.header.profile_spec);
+  return x;
 }
 
 Verdict judge(const std::string& state, const std::vector<campaign::LimitResult>& limits,
@@ -112,27 +158,10 @@ estimator::TestMetrics scoreSeries(const analysis::RunSeries& s,
   return acc.result();
 }
 
-void compareEstimators(const record::RecordReader& db, std::int64_t run_id,
-                       const campaign::Campaign& c, TestReport& r) {
-  const auto series = analysis::loadRunSeries(db, static_cast<long>(run_id));
-  auto settings = c.estimator;
-  settings.name = "kalman";
-  const bool kalman_live =
-      c.estimator.name == "kalman" ||
-      std::any_of(c.companions.begin(), c.companions.end(),
-                  [](const campaign::Companion& k) { return k.settings.name == "kalman"; });
-  if (!kalman_live) {
-    const auto est =
-        analysis::replayRunEstimate(db, static_cast<long>(run_id), c.model.model, settings);
-    const auto m = scoreSeries(series, est, c.settle_s);
-    r.comparison.push_back({"kalman", "replay", m.whole, m.settled});
-  }
-  if (series.t.size() > kMaxSmootherSamples) {
-    r.comparison_note = "The smoother was not run: the record has " +
-                        std::to_string(series.t.size()) + " samples (its limit is " +
-                        std::to_string(kMaxSmootherSamples) + "; tvac-bench replay on an export).";
-    return;
-  }
+/// The smoother over a recorded run's samples (at their median period).
+std::vector<double> offlineEstimate(const analysis::RunSeries& series,
+                                    const estimator::ThermalModel& model,
+                                    const estimator::KalmanSettings& kalman) {
   std::vector<double> dt;
   std::vector<estimator::FilterInput> inputs;
   for (std::size_t k = 0; k < series.t.size(); ++k) {
@@ -143,13 +172,58 @@ void compareEstimators(const record::RecordReader& db, std::int64_t run_id,
   }
   std::sort(dt.begin(), dt.end());
   const double period = dt.empty() ? 1.0 : std::max(dt[dt.size() / 2], 1e-3);
-  const auto smoothed = estimator::smoothT4(c.model.model, settings.kalman, period, inputs);
-  const auto m = scoreSeries(series, smoothed, c.settle_s);
-  r.comparison.push_back({"rts", "offline", m.whole, m.settled});
-  r.comparison_note =
-      "Replay: the Kalman filter streamed over the recorded samples as it would have run live. "
-      "Offline: the smoother, which uses every sample of the run for each estimate; a live "
-      "estimate cannot match it.";
+  return estimator::smoothT4(model, kalman, period, inputs);
+}
+
+/// The registry's estimators a report re-computes (estimator/registry.h, ReportMode): one that
+/// did not run live, streamed over the recorded samples (replay), and the offline ones over the
+/// whole record, on the model and the Kalman settings of the live filter (if one ran).
+void compareEstimators(const record::RecordReader& db, std::int64_t run_id, const RunContext& c,
+                       TestReport& r) {
+  const auto series = analysis::loadRunSeries(db, static_cast<long>(run_id));
+  std::vector<const estimator::EstimatorSettings*> live = {&c.estimator};
+  for (const auto& k : c.companions) live.push_back(&k.settings);
+  // The Kalman settings to re-compute with: those of the live one that had them.
+  estimator::KalmanSettings kalman;
+  for (const auto* s : live) {
+    if (estimator::estimatorKind(s->name).settings == estimator::SettingsKind::kKalman) {
+      kalman = s->kalman;
+      break;
+    }
+  }
+  std::string note;
+  for (const auto& kind : estimator::estimatorKinds()) {
+    if (kind.report == estimator::ReportMode::kNone) continue;
+    const bool ran_live =
+        std::any_of(live.begin(), live.end(), [&](const auto* s) { return s->name == kind.name; });
+    if (ran_live) continue;
+    auto settings = c.estimator;
+    settings.name = std::string(kind.name);
+    settings.kalman = kalman;
+    std::vector<double> estimate;
+    if (kind.report == estimator::ReportMode::kReplay) {
+      estimate = analysis::replayRunEstimate(db, static_cast<long>(run_id), c.model, settings);
+      note += std::string(note.empty() ? "" : " ") + "Replay: " + std::string(kind.name) +
+              " streamed over the recorded samples as it would have run live.";
+    } else {
+      if (series.t.size() > kMaxSmootherSamples) {
+        note += std::string(note.empty() ? "" : " ") + std::string(kind.name) +
+                " was not run: the record has " + std::to_string(series.t.size()) +
+                " samples (its limit is " + std::to_string(kMaxSmootherSamples) +
+                "; tvac-bench replay on an export).";
+        continue;
+      }
+      estimate = offlineEstimate(series, c.model, kalman);
+      note += std::string(note.empty() ? "" : " ") + "Offline: " + std::string(kind.name) +
+              ", which uses every sample of the run for each estimate; a live estimate cannot "
+              "match it.";
+    }
+    const auto m = scoreSeries(series, estimate, c.settle_s);
+    r.comparison.push_back({std::string(kind.name),
+                            kind.report == estimator::ReportMode::kReplay ? "replay" : "offline",
+                            m.whole, m.settled});
+  }
+  r.comparison_note = note;
 }
 
 }  // namespace
@@ -188,17 +262,14 @@ TestReport loadTestReport(const std::string& db_path, std::int64_t run_id,
   parts.events = parts.metrics = parts.limits = true;  // the samples are streamed below
   const auto rec = db.run(run_id, parts);
   const RunRow row = readRun(rec, db_path);
-  const campaign::Campaign c = recordedCampaign(row);
+  const RunContext c = runContext(row, rec);
   TestReport r;
   r.header = row.header;
-  r.header.test_count = static_cast<int>(c.tests.size());
+  r.header.test_count = c.tests;
   r.header.estimator = c.estimator;
-  r.header.model_name = c.model.name;
+  r.header.model_name = c.model_name;
   r.header.settle_s = c.settle_s;
-  const profiles::Profile* profile = nullptr;
-  if (r.header.test_index >= 0 && r.header.test_index < r.header.test_count) {
-    profile = &c.tests[static_cast<std::size_t>(r.header.test_index)].profile;
-  }
+  const profiles::Profile* profile = c.profile ? &*c.profile : nullptr;
 
   r.samples = static_cast<std::size_t>(rec.run.samples);
   r.first_t_s = rec.run.first_t_s;

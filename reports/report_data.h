@@ -12,7 +12,8 @@
 #include <string>
 #include <vector>
 
-#include "bench/sequencer.h"
+#include "campaign/limits.h"
+#include "estimator/estimator.h"
 #include "estimator/metrics.h"
 #include "reports/decimate.h"
 

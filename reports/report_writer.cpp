@@ -133,20 +133,22 @@ std::vector<std::string> writeCampaignReport(const std::string& db_path, const s
                   toJson(summary), formats);
 }
 
-void reportAsTestsEnd(bench::RunOptions& options, const Formats& formats, const std::string& dir) {
+RunReportHooks reportAsTestsEnd(const Formats& formats, const std::string& dir) {
   auto where = [dir](const std::string& db) { return dir.empty() ? defaultReportDir(db) : dir; };
   auto list = [](const std::vector<std::string>& files) {
     std::string s;
     for (const auto& f : files) s += (s.empty() ? "" : " ") + f;
     return s;
   };
-  options.after_test = [formats, where, list](const std::string& db, std::int64_t run,
-                                              std::ostream& out) {
+  RunReportHooks hooks;
+  hooks.after_test = [formats, where, list](const std::string& db, std::int64_t run,
+                                            std::ostream& out) {
     out << "  report: " << list(writeTestReport(db, run, where(db), formats)) << "\n";
   };
-  options.after_campaign = [formats, where, list](const std::string& db, std::ostream& out) {
+  hooks.after_campaign = [formats, where, list](const std::string& db, std::ostream& out) {
     out << "summary: " << list(writeCampaignReport(db, where(db), formats)) << "\n";
   };
+  return hooks;
 }
 
 }  // namespace tvac::reports

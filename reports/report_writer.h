@@ -4,10 +4,11 @@
 /// name and renamed into place, so a crash never leaves half a report under the real name.
 
 #include <cstdint>
+#include <functional>
+#include <ostream>
 #include <string>
 #include <vector>
 
-#include "bench/campaign_run.h"
 #include "reports/calibration_report.h"
 #include "reports/report_data.h"
 
@@ -36,10 +37,14 @@ std::vector<std::string> writeCampaignReport(const std::string& db_path, const s
 std::vector<std::string> writeCalibrationReport(const CalibrationReport& report,
                                                 const std::string& dir, const Formats& formats);
 
-/// Sets a run's hooks so that each test's report is written when its run closes and the summary
-/// at the end, into `dir` (empty: defaultReportDir of the record); the files written are listed on
-/// the run's output. Used by `tvac-bench run` and the GUI's Run tab.
-void reportAsTestsEnd(bench::RunOptions& options, const Formats& formats,
-                      const std::string& dir = "");
+/// What a run calls to write its reports as it goes (bench::RunOptions::after_test and
+/// after_campaign take them): each test's report when its run closes, the summary at the end,
+/// into `dir` (empty: defaultReportDir of the record); the files written are listed on the run's
+/// output. Used by `tvac-bench run` and the GUI's Run tab.
+struct RunReportHooks {
+  std::function<void(const std::string& db, std::int64_t run_id, std::ostream& out)> after_test;
+  std::function<void(const std::string& db, std::ostream& out)> after_campaign;
+};
+RunReportHooks reportAsTestsEnd(const Formats& formats, const std::string& dir = "");
 
 }  // namespace tvac::reports

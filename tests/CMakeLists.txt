@@ -19,7 +19,7 @@ endfunction()
 tvac_test(test_estimator
   SOURCES estimator/thermal_model_test.cpp estimator/disturbance_observer_test.cpp
           estimator/sensor_estimator_test.cpp estimator/metrics_test.cpp
-          estimator/model_file_test.cpp estimator/kalman_test.cpp
+          estimator/model_file_test.cpp estimator/kalman_test.cpp estimator/registry_test.cpp
   LIBS tvac_estimator tvac_model_io)
 
 tvac_test(test_profiles
@@ -51,7 +51,7 @@ add_dependencies(test_bench tvac-bench tvac-sim)
 
 tvac_test(test_reports
   SOURCES reports/report_test.cpp
-  LIBS tvac_reports SQLite::SQLite3 nlohmann_json::nlohmann_json)
+  LIBS tvac_reports tvac_bench SQLite::SQLite3 nlohmann_json::nlohmann_json)
 add_dependencies(test_reports tvac-bench)
 
 # The GUI tests have their own main (a QApplication on the offscreen platform).

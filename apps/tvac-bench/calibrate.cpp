@@ -14,6 +14,7 @@
 #include "common/number_text.h"
 #include "common/utc_text.h"
 #include "estimator/identify/identify.h"
+#include "estimator/registry.h"
 #include "reports/report_writer.h"
 #include "version.h"
 
@@ -162,8 +163,7 @@ Command calibrateCommand() {
             "identified", "tvac-bench calibrate from " + args.positional(0),
             estimator::ThermalModel(result.parameters), check.record};
         const auto to = suiteTuneFrom(args, settle_s);
-        estimator::EstimatorSettings start;
-        start.name = "kalman";
+        const auto start = estimator::kalmanFilterSettings();
         std::cout << "2. tune the Kalman filter on the scenario suite...\n" << std::flush;
         t0 = std::chrono::steady_clock::now();
         const auto tuned = analysis::tuneOnSuite(

@@ -63,7 +63,7 @@ Command modelShowCommand() {
         std::cout << "eig(A), 1/s:" << m.eigenvalues().real().transpose().format(f) << "\n";
         std::cout << "time constants with the air at a fixed temperature, s:";
         for (const double tau : m.timeConstants_s()) std::cout << " " << fixedText(tau, 1);
-        const auto s = estimator::makeSensorEstimator("physical", m);
+        const auto s = estimator::makeSensorEstimator(estimator::SensorVariant::kPhysical, m);
         std::cout << "\nsum g_i4 = " << m.totalAirConductance()
                   << " W/K; physical sensor estimator: a = 1/sum g_i4 = "
                   << s.disturbance_weight_k_per_w[0] << " K/W, node weights g_i4/sum g_i4 ="

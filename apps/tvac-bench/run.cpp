@@ -83,7 +83,9 @@ Command runCommand() {
           } catch (const std::invalid_argument& e) {
             args.fail(std::string("--report-format: ") + e.what());
           }
-          reports::reportAsTestsEnd(o, formats, args.value("report-dir", ""));
+          auto hooks = reports::reportAsTestsEnd(formats, args.value("report-dir", ""));
+          o.after_test = std::move(hooks.after_test);
+          o.after_campaign = std::move(hooks.after_campaign);
         }
         o.campaign_path = args.positional(0);
         o.simulate = args.flag("simulate");

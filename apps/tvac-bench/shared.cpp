@@ -9,20 +9,28 @@
 #include "analysis/replay.h"
 #include "common/number_text.h"
 #include "estimator/estimator.h"
+#include "estimator/registry.h"
 
 namespace tvac::apps {
 
 std::string helpText(const estimator::KalmanSetting& s) {
   const estimator::KalmanSettings defaults;
+  if (!s.isNumber()) {
+    return std::string(s.help) + ": node indices as N,N,.. or 'none' (default " +
+           estimator::nodeListText(defaults.*s.nodes, ",") + ")";
+  }
   return std::string(s.help) + (s.range.unit.empty() ? "" : ", " + std::string(s.range.unit)) +
          " (default " + shortText(defaults.*s.field) + ")";
 }
 
 void declareEstimatorOptions(Options& o) {
   o.option("model", "FILE", "thermal model file (default: builtin:table3, the paper's Table 3)");
-  o.option("estimator", "NAME",
-           "physical (default) or paper (the DOB with that sensor estimator), kalman, or rts (the "
-           "smoother: replay and offline only)");
+  std::string help;
+  for (const auto& k : estimator::estimatorKinds()) {
+    help += (help.empty() ? "" : "; ") + std::string(k.name) + ": " + std::string(k.help) +
+            (k.live ? "" : " (replay and offline only)");
+  }
+  o.option("estimator", "NAME", help + " (default " + estimator::EstimatorSettings{}.name + ")");
   declareEstimatorTuning(o);
 }
 
@@ -67,6 +75,34 @@ Eigen::VectorXd gainFrom(const Options& o) {
   return g;
 }
 
+namespace {
+
+/// A node list option: "0,1" or "none"; each a whole number within the row's range (whether the
+/// model has the node is the settings check's, which knows the model).
+std::vector<int> nodesFrom(const Options& o, const estimator::KalmanSetting& k) {
+  const std::string flag(k.flag);
+  const auto text = o.value(flag, "");
+  std::vector<int> nodes;
+  if (text == "none") return nodes;
+  std::size_t at = 0;
+  while (at <= text.size()) {
+    const auto comma = std::min(text.find(',', at), text.size());
+    const auto part = text.substr(at, comma - at);
+    int v = 0;
+    const auto r = std::from_chars(part.data(), part.data() + part.size(), v);
+    if (part.empty() || r.ec != std::errc() || r.ptr != part.data() + part.size() ||
+        !k.range.contains(v)) {
+      o.fail("--" + flag + " takes node indices as N,N,.. (each 0.." + shortText(k.range.max) +
+             ") or 'none', got '" + text + "'");
+    }
+    nodes.push_back(v);
+    at = comma + 1;
+  }
+  return nodes;
+}
+
+}  // namespace
+
 void checkGainFits(const Options& o, const Eigen::VectorXd& gain, const estimator::ModelFile& m) {
   if (gain.size() != 1 && gain.size() != m.model.size()) {
     o.fail("--gain has " + std::to_string(gain.size()) + " values; give one, or one per node (" +
@@ -107,13 +143,10 @@ void checkAirLawFlag(const Options& o, const estimator::ModelFile& m) {
 
 analysis::ReplayOptions replayFrom(const Options& o) {
   analysis::ReplayOptions r;
-  r.estimator.name = o.value("estimator", "physical");
-  auto names = estimator::estimatorNames();
-  names.push_back("rts");
-  if (std::find(names.begin(), names.end(), r.estimator.name) == names.end()) {
-    std::string known;
-    for (const auto& n : names) known += (known.empty() ? "" : ", ") + n;
-    o.fail("--estimator '" + r.estimator.name + "' is not one of: " + known);
+  r.estimator.name = o.value("estimator", estimator::EstimatorSettings{}.name);
+  if (!estimator::findEstimator(r.estimator.name)) {
+    o.fail("--estimator '" + r.estimator.name +
+           "' is not one of: " + estimator::estimatorList(false));
   }
   tuningFrom(o, r);
   return r;
@@ -131,8 +164,12 @@ void tuningFrom(const Options& o, analysis::ReplayOptions& r) {
   }
   r.settle_s = o.number("settle", 300.0, Range{0.0, 86400.0, "s"});
   for (const auto& k : estimator::kalmanSettings()) {
-    auto& field = r.estimator.kalman.*k.field;
-    field = o.number(std::string(k.flag), field, k.range);
+    if (k.isNumber()) {
+      auto& field = r.estimator.kalman.*k.field;
+      field = o.number(std::string(k.flag), field, k.range);
+    } else if (o.given(std::string(k.flag))) {
+      r.estimator.kalman.*k.nodes = nodesFrom(o, k);
+    }
   }
 }
 

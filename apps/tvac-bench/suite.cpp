@@ -8,6 +8,7 @@
 #include "analysis/suite_calibration.h"
 #include "apps/tvac-bench/shared.h"
 #include "common/number_rule.h"
+#include "estimator/registry.h"
 
 namespace tvac::apps {
 
@@ -25,13 +26,16 @@ Command suiteCommand() {
         o.option("model", "FILE",
                  "the estimator's thermal model; the payloads are drawn around it (default: "
                  "builtin:table3)");
+        std::string help;
+        for (const auto& v : analysis::suiteEstimators())
+          help +=
+              (help.empty() ? "" : ", ") + std::string(v.name) + " (" + std::string(v.help) + ")";
+        std::string defaults;
+        for (const auto& e : analysis::SuiteOptions{}.estimators)
+          defaults += (defaults.empty() ? "" : ", ") + e;
         o.repeatable("estimator", "NAME",
-                     "raw (the surface reading), physical, paper, kalman, rts, oracle (the "
-                     "Kalman filter given each payload's own parameters and air law: what the "
-                     "bounds ask of a perfect model), calibrated (the Kalman filter on the model "
-                     "identify fits to each payload's Test I and III, from --model as the prior), "
-                     "calibrated-rts (the smoother on that model) "
-                     "(default: raw, physical, kalman, rts)");
+                     "an estimator of the registry (" + estimator::estimatorList(false) + "), or " +
+                         help + " (default: " + defaults + ")");
         o.option("judge", "NAME",
                  "the estimator the bounds judge (default: kalman if run, else the first live "
                  "one)");
@@ -52,17 +56,10 @@ Command suiteCommand() {
       [](const Options& args) {
         analysis::SuiteOptions s;
         if (auto e = args.values("estimator"); !e.empty()) s.estimators = e;
-        auto known = estimator::estimatorNames();
-        known.push_back("raw");
-        known.push_back("rts");
-        known.push_back("oracle");
-        known.push_back("calibrated");
-        known.push_back("calibrated-rts");
         for (const auto& name : s.estimators) {
-          if (std::find(known.begin(), known.end(), name) == known.end()) {
-            std::string list;
-            for (const auto& k : known) list += (list.empty() ? "" : ", ") + k;
-            args.fail("--estimator '" + name + "' is not one of: " + list);
+          if (!analysis::findSuiteEstimator(name)) {
+            args.fail("--estimator '" + name +
+                      "' is not one of: " + analysis::suiteEstimatorList());
           }
         }
         s.judged = args.value("judge", "");

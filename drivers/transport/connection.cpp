@@ -35,6 +35,15 @@ bool isPseudoTerminal(const std::string& path) {
   return m >= 136 && m <= 143;  // Unix98 pty slaves
 }
 
+std::optional<std::string> connectionProblem(const std::string& text) {
+  try {
+    (void)parseConnection(text);
+  } catch (const std::invalid_argument& e) {
+    return std::string(e.what());
+  }
+  return std::nullopt;
+}
+
 Connection parseConnection(const std::string& text, const SerialSettings& defaults) {
   Connection c;
   c.text = text;

@@ -10,6 +10,7 @@
 /// string in the message, at configuration time, before anything is opened.
 
 #include <memory>
+#include <optional>
 #include <string>
 
 #include "drivers/transport/transport.h"
@@ -29,6 +30,8 @@ struct Connection {
 /// Parses a connection string; `defaults` supplies what the string leaves out (the driver's
 /// factory settings). Throws std::invalid_argument.
 Connection parseConnection(const std::string& text, const SerialSettings& defaults = {});
+/// Why `text` is no connection string (what parseConnection would throw); none when it is.
+std::optional<std::string> connectionProblem(const std::string& text);
 
 /// True if the path (after symlinks) is a Unix98 pseudo-terminal slave.
 bool isPseudoTerminal(const std::string& path);

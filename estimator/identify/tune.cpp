@@ -6,6 +6,7 @@
 #include <nlopt.hpp>
 #include <stdexcept>
 
+#include "estimator/registry.h"
 #include "estimator/settings.h"
 
 namespace tvac::estimator {
@@ -17,10 +18,10 @@ std::vector<double*> gains(EstimatorSettings& s, std::vector<std::string>& names
                            std::vector<Range>& ranges) {
   names.clear();
   ranges.clear();
-  if (s.name == "kalman") {
+  if (estimatorKind(s.name).settings == SettingsKind::kKalman) {
     std::vector<double*> out;
     for (const auto& row : kalmanSettings()) {
-      if (!row.tuned) continue;
+      if (!row.tuned || !row.isNumber()) continue;
       if (row.tuned_while_positive != nullptr && !(s.kalman.*row.tuned_while_positive > 0.0))
         continue;
       names.emplace_back(row.key);

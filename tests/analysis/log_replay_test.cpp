@@ -64,7 +64,8 @@ TEST(Log, ReplayEqualsAnIndependentComputationFromTheSamples) {
 
   // Independently: read every row, run the estimator, and compute the metrics in two passes.
   LogReader reader(path, 4);
-  estimator::DobT4Estimator est(model.model, options.estimator, 4.0);
+  estimator::DobT4Estimator est(model.model, options.estimator, 4.0,
+                                estimator::SensorVariant::kPhysical, "physical");
   std::vector<double> t, ref, raw, e_hat;
   LogRow row;
   while (reader.next(row)) {

@@ -43,7 +43,9 @@ TEST(Cli, TheEstimatorsOptionsAndTheirDefaultsComeFromTheSettingsTable) {
     for (const auto& k : estimator::kalmanSettings()) {
       EXPECT_NE(r.output.find("--" + std::string(k.flag)), std::string::npos)
           << cmd << " " << k.flag;
-      EXPECT_NE(r.output.find("(default " + shortText(defaults.*k.field) + ")"), std::string::npos)
+      const auto default_text = k.isNumber() ? shortText(defaults.*k.field)
+                                             : estimator::nodeListText(defaults.*k.nodes, ",");
+      EXPECT_NE(r.output.find("(default " + default_text + ")"), std::string::npos)
           << cmd << " " << k.flag;
     }
   }

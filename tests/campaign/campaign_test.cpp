@@ -72,14 +72,21 @@ TEST(Campaign, TheEstimatorTableWrittenForASettingReadsBackAsThatSetting) {
   kalman.initial = estimator::InitialState::kZero;
   double value = 1.0 / 3.0;
   for (const auto& k : estimator::kalmanSettings()) {
+    if (!k.isNumber()) continue;
     value *= 0.7;  // a different, non-round value each, inside every range
     kalman.kalman.*k.field = value;
   }
+  kalman.kalman.bias_nodes = {3, 0};
   const auto back = parseCampaign(campaign(estimatorToml(kalman, "")), "c.toml");
   EXPECT_EQ(back.estimator.name, "kalman");
   EXPECT_EQ(back.estimator.initial, estimator::InitialState::kZero);
-  for (const auto& k : estimator::kalmanSettings())
-    EXPECT_EQ(back.estimator.kalman.*k.field, kalman.kalman.*k.field) << k.key;
+  for (const auto& k : estimator::kalmanSettings()) {
+    if (k.isNumber()) {
+      EXPECT_EQ(back.estimator.kalman.*k.field, kalman.kalman.*k.field) << k.key;
+    } else {
+      EXPECT_EQ(back.estimator.kalman.*k.nodes, kalman.kalman.*k.nodes) << k.key;
+    }
+  }
 
   estimator::EstimatorSettings observer;
   observer.name = "paper";
@@ -121,6 +128,45 @@ TEST(Campaign, CompanionsHaveLabelsOfTheirOwnAndLimitsNameThem) {
               "companion[1].model", "unknown field");
   expectError(campaign("[[limit]]\nestimator = \"dob\"\nmetric = \"rmse_c\"\nmax = 1\n"), 18,
               "limit[1].estimator", "'dob' is not an estimator of this campaign");
+}
+
+TEST(Campaign, TheRunSettingsARunRecordsReadBackAsTheCampaignsOwn) {
+  const auto c = parseCampaign(
+      campaign("[run]\ntick_s = 0.5\npayload_period_s = 2\nsettle_s = 120\n[estimator]\n"
+               "name = \"kalman\"\nbias_nodes = [1, 3]\ngate_sd = 4.5\n[[companion]]\n"
+               "name = \"paper\"\ngain_w_per_k_s = 0.07\n[[limit]]\nestimator = \"paper\"\n"
+               "metric = \"rmse_c\"\nscope = \"settled\"\nmax = 9\n[[limit]]\n"
+               "metric = \"slope\"\nmin = 0.9\nmax = 1.1\n"),
+      "c.toml");
+  const auto text = runSettingsToml(c);
+  const auto s = parseRunSettings(text, "run 1");
+  EXPECT_EQ(s.tests, 1);
+  EXPECT_EQ(s.model_name, c.model.name);
+  EXPECT_EQ(s.tick_s, 0.5);
+  EXPECT_EQ(s.payload_period_s, 2.0);
+  EXPECT_EQ(s.settle_s, 120.0);
+  EXPECT_EQ(s.estimator.name, "kalman");
+  EXPECT_EQ(s.estimator.kalman.bias_nodes, (std::vector<int>{1, 3}));
+  EXPECT_EQ(s.estimator.kalman.gate_sd, 4.5);
+  for (const auto& k : estimator::kalmanSettings()) {
+    if (k.isNumber()) {
+      EXPECT_EQ(s.estimator.kalman.*k.field, c.estimator.kalman.*k.field) << k.key;
+    }
+  }
+  ASSERT_EQ(s.companions.size(), 1u);
+  EXPECT_EQ(s.companions[0].label, "paper");
+  EXPECT_EQ(s.companions[0].settings.gain_w_per_k_s[0], 0.07);
+  ASSERT_EQ(s.limits.size(), 2u);
+  for (std::size_t i = 0; i < s.limits.size(); ++i)
+    EXPECT_EQ(s.limits[i].describe(), c.limits[i].describe());
+  // The text of another format, or a key the format lacks, is refused by name.
+  EXPECT_THROW(parseRunSettings("format = \"tvac-run-settings/9\"\n", "run 1"), InputError);
+  try {
+    parseRunSettings(text + "speed = 3\n", "run 2");
+    FAIL();
+  } catch (const InputError& e) {
+    EXPECT_EQ(e.file(), "run 2");
+  }
 }
 
 TEST(Campaign, BadFilesNameFileLineAndField) {

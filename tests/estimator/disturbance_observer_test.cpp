@@ -60,7 +60,7 @@ TEST(DobT4Estimator, RecoversT4ExactlyWhenModelEqualsPlantWithoutNoise) {
   const auto m = ThermalModel::paperTable3();
   const double period = 4.0;
   const ExactPlant plant(m, period);
-  DobT4Estimator est(m, EstimatorSettings{}, period);
+  DobT4Estimator est(m, EstimatorSettings{}, period, SensorVariant::kPhysical, "physical");
   // Start in equilibrium at -10 °C, then the atmosphere steps to -30 °C and stays.
   Eigen::VectorXd x = plant.steady(m, 0.5, -10.0);
   double t4_hat = est.step(0.5, x);
@@ -76,7 +76,7 @@ TEST(DobT4Estimator, ZeroInitialStateStartsAtZeroAsThePaperDid) {
   const auto m = ThermalModel::paperTable3();
   EstimatorSettings s;
   s.initial = InitialState::kZero;
-  DobT4Estimator est(m, s, 4.0);
+  DobT4Estimator est(m, s, 4.0, SensorVariant::kPhysical, "physical");
   const ExactPlant plant(m, 4.0);
   const Eigen::VectorXd x = plant.steady(m, 2.0, 20.0);  // heater on: nodes differ
   // x̂ = 0, d̂ = 0: the physical estimate is the g4-weighted mean of y alone.
@@ -87,7 +87,7 @@ TEST(DobT4Estimator, ZeroInitialStateStartsAtZeroAsThePaperDid) {
 
 TEST(DobT4Estimator, ResetStartsOverFromTheNextMeasurement) {
   const auto m = ThermalModel::paperTable3();
-  DobT4Estimator est(m, EstimatorSettings{}, 4.0);
+  DobT4Estimator est(m, EstimatorSettings{}, 4.0, SensorVariant::kPhysical, "physical");
   const ExactPlant plant(m, 4.0);
   const Eigen::VectorXd hot = plant.steady(m, 0.0, 30.0);
   const Eigen::VectorXd cold = plant.steady(m, 0.0, -30.0);

@@ -347,6 +347,7 @@ TEST(Tune, SearchesTheTunedRowsOfTheSettingsTableAndStaysWithinTheirRanges) {
   const auto r = tuneEstimator(ThermalModel::paperTable3(), start, runs, few);
   EXPECT_EQ(r.names, rows);
   for (const auto& k : kalmanSettings()) {
+    if (!k.isNumber()) continue;
     EXPECT_TRUE(k.range.contains(r.settings.kalman.*k.field))
         << k.key << " " << r.settings.kalman.*k.field;
   }

@@ -79,7 +79,7 @@ TEST(Kalman, ErrorsAreConsistentWithTheFiltersOwnCovariance) {
   double nees_sum = 0.0, nis_sum = 0.0;
   long count = 0;
   for (int run = 0; run < runs; ++run) {
-    KalmanT4Estimator kf(model, settings(), 4.0);
+    KalmanT4Estimator kf(model, settings(), 4.0, "kalman");
     const auto sim = simulate(kf, steps, rng);
     kf.reset();
     kf.initialise(sim.readings[0]);
@@ -105,14 +105,14 @@ TEST(Kalman, ErrorsAreConsistentWithTheFiltersOwnCovariance) {
 TEST(Kalman, TheSmootherIsCloserToTheTruthThanTheFilterAndItsSpreadIsHonest) {
   const auto model = ThermalModel::paperTable3();
   std::mt19937_64 rng(11);
-  KalmanT4Estimator kf(model, settings(), 4.0);
+  KalmanT4Estimator kf(model, settings(), 4.0, "kalman");
   const auto sim = simulate(kf, 1500, rng);
   std::vector<FilterInput> inputs;
   for (std::size_t k = 0; k < sim.readings.size(); ++k)
     inputs.push_back({sim.heater[k], sim.readings[k], 101.325});
   std::vector<double> sd;
   const auto smoothed = smoothT4(model, settings(), 4.0, inputs, &sd);
-  KalmanT4Estimator live(model, settings(), 4.0);
+  KalmanT4Estimator live(model, settings(), 4.0, "kalman");
   double se_filter = 0.0, se_smooth = 0.0, z2 = 0.0;
   for (std::size_t k = 0; k < inputs.size(); ++k) {
     const double truth = sim.truth[k][4];
@@ -129,7 +129,7 @@ TEST(Kalman, TheSmootherIsCloserToTheTruthThanTheFilterAndItsSpreadIsHonest) {
 
 TEST(Kalman, ADroppedReadingIsLeftOutNotTakenAsZero) {
   const auto model = ThermalModel::paperTable3();
-  KalmanT4Estimator a(model, settings(), 1.0), b(model, settings(), 1.0);
+  KalmanT4Estimator a(model, settings(), 1.0, "kalman"), b(model, settings(), 1.0, "kalman");
   Eigen::VectorXd y = Eigen::VectorXd::Constant(4, 15.0);
   for (int k = 0; k < 200; ++k) {
     a.step(0.0, y, 100.0);
@@ -151,7 +151,7 @@ struct Scenario {
 Scenario scenario(double rate, double reported, double bias0, int fail_at, int steps) {
   auto ramp = plain();
   ramp.rate_decay_s = 0.0;  // the truth's ramp runs on (the filter's rate would relax)
-  KalmanT4Estimator model(ThermalModel::paperTable3(), ramp, 1.0);
+  KalmanT4Estimator model(ThermalModel::paperTable3(), ramp, 1.0, "kalman");
   const auto d = model.discreteAt(101.325);
   Eigen::VectorXd x = Eigen::VectorXd::Zero(8);
   x.head(5).setConstant(20.0);
@@ -174,7 +174,7 @@ std::vector<std::string> runFlags(const Scenario& s, int stuck_node = -1, int st
   // What a user gets: the default settings (the two-mode filter).
   KalmanSettings defaults;
   defaults.pressure_exponent = 0.0;
-  KalmanT4Estimator kf(ThermalModel::paperTable3(), defaults, 1.0);
+  KalmanT4Estimator kf(ThermalModel::paperTable3(), defaults, 1.0, "kalman");
   std::vector<std::string> flags;
   Eigen::VectorXd held;
   for (std::size_t k = 0; k < s.readings.size(); ++k) {
@@ -211,7 +211,7 @@ TEST(Kalman, AHeaterThatStopsDeliveringWhileItsCommandIsReportedIsFlagged) {
 
 TEST(Kalman, HeatTheModelDoesNotKnowIsFlaggedOnItsNode) {
   // 0.8 W more on the mainboard than the model has (bias state 1 of the truth).
-  KalmanT4Estimator model(ThermalModel::paperTable3(), plain(), 1.0);
+  KalmanT4Estimator model(ThermalModel::paperTable3(), plain(), 1.0, "kalman");
   const auto d = model.discreteAt(101.325);
   Eigen::VectorXd x = Eigen::VectorXd::Zero(8);
   x.head(5).setConstant(20.0);
@@ -244,7 +244,7 @@ AirFlight soakFallSoakClimb(const ThermalModel& model, std::uint64_t seed) {
   };
   KalmanSettings physics;
   physics.pressure_exponent = 0.0;
-  KalmanT4Estimator truth_model(model, plain(physics), 1.0);
+  KalmanT4Estimator truth_model(model, plain(physics), 1.0, "kalman");
   const auto d = truth_model.discreteAt(101.325);
   Eigen::VectorXd x = Eigen::VectorXd::Zero(8);
   x.head(5).setConstant(20.0);
@@ -274,7 +274,8 @@ TEST(Kalman, TheTwoModeFilterBeatsEitherOfItsModesAloneOnRampsAndSoaks) {
   quick.rate_noise_k2_per_s3 = imm.manoeuvre_rate_noise_k2_per_s3;
   quick.manoeuvre_rate_noise_k2_per_s3 = 0.0;
   const auto flight = soakFallSoakClimb(model, 3);
-  KalmanT4Estimator a(model, imm, 1.0), b(model, quiet, 1.0), c(model, quick, 1.0);
+  KalmanT4Estimator a(model, imm, 1.0, "kalman"), b(model, quiet, 1.0, "kalman"),
+      c(model, quick, 1.0, "kalman");
   double se_imm = 0.0, se_quiet = 0.0, se_quick = 0.0;
   double manoeuvre_after_corner = 0.0, manoeuvre_in_soak = 1.0;
   for (int k = 0; k < static_cast<int>(flight.air.size()); ++k) {
@@ -313,7 +314,7 @@ TEST(Kalman, ARateThatRelaxesOvershootsTheCornerLessAndLagsALongRampMore) {
   KalmanSettings relaxes = holds;
   relaxes.rate_decay_s = 300.0;
   const auto flight = soakFallSoakClimb(model, 3);
-  KalmanT4Estimator a(model, holds, 1.0), b(model, relaxes, 1.0);
+  KalmanT4Estimator a(model, holds, 1.0, "kalman"), b(model, relaxes, 1.0, "kalman");
   double over_a = 0.0, over_b = 0.0, se_corner_a = 0.0, se_corner_b = 0.0, se_ramp_a = 0.0,
          se_ramp_b = 0.0;
   for (int k = 0; k < static_cast<int>(flight.air.size()); ++k) {
@@ -346,8 +347,8 @@ TEST(Kalman, ThroughTwoMinutesWithoutFramesPredictingBeatsHoldingTheLastFrame) {
   const auto s = scenario(-0.05, 0.0, 0.0, -1, 1200);
   KalmanSettings defaults;
   defaults.pressure_exponent = 0.0;
-  KalmanT4Estimator predict(ThermalModel::paperTable3(), defaults, 1.0);
-  KalmanT4Estimator hold(ThermalModel::paperTable3(), defaults, 1.0);
+  KalmanT4Estimator predict(ThermalModel::paperTable3(), defaults, 1.0, "kalman");
+  KalmanT4Estimator hold(ThermalModel::paperTable3(), defaults, 1.0, "kalman");
   ASSERT_TRUE(predict.takesMissingReadings());
   const Eigen::VectorXd missing = Eigen::VectorXd::Constant(4, std::nan(""));
   double worst_predict = 0.0, worst_hold = 0.0;
@@ -389,13 +390,13 @@ TEST(Kalman, TheFactoryBuildsItAndRefusesTheSmootherLive) {
 TEST(Kalman, AReadingFarOffItsPredictionIsGatedCountedAndReported) {
   const auto model = ThermalModel::paperTable3();
   std::mt19937_64 rng(5);
-  KalmanT4Estimator truth(model, settings(), 4.0);
+  KalmanT4Estimator truth(model, settings(), 4.0, "kalman");
   const auto sim = simulate(truth, 400, rng);
   // spike: 0 none, 1 +30 K, 2 the reading missing instead.
   auto run = [&](double gate, int spike, std::vector<std::string>* flags) {
     auto s = settings();
     s.gate_sd = gate;
-    KalmanT4Estimator kf(model, s, 4.0);
+    KalmanT4Estimator kf(model, s, 4.0, "kalman");
     std::vector<double> t4;
     for (std::size_t k = 0; k < sim.readings.size(); ++k) {
       Eigen::VectorXd y = sim.readings[k];
@@ -436,7 +437,7 @@ TEST(Kalman, AHeaterThatFailsDrivesItsEfficiencyNotTheEstimate) {
   KalmanSettings s = settings();
   s.bias_nodes = {1};
   s.heater_efficiency_noise_per_s = 1e-4;
-  KalmanT4Estimator truth_model(model, s, 4.0);
+  KalmanT4Estimator truth_model(model, s, 4.0, "kalman");
   const auto d = truth_model.discreteAt(101.325);
   const int eta = truth_model.efficiencyIndex();
   ASSERT_GE(eta, 0);
@@ -445,7 +446,7 @@ TEST(Kalman, AHeaterThatFailsDrivesItsEfficiencyNotTheEstimate) {
   x[eta] = 1.0;
   std::mt19937_64 rng(9);
   std::normal_distribution<double> normal;
-  KalmanT4Estimator with(model, s, 4.0), without(model, plain(s), 4.0);
+  KalmanT4Estimator with(model, s, 4.0, "kalman"), without(model, plain(s), 4.0, "kalman");
   double se_with = 0.0, se_without = 0.0;
   std::vector<std::string> flags;
   for (int k = 0; k < 900; ++k) {
@@ -512,11 +513,11 @@ TEST(Kalman, AModelsOwnAirLawIsTheOneTheFilterUses) {
   by_setting.pressure_exponent = 0.47;
   KalmanSettings ignored;
   ignored.pressure_exponent = 0.1;  // not used: the model has its law
-  KalmanT4Estimator a(ThermalModel(bare), by_setting, 4.0);
-  KalmanT4Estimator b(ThermalModel(with_law), ignored, 4.0);
+  KalmanT4Estimator a(ThermalModel(bare), by_setting, 4.0, "kalman");
+  KalmanT4Estimator b(ThermalModel(with_law), ignored, 4.0, "kalman");
   auto floored = with_law;
   floored.air_law->floor = 0.3;
-  KalmanT4Estimator c(ThermalModel(floored), ignored, 4.0);
+  KalmanT4Estimator c(ThermalModel(floored), ignored, 4.0, "kalman");
   double largest_floor_change = 0.0;
   for (int k = 0; k < 200; ++k) {
     const double p = 100.0 - 0.4 * k;  // 100 -> 20 kPa

@@ -9,7 +9,7 @@ namespace {
 
 TEST(SensorEstimator, PhysicalVariantUsesTheDerivedWeights) {
   const auto m = ThermalModel::paperTable3();
-  const auto s = makeSensorEstimator("physical", m);
+  const auto s = makeSensorEstimator(SensorVariant::kPhysical, m);
   const double b = 1.0 / (2.63e-4 + 7.28e-3 + 2.00e-2 + 8.63e-2);
   EXPECT_NEAR(b, 8.784, 0.001);  // ESTIMATOR.md: -b = 8.784 K/W in the paper's signs
   for (int i = 0; i < 4; ++i) EXPECT_DOUBLE_EQ(s.disturbance_weight_k_per_w[i], b);
@@ -21,7 +21,7 @@ TEST(SensorEstimator, PhysicalVariantUsesTheDerivedWeights) {
 TEST(SensorEstimator, PhysicalVariantIsExactForTrueDisturbances) {
   // d_i = g_i4 (T4 - y_i) for any y: the estimate must return T4.
   const auto m = ThermalModel::paperTable3();
-  const auto s = makeSensorEstimator("physical", m);
+  const auto s = makeSensorEstimator(SensorVariant::kPhysical, m);
   std::mt19937 rng(7);
   std::uniform_real_distribution<double> u(-60.0, 40.0);
   for (int trial = 0; trial < 100; ++trial) {
@@ -34,21 +34,12 @@ TEST(SensorEstimator, PhysicalVariantIsExactForTrueDisturbances) {
 
 TEST(SensorEstimator, PaperVariantAppliesThePrintedA) {
   const auto m = ThermalModel::paperTable3();
-  const auto p = makeSensorEstimator("paper", m);
-  const auto s = makeSensorEstimator("physical", m);
+  const auto p = makeSensorEstimator(SensorVariant::kPaper, m);
+  const auto s = makeSensorEstimator(SensorVariant::kPhysical, m);
   for (int i = 0; i < 4; ++i) EXPECT_DOUBLE_EQ(p.disturbance_weight_k_per_w[i], 0.25);
   EXPECT_TRUE(p.temperature_weight.isApprox(s.temperature_weight));
   const Eigen::Vector4d d(0.1, 0.2, 0.3, 0.4), y(1, 2, 3, 4);
   EXPECT_NEAR(p.estimate(d, y), 0.25 * 1.0 + s.temperature_weight.dot(y), 1e-12);
-}
-
-TEST(SensorEstimator, UnknownNameListsTheKnownOnes) {
-  try {
-    makeSensorEstimator("kalman", ThermalModel::paperTable3());
-    FAIL();
-  } catch (const std::invalid_argument& e) {
-    EXPECT_NE(std::string(e.what()).find("physical, paper"), std::string::npos) << e.what();
-  }
 }
 
 TEST(SensorEstimator, RefusesAModelWithoutAirConductance) {
@@ -56,38 +47,8 @@ TEST(SensorEstimator, RefusesAModelWithoutAirConductance) {
   p.capacity_j_per_k = Eigen::Vector2d(1, 1);
   p.conductance_w_per_k = Eigen::Matrix2d{{0, 1}, {1, 0}};
   p.air_conductance_w_per_k = Eigen::Vector2d::Zero();
-  EXPECT_THROW(makeSensorEstimator("physical", ThermalModel(p)), std::invalid_argument);
-}
-
-}  // namespace
-}  // namespace tvac::estimator
-
-#include "estimator/dob_estimator.h"
-#include "estimator/estimator.h"
-
-namespace tvac::estimator {
-namespace {
-
-TEST(EstimatorFactory, BuildsTheNamedEstimatorBehindTheInterface) {
-  const auto m = ThermalModel::paperTable3();
-  for (const auto& name : sensorEstimatorNames()) {  // the observer's variants
-    EstimatorSettings s;
-    s.name = name;
-    const auto est = makeEstimator(s, m, 4.0);
-    EXPECT_EQ(est->name(), name);
-    DobT4Estimator direct(m, s, 4.0);
-    const Eigen::Vector4d y(30.0, 10.0, 5.0, 0.0);
-    for (int k = 0; k < 10; ++k) EXPECT_EQ(est->step(1.0, y, 50.0), direct.step(1.0, y));
-  }
-  EXPECT_EQ(estimatorNames().back(), "kalman");
-  EstimatorSettings bad;
-  bad.name = "unscented";
-  try {
-    makeEstimator(bad, m, 4.0);
-    FAIL();
-  } catch (const std::invalid_argument& e) {
-    EXPECT_NE(std::string(e.what()).find("physical, paper, kalman"), std::string::npos) << e.what();
-  }
+  EXPECT_THROW(makeSensorEstimator(SensorVariant::kPhysical, ThermalModel(p)),
+               std::invalid_argument);
 }
 
 }  // namespace

@@ -80,7 +80,8 @@ std::string writeRecord(const std::string& name) {
                   "tvac-sim (Watlow F4T)", "notes", config);
   const auto run =
       rec.beginRun(0, "Test I", "builtin:test1", profiles::profileText("builtin:test1"), config,
-                   estimator::formatModelFile(estimator::defaultModelFile()), "tvac-bench test");
+                   estimator::formatModelFile(estimator::defaultModelFile()), "tvac-bench test",
+                   campaign::runSettingsToml(campaign::parseCampaign(config, db + " (run 1)")));
   rec.event(run, 0.0, "start", "test 1: Test I");
   estimator::TestMetricsAccumulator raw(300.0), est(300.0);
   int segment = -1;
@@ -460,6 +461,7 @@ void downgrade(const std::string& db, int to) {
   sqlite3* h = nullptr;
   sqlite3_open(db.c_str(), &h);
   std::string sql =
+      "ALTER TABLE runs DROP COLUMN settings_text; DROP TABLE run_counts;"
       "ALTER TABLE runs DROP COLUMN uuid; ALTER TABLE campaign DROP COLUMN uuid;"
       "CREATE TABLE metrics (run_id INTEGER NOT NULL, scope TEXT NOT NULL, series TEXT NOT "
       "NULL, count INTEGER NOT NULL, max_c REAL, mean_c REAL, min_c REAL, rmse_c REAL, r2 REAL, "
@@ -513,6 +515,40 @@ TEST(Reports, ARecordOfTheFirstSchemaIsUpgradedAndStillReports) {
   ASSERT_FALSE(reader.runs().empty());
   EXPECT_TRUE(std::regex_match(reader.runs()[0].uuid, v4)) << reader.runs()[0].uuid;
   EXPECT_NE(reader.runs()[0].uuid, reader.campaign().uuid);
+}
+
+TEST(Reports, ARunReportsWhatItRanWithThoughItsCampaignNoLongerReads) {
+  const auto db = writeRecord("settings.db");
+  const auto before = loadTestReport(db, 1);
+  sqlite3* h = nullptr;
+  sqlite3_open(db.c_str(), &h);
+  ASSERT_EQ(sqlite3_exec(h, "UPDATE runs SET config_text = '[campaign'", nullptr, nullptr, nullptr),
+            SQLITE_OK);
+  const auto after = loadTestReport(db, 1);  // from runs.settings_text alone
+  EXPECT_EQ(after.header.estimator.name, before.header.estimator.name);
+  EXPECT_EQ(after.header.test_count, before.header.test_count);
+  ASSERT_EQ(after.limits.size(), before.limits.size());
+  for (std::size_t i = 0; i < after.limits.size(); ++i) {
+    EXPECT_EQ(after.limits[i].limit.describe(), before.limits[i].limit.describe());
+    EXPECT_EQ(after.limits[i].passed, before.limits[i].passed);
+  }
+  // All the same but the hash of the (altered) campaign text.
+  json a = json::parse(toJson(after)), b = json::parse(toJson(before));
+  EXPECT_NE(a["run"]["config_sha256"], b["run"]["config_sha256"]);
+  a["run"].erase("config_sha256");
+  b["run"].erase("config_sha256");
+  EXPECT_EQ(a, b);
+  // A run of an older bench (no settings) falls back on its campaign, which must then read.
+  ASSERT_EQ(sqlite3_exec(h, "UPDATE runs SET settings_text = NULL", nullptr, nullptr, nullptr),
+            SQLITE_OK);
+  sqlite3_close(h);
+  try {
+    loadTestReport(db, 1);
+    FAIL();
+  } catch (const InputError& e) {
+    EXPECT_EQ(e.field(), "runs.config_text") << e.what();
+    EXPECT_NE(std::string(e.what()).find("no longer reads"), std::string::npos) << e.what();
+  }
 }
 
 TEST(Reports, EveryNewRunHasItsOwnVersion4Uuid) {

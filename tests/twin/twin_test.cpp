@@ -108,7 +108,8 @@ duration_s = 60000
   c.air_pressure_exponent = 0.0;
   c.max_duration_s = 1e6;
   const auto m = ThermalModel::paperTable3();
-  estimator::DobT4Estimator est(m, estimator::EstimatorSettings{}, c.sample_period_s);
+  estimator::DobT4Estimator est(m, estimator::EstimatorSettings{}, c.sample_period_s,
+                                estimator::SensorVariant::kPhysical, "physical");
   double last = 0.0, air = 0.0;
   runTwin(p, m, c, [&](const TwinSample& s) {
     last = est.step(s.heater_w, s.node_c);
