@@ -9,7 +9,7 @@ add_library(tvac_cli cli/cli.cpp)
 target_include_directories(tvac_cli PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(tvac_cli PUBLIC tvac_common PRIVATE CLI11::CLI11 tvac_options)
 
-add_library(tvac_simulate simulators.cpp)
+add_library(tvac_simulate start_simulators.cpp)
 target_include_directories(tvac_simulate PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(tvac_simulate PUBLIC tvac_bench tvac_sim PRIVATE tvac_options)
 

@@ -5,7 +5,7 @@
 
 #include "apps/cli/cli.h"
 #include "apps/lab_link.h"
-#include "apps/simulators.h"
+#include "apps/start_simulators.h"
 #include "gui/main_window.h"
 #include "version.h"
 

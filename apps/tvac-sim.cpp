@@ -23,7 +23,9 @@ void declare(Options& o) {
   o.option("dir", "DIR", "where the device links go (default /tmp/tvac-sim)");
   o.option("speed", "N", "simulated seconds per real second (default 1)");
   o.option("seed", "N", "random seed of noise, model mismatch and faults (default 1)");
-  o.option("chamber", "DRIVER", "the chamber simulated: watlow-f4t (default; f4t) or espec");
+  o.option(
+      "chamber", "DRIVER",
+      "the chamber simulated: " + tvac::sim::simulatorList("chamber") + " (default watlow-f4t)");
   o.option("payload-rate", "HZ", "telemetry frames per simulated second (default 1)");
   o.option("mismatch", "M", "true payload off the model by up to +-M per parameter (default 0.2)");
   o.option("model", "FILE", "thermal model (default builtin:table3)");
@@ -41,15 +43,13 @@ int run(const Options& args) {
   o.world.twin.seed = static_cast<std::uint64_t>(seed);
   o.world.twin.mismatch =
       args.number("mismatch", o.world.twin.mismatch, tvac::Range{0.0, 1.0, "", false, true});
-  // The chamber's driver name ("f4t" is short for watlow-f4t).
-  auto chamber = args.value("chamber", "watlow-f4t");
-  if (chamber == "f4t") chamber = "watlow-f4t";
+  // The chamber's driver name (or its short name, "f4t").
   try {
-    (void)tvac::sim::findSimulator(chamber, "chamber");
+    o.drivers["chamber"] =
+        tvac::sim::findSimulator(args.value("chamber", "watlow-f4t"), "chamber").driver;
   } catch (const std::invalid_argument& e) {
     args.fail(std::string("--chamber: ") + e.what());
   }
-  o.drivers["chamber"] = chamber;
   o.payload_rate_hz = args.number("payload-rate", 1.0, tvac::Range{0.0, 1000.0, "Hz", true});
   if (auto f = args.value("faults")) o.faults = tvac::sim::loadFaultFile(*f);
   for (const auto& spec : args.values("fault")) {
@@ -107,10 +107,10 @@ int main(int argc, char** argv) {
       {{{},
         "",
         "Simulates the bench's instruments, each on a pseudo-terminal at a stable path, over one\n"
-        "shared physical model: the chamber (Watlow F4T Modbus RTU, or Espec ASCII), the Pfeiffer\n"
-        "TPG gauge, the Fluke 1529 reference thermometer and the payload's telemetry. The\n"
-        "chamber's air and pressure follow the set points it receives; the payload reacts\n"
-        "physically.",
+        "shared physical model: the chamber, the gauge, the reference thermometer and the\n"
+        "payload, each speaking the wire protocol of the instrument it stands in for (--chamber\n"
+        "lists the chambers). The chamber's air and pressure follow the set points it receives;\n"
+        "the payload reacts physically.",
         declare,
         run}}};
   return tvac::cli::runProgram(program, argc, argv);

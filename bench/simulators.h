@@ -1,7 +1,7 @@
 #pragma once
 /// Simulated instruments for a campaign, as a program starts them: the bench itself never starts
 /// any (it does not link the simulators); a program that offers --simulate passes a
-/// StartSimulators (apps/simulators.h) and the bench points every instrument at their links.
+/// StartSimulators (apps/start_simulators.h) and the bench points every instrument at their links.
 
 #include <cstdint>
 #include <functional>

@@ -17,7 +17,7 @@
 #include <fstream>
 #include <memory>
 
-#include "apps/simulators.h"
+#include "apps/start_simulators.h"
 #include "gui/lab_page.h"
 #include "gui/run_page.h"
 #include "gui/time_chart.h"

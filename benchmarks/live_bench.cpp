@@ -22,7 +22,7 @@
 #include <thread>
 
 #include "apps/lab_link.h"
-#include "apps/simulators.h"
+#include "apps/start_simulators.h"
 #include "bench/campaign_run.h"
 #include "bench/sequencer.h"
 #include "campaign/campaign.h"

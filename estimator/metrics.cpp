@@ -5,6 +5,8 @@
 #include <stdexcept>
 #include <string>
 
+#include "common/check.h"
+
 namespace tvac::estimator {
 
 void ErrorAccumulator::add(double reference_c, double estimate_c) {
@@ -122,10 +124,9 @@ const MetricDef* findMetric(std::string_view name) {
 }
 
 void registerMetric(const MetricDef& def) {
-  if (findMetric(def.name) || !def.value) {
-    throw std::invalid_argument("metric '" + std::string(def.name) +
-                                "' is already in the table, or has no value function");
-  }
+  TVAC_CHECK(
+      !findMetric(def.name) && def.value,
+      "metric '" + std::string(def.name) + "' is already in the table, or has no value function");
   table().push_back(def);
 }
 

@@ -36,7 +36,7 @@ class InstrumentsPage : public QWidget {
   void connectInstruments();
   void disconnectInstruments();
   QTableWidget* table() const { return table_; }
-  /// How this program starts simulators (tvac-bench-gui: apps/simulators.h).
+  /// How this program starts simulators (tvac-bench-gui: apps/start_simulators.h).
   void setSimulatorStarter(bench::StartSimulators start) { start_simulators_ = std::move(start); }
 
  signals:

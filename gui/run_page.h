@@ -31,7 +31,7 @@ class RunPage : public QWidget {
   /// The campaign file to run and whether to start the simulators.
   void setCampaign(const QString& path, bool valid);
   void setSimulate(bool on) { simulate_ = on; }
-  /// How this program starts simulators (tvac-bench-gui: apps/simulators.h).
+  /// How this program starts simulators (tvac-bench-gui: apps/start_simulators.h).
   void setSimulatorStarter(bench::StartSimulators start) { start_simulators_ = std::move(start); }
   /// How this program links a run to the lab (a campaign's [lab], docs/lab.md); empty: it does not.
   void setObserverMaker(decltype(bench::RunOptions::make_observer) make) {
@@ -70,6 +70,12 @@ class RunPage : public QWidget {
   void finished(int code);
 
  private:
+  // The constructor's parts.
+  void setUpControls();
+  void setUpCharts();
+  void setUpTables();
+  void layOut();
+  void connectWorker();
   void onProgress(const bench::Progress& p);
   void onEvent(const bench::RunEvent& e);
   void onFinished(int code, const QString& message);

@@ -71,11 +71,16 @@ struct SimInfo {
   std::string driver;  ///< "watlow-f4t", as drivers/registry.cpp names the real one
   std::string device;  ///< chamber, gauge, reference or payload
   std::unique_ptr<DeviceSim> (*make)(World& world, const SimOptions& options);
+  std::string plays;  ///< what it speaks, for help: "Watlow F4T, Modbus RTU"
+  std::string alias;  ///< a short name tvac-sim takes too ("f4t"); may be empty
 };
 
 const std::vector<SimInfo>& registeredSimulators();
-/// The simulator of that driver for that device; throws std::invalid_argument listing them.
+/// The simulator of that driver (or its alias) for that device; throws std::invalid_argument
+/// listing the ones there are.
 const SimInfo& findSimulator(const std::string& driver, const std::string& device);
+/// The simulators of a device for help: "watlow-f4t (f4t; Watlow F4T, Modbus RTU), espec (...)".
+std::string simulatorList(const std::string& device);
 
 // The simulators themselves (each file's own).
 std::unique_ptr<DeviceSim> makeF4tSim(World& world, const SimOptions& options);

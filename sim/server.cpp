@@ -374,6 +374,112 @@ void SimServer::emit(Endpoint& e, std::string bytes, std::string_view request, d
   e.out.push_back({realNow_s() + hold_ms / 1000.0, std::move(bytes)});
 }
 
+void SimServer::serveTelemetry(double now) {
+  // Telemetry is sampled at its own instant: the world moves on to each frame's time (not past
+  // it) before the frame is made. At a high speed one pass of the loop spans several frames,
+  // and readings taken at the end of the pass would be late by up to that much (at the heater's
+  // 2 K/s, 0.3 s late is 0.6 K).
+  for (int frames = 0; frames < 4096; ++frames) {
+    Endpoint* next = nullptr;
+    double due = now;
+    for (auto& ep : endpoints_) {
+      const double d = ep->device->nextDue();
+      if (!ep->hung && d <= due) {
+        due = d;
+        next = ep.get();
+      }
+    }
+    if (!next) break;
+    world_.advanceTo(due);
+    emit(*next, next->device->poll(due), {}, due);
+  }
+}
+
+void SimServer::applyTimedFaults(Endpoint& e, double now) {
+  if (e.fault.stuck_at_s >= 0.0 && now >= e.fault.stuck_at_s) {
+    const bool over = e.fault.stuck_for_s > 0.0 && now >= e.fault.stuck_at_s + e.fault.stuck_for_s;
+    e.device->setStuck(!over, static_cast<int>(e.fault.stuck_sensor));
+  }
+  if (e.name == "payload" && e.fault.heater_fail_at_s >= 0.0 && now >= e.fault.heater_fail_at_s)
+    world_.setHeaterFailed(true);
+  if (!e.profile_done && e.fault.profile_at_s >= 0.0 && now >= e.fault.profile_at_s) {
+    e.profile_done = true;
+    e.device->startStoredProfile(now);
+  }
+  if (!e.spiked && e.fault.spike_at_s >= 0.0 && now >= e.fault.spike_at_s) {
+    e.spiked = true;
+    e.device->setSpike(static_cast<int>(e.fault.spike_sensor), e.fault.spike_c);
+  }
+  if (!e.power_cycled && e.fault.power_cycle_at_s >= 0.0 && now >= e.fault.power_cycle_at_s) {
+    e.power_cycled = true;
+    e.out.clear();  // what the device had not sent yet dies with it
+    e.device->powerCycle(now);
+  }
+  if (!e.hung && !e.hangup_done && e.fault.hangup_at_s >= 0.0 && now >= e.fault.hangup_at_s) {
+    closePty(e);
+    e.hung = true;
+  }
+  if (e.hung && now >= e.fault.hangup_at_s + e.fault.hangup_for_s) {
+    openPty(e);
+    e.hung = false;
+    e.hangup_done = true;
+    e.device->onReconnect(now);
+  }
+}
+
+void SimServer::flushOutput(Endpoint& e) {
+  const double real = realNow_s();
+  while (!e.out.empty() && e.out.front().due_real_s <= real) {
+    auto& p = e.out.front();
+    const ssize_t n = ::write(e.master, p.bytes.data(), p.bytes.size());
+    if (n < 0) {
+      // Nobody reads (the pty buffer is full): like a serial line, let old output go rather
+      // than hold it forever: the newest 63 replies or frames stay, and the first, which may be
+      // half written (tearing it would put a corrupt frame on the line).
+      if (e.out.size() > 64) e.out.erase(e.out.begin() + 1, e.out.end() - 63);
+      return;
+    }
+    if (static_cast<std::size_t>(n) < p.bytes.size()) {
+      p.bytes.erase(0, static_cast<std::size_t>(n));
+      return;
+    }
+    e.out.pop_front();
+  }
+}
+
+void SimServer::serveRequests(bool behind) {
+  // Kept between passes (no allocation per pass).
+  auto& fds = poll_fds_;
+  auto& owners = poll_owners_;
+  fds.assign(1, {wake_[0], POLLIN, 0});
+  owners.assign(1, nullptr);
+  double next_due = realNow_s() + 0.01;
+  for (auto& ep : endpoints_) {
+    if (ep->hung) continue;
+    fds.push_back({ep->master, POLLIN, 0});
+    owners.push_back(ep.get());
+    if (!ep->out.empty()) next_due = std::min(next_due, ep->out.front().due_real_s);
+  }
+  const int wait_ms = behind ? 0 : std::max(0, static_cast<int>((next_due - realNow_s()) * 1000.0));
+  if (::poll(fds.data(), fds.size(), wait_ms) <= 0) return;
+  const double t = o_.manual_clock ? simTime() : std::min(simTime(), world_.now_s() + kMaxPass_s);
+  world_.advanceTo(t);
+  for (std::size_t i = 0; i < fds.size(); ++i) {
+    if (!(fds[i].revents & POLLIN)) continue;
+    if (!owners[i]) {  // woken by setTime(): drain the pipe, go round again
+      char sink[64];
+      while (::read(wake_[0], sink, sizeof sink) > 0) {
+      }
+      continue;
+    }
+    char buf[1024];
+    const ssize_t n = ::read(fds[i].fd, buf, sizeof buf);
+    if (n <= 0) continue;
+    const std::string_view request(buf, static_cast<std::size_t>(n));
+    emit(*owners[i], owners[i]->device->onBytes(request, t), request, t);
+  }
+}
+
 void SimServer::run(const std::atomic<bool>& stop) {
   if (!started_) start();
   struct Stopped {  // however run() ends, a lockstep waiter is told
@@ -386,8 +492,6 @@ void SimServer::run(const std::atomic<bool>& stop) {
       s.served_cv_.notify_all();
     }
   } stopped{*this};
-  std::vector<pollfd> fds;
-  std::vector<Endpoint*> owners;
   while (!stop.load()) {
     // On the real clock one pass moves the world on by at most kMaxPass_s: a machine that cannot
     // integrate as fast as the clock asks falls behind (measured) instead of never coming back to
@@ -395,113 +499,21 @@ void SimServer::run(const std::atomic<bool>& stop) {
     const double asked = simTime();
     const double now = o_.manual_clock ? asked : std::min(asked, world_.now_s() + kMaxPass_s);
     if (asked > now) behind_s_.store(asked - now);
-    // Telemetry is sampled at its own instant: the world moves on to each frame's time (not past
-    // it) before the frame is made. At a high speed one pass of this loop spans several frames,
-    // and readings taken at the end of the pass would be late by up to that much (at the heater's
-    // 2 K/s, 0.3 s late is 0.6 K).
-    for (int frames = 0; frames < 4096; ++frames) {
-      Endpoint* next = nullptr;
-      double due = now;
-      for (auto& ep : endpoints_) {
-        const double d = ep->device->nextDue();
-        if (!ep->hung && d <= due) {
-          due = d;
-          next = ep.get();
-        }
-      }
-      if (!next) break;
-      world_.advanceTo(due);
-      emit(*next, next->device->poll(due), {}, due);
-    }
+    serveTelemetry(now);
     world_.advanceTo(now);
     for (auto& ep : endpoints_) {
-      Endpoint& e = *ep;
-      if (e.fault.stuck_at_s >= 0.0 && now >= e.fault.stuck_at_s) {
-        const bool over =
-            e.fault.stuck_for_s > 0.0 && now >= e.fault.stuck_at_s + e.fault.stuck_for_s;
-        e.device->setStuck(!over, static_cast<int>(e.fault.stuck_sensor));
-      }
-      if (e.name == "payload" && e.fault.heater_fail_at_s >= 0.0 && now >= e.fault.heater_fail_at_s)
-        world_.setHeaterFailed(true);
-      if (!e.profile_done && e.fault.profile_at_s >= 0.0 && now >= e.fault.profile_at_s) {
-        e.profile_done = true;
-        e.device->startStoredProfile(now);
-      }
-      if (!e.spiked && e.fault.spike_at_s >= 0.0 && now >= e.fault.spike_at_s) {
-        e.spiked = true;
-        e.device->setSpike(static_cast<int>(e.fault.spike_sensor), e.fault.spike_c);
-      }
-      if (!e.power_cycled && e.fault.power_cycle_at_s >= 0.0 && now >= e.fault.power_cycle_at_s) {
-        e.power_cycled = true;
-        e.out.clear();  // what the device had not sent yet dies with it
-        e.device->powerCycle(now);
-      }
-      if (!e.hung && !e.hangup_done && e.fault.hangup_at_s >= 0.0 && now >= e.fault.hangup_at_s) {
-        closePty(e);
-        e.hung = true;
-      }
-      if (e.hung && now >= e.fault.hangup_at_s + e.fault.hangup_for_s) {
-        openPty(e);
-        e.hung = false;
-        e.hangup_done = true;
-        e.device->onReconnect(now);
-      }
-      if (e.hung) continue;
-      emit(e, e.device->poll(now), {}, now);
-      const double real = realNow_s();
-      while (!e.out.empty() && e.out.front().due_real_s <= real) {
-        auto& p = e.out.front();
-        const ssize_t n = ::write(e.master, p.bytes.data(), p.bytes.size());
-        if (n < 0) {
-          // Nobody reads (the pty buffer is full): like a serial line, let old output go
-          // rather than hold it forever: the newest 63 replies or frames stay, and the first,
-          // which may be half written (tearing it would put a corrupt frame on the line).
-          if (e.out.size() > 64) e.out.erase(e.out.begin() + 1, e.out.end() - 63);
-          break;
-        }
-        if (static_cast<std::size_t>(n) < p.bytes.size()) {
-          p.bytes.erase(0, static_cast<std::size_t>(n));
-          break;
-        }
-        e.out.pop_front();
-      }
+      applyTimedFaults(*ep, now);
+      if (ep->hung) continue;
+      emit(*ep, ep->device->poll(now), {}, now);
+      flushOutput(*ep);
     }
     {
       std::lock_guard lock(served_mutex_);  // so that a waiter cannot miss the notification
       served_s_.store(now);
     }
     served_cv_.notify_all();
-    fds.clear();
-    owners.clear();
-    fds.push_back({wake_[0], POLLIN, 0});
-    owners.push_back(nullptr);
-    double next_due = realNow_s() + 0.01;
-    for (auto& ep : endpoints_) {
-      if (ep->hung) continue;
-      fds.push_back({ep->master, POLLIN, 0});
-      owners.push_back(ep.get());
-      if (!ep->out.empty()) next_due = std::min(next_due, ep->out.front().due_real_s);
-    }
     // Behind the clock: no waiting, straight on with the next pass.
-    const int wait_ms =
-        asked > now ? 0 : std::max(0, static_cast<int>((next_due - realNow_s()) * 1000.0));
-    if (::poll(fds.data(), fds.size(), wait_ms) <= 0) continue;
-    const double t = o_.manual_clock ? simTime() : std::min(simTime(), world_.now_s() + kMaxPass_s);
-    world_.advanceTo(t);
-    for (std::size_t i = 0; i < fds.size(); ++i) {
-      if (!(fds[i].revents & POLLIN)) continue;
-      if (!owners[i]) {  // woken by setTime(): drain the pipe, go round again
-        char sink[64];
-        while (::read(wake_[0], sink, sizeof sink) > 0) {
-        }
-        continue;
-      }
-      char buf[1024];
-      const ssize_t n = ::read(fds[i].fd, buf, sizeof buf);
-      if (n <= 0) continue;
-      const std::string_view request(buf, static_cast<std::size_t>(n));
-      emit(*owners[i], owners[i]->device->onBytes(request, t), request, t);
-    }
+    serveRequests(asked > now);
   }
 }
 

@@ -5,6 +5,8 @@
 /// Thread contract: run() owns the World and the devices; other threads only talk to the
 /// instruments over their pseudo-terminals (and may set the stop flag).
 
+#include <poll.h>
+
 #include <atomic>
 #include <condition_variable>
 #include <map>
@@ -117,6 +119,17 @@ class SimServer {
   void openPty(Endpoint& e);
   void closePty(Endpoint& e);
   void emit(Endpoint& e, std::string bytes, std::string_view request, double now);
+  /// Telemetry frames due by `now`, each at its own instant.
+  void serveTelemetry(double now);
+  /// The faults timed to start or end by `now` (stuck, heater, profile, spike, power, hang-up).
+  void applyTimedFaults(Endpoint& e, double now);
+  /// What is due on the line by now, as much as the pty takes.
+  void flushOutput(Endpoint& e);
+  /// Waits for requests (or the next output due, or setTime) and answers them; `behind`: no
+  /// waiting.
+  void serveRequests(bool behind);
+  std::vector<pollfd> poll_fds_;
+  std::vector<Endpoint*> poll_owners_;
 
   SimOptions o_;
   World world_;

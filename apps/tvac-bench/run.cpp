@@ -6,7 +6,7 @@
 #include <iostream>
 
 #include "apps/lab_link.h"
-#include "apps/simulators.h"
+#include "apps/start_simulators.h"
 #include "apps/tvac-bench/shared.h"
 #include "bench/campaign_run.h"
 #include "reports/report_writer.h"

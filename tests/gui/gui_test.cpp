@@ -24,7 +24,7 @@
 #include <filesystem>
 #include <fstream>
 
-#include "apps/simulators.h"
+#include "apps/start_simulators.h"
 #include "gui/bench_worker.h"
 #include "gui/campaign_page.h"
 #include "gui/instruments_page.h"

@@ -1,4 +1,4 @@
-#include "apps/simulators.h"
+#include "apps/start_simulators.h"
 
 #include <fcntl.h>
 #include <signal.h>
