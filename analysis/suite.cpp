@@ -510,7 +510,7 @@ double flightRmse(const SuiteFlight& flight, const estimator::ThermalModel& mode
   const auto series = runEstimator(
       settings.name, settings, model, truth,
       []() -> const SuiteCalibrated& {
-        throw std::invalid_argument("flightRmse scores a live estimator on its model");
+        TVAC_CHECK(false, "flightRmse scores a live estimator on its model");
       },
       flight.period_s, flight.samples);
   ScenarioScore sc;

@@ -60,6 +60,17 @@ ReviewPage::ReviewPage(QWidget* parent)
           new TimeChart("T4: reference, recorded estimate, rerun, raw T3", "°C", "pressure (kPa)")),
       nodes_(new TimeChart("Payload T0-T3 and heater", "°C", "heater (W)")),
       player_(new QTimer(this)) {
+  setUpControls();
+  setUpMetricsTable();
+  setUpCharts();
+  layOut();
+  connectControls();
+  rerun_button_->setEnabled(false);
+  report_button_->setEnabled(false);
+  play_button_->setEnabled(false);
+}
+
+void ReviewPage::setUpControls() {
   for (const auto& kind : estimator::estimatorKinds()) {
     if (kind.live) estimator_->addItem(QString::fromStdString(std::string(kind.name)));
   }
@@ -72,6 +83,9 @@ ReviewPage::ReviewPage(QWidget* parent)
   init_->addItems({"measured", "zero"});
   play_speed_->addItems({"1x", "10x", "60x", "600x"});
   play_speed_->setCurrentIndex(2);
+}
+
+void ReviewPage::setUpMetricsTable() {
   // The compact metrics of the table (estimator/metrics.h), then the sample count.
   QStringList header{"estimate"};
   for (const auto& def : estimator::metricTable()) {
@@ -87,7 +101,9 @@ ReviewPage::ReviewPage(QWidget* parent)
   metrics_->horizontalHeader()->setSectionResizeMode(QHeaderView::Stretch);
   metrics_->setMaximumHeight(110);
   readout_->setTextInteractionFlags(Qt::TextSelectableByMouse);
+}
 
+void ReviewPage::setUpCharts() {
   chart_->addSeries("T4 reference", QColor(20, 20, 20));
   chart_->addSeries("recorded estimate", QColor(214, 39, 40));
   chart_->addSeries("rerun estimate", QColor(44, 160, 44));
@@ -102,7 +118,9 @@ ReviewPage::ReviewPage(QWidget* parent)
     nodes_->setWindow(t0, t1);
     nodes_->redraw();
   });
+}
 
+void ReviewPage::layOut() {
   auto* top = new QHBoxLayout;
   top->addWidget(open_);
   top->addWidget(new QLabel("Run:"));
@@ -127,7 +145,9 @@ ReviewPage::ReviewPage(QWidget* parent)
   layout->addLayout(timeline);
   layout->addWidget(readout_);
   layout->addWidget(metrics_);
+}
 
+void ReviewPage::connectControls() {
   connect(open_, &QPushButton::clicked, this, [this] {
     const QString path = QFileDialog::getOpenFileName(this, "Open a campaign record", db_,
                                                       "Campaign records (*.db);;All files (*)");
@@ -159,9 +179,6 @@ ReviewPage::ReviewPage(QWidget* parent)
     if (it == series_.t.end()) return play(false);
     slider_->setValue(static_cast<int>(it - series_.t.begin()));
   });
-  rerun_button_->setEnabled(false);
-  report_button_->setEnabled(false);
-  play_button_->setEnabled(false);
 }
 
 ReviewPage::~ReviewPage() {

@@ -59,6 +59,12 @@ class ReviewPage : public QWidget {
   void message(const QString& text);
 
  private:
+  // The constructor's parts.
+  void setUpControls();
+  void setUpMetricsTable();
+  void setUpCharts();
+  void layOut();
+  void connectControls();
   void updateReadout();
   void setMetricsRow(int row, const QString& name, const estimator::ErrorMetrics& m);
 

@@ -78,6 +78,15 @@ RunPage::RunPage(QWidget* parent)
   confirm_ = [this](const QString& question) {
     return QMessageBox::question(this, "Abort the run?", question) == QMessageBox::Yes;
   };
+  setUpControls();
+  setUpCharts();
+  setUpTables();
+  layOut();
+  connectWorker();
+  updateButtons();
+}
+
+void RunPage::setUpControls() {
   start_->setToolTip("Start the campaign (Ctrl+R)");
   pause_->setToolTip("Pause or resume: set points and the profile timer hold (Ctrl+P)");
   abort_->setToolTip("Abort to the safe state (Ctrl+Shift+A)");
@@ -98,7 +107,9 @@ RunPage::RunPage(QWidget* parent)
     speed_->setMinimum(index == 1 ? std::max(1.0, bench::kSpeedRange.min) : 0.0);
     if (index == 1 && speed_->value() < 1.0) speed_->setValue(100.0);
   });
+}
 
+void RunPage::setUpCharts() {
   t4_->addSeries("T4 reference", QColor(20, 20, 20));
   t4_->addSeries("T4 estimate", QColor(214, 39, 40));
   t4_->addSeries("raw T3", QColor(31, 119, 180));
@@ -108,7 +119,9 @@ RunPage::RunPage(QWidget* parent)
   for (int i = 0; i < 4; ++i) nodes_->addSeries(node_names[i], node_colours[i]);
   pressure_->addSeries("gauge", QColor(127, 127, 127));
   heater_->addSeries("heater", QColor(23, 190, 207));
+}
 
+void RunPage::setUpTables() {
   limits_->setHorizontalHeaderLabels({"acceptance limit", "so far", "result"});
   limits_->horizontalHeader()->setStretchLastSection(true);
   limits_->horizontalHeader()->setSectionResizeMode(0, QHeaderView::ResizeToContents);
@@ -120,7 +133,9 @@ RunPage::RunPage(QWidget* parent)
   events_->setEditTriggers(QAbstractItemView::NoEditTriggers);
   log_->setReadOnly(true);
   log_->setMaximumBlockCount(2000);
+}
 
+void RunPage::layOut() {
   auto* controls = new QHBoxLayout;
   controls->addWidget(start_);
   controls->addWidget(pause_);
@@ -165,7 +180,9 @@ RunPage::RunPage(QWidget* parent)
   layout->addLayout(controls);
   layout->addLayout(status);
   layout->addWidget(split, 1);
+}
 
+void RunPage::connectWorker() {
   connect(start_, &QPushButton::clicked, this, &RunPage::start);
   connect(pause_, &QPushButton::clicked, this, &RunPage::togglePause);
   connect(abort_, &QPushButton::clicked, this, &RunPage::abort);
@@ -182,7 +199,6 @@ RunPage::RunPage(QWidget* parent)
     for (auto* c : {t4_, nodes_, pressure_, heater_}) c->redraw();
   });
   redraw_->start();
-  updateButtons();
 }
 
 void RunPage::setCampaign(const QString& path, bool valid) {

@@ -270,49 +270,47 @@ SyncResult LabDatabase::sync(const std::string& record_path, const std::string& 
   return res;
 }
 
-void LabDatabase::syncRun(const record::RecordReader& reader, const record::CampaignInfo& campaign,
-                          const record::RunSummary& run, const std::string& bench,
-                          SyncResult& res) {
-  pqxx::work w(*conn_);
-  w.exec("SET LOCAL search_path TO tvac");
-  auto it = marks_.find(run.uuid);
-  if (it == marks_.end()) {
-    // First time on this connection: the campaign, model and run rows if the lab lacks them,
-    // and how far the lab's copy goes.
-    w.exec_params(
-        "INSERT INTO campaigns (uuid, bench, name, operator, payload_serial, chamber, notes, "
-        "file_text, created_utc) VALUES ($1,$2,$3,$4,$5,$6,$7,$8,$9) ON CONFLICT DO NOTHING",
-        campaign.uuid, bench, campaign.name, campaign.operator_name, campaign.payload_serial,
-        campaign.chamber, campaign.notes, campaign.file_text, campaign.created_utc);
-    const auto head = reader.run(run.id, record::RecordReader::header());
-    w.exec_params(
-        "INSERT INTO models (sha256, text) VALUES (encode(sha256(convert_to($1, 'UTF8')), "
-        "'hex'), $1) ON CONFLICT DO NOTHING",
-        head.model_text);
-    const auto inserted = w.exec_params(
-        "INSERT INTO runs (uuid, campaign_uuid, bench, local_id, test_index, profile, "
-        "profile_spec, profile_text, started_utc, config_text, model_sha256, software_version, "
-        "settings_text) VALUES ($1,$2,$3,$4,$5,$6,$7,$8,$9,$10,encode(sha256(convert_to($11, "
-        "'UTF8')), 'hex'),$12,$13) ON CONFLICT DO NOTHING",
-        run.uuid, campaign.uuid, bench, run.id, run.test_index, run.profile, run.profile_spec,
-        head.profile_text, run.started_utc, head.config_text, head.model_text,
-        head.software_version, head.settings_text);
-    if (inserted.affected_rows() > 0) ++res.runs_new;
-    const auto have = w.exec_params(
-        "SELECT (SELECT count(*) FROM samples WHERE run_uuid = $1), (SELECT count(*) FROM "
-        "readings WHERE run_uuid = $1), (SELECT count(*) FROM events WHERE run_uuid = $1), "
-        "(SELECT count(*) FROM estimates WHERE run_uuid = $1), (SELECT count(*) FROM run_states "
-        "WHERE run_uuid = $1), (SELECT state FROM run_states WHERE run_uuid = $1 ORDER BY "
-        "position DESC LIMIT 1), (SELECT count(*) FROM metric_values WHERE run_uuid = $1)",
-        run.uuid)[0];
-    Mark m;
-    for (int k = 0; k < 4; ++k) m.rows[k] = have[k].as<std::int64_t>();
-    m.states = have[4].as<int>();
-    m.state = text(have[5]);
-    m.metrics = have[6].as<std::int64_t>() > 0;
-    it = marks_.emplace(run.uuid, m).first;
-  }
-  Mark m = it->second;  // written back only once the transaction commits
+LabDatabase::Mark LabDatabase::firstSync(pqxx::transaction_base& w,
+                                         const record::RecordReader& reader,
+                                         const record::CampaignInfo& campaign,
+                                         const record::RunSummary& run, const std::string& bench,
+                                         SyncResult& res) {
+  w.exec_params(
+      "INSERT INTO campaigns (uuid, bench, name, operator, payload_serial, chamber, notes, "
+      "file_text, created_utc) VALUES ($1,$2,$3,$4,$5,$6,$7,$8,$9) ON CONFLICT DO NOTHING",
+      campaign.uuid, bench, campaign.name, campaign.operator_name, campaign.payload_serial,
+      campaign.chamber, campaign.notes, campaign.file_text, campaign.created_utc);
+  const auto head = reader.run(run.id, record::RecordReader::header());
+  w.exec_params(
+      "INSERT INTO models (sha256, text) VALUES (encode(sha256(convert_to($1, 'UTF8')), "
+      "'hex'), $1) ON CONFLICT DO NOTHING",
+      head.model_text);
+  const auto inserted = w.exec_params(
+      "INSERT INTO runs (uuid, campaign_uuid, bench, local_id, test_index, profile, "
+      "profile_spec, profile_text, started_utc, config_text, model_sha256, software_version, "
+      "settings_text) VALUES ($1,$2,$3,$4,$5,$6,$7,$8,$9,$10,encode(sha256(convert_to($11, "
+      "'UTF8')), 'hex'),$12,$13) ON CONFLICT DO NOTHING",
+      run.uuid, campaign.uuid, bench, run.id, run.test_index, run.profile, run.profile_spec,
+      head.profile_text, run.started_utc, head.config_text, head.model_text, head.software_version,
+      head.settings_text);
+  if (inserted.affected_rows() > 0) ++res.runs_new;
+  const auto have = w.exec_params(
+      "SELECT (SELECT count(*) FROM samples WHERE run_uuid = $1), (SELECT count(*) FROM "
+      "readings WHERE run_uuid = $1), (SELECT count(*) FROM events WHERE run_uuid = $1), "
+      "(SELECT count(*) FROM estimates WHERE run_uuid = $1), (SELECT count(*) FROM run_states "
+      "WHERE run_uuid = $1), (SELECT state FROM run_states WHERE run_uuid = $1 ORDER BY "
+      "position DESC LIMIT 1), (SELECT count(*) FROM metric_values WHERE run_uuid = $1)",
+      run.uuid)[0];
+  Mark m;
+  for (int k = 0; k < 4; ++k) m.rows[k] = have[k].as<std::int64_t>();
+  m.states = have[4].as<int>();
+  m.state = text(have[5]);
+  m.metrics = have[6].as<std::int64_t>() > 0;
+  return m;
+}
+
+void LabDatabase::copyRows(pqxx::transaction_base& w, const record::RecordReader& reader,
+                           const record::RunSummary& run, Mark& m, SyncResult& res) {
   // From where the lab's copy ends: the k-th row the first time, after the last row copied since.
   auto from = [&](int k) {
     return m.rowid[k] > 0 ? record::RecordReader::RowsFrom{0, m.rowid[k]}
@@ -376,6 +374,47 @@ void LabDatabase::syncRun(const record::RecordReader& reader, const record::Camp
     out.complete();
     res.estimates += n - before;
   }
+}
+
+void LabDatabase::copyClosing(pqxx::transaction_base& w, const record::RecordReader& reader,
+                              const record::RunSummary& run) {
+  const auto rec = reader.run(run.id, record::RunParts{false, false, false, true, true});
+  for (const auto& metrics : rec.metrics) {
+    for (const auto& [metric, value] : metrics.values) {
+      w.exec_params(
+          "INSERT INTO metric_values (run_uuid, scope, series, metric, value) VALUES "
+          "($1,$2,$3,$4,NULLIF($5, '')::double precision)",
+          run.uuid, metrics.scope, metrics.series, metric, numParam(value));
+    }
+  }
+  int position = 0;
+  for (const auto& l : rec.limits) {
+    w.exec_params(
+        "INSERT INTO limits (run_uuid, position, description, metric, scope, segment, min, "
+        "max, value, passed) VALUES ($1,$2,$3,$4,$5,$6,NULLIF($7, '')::double precision,"
+        "NULLIF($8, '')::double precision,NULLIF($9, '')::double precision,$10)",
+        run.uuid, position++, l.description, l.metric, l.scope, l.segment,
+        l.min ? numParam(*l.min) : std::string(), l.max ? numParam(*l.max) : std::string(),
+        numParam(l.value), l.passed);
+  }
+  for (const auto& [name, value] : rec.counts) {
+    w.exec_params(
+        "INSERT INTO run_counts (run_uuid, name, value) VALUES ($1,$2,NULLIF($3, '')::double "
+        "precision)",
+        run.uuid, name, numParam(value));
+  }
+}
+
+void LabDatabase::syncRun(const record::RecordReader& reader, const record::CampaignInfo& campaign,
+                          const record::RunSummary& run, const std::string& bench,
+                          SyncResult& res) {
+  pqxx::work w(*conn_);
+  w.exec("SET LOCAL search_path TO tvac");
+  auto it = marks_.find(run.uuid);
+  if (it == marks_.end())
+    it = marks_.emplace(run.uuid, firstSync(w, reader, campaign, run, bench, res)).first;
+  Mark m = it->second;  // written back only once the transaction commits
+  copyRows(w, reader, run, m, res);
   if (run.recorded_state != m.state) {
     w.exec_params(
         "INSERT INTO run_states (run_uuid, position, state, reason, ended_utc) VALUES "
@@ -387,31 +426,7 @@ void LabDatabase::syncRun(const record::RecordReader& reader, const record::Camp
   // A closed run's metrics and limits, once.
   const bool closed = run.recorded_state != "running";
   if (closed && !m.metrics) {
-    const auto rec = reader.run(run.id, record::RunParts{false, false, false, true, true});
-    for (const auto& metrics : rec.metrics) {
-      for (const auto& [metric, value] : metrics.values) {
-        w.exec_params(
-            "INSERT INTO metric_values (run_uuid, scope, series, metric, value) VALUES "
-            "($1,$2,$3,$4,NULLIF($5, '')::double precision)",
-            run.uuid, metrics.scope, metrics.series, metric, numParam(value));
-      }
-    }
-    int position = 0;
-    for (const auto& l : rec.limits) {
-      w.exec_params(
-          "INSERT INTO limits (run_uuid, position, description, metric, scope, segment, min, "
-          "max, value, passed) VALUES ($1,$2,$3,$4,$5,$6,NULLIF($7, '')::double precision,"
-          "NULLIF($8, '')::double precision,NULLIF($9, '')::double precision,$10)",
-          run.uuid, position++, l.description, l.metric, l.scope, l.segment,
-          l.min ? numParam(*l.min) : std::string(), l.max ? numParam(*l.max) : std::string(),
-          numParam(l.value), l.passed);
-    }
-    for (const auto& [name, value] : rec.counts) {
-      w.exec_params(
-          "INSERT INTO run_counts (run_uuid, name, value) VALUES ($1,$2,NULLIF($3, '')::double "
-          "precision)",
-          run.uuid, name, numParam(value));
-    }
+    copyClosing(w, reader, run);
     m.metrics = true;
   }
   w.commit();

@@ -21,6 +21,9 @@
 namespace tvac::record {
 class RecordReader;
 }
+namespace pqxx {
+class transaction_base;
+}
 
 namespace tvac::lab {
 
@@ -118,6 +121,17 @@ class LabDatabase {
   std::map<std::string, Mark> marks_;
   void syncRun(const record::RecordReader& reader, const record::CampaignInfo& campaign,
                const record::RunSummary& run, const std::string& bench, SyncResult& res);
+  /// A run first seen on this connection: its campaign, model and run rows if the lab lacks
+  /// them, and how far the lab's copy goes.
+  static Mark firstSync(pqxx::transaction_base& w, const record::RecordReader& reader,
+                        const record::CampaignInfo& campaign, const record::RunSummary& run,
+                        const std::string& bench, SyncResult& res);
+  /// The rows the lab lacks, each table by COPY from where its copy ends.
+  static void copyRows(pqxx::transaction_base& w, const record::RecordReader& reader,
+                       const record::RunSummary& run, Mark& m, SyncResult& res);
+  /// A closed run's metrics, limits and counts.
+  static void copyClosing(pqxx::transaction_base& w, const record::RecordReader& reader,
+                          const record::RunSummary& run);
   std::string where_, user_;
 };
 

@@ -86,35 +86,9 @@ std::vector<bool> numericColumns(std::size_t columns) {
   return numeric;
 }
 
-}  // namespace
-
-std::string formatNumber(double v, int decimals) {
-  if (!std::isfinite(v)) return "-";
-  char buf[64];
-  std::snprintf(buf, sizeof buf, "%.*f", decimals, v);
-  std::string s = buf;
-  if (s.starts_with("-") && s.find_first_not_of("-0.") == std::string::npos) s.erase(0, 1);
-  return s;
-}
-
-Document testDocument(const TestReport& r) {
+/// The run's facts: what, where, with what, and whether the live metrics agree.
+void addRunFacts(Document& d, const TestReport& r, const std::string& test) {
   const auto& h = r.header;
-  Document d;
-  const std::string test =
-      "test " + std::to_string(h.test_index + 1) + " of " + std::to_string(h.test_count);
-  d.title = "Acceptance report: " + h.campaign + ", " + test + " (" + h.test_name + ")";
-  d.footer = h.campaign + " · " + h.test_name + " · run " + std::to_string(h.run_id);
-  d.creator = h.software_version;
-  // A chamber left without its confirmed safe state is what a reader must see first.
-  if (const auto it = h.counts.find("safe_state_confirmed");
-      it != h.counts.end() && it->second == 0.0) {
-    d.blocks.push_back(Banner{"SAFE STATE NOT CONFIRMED",
-                              "the run needed the chamber's safe state and the chamber never "
-                              "confirmed it after every retry: check the chamber (" +
-                                  h.reason + ")",
-                              Mark::kFail});
-  }
-  d.blocks.push_back(Heading{d.title, 1});
   d.blocks.push_back(KeyValues{{
       {"Campaign", h.campaign},
       {"Test", test + ": " + h.test_name + " (" + h.profile_spec + ")"},
@@ -143,8 +117,10 @@ Document testDocument(const TestReport& r) {
            : (r.recorded_metrics == "absent" ? "not recorded (the run did not close)"
                                              : "DIFFER from this recomputation: check the record")},
   }});
-  d.blocks.push_back(Banner{upper(verdictName(r.verdict)), r.verdict_reason, markOf(r.verdict)});
+}
 
+/// The acceptance limits as judged.
+void addLimits(Document& d, const TestReport& r) {
   d.blocks.push_back(Heading{"Acceptance limits", 2});
   if (r.limits.empty()) {
     d.blocks.push_back(Paragraph{"The campaign sets no acceptance limits."});
@@ -159,7 +135,11 @@ Document testDocument(const TestReport& r) {
     }
     d.blocks.push_back(t);
   }
+}
 
+/// Table 5's metrics, whole test and settled.
+void addMetrics(Document& d, const TestReport& r) {
+  const auto& h = r.header;
   d.blocks.push_back(Heading{"Error metrics, e = T4 reference - value (as Table 5)", 2});
   Table whole;
   whole.header = {"", "raw T3, whole", "estimate, whole", "raw T3, settled", "estimate, settled"};
@@ -169,56 +149,62 @@ Document testDocument(const TestReport& r) {
                   " s after the first reference reading. Slope and intercept: the least-squares "
                   "line value = slope * reference + intercept; R² its squared correlation.";
   d.blocks.push_back(whole);
+}
 
-  if (!r.segments.empty()) {
-    d.blocks.push_back(Heading{"Per segment", 2});
-    Table seg;
-    // Every shown metric of the table (estimator/metrics.h) after the sample count.
-    seg.header = {"segment", "series", "n"};
-    for (const auto& def : estimator::metricTable())
-      if (def.shown && def.name != "count") seg.header.emplace_back(def.label);
-    seg.numeric = numericColumns(seg.header.size());
-    seg.numeric[1] = false;
-    for (const auto& s : r.segments) {
-      for (int k = 0; k < 2; ++k) {
-        const auto& m = k == 0 ? s.raw : s.estimate;
-        std::vector<Cell> row{{k == 0 ? std::to_string(s.index + 1) + ". " + s.name : ""},
-                              {k == 0 ? "raw T3" : "estimate"},
-                              {std::to_string(m.count)}};
-        for (const auto& def : estimator::metricTable())
-          if (def.shown && def.name != "count")
-            row.push_back({formatNumber(def.value(m), def.decimals)});
-        seg.rows.push_back(std::move(row));
-      }
-    }
-    seg.caption =
-        "°C except R² and slope. A segment's R², slope and intercept say little when the "
-        "reference barely moves in it (a soak).";
-    d.blocks.push_back(seg);
-  }
-
-  if (r.comparison.size() > 1) {
-    d.blocks.push_back(Heading{"Estimators on this record", 2});
-    Table cmp;
-    // The compact metrics of the table, whole test and settled.
-    cmp.header = {"estimator", "how"};
-    for (const char* part : {"", " settled"})
+/// Every shown metric per segment, raw and estimate.
+void addSegments(Document& d, const TestReport& r) {
+  if (r.segments.empty()) return;
+  d.blocks.push_back(Heading{"Per segment", 2});
+  Table seg;
+  // Every shown metric of the table (estimator/metrics.h) after the sample count.
+  seg.header = {"segment", "series", "n"};
+  for (const auto& def : estimator::metricTable())
+    if (def.shown && def.name != "count") seg.header.emplace_back(def.label);
+  seg.numeric = numericColumns(seg.header.size());
+  seg.numeric[1] = false;
+  for (const auto& s : r.segments) {
+    for (int k = 0; k < 2; ++k) {
+      const auto& m = k == 0 ? s.raw : s.estimate;
+      std::vector<Cell> row{{k == 0 ? std::to_string(s.index + 1) + ". " + s.name : ""},
+                            {k == 0 ? "raw T3" : "estimate"},
+                            {std::to_string(m.count)}};
       for (const auto& def : estimator::metricTable())
-        if (def.compact) cmp.header.push_back(std::string(def.label) + part);
-    cmp.numeric = numericColumns(cmp.header.size());
-    cmp.numeric[1] = false;
-    for (const auto& c : r.comparison) {
-      std::vector<Cell> row{{c.estimator}, {c.mode}};
-      for (const auto* m : {&c.whole, &c.settled})
-        for (const auto& def : estimator::metricTable())
-          if (def.compact) row.push_back({formatNumber(def.value(*m), def.decimals)});
-      cmp.rows.push_back(std::move(row));
+        if (def.shown && def.name != "count")
+          row.push_back({formatNumber(def.value(m), def.decimals)});
+      seg.rows.push_back(std::move(row));
     }
-    cmp.caption = "°C. " + r.comparison_note + " The verdict judges the live estimate only.";
-    d.blocks.push_back(cmp);
   }
+  seg.caption =
+      "°C except R² and slope. A segment's R², slope and intercept say little when the "
+      "reference barely moves in it (a soak).";
+  d.blocks.push_back(seg);
+}
 
-  d.blocks.push_back(PageBreak{});
+/// The estimators re-computed on this record beside the live one.
+void addComparison(Document& d, const TestReport& r) {
+  if (r.comparison.size() <= 1) return;
+  d.blocks.push_back(Heading{"Estimators on this record", 2});
+  Table cmp;
+  // The compact metrics of the table, whole test and settled.
+  cmp.header = {"estimator", "how"};
+  for (const char* part : {"", " settled"})
+    for (const auto& def : estimator::metricTable())
+      if (def.compact) cmp.header.push_back(std::string(def.label) + part);
+  cmp.numeric = numericColumns(cmp.header.size());
+  cmp.numeric[1] = false;
+  for (const auto& c : r.comparison) {
+    std::vector<Cell> row{{c.estimator}, {c.mode}};
+    for (const auto* m : {&c.whole, &c.settled})
+      for (const auto& def : estimator::metricTable())
+        if (def.compact) row.push_back({formatNumber(def.value(*m), def.decimals)});
+    cmp.rows.push_back(std::move(row));
+  }
+  cmp.caption = "°C. " + r.comparison_note + " The verdict judges the live estimate only.";
+  d.blocks.push_back(cmp);
+}
+
+/// The paper's figures and the payload's own temperatures.
+void addPlots(Document& d, const TestReport& r) {
   d.blocks.push_back(Heading{"Plots", 2});
   const double t0 = r.first_t_s, t1 = r.last_t_s > r.first_t_s ? r.last_t_s : r.first_t_s + 1;
   d.blocks.push_back(TimePlot{"Reference, raw T3 and estimate (as Fig. 8)",
@@ -254,7 +240,10 @@ Document testDocument(const TestReport& r) {
                                {"T3 surface", &r.nodes[3], Colour::kBlue},
                                {"heater power", &r.heater, Colour::kTeal, true, true}},
                               r.events});
+}
 
+/// The events of the run.
+void addEvents(Document& d, const TestReport& r) {
   d.blocks.push_back(Heading{"Events", 2});
   Table ev;
   ev.header = {"t (s)", "kind", "message"};
@@ -269,6 +258,46 @@ Document testDocument(const TestReport& r) {
       "Time from the start of the run. On the plots: segment changes grey, alarms and "
       "faults red, operator actions orange.";
   d.blocks.push_back(ev);
+}
+
+}  // namespace
+
+std::string formatNumber(double v, int decimals) {
+  if (!std::isfinite(v)) return "-";
+  char buf[64];
+  std::snprintf(buf, sizeof buf, "%.*f", decimals, v);
+  std::string s = buf;
+  if (s.starts_with("-") && s.find_first_not_of("-0.") == std::string::npos) s.erase(0, 1);
+  return s;
+}
+
+Document testDocument(const TestReport& r) {
+  const auto& h = r.header;
+  Document d;
+  const std::string test =
+      "test " + std::to_string(h.test_index + 1) + " of " + std::to_string(h.test_count);
+  d.title = "Acceptance report: " + h.campaign + ", " + test + " (" + h.test_name + ")";
+  d.footer = h.campaign + " · " + h.test_name + " · run " + std::to_string(h.run_id);
+  d.creator = h.software_version;
+  // A chamber left without its confirmed safe state is what a reader must see first.
+  if (const auto it = h.counts.find("safe_state_confirmed");
+      it != h.counts.end() && it->second == 0.0) {
+    d.blocks.push_back(Banner{"SAFE STATE NOT CONFIRMED",
+                              "the run needed the chamber's safe state and the chamber never "
+                              "confirmed it after every retry: check the chamber (" +
+                                  h.reason + ")",
+                              Mark::kFail});
+  }
+  d.blocks.push_back(Heading{d.title, 1});
+  addRunFacts(d, r, test);
+  d.blocks.push_back(Banner{upper(verdictName(r.verdict)), r.verdict_reason, markOf(r.verdict)});
+  addLimits(d, r);
+  addMetrics(d, r);
+  addSegments(d, r);
+  addComparison(d, r);
+  d.blocks.push_back(PageBreak{});
+  addPlots(d, r);
+  addEvents(d, r);
   return d;
 }
 

@@ -255,25 +255,18 @@ std::string sha256Hex(const std::string& text) {
   return hex;
 }
 
-TestReport loadTestReport(const std::string& db_path, std::int64_t run_id,
-                          const ReportOptions& options) {
-  const record::RecordReader db(db_path);
-  auto parts = record::RecordReader::header();
-  parts.events = parts.metrics = parts.limits = true;  // the samples are streamed below
-  const auto rec = db.run(run_id, parts);
-  const RunRow row = readRun(rec, db_path);
-  const RunContext c = runContext(row, rec);
-  TestReport r;
-  r.header = row.header;
-  r.header.test_count = c.tests;
-  r.header.estimator = c.estimator;
-  r.header.model_name = c.model_name;
-  r.header.settle_s = c.settle_s;
-  const profiles::Profile* profile = c.profile ? &*c.profile : nullptr;
+namespace {
 
-  r.samples = static_cast<std::size_t>(rec.run.samples);
-  r.first_t_s = rec.run.first_t_s;
-  r.last_t_s = rec.run.last_t_s;
+/// The metrics of a report, accumulated as the live run did (the same accumulators, fed in the
+/// same order: the same numbers), the live estimate's, the raw T3's and each companion's.
+struct Accumulated {
+  estimator::TestMetrics raw, estimate;
+  std::map<std::string, estimator::TestMetrics> companions;
+};
+
+/// Streams the run's samples once into the plots' series, the scatter and the metrics.
+Accumulated streamSamples(const record::RecordReader& db, std::int64_t run_id, const RunContext& c,
+                          const ReportOptions& options, TestReport& r) {
   const double mean_period =
       r.samples > 1 ? (r.last_t_s - r.first_t_s) / static_cast<double>(r.samples - 1) : 1.0;
   const double gap_s = std::max(10.0 * mean_period, 1e-9);
@@ -282,7 +275,6 @@ TestReport loadTestReport(const std::string& db_path, std::int64_t run_id,
             err_raw = decimator(), err_est = decimator(), heater = decimator();
   std::vector<Decimator> nodes(4, decimator());
 
-  // The same accumulators, fed in the same order, as the live run: the same numbers.
   estimator::TestMetricsAccumulator raw_acc(c.settle_s), est_acc(c.settle_s);
   // The companions' estimates, one per sample in sample order (schema 4 on).
   const auto companions = db.companionEstimates(run_id);
@@ -330,76 +322,118 @@ TestReport loadTestReport(const std::string& db_path, std::int64_t run_id,
   r.error_estimate = err_est.finish();
   r.heater = heater.finish();
   for (std::size_t i = 0; i < 4; ++i) r.nodes[i] = nodes[i].finish();
+  Accumulated out{raw_acc.result(), est_acc.result(), {}};
+  for (const auto& [label, acc] : companion_acc) out.companions[label] = acc.result();
+  return out;
+}
 
-  const auto raw_m = raw_acc.result();
-  const auto est_m = est_acc.result();
-  r.raw_whole = raw_m.whole;
-  r.estimate_whole = est_m.whole;
-  r.raw_settled = raw_m.settled;
-  r.estimate_settled = est_m.settled;
-  std::map<std::string, estimator::ErrorMetrics> computed = {{"whole/raw", raw_m.whole},
-                                                             {"whole/estimate", est_m.whole},
-                                                             {"settled/raw", raw_m.settled},
-                                                             {"settled/estimate", est_m.settled}};
-  std::map<std::string, estimator::TestMetrics> companion_m;
-  for (const auto& [label, acc] : companion_acc) {
-    companion_m[label] = acc.result();
-    computed["whole/estimate:" + label] = companion_m[label].whole;
-    computed["settled/estimate:" + label] = companion_m[label].settled;
+/// The report's metric sets and segments; every set by its record key ("whole/raw",
+/// "segment:ascent/estimate", "settled/estimate:LABEL"), to hold against the recorded rows.
+std::map<std::string, estimator::ErrorMetrics> setMetrics(const Accumulated& m,
+                                                          const profiles::Profile* profile,
+                                                          TestReport& r) {
+  r.raw_whole = m.raw.whole;
+  r.estimate_whole = m.estimate.whole;
+  r.raw_settled = m.raw.settled;
+  r.estimate_settled = m.estimate.settled;
+  std::map<std::string, estimator::ErrorMetrics> computed = {
+      {"whole/raw", m.raw.whole},
+      {"whole/estimate", m.estimate.whole},
+      {"settled/raw", m.raw.settled},
+      {"settled/estimate", m.estimate.settled}};
+  for (const auto& [label, t] : m.companions) {
+    computed["whole/estimate:" + label] = t.whole;
+    computed["settled/estimate:" + label] = t.settled;
   }
-  for (const auto& [index, m] : est_m.per_segment) {
+  for (const auto& [index, e] : m.estimate.per_segment) {
     SegmentMetrics s;
     s.index = index;
     s.name = profile && index >= 0 && index < static_cast<int>(profile->segments.size())
                  ? profile->segments[static_cast<std::size_t>(index)].name
                  : "segment " + std::to_string(index + 1);
-    s.estimate = m;
-    s.raw = raw_m.per_segment.at(index);
+    s.estimate = e;
+    s.raw = m.raw.per_segment.at(index);
     computed["segment:" + s.name + "/raw"] = s.raw;
     computed["segment:" + s.name + "/estimate"] = s.estimate;
     r.segments.push_back(s);
   }
+  return computed;
+}
 
-  // The verdict as the run judged it when it closed (schema 3 on); a record from before that
-  // kept none, and its limits are judged again here from the recorded campaign.
-  if (rec.limits_recorded) {
-    r.limits_source = "recorded";
-    for (std::size_t i = 0; i < rec.limits.size(); ++i) {
-      const auto& l = rec.limits[i];
-      campaign::LimitResult lr;
-      // The estimator a limit judged: the recorded campaign's limit at the same position.
-      if (i < c.limits.size() && c.limits[i].metric == l.metric)
-        lr.limit.estimator = c.limits[i].estimator;
-      lr.limit.metric = l.metric;
-      lr.limit.scope = l.scope;
-      lr.limit.segment = l.segment;
-      lr.limit.min = l.min;
-      lr.limit.max = l.max;
-      lr.value = l.value;
-      lr.passed = l.passed;
-      r.limits.push_back(lr);
-    }
-  } else if (profile) {
-    r.limits_source = "judged again";
-    r.limits = campaign::evaluateLimits(c.limits, *profile, est_m, companion_m);
+/// The limits as the run judged them when it closed (schema 3 on).
+std::vector<campaign::LimitResult> recordedLimits(const record::RunRecord& rec,
+                                                  const RunContext& c) {
+  std::vector<campaign::LimitResult> out;
+  for (std::size_t i = 0; i < rec.limits.size(); ++i) {
+    const auto& l = rec.limits[i];
+    campaign::LimitResult lr;
+    // The estimator a limit judged: the run's limit at the same position.
+    if (i < c.limits.size() && c.limits[i].metric == l.metric)
+      lr.limit.estimator = c.limits[i].estimator;
+    lr.limit.metric = l.metric;
+    lr.limit.scope = l.scope;
+    lr.limit.segment = l.segment;
+    lr.limit.min = l.min;
+    lr.limit.max = l.max;
+    lr.value = l.value;
+    lr.passed = l.passed;
+    out.push_back(lr);
   }
-  r.verdict = judge(r.header.state, r.limits, r.verdict_reason);
+  return out;
+}
 
-  // The metrics the live run wrote, against this recomputation from the samples.
+/// The metrics the live run wrote against this recomputation: "equal", "differ" or "absent".
+std::string recordedMetricsAgree(const record::RunRecord& rec,
+                                 const std::map<std::string, estimator::ErrorMetrics>& computed) {
   std::size_t rows = 0, equal = 0;
   for (const auto& m : rec.metrics) {
     ++rows;
     auto it = computed.find(m.scope + "/" + m.series);
     if (it != computed.end() && sameMetrics(it->second, m.values)) ++equal;
   }
-  r.recorded_metrics = rows == 0 ? "absent" : (equal == rows ? "equal" : "differ");
+  return rows == 0 ? "absent" : (equal == rows ? "equal" : "differ");
+}
 
+}  // namespace
+
+TestReport loadTestReport(const std::string& db_path, std::int64_t run_id,
+                          const ReportOptions& options) {
+  const record::RecordReader db(db_path);
+  auto parts = record::RecordReader::header();
+  parts.events = parts.metrics = parts.limits = true;  // the samples are streamed below
+  const auto rec = db.run(run_id, parts);
+  const RunRow row = readRun(rec, db_path);
+  const RunContext c = runContext(row, rec);
+  TestReport r;
+  r.header = row.header;
+  r.header.test_count = c.tests;
+  r.header.estimator = c.estimator;
+  r.header.model_name = c.model_name;
+  r.header.settle_s = c.settle_s;
+  const profiles::Profile* profile = c.profile ? &*c.profile : nullptr;
+  r.samples = static_cast<std::size_t>(rec.run.samples);
+  r.first_t_s = rec.run.first_t_s;
+  r.last_t_s = rec.run.last_t_s;
+
+  const auto m = streamSamples(db, run_id, c, options, r);
+  const auto computed = setMetrics(m, profile, r);
+  // The verdict as the run judged it when it closed (schema 3 on); a record from before that
+  // kept none, and its limits are judged again here from the recorded campaign.
+  if (rec.limits_recorded) {
+    r.limits_source = "recorded";
+    r.limits = recordedLimits(rec, c);
+  } else if (profile) {
+    r.limits_source = "judged again";
+    r.limits = campaign::evaluateLimits(c.limits, *profile, m.estimate, m.companions);
+  }
+  r.verdict = judge(r.header.state, r.limits, r.verdict_reason);
+  r.recorded_metrics = recordedMetricsAgree(rec, computed);
   for (const auto& e : rec.events) r.events.push_back({e.t_s, e.kind, e.message});
 
   r.comparison.push_back({c.estimator.name, "live", r.estimate_whole, r.estimate_settled});
   // The companions, as they ran live beside it (recorded per sample).
-  for (const auto& [label, m] : companion_m)
-    r.comparison.push_back({label, "live", m.whole, m.settled});
+  for (const auto& [label, t] : m.companions)
+    r.comparison.push_back({label, "live", t.whole, t.settled});
   if (options.compare_estimators && r.samples > 1) compareEstimators(db, run_id, c, r);
   return r;
 }

@@ -348,14 +348,15 @@ double autocorrelationTime(const std::vector<IdentificationRun>& runs,
   return std::max(1.0, tau);
 }
 
-FormFit fitForm(AirLawForm form, const ThermalParameters& base,
-                const std::vector<IdentificationRun>& runs, const IdentificationOptions& options) {
-  FormFit out;
-  out.form = form;
+/// The parameters a fit of `form` searches, in order (logs of capacities and conductances, then
+/// the law's exponent and floor, then each run's initial offsets), at their starting values with
+/// their priors; returns the law the unfitted parts keep.
+AirLaw startParameters(FormFit& out, const ThermalParameters& base, std::size_t runs,
+                       const IdentificationOptions& options) {
   Layout& lay = out.lay;
   lay.n = static_cast<int>(base.capacity_j_per_k.size());
   lay.fit_n = options.fit_pressure_exponent;
-  lay.fit_floor = form == AirLawForm::kFloor;
+  lay.fit_floor = out.form == AirLawForm::kFloor;
   for (int i = 0; i < lay.n; ++i)
     for (int j = i + 1; j < lay.n; ++j)
       if (base.conductance_w_per_k(i, j) > 0.0) lay.pairs.push_back({i, j});
@@ -364,7 +365,6 @@ FormFit fitForm(AirLawForm form, const ThermalParameters& base,
   const double n_prior =
       options.fit_pressure_exponent ? start_law.exponent : options.pressure_exponent;
   const double f_prior = start_law.floor > 0.0 ? start_law.floor : options.floor_prior;
-  const AirLaw fixed{n_prior, lay.fit_floor ? f_prior : 0.0};
 
   auto& theta = out.theta;
   auto& est = out.estimates;
@@ -373,16 +373,16 @@ FormFit fitForm(AirLawForm form, const ThermalParameters& base,
     theta.push_back(std::log(value));
     est.push_back({std::move(name), value, 0.0, 0.0, s_log * value, "", {}});
   };
+  const auto& names = base.node_names;
   for (int i = 0; i < lay.n; ++i)
-    add("c " + base.node_names[static_cast<std::size_t>(i)] + " (J/K)", base.capacity_j_per_k[i]);
+    add("c " + names[static_cast<std::size_t>(i)] + " (J/K)", base.capacity_j_per_k[i]);
   for (const auto& [i, j] : lay.pairs) {
-    add("g " + base.node_names[static_cast<std::size_t>(i)] + "-" +
-            base.node_names[static_cast<std::size_t>(j)] + " (W/K)",
+    add("g " + names[static_cast<std::size_t>(i)] + "-" + names[static_cast<std::size_t>(j)] +
+            " (W/K)",
         base.conductance_w_per_k(i, j));
   }
   for (int i = 0; i < lay.n; ++i)
-    add("g4 " + base.node_names[static_cast<std::size_t>(i)] + " (W/K)",
-        base.air_conductance_w_per_k[i]);
+    add("g4 " + names[static_cast<std::size_t>(i)] + " (W/K)", base.air_conductance_w_per_k[i]);
   if (lay.fit_n) {
     theta.push_back(n_prior);
     est.push_back({"n (pressure exponent)", n_prior, 0.0, 0.0, options.exponent_prior_sd, "", {}});
@@ -394,28 +394,35 @@ FormFit fitForm(AirLawForm form, const ThermalParameters& base,
   // Each run's initial state: its first readings are noisy (0.1 K), and an error in the slow
   // modes (the payload's mean temperature decays with c3 / g34, over an hour) lasts the whole run;
   // left out, the fit bends the parameters to follow it. Fitted as offsets from the readings.
-  if (options.fit_initial_state) lay.initial_runs = static_cast<int>(runs.size());
+  if (options.fit_initial_state) lay.initial_runs = static_cast<int>(runs);
   theta.resize(static_cast<std::size_t>(lay.size()), 0.0);
+  return AirLaw{n_prior, lay.fit_floor ? f_prior : 0.0};
+}
 
-  auto* cost = new OutputError(lay, base, fixed, runs);
-  ceres::Problem problem;
-  problem.AddResidualBlock(cost, nullptr, theta.data());
-  {
-    std::vector<double> mean, sd;
-    for (int k = 0; k < lay.modelSize(); ++k) {
-      const double s = est[static_cast<std::size_t>(k)].prior_sd;
-      const bool logged = k < lay.logs();
-      if (!(s > 0.0)) continue;
-      mean.push_back(theta[static_cast<std::size_t>(k)]);
-      sd.push_back(logged ? s_log : s);
-    }
-    // The prior covers the first entries of theta in order, so every model parameter needs one
-    // (the bounds alone when prior_sd_log is 0: no prior block at all then).
-    if (static_cast<int>(mean.size()) == lay.modelSize()) {
-      problem.AddResidualBlock(new PriorResiduals(mean, sd, lay.size()), nullptr, theta.data());
-    }
+/// The prior on the model's parameters, when each has one (the bounds alone when prior_sd_log
+/// is 0: no prior block at all then).
+void addPrior(ceres::Problem& problem, FormFit& out, double s_log) {
+  const Layout& lay = out.lay;
+  std::vector<double> mean, sd;
+  for (int k = 0; k < lay.modelSize(); ++k) {
+    const double s = out.estimates[static_cast<std::size_t>(k)].prior_sd;
+    if (!(s > 0.0)) continue;
+    mean.push_back(out.theta[static_cast<std::size_t>(k)]);
+    sd.push_back(k < lay.logs() ? s_log : s);
   }
-  const double log_f = std::log(options.bound_factor);
+  // The prior covers the first entries of theta in order, so every model parameter needs one.
+  if (static_cast<int>(mean.size()) == lay.modelSize()) {
+    problem.AddResidualBlock(new PriorResiduals(mean, sd, lay.size()), nullptr, out.theta.data());
+  }
+}
+
+/// Each parameter's search interval: the logs within a factor of their start, the law's exponent
+/// and floor within their physical ranges, the initial offsets within a kelvin.
+std::vector<std::pair<double, double>> setBounds(ceres::Problem& problem, FormFit& out,
+                                                 double bound_factor) {
+  const Layout& lay = out.lay;
+  auto& theta = out.theta;
+  const double log_f = std::log(bound_factor);
   std::vector<std::pair<double, double>> bounds;
   for (int k = 0; k < lay.logs(); ++k)
     bounds.push_back(
@@ -427,20 +434,26 @@ FormFit fitForm(AirLawForm form, const ThermalParameters& base,
     problem.SetParameterLowerBound(theta.data(), k, bounds[static_cast<std::size_t>(k)].first);
     problem.SetParameterUpperBound(theta.data(), k, bounds[static_cast<std::size_t>(k)].second);
   }
+  return bounds;
+}
 
-  const auto m = static_cast<std::size_t>(cost->num_residuals());
-  out.residuals.assign(m, 0.0);
+/// Two passes: the data weighted as a sensor's 0.1 K first, then as noisy as the residuals say,
+/// widened by their autocorrelation time: the prior's weight against the data is only known
+/// after a fit.
+void solve(ceres::Problem& problem, OutputError& cost, FormFit& out,
+           const std::vector<IdentificationRun>& runs, const IdentificationOptions& options) {
   auto measure = [&] {
-    cost->setNoise(1.0);
-    cost->residualsAt(theta.data(), out.residuals.data());
+    cost.setNoise(1.0);
+    cost.residualsAt(out.theta.data(), out.residuals.data());
     double ss = 0.0;
     for (double v : out.residuals) ss += v * v;
     return ss;
   };
+  out.residuals.assign(static_cast<std::size_t>(cost.num_residuals()), 0.0);
   out.start_ss = measure();
   for (const auto& r : runs)
     for (const auto& y : r.node_c)
-      for (int i = 0; i < lay.n; ++i) out.count += std::isfinite(y[i]) ? 1 : 0;
+      for (int i = 0; i < out.lay.n; ++i) out.count += std::isfinite(y[i]) ? 1 : 0;
 
   ceres::Solver::Options so;
   so.linear_solver_type = ceres::DENSE_QR;
@@ -450,25 +463,29 @@ FormFit fitForm(AirLawForm form, const ThermalParameters& base,
   so.parameter_tolerance = 1e-10;
   so.minimizer_progress_to_stdout = false;
   so.logging_type = ceres::SILENT;
-  // Two passes: the data weighted as a sensor's 0.1 K first, then as noisy as the residuals say,
-  // widened by their autocorrelation time: the prior's weight against the data is only known
-  // after a fit.
   double noise = 0.1;
   for (int pass = 0; pass < 2; ++pass) {
-    cost->setNoise(noise);
+    cost.setNoise(noise);
     ceres::Solver::Summary summary;
     ceres::Solve(so, &problem, &summary);
     out.iterations += static_cast<int>(summary.iterations.size());
     out.report = summary.BriefReport();
     out.ss = measure();
-    out.tau = options.correlated_residuals ? autocorrelationTime(runs, out.residuals, lay.n) : 1.0;
+    out.tau =
+        options.correlated_residuals ? autocorrelationTime(runs, out.residuals, out.lay.n) : 1.0;
     const double rms = std::sqrt(out.ss / std::max<double>(1.0, static_cast<double>(out.count)));
     noise = std::max(1e-4, rms * std::sqrt(out.tau));
   }
   out.noise_sd = noise;  // what the second pass weighted the data with
+}
 
-  // The posterior covariance of theta: the data (weighted by 1 / noise) and the prior together.
-  cost->setNoise(out.noise_sd);
+/// The posterior covariance of theta (the data, weighted by 1 / noise, and the prior together)
+/// into each estimate's value, sd, flag and correlations.
+void readCovariance(ceres::Problem& problem, OutputError& cost, FormFit& out,
+                    const std::vector<std::pair<double, double>>& bounds) {
+  const Layout& lay = out.lay;
+  auto& theta = out.theta;
+  cost.setNoise(out.noise_sd);
   ceres::Covariance::Options co;
   co.algorithm_type = ceres::DENSE_SVD;
   co.null_space_rank = -1;
@@ -479,7 +496,7 @@ FormFit fitForm(AirLawForm form, const ThermalParameters& base,
       cov.Compute(blocks, &problem) && cov.GetCovarianceBlock(theta.data(), theta.data(), c.data());
   // Without a prior, the covariance is the data's alone, scaled by their noise (as before).
   for (int k = 0; k < lay.modelSize(); ++k) {
-    auto& e = est[static_cast<std::size_t>(k)];
+    auto& e = out.estimates[static_cast<std::size_t>(k)];
     const double th = theta[static_cast<std::size_t>(k)];
     const double var = have_cov ? c[static_cast<std::size_t>(k * lay.size() + k)] : NAN;
     const bool logged = k < lay.logs();
@@ -503,7 +520,21 @@ FormFit fitForm(AirLawForm form, const ThermalParameters& base,
       }
     }
   }
-  out.parameters = unpack(lay, base, theta.data(), fixed);
+}
+
+FormFit fitForm(AirLawForm form, const ThermalParameters& base,
+                const std::vector<IdentificationRun>& runs, const IdentificationOptions& options) {
+  FormFit out;
+  out.form = form;
+  const AirLaw fixed = startParameters(out, base, runs.size(), options);
+  auto* cost = new OutputError(out.lay, base, fixed, runs);
+  ceres::Problem problem;  // owns cost
+  problem.AddResidualBlock(cost, nullptr, out.theta.data());
+  addPrior(problem, out, options.prior_sd_log);
+  const auto bounds = setBounds(problem, out, options.bound_factor);
+  solve(problem, *cost, out, runs, options);
+  readCovariance(problem, *cost, out, bounds);
+  out.parameters = unpack(out.lay, base, out.theta.data(), fixed);
   return out;
 }
 
