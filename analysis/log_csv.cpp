@@ -123,7 +123,10 @@ void LogReader::readHeader(int nodes) {
                          "unsupported log format '" + body + "'; this version reads " + kLogFormat);
       }
       const auto colon = body.find(": ");
-      if (colon != std::string::npos) meta_[body.substr(0, colon)] = body.substr(colon + 2);
+      if (colon != std::string::npos) {
+        meta_[body.substr(0, colon)] = body.substr(colon + 2);
+        meta_lines_[body.substr(0, colon)] = line_;
+      }
       first = false;
       continue;
     }
@@ -155,6 +158,42 @@ void LogReader::readHeader(int nodes) {
   col_ref_ = find("T4_ref_c", "reference_c", true);
   col_p_ = find("p_kpa", "pressure_kpa", false);
   fields_.resize(columns_.size());
+  // As many node columns as the model has nodes: a 3-node model on a 4-node log would leave a
+  // sensor out without a word.
+  int node_columns = 0;
+  while (true) {
+    const auto name = "T" + std::to_string(node_columns) + "_c";
+    const auto alias = "t" + std::to_string(node_columns) + "_c";
+    if (std::find(columns_.begin(), columns_.end(), name) == columns_.end() &&
+        std::find(columns_.begin(), columns_.end(), alias) == columns_.end())
+      break;
+    ++node_columns;
+  }
+  if (node_columns != nodes) {
+    throw InputError(path, line_, "T" + std::to_string(std::min(nodes, node_columns)) + "_c",
+                     "the log has " + std::to_string(node_columns) + " node columns (T0_c..T" +
+                         std::to_string(node_columns - 1) + "_c) and the model " +
+                         std::to_string(nodes) + " nodes: give a model of " +
+                         std::to_string(node_columns) + " nodes (--model FILE)");
+  }
+  if (auto it = meta_.find("sample_period_s"); it != meta_.end()) {
+    double v = kMissing;
+    const auto& text = it->second;
+    const auto r = std::from_chars(text.data(), text.data() + text.size(), v);
+    if (r.ec != std::errc() || r.ptr != text.data() + text.size() || !std::isfinite(v) ||
+        !(v > 0.0)) {
+      throw InputError(path, metadataLine("sample_period_s"), "sample_period_s",
+                       "is '" + shown(text) +
+                           "': a sample period is a positive number of seconds (it is only a "
+                           "hint: delete the line and the rows' own times are used)");
+    }
+    meta_period_ = v;
+  }
+}
+
+int LogReader::metadataLine(const std::string& key) const {
+  const auto it = meta_lines_.find(key);
+  return it == meta_lines_.end() ? 0 : it->second;
 }
 
 LogReader::~LogReader() {
@@ -208,6 +247,16 @@ void LogReader::fail(const std::string& column, const std::string& message) cons
 }
 
 bool LogReader::next(LogRow& row) {
+  bool repeat = false;
+  while (readRow(row, repeat)) {
+    if (!repeat) return true;
+    ++repeated_;
+  }
+  return false;
+}
+
+bool LogReader::readRow(LogRow& row, bool& repeat) {
+  repeat = false;
   do {
     if (!readLine()) return false;
   } while (buf_.empty() || buf_[0] == '#');
@@ -245,11 +294,31 @@ bool LogReader::next(LogRow& row) {
   }
   row.t_s = fields_[col_t_];
   if (!std::isfinite(row.t_s)) fail(columns_[col_t_], "the time is missing: every row needs one");
-  if (have_time_ && !(row.t_s > last_t_s_)) {
-    fail(columns_[col_t_],
-         "time " + std::to_string(row.t_s) +
-             " s does not increase (the row before: " + std::to_string(last_t_s_) + " s)");
+  if (have_time_ && row.t_s <= last_t_s_ + kRepeatTolerance_s &&
+      row.t_s >= last_t_s_ - kRepeatTolerance_s) {
+    // The same row again (a logger's double write): dropped, counted. Otherwise two rows at one
+    // time: which is right cannot be told.
+    bool same = true;
+    for (std::size_t i = 0; i < fields_.size() && same; ++i) {
+      if (static_cast<int>(i) == col_t_) continue;
+      const double a = fields_[i], b = last_fields_[i];
+      same = a == b || (std::isnan(a) && std::isnan(b));
+    }
+    if (same) {
+      repeat = true;
+      return true;
+    }
+    fail(columns_[col_t_], "two different rows at " + std::to_string(row.t_s) +
+                               " s (this one and line " + std::to_string(last_line_) +
+                               "): which is right cannot be told; remove one");
   }
+  if (have_time_ && !(row.t_s > last_t_s_)) {
+    fail(columns_[col_t_], "time " + std::to_string(row.t_s) + " s goes back (line " +
+                               std::to_string(last_line_) + " has " + std::to_string(last_t_s_) +
+                               " s): rows must be in time order");
+  }
+  last_fields_ = fields_;
+  last_line_ = line_;
   have_time_ = true;
   last_t_s_ = row.t_s;
   row.segment = 0;

@@ -8,6 +8,7 @@
 #include <functional>
 #include <limits>
 #include <map>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -56,9 +57,14 @@ inline constexpr std::size_t kMaxLogLine = 64u << 10;
 inline constexpr int kMaxSegment = 10000;
 
 /// Streams a log. Throws InputError naming the file, line and column for anything malformed.
+/// Rows are taken as real loggers write them: time stamps need not lie on a grid and the period
+/// may change, but time must increase. A row that repeats the row before exactly (every value,
+/// its time within kRepeatTolerance_s) is a logger's double write: dropped and counted. Two
+/// different rows at one time, or time going back, are refused naming the line.
 class LogReader {
  public:
-  /// `nodes` is how many T<i>_c columns the estimator needs.
+  /// `nodes` is how many T<i>_c columns the estimator needs: the log must have exactly that many
+  /// (a model of another node count is refused, naming the columns).
   LogReader(const std::string& path, int nodes);
   /// A log already open (a pipe, memory through fmemopen): the reader owns and closes `file`;
   /// `name` stands for it in messages.
@@ -73,10 +79,21 @@ class LogReader {
   bool next(LogRow& row);
   int line() const { return line_; }
   const std::string& path() const { return path_; }
+  /// Rows dropped as exact repeats of the row before.
+  std::size_t repeatedRows() const { return repeated_; }
+  /// The metadata's sample_period_s, checked (a positive number, InputError naming the field
+  /// otherwise); none when the log has no such line.
+  std::optional<double> metadataPeriod() const { return meta_period_; }
+  /// The line of a metadata key (for messages), 0 if it has none.
+  int metadataLine(const std::string& key) const;
+
+  static constexpr double kRepeatTolerance_s = 1e-3;
 
  private:
   void readHeader(int nodes);
   bool readLine();
+  /// The next row, or whether it repeats the one before.
+  bool readRow(LogRow& row, bool& repeat);
   [[noreturn]] void fail(const std::string& column, const std::string& message) const;
   static constexpr double kMissing = std::numeric_limits<double>::quiet_NaN();
 
@@ -91,9 +108,13 @@ class LogReader {
   std::vector<std::string> columns_;
   int col_t_ = -1, col_segment_ = -1, col_heater_ = -1, col_ref_ = -1, col_p_ = -1;
   std::vector<int> col_nodes_;
-  std::vector<double> fields_;
+  std::vector<double> fields_, last_fields_;
   bool have_time_ = false;
   double last_t_s_ = 0.0;
+  int last_line_ = 0;
+  std::size_t repeated_ = 0;
+  std::optional<double> meta_period_;
+  std::map<std::string, int> meta_lines_;
 };
 
 }  // namespace tvac::analysis

@@ -1,5 +1,7 @@
 #include "analysis/replay.h"
 
+#include <algorithm>
+#include <array>
 #include <cerrno>
 #include <charconv>
 #include <cmath>
@@ -95,6 +97,130 @@ void SampleFeed::takeNothing() {
            : held_;
 }
 
+namespace {
+
+/// The series file of a replay (docs/formats.md, tvac-series/1): one row per scored sample.
+class SeriesFile {
+ public:
+  SeriesFile(const std::string& path, const std::string& log_path,
+             const estimator::EstimatorSettings& settings, const std::string& raw_node)
+      : path_(path) {
+    if (path.empty()) return;
+    file_ = std::fopen(path.c_str(), "wb");
+    if (!file_) {
+      throw InputError(path, 0, "",
+                       std::string("cannot create the series file: ") + std::strerror(errno));
+    }
+    std::fprintf(file_, "# tvac-series/1\n# log: %s\n# estimator: %s\n# gain_w_per_k_s: %s\n",
+                 log_path.c_str(), settings.name.c_str(),
+                 formatGain(settings.gain_w_per_k_s).c_str());
+    std::fprintf(file_, "t_s,segment,T4_ref_c,%s_c,T4_est_c,sd_c\n", raw_node.c_str());
+  }
+  ~SeriesFile() {
+    if (file_) std::fclose(file_);
+  }
+  SeriesFile(const SeriesFile&) = delete;
+  SeriesFile& operator=(const SeriesFile&) = delete;
+  void row(double t_s, int segment, double ref, double raw, double t4, double sd) {
+    if (file_) std::fprintf(file_, "%.3f,%d,%.4f,%.4f,%.4f,%.4f\n", t_s, segment, ref, raw, t4, sd);
+  }
+  void close() {
+    if (!file_) return;
+    const bool bad = std::ferror(file_) != 0;
+    const int rc = std::fclose(file_);
+    file_ = nullptr;
+    if (bad || rc != 0) throw InputError(path_, 0, "", "writing the series failed");
+  }
+
+ private:
+  std::string path_;
+  std::FILE* file_ = nullptr;
+};
+
+/// What the steps between rows say: their lengths' range, and the rows missing in gaps. A gap is
+/// a step of 1.9 or more times the typical step both before and after it (the median of four),
+/// so that neither jitter (a step up to 1.8 times the period at 40 %) nor a change of the period
+/// (the steps after it are as long) is taken for one; each step is judged four steps late.
+class StepWatch {
+ public:
+  void add(double dt, ReplayResult& r) {
+    r.min_step_s = count_ == 0 ? dt : std::min(r.min_step_s, dt);
+    r.max_step_s = std::max(r.max_step_s, dt);
+    ++count_;
+    window_[static_cast<std::size_t>(count_ % kWindow)] = dt;
+    // The step kHalf back has its kHalf followers now.
+    if (count_ > kHalf) judge(count_ - kHalf, r);
+  }
+  /// The last steps, with fewer followers.
+  void finish(ReplayResult& r) {
+    for (std::size_t k = count_ > kHalf ? count_ - kHalf + 1 : 1; k <= count_; ++k) judge(k, r);
+  }
+
+ private:
+  static constexpr std::size_t kHalf = 4, kWindow = 2 * kHalf + 1;
+  /// Step k is a gap when it is at least 1.9 times the longer of the typical steps (medians)
+  /// before it and after it.
+  void judge(std::size_t k, ReplayResult& r) const {
+    const double before = median(k > kHalf ? k - kHalf : 1, k - 1);
+    const double after = median(k + 1, std::min(count_, k + kHalf));
+    const double typical = std::max(before, after);
+    const double dt = window_[k % kWindow];
+    if (typical > 0.0 && dt >= 1.9 * typical)
+      r.missing_samples += static_cast<std::size_t>(std::lround(dt / typical)) - 1;
+  }
+  /// The median of steps [from, to] (0 for none).
+  double median(std::size_t from, std::size_t to) const {
+    if (from > to) return 0.0;
+    std::array<double, kHalf> steps{};
+    std::size_t n = 0;
+    for (std::size_t j = from; j <= to; ++j) steps[n++] = window_[j % kWindow];
+    std::nth_element(steps.begin(), steps.begin() + n / 2, steps.begin() + n);
+    return steps[n / 2];
+  }
+  std::array<double, kWindow> window_{};
+  std::size_t count_ = 0;  // steps seen; step k (from 1) is at window_[k % kWindow]
+};
+
+/// What the smoother keeps of a row to score it afterwards (not the row).
+struct ToScore {
+  double t_s;
+  int segment;
+  double reference_c, raw_c;
+};
+
+/// A log's whole-file checks, at its end: enough rows, every node measured at least once, the
+/// metadata's period not contradicted by the rows.
+void checkLog(const LogReader& reader, const ReplayResult& r, const std::vector<bool>& measured,
+              const estimator::ThermalModel& model) {
+  const auto& path = reader.path();
+  if (r.samples < 2) {
+    throw InputError(path, reader.line(), "",
+                     "the log has one sample: replay needs at least two (the estimator's first "
+                     "step is its second row)");
+  }
+  for (int i = 0; i < model.size(); ++i) {
+    if (measured[static_cast<std::size_t>(i)]) continue;
+    throw InputError(path, 0, "T" + std::to_string(i) + "_c",
+                     "has no value in the whole log (every row empty or nan): " +
+                         model.nodeName(i) + " was never measured");
+  }
+  const auto meta = reader.metadataPeriod();
+  if (meta && !r.period_forced && !(*meta >= 0.75 * r.min_step_s && *meta <= 1.25 * r.max_step_s)) {
+    char apart[64], buf[240];
+    if (r.max_step_s - r.min_step_s <= 1e-3 * r.max_step_s)
+      std::snprintf(apart, sizeof apart, "%.3g s", r.max_step_s);
+    else
+      std::snprintf(apart, sizeof apart, "%.3g-%.3g s", r.min_step_s, r.max_step_s);
+    std::snprintf(buf, sizeof buf,
+                  "says %g s, but the rows are %s apart: correct or delete the line (it is a "
+                  "hint, checked against the rows' own times, which are used)",
+                  *meta, apart);
+    throw InputError(path, reader.metadataLine("sample_period_s"), "sample_period_s", buf);
+  }
+}
+
+}  // namespace
+
 ReplayResult replayLog(const std::string& log_path, const estimator::ThermalModel& model,
                        const ReplayOptions& options) {
   const int n = model.size();
@@ -107,131 +233,82 @@ ReplayResult replayLog(const std::string& log_path, const estimator::ThermalMode
   if (meta.count("segments")) result.segment_names = parseSegmentNames(meta.at("segments"));
   const int raw = rawNode(model);
   result.raw_node = model.nodeName(raw);
+  SeriesFile series(options.series_path, log_path, options.estimator, result.raw_node);
 
-  std::FILE* series = nullptr;
-  if (!options.series_path.empty()) {
-    series = std::fopen(options.series_path.c_str(), "wb");
-    if (!series) {
-      throw InputError(options.series_path, 0, "",
-                       std::string("cannot create the series file: ") + std::strerror(errno));
-    }
-    std::fprintf(series, "# tvac-series/1\n# log: %s\n# estimator: %s\n# gain_w_per_k_s: %s\n",
-                 log_path.c_str(), options.estimator.name.c_str(),
-                 formatGain(options.estimator.gain_w_per_k_s).c_str());
-    std::fprintf(series, "t_s,segment,T4_ref_c,%s_c,T4_est_c\n", result.raw_node.c_str());
-  }
-  struct Closer {
-    std::FILE*& f;
-    ~Closer() {
-      if (f) std::fclose(f);
-    }
-  } closer{series};
-
-  estimator::TestMetricsAccumulator raw_acc(options.settle_s), est_acc(options.settle_s);
-  LogRow first, second, row;
-  if (!reader.next(first)) throw InputError(log_path, reader.line(), "", "the log has no samples");
+  LogRow row;
+  if (!reader.next(row)) throw InputError(log_path, reader.line(), "", "the log has no samples");
+  // The estimator's nominal period: forced, the metadata's hint, or the first step.
+  LogRow first = row;
   bool have_second = false;
-  double period = 0.0;
-  if (auto it = meta.find("sample_period_s"); it != meta.end()) {
-    std::from_chars(it->second.data(), it->second.data() + it->second.size(), period);
-  }
+  result.period_forced = options.period_s > 0.0;
+  double period = options.period_s;
+  if (!(period > 0.0)) period = reader.metadataPeriod().value_or(0.0);
   if (!(period > 0.0)) {
-    have_second = reader.next(second);
-    period = have_second ? second.t_s - first.t_s : 1.0;
-    if (!(period > 0.0)) {
-      throw InputError(log_path, reader.line(), "t_s",
-                       "time does not increase between the first two samples");
-    }
+    have_second = reader.next(row);
+    period = have_second ? row.t_s - first.t_s : 1.0;
   }
-  // An offline estimator (the fixed-interval smoother) needs the whole log, so the rows are kept
-  // and scored at the end (memory grows with the log, unlike the live estimators' flat replay).
+  result.period_s = period;
+  // An offline estimator (the fixed-interval smoother) needs the whole log: its inputs are kept,
+  // packed, and the rows scored at the end.
   const bool smooth = !estimator::estimatorKind(options.estimator.name).live;
   const auto est = smooth ? nullptr : estimator::makeEstimator(options.estimator, model, period);
-  std::vector<LogRow> kept;
-  std::vector<estimator::FilterInput> inputs;
-  result.period_s = period;
+  estimator::FilterInputs inputs(n);
+  std::vector<ToScore> kept;
 
+  estimator::TestMetricsAccumulator raw_acc(options.settle_s), est_acc(options.settle_s);
+  auto score = [&](double t_s, int segment, double ref, double raw_c, double t4, double sd) {
+    // A row with no reference (or an estimate not yet there) scores nothing.
+    if (!std::isfinite(ref)) return;
+    if (std::isfinite(raw_c)) raw_acc.add(t_s, segment, ref, raw_c);
+    if (std::isfinite(t4)) est_acc.add(t_s, segment, ref, t4);
+    series.row(t_s, segment, ref, raw_c, t4, sd);
+  };
   const bool takes_missing = smooth || (est && est->takesMissingReadings());
   SampleFeed feed(n, takes_missing);
+  std::vector<bool> measured(static_cast<std::size_t>(n), false);
+  StepWatch steps;
   double t_prev = first.t_s;
-  auto score = [&](const LogRow& r, double t4) {
-    // A row with no reference (or an estimate not yet there) scores nothing.
-    if (!std::isfinite(r.reference_c)) return;
-    if (std::isfinite(r.node_c[raw])) raw_acc.add(r.t_s, r.segment, r.reference_c, r.node_c[raw]);
-    if (std::isfinite(t4)) est_acc.add(r.t_s, r.segment, r.reference_c, t4);
-    if (series) {
-      std::fprintf(series, "%.3f,%d,%.4f,%.4f,%.4f\n", r.t_s, r.segment, r.reference_c,
-                   r.node_c[raw], t4);
-    }
-  };
-  auto flags = [&](double t_s) {
-    for (auto& f : est->takeFlags()) result.events.emplace_back(t_s, std::move(f));
-  };
   auto process = [&](const LogRow& r) {
-    long skipped = 0;
+    double dt = period;
     if (result.samples > 0) {
-      // Rows missing from the log (a gap of whole periods) are stepped through with nothing
-      // measured, as the live bench steps through missed frames.
-      const double dt = r.t_s - t_prev;
-      const double periods = dt / period;
-      const long whole = std::lround(periods);
-      if (!(dt > 0.0) || whole < 1 || std::abs(periods - static_cast<double>(whole)) > 0.01 ||
-          whole > 1000000) {
-        throw InputError(log_path, reader.line(), "t_s",
-                         "sample interval " + std::to_string(dt) + " s is not a whole number of " +
-                             "the log's " + std::to_string(period) +
-                             " s periods; the estimator needs evenly spaced samples");
-      }
-      skipped = whole - 1;
+      if (!result.period_forced) dt = r.t_s - t_prev;
+      steps.add(dt, result);
     }
     t_prev = r.t_s;
-    if (skipped > 0) {
-      result.missing_samples += static_cast<std::size_t>(skipped);
-      feed.takeNothing();
-      for (long k = 0; k < skipped; ++k) {
-        const double t_gap = r.t_s - static_cast<double>(skipped - k) * period;
-        if (smooth) {
-          LogRow gap = r;
-          gap.t_s = t_gap;
-          gap.reference_c = std::numeric_limits<double>::quiet_NaN();
-          kept.push_back(gap);
-          inputs.push_back({feed.heater(), feed.nodes(), std::numeric_limits<double>::quiet_NaN()});
-        } else {
-          (void)est->step(feed.heater(), feed.nodes(), std::numeric_limits<double>::quiet_NaN());
-          flags(t_gap);
-        }
-      }
+    for (int i = 0; i < n; ++i) {
+      if (std::isfinite(r.node_c[static_cast<std::size_t>(i)]))
+        measured[static_cast<std::size_t>(i)] = true;
     }
     if (feed.take(r.node_c.data(), r.heater_w)) ++result.missing_values;
     ++result.samples;
     if (smooth) {
-      kept.push_back(r);
-      inputs.push_back({feed.heater(), feed.nodes(), r.pressure_kpa});
+      inputs.push(dt, feed.heater(), feed.nodes().data(), r.pressure_kpa);
+      kept.push_back({r.t_s, r.segment, r.reference_c, r.node_c[raw]});
       return;
     }
-    score(r, est->step(feed.heater(), feed.nodes(), r.pressure_kpa));
-    flags(r.t_s);
+    const double t4 = est->stepAfter(dt, feed.heater(), feed.nodes(), r.pressure_kpa);
+    score(r.t_s, r.segment, r.reference_c, r.node_c[raw], t4, est->sd());
+    for (auto& f : est->takeFlags()) result.events.emplace_back(r.t_s, std::move(f));
   };
   process(first);
-  if (have_second) process(second);
+  if (have_second) process(row);
   while (reader.next(row)) process(row);
+  steps.finish(result);
+  result.repeated_rows = reader.repeatedRows();
+  checkLog(reader, result, measured, model);
   if (smooth) {
     std::vector<estimator::SampleFlag> noticed;
+    std::vector<double> sd;
     const auto t4 =
-        estimator::smoothT4(model, options.estimator.kalman, period, inputs, nullptr, &noticed);
-    for (std::size_t i = 0; i < kept.size(); ++i) score(kept[i], t4[i]);
+        estimator::smoothT4(model, options.estimator.kalman, period, inputs, &sd, &noticed);
+    for (std::size_t i = 0; i < kept.size(); ++i)
+      score(kept[i].t_s, kept[i].segment, kept[i].reference_c, kept[i].raw_c, t4[i], sd[i]);
     for (auto& f : noticed) result.events.emplace_back(kept[f.sample].t_s, std::move(f.text));
   }
-
   result.duration_s = t_prev - first.t_s;
   result.raw = raw_acc.result();
   result.estimate = est_acc.result();
-  if (series) {
-    const bool bad = std::ferror(series) != 0;
-    const int rc = std::fclose(series);
-    series = nullptr;
-    if (bad || rc != 0) throw InputError(options.series_path, 0, "", "writing the series failed");
-  }
+  series.close();
   return result;
 }
 

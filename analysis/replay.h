@@ -18,18 +18,24 @@ struct ReplayOptions {
   estimator::EstimatorSettings estimator;
   double settle_s = 300.0;  ///< "after settling" metrics skip the first settle_s seconds
   std::string series_path;  ///< if set, the estimate series is written there as CSV
+  /// 0 (auto): each step as long as the rows' time stamps are apart. Above 0: the rows are this
+  /// far apart whatever their stamps say (a log whose time column is not to be trusted).
+  double period_s = 0.0;
 };
 
 struct ReplayResult {
   std::string log_path;
   std::string test_name;  ///< from the log's metadata ("profile"), else the file name
   std::size_t samples = 0;
-  std::size_t missing_samples = 0;  ///< rows missing from the log (gaps of whole periods)
+  std::size_t repeated_rows = 0;    ///< rows that repeated the row before exactly: dropped
+  std::size_t missing_samples = 0;  ///< rows missing from the log (steps of 1.5 periods or more)
   std::size_t missing_values = 0;   ///< rows with a missing node temperature or heater power
+  double min_step_s = 0.0, max_step_s = 0.0;  ///< the shortest and longest step between rows
   /// What the estimator noticed (a stuck sensor, a failing heater, gated readings), each with
   /// the time of the sample it was noticed at: the record's estimator events, in replay.
   std::vector<std::pair<double, std::string>> events;
-  double period_s = 0.0;
+  double period_s = 0.0;  ///< the estimator's nominal period (the metadata's, or the first step)
+  bool period_forced = false;  ///< ReplayOptions::period_s: the stamps were not used
   double duration_s = 0.0;
   std::string raw_node;  ///< name of the node scored as the raw reading (the surface, T3)
   estimator::TestMetrics raw;
@@ -56,8 +62,11 @@ class SampleFeed {
   double heater_w_ = 0.0;
 };
 
-/// Streams the log through the estimator; memory stays flat in the log's length. Throws
-/// InputError for a malformed log (file, line, column) or unevenly spaced samples.
+/// Streams the log through the estimator, each row a step as long as it is after the one before
+/// (a jittered or a changing period, a gap: steps of other lengths); memory stays flat in the
+/// log's length (the smoother keeps a packed copy of the inputs). Throws InputError for a
+/// malformed log (file, line, column), a log of one row, a node column without any value, or a
+/// metadata sample_period_s that the rows contradict.
 ReplayResult replayLog(const std::string& log_path, const estimator::ThermalModel& model,
                        const ReplayOptions& options);
 

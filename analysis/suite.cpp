@@ -106,11 +106,11 @@ Series runEstimator(const std::string& name, const estimator::EstimatorSettings&
   }
   if (!estimator::estimatorKind(settings.name).live) {  // the smoother: the whole record at once
     SampleFeed feed(m->size(), true);
-    std::vector<estimator::FilterInput> inputs;
+    estimator::FilterInputs inputs(m->size());
     inputs.reserve(samples.size());
     for (const auto& s : samples) {
       feed.take(s.node_c.data(), s.heater_w);
-      inputs.push_back({feed.heater(), feed.nodes(), s.pressure_kpa});
+      inputs.push(period_s, feed.heater(), feed.nodes().data(), s.pressure_kpa);
     }
     std::vector<estimator::SampleFlag> flags;
     out.estimate = estimator::smoothT4(*m, settings.kalman, period_s, inputs, nullptr, &flags);

@@ -88,8 +88,18 @@ void printCampaignTable(std::ostream& out, const std::vector<ReplayResult>& test
 }
 
 void printTestTable(std::ostream& out, const ReplayResult& r, double settle_s) {
-  out << r.test_name << ": " << r.samples << " samples every " << fixedText(r.period_s, 3)
-      << " s over " << fixedText(r.duration_s, 0) << " s (" << r.log_path << ")\n";
+  // What was read and how its time was taken: "1800 rows, 36 repeated rows dropped, steps
+  // 0.70-1.31 s".
+  out << r.test_name << ": " << r.samples << " rows";
+  if (r.repeated_rows > 0) out << ", " << r.repeated_rows << " repeated rows dropped";
+  if (r.period_forced) {
+    out << ", every step taken as " << fixedText(r.period_s, 3) << " s (--period)";
+  } else if (r.max_step_s - r.min_step_s <= 1e-3 * r.max_step_s) {
+    out << ", every " << fixedText(r.max_step_s, 3) << " s";
+  } else {
+    out << ", steps " << fixedText(r.min_step_s, 2) << "-" << fixedText(r.max_step_s, 2) << " s";
+  }
+  out << ", over " << fixedText(r.duration_s, 0) << " s (" << r.log_path << ")\n";
   if (r.missing_samples > 0 || r.missing_values > 0) {
     out << "missing: " << r.missing_samples << " sample(s) not in the log, " << r.missing_values
         << " with a missing node temperature or heater power (estimated through, as live)\n";
@@ -139,8 +149,13 @@ std::string replayJson(const std::vector<ReplayResult>& tests,
     o << ",\"log\":";
     jsonString(o, t.log_path);
     o << ",\"samples\":" << t.samples << ",\"missing_samples\":" << t.missing_samples
-      << ",\"missing_values\":" << t.missing_values << ",\"period_s\":";
+      << ",\"missing_values\":" << t.missing_values << ",\"repeated_rows\":" << t.repeated_rows
+      << ",\"period_s\":";
     jsonNumber(o, t.period_s);
+    o << ",\"period_forced\":" << (t.period_forced ? "true" : "false") << ",\"min_step_s\":";
+    jsonNumber(o, t.min_step_s);
+    o << ",\"max_step_s\":";
+    jsonNumber(o, t.max_step_s);
     o << ",\"duration_s\":";
     jsonNumber(o, t.duration_s);
     o << ",\"raw_node\":";

@@ -80,11 +80,11 @@ DisturbanceObserver::DisturbanceObserver(const ThermalModel& model,
   b_ = sys.b;
   c_ = model.parameters().capacity_j_per_k;
 
-  const Eigen::MatrixXd f = observerMatrix(model, g);
-  Eigen::MatrixXd h = Eigen::MatrixXd::Zero(2 * n_, 1 + n_);
-  h.block(0, 0, n_, 1) = sys.b;
-  h.bottomRightCorner(n_, n_) = g.asDiagonal();
-  step_ = zeroOrderHold(f, h, period_s);
+  f_ = observerMatrix(model, g);
+  h_ = Eigen::MatrixXd::Zero(2 * n_, 1 + n_);
+  h_.block(0, 0, n_, 1) = sys.b;
+  h_.bottomRightCorner(n_, n_) = g.asDiagonal();
+  step_ = zeroOrderHold(f_, h_, period_s);
 
   const Eigen::MatrixXd phi = step_.leftCols(2 * n_);
   spectral_radius_ = phi.eigenvalues().cwiseAbs().maxCoeff();
@@ -96,7 +96,22 @@ DisturbanceObserver::DisturbanceObserver(const ThermalModel& model,
   d_hat_ = Eigen::VectorXd::Zero(n_);
 }
 
-void DisturbanceObserver::update(double heater_w, const Eigen::Ref<const Eigen::VectorXd>& y_c) {
+const Eigen::MatrixXd& DisturbanceObserver::stepOf(double dt_s) {
+  const long long us = std::llround(dt_s * 1e6);
+  if (us == std::llround(period_s_ * 1e6)) return step_;
+  for (std::size_t i = 0; i < other_steps_.size(); ++i) {
+    if (other_steps_[i].first != us) continue;
+    if (i > 0) std::swap(other_steps_[i], other_steps_[0]);  // the last one used first
+    return other_steps_[0].second;
+  }
+  if (other_steps_.size() >= 64) other_steps_.pop_back();
+  other_steps_.insert(other_steps_.begin(),
+                      {us, zeroOrderHold(f_, h_, static_cast<double>(us) * 1e-6)});
+  return other_steps_[0].second;
+}
+
+void DisturbanceObserver::updateAfter(double dt_s, double heater_w,
+                                      const Eigen::Ref<const Eigen::VectorXd>& y_c) {
   if (!initialised_) {
     if (initial_ == InitialState::kFirstMeasurement) {
       z_.head(n_) = y_c;
@@ -106,13 +121,16 @@ void DisturbanceObserver::update(double heater_w, const Eigen::Ref<const Eigen::
       z_.setZero();
     }
     initialised_ = true;
+  } else {
+    // From the sample before to this one, its heater power and measurement held.
+    if (!(dt_s > 0.0)) throw std::invalid_argument("observer step must be positive");
+    input_.head(2 * n_) = z_;
+    z_.noalias() = stepOf(dt_s) * input_;
   }
   x_hat_ = z_.head(n_);
   d_hat_ = z_.tail(n_);
-  input_.head(2 * n_) = z_;
   input_[2 * n_] = heater_w;
   input_.tail(n_) = y_c;
-  z_.noalias() = step_ * input_;
 }
 
 }  // namespace tvac::estimator

@@ -13,7 +13,10 @@
 /// G is diagonal (one gain per node, W/(K s)). Per node the homogeneous part behaves like
 /// lambda^2 - a_ii lambda + G_i / c_i = 0: lightly damped, and unstable in discrete time once
 /// sqrt(G_i / c_i) nears the Nyquist frequency; construction rejects a gain whose discretised
-/// observer is unstable. Pure: time enters only through the sample period.
+/// observer is unstable. Pure: time enters only through the steps' lengths. A step of another
+/// length than the period (a jittered or changed frame period, a gap) is discretised for its own
+/// length (the models cached by length, to the microsecond): Phi = exp(F dt) is stable for every
+/// dt once it is for one, since F's eigenvalues do not depend on it.
 
 #include <Eigen/Core>
 #include <optional>
@@ -39,10 +42,14 @@ class DisturbanceObserver {
   /// Forgets all samples; the next update() initialises the state again.
   void reset() { initialised_ = false; }
 
-  /// Takes sample k: heater power u[k] (held until the next sample) and measurement y[k].
-  /// Afterwards disturbance() is d̂[k] (from samples 0..k-1 and the initial state) and the state
-  /// has been propagated to k+1 internally.
-  void update(double heater_w, const Eigen::Ref<const Eigen::VectorXd>& y_c);
+  /// Takes sample k, a period after sample k-1: heater power u[k] (held until the next sample)
+  /// and measurement y[k]. Afterwards disturbance() is d̂[k] (from samples 0..k-1, each held
+  /// over its step, and the initial state).
+  void update(double heater_w, const Eigen::Ref<const Eigen::VectorXd>& y_c) {
+    updateAfter(period_s_, heater_w, y_c);
+  }
+  /// The same, `dt_s` after sample k-1 (ignored for the first sample).
+  void updateAfter(double dt_s, double heater_w, const Eigen::Ref<const Eigen::VectorXd>& y_c);
 
   /// d̂ at the last sample taken, W (heat into each node from the atmosphere).
   const Eigen::VectorXd& disturbance() const { return d_hat_; }
@@ -61,8 +68,12 @@ class DisturbanceObserver {
   Eigen::MatrixXd a_;      // continuous A (for initialisation)
   Eigen::VectorXd b_;      // continuous B
   Eigen::VectorXd c_;      // capacities (B_d^-1 = C)
-  Eigen::MatrixXd step_;   // [Phi Gamma_u Gamma_y], 2n x (3n + 1)
-  Eigen::VectorXd input_;  // [z; u; y]
+  Eigen::MatrixXd f_, h_;  // continuous: dz/dt = F z + H [u; y]
+  Eigen::MatrixXd step_;   // [Phi Gamma_u Gamma_y] for the period, 2n x (3n + 1)
+  /// Other step lengths' [Phi Gamma_u Gamma_y], by microseconds (the last one used first).
+  std::vector<std::pair<long long, Eigen::MatrixXd>> other_steps_;
+  const Eigen::MatrixXd& stepOf(double dt_s);
+  Eigen::VectorXd input_;  // [z; u; y] of the sample before
   Eigen::VectorXd z_;
   Eigen::VectorXd x_hat_;
   Eigen::VectorXd d_hat_;

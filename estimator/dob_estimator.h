@@ -23,6 +23,12 @@ class DobT4Estimator final : public Estimator {
     return sensor_.estimate(observer_.disturbance(), node_c);
   }
 
+  double stepAfter(double dt_s, double heater_w, const Eigen::Ref<const Eigen::VectorXd>& node_c,
+                   double /*pressure_kpa*/) override {
+    observer_.updateAfter(dt_s, heater_w, node_c);
+    return sensor_.estimate(observer_.disturbance(), node_c);
+  }
+
   void reset() override { observer_.reset(); }
   std::string name() const override { return name_; }
 

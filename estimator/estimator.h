@@ -71,11 +71,20 @@ class Estimator {
  public:
   virtual ~Estimator() = default;
 
-  /// One sample, evenly spaced at the period the estimator was built for: the heater power
-  /// (held until the next sample), the node temperatures (°C) and the chamber pressure (kPa;
-  /// NaN when unknown). Returns the T4 estimate for this sample, °C.
+  /// One sample, a period (the one the estimator was built for) after the one before: the
+  /// heater power (held until the next sample), the node temperatures (°C) and the chamber
+  /// pressure (kPa; NaN when unknown). Returns the T4 estimate for this sample, °C.
   virtual double step(double heater_w, const Eigen::Ref<const Eigen::VectorXd>& node_c,
                       double pressure_kpa) = 0;
+  /// The same, `dt_s` (> 0) after the sample before, whatever the period: the models are
+  /// continuous in time, so a jittered or a changing frame period, or a gap, is only a step of
+  /// another length (the first sample's dt is ignored).
+  virtual double stepAfter(double dt_s, double heater_w,
+                           const Eigen::Ref<const Eigen::VectorXd>& node_c,
+                           double pressure_kpa) = 0;
+  /// The standard deviation of the last estimate, K, where the estimator knows it (the Kalman
+  /// family); NaN otherwise.
+  virtual double sd() const { return std::numeric_limits<double>::quiet_NaN(); }
 
   /// Forgets every sample; the next step() starts over.
   virtual void reset() = 0;

@@ -6,6 +6,7 @@
 #include <cstdint>
 #include <limits>
 #include <stdexcept>
+#include <unordered_map>
 #include <unsupported/Eigen/MatrixFunctions>
 
 #include "estimator/settings.h"
@@ -13,451 +14,852 @@
 namespace tvac::estimator {
 namespace {
 
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 /// A reading is gated at most this many samples in a row: a garbled frame is one sample; a
 /// sensor that stays off its prediction is telling the filter something (a failing heater).
 constexpr int kGateRun = 2;
+/// The pressure factor's grid: models at f = kGrid^i, the nearest to f(p) (within 0.1 %).
+const double kLogGrid = std::log(1.002);
+/// Models kept per filter at most (each step length and pressure grid point a key).
+constexpr std::size_t kMaxModels = 2048;
+/// States up to which the filter runs on bounded-size matrices.
+constexpr int kSmall = 12;
+
+/// The storage a filter runs on: bounded (no heap, unrolled products) or dynamic.
+template <int Max>
+struct Types {
+  using Vec = Eigen::Matrix<double, Eigen::Dynamic, 1, 0, Max, 1>;
+  using Mat = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, Max, Max>;
+};
+
+std::string nodeText(const std::vector<std::string>& names, int i) {
+  return names[static_cast<std::size_t>(i)];
+}
+
+}  // namespace
+
+void FilterInputs::push(double dt_s, double heater_w, const double* node_c, double pressure_kpa) {
+  data_.push_back(dt_s);
+  data_.push_back(heater_w);
+  data_.push_back(pressure_kpa);
+  data_.insert(data_.end(), node_c, node_c + n_);
+}
+
+/// What every filter of one model and settings shares, whatever its storage.
+class KalmanT4Estimator::Impl {
+ public:
+  virtual ~Impl() = default;
+  virtual std::unique_ptr<Impl> clone() const = 0;
+  virtual void reset() = 0;
+  virtual void initialise(const Eigen::VectorXd& y) = 0;
+  virtual void predictOver(double dt_s, double heater_w, double pressure_kpa) = 0;
+  virtual void measure(const Eigen::VectorXd& y, double heater_w) = 0;
+  virtual bool updateOnly(const Eigen::VectorXd& y) = 0;
+  virtual double stepAfter(double dt_s, double heater_w, const Eigen::Ref<const Eigen::VectorXd>& y,
+                           double pressure_kpa) = 0;
+  virtual double t4() const = 0;
+  virtual double t4Variance() const = 0;
+  virtual Eigen::VectorXd state() const = 0;
+  virtual Eigen::MatrixXd covariance() const = 0;
+  virtual Eigen::VectorXd innovation() const = 0;
+  virtual Eigen::MatrixXd innovationCovariance() const = 0;
+  virtual Discrete discrete(double pressure_kpa, double dt_s) = 0;
+  virtual Eigen::MatrixXd transition(const Discrete& d, double heater_w) const = 0;
+  virtual Eigen::VectorXd inputTerm(const Discrete& d, double heater_w) const = 0;
+  virtual std::vector<double> smooth(const FilterInputs& in, std::vector<double>* sd_c,
+                                     std::vector<SampleFlag>* flags) = 0;
+  std::vector<std::string> takeFlags() {
+    std::vector<std::string> out;
+    out.swap(flags_);
+    return out;
+  }
+  bool started() const { return started_; }
+  std::size_t gated() const { return gated_total_; }
+  int eta() const { return eta_; }
+  const std::vector<double>& mu() const { return mu_; }
+  double period() const { return period_s_; }
+
+ protected:
+  Impl(const ThermalModel& model, const KalmanSettings& settings, double period_s)
+      : model_(model),
+        settings_(settings),
+        law_(model.parameters().air_law.value_or(AirLaw{settings.pressure_exponent, 0.0})),
+        period_s_(period_s),
+        n_(model.size()) {
+    m_ = n_ + 2 + static_cast<int>(settings.bias_nodes.size());
+    if (settings.heater_efficiency_noise_per_s > 0.0) eta_ = m_++;
+    modes_ = settings.manoeuvre_rate_noise_k2_per_s3 > 0.0 ? 2 : 1;
+  }
+  Impl(const Impl&) = default;
+
+  ThermalModel model_;
+  KalmanSettings settings_;
+  AirLaw law_;  // the model's, else a power law with the settings' pressure exponent
+  double period_s_;
+  int n_;  // nodes
+  int m_;  // states: nodes, T4, its rate, the biases, eta
+  int eta_ = -1;
+  int modes_ = 1;
+  std::vector<double> mu_;
+  bool started_ = false;
+  double last_heater_ = 0.0, last_pressure_ = kNaN;
+  std::vector<std::string> flags_;
+  std::size_t gated_total_ = 0;
+};
+
+namespace {
+
+/// The filter on one kind of storage (bounded for small models, dynamic for large).
+template <int Max>
+class Filter final : public KalmanT4Estimator::Impl {
+  using Vec = typename Types<Max>::Vec;
+  using Mat = typename Types<Max>::Mat;
+  using Discrete = KalmanT4Estimator::Discrete;
+
+  /// A step's discrete model as the filter keeps it.
+  struct Model {
+    Mat phi;
+    Vec gamma;
+    Mat q[2];
+    double switch_probability = 0.0;  // of the Markov switch over the step
+  };
+  struct Key {
+    std::int64_t dt_us, f_index;
+    bool operator==(const Key& o) const { return dt_us == o.dt_us && f_index == o.f_index; }
+  };
+  struct KeyHash {
+    std::size_t operator()(const Key& k) const {
+      return std::hash<std::int64_t>()(k.dt_us * 1000003 + k.f_index);
+    }
+  };
+  /// One Gaussian per mode; x_, p_ are their mixture (the estimate), nu_, s_ the innovation of
+  /// the most probable mode.
+  struct Mode {
+    Vec x;
+    Mat p;
+    Vec nu;
+    Mat s;
+  };
+
+ public:
+  Filter(const ThermalModel& model, const KalmanSettings& settings, double period_s)
+      : Impl(model, settings, period_s), models_(std::make_shared<Cache>()) {
+    r_ = settings.sensor_noise_c * settings.sensor_noise_c;
+    reset();
+  }
+
+  std::unique_ptr<KalmanT4Estimator::Impl> clone() const override {
+    return std::make_unique<Filter>(*this);  // the model cache is shared
+  }
+
+  void reset() override {
+    started_ = false;
+    x_ = Vec::Zero(m_);
+    p_ = Mat::Zero(m_, m_);
+    nu_ = Vec::Zero(n_);
+    s_ = Mat::Identity(n_, n_);
+    for (int j = 0; j < modes_; ++j) mode_[j] = {x_, p_, nu_, s_};
+    mu_.assign(static_cast<std::size_t>(modes_), 1.0 / modes_);
+    last_heater_ = 0.0;
+    last_pressure_ = kNaN;
+    last_y_ = Vec::Constant(n_, kNaN);
+    anchor_.assign(static_cast<std::size_t>(n_), last_y_);
+    same_count_.assign(static_cast<std::size_t>(n_), 0);
+    stuck_.assign(static_cast<std::size_t>(n_), false);
+    heater_low_s_ = heater_ok_s_ = 0.0;
+    heater_flagged_ = false;
+    gated_run_.assign(static_cast<std::size_t>(n_), 0);
+    gate_open_.assign(static_cast<std::size_t>(n_), false);
+    gated_total_ = 0;
+    bias_high_s_.assign(settings_.bias_nodes.size(), 0.0);
+    bias_flagged_.assign(settings_.bias_nodes.size(), false);
+    flags_.clear();
+  }
+
+  void initialise(const Eigen::VectorXd& y) override {
+    x_ = Vec::Zero(m_);
+    p_ = Mat::Zero(m_, m_);
+    double mean = 0.0;
+    int finite = 0;
+    for (int i = 0; i < n_; ++i) {
+      if (std::isfinite(y[i])) {
+        mean += y[i];
+        ++finite;
+      }
+    }
+    mean = finite > 0 ? mean / finite : 0.0;
+    for (int i = 0; i < n_; ++i) {
+      x_[i] = std::isfinite(y[i]) ? y[i] : mean;
+      p_(i, i) = r_;
+    }
+    // T4 starts at the surface node's reading (the node nearest the air), widely uncertain.
+    x_[n_] = x_[n_ - 1];
+    p_(n_, n_) = settings_.t4_initial_sd_c * settings_.t4_initial_sd_c;
+    p_(n_ + 1, n_ + 1) = settings_.rate_initial_sd_c_per_s * settings_.rate_initial_sd_c_per_s;
+    for (int j = n_ + 2; j < n_ + 2 + static_cast<int>(settings_.bias_nodes.size()); ++j)
+      p_(j, j) = 0.25;  // biases start at 0 W, +-0.5 W
+    if (eta_ >= 0) {
+      x_[eta_] = 1.0;  // the heater delivers what it reports, +-10 %
+      p_(eta_, eta_) = 0.01;
+    }
+    for (int j = 0; j < modes_; ++j) {
+      mode_[j].x = x_;
+      mode_[j].p = p_;
+    }
+    mu_.assign(static_cast<std::size_t>(modes_), 1.0 / modes_);
+    started_ = true;
+  }
+
+  double stepAfter(double dt_s, double heater_w, const Eigen::Ref<const Eigen::VectorXd>& y,
+                   double pressure_kpa) override {
+    if (!started_) {
+      initialise(y);
+      for (int i = 0; i < n_; ++i) last_y_[i] = y[i];
+      anchor_.assign(static_cast<std::size_t>(n_), last_y_);
+    } else {
+      if (!(dt_s > 0.0)) throw std::invalid_argument("Kalman filter: a step must be positive");
+      predictOver(dt_s, last_heater_, std::isfinite(pressure_kpa) ? pressure_kpa : last_pressure_);
+      for (int i = 0; i < n_; ++i) y_[i] = y[i];
+      measureVec(y_, last_heater_, dt_s);
+    }
+    last_heater_ = heater_w;
+    if (std::isfinite(pressure_kpa)) last_pressure_ = pressure_kpa;
+    return x_[n_];
+  }
+
+  void predictOver(double dt_s, double heater_w, double pressure_kpa) override {
+    const Model& d = modelAt(pressure_kpa, dt_s);
+    if (modes_ == 2) mix(d.switch_probability);
+    for (int j = 0; j < modes_; ++j) {
+      auto& mode = mode_[j];
+      if (eta_ < 0) {
+        tmp_v_.noalias() = d.phi.lazyProduct(mode.x);
+        mode.x = tmp_v_ + d.gamma * heater_w;
+        propagate(d.phi, mode.p, d.q[j]);
+      } else {
+        // x[k+1] = phi x[k] + gamma u eta[k]: the heater's input through eta.
+        f_ = d.phi;
+        f_.col(eta_) += d.gamma * heater_w;
+        tmp_v_.noalias() = f_.lazyProduct(mode.x);
+        mode.x = tmp_v_;
+        propagate(f_, mode.p, d.q[j]);
+      }
+    }
+    combine();
+  }
+
+  void measure(const Eigen::VectorXd& y, double heater_w) override {
+    for (int i = 0; i < n_; ++i) y_[i] = y[i];
+    measureVec(y_, heater_w, period_s_);
+  }
+
+  bool updateOnly(const Eigen::VectorXd& y) override {
+    for (int i = 0; i < n_; ++i) y_[i] = y[i];
+    return update(y_);
+  }
+
+  double t4() const override { return x_[n_]; }
+  double t4Variance() const override { return p_(n_, n_); }
+  Eigen::VectorXd state() const override { return x_; }
+  Eigen::MatrixXd covariance() const override { return p_; }
+  Eigen::VectorXd innovation() const override { return nu_; }
+  Eigen::MatrixXd innovationCovariance() const override { return s_; }
+
+  Discrete discrete(double pressure_kpa, double dt_s) override {
+    const Model& d = modelAt(pressure_kpa, dt_s);
+    Discrete out;
+    out.f = gridFactor(pressure_kpa);
+    out.dt_s = dt_s;
+    out.phi = d.phi;
+    out.gamma = d.gamma;
+    for (int j = 0; j < modes_; ++j) out.q.push_back(d.q[j]);
+    return out;
+  }
+
+  Eigen::MatrixXd transition(const Discrete& d, double heater_w) const override {
+    if (eta_ < 0) return d.phi;
+    Eigen::MatrixXd f = d.phi;
+    f.col(eta_) += d.gamma * heater_w;
+    return f;
+  }
+
+  Eigen::VectorXd inputTerm(const Discrete& d, double heater_w) const override {
+    if (eta_ >= 0) return Eigen::VectorXd::Zero(m_);
+    return d.gamma * heater_w;
+  }
+
+  std::vector<double> smooth(const FilterInputs& in, std::vector<double>* sd_c,
+                             std::vector<SampleFlag>* flags) override;
+
+ private:
+  /// Shared by a filter's copies (the smoother's checkpoints); `generation` counts clears, so
+  /// that a copy's pointer to its last model is not used after one.
+  struct Cache {
+    std::unordered_map<Key, Model, KeyHash> models;
+    std::uint64_t generation = 0;
+  };
+
+  double gridFactor(double pressure_kpa) const {
+    const double f = std::isfinite(pressure_kpa) ? law_.factor(pressure_kpa) : 1.0;
+    return std::exp(std::round(std::log(f) / kLogGrid) * kLogGrid);
+  }
+
+  /// The model of a step of `dt_s` at the pressure's grid factor: built once per key (one
+  /// matrix exponential, Van Loan's, with the heater as an input and, for two modes, the
+  /// manoeuvre's noise as a third block).
+  const Model& modelAt(double pressure_kpa, double dt_s) {
+    // The grid index of the last pressure again without its power law and logarithm.
+    const bool same_p =
+        pressure_kpa == key_pressure_ || (std::isnan(pressure_kpa) && std::isnan(key_pressure_));
+    if (!same_p) {
+      const double f = std::isfinite(pressure_kpa) ? law_.factor(pressure_kpa) : 1.0;
+      key_f_index_ = std::llround(std::log(f) / kLogGrid);
+      key_pressure_ = pressure_kpa;
+    }
+    const Key key{std::llround(dt_s * 1e6), key_f_index_};
+    if (last_model_ && key == last_key_ && last_generation_ == models_->generation)
+      return *last_model_;
+    auto& models = models_->models;
+    auto it = models.find(key);
+    if (it == models.end()) {
+      if (models.size() >= kMaxModels) {
+        models.clear();
+        ++models_->generation;
+      }
+      it = models
+               .emplace(key, build(std::exp(static_cast<double>(key.f_index) * kLogGrid),
+                                   static_cast<double>(key.dt_us) * 1e-6))
+               .first;
+    }
+    last_key_ = key;
+    last_model_ = &it->second;
+    last_generation_ = models_->generation;
+    return it->second;
+  }
+
+  Model build(double f, double dt) const {
+    const auto& prm = model_.parameters();
+    const int m = m_;
+    const auto payload = airLinkedSystem(prm, f);
+    // The augmented system with the heater as a state that holds: [x; u].
+    const int a1 = m + 1;
+    Eigen::MatrixXd a = Eigen::MatrixXd::Zero(a1, a1);
+    a.topLeftCorner(n_, n_) = payload.a;
+    a.block(0, n_, n_, 1) = payload.b.col(1);  // T4, now a state
+    a(n_, n_ + 1) = 1.0;
+    if (settings_.rate_decay_s > 0.0) a(n_ + 1, n_ + 1) = -1.0 / settings_.rate_decay_s;
+    for (std::size_t j = 0; j < settings_.bias_nodes.size(); ++j) {
+      const int node = settings_.bias_nodes[j];
+      a(node, n_ + 2 + static_cast<int>(j)) = 1.0 / prm.capacity_j_per_k[node];
+    }
+    a.block(0, m, n_, 1) = payload.b.col(0);  // the heater
+    Eigen::MatrixXd qc = Eigen::MatrixXd::Zero(a1, a1);
+    for (int i = 0; i < n_; ++i) qc(i, i) = settings_.node_noise_k2_per_s;
+    qc(n_ + 1, n_ + 1) = settings_.rate_noise_k2_per_s3;
+    for (int j = n_ + 2; j < n_ + 2 + static_cast<int>(settings_.bias_nodes.size()); ++j)
+      qc(j, j) = settings_.bias_noise_w2_per_s;
+    if (eta_ >= 0) qc(eta_, eta_) = settings_.heater_efficiency_noise_per_s;
+    // Van Loan: exp([[-A, Qc, Qm], [0, A^T, 0], [0, 0, A^T]] T): the (2,2) block is Phi^T, and
+    // Q = Phi M12 for Qc (Phi M13 for the manoeuvre's extra rate noise Qm).
+    const int blocks = modes_ == 2 ? 3 : 2;
+    Eigen::MatrixXd vl = Eigen::MatrixXd::Zero(blocks * a1, blocks * a1);
+    vl.topLeftCorner(a1, a1) = -a;
+    vl.block(0, a1, a1, a1) = qc;
+    for (int b = 1; b < blocks; ++b) vl.block(b * a1, b * a1, a1, a1) = a.transpose();
+    if (modes_ == 2) {
+      vl(n_ + 1, 2 * a1 + n_ + 1) =
+          settings_.manoeuvre_rate_noise_k2_per_s3 - settings_.rate_noise_k2_per_s3;
+    }
+    const Eigen::MatrixXd e = (vl * dt).exp();
+    const Eigen::MatrixXd phi_aug = e.block(a1, a1, a1, a1).transpose();
+    Model d;
+    d.phi = phi_aug.topLeftCorner(m, m);
+    d.gamma = phi_aug.block(0, m, m, 1);
+    const Eigen::MatrixXd q = phi_aug.topLeftCorner(m, m) * e.block(0, a1, m, m);
+    d.q[0] = 0.5 * (q + q.transpose());
+    if (modes_ == 2) {
+      const Eigen::MatrixXd qm = phi_aug.topLeftCorner(m, m) * e.block(0, 2 * a1, m, m);
+      d.q[1] = d.q[0] + 0.5 * (qm + qm.transpose());
+    }
+    d.switch_probability = 1.0 - std::exp(-settings_.mode_switch_per_s * dt);
+    return d;
+  }
+
+  /// P = F P F^T + Q, through a kept temporary (no allocation).
+  void propagate(const Mat& f, Mat& p, const Mat& q) {
+    // Coefficient-based products: at these sizes the blocked (GEMM) path costs more in packing
+    // than it saves.
+    tmp_m_.noalias() = f.lazyProduct(p);
+    p.noalias() = tmp_m_.lazyProduct(f.transpose());
+    p += q;
+  }
+
+  /// IMM mixing: each mode starts this step from the mixture of where the modes could have
+  /// come from, weighted by the Markov switch (symmetric, probability `sw` over the step).
+  void mix(double sw) {
+    const double pij[2][2] = {{1.0 - sw, sw}, {sw, 1.0 - sw}};
+    double c[2] = {0.0, 0.0};
+    for (int j = 0; j < 2; ++j) {
+      for (int i = 0; i < 2; ++i) c[j] += pij[i][j] * mu_[static_cast<std::size_t>(i)];
+    }
+    for (int j = 0; j < 2; ++j) {
+      const double w0 = pij[0][j] * mu_[0] / c[j], w1 = pij[1][j] * mu_[1] / c[j];
+      mixed_[j].x = w0 * mode_[0].x + w1 * mode_[1].x;
+      dx_ = mode_[0].x - mixed_[j].x;
+      mixed_[j].p = w0 * mode_[0].p;
+      mixed_[j].p.noalias() += w0 * dx_ * dx_.transpose();
+      dx_ = mode_[1].x - mixed_[j].x;
+      mixed_[j].p.noalias() += w1 * mode_[1].p;
+      mixed_[j].p.noalias() += w1 * dx_ * dx_.transpose();
+    }
+    for (int j = 0; j < 2; ++j) {
+      mode_[j].x = mixed_[j].x;
+      mode_[j].p = mixed_[j].p;
+    }
+    mu_[0] = c[0];  // the predicted mode probabilities, until the update weighs them
+    mu_[1] = c[1];
+  }
+
+  void combine() {
+    if (modes_ == 1) {
+      x_ = mode_[0].x;
+      p_ = mode_[0].p;
+      nu_ = mode_[0].nu;
+      s_ = mode_[0].s;
+      return;
+    }
+    x_ = mu_[0] * mode_[0].x + mu_[1] * mode_[1].x;
+    p_ = mu_[0] * mode_[0].p + mu_[1] * mode_[1].p;
+    for (int j = 0; j < 2; ++j) {
+      dx_ = mode_[j].x - x_;
+      p_.noalias() += mu_[static_cast<std::size_t>(j)] * dx_ * dx_.transpose();
+    }
+    const auto& top = mode_[mu_[1] > mu_[0] ? 1 : 0];
+    nu_ = top.nu;
+    s_ = top.s;
+  }
+
+  /// The update of one mode with the readings `rows_` of y (H selects them): S = P[rows, rows]
+  /// + R, K = P[:, rows] S^-1, x += K nu, P -= K S K^T. Returns log N(nu; 0, S) up to the
+  /// constant every mode shares.
+  double updateMode(Mode& mode, const Vec& y) {
+    const int k = rows_count_;
+    mode.nu.resize(k);
+    mode.s.resize(k, k);
+    pk_.resize(m_, k);
+    for (int j = 0; j < k; ++j) {
+      const int row = rows_[j];
+      mode.nu[j] = y[row] - mode.x[row];
+      pk_.col(j) = mode.p.col(row);
+    }
+    for (int a = 0; a < k; ++a) {
+      for (int b = 0; b < k; ++b) mode.s(a, b) = pk_(rows_[a], b);
+      mode.s(a, a) += r_;
+    }
+    // S = L L^T by hand (S is at most the nodes' size: loops beat a blocked solver there).
+    l_ = mode.s;
+    double log_det = 0.0;
+    for (int j = 0; j < k; ++j) {
+      double d = l_(j, j);
+      for (int c = 0; c < j; ++c) d -= l_(j, c) * l_(j, c);
+      if (!(d > 0.0)) d = 1e-300;  // a singular S: the reading says nothing; keep going
+      const double ljj = std::sqrt(d);
+      l_(j, j) = ljj;
+      log_det += std::log(ljj);
+      for (int i = j + 1; i < k; ++i) {
+        double v = l_(i, j);
+        for (int c = 0; c < j; ++c) v -= l_(i, c) * l_(j, c);
+        l_(i, j) = v / ljj;
+      }
+    }
+    // K^T = S^-1 P[rows, :] (k x m) and w = S^-1 nu, by forward and back substitution.
+    kt_ = pk_.transpose();
+    w_ = mode.nu;
+    auto solve = [&](auto&& col) {
+      for (int i = 0; i < k; ++i) {
+        double v = col(i);
+        for (int c = 0; c < i; ++c) v -= l_(i, c) * col(c);
+        col(i) = v / l_(i, i);
+      }
+      for (int i = k; i-- > 0;) {
+        double v = col(i);
+        for (int c = i + 1; c < k; ++c) v -= l_(c, i) * col(c);
+        col(i) = v / l_(i, i);
+      }
+    };
+    for (int c = 0; c < m_; ++c) solve([&](int i) -> double& { return kt_(i, c); });
+    solve([&](int i) -> double& { return w_[i]; });
+    mode.x.noalias() += kt_.transpose().lazyProduct(mode.nu);
+    mode.p.noalias() -= kt_.transpose().lazyProduct(pk_.transpose());
+    mode.p = 0.5 * (mode.p + mode.p.transpose()).eval();
+    return -0.5 * mode.nu.dot(w_) - log_det;
+  }
+
+  /// The gate and the stuck sensors choose the rows; then every mode's update and Bayes on the
+  /// modes. Returns false when no reading is left.
+  bool update(const Vec& y) {
+    const auto& names = model_.parameters().node_names;
+    char buf[200];
+    rows_count_ = 0;
+    for (int i = 0; i < n_; ++i) {
+      const auto ui = static_cast<std::size_t>(i);
+      if (!std::isfinite(y[i]) || stuck_[ui]) continue;
+      // The gate, on the prediction every mode shares (their mixture).
+      const double sd = std::sqrt(p_(i, i) + r_);
+      const double off = (y[i] - x_[i]) / sd;
+      // After a run of gated readings was taken again, the gate stays open for that sensor until
+      // its innovations are back inside it: a payload that changed is followed, not fought.
+      if (gate_open_[ui] && std::abs(off) <= settings_.gate_sd) gate_open_[ui] = false;
+      if (settings_.gate_sd > 0.0 && !gate_open_[ui] && std::abs(off) > settings_.gate_sd &&
+          gated_run_[ui] < kGateRun) {
+        if (gated_run_[ui] == 0) {
+          std::snprintf(buf, sizeof buf,
+                        "reading of %s %.2f °C is %.1f sd off its prediction: left out (gated)",
+                        names[ui].c_str(), y[i], off);
+          flags_.push_back(buf);
+        }
+        ++gated_run_[ui];
+        ++gated_total_;
+        continue;
+      }
+      if (gated_run_[ui] > 0) {
+        std::snprintf(buf, sizeof buf, "%s taken again after %d gated reading%s%s",
+                      names[ui].c_str(), gated_run_[ui], gated_run_[ui] == 1 ? "" : "s",
+                      gated_run_[ui] >= kGateRun
+                          ? " (it stayed off: the payload changed, not a garbled reading; no "
+                            "gate for it until it agrees again)"
+                          : "");
+        flags_.push_back(buf);
+        gate_open_[ui] = gated_run_[ui] >= kGateRun;
+        gated_run_[ui] = 0;
+      }
+      rows_[rows_count_++] = i;
+    }
+    if (rows_count_ == 0) return false;
+    double log_l[2] = {0.0, 0.0};
+    for (int j = 0; j < modes_; ++j) log_l[j] = updateMode(mode_[j], y);
+    if (modes_ == 2) {
+      // Bayes on the modes; a floor keeps either from being ruled out for good.
+      const double top = std::max(log_l[0], log_l[1]);
+      double total = 0.0;
+      for (std::size_t j = 0; j < 2; ++j) {
+        mu_[j] *= std::exp(log_l[j] - top);
+        total += mu_[j];
+      }
+      for (double& mu : mu_) mu = std::max(mu / total, 1e-9);
+      const double sum = mu_[0] + mu_[1];
+      for (double& mu : mu_) mu /= sum;
+    }
+    combine();
+    return true;
+  }
+
+  void measureVec(const Vec& y, double heater_w, double dt_s) {
+    detectStuck(y);
+    update(y);
+    detectHeat(heater_w, dt_s);
+  }
+
+  void detectStuck(const Vec& y) {
+    // A live sensor with 0.1 K noise on a 1/16 K grid repeats its last reading with a
+    // probability of about 0.18, nine times in a row about 2e-7: once in some thousand 25-minute
+    // runs of four sensors at 1 s. Nine repeats at 4 s frames are 36 s, inside the 40 s the suite
+    // asks for.
+    constexpr int kStuckRepeats = 9;
+    const auto& names = model_.parameters().node_names;
+    char buf[200];
+    // A sensor that sticks: exactly the same reading kStuckRepeats times or more while another
+    // sensor has moved by more than 0.3 K since it stood still. (Quantised sensors repeat in a
+    // soak, but then the others stand still too; the nodes are coupled too tightly for one to
+    // stay put alone.)
+    for (int i = 0; i < n_; ++i) {
+      const auto ui = static_cast<std::size_t>(i);
+      if (!std::isfinite(y[i])) continue;
+      if (y[i] != last_y_[i]) {
+        if (stuck_[ui]) {
+          std::snprintf(buf, sizeof buf, "sensor %s moves again (%.2f °C): back in the estimate",
+                        names[ui].c_str(), y[i]);
+          flags_.push_back(buf);
+        }
+        stuck_[ui] = false;
+        same_count_[ui] = 0;
+        anchor_[ui] = y;
+        continue;
+      }
+      ++same_count_[ui];
+      if (stuck_[ui] || same_count_[ui] < kStuckRepeats) continue;
+      double moved = 0.0;
+      for (int j = 0; j < n_; ++j) {
+        if (j != i && std::isfinite(y[j]) && std::isfinite(anchor_[ui][j]))
+          moved = std::max(moved, std::abs(y[j] - anchor_[ui][j]));
+      }
+      if (moved > 0.3) {
+        stuck_[ui] = true;
+        std::snprintf(buf, sizeof buf,
+                      "sensor %s stuck at %.2f °C for %d samples while the others moved %.1f K: "
+                      "left out of the estimate",
+                      names[ui].c_str(), y[i], same_count_[ui], moved);
+        flags_.push_back(buf);
+      }
+    }
+    last_y_ = y;
+  }
+
+  void detectHeat(double heater_w, double dt_s) {
+    const auto& prm = model_.parameters();
+    char buf[200];
+    // A heater that does not deliver: its efficiency falls, or its node's heat bias cancels most
+    // of the reported power (whichever of the two the filter carries), for 30 s.
+    int heater_bias = -1;
+    for (std::size_t j = 0; j < settings_.bias_nodes.size(); ++j)
+      if (settings_.bias_nodes[j] == prm.heater_node) heater_bias = n_ + 2 + static_cast<int>(j);
+    if (eta_ >= 0 || heater_bias >= 0) {
+      const double b = heater_bias >= 0 ? x_[heater_bias] : 0.0;
+      const double delivered = (eta_ >= 0 ? x_[eta_] : 1.0) * heater_w + b;
+      const bool low = heater_w > 0.5 && delivered < 0.4 * heater_w;
+      heater_low_s_ = low ? heater_low_s_ + dt_s : 0.0;
+      heater_ok_s_ = (heater_w <= 0.5 || delivered > 0.7 * heater_w) ? heater_ok_s_ + dt_s : 0.0;
+      if (!heater_flagged_ && heater_low_s_ >= 30.0 - 1e-9) {
+        heater_flagged_ = true;
+        std::snprintf(buf, sizeof buf,
+                      "heater delivers about %.2f W of the %.2f W it reports (for 30 s or more)",
+                      std::max(0.0, delivered), heater_w);
+        flags_.push_back(buf);
+      } else if (heater_flagged_ && heater_ok_s_ >= 30.0 - 1e-9) {
+        heater_flagged_ = false;
+        flags_.push_back("heater delivers what it reports again");
+      }
+    }
+    for (std::size_t j = 0; j < settings_.bias_nodes.size(); ++j) {
+      const int node = settings_.bias_nodes[j];
+      const double b = x_[n_ + 2 + static_cast<int>(j)];
+      // While the heater runs (or is flagged), its node's bias is the heater's, not a load.
+      if (node == prm.heater_node && (heater_flagged_ || heater_w > 0.5)) continue;
+      // 0.5 W: a model 20 % off shows biases up to about 0.3 W in the simulated Test I-III.
+      const bool high = std::abs(b) > 0.5;
+      bias_high_s_[j] =
+          high ? bias_high_s_[j] + dt_s : (std::abs(b) < 0.25 ? 0.0 : bias_high_s_[j]);
+      if (!bias_flagged_[j] && bias_high_s_[j] >= 60.0 - 1e-9) {
+        bias_flagged_[j] = true;
+        std::snprintf(buf, sizeof buf, "heat the model does not know on %s: about %+.2f W",
+                      nodeText(prm.node_names, node).c_str(), b);
+        flags_.push_back(buf);
+      } else if (bias_flagged_[j] && bias_high_s_[j] == 0.0) {
+        bias_flagged_[j] = false;
+        std::snprintf(buf, sizeof buf, "unknown heat on %s has gone",
+                      nodeText(prm.node_names, node).c_str());
+        flags_.push_back(buf);
+      }
+    }
+  }
+
+  std::shared_ptr<Cache> models_;
+  Key last_key_{-1, 0};
+  const Model* last_model_ = nullptr;
+  std::uint64_t last_generation_ = 0;
+  double key_pressure_ = -1.0;  // the pressure key_f_index_ is for (-1: none yet)
+  std::int64_t key_f_index_ = 0;
+  double r_ = 0.0;  // a reading's variance
+  Mode mode_[2], mixed_[2];
+  Vec x_, nu_, y_ = Vec::Zero(n_), tmp_v_, dx_, w_;
+  Mat p_, s_, f_, tmp_m_, pk_, kt_;
+  Mat l_;
+  int rows_[Max == Eigen::Dynamic ? 64 : Max] = {};
+  int rows_count_ = 0;
+
+  // Detection state.
+  Vec last_y_;
+  std::vector<Vec> anchor_;  // per sensor: every reading when it last moved
+  std::vector<int> same_count_;
+  std::vector<bool> stuck_;
+  double heater_low_s_ = 0.0, heater_ok_s_ = 0.0;
+  bool heater_flagged_ = false;
+  std::vector<int> gated_run_;   // per sensor: gated samples in a row
+  std::vector<bool> gate_open_;  // per sensor: gate suspended until it agrees again
+  std::vector<double> bias_high_s_;
+  std::vector<bool> bias_flagged_;
+};
+
+template <int Max>
+std::vector<double> Filter<Max>::smooth(const FilterInputs& in, std::vector<double>* sd_c,
+                                        std::vector<SampleFlag>* flags) {
+  const std::size_t count = in.size();
+  std::vector<double> out(count, kNaN);
+  if (sd_c) sd_c->assign(count, kNaN);
+  if (count == 0) return out;
+  auto dtOf = [&](std::size_t k) { return in.dt(k) > 0.0 ? in.dt(k) : period_s_; };
+  // One sample through the forward pass: the step from the sample before, then its readings.
+  Eigen::VectorXd y(n_);
+  auto forward = [&](Filter& f, std::size_t k) {
+    y = in.nodeReadings(k);
+    if (k == 0) {
+      f.reset();
+      f.stepAfter(period_s_, in.heater(0), y, in.pressure(0));
+    } else {
+      f.stepAfter(dtOf(k), in.heater(k), y, in.pressure(k));
+    }
+  };
+  // The forward pass, the live filter's, keeping the filter as it stood before every block's
+  // first sample (blocks of about sqrt(count)).
+  const std::size_t block = std::max<std::size_t>(
+      16, static_cast<std::size_t>(std::ceil(std::sqrt(static_cast<double>(count)))));
+  std::vector<Filter> checkpoints;
+  checkpoints.reserve(count / block + 1);
+  reset();
+  for (std::size_t k = 0; k < count; ++k) {
+    if (k % block == 0) checkpoints.push_back(*this);
+    forward(*this, k);
+    for (auto& text : takeFlags()) {
+      if (flags) flags->push_back({k, std::move(text)});
+    }
+  }
+  // Backward (Rauch-Tung-Striebel), block by block from the last: the block's filtered states
+  // again from its checkpoint, one step past its end for the transition into the next block.
+  // x_s[k] = x_f[k] + C (x_s[k+1] - x_p[k+1]), C = P_f[k] F^T P_p[k+1]^-1.
+  std::vector<Vec> xf(block + 1);
+  std::vector<Mat> pf(block + 1);
+  std::vector<double> heater(block + 1), manoeuvre(block + 1, 0.0), dt(block + 1),
+      pressure(block + 1);
+  Vec xs, xp;
+  Mat ps, pp, c, fk, q;
+  Eigen::LLT<Mat> llt;
+  const int t4 = n_;
+  for (std::size_t b = checkpoints.size(); b-- > 0;) {
+    const std::size_t first = b * block, last = std::min(count, first + block);  // [first, last)
+    const std::size_t end = std::min(count, last + 1);
+    Filter f = checkpoints[b];
+    double last_p = f.last_pressure_;
+    for (std::size_t k = first; k < end; ++k) {
+      const std::size_t i = k - first;
+      forward(f, k);
+      f.flags_.clear();
+      if (std::isfinite(in.pressure(k))) last_p = in.pressure(k);
+      xf[i] = f.x_;
+      pf[i] = f.p_;
+      heater[i] = in.heater(k);
+      pressure[i] = last_p;  // the pressure the step into k+1 starts from, if k+1 has none
+      dt[i] = dtOf(k);
+      manoeuvre[i] = modes_ == 2 ? f.mu_[1] : 0.0;
+    }
+    if (b == checkpoints.size() - 1) {
+      xs = xf[last - 1 - first];
+      ps = pf[last - 1 - first];
+      out[last - 1] = xs[t4];
+      if (sd_c) (*sd_c)[last - 1] = std::sqrt(std::max(ps(t4, t4), 0.0));
+    }
+    for (std::size_t k = std::min(last, count - 1); k-- > first;) {
+      // The step k -> k+1, as the forward pass took it.
+      const std::size_t i = k - first;
+      const double p_next = std::isfinite(in.pressure(k + 1)) ? in.pressure(k + 1) : pressure[i];
+      const Model& d = f.modelAt(p_next, dt[i + 1]);
+      fk = d.phi;
+      if (eta_ >= 0) fk.col(eta_) += d.gamma * heater[i];
+      xp.noalias() = fk * xf[i];
+      if (eta_ < 0) xp += d.gamma * heater[i];
+      // With the IMM, the step's process noise is the mixture of the modes' by their
+      // probabilities after that step (an approximation of IMM smoothing that keeps the
+      // smoother a plain RTS pass).
+      q = modes_ == 2 ? Mat((1.0 - manoeuvre[i + 1]) * d.q[0] + manoeuvre[i + 1] * d.q[1]) : d.q[0];
+      c.noalias() = fk * pf[i];
+      pp.noalias() = c * fk.transpose();
+      pp += q;
+      llt.compute(pp);
+      c = llt.solve(c).transpose().eval();  // P_f F^T P_p^-1
+      xs = xf[i] + c * (xs - xp);
+      ps = pf[i] + c * (ps - pp) * c.transpose();
+      out[k] = xs[t4];
+      if (sd_c) (*sd_c)[k] = std::sqrt(std::max(ps(t4, t4), 0.0));
+    }
+  }
+  reset();
+  return out;
+}
+
+std::unique_ptr<KalmanT4Estimator::Impl> makeImpl(const ThermalModel& model,
+                                                  const KalmanSettings& settings, double period_s) {
+  const int states = model.size() + 2 + static_cast<int>(settings.bias_nodes.size()) +
+                     (settings.heater_efficiency_noise_per_s > 0.0 ? 1 : 0);
+  if (states <= kSmall) return std::make_unique<Filter<kSmall>>(model, settings, period_s);
+  return std::make_unique<Filter<Eigen::Dynamic>>(model, settings, period_s);
+}
 
 }  // namespace
 
 KalmanT4Estimator::KalmanT4Estimator(const ThermalModel& model, const KalmanSettings& settings,
                                      double period_s, std::string name)
-    : name_(std::move(name)),
-      model_(model),
-      settings_(settings),
-      law_(model.parameters().air_law.value_or(AirLaw{settings.pressure_exponent, 0.0})),
-      period_s_(period_s),
-      n_(model.size()) {
+    : name_(std::move(name)) {
   if (!(period_s > 0.0)) throw std::invalid_argument("the Kalman filter needs a period > 0");
   // The settings table's ranges and the model's nodes: the one check (estimator/settings.h).
-  if (const auto problem = kalmanSettingsProblem(settings, n_)) {
+  if (const auto problem = kalmanSettingsProblem(settings, model.size())) {
     throw std::invalid_argument("Kalman filter: " + problem->key + " " + problem->message);
   }
-  m_ = n_ + 2 + static_cast<int>(settings.bias_nodes.size());
-  if (settings.heater_efficiency_noise_per_s > 0.0) eta_ = m_++;
-  modes_.resize(settings.manoeuvre_rate_noise_k2_per_s3 > 0.0 ? 2 : 1);
-  switch_probability_ = 1.0 - std::exp(-settings.mode_switch_per_s * period_s);
-  r_ = Eigen::MatrixXd::Identity(n_, n_) * settings.sensor_noise_c * settings.sensor_noise_c;
-  reset();
+  impl_ = makeImpl(model, settings, period_s);
 }
 
-void KalmanT4Estimator::reset() {
-  started_ = false;
-  x_ = Eigen::VectorXd::Zero(m_);
-  p_ = Eigen::MatrixXd::Zero(m_, m_);
-  nu_ = Eigen::VectorXd::Zero(n_);
-  s_ = Eigen::MatrixXd::Identity(n_, n_);
-  for (auto& mode : modes_) mode = {x_, p_, nu_, s_};
-  mu_.assign(modes_.size(), 1.0 / static_cast<double>(modes_.size()));
-  last_heater_ = 0.0;
-  last_pressure_ = std::numeric_limits<double>::quiet_NaN();
-  last_y_ = Eigen::VectorXd::Constant(n_, std::numeric_limits<double>::quiet_NaN());
-  anchor_.assign(static_cast<std::size_t>(n_), last_y_);
-  same_count_.assign(static_cast<std::size_t>(n_), 0);
-  stuck_.assign(static_cast<std::size_t>(n_), false);
-  heater_low_ = heater_ok_ = 0;
-  heater_flagged_ = false;
-  gated_run_.assign(static_cast<std::size_t>(n_), 0);
-  gate_open_.assign(static_cast<std::size_t>(n_), false);
-  gated_total_ = 0;
-  bias_high_.assign(settings_.bias_nodes.size(), 0);
-  bias_flagged_.assign(settings_.bias_nodes.size(), false);
-  flags_.clear();
-}
-
-std::vector<std::string> KalmanT4Estimator::takeFlags() {
-  std::vector<std::string> out;
-  out.swap(flags_);
-  return out;
-}
-
-void KalmanT4Estimator::detectStuck(const Eigen::VectorXd& y) {
-  // A live sensor with 0.1 K noise on a 1/16 K grid repeats its last reading with a probability
-  // of about 0.18, nine times in a row about 2e-7: once in some thousand 25-minute runs of four
-  // sensors at 1 s. Nine repeats at 4 s frames are 36 s, inside the 40 s the suite asks for.
-  constexpr int kStuckRepeats = 9;
-  const auto& names = model_.parameters().node_names;
-  char buf[200];
-  // A sensor that sticks: exactly the same reading kStuckRepeats times or more while another
-  // sensor has moved by more than 0.3 K since it stood still. (Quantised sensors repeat in a soak,
-  // but then the others stand still too; the nodes are coupled too tightly for one to stay put
-  // alone.)
-  for (int i = 0; i < n_; ++i) {
-    const auto ui = static_cast<std::size_t>(i);
-    if (!std::isfinite(y[i])) continue;
-    if (y[i] != last_y_[i]) {
-      if (stuck_[ui]) {
-        std::snprintf(buf, sizeof buf, "sensor %s moves again (%.2f °C): back in the estimate",
-                      names[ui].c_str(), y[i]);
-        flags_.push_back(buf);
-      }
-      stuck_[ui] = false;
-      same_count_[ui] = 0;
-      anchor_[ui] = y;
-      continue;
-    }
-    ++same_count_[ui];
-    if (stuck_[ui] || same_count_[ui] < kStuckRepeats) continue;
-    double moved = 0.0;
-    for (int j = 0; j < n_; ++j) {
-      if (j != i && std::isfinite(y[j]) && std::isfinite(anchor_[ui][j]))
-        moved = std::max(moved, std::abs(y[j] - anchor_[ui][j]));
-    }
-    if (moved > 0.3) {
-      stuck_[ui] = true;
-      std::snprintf(buf, sizeof buf,
-                    "sensor %s stuck at %.2f °C for %d samples while the others moved %.1f K: "
-                    "left out of the estimate",
-                    names[ui].c_str(), y[i], same_count_[ui], moved);
-      flags_.push_back(buf);
-    }
+KalmanT4Estimator::~KalmanT4Estimator() = default;
+KalmanT4Estimator::KalmanT4Estimator(const KalmanT4Estimator& other)
+    : Estimator(other), name_(other.name_), impl_(other.impl_->clone()) {}
+KalmanT4Estimator& KalmanT4Estimator::operator=(const KalmanT4Estimator& other) {
+  if (this != &other) {
+    name_ = other.name_;
+    impl_ = other.impl_->clone();
   }
-  last_y_ = y;
-}
-
-void KalmanT4Estimator::detectHeat(double heater_w) {
-  const auto& prm = model_.parameters();
-  char buf[200];
-  const int per_30s = std::max(1, static_cast<int>(std::ceil(30.0 / period_s_)));
-  // A heater that does not deliver: its efficiency falls, or its node's heat bias cancels most
-  // of the reported power (whichever of the two the filter carries).
-  int heater_bias = -1;
-  for (std::size_t j = 0; j < settings_.bias_nodes.size(); ++j)
-    if (settings_.bias_nodes[j] == prm.heater_node) heater_bias = n_ + 2 + static_cast<int>(j);
-  if (eta_ >= 0 || heater_bias >= 0) {
-    const double b = heater_bias >= 0 ? x_[heater_bias] : 0.0;
-    const double delivered = (eta_ >= 0 ? x_[eta_] : 1.0) * heater_w + b;
-    const bool low = heater_w > 0.5 && delivered < 0.4 * heater_w;
-    heater_low_ = low ? heater_low_ + 1 : 0;
-    heater_ok_ = (heater_w <= 0.5 || delivered > 0.7 * heater_w) ? heater_ok_ + 1 : 0;
-    if (!heater_flagged_ && heater_low_ >= per_30s) {
-      heater_flagged_ = true;
-      std::snprintf(buf, sizeof buf,
-                    "heater delivers about %.2f W of the %.2f W it reports (for 30 s or more)",
-                    std::max(0.0, delivered), heater_w);
-      flags_.push_back(buf);
-    } else if (heater_flagged_ && heater_ok_ >= per_30s) {
-      heater_flagged_ = false;
-      flags_.push_back("heater delivers what it reports again");
-    }
-  }
-  for (std::size_t j = 0; j < settings_.bias_nodes.size(); ++j) {
-    const int node = settings_.bias_nodes[j];
-    const double b = x_[n_ + 2 + static_cast<int>(j)];
-    // While the heater runs (or is flagged), its node's bias is the heater's, not a load.
-    if (node == prm.heater_node && (heater_flagged_ || heater_w > 0.5)) continue;
-    // 0.5 W: a model 20 % off shows biases up to about 0.3 W in the simulated Test I-III.
-    const bool high = std::abs(b) > 0.5;
-    bias_high_[j] = high ? bias_high_[j] + 1 : (std::abs(b) < 0.25 ? 0 : bias_high_[j]);
-    if (!bias_flagged_[j] && bias_high_[j] >= 2 * per_30s) {
-      bias_flagged_[j] = true;
-      std::snprintf(buf, sizeof buf, "heat the model does not know on %s: about %+.2f W",
-                    prm.node_names[static_cast<std::size_t>(node)].c_str(), b);
-      flags_.push_back(buf);
-    } else if (bias_flagged_[j] && bias_high_[j] == 0) {
-      bias_flagged_[j] = false;
-      std::snprintf(buf, sizeof buf, "unknown heat on %s has gone",
-                    prm.node_names[static_cast<std::size_t>(node)].c_str());
-      flags_.push_back(buf);
-    }
-  }
-}
-
-const KalmanT4Estimator::Discrete& KalmanT4Estimator::discreteAt(double pressure_kpa) {
-  const double f = std::isfinite(pressure_kpa) ? law_.factor(pressure_kpa) : 1.0;
-  if (discrete_.f > 0.0 && std::abs(f - discrete_.f) <= 0.002 * discrete_.f) return discrete_;
-  const auto& prm = model_.parameters();
-  const int m = m_;
-  const auto payload = airLinkedSystem(prm, f);
-  Eigen::MatrixXd a = Eigen::MatrixXd::Zero(m, m);
-  a.topLeftCorner(n_, n_) = payload.a;
-  a.block(0, n_, n_, 1) = payload.b.col(1);  // T4, now a state
-  a(n_, n_ + 1) = 1.0;
-  if (settings_.rate_decay_s > 0.0) a(n_ + 1, n_ + 1) = -1.0 / settings_.rate_decay_s;
-  for (std::size_t j = 0; j < settings_.bias_nodes.size(); ++j) {
-    const int node = settings_.bias_nodes[j];
-    a(node, n_ + 2 + static_cast<int>(j)) = 1.0 / prm.capacity_j_per_k[node];
-  }
-  Eigen::MatrixXd b = Eigen::MatrixXd::Zero(m, 1);
-  b.topRows(n_) = payload.b.col(0);
-  const Eigen::MatrixXd zoh = zeroOrderHold(a, b, period_s_);
-  discrete_.f = f;
-  discrete_.phi = zoh.leftCols(m);
-  discrete_.gamma = zoh.col(m);
-  // Van Loan: exp([[-A, Qc], [0, A^T]] T) = [[., M12], [0, M22]]; Phi = M22^T, Q = Phi M12.
-  discrete_.q.clear();
-  for (std::size_t mode = 0; mode < modes_.size(); ++mode) {
-    Eigen::MatrixXd qc = Eigen::MatrixXd::Zero(m, m);
-    for (int i = 0; i < n_; ++i) qc(i, i) = settings_.node_noise_k2_per_s;
-    qc(n_ + 1, n_ + 1) =
-        mode == 0 ? settings_.rate_noise_k2_per_s3 : settings_.manoeuvre_rate_noise_k2_per_s3;
-    for (int j = n_ + 2; j < n_ + 2 + static_cast<int>(settings_.bias_nodes.size()); ++j)
-      qc(j, j) = settings_.bias_noise_w2_per_s;
-    if (eta_ >= 0) qc(eta_, eta_) = settings_.heater_efficiency_noise_per_s;
-    Eigen::MatrixXd vl = Eigen::MatrixXd::Zero(2 * m, 2 * m);
-    vl.topLeftCorner(m, m) = -a;
-    vl.topRightCorner(m, m) = qc;
-    vl.bottomRightCorner(m, m) = a.transpose();
-    const Eigen::MatrixXd e = (vl * period_s_).exp();
-    const Eigen::MatrixXd q = discrete_.phi * e.topRightCorner(m, m);
-    discrete_.q.push_back(0.5 * (q + q.transpose()));
-  }
-  return discrete_;
-}
-
-void KalmanT4Estimator::initialise(const Eigen::VectorXd& y) {
-  x_ = Eigen::VectorXd::Zero(m_);
-  p_ = Eigen::MatrixXd::Zero(m_, m_);
-  for (int i = 0; i < n_; ++i) {
-    x_[i] = std::isfinite(y[i]) ? y[i] : y.array().isFinite().select(y, 0.0).sum() / n_;
-    p_(i, i) = settings_.sensor_noise_c * settings_.sensor_noise_c;
-  }
-  // T4 starts at the surface node's reading (the node nearest the air), widely uncertain.
-  x_[n_] = x_[n_ - 1];
-  p_(n_, n_) = settings_.t4_initial_sd_c * settings_.t4_initial_sd_c;
-  p_(n_ + 1, n_ + 1) = settings_.rate_initial_sd_c_per_s * settings_.rate_initial_sd_c_per_s;
-  for (int j = n_ + 2; j < n_ + 2 + static_cast<int>(settings_.bias_nodes.size()); ++j)
-    p_(j, j) = 0.25;  // biases start at 0 W, +-0.5 W
-  if (eta_ >= 0) {
-    x_[eta_] = 1.0;  // the heater delivers what it reports, +-10 %
-    p_(eta_, eta_) = 0.01;
-  }
-  for (auto& mode : modes_) {
-    mode.x = x_;
-    mode.p = p_;
-  }
-  mu_.assign(modes_.size(), 1.0 / static_cast<double>(modes_.size()));
-  started_ = true;
-}
-
-Eigen::MatrixXd KalmanT4Estimator::transition(const Discrete& d, double heater_w) const {
-  if (eta_ < 0) return d.phi;
-  Eigen::MatrixXd f = d.phi;
-  f.col(eta_) += d.gamma * heater_w;  // x[k+1] = phi x[k] + gamma u eta[k]
-  return f;
-}
-
-Eigen::VectorXd KalmanT4Estimator::inputTerm(const Discrete& d, double heater_w) const {
-  if (eta_ >= 0) return Eigen::VectorXd::Zero(m_);
-  return d.gamma * heater_w;
-}
-
-void KalmanT4Estimator::predict(double heater_w, double pressure_kpa) {
-  const auto& d = discreteAt(pressure_kpa);
-  const Eigen::MatrixXd f = transition(d, heater_w);
-  const Eigen::VectorXd u = inputTerm(d, heater_w);
-  if (modes_.size() == 2) {
-    // Mixing: each mode starts this step from the mixture of where the modes could have come
-    // from, weighted by the Markov switch (symmetric, probability `switch_probability_`).
-    const double sw = switch_probability_;
-    const double pij[2][2] = {{1.0 - sw, sw}, {sw, 1.0 - sw}};
-    std::vector<Mode> mixed = modes_;
-    std::vector<double> c(2, 0.0);
-    for (int j = 0; j < 2; ++j) {
-      for (int i = 0; i < 2; ++i) c[j] += pij[i][j] * mu_[i];
-      mixed[j].x.setZero();
-      for (int i = 0; i < 2; ++i) mixed[j].x += pij[i][j] * mu_[i] / c[j] * modes_[i].x;
-      mixed[j].p.setZero();
-      for (int i = 0; i < 2; ++i) {
-        const Eigen::VectorXd dx = modes_[i].x - mixed[j].x;
-        mixed[j].p += pij[i][j] * mu_[i] / c[j] * (modes_[i].p + dx * dx.transpose());
-      }
-    }
-    modes_ = std::move(mixed);
-    mu_ = c;  // the predicted mode probabilities, until the update weighs them
-  }
-  for (std::size_t j = 0; j < modes_.size(); ++j) {
-    auto& mode = modes_[j];
-    mode.x = f * mode.x + u;
-    mode.p = f * mode.p * f.transpose() + d.q[j];
-  }
-  combine();
-}
-
-double KalmanT4Estimator::updateMode(Mode& mode, const std::vector<int>& rows,
-                                     const Eigen::VectorXd& y) {
-  const int k = static_cast<int>(rows.size());
-  Eigen::MatrixXd h = Eigen::MatrixXd::Zero(k, m_);
-  Eigen::VectorXd z(k);
-  Eigen::MatrixXd r = Eigen::MatrixXd::Zero(k, k);
-  for (int j = 0; j < k; ++j) {
-    const int row = rows[static_cast<std::size_t>(j)];
-    h(j, row) = 1.0;
-    z[j] = y[row];
-    r(j, j) = r_(row, row);
-  }
-  mode.nu = z - h * mode.x;
-  mode.s = h * mode.p * h.transpose() + r;
-  const Eigen::LLT<Eigen::MatrixXd> llt(mode.s);
-  const Eigen::MatrixXd gain = llt.solve(h * mode.p).transpose();  // P H^T S^-1
-  mode.x += gain * mode.nu;
-  // Joseph form: stays symmetric and positive.
-  const Eigen::MatrixXd i_kh = Eigen::MatrixXd::Identity(m_, m_) - gain * h;
-  mode.p = i_kh * mode.p * i_kh.transpose() + gain * r * gain.transpose();
-  // log N(nu; 0, S), up to the constant every mode shares.
-  const Eigen::MatrixXd l = llt.matrixL();
-  return -0.5 * mode.nu.dot(llt.solve(mode.nu)) - l.diagonal().array().log().sum();
-}
-
-bool KalmanT4Estimator::update(const Eigen::VectorXd& y) {
-  // Only the finite readings: a sensor that dropped out is left out of this update.
-  std::vector<int> rows;
-  const auto& names = model_.parameters().node_names;
-  char buf[200];
-  for (int i = 0; i < n_; ++i) {
-    const auto ui = static_cast<std::size_t>(i);
-    if (!std::isfinite(y[i]) || stuck_[ui]) continue;
-    // The gate, on the prediction every mode shares (their mixture).
-    const double sd = std::sqrt(p_(i, i) + r_(i, i));
-    const double off = (y[i] - x_[i]) / sd;
-    // After a run of gated readings was taken again, the gate stays open for that sensor until
-    // its innovations are back inside it: a payload that changed is followed, not fought.
-    if (gate_open_[ui] && std::abs(off) <= settings_.gate_sd) gate_open_[ui] = false;
-    if (settings_.gate_sd > 0.0 && !gate_open_[ui] && std::abs(off) > settings_.gate_sd &&
-        gated_run_[ui] < kGateRun) {
-      if (gated_run_[ui] == 0) {
-        std::snprintf(buf, sizeof buf,
-                      "reading of %s %.2f °C is %.1f sd off its prediction: left out (gated)",
-                      names[ui].c_str(), y[i], off);
-        flags_.push_back(buf);
-      }
-      ++gated_run_[ui];
-      ++gated_total_;
-      continue;
-    }
-    if (gated_run_[ui] > 0) {
-      std::snprintf(buf, sizeof buf, "%s taken again after %d gated reading%s%s", names[ui].c_str(),
-                    gated_run_[ui], gated_run_[ui] == 1 ? "" : "s",
-                    gated_run_[ui] >= kGateRun
-                        ? " (it stayed off: the payload changed, not a garbled reading; no gate "
-                          "for it until it agrees again)"
-                        : "");
-      flags_.push_back(buf);
-      gate_open_[ui] = gated_run_[ui] >= kGateRun;
-      gated_run_[ui] = 0;
-    }
-    rows.push_back(i);
-  }
-  if (rows.empty()) return false;
-  std::vector<double> log_l(modes_.size());
-  for (std::size_t j = 0; j < modes_.size(); ++j) log_l[j] = updateMode(modes_[j], rows, y);
-  if (modes_.size() == 2) {
-    // Bayes on the modes; a floor keeps either from being ruled out for good.
-    const double top = std::max(log_l[0], log_l[1]);
-    double total = 0.0;
-    for (std::size_t j = 0; j < 2; ++j) {
-      mu_[j] *= std::exp(log_l[j] - top);
-      total += mu_[j];
-    }
-    for (double& mu : mu_) mu = std::max(mu / total, 1e-9);
-    const double sum = mu_[0] + mu_[1];
-    for (double& mu : mu_) mu /= sum;
-  }
-  combine();
-  return true;
-}
-
-void KalmanT4Estimator::combine() {
-  if (modes_.size() == 1) {
-    x_ = modes_[0].x;
-    p_ = modes_[0].p;
-    nu_ = modes_[0].nu;
-    s_ = modes_[0].s;
-    return;
-  }
-  x_ = mu_[0] * modes_[0].x + mu_[1] * modes_[1].x;
-  p_.setZero();
-  for (std::size_t j = 0; j < 2; ++j) {
-    const Eigen::VectorXd dx = modes_[j].x - x_;
-    p_ += mu_[j] * (modes_[j].p + dx * dx.transpose());
-  }
-  const auto& top = modes_[mu_[1] > mu_[0] ? 1 : 0];
-  nu_ = top.nu;
-  s_ = top.s;
-}
-
-void KalmanT4Estimator::measure(const Eigen::VectorXd& y, double heater_w) {
-  detectStuck(y);
-  update(y);
-  detectHeat(heater_w);
+  return *this;
 }
 
 double KalmanT4Estimator::step(double heater_w, const Eigen::Ref<const Eigen::VectorXd>& node_c,
                                double pressure_kpa) {
-  const Eigen::VectorXd y = node_c;
-  if (!started_) {
-    initialise(y);
-    last_y_ = y;
-    anchor_.assign(static_cast<std::size_t>(n_), y);
-  } else {
-    predict(last_heater_, std::isfinite(pressure_kpa) ? pressure_kpa : last_pressure_);
-    measure(y, last_heater_);
-  }
-  last_heater_ = heater_w;
-  if (std::isfinite(pressure_kpa)) last_pressure_ = pressure_kpa;
-  return x_[n_];
+  return impl_->stepAfter(impl_->period(), heater_w, node_c, pressure_kpa);
 }
+double KalmanT4Estimator::stepAfter(double dt_s, double heater_w,
+                                    const Eigen::Ref<const Eigen::VectorXd>& node_c,
+                                    double pressure_kpa) {
+  return impl_->stepAfter(dt_s, heater_w, node_c, pressure_kpa);
+}
+double KalmanT4Estimator::sd() const {
+  return impl_->started() ? std::sqrt(std::max(impl_->t4Variance(), 0.0)) : kNaN;
+}
+void KalmanT4Estimator::reset() { impl_->reset(); }
+std::vector<std::string> KalmanT4Estimator::takeFlags() { return impl_->takeFlags(); }
+Eigen::VectorXd KalmanT4Estimator::state() const { return impl_->state(); }
+Eigen::MatrixXd KalmanT4Estimator::covariance() const { return impl_->covariance(); }
+Eigen::VectorXd KalmanT4Estimator::innovation() const { return impl_->innovation(); }
+Eigen::MatrixXd KalmanT4Estimator::innovationCovariance() const {
+  return impl_->innovationCovariance();
+}
+KalmanT4Estimator::Discrete KalmanT4Estimator::discreteAt(double pressure_kpa) const {
+  return impl_->discrete(pressure_kpa, impl_->period());
+}
+KalmanT4Estimator::Discrete KalmanT4Estimator::discreteAt(double pressure_kpa, double dt_s) const {
+  return impl_->discrete(pressure_kpa, dt_s);
+}
+Eigen::MatrixXd KalmanT4Estimator::transition(const Discrete& d, double heater_w) const {
+  return impl_->transition(d, heater_w);
+}
+Eigen::VectorXd KalmanT4Estimator::inputTerm(const Discrete& d, double heater_w) const {
+  return impl_->inputTerm(d, heater_w);
+}
+void KalmanT4Estimator::predict(double heater_w, double pressure_kpa) {
+  impl_->predictOver(impl_->period(), heater_w, pressure_kpa);
+}
+void KalmanT4Estimator::predictOver(double dt_s, double heater_w, double pressure_kpa) {
+  impl_->predictOver(dt_s, heater_w, pressure_kpa);
+}
+void KalmanT4Estimator::measure(const Eigen::VectorXd& y, double heater_w) {
+  impl_->measure(y, heater_w);
+}
+bool KalmanT4Estimator::update(const Eigen::VectorXd& y) { return impl_->updateOnly(y); }
+void KalmanT4Estimator::initialise(const Eigen::VectorXd& y) { impl_->initialise(y); }
+bool KalmanT4Estimator::initialised() const { return impl_->started(); }
+std::size_t KalmanT4Estimator::gatedReadings() const { return impl_->gated(); }
+int KalmanT4Estimator::efficiencyIndex() const { return impl_->eta(); }
+std::vector<double> KalmanT4Estimator::modeProbabilities() const { return impl_->mu(); }
 
 std::vector<double> smoothT4(const ThermalModel& model, const KalmanSettings& settings,
-                             double period_s, const std::vector<FilterInput>& samples,
+                             double period_s, const FilterInputs& samples,
                              std::vector<double>* sd_c, std::vector<SampleFlag>* flags) {
-  const std::size_t count = samples.size();
-  std::vector<double> out(count, std::numeric_limits<double>::quiet_NaN());
-  if (sd_c) sd_c->assign(count, std::numeric_limits<double>::quiet_NaN());
-  if (count == 0) return out;
   KalmanT4Estimator kf(model, settings, period_s, "the smoother's forward pass");
-  const int t4 = model.size();  // the T4 state's index
-  std::vector<Eigen::VectorXd> xf(count);
-  std::vector<Eigen::MatrixXd> pf(count);
-  // The discrete models used forward (few: one per pressure step of 0.2 %), and which one took
-  // each step k -> k+1; the backward pass uses exactly the same.
-  std::vector<KalmanT4Estimator::Discrete> models;
-  std::vector<std::uint32_t> model_of(count, 0);
-  // With the IMM, the backward pass takes each step's process noise as the mixture of the modes'
-  // by their probabilities after that step (an approximation of IMM smoothing that keeps the
-  // smoother a plain RTS pass): the manoeuvre mode's weight per step.
-  std::vector<double> manoeuvre(count, 0.0);
-  double last_p = std::numeric_limits<double>::quiet_NaN();
-  for (std::size_t k = 0; k < count; ++k) {
-    const auto& s = samples[k];
-    if (k == 0) {
-      kf.step(s.heater_w, s.node_c, s.pressure_kpa);
-    } else {
-      const double p = std::isfinite(s.pressure_kpa) ? s.pressure_kpa : last_p;
-      kf.predict(samples[k - 1].heater_w, p);
-      const auto& d = kf.discreteAt(p);
-      if (models.empty() || models.back().f != d.f) models.push_back(d);
-      model_of[k - 1] = static_cast<std::uint32_t>(models.size() - 1);
-      kf.measure(s.node_c, samples[k - 1].heater_w);
-      if (kf.modeProbabilities().size() == 2) manoeuvre[k - 1] = kf.modeProbabilities()[1];
-    }
-    if (std::isfinite(s.pressure_kpa)) last_p = s.pressure_kpa;
-    xf[k] = kf.state();
-    pf[k] = kf.covariance();
-    for (auto& text : kf.takeFlags()) {
-      if (flags) flags->push_back({k, std::move(text)});
-    }
-  }
-  // Backward pass (Rauch-Tung-Striebel): x_s[k] = x_f[k] + C (x_s[k+1] - x_p[k+1]),
-  // C = P_f[k] Phi^T P_p[k+1]^-1, with the prediction recomputed from the filtered state.
-  Eigen::VectorXd xs = xf[count - 1];
-  Eigen::MatrixXd ps = pf[count - 1];
-  out[count - 1] = xs[t4];
-  if (sd_c) (*sd_c)[count - 1] = std::sqrt(ps(t4, t4));
-  for (std::size_t k = count - 1; k-- > 0;) {
-    const auto& d = models[model_of[k]];
-    const Eigen::MatrixXd f = kf.transition(d, samples[k].heater_w);
-    const Eigen::VectorXd xp = f * xf[k] + kf.inputTerm(d, samples[k].heater_w);
-    const Eigen::MatrixXd q =
-        d.q.size() == 2 ? Eigen::MatrixXd((1.0 - manoeuvre[k]) * d.q[0] + manoeuvre[k] * d.q[1])
-                        : d.q[0];
-    const Eigen::MatrixXd pp = f * pf[k] * f.transpose() + q;
-    const Eigen::MatrixXd c = pp.llt().solve(f * pf[k]).transpose();  // P_f F^T P_p^-1
-    xs = xf[k] + c * (xs - xp);
-    ps = pf[k] + c * (ps - pp) * c.transpose();
-    out[k] = xs[t4];
-    if (sd_c) (*sd_c)[k] = std::sqrt(std::max(ps(t4, t4), 0.0));
-  }
-  return out;
+  return kf.impl_->smooth(samples, sd_c, flags);
 }
 
 }  // namespace tvac::estimator

@@ -13,18 +13,31 @@
 /// the heater's response), the heater's efficiency eta (what it delivers of what it reports; a
 /// heater that fails while still reporting its command drives eta, not T4), and the N node
 /// temperatures measured with white noise. Readings far outside their predicted spread are gated
-/// (left out, counted, reported). The exact
-/// zero-order-hold discretisation (transition and process covariance by Van Loan) is recomputed
-/// when f(p) moves by more than 0.2 %. The same model drives the fixed-interval
-/// (Rauch-Tung-Striebel) smoother for replay (smoothT4).
+/// (left out, counted, reported).
+///
+/// The model is continuous in time: each step is discretised exactly for its own length (zero-
+/// order hold of the heater, process covariance by Van Loan, one matrix exponential per model),
+/// so samples need not be evenly spaced. The discrete models are cached by step length (to the
+/// microsecond) and by f(p) on a grid of 0.2 % (the model at the grid point nearest the
+/// pressure's factor: within 0.1 % of it), so a run that revisits its pressures or its step
+/// lengths builds each model once. The same model drives the fixed-interval
+/// (Rauch-Tung-Striebel) smoother (smoothT4), in memory that grows like the square root of the
+/// record beside its packed inputs.
 ///
 /// With a manoeuvre rate noise set, the filter is an interacting multiple model (IMM, Blom and
 /// Bar-Shalom): two such filters that differ only in q_r, "steady" (the air holds or ramps on)
 /// and "manoeuvre" (a ramp starts or ends), mixed every sample by a Markov switch and weighted by
 /// how well each predicted the readings. A quiet prior in soaks and steady ramps, a quick one at
 /// the corners.
+///
+/// Arithmetic: a payload model of up to 12 states (the four-node payload has 8, 9 with eta)
+/// runs on bounded-size matrices (no heap allocation per step, products unrolled for the size);
+/// a larger model on dynamic ones. The measurement update uses that H selects nodes (S =
+/// P[rows, rows] + R, K = P[:, rows] S^-1, P -= K S K^T).
 
 #include <Eigen/Core>
+#include <limits>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -39,21 +52,45 @@ struct SampleFlag {
   std::string text;
 };
 
-/// One sample as the filter and the smoother take it.
-struct FilterInput {
-  double heater_w = 0.0;
-  Eigen::VectorXd node_c;
-  double pressure_kpa = std::numeric_limits<double>::quiet_NaN();
+/// Samples as the smoother takes them, packed (no copy of a log row): per sample the step from
+/// the sample before (s; ignored for the first), the heater power reported there, the pressure
+/// (NaN: unknown) and the node readings (NaN: not measured).
+class FilterInputs {
+ public:
+  explicit FilterInputs(int nodes) : n_(nodes) {}
+  void push(double dt_s, double heater_w, const double* node_c, double pressure_kpa);
+  void reserve(std::size_t samples) { data_.reserve(samples * stride()); }
+  std::size_t size() const { return data_.size() / stride(); }
+  int nodes() const { return n_; }
+  double dt(std::size_t k) const { return data_[k * stride()]; }
+  double heater(std::size_t k) const { return data_[k * stride() + 1]; }
+  double pressure(std::size_t k) const { return data_[k * stride() + 2]; }
+  Eigen::Map<const Eigen::VectorXd> nodeReadings(std::size_t k) const {
+    return Eigen::Map<const Eigen::VectorXd>(data_.data() + k * stride() + 3, n_);
+  }
+  /// Bytes held per sample.
+  std::size_t bytesPerSample() const { return stride() * sizeof(double); }
+
+ private:
+  std::size_t stride() const { return static_cast<std::size_t>(n_) + 3; }
+  int n_;
+  std::vector<double> data_;
 };
 
 class KalmanT4Estimator final : public Estimator {
  public:
-  /// `name` is the registry row's (estimator/registry.h).
+  /// `name` is the registry row's (estimator/registry.h); `period_s` the step of step().
   KalmanT4Estimator(const ThermalModel& model, const KalmanSettings& settings, double period_s,
                     std::string name);
+  ~KalmanT4Estimator() override;
+  KalmanT4Estimator(const KalmanT4Estimator& other);
+  KalmanT4Estimator& operator=(const KalmanT4Estimator& other);
 
   double step(double heater_w, const Eigen::Ref<const Eigen::VectorXd>& node_c,
               double pressure_kpa) override;
+  double stepAfter(double dt_s, double heater_w, const Eigen::Ref<const Eigen::VectorXd>& node_c,
+                   double pressure_kpa) override;
+  double sd() const override;
   void reset() override;
   std::string name() const override { return name_; }
   /// Detections (docs/estimator.md, section 6): a sensor whose reading stays exactly the same
@@ -64,95 +101,67 @@ class KalmanT4Estimator final : public Estimator {
   std::vector<std::string> takeFlags() override;
   bool takesMissingReadings() const override { return true; }
 
-  const Eigen::VectorXd& state() const { return x_; }
-  const Eigen::MatrixXd& covariance() const { return p_; }
-  /// The last update's innovation and its covariance (for consistency checks).
-  const Eigen::VectorXd& innovation() const { return nu_; }
-  const Eigen::MatrixXd& innovationCovariance() const { return s_; }
+  /// The estimate (the modes' mixture) and its covariance; the last update's innovation and its
+  /// covariance (of the most probable mode; for consistency checks).
+  Eigen::VectorXd state() const;
+  Eigen::MatrixXd covariance() const;
+  Eigen::VectorXd innovation() const;
+  Eigen::MatrixXd innovationCovariance() const;
 
-  /// The discrete model at pressure factor f: x[k+1] = phi x[k] + gamma u[k] + w, cov(w) = q[j]
-  /// in mode j (steady first, then the manoeuvre if there is one).
+  /// The discrete model of one step: x[k+1] = phi x[k] + gamma u[k] + w, cov(w) = q[j] in mode j
+  /// (steady first, then the manoeuvre if there is one), at the pressure's factor f.
   struct Discrete {
-    double f = -1.0;
+    double f = -1.0, dt_s = 0.0;
     Eigen::MatrixXd phi;
     Eigen::VectorXd gamma;
     std::vector<Eigen::MatrixXd> q;
   };
-  const Discrete& discreteAt(double pressure_kpa);
-  /// The measurement update alone (public for the smoother): returns false if y has no finite
-  /// value.
-  bool update(const Eigen::VectorXd& y);
-  /// The transition over one period with `heater_w` reported: phi, with the heater's input
-  /// through eta when the filter carries it (then the known input term is zero).
+  /// The model of a step of the filter's period (or of `dt_s`) at that pressure, as the filter
+  /// uses it.
+  Discrete discreteAt(double pressure_kpa) const;
+  Discrete discreteAt(double pressure_kpa, double dt_s) const;
+  /// The transition of one step with `heater_w` reported: phi, with the heater's input through
+  /// eta when the filter carries it (then the known input term is zero).
   Eigen::MatrixXd transition(const Discrete& d, double heater_w) const;
   /// The input term of the same step: gamma u without eta, 0 with it.
   Eigen::VectorXd inputTerm(const Discrete& d, double heater_w) const;
-  /// Mixing (with two modes) and the time update of every mode.
+  /// Mixing (with two modes) and the time update of every mode over the period (or `dt_s`).
   void predict(double heater_w, double pressure_kpa);
+  void predictOver(double dt_s, double heater_w, double pressure_kpa);
   /// One sample's readings after its prediction: the detections, then the update without the
   /// readings they leave out. The live step and the smoother's forward pass both take this.
   void measure(const Eigen::VectorXd& y, double heater_w);
+  /// The measurement update alone (no detections): false if y has no reading it takes.
+  bool update(const Eigen::VectorXd& y);
   void initialise(const Eigen::VectorXd& y);
-  bool initialised() const { return started_; }
+  bool initialised() const;
   /// Readings left out by the gate since the start.
-  std::size_t gatedReadings() const { return gated_total_; }
+  std::size_t gatedReadings() const;
   /// The index of eta in the state, or -1 without it.
-  int efficiencyIndex() const { return eta_; }
+  int efficiencyIndex() const;
   /// Each mode's probability after the last update: {1} for the plain filter, {steady,
   /// manoeuvre} for the IMM.
-  const std::vector<double>& modeProbabilities() const { return mu_; }
+  std::vector<double> modeProbabilities() const;
+
+  class Impl;
 
  private:
+  friend std::vector<double> smoothT4(const ThermalModel& model, const KalmanSettings& settings,
+                                      double period_s, const FilterInputs& samples,
+                                      std::vector<double>* sd_c, std::vector<SampleFlag>* flags);
   std::string name_;
-  ThermalModel model_;
-  KalmanSettings settings_;
-  AirLaw law_;  // the model's, else a power law with the settings' pressure exponent
-  double period_s_;
-  int n_;  // nodes
-  int m_;  // states: nodes, T4, its rate, the biases, eta
-  int eta_ = -1;
-  Discrete discrete_;
-  /// One Gaussian per mode; x_, p_ are their mixture (the estimate), nu_, s_ the innovation of
-  /// the most probable mode.
-  struct Mode {
-    Eigen::VectorXd x;
-    Eigen::MatrixXd p;
-    Eigen::VectorXd nu;
-    Eigen::MatrixXd s;
-  };
-  double updateMode(Mode& mode, const std::vector<int>& rows, const Eigen::VectorXd& y);
-  void combine();
-  std::vector<Mode> modes_;
-  std::vector<double> mu_;
-  double switch_probability_ = 0.0;  // per sample
-  Eigen::VectorXd x_, nu_;
-  Eigen::MatrixXd p_, s_, r_;
-  double last_heater_ = 0.0, last_pressure_ = std::numeric_limits<double>::quiet_NaN();
-  bool started_ = false;
-
-  // Detection state.
-  void detectStuck(const Eigen::VectorXd& y);
-  void detectHeat(double heater_w);
-  std::vector<std::string> flags_;
-  Eigen::VectorXd last_y_;
-  std::vector<Eigen::VectorXd> anchor_;  // per sensor: every reading when it last moved
-  std::vector<int> same_count_;
-  std::vector<bool> stuck_;
-  int heater_low_ = 0, heater_ok_ = 0;
-  bool heater_flagged_ = false;
-  std::vector<int> gated_run_;   // per sensor: gated samples in a row
-  std::vector<bool> gate_open_;  // per sensor: gate suspended until it agrees again
-  std::size_t gated_total_ = 0;
-  std::vector<int> bias_high_;
-  std::vector<bool> bias_flagged_;
+  std::unique_ptr<Impl> impl_;
 };
 
 /// The fixed-interval smoother over a whole record: every sample's T4 given all samples (and,
-/// if wanted, its standard deviation). Memory: the filtered state and covariance per sample.
-/// The forward pass is the live filter's, detections included: a sensor it leaves out is left out
-/// of the smoothed estimate too, and `flags` (if given) hears what it noticed, by sample.
+/// if wanted, its standard deviation). The forward pass is the live filter's, detections
+/// included: a sensor it leaves out is left out of the smoothed estimate too, and `flags` (if
+/// given) hears what it noticed, by sample. Memory beside the inputs: the filter kept at every
+/// B-th sample (B about the square root of the count) and one block's filtered states, which the
+/// backward pass re-computes block by block from the last; `period_s` is the step of a sample
+/// whose dt is not positive.
 std::vector<double> smoothT4(const ThermalModel& model, const KalmanSettings& settings,
-                             double period_s, const std::vector<FilterInput>& samples,
+                             double period_s, const FilterInputs& samples,
                              std::vector<double>* sd_c = nullptr,
                              std::vector<SampleFlag>* flags = nullptr);
 

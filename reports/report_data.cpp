@@ -158,20 +158,24 @@ estimator::TestMetrics scoreSeries(const analysis::RunSeries& s,
   return acc.result();
 }
 
-/// The smoother over a recorded run's samples (at their median period).
+/// The smoother over a recorded run's samples, each step as long as the samples are apart (the
+/// median spacing for a sample that is not after the one before).
 std::vector<double> offlineEstimate(const analysis::RunSeries& series,
                                     const estimator::ThermalModel& model,
                                     const estimator::KalmanSettings& kalman) {
   std::vector<double> dt;
-  std::vector<estimator::FilterInput> inputs;
+  for (std::size_t k = 1; k < series.t.size(); ++k) dt.push_back(series.t[k] - series.t[k - 1]);
+  std::vector<double> sorted = dt;
+  std::sort(sorted.begin(), sorted.end());
+  const double period = sorted.empty() ? 1.0 : std::max(sorted[sorted.size() / 2], 1e-3);
+  estimator::FilterInputs inputs(4);
+  inputs.reserve(series.t.size());
+  double y[4];
   for (std::size_t k = 0; k < series.t.size(); ++k) {
-    Eigen::VectorXd y(4);
-    for (int i = 0; i < 4; ++i) y[i] = series.nodes[static_cast<std::size_t>(i)][k];
-    inputs.push_back({series.heater[k], y, series.pressure[k]});
-    if (k > 0) dt.push_back(series.t[k] - series.t[k - 1]);
+    for (std::size_t i = 0; i < 4; ++i) y[i] = series.nodes[i][k];
+    inputs.push(k > 0 && dt[k - 1] > 0.0 ? dt[k - 1] : period, series.heater[k], y,
+                series.pressure[k]);
   }
-  std::sort(dt.begin(), dt.end());
-  const double period = dt.empty() ? 1.0 : std::max(dt[dt.size() / 2], 1e-3);
   return estimator::smoothT4(model, kalman, period, inputs);
 }
 
@@ -206,13 +210,6 @@ void compareEstimators(const record::RecordReader& db, std::int64_t run_id, cons
       note += std::string(note.empty() ? "" : " ") + "Replay: " + std::string(kind.name) +
               " streamed over the recorded samples as it would have run live.";
     } else {
-      if (series.t.size() > kMaxSmootherSamples) {
-        note += std::string(note.empty() ? "" : " ") + std::string(kind.name) +
-                " was not run: the record has " + std::to_string(series.t.size()) +
-                " samples (its limit is " + std::to_string(kMaxSmootherSamples) +
-                "; tvac-bench replay on an export).";
-        continue;
-      }
       estimate = offlineEstimate(series, c.model, kalman);
       note += std::string(note.empty() ? "" : " ") + "Offline: " + std::string(kind.name) +
               ", which uses every sample of the run for each estimate; a live estimate cannot "

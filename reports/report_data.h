@@ -82,7 +82,7 @@ struct TestReport {
   std::vector<ReportEvent> events;
 
   /// The live estimate, the Kalman filter replayed and the smoother over the same samples (the
-  /// smoother only for records up to kMaxSmootherSamples: it keeps a covariance per sample).
+  /// smoother for a record of any length: its memory grows like the square root of it).
   std::vector<EstimatorComparison> comparison;
   std::string comparison_note;
 
@@ -93,8 +93,6 @@ struct TestReport {
   std::vector<std::array<double, 2>> scatter;
   double scatter_cell_c = 0.0;
 };
-
-inline constexpr std::size_t kMaxSmootherSamples = 200000;
 
 struct ReportOptions {
   bool compare_estimators = true;

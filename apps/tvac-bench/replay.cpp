@@ -53,10 +53,16 @@ Command replayCommand() {
             o.option("series", "FILE",
                      "where the estimate series goes (default: LOG's name + -estimate.csv)");
             o.flag("no-series", "do not write the estimate series");
+            o.option("period", "auto|S",
+                     "auto (default): each step is the rows' own time difference, the log's "
+                     "sample_period_s a hint checked against them; S: every step taken as S s "
+                     "whatever the time stamps say (a log whose stamps are known wrong)");
             declareEstimatorOptions(o);
           },
           [](const Options& args) {
             auto options = replayFrom(args);
+            if (args.value("period", "auto") != "auto")
+              options.period_s = args.number("period", 0.0, Range{1e-3, 3600.0, "s"});
             const auto& log = args.positional(0);
             if (record::isSqliteFile(log)) return replayRecord(args, log, options);
             if (!args.flag("no-series")) {

@@ -1,6 +1,8 @@
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <filesystem>
 #include <fstream>
 
@@ -150,9 +152,11 @@ TEST(Log, MalformedLogsNameLineAndColumn) {
   expectLogError(head + "0,1,1,1,1,0,1,7\n", 2, "", "more fields");
   expectLogError("t_s,T0_c,T1_c,T2_c,heater_w,T4_ref_c\n0,1,1,1,0,1\n", 1, "T3_c",
                  "no such column");
-  expectLogError(head + "0,1,1,1,1,0,1\n4,1,1,1,1,0,1\n9,1,1,1,1,0,1\n", 4, "t_s", "evenly spaced");
-  expectLogError(head + "0,1,1,1,1,0,1\n4,1,1,1,1,0,1\n4,1,1,1,1,0,1\n", 4, "t_s",
-                 "does not increase");
+  expectLogError(head + "0,1,1,1,1,0,1\n4,1,1,1,1,0,1\n3.5,1,1,1,1,0,1\n", 4, "t_s", "goes back");
+  expectLogError(head + "0,1,1,1,1,0,1\n4,1,1,1,1,0,1\n4,1,1,2,1,0,1\n", 4, "t_s",
+                 "two different rows at 4.000000 s");
+  expectLogError(head + "0,1,1,1,1,0,1\n", 2, "", "one sample");
+  expectLogError(head + "0,,1,1,1,0,1\n4,nan,1,1,1,0,1\n", 0, "T0_c", "never measured");
   expectLogError("", 0, "", "empty");
   expectLogError(head, 1, "", "no samples");
   expectLogError("# tvac-log/9\n" + head, 1, "", "unsupported log format");
@@ -205,6 +209,88 @@ TEST(Log, MissingValuesAndRowsAreEstimatedThroughAsLiveAndCounted) {
     const auto ref = replayLog(full, model.model, o);
     EXPECT_LE(r.estimate.settled.rmse_c, 1.15 * ref.estimate.settled.rmse_c + 0.2);
     EXPECT_GT(r.estimate.settled.count, ref.estimate.settled.count * 8 / 10);
+  }
+}
+
+// Issue #32: a log as a real logger writes it (1 s frames each stamped up to 40 % of a period
+// off its nominal instant, a few per cent of rows written twice, 2 s frames from half-way)
+// replays with every estimator, says what it did, and scores as the same flight sampled evenly.
+// Both logs are taken from one run of the twin at 0.1 s, so each row is what the payload read at
+// its own time. The flight is noise-free: with noise, which rows a log takes moves the score by
+// more than the bound (an even log 0.4 s later scores up to 1.2 K apart, the observer, and 0.5 K,
+// the filter), so only a noise-free flight shows what the time stamps alone do.
+TEST(Log, AJitteredLogWithRepeatsAndAPeriodSwitchScoresAsTheFlightSampledEvenly) {
+  const auto model = estimator::defaultModelFile();
+  twin::TwinConfig config;
+  config.sample_period_s = 0.1;
+  config.sensor_noise_c = config.sensor_quantum_c = config.probe_noise_c = 0.0;
+  config.gauge_noise_fraction = 0.0;
+  const auto fine_path = tempPath("fine.csv");
+  simulateToLog(profiles::loadProfile("builtin:test1"), "builtin:test1", model, config, fine_path);
+  std::ifstream in(fine_path);
+  std::string head, line;
+  std::vector<std::string> rows;
+  while (std::getline(in, line)) {
+    if (line.empty() || line[0] == '#' || line.starts_with("t_s")) {
+      head += line.starts_with("# sample_period_s") ? "# sample_period_s: 1\n" : line + "\n";
+    } else {
+      rows.push_back(line);
+    }
+  }
+  ASSERT_GT(rows.size(), 10000u);
+  // Nominal instants: every 1 s to half-way, every 2 s after; a row index is 10 per second.
+  const int last = static_cast<int>(rows.size()) - 1;
+  std::vector<int> nominal;
+  for (int i = 0; i <= last; i += i < last / 2 ? 10 : 20) nominal.push_back(i);
+  std::string even = head, jittered = head;
+  std::uint64_t state = 12345;
+  auto uniform = [&] {  // xorshift: the test's own generator, the same on every machine
+    state ^= state << 13;
+    state ^= state >> 7;
+    state ^= state << 17;
+    return static_cast<double>(state >> 11) / 9007199254740992.0;
+  };
+  std::size_t repeats = 0;
+  int previous = -1;
+  for (std::size_t k = 0; k < nominal.size(); ++k) {
+    even += rows[static_cast<std::size_t>(nominal[k])] + "\n";
+    const int period_rows = nominal[k] < last / 2 ? 10 : 20;
+    int i = nominal[k] + static_cast<int>(std::lround((uniform() - 0.5) * 0.8 * period_rows));
+    i = std::clamp(i, previous + 1, last);
+    if (i <= previous) break;
+    jittered += rows[static_cast<std::size_t>(i)] + "\n";
+    if (uniform() < 0.03) {
+      jittered += rows[static_cast<std::size_t>(i)] + "\n";
+      ++repeats;
+    }
+    previous = i;
+  }
+  const auto even_path = writeFile("even.csv", even);
+  const auto jittered_path = writeFile("jittered.csv", jittered);
+  ASSERT_GT(repeats, 20u);
+  for (const std::string name : {"physical", "paper", "kalman", "rts"}) {
+    SCOPED_TRACE(name);
+    ReplayOptions o;
+    o.estimator.name = name;
+    const auto a = replayLog(even_path, model.model, o);
+    const auto b = replayLog(jittered_path, model.model, o);
+    ReplayOptions forced = o;  // the control: the same log taken as evenly spaced 1 s steps
+    forced.period_s = 1.0;
+    const auto c = replayLog(jittered_path, model.model, forced);
+    EXPECT_EQ(b.repeated_rows, repeats);
+    EXPECT_EQ(b.missing_samples, 0u);
+    EXPECT_LT(b.min_step_s, 0.45);
+    EXPECT_GT(b.max_step_s, 2.5);
+    EXPECT_NEAR(b.estimate.settled.rmse_c, a.estimate.settled.rmse_c, 0.05);
+    EXPECT_NEAR(b.estimate.whole.rmse_c, a.estimate.whole.rmse_c, 0.05);
+    if (name != "paper") {
+      EXPECT_GT(c.estimate.settled.rmse_c, b.estimate.settled.rmse_c + 1.0);
+    }
+    std::printf(
+        "%-8s RMSE whole / settled: even %.3f / %.3f, jittered %.3f / %.3f, jittered "
+        "taken as even %.3f / %.3f K\n",
+        name.c_str(), a.estimate.whole.rmse_c, a.estimate.settled.rmse_c, b.estimate.whole.rmse_c,
+        b.estimate.settled.rmse_c, c.estimate.whole.rmse_c, c.estimate.settled.rmse_c);
   }
 }
 

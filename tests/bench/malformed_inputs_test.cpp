@@ -426,9 +426,11 @@ std::vector<Case> cases() {
   logCase("infinite_value", "4,0,inf,20,20,20,0,20\n", {":5: 'T0_c': not a finite number: 'inf'"});
   logCase("time_missing", ",0,20,20,20,20,0,20\n", {":5: 't_s': the time is missing"});
   logCase("time_backwards", "4,0,20,20,20,20,0,20\n2,0,20,20,20,20,0,20\n",
-          {":6: 't_s': time 2.000000 s does not increase"});
-  logCase("time_off_the_period", "4,0,20,20,20,20,0,20\n9,0,20,20,20,20,0,20\n",
-          {":6: 't_s': sample interval 5.000000 s is not a whole number"});
+          {":6: 't_s': time 2.000000 s goes back (line 5 has 4.000000 s)"});
+  logCase("two_rows_at_one_time", "4,0,20,20,20,20,0,20\n4,0,21,20,20,20,0,20\n",
+          {":6: 't_s': two different rows at 4.000000 s (this one and line 5)"});
+  logCase("period_hint_contradicted", "1,0,20,20,20,20,0,20\n2,0,20,20,20,20,0,20\n",
+          {":2: 'sample_period_s': says 4 s, but the rows are 1 s apart"});
   logCase("text_value", "4,0,warm,20,20,20,0,20\n", {":5: 'T0_c': not a number: 'warm'"});
   logCase("too_many_fields", "4,0,20,20,20,20,0,20,1\n", {":5: more fields than the header's 8"});
   logCase("truncated_line", "4,0,20,20\n", {":5: 4 fields where the header has 8 columns"});

@@ -107,16 +107,16 @@ TEST(Kalman, TheSmootherIsCloserToTheTruthThanTheFilterAndItsSpreadIsHonest) {
   std::mt19937_64 rng(11);
   KalmanT4Estimator kf(model, settings(), 4.0, "kalman");
   const auto sim = simulate(kf, 1500, rng);
-  std::vector<FilterInput> inputs;
+  FilterInputs inputs(4);
   for (std::size_t k = 0; k < sim.readings.size(); ++k)
-    inputs.push_back({sim.heater[k], sim.readings[k], 101.325});
+    inputs.push(4.0, sim.heater[k], sim.readings[k].data(), 101.325);
   std::vector<double> sd;
   const auto smoothed = smoothT4(model, settings(), 4.0, inputs, &sd);
   KalmanT4Estimator live(model, settings(), 4.0, "kalman");
   double se_filter = 0.0, se_smooth = 0.0, z2 = 0.0;
   for (std::size_t k = 0; k < inputs.size(); ++k) {
     const double truth = sim.truth[k][4];
-    const double f = live.step(inputs[k].heater_w, inputs[k].node_c, 101.325);
+    const double f = live.step(inputs.heater(k), inputs.nodeReadings(k), 101.325);
     if (k < 100) continue;
     se_filter += (f - truth) * (f - truth);
     se_smooth += (smoothed[k] - truth) * (smoothed[k] - truth);
@@ -475,11 +475,11 @@ TEST(Kalman, TheSmootherLeavesOutTheSensorTheFilterFoundStuck) {
   const auto s = scenario(-0.05, 0.0, 0.0, -1, 900);
   KalmanSettings k;
   k.pressure_exponent = 0.0;
-  std::vector<FilterInput> stuck, missing;
+  FilterInputs stuck(4), missing(4);
   for (std::size_t i = 0; i < s.readings.size(); ++i) {
     Eigen::VectorXd y = s.readings[i];
     if (i >= 200) y[2] = s.readings[200][2];
-    stuck.push_back({s.heater[i], y, 101.325});
+    stuck.push(1.0, s.heater[i], y.data(), 101.325);
   }
   std::vector<SampleFlag> flags;
   const auto with_stuck = smoothT4(model, k, 1.0, stuck, nullptr, &flags);
@@ -489,8 +489,9 @@ TEST(Kalman, TheSmootherLeavesOutTheSensorTheFilterFoundStuck) {
   EXPECT_GE(found, 209u);  // ten repeats, and the others moving 0.3 K in the slow ramp
   EXPECT_LE(found, 400u);
   for (std::size_t i = 0; i < stuck.size(); ++i) {
-    missing.push_back(stuck[i]);
-    if (i >= found) missing.back().node_c[2] = std::numeric_limits<double>::quiet_NaN();
+    Eigen::VectorXd y = stuck.nodeReadings(i);
+    if (i >= found) y[2] = std::numeric_limits<double>::quiet_NaN();
+    missing.push(1.0, stuck.heater(i), y.data(), 101.325);
   }
   const auto without = smoothT4(model, k, 1.0, missing);
   for (std::size_t i = 0; i < stuck.size(); ++i) EXPECT_NEAR(with_stuck[i], without[i], 1e-9) << i;
