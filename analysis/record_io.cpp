@@ -3,49 +3,60 @@
 #include <cmath>
 #include <limits>
 #include <memory>
+#include <optional>
+
+#include "estimator/frame_clock.h"
 
 namespace tvac::analysis {
 namespace {
 
-/// Replays one run's samples through a new estimator; calls visit(index, replayed, sample) for
-/// each sample. The first sample's estimate is known only once the sample period is (at the
-/// second sample): it is visited then, with the first sample.
+/// Replays one run's samples through a new estimator, placed on the bench's time as live
+/// (estimator::FrameClock over the payload's stamps and the samples' bench times); calls
+/// visit(index, replayed, sample) for each sample. The estimator's nominal period is the first
+/// step of the stamps (the first sample waits for it); its steps are the clock's, as live.
 template <typename Visit>
 std::size_t replaySamples(const record::RecordReader& db, long run_id,
                           const estimator::ThermalModel& model,
                           const estimator::EstimatorSettings& settings, Visit visit,
                           std::vector<std::pair<double, std::string>>* flags = nullptr) {
   std::unique_ptr<estimator::Estimator> est;
-  double period_ms = 0.0, last_ms = 0.0, last_heater = 0.0, last_p = 0.0;
-  Eigen::Vector4d y, last_y;
+  std::optional<estimator::FrameClock> clock;
   record::Sample first;
   std::size_t n = 0;
-  db.forEachSample(run_id, [&](const record::Sample& s) {
-    const double t_ms = static_cast<double>(s.payload_t_ms);
-    for (int i = 0; i < 4; ++i) y[i] = s.node_c[i];
-    const double heater = s.heater_w;
-    const double p = s.pressure_kpa;  // NaN before the gauge's first reading, as live
-    if (n == 0) first = s;
-    if (n == 1) period_ms = t_ms - last_ms;
-    if (n > 0) {
-      if (!est) {
-        est = estimator::makeEstimator(settings, model, std::max(period_ms, 1.0) / 1000.0);
-        visit(std::size_t{0}, est->step(last_heater, last_y, last_p), first);
-      } else {
-        const long gap = std::lround((t_ms - last_ms) / std::max(period_ms, 1.0));
-        for (long k = 1; k < gap && k < 1000; ++k) est->step(last_heater, last_y, last_p);
-        if (gap <= 0) est->reset();
-      }
-      visit(n, est->step(heater, y, p), s);
-      if (flags)
-        for (auto& f : est->takeFlags()) flags->emplace_back(s.t_s, std::move(f));
-    }
-    last_ms = t_ms;
-    last_y = y;
-    last_heater = heater;
-    last_p = p;
+  auto take = [&](const record::Sample& s) {
+    const Eigen::Vector4d y(s.node_c[0], s.node_c[1], s.node_c[2], s.node_c[3]);
+    const auto placed = clock->place(s.payload_t_ms, s.t_s);
+    if (placed.missed < 0) est->reset();
+    // NaN pressure before the gauge's first reading, as live.
+    const double t4 = placed.dt_s > 0.0 ? est->stepAfter(placed.dt_s, s.heater_w, y, s.pressure_kpa)
+                                        : est->step(s.heater_w, y, s.pressure_kpa);
+    visit(n, t4, s);
+    if (flags)
+      for (auto& f : est->takeFlags()) flags->emplace_back(s.t_s, std::move(f));
     ++n;
+  };
+  bool have_first = false;
+  db.forEachSample(run_id, [&](const record::Sample& s) {
+    if (!have_first) {
+      first = s;
+      have_first = true;
+      return;
+    }
+    if (!est) {
+      const double step_ms =
+          static_cast<double>(s.payload_t_ms) - static_cast<double>(first.payload_t_ms);
+      const double period_s = std::max(step_ms, 1.0) / 1000.0;
+      est = estimator::makeEstimator(settings, model, period_s);
+      clock.emplace(period_s);
+      take(first);
+    }
+    take(s);
   });
+  if (have_first && !est) {  // one sample only
+    est = estimator::makeEstimator(settings, model, 1.0);
+    clock.emplace(1.0);
+    take(first);
+  }
   return n;
 }
 

@@ -11,10 +11,10 @@ constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 }  // namespace
 
 LiveEstimators::LiveEstimators(const campaign::Campaign& c)
-    : period_s_(c.payload_period_s),
-      primary_{"", estimator::makeEstimator(c.estimator, c.model.model, c.payload_period_s),
+    : primary_{"", estimator::makeEstimator(c.estimator, c.model.model, c.payload_period_s),
                estimator::TestMetricsAccumulator(c.settle_s), kNaN},
-      raw_(c.settle_s) {
+      raw_(c.settle_s),
+      clock_(c.payload_period_s) {
   for (const auto& k : c.companions) {
     companions_.push_back({k.label,
                            estimator::makeEstimator(k.settings, c.model.model, c.payload_period_s),
@@ -22,41 +22,30 @@ LiveEstimators::LiveEstimators(const campaign::Campaign& c)
   }
 }
 
-long LiveEstimators::placeFrame(const drivers::payload::Frame& f) {
-  long missed = 0;
-  if (have_frame_) {
-    const double periods =
-        (static_cast<double>(f.payload_time_ms) - static_cast<double>(last_frame_ms_)) /
-        (1000.0 * period_s_);
-    const long gap = std::lround(periods);
-    missed = gap <= 0 ? -1 : gap - 1;
-  }
+long LiveEstimators::placeFrame(const drivers::payload::Frame& f, double t_s) {
+  placed_ = clock_.place(f.payload_time_ms, t_s);
+  if (!have_frame_) placed_.missed = 0;
   have_frame_ = true;
-  last_frame_ms_ = f.payload_time_ms;
-  return missed;
+  return placed_.missed;
 }
 
-double LiveEstimators::step(const drivers::payload::Frame& f, long missed, double pressure_kpa) {
+double LiveEstimators::step(const drivers::payload::Frame& f, double pressure_kpa) {
   flags_.clear();
   const Eigen::Vector4d y(f.node_c[0], f.node_c[1], f.node_c[2], f.node_c[3]);
-  stepOne(primary_, y, f.heater_w, missed, pressure_kpa);
-  for (auto& k : companions_) stepOne(k, y, f.heater_w, missed, pressure_kpa);
-  last_heater_w_ = f.heater_w;
+  stepOne(primary_, y, f.heater_w, pressure_kpa);
+  for (auto& k : companions_) stepOne(k, y, f.heater_w, pressure_kpa);
   last_y_ = y;
   return primary_.last;
 }
 
-double LiveEstimators::stepOne(Running& r, const Eigen::Vector4d& y, double heater_w, long missed,
+double LiveEstimators::stepOne(Running& r, const Eigen::Vector4d& y, double heater_w,
                                double pressure_kpa) {
   auto& e = *r.est;
-  if (missed < 0) e.reset();
-  // Keep the estimator on its time base over missed frames: nothing measured, for an estimator
-  // that predicts through that (the Kalman filter); else the last measurement held. The heater
-  // is taken to hold its last reported power.
-  const Eigen::Vector4d missing = Eigen::Vector4d::Constant(kNaN);
-  for (long k = 0; k < missed && k < 100000; ++k)
-    e.step(last_heater_w_, e.takesMissingReadings() ? missing : last_y_, pressure_kpa);
-  r.last = e.step(heater_w, y, pressure_kpa);
+  // A restart starts the estimators again; a gap is one long step (the heater held at its last
+  // reported power, as the payload's telemetry means it).
+  if (placed_.missed < 0) e.reset();
+  r.last = placed_.dt_s > 0.0 ? e.stepAfter(placed_.dt_s, heater_w, y, pressure_kpa)
+                              : e.step(heater_w, y, pressure_kpa);
   for (const auto& flag : e.takeFlags())
     flags_.push_back(r.label.empty() ? flag : "[" + r.label + "] " + flag);
   return r.last;

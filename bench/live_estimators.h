@@ -1,8 +1,9 @@
 #pragma once
 /// The estimators of a live run: the primary ([estimator]) and its companions ([[companion]]),
-/// each stepped on every payload frame (through the frames the payload missed, predicted or held
-/// as replay holds them), each with its own metrics against the fresh reference. Frames are
-/// put on the payload's own time base here: a gap in it is frames missing, a step back a restart.
+/// each stepped on every payload frame by the time since the frame before (a gap of missed
+/// frames is one long step, as replay takes it), each with its own metrics against the fresh
+/// reference. Frames are put on the bench's time here (estimator::FrameClock): the payload's
+/// stamps, their clock's drift against the bench fitted out; a step back is a restart.
 
 #include <map>
 #include <memory>
@@ -12,6 +13,7 @@
 #include "campaign/campaign.h"
 #include "drivers/payload/protocol.h"
 #include "estimator/estimator.h"
+#include "estimator/frame_clock.h"
 #include "estimator/metrics.h"
 
 namespace tvac::bench {
@@ -20,12 +22,14 @@ class LiveEstimators {
  public:
   explicit LiveEstimators(const campaign::Campaign& c);
 
-  /// Where a frame falls on the payload's time base: frames missing since the last one (0: none),
-  /// or -1 if the payload's clock went back (it restarted).
-  long placeFrame(const drivers::payload::Frame& f);
-  /// Steps every estimator over `missed` frames and then this one; returns the primary's
-  /// estimate. What an estimator noticed is in flags() until the next call.
-  double step(const drivers::payload::Frame& f, long missed, double pressure_kpa);
+  /// Where a frame taken at bench time `t_s` falls on the payload's time base: frames missing
+  /// since the last one (0: none), or -1 if the payload's clock went back (it restarted).
+  long placeFrame(const drivers::payload::Frame& f, double t_s);
+  /// Steps every estimator to this frame (placed first); returns the primary's estimate. What an
+  /// estimator noticed is in flags() until the next call.
+  double step(const drivers::payload::Frame& f, double pressure_kpa);
+  /// The payload clock's drift against the bench's (+0.01: 1 % fast), 0 until fitted.
+  double payloadClockDrift() const { return clock_.drift(); }
   /// Every estimator's flags from the last step, the companions' prefixed "[label] ".
   const std::vector<std::string>& flags() const { return flags_; }
   /// Scores the last step's estimates against a fresh reference at bench time t_s.
@@ -48,17 +52,15 @@ class LiveEstimators {
     estimator::TestMetricsAccumulator acc;
     double last;
   };
-  double stepOne(Running& r, const Eigen::Vector4d& y, double heater_w, long missed,
-                 double pressure_kpa);
+  double stepOne(Running& r, const Eigen::Vector4d& y, double heater_w, double pressure_kpa);
 
-  double period_s_;
   Running primary_;
   std::vector<Running> companions_;
   estimator::TestMetricsAccumulator raw_;
+  estimator::FrameClock clock_;
+  estimator::FrameClock::Placed placed_;
   std::vector<std::string> flags_;
   bool have_frame_ = false;
-  std::uint64_t last_frame_ms_ = 0;
-  double last_heater_w_ = 0.0;
   Eigen::Vector4d last_y_ = Eigen::Vector4d::Zero();
 };
 

@@ -68,6 +68,7 @@ std::map<std::string, double> TestOutcome::counts() const {
           {"samples_judged", static_cast<double>(samples_judged)},
           {"suspect_readings", static_cast<double>(suspect_readings)},
           {"max_lag_s", max_lag_s},
+          {"payload_clock_drift", payload_clock_drift},
           {"stretch", stretch},
           {"safe_state_confirmed", safe_state_needed ? (safe_state_confirmed ? 1.0 : 0.0) : kNaN}};
 }
@@ -106,6 +107,7 @@ class TestRun {
 
   // ---- the parts of a test ----
   std::string preCheck();
+  void notePayloadClock();
   bool waitForFirstFrame(double wait_s);
   void tick(long tick, double start, const profiles::SetPoint& sp);
   TestOutcome finish(RunState state, const std::string& reason);
@@ -364,7 +366,7 @@ void TestRun::onFrames(Frames f, Stamp at) {
 }
 
 void TestRun::takeFrame(const drivers::payload::Frame& f, double t_s, double real_s) {
-  const long missed = estimators_.placeFrame(f);
+  const long missed = estimators_.placeFrame(f, t_s);
   if (missed < 0) {
     event("fault", "payload time went back (restart?): estimator restarted");
   } else if (missed > 0) {
@@ -374,7 +376,7 @@ void TestRun::takeFrame(const drivers::payload::Frame& f, double t_s, double rea
     if (lag_s_ > std::max(c_.tick_s, c_.payload_period_s))
       outcome_.frames_lost_lagging += static_cast<std::size_t>(missed);
   }
-  const double estimate = estimators_.step(f, missed, latest_.pressure_kpa);
+  const double estimate = estimators_.step(f, latest_.pressure_kpa);
   for (const auto& flag : estimators_.flags()) event("estimator", flag);
   writeSample(f, estimate, t_s, real_s);
 }
@@ -605,6 +607,24 @@ bool TestRun::waitForFirstFrame(double wait_s) {
   }
 }
 
+/// What the payload's stamps said of its clock, when it is off by more than a stamp's rounding
+/// can explain (0.1 %): an event, and the fitted drift in the run's counts.
+void TestRun::notePayloadClock() {
+  const double drift = estimators_.payloadClockDrift();
+  outcome_.payload_clock_drift = drift;
+  if (std::abs(drift) < 1e-3) return;
+  const std::string pct = (drift > 0 ? "+" : "") + fixedText(100.0 * drift, 2) + " %";
+  if (std::abs(drift) <= estimator::FrameClock::kMaxDrift) {
+    event("fault",
+          "payload clock runs " + pct +
+              " against the bench's: the estimator's steps were taken on the bench's time");
+  } else {
+    event("fault", "payload stamps run " + pct +
+                       " against the bench's, too far for a clock's drift: not corrected (is the "
+                       "payload's period, or its stamps' unit, what the campaign says?)");
+  }
+}
+
 TestOutcome TestRun::finish(RunState state, const std::string& reason) {
   outcome_.state = state;
   outcome_.reason = reason;
@@ -616,6 +636,7 @@ TestOutcome TestRun::finish(RunState state, const std::string& reason) {
   outcome_.latency_max_ms = latency_.max();
   outcome_.samples_judged = outcome_.estimate.whole.count;
   outcome_.max_lag_s = max_lag_s_;
+  notePayloadClock();
   if (profile_start_ >= 0.0 && c_.payload_period_s > 0.0) {
     outcome_.frames_expected =
         static_cast<std::size_t>(std::floor((now() - profile_start_) / c_.payload_period_s + 1e-9));

@@ -88,6 +88,9 @@ struct TestOutcome {
   /// Samples the metrics judged: those with a fresh reference.
   std::size_t samples_judged = 0;
   double max_lag_s = 0.0;  ///< how far the bench lagged behind its schedule at worst
+  /// The payload clock's rate against the bench's, less one (+0.01: 1 % fast), as fitted over
+  /// the test's frames (estimator::FrameClock); the estimator's steps were corrected by it.
+  double payload_clock_drift = 0.0;
   /// Readings a link gave but the bench did not trust (an implausible jump: docs/protocols.md,
   /// "Confirmed reads"), dropped.
   std::size_t suspect_readings = 0;

@@ -5,6 +5,7 @@ add_library(tvac_estimator
   sensor_estimator.cpp
   metrics.cpp
   kalman.cpp
+  frame_clock.cpp
   registry.cpp
   settings.cpp
 )

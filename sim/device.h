@@ -3,6 +3,7 @@
 /// here independently of the drivers' codecs (a codec bug cannot cancel itself out; no sim file
 /// includes a driver header). Each simulator reads and writes the shared World.
 
+#include <cstdint>
 #include <limits>
 #include <memory>
 #include <string>
@@ -40,6 +41,9 @@ class DeviceSim {
   virtual void startStoredProfile(double /*t_s*/) {}
   /// How long the device refuses requests after a power cycle (a controller warming up).
   virtual void setWarmUp(double /*s*/) {}
+  /// The device's own clock against the plant's: drift (+0.01: 1 % fast) and jitter (a fraction
+  /// of a period, drawn from `seed`); only a device that stamps what it sends has one.
+  virtual void setClock(double /*drift*/, double /*jitter*/, std::uint64_t /*seed*/) {}
   /// The device's own way of refusing a request (an exception reply, NAK, NA:...), used by the
   /// error fault; empty when the device has none.
   virtual std::string errorReply(std::string_view request) = 0;

@@ -3,6 +3,7 @@
 
 #include <cmath>
 #include <cstdint>
+#include <random>
 #include <string>
 #include <vector>
 
@@ -46,7 +47,7 @@ class PayloadSim final : public DeviceSim {
   /// sequence numbers too), the next one is the next after the reconnection.
   void onReconnect(double t_s) override {
     while (next_s_ <= t_s) {
-      next_s_ += period_s_;
+      schedule(k_ + 1);
       ++seq_;
     }
   }
@@ -54,7 +55,7 @@ class PayloadSim final : public DeviceSim {
     std::string out;
     while (next_s_ <= t_s) {
       out += frame(next_s_);
-      next_s_ += period_s_;
+      schedule(k_ + 1);
     }
     return out;
   }
@@ -63,10 +64,25 @@ class PayloadSim final : public DeviceSim {
     boot_s_ = t_s;
     seq_ = 0;
     first_ = true;
-    next_s_ = t_s + period_s_;
+    schedule(1);
+  }
+  void setClock(double drift, double jitter, std::uint64_t seed) override {
+    drift_ = drift;
+    jitter_ = jitter;
+    rng_.seed(seed);
+    schedule(k_);
   }
 
  private:
+  /// Frame k after boot is due when the payload's clock (running 1 + drift_ times the plant's)
+  /// reads k periods, moved by its jitter (the first, at boot, is not).
+  void schedule(std::uint64_t k) {
+    k_ = k;
+    double j = 0.0;
+    if (jitter_ > 0.0 && k > 0)
+      j = jitter_ * period_s_ * std::uniform_real_distribution<>(-1.0, 1.0)(rng_);
+    next_s_ = boot_s_ + static_cast<double>(k) * period_s_ / (1.0 + drift_) + j;
+  }
   std::string frame(double t_s) {
     for (const auto& p : pending_) {
       if (p.heat)
@@ -90,9 +106,10 @@ class PayloadSim final : public DeviceSim {
       reported[spike_channel_] += spike_c_;
       spike_channel_ = -1;
     }
-    std::snprintf(body, sizeof body, "TVP,%u,%llu,%.3f,%.3f,%.3f,%.3f,%.3f,%04X", seq_++,
-                  static_cast<unsigned long long>(std::llround((t_s - boot_s_) * 1000.0)),
-                  reported[0], reported[1], reported[2], reported[3], q, status);
+    std::snprintf(
+        body, sizeof body, "TVP,%u,%llu,%.3f,%.3f,%.3f,%.3f,%.3f,%04X", seq_++,
+        static_cast<unsigned long long>(std::llround((t_s - boot_s_) * (1.0 + drift_) * 1000.0)),
+        reported[0], reported[1], reported[2], reported[3], q, status);
     char crc[8];
     std::snprintf(crc, sizeof crc, "%04X", ccittFalse(body));
     return std::string("$") + body + "*" + crc + "\r\n";
@@ -128,6 +145,9 @@ class PayloadSim final : public DeviceSim {
   double period_s_;
   double next_s_ = 0.0;
   double boot_s_ = 0.0;
+  std::uint64_t k_ = 0;  // the frame due next, counted from boot
+  double drift_ = 0.0, jitter_ = 0.0;
+  std::mt19937_64 rng_;
   std::uint32_t seq_ = 0;
   bool first_ = true;
   double t_[4] = {0, 0, 0, 0};

@@ -25,7 +25,7 @@ double realNow_s() {
 }
 
 // Every numeric fault key, as data: the parser, the TOML reader and the help read this table.
-enum class Kind { kProbability, kTime, kDuration, kDelay, kNode, kKelvin };
+enum class Kind { kProbability, kTime, kDuration, kDelay, kNode, kKelvin, kDrift, kJitter };
 struct FaultKey {
   const char* name;
   double FaultSpec::*field;
@@ -58,6 +58,8 @@ constexpr FaultKey kFaultKeys[] = {
     {"shift_at_s", &FaultSpec::shift_at_s, Kind::kTime},
     {"warm_up_s", &FaultSpec::warm_up_s, Kind::kDuration},
     {"profile_at_s", &FaultSpec::profile_at_s, Kind::kTime},
+    {"clock_drift", &FaultSpec::clock_drift, Kind::kDrift},
+    {"clock_jitter", &FaultSpec::clock_jitter, Kind::kJitter},
 };
 constexpr const char* kEndAction = "end_action";
 
@@ -83,6 +85,12 @@ void setNumber(FaultSpec& f, const std::string& key, double v, const std::string
         break;
       case Kind::kKelvin:
         good = good && std::abs(v) <= 1000.0;
+        break;
+      case Kind::kDrift:
+        good = good && std::abs(v) <= 0.1;
+        break;
+      case Kind::kJitter:
+        good = good && v >= 0.0 && v <= 0.45;
         break;
     }
     if (!good) throw std::invalid_argument(where + ": bad value for " + key);
@@ -233,6 +241,7 @@ SimServer::SimServer(const estimator::ThermalModel& model, SimOptions options)
     e->device->setEndAction(e->fault.end_action);
     e->device->setWarmUp(e->fault.warm_up_s);
     e->rng.seed(o_.world.twin.seed * 1000003ULL + ++k);
+    e->device->setClock(e->fault.clock_drift, e->fault.clock_jitter, e->rng());
     endpoints_.push_back(std::move(e));
   }
   if (::pipe2(wake_, O_NONBLOCK | O_CLOEXEC) != 0) {

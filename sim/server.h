@@ -55,6 +55,12 @@ struct FaultSpec {
   double shift_at_s = -1.0;
   double warm_up_s = 5.0;      ///< how long a power-cycled device refuses requests
   double profile_at_s = -1.0;  ///< chamber: its stored profile starts at its panel
+  /// Payload: its clock runs this much fast (+0.01: 1 %) or slow against the plant's; it sends
+  /// a frame every period of its own clock, stamped by it.
+  double clock_drift = 0.0;
+  /// Payload: each frame is taken this fraction of a period off its instant (uniform, at most
+  /// 0.45) and stamped with the time it was taken.
+  double clock_jitter = 0.0;
   /// Chamber (F4T): what terminating its running profile does; the stored profile 1 holds
   /// 15 °C and 90 kPa.
   EndAction end_action = EndAction::kUser;

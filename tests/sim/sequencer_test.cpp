@@ -177,6 +177,40 @@ TEST(Sequencer, AReplayOfTheRecordReproducesTheLiveEstimateAndExportsIt) {
   EXPECT_THROW(record::exportRunCsv(reader, 99, csv), InputError);
 }
 
+// Issue #32: a payload whose clock runs 1 % fast and whose frames are taken up to 40 % of a period
+// off their instants: the bench fits the drift against its own time, records it, steps the
+// estimator by the stamps on the bench's time, and scores as with a perfect payload clock. The
+// replay of the record places the frames the same way (the live estimate again, exactly).
+TEST(Sequencer, APayloadClockThatDriftsAndJittersIsFittedRecordedAndScoresAsAPerfectOne) {
+  auto run = [](const std::string& fault, const std::string& name) {
+    auto o = manual();
+    if (!fault.empty()) o.faults["payload"] = sim::parseFaultSpec(fault);
+    testing::RunningSim sim(o, "seq-" + name);
+    const auto db = tmp(name + ".db");
+    Bench b(sim, "[estimator]\nname = \"kalman\"\n", db);
+    const auto out = b.run();
+    EXPECT_EQ(out.state, RunState::kPassed) << out.reason;
+    EXPECT_EQ(out.frames_missing, 0u);
+    b.rec.commit();
+    const auto replay = replayRecord(db, estimator::ThermalModel::paperTable3(), b.c.estimator);
+    EXPECT_LT(replay.at(0).max_abs_difference_c, 1e-9);
+    const long events = count(b.rec,
+                              "SELECT COUNT(*) FROM events WHERE kind = 'fault' AND message LIKE "
+                              "'payload clock runs +1.0_ _ against the bench%'");
+    return std::make_pair(out, events);
+  };
+  const auto [nominal, nominal_events] = run("", "clock-nominal");
+  const auto [drifting, drifting_events] = run("clock_drift=0.01,clock_jitter=0.4", "clock-drift");
+  EXPECT_NEAR(nominal.payload_clock_drift, 0.0, 1e-4);
+  EXPECT_NEAR(drifting.payload_clock_drift, 0.01, 1e-3);
+  EXPECT_EQ(nominal_events, 0);
+  EXPECT_EQ(drifting_events, 1);
+  EXPECT_NEAR(drifting.estimate.whole.rmse_c, nominal.estimate.whole.rmse_c, 0.2);
+  std::printf("RMSE: nominal %.3f, drifting and jittered %.3f K; drift fitted %+.4f %%\n",
+              nominal.estimate.whole.rmse_c, drifting.estimate.whole.rmse_c,
+              100.0 * drifting.payload_clock_drift);
+}
+
 TEST(Recorder, RefusesAStaleWriteAheadLogBesideAMissingDatabase) {
   const auto db = fresh(tmp("stale.db"));
   std::ofstream(db + "-wal") << "stale";
