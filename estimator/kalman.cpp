@@ -25,11 +25,20 @@ constexpr std::size_t kMaxModels = 2048;
 /// States up to which the filter runs on bounded-size matrices.
 constexpr int kSmall = 12;
 
-/// The storage a filter runs on: bounded (no heap, unrolled products) or dynamic.
-template <int Max>
+/// The storage a filter runs on: M states and N nodes, fixed at compile time for the models the
+/// bench ships (Eigen unrolls and vectorises the products), bounded by MaxM and MaxN (no heap),
+/// or dynamic. The readings a step takes (k <= N: a gated or missing one is left out) are
+/// bounded by MaxN.
+template <int M, int N, int MaxM, int MaxN>
 struct Types {
-  using Vec = Eigen::Matrix<double, Eigen::Dynamic, 1, 0, Max, 1>;
-  using Mat = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, Max, Max>;
+  static constexpr int D = Eigen::Dynamic;
+  using Vec = Eigen::Matrix<double, M, 1, 0, MaxM, 1>;
+  using Mat = Eigen::Matrix<double, M, M, 0, MaxM, MaxM>;
+  using NVec = Eigen::Matrix<double, N, 1, 0, MaxN, 1>;
+  using KVec = Eigen::Matrix<double, D, 1, 0, MaxN, 1>;
+  using KMat = Eigen::Matrix<double, D, D, 0, MaxN, MaxN>;
+  using PK = Eigen::Matrix<double, M, D, 0, MaxM, MaxN>;  // P[:, rows]
+  using KT = Eigen::Matrix<double, D, M, 0, MaxN, MaxM>;  // K^T
 };
 
 std::string nodeText(const std::vector<std::string>& names, int i) {
@@ -110,10 +119,14 @@ class KalmanT4Estimator::Impl {
 namespace {
 
 /// The filter on one kind of storage (bounded for small models, dynamic for large).
-template <int Max>
+template <int M, int N, int MaxM = M, int MaxN = N>
 class Filter final : public KalmanT4Estimator::Impl {
-  using Vec = typename Types<Max>::Vec;
-  using Mat = typename Types<Max>::Mat;
+  using T = Types<M, N, MaxM, MaxN>;
+  using Vec = typename T::Vec;
+  using Mat = typename T::Mat;
+  using NVec = typename T::NVec;
+  using KVec = typename T::KVec;
+  using KMat = typename T::KMat;
   using Discrete = KalmanT4Estimator::Discrete;
 
   /// A step's discrete model as the filter keeps it.
@@ -137,8 +150,8 @@ class Filter final : public KalmanT4Estimator::Impl {
   struct Mode {
     Vec x;
     Mat p;
-    Vec nu;
-    Mat s;
+    KVec nu;
+    KMat s;
   };
 
  public:
@@ -156,13 +169,13 @@ class Filter final : public KalmanT4Estimator::Impl {
     started_ = false;
     x_ = Vec::Zero(m_);
     p_ = Mat::Zero(m_, m_);
-    nu_ = Vec::Zero(n_);
-    s_ = Mat::Identity(n_, n_);
+    nu_ = KVec::Zero(n_);
+    s_ = KMat::Identity(n_, n_);
     for (int j = 0; j < modes_; ++j) mode_[j] = {x_, p_, nu_, s_};
     mu_.assign(static_cast<std::size_t>(modes_), 1.0 / modes_);
     last_heater_ = 0.0;
     last_pressure_ = kNaN;
-    last_y_ = Vec::Constant(n_, kNaN);
+    last_y_ = NVec::Constant(n_, kNaN);
     anchor_.assign(static_cast<std::size_t>(n_), last_y_);
     same_count_.assign(static_cast<std::size_t>(n_), 0);
     stuck_.assign(static_cast<std::size_t>(n_), false);
@@ -392,6 +405,10 @@ class Filter final : public KalmanT4Estimator::Impl {
     tmp_m_.noalias() = f.lazyProduct(p);
     p.noalias() = tmp_m_.lazyProduct(f.transpose());
     p += q;
+    // Symmetric again (the product's rounding is not): the update keeps it so.
+    for (int i = 0; i < m_; ++i) {
+      for (int j = i + 1; j < m_; ++j) p(i, j) = p(j, i) = 0.5 * (p(i, j) + p(j, i));
+    }
   }
 
   /// IMM mixing: each mode starts this step from the mixture of where the modes could have
@@ -441,63 +458,75 @@ class Filter final : public KalmanT4Estimator::Impl {
 
   /// The update of one mode with the readings `rows_` of y (H selects them): S = P[rows, rows]
   /// + R, K = P[:, rows] S^-1, x += K nu, P -= K S K^T. Returns log N(nu; 0, S) up to the
-  /// constant every mode shares.
-  double updateMode(Mode& mode, const Vec& y) {
+  /// constant every mode shares (only the IMM needs it). Every reading taken (the usual step)
+  /// runs on K = N fixed-size types; fewer on bounded ones.
+  double updateMode(Mode& mode, const NVec& y) {
+    if constexpr (N != Eigen::Dynamic) {
+      if (rows_count_ == N) return updateRows<N>(mode, y);
+    }
+    return updateRows<Eigen::Dynamic>(mode, y);
+  }
+
+// GCC 12 warns of a negative size in Eigen's copies of bounded-size matrices here, sizes it
+// cannot see are 1..N (rows_count_ > 0 is checked before): a false positive.
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wstringop-overflow"
+  template <int K>
+  double updateRows(Mode& mode, const NVec& y) {
+    constexpr int MaxK = K == Eigen::Dynamic ? MaxN : K;
+    using KV = Eigen::Matrix<double, K, 1, 0, MaxK, 1>;
+    using KM = Eigen::Matrix<double, K, K, 0, MaxK, MaxK>;
+    using PKt = Eigen::Matrix<double, M, K, 0, MaxM, MaxK>;
     const int k = rows_count_;
-    mode.nu.resize(k);
-    mode.s.resize(k, k);
-    pk_.resize(m_, k);
+    KV nu(k);
+    KM sm(k, k);
+    PKt pk(m_, k);  // P[:, rows]
     for (int j = 0; j < k; ++j) {
       const int row = rows_[j];
-      mode.nu[j] = y[row] - mode.x[row];
-      pk_.col(j) = mode.p.col(row);
+      nu[j] = y[row] - mode.x[row];
+      pk.col(j) = mode.p.col(row);
     }
     for (int a = 0; a < k; ++a) {
-      for (int b = 0; b < k; ++b) mode.s(a, b) = pk_(rows_[a], b);
-      mode.s(a, a) += r_;
+      for (int b = 0; b < k; ++b) sm(a, b) = pk(rows_[a], b);
+      sm(a, a) += r_;
     }
     // S = L L^T by hand (S is at most the nodes' size: loops beat a blocked solver there).
-    l_ = mode.s;
+    KM l = sm;
     double log_det = 0.0;
     for (int j = 0; j < k; ++j) {
-      double d = l_(j, j);
-      for (int c = 0; c < j; ++c) d -= l_(j, c) * l_(j, c);
+      double d = l(j, j);
+      for (int c = 0; c < j; ++c) d -= l(j, c) * l(j, c);
       if (!(d > 0.0)) d = 1e-300;  // a singular S: the reading says nothing; keep going
       const double ljj = std::sqrt(d);
-      l_(j, j) = ljj;
-      log_det += std::log(ljj);
+      l(j, j) = ljj;
+      if (modes_ == 2) log_det += std::log(ljj);
       for (int i = j + 1; i < k; ++i) {
-        double v = l_(i, j);
-        for (int c = 0; c < j; ++c) v -= l_(i, c) * l_(j, c);
-        l_(i, j) = v / ljj;
+        double v = l(i, j);
+        for (int c = 0; c < j; ++c) v -= l(i, c) * l(j, c);
+        l(i, j) = v / ljj;
       }
     }
-    // K^T = S^-1 P[rows, :] (k x m) and w = S^-1 nu, by forward and back substitution.
-    kt_ = pk_.transpose();
-    w_ = mode.nu;
-    auto solve = [&](auto&& col) {
-      for (int i = 0; i < k; ++i) {
-        double v = col(i);
-        for (int c = 0; c < i; ++c) v -= l_(i, c) * col(c);
-        col(i) = v / l_(i, i);
-      }
-      for (int i = k; i-- > 0;) {
-        double v = col(i);
-        for (int c = i + 1; c < k; ++c) v -= l_(c, i) * col(c);
-        col(i) = v / l_(i, i);
-      }
-    };
-    for (int c = 0; c < m_; ++c) solve([&](int i) -> double& { return kt_(i, c); });
-    solve([&](int i) -> double& { return w_[i]; });
-    mode.x.noalias() += kt_.transpose().lazyProduct(mode.nu);
-    mode.p.noalias() -= kt_.transpose().lazyProduct(pk_.transpose());
-    mode.p = 0.5 * (mode.p + mode.p.transpose()).eval();
-    return -0.5 * mode.nu.dot(w_) - log_det;
+    // G = P[:, rows] L^-T (m x k): K = G L^-1, so K nu = G (L^-1 nu) and K S K^T = G G^T.
+    for (int c = 0; c < k; ++c) {
+      for (int i = 0; i < c; ++i) pk.col(c) -= l(c, i) * pk.col(i);
+      pk.col(c) /= l(c, c);
+    }
+    KV z = nu;  // L^-1 nu
+    for (int i = 0; i < k; ++i) {
+      for (int c = 0; c < i; ++c) z[i] -= l(i, c) * z[c];
+      z[i] /= l(i, i);
+    }
+    mode.x.noalias() += pk.lazyProduct(z);
+    mode.p.noalias() -= pk.lazyProduct(pk.transpose());
+    mode.nu = nu;
+    mode.s = sm;
+    return modes_ == 2 ? -0.5 * z.squaredNorm() - log_det : 0.0;
   }
+#pragma GCC diagnostic pop
 
   /// The gate and the stuck sensors choose the rows; then every mode's update and Bayes on the
   /// modes. Returns false when no reading is left.
-  bool update(const Vec& y) {
+  bool update(const NVec& y) {
     const auto& names = model_.parameters().node_names;
     char buf[200];
     rows_count_ = 0;
@@ -554,13 +583,13 @@ class Filter final : public KalmanT4Estimator::Impl {
     return true;
   }
 
-  void measureVec(const Vec& y, double heater_w, double dt_s) {
+  void measureVec(const NVec& y, double heater_w, double dt_s) {
     detectStuck(y);
     update(y);
     detectHeat(heater_w, dt_s);
   }
 
-  void detectStuck(const Vec& y) {
+  void detectStuck(const NVec& y) {
     // A live sensor with 0.1 K noise on a 1/16 K grid repeats its last reading with a
     // probability of about 0.18, nine times in a row about 2e-7: once in some thousand 25-minute
     // runs of four sensors at 1 s. Nine repeats at 4 s frames are 36 s, inside the 40 s the suite
@@ -661,15 +690,17 @@ class Filter final : public KalmanT4Estimator::Impl {
   std::int64_t key_f_index_ = 0;
   double r_ = 0.0;  // a reading's variance
   Mode mode_[2], mixed_[2];
-  Vec x_, nu_, y_ = Vec::Zero(n_), tmp_v_, dx_, w_;
-  Mat p_, s_, f_, tmp_m_, pk_, kt_;
-  Mat l_;
-  int rows_[Max == Eigen::Dynamic ? 64 : Max] = {};
+  Vec x_, tmp_v_, dx_;
+  NVec y_ = NVec::Zero(n_);
+  KVec nu_;
+  Mat p_, f_, tmp_m_;
+  KMat s_;
+  int rows_[MaxN == Eigen::Dynamic ? 64 : MaxN] = {};
   int rows_count_ = 0;
 
   // Detection state.
-  Vec last_y_;
-  std::vector<Vec> anchor_;  // per sensor: every reading when it last moved
+  NVec last_y_;
+  std::vector<NVec> anchor_;  // per sensor: every reading when it last moved
   std::vector<int> same_count_;
   std::vector<bool> stuck_;
   double heater_low_s_ = 0.0, heater_ok_s_ = 0.0;
@@ -680,9 +711,10 @@ class Filter final : public KalmanT4Estimator::Impl {
   std::vector<bool> bias_flagged_;
 };
 
-template <int Max>
-std::vector<double> Filter<Max>::smooth(const FilterInputs& in, std::vector<double>* sd_c,
-                                        std::vector<SampleFlag>* flags) {
+template <int M, int N, int MaxM, int MaxN>
+std::vector<double> Filter<M, N, MaxM, MaxN>::smooth(const FilterInputs& in,
+                                                     std::vector<double>* sd_c,
+                                                     std::vector<SampleFlag>* flags) {
   const std::size_t count = in.size();
   std::vector<double> out(count, kNaN);
   if (sd_c) sd_c->assign(count, kNaN);
@@ -779,8 +811,15 @@ std::unique_ptr<KalmanT4Estimator::Impl> makeImpl(const ThermalModel& model,
                                                   const KalmanSettings& settings, double period_s) {
   const int states = model.size() + 2 + static_cast<int>(settings.bias_nodes.size()) +
                      (settings.heater_efficiency_noise_per_s > 0.0 ? 1 : 0);
-  if (states <= kSmall) return std::make_unique<Filter<kSmall>>(model, settings, period_s);
-  return std::make_unique<Filter<Eigen::Dynamic>>(model, settings, period_s);
+  constexpr int D = Eigen::Dynamic;
+  // The shipped four-node models: two biases (the default), and with the heater's efficiency.
+  if (model.size() == 4 && states == 8)
+    return std::make_unique<Filter<8, 4>>(model, settings, period_s);
+  if (model.size() == 4 && states == 9)
+    return std::make_unique<Filter<9, 4>>(model, settings, period_s);
+  if (states <= kSmall)
+    return std::make_unique<Filter<D, D, kSmall, kSmall>>(model, settings, period_s);
+  return std::make_unique<Filter<D, D, D, D>>(model, settings, period_s);
 }
 
 }  // namespace

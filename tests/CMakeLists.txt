@@ -20,6 +20,7 @@ tvac_test(test_estimator
   SOURCES estimator/thermal_model_test.cpp estimator/disturbance_observer_test.cpp
           estimator/sensor_estimator_test.cpp estimator/metrics_test.cpp
           estimator/model_file_test.cpp estimator/kalman_test.cpp estimator/registry_test.cpp
+          estimator/kalman_reference_test.cpp
   LIBS tvac_estimator tvac_model_io)
 
 tvac_test(test_profiles
@@ -98,3 +99,6 @@ target_compile_definitions(test_lab PRIVATE TVAC_SOURCE_DIR="${PROJECT_SOURCE_DI
 add_dependencies(test_lab tvac-bench)
 gtest_discover_tests(test_lab DISCOVERY_MODE PRE_TEST
                      PROPERTIES FIXTURES_REQUIRED lab_servers RESOURCE_LOCK lab TIMEOUT 180)
+
+# Its own program: it interposes malloc to count the estimators' allocations.
+tvac_test(test_allocations SOURCES estimator/allocations_test.cpp LIBS tvac_estimator)
