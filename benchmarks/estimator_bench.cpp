@@ -69,6 +69,24 @@ void BM_KalmanStep(benchmark::State& state) {
 }
 BENCHMARK(BM_KalmanStep)->Arg(0)->Arg(1)->Arg(2)->Arg(3)->Unit(benchmark::kMicrosecond);
 
+// The same step when every step is a new step length (a log stamped to the microsecond with
+// jitter): each builds its discrete model (one Van Loan exponential), the cost of a cache miss.
+void BM_KalmanStepRebuild(benchmark::State& state) {
+  const auto m = ThermalModel::paperTable3();
+  tvac::estimator::EstimatorSettings s;
+  s.name = "kalman";
+  if (state.range(0) == 0) s.kalman.manoeuvre_rate_noise_k2_per_s3 = 0.0;
+  const auto est = tvac::estimator::makeEstimator(s, m, 1.0);
+  const auto y = measurements(4096);
+  std::size_t k = 0;
+  for (auto _ : state) {
+    const double dt = 1.0 + 1e-6 * static_cast<double>(k % 1000000);
+    benchmark::DoNotOptimize(est->stepAfter(dt, 0.5, y[k++ & 4095], 50.0));
+  }
+  state.SetItemsProcessed(state.iterations());
+}
+BENCHMARK(BM_KalmanStepRebuild)->Arg(0)->Arg(1)->Unit(benchmark::kMicrosecond);
+
 void BM_DisturbanceObserverUpdate(benchmark::State& state) {
   const auto m = ThermalModel::paperTable3();
   tvac::estimator::DisturbanceObserver dob(m, Eigen::VectorXd::Constant(1, 0.05), 4.0);
@@ -82,10 +100,12 @@ void BM_DisturbanceObserverUpdate(benchmark::State& state) {
 }
 BENCHMARK(BM_DisturbanceObserverUpdate);
 
-// A log of `rows` samples: Test I on the twin, repeated end to end on one time base.
-std::string makeLog(std::size_t rows) {
+// A log of `rows` samples every `period_s`: Test I on the twin (its 4 s samples), repeated end
+// to end on one time base.
+std::string makeLog(std::size_t rows, double period_s = 4.0) {
   const auto path = (std::filesystem::temp_directory_path() /
-                     ("tvac-bench-replay-" + std::to_string(rows) + ".csv"))
+                     ("tvac-bench-replay-" + std::to_string(rows) + "-" +
+                      std::to_string(std::lround(period_s * 1000.0)) + "ms.csv"))
                         .string();
   if (std::filesystem::exists(path)) return path;
   const auto model = ThermalModel::paperTable3();
@@ -94,10 +114,11 @@ std::string makeLog(std::size_t rows) {
                       [&](const tvac::twin::TwinSample& s) { one.push_back(s); });
   const auto tmp = path + ".part";
   {
-    tvac::analysis::LogWriter w(tmp, {{"sample_period_s", "4"}, {"profile", "Test I, tiled"}}, 4);
+    tvac::analysis::LogWriter w(
+        tmp, {{"sample_period_s", std::to_string(period_s)}, {"profile", "Test I, tiled"}}, 4);
     for (std::size_t k = 0; k < rows; ++k) {
       auto s = one[k % one.size()];
-      s.t_s = 4.0 * static_cast<double>(k);
+      s.t_s = period_s * static_cast<double>(k);
       w.write(s);
     }
     w.close();
@@ -127,6 +148,26 @@ void BM_Replay(benchmark::State& state) {
 }
 // Shorter logs first: the peak RSS after each shows whether memory grows with the length.
 BENCHMARK(BM_Replay)->Arg(10000)->Arg(100000)->Arg(1000000)->Unit(benchmark::kMillisecond);
+
+// 24 hours at 10 Hz (864,000 rows), replayed by the Kalman filter (0) and the smoother (1); the
+// smoother's memory is its packed inputs, the rows it scores and sqrt(N) checkpoints. Run alone
+// (--benchmark_filter=ReplayDay/1) for the smoother's own peak RSS.
+void BM_ReplayDay(benchmark::State& state) {
+  const std::size_t rows = 864000;
+  const auto path = makeLog(rows, 0.1);
+  const auto model = ThermalModel::paperTable3();
+  tvac::analysis::ReplayOptions o;
+  o.estimator.name = state.range(0) == 0 ? "kalman" : "rts";
+  const double before = peakRssMb();
+  for (auto _ : state) {
+    const auto r = tvac::analysis::replayLog(path, model, o);
+    benchmark::DoNotOptimize(r.estimate.whole.rmse_c);
+  }
+  state.SetItemsProcessed(state.iterations() * static_cast<std::int64_t>(rows));
+  state.counters["peak_rss_mb"] = peakRssMb();
+  state.counters["bytes_per_sample"] = (peakRssMb() - before) * 1048576.0 / rows;
+}
+BENCHMARK(BM_ReplayDay)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond)->Iterations(1);
 
 }  // namespace
 

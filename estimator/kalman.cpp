@@ -325,8 +325,14 @@ class Filter final : public KalmanT4Estimator::Impl {
     const bool same_p =
         pressure_kpa == key_pressure_ || (std::isnan(pressure_kpa) && std::isnan(key_pressure_));
     if (!same_p) {
-      const double f = std::isfinite(pressure_kpa) ? law_.factor(pressure_kpa) : 1.0;
-      key_f_index_ = std::llround(std::log(f) / kLogGrid);
+      // log f(p): for a pure power law n log(p / p0), one logarithm and no power.
+      double log_f = 0.0;
+      if (std::isfinite(pressure_kpa)) {
+        log_f = law_.floor == 0.0 ? law_.exponent * std::log(std::max(pressure_kpa, 0.1) /
+                                                             AirLaw::kReferencePressureKpa)
+                                  : std::log(law_.factor(pressure_kpa));
+      }
+      key_f_index_ = std::llround(log_f / kLogGrid);
       key_pressure_ = pressure_kpa;
     }
     const Key key{std::llround(dt_s * 1e6), key_f_index_};
@@ -492,14 +498,14 @@ class Filter final : public KalmanT4Estimator::Impl {
     }
     // S = L L^T by hand (S is at most the nodes' size: loops beat a blocked solver there).
     KM l = sm;
-    double log_det = 0.0;
+    double det = 1.0;  // of L, as a product: one logarithm at the end
     for (int j = 0; j < k; ++j) {
       double d = l(j, j);
       for (int c = 0; c < j; ++c) d -= l(j, c) * l(j, c);
       if (!(d > 0.0)) d = 1e-300;  // a singular S: the reading says nothing; keep going
       const double ljj = std::sqrt(d);
       l(j, j) = ljj;
-      if (modes_ == 2) log_det += std::log(ljj);
+      det *= ljj;
       for (int i = j + 1; i < k; ++i) {
         double v = l(i, j);
         for (int c = 0; c < j; ++c) v -= l(i, c) * l(j, c);
@@ -520,7 +526,7 @@ class Filter final : public KalmanT4Estimator::Impl {
     mode.p.noalias() -= pk.lazyProduct(pk.transpose());
     mode.nu = nu;
     mode.s = sm;
-    return modes_ == 2 ? -0.5 * z.squaredNorm() - log_det : 0.0;
+    return modes_ == 2 ? -0.5 * z.squaredNorm() - std::log(std::max(det, 1e-300)) : 0.0;
   }
 #pragma GCC diagnostic pop
 
@@ -711,6 +717,35 @@ class Filter final : public KalmanT4Estimator::Impl {
   std::vector<bool> bias_flagged_;
 };
 
+/// Solves A X = B in place of B for a symmetric positive definite A (Cholesky, by loops: at
+/// the filter's sizes they beat a blocked solver). A pivot that is not positive is floored.
+template <typename MatA, typename MatB>
+void choleskySolve(MatA a, MatB& b) {
+  const Eigen::Index m = a.rows();
+  for (Eigen::Index j = 0; j < m; ++j) {
+    double d = a(j, j);
+    for (Eigen::Index c = 0; c < j; ++c) d -= a(j, c) * a(j, c);
+    a(j, j) = std::sqrt(std::max(d, 1e-300));
+    for (Eigen::Index i = j + 1; i < m; ++i) {
+      double v = a(i, j);
+      for (Eigen::Index c = 0; c < j; ++c) v -= a(i, c) * a(j, c);
+      a(i, j) = v / a(j, j);
+    }
+  }
+  for (Eigen::Index col = 0; col < b.cols(); ++col) {
+    for (Eigen::Index i = 0; i < m; ++i) {
+      double v = b(i, col);
+      for (Eigen::Index c = 0; c < i; ++c) v -= a(i, c) * b(c, col);
+      b(i, col) = v / a(i, i);
+    }
+    for (Eigen::Index i = m; i-- > 0;) {
+      double v = b(i, col);
+      for (Eigen::Index c = i + 1; c < m; ++c) v -= a(c, i) * b(c, col);
+      b(i, col) = v / a(i, i);
+    }
+  }
+}
+
 template <int M, int N, int MaxM, int MaxN>
 std::vector<double> Filter<M, N, MaxM, MaxN>::smooth(const FilterInputs& in,
                                                      std::vector<double>* sd_c,
@@ -754,7 +789,6 @@ std::vector<double> Filter<M, N, MaxM, MaxN>::smooth(const FilterInputs& in,
       pressure(block + 1);
   Vec xs, xp;
   Mat ps, pp, c, fk, q;
-  Eigen::LLT<Mat> llt;
   const int t4 = n_;
   for (std::size_t b = checkpoints.size(); b-- > 0;) {
     const std::size_t first = b * block, last = std::min(count, first + block);  // [first, last)
@@ -792,13 +826,19 @@ std::vector<double> Filter<M, N, MaxM, MaxN>::smooth(const FilterInputs& in,
       // probabilities after that step (an approximation of IMM smoothing that keeps the
       // smoother a plain RTS pass).
       q = modes_ == 2 ? Mat((1.0 - manoeuvre[i + 1]) * d.q[0] + manoeuvre[i + 1] * d.q[1]) : d.q[0];
-      c.noalias() = fk * pf[i];
-      pp.noalias() = c * fk.transpose();
+      // Coefficient-based products (lazyProduct): at 8 x 8 the blocked path costs more.
+      c.noalias() = fk.lazyProduct(pf[i]);
+      pp.noalias() = c.lazyProduct(fk.transpose());
       pp += q;
-      llt.compute(pp);
-      c = llt.solve(c).transpose().eval();  // P_f F^T P_p^-1
+      // C^T = P_p^-1 (F P_f): P_p = L L^T by hand, then each column by forward and back
+      // substitution (the library's solver takes its blocked path for a matrix right side).
+      choleskySolve(pp, c);
+      c.transposeInPlace();  // P_f F^T P_p^-1
       xs = xf[i] + c * (xs - xp);
-      ps = pf[i] + c * (ps - pp) * c.transpose();
+      ps -= pp;
+      fk.noalias() = c.lazyProduct(ps);  // fk is free now: C (P_s - P_p)
+      ps = pf[i];
+      ps.noalias() += fk.lazyProduct(c.transpose());
       out[k] = xs[t4];
       if (sd_c) (*sd_c)[k] = std::sqrt(std::max(ps(t4, t4), 0.0));
     }
