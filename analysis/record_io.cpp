@@ -4,63 +4,83 @@
 #include <limits>
 #include <memory>
 #include <optional>
+#include <utility>
 
 #include "estimator/frame_clock.h"
 
 namespace tvac::analysis {
 namespace {
 
-/// Replays one run's samples through a new estimator, placed on the bench's time as live
-/// (estimator::FrameClock over the payload's stamps and the samples' bench times); calls
-/// visit(index, replayed, sample) for each sample. The estimator's nominal period is the first
-/// step of the stamps (the first sample waits for it); its steps are the clock's, as live.
-template <typename Visit>
+/// Replays one run's samples through a new estimator (RunReplay); returns the sample count.
 std::size_t replaySamples(const record::RecordReader& db, long run_id,
                           const estimator::ThermalModel& model,
-                          const estimator::EstimatorSettings& settings, Visit visit,
+                          const estimator::EstimatorSettings& settings,
+                          const RunReplay::Visit& visit,
                           std::vector<std::pair<double, std::string>>* flags = nullptr) {
-  std::unique_ptr<estimator::Estimator> est;
-  std::optional<estimator::FrameClock> clock;
-  record::Sample first;
   std::size_t n = 0;
-  auto take = [&](const record::Sample& s) {
-    const Eigen::Vector4d y(s.node_c[0], s.node_c[1], s.node_c[2], s.node_c[3]);
-    const auto placed = clock->place(s.payload_t_ms, s.t_s);
-    if (placed.missed < 0) est->reset();
-    // NaN pressure before the gauge's first reading, as live.
-    const double t4 = placed.dt_s > 0.0 ? est->stepAfter(placed.dt_s, s.heater_w, y, s.pressure_kpa)
-                                        : est->step(s.heater_w, y, s.pressure_kpa);
-    visit(n, t4, s);
-    if (flags)
-      for (auto& f : est->takeFlags()) flags->emplace_back(s.t_s, std::move(f));
+  RunReplay replay(model, settings, [&](std::size_t i, double e, const record::Sample& s) {
+    visit(i, e, s);
     ++n;
-  };
-  bool have_first = false;
-  db.forEachSample(run_id, [&](const record::Sample& s) {
-    if (!have_first) {
-      first = s;
-      have_first = true;
-      return;
-    }
-    if (!est) {
-      const double step_ms =
-          static_cast<double>(s.payload_t_ms) - static_cast<double>(first.payload_t_ms);
-      const double period_s = std::max(step_ms, 1.0) / 1000.0;
-      est = estimator::makeEstimator(settings, model, period_s);
-      clock.emplace(period_s);
-      take(first);
-    }
-    take(s);
   });
-  if (have_first && !est) {  // one sample only
-    est = estimator::makeEstimator(settings, model, 1.0);
-    clock.emplace(1.0);
-    take(first);
-  }
+  auto collect = [&] {
+    if (!flags) return;
+    for (auto& f : replay.takeFlags()) flags->push_back(std::move(f));
+  };
+  db.forEachSample(run_id, [&](const record::Sample& s) {
+    replay.take(s);
+    collect();
+  });
+  replay.finish();
+  collect();
   return n;
 }
 
 }  // namespace
+
+RunReplay::RunReplay(const estimator::ThermalModel& model,
+                     const estimator::EstimatorSettings& settings, Visit visit)
+    : model_(model), settings_(settings), visit_(std::move(visit)) {}
+
+void RunReplay::take(const record::Sample& s) {
+  if (!est_ && !first_) {
+    first_ = s;
+    return;
+  }
+  if (!est_) {
+    const double step_ms =
+        static_cast<double>(s.payload_t_ms) - static_cast<double>(first_->payload_t_ms);
+    const double period_s = std::max(step_ms, 1.0) / 1000.0;
+    est_ = estimator::makeEstimator(settings_, model_, period_s);
+    clock_.emplace(period_s);
+    step(*first_);
+    first_.reset();
+  }
+  step(s);
+}
+
+void RunReplay::finish() {
+  if (est_ || !first_) return;
+  est_ = estimator::makeEstimator(settings_, model_, 1.0);
+  clock_.emplace(1.0);
+  step(*first_);
+  first_.reset();
+}
+
+void RunReplay::step(const record::Sample& s) {
+  const Eigen::Vector4d y(s.node_c[0], s.node_c[1], s.node_c[2], s.node_c[3]);
+  const auto placed = clock_->place(s.payload_t_ms, s.t_s);
+  if (placed.missed < 0) est_->reset();
+  last_dt_ = placed.dt_s;
+  // NaN pressure before the gauge's first reading, as live.
+  const double t4 = placed.dt_s > 0.0 ? est_->stepAfter(placed.dt_s, s.heater_w, y, s.pressure_kpa)
+                                      : est_->step(s.heater_w, y, s.pressure_kpa);
+  for (auto& f : est_->takeFlags()) flags_.emplace_back(s.t_s, std::move(f));
+  visit_(n_++, t4, s);
+}
+
+std::vector<std::pair<double, std::string>> RunReplay::takeFlags() {
+  return std::exchange(flags_, {});
+}
 
 std::vector<long> recordedRuns(const std::string& db_path) {
   const record::RecordReader db(db_path);

@@ -3,12 +3,16 @@
 /// record's typed reader (record/reader.h), never SQL.
 
 #include <array>
+#include <functional>
 #include <map>
+#include <memory>
+#include <optional>
 #include <string>
 #include <utility>
 #include <vector>
 
 #include "estimator/estimator.h"
+#include "estimator/frame_clock.h"
 #include "estimator/metrics.h"
 #include "estimator/thermal_model.h"
 #include "record/reader.h"
@@ -24,6 +28,37 @@ struct RecordReplay {
   double max_abs_difference_c = 0.0;  ///< largest |replayed - recorded| over the run
   /// What the replayed estimator noticed (its events, as the record's), by sample time.
   std::vector<std::pair<double, std::string>> events;
+};
+
+/// A recorded run's samples through a new estimator, fed one by one (a reader's pass may do
+/// other work beside it): placed on the bench's time as live (estimator::FrameClock over the
+/// payload's stamps and the samples' bench times), so a replay gives the live estimate again.
+/// The estimator's nominal period is the stamps' first step, so the first sample is visited at
+/// the second; `visit(index, estimate, sample)` hears every sample once, in order.
+class RunReplay {
+ public:
+  using Visit = std::function<void(std::size_t, double, const record::Sample&)>;
+  RunReplay(const estimator::ThermalModel& model, const estimator::EstimatorSettings& settings,
+            Visit visit);
+  void take(const record::Sample& s);
+  /// Visits a run's only sample (a run of one is stepped at the end).
+  void finish();
+  /// What the estimator noticed since the last call, by sample time.
+  std::vector<std::pair<double, std::string>> takeFlags();
+  /// The step the clock gave the sample just visited (0 for the first and after a restart).
+  double lastStep() const { return last_dt_; }
+
+ private:
+  void step(const record::Sample& s);
+  const estimator::ThermalModel& model_;
+  estimator::EstimatorSettings settings_;
+  Visit visit_;
+  std::unique_ptr<estimator::Estimator> est_;
+  std::optional<estimator::FrameClock> clock_;
+  std::optional<record::Sample> first_;
+  std::size_t n_ = 0;
+  double last_dt_ = 0.0;
+  std::vector<std::pair<double, std::string>> flags_;
 };
 
 /// Re-runs the estimator over each recorded run (all runs, or `run_id` if > 0).

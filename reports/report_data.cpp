@@ -2,15 +2,18 @@
 
 #include <openssl/evp.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <map>
+#include <memory>
 #include <optional>
 #include <unordered_set>
 
 #include "analysis/record_io.h"
 #include "campaign/campaign.h"
 #include "common/input_error.h"
+#include "estimator/frame_clock.h"
 #include "estimator/io/model_file.h"
 #include "estimator/kalman.h"
 #include "estimator/registry.h"
@@ -148,80 +151,105 @@ Verdict judge(const std::string& state, const std::vector<campaign::LimitResult>
   return Verdict::kPass;
 }
 
-/// Metrics of an estimate series over the run's samples, as the live ones are computed.
-estimator::TestMetrics scoreSeries(const analysis::RunSeries& s,
-                                   const std::vector<double>& estimate, double settle_s) {
-  estimator::TestMetricsAccumulator acc(settle_s);
-  for (std::size_t k = 0; k < s.t.size() && k < estimate.size(); ++k) {
-    if (std::isfinite(s.reference[k])) acc.add(s.t[k], s.segment[k], s.reference[k], estimate[k]);
-  }
-  return acc.result();
-}
-
-/// The smoother over a recorded run's samples, each step as long as the samples are apart (the
-/// median spacing for a sample that is not after the one before).
-std::vector<double> offlineEstimate(const analysis::RunSeries& series,
-                                    const estimator::ThermalModel& model,
-                                    const estimator::KalmanSettings& kalman) {
-  std::vector<double> dt;
-  for (std::size_t k = 1; k < series.t.size(); ++k) dt.push_back(series.t[k] - series.t[k - 1]);
-  std::vector<double> sorted = dt;
-  std::sort(sorted.begin(), sorted.end());
-  const double period = sorted.empty() ? 1.0 : std::max(sorted[sorted.size() / 2], 1e-3);
-  estimator::FilterInputs inputs(4);
-  inputs.reserve(series.t.size());
-  double y[4];
-  for (std::size_t k = 0; k < series.t.size(); ++k) {
-    for (std::size_t i = 0; i < 4; ++i) y[i] = series.nodes[i][k];
-    inputs.push(k > 0 && dt[k - 1] > 0.0 ? dt[k - 1] : period, series.heater[k], y,
-                series.pressure[k]);
-  }
-  return estimator::smoothT4(model, kalman, period, inputs);
-}
-
-/// The registry's estimators a report re-computes (estimator/registry.h, ReportMode): one that
-/// did not run live, streamed over the recorded samples (replay), and the offline ones over the
-/// whole record, on the model and the Kalman settings of the live filter (if one ran).
-void compareEstimators(const record::RecordReader& db, std::int64_t run_id, const RunContext& c,
-                       TestReport& r) {
-  const auto series = analysis::loadRunSeries(db, static_cast<long>(run_id));
-  std::vector<const estimator::EstimatorSettings*> live = {&c.estimator};
-  for (const auto& k : c.companions) live.push_back(&k.settings);
-  // The Kalman settings to re-compute with: those of the live one that had them.
-  estimator::KalmanSettings kalman;
-  for (const auto* s : live) {
-    if (estimator::estimatorKind(s->name).settings == estimator::SettingsKind::kKalman) {
-      kalman = s->kalman;
-      break;
+/// The registry's estimators a report re-computes (estimator/registry.h, ReportMode), fed in
+/// the report's one pass over the run's samples: one that did not run live streamed as it would
+/// have run live (analysis::RunReplay), scored as it goes; the offline ones (the smoother) over
+/// the whole run afterwards, from its packed inputs, on the model and the Kalman settings of the
+/// live filter (if one ran). Memory: the packed inputs and what scoring needs, per sample.
+class Recomputed {
+ public:
+  Recomputed(const RunContext& c, std::size_t samples) : c_(c), inputs_(4) {
+    std::vector<const estimator::EstimatorSettings*> live = {&c.estimator};
+    for (const auto& k : c.companions) live.push_back(&k.settings);
+    for (const auto* s : live) {
+      if (estimator::estimatorKind(s->name).settings == estimator::SettingsKind::kKalman) {
+        kalman_ = s->kalman;
+        break;
+      }
+    }
+    for (const auto& kind : estimator::estimatorKinds()) {
+      if (kind.report == estimator::ReportMode::kNone) continue;
+      const bool ran_live = std::any_of(live.begin(), live.end(),
+                                        [&](const auto* s) { return s->name == kind.name; });
+      if (ran_live) continue;
+      if (kind.report == estimator::ReportMode::kReplay) {
+        auto settings = c.estimator;
+        settings.name = std::string(kind.name);
+        settings.kalman = kalman_;
+        auto entry = std::make_unique<Replayed>(std::string(kind.name), c.settle_s);
+        auto* acc = &entry->acc;
+        entry->replay = std::make_unique<analysis::RunReplay>(
+            c.model, settings, [acc](std::size_t, double e, const record::Sample& x) {
+              if (std::isfinite(x.reference_c)) acc->add(x.t_s, x.segment, x.reference_c, e);
+            });
+        replayed_.push_back(std::move(entry));
+      } else {
+        offline_.push_back(std::string(kind.name));
+      }
+    }
+    if (!offline_.empty()) {
+      inputs_.reserve(samples);
+      kept_.reserve(samples);
     }
   }
-  std::string note;
-  for (const auto& kind : estimator::estimatorKinds()) {
-    if (kind.report == estimator::ReportMode::kNone) continue;
-    const bool ran_live =
-        std::any_of(live.begin(), live.end(), [&](const auto* s) { return s->name == kind.name; });
-    if (ran_live) continue;
-    auto settings = c.estimator;
-    settings.name = std::string(kind.name);
-    settings.kalman = kalman;
-    std::vector<double> estimate;
-    if (kind.report == estimator::ReportMode::kReplay) {
-      estimate = analysis::replayRunEstimate(db, static_cast<long>(run_id), c.model, settings);
-      note += std::string(note.empty() ? "" : " ") + "Replay: " + std::string(kind.name) +
+
+  void take(const record::Sample& x) {
+    for (auto& r : replayed_) r->replay->take(x);
+    if (offline_.empty()) return;
+    // The smoother's steps as the live filter's: the payload's stamps on the bench's time.
+    const auto placed = clock_.place(x.payload_t_ms, x.t_s);
+    if (placed.dt_s > 0.0 && first_dt_ <= 0.0) first_dt_ = placed.dt_s;
+    inputs_.push(placed.dt_s, x.heater_w, x.node_c, x.pressure_kpa);
+    kept_.push_back({x.t_s, x.segment, x.reference_c});
+  }
+
+  void finish(TestReport& r) {
+    std::string note;
+    for (auto& e : replayed_) {
+      e->replay->finish();
+      const auto m = e->acc.result();
+      r.comparison.push_back({e->name, "replay", m.whole, m.settled});
+      note += std::string(note.empty() ? "" : " ") + "Replay: " + e->name +
               " streamed over the recorded samples as it would have run live.";
-    } else {
-      estimate = offlineEstimate(series, c.model, kalman);
-      note += std::string(note.empty() ? "" : " ") + "Offline: " + std::string(kind.name) +
+    }
+    for (const auto& name : offline_) {
+      const double period = first_dt_ > 0.0 ? first_dt_ : 1.0;
+      const auto estimate = estimator::smoothT4(c_.model, kalman_, period, inputs_);
+      estimator::TestMetricsAccumulator acc(c_.settle_s);
+      for (std::size_t k = 0; k < kept_.size() && k < estimate.size(); ++k) {
+        if (std::isfinite(kept_[k].reference_c))
+          acc.add(kept_[k].t_s, kept_[k].segment, kept_[k].reference_c, estimate[k]);
+      }
+      const auto m = acc.result();
+      r.comparison.push_back({name, "offline", m.whole, m.settled});
+      note += std::string(note.empty() ? "" : " ") + "Offline: " + name +
               ", which uses every sample of the run for each estimate; a live estimate cannot "
               "match it.";
     }
-    const auto m = scoreSeries(series, estimate, c.settle_s);
-    r.comparison.push_back({std::string(kind.name),
-                            kind.report == estimator::ReportMode::kReplay ? "replay" : "offline",
-                            m.whole, m.settled});
+    r.comparison_note = note;
   }
-  r.comparison_note = note;
-}
+
+ private:
+  struct Replayed {
+    Replayed(std::string n, double settle_s) : name(std::move(n)), acc(settle_s) {}
+    std::string name;
+    estimator::TestMetricsAccumulator acc;
+    std::unique_ptr<analysis::RunReplay> replay;
+  };
+  struct ToScore {
+    double t_s;
+    int segment;
+    double reference_c;
+  };
+  const RunContext& c_;
+  estimator::KalmanSettings kalman_;
+  std::vector<std::unique_ptr<Replayed>> replayed_;
+  std::vector<std::string> offline_;
+  estimator::FilterInputs inputs_;
+  std::vector<ToScore> kept_;
+  estimator::FrameClock clock_{1.0};
+  double first_dt_ = 0.0;
+};
 
 }  // namespace
 
@@ -263,7 +291,7 @@ struct Accumulated {
 
 /// Streams the run's samples once into the plots' series, the scatter and the metrics.
 Accumulated streamSamples(const record::RecordReader& db, std::int64_t run_id, const RunContext& c,
-                          const ReportOptions& options, TestReport& r) {
+                          const ReportOptions& options, TestReport& r, Recomputed* recomputed) {
   const double mean_period =
       r.samples > 1 ? (r.last_t_s - r.first_t_s) / static_cast<double>(r.samples - 1) : 1.0;
   const double gap_s = std::max(10.0 * mean_period, 1e-9);
@@ -283,6 +311,7 @@ Accumulated streamSamples(const record::RecordReader& db, std::int64_t run_id, c
   const double cell = options.scatter_cell_c > 0.0 ? options.scatter_cell_c : 0.125;
   r.scatter_cell_c = cell;
   db.forEachSample(run_id, [&](const record::Sample& x) {
+    if (recomputed) recomputed->take(x);
     const double t = x.t_s;
     const int segment = x.segment;
     const std::size_t k = sample_index++;
@@ -412,7 +441,10 @@ TestReport loadTestReport(const std::string& db_path, std::int64_t run_id,
   r.first_t_s = rec.run.first_t_s;
   r.last_t_s = rec.run.last_t_s;
 
-  const auto m = streamSamples(db, run_id, c, options, r);
+  // One pass over the samples: the report's own numbers and the estimators it re-computes.
+  std::optional<Recomputed> recomputed;
+  if (options.compare_estimators && r.samples > 1) recomputed.emplace(c, r.samples);
+  const auto m = streamSamples(db, run_id, c, options, r, recomputed ? &*recomputed : nullptr);
   const auto computed = setMetrics(m, profile, r);
   // The verdict as the run judged it when it closed (schema 3 on); a record from before that
   // kept none, and its limits are judged again here from the recorded campaign.
@@ -431,7 +463,7 @@ TestReport loadTestReport(const std::string& db_path, std::int64_t run_id,
   // The companions, as they ran live beside it (recorded per sample).
   for (const auto& [label, t] : m.companions)
     r.comparison.push_back({label, "live", t.whole, t.settled});
-  if (options.compare_estimators && r.samples > 1) compareEstimators(db, run_id, c, r);
+  if (recomputed) recomputed->finish(r);
   return r;
 }
 
