@@ -4,7 +4,11 @@
 #include <Eigen/LU>
 #include <cmath>
 #include <cstdint>
+#include <deque>
 #include <limits>
+#include <map>
+#include <memory>
+#include <mutex>
 #include <stdexcept>
 #include <unordered_map>
 #include <unsupported/Eigen/MatrixFunctions>
@@ -20,7 +24,8 @@ constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 constexpr int kGateRun = 2;
 /// The pressure factor's grid: models at f = kGrid^i, the nearest to f(p) (within 0.1 %).
 const double kLogGrid = std::log(1.002);
-/// Models kept per filter at most (each step length and pressure grid point a key).
+/// Models kept per payload model and settings at most (each step length and pressure grid point
+/// a key).
 constexpr std::size_t kMaxModels = 2048;
 /// States up to which the filter runs on bounded-size matrices.
 constexpr int kSmall = 12;
@@ -156,13 +161,13 @@ class Filter final : public KalmanT4Estimator::Impl {
 
  public:
   Filter(const ThermalModel& model, const KalmanSettings& settings, double period_s)
-      : Impl(model, settings, period_s), models_(std::make_shared<Cache>()) {
+      : Impl(model, settings, period_s), models_(sharedCache(fingerprint())) {
     r_ = settings.sensor_noise_c * settings.sensor_noise_c;
     reset();
   }
 
   std::unique_ptr<KalmanT4Estimator::Impl> clone() const override {
-    return std::make_unique<Filter>(*this);  // the model cache is shared
+    return std::make_unique<Filter>(*this);
   }
 
   void reset() override {
@@ -305,12 +310,66 @@ class Filter final : public KalmanT4Estimator::Impl {
                              std::vector<SampleFlag>* flags) override;
 
  private:
-  /// Shared by a filter's copies (the smoother's checkpoints); `generation` counts clears, so
-  /// that a copy's pointer to its last model is not used after one.
+  /// The discrete models of one payload model and noise settings, shared by every filter of
+  /// them in the process (the suite's and tune's scenarios, the smoother's checkpoints, a live
+  /// filter and its replay). Insert-only, so that a model's address stays valid; a miss is
+  /// built under the lock. Past kMaxModels keys a miss is built into the filter's own scratch.
   struct Cache {
+    std::mutex mutex;
     std::unordered_map<Key, Model, KeyHash> models;
-    std::uint64_t generation = 0;
   };
+
+  /// Everything build() reads: the payload's parameters and the settings of the noises, the
+  /// states and the modes (not the air law: a key's f is its grid point, whatever the law).
+  std::vector<double> fingerprint() const {
+    const auto& prm = model_.parameters();
+    const auto& st = settings_;
+    std::vector<double> f = {static_cast<double>(m_),
+                             static_cast<double>(modes_),
+                             static_cast<double>(eta_),
+                             static_cast<double>(prm.heater_node),
+                             st.node_noise_k2_per_s,
+                             st.rate_noise_k2_per_s3,
+                             st.manoeuvre_rate_noise_k2_per_s3,
+                             st.mode_switch_per_s,
+                             st.bias_noise_w2_per_s,
+                             st.heater_efficiency_noise_per_s,
+                             st.rate_decay_s};
+    for (int node : st.bias_nodes) f.push_back(node);
+    f.insert(f.end(), prm.capacity_j_per_k.data(),
+             prm.capacity_j_per_k.data() + prm.capacity_j_per_k.size());
+    f.insert(f.end(), prm.conductance_w_per_k.data(),
+             prm.conductance_w_per_k.data() + prm.conductance_w_per_k.size());
+    f.insert(f.end(), prm.air_conductance_w_per_k.data(),
+             prm.air_conductance_w_per_k.data() + prm.air_conductance_w_per_k.size());
+    return f;
+  }
+
+  /// The cache of a fingerprint: the one a live filter of it holds, else a new one. The last
+  /// few are kept alive after their filters end (the suite flies one filter after another).
+  static std::shared_ptr<Cache> sharedCache(const std::vector<double>& fingerprint) {
+    struct Registry {
+      std::mutex mutex;
+      std::map<std::vector<double>, std::weak_ptr<Cache>> caches;
+      std::deque<std::shared_ptr<Cache>> recent;
+    };
+    static Registry registry;
+    constexpr std::size_t kKept = 8;
+    std::lock_guard<std::mutex> lock(registry.mutex);
+    auto& weak = registry.caches[fingerprint];
+    auto cache = weak.lock();
+    if (!cache) {
+      cache = std::make_shared<Cache>();
+      weak = cache;
+      registry.recent.push_back(cache);
+      if (registry.recent.size() > kKept) registry.recent.pop_front();
+      if (registry.caches.size() > 4 * kKept) {
+        for (auto it = registry.caches.begin(); it != registry.caches.end();)
+          it = it->second.expired() ? registry.caches.erase(it) : std::next(it);
+      }
+    }
+    return cache;
+  }
 
   double gridFactor(double pressure_kpa) const {
     const double f = std::isfinite(pressure_kpa) ? law_.factor(pressure_kpa) : 1.0;
@@ -336,23 +395,22 @@ class Filter final : public KalmanT4Estimator::Impl {
       key_pressure_ = pressure_kpa;
     }
     const Key key{std::llround(dt_s * 1e6), key_f_index_};
-    if (last_model_ && key == last_key_ && last_generation_ == models_->generation)
-      return *last_model_;
+    if (last_model_ && key == last_key_) return *last_model_;
+    const double f = std::exp(static_cast<double>(key.f_index) * kLogGrid);
+    const double dt = static_cast<double>(key.dt_us) * 1e-6;
+    std::lock_guard<std::mutex> lock(models_->mutex);
     auto& models = models_->models;
     auto it = models.find(key);
     if (it == models.end()) {
       if (models.size() >= kMaxModels) {
-        models.clear();
-        ++models_->generation;
+        scratch_ = build(f, dt);  // not kept: the next step looks again
+        last_model_ = nullptr;
+        return scratch_;
       }
-      it = models
-               .emplace(key, build(std::exp(static_cast<double>(key.f_index) * kLogGrid),
-                                   static_cast<double>(key.dt_us) * 1e-6))
-               .first;
+      it = models.emplace(key, build(f, dt)).first;
     }
     last_key_ = key;
     last_model_ = &it->second;
-    last_generation_ = models_->generation;
     return it->second;
   }
 
@@ -690,9 +748,9 @@ class Filter final : public KalmanT4Estimator::Impl {
 
   std::shared_ptr<Cache> models_;
   Key last_key_{-1, 0};
-  const Model* last_model_ = nullptr;
-  std::uint64_t last_generation_ = 0;
-  double key_pressure_ = -1.0;  // the pressure key_f_index_ is for (-1: none yet)
+  const Model* last_model_ = nullptr;  // a cache entry (they are never erased), or none
+  Model scratch_;                      // a model built past the cache's size
+  double key_pressure_ = -1.0;         // the pressure key_f_index_ is for (-1: none yet)
   std::int64_t key_f_index_ = 0;
   double r_ = 0.0;  // a reading's variance
   Mode mode_[2], mixed_[2];
