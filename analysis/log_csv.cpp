@@ -230,6 +230,7 @@ bool LogReader::readLine() {
     }
   }
   pending_ = false;
+  consumed_ += buf_.size() + 1;
   if (buf_.size() > kMaxLogLine) {
     ++line_;
     fail("", "a line longer than " + std::to_string(kMaxLogLine) +

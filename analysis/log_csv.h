@@ -78,6 +78,8 @@ class LogReader {
   /// Reads the next row; false at the end of the file.
   bool next(LogRow& row);
   int line() const { return line_; }
+  /// Bytes read so far (whole lines), to estimate how many rows are left from the file's size.
+  std::uintmax_t consumed() const { return consumed_; }
   const std::string& path() const { return path_; }
   /// Rows dropped as exact repeats of the row before.
   std::size_t repeatedRows() const { return repeated_; }
@@ -104,6 +106,7 @@ class LogReader {
   std::size_t chunk_pos_ = 0, chunk_len_ = 0;
   bool pending_ = false;
   int line_ = 0;
+  std::uintmax_t consumed_ = 0;
   std::map<std::string, std::string> meta_;
   std::vector<std::string> columns_;
   int col_t_ = -1, col_segment_ = -1, col_heater_ = -1, col_ref_ = -1, col_p_ = -1;

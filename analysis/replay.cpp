@@ -236,7 +236,9 @@ ReplayResult replayLog(const std::string& log_path, const estimator::ThermalMode
   SeriesFile series(options.series_path, log_path, options.estimator, result.raw_node);
 
   LogRow row;
+  const auto head_bytes = reader.consumed();
   if (!reader.next(row)) throw InputError(log_path, reader.line(), "", "the log has no samples");
+  const auto first_row_bytes = reader.consumed() - head_bytes;
   // The estimator's nominal period: forced, the metadata's hint, or the first step.
   LogRow first = row;
   bool have_second = false;
@@ -290,6 +292,20 @@ ReplayResult replayLog(const std::string& log_path, const estimator::ThermalMode
     score(r.t_s, r.segment, r.reference_c, r.node_c[raw], t4, est->sd());
     for (auto& f : est->takeFlags()) result.events.emplace_back(r.t_s, std::move(f));
   };
+  // The smoother keeps every row: room for the rest of the file at the first rows' length, so
+  // that its vectors do not grow by copying (their peak would be half again the data).
+  if (smooth) {
+    std::error_code ec;
+    const auto size = std::filesystem::file_size(log_path, ec);
+    if (!ec && first_row_bytes > 0 && size > reader.consumed()) {
+      // Rows a little shorter than the first allowed for (a sign, a digit less).
+      const auto rows = static_cast<std::size_t>(1.15 * static_cast<double>(size - head_bytes) /
+                                                 static_cast<double>(first_row_bytes)) +
+                        16;
+      inputs.reserve(rows);
+      kept.reserve(rows);
+    }
+  }
   process(first);
   if (have_second) process(row);
   while (reader.next(row)) process(row);
