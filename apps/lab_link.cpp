@@ -50,8 +50,12 @@ class LabSync {
       note(std::string(e.what()) + "; the record keeps everything, the sync catches up");
       down_ = true;
     }
+    reached_at_start_ = !down_;
     thread_ = std::thread([this] { loop(); });
   }
+
+  /// Whether the database answered when the sync began (set before its thread starts).
+  bool reachedAtStart() const { return reached_at_start_; }
 
   ~LabSync() { finish(); }
 
@@ -111,6 +115,7 @@ class LabSync {
   std::string url_, password_, record_, bench_;
   std::unique_ptr<lab::LabDatabase> db_;
   bool down_ = false;  // the sync thread's, and the constructor's before it starts
+  bool reached_at_start_ = false;
   std::mutex mu_;
   std::condition_variable cv_;
   bool stop_ = false;
@@ -144,7 +149,12 @@ class LabLink : public bench::RunObserver {
     if (!lab.database.empty()) {
       sync_ = std::make_unique<LabSync>(lab.database, secrets.database_password, db, lab.bench);
       for (const auto& n : sync_->takeNotices()) out << "warning: " << n << "\n";
-      out << "lab: record synced to " << redactedUrl(lab.database) << "\n";
+      // Issue #29: "synced" right after "connection refused" said what had not happened.
+      if (sync_->reachedAtStart())
+        out << "lab: record synced to " << redactedUrl(lab.database) << "\n";
+      else
+        out << "lab: record to be synced to " << redactedUrl(lab.database)
+            << " once it answers (tried again every 2 s)\n";
     }
   }
 

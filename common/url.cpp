@@ -1,5 +1,7 @@
 #include "common/url.h"
 
+#include <algorithm>
+#include <cctype>
 #include <charconv>
 #include <regex>
 
@@ -82,10 +84,23 @@ std::string serverAddressProblem(const std::string& text,
   }
   if (!known)
     return "'" + redactedUrl(text) + "' is not a server address: use " + list + "host[:port]";
-  if (url->has_password) {
-    return "'" + redactedUrl(text) +
-           "' carries a password; give it in the environment or the secrets file (docs/lab.md): "
-           "a campaign file is recorded with every run, a command line shows in process lists";
+  const char* kWhy =
+      "; give it in the environment or the secrets file (docs/lab.md): a campaign file is "
+      "recorded with every run, a command line shows in process lists";
+  if (url->has_password) return "'" + redactedUrl(text) + "' carries a password" + kWhy;
+  // A secret in the query (?password=, ?sslpassword=, a token): refused, never echoed.
+  std::string q = url->query;
+  while (!q.empty()) {
+    const auto amp = q.find('&');
+    std::string key = q.substr(0, std::min(q.find('='), amp));
+    q = amp == std::string::npos ? "" : q.substr(amp + 1);
+    for (auto& ch : key) ch = static_cast<char>(std::tolower(static_cast<unsigned char>(ch)));
+    for (const char* secret : {"password", "passwd", "secret", "token"}) {
+      if (key.find(secret) == std::string::npos) continue;
+      const auto at = text.find('?');
+      return "'" + text.substr(0, at) + "?...' carries a secret in its query ('" + key + "')" +
+             kWhy;
+    }
   }
   return "";
 }

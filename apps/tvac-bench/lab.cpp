@@ -1,6 +1,10 @@
 // tvac-bench lab: the lab database (docs/lab.md): create it, sync records into it, list its runs.
 
+#include <algorithm>
+#include <cctype>
 #include <iostream>
+#include <iterator>
+#include <string>
 
 #include "apps/lab_link.h"
 #include "apps/tvac-bench/shared.h"
@@ -21,6 +25,9 @@ void secretsOption(Options& o) {
 }
 
 lab::LabDatabase connect(const Options& args, const std::string& url) {
+  // A wrong address, or one that carries a secret, before any server is asked.
+  if (const auto problem = serverAddressProblem(url, {"postgresql", "postgres"}); !problem.empty())
+    args.fail("URL: " + problem);
   const auto secrets = lab::loadSecrets(args.value("secrets", ""));
   return lab::LabDatabase(url, secrets.database_password);
 }
@@ -93,6 +100,57 @@ Command labSyncCommand() {
           }};
 }
 
+/// The run states a lab run can be in (the record's RunState names), for --verdict.
+constexpr const char* kRunStates[] = {"passed",  "failed",      "aborted", "error",
+                                      "invalid", "interrupted", "running"};
+
+/// --since is an ISO 8601 date (YYYY-MM-DD) or date and time (YYYY-MM-DDTHH:MM[:SS][Z]) of the
+/// calendar; --verdict one of kRunStates. Anything else was a filter matching nothing, silently.
+void checkRunFilters(const Options& args, const lab::RunFilter& f) {
+  if (!f.state.empty() && std::none_of(std::begin(kRunStates), std::end(kRunStates),
+                                       [&](const char* s) { return f.state == s; })) {
+    std::string list;
+    for (const char* s : kRunStates) list += std::string(list.empty() ? "" : ", ") + s;
+    args.fail("--verdict '" + f.state + "' is not a run state: " + list);
+  }
+  if (f.since_utc.empty()) return;
+  const std::string& d = f.since_utc;
+  auto digits = [&](std::size_t at, std::size_t n, int lo, int hi) {
+    if (d.size() < at + n) return false;
+    int v = 0;
+    for (std::size_t i = at; i < at + n; ++i) {
+      if (!std::isdigit(static_cast<unsigned char>(d[i]))) return false;
+      v = v * 10 + (d[i] - '0');
+    }
+    return v >= lo && v <= hi;
+  };
+  bool ok = d.size() >= 10 && digits(0, 4, 1970, 9999) && d[4] == '-' && digits(5, 2, 1, 12) &&
+            d[7] == '-' && digits(8, 2, 1, 31);
+  if (ok) {
+    const int year = std::stoi(d.substr(0, 4)), month = std::stoi(d.substr(5, 2)),
+              day = std::stoi(d.substr(8, 2));
+    const int days[] = {31, (year % 4 == 0 && (year % 100 != 0 || year % 400 == 0)) ? 29 : 28,
+                        31, 30,
+                        31, 30,
+                        31, 31,
+                        30, 31,
+                        30, 31};
+    ok = day <= days[month - 1];
+  }
+  if (ok && d.size() > 10) {
+    std::string rest = d.substr(10);
+    if (rest.back() == 'Z') rest.pop_back();
+    ok = (rest.size() == 6 || rest.size() == 9) && (rest[0] == 'T' || rest[0] == ' ') &&
+         digits(11, 2, 0, 23) && d[13] == ':' && digits(14, 2, 0, 59) &&
+         (rest.size() == 6 || (d[16] == ':' && digits(17, 2, 0, 59)));
+  }
+  if (!ok) {
+    args.fail("--since '" + d +
+              "' is not an ISO 8601 date of the calendar: give YYYY-MM-DD or "
+              "YYYY-MM-DDTHH:MM[:SS][Z] (UTC), e.g. 2026-12-19");
+  }
+}
+
 Command labRunsCommand() {
   return {{"lab", "runs"},
           "list the runs in the lab database, across benches",
@@ -110,12 +168,13 @@ Command labRunsCommand() {
             secretsOption(o);
           },
           [](const Options& args) {
-            auto db = connect(args, args.positional(0));
             lab::RunFilter f;
             f.payload_serial = args.value("payload", "");
             f.since_utc = args.value("since", "");
             f.state = args.value("verdict", "");
             f.bench = args.value("bench", "");
+            checkRunFilters(args, f);  // before the server is asked anything
+            auto db = connect(args, args.positional(0));
             const auto runs = db.runs(f);
             if (args.flag("json")) {
               std::cout << "[";

@@ -440,6 +440,18 @@ std::vector<Case> cases() {
   add("log_missing_column", "replay " + write("nocol.csv", "t_s,T0_c\n0,1\n") + " --no-series", 3,
       {"nocol.csv:1: 'T1_c': the header has no such column"});
 
+  // 7b. Lab filters (issue #29: each printed "0 run(s)" and exit 0), refused before any server
+  // is asked (port 1: nothing listens).
+  const std::string lab = "lab runs postgresql://tvac@127.0.0.1:1/lab ";
+  add("lab_verdict_unknown", lab + "--verdict bogus", 2, {"--verdict 'bogus' is not a run state"});
+  add("lab_verdict_upper_case", lab + "--verdict PASSED", 2, {"--verdict 'PASSED'"});
+  add("lab_since_word", lab + "--since yesterday", 2, {"--since 'yesterday' is not an ISO 8601"});
+  add("lab_since_month_13", lab + "--since 2026-13-45", 2, {"--since '2026-13-45'"});
+  add("lab_since_no_dashes", lab + "--since 20261219", 2, {"--since '20261219'"});
+  add("lab_since_not_leap", lab + "--since 2026-02-29", 2, {"--since '2026-02-29'"});
+  add("lab_password_in_query", "lab runs 'postgresql://tvac@127.0.0.1:1/lab?password=s3cret'", 2,
+      {"URL: 'postgresql://tvac@127.0.0.1:1/lab?...' carries a secret in its query ('password')"});
+
   // 8. Records: another SQLite file, a newer schema.
   const auto other = (fs::path(dir()) / "other.sqlite").string();
   if (Shared shared; shouldWrite()) {

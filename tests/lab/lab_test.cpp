@@ -130,6 +130,14 @@ TEST(LabCampaign, APasswordInTheCampaignIsRefusedNamingTheFieldAndNotShowingIt) 
   };
   refused("[lab]\nbench = \"b\"\ndatabase = \"postgresql://bob:s3cret@db/lab\"\n", "lab.database");
   refused("[lab]\nbench = \"b\"\nbroker = \"mqtt://bench:s3cret@broker\"\n", "lab.broker");
+  // Issue #29: a secret in the address's query was a warning, and the record kept it.
+  refused("[lab]\nbench = \"b\"\ndatabase = \"postgresql://bob@db/lab?password=s3cret\"\n",
+          "lab.database");
+  refused(
+      "[lab]\nbench = \"b\"\ndatabase = "
+      "\"postgresql://bob@db/lab?sslmode=require&sslpassword=s3cret\"\n",
+      "lab.database");
+  refused("[lab]\nbench = \"b\"\nbroker = \"mqtt://broker?token=s3cret\"\n", "lab.broker");
   refused("[lab]\nbench = \"b\"\nmqtt_password = \"s3cret\"\n", "lab.mqtt_password");
   refused("[lab]\nbench = \"b/c\"\nbroker = \"mqtt://broker\"\n", "lab.bench");
   const auto c = tvac::campaign::parseCampaign(
