@@ -11,6 +11,7 @@
 #include <ostream>
 #include <random>
 #include <stdexcept>
+#include <tuple>
 
 #include "analysis/replay.h"
 #include "common/check.h"
@@ -74,6 +75,7 @@ Eigen::VectorXd biases(double size, int nodes, std::uint64_t seed) {
 
 struct Series {
   std::vector<double> estimate;
+  std::vector<double> sd;  ///< the estimate's sd per sample (empty: the estimator has none)
   std::vector<std::pair<double, std::string>> events;
 };
 
@@ -113,7 +115,7 @@ Series runEstimator(const std::string& name, const estimator::EstimatorSettings&
       inputs.push(period_s, feed.heater(), feed.nodes().data(), s.pressure_kpa);
     }
     std::vector<estimator::SampleFlag> flags;
-    out.estimate = estimator::smoothT4(*m, settings.kalman, period_s, inputs, nullptr, &flags);
+    out.estimate = estimator::smoothT4(*m, settings.kalman, period_s, inputs, &out.sd, &flags);
     for (auto& f : flags) out.events.emplace_back(samples[f.sample].t_s, std::move(f.text));
     return out;
   }
@@ -122,6 +124,10 @@ Series runEstimator(const std::string& name, const estimator::EstimatorSettings&
   for (const auto& s : samples) {
     feed.take(s.node_c.data(), s.heater_w);
     out.estimate.push_back(est->step(feed.heater(), feed.nodes(), s.pressure_kpa));
+    if (const double sd = est->sd(); std::isfinite(sd) || !out.sd.empty()) {
+      out.sd.resize(out.estimate.size(), kNaN);
+      out.sd.back() = sd;
+    }
     for (auto& f : est->takeFlags()) out.events.emplace_back(s.t_s, std::move(f));
   }
   return out;
@@ -146,6 +152,7 @@ void score(ScenarioScore& sc, const Scenario& scenario, const std::vector<twin::
   std::vector<double> e(count, kNaN);
   const double t0 = s.empty() ? 0.0 : s.front().t_s;
   double max_abs = 0.0;
+  std::size_t banded = 0, inside = 0;
   for (std::size_t i = 0; i < count; ++i) {
     const double est = series.estimate[i];
     if (!std::isfinite(est)) {
@@ -154,10 +161,16 @@ void score(ScenarioScore& sc, const Scenario& scenario, const std::vector<twin::
     }
     e[i] = s[i].reference_c - est;
     acc.add(s[i].t_s, s[i].segment, s[i].reference_c, est);
-    if (s[i].t_s - t0 >= settle_s) max_abs = std::max(max_abs, std::abs(e[i]));
+    if (s[i].t_s - t0 < settle_s) continue;
+    max_abs = std::max(max_abs, std::abs(e[i]));
+    if (i < series.sd.size() && std::isfinite(series.sd[i])) {
+      ++banded;
+      inside += std::abs(e[i]) <= 1.96 * series.sd[i];
+    }
   }
   sc.settled = acc.result().settled;
   sc.max_abs_settled_c = max_abs;
+  if (banded > 0) sc.band95_coverage = static_cast<double>(inside) / static_cast<double>(banded);
   sc.events = series.events.size();
 
   // conv5: from the reference's first 5 K move away from where it started.
@@ -716,6 +729,30 @@ void printSuite(std::ostream& out, const SuiteResult& result, const SuiteOptions
       }
     }
   }
+  // How honest each estimator's own band is: the range over the table's rows (mean over seeds
+  // of the coverage of the reference by estimate +- 1.96 sd after settling).
+  std::map<std::string, std::pair<double, double>> band;  // estimator: lowest, highest row mean
+  std::map<std::tuple<std::string, std::string, double, double>, std::pair<double, int>> rows;
+  for (const auto& sc : result.scores) {
+    if (!std::isfinite(sc.band95_coverage)) continue;
+    auto& r = rows[{sc.estimator, sc.scenario, sc.spread, sc.period_s}];
+    r.first += sc.band95_coverage;
+    ++r.second;
+  }
+  for (const auto& [key, r] : rows) {
+    const double m = r.first / r.second;
+    auto [it, fresh] = band.try_emplace(std::get<0>(key), m, m);
+    it->second.first = std::min(it->second.first, m);
+    it->second.second = std::max(it->second.second, m);
+  }
+  for (const auto& [name, range] : band) {
+    char text[160];
+    std::snprintf(text, sizeof text,
+                  "\n%s: its 95 %% band (+-1.96 sd) covers %.0f-%.0f %% of the reference after "
+                  "settling, by row (calibrated: 95 %%)",
+                  name.c_str(), 100.0 * range.first, 100.0 * range.second);
+    out << text;
+  }
   std::size_t held = 0;
   for (const auto& c : result.checks) held += c.pass;
   out << "\n"
@@ -749,7 +786,8 @@ std::string suiteJson(const SuiteResult& result, const SuiteOptions& options) {
                     {"max_abs_settled_c", num(s.max_abs_settled_c)},
                     {"finite", s.finite},
                     {"flagged_after_s", num(s.flagged_after_s)},
-                    {"events", s.events}});
+                    {"events", s.events},
+                    {"band95_coverage", num(s.band95_coverage)}});
   }
   json checks = json::array();
   for (const auto& c : result.checks) {

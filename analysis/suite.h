@@ -135,6 +135,9 @@ struct ScenarioScore {
   /// kStuck, kHeaterOpen: seconds from the fault to the estimator's flag of it (NaN: none).
   double flagged_after_s = std::numeric_limits<double>::quiet_NaN();
   std::size_t events = 0;  ///< estimator events in the run
+  /// The estimator's own 95 % band (estimate +- 1.96 sd) after settling: the fraction of the
+  /// reference inside it (NaN for an estimator without an sd). Calibrated: about 0.95.
+  double band95_coverage = std::numeric_limits<double>::quiet_NaN();
 };
 
 /// One bound checked on one group of runs.

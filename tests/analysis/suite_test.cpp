@@ -139,6 +139,26 @@ TEST(Suite, EveryEstimateIsFiniteAndTheSmootherBeatsTheFilterEverywhere) {
   }
 }
 
+// Issue #24's band, measured: the filter and the smoother carry their sd, the observer and the
+// raw reading none. On the suite's fault-free flights with the model +-5 % off, the filter's
+// band holds the reference (its median row about 98 %); with +-20 % it does not on every
+// flight (a pressure cycle 37 %): the band knows nothing of the model's error yet. These are
+// the figures the calibration of the band (a later issue) starts from, held here so that a
+// change to them is seen.
+TEST(Suite, TheFiltersBandIsMeasuredOnEveryRunAndHoldsTheReferenceWhenTheModelIsClose) {
+  const auto& r = fullSuite();
+  std::map<std::string, std::pair<double, int>> close;  // estimator: coverage sum, runs
+  for (const auto& s : r.scores) {
+    const bool has_band = s.estimator == "kalman" || s.estimator == "rts";
+    EXPECT_EQ(std::isfinite(s.band95_coverage), has_band) << s.estimator << " " << s.scenario;
+    if (!has_band || s.spread != 0.05 || s.scenario.rfind("Test", 0) != 0) continue;
+    close[s.estimator].first += s.band95_coverage;
+    ++close[s.estimator].second;
+  }
+  ASSERT_EQ(close.count("kalman"), 1u);
+  EXPECT_GT(close["kalman"].first / close["kalman"].second, 0.85);
+}
+
 // The filter's fault handling, against the paper's observer, which has none: a stuck surface
 // sensor and a heater that fails are flagged, and the filter's estimate stays far closer than
 // the observer's.

@@ -77,7 +77,7 @@ TEST(Kalman, ErrorsAreConsistentWithTheFiltersOwnCovariance) {
   const int runs = 40, steps = 600;
   const int m = 4 + 2 + 2 + 1;  // nodes, T4, rate, two biases, the heater's efficiency
   double nees_sum = 0.0, nis_sum = 0.0;
-  long count = 0;
+  long count = 0, inside = 0;
   for (int run = 0; run < runs; ++run) {
     KalmanT4Estimator kf(model, settings(), 4.0, "kalman");
     const auto sim = simulate(kf, steps, rng);
@@ -90,6 +90,8 @@ TEST(Kalman, ErrorsAreConsistentWithTheFiltersOwnCovariance) {
       const Eigen::VectorXd e = sim.truth[static_cast<std::size_t>(k)] - kf.state();
       nees_sum += e.dot(kf.covariance().ldlt().solve(e));
       nis_sum += kf.innovation().dot(kf.innovationCovariance().ldlt().solve(kf.innovation()));
+      // The band the bench reports: T4 +- 1.96 sd() (issue #24, "an honest band").
+      inside += std::abs(e[4]) <= 1.96 * kf.sd();
       ++count;
     }
   }
@@ -100,6 +102,8 @@ TEST(Kalman, ErrorsAreConsistentWithTheFiltersOwnCovariance) {
   const double nis = nis_sum / static_cast<double>(count);
   EXPECT_NEAR(nees, m, 0.15 * m) << "NEES " << nees;
   EXPECT_NEAR(nis, 4.0, 0.15 * 4.0) << "NIS " << nis;
+  // On its own model the 95 % band holds 95 % of the truth (sd() is T4's, from the covariance).
+  EXPECT_NEAR(static_cast<double>(inside) / static_cast<double>(count), 0.95, 0.02);
 }
 
 TEST(Kalman, TheSmootherIsCloserToTheTruthThanTheFilterAndItsSpreadIsHonest) {
