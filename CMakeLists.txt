@@ -24,6 +24,7 @@ find_package(Qt6 REQUIRED COMPONENTS Gui Svg)
 
 add_subdirectory(common)
 add_subdirectory(estimator)
+add_subdirectory(identify)
 add_subdirectory(profiles)
 add_subdirectory(twin)
 add_subdirectory(drivers)

@@ -6,7 +6,7 @@
 #include <string>
 #include <vector>
 
-#include "estimator/identify/identify.h"
+#include "identify/identify.h"
 #include "estimator/io/model_file.h"
 
 namespace tvac::analysis {

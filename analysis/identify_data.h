@@ -7,7 +7,7 @@
 #include <string>
 #include <vector>
 
-#include "estimator/identify/identify.h"
+#include "identify/identify.h"
 
 namespace tvac::analysis {
 

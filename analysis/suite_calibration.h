@@ -7,7 +7,7 @@
 
 #include "analysis/suite.h"
 #include "analysis/suite_tune.h"
-#include "estimator/identify/identify.h"
+#include "identify/identify.h"
 
 namespace tvac::analysis {
 

@@ -10,7 +10,7 @@
 #include <vector>
 
 #include "analysis/suite.h"
-#include "estimator/identify/tune.h"
+#include "identify/tune.h"
 #include "estimator/io/model_file.h"
 
 namespace tvac::analysis {

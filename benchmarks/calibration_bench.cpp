@@ -8,7 +8,7 @@
 
 #include "analysis/suite_calibration.h"
 #include "analysis/suite_tune.h"
-#include "estimator/identify/identify.h"
+#include "identify/identify.h"
 #include "estimator/io/model_file.h"
 #include "twin/twin.h"
 

@@ -18,4 +18,3 @@ add_library(tvac_model_io io/model_file.cpp)
 target_link_libraries(tvac_model_io PUBLIC tvac_estimator tvac_common PRIVATE
                       tvac_options)
 tvac_embed(tvac_model_io models ${CMAKE_CURRENT_SOURCE_DIR}/models/table3.toml)
-add_subdirectory(identify)

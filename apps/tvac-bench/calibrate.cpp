@@ -13,7 +13,7 @@
 #include "common/input_error.h"
 #include "common/number_text.h"
 #include "common/utc_text.h"
-#include "estimator/identify/identify.h"
+#include "identify/identify.h"
 #include "estimator/registry.h"
 #include "reports/report_writer.h"
 #include "version.h"

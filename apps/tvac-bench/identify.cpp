@@ -1,6 +1,6 @@
 // tvac-bench identify: the payload's thermal parameters fitted to recorded runs.
 
-#include "estimator/identify/identify.h"
+#include "identify/identify.h"
 
 #include <chrono>
 #include <cstdio>

@@ -7,7 +7,7 @@
 #include "analysis/replay.h"
 #include "analysis/suite_tune.h"
 #include "apps/cli/cli.h"
-#include "estimator/identify/identify.h"
+#include "identify/identify.h"
 #include "estimator/io/model_file.h"
 #include "estimator/settings.h"
 #include "twin/twin.h"

@@ -1,6 +1,6 @@
 // tvac-bench tune: the estimator's gains picked on recorded runs, written as [estimator].
 
-#include "estimator/identify/tune.h"
+#include "identify/tune.h"
 
 #include <chrono>
 #include <cstdio>

@@ -5,7 +5,7 @@
 // systematic 8 K input error that would bias the fit (with the probe the fit still predicts the
 // held-out run; see the second test).
 
-#include "estimator/identify/identify.h"
+#include "identify/identify.h"
 
 #include <gtest/gtest.h>
 
@@ -13,7 +13,7 @@
 #include <cmath>
 #include <cstdio>
 
-#include "estimator/identify/tune.h"
+#include "identify/tune.h"
 #include "estimator/settings.h"
 #include "profiles/profile_file.h"
 #include "twin/twin.h"

@@ -15,7 +15,7 @@
 #include <vector>
 
 #include "estimator/estimator.h"
-#include "estimator/identify/identify.h"
+#include "identify/identify.h"
 
 namespace tvac::estimator {
 

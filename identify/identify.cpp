@@ -1,4 +1,4 @@
-#include "estimator/identify/identify.h"
+#include "identify/identify.h"
 
 #include <ceres/ceres.h>
 #include <ceres/covariance.h>

@@ -1,4 +1,4 @@
-#include "estimator/identify/tune.h"
+#include "identify/tune.h"
 
 #include <algorithm>
 #include <cmath>
