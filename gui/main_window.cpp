@@ -5,6 +5,7 @@
 #include <QCloseEvent>
 #include <QDir>
 #include <QFileDialog>
+#include <QFileInfo>
 #include <QInputDialog>
 #include <QLabel>
 #include <QMenuBar>
@@ -65,7 +66,7 @@ MainWindow::MainWindow(bench::StartSimulators start_simulators,
   connect(run_, &RunPage::finished, this, [this](int code) {
     showMessage(QString("Run finished, exit code %1; record %2").arg(code).arg(run_->recordPath()));
     // The record just written is ready for review.
-    if (!run_->recordPath().isEmpty()) openRecord(run_->recordPath());
+    if (!run_->recordPath().isEmpty()) openRecord(run_->recordPath(), false);
   });
   connect(review_, &ReviewPage::message, this, &MainWindow::showMessage);
   connect(lab_, &LabPage::message, this, &MainWindow::showMessage);
@@ -127,12 +128,12 @@ bool MainWindow::openCampaign(const QString& path) {
     showMessage(QString::fromStdString(e.what()));
     return false;
   }
-  QSettings().setValue("campaign", path);
+  QSettings().setValue("campaign", QFileInfo(path).absoluteFilePath());
   tabs_->setCurrentWidget(campaign_);
   return true;
 }
 
-bool MainWindow::openRecord(const QString& path) {
+bool MainWindow::openRecord(const QString& path, bool show) {
   try {
     if (lab::isLabAddress(path.toStdString())) {
       // A run of the lab database, copied into a record of its own (docs/lab.md).
@@ -141,6 +142,7 @@ bool MainWindow::openRecord(const QString& path) {
       review_->openRecord(QString::fromStdString(
           lab::fetchRun(path.toStdString(), secrets.database_password, dir)));
       showMessage("opened " + QString::fromStdString(redactedUrl(path.toStdString())));
+      if (show) tabs_->setCurrentWidget(review_);
       return true;
     }
     review_->openRecord(path);
@@ -148,7 +150,9 @@ bool MainWindow::openRecord(const QString& path) {
     showMessage(QString::fromStdString(e.what()));
     return false;
   }
-  QSettings().setValue("record", path);
+  // Kept whole: a relative path means another file once the window starts elsewhere.
+  QSettings().setValue("record", QFileInfo(path).absoluteFilePath());
+  if (show) tabs_->setCurrentWidget(review_);
   return true;
 }
 
@@ -160,7 +164,7 @@ void MainWindow::saveCampaign(bool ask_path) {
   }
   if (campaign_->save(path)) {
     showMessage("saved " + path);
-    QSettings().setValue("campaign", path);
+    QSettings().setValue("campaign", QFileInfo(path).absoluteFilePath());
   } else {
     showMessage(campaign_->problems().value(0));
   }

@@ -32,7 +32,9 @@ class MainWindow : public QMainWindow {
 
   /// Opens a campaign file; a problem is shown, not thrown.
   bool openCampaign(const QString& path);
-  bool openRecord(const QString& path);
+  /// Opens a record (or a lab run) on the Review tab, and shows that tab unless `show` is false
+  /// (the record a run just wrote: the Run tab keeps its end state in view).
+  bool openRecord(const QString& path, bool show = true);
 
   CampaignPage* campaignPage() const { return campaign_; }
   InstrumentsPage* instrumentsPage() const { return instruments_; }

@@ -12,8 +12,10 @@
 #include <QCheckBox>
 #include <QComboBox>
 #include <QDoubleSpinBox>
+#include <QFileInfo>
 #include <QLineSeries>
 #include <QPlainTextEdit>
+#include <QSettings>
 #include <QSlider>
 #include <QStandardPaths>
 #include <QTabWidget>
@@ -185,7 +187,15 @@ TEST_F(Gui, AFinishedRunIsReviewedRerunWithAnotherGainAndReported) {
 
   auto* review = window->reviewPage();
   ASSERT_TRUE(QTest::qWaitFor([&] { return review->runCount() == 1; }, 5000));
-  window->tabs()->setCurrentWidget(review);
+  // The record a run wrote opens for review behind the tab in view (the Run tab keeps its end).
+  EXPECT_NE(window->tabs()->currentWidget(), review);
+  // Opened by the operator (the menu, --record), it comes to the front, and is kept whole
+  // (issue #27: the window opened on the Campaign tab and kept 'record=out/c.db').
+  window->tabs()->setCurrentWidget(window->campaignPage());
+  ASSERT_TRUE(window->openRecord(review->recordPath()));
+  EXPECT_EQ(window->tabs()->currentWidget(), review);
+  EXPECT_TRUE(QFileInfo(QSettings().value("record").toString()).isAbsolute());
+  ASSERT_TRUE(QTest::qWaitFor([&] { return review->runCount() == 1; }, 5000));
   EXPECT_GT(review->chart()->pointsShown(), 100u);
   // The companion is on the review chart too, as recorded, one value per sample.
   ASSERT_EQ(review->chart()->seriesCount(), 6);
