@@ -181,11 +181,11 @@ class StepWatch {
   std::size_t count_ = 0;  // steps seen; step k (from 1) is at window_[k % kWindow]
 };
 
-/// What the smoother keeps of a row to score it afterwards (not the row).
+/// What the smoother keeps of a row to score it afterwards (not the row; the raw reading is in
+/// its inputs): 24 bytes.
 struct ToScore {
-  double t_s;
+  double t_s, reference_c;
   int segment;
-  double reference_c, raw_c;
 };
 
 /// A log's whole-file checks, at its end: enough rows, every node measured at least once, the
@@ -285,7 +285,7 @@ ReplayResult replayLog(const std::string& log_path, const estimator::ThermalMode
     ++result.samples;
     if (smooth) {
       inputs.push(dt, feed.heater(), feed.nodes().data(), r.pressure_kpa);
-      kept.push_back({r.t_s, r.segment, r.reference_c, r.node_c[raw]});
+      kept.push_back({r.t_s, r.reference_c, r.segment});
       return;
     }
     const double t4 = est->stepAfter(dt, feed.heater(), feed.nodes(), r.pressure_kpa);
@@ -318,7 +318,8 @@ ReplayResult replayLog(const std::string& log_path, const estimator::ThermalMode
     const auto t4 =
         estimator::smoothT4(model, options.estimator.kalman, period, inputs, &sd, &noticed);
     for (std::size_t i = 0; i < kept.size(); ++i)
-      score(kept[i].t_s, kept[i].segment, kept[i].reference_c, kept[i].raw_c, t4[i], sd[i]);
+      score(kept[i].t_s, kept[i].segment, kept[i].reference_c, inputs.nodeReadings(i)[raw], t4[i],
+            sd[i]);
     for (auto& f : noticed) result.events.emplace_back(kept[f.sample].t_s, std::move(f.text));
   }
   result.duration_s = t_prev - first.t_s;

@@ -13,6 +13,7 @@
 #include <unordered_map>
 #include <unsupported/Eigen/MatrixFunctions>
 
+#include "common/check.h"
 #include "estimator/settings.h"
 
 namespace tvac::estimator {
@@ -451,6 +452,12 @@ class Filter final : public KalmanT4Estimator::Impl {
     const Eigen::MatrixXd phi_aug = e.block(a1, a1, a1, a1).transpose();
     Model d;
     d.phi = phi_aug.topLeftCorner(m, m);
+    // T4, its rate, the biases and the heater's efficiency do not depend on the nodes: the
+    // transition's lower-left block is zero (the exponential leaves rounding there at most),
+    // which propagate() uses.
+    TVAC_CHECK(d.phi.bottomLeftCorner(m - n_, n_).cwiseAbs().maxCoeff() < 1e-9,
+               "the Kalman transition's lower-left block is zero");
+    d.phi.bottomLeftCorner(m - n_, n_).setZero();
     d.gamma = phi_aug.block(0, m, m, 1);
     const Eigen::MatrixXd q = phi_aug.topLeftCorner(m, m) * e.block(0, a1, m, m);
     d.q[0] = 0.5 * (q + q.transpose());
@@ -466,8 +473,20 @@ class Filter final : public KalmanT4Estimator::Impl {
   void propagate(const Mat& f, Mat& p, const Mat& q) {
     // Coefficient-based products: at these sizes the blocked (GEMM) path costs more in packing
     // than it saves.
-    tmp_m_.noalias() = f.lazyProduct(p);
-    p.noalias() = tmp_m_.lazyProduct(f.transpose());
+    if constexpr (M != Eigen::Dynamic && N != Eigen::Dynamic) {
+      // F = [A B; 0 D] (build()): F P by its top rows and D, then (F P) F^T by the same blocks,
+      // a quarter fewer products.
+      constexpr int R = M - N;
+      const auto d = f.template bottomRightCorner<R, R>();
+      tmp_m_.template topRows<N>().noalias() = f.template topRows<N>().lazyProduct(p);
+      tmp_m_.template bottomRows<R>().noalias() = d.lazyProduct(p.template bottomRows<R>());
+      p.template leftCols<N>().noalias() = tmp_m_.lazyProduct(f.template topRows<N>().transpose());
+      p.template rightCols<R>().noalias() =
+          tmp_m_.template rightCols<R>().lazyProduct(d.transpose());
+    } else {
+      tmp_m_.noalias() = f.lazyProduct(p);
+      p.noalias() = tmp_m_.lazyProduct(f.transpose());
+    }
     p += q;
     // Symmetric again (the product's rounding is not): the update keeps it so.
     for (int i = 0; i < m_; ++i) {
