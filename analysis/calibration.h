@@ -6,8 +6,8 @@
 #include <string>
 #include <vector>
 
-#include "identify/identify.h"
 #include "estimator/io/model_file.h"
+#include "identify/identify.h"
 
 namespace tvac::analysis {
 

@@ -10,8 +10,8 @@
 #include <vector>
 
 #include "analysis/suite.h"
-#include "identify/tune.h"
 #include "estimator/io/model_file.h"
+#include "identify/tune.h"
 
 namespace tvac::analysis {
 

@@ -8,8 +8,8 @@
 
 #include "analysis/suite_calibration.h"
 #include "analysis/suite_tune.h"
-#include "identify/identify.h"
 #include "estimator/io/model_file.h"
+#include "identify/identify.h"
 #include "twin/twin.h"
 
 namespace {

@@ -13,8 +13,8 @@
 #include "common/input_error.h"
 #include "common/number_text.h"
 #include "common/utc_text.h"
-#include "identify/identify.h"
 #include "estimator/registry.h"
+#include "identify/identify.h"
 #include "reports/report_writer.h"
 #include "version.h"
 

@@ -7,9 +7,9 @@
 #include "analysis/replay.h"
 #include "analysis/suite_tune.h"
 #include "apps/cli/cli.h"
-#include "identify/identify.h"
 #include "estimator/io/model_file.h"
 #include "estimator/settings.h"
+#include "identify/identify.h"
 #include "twin/twin.h"
 
 namespace tvac::apps {

@@ -13,8 +13,8 @@
 #include <cmath>
 #include <cstdio>
 
-#include "identify/tune.h"
 #include "estimator/settings.h"
+#include "identify/tune.h"
 #include "profiles/profile_file.h"
 #include "twin/twin.h"
 

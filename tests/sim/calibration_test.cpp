@@ -19,9 +19,9 @@
 #include "analysis/record_io.h"
 #include "bench/sequencer.h"
 #include "campaign/campaign.h"
+#include "estimator/io/model_file.h"
 #include "identify/identify.h"
 #include "identify/tune.h"
-#include "estimator/io/model_file.h"
 #include "reports/report_data.h"
 #include "sim_fixture.h"
 
