@@ -121,6 +121,7 @@ class SeriesFile {
   }
   SeriesFile(const SeriesFile&) = delete;
   SeriesFile& operator=(const SeriesFile&) = delete;
+  bool open() const { return file_ != nullptr; }
   void row(double t_s, int segment, double ref, double raw, double t4, double sd) {
     if (file_) std::fprintf(file_, "%.3f,%d,%.4f,%.4f,%.4f,%.4f\n", t_s, segment, ref, raw, t4, sd);
   }
@@ -298,8 +299,9 @@ ReplayResult replayLog(const std::string& log_path, const estimator::ThermalMode
     std::error_code ec;
     const auto size = std::filesystem::file_size(log_path, ec);
     if (!ec && first_row_bytes > 0 && size > reader.consumed()) {
-      // Rows a little shorter than the first allowed for (a sign, a digit less).
-      const auto rows = static_cast<std::size_t>(1.15 * static_cast<double>(size - head_bytes) /
+      // Rows a little shorter than the first allowed for (a sign, a digit less); a log's later
+      // rows are longer as a rule (their times have more digits).
+      const auto rows = static_cast<std::size_t>(1.08 * static_cast<double>(size - head_bytes) /
                                                  static_cast<double>(first_row_bytes)) +
                         16;
       inputs.reserve(rows);
@@ -314,12 +316,13 @@ ReplayResult replayLog(const std::string& log_path, const estimator::ThermalMode
   checkLog(reader, result, measured, model);
   if (smooth) {
     std::vector<estimator::SampleFlag> noticed;
+    // The sd per sample only for the series that shows it (8 bytes a sample otherwise spent).
     std::vector<double> sd;
-    const auto t4 =
-        estimator::smoothT4(model, options.estimator.kalman, period, inputs, &sd, &noticed);
+    const auto t4 = estimator::smoothT4(model, options.estimator.kalman, period, inputs,
+                                        series.open() ? &sd : nullptr, &noticed);
     for (std::size_t i = 0; i < kept.size(); ++i)
       score(kept[i].t_s, kept[i].segment, kept[i].reference_c, inputs.nodeReadings(i)[raw], t4[i],
-            sd[i]);
+            i < sd.size() ? sd[i] : std::numeric_limits<double>::quiet_NaN());
     for (auto& f : noticed) result.events.emplace_back(kept[f.sample].t_s, std::move(f.text));
   }
   result.duration_s = t_prev - first.t_s;

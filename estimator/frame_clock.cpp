@@ -45,7 +45,11 @@ FrameClock::Placed FrameClock::place(std::uint64_t payload_ms, double bench_s) {
   if (n_ >= kMinFrames && span_ >= kMinSpan_s && var > 0.0) {
     const double slope = (sbp_ - sb_ * sp_ / nn) / var;
     drift_ = slope - 1.0;
-    rate_ = std::abs(drift_) <= kMaxDrift ? slope : 1.0;
+    // Applied only when it matters (0.01 % is 0.1 ms on a 1 s frame), and in steps of 1e-5, so
+    // that a refit does not change every step's length a little (each length is a model the
+    // Kalman filter builds): a perfect clock's steps stay the stamps' own.
+    const bool applies = std::abs(drift_) >= kMinDrift && std::abs(drift_) <= kMaxDrift;
+    rate_ = applies ? 1.0 + std::round(drift_ / 1e-5) * 1e-5 : 1.0;
   }
   return out;
 }

@@ -32,6 +32,8 @@ class FrameClock {
   /// A fitted rate outside this is not a clock's drift but a wrong period or stamp unit: the
   /// rate is held at 1 and drift() says what was fitted.
   static constexpr double kMaxDrift = 0.05;
+  /// A fitted drift below this is taken as none (the steps are the stamps').
+  static constexpr double kMinDrift = 1e-4;
   static constexpr std::size_t kMinFrames = 10;
   static constexpr double kMinSpan_s = 60.0;
 

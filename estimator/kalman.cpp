@@ -313,11 +313,11 @@ class Filter final : public KalmanT4Estimator::Impl {
  private:
   /// The discrete models of one payload model and noise settings, shared by every filter of
   /// them in the process (the suite's and tune's scenarios, the smoother's checkpoints, a live
-  /// filter and its replay). Insert-only, so that a model's address stays valid; a miss is
-  /// built under the lock. Past kMaxModels keys a miss is built into the filter's own scratch.
+  /// filter and its replay). A miss is built under the lock; past kMaxModels keys the map is
+  /// cleared (a filter holds its last model itself, so a clear leaves nobody's model dangling).
   struct Cache {
     std::mutex mutex;
-    std::unordered_map<Key, Model, KeyHash> models;
+    std::unordered_map<Key, std::shared_ptr<const Model>, KeyHash> models;
   };
 
   /// Everything build() reads: the payload's parameters and the settings of the noises, the
@@ -403,16 +403,12 @@ class Filter final : public KalmanT4Estimator::Impl {
     auto& models = models_->models;
     auto it = models.find(key);
     if (it == models.end()) {
-      if (models.size() >= kMaxModels) {
-        scratch_ = build(f, dt);  // not kept: the next step looks again
-        last_model_ = nullptr;
-        return scratch_;
-      }
-      it = models.emplace(key, build(f, dt)).first;
+      if (models.size() >= kMaxModels) models.clear();
+      it = models.emplace(key, std::make_shared<const Model>(build(f, dt))).first;
     }
     last_key_ = key;
-    last_model_ = &it->second;
-    return it->second;
+    last_model_ = it->second;
+    return *last_model_;
   }
 
   Model build(double f, double dt) const {
@@ -607,6 +603,25 @@ class Filter final : public KalmanT4Estimator::Impl {
   }
 #pragma GCC diagnostic pop
 
+  /// A sensor that stayed off its prediction for kGateRun readings is taken again as where its
+  /// node now is: its node's correlations with the rest are dropped and its variance made what
+  /// the jump says, so that the update moves that node to the reading instead of explaining an
+  /// impossible heat flow with the air (a 5 K step of every sensor in 20 ms drove T4 to
+  /// +2,200 °C before).
+  void releaseNode(int i, double reading) {
+    for (int j = 0; j < modes_; ++j) {
+      auto& mode = mode_[j];
+      const double jump = reading - mode.x[i];
+      const double var = jump * jump + r_;
+      mode.p.row(i).setZero();
+      mode.p.col(i).setZero();
+      mode.p(i, i) = var;
+    }
+    p_.row(i).setZero();
+    p_.col(i).setZero();
+    p_(i, i) = (reading - x_[i]) * (reading - x_[i]) + r_;
+  }
+
   /// The gate and the stuck sensors choose the rows; then every mode's update and Bayes on the
   /// modes. Returns false when no reading is left.
   bool update(const NVec& y) {
@@ -643,6 +658,7 @@ class Filter final : public KalmanT4Estimator::Impl {
                           : "");
         flags_.push_back(buf);
         gate_open_[ui] = gated_run_[ui] >= kGateRun;
+        if (gate_open_[ui]) releaseNode(i, y[i]);
         gated_run_[ui] = 0;
       }
       rows_[rows_count_++] = i;
@@ -767,9 +783,8 @@ class Filter final : public KalmanT4Estimator::Impl {
 
   std::shared_ptr<Cache> models_;
   Key last_key_{-1, 0};
-  const Model* last_model_ = nullptr;  // a cache entry (they are never erased), or none
-  Model scratch_;                      // a model built past the cache's size
-  double key_pressure_ = -1.0;         // the pressure key_f_index_ is for (-1: none yet)
+  std::shared_ptr<const Model> last_model_;  // the last key's, held past a clear of the cache
+  double key_pressure_ = -1.0;               // the pressure key_f_index_ is for (-1: none yet)
   std::int64_t key_f_index_ = 0;
   double r_ = 0.0;  // a reading's variance
   Mode mode_[2], mixed_[2];

@@ -431,6 +431,31 @@ TEST(Kalman, AReadingFarOffItsPredictionIsGatedCountedAndReported) {
       << ::testing::PrintToString(flags);
 }
 
+// Every sensor steps by 5 K between two frames 20 ms apart (a payload re-seated, a log of
+// flights joined end to end): no heat flow can do that. Before, the filter explained it with
+// the air and T4 went to +2,200 °C and -1,000 °C over a day of such joins; now the readings that
+// stayed off the gate are taken as where their nodes are, and T4 stays with the air.
+TEST(Kalman, EverySensorSteppingAtOnceMovesTheNodesNotTheAir) {
+  const auto model = ThermalModel::paperTable3();
+  KalmanT4Estimator kf(model, KalmanSettings{}, 0.02, "kalman");
+  std::mt19937_64 rng(11);
+  std::normal_distribution<double> noise(0.0, 0.1);
+  double worst_after = 0.0;
+  std::vector<std::string> flags;
+  for (int k = 0; k < 30000; ++k) {  // 10 minutes at 50 Hz, the step at 5 minutes
+    const double level = k < 15000 ? 20.0 : 25.0;
+    Eigen::VectorXd y(4);
+    for (int i = 0; i < 4; ++i) y[i] = level + noise(rng);
+    const double t4 = kf.stepAfter(0.02, 0.0, y, 100.0);
+    for (auto& f : kf.takeFlags()) flags.push_back(f);
+    if (k >= 15000) worst_after = std::max(worst_after, std::abs(t4 - 22.5));
+  }
+  EXPECT_TRUE(has(flags, "taken again after 2 gated readings")) << ::testing::PrintToString(flags);
+  // Within a few kelvins of the two levels (7.2 K at worst, as the filter settles on the new
+  // one); without the release the air took the step: 2,379 K.
+  EXPECT_LT(worst_after, 15.0);
+}
+
 // The heater stops delivering at sample 300 while its command is still reported: the truth is
 // the filter's own model with eta set to 0 there. With no heat bias on the heater node (the
 // default filter has one, which takes the missing heat as well; docs/estimator.md 8.2), the
