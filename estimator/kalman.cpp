@@ -120,6 +120,10 @@ class KalmanT4Estimator::Impl {
   double last_heater_ = 0.0, last_pressure_ = kNaN;
   std::vector<std::string> flags_;
   std::size_t gated_total_ = 0;
+  /// The nodes the last update let go after a gated run, and their variance then (the smoother
+  /// lets them go at the same step).
+  std::uint32_t released_mask_ = 0;
+  std::vector<double> released_var_;
 };
 
 namespace {
@@ -190,6 +194,8 @@ class Filter final : public KalmanT4Estimator::Impl {
     gated_run_.assign(static_cast<std::size_t>(n_), 0);
     gate_open_.assign(static_cast<std::size_t>(n_), false);
     gated_total_ = 0;
+    released_mask_ = 0;
+    released_var_.assign(static_cast<std::size_t>(n_), 0.0);
     bias_high_s_.assign(settings_.bias_nodes.size(), 0.0);
     bias_flagged_.assign(settings_.bias_nodes.size(), false);
     flags_.clear();
@@ -609,6 +615,7 @@ class Filter final : public KalmanT4Estimator::Impl {
   /// impossible heat flow with the air (a 5 K step of every sensor in 20 ms drove T4 to
   /// +2,200 °C before).
   void releaseNode(int i, double reading) {
+    if (i < 32) released_mask_ |= 1u << i;  // (a model of more nodes: the smoother is not told)
     for (int j = 0; j < modes_; ++j) {
       auto& mode = mode_[j];
       const double jump = reading - mode.x[i];
@@ -620,6 +627,7 @@ class Filter final : public KalmanT4Estimator::Impl {
     p_.row(i).setZero();
     p_.col(i).setZero();
     p_(i, i) = (reading - x_[i]) * (reading - x_[i]) + r_;
+    released_var_[static_cast<std::size_t>(i)] = p_(i, i);
   }
 
   /// The gate and the stuck sensors choose the rows; then every mode's update and Bayes on the
@@ -628,6 +636,7 @@ class Filter final : public KalmanT4Estimator::Impl {
     const auto& names = model_.parameters().node_names;
     char buf[200];
     rows_count_ = 0;
+    released_mask_ = 0;
     for (int i = 0; i < n_; ++i) {
       const auto ui = static_cast<std::size_t>(i);
       if (!std::isfinite(y[i]) || stuck_[ui]) continue;
@@ -879,6 +888,9 @@ std::vector<double> Filter<M, N, MaxM, MaxN>::smooth(const FilterInputs& in,
   std::vector<Mat> pf(block + 1);
   std::vector<double> heater(block + 1), manoeuvre(block + 1, 0.0), dt(block + 1),
       pressure(block + 1);
+  // The nodes the forward pass let go at each sample of the block, and their variance.
+  std::vector<std::uint32_t> released(block + 1, 0);
+  std::vector<double> released_var((block + 1) * static_cast<std::size_t>(n_), 0.0);
   Vec xs, xp;
   Mat ps, pp, c, fk, q;
   const int t4 = n_;
@@ -890,6 +902,10 @@ std::vector<double> Filter<M, N, MaxM, MaxN>::smooth(const FilterInputs& in,
     for (std::size_t k = first; k < end; ++k) {
       const std::size_t i = k - first;
       forward(f, k);
+      released[i] = f.released_mask_;
+      if (f.released_mask_ != 0)
+        std::copy(f.released_var_.begin(), f.released_var_.end(),
+                  released_var.begin() + static_cast<std::ptrdiff_t>(i) * n_);
       f.flags_.clear();
       if (std::isfinite(in.pressure(k))) last_p = in.pressure(k);
       xf[i] = f.x_;
@@ -922,6 +938,17 @@ std::vector<double> Filter<M, N, MaxM, MaxN>::smooth(const FilterInputs& in,
       c.noalias() = fk.lazyProduct(pf[i]);
       pp.noalias() = c.lazyProduct(fk.transpose());
       pp += q;
+      // A node the forward pass let go at k+1 (its sensor jumped) is let go here too: no
+      // covariance with what came before, its variance the jump's; what the node says after the
+      // jump does not flow back, what the other states say does.
+      for (int j = 0; j < std::min(n_, 32); ++j) {
+        if (!(released[i + 1] & (1u << j))) continue;
+        c.row(j).setZero();
+        pp.row(j).setZero();
+        pp.col(j).setZero();
+        pp(j, j) =
+            released_var[(i + 1) * static_cast<std::size_t>(n_) + static_cast<std::size_t>(j)];
+      }
       // C^T = P_p^-1 (F P_f): P_p = L L^T by hand, then each column by forward and back
       // substitution (the library's solver takes its blocked path for a matrix right side).
       choleskySolve(pp, c);

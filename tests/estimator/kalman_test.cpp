@@ -442,10 +442,12 @@ TEST(Kalman, EverySensorSteppingAtOnceMovesTheNodesNotTheAir) {
   std::normal_distribution<double> noise(0.0, 0.1);
   double worst_after = 0.0;
   std::vector<std::string> flags;
+  FilterInputs inputs(4);
   for (int k = 0; k < 30000; ++k) {  // 10 minutes at 50 Hz, the step at 5 minutes
     const double level = k < 15000 ? 20.0 : 25.0;
     Eigen::VectorXd y(4);
     for (int i = 0; i < 4; ++i) y[i] = level + noise(rng);
+    inputs.push(0.02, 0.0, y.data(), 100.0);
     const double t4 = kf.stepAfter(0.02, 0.0, y, 100.0);
     for (auto& f : kf.takeFlags()) flags.push_back(f);
     if (k >= 15000) worst_after = std::max(worst_after, std::abs(t4 - 22.5));
@@ -454,6 +456,13 @@ TEST(Kalman, EverySensorSteppingAtOnceMovesTheNodesNotTheAir) {
   // Within a few kelvins of the two levels (7.2 K at worst, as the filter settles on the new
   // one); without the release the air took the step: 2,379 K.
   EXPECT_LT(worst_after, 15.0);
+  // The smoother stops at the release: no information of after the jump flows back before it
+  // (without that, a day of joined flights smoothed to 57 K RMSE, 2.9 K with it).
+  const auto smoothed = smoothT4(model, KalmanSettings{}, 0.02, inputs);
+  double worst_smoothed = 0.0;
+  for (std::size_t k = 0; k < smoothed.size(); ++k)
+    worst_smoothed = std::max(worst_smoothed, std::abs(smoothed[k] - (k < 15000 ? 20.0 : 25.0)));
+  EXPECT_LT(worst_smoothed, 15.0);
 }
 
 // The heater stops delivering at sample 300 while its command is still reported: the truth is
