@@ -30,10 +30,12 @@
 /// how well each predicted the readings. A quiet prior in soaks and steady ramps, a quick one at
 /// the corners.
 ///
-/// Arithmetic: a payload model of up to 12 states (the four-node payload has 8, 9 with eta)
-/// runs on bounded-size matrices (no heap allocation per step, products unrolled for the size);
-/// a larger model on dynamic ones. The measurement update uses that H selects nodes (S =
-/// P[rows, rows] + R, K = P[:, rows] S^-1, P -= K S K^T).
+/// Arithmetic: the four-node payload (8 states, 9 with eta) runs on fixed-size matrices, a
+/// model of up to 12 states on bounded ones (neither allocates per step), a larger one on
+/// dynamic ones. The measurement update uses that H selects nodes (S = P[rows, rows] + R,
+/// L L^T = S, G = P[:, rows] L^-T, P -= G G^T); the time update that the transition's lower-left
+/// block is zero. A sensor that stays off its prediction past the gate is taken again as where
+/// its node now is (the node let go of its correlations), in the filter and in the smoother.
 
 #include <Eigen/Core>
 #include <limits>
