@@ -70,8 +70,6 @@ class FilterInputs {
   Eigen::Map<const Eigen::VectorXd> nodeReadings(std::size_t k) const {
     return Eigen::Map<const Eigen::VectorXd>(data_.data() + k * stride() + 3, n_);
   }
-  /// Bytes held per sample.
-  std::size_t bytesPerSample() const { return stride() * sizeof(double); }
 
  private:
   std::size_t stride() const { return static_cast<std::size_t>(n_) + 3; }
