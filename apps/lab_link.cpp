@@ -5,6 +5,7 @@
 #include <cctype>
 #include <chrono>
 #include <condition_variable>
+#include <filesystem>
 #include <mutex>
 #include <thread>
 
@@ -45,6 +46,7 @@ class LabSync {
     // A refused password is an error now; an unreachable server is tried again later.
     try {
       db_ = std::make_unique<lab::LabDatabase>(url_, password_);
+      db_->requireWriter(bench_);  // a role mapped to another bench: refused now
     } catch (const lab::LabDatabaseError& e) {
       if (e.refused()) throw InputError("[lab] database", 0, "", e.what());
       note(std::string(e.what()) + "; the record keeps everything, the sync catches up");
@@ -84,6 +86,8 @@ class LabSync {
   }
 
   void once() {
+    // The record is created once the instruments have accepted the run: nothing to copy before.
+    if (!std::filesystem::exists(record_)) return;
     try {
       if (!db_) db_ = std::make_unique<lab::LabDatabase>(url_, password_);
       const auto r = db_->sync(record_, bench_);
@@ -104,11 +108,16 @@ class LabSync {
 
   void loop() {
     std::unique_lock lock(mu_);
-    while (!stop_) {
+    for (;;) {
       cv_.wait_for(lock, std::chrono::seconds(2), [&] { return stop_; });
+      // A stop that came while a sync was under way still gets a sync of its own after it: the
+      // run's close may have been written after that sync read the record (a fast run's last
+      // test was left "running" in the lab).
+      const bool last = stop_;
       lock.unlock();
-      once();  // also the last one, after stop: the run's close
+      once();
       lock.lock();
+      if (last) return;
     }
   }
 
@@ -127,8 +136,15 @@ class LabLink : public bench::RunObserver {
  public:
   LabLink(const campaign::LabSettings& lab, const campaign::Campaign& c, const std::string& db,
           std::ostream& out)
-      : out_(out), campaign_(c.name), serial_(c.payload_serial) {
+      : out_(out),
+        campaign_(c.name),
+        serial_(c.payload_serial),
+        test_count_(static_cast<int>(c.tests.size())) {
     const auto secrets = lab::loadSecrets(lab.secrets);
+    // The database first: a role refused there stops the run before the broker has been told
+    // anything (no retained status of a bench that never started).
+    if (!lab.database.empty())
+      sync_ = std::make_unique<LabSync>(lab.database, secrets.database_password, db, lab.bench);
     if (!lab.broker.empty()) {
       lab::TelemetryOptions o;
       o.broker = lab.broker;
@@ -146,12 +162,12 @@ class LabLink : public bench::RunObserver {
       telemetry_->takeNotices();  // said above
       publishStatus("idle");
     }
-    if (!lab.database.empty()) {
-      sync_ = std::make_unique<LabSync>(lab.database, secrets.database_password, db, lab.bench);
+    if (sync_) {
       for (const auto& n : sync_->takeNotices()) out << "warning: " << n << "\n";
       // Issue #29: "synced" right after "connection refused" said what had not happened.
       if (sync_->reachedAtStart())
-        out << "lab: record synced to " << redactedUrl(lab.database) << "\n";
+        out << "lab: record copied to " << redactedUrl(lab.database)
+            << " every 2 s and at the end\n";
       else
         out << "lab: record to be synced to " << redactedUrl(lab.database)
             << " once it answers (tried again every 2 s)\n";
@@ -183,8 +199,11 @@ class LabLink : public bench::RunObserver {
 
   void sample(const bench::AlignedSample& x,
               const std::vector<std::pair<std::string, double>>& companions) override {
-    if (telemetry_)
-      telemetry_->sample(run_.run_uuid, lab::sampleJson(x, run_.primary_label, companions));
+    if (!telemetry_) return;
+    const auto at = static_cast<std::size_t>(x.segment);
+    telemetry_->sample(run_.run_uuid,
+                       lab::sampleJson(x, at < run_.segments.size() ? run_.segments[at] : "",
+                                       run_.primary_label, companions));
   }
 
   void progress(const bench::Progress& p) override {
@@ -221,6 +240,7 @@ class LabLink : public bench::RunObserver {
   void runEnded(const bench::TestOutcome& o) override {
     if (!telemetry_) return;
     lab::VerdictInfo v;
+    v.run_uuid = run_.run_uuid;
     v.test_index = run_.test_index;
     v.test = run_.test_name;
     v.state = bench::runStateName(o.state);
@@ -230,7 +250,24 @@ class LabLink : public bench::RunObserver {
     v.settled_rmse_c = o.estimate.settled.rmse_c;
     for (const auto& l : o.limits) v.limits.push_back({l.limit.describe(), l.value, l.passed});
     telemetry_->verdict(run_.run_uuid, lab::verdictJson(v));
-    publishStatus(o.state == bench::RunState::kAborted ? "aborted" : "idle");
+    ++tests_done_;
+    // Between tests the bench runs none: idle says no test, segment or run (the verdict topic
+    // keeps the last one).
+    const bool aborted = o.state == bench::RunState::kAborted;
+    if (!aborted) run_ = RunStart{};
+    publishStatus(aborted ? "aborted" : "idle");
+  }
+
+  void campaignEnded(const std::string& verdict, int ran, int passed) override {
+    if (!telemetry_) return;
+    run_ = RunStart{};
+    campaign_verdict_ = verdict;
+    tests_passed_ = passed;
+    tests_done_ = ran;
+    publishStatus("finished");
+    // What a clean exit leaves retained: offline, with how the campaign ended.
+    lab::StatusInfo off = statusInfo("offline");
+    telemetry_->setOffline(lab::statusJson(telemetry_->bench(), off));
   }
 
   std::vector<std::string> takeNotices() override {
@@ -243,20 +280,29 @@ class LabLink : public bench::RunObserver {
   }
 
  private:
-  void publishStatus(const std::string& state) {
-    if (!telemetry_) return;
+  lab::StatusInfo statusInfo(const std::string& state) const {
     lab::StatusInfo s;
     s.state = state;
     s.campaign = campaign_;
     s.payload_serial = serial_;
-    if (!run_.run_uuid.empty()) {  // idle: the last run, whose verdict is retained beside it
+    s.test_count = test_count_;
+    s.tests_done = tests_done_;
+    if (!run_.run_uuid.empty()) {  // a test under way (or the one that aborted)
       s.test_index = run_.test_index;
-      s.test_count = run_.test_count;
       s.test = run_.test_name;
       s.segment = segment_;
       s.run_uuid = run_.run_uuid;
     }
-    telemetry_->status(lab::statusJson(telemetry_->bench(), s));
+    if (!campaign_verdict_.empty()) {
+      s.campaign_verdict = campaign_verdict_;
+      s.tests_passed = tests_passed_;
+    }
+    return s;
+  }
+
+  void publishStatus(const std::string& state) {
+    if (!telemetry_) return;
+    telemetry_->status(lab::statusJson(telemetry_->bench(), statusInfo(state)));
   }
 
   std::ostream& out_;
@@ -265,6 +311,8 @@ class LabLink : public bench::RunObserver {
   std::unique_ptr<LabSync> sync_;
   RunStart run_;
   std::string segment_, state_;
+  int test_count_ = 0, tests_done_ = 0, tests_passed_ = 0;
+  std::string campaign_verdict_;
   std::chrono::steady_clock::time_point last_progress_{};
 };
 

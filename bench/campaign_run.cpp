@@ -3,6 +3,8 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
+#include <map>
+#include <optional>
 #include <thread>
 
 #include "campaign/table5.h"
@@ -209,15 +211,21 @@ int runCampaign(const RunOptions& opt, Control& control, std::ostream& out) {
   const campaign::Campaign c =
       campaign::loadCampaign(opt.campaign_path);  // everything checked before any I/O
   const std::string db = recordPath(opt, c);
-  Recorder rec(db);
-  if (rec.interruptedOnOpen() > 0) {
-    out << "note: " << rec.interruptedOnOpen() << " run(s) left running in " << db
-        << " were marked interrupted\n";
-  }
-  rec.setCampaign(c.name, c.operator_name, c.payload_serial, c.chamber_name, c.notes,
-                  c.source_text);
+  // An existing record first (its lock, its schema, what is left to resume); a new one only once
+  // the lab and the instruments have accepted the run, so a refused run leaves no file behind.
+  std::optional<Recorder> rec;
+  auto openRecord = [&] {
+    rec.emplace(db);
+    if (rec->interruptedOnOpen() > 0) {
+      out << "note: " << rec->interruptedOnOpen() << " run(s) left running in " << db
+          << " were marked interrupted\n";
+    }
+    rec->setCampaign(c.name, c.operator_name, c.payload_serial, c.chamber_name, c.notes,
+                     c.source_text);
+  };
+  if (opt.resume || std::filesystem::exists(db)) openRecord();
   const int tests = static_cast<int>(c.tests.size());
-  const int first = opt.resume ? firstUnfinished(c, rec) : 0;
+  const int first = opt.resume ? firstUnfinished(c, *rec) : 0;
   if (first == tests) {
     out << "nothing to resume: every test of " << c.name << " has a verdict in " << db << "\n";
     return kExitPassed;
@@ -233,9 +241,10 @@ int runCampaign(const RunOptions& opt, Control& control, std::ostream& out) {
   Simulators simulators;
   const auto clock = startClock(opt, c, simulators, out);
   Instruments in = makeInstruments(c, simulators.dir);
+  if (!rec) openRecord();
 
   ProgressPrinter progress(opt, out);
-  Sequencer seq(c, in, rec, *clock, control, std::ref(progress));
+  Sequencer seq(c, in, *rec, *clock, control, std::ref(progress));
   seq.observe(observer.get());
   // What an operator must not miss goes to the output as it happens: alarms, faults, stale and
   // fresh instruments, the safe state and its readback.
@@ -257,11 +266,35 @@ int runCampaign(const RunOptions& opt, Control& control, std::ostream& out) {
     printOutcome(out, o);
     results.push_back(asColumn(c.tests[i], o));
     outcomes.push_back(o);
-    rec.commit();
+    rec->commit();
     if (opt.after_test) guarded(out, [&] { opt.after_test(db, o.run_id, out); });
     bool stop = false;
     code = exitCodeAfter(o.state, code, stop);
     if (stop) break;
+  }
+  if (observer) {
+    // The worst state of the tests that ran: error, aborted, invalid, failed, passed.
+    auto rank = [](RunState s) {
+      switch (s) {
+        case RunState::kPassed:
+          return 0;
+        case RunState::kFailed:
+          return 1;
+        case RunState::kInvalid:
+          return 2;
+        case RunState::kAborted:
+          return 3;
+        default:
+          return 4;
+      }
+    };
+    RunState worst = RunState::kPassed;
+    int passed = 0;
+    for (const auto& o : outcomes) {
+      if (o.state == RunState::kPassed) ++passed;
+      if (rank(o.state) > rank(worst)) worst = o.state;
+    }
+    observer->campaignEnded(runStateName(worst), static_cast<int>(outcomes.size()), passed);
   }
   const bool unsafe = !outcomes.empty() && outcomes.back().safe_state_needed &&
                       !outcomes.back().safe_state_confirmed;

@@ -729,8 +729,10 @@ TestOutcome TestRun::run() {
                       std::string("tvac-bench ") + kVersion, campaign::runSettingsToml(c_));
   outcome_.run_id = run_;
   if (s_.observer_) {
+    std::vector<std::string> segments;
+    for (const auto& seg : test_.profile.segments) segments.push_back(seg.name);
     s_.observer_->runStarted({index_, static_cast<int>(c_.tests.size()), test_.profile.name,
-                              rec.runUuid(run_), c_.estimator.name, run_});
+                              rec.runUuid(run_), c_.estimator.name, run_, std::move(segments)});
   }
   event("start", "test " + std::to_string(index_ + 1) + ": " + test_.profile.name);
   if (auto why = preCheck(); !why.empty()) {

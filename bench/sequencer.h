@@ -116,6 +116,7 @@ class RunObserver {
     int test_index = 0, test_count = 0;
     std::string test_name, run_uuid, primary_label;
     std::int64_t run_id = 0;
+    std::vector<std::string> segments;  ///< the profile's segment names, by index
   };
   virtual void runStarted(const RunStart&) {}
   /// Each recorded sample, with each companion's estimate (label, value) for it.
@@ -123,6 +124,10 @@ class RunObserver {
   virtual void progress(const Progress&) {}
   virtual void event(const RunEvent&) {}
   virtual void runEnded(const TestOutcome&) {}
+  /// The campaign's end (after its last test ran, or the one that stopped it): its verdict
+  /// (passed, failed, invalid, aborted, error: the worst of its tests', a campaign stopped early
+  /// taking the stopping test's), how many tests ran and passed.
+  virtual void campaignEnded(const std::string& /*verdict*/, int /*ran*/, int /*passed*/) {}
   /// Lines to record as events of kind "lab" (an outage that ended, a refusal), taken each tick.
   virtual std::vector<std::string> takeNotices() { return {}; }
 };

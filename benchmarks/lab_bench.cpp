@@ -25,11 +25,11 @@ namespace {
 using namespace tvac;
 
 void BM_TelemetrySample(benchmark::State& state) {
-  const auto& lab = benchmarks::labServers();
+  const auto lab = benchmarks::labBench("bench-benchmark");
   lab::TelemetryOptions o;
-  o.broker = lab.env.at("TVAC_LAB_BROKER");
+  o.broker = lab.broker;
   o.bench = "bench-benchmark";
-  o.password = lab.bench.mqtt_password;
+  o.password = lab.passwords.mqtt_password;
   lab::Telemetry t(o);
   if (t.waitConnected(std::chrono::seconds(5))) {
     state.SkipWithError("the broker does not answer");
@@ -41,7 +41,8 @@ void BM_TelemetrySample(benchmark::State& state) {
   for (auto _ : state) {
     s.t_s = 0.02 * static_cast<double>(n);
     s.payload_seq = static_cast<std::uint32_t>(n++);
-    t.sample("00000000-0000-4000-8000-000000000000", lab::sampleJson(s, "kalman", companions));
+    t.sample("00000000-0000-4000-8000-000000000000",
+             lab::sampleJson(s, "ascent", "kalman", companions));
     // A 50 Hz payload, at 100x: the queue drains between samples as it does live.
     if (n % 64 == 0) std::this_thread::sleep_for(std::chrono::microseconds(100));
   }
@@ -74,10 +75,10 @@ std::string makeRecord(std::int64_t n) {
 }
 
 void BM_Sync(benchmark::State& state) {
-  const auto& lab = benchmarks::labServers();
   const std::int64_t n = state.range(0);
   const auto master = makeRecord(n);
-  lab::LabDatabase db(lab.env.at("TVAC_LAB_DATABASE"), lab.bench.database_password);
+  const auto who = benchmarks::labBench("bench-benchmark");
+  lab::LabDatabase db(who.database, who.passwords.database_password);
   int copy = 0;
   for (auto _ : state) {
     // Each sync gets a record the lab has not seen: a copy with new UUIDs (not timed).
@@ -104,7 +105,6 @@ BENCHMARK(BM_Sync)->Arg(1000)->Arg(100000)->Unit(benchmark::kMillisecond)->UseRe
 // A sync during a long run, when little is new: what the bench's sync thread pays every 2 s once
 // the lab holds a run of `n` samples (10 new ones each round). Target: flat in n.
 void BM_SyncAgain(benchmark::State& state) {
-  const auto& lab = benchmarks::labServers();
   const std::int64_t n = state.range(0);
   const auto path = makeRecord(n) + ".again";
   std::filesystem::copy_file(makeRecord(n), path,
@@ -118,7 +118,8 @@ void BM_SyncAgain(benchmark::State& state) {
     sqlite3_exec(h, sql.c_str(), nullptr, nullptr, nullptr);
     sqlite3_close(h);
   }
-  lab::LabDatabase db(lab.env.at("TVAC_LAB_DATABASE"), lab.bench.database_password);
+  const auto who = benchmarks::labBench("bench-benchmark");
+  lab::LabDatabase db(who.database, who.passwords.database_password);
   db.sync(path, "bench-benchmark");
   record::Recorder rec(path);
   const auto run = rec.runs().at(0).id;

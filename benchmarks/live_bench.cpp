@@ -72,10 +72,10 @@ void BM_LiveRun(benchmark::State& state) {
   }
   text += "[[test]]\nprofile = \"" + profile + "\"\n";
   if (with_lab) {
-    const auto& lab = benchmarks::labServers();
-    text += "[lab]\nbench = \"live-bench\"\nsecrets = \"" + lab.dir + "/secrets.toml\"\n";
-    if (lab_mode != 3) text += "broker = \"" + lab.env.at("TVAC_LAB_BROKER") + "\"\n";
-    if (lab_mode != 2) text += "database = \"" + lab.env.at("TVAC_LAB_DATABASE") + "\"\n";
+    const auto lab = benchmarks::labBench("live-bench");
+    text += "[lab]\nbench = \"live-bench\"\nsecrets = \"" + lab.secrets + "\"\n";
+    if (lab_mode != 3) text += "broker = \"" + lab.broker + "\"\n";
+    if (lab_mode != 2) text += "database = \"" + lab.database + "\"\n";
   }
   const auto c = campaign::parseCampaign(text, (dir / "live.toml").string());
 

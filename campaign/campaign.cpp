@@ -75,6 +75,15 @@ void minMax(const toml::Table& t, std::optional<double>& min, std::optional<doub
 
 }  // namespace
 
+bool isBenchId(const std::string& id) {
+  if (id.empty()) return false;
+  for (const char ch : id) {
+    if (!(std::isalnum(static_cast<unsigned char>(ch)) || ch == '-' || ch == '_' || ch == '.'))
+      return false;
+  }
+  return true;
+}
+
 namespace {
 
 // [lab] (docs/lab.md): addresses, never passwords.
@@ -90,14 +99,10 @@ LabSettings parseLab(const toml::Table& t, const std::string& base) {
   t.rejectUnknownKeys({"bench", "broker", "ca_file", "database", "secrets"});
   LabSettings lab;
   lab.bench = t.optionalString("bench").value_or("");
-  if (!lab.bench.empty()) {
-    for (const char ch : lab.bench) {
-      if (!(std::isalnum(static_cast<unsigned char>(ch)) || ch == '-' || ch == '_' || ch == '.'))
-        t.fail(
-            "bench",
-            "'" + lab.bench +
-                "': a bench id is letters, digits, '-', '_' and '.' (it is an MQTT topic level)");
-    }
+  if (!lab.bench.empty() && !isBenchId(lab.bench)) {
+    t.fail("bench",
+           "'" + lab.bench +
+               "': a bench id is letters, digits, '-', '_' and '.' (it is an MQTT topic level)");
   }
   auto address = [&](const char* key, std::initializer_list<const char*> schemes) {
     const auto text = t.optionalString(key).value_or("");

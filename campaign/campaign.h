@@ -51,6 +51,9 @@ struct LabSettings {
   std::string secrets;   ///< a TOML file with mqtt_password / database_password, owner-only
 };
 
+/// A bench id: not empty; letters, digits, '-', '_' and '.' (an MQTT topic level, a file name).
+bool isBenchId(const std::string& id);
+
 struct Campaign {
   std::string file;         ///< path as given
   std::string source_text;  ///< the file's exact text, recorded with every run

@@ -176,7 +176,14 @@ void LabPage::showBenches(const std::vector<lab::BenchView>& benches) {
   for (int r = 0; r < static_cast<int>(benches.size()); ++r) {
     const auto& b = benches[static_cast<std::size_t>(r)];
     set(r, kBench, QString::fromStdString(b.bench));
-    set(r, kState, QString::fromStdString(b.state));
+    // A finished campaign says how it ended, also once the bench has gone offline.
+    set(r, kState,
+        b.campaign_verdict.empty()
+            ? QString::fromStdString(b.state)
+            : QString("%1, campaign %2 (%3/%4 passed)")
+                  .arg(QString::fromStdString(b.state), QString::fromStdString(b.campaign_verdict))
+                  .arg(b.tests_passed)
+                  .arg(b.test_count));
     set(r, kCampaign,
         QString::fromStdString(b.campaign +
                                (b.payload_serial.empty() ? "" : " [" + b.payload_serial + "]")));

@@ -1,15 +1,18 @@
 #include "lab/lab_database.h"
 
 #include <array>
+#include <cctype>
 #include <charconv>
 #include <chrono>
 #include <cmath>
 #include <filesystem>
+#include <fstream>
 #include <pqxx/pqxx>
 #include <tuple>
 
 #include "common/input_error.h"
 #include "common/url.h"
+#include "lab/secrets.h"
 #include "record/reader.h"
 #include "record/sample_columns.h"
 #include "record/writer.h"
@@ -111,6 +114,81 @@ CREATE OR REPLACE VIEW tvac.run_list AS
   LEFT JOIN LATERAL (SELECT state, reason, ended_utc FROM tvac.run_states
                      WHERE run_uuid = r.uuid ORDER BY position DESC LIMIT 1) s ON true;
 )sql";
+
+// Who may write what (docs/lab.md, "Security"): each bench role inserts only the rows of the
+// benches tvac.bench_roles maps it to, and of those benches' runs; every role of the lab reads
+// everything; the schema's owner (and a superuser) is not limited. The tables a sync fills by
+// COPY (samples, readings, events, estimates) cannot have row-level security (PostgreSQL
+// refuses COPY FROM into such a table), so a statement trigger checks their new rows instead.
+constexpr const char* kSecuritySql = R"sql(
+CREATE TABLE IF NOT EXISTS tvac.bench_roles (
+  role name NOT NULL, bench text NOT NULL, PRIMARY KEY (role, bench));
+CREATE OR REPLACE FUNCTION tvac.is_lab_owner() RETURNS boolean LANGUAGE sql STABLE AS $$
+  SELECT pg_has_role(current_user, (SELECT nspowner FROM pg_namespace WHERE nspname = 'tvac'),
+                     'MEMBER') $$;
+CREATE OR REPLACE FUNCTION tvac.may_write_bench(b text) RETURNS boolean LANGUAGE sql STABLE AS $$
+  SELECT tvac.is_lab_owner() OR EXISTS (
+    SELECT 1 FROM tvac.bench_roles WHERE role = current_user AND bench = b) $$;
+CREATE OR REPLACE FUNCTION tvac.may_write_run(r uuid) RETURNS boolean LANGUAGE sql STABLE AS $$
+  SELECT tvac.is_lab_owner() OR EXISTS (
+    SELECT 1 FROM tvac.runs x JOIN tvac.bench_roles b ON b.bench = x.bench
+    WHERE x.uuid = r AND b.role = current_user) $$;
+CREATE OR REPLACE FUNCTION tvac.check_run_rows() RETURNS trigger LANGUAGE plpgsql AS $$
+BEGIN
+  IF EXISTS (SELECT 1 FROM (SELECT DISTINCT run_uuid FROM new_rows) d
+             WHERE NOT tvac.may_write_run(d.run_uuid)) THEN
+    RAISE EXCEPTION 'role % may not write rows of another bench''s run into tvac.%',
+      current_user, TG_TABLE_NAME USING ERRCODE = '42501';
+  END IF;
+  RETURN NULL;
+END $$;
+DO $$
+DECLARE t text;
+BEGIN
+  FOREACH t IN ARRAY ARRAY['schema_info', 'bench_roles', 'campaigns', 'models', 'runs',
+                           'run_states', 'metric_values', 'limits', 'run_counts'] LOOP
+    EXECUTE format('ALTER TABLE tvac.%I ENABLE ROW LEVEL SECURITY', t);
+    EXECUTE format('DROP POLICY IF EXISTS lab_read ON tvac.%I', t);
+    EXECUTE format('CREATE POLICY lab_read ON tvac.%I FOR SELECT USING (true)', t);
+    EXECUTE format('DROP POLICY IF EXISTS own_rows ON tvac.%I', t);
+  END LOOP;
+  FOREACH t IN ARRAY ARRAY['run_states', 'metric_values', 'limits', 'run_counts'] LOOP
+    EXECUTE format('CREATE POLICY own_rows ON tvac.%I FOR INSERT '
+                   'WITH CHECK (tvac.may_write_run(run_uuid))', t);
+  END LOOP;
+  FOREACH t IN ARRAY ARRAY['samples', 'readings', 'events', 'estimates'] LOOP
+    EXECUTE format('CREATE OR REPLACE TRIGGER own_rows AFTER INSERT ON tvac.%I REFERENCING '
+                   'NEW TABLE AS new_rows FOR EACH STATEMENT EXECUTE FUNCTION '
+                   'tvac.check_run_rows()', t);
+  END LOOP;
+END $$;
+CREATE POLICY own_rows ON tvac.campaigns FOR INSERT WITH CHECK (tvac.may_write_bench(bench));
+CREATE POLICY own_rows ON tvac.runs FOR INSERT WITH CHECK (
+  tvac.may_write_bench(bench) AND EXISTS (
+    SELECT 1 FROM tvac.campaigns c WHERE c.uuid = campaign_uuid AND c.bench = runs.bench));
+CREATE POLICY own_rows ON tvac.models FOR INSERT WITH CHECK (
+  sha256 = encode(sha256(convert_to(text, 'UTF8')), 'hex'));
+)sql";
+
+// The tables a bench inserts into (not schema_info nor bench_roles).
+constexpr const char* kBenchTables =
+    "tvac.campaigns, tvac.models, tvac.runs, tvac.run_states, tvac.samples, tvac.estimates, "
+    "tvac.readings, tvac.events, tvac.metric_values, tvac.limits, tvac.run_counts";
+
+// A password for a role created here: 24 hex digits from the kernel's generator.
+std::string newPassword() {
+  std::ifstream in("/dev/urandom", std::ios::binary);
+  unsigned char bytes[12] = {};
+  in.read(reinterpret_cast<char*>(bytes), sizeof bytes);
+  if (!in) throw std::runtime_error("cannot read /dev/urandom for a new role's password");
+  static constexpr char kHex[] = "0123456789abcdef";
+  std::string out;
+  for (const unsigned char b : bytes) {
+    out += kHex[b >> 4];
+    out += kHex[b & 15];
+  }
+  return out;
+}
 
 // The lab's schema, its samples table from the record's column table.
 const std::string& schemaSql() {
@@ -216,36 +294,111 @@ LabDatabase::LabDatabase(const std::string& url_text, const std::string& passwor
 
 LabDatabase::~LabDatabase() = default;
 
-int LabDatabase::init(const std::string& bench_role) {
+std::string benchRoleFor(const std::string& bench) {
+  std::string role = "tvac_bench_";
+  for (const char ch : bench) {
+    const auto c = static_cast<unsigned char>(ch);
+    role += std::isalnum(c) ? static_cast<char>(std::tolower(c)) : '_';
+  }
+  return role;
+}
+
+LabDatabase::InitResult LabDatabase::init(const InitOptions& options) {
   pqxx::work w(*conn_);
-  int found = 0;
+  InitResult result;
   const auto exists = w.exec(
       "SELECT 1 FROM information_schema.tables WHERE table_schema = 'tvac' AND table_name = "
       "'schema_info'");
   if (!exists.empty()) {
     const auto v = w.exec("SELECT max(version) FROM tvac.schema_info");
-    if (!v.empty() && !v[0][0].is_null()) found = v[0][0].as<int>();
+    if (!v.empty() && !v[0][0].is_null()) result.found = v[0][0].as<int>();
   }
-  if (found > kLabSchema) {
-    throw LabDatabaseError("lab database " + where_ + " has schema " + std::to_string(found) +
-                           ", newer than this version's " + std::to_string(kLabSchema));
+  if (result.found > kLabSchema) {
+    throw LabDatabaseError("lab database " + where_ + " has schema " +
+                           std::to_string(result.found) + ", newer than this version's " +
+                           std::to_string(kLabSchema));
   }
   w.exec(schemaSql());
-  if (found < kLabSchema)
+  w.exec(kSecuritySql);
+  if (result.found < kLabSchema)
     w.exec("INSERT INTO tvac.schema_info (version) VALUES (" + std::to_string(kLabSchema) + ")");
-  if (!bench_role.empty()) {
-    const std::string role = w.quote_name(bench_role);
+  auto roleExists = [&](const std::string& role) {
+    return !w.exec_params("SELECT 1 FROM pg_roles WHERE rolname = $1", role).empty();
+  };
+  for (const auto& reader : options.readers) {
+    if (!roleExists(reader)) {
+      throw LabDatabaseError("lab database " + where_ + ": no role '" + reader +
+                             "' to let read (CREATE ROLE " + reader + " LOGIN PASSWORD ...)");
+    }
+    const std::string role = w.quote_name(reader);
     w.exec("GRANT USAGE ON SCHEMA tvac TO " + role);
-    w.exec("GRANT SELECT, INSERT ON ALL TABLES IN SCHEMA tvac TO " + role);
+    // Schema 3 and before granted INSERT on every table: a reader only reads.
+    w.exec("REVOKE INSERT, UPDATE, DELETE, TRUNCATE ON ALL TABLES IN SCHEMA tvac FROM " + role);
+    w.exec("GRANT SELECT ON ALL TABLES IN SCHEMA tvac TO " + role);
+  }
+  for (const auto& [bench, given_role] : options.benches) {
+    BenchGrant g{bench, given_role.empty() ? benchRoleFor(bench) : given_role, false, ""};
+    if (g.role.size() > 63) {
+      throw LabDatabaseError("bench '" + bench + "': its role name '" + g.role +
+                             "' is longer than PostgreSQL's 63 bytes; name one: --bench " + bench +
+                             "=ROLE");
+    }
+    const std::string role = w.quote_name(g.role);
+    if (!roleExists(g.role)) {
+      if (options.new_secrets_dir.empty()) {
+        throw LabDatabaseError("lab database " + where_ + ": no role '" + g.role + "' for bench '" +
+                               bench + "'; give --new-secrets DIR to create it with a new " +
+                               "password written to DIR/" + bench + ".toml, or create it yourself");
+      }
+      const std::string password = newPassword();
+      w.exec("CREATE ROLE " + role + " LOGIN PASSWORD " + w.quote(password));
+      g.created = true;
+      g.secrets_file =
+          (std::filesystem::path(options.new_secrets_dir) / (bench + ".toml")).string();
+      writeSecret(g.secrets_file, "database_password", password);
+    }
+    w.exec("GRANT USAGE ON SCHEMA tvac TO " + role);
+    // Schema 3 and before granted INSERT on every table, the version's and the map's included.
+    w.exec("REVOKE INSERT, UPDATE, DELETE, TRUNCATE ON ALL TABLES IN SCHEMA tvac FROM " + role);
+    w.exec("GRANT SELECT ON ALL TABLES IN SCHEMA tvac TO " + role);
+    w.exec(std::string("GRANT INSERT ON ") + kBenchTables + " TO " + role);
+    w.exec_params(
+        "INSERT INTO tvac.bench_roles (role, bench) VALUES ($1, $2) ON CONFLICT DO NOTHING", g.role,
+        bench);
+    result.benches.push_back(std::move(g));
   }
   w.commit();
-  return found;
+  return result;
+}
+
+void LabDatabase::requireWriter(const std::string& bench) {
+  if (writer_checked_ == bench) return;
+  pqxx::work w(*conn_);
+  bool may = false;
+  try {
+    may = w.exec_params("SELECT tvac.may_write_bench($1)", bench)[0][0].as<bool>();
+  } catch (const pqxx::sql_error& e) {
+    throw LabDatabaseError("lab database " + where_ + " has no bench roles (schema " +
+                               std::to_string(kLabSchema) +
+                               "): run tvac-bench lab init as its owner (docs/lab.md)",
+                           true);
+  }
+  if (!may) {
+    const std::string who = user_.empty() ? std::string("this role") : "role '" + user_ + "'";
+    throw LabDatabaseError(
+        "lab database " + where_ + ": " + who + " may not write bench '" + bench +
+            "''s rows; its owner maps them with: tvac-bench lab init URL " + "--bench " + bench +
+            (user_.empty() ? "" : "=" + user_) + " (docs/lab.md, Security)",
+        true);
+  }
+  writer_checked_ = bench;
 }
 
 SyncResult LabDatabase::sync(const std::string& record_path, const std::string& bench,
                              const std::function<void(const std::string&)>& progress) {
   const auto start = std::chrono::steady_clock::now();
   SyncResult res;
+  requireWriter(bench);
   const record::RecordReader reader(record_path);
   const auto campaign = reader.campaign();
   if (campaign.uuid.empty()) {

@@ -27,7 +27,7 @@ class transaction_base;
 
 namespace tvac::lab {
 
-inline constexpr int kLabSchema = 3;  // 2: run_counts; 3: runs.settings_text
+inline constexpr int kLabSchema = 4;  // 2: run_counts; 3: runs.settings_text; 4: bench roles
 
 /// A PostgreSQL error said with the server's address (password redacted) and user.
 class LabDatabaseError : public std::runtime_error {
@@ -78,10 +78,33 @@ class LabDatabase {
   /// The address as messages show it.
   const std::string& where() const { return where_; }
 
-  /// Creates or migrates the schema (needs a role that may create it); grants `bench_role` (if
-  /// not empty) USAGE and SELECT, INSERT on every table. Returns the schema version it found
-  /// (0: none).
-  int init(const std::string& bench_role);
+  /// What `lab init` is to set up besides the schema.
+  struct InitOptions {
+    /// Each bench id and the role that writes its rows (empty: benchRoleFor(id)).
+    std::vector<std::pair<std::string, std::string>> benches;
+    std::vector<std::string> readers;  ///< roles that may only read
+    /// Where a bench role created here has its password written (`<dir>/<bench>.toml`, owner
+    /// only, database_password merged into what is there); empty: a missing role is an error.
+    std::string new_secrets_dir;
+  };
+  struct BenchGrant {
+    std::string bench, role;
+    bool created = false;      ///< the role was created here, with a new password
+    std::string secrets_file;  ///< where that password is (created only)
+  };
+  struct InitResult {
+    int found = 0;  ///< the schema version found (0: none)
+    std::vector<BenchGrant> benches;
+  };
+  /// Creates or migrates the schema (needs a role that may create it, and for a new bench role
+  /// one that may create roles), with row-level security: a bench role may insert only rows of
+  /// the benches it is mapped to (tvac.bench_roles), and of their runs; it may read everything
+  /// and write neither the schema's version nor the map; a reader may only read.
+  InitResult init(const InitOptions& options);
+
+  /// Throws a refused LabDatabaseError if this connection's role may not write bench `bench`'s
+  /// rows (naming the role, the bench and the `lab init` that maps them).
+  void requireWriter(const std::string& bench);
 
   /// Copies what the lab lacks of the record at `record_path`, written by bench `bench`.
   /// `progress` (if set) is told each run as it is done.
@@ -133,7 +156,12 @@ class LabDatabase {
   static void copyClosing(pqxx::transaction_base& w, const record::RecordReader& reader,
                           const record::RunSummary& run);
   std::string where_, user_;
+  std::string writer_checked_;  ///< the bench requireWriter() last let through
 };
+
+/// The role a bench writes as unless `lab init --bench ID=ROLE` names another: tvac_bench_ and
+/// the id in lower case, with '-' and '.' as '_'.
+std::string benchRoleFor(const std::string& bench);
 
 /// A run of the lab database as a record of its own: `url` names the database and the run,
 /// postgresql://user@host[:port]/db/run/<uuid>. The run is copied into a new SQLite record in

@@ -79,18 +79,21 @@ std::string statusJson(const std::string& bench, const StatusInfo& s) {
   o.str("bench", bench).str("state", s.state);
   if (!s.campaign.empty()) o.str("campaign", s.campaign);
   if (!s.payload_serial.empty()) o.str("payload_serial", s.payload_serial);
-  if (s.test_index >= 0) {
-    o.integer("test_index", s.test_index).integer("test_count", s.test_count).str("test", s.test);
-  }
+  if (s.test_index >= 0) o.integer("test_index", s.test_index).str("test", s.test);
+  if (s.test_count > 0) o.integer("test_count", s.test_count);
+  if (s.tests_done >= 0) o.integer("tests_done", s.tests_done);
   if (!s.segment.empty()) o.str("segment", s.segment);
   if (!s.run_uuid.empty()) o.str("run", s.run_uuid);
+  if (!s.campaign_verdict.empty()) o.str("campaign_verdict", s.campaign_verdict);
+  if (s.tests_passed >= 0) o.integer("tests_passed", s.tests_passed);
   return o.done();
 }
 
-std::string sampleJson(const record::Sample& s, const std::string& primary_label,
+std::string sampleJson(const record::Sample& s, const std::string& segment_name,
+                       const std::string& primary_label,
                        const std::vector<std::pair<std::string, double>>& companions) {
   Object o;
-  o.num("t_s", s.t_s).integer("segment", s.segment).integer("payload_seq", s.payload_seq);
+  o.num("t_s", s.t_s).str("segment", segment_name).integer("payload_seq", s.payload_seq);
   std::string nodes = "[";
   for (int i = 0; i < 4; ++i) nodes += (i ? "," : "") + jsonNumber(s.node_c[i]);
   o.raw("node_c", nodes + "]");
@@ -140,6 +143,7 @@ std::string verdictJson(const VerdictInfo& v) {
                                    .done();
   }
   return Object()
+      .str("run", v.run_uuid)
       .integer("test_index", v.test_index)
       .str("test", v.test)
       .str("state", v.state)

@@ -12,14 +12,18 @@ namespace tvac::lab {
 
 /// tvac/v1/<bench>/status (retained).
 struct StatusInfo {
-  std::string state;  ///< idle, running, paused, aborted, offline
+  std::string state;  ///< idle, running, paused, aborted, finished, offline
   std::string campaign, payload_serial, test, segment, run_uuid;
   int test_index = -1, test_count = 0;  ///< test_index 0-based, -1: none
+  int tests_done = -1;                  ///< tests with a verdict so far (-1: not said)
+  std::string campaign_verdict;         ///< finished: the campaign's verdict
+  int tests_passed = -1;                ///< finished: how many passed
 };
 std::string statusJson(const std::string& bench, const StatusInfo& s);
 
 /// .../run/<uuid>/sample: the aligned sample and every estimate, by label (the primary first).
-std::string sampleJson(const record::Sample& s, const std::string& primary_label,
+std::string sampleJson(const record::Sample& s, const std::string& segment_name,
+                       const std::string& primary_label,
                        const std::vector<std::pair<std::string, double>>& companions);
 
 /// .../run/<uuid>/event
@@ -38,7 +42,7 @@ std::string progressJson(const ProgressInfo& p);
 /// .../run/<uuid>/verdict (retained)
 struct VerdictInfo {
   int test_index = 0;
-  std::string test, state, reason;
+  std::string run_uuid, test, state, reason;
   std::size_t samples = 0;
   double rmse_c = 0, settled_rmse_c = 0;
   struct Limit {

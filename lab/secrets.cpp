@@ -5,6 +5,8 @@
 
 #include <cstdio>
 #include <cstdlib>
+#include <filesystem>
+#include <fstream>
 
 #include "common/input_error.h"
 #include "common/toml_reader.h"
@@ -63,6 +65,42 @@ Secrets loadSecrets(const std::string& given) {
                      "\"...\", database_password = \"...\", nothing else)");
   }
   return s;
+}
+
+void writeSecret(const std::string& path, const std::string& key, const std::string& value) {
+  namespace fs = std::filesystem;
+  std::string kept;
+  if (fs::exists(path)) {
+    checkOwnerOnly(path);
+    std::ifstream in(path);
+    std::string line;
+    while (std::getline(in, line)) {
+      std::size_t at = 0;
+      while (at < line.size() && (line[at] == ' ' || line[at] == '\t')) ++at;
+      std::size_t end = at + key.size();
+      const bool same = line.compare(at, key.size(), key) == 0 && [&] {
+        while (end < line.size() && (line[end] == ' ' || line[end] == '\t')) ++end;
+        return end < line.size() && line[end] == '=';
+      }();
+      if (!same) kept += line + "\n";
+    }
+  } else if (const auto dir = fs::path(path).parent_path(); !dir.empty()) {
+    fs::create_directories(dir);
+  }
+  const std::string temp = path + ".new";
+  const mode_t old_mask = ::umask(077);
+  {
+    std::ofstream out(temp, std::ios::trunc);
+    out << kept << key << " = \"" << value << "\"\n";
+    out.close();
+    if (!out) {
+      ::umask(old_mask);
+      throw InputError(path, 0, "", "cannot write the secrets file");
+    }
+  }
+  ::umask(old_mask);
+  ::chmod(temp.c_str(), 0600);
+  fs::rename(temp, path);
 }
 
 }  // namespace tvac::lab

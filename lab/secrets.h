@@ -18,4 +18,10 @@ struct Secrets {
 /// (InputError naming it, the reason and the fix).
 Secrets loadSecrets(const std::string& path);
 
+/// Sets `key` (mqtt_password or database_password) to `value` in the secrets file `path`:
+/// created owner-only if missing (its folder too), the key's earlier line replaced, other lines
+/// kept; written to a temporary file beside it and renamed, so a crash leaves the old file or
+/// the new one. A file that loadSecrets would refuse is refused here too.
+void writeSecret(const std::string& path, const std::string& key, const std::string& value);
+
 }  // namespace tvac::lab

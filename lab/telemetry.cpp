@@ -65,8 +65,10 @@ Telemetry::Telemetry(TelemetryOptions options) : options_(std::move(options)) {
 Telemetry::~Telemetry() {
   {
     std::unique_lock lock(mu_);
-    Message off{topicRoot() + "/status",
-                R"({"bench":")" + options_.bench + R"(","state":"offline"})", 1, true};
+    Message off{
+        topicRoot() + "/status",
+        offline_.empty() ? R"({"bench":")" + options_.bench + R"(","state":"offline"})" : offline_,
+        1, true};
     queue_.push_back(off);
     cv_.notify_all();
     // What is queued goes out if the broker is there (at most 2 s).
@@ -104,8 +106,10 @@ void Telemetry::onConnect(mosquitto*, void* self, int rc) {
                           " s; " + std::to_string(t->counters_.dropped - t->dropped_at_outage_) +
                           " sample/progress message(s) dropped while it was away, events kept");
   }
+  // After an outage the will may have replaced the status: the latest goes again. (Not on the
+  // first connection: a status published before it is still queued, and went twice.)
+  if (t->ever_connected_) t->resend_status_ = true;
   t->ever_connected_ = true;
-  t->resend_status_ = true;  // the will may have replaced it while we were away
   t->cv_.notify_all();
 }
 
@@ -191,7 +195,13 @@ void Telemetry::event(const std::string& run, const std::string& json) {
 }
 
 void Telemetry::verdict(const std::string& run, const std::string& json) {
-  push({topicRoot() + "/run/" + run + "/verdict", json, 1, true});
+  push({topicRoot() + "/run/" + run + "/verdict", json, 1, false});
+  push({topicRoot() + "/verdict", json, 1, true});
+}
+
+void Telemetry::setOffline(const std::string& json) {
+  std::lock_guard lock(mu_);
+  offline_ = json;
 }
 
 std::vector<std::string> Telemetry::takeNotices() {

@@ -44,8 +44,8 @@ class Telemetry {
  public:
   /// Starts connecting (it does not wait); throws InputError for an address it cannot use.
   explicit Telemetry(TelemetryOptions options);
-  /// Publishes the status "offline" (retained), waits up to 2 s for the queue to drain,
-  /// disconnects.
+  /// Publishes the status "offline" (retained; setOffline() may say more in it), waits up to 2 s
+  /// for the queue to drain, disconnects.
   ~Telemetry();
   Telemetry(const Telemetry&) = delete;
   Telemetry& operator=(const Telemetry&) = delete;
@@ -68,7 +68,12 @@ class Telemetry {
   void sample(const std::string& run_uuid, const std::string& json);    ///< QoS 0
   void progress(const std::string& run_uuid, const std::string& json);  ///< QoS 0
   void event(const std::string& run_uuid, const std::string& json);     ///< QoS 1
-  void verdict(const std::string& run_uuid, const std::string& json);   ///< QoS 1, retained
+  /// QoS 1 on the run's topic, and retained on tvac/v1/<bench>/verdict (the latest only: a run's
+  /// verdict is not retained, so they do not pile up on the broker; the database has them all).
+  void verdict(const std::string& run_uuid, const std::string& json);
+  /// The status a clean exit leaves retained (default {"bench":...,"state":"offline"}); the
+  /// broker's will, for a vanished bench, stays the plain one.
+  void setOffline(const std::string& json);
 
   /// What the bench should record: one line per outage that ended, and per connection refusal.
   std::vector<std::string> takeNotices();
@@ -95,6 +100,7 @@ class Telemetry {
   std::deque<Message> queue_;
   std::optional<Message> last_status_;
   bool connected_ = false, ever_connected_ = false, stop_ = false, resend_status_ = false;
+  std::string offline_;  ///< setOffline(); empty: the plain one
   int refused_rc_ = 0;
   std::chrono::steady_clock::time_point outage_start_;
   std::uint64_t dropped_at_outage_ = 0;

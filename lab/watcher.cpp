@@ -53,8 +53,8 @@ void LabWatcher::onConnect(mosquitto* m, void* self, int rc) {
                                 " refused: " + mosquitto_connack_string(rc);
   }
   if (rc != 0) return;
-  for (const char* topic :
-       {"tvac/v1/+/status", "tvac/v1/+/run/+/progress", "tvac/v1/+/run/+/verdict"}) {
+  for (const char* topic : {"tvac/v1/+/status", "tvac/v1/+/verdict", "tvac/v1/+/run/+/progress",
+                            "tvac/v1/+/run/+/verdict"}) {
     mosquitto_subscribe(m, nullptr, topic, 1);
   }
   std::string followed;
@@ -121,12 +121,26 @@ void LabWatcher::handle(const std::string& topic, const std::string& payload) {
   auto& v = benches_[bench];
   v.bench = bench;
   last_heard_[bench] = std::chrono::steady_clock::now();
+  if (rest == "verdict") {  // the bench's latest (retained): a watcher that came late learns it
+    const std::string run = text(j, "run");
+    if (!v.run.empty() && run != v.run) return;
+    v.run = run;
+    v.test = text(j, "test");
+    v.test_index = j.value("test_index", -1);
+    v.verdict = text(j, "state");
+    v.rmse_c = number(j, "rmse_c");
+    return;
+  }
   if (rest == "status") {
     const std::string run = text(j, "run");
     v.state = text(j, "state");
+    v.campaign_verdict = text(j, "campaign_verdict");
+    v.tests_done = j.value("tests_done", v.tests_done);
+    v.tests_passed = j.value("tests_passed", 0);
     if (v.state == "offline") return;  // keep what it did last
     v.campaign = text(j, "campaign");
     v.payload_serial = text(j, "payload_serial");
+    v.test_count = j.value("test_count", v.test_count);
     if (!run.empty()) {
       if (run != v.run) {
         v.points.clear();

@@ -26,7 +26,9 @@ struct BenchView {
   double elapsed_s = kNone, remaining_s = kNone, reference_c = kNone, estimate_c = kNone,
          rmse_c = kNone;
   long samples = 0;
-  std::string verdict;  ///< the run's verdict ("passed", ...) once it closed; "" before
+  std::string verdict;           ///< the run's verdict ("passed", ...) once it closed; "" before
+  std::string campaign_verdict;  ///< the campaign's, once it finished; "" before
+  int tests_done = 0, tests_passed = 0;
   double silent_s = 0;  ///< since the last message from this bench
   struct Point {
     double t_s, reference_c, estimate_c;

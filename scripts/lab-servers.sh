@@ -3,17 +3,24 @@
 # cluster in DIR, on loopback, with passwords of their own:
 #   scripts/lab-servers.sh start DIR MQTT_PORT PG_PORT MQTTS_PORT   set up (first time), start both
 #   scripts/lab-servers.sh fresh DIR                     stop, remove DIR, set up on free ports
+#   scripts/lab-servers.sh bench DIR ID...               an MQTT user per bench id (below)
 #   scripts/lab-servers.sh stop DIR                      stop both, keep DIR
 #   scripts/lab-servers.sh remove DIR                    stop both, remove DIR and the cluster
 #   scripts/lab-servers.sh mqtt-start|mqtt-kill|pg-start|pg-stop DIR   one server only
-# DIR/env then holds TVAC_LAB_BROKER, TVAC_LAB_DATABASE, TVAC_LAB_ADMIN_DATABASE and the secrets
-# files: DIR/secrets.toml (the benches' MQTT user and database role: insert and read only) and
-# DIR/admin-secrets.toml (the database owner, for tvac-bench lab init). PostgreSQL refuses to
-# run as root: as root, the cluster runs as the user tvac-lab (created here if needed).
+# DIR/env then holds TVAC_LAB_BROKER, TVAC_LAB_DATABASE (the lab desk's identities: it reads
+# everything, writes nothing), TVAC_LAB_ADMIN_DATABASE and the secrets files: DIR/secrets.toml
+# (the desk's MQTT user and the database role tvac_reader) and DIR/admin-secrets.toml (the
+# database owner, for tvac-bench lab init).
+# Each bench has identities of its own: `bench DIR ID` gives it the MQTT user ID (the broker's
+# ACL lets a user write only under tvac/v1/<its name>/ and read the rest), its password in
+# DIR/benches/ID.toml; `tvac-bench lab init ADMIN_URL --bench ID --new-secrets DIR/benches`
+# then gives it the database role tvac_bench_<id>, its password added to the same file.
+# PostgreSQL refuses to run as root: as root, the cluster runs as the user tvac-lab (created here
+# if needed).
 set -euo pipefail
 # mosquitto and useradd live in /usr/sbin, which a non-login shell's PATH may lack.
 export PATH="$PATH:/usr/sbin:/sbin"
-cmd="${1:?usage: lab-servers.sh fresh DIR, start DIR MQTT_PORT PG_PORT MQTTS_PORT, or stop DIR}"
+cmd="${1:?usage: lab-servers.sh fresh DIR, start DIR MQTT_PORT PG_PORT MQTTS_PORT, bench DIR ID..., or stop DIR}"
 dir="${2:?the folder of the lab}"
 pgbin=/usr/lib/postgresql/15/bin
 pg_user=tvac-lab
@@ -41,8 +48,8 @@ mqtt_start() {
   . "$dir/env"
   mosquitto -c "$dir/mosquitto.conf" -d 2>>"$dir/mosquitto.log"
   for _ in $(seq 100); do
-    [ -s "$dir/mosquitto.pid" ] && mosquitto_sub -h 127.0.0.1 -p "$MQTT_PORT" -u bench \
-      -P "$(cat "$dir/mqtt.password")" -t tvac/probe -W 1 -C 1 -E 2>/dev/null && return 0
+    [ -s "$dir/mosquitto.pid" ] && mosquitto_sub -h 127.0.0.1 -p "$MQTT_PORT" -u desk \
+      -P "$(cat "$dir/mqtt.password")" -t tvac/v1/probe -W 1 -C 1 -E 2>/dev/null && return 0
     sleep 0.1
   done
   echo "lab-servers: mosquitto did not start; its log: $dir/mosquitto.log" >&2
@@ -82,13 +89,22 @@ setup() {
   pg_pw="$(head -c 12 /dev/urandom | od -An -tx1 | tr -d ' \n')"
   admin_pw="$(head -c 12 /dev/urandom | od -An -tx1 | tr -d ' \n')"
   (umask 077
+   mkdir -p "$dir/benches"
    printf '%s' "$mqtt_pw" >"$dir/mqtt.password"
    printf 'mqtt_password = "%s"\ndatabase_password = "%s"\n' "$mqtt_pw" "$pg_pw" >"$dir/secrets.toml"
    printf 'database_password = "%s"\n' "$admin_pw" >"$dir/admin-secrets.toml")
   # The broker: loopback, passwords required, nothing kept across restarts (a killed broker
   # forgets, as a real one that lost its disk would).
-  mosquitto_passwd -b -c "$dir/mosquitto.passwd" bench "$mqtt_pw" 2>/dev/null
+  mosquitto_passwd -b -c "$dir/mosquitto.passwd" desk "$mqtt_pw" 2>/dev/null
   chmod 644 "$dir/mosquitto.passwd"
+  # Who may write where: every user reads the lab's topics; each writes only under its own name
+  # (a bench's MQTT user is its bench id). Patterns apply to every user; plain topic lines here
+  # would apply to anonymous clients only.
+  cat >"$dir/mosquitto.acl" <<ACL
+pattern read tvac/v1/#
+pattern readwrite tvac/v1/%u/#
+ACL
+  chmod 644 "$dir/mosquitto.acl"
   # TLS beside it (mqtts://, docs/lab.md): a CA of the lab's own and the broker's certificate for
   # 127.0.0.1 and localhost, signed by it.
   mkdir -p "$dir/tls"
@@ -107,6 +123,7 @@ setup() {
 per_listener_settings false
 allow_anonymous false
 password_file $dir/mosquitto.passwd
+acl_file $dir/mosquitto.acl
 persistence false
 pid_file $dir/mosquitto.pid
 log_dest file $dir/mosquitto.log
@@ -134,18 +151,53 @@ MQTT_PORT=$mqtt_port
 MQTTS_PORT=$mqtts_port
 PG_PORT=$pg_port
 PG_DIR=$pg_dir
-TVAC_LAB_BROKER=mqtt://bench@127.0.0.1:$mqtt_port
-TVAC_LAB_BROKER_TLS=mqtts://bench@127.0.0.1:$mqtts_port
+TVAC_LAB_BROKER=mqtt://desk@127.0.0.1:$mqtt_port
+TVAC_LAB_BROKER_TLS=mqtts://desk@127.0.0.1:$mqtts_port
 TVAC_LAB_CA_FILE=$dir/tls/ca.pem
 TVAC_LAB_OTHER_CA_FILE=$dir/tls/other-ca.pem
-TVAC_LAB_DATABASE=postgresql://tvac_bench@127.0.0.1:$pg_port/lab
+TVAC_LAB_DATABASE=postgresql://tvac_reader@127.0.0.1:$pg_port/lab
 TVAC_LAB_ADMIN_DATABASE=postgresql://tvac_admin@127.0.0.1:$pg_port/lab
 ENV
   pg_start
   as_pg "$pgbin/psql" -q -h "$pg_dir" -p "$pg_port" -U tvac_admin -d postgres \
     -c "CREATE DATABASE lab" \
-    -c "CREATE ROLE tvac_bench LOGIN PASSWORD '$pg_pw'" >/dev/null
+    -c "CREATE ROLE tvac_reader LOGIN PASSWORD '$pg_pw'" >/dev/null
   pg_stop
+}
+
+# An MQTT user per bench id, with a new password in DIR/benches/ID.toml (mqtt_password; any
+# other line kept); a running broker rereads its users (SIGHUP) and is asked until it knows them.
+add_benches() {
+  # shellcheck disable=SC1091
+  . "$dir/env"
+  local id pw file
+  for id in "$@"; do
+    case "$id" in
+      *[!A-Za-z0-9._-]* | "") echo "lab-servers: '$id' is not a bench id" >&2; return 2 ;;
+    esac
+    file="$dir/benches/$id.toml"
+    if [ -f "$file" ] && grep -q '^mqtt_password' "$file"; then continue; fi
+    pw="$(head -c 12 /dev/urandom | od -An -tx1 | tr -d ' \n')"
+    mosquitto_passwd -b "$dir/mosquitto.passwd" "$id" "$pw" 2>/dev/null
+    (umask 077
+     mkdir -p "$dir/benches"
+     { [ -f "$file" ] && grep -v '^mqtt_password' "$file"; printf 'mqtt_password = "%s"\n' "$pw"; } \
+       >"$file.new" || true
+     mv "$file.new" "$file")
+  done
+  chmod 644 "$dir/mosquitto.passwd"
+  [ -s "$dir/mosquitto.pid" ] || return 0
+  kill -HUP "$(cat "$dir/mosquitto.pid")"
+  for id in "$@"; do
+    pw="$(sed -n 's/^mqtt_password = "\(.*\)"$/\1/p' "$dir/benches/$id.toml")"
+    for _ in $(seq 100); do
+      mosquitto_sub -h 127.0.0.1 -p "$MQTT_PORT" -u "$id" -P "$pw" -t tvac/v1/probe -W 1 -C 1 -E \
+        2>/dev/null && continue 2
+      sleep 0.05
+    done
+    echo "lab-servers: the broker did not take the user '$id'; its log: $dir/mosquitto.log" >&2
+    return 1
+  done
 }
 
 case "$cmd" in
@@ -182,6 +234,7 @@ case "$cmd" in
     case "$old_pg" in /tmp/tvac-lab-pg.*) rm -rf "$old_pg" ;; esac
     rm -rf "$dir"
     ;;
+  bench) shift 2; add_benches "$@" ;;
   mqtt-start) mqtt_start ;;
   mqtt-kill) mqtt_kill ;;
   pg-start) pg_start ;;

@@ -2,12 +2,14 @@
 
 #include <algorithm>
 #include <cctype>
+#include <cmath>
 #include <iostream>
 #include <iterator>
 #include <string>
 
 #include "apps/lab_link.h"
 #include "apps/tvac-bench/shared.h"
+#include "campaign/campaign.h"
 #include "common/number_text.h"
 #include "common/url.h"
 #include "lab/lab_database.h"
@@ -46,27 +48,51 @@ Command labCommand() {
 
 Command labInitCommand() {
   return {{"lab", "init"},
-          "create or migrate the lab schema in a PostgreSQL database",
-          "Creates the schema 'tvac' (or brings an older one up to this version) and, with\n"
-          "--grant, lets a bench role read and insert (and nothing else: the lab's records are\n"
-          "append-only). Run it as a role that may create schemas.",
+          "create or migrate the lab schema; give each bench a role of its own",
+          "Creates the schema 'tvac' (or brings an older one up to this version) with row-level\n"
+          "security: each --bench ID may be written only by its role (default tvac_bench_<id>,\n"
+          "created with a new password written to DIR/ID.toml when --new-secrets DIR is\n"
+          "given), which may insert only that bench's rows and read everything; each --reader\n"
+          "only reads. Nobody but the owner changes or deletes: the records are append-only.\n"
+          "Run it as the schema's owner (a role that may create schemas and roles).",
           [](Options& o) {
             o.positional("URL", "the lab database, postgresql://user@host[:port]/db");
-            o.option("grant", "ROLE", "the role the benches connect as: USAGE, SELECT, INSERT");
+            o.repeatable(
+                "bench", "ID[=ROLE]",
+                "a bench and the role that writes its rows (repeatable; the role may write "
+                "several benches)");
+            o.repeatable("reader", "ROLE",
+                         "a role that may only read (repeatable): the Lab tab, reports");
+            o.option("new-secrets", "DIR",
+                     "create a missing bench role with a new password, written (owner only) to "
+                     "DIR/ID.toml as database_password");
             secretsOption(o);
           },
           [](const Options& args) {
-            auto db = connect(args, args.positional(0));
-            const int found = db.init(args.value("grant", ""));
-            std::cout << "lab schema " << lab::kLabSchema << " in " << db.where()
-                      << (found == 0 ? " (created)"
-                          : found == lab::kLabSchema
-                              ? " (already there)"
-                              : " (migrated from " + std::to_string(found) + ")")
-                      << "\n";
-            if (args.given("grant")) {
-              std::cout << "role " << *args.value("grant") << " may read and insert\n";
+            lab::LabDatabase::InitOptions o;
+            for (const auto& b : args.values("bench")) {
+              const auto eq = b.find('=');
+              const std::string id = b.substr(0, eq);
+              if (!campaign::isBenchId(id))
+                args.fail("--bench '" + id + "': a bench id is letters, digits, '-', '_' and '.'");
+              o.benches.emplace_back(id, eq == std::string::npos ? "" : b.substr(eq + 1));
             }
+            o.readers = args.values("reader");
+            o.new_secrets_dir = args.value("new-secrets", "");
+            auto db = connect(args, args.positional(0));
+            const auto r = db.init(o);
+            std::cout << "lab schema " << lab::kLabSchema << " in " << db.where()
+                      << (r.found == 0 ? " (created)"
+                          : r.found == lab::kLabSchema
+                              ? " (already there)"
+                              : " (migrated from " + std::to_string(r.found) + ")")
+                      << "\n";
+            for (const auto& g : r.benches) {
+              std::cout << "bench " << g.bench << ": role " << g.role
+                        << (g.created ? " created, its password in " + g.secrets_file : "")
+                        << "; inserts only this bench's rows\n";
+            }
+            for (const auto& reader : o.readers) std::cout << "role " << reader << ": reads only\n";
             return 0;
           }};
 }
@@ -97,6 +123,57 @@ Command labSyncCommand() {
                       << " estimate(s), " << r.states << " state change(s) in "
                       << fixedText(r.seconds, 2) << " s\n";
             return 0;
+          }};
+}
+
+Command labCheckCommand() {
+  return {{"lab", "check"},
+          "say whether the lab database holds exactly what a record holds",
+          "For each run of the record DB: its rows in the record and in the lab (samples,\n"
+          "readings, events, estimates, states) and a checksum of its samples, compared. Exit 0\n"
+          "when the lab holds every run exactly, 1 when a run differs or is missing (run\n"
+          "'tvac-bench lab sync' to copy what is missing).",
+          [](Options& o) {
+            o.positional("DB", "the campaign record (SQLite)");
+            o.positional("URL", "the lab database, postgresql://user@host[:port]/db");
+            secretsOption(o);
+          },
+          [](const Options& args) {
+            const std::string record = args.positional(0);
+            const record::RecordReader reader(record);
+            auto db = connect(args, args.positional(1));
+            int differ = 0, runs = 0;
+            for (const auto& run : reader.runs()) {
+              ++runs;
+              const auto full = reader.run(run.id);
+              std::int64_t estimates = 0;
+              for (const auto& [label, v] : full.companions)
+                estimates += static_cast<std::int64_t>(v.size());
+              const auto lab = db.counts(run.uuid);
+              std::cout << "run " << run.id << " (" << run.uuid << "): ";
+              if (!lab) {
+                ++differ;
+                std::cout << "missing from the lab\n";
+                continue;
+              }
+              const double want = lab::recordChecksum(full.samples);
+              const bool same =
+                  lab->samples == static_cast<std::int64_t>(full.samples.size()) &&
+                  lab->readings == static_cast<std::int64_t>(full.readings.size()) &&
+                  lab->events == static_cast<std::int64_t>(full.events.size()) &&
+                  lab->estimates == estimates && lab->state == run.recorded_state &&
+                  std::abs(lab->checksum - want) <= 1e-9 * std::max(1.0, std::abs(want));
+              if (!same) ++differ;
+              std::cout << (same ? "equal" : "DIFFERS") << ": samples " << full.samples.size()
+                        << "/" << lab->samples << ", readings " << full.readings.size() << "/"
+                        << lab->readings << ", events " << full.events.size() << "/" << lab->events
+                        << ", estimates " << estimates << "/" << lab->estimates << ", state "
+                        << run.recorded_state << "/" << lab->state << " (record/lab)\n";
+            }
+            std::cout << record << (differ == 0 ? ": the lab holds all " : ": the lab differs in ")
+                      << (differ == 0 ? runs : differ) << " run(s)"
+                      << (differ == 0 ? " exactly" : " of " + std::to_string(runs)) << "\n";
+            return differ == 0 ? 0 : 1;
           }};
 }
 

@@ -15,6 +15,6 @@ int main(int argc, char** argv) {
        modelSaveCommand(),   portsCommand(),    runCommand(),     exportCommand(),
        reportCommand(),      identifyCommand(), tuneCommand(),    calibrateCommand(),
        suiteCommand(),       labCommand(),      labInitCommand(), labSyncCommand(),
-       labRunsCommand()}};
+       labCheckCommand(),    labRunsCommand()}};
   return tvac::cli::runProgram(program, argc, argv);
 }

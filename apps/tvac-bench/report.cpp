@@ -1,6 +1,10 @@
 // tvac-bench report: acceptance reports from a campaign record.
 
+#include <stdlib.h>
+
+#include <filesystem>
 #include <iostream>
+#include <stdexcept>
 
 #include "analysis/record_io.h"
 #include "apps/tvac-bench/shared.h"
@@ -46,7 +50,20 @@ Command reportCommand() {
               const auto uuid = db.substr(db.rfind('/') + 1);
               const auto dir = args.value("out", uuid + "-reports");
               const auto secrets = lab::loadSecrets(args.value("secrets", ""));
-              const auto record = lab::fetchRun(db, secrets.database_password, dir);
+              // The run's copy goes to a folder of its own, removed when the reports are made
+              // (or fail): --out gets the reports and nothing else.
+              std::string scratch =
+                  (std::filesystem::temp_directory_path() / "tvac-lab-run-XXXXXX").string();
+              if (!::mkdtemp(scratch.data()))
+                throw std::runtime_error("cannot make a temporary folder for the lab's run");
+              struct Remove {
+                std::string dir;
+                ~Remove() {
+                  std::error_code ec;
+                  std::filesystem::remove_all(dir, ec);
+                }
+              } remove{scratch};
+              const auto record = lab::fetchRun(db, secrets.database_password, scratch);
               const auto run = analysis::recordedRuns(record).at(0);
               std::cout << "run " << uuid << " from " << redactedUrl(db) << ":";
               for (const auto& f : reports::writeTestReport(record, run, dir, formats))

@@ -38,6 +38,7 @@ Command suiteCommand();
 Command labCommand();
 Command labInitCommand();
 Command labSyncCommand();
+Command labCheckCommand();
 Command labRunsCommand();
 
 /// What a table a command prints may hold at most (profile and mission CSV).

@@ -10,6 +10,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdlib>
@@ -170,10 +171,10 @@ const LabEnv& labEnv() {
       if (eq != std::string::npos) e.vars[line.substr(0, eq)] = line.substr(eq + 1);
     }
     e.mqtt_password = readFile(e.dir + "/mqtt.password");
-    // Every bench role may read and insert: the owner creates the schema once.
+    // The owner creates the schema once; the desk's role only reads.
     const auto init =
         runCommand(std::string(TVAC_BENCH_EXE) + " lab init '" + e.vars["TVAC_LAB_ADMIN_DATABASE"] +
-                   "' --grant tvac_bench " + "--secrets '" + e.dir + "/admin-secrets.toml'");
+                   "' --reader tvac_reader " + "--secrets '" + e.dir + "/admin-secrets.toml'");
     EXPECT_EQ(init.code, 0) << init.output;
     e.bench_db_password = tvac::lab::loadSecrets(e.dir + "/secrets.toml").database_password;
     return e;
@@ -186,8 +187,44 @@ const LabEnv& labEnv() {
     FAIL() << "the lab servers are not running (the lab_servers fixture: " TVAC_LAB_DIR ")"; \
   }
 
+/// The lab desk's view: reads everything, writes nothing.
 tvac::lab::LabDatabase labDb() {
   return tvac::lab::LabDatabase(labEnv()["TVAC_LAB_DATABASE"], labEnv().bench_db_password);
+}
+
+/// A bench's identities of its own (docs/lab.md, "Security"): its MQTT user, named as the bench
+/// (scripts/lab-servers.sh bench), and its database role (lab init --bench --new-secrets), both
+/// passwords in one owner-only secrets file.
+struct BenchIdentity {
+  std::string secrets, broker, broker_tls, database;
+  tvac::lab::Secrets passwords;
+};
+
+const BenchIdentity& benchIdentity(const std::string& id) {
+  static std::map<std::string, BenchIdentity> made;
+  if (const auto it = made.find(id); it != made.end()) return it->second;
+  const auto& e = labEnv();
+  const auto mqtt = runCommand(std::string(TVAC_SOURCE_DIR) + "/scripts/lab-servers.sh bench '" +
+                               e.dir + "' " + id);
+  EXPECT_EQ(mqtt.code, 0) << mqtt.output;
+  const auto role = runCommand(
+      std::string(TVAC_BENCH_EXE) + " lab init '" + e["TVAC_LAB_ADMIN_DATABASE"] + "' --bench " +
+      id + " --new-secrets '" + e.dir + "/benches' --secrets '" + e.dir + "/admin-secrets.toml'");
+  EXPECT_EQ(role.code, 0) << role.output;
+  BenchIdentity b;
+  b.secrets = e.dir + "/benches/" + id + ".toml";
+  b.broker = "mqtt://" + id + "@127.0.0.1:" + e["MQTT_PORT"];
+  b.broker_tls = "mqtts://" + id + "@127.0.0.1:" + e["MQTTS_PORT"];
+  b.database =
+      "postgresql://" + tvac::lab::benchRoleFor(id) + "@127.0.0.1:" + e["PG_PORT"] + "/lab";
+  b.passwords = tvac::lab::loadSecrets(b.secrets);
+  return made.emplace(id, b).first->second;
+}
+
+/// The lab database as bench `id` writes it.
+tvac::lab::LabDatabase benchDb(const std::string& id) {
+  const auto& b = benchIdentity(id);
+  return tvac::lab::LabDatabase(b.database, b.passwords.database_password);
 }
 
 void server(const std::string& what) {
@@ -228,7 +265,7 @@ int waitExit(pid_t pid) {
 /// mosquitto_sub on everything under tvac/v1/<bench>/, QoS 1, one "topic payload" per line.
 pid_t subscribe(const std::string& bench, const std::string& out_file) {
   const pid_t pid =
-      spawn({"mosquitto_sub", "-h", "127.0.0.1", "-p", labEnv()["MQTT_PORT"], "-u", "bench", "-P",
+      spawn({"mosquitto_sub", "-h", "127.0.0.1", "-p", labEnv()["MQTT_PORT"], "-u", "desk", "-P",
              labEnv().mqtt_password, "-q", "1", "-v", "-t", "tvac/v1/" + bench + "/#"},
             out_file);
   // Subscribed once its first retained message or a probe arrives; a short, bounded wait.
@@ -308,11 +345,11 @@ void expectLabEqualsRecord(const std::string& db_path) {
 
 std::string writeCampaign(const std::string& name, int tests = 1, int soak_s = 120) {
   const auto path = temp(name + ".toml");
+  const auto& who = benchIdentity(name);
   std::ofstream(path) << campaignText(name,
-                                      "[lab]\nbench = \"" + name + "\"\nbroker = \"" +
-                                          labEnv()["TVAC_LAB_BROKER"] + "\"\ndatabase = \"" +
-                                          labEnv()["TVAC_LAB_DATABASE"] + "\"\nsecrets = \"" +
-                                          labEnv().dir + "/secrets.toml\"\n",
+                                      "[lab]\nbench = \"" + name + "\"\nbroker = \"" + who.broker +
+                                          "\"\ndatabase = \"" + who.database + "\"\nsecrets = \"" +
+                                          who.secrets + "\"\n",
                                       tests, soak_s);
   for (const char* suffix : {".db", ".db-wal", ".db-shm"}) fs::remove(temp(name + suffix));
   return path;
@@ -349,7 +386,7 @@ TEST(LabDatabase, ASyncCopiesEveryRowOnceHoweverOftenItRuns) {
   REQUIRE_LAB();
   const auto db = temp("sync-once.db");
   for (const char* s : {"", "-wal", "-shm"}) fs::remove(db + s);
-  auto lab = labDb();
+  auto lab = benchDb("sync-bench");
   tvac::record::Recorder rec(db);
   rec.setCampaign("sync-once", "op", "SN-1", "ch", "", "[campaign]\n");
   const auto run = rec.beginRun(0, "p", "spec", "", "cfg", "model", "v");
@@ -390,18 +427,139 @@ TEST(LabDatabase, ASyncCopiesEveryRowOnceHoweverOftenItRuns) {
   EXPECT_EQ(back.campaign.payload_serial, "SN-1");
 }
 
-TEST(LabDatabase, TheBenchRoleMayInsertAndReadButNeverChangeOrDelete) {
+/// psql, an independent client, running `sql` as `database` with `password`.
+tvac::testing::CommandResult psql(const std::string& database, const std::string& password,
+                                  const std::string& sql) {
+  const auto file = temp("psql.sql");
+  std::ofstream(file) << sql << "\n";
+  return runCommand("PGPASSWORD='" + password + "' psql -X -q -v ON_ERROR_STOP=1 '" + database +
+                    "' -f '" + file + "'");
+}
+
+tvac::testing::CommandResult psqlAs(const std::string& id, const std::string& sql) {
+  const auto& b = benchIdentity(id);
+  return psql(b.database, b.passwords.database_password, sql);
+}
+
+/// A record of one run of `name` with `samples` samples, closed passed.
+std::string oneRunRecord(const std::string& name, int samples) {
+  const auto db = temp(name + ".db");
+  for (const char* s : {"", "-wal", "-shm"}) fs::remove(db + s);
+  tvac::record::Recorder rec(db);
+  rec.setCampaign(name, "op", "SN-" + name, "ch", "", "[campaign]\n");
+  const auto run = rec.beginRun(0, "p", "spec", "", "cfg", "model of " + name, "v");
+  for (int i = 0; i < samples; ++i) {
+    tvac::record::Sample s;
+    s.t_s = i;
+    s.estimate_c = 0.5 * i;
+    rec.sample(run, s);
+    rec.event(run, s.t_s, "segment", "e" + std::to_string(i));
+  }
+  rec.endRun(run, tvac::record::RunState::kPassed, "all limits met");
+  rec.commit();
+  return db;
+}
+
+TEST(LabDatabase, ABenchRoleMayInsertItsOwnRowsOnlyAndNeverChangeOrDeleteAny) {
   REQUIRE_LAB();
-  labEnv();
-  // psql, an independent client, as the benches' role.
-  const std::string psql = "PGPASSWORD='" + labEnv().bench_db_password + "' psql -X -q '" +
-                           labEnv()["TVAC_LAB_DATABASE"] + "' -c ";
-  EXPECT_EQ(runCommand(psql + "'SELECT count(*) FROM tvac.runs'").code, 0);
-  for (const char* sql : {"UPDATE tvac.runs SET bench = bench", "DELETE FROM tvac.samples",
-                          "DROP TABLE tvac.events", "TRUNCATE tvac.samples"}) {
-    const auto r = runCommand(psql + "'" + sql + "'");
+  const auto victim_db = oneRunRecord("victim", 20);
+  benchDb("victim").sync(victim_db, "victim");
+  const auto run = tvac::record::RecordReader(victim_db).runs()[0].uuid;
+  EXPECT_EQ(psqlAs("forger", "SELECT count(*) FROM tvac.runs").code, 0);  // reads all
+  // What a bench may never do, to anyone's rows.
+  for (const std::string& sql : std::vector<std::string>{
+           "UPDATE tvac.runs SET bench = bench", "DELETE FROM tvac.samples",
+           "DROP TABLE tvac.events", "TRUNCATE tvac.samples", "CREATE TABLE tvac.x (i int)",
+           "ALTER TABLE tvac.runs ADD y int",
+           // The schema's version and who writes for whom are the owner's.
+           "INSERT INTO tvac.schema_info (version) VALUES (99)",
+           "INSERT INTO tvac.bench_roles VALUES (current_user, 'victim')",
+           // Another bench's history: a state, samples (by COPY, as a sync writes them), events,
+           // a metric, a campaign or run in its name.
+           "INSERT INTO tvac.run_states (run_uuid, position, state, reason) VALUES ('" + run +
+               "', 5, 'failed', 'forged')",
+           "INSERT INTO tvac.events (run_uuid, n, t_s, kind, message) VALUES ('" + run +
+               "', 999, 0, 'fault', 'forged')",
+           "INSERT INTO tvac.metric_values (run_uuid, scope, series, metric, value) VALUES ('" +
+               run + "', 'whole', 'x', 'rmse_c', 0)",
+           "INSERT INTO tvac.campaigns (uuid, bench, name, operator, payload_serial, chamber, "
+           "notes, "
+           "file_text, created_utc) VALUES (gen_random_uuid(), 'victim', 'x', 'x', 'x', "
+           "'x', 'x', 'x', 'x')",
+           "INSERT INTO tvac.models (sha256, text) VALUES ('00', 'not its hash')"}) {
+    const auto r = psqlAs("forger", sql);
+    EXPECT_NE(r.code, 0) << sql << ": " << r.output;
     EXPECT_NE(r.output.find("ERROR"), std::string::npos) << sql << ": " << r.output;
   }
+  const auto copy =
+      psqlAs("forger", "COPY tvac.events (run_uuid, n, t_s, kind, message) FROM STDIN;\n" + run +
+                           "\t998\t0\tfault\tforged\n\\.");
+  EXPECT_NE(copy.code, 0) << copy.output;
+  EXPECT_NE(copy.output.find("may not write rows of another bench's run"), std::string::npos)
+      << copy.output;
+  // The victim's run is as its bench left it.
+  const auto counts = labDb().counts(run);
+  ASSERT_TRUE(counts);
+  EXPECT_EQ(counts->state, "passed");
+  EXPECT_EQ(counts->samples, 20);
+  EXPECT_EQ(counts->events, 20);
+  EXPECT_EQ(counts->states, 1);
+  // Its own rows the forger may write, by the same sync; another bench's id it may not.
+  const auto own_db = oneRunRecord("forger", 5);
+  EXPECT_EQ(benchDb("forger").sync(own_db, "forger").samples, 5);
+  try {
+    benchDb("forger").sync(own_db, "victim");
+    FAIL() << "the forger synced as the victim";
+  } catch (const tvac::lab::LabDatabaseError& e) {
+    EXPECT_TRUE(e.refused());
+    EXPECT_NE(std::string(e.what()).find("may not write bench 'victim''s rows"), std::string::npos)
+        << e.what();
+  }
+  // The desk's role reads and writes nothing.
+  EXPECT_EQ(psql(labEnv()["TVAC_LAB_DATABASE"], labEnv().bench_db_password,
+                 "SELECT count(*) FROM tvac.samples")
+                .code,
+            0);
+  const auto desk =
+      psql(labEnv()["TVAC_LAB_DATABASE"], labEnv().bench_db_password,
+           "INSERT INTO tvac.run_states (run_uuid, position, state, reason) VALUES ('" + run +
+               "', 6, 'failed', 'x')");
+  EXPECT_NE(desk.output.find("permission denied"), std::string::npos) << desk.output;
+}
+
+TEST(LabTelemetry, ABenchMayPublishOnlyUnderItsOwnTopics) {
+  REQUIRE_LAB();
+  const auto& forger = benchIdentity("mqtt-forger");
+  benchIdentity("mqtt-victim");
+  const auto seen_file = temp("acl.mqtt");
+  fs::remove(seen_file);
+  const pid_t sub = spawn({"mosquitto_sub", "-h", "127.0.0.1", "-p", labEnv()["MQTT_PORT"], "-u",
+                           "desk", "-P", labEnv().mqtt_password, "-q", "1", "-v", "-t",
+                           "tvac/v1/mqtt-victim/#", "-t", "tvac/v1/mqtt-forger/#"},
+                          seen_file);
+  std::this_thread::sleep_for(std::chrono::milliseconds(300));
+  // Our own client, told it is the victim but logged in as the forger.
+  {
+    tvac::lab::TelemetryOptions o;
+    o.broker = forger.broker;
+    o.bench = "mqtt-victim";
+    o.password = forger.passwords.mqtt_password;
+    tvac::lab::Telemetry t(o);
+    ASSERT_FALSE(t.waitConnected(std::chrono::seconds(5)));
+    t.status(R"({"bench":"mqtt-victim","state":"running","forged":1})");
+  }
+  // An independent client (MQTT 5, which hears the broker's "not authorized"), and the forger
+  // on its own topic as the control.
+  const std::string pub = "mosquitto_pub -V mqttv5 -h 127.0.0.1 -p " + labEnv()["MQTT_PORT"] +
+                          " -u mqtt-forger -P " + forger.passwords.mqtt_password + " -q 1 ";
+  const auto refused = runCommand(pub + "-t tvac/v1/mqtt-victim/status -m forged-2");
+  EXPECT_NE(refused.output.find("Not authorized"), std::string::npos) << refused.output;
+  EXPECT_EQ(runCommand(pub + "-t tvac/v1/mqtt-forger/status -m own").code, 0);
+  std::this_thread::sleep_for(std::chrono::milliseconds(500));
+  stop(sub);
+  const auto seen = readFile(seen_file);
+  EXPECT_EQ(seen.find("mqtt-victim"), std::string::npos) << seen;
+  EXPECT_NE(seen.find("tvac/v1/mqtt-forger/status own"), std::string::npos) << seen;
 }
 
 TEST(LabDatabase, AWrongPasswordNamesHostAndUserAndNeverThePassword) {
@@ -413,7 +571,7 @@ TEST(LabDatabase, AWrongPasswordNamesHostAndUserAndNeverThePassword) {
     const std::string what = e.what();
     EXPECT_TRUE(e.refused());
     EXPECT_NE(what.find("host 127.0.0.1"), std::string::npos) << what;
-    EXPECT_NE(what.find("user tvac_bench"), std::string::npos) << what;
+    EXPECT_NE(what.find("user tvac_reader"), std::string::npos) << what;
     EXPECT_NE(what.find("password authentication failed"), std::string::npos) << what;
     EXPECT_EQ(what.find("not-the-Password-42"), std::string::npos) << what;
   }
@@ -422,9 +580,9 @@ TEST(LabDatabase, AWrongPasswordNamesHostAndUserAndNeverThePassword) {
 TEST(LabTelemetry, OverTlsTheBrokerIsCheckedAgainstTheCaFile) {
   REQUIRE_LAB();
   tvac::lab::TelemetryOptions o;
-  o.broker = labEnv()["TVAC_LAB_BROKER_TLS"];
+  o.broker = benchIdentity("tls-bench").broker_tls;
   o.bench = "tls-bench";
-  o.password = labEnv().mqtt_password;
+  o.password = benchIdentity("tls-bench").passwords.mqtt_password;
   o.ca_file = labEnv()["TVAC_LAB_CA_FILE"];
   {
     tvac::lab::Telemetry t(o);
@@ -434,7 +592,7 @@ TEST(LabTelemetry, OverTlsTheBrokerIsCheckedAgainstTheCaFile) {
   }
   // An independent client, over TLS too, reads what was left retained.
   const auto got = runCommand("mosquitto_sub -h 127.0.0.1 -p " + labEnv()["MQTTS_PORT"] +
-                              " --cafile '" + labEnv()["TVAC_LAB_CA_FILE"] + "' -u bench -P " +
+                              " --cafile '" + labEnv()["TVAC_LAB_CA_FILE"] + "' -u desk -P " +
                               labEnv().mqtt_password + " -t tvac/v1/tls-bench/status -C 1 -W 5");
   EXPECT_NE(got.output.find("\"state\":\"offline\""), std::string::npos) << got.output;
   // A broker whose certificate the CA file does not vouch for is never talked to.
@@ -455,15 +613,37 @@ TEST(LabRun, AWrongBrokerPasswordStopsTheRunBeforeAnyInstrumentAndLeaksNothing) 
   const auto r = runCommand("TVAC_LAB_MQTT_PASSWORD=" + secret + " " + TVAC_BENCH_EXE +
                             " run --simulate --no-report '" + campaign + "'");
   EXPECT_EQ(r.code, 3) << r.output;
-  EXPECT_NE(r.output.find("refused user 'bench'"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("refused user 'wrongpw'"), std::string::npos) << r.output;
   EXPECT_NE(r.output.find("127.0.0.1:" + labEnv()["MQTT_PORT"]), std::string::npos) << r.output;
   EXPECT_EQ(r.output.find(secret), std::string::npos) << r.output;
   EXPECT_EQ(r.output.find("simulators on"), std::string::npos) << "instruments were started";
+  EXPECT_FALSE(fs::exists(temp("wrongpw.db"))) << "a refused run left a record";
   for (const auto& f : fs::directory_iterator(testing::TempDir())) {
     if (f.path().filename().string().starts_with("wrongpw")) {
       EXPECT_EQ(readFile(f.path().string()).find(secret), std::string::npos) << f.path();
     }
   }
+}
+
+TEST(LabRun, ARoleOfAnotherBenchStopsTheRunBeforeAnythingAndLeavesNoTrace) {
+  REQUIRE_LAB();
+  const auto campaign = writeCampaign("role-thief");
+  const auto& victim = benchIdentity("victim");
+  const auto r = runCommand("TVAC_LAB_DATABASE_PASSWORD=" + victim.passwords.database_password +
+                            " " + TVAC_BENCH_EXE + " run --simulate --no-report --lab-database '" +
+                            victim.database + "' '" + campaign + "'");
+  EXPECT_EQ(r.code, 3) << r.output;
+  EXPECT_NE(r.output.find("may not write bench 'role-thief''s rows"), std::string::npos)
+      << r.output;
+  EXPECT_EQ(r.output.find("simulators on"), std::string::npos) << "instruments were started";
+  EXPECT_EQ(r.output.find(victim.passwords.database_password), std::string::npos) << r.output;
+  // No record, no lock beside it, and nothing retained on the broker for a bench that never ran.
+  for (const auto& f : fs::directory_iterator(testing::TempDir()))
+    EXPECT_FALSE(f.path().filename().string().starts_with("role-thief.db")) << f.path();
+  const auto retained =
+      runCommand("mosquitto_sub -h 127.0.0.1 -p " + labEnv()["MQTT_PORT"] + " -u desk -P " +
+                 labEnv().mqtt_password + " -t tvac/v1/role-thief/status -C 1 -W 2");
+  EXPECT_EQ(retained.output.find("state"), std::string::npos) << retained.output;
 }
 
 TEST(LabRun, ThreeBenchesAtOnceLandExactlyInOneDatabaseAndEveryEventReachesTheBroker) {
@@ -501,7 +681,29 @@ TEST(LabRun, ThreeBenchesAtOnceLandExactlyInOneDatabaseAndEveryEventReachesTheBr
       EXPECT_GT(seen.samples.at(run.uuid), 0);
     }
     ASSERT_FALSE(seen.statuses.empty());
+    // The campaign's life, once each: idle at the start, finished at the end, then offline.
+    EXPECT_EQ(seen.statuses.front(), "idle");
+    EXPECT_NE(seen.statuses.at(1), "idle") << "idle published twice at the start";
+    EXPECT_EQ(std::count(seen.statuses.begin(), seen.statuses.end(), "finished"), 1);
     EXPECT_EQ(seen.statuses.back(), "offline");  // a clean exit says so
+  }
+  // Every message each bench published is what the contract says (docs/telemetry), checked by
+  // an independent validator; the retained latest verdict and the campaign's verdict in the
+  // offline status included.
+  {
+    std::string files;
+    for (const auto& n : names) files += " '" + temp(n + ".mqtt") + "'";
+    const auto check =
+        runCommand("python3 " + std::string(TVAC_SOURCE_DIR) + "/scripts/check-telemetry.py " +
+                   TVAC_SOURCE_DIR + "/docs/telemetry" + files);
+    EXPECT_EQ(check.code, 0) << check.output;
+    for (const char* kind : {"event", "progress", "sample", "status", "verdict"})
+      EXPECT_NE(check.output.find(std::string(" ") + kind), std::string::npos) << check.output;
+    const auto text = readFile(temp("bench-b.mqtt"));
+    EXPECT_NE(text.find("tvac/v1/bench-b/verdict {"), std::string::npos);
+    EXPECT_NE(text.find(R"("state":"offline","campaign":")"), std::string::npos);
+    EXPECT_NE(text.find(R"("campaign_verdict":"passed","tests_passed":2})"), std::string::npos)
+        << text.substr(text.size() > 2000 ? text.size() - 2000 : 0);
   }
   // The watcher saw each bench's runs to their verdicts, and each going offline at the end.
   std::map<std::string, tvac::lab::BenchView> views;
@@ -595,7 +797,7 @@ TEST(LabRun, ABrokerKilledMidRunComesBackWithTheStatusAndTheEventsItMissed) {
   sub = subscribe(name, temp(name + ".mqtt"));
   // The status returns (retained) while the run goes on.
   const auto status =
-      runCommand("mosquitto_sub -h 127.0.0.1 -p " + labEnv()["MQTT_PORT"] + " -u bench -P " +
+      runCommand("mosquitto_sub -h 127.0.0.1 -p " + labEnv()["MQTT_PORT"] + " -u desk -P " +
                  labEnv().mqtt_password + " -t tvac/v1/" + name + "/status -C 1 -W 10");
   EXPECT_NE(status.output.find("\"state\":\"running\""), std::string::npos) << status.output;
   EXPECT_EQ(waitExit(bench), 0) << readFile(temp(name + ".log"));
@@ -673,8 +875,8 @@ TEST(LabRun, ABenchKilledAndResumedLeavesNoSampleMissingOrDoubled) {
   EXPECT_EQ(after->states, 2);  // running, then interrupted: appended, never changed
   // And once more by hand: nothing to copy.
   const auto again = runCommand(std::string(TVAC_BENCH_EXE) + " lab sync '" + db + "' '" +
-                                labEnv()["TVAC_LAB_DATABASE"] + "' --bench " + name +
-                                " --secrets '" + labEnv().dir + "/secrets.toml'");
+                                benchIdentity(name).database + "' --bench " + name +
+                                " --secrets '" + benchIdentity(name).secrets + "'");
   EXPECT_EQ(again.code, 0) << again.output;
   EXPECT_NE(again.output.find("copied 0 sample(s)"), std::string::npos) << again.output;
 }
