@@ -49,3 +49,14 @@ add_test(NAME bench_lab_smoke COMMAND bench_lab --benchmark_filter=BM_Sync/1000
          --benchmark_min_time=0.01)
 set_tests_properties(bench_lab_smoke PROPERTIES FIXTURES_REQUIRED lab_servers RESOURCE_LOCK lab
                      ENVIRONMENT TVAC_LAB_DIR=${CMAKE_BINARY_DIR}/lab-servers)
+
+# The lab at scale: N benches at 1 Hz and 50 Hz into one broker and one database for S s of real
+# time (docs/lab.md, "Scale"); the smoke run is 3 benches for 5 s.
+add_executable(bench_lab_scale lab_scale_bench.cpp)
+target_link_libraries(bench_lab_scale PRIVATE tvac_lab benchmark::benchmark tvac_options)
+target_compile_definitions(bench_lab_scale PRIVATE TVAC_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+                           TVAC_BENCH_EXE="$<TARGET_FILE:tvac-bench>")
+add_dependencies(bench_lab_scale tvac-bench)
+add_test(NAME bench_lab_scale_smoke COMMAND bench_lab_scale --benchmark_filter=BM_LabScale/2/1/5)
+set_tests_properties(bench_lab_scale_smoke PROPERTIES FIXTURES_REQUIRED lab_servers
+                     RESOURCE_LOCK lab ENVIRONMENT TVAC_LAB_DIR=${CMAKE_BINARY_DIR}/lab-servers)
