@@ -1,10 +1,15 @@
 #include "analysis/log_csv.h"
 
 #include <algorithm>
+#include <array>
 #include <cerrno>
 #include <charconv>
 #include <cmath>
+#include <condition_variable>
 #include <cstring>
+#include <exception>
+#include <mutex>
+#include <thread>
 
 #include "common/input_error.h"
 #include "common/text_file.h"
@@ -338,6 +343,84 @@ bool LogReader::readRow(LogRow& row, bool& repeat) {
   row.reference_c = fields_[col_ref_];
   if (col_p_ >= 0) row.pressure_kpa = fields_[col_p_];
   return true;
+}
+
+void forEachRow(LogReader& reader, const std::function<void(const LogRow&)>& take) {
+  if (std::thread::hardware_concurrency() < 2) {
+    LogRow row;
+    while (reader.next(row)) take(row);
+    return;
+  }
+  // A ring of batches: the parser fills batch `produced % kBatches` while `take` empties batch
+  // `consumed % kBatches`; the parser never gets more than kBatches ahead.
+  constexpr std::size_t kBatch = 2048, kBatches = 4;
+  struct Batch {
+    std::vector<LogRow> rows = std::vector<LogRow>(kBatch);
+    std::size_t n = 0;
+  };
+  std::array<Batch, kBatches> ring;
+  std::mutex mu;
+  std::condition_variable cv;
+  std::size_t produced = 0, consumed = 0;
+  bool done = false, stop = false;
+  std::exception_ptr error;
+  std::thread parser([&] {
+    for (;;) {
+      {
+        std::unique_lock lock(mu);
+        cv.wait(lock, [&] { return stop || produced - consumed < kBatches; });
+        if (stop) return;
+      }
+      Batch& b = ring[produced % kBatches];
+      b.n = 0;
+      std::exception_ptr failed;
+      try {
+        while (b.n < kBatch && reader.next(b.rows[b.n])) ++b.n;
+      } catch (...) {
+        failed = std::current_exception();  // the rows before it still go to `take`
+      }
+      const bool end = failed || b.n < kBatch;
+      {
+        std::lock_guard lock(mu);
+        ++produced;
+        error = failed;
+        done = end;
+      }
+      cv.notify_all();
+      if (end) return;
+    }
+  });
+  // However `take` ends, the parser is stopped and joined before the ring goes.
+  struct Join {
+    std::thread& t;
+    std::mutex& mu;
+    std::condition_variable& cv;
+    bool& stop;
+    ~Join() {
+      {
+        std::lock_guard lock(mu);
+        stop = true;
+      }
+      cv.notify_all();
+      t.join();
+    }
+  } join{parser, mu, cv, stop};
+  for (;;) {
+    const Batch* b = nullptr;
+    {
+      std::unique_lock lock(mu);
+      cv.wait(lock, [&] { return produced > consumed || done; });
+      if (produced == consumed) break;
+      b = &ring[consumed % kBatches];
+    }
+    for (std::size_t i = 0; i < b->n; ++i) take(b->rows[i]);
+    {
+      std::lock_guard lock(mu);
+      ++consumed;
+    }
+    cv.notify_all();
+  }
+  if (error) std::rethrow_exception(error);
 }
 
 }  // namespace tvac::analysis

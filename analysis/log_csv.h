@@ -120,4 +120,11 @@ class LogReader {
   std::map<std::string, int> meta_lines_;
 };
 
+/// Reads the rest of `reader`'s rows and hands each to `take`, in order. On a machine of two or
+/// more cores the parsing runs on a thread of its own, a few thousand rows ahead of `take` (a
+/// day's replay then costs about the filter's time, not the filter's and the parser's). An error
+/// of the reader (an InputError naming its line) is thrown once `take` has had every row before
+/// it, as a serial read would; an error of `take` stops the reading and is thrown.
+void forEachRow(LogReader& reader, const std::function<void(const LogRow&)>& take);
+
 }  // namespace tvac::analysis
