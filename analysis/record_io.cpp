@@ -59,22 +59,47 @@ void RunReplay::take(const record::Sample& s) {
 }
 
 void RunReplay::finish() {
-  if (est_ || !first_) return;
-  est_ = estimator::makeEstimator(settings_, model_, 1.0);
-  clock_.emplace(1.0);
-  step(*first_);
-  first_.reset();
+  if (!est_ && first_) {
+    est_ = estimator::makeEstimator(settings_, model_, 1.0);
+    clock_.emplace(1.0);
+    step(*first_);
+    first_.reset();
+  }
+  if (est_ && est_->lagS() > 0.0) {
+    est_->finishLagged();
+    visitDue();
+  }
+}
+
+void RunReplay::visitDue() {
+  for (const auto& due : est_->lagged()) {
+    // Oldest first, each sample once: the front of the waiting ones.
+    visit_(n_++, due.t4_c, waiting_.front());
+    waiting_.pop_front();
+  }
 }
 
 void RunReplay::step(const record::Sample& s) {
   const Eigen::Vector4d y(s.node_c[0], s.node_c[1], s.node_c[2], s.node_c[3]);
   const auto placed = clock_->place(s.payload_t_ms, s.t_s);
-  if (placed.missed < 0) est_->reset();
+  const bool lagged = est_->lagS() > 0.0;
+  if (placed.missed < 0) {
+    if (lagged) {  // a payload restart: the window's samples from what there is, then anew
+      est_->finishLagged();
+      visitDue();
+    }
+    est_->reset();
+  }
   last_dt_ = placed.dt_s;
+  if (lagged) waiting_.push_back(s);
   // NaN pressure before the gauge's first reading, as live.
   const double t4 = placed.dt_s > 0.0 ? est_->stepAfter(placed.dt_s, s.heater_w, y, s.pressure_kpa)
                                       : est_->step(s.heater_w, y, s.pressure_kpa);
   for (auto& f : est_->takeFlags()) flags_.emplace_back(s.t_s, std::move(f));
+  if (lagged) {
+    visitDue();
+    return;
+  }
   visit_(n_++, t4, s);
 }
 

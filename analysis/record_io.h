@@ -3,6 +3,7 @@
 /// record's typed reader (record/reader.h), never SQL.
 
 #include <array>
+#include <deque>
 #include <functional>
 #include <map>
 #include <memory>
@@ -34,7 +35,9 @@ struct RecordReplay {
 /// other work beside it): placed on the bench's time as live (estimator::FrameClock over the
 /// payload's stamps and the samples' bench times), so a replay gives the live estimate again.
 /// The estimator's nominal period is the stamps' first step, so the first sample is visited at
-/// the second; `visit(index, estimate, sample)` hears every sample once, in order.
+/// the second; `visit(index, estimate, sample)` hears every sample once, in order. A lagged
+/// estimator's (kalman-lag) estimate of a sample is visited with that sample once it comes due,
+/// lag_s later; finish() gives the rest theirs.
 class RunReplay {
  public:
   using Visit = std::function<void(std::size_t, double, const record::Sample&)>;
@@ -56,6 +59,9 @@ class RunReplay {
   std::unique_ptr<estimator::Estimator> est_;
   std::optional<estimator::FrameClock> clock_;
   std::optional<record::Sample> first_;
+  std::deque<record::Sample> waiting_;  // a lagged estimator's samples without an estimate yet
+  /// Visits the lagged estimates that came due (with their samples from waiting_).
+  void visitDue();
   std::size_t n_ = 0;
   double last_dt_ = 0.0;
   std::vector<std::pair<double, std::string>> flags_;

@@ -7,6 +7,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstring>
+#include <deque>
 #include <filesystem>
 #include <limits>
 #include <sstream>
@@ -114,7 +115,12 @@ class SeriesFile {
     std::fprintf(file_, "# tvac-series/1\n# log: %s\n# estimator: %s\n# gain_w_per_k_s: %s\n",
                  log_path.c_str(), settings.name.c_str(),
                  formatGain(settings.gain_w_per_k_s).c_str());
-    std::fprintf(file_, "t_s,segment,T4_ref_c,%s_c,T4_est_c,sd_c\n", raw_node.c_str());
+    // A lagged estimator's rows are the times its estimates are for; lag_s says how much later
+    // each was given (its lag, or less for the last ones, given at the log's end).
+    lagged_ = settings.name == estimator::kLaggedFilter;
+    if (lagged_) std::fprintf(file_, "# lag_s: %g\n", settings.kalman.lag_s);
+    std::fprintf(file_, "t_s,segment,T4_ref_c,%s_c,T4_est_c,sd_c%s\n", raw_node.c_str(),
+                 lagged_ ? ",lag_s" : "");
   }
   ~SeriesFile() {
     if (file_) std::fclose(file_);
@@ -122,8 +128,15 @@ class SeriesFile {
   SeriesFile(const SeriesFile&) = delete;
   SeriesFile& operator=(const SeriesFile&) = delete;
   bool open() const { return file_ != nullptr; }
-  void row(double t_s, int segment, double ref, double raw, double t4, double sd) {
-    if (file_) std::fprintf(file_, "%.3f,%d,%.4f,%.4f,%.4f,%.4f\n", t_s, segment, ref, raw, t4, sd);
+  void row(double t_s, int segment, double ref, double raw, double t4, double sd,
+           double lag_s = 0.0) {
+    if (!file_) return;
+    if (lagged_) {
+      std::fprintf(file_, "%.3f,%d,%.4f,%.4f,%.4f,%.4f,%.3f\n", t_s, segment, ref, raw, t4, sd,
+                   lag_s);
+    } else {
+      std::fprintf(file_, "%.3f,%d,%.4f,%.4f,%.4f,%.4f\n", t_s, segment, ref, raw, t4, sd);
+    }
   }
   void close() {
     if (!file_) return;
@@ -136,6 +149,7 @@ class SeriesFile {
  private:
   std::string path_;
   std::FILE* file_ = nullptr;
+  bool lagged_ = false;
 };
 
 /// What the steps between rows say: their lengths' range, and the rows missing in gaps. A gap is
@@ -259,18 +273,33 @@ ReplayResult replayLog(const std::string& log_path, const estimator::ThermalMode
   std::vector<ToScore> kept;
 
   estimator::TestMetricsAccumulator raw_acc(options.settle_s), est_acc(options.settle_s);
-  auto score = [&](double t_s, int segment, double ref, double raw_c, double t4, double sd) {
+  auto score = [&](double t_s, int segment, double ref, double raw_c, double t4, double sd,
+                   double lag_s = 0.0) {
     // A row with no reference (or an estimate not yet there) scores nothing.
     if (!std::isfinite(ref)) return;
     if (std::isfinite(raw_c)) raw_acc.add(t_s, segment, ref, raw_c);
     if (std::isfinite(t4)) est_acc.add(t_s, segment, ref, t4);
-    series.row(t_s, segment, ref, raw_c, t4, sd);
+    series.row(t_s, segment, ref, raw_c, t4, sd, lag_s);
   };
   const bool takes_missing = smooth || (est && est->takesMissingReadings());
   SampleFeed feed(n, takes_missing);
   std::vector<bool> measured(static_cast<std::size_t>(n), false);
   StepWatch steps;
   double t_prev = first.t_s;
+  // A lagged estimator's rows wait for their estimates (each comes lag_s later, oldest first).
+  const bool lagged = est && est->lagS() > 0.0;
+  struct Waiting {
+    double t_s, reference_c, raw_c;
+    int segment;
+  };
+  std::deque<Waiting> waiting;
+  auto scoreDue = [&](double now_s) {
+    for (const auto& due : est->lagged()) {
+      const Waiting& w = waiting.front();
+      score(w.t_s, w.segment, w.reference_c, w.raw_c, due.t4_c, due.sd_c, now_s - w.t_s);
+      waiting.pop_front();
+    }
+  };
   auto process = [&](const LogRow& r) {
     double dt = period;
     if (result.samples > 0) {
@@ -289,8 +318,13 @@ ReplayResult replayLog(const std::string& log_path, const estimator::ThermalMode
       kept.push_back({r.t_s, r.reference_c, r.segment});
       return;
     }
+    if (lagged) waiting.push_back({r.t_s, r.reference_c, r.node_c[raw], r.segment});
     const double t4 = est->stepAfter(dt, feed.heater(), feed.nodes(), r.pressure_kpa);
-    score(r.t_s, r.segment, r.reference_c, r.node_c[raw], t4, est->sd());
+    if (lagged) {
+      scoreDue(r.t_s);
+    } else {
+      score(r.t_s, r.segment, r.reference_c, r.node_c[raw], t4, est->sd());
+    }
     for (auto& f : est->takeFlags()) result.events.emplace_back(r.t_s, std::move(f));
   };
   // The smoother keeps every row: room for the rest of the file at the first rows' length, so
@@ -310,7 +344,12 @@ ReplayResult replayLog(const std::string& log_path, const estimator::ThermalMode
   }
   process(first);
   if (have_second) process(row);
-  while (reader.next(row)) process(row);
+  forEachRow(reader, process);  // the parsing a batch ahead, on the other core
+  if (lagged) {
+    // The log's last lag_s seconds: each from the samples there are (as a bench at a test's end).
+    est->finishLagged();
+    scoreDue(t_prev);
+  }
   steps.finish(result);
   result.repeated_rows = reader.repeatedRows();
   checkLog(reader, result, measured, model);

@@ -121,14 +121,36 @@ Series runEstimator(const std::string& name, const estimator::EstimatorSettings&
   }
   const auto est = estimator::makeEstimator(settings, *m, period_s);
   SampleFeed feed(m->size(), est->takesMissingReadings());
-  for (const auto& s : samples) {
+  // A lagged estimator's estimates land on the samples they are for, as they come due.
+  const bool lagged = est->lagS() > 0.0;
+  if (lagged) {
+    out.estimate.assign(samples.size(), kNaN);
+    out.sd.assign(samples.size(), kNaN);
+  }
+  auto place = [&](std::size_t taken) {
+    for (const auto& d : est->lagged()) {
+      out.estimate[taken - d.back] = d.t4_c;
+      out.sd[taken - d.back] = d.sd_c;
+    }
+  };
+  for (std::size_t k = 0; k < samples.size(); ++k) {
+    const auto& s = samples[k];
     feed.take(s.node_c.data(), s.heater_w);
-    out.estimate.push_back(est->step(feed.heater(), feed.nodes(), s.pressure_kpa));
-    if (const double sd = est->sd(); std::isfinite(sd) || !out.sd.empty()) {
-      out.sd.resize(out.estimate.size(), kNaN);
-      out.sd.back() = sd;
+    const double e = est->step(feed.heater(), feed.nodes(), s.pressure_kpa);
+    if (lagged) {
+      place(k);
+    } else {
+      out.estimate.push_back(e);
+      if (const double sd = est->sd(); std::isfinite(sd) || !out.sd.empty()) {
+        out.sd.resize(out.estimate.size(), kNaN);
+        out.sd.back() = sd;
+      }
     }
     for (auto& f : est->takeFlags()) out.events.emplace_back(s.t_s, std::move(f));
+  }
+  if (lagged && !samples.empty()) {
+    est->finishLagged();  // the flight's last lag_s: from the samples there are
+    place(samples.size() - 1);
   }
   return out;
 }
@@ -537,6 +559,9 @@ const std::vector<SuiteEstimator>& suiteEstimators() {
       {"oracle", estimator::kKalmanFilter, SuiteModel::kTruth,
        "the Kalman filter given each payload's own parameters and air law: what the bounds ask "
        "of a perfect model"},
+      {"oracle-lag", estimator::kLaggedFilter, SuiteModel::kTruth,
+       "the fixed-lag smoother (lag_s, default 60 s) given each payload's own parameters and air "
+       "law"},
       {"calibrated", estimator::kKalmanFilter, SuiteModel::kCalibrated,
        "the Kalman filter on the model identify fits to each payload's Test I and III, from "
        "--model as the prior"},

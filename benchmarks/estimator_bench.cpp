@@ -69,6 +69,32 @@ void BM_KalmanStep(benchmark::State& state) {
 }
 BENCHMARK(BM_KalmanStep)->Arg(0)->Arg(1)->Arg(2)->Arg(3)->Unit(benchmark::kMicrosecond);
 
+// The fixed-lag smoother's step (kalman-lag, the default filter): the filter's step, the gain of
+// the step into the new sample, and a backward pass over the window (lag / period samples).
+// Args: the frame period in ms and the lag in s.
+void BM_KalmanLagStep(benchmark::State& state) {
+  const auto m = ThermalModel::paperTable3();
+  tvac::estimator::EstimatorSettings s;
+  s.name = "kalman-lag";
+  const double period_s = static_cast<double>(state.range(0)) / 1000.0;
+  s.kalman.lag_s = static_cast<double>(state.range(1));
+  const auto est = tvac::estimator::makeEstimator(s, m, period_s);
+  const auto y = measurements(4096);
+  std::size_t k = 0;
+  for (auto _ : state) {
+    const double p = 20.0 + 80.0 * (0.5 + 0.5 * std::cos(static_cast<double>(k & 4095) * 1e-3));
+    benchmark::DoNotOptimize(est->step(0.5, y[k++ & 4095], p));
+  }
+  state.SetItemsProcessed(state.iterations());
+  state.counters["window"] = s.kalman.lag_s / period_s;
+}
+BENCHMARK(BM_KalmanLagStep)
+    ->Args({4000, 30})
+    ->Args({4000, 60})
+    ->Args({1000, 60})
+    ->Args({100, 60})
+    ->Unit(benchmark::kMicrosecond);
+
 // The same step when every step is a new step length (a log stamped to the microsecond with
 // jitter): each builds its discrete model (one Van Loan exponential), the cost of a cache miss.
 void BM_KalmanStepRebuild(benchmark::State& state) {

@@ -39,7 +39,9 @@ namespace {
 using namespace tvac;
 using Clock = std::chrono::steady_clock;
 
-// CPU seconds (user + system) of the processes whose command name is `name`.
+// CPU seconds (user + system) of the processes whose command name is `name`, with what their
+// reaped children used (a database backend that ended between two readings is in its
+// postmaster's children's time).
 double cpuSeconds(const std::string& name) {
   double ticks = 0;
   for (const auto& e : std::filesystem::directory_iterator("/proc")) {
@@ -53,12 +55,10 @@ double cpuSeconds(const std::string& name) {
     if (stat.substr(open + 1, close - open - 1) != name) continue;
     std::istringstream rest(stat.substr(close + 2));
     std::string field;
-    double utime = 0, stime = 0;
-    for (int i = 3; i <= 15 && rest >> field; ++i) {
-      if (i == 14) utime = std::stod(field);
-      if (i == 15) stime = std::stod(field);
+    // Fields 14-17 of proc(5): utime, stime, cutime, cstime.
+    for (int i = 3; i <= 17 && rest >> field; ++i) {
+      if (i >= 14) ticks += std::stod(field);
     }
-    ticks += utime + stime;
   }
   return ticks / static_cast<double>(sysconf(_SC_CLK_TCK));
 }

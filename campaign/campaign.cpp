@@ -214,6 +214,14 @@ void checkEstimator(const toml::Table* t, const estimator::EstimatorSettings& e,
     throw InputError(file, 0, "estimator." + std::string(key), message);
   };
   if (const auto why = estimator::liveEstimatorProblem(e.name)) fail("name", *why);
+  if (e.name == estimator::kLaggedFilter && e.kalman.lag_s > 0.0) {
+    // The bench records one estimate per sample at that sample's time; a lagged one would land
+    // on the sample lag_s later (issue #24 item 3 gives it a column of its own).
+    fail("name",
+         "'kalman-lag' gives each estimate lag_s after its sample, and the live bench does not "
+         "record lagged estimates yet: run it over the record or a log (tvac-bench replay FILE "
+         "--lag 60) or in the suite (docs/estimator.md, section 9)");
+  }
   const auto& kind = estimator::estimatorKind(e.name, true);
   if (const auto p = kind.problem(e, c.model.model, c.payload_period_s)) fail(p->key, p->message);
 }

@@ -55,6 +55,11 @@ struct KalmanSettings {
   /// (a garbled frame is one sample; a sensor that stays off is telling the filter something).
   /// 0: no gate.
   double gate_sd = 6.0;
+  /// The fixed-lag smoother ("kalman-lag"): how far behind its estimates run, s. Each sample's
+  /// estimate is given once every sample up to this much later has been taken (a smoother over
+  /// the window then), so it is for the frame's time minus about this much. Only kalman-lag
+  /// reads it.
+  double lag_s = 60.0;
 };
 
 /// Settings that select and tune an estimator; the defaults are the ones simulation favoured
@@ -99,6 +104,23 @@ class Estimator {
   /// Whether step() takes NaN node readings as "not measured" (a frame that never came): the
   /// Kalman filter predicts through them. Others are given the last measurement again.
   virtual bool takesMissingReadings() const { return false; }
+
+  /// A lagged estimator (the fixed-lag smoother): its estimate of a sample comes later than the
+  /// sample, once the samples up to lagS() after it are in. After each step, lagged() lists the
+  /// estimates that became due with it, oldest first, each `back` samples before the one just
+  /// taken (every sample gets exactly one, in order); step()'s own return value is the newest of
+  /// them (NaN when none came due). finishLagged() makes every sample still waiting due (the end
+  /// of a record: each from the samples there are). Other estimators: lagS() 0, nothing listed.
+  struct Lagged {
+    std::size_t back = 0;  ///< samples before the latest
+    double t4_c = 0.0, sd_c = 0.0;
+  };
+  virtual double lagS() const { return 0.0; }
+  virtual const std::vector<Lagged>& lagged() const {
+    static const std::vector<Lagged> kNone;
+    return kNone;
+  }
+  virtual void finishLagged() {}
 };
 
 /// Builds the named live estimator for `model` at a sample period (estimator/registry.cpp).

@@ -83,6 +83,10 @@ class KalmanT4Estimator::Impl {
   virtual Eigen::VectorXd inputTerm(const Discrete& d, double heater_w) const = 0;
   virtual std::vector<double> smooth(const FilterInputs& in, std::vector<double>* sd_c,
                                      std::vector<SampleFlag>* flags) = 0;
+  /// The fixed-lag smoother's window (lag_s > 0; 0: none), its due estimates after each step.
+  virtual void setLag(double lag_s) = 0;
+  virtual const std::vector<Estimator::Lagged>& lagged() const = 0;
+  virtual void finishLagged() = 0;
   std::vector<std::string> takeFlags() {
     std::vector<std::string> out;
     out.swap(flags_);
@@ -199,6 +203,9 @@ class Filter final : public KalmanT4Estimator::Impl {
     bias_high_s_.assign(settings_.bias_nodes.size(), 0.0);
     bias_flagged_.assign(settings_.bias_nodes.size(), false);
     flags_.clear();
+    lag_count_ = lag_first_ = 0;
+    lag_now_ = 0.0;
+    due_.clear();
   }
 
   void initialise(const Eigen::VectorXd& y) override {
@@ -237,6 +244,14 @@ class Filter final : public KalmanT4Estimator::Impl {
 
   double stepAfter(double dt_s, double heater_w, const Eigen::Ref<const Eigen::VectorXd>& y,
                    double pressure_kpa) override {
+    const bool first = !started_;
+    stepFilter(dt_s, heater_w, y, pressure_kpa);
+    if (lag_s_ > 0.0) lagAdvance(first ? 0.0 : dt_s, heater_w, pressure_kpa);
+    return x_[n_];
+  }
+
+  void stepFilter(double dt_s, double heater_w, const Eigen::Ref<const Eigen::VectorXd>& y,
+                  double pressure_kpa) {
     if (!started_) {
       initialise(y);
       for (int i = 0; i < n_; ++i) last_y_[i] = y[i];
@@ -249,7 +264,6 @@ class Filter final : public KalmanT4Estimator::Impl {
     }
     last_heater_ = heater_w;
     if (std::isfinite(pressure_kpa)) last_pressure_ = pressure_kpa;
-    return x_[n_];
   }
 
   void predictOver(double dt_s, double heater_w, double pressure_kpa) override {
@@ -316,7 +330,49 @@ class Filter final : public KalmanT4Estimator::Impl {
   std::vector<double> smooth(const FilterInputs& in, std::vector<double>* sd_c,
                              std::vector<SampleFlag>* flags) override;
 
+  void setLag(double lag_s) override {
+    lag_s_ = lag_s;
+    lag_count_ = lag_first_ = 0;
+    due_.clear();
+  }
+  const std::vector<Estimator::Lagged>& lagged() const override { return due_; }
+  void finishLagged() override { lagEmit(lag_count_); }
+
  private:
+  /// The backward (Rauch-Tung-Striebel) gain of the step k -> k+1 as the forward pass took it:
+  /// from the filtered x_f[k], P_f[k], the heater reported at k, the pressure and length of the
+  /// step into k+1, the manoeuvre's probability after it and the nodes it let go, the predicted
+  /// x_p[k+1], P_p[k+1] and C = P_f[k] F^T P_p[k+1]^-1. The smoother and the fixed-lag window
+  /// both take it.
+  void backwardGain(const Vec& xf, const Mat& pf, double heater, double p_next, double dt_next,
+                    double manoeuvre_next, std::uint32_t released_next,
+                    const double* released_var_next, Mat& c, Vec& xp, Mat& pp);
+  /// One backward step: x_s[k] = x_f[k] + C (x_s[k+1] - x_p[k+1]),
+  /// P_s[k] = P_f[k] + C (P_s[k+1] - P_p[k+1]) C^T, in place of x_s, P_s.
+  static void backwardStep(const Vec& xf, const Mat& pf, const Mat& c, const Vec& xp, const Mat& pp,
+                           Vec& xs, Mat& ps, Mat& scratch);
+  /// The window after a step (dt_s 0 for the first sample): the gain of the step into this
+  /// sample, this sample's filtered state, and the samples that came due.
+  void lagAdvance(double dt_s, double heater_w, double pressure_kpa);
+  /// The first `due` samples of the window smoothed on everything in it, listed, and dropped.
+  void lagEmit(std::size_t due);
+
+  /// The fixed-lag window: each sample whose estimate is not given yet, oldest first, in a ring
+  /// that grows to the window's length (no allocation per step once it has).
+  struct LagStep {
+    Vec xf;
+    Mat pf, c, pp;  // the gain of the step into the next sample, once it is there
+    Vec xp;
+    double t = 0.0, heater = 0.0, pressure = kNaN;  // pressure: the last known at this sample
+  };
+  LagStep& lagAt(std::size_t i) { return lag_ring_[(lag_first_ + i) % lag_ring_.size()]; }
+  double lag_s_ = 0.0, lag_now_ = 0.0;
+  std::vector<LagStep> lag_ring_;
+  std::size_t lag_first_ = 0, lag_count_ = 0;
+  std::vector<Estimator::Lagged> due_;
+  Vec lag_xs_;
+  Mat lag_ps_, lag_scratch_, lag_f_, lag_q_;
+
   /// The discrete models of one payload model and noise settings, shared by every filter of
   /// them in the process (the suite's and tune's scenarios, the smoother's checkpoints, a live
   /// filter and its replay). A miss is built under the lock; past kMaxModels keys the map is
@@ -892,7 +948,7 @@ std::vector<double> Filter<M, N, MaxM, MaxN>::smooth(const FilterInputs& in,
   std::vector<std::uint32_t> released(block + 1, 0);
   std::vector<double> released_var((block + 1) * static_cast<std::size_t>(n_), 0.0);
   Vec xs, xp;
-  Mat ps, pp, c, fk, q;
+  Mat ps, pp, c, fk;
   const int t4 = n_;
   for (std::size_t b = checkpoints.size(); b-- > 0;) {
     const std::size_t first = b * block, last = std::min(count, first + block);  // [first, last)
@@ -925,45 +981,120 @@ std::vector<double> Filter<M, N, MaxM, MaxN>::smooth(const FilterInputs& in,
       // The step k -> k+1, as the forward pass took it.
       const std::size_t i = k - first;
       const double p_next = std::isfinite(in.pressure(k + 1)) ? in.pressure(k + 1) : pressure[i];
-      const Model& d = f.modelAt(p_next, dt[i + 1]);
-      fk = d.phi;
-      if (eta_ >= 0) fk.col(eta_) += d.gamma * heater[i];
-      xp.noalias() = fk * xf[i];
-      if (eta_ < 0) xp += d.gamma * heater[i];
-      // With the IMM, the step's process noise is the mixture of the modes' by their
-      // probabilities after that step (an approximation of IMM smoothing that keeps the
-      // smoother a plain RTS pass).
-      q = modes_ == 2 ? Mat((1.0 - manoeuvre[i + 1]) * d.q[0] + manoeuvre[i + 1] * d.q[1]) : d.q[0];
-      // Coefficient-based products (lazyProduct): at 8 x 8 the blocked path costs more.
-      c.noalias() = fk.lazyProduct(pf[i]);
-      pp.noalias() = c.lazyProduct(fk.transpose());
-      pp += q;
-      // A node the forward pass let go at k+1 (its sensor jumped) is let go here too: no
-      // covariance with what came before, its variance the jump's; what the node says after the
-      // jump does not flow back, what the other states say does.
-      for (int j = 0; j < std::min(n_, 32); ++j) {
-        if (!(released[i + 1] & (1u << j))) continue;
-        c.row(j).setZero();
-        pp.row(j).setZero();
-        pp.col(j).setZero();
-        pp(j, j) =
-            released_var[(i + 1) * static_cast<std::size_t>(n_) + static_cast<std::size_t>(j)];
-      }
-      // C^T = P_p^-1 (F P_f): P_p = L L^T by hand, then each column by forward and back
-      // substitution (the library's solver takes its blocked path for a matrix right side).
-      choleskySolve(pp, c);
-      c.transposeInPlace();  // P_f F^T P_p^-1
-      xs = xf[i] + c * (xs - xp);
-      ps -= pp;
-      fk.noalias() = c.lazyProduct(ps);  // fk is free now: C (P_s - P_p)
-      ps = pf[i];
-      ps.noalias() += fk.lazyProduct(c.transpose());
+      f.backwardGain(xf[i], pf[i], heater[i], p_next, dt[i + 1], manoeuvre[i + 1], released[i + 1],
+                     released_var.data() + (i + 1) * static_cast<std::size_t>(n_), c, xp, pp);
+      backwardStep(xf[i], pf[i], c, xp, pp, xs, ps, fk);
       out[k] = xs[t4];
       if (sd_c) (*sd_c)[k] = std::sqrt(std::max(ps(t4, t4), 0.0));
     }
   }
   reset();
   return out;
+}
+
+template <int M, int N, int MaxM, int MaxN>
+void Filter<M, N, MaxM, MaxN>::backwardGain(const Vec& xf, const Mat& pf, double heater,
+                                            double p_next, double dt_next, double manoeuvre_next,
+                                            std::uint32_t released_next,
+                                            const double* released_var_next, Mat& c, Vec& xp,
+                                            Mat& pp) {
+  const Model& d = modelAt(p_next, dt_next);
+  Mat& fk = lag_f_;
+  fk = d.phi;
+  if (eta_ >= 0) fk.col(eta_) += d.gamma * heater;
+  xp.noalias() = fk * xf;
+  if (eta_ < 0) xp += d.gamma * heater;
+  // With the IMM, the step's process noise is the mixture of the modes' by their probabilities
+  // after that step (an approximation of IMM smoothing that keeps the smoother a plain RTS pass).
+  if (modes_ == 2) {
+    lag_q_ = (1.0 - manoeuvre_next) * d.q[0] + manoeuvre_next * d.q[1];
+  } else {
+    lag_q_ = d.q[0];
+  }
+  // Coefficient-based products (lazyProduct): at 8 x 8 the blocked path costs more.
+  c.noalias() = fk.lazyProduct(pf);
+  pp.noalias() = c.lazyProduct(fk.transpose());
+  pp += lag_q_;
+  // A node the forward pass let go at k+1 (its sensor jumped) is let go here too: no covariance
+  // with what came before, its variance the jump's; what the node says after the jump does not
+  // flow back, what the other states say does.
+  for (int j = 0; j < std::min(n_, 32); ++j) {
+    if (!(released_next & (1u << j))) continue;
+    c.row(j).setZero();
+    pp.row(j).setZero();
+    pp.col(j).setZero();
+    pp(j, j) = released_var_next[j];
+  }
+  // C^T = P_p^-1 (F P_f): P_p = L L^T by hand, then each column by forward and back substitution
+  // (the library's solver takes its blocked path for a matrix right side).
+  choleskySolve(pp, c);
+  c.transposeInPlace();  // P_f F^T P_p^-1
+}
+
+template <int M, int N, int MaxM, int MaxN>
+void Filter<M, N, MaxM, MaxN>::backwardStep(const Vec& xf, const Mat& pf, const Mat& c,
+                                            const Vec& xp, const Mat& pp, Vec& xs, Mat& ps,
+                                            Mat& scratch) {
+  xs = xf + c * (xs - xp);
+  ps -= pp;
+  scratch.noalias() = c.lazyProduct(ps);  // C (P_s - P_p)
+  ps = pf;
+  ps.noalias() += scratch.lazyProduct(c.transpose());
+}
+
+template <int M, int N, int MaxM, int MaxN>
+void Filter<M, N, MaxM, MaxN>::lagAdvance(double dt_s, double heater_w, double pressure_kpa) {
+  due_.clear();
+  double last_known = pressure_kpa;
+  if (lag_count_ > 0) {
+    // The gain of the step from the window's newest sample into this one.
+    LagStep& prev = lagAt(lag_count_ - 1);
+    const double p_next = std::isfinite(pressure_kpa) ? pressure_kpa : prev.pressure;
+    backwardGain(prev.xf, prev.pf, prev.heater, p_next, dt_s, modes_ == 2 ? mu_[1] : 0.0,
+                 released_mask_, released_var_.data(), prev.c, prev.xp, prev.pp);
+    lag_now_ += dt_s;
+    if (!std::isfinite(last_known)) last_known = prev.pressure;
+  } else {
+    lag_now_ = 0.0;
+  }
+  if (lag_count_ == lag_ring_.size()) {
+    // Grow the ring (doubling), its samples in order from the start.
+    std::vector<LagStep> grown(std::max<std::size_t>(16, 2 * lag_ring_.size()));
+    for (std::size_t i = 0; i < lag_count_; ++i) grown[i] = std::move(lagAt(i));
+    lag_ring_ = std::move(grown);
+    lag_first_ = 0;
+  }
+  LagStep& s = lagAt(lag_count_++);
+  s.xf = x_;
+  s.pf = p_;
+  s.t = lag_now_;
+  s.heater = heater_w;
+  s.pressure = last_known;
+  std::size_t due = 0;
+  while (due < lag_count_ && lagAt(due).t <= lag_now_ - lag_s_ + 1e-9) ++due;
+  lagEmit(due);
+}
+
+template <int M, int N, int MaxM, int MaxN>
+void Filter<M, N, MaxM, MaxN>::lagEmit(std::size_t due) {
+  due_.clear();
+  if (due == 0 || lag_count_ == 0) return;
+  const int t4 = n_;
+  // Backward from the newest sample (its filtered state is its smoothed one given the window)
+  // to the oldest due one, each due estimate taken on the way.
+  due_.resize(due);
+  lag_xs_ = lagAt(lag_count_ - 1).xf;
+  lag_ps_ = lagAt(lag_count_ - 1).pf;
+  for (std::size_t i = lag_count_; i-- > 0;) {
+    if (i + 1 < lag_count_) {
+      const LagStep& s = lagAt(i);
+      backwardStep(s.xf, s.pf, s.c, s.xp, s.pp, lag_xs_, lag_ps_, lag_scratch_);
+    }
+    if (i < due)
+      due_[i] = {lag_count_ - 1 - i, lag_xs_[t4], std::sqrt(std::max(lag_ps_(t4, t4), 0.0))};
+  }
+  lag_first_ = (lag_first_ + due) % lag_ring_.size();
+  lag_count_ -= due;
 }
 
 std::unique_ptr<KalmanT4Estimator::Impl> makeImpl(const ThermalModel& model,
@@ -984,22 +1115,25 @@ std::unique_ptr<KalmanT4Estimator::Impl> makeImpl(const ThermalModel& model,
 }  // namespace
 
 KalmanT4Estimator::KalmanT4Estimator(const ThermalModel& model, const KalmanSettings& settings,
-                                     double period_s, std::string name)
-    : name_(std::move(name)) {
+                                     double period_s, std::string name, double lag_s)
+    : name_(std::move(name)), lag_s_(lag_s) {
+  if (!(lag_s >= 0.0)) throw std::invalid_argument("Kalman filter: a lag must not be negative");
   if (!(period_s > 0.0)) throw std::invalid_argument("the Kalman filter needs a period > 0");
   // The settings table's ranges and the model's nodes: the one check (estimator/settings.h).
   if (const auto problem = kalmanSettingsProblem(settings, model.size())) {
     throw std::invalid_argument("Kalman filter: " + problem->key + " " + problem->message);
   }
   impl_ = makeImpl(model, settings, period_s);
+  impl_->setLag(lag_s_);
 }
 
 KalmanT4Estimator::~KalmanT4Estimator() = default;
 KalmanT4Estimator::KalmanT4Estimator(const KalmanT4Estimator& other)
-    : Estimator(other), name_(other.name_), impl_(other.impl_->clone()) {}
+    : Estimator(other), name_(other.name_), lag_s_(other.lag_s_), impl_(other.impl_->clone()) {}
 KalmanT4Estimator& KalmanT4Estimator::operator=(const KalmanT4Estimator& other) {
   if (this != &other) {
     name_ = other.name_;
+    lag_s_ = other.lag_s_;
     impl_ = other.impl_->clone();
   }
   return *this;
@@ -1007,16 +1141,25 @@ KalmanT4Estimator& KalmanT4Estimator::operator=(const KalmanT4Estimator& other) 
 
 double KalmanT4Estimator::step(double heater_w, const Eigen::Ref<const Eigen::VectorXd>& node_c,
                                double pressure_kpa) {
-  return impl_->stepAfter(impl_->period(), heater_w, node_c, pressure_kpa);
+  return stepAfter(impl_->period(), heater_w, node_c, pressure_kpa);
 }
 double KalmanT4Estimator::stepAfter(double dt_s, double heater_w,
                                     const Eigen::Ref<const Eigen::VectorXd>& node_c,
                                     double pressure_kpa) {
-  return impl_->stepAfter(dt_s, heater_w, node_c, pressure_kpa);
+  const double t4 = impl_->stepAfter(dt_s, heater_w, node_c, pressure_kpa);
+  if (lag_s_ <= 0.0) return t4;
+  const auto& due = impl_->lagged();
+  return due.empty() ? kNaN : due.back().t4_c;
 }
 double KalmanT4Estimator::sd() const {
+  if (lag_s_ > 0.0) {
+    const auto& due = impl_->lagged();
+    return due.empty() ? kNaN : due.back().sd_c;
+  }
   return impl_->started() ? std::sqrt(std::max(impl_->t4Variance(), 0.0)) : kNaN;
 }
+const std::vector<Estimator::Lagged>& KalmanT4Estimator::lagged() const { return impl_->lagged(); }
+void KalmanT4Estimator::finishLagged() { impl_->finishLagged(); }
 void KalmanT4Estimator::reset() { impl_->reset(); }
 std::vector<std::string> KalmanT4Estimator::takeFlags() { return impl_->takeFlags(); }
 Eigen::VectorXd KalmanT4Estimator::state() const { return impl_->state(); }

@@ -79,9 +79,12 @@ class FilterInputs {
 
 class KalmanT4Estimator final : public Estimator {
  public:
-  /// `name` is the registry row's (estimator/registry.h); `period_s` the step of step().
+  /// `name` is the registry row's (estimator/registry.h); `period_s` the step of step(). With
+  /// `lag_s` > 0 it is the fixed-lag smoother: the same filter, and a window of the samples of
+  /// the last lag_s seconds over which each sample is smoothed once its window is full
+  /// (Estimator::lagged(); step() returns the newest estimate that came due, NaN before).
   KalmanT4Estimator(const ThermalModel& model, const KalmanSettings& settings, double period_s,
-                    std::string name);
+                    std::string name, double lag_s = 0.0);
   ~KalmanT4Estimator() override;
   KalmanT4Estimator(const KalmanT4Estimator& other);
   KalmanT4Estimator& operator=(const KalmanT4Estimator& other);
@@ -100,6 +103,9 @@ class KalmanT4Estimator final : public Estimator {
   /// when it ends.
   std::vector<std::string> takeFlags() override;
   bool takesMissingReadings() const override { return true; }
+  double lagS() const override { return lag_s_; }
+  const std::vector<Lagged>& lagged() const override;
+  void finishLagged() override;
 
   /// The estimate (the modes' mixture) and its covariance; the last update's innovation and its
   /// covariance (of the most probable mode; for consistency checks).
@@ -150,6 +156,7 @@ class KalmanT4Estimator final : public Estimator {
                                       double period_s, const FilterInputs& samples,
                                       std::vector<double>* sd_c, std::vector<SampleFlag>* flags);
   std::string name_;
+  double lag_s_ = 0.0;
   std::unique_ptr<Impl> impl_;
 };
 

@@ -62,6 +62,18 @@ const std::vector<EstimatorKind>& estimatorKinds() {
          return std::make_unique<KalmanT4Estimator>(m, s.kalman, p, std::string(k.name));
        },
        kalmanProblem},
+      {kLaggedFilter,
+       "the Kalman filter's fixed-lag smoother: each estimate from the samples up to lag_s "
+       "(default 60 s) after it, given that much later (docs/estimator.md, section 9)",
+       // Not replayed into every report: its backward pass over the window costs lag / period
+       // times a filter step's, hours for a day at 10 Hz (section 9).
+       SettingsKind::kKalman, true, false, ReportMode::kNone,
+       [](const EstimatorKind& k, const EstimatorSettings& s, const ThermalModel& m,
+          double p) -> std::unique_ptr<Estimator> {
+         return std::make_unique<KalmanT4Estimator>(m, s.kalman, p, std::string(k.name),
+                                                    s.kalman.lag_s);
+       },
+       kalmanProblem},
       {kSmoother,
        "the Kalman filter's fixed-interval (Rauch-Tung-Striebel) smoother: each estimate from the "
        "whole record",

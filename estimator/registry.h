@@ -59,6 +59,7 @@ std::string estimatorList(bool live_only);
 /// tune --suite tune, what the suite's oracle and calibrated estimators run) and its smoother.
 inline constexpr std::string_view kKalmanFilter = "kalman";
 inline constexpr std::string_view kSmoother = "rts";
+inline constexpr std::string_view kLaggedFilter = "kalman-lag";
 /// The settings of the Kalman filter row with its defaults.
 EstimatorSettings kalmanFilterSettings();
 

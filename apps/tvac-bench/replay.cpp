@@ -7,6 +7,7 @@
 #include "analysis/record_io.h"
 #include "analysis/tables.h"
 #include "apps/tvac-bench/shared.h"
+#include "estimator/registry.h"
 #include "record/reader.h"
 
 namespace tvac::apps {
@@ -57,12 +58,24 @@ Command replayCommand() {
                      "auto (default): each step is the rows' own time difference, the log's "
                      "sample_period_s a hint checked against them; S: every step taken as S s "
                      "whatever the time stamps say (a log whose stamps are known wrong)");
+            o.option("lag", "S",
+                     "the Kalman filter's fixed-lag smoother: each estimate from the samples up "
+                     "to S s after it (the estimator kalman-lag with lag_s S; the series' rows "
+                     "are the times the estimates are for)");
             declareEstimatorOptions(o);
           },
           [](const Options& args) {
             auto options = replayFrom(args);
             if (args.value("period", "auto") != "auto")
               options.period_s = args.number("period", 0.0, Range{1e-3, 3600.0, "s"});
+            if (args.given("lag")) {
+              const auto& name = options.estimator.name;
+              if (args.given("estimator") && name != estimator::kKalmanFilter &&
+                  name != estimator::kLaggedFilter)
+                args.fail("--lag smooths the Kalman filter: give --estimator kalman (or none)");
+              options.estimator.name = std::string(estimator::kLaggedFilter);
+              options.estimator.kalman.lag_s = args.number("lag", 60.0, Range{1.0, 3600.0, "s"});
+            }
             const auto& log = args.positional(0);
             if (record::isSqliteFile(log)) return replayRecord(args, log, options);
             if (!args.flag("no-series")) {

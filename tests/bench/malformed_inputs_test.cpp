@@ -401,7 +401,7 @@ std::vector<Case> cases() {
     add("replay_gain_" + value, "replay " + log + " --no-series --gain " + value, 2, {says});
   }
   add("replay_estimator_bogus", "replay " + log + " --no-series --estimator bogus", 2,
-      {"--estimator 'bogus' is not one of: physical, paper, kalman, rts"});
+      {"--estimator 'bogus' is not one of: physical, paper, kalman, kalman-lag, rts"});
   add("replay_settle_negative", "replay " + log + " --no-series --settle -1", 2,
       {"--settle is -1 s"});
   add("replay_kf_noise_negative", "replay " + log + " --no-series --kf-node-noise -1", 2,

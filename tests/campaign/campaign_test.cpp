@@ -65,6 +65,20 @@ TEST(Campaign, TheShippedExampleLoads) {
   EXPECT_NE(c.source_text.find("tvac-campaign/1"), std::string::npos);
 }
 
+TEST(Campaign, ALaggedEstimatorIsRefusedLiveNamingTheFieldAndWhereItRuns) {
+  for (const std::string table : {"[estimator]\nname = \"kalman-lag\"\n",
+                                  "[[companion]]\nname = \"kalman-lag\"\nlag_s = 30\n"}) {
+    try {
+      (void)parseCampaign(campaign(table), "c.toml");
+      ADD_FAILURE() << "accepted: " << table;
+    } catch (const InputError& e) {
+      const std::string what = e.what();
+      EXPECT_NE(what.find("name"), std::string::npos) << what;
+      EXPECT_NE(what.find("replay FILE --lag"), std::string::npos) << what;
+    }
+  }
+}
+
 TEST(Campaign, TheEstimatorTableWrittenForASettingReadsBackAsThatSetting) {
   // What tune writes is what a campaign reads: every Kalman row of the settings table, exactly.
   estimator::EstimatorSettings kalman;

@@ -568,5 +568,96 @@ TEST(Kalman, AModelsOwnAirLawIsTheOneTheFilterUses) {
   EXPECT_GT(largest_floor_change, 0.1);
 }
 
+// The fixed-lag smoother (kalman-lag, issue #24): its estimate of a sample is the fixed-interval
+// smoother's over the samples up to the step that made it due, exactly (the same backward pass
+// over a window); every sample gets one, once, in order; the last ones at the end are the
+// smoother's over the whole record. On the default two-mode filter with its gate, a pressure
+// descent and irregular steps.
+TEST(Kalman, TheFixedLagEstimateIsTheSmootherOverTheSamplesUpToItsWindowsEnd) {
+  const auto model = ThermalModel::paperTable3();
+  const KalmanSettings s;  // the defaults: IMM, gate, biases
+  std::mt19937_64 rng(5);
+  KalmanT4Estimator gen(model, plain(), 1.0, "kalman");
+  const auto sim = simulate(gen, 320, rng);
+  FilterInputs inputs(4);
+  for (std::size_t k = 0; k < sim.readings.size(); ++k) {
+    const double dt = 1.0 + 0.4 * std::sin(0.7 * static_cast<double>(k));  // 0.6 .. 1.4 s
+    const double p = k % 37 == 5 ? std::nan("") : 100.0 - 0.25 * static_cast<double>(k);
+    inputs.push(dt, sim.heater[k], sim.readings[k].data(), p);
+  }
+  const double lag_s = 20.0;
+  KalmanT4Estimator lagged(model, s, 1.0, "kalman-lag", lag_s);
+  ASSERT_EQ(lagged.lagS(), lag_s);
+  std::vector<double> est(inputs.size(), std::nan("")), sd(inputs.size(), std::nan(""));
+  std::vector<std::size_t> due_at(inputs.size(), 0);
+  std::size_t next = 0;  // the next sample owed an estimate
+  auto collect = [&](std::size_t taken) {
+    for (const auto& d : lagged.lagged()) {
+      const std::size_t j = taken - d.back;
+      ASSERT_EQ(j, next) << "out of order or twice";
+      est[j] = d.t4_c;
+      sd[j] = d.sd_c;
+      due_at[j] = taken;
+      ++next;
+    }
+  };
+  for (std::size_t k = 0; k < inputs.size(); ++k) {
+    const double got =
+        k == 0 ? lagged.step(inputs.heater(k), inputs.nodeReadings(k), inputs.pressure(k))
+               : lagged.stepAfter(inputs.dt(k), inputs.heater(k), inputs.nodeReadings(k),
+                                  inputs.pressure(k));
+    collect(k);
+    if (lagged.lagged().empty()) {
+      EXPECT_TRUE(std::isnan(got)) << k;
+    } else {
+      EXPECT_EQ(got, lagged.lagged().back().t4_c);
+      EXPECT_EQ(lagged.sd(), lagged.lagged().back().sd_c);
+    }
+  }
+  const std::size_t before_end = next;
+  EXPECT_GT(before_end, 250u);  // about lag_s / 1 s short of the end
+  EXPECT_LT(before_end, inputs.size() - 10);
+  lagged.finishLagged();
+  collect(inputs.size() - 1);
+  ASSERT_EQ(next, inputs.size()) << "a sample got no estimate";
+  // Each estimate against the smoother over the samples there were when it came due.
+  auto prefix = [&](std::size_t last) {
+    FilterInputs in(4);
+    for (std::size_t k = 0; k <= last; ++k)
+      in.push(inputs.dt(k), inputs.heater(k), inputs.nodeReadings(k).data(), inputs.pressure(k));
+    return in;
+  };
+  double worst = 0.0, worst_sd = 0.0;
+  for (const std::size_t j : {std::size_t{0}, std::size_t{41}, std::size_t{160}, before_end - 1,
+                              before_end, inputs.size() - 1}) {
+    std::vector<double> smooth_sd;
+    const auto smoothed = smoothT4(model, s, 1.0, prefix(due_at[j]), &smooth_sd);
+    worst = std::max(worst, std::abs(smoothed[j] - est[j]));
+    worst_sd = std::max(worst_sd, std::abs(smooth_sd[j] - sd[j]));
+    // Due once the window after it spans the lag (or at the end).
+    if (j < before_end) {
+      double after = 0.0;
+      for (std::size_t k = j + 1; k <= due_at[j]; ++k) after += inputs.dt(k);
+      EXPECT_GE(after, lag_s - 1e-9) << j;
+      EXPECT_LT(after - inputs.dt(due_at[j]), lag_s) << j << ": due a step late";
+    }
+  }
+  EXPECT_LT(worst, 1e-9);
+  EXPECT_LT(worst_sd, 1e-9);
+  // Smoothing helps: closer to the truth than the filter, on average after the start.
+  KalmanT4Estimator live(model, s, 1.0, "kalman");
+  double se_live = 0.0, se_lag = 0.0;
+  for (std::size_t k = 0; k < inputs.size(); ++k) {
+    const double f = k == 0
+                         ? live.step(inputs.heater(k), inputs.nodeReadings(k), inputs.pressure(k))
+                         : live.stepAfter(inputs.dt(k), inputs.heater(k), inputs.nodeReadings(k),
+                                          inputs.pressure(k));
+    if (k < 40) continue;
+    se_live += (f - sim.truth[k][4]) * (f - sim.truth[k][4]);
+    se_lag += (est[k] - sim.truth[k][4]) * (est[k] - sim.truth[k][4]);
+  }
+  EXPECT_LT(se_lag, se_live);
+}
+
 }  // namespace
 }  // namespace tvac::estimator

@@ -22,7 +22,16 @@ TEST(EstimatorRegistry, EveryLiveRowBuildsAnEstimatorNamedAfterIt) {
     const auto est = makeEstimator(s, m, 4.0);
     EXPECT_EQ(est->name(), kind.name);
     const Eigen::Vector4d y(30.0, 10.0, 5.0, 0.0);
-    EXPECT_TRUE(std::isfinite(est->step(1.0, y, 50.0))) << kind.name;
+    const double e = est->step(1.0, y, 50.0);
+    if (est->lagS() > 0.0) {
+      // A lagged estimate comes later: none yet, the sample's own at the record's end.
+      EXPECT_TRUE(std::isnan(e)) << kind.name;
+      est->finishLagged();
+      ASSERT_EQ(est->lagged().size(), 1u) << kind.name;
+      EXPECT_TRUE(std::isfinite(est->lagged()[0].t4_c)) << kind.name;
+    } else {
+      EXPECT_TRUE(std::isfinite(e)) << kind.name;
+    }
   }
 }
 

@@ -151,6 +151,52 @@ TEST(LabCampaign, APasswordInTheCampaignIsRefusedNamingTheFieldAndNotShowingIt) 
   EXPECT_EQ(c.lab->secrets, temp("s.toml"));
 }
 
+TEST(LabRun, AForgedSecretAnywhereStopsTheRunAndIsInNoRecordOrOutput) {
+  const std::string secret = "S3cretD-271828";
+  // Every place a campaign or the command line can carry an address or a field of the lab.
+  const std::vector<std::pair<std::string, std::string>> campaign_places{
+      {"database = \"postgresql://bob:" + secret + "@db/lab\"", "lab.database"},
+      {"database = \"postgresql://bob@db/lab?password=" + secret + "\"", "lab.database"},
+      {"database = \"postgresql://bob@db/lab?sslmode=require&sslpassword=" + secret + "\"",
+       "lab.database"},
+      {"broker = \"mqtt://bench:" + secret + "@broker\"", "lab.broker"},
+      {"broker = \"mqtts://broker:8883?token=" + secret + "\"", "lab.broker"},
+      {"mqtt_password = \"" + secret + "\"", "lab.mqtt_password"},
+      {"database_password = \"" + secret + "\"", "lab.database_password"}};
+  int k = 0;
+  for (const auto& [line, field] : campaign_places) {
+    const std::string name = "forged-" + std::to_string(k++);
+    const auto campaign = temp(name + ".toml");
+    std::ofstream(campaign) << campaignText(name, "[lab]\nbench = \"b\"\n" + line + "\n");
+    const auto r =
+        runCommand(std::string(TVAC_BENCH_EXE) + " run --simulate --no-report '" + campaign + "'");
+    EXPECT_EQ(r.code, 3) << line << ": " << r.output;
+    EXPECT_NE(r.output.find(field), std::string::npos) << line << ": " << r.output;
+    EXPECT_EQ(r.output.find(secret), std::string::npos) << line << ": " << r.output;
+    EXPECT_FALSE(fs::exists(temp(name + ".db"))) << line << ": a record was written";
+  }
+  const std::vector<std::string> cli_places{
+      "--lab-database 'postgresql://bob:" + secret + "@db/lab'",
+      "--lab-database 'postgresql://bob@db/lab?password=" + secret + "'",
+      "--lab-broker 'mqtt://bench:" + secret + "@broker'",
+      "--lab-broker 'mqtt://broker?token=" + secret + "'"};
+  const auto campaign = temp("forged-cli.toml");
+  std::ofstream(campaign) << campaignText("forged-cli", "[lab]\nbench = \"b\"\n");
+  for (const auto& option : cli_places) {
+    const auto r = runCommand(std::string(TVAC_BENCH_EXE) + " run --simulate --no-report " +
+                              option + " '" + campaign + "'");
+    EXPECT_NE(r.code, 0) << option << ": " << r.output;
+    EXPECT_EQ(r.output.find(secret), std::string::npos) << option << ": " << r.output;
+    EXPECT_FALSE(fs::exists(temp("forged-cli.db"))) << option << ": a record was written";
+  }
+  // Nothing under the test's folder holds the secret.
+  for (const auto& f : fs::directory_iterator(testing::TempDir())) {
+    if (!f.is_regular_file() || !f.path().filename().string().starts_with("forged")) continue;
+    if (f.path().extension() == ".toml") continue;  // the forged campaigns themselves
+    EXPECT_EQ(readFile(f.path().string()).find(secret), std::string::npos) << f.path();
+  }
+}
+
 // ---- with the servers ----
 
 struct LabEnv {
