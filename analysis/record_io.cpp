@@ -170,6 +170,9 @@ RunSeries loadRunSeries(const record::RecordReader& db, long run_id) {
     s.reference.push_back(x.reference_c);
     s.pressure.push_back(x.pressure_kpa);
     s.estimate.push_back(x.estimate_c);
+    s.estimate_sd.push_back(x.estimate_sd_c);
+    s.air.push_back(x.air_c);
+    s.air_setpoint.push_back(x.air_setpoint_c);
   });
   // Companions by sample time, both in sample order.
   for (const auto& [label, values] : db.companionEstimates(run_id)) {

@@ -84,6 +84,8 @@ std::vector<double> replayRunEstimate(const std::string& db_path, long run_id,
 /// A run's recorded series in full (for review; NaN where nothing was recorded).
 struct RunSeries {
   std::vector<double> t, reference, raw, estimate, pressure, heater;
+  std::vector<double> estimate_sd;        ///< the estimate's recorded sd (NaN: none; schema 8 on)
+  std::vector<double> air, air_setpoint;  ///< the chamber's air and its working set point
   std::array<std::vector<double>, 4> nodes;
   std::vector<int> segment;
   /// Each companion estimator's recorded estimate by label, one value per sample of t (NaN

@@ -46,6 +46,7 @@ double LiveEstimators::stepOne(Running& r, const Eigen::Vector4d& y, double heat
   if (placed_.missed < 0) e.reset();
   r.last = placed_.dt_s > 0.0 ? e.stepAfter(placed_.dt_s, heater_w, y, pressure_kpa)
                               : e.step(heater_w, y, pressure_kpa);
+  r.sd = e.sd();
   for (const auto& flag : e.takeFlags())
     flags_.push_back(r.label.empty() ? flag : "[" + r.label + "] " + flag);
   return r.last;

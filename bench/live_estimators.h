@@ -36,6 +36,8 @@ class LiveEstimators {
   void score(double t_s, int segment, double reference_c, double raw_c);
 
   double primaryEstimate() const { return primary_.last; }
+  /// Its standard deviation where the estimator gives one (NaN otherwise).
+  double primarySd() const { return primary_.sd; }
   /// Each companion's latest estimate (label, value), in the campaign's order.
   std::vector<std::pair<std::string, double>> companionEstimates() const;
   estimator::TestMetrics raw() const { return raw_.result(); }
@@ -51,6 +53,7 @@ class LiveEstimators {
     std::unique_ptr<estimator::Estimator> est;
     estimator::TestMetricsAccumulator acc;
     double last;
+    double sd = std::numeric_limits<double>::quiet_NaN();
   };
   double stepOne(Running& r, const Eigen::Vector4d& y, double heater_w, double pressure_kpa);
 

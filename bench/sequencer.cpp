@@ -394,6 +394,7 @@ void TestRun::writeSample(const drivers::payload::Frame& f, double estimate, dou
   x.heater_w = f.heater_w;
   x.status = f.status;
   x.estimate_c = estimate;
+  x.estimate_sd_c = estimators_.primarySd();
   // The reference enters the sample, and with it the metrics, only while it is fresh.
   const bool reference_fresh = have_reference_ && !fresh_.olderThanBound(Role::kReference, t_s);
   if (!reference_fresh) x.reference_c = x.reference_t_s = kNaN;
@@ -848,6 +849,7 @@ Progress TestRun::progress(const profiles::SetPoint& sp, const profiles::Profile
   p.remaining_s = sp.finished ? 0.0 : left;
   p.reference_c = fresh_.stale(Role::kReference) ? kNaN : latest_.reference_c;
   p.estimate_c = last_sample_.estimate_c;
+  p.estimate_sd_c = last_sample_.estimate_sd_c;
   p.companions = estimators_.companionEstimates();
   p.raw_c = last_sample_.node_c[3];
   const auto m = estimators_.primary().whole;
@@ -860,6 +862,7 @@ Progress TestRun::progress(const profiles::SetPoint& sp, const profiles::Profile
   p.pressure_kpa = latest_.pressure_kpa;
   p.air_c = latest_.air_c;
   p.air_setpoint_c = latest_.air_setpoint_c;
+  p.pressure_setpoint_kpa = latest_.pressure_setpoint_kpa;
   p.limits = campaign::evaluateLimits(c_.limits, test_.profile, estimators_.primary(),
                                       estimators_.companions());
   const auto texts = readingTexts();

@@ -49,10 +49,12 @@ struct Progress {
   std::string test_name, segment_name, state;
   double elapsed_s = 0.0, remaining_s = 0.0;
   double reference_c = 0.0, estimate_c = 0.0, raw_c = 0.0;
+  double estimate_sd_c = 0.0;  ///< the estimate's standard deviation (NaN: its estimator has none)
   /// Each companion estimator's latest estimate, by label, in the campaign's order.
   std::vector<std::pair<std::string, double>> companions;
   double node_c[4] = {0, 0, 0, 0};  ///< the latest payload frame: T0..T3
   double heater_w = 0.0, pressure_kpa = 0.0, air_c = 0.0, air_setpoint_c = 0.0;
+  double pressure_setpoint_kpa = 0.0;  ///< the chamber's working pressure set point
   double rmse_c = 0.0, r2 = 0.0, mean_c = 0.0;
   std::size_t samples = 0;
   std::vector<campaign::LimitResult> limits;  ///< the acceptance limits on the metrics so far

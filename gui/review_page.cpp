@@ -109,6 +109,12 @@ void ReviewPage::setUpCharts() {
   chart_->addSeries("rerun estimate", QColor(44, 160, 44));
   chart_->addSeries("raw T3", QColor(31, 119, 180));
   chart_->addSeries("pressure", QColor(127, 127, 127), true, true);
+  // The recorded estimate's 95 % band (+-1.96 sd), where its estimator gave one (series 5, 6).
+  chart_->addSeries("estimate +1.96 sd", QColor(240, 150, 150), false, true);
+  chart_->addSeries("estimate -1.96 sd", QColor(240, 150, 150), false, true);
+  // What the chamber was told and did (series 7, 8).
+  chart_->addSeries("chamber air set point", QColor(255, 127, 14), false, true);
+  chart_->addSeries("chamber air", QColor(188, 189, 34));
   const QColor node_colours[] = {QColor(255, 127, 14), QColor(44, 160, 44), QColor(148, 103, 189),
                                  QColor(31, 119, 180)};
   for (int i = 0; i < 4; ++i) nodes_->addSeries(QString("T%1").arg(i), node_colours[i]);
@@ -217,6 +223,18 @@ void ReviewPage::showRun(std::int64_t run_id) {
   chart_->setData(1, s.t, s.estimate);
   chart_->setData(3, s.t, s.raw);
   chart_->setData(4, s.t, s.pressure);
+  {
+    std::vector<double> upper(s.t.size()), lower(s.t.size());
+    for (std::size_t k = 0; k < s.t.size(); ++k) {
+      const double half = 1.96 * s.estimate_sd[k];  // NaN without an sd: no band there
+      upper[k] = s.estimate[k] + half;
+      lower[k] = s.estimate[k] - half;
+    }
+    chart_->setData(5, s.t, std::move(upper));
+    chart_->setData(6, s.t, std::move(lower));
+  }
+  chart_->setData(7, s.t, s.air_setpoint);
+  chart_->setData(8, s.t, s.air);
   for (int i = 0; i < 4; ++i) nodes_->setData(i, s.t, s.nodes[static_cast<std::size_t>(i)]);
   nodes_->setData(4, s.t, s.heater);
   // The companions as recorded, one series each (made the first time a label is seen).

@@ -17,6 +17,7 @@
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
+#include <limits>
 
 #include "campaign/campaign.h"
 #include "common/event_kinds.h"
@@ -113,11 +114,19 @@ void RunPage::setUpCharts() {
   t4_->addSeries("T4 reference", QColor(20, 20, 20));
   t4_->addSeries("T4 estimate", QColor(214, 39, 40));
   t4_->addSeries("raw T3", QColor(31, 119, 180));
+  // The estimate's 95 % band (+-1.96 sd) where its estimator gives one: the estimate's colour,
+  // light and dashed.
+  t4_->addSeries("estimate +1.96 sd", QColor(240, 150, 150), false, true);
+  t4_->addSeries("estimate -1.96 sd", QColor(240, 150, 150), false, true);
+  // What the chamber is told and does (issue #27): its air set point and its own air reading.
+  t4_->addSeries("chamber air set point", QColor(255, 127, 14), false, true);
+  t4_->addSeries("chamber air", QColor(188, 189, 34));
   const QColor node_colours[] = {QColor(255, 127, 14), QColor(44, 160, 44), QColor(148, 103, 189),
                                  QColor(31, 119, 180)};
   const char* node_names[] = {"T0 heater", "T1 mainboard", "T2 air", "T3 surface"};
   for (int i = 0; i < 4; ++i) nodes_->addSeries(node_names[i], node_colours[i]);
   pressure_->addSeries("gauge", QColor(127, 127, 127));
+  pressure_->addSeries("set point", QColor(255, 127, 14), false, true);
   heater_->addSeries("heater", QColor(23, 190, 207));
 }
 
@@ -288,6 +297,12 @@ void RunPage::onProgress(const bench::Progress& p) {
   t4_->append(0, t, p.reference_c);
   t4_->append(1, t, p.estimate_c);
   t4_->append(2, t, p.raw_c);
+  const double half = std::isfinite(p.estimate_sd_c) ? 1.96 * p.estimate_sd_c
+                                                     : std::numeric_limits<double>::quiet_NaN();
+  t4_->append(3, t, p.estimate_c + half);
+  t4_->append(4, t, p.estimate_c - half);
+  t4_->append(5, t, p.air_setpoint_c);
+  t4_->append(6, t, p.air_c);
   // The companions beside the primary, one series each, in the campaign's order.
   static const QColor kCompanionColours[] = {QColor(44, 160, 44), QColor(148, 103, 189),
                                              QColor(140, 86, 75), QColor(227, 119, 194)};
@@ -304,6 +319,7 @@ void RunPage::onProgress(const bench::Progress& p) {
   }
   for (int i = 0; i < 4; ++i) nodes_->append(i, t, p.node_c[i]);
   pressure_->append(0, t, p.pressure_kpa);
+  pressure_->append(1, t, p.pressure_setpoint_kpa);
   heater_->append(0, t, p.heater_w);
   dirty_ = true;
 

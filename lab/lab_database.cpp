@@ -202,6 +202,12 @@ const std::string& schemaSql() {
                  (c.required ? " NOT NULL" : "");
     }
     samples += ",\n  PRIMARY KEY (run_uuid, n));";
+    // A lab made by an older version: the record's newer sample columns added (NULL before).
+    for (const auto& c : record::sampleColumns()) {
+      if (c.required) continue;
+      samples += "\nALTER TABLE tvac.samples ADD COLUMN IF NOT EXISTS " + std::string(c.name) +
+                 (c.integer ? " bigint;" : " double precision;");
+    }
     std::string sql = kSchemaTemplate;
     sql.replace(sql.find("@SAMPLES@"), 9, samples);
     return sql;

@@ -27,7 +27,8 @@ class transaction_base;
 
 namespace tvac::lab {
 
-inline constexpr int kLabSchema = 4;  // 2: run_counts; 3: runs.settings_text; 4: bench roles
+/// 2: run_counts; 3: runs.settings_text; 4: bench roles; 5: samples.estimate_sd_c
+inline constexpr int kLabSchema = 5;
 
 /// A PostgreSQL error said with the server's address (password redacted) and user.
 class LabDatabaseError : public std::runtime_error {

@@ -100,7 +100,7 @@ std::string sampleJson(const record::Sample& s, const std::string& segment_name,
   o.num("heater_w", s.heater_w).integer("status", s.status);
   o.num("reference_c", s.reference_c).num("pressure_kpa", s.pressure_kpa).num("air_c", s.air_c);
   o.num("air_setpoint_c", s.air_setpoint_c).num("pressure_setpoint_kpa", s.pressure_setpoint_kpa);
-  o.num("estimate_c", s.estimate_c);
+  o.num("estimate_c", s.estimate_c).num("estimate_sd_c", s.estimate_sd_c);
   Object est;
   est.num(primary_label.c_str(), s.estimate_c);
   for (const auto& [label, v] : companions) est.num(label.c_str(), v);

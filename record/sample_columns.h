@@ -82,6 +82,9 @@ inline constexpr auto kSampleColumns = std::to_array<SampleColumn>({
      "the chamber's working pressure set point"},
     {"estimate_c", "°C", false, false, 1, [](const Sample& s) { return s.estimate_c; },
      [](Sample& s, double v) { s.estimate_c = v; }, "the primary estimator's T4"},
+    {"estimate_sd_c", "K", false, false, 8, [](const Sample& s) { return s.estimate_sd_c; },
+     [](Sample& s, double v) { s.estimate_sd_c = v; },
+     "its standard deviation (the Kalman family's; NULL for an estimator without one)"},
 });
 
 inline std::span<const SampleColumn> sampleColumns() { return kSampleColumns; }

@@ -153,6 +153,26 @@ void migrate(sqlite3* db, const std::string& path, int from) {
     // 6 -> 7: what each run ran with, resolved (older runs have none: readers fall back on the
     // recorded campaign text).
     if (from < 7) exec(db, path, "ALTER TABLE runs ADD COLUMN settings_text TEXT;");
+    // 7 -> 8 and on: the samples' columns newer than the record (older samples hold NULL), each
+    // unless the table has it already (a samples table made from a newer column list).
+    auto has = [&](std::string_view column) {
+      sqlite3_stmt* s = nullptr;
+      bool found = false;
+      if (sqlite3_prepare_v2(db, "SELECT 1 FROM pragma_table_info('samples') WHERE name = ?", -1,
+                             &s, nullptr) == SQLITE_OK) {
+        sqlite3_bind_text(s, 1, column.data(), static_cast<int>(column.size()), SQLITE_STATIC);
+        found = sqlite3_step(s) == SQLITE_ROW;
+      }
+      sqlite3_finalize(s);
+      return found;
+    };
+    for (const auto& c : sampleColumns()) {
+      if (c.since_schema > from && c.since_schema > 1 && !has(c.name)) {
+        exec(db, path,
+             "ALTER TABLE samples ADD COLUMN " + std::string(c.name) +
+                 (c.integer ? " INTEGER;" : " REAL;"));
+      }
+    }
     exec(db, path,
          "DELETE FROM schema_info; INSERT INTO schema_info VALUES (" +
              std::to_string(kRecordSchema) + "); COMMIT;");

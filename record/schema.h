@@ -3,7 +3,8 @@
 /// runs.profile_text); 2: profile texts; 3: metrics one row per metric by name, and the
 /// acceptance limits as judged when the run closed; 4: the companion estimators' estimates, one
 /// row per sample and estimator; 5: a UUID for the campaign and for each run; 6: what each run
-/// counted as it closed (run_counts); 7: what each run ran with, resolved (runs.settings_text).
+/// counted as it closed (run_counts); 7: what each run ran with, resolved (runs.settings_text);
+/// 8: the primary estimate's standard deviation per sample (samples.estimate_sd_c).
 
 struct sqlite3;
 
@@ -11,7 +12,7 @@ struct sqlite3;
 
 namespace tvac::record {
 
-inline constexpr int kRecordSchema = 7;
+inline constexpr int kRecordSchema = 8;
 
 /// The tables this version writes (CREATE ... IF NOT EXISTS).
 const std::string& schemaSql();

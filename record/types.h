@@ -4,6 +4,7 @@
 /// work on these.
 
 #include <cstdint>
+#include <limits>
 #include <map>
 #include <optional>
 #include <string>
@@ -28,6 +29,9 @@ struct Sample {
   double air_c = 0.0, air_t_s = 0.0;
   double air_setpoint_c = 0.0, pressure_setpoint_kpa = 0.0;
   double estimate_c = 0.0;
+  /// The primary estimate's standard deviation where its estimator gives one (the Kalman
+  /// family), NaN otherwise.
+  double estimate_sd_c = std::numeric_limits<double>::quiet_NaN();
 };
 
 /// kInvalid: the run cannot be judged (a real-time run that could not keep up with its clock:

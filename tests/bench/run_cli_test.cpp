@@ -226,7 +226,7 @@ TEST(RunCli, TheShippedTestOneToThreeCampaignPassesItsLimitsOnTheSimulators) {
   ASSERT_EQ(exported.code, 0) << exported.output;
   std::ifstream csv(temp("shipped-run-1.csv"));
   std::string line, header;
-  long rows = 0, with_companion = 0;
+  long rows = 0, with_companion = 0, with_sd = 0;
   while (std::getline(csv, line)) {
     if (line.empty() || line[0] == '#') continue;
     if (header.empty()) {
@@ -236,10 +236,16 @@ TEST(RunCli, TheShippedTestOneToThreeCampaignPassesItsLimitsOnTheSimulators) {
     ++rows;
     const auto last = line.substr(line.rfind(',') + 1);
     with_companion += !last.empty() && std::isfinite(std::stod(last));
+    // The Kalman filter's sd beside its estimate (the column before the companion's).
+    const auto end = line.rfind(',');
+    const auto sd = line.substr(line.rfind(',', end - 1) + 1, end - line.rfind(',', end - 1) - 1);
+    with_sd += !sd.empty() && std::stod(sd) > 0.0 && std::stod(sd) < 30.0;
   }
-  EXPECT_NE(header.find(",estimate_c,estimate_physical_c"), std::string::npos) << header;
+  EXPECT_NE(header.find(",estimate_c,estimate_sd_c,estimate_physical_c"), std::string::npos)
+      << header;
   EXPECT_GT(rows, 1000);
   EXPECT_EQ(with_companion, rows);
+  EXPECT_EQ(with_sd, rows);
   // Each test's report as it ends, and the summary at the end, beside the record.
   const auto reports = temp("shipped-reports");
   for (const char* name : {"report-run-1-test-i", "report-run-2-test-ii", "report-run-3-test-iii",

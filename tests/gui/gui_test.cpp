@@ -178,10 +178,17 @@ TEST_F(Gui, AFinishedRunIsReviewedRerunWithAnotherGainAndReported) {
   ASSERT_TRUE(QTest::qWaitFor([&] { return run->lastExitCode() >= 0; }, 60000));
   EXPECT_EQ(run->lastExitCode(), 0) << run->stateText().toStdString();
   auto* t4 = run->temperatureChart();
-  ASSERT_EQ(t4->seriesCount(), 4);
-  EXPECT_EQ(t4->seriesName(3), "kalman estimate");
-  EXPECT_GT(t4->samples(3), 100u);
-  EXPECT_EQ(t4->samples(3), t4->samples(1));  // one companion estimate per primary estimate
+  // Reference, estimate, raw T3, the estimate's band (two lines), the chamber's air set point
+  // and its air, the companion.
+  ASSERT_EQ(t4->seriesCount(), 8);
+  EXPECT_EQ(t4->seriesName(3), "estimate +1.96 sd");
+  EXPECT_EQ(t4->seriesName(4), "estimate -1.96 sd");
+  EXPECT_EQ(t4->seriesName(5), "chamber air set point");
+  EXPECT_EQ(t4->seriesName(6), "chamber air");
+  EXPECT_EQ(t4->samples(6), t4->samples(1));
+  EXPECT_EQ(t4->seriesName(7), "kalman estimate");
+  EXPECT_GT(t4->samples(7), 100u);
+  EXPECT_EQ(t4->samples(7), t4->samples(1));  // one companion estimate per primary estimate
   // Reports were written as the test ended.
   EXPECT_TRUE(fs::exists(temp("gui-review-reports/report-run-1-short.pdf")));
 
@@ -198,9 +205,9 @@ TEST_F(Gui, AFinishedRunIsReviewedRerunWithAnotherGainAndReported) {
   ASSERT_TRUE(QTest::qWaitFor([&] { return review->runCount() == 1; }, 5000));
   EXPECT_GT(review->chart()->pointsShown(), 100u);
   // The companion is on the review chart too, as recorded, one value per sample.
-  ASSERT_EQ(review->chart()->seriesCount(), 6);
-  EXPECT_EQ(review->chart()->seriesName(5), "kalman (recorded)");
-  EXPECT_EQ(review->chart()->samples(5), review->chart()->samples(1));
+  ASSERT_EQ(review->chart()->seriesCount(), 10);
+  EXPECT_EQ(review->chart()->seriesName(9), "kalman (recorded)");
+  EXPECT_EQ(review->chart()->samples(9), review->chart()->samples(1));
   // Scrubbing moves the cursor and the readout.
   review->slider()->setValue(review->slider()->maximum() / 2);
   EXPECT_TRUE(review->readout().startsWith("t = ")) << review->readout().toStdString();
