@@ -46,6 +46,18 @@ void BM_EstimatorStep(benchmark::State& state) {
 }
 BENCHMARK(BM_EstimatorStep);
 
+// Steps `est` once per iteration on recorded-like readings, the heater at 0.5 W and the pressure
+// moving slowly between 20 and 100 kPa (a descent and back over about an hour of 1 s steps).
+void stepsWithThePressureMoving(benchmark::State& state, tvac::estimator::Estimator& est) {
+  const auto y = measurements(4096);
+  std::size_t k = 0;
+  for (auto _ : state) {
+    const double p = 20.0 + 80.0 * (0.5 + 0.5 * std::cos(static_cast<double>(k & 4095) * 1e-3));
+    benchmark::DoNotOptimize(est.step(0.5, y[k++ & 4095], p));
+  }
+  state.SetItemsProcessed(state.iterations());
+}
+
 // The Kalman filter's step through the interface at the bench's 1 s period, the pressure moving
 // as in an ascent (the discrete model is rebuilt when f(p) moves 0.2 %): the plain filter (0) and
 // the default two-mode IMM (1).
@@ -58,14 +70,7 @@ void BM_KalmanStep(benchmark::State& state) {
   if (state.range(0) == 0) s.kalman.manoeuvre_rate_noise_k2_per_s3 = 0.0;
   if (state.range(0) == 2) s.kalman.gate_sd = 0.0;
   if (state.range(0) == 3) s.kalman.heater_efficiency_noise_per_s = 1e-4;
-  const auto est = tvac::estimator::makeEstimator(s, m, 1.0);
-  const auto y = measurements(4096);
-  std::size_t k = 0;
-  for (auto _ : state) {
-    const double p = 20.0 + 80.0 * (0.5 + 0.5 * std::cos(static_cast<double>(k & 4095) * 1e-3));
-    benchmark::DoNotOptimize(est->step(0.5, y[k++ & 4095], p));
-  }
-  state.SetItemsProcessed(state.iterations());
+  stepsWithThePressureMoving(state, *tvac::estimator::makeEstimator(s, m, 1.0));
 }
 BENCHMARK(BM_KalmanStep)->Arg(0)->Arg(1)->Arg(2)->Arg(3)->Unit(benchmark::kMicrosecond);
 
@@ -78,14 +83,7 @@ void BM_KalmanLagStep(benchmark::State& state) {
   s.name = "kalman-lag";
   const double period_s = static_cast<double>(state.range(0)) / 1000.0;
   s.kalman.lag_s = static_cast<double>(state.range(1));
-  const auto est = tvac::estimator::makeEstimator(s, m, period_s);
-  const auto y = measurements(4096);
-  std::size_t k = 0;
-  for (auto _ : state) {
-    const double p = 20.0 + 80.0 * (0.5 + 0.5 * std::cos(static_cast<double>(k & 4095) * 1e-3));
-    benchmark::DoNotOptimize(est->step(0.5, y[k++ & 4095], p));
-  }
-  state.SetItemsProcessed(state.iterations());
+  stepsWithThePressureMoving(state, *tvac::estimator::makeEstimator(s, m, period_s));
   state.counters["window"] = s.kalman.lag_s / period_s;
 }
 BENCHMARK(BM_KalmanLagStep)
