@@ -191,6 +191,7 @@ class LabLink : public bench::RunObserver {
 
   void runStarted(const RunStart& s) override {
     run_ = s;
+    tests_done_ = s.test_index;  // the tests before it have their verdicts (also on a resume)
     segment_.clear();
     state_ = "running";
     last_progress_ = {};
