@@ -99,6 +99,8 @@ void addRunFacts(Document& d, const TestReport& r, const std::string& test) {
       {"Ended (UTC)", h.ended_utc.empty() ? "-" : h.ended_utc},
       {"Run", std::to_string(h.run_id) + " in " + h.record + ", recorded state " + h.state +
                   (h.reason.empty() ? "" : " (" + h.reason + ")")},
+      {"Run UUID", h.run_uuid.empty() ? "- (a record from before schema 5)" : h.run_uuid},
+      {"Bench", h.bench.empty() ? "-" : h.bench},
       {"Software", h.software_version},
       {"Estimator", gainText(h.estimator)},
       {"Model", h.model_name},
@@ -277,7 +279,11 @@ Document testDocument(const TestReport& r) {
   const std::string test =
       "test " + std::to_string(h.test_index + 1) + " of " + std::to_string(h.test_count);
   d.title = "Acceptance report: " + h.campaign + ", " + test + " (" + h.test_name + ")";
-  d.footer = h.campaign + " · " + h.test_name + " · run " + std::to_string(h.run_id);
+  // On every page: which run of which bench, so that three chambers' "run 1 Test I" can be told
+  // apart (issue #27).
+  d.footer = h.campaign + " · " + h.test_name + " · run " + std::to_string(h.run_id) +
+             (h.run_uuid.empty() ? "" : " · " + h.run_uuid) +
+             (h.bench.empty() ? "" : " · bench " + h.bench);
   d.creator = h.software_version;
   // A chamber left without its confirmed safe state is what a reader must see first.
   if (const auto it = h.counts.find("safe_state_confirmed");

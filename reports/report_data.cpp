@@ -13,6 +13,7 @@
 #include "analysis/record_io.h"
 #include "campaign/campaign.h"
 #include "common/input_error.h"
+#include "common/toml_reader.h"
 #include "estimator/frame_clock.h"
 #include "estimator/io/model_file.h"
 #include "estimator/kalman.h"
@@ -37,6 +38,17 @@ bool sameMetrics(const estimator::ErrorMetrics& computed,
   return true;
 }
 
+/// The bench a campaign text names in [lab] bench ("" if none, or if the text does not parse).
+std::string benchOf(const std::string& campaign_text) {
+  try {
+    const auto doc = toml::Document::fromString(campaign_text, "campaign");
+    const auto lab = doc.root().optionalTable("lab");
+    return lab ? lab->optionalString("bench").value_or("") : std::string();
+  } catch (const std::exception&) {
+    return {};
+  }
+}
+
 struct RunRow {
   RunHeader header;
   std::string config_text, model_text, profile_text;
@@ -47,6 +59,8 @@ RunRow readRun(const record::RunRecord& rec, const std::string& path) {
   auto& h = r.header;
   h.record = path;
   h.run_id = rec.run.id;
+  h.run_uuid = rec.run.uuid;
+  h.bench = benchOf(rec.config_text);
   h.test_index = rec.run.test_index;
   h.test_name = rec.run.profile;
   h.profile_spec = rec.run.profile_spec;

@@ -28,8 +28,10 @@ struct RunHeader {
   std::string record;  ///< the database path
   std::string campaign, operator_name, payload_serial, chamber, notes;
   std::int64_t run_id = 0;
-  int test_index = 0;  ///< 0-based
-  int test_count = 0;  ///< tests in the campaign
+  std::string run_uuid;  ///< the run's identity across benches (record schema 5 on; "" before)
+  std::string bench;     ///< the bench that ran it, where the campaign names one ([lab] bench)
+  int test_index = 0;    ///< 0-based
+  int test_count = 0;    ///< tests in the campaign
   std::string test_name, profile_spec;
   std::string state, reason;  ///< as recorded
   std::string started_utc, ended_utc, software_version;

@@ -80,6 +80,8 @@ std::string toJson(const TestReport& r) {
       {"campaign", campaign(h)},
       {"run",
        {{"id", h.run_id},
+        {"uuid", h.run_uuid},
+        {"bench", h.bench},
         {"record", h.record},
         {"test_index", h.test_index},
         {"test_count", h.test_count},

@@ -119,9 +119,13 @@ std::vector<std::string> writeTestReport(const std::string& db_path, std::int64_
                                          const ReportOptions& options) {
   const TestReport report = loadTestReport(db_path, run_id, options);
   makeDir(dir);
-  const std::string base = (fs::path(dir) / ("report-run-" + std::to_string(run_id) + "-" +
-                                             slug(report.header.test_name)))
-                               .string();
+  // report-[BENCH-]run-N-TEST[-UUID8]: the bench (where the campaign names one) and the first
+  // eight digits of the run's UUID tell apart reports of several chambers in one folder.
+  const auto& h = report.header;
+  const std::string name = "report-" + (h.bench.empty() ? "" : slug(h.bench) + "-") + "run-" +
+                           std::to_string(run_id) + "-" + slug(h.test_name) +
+                           (h.run_uuid.size() >= 8 ? "-" + h.run_uuid.substr(0, 8) : "");
+  const std::string base = (fs::path(dir) / name).string();
   return writeAll(base, testDocument(report), toJson(report), formats);
 }
 

@@ -21,6 +21,7 @@
 #include <thread>
 
 #include "common/run_command.h"
+#include "record/reader.h"
 
 extern char** environ;
 
@@ -106,6 +107,12 @@ long waitForSamples(const std::string& db, long n) {
     have = queryLong(db, "SELECT COUNT(*) FROM samples");
   }
   return have;
+}
+
+/// The first eight digits of the UUID of the record's `index`-th run (reports carry them in their
+/// file names).
+std::string runUuid8(const std::string& db, std::size_t index) {
+  return tvac::record::RecordReader(db).runs().at(index).uuid.substr(0, 8);
 }
 
 TEST(RunCli, CtrlCAbortsToTheSafeStateAndExitsWith5) {
@@ -213,7 +220,8 @@ TEST(RunCli, TheShippedTestOneToThreeCampaignPassesItsLimitsOnTheSimulators) {
   }
   // The report compares them: both live, from the record.
   {
-    std::ifstream in(std::filesystem::path(temp("shipped-reports")) / "report-run-1-test-i.json");
+    std::ifstream in(std::filesystem::path(temp("shipped-reports")) /
+                     ("report-run-1-test-i-" + runUuid8(db, 0) + ".json"));
     const auto report = nlohmann::json::parse(in);
     std::set<std::string> live;
     for (const auto& e : report.at("comparison").at("estimators"))
@@ -248,8 +256,9 @@ TEST(RunCli, TheShippedTestOneToThreeCampaignPassesItsLimitsOnTheSimulators) {
   EXPECT_EQ(with_sd, rows);
   // Each test's report as it ends, and the summary at the end, beside the record.
   const auto reports = temp("shipped-reports");
-  for (const char* name : {"report-run-1-test-i", "report-run-2-test-ii", "report-run-3-test-iii",
-                           "campaign-summary"}) {
+  for (const std::string& name :
+       {"report-run-1-test-i-" + runUuid8(db, 0), "report-run-2-test-ii-" + runUuid8(db, 1),
+        "report-run-3-test-iii-" + runUuid8(db, 2), std::string("campaign-summary")}) {
     for (const char* ext : {".pdf", ".html", ".json"}) {
       EXPECT_TRUE(
           std::filesystem::exists(std::filesystem::path(reports) / (name + std::string(ext))))

@@ -190,7 +190,15 @@ TEST_F(Gui, AFinishedRunIsReviewedRerunWithAnotherGainAndReported) {
   EXPECT_GT(t4->samples(7), 100u);
   EXPECT_EQ(t4->samples(7), t4->samples(1));  // one companion estimate per primary estimate
   // Reports were written as the test ended.
-  EXPECT_TRUE(fs::exists(temp("gui-review-reports/report-run-1-short.pdf")));
+  {
+    bool found = false;  // report-run-1-short-<the run's UUID, 8 digits>.pdf
+    for (const auto& f : fs::directory_iterator(temp("gui-review-reports"))) {
+      const auto name = f.path().filename().string();
+      found |= name.starts_with("report-run-1-short-") && name.ends_with(".pdf") &&
+               name.size() == std::string("report-run-1-short-12345678.pdf").size();
+    }
+    EXPECT_TRUE(found);
+  }
 
   auto* review = window->reviewPage();
   ASSERT_TRUE(QTest::qWaitFor([&] { return review->runCount() == 1; }, 5000));

@@ -777,6 +777,10 @@ TEST(LabRun, ThreeBenchesAtOnceLandExactlyInOneDatabaseAndEveryEventReachesTheBr
     const auto db = temp("bench-a.db");
     const tvac::record::RecordReader reader(db);
     const auto run = reader.runs().at(1);
+    // Fresh folders: each holds this run's report and nothing older (a report's name carries its
+    // run's UUID, so an earlier test run's would stay beside it).
+    fs::remove_all(temp("local-reports"));
+    fs::remove_all(temp("lab-reports"));
     const auto local =
         runCommand(std::string(TVAC_BENCH_EXE) + " report '" + db + "' --run " +
                    std::to_string(run.id) + " --format json --out '" + temp("local-reports") + "'");
@@ -802,6 +806,9 @@ TEST(LabRun, ThreeBenchesAtOnceLandExactlyInOneDatabaseAndEveryEventReachesTheBr
     b["run"].erase("record");
     EXPECT_EQ(a, b);
     EXPECT_EQ(b["recorded_metrics"], "equal");
+    // Which bench and which run, on the report of either (issue #27).
+    EXPECT_EQ(b["run"]["bench"], "bench-a");
+    EXPECT_EQ(b["run"]["uuid"], run.uuid);
   }
   // The lab's own query finds them by payload serial and across benches.
   const auto list = runCommand(std::string(TVAC_BENCH_EXE) + " lab runs '" +

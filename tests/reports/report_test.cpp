@@ -625,9 +625,16 @@ TEST(Reports, ThePdfIsA4WithNumberedPagesThatRenderToNonBlankImages) {
   const auto files = writeTestReport(db, 1, dir, {true, false, false});
   ASSERT_EQ(files.size(), 1u);
   const auto& pdf = files[0];
-  EXPECT_NE(pdf.find("report-run-1-test-i.pdf"), std::string::npos);
+  // Named after the run's UUID too, which every page's footer carries (issue #27: three
+  // chambers' "run 1 Test I" could not be told apart).
+  const std::string uuid = record::RecordReader(db).runs().at(0).uuid;
+  ASSERT_EQ(uuid.size(), 36u);
+  EXPECT_NE(pdf.find("report-run-1-test-i-" + uuid.substr(0, 8) + ".pdf"), std::string::npos)
+      << pdf;
   const int pages = pdfPages(pdf);
   ASSERT_GE(pages, 3);  // header and tables; plots; the last plot and the events
+  for (int page = 1; page <= pages; ++page)
+    EXPECT_NE(pdfText(pdf, page).find(uuid), std::string::npos) << "page " << page;
   EXPECT_NE(testing::runCommand("pdfinfo '" + pdf + "'").output.find("595 x 842 pts (A4)"),
             std::string::npos);
   std::string all;
@@ -780,9 +787,11 @@ TEST(Reports, TheReportCommandWritesEveryRunAndTheSummaryAndSaysWhatIsWrong) {
   const std::string exe = TVAC_BENCH_EXE;
   auto r = testing::runCommand(exe + " report " + db + " --out " + dir);
   EXPECT_EQ(r.code, 0) << r.output;
-  for (const char* f :
-       {"report-run-1-test-i.pdf", "report-run-1-test-i.html", "report-run-1-test-i.json",
-        "campaign-summary.pdf", "campaign-summary.html", "campaign-summary.json"}) {
+  const std::string run1 =
+      "report-run-1-test-i-" + record::RecordReader(db).runs().at(0).uuid.substr(0, 8);
+  for (const std::string& f :
+       {run1 + ".pdf", run1 + ".html", run1 + ".json", std::string("campaign-summary.pdf"),
+        std::string("campaign-summary.html"), std::string("campaign-summary.json")}) {
     EXPECT_TRUE(fs::exists(fs::path(dir) / f)) << f;
   }
   EXPECT_EQ(r.output.find("XDG_RUNTIME_DIR"), std::string::npos) << r.output;
