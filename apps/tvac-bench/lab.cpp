@@ -57,12 +57,10 @@ Command labInitCommand() {
           "Run it as the schema's owner (a role that may create schemas and roles).",
           [](Options& o) {
             o.positional("URL", "the lab database, postgresql://user@host[:port]/db");
-            o.repeatable(
-                "bench", "ID[=ROLE]",
-                "a bench and the role that writes its rows (repeatable; the role may write "
-                "several benches)");
-            o.repeatable("reader", "ROLE",
-                         "a role that may only read (repeatable): the Lab tab, reports");
+            o.repeatable("bench", "ID[=ROLE]",
+                         "a bench and the role that writes its rows (one role may write several "
+                         "benches)");
+            o.repeatable("reader", "ROLE", "a role that may only read: the Lab tab, reports");
             o.option("new-secrets", "DIR",
                      "create a missing bench role with a new password, written (owner only) to "
                      "DIR/ID.toml as database_password");
