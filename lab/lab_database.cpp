@@ -133,13 +133,17 @@ CREATE OR REPLACE FUNCTION tvac.may_write_run(r uuid) RETURNS boolean LANGUAGE s
   SELECT tvac.is_lab_owner() OR EXISTS (
     SELECT 1 FROM tvac.runs x JOIN tvac.bench_roles b ON b.bench = x.bench
     WHERE x.uuid = r AND b.role = current_user) $$;
+-- The runs first, then the check per run: in one query the planner pushes the check below the
+-- DISTINCT and runs it for every row (100,000 samples: 3.2 s instead of 0.02 s).
 CREATE OR REPLACE FUNCTION tvac.check_run_rows() RETURNS trigger LANGUAGE plpgsql AS $$
+DECLARE r uuid;
 BEGIN
-  IF EXISTS (SELECT 1 FROM (SELECT DISTINCT run_uuid FROM new_rows) d
-             WHERE NOT tvac.may_write_run(d.run_uuid)) THEN
-    RAISE EXCEPTION 'role % may not write rows of another bench''s run into tvac.%',
-      current_user, TG_TABLE_NAME USING ERRCODE = '42501';
-  END IF;
+  FOR r IN SELECT DISTINCT run_uuid FROM new_rows LOOP
+    IF NOT tvac.may_write_run(r) THEN
+      RAISE EXCEPTION 'role % may not write rows of another bench''s run into tvac.%',
+        current_user, TG_TABLE_NAME USING ERRCODE = '42501';
+    END IF;
+  END LOOP;
   RETURN NULL;
 END $$;
 DO $$
