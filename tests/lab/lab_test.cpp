@@ -577,14 +577,10 @@ TEST(LabTelemetry, ABenchMayPublishOnlyUnderItsOwnTopics) {
   REQUIRE_LAB();
   const auto& forger = benchIdentity("mqtt-forger");
   benchIdentity("mqtt-victim");
-  const auto seen_file = temp("acl.mqtt");
-  fs::remove(seen_file);
-  const pid_t sub = spawn({"mosquitto_sub", "-h", "127.0.0.1", "-p", labEnv()["MQTT_PORT"], "-u",
-                           "desk", "-P", labEnv().mqtt_password, "-q", "1", "-v", "-t",
-                           "tvac/v1/mqtt-victim/#", "-t", "tvac/v1/mqtt-forger/#"},
-                          seen_file);
-  std::this_thread::sleep_for(std::chrono::milliseconds(300));
-  // Our own client, told it is the victim but logged in as the forger.
+  // Everything below is published retained, so what the broker took is there for a subscriber
+  // that comes after, however busy the machine (no wait for a subscription to be in place).
+  // Our own client, told it is the victim but logged in as the forger: its status and, as it
+  // ends, its offline status.
   {
     tvac::lab::TelemetryOptions o;
     o.broker = forger.broker;
@@ -595,16 +591,19 @@ TEST(LabTelemetry, ABenchMayPublishOnlyUnderItsOwnTopics) {
     t.status(R"({"bench":"mqtt-victim","state":"running","forged":1})");
   }
   // An independent client (MQTT 5, which hears the broker's "not authorized"), and the forger
-  // on its own topic as the control.
+  // on its own topic as the control, last.
   const std::string pub = "mosquitto_pub -V mqttv5 -h 127.0.0.1 -p " + labEnv()["MQTT_PORT"] +
-                          " -u mqtt-forger -P " + forger.passwords.mqtt_password + " -q 1 ";
+                          " -u mqtt-forger -P " + forger.passwords.mqtt_password + " -q 1 -r ";
   const auto refused = runCommand(pub + "-t tvac/v1/mqtt-victim/status -m forged-2");
   EXPECT_NE(refused.output.find("Not authorized"), std::string::npos) << refused.output;
   EXPECT_EQ(runCommand(pub + "-t tvac/v1/mqtt-forger/status -m own").code, 0);
-  std::this_thread::sleep_for(std::chrono::milliseconds(500));
-  stop(sub);
-  const auto seen = readFile(seen_file);
-  EXPECT_EQ(seen.find("mqtt-victim"), std::string::npos) << seen;
+  // The desk reads what is retained under both benches (until the first live message or 3 s).
+  const auto seen = runCommand("mosquitto_sub -h 127.0.0.1 -p " + labEnv()["MQTT_PORT"] +
+                               " -u desk -P " + labEnv().mqtt_password +
+                               " --retained-only -v -W 3 -t 'tvac/v1/mqtt-victim/#' -t "
+                               "'tvac/v1/mqtt-forger/#'")
+                        .output;
+  EXPECT_EQ(seen.find("tvac/v1/mqtt-victim"), std::string::npos) << seen;
   EXPECT_NE(seen.find("tvac/v1/mqtt-forger/status own"), std::string::npos) << seen;
 }
 
