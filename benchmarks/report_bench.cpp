@@ -24,12 +24,7 @@ namespace {
 using namespace tvac;
 namespace fs = std::filesystem;
 
-std::string makeRecord(long samples, double rate_hz) {
-  const auto dir = fs::temp_directory_path() / "tvac-bench-report";
-  fs::create_directories(dir);
-  const auto db = (dir / ("record-" + std::to_string(samples) + ".db")).string();
-  if (fs::exists(db) && !fs::exists(db + "-wal")) return db;  // written by an earlier run
-  for (const char* s : {"", "-wal", "-shm"}) fs::remove(db + s);
+void writeRecord(const std::string& db, long samples, double rate_hz) {
   const std::string config =
       readTextFile(std::string(TVAC_SOURCE_DIR) + "/campaigns/simulated.toml");
   bench::Recorder rec(db);
@@ -53,6 +48,18 @@ std::string makeRecord(long samples, double rate_hz) {
     if (k % 100000 == 0) rec.commit();
   }
   rec.endRun(run, bench::RunState::kPassed, "");
+}
+
+std::string makeRecord(long samples, double rate_hz) {
+  const auto dir = fs::temp_directory_path() / "tvac-bench-report";
+  fs::create_directories(dir);
+  const auto db = (dir / ("record-" + std::to_string(samples) + ".db")).string();
+  if (fs::exists(db)) return db;  // written whole by an earlier run (renamed into place)
+  const auto part = db + ".part";
+  for (const char* s : {"", "-wal", "-shm", ".lock"}) fs::remove(part + s);
+  writeRecord(part, samples, rate_hz);
+  for (const char* s : {"-wal", "-shm", ".lock"}) fs::remove(part + s);
+  fs::rename(part, db);
   return db;
 }
 

@@ -28,7 +28,10 @@ RecordReader::RecordReader(const std::string& path) : path_(path) {
     throw InputError(path, 0, "", "no such campaign database (tvac-bench run writes one)");
   }
   checkInputFile(path, std::numeric_limits<std::uintmax_t>::max());  // not a FIFO, device
-  if (sqlite3_open_v2(path.c_str(), &db_, SQLITE_OPEN_READONLY, nullptr) != SQLITE_OK) {
+  // One thread at a time uses a reader (each of ours makes its own): without the connection's
+  // mutex, which SQLite would take on every column of every row (a tenth of a long report).
+  if (sqlite3_open_v2(path.c_str(), &db_, SQLITE_OPEN_READONLY | SQLITE_OPEN_NOMUTEX, nullptr) !=
+      SQLITE_OK) {
     const std::string why = db_ ? sqlite3_errmsg(db_) : "cannot open";
     sqlite3_close(db_);
     db_ = nullptr;
@@ -106,13 +109,21 @@ RunSummary RecordReader::summary(Statement& q) const {
 }
 
 namespace {
-// A run's rows from `from` on. After a rowid, the rowid's own order is the fastest way there
-// ('+run_id' keeps SQLite off the run's index, which would visit every row of the run first);
-// from the start, the run's index is (it skips the other runs' rows).
-std::string rowsOfRun(const RowsFrom& from) {
-  return from.after_rowid > 0
-             ? " WHERE +run_id = ?1 AND rowid > ?3 ORDER BY rowid LIMIT -1 OFFSET ?2"
-             : " WHERE run_id = ?1 AND rowid > ?3 ORDER BY rowid LIMIT -1 OFFSET ?2";
+// A run's rows from `from` on, in rowid order. A table with an index on run_id (samples,
+// estimates) is read along its rowids between the run's first and last, found in the index
+// ('+run_id' keeps SQLite off the index for the rows themselves: through it, SQLite would visit
+// every row of the run and then sort them by rowid, twice the cost of reading them). A table
+// without one is scanned in rowid order, from `after_rowid` on.
+std::string rowsOfRun(const char* table, bool indexed, const RowsFrom& from) {
+  const std::string t = table;
+  std::string where = " WHERE +run_id = ?1 AND rowid > ?3";
+  if (indexed) {
+    where += " AND rowid BETWEEN (SELECT MIN(rowid) FROM " + t +
+             " WHERE run_id = ?1) AND (SELECT MAX(rowid) FROM " + t + " WHERE run_id = ?1)";
+  } else if (from.after_rowid <= 0) {
+    where = " WHERE run_id = ?1 AND rowid > ?3";
+  }
+  return " FROM " + t + where + " ORDER BY rowid LIMIT -1 OFFSET ?2";
 }
 
 std::string summarySql(int schema, bool counts = true) {
@@ -149,10 +160,9 @@ std::map<std::string, std::vector<std::pair<double, double>>> RecordReader::comp
     std::int64_t run_id) const {
   std::map<std::string, std::vector<std::pair<double, double>>> out;
   if (schema_ < 4) return out;
-  auto q =
-      query("SELECT estimator, t_s, estimate_c FROM estimates WHERE run_id = ?1 ORDER BY rowid");
-  q.bind(1, run_id);
-  while (q.step()) out[q.text(0)].emplace_back(q.real(1), q.real(2));
+  forEachEstimate(run_id, {}, [&](const EstimateRow& e) {
+    out[e.estimator].emplace_back(e.t_s, e.estimate_c);
+  });
   return out;
 }
 
@@ -160,7 +170,8 @@ std::int64_t RecordReader::forEachSample(std::int64_t id,
                                          const std::function<void(const Sample&)>& visit,
                                          RowsFrom from) const {
   // The columns of the column table this record has (NULL for those newer than it), then rowid.
-  auto q = query("SELECT " + sampleColumnList(schema_) + ", rowid FROM samples" + rowsOfRun(from));
+  auto q =
+      query("SELECT " + sampleColumnList(schema_) + ", rowid" + rowsOfRun("samples", true, from));
   q.bind(1, id).bind(2, from.offset).bind(3, from.after_rowid);
   const auto& columns = sampleColumns();
   const int rowid = static_cast<int>(columns.size());
@@ -176,8 +187,8 @@ std::int64_t RecordReader::forEachSample(std::int64_t id,
 
 std::int64_t RecordReader::forEachReading(std::int64_t id, RowsFrom from,
                                           const std::function<void(const Reading&)>& visit) const {
-  auto q = query(std::string("SELECT t_s, device, quantity, value, rowid FROM readings") +
-                 rowsOfRun(from));
+  auto q = query(std::string("SELECT t_s, device, quantity, value, rowid") +
+                 rowsOfRun("readings", false, from));
   q.bind(1, id).bind(2, from.offset).bind(3, from.after_rowid);
   std::int64_t last = from.after_rowid;
   while (q.step()) {
@@ -189,7 +200,8 @@ std::int64_t RecordReader::forEachReading(std::int64_t id, RowsFrom from,
 
 std::int64_t RecordReader::forEachEvent(std::int64_t id, RowsFrom from,
                                         const std::function<void(const Event&)>& visit) const {
-  auto q = query(std::string("SELECT t_s, kind, message, rowid FROM events") + rowsOfRun(from));
+  auto q =
+      query(std::string("SELECT t_s, kind, message, rowid") + rowsOfRun("events", false, from));
   q.bind(1, id).bind(2, from.offset).bind(3, from.after_rowid);
   std::int64_t last = from.after_rowid;
   while (q.step()) {
@@ -202,8 +214,8 @@ std::int64_t RecordReader::forEachEvent(std::int64_t id, RowsFrom from,
 std::int64_t RecordReader::forEachEstimate(
     std::int64_t id, RowsFrom from, const std::function<void(const EstimateRow&)>& visit) const {
   if (schema_ < 4) return from.after_rowid;
-  auto q = query(std::string("SELECT t_s, estimator, estimate_c, rowid FROM estimates") +
-                 rowsOfRun(from));
+  auto q = query(std::string("SELECT t_s, estimator, estimate_c, rowid") +
+                 rowsOfRun("estimates", true, from));
   q.bind(1, id).bind(2, from.offset).bind(3, from.after_rowid);
   std::int64_t last = from.after_rowid;
   while (q.step()) {

@@ -34,6 +34,8 @@ struct RowsFrom {
   std::int64_t after_rowid = 0;
 };
 
+/// A campaign record, read-only. One thread at a time may use a reader (its connection has no
+/// mutex of its own); a thread that needs the record opens its own.
 class RecordReader {
  public:
   explicit RecordReader(const std::string& path);

@@ -18,6 +18,7 @@
 #include "drivers/transport/connection.h"
 #include "drivers/watlow_f4t/instrument.h"
 #include "record/export.h"
+#include "record/reader.h"
 #include "sim_fixture.h"
 
 namespace tvac::bench {
@@ -219,6 +220,49 @@ TEST(Recorder, RefusesAStaleWriteAheadLogBesideAMissingDatabase) {
     FAIL() << "opened over a stale log";
   } catch (const InputError& e) {
     EXPECT_NE(std::string(e.what()).find("stale.db-wal"), std::string::npos) << e.what();
+  }
+  fresh(db);
+}
+
+// A run's rows come back in the order they were written and only its own, however the runs'
+// rows lie in the tables (the reader reads along the rowids between the run's first and last).
+TEST(Recorder, AReaderGivesARunsOwnRowsInTheOrderTheyWereWritten) {
+  const auto db = fresh(tmp("interleaved.db"));
+  {
+    Recorder rec(db);
+    rec.setCampaign("interleaved", "", "", "", "", "");
+    const auto a = rec.beginRun(0, "A", "builtin:test1", "", "", "", "kalman");
+    const auto b = rec.beginRun(1, "B", "builtin:test1", "", "", "", "kalman");
+    for (int k = 0; k < 30; ++k) {
+      AlignedSample s;
+      s.t_s = 100.0 - k;  // time runs backwards: rowid order is not time order
+      s.reference_c = k;
+      rec.sample(k % 3 == 0 ? b : a, s);
+      rec.estimate(k % 3 == 0 ? b : a, s.t_s, "physical", 1000.0 + k);
+    }
+    rec.endRun(a, RunState::kPassed, "");
+    rec.endRun(b, RunState::kPassed, "");
+  }
+  const record::RecordReader reader(db);
+  for (const std::int64_t run : {1, 2}) {
+    std::vector<double> seen, estimates;
+    reader.forEachSample(run, [&](const record::Sample& x) { seen.push_back(x.reference_c); });
+    reader.forEachEstimate(run, {}, [&](const record::RecordReader::EstimateRow& e) {
+      estimates.push_back(e.estimate_c - 1000.0);
+    });
+    std::vector<double> want;
+    for (int k = 0; k < 30; ++k) {
+      if ((k % 3 == 0) == (run == 2)) want.push_back(k);
+    }
+    EXPECT_EQ(seen, want) << "run " << run;
+    EXPECT_EQ(estimates, want) << "run " << run;
+    EXPECT_EQ(reader.companionEstimates(run).at("physical").size(), want.size());
+    // From the middle on, as the lab's sync asks: after a rowid, and after an offset.
+    std::vector<double> rest;
+    reader.forEachSample(
+        run, [&](const record::Sample& x) { rest.push_back(x.reference_c); },
+        record::RowsFrom{4, 0});
+    EXPECT_EQ(rest, std::vector<double>(want.begin() + 4, want.end())) << "run " << run;
   }
   fresh(db);
 }
