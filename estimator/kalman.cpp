@@ -527,8 +527,8 @@ class Filter final : public KalmanT4Estimator::Impl {
     return d;
   }
 
-  /// P = F P F^T + Q, through a kept temporary (no allocation).
-  void propagate(const Mat& f, Mat& p, const Mat& q) {
+  /// F P and F P F^T into `fp` and `fpf` (which may be `p` itself: it is read before).
+  static void products(const Mat& f, const Mat& p, Mat& fp, Mat& fpf) {
     // Coefficient-based products: at these sizes the blocked (GEMM) path costs more in packing
     // than it saves.
     if constexpr (M != Eigen::Dynamic && N != Eigen::Dynamic) {
@@ -536,15 +536,19 @@ class Filter final : public KalmanT4Estimator::Impl {
       // a quarter fewer products.
       constexpr int R = M - N;
       const auto d = f.template bottomRightCorner<R, R>();
-      tmp_m_.template topRows<N>().noalias() = f.template topRows<N>().lazyProduct(p);
-      tmp_m_.template bottomRows<R>().noalias() = d.lazyProduct(p.template bottomRows<R>());
-      p.template leftCols<N>().noalias() = tmp_m_.lazyProduct(f.template topRows<N>().transpose());
-      p.template rightCols<R>().noalias() =
-          tmp_m_.template rightCols<R>().lazyProduct(d.transpose());
+      fp.template topRows<N>().noalias() = f.template topRows<N>().lazyProduct(p);
+      fp.template bottomRows<R>().noalias() = d.lazyProduct(p.template bottomRows<R>());
+      fpf.template leftCols<N>().noalias() = fp.lazyProduct(f.template topRows<N>().transpose());
+      fpf.template rightCols<R>().noalias() = fp.template rightCols<R>().lazyProduct(d.transpose());
     } else {
-      tmp_m_.noalias() = f.lazyProduct(p);
-      p.noalias() = tmp_m_.lazyProduct(f.transpose());
+      fp.noalias() = f.lazyProduct(p);
+      fpf.noalias() = fp.lazyProduct(f.transpose());
     }
+  }
+
+  /// P = F P F^T + Q, through a kept temporary (no allocation).
+  void propagate(const Mat& f, Mat& p, const Mat& q) {
+    products(f, p, tmp_m_, p);
     p += q;
     // Symmetric again (the product's rounding is not): the update keeps it so.
     for (int i = 0; i < m_; ++i) {
@@ -876,30 +880,32 @@ class Filter final : public KalmanT4Estimator::Impl {
 
 /// Solves A X = B in place of B for a symmetric positive definite A (Cholesky, by loops: at
 /// the filter's sizes they beat a blocked solver). A pivot that is not positive is floored.
+/// The substitutions run a row of B at a time, every column of it at once (independent chains
+/// instead of one long one per column), and multiply by each pivot's inverse (one division per
+/// row, not one per row and column).
 template <typename MatA, typename MatB>
 void choleskySolve(MatA a, MatB& b) {
   const Eigen::Index m = a.rows();
+  double inverse[64];
+  TVAC_CHECK(m <= 64, "choleskySolve: at most 64 rows");
   for (Eigen::Index j = 0; j < m; ++j) {
     double d = a(j, j);
     for (Eigen::Index c = 0; c < j; ++c) d -= a(j, c) * a(j, c);
     a(j, j) = std::sqrt(std::max(d, 1e-300));
+    inverse[j] = 1.0 / a(j, j);
     for (Eigen::Index i = j + 1; i < m; ++i) {
       double v = a(i, j);
       for (Eigen::Index c = 0; c < j; ++c) v -= a(i, c) * a(j, c);
-      a(i, j) = v / a(j, j);
+      a(i, j) = v * inverse[j];
     }
   }
-  for (Eigen::Index col = 0; col < b.cols(); ++col) {
-    for (Eigen::Index i = 0; i < m; ++i) {
-      double v = b(i, col);
-      for (Eigen::Index c = 0; c < i; ++c) v -= a(i, c) * b(c, col);
-      b(i, col) = v / a(i, i);
-    }
-    for (Eigen::Index i = m; i-- > 0;) {
-      double v = b(i, col);
-      for (Eigen::Index c = i + 1; c < m; ++c) v -= a(c, i) * b(c, col);
-      b(i, col) = v / a(i, i);
-    }
+  for (Eigen::Index i = 0; i < m; ++i) {  // L Y = B
+    for (Eigen::Index c = 0; c < i; ++c) b.row(i) -= a(i, c) * b.row(c);
+    b.row(i) *= inverse[i];
+  }
+  for (Eigen::Index i = m; i-- > 0;) {  // L^T X = Y
+    for (Eigen::Index c = i + 1; c < m; ++c) b.row(i) -= a(c, i) * b.row(c);
+    b.row(i) *= inverse[i];
   }
 }
 
@@ -1011,9 +1017,7 @@ void Filter<M, N, MaxM, MaxN>::backwardGain(const Vec& xf, const Mat& pf, double
   } else {
     lag_q_ = d.q[0];
   }
-  // Coefficient-based products (lazyProduct): at 8 x 8 the blocked path costs more.
-  c.noalias() = fk.lazyProduct(pf);
-  pp.noalias() = c.lazyProduct(fk.transpose());
+  products(fk, pf, c, pp);  // F P_f, F P_f F^T
   pp += lag_q_;
   // A node the forward pass let go at k+1 (its sensor jumped) is let go here too: no covariance
   // with what came before, its variance the jump's; what the node says after the jump does not
