@@ -708,7 +708,12 @@ SuiteResult runSuite(const SuiteOptions& options, const estimator::ThermalModel&
 void printSuite(std::ostream& out, const SuiteResult& result, const SuiteOptions& options) {
   char line[512];
   out << "RMSE after " << exactText(options.settle_s)
-      << " s, e = T4_ref - estimate, K: mean over seeds " << options.seeds.size() << " (worst)\n\n";
+      << " s, e = T4_ref - estimate, K: mean over seed";
+  if (!options.seeds.empty()) {
+    const auto [lo, hi] = std::minmax_element(options.seeds.begin(), options.seeds.end());
+    out << (*hi != *lo ? "s " + std::to_string(*lo) + "-" : " ") << *hi;
+  }
+  out << " (worst)\n\n";
   std::snprintf(line, sizeof line, "%-16s %-7s %-6s", "scenario", "payload", "frames");
   out << line;
   for (const auto& e : options.estimators) {

@@ -40,7 +40,10 @@ Command suiteCommand() {
                  "the estimator the bounds judge (default: kalman if run, else the first live "
                  "one)");
         o.repeatable("scenario", "NAME", "run only this scenario (default: all of them)");
-        o.option("seeds", "N", "payloads per spread, seeds 1..N (default 3)");
+        o.option("seeds", "N", "payloads per spread, seeds K..K+N-1 (default 3)");
+        o.option("first-seed", "K",
+                 "the first seed (default 1); e.g. 101 to choose settings on payloads the "
+                 "default table does not judge");
         o.option("period", "S", "only this frame period, s (default: 4 and 1)");
         o.option("truth-floor", "F",
                  "the truth's air-law floor f, fixed (default: drawn per seed from 0.2-0.4)");
@@ -82,8 +85,11 @@ Command suiteCommand() {
         }
         const long seeds = args.integer("seeds", 3, 1);
         if (seeds > 100) args.fail("--seeds: at most 100");
+        const long first = args.integer("first-seed", 1, 1);
+        if (first > 1000000) args.fail("--first-seed: at most 1000000");
         s.seeds.clear();
-        for (long i = 1; i <= seeds; ++i) s.seeds.push_back(static_cast<std::uint64_t>(i));
+        for (long i = first; i < first + seeds; ++i)
+          s.seeds.push_back(static_cast<std::uint64_t>(i));
         if (args.given("period")) s.periods_s = {args.number("period", 4.0, Range{0.1, 60.0, "s"})};
         s.series_dir = args.value("series", "");
         if (args.given("truth-floor"))

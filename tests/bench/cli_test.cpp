@@ -73,6 +73,26 @@ TEST(Cli, UsageErrorsExitWithCode2AndPointToHelp) {
   EXPECT_NE(r.output.find("'abc' is not a number"), std::string::npos) << r.output;
 }
 
+// --first-seed K flies seeds K..K+N-1: the payloads differ from the default table's, and the
+// header names the seeds flown.
+TEST(Cli, SuiteFirstSeedFliesOtherPayloads) {
+  const std::string base = "suite --estimator oracle --scenario 'Test I' --period 4 --seeds 2";
+  const auto judged = run(base);
+  const auto other = run(base + " --first-seed 4");
+  ASSERT_NE(judged.output.find("mean over seeds 1-2"), std::string::npos) << judged.output;
+  ASSERT_NE(other.output.find("mean over seeds 4-5"), std::string::npos) << other.output;
+  auto row = [](const std::string& out) {
+    const auto at = out.find("\nTest I ");
+    return at == std::string::npos ? std::string() : out.substr(at, out.find('\n', at + 1) - at);
+  };
+  EXPECT_FALSE(row(judged.output).empty()) << judged.output;
+  EXPECT_NE(row(judged.output), row(other.output));
+  const auto json = run(base + " --first-seed 4 --json");
+  EXPECT_NE(json.output.find("\"seed\": 4,"), std::string::npos) << json.output.substr(0, 400);
+  EXPECT_EQ(json.output.find("\"seed\": 1,"), std::string::npos);
+  EXPECT_EQ(run(base + " --first-seed 0").code, 2);
+}
+
 TEST(Cli, BadProfileFileExitsWithCode3NamingFileLineAndField) {
   const auto path = temp("bad-profile.toml");
   std::ofstream(path) << "[profile]\nname = \"x\"\nstart_temperature_c = 20\n"
