@@ -44,6 +44,12 @@ struct KalmanSettings {
   /// oracle and the calibrated filter) but costs the nominal filter bounds (|MEAN|, t63) and makes
   /// a long slow ramp lag, also through a gap (docs/estimator.md, section 8.6).
   double rate_decay_s = 0.0;
+  /// The same for the manoeuvre mode alone (two modes): its rate relaxes with this time
+  /// constant, the steady mode's with rate_decay_s; 0: as rate_decay_s. A steady trend holds
+  /// and a manoeuvre ends: the corner's overshoot halves and a long ramp is followed as before
+  /// (on the suite, chosen on seeds 4-9: never worse than a manoeuvre that holds its rate by
+  /// more than 4 %, the mean 0.87x; docs/estimator.md, section 8.9).
+  double manoeuvre_rate_decay_s = 30.0;
   /// The heater's efficiency eta (heat delivered = eta * reported power) as a state, a random walk
   /// with this spectral density, 1/s; starts at 1 +- 0.1. A heater that fails while its command is
   /// still reported drives eta to 0 instead of the estimate. 0 (the default): off; the heat bias

@@ -97,6 +97,11 @@ class KalmanT4Estimator::Impl {
   int eta() const { return eta_; }
   const std::vector<double>& mu() const { return mu_; }
   double period() const { return period_s_; }
+  /// The time constant with which the air's rate relaxes in a manoeuvre (0: it does not).
+  double manoeuvreDecay() const {
+    return settings_.manoeuvre_rate_decay_s > 0.0 ? settings_.manoeuvre_rate_decay_s
+                                                  : settings_.rate_decay_s;
+  }
 
  protected:
   Impl(const ThermalModel& model, const KalmanSettings& settings, double period_s)
@@ -145,7 +150,8 @@ class Filter final : public KalmanT4Estimator::Impl {
 
   /// A step's discrete model as the filter keeps it.
   struct Model {
-    Mat phi;
+    Mat phi[2];            // per mode: the same unless the manoeuvre's rate relaxes at its own pace
+    bool own_phi = false;  // phi[1] is not phi[0]
     Vec gamma;
     Mat q[2];
     double switch_probability = 0.0;  // of the Markov switch over the step
@@ -272,12 +278,12 @@ class Filter final : public KalmanT4Estimator::Impl {
     for (int j = 0; j < modes_; ++j) {
       auto& mode = mode_[j];
       if (eta_ < 0) {
-        tmp_v_.noalias() = d.phi.lazyProduct(mode.x);
+        tmp_v_.noalias() = d.phi[j].lazyProduct(mode.x);
         mode.x = tmp_v_ + d.gamma * heater_w;
-        propagate(d.phi, mode.p, d.q[j]);
+        propagate(d.phi[j], mode.p, d.q[j]);
       } else {
         // x[k+1] = phi x[k] + gamma u eta[k]: the heater's input through eta.
-        f_ = d.phi;
+        f_ = d.phi[j];
         f_.col(eta_) += d.gamma * heater_w;
         tmp_v_.noalias() = f_.lazyProduct(mode.x);
         mode.x = tmp_v_;
@@ -309,7 +315,7 @@ class Filter final : public KalmanT4Estimator::Impl {
     Discrete out;
     out.f = gridFactor(pressure_kpa);
     out.dt_s = dt_s;
-    out.phi = d.phi;
+    out.phi = d.phi[0];  // the steady mode's (the manoeuvre's differs only with its own decay)
     out.gamma = d.gamma;
     for (int j = 0; j < modes_; ++j) out.q.push_back(d.q[j]);
     return out;
@@ -397,7 +403,8 @@ class Filter final : public KalmanT4Estimator::Impl {
                              st.mode_switch_per_s,
                              st.bias_noise_w2_per_s,
                              st.heater_efficiency_noise_per_s,
-                             st.rate_decay_s};
+                             st.rate_decay_s,
+                             st.manoeuvre_rate_decay_s};
     for (int node : st.bias_nodes) f.push_back(node);
     f.insert(f.end(), prm.capacity_j_per_k.data(),
              prm.capacity_j_per_k.data() + prm.capacity_j_per_k.size());
@@ -479,49 +486,75 @@ class Filter final : public KalmanT4Estimator::Impl {
     const auto payload = airLinkedSystem(prm, f);
     // The augmented system with the heater as a state that holds: [x; u].
     const int a1 = m + 1;
-    Eigen::MatrixXd a = Eigen::MatrixXd::Zero(a1, a1);
-    a.topLeftCorner(n_, n_) = payload.a;
-    a.block(0, n_, n_, 1) = payload.b.col(1);  // T4, now a state
-    a(n_, n_ + 1) = 1.0;
-    if (settings_.rate_decay_s > 0.0) a(n_ + 1, n_ + 1) = -1.0 / settings_.rate_decay_s;
-    for (std::size_t j = 0; j < settings_.bias_nodes.size(); ++j) {
-      const int node = settings_.bias_nodes[j];
-      a(node, n_ + 2 + static_cast<int>(j)) = 1.0 / prm.capacity_j_per_k[node];
-    }
-    a.block(0, m, n_, 1) = payload.b.col(0);  // the heater
+    auto augmented = [&](double decay_s) {
+      Eigen::MatrixXd a = Eigen::MatrixXd::Zero(a1, a1);
+      a.topLeftCorner(n_, n_) = payload.a;
+      a.block(0, n_, n_, 1) = payload.b.col(1);  // T4, now a state
+      a(n_, n_ + 1) = 1.0;
+      if (decay_s > 0.0) a(n_ + 1, n_ + 1) = -1.0 / decay_s;
+      for (std::size_t j = 0; j < settings_.bias_nodes.size(); ++j) {
+        const int node = settings_.bias_nodes[j];
+        a(node, n_ + 2 + static_cast<int>(j)) = 1.0 / prm.capacity_j_per_k[node];
+      }
+      a.block(0, m, n_, 1) = payload.b.col(0);  // the heater
+      return a;
+    };
+    const Eigen::MatrixXd a = augmented(settings_.rate_decay_s);
     Eigen::MatrixXd qc = Eigen::MatrixXd::Zero(a1, a1);
     for (int i = 0; i < n_; ++i) qc(i, i) = settings_.node_noise_k2_per_s;
     qc(n_ + 1, n_ + 1) = settings_.rate_noise_k2_per_s3;
     for (int j = n_ + 2; j < n_ + 2 + static_cast<int>(settings_.bias_nodes.size()); ++j)
       qc(j, j) = settings_.bias_noise_w2_per_s;
     if (eta_ >= 0) qc(eta_, eta_) = settings_.heater_efficiency_noise_per_s;
+    // The transition's lower-left block: T4, its rate, the biases and the heater's efficiency do
+    // not depend on the nodes, so it is zero (the exponential leaves rounding there at most),
+    // which propagate() uses.
+    auto transitionOf = [&](const Eigen::MatrixXd& phi_aug) {
+      Mat phi = phi_aug.topLeftCorner(m, m);
+      TVAC_CHECK(phi.bottomLeftCorner(m - n_, n_).cwiseAbs().maxCoeff() < 1e-9,
+                 "the Kalman transition's lower-left block is zero");
+      phi.bottomLeftCorner(m - n_, n_).setZero();
+      return phi;
+    };
     // Van Loan: exp([[-A, Qc, Qm], [0, A^T, 0], [0, 0, A^T]] T): the (2,2) block is Phi^T, and
-    // Q = Phi M12 for Qc (Phi M13 for the manoeuvre's extra rate noise Qm).
-    const int blocks = modes_ == 2 ? 3 : 2;
+    // Q = Phi M12 for Qc (Phi M13 for the manoeuvre's extra rate noise Qm). A manoeuvre whose
+    // rate relaxes at its own pace has an A of its own: its own exponential, below.
+    const bool own_decay = modes_ == 2 && manoeuvreDecay() != settings_.rate_decay_s;
+    const int blocks = modes_ == 2 && !own_decay ? 3 : 2;
     Eigen::MatrixXd vl = Eigen::MatrixXd::Zero(blocks * a1, blocks * a1);
     vl.topLeftCorner(a1, a1) = -a;
     vl.block(0, a1, a1, a1) = qc;
     for (int b = 1; b < blocks; ++b) vl.block(b * a1, b * a1, a1, a1) = a.transpose();
-    if (modes_ == 2) {
+    if (blocks == 3) {
       vl(n_ + 1, 2 * a1 + n_ + 1) =
           settings_.manoeuvre_rate_noise_k2_per_s3 - settings_.rate_noise_k2_per_s3;
     }
     const Eigen::MatrixXd e = (vl * dt).exp();
     const Eigen::MatrixXd phi_aug = e.block(a1, a1, a1, a1).transpose();
     Model d;
-    d.phi = phi_aug.topLeftCorner(m, m);
-    // T4, its rate, the biases and the heater's efficiency do not depend on the nodes: the
-    // transition's lower-left block is zero (the exponential leaves rounding there at most),
-    // which propagate() uses.
-    TVAC_CHECK(d.phi.bottomLeftCorner(m - n_, n_).cwiseAbs().maxCoeff() < 1e-9,
-               "the Kalman transition's lower-left block is zero");
-    d.phi.bottomLeftCorner(m - n_, n_).setZero();
+    d.phi[0] = d.phi[1] = transitionOf(phi_aug);
     d.gamma = phi_aug.block(0, m, m, 1);
     const Eigen::MatrixXd q = phi_aug.topLeftCorner(m, m) * e.block(0, a1, m, m);
     d.q[0] = 0.5 * (q + q.transpose());
-    if (modes_ == 2) {
+    if (blocks == 3) {
       const Eigen::MatrixXd qm = phi_aug.topLeftCorner(m, m) * e.block(0, 2 * a1, m, m);
       d.q[1] = d.q[0] + 0.5 * (qm + qm.transpose());
+    } else if (own_decay) {
+      // The heater reaches the nodes only, whose rows the rate's decay does not enter: the same
+      // gamma for both modes.
+      const Eigen::MatrixXd am = augmented(manoeuvreDecay());
+      Eigen::MatrixXd qcm = qc;
+      qcm(n_ + 1, n_ + 1) = settings_.manoeuvre_rate_noise_k2_per_s3;
+      Eigen::MatrixXd vm = Eigen::MatrixXd::Zero(2 * a1, 2 * a1);
+      vm.topLeftCorner(a1, a1) = -am;
+      vm.block(0, a1, a1, a1) = qcm;
+      vm.block(a1, a1, a1, a1) = am.transpose();
+      const Eigen::MatrixXd em = (vm * dt).exp();
+      const Eigen::MatrixXd phi_m = em.block(a1, a1, a1, a1).transpose();
+      d.phi[1] = transitionOf(phi_m);
+      d.own_phi = true;
+      const Eigen::MatrixXd qm = phi_m.topLeftCorner(m, m) * em.block(0, a1, m, m);
+      d.q[1] = 0.5 * (qm + qm.transpose());
     }
     d.switch_probability = 1.0 - std::exp(-settings_.mode_switch_per_s * dt);
     return d;
@@ -1006,19 +1039,48 @@ void Filter<M, N, MaxM, MaxN>::backwardGain(const Vec& xf, const Mat& pf, double
                                             Mat& pp) {
   const Model& d = modelAt(p_next, dt_next);
   Mat& fk = lag_f_;
-  fk = d.phi;
-  if (eta_ >= 0) fk.col(eta_) += d.gamma * heater;
-  xp.noalias() = fk * xf;
-  if (eta_ < 0) xp += d.gamma * heater;
-  // With the IMM, the step's process noise is the mixture of the modes' by their probabilities
-  // after that step (an approximation of IMM smoothing that keeps the smoother a plain RTS pass).
-  if (modes_ == 2) {
-    lag_q_ = (1.0 - manoeuvre_next) * d.q[0] + manoeuvre_next * d.q[1];
+  if (d.own_phi) {
+    // Modes with transitions of their own (the manoeuvre's rate relaxes at its own pace): the
+    // step k -> k+1 as the mixture of the modes by their probabilities after it, its moments
+    // matched: x_p = sum w_j F_j x_f, Cov(x_k+1, x_k) = sum w_j F_j P_f, P_p = sum w_j (F_j P_f
+    // F_j^T + Q_j + (F_j x_f - x_p)(F_j x_f - x_p)^T). (One mixed F in a plain RTS step would
+    // leave out the modes' spread: P_p too small, the gain too large.)
+    const double w[2] = {1.0 - manoeuvre_next, manoeuvre_next};
+    Vec xj[2];
+    Mat fp, fpf;
+    xp.setZero();
+    c.setZero();
+    pp.setZero();
+    for (int j = 0; j < 2; ++j) {
+      fk = d.phi[j];
+      if (eta_ >= 0) fk.col(eta_) += d.gamma * heater;
+      xj[j].noalias() = fk * xf;
+      if (eta_ < 0) xj[j] += d.gamma * heater;
+      products(fk, pf, fp, fpf);
+      xp += w[j] * xj[j];
+      c += w[j] * fp;
+      pp += w[j] * (fpf + d.q[j]);
+    }
+    for (int j = 0; j < 2; ++j) {
+      const Vec dx = xj[j] - xp;
+      pp.noalias() += w[j] * dx * dx.transpose();
+    }
   } else {
-    lag_q_ = d.q[0];
+    // One transition: with the IMM, the step's process noise is the mixture of the modes' by
+    // their probabilities after that step (an approximation of IMM smoothing that keeps the
+    // smoother a plain RTS pass).
+    fk = d.phi[0];
+    if (eta_ >= 0) fk.col(eta_) += d.gamma * heater;
+    xp.noalias() = fk * xf;
+    if (eta_ < 0) xp += d.gamma * heater;
+    if (modes_ == 2) {
+      lag_q_ = (1.0 - manoeuvre_next) * d.q[0] + manoeuvre_next * d.q[1];
+    } else {
+      lag_q_ = d.q[0];
+    }
+    products(fk, pf, c, pp);  // F P_f, F P_f F^T
+    pp += lag_q_;
   }
-  products(fk, pf, c, pp);  // F P_f, F P_f F^T
-  pp += lag_q_;
   // A node the forward pass let go at k+1 (its sensor jumped) is let go here too: no covariance
   // with what came before, its variance the jump's; what the node says after the jump does not
   // flow back, what the other states say does.

@@ -22,9 +22,9 @@ struct KalmanSetting {
   double KalmanSettings::*field;  ///< a number; null for a list of nodes
   std::string_view help;          ///< without the default, which is added from KalmanSettings{}
   bool tuned = false;             ///< tune searches it (log-spaced within its range)
-  /// Tuned only while this other setting is above 0 (the mode switch rate of the two-mode
-  /// filter means nothing with one mode).
-  double KalmanSettings::*tuned_while_positive = nullptr;
+  /// Tuned only while these settings are above 0 (the mode switch rate of the two-mode filter
+  /// means nothing with one mode; a time constant that starts at 0, off, stays off).
+  std::vector<double KalmanSettings::*> tuned_while_positive = {};
   /// A list of the model's nodes (bias_nodes) instead of a number.
   std::vector<int> KalmanSettings::*nodes = nullptr;
   bool isNumber() const { return field != nullptr; }

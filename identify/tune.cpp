@@ -22,7 +22,8 @@ std::vector<double*> gains(EstimatorSettings& s, std::vector<std::string>& names
     std::vector<double*> out;
     for (const auto& row : kalmanSettings()) {
       if (!row.tuned || !row.isNumber()) continue;
-      if (row.tuned_while_positive != nullptr && !(s.kalman.*row.tuned_while_positive > 0.0))
+      if (std::any_of(row.tuned_while_positive.begin(), row.tuned_while_positive.end(),
+                      [&](auto other) { return !(s.kalman.*other > 0.0); }))
         continue;
       names.emplace_back(row.key);
       ranges.push_back(row.range);

@@ -320,12 +320,13 @@ TEST(Tune, FromABadStartTheKalmanNoisesImproveTheCostAndNeverWorsenIt) {
   // Tuning from the tuned point does not make it worse.
   const auto again = tuneEstimator(ThermalModel::paperTable3(), r.settings, runs);
   EXPECT_LE(again.cost_c, r.cost_c);
-  // The two-mode filter (the default) has two settings more, and tuning it is never worse.
+  // The two-mode filter (the default) has three settings more (the manoeuvre's noise, the
+  // switch rate, the manoeuvre's rate decay), and tuning it is never worse.
   start.kalman = KalmanSettings{};
   TuneOptions few;
   few.max_evaluations = 40;
   const auto imm = tuneEstimator(ThermalModel::paperTable3(), start, runs, few);
-  EXPECT_EQ(imm.names.size(), 5u);
+  EXPECT_EQ(imm.names.size(), 6u);
   EXPECT_LE(imm.cost_c, imm.start_cost_c);
 }
 

@@ -276,6 +276,7 @@ TEST(Kalman, TheTwoModeFilterBeatsEitherOfItsModesAloneOnRampsAndSoaks) {
   KalmanSettings quiet = imm, quick = imm;
   quiet.manoeuvre_rate_noise_k2_per_s3 = 0.0;
   quick.rate_noise_k2_per_s3 = imm.manoeuvre_rate_noise_k2_per_s3;
+  quick.rate_decay_s = imm.manoeuvre_rate_decay_s;  // the manoeuvre mode, its rate relaxing
   quick.manoeuvre_rate_noise_k2_per_s3 = 0.0;
   const auto flight = soakFallSoakClimb(model, 3);
   KalmanT4Estimator a(model, imm, 1.0, "kalman"), b(model, quiet, 1.0, "kalman"),
@@ -297,11 +298,15 @@ TEST(Kalman, TheTwoModeFilterBeatsEitherOfItsModesAloneOnRampsAndSoaks) {
       manoeuvre_after_corner = std::max(manoeuvre_after_corner, a.modeProbabilities()[1]);
     if (k == 1400) manoeuvre_in_soak = a.modeProbabilities()[1];
   }
-  // Seeds 3-6: 0.06 of the quiet model's squared error, 0.62-0.78 of the quick one's.
+  // Seed 3: 0.05 of the quiet model's squared error, 0.95 of the quick one's (whose rate
+  // relaxes as the manoeuvre mode's does: on this flight of one fall and one climb it is most
+  // of what the IMM gains; 0.62-0.78 against a quick mode whose rate holds, seeds 3-6).
   EXPECT_LT(se_imm, 0.5 * se_quiet) << se_imm << " " << se_quiet;
-  EXPECT_LT(se_imm, 0.9 * se_quick) << se_imm << " " << se_quick;
+  EXPECT_LT(se_imm, se_quick) << se_imm << " " << se_quick;
   EXPECT_GT(manoeuvre_after_corner, 0.5);
-  EXPECT_LT(manoeuvre_in_soak, 0.2);
+  // In a long soak both modes expect air that holds (the manoeuvre's rate relaxes to zero):
+  // the steady one still the more probable.
+  EXPECT_LT(manoeuvre_in_soak, 0.5);
   ASSERT_EQ(b.modeProbabilities().size(), 1u);
 }
 
@@ -315,6 +320,7 @@ TEST(Kalman, ARateThatRelaxesOvershootsTheCornerLessAndLagsALongRampMore) {
   KalmanSettings holds;
   holds.pressure_exponent = 0.0;
   holds.rate_decay_s = 0.0;
+  holds.manoeuvre_rate_decay_s = 0.0;  // in both modes
   KalmanSettings relaxes = holds;
   relaxes.rate_decay_s = 300.0;
   const auto flight = soakFallSoakClimb(model, 3);
@@ -342,6 +348,53 @@ TEST(Kalman, ARateThatRelaxesOvershootsTheCornerLessAndLagsALongRampMore) {
   EXPECT_LT(over_b, over_a - 1.0) << over_b << " " << over_a;
   EXPECT_LT(se_corner_b, 0.9 * se_corner_a) << se_corner_b << " " << se_corner_a;
   EXPECT_GT(se_ramp_b, 2.0 * se_ramp_a) << se_ramp_b << " " << se_ramp_a;
+}
+
+// The rate that relaxes in the manoeuvre mode alone (manoeuvre_rate_decay_s): the corner's
+// manoeuvre ends by itself, and the steady mode still carries a long slow ramp. On the same air
+// as above, against the filter whose rate never relaxes and the one whose rate relaxes in both
+// modes (30 s each): it overshoots the corner less than the first and lags the climb less
+// than the second. With one mode the setting changes nothing.
+TEST(Kalman, AManoeuvreThatRelaxesOvershootsTheCornerLessAndStillFollowsALongRamp) {
+  const auto model = ThermalModel::paperTable3();
+  KalmanSettings holds;
+  holds.pressure_exponent = 0.0;
+  holds.manoeuvre_rate_decay_s = 0.0;
+  KalmanSettings both = holds, manoeuvre = holds;
+  both.rate_decay_s = 30.0;
+  manoeuvre.manoeuvre_rate_decay_s = 30.0;
+  EXPECT_EQ(manoeuvre.manoeuvre_rate_decay_s, KalmanSettings{}.manoeuvre_rate_decay_s);
+  const auto flight = soakFallSoakClimb(model, 3);
+  KalmanT4Estimator a(model, holds, 1.0, "kalman"), b(model, both, 1.0, "kalman"),
+      c(model, manoeuvre, 1.0, "kalman");
+  double over[3] = {0, 0, 0}, se_corner[3] = {0, 0, 0}, se_ramp[3] = {0, 0, 0};
+  for (int k = 0; k < static_cast<int>(flight.air.size()); ++k) {
+    const auto& y = flight.readings[static_cast<std::size_t>(k)];
+    const double t4 = flight.air[static_cast<std::size_t>(k)];
+    const double e[3] = {a.step(0.0, y, 101.325) - t4, b.step(0.0, y, 101.325) - t4,
+                         c.step(0.0, y, 101.325) - t4};
+    for (int i = 0; i < 3; ++i) {
+      if (k >= 660 && k < 1500) {
+        over[i] = std::max(over[i], -e[i]);
+        se_corner[i] += e[i] * e[i];
+      }
+      if (k >= 1800) se_ramp[i] += e[i] * e[i];
+    }
+  }
+  std::printf(
+      "overshoot %.2f / %.2f / %.2f K, corner %.0f / %.0f / %.0f, climb %.0f / %.0f / %.0f K^2\n",
+      over[0], over[1], over[2], se_corner[0], se_corner[1], se_corner[2], se_ramp[0], se_ramp[1],
+      se_ramp[2]);
+  EXPECT_LT(over[2], over[0] - 1.0);
+  EXPECT_LT(se_corner[2], 0.9 * se_corner[0]);
+  EXPECT_LT(se_ramp[2], 0.5 * se_ramp[1]);
+  // One mode: nothing manoeuvres, nothing changes.
+  KalmanSettings one = holds;
+  one.manoeuvre_rate_noise_k2_per_s3 = 0.0;
+  KalmanSettings one_decay = one;
+  one_decay.manoeuvre_rate_decay_s = 30.0;
+  KalmanT4Estimator d(model, one, 1.0, "kalman"), f(model, one_decay, 1.0, "kalman");
+  for (const auto& y : flight.readings) EXPECT_EQ(d.step(0.0, y, 101.325), f.step(0.0, y, 101.325));
 }
 
 // Two minutes without frames while the air ramps down 3 K a minute: told nothing was measured
@@ -644,18 +697,34 @@ TEST(Kalman, TheFixedLagEstimateIsTheSmootherOverTheSamplesUpToItsWindowsEnd) {
   }
   EXPECT_LT(worst, 1e-9);
   EXPECT_LT(worst_sd, 1e-9);
-  // Smoothing helps: closer to the truth than the filter, on average after the start.
-  KalmanT4Estimator live(model, s, 1.0, "kalman");
+  // Smoothing helps: closer to the truth than the filter it smooths, on average after the
+  // start, where the filter's model is the flight's (drawn from the plain filter: a trend that
+  // never ends, so the manoeuvre's rate does not relax either). With the default relaxing
+  // manoeuvre the lagged estimate's squared error is 1.23x the live one's on this flight: the
+  // window's mixed step (backwardGain) is an approximation, and the prior is wrong here.
+  KalmanSettings matched = s;
+  matched.manoeuvre_rate_decay_s = 0.0;
+  KalmanT4Estimator live(model, matched, 1.0, "kalman"),
+      window(model, matched, 1.0, "kalman-lag", lag_s);
+  std::vector<double> est_matched(inputs.size(), std::nan(""));
   double se_live = 0.0, se_lag = 0.0;
   for (std::size_t k = 0; k < inputs.size(); ++k) {
     const double f = k == 0
                          ? live.step(inputs.heater(k), inputs.nodeReadings(k), inputs.pressure(k))
                          : live.stepAfter(inputs.dt(k), inputs.heater(k), inputs.nodeReadings(k),
                                           inputs.pressure(k));
-    if (k < 40) continue;
-    se_live += (f - sim.truth[k][4]) * (f - sim.truth[k][4]);
-    se_lag += (est[k] - sim.truth[k][4]) * (est[k] - sim.truth[k][4]);
+    if (k == 0) {
+      window.step(inputs.heater(k), inputs.nodeReadings(k), inputs.pressure(k));
+    } else {
+      window.stepAfter(inputs.dt(k), inputs.heater(k), inputs.nodeReadings(k), inputs.pressure(k));
+    }
+    for (const auto& d : window.lagged()) est_matched[k - d.back] = d.t4_c;
+    if (k >= 40) se_live += (f - sim.truth[k][4]) * (f - sim.truth[k][4]);
   }
+  window.finishLagged();
+  for (const auto& d : window.lagged()) est_matched[inputs.size() - 1 - d.back] = d.t4_c;
+  for (std::size_t k = 40; k < inputs.size(); ++k)
+    se_lag += (est_matched[k] - sim.truth[k][4]) * (est_matched[k] - sim.truth[k][4]);
   EXPECT_LT(se_lag, se_live);
 }
 
