@@ -101,7 +101,7 @@ Series runEstimator(const std::string& name, const estimator::EstimatorSettings&
   auto settings = base;
   settings.name = std::string(which->kind);
   const estimator::ThermalModel* m = &model;
-  if (which->model == SuiteModel::kTruth) m = &truth;
+  if (which->model == SuiteModel::kTruth || which->model == SuiteModel::kLimit) m = &truth;
   if (which->model == SuiteModel::kCalibrated) {
     m = &calibrated().model;
     if (calibrated().kalman) settings.kalman = *calibrated().kalman;
@@ -567,8 +567,46 @@ const std::vector<SuiteEstimator>& suiteEstimators() {
        "--model as the prior"},
       {"calibrated-rts", estimator::kSmoother, SuiteModel::kCalibrated,
        "the smoother on that model"},
+      {"limit", estimator::kKalmanFilter, SuiteModel::kLimit,
+       "the best of a few filter structures given each payload's own parameters and air law, "
+       "chosen per row on seeds 1001-1003 (what a live estimate can reach; every estimator's "
+       "ratio to it is printed)"},
   };
   return kVariants;
+}
+
+const std::vector<LimitStructure>& limitStructures() {
+  static const std::vector<LimitStructure> kStructures = [] {
+    std::vector<LimitStructure> out;
+    const estimator::KalmanSettings ours;
+    out.push_back({"ours", ours});
+    auto no_bias = ours;
+    no_bias.bias_nodes.clear();
+    out.push_back({"ours without heat biases", no_bias});
+    auto relaxing = ours;
+    relaxing.rate_decay_s = 30.0;
+    relaxing.manoeuvre_rate_decay_s = 0.0;  // as the steady mode's
+    out.push_back({"ours, the rate relaxing in both modes", relaxing});
+    // The plain filter: one mode, the rate relaxing in 10 s (T4 a random walk of q = r tau^2
+    // beyond that), no heat biases, no gate.
+    for (const double q : {0.1, 0.3, 1.0}) {
+      auto plain = ours;
+      plain.manoeuvre_rate_noise_k2_per_s3 = 0.0;
+      plain.rate_decay_s = 10.0;
+      plain.rate_noise_k2_per_s3 = q / 100.0;
+      plain.bias_nodes.clear();
+      plain.gate_sd = 0.0;
+      out.push_back({"plain q=" + shortText(q), plain});
+    }
+    auto guarded = out.back();
+    guarded.kalman = out[out.size() - 2].kalman;  // q = 0.3
+    guarded.kalman.bias_nodes = ours.bias_nodes;
+    guarded.kalman.gate_sd = ours.gate_sd;
+    guarded.name = "plain q=0.3 with heat biases and gate";
+    out.push_back(guarded);
+    return out;
+  }();
+  return kStructures;
 }
 
 std::optional<SuiteEstimator> findSuiteEstimator(std::string_view name) {
@@ -637,6 +675,51 @@ SuiteResult runSuite(const SuiteOptions& options, const estimator::ThermalModel&
   // One calibration per payload (spread and seed), whatever the scenario and period.
   std::map<std::pair<double, std::uint64_t>, SuiteCalibrated> calibrations;
 
+  // "limit": for each row, the structure with the least mean RMSE on seeds the table does not
+  // judge, flown like the row's own flights.
+  std::map<std::tuple<std::string, double, double>, std::size_t> limit_choice;
+  if (listed("limit")) {
+    for (const auto& scenario : options.scenarios) {
+      for (double spread : options.spreads) {
+        for (double period : options.periods_s) {
+          auto tuning = options;
+          tuning.scenarios = {scenario};
+          tuning.spreads = {spread};
+          tuning.periods_s = {period};
+          tuning.seeds.clear();
+          for (int i = 0; i < kLimitSeeds; ++i) tuning.seeds.push_back(kLimitFirstSeed + i);
+          LimitChoice choice{scenario.name, spread, period, 0,
+                             std::vector<double>(limitStructures().size(), 0.0)};
+          forEachFlight(
+              tuning, model, [](const std::string&) {},
+              [&](const SuiteFlight& f) {
+                for (std::size_t j = 0; j < limitStructures().size(); ++j) {
+                  auto settings = options.settings;
+                  settings.kalman = limitStructures()[j].kalman;
+                  const auto series = runEstimator(
+                      "limit", settings, model, estimator::ThermalModel(f.truth),
+                      []() -> const SuiteCalibrated& {
+                        TVAC_CHECK(false, "the limit runs on the payload's own model");
+                      },
+                      f.period_s, f.samples);
+                  ScenarioScore sc;
+                  score(sc, *f.scenario, f.samples, series, options.settle_s);
+                  // A structure that loses the estimate (NaN) is never the limit.
+                  choice.tuning_rmse_c[j] += std::isfinite(sc.settled.rmse_c)
+                                                 ? sc.settled.rmse_c / kLimitSeeds
+                                                 : std::numeric_limits<double>::infinity();
+                }
+              });
+          choice.chosen = static_cast<std::size_t>(
+              std::min_element(choice.tuning_rmse_c.begin(), choice.tuning_rmse_c.end()) -
+              choice.tuning_rmse_c.begin());
+          limit_choice[{scenario.name, spread, period}] = choice.chosen;
+          result.limit.push_back(std::move(choice));
+        }
+      }
+    }
+  }
+
   // The checks judge each group of runs (one scenario, spread and period over the seeds).
   const Scenario* group_scenario = nullptr;
   double group_spread = 0.0, group_period = 0.0;
@@ -689,7 +772,12 @@ SuiteResult runSuite(const SuiteOptions& options, const estimator::ThermalModel&
       sc.seed = flight.seed;
       sc.floor = law.floor;
       sc.exponent = law.exponent;
-      const auto series = runEstimator(sc.estimator, options.settings, model, truth, calibrated,
+      auto settings = options.settings;
+      if (sc.estimator == "limit")
+        settings.kalman =
+            limitStructures()[limit_choice.at({scenario.name, flight.spread, flight.period_s})]
+                .kalman;
+      const auto series = runEstimator(sc.estimator, settings, model, truth, calibrated,
                                        flight.period_s, flight.samples);
       score(sc, scenario, flight.samples, series, options.settle_s);
       by_estimator[j].push_back(sc);
@@ -704,6 +792,54 @@ SuiteResult runSuite(const SuiteOptions& options, const estimator::ThermalModel&
   closeGroup();
   return result;
 }
+
+namespace {
+
+/// Each estimator's row means against the limit's: the mean ratio over the rows and the worst
+/// row; then which structure the limit took how often.
+void printLimit(std::ostream& out, const SuiteResult& result, const SuiteOptions& options) {
+  std::map<std::tuple<std::string, std::string, double, double>, std::pair<double, int>> rows;
+  for (const auto& sc : result.scores) {
+    auto& r = rows[{sc.estimator, sc.scenario, sc.spread, sc.period_s}];
+    r.first += sc.settled.rmse_c;
+    ++r.second;
+  }
+  auto rowMean = [&](const std::string& e, const LimitChoice& c) {
+    const auto it = rows.find({e, c.scenario, c.spread, c.period_s});
+    return it == rows.end() ? kNaN : it->second.first / it->second.second;
+  };
+  out << "\n\nagainst the limit (row means; the limit chose each row's structure on seeds "
+      << kLimitFirstSeed << "-" << kLimitFirstSeed + kLimitSeeds - 1 << "):";
+  for (const auto& e : options.estimators) {
+    if (e == "limit") continue;
+    double sum = 0.0, worst = 0.0;
+    int count = 0;
+    const LimitChoice* at = nullptr;
+    for (const auto& c : result.limit) {
+      const double ratio = rowMean(e, c) / rowMean("limit", c);
+      if (!std::isfinite(ratio)) continue;
+      sum += ratio;
+      ++count;
+      if (ratio > worst) {
+        worst = ratio;
+        at = &c;
+      }
+    }
+    if (!count) continue;
+    char text[256];
+    std::snprintf(text, sizeof text, "\n  %-14s %.2fx on average, %.2fx at worst (%s %s %s s)",
+                  e.c_str(), sum / count, worst, at->scenario.c_str(),
+                  spreadText(at->spread).c_str(), shortText(at->period_s).c_str());
+    out << text;
+  }
+  std::map<std::size_t, int> taken;
+  for (const auto& c : result.limit) ++taken[c.chosen];
+  out << "\n  structures taken:";
+  for (const auto& [j, n] : taken)
+    out << (j == taken.begin()->first ? " " : ", ") << limitStructures()[j].name << " " << n;
+}
+
+}  // namespace
 
 void printSuite(std::ostream& out, const SuiteResult& result, const SuiteOptions& options) {
   char line[512];
@@ -783,6 +919,7 @@ void printSuite(std::ostream& out, const SuiteResult& result, const SuiteOptions
                   name.c_str(), 100.0 * range.first, 100.0 * range.second);
     out << text;
   }
+  if (!result.limit.empty()) printLimit(out, result, options);
   std::size_t held = 0;
   for (const auto& c : result.checks) held += c.pass;
   out << "\n"
@@ -836,6 +973,21 @@ std::string suiteJson(const SuiteResult& result, const SuiteOptions& options) {
               {"passed", result.passed()},
               {"runs", runs},
               {"checks", checks}};
+  if (!result.limit.empty()) {
+    json limit = json::array();
+    for (const auto& c : result.limit) {
+      json tried = json::object();
+      for (std::size_t j = 0; j < c.tuning_rmse_c.size(); ++j)
+        tried[limitStructures()[j].name] = num(c.tuning_rmse_c[j]);
+      limit.push_back({{"scenario", c.scenario},
+                       {"spread", c.spread},
+                       {"period_s", c.period_s},
+                       {"structure", limitStructures()[c.chosen].name},
+                       {"tuning_rmse_c", tried}});
+    }
+    doc["limit"] = {{"seeds", {kLimitFirstSeed, kLimitFirstSeed + kLimitSeeds - 1}},
+                    {"rows", limit}};
+  }
   return doc.dump(1) + "\n";
 }
 

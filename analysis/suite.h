@@ -65,7 +65,9 @@ struct SuiteCalibrated {
 /// The suite's estimators beyond the registry's (estimator/registry.h): "raw" (the surface
 /// reading), and registry rows run on another model than the nominal one: the payload's own
 /// (the oracle), or the one a calibration of the payload made.
-enum class SuiteModel { kNominal, kTruth, kCalibrated };
+/// kLimit: the payload's own model, as kTruth, on the structure chosen for the row
+/// (limitStructures).
+enum class SuiteModel { kNominal, kTruth, kCalibrated, kLimit };
 struct SuiteEstimator {
   std::string_view name;
   std::string_view kind;  ///< the registry row it runs ("" for the raw reading)
@@ -80,6 +82,21 @@ const std::vector<SuiteEstimator>& suiteEstimators();
 std::optional<SuiteEstimator> findSuiteEstimator(std::string_view name);
 /// Every name --estimator takes.
 std::string suiteEstimatorList();
+
+/// One filter structure the "limit" estimator may choose (Kalman settings on the payload's own
+/// model and law).
+struct LimitStructure {
+  std::string name;  ///< "ours", "plain q=0.3", ...
+  estimator::KalmanSettings kalman;
+};
+/// The structures "limit" chooses from for each row: ours as it ships, ours without heat-bias
+/// states, ours with the rate relaxing in both modes, and the plain filter (one mode, T4 close
+/// to a random walk of q = 0.1 / 0.3 / 1 K^2/s, no biases, no gate), also with our heat biases
+/// and gate (docs/estimator.md, section 8.10).
+const std::vector<LimitStructure>& limitStructures();
+/// The seeds "limit" chooses its structure on: never judged by the default table.
+inline constexpr std::uint64_t kLimitFirstSeed = 1001;
+inline constexpr int kLimitSeeds = 3;
 
 /// How the "calibrated" estimator gets its model: given one payload's truth (its parameters with
 /// its air law) and the twin's configuration for it, what a calibration of that payload ends with
@@ -149,9 +166,19 @@ struct BoundCheck {
   bool pass = false;
 };
 
+/// The structure "limit" chose for one row (scenario, spread, period), and each structure's mean
+/// RMSE after settling on the seeds it chose on.
+struct LimitChoice {
+  std::string scenario;
+  double spread = 0.0, period_s = 0.0;
+  std::size_t chosen = 0;             ///< into limitStructures()
+  std::vector<double> tuning_rmse_c;  ///< per structure, mean over kLimitSeeds seeds
+};
+
 struct SuiteResult {
   std::vector<ScenarioScore> scores;
   std::vector<BoundCheck> checks;
+  std::vector<LimitChoice> limit;  ///< with "limit" among the estimators: one per row
   std::string judged;
   bool passed() const;
 };

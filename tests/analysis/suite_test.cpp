@@ -10,6 +10,7 @@
 #include <cmath>
 #include <map>
 #include <set>
+#include <sstream>
 #include <tuple>
 
 #include "analysis/suite_calibration.h"
@@ -226,6 +227,74 @@ TEST(Suite, TheTwinsFaultsAreWhatTheScenariosSay) {
 
 namespace tvac::analysis {
 namespace {
+
+// "limit" (issue #24): each row's structure chosen on seeds 1001-1003, as an independent
+// computation of every structure's RMSE there (flightRmse on the payload's own model) says, then
+// flown on the judged seeds with that structure; the table prints every estimator's ratio to it.
+TEST(Suite, TheLimitTakesTheStructureBestOnSeedsTheTableDoesNotJudge) {
+  SuiteOptions options;
+  options.estimators = {"oracle", "limit"};
+  options.spreads = {0.05};
+  options.periods_s = {4.0};
+  std::vector<Scenario> flights;
+  for (const auto& s : options.scenarios)
+    if (s.name == "Test I" || s.name == "Pressure cycle") flights.push_back(s);
+  options.scenarios = flights;
+  const auto model = estimator::defaultModelFile().model;
+  const auto r = runSuite(options, model, [](const std::string&) {});
+  ASSERT_EQ(r.limit.size(), 2u);
+  const auto& structures = limitStructures();
+  ASSERT_GE(structures.size(), 4u);
+  EXPECT_EQ(structures[0].name, "ours");
+  for (const auto& c : r.limit) {
+    auto tuning = options;
+    tuning.scenarios.clear();
+    for (const auto& s : options.scenarios)
+      if (s.name == c.scenario) tuning.scenarios.push_back(s);
+    tuning.seeds = {kLimitFirstSeed, kLimitFirstSeed + 1, kLimitFirstSeed + 2};
+    std::vector<double> expected(structures.size(), 0.0);
+    forEachFlight(
+        tuning, model, [](const std::string&) {},
+        [&](const SuiteFlight& f) {
+          for (std::size_t j = 0; j < structures.size(); ++j) {
+            estimator::EstimatorSettings settings;
+            settings.name = "kalman";
+            settings.kalman = structures[j].kalman;
+            expected[j] +=
+                flightRmse(f, estimator::ThermalModel(f.truth), settings, options.settle_s) / 3.0;
+          }
+        });
+    ASSERT_EQ(c.tuning_rmse_c.size(), structures.size());
+    for (std::size_t j = 0; j < structures.size(); ++j)
+      EXPECT_NEAR(c.tuning_rmse_c[j], expected[j], 1e-9) << c.scenario << " " << structures[j].name;
+    EXPECT_EQ(c.chosen, static_cast<std::size_t>(
+                            std::min_element(expected.begin(), expected.end()) - expected.begin()))
+        << c.scenario;
+    // On the judged seeds, the chosen structure's own runs.
+    auto judged = tuning;
+    judged.seeds = options.seeds;
+    std::vector<double> want;
+    forEachFlight(
+        judged, model, [](const std::string&) {},
+        [&](const SuiteFlight& f) {
+          estimator::EstimatorSettings settings;
+          settings.name = "kalman";
+          settings.kalman = structures[c.chosen].kalman;
+          want.push_back(
+              flightRmse(f, estimator::ThermalModel(f.truth), settings, options.settle_s));
+        });
+    std::vector<double> got;
+    for (const auto& s : r.scores)
+      if (s.estimator == "limit" && s.scenario == c.scenario) got.push_back(s.settled.rmse_c);
+    ASSERT_EQ(got.size(), want.size());
+    for (std::size_t i = 0; i < got.size(); ++i) EXPECT_NEAR(got[i], want[i], 1e-9);
+  }
+  std::ostringstream table;
+  printSuite(table, r, options);
+  EXPECT_NE(table.str().find("against the limit"), std::string::npos) << table.str();
+  EXPECT_NE(table.str().find("oracle "), std::string::npos);
+  EXPECT_NE(suiteJson(r, options).find("\"structure\""), std::string::npos);
+}
 
 // The oracle (the Kalman filter given each payload's own parameters and air law) is what the
 // bounds ask of a perfect model: on the fault-free flights it beats the nominal filter on
