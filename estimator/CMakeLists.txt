@@ -8,6 +8,7 @@ add_library(tvac_estimator
   frame_clock.cpp
   registry.cpp
   settings.cpp
+  information_bound.cpp
 )
 target_include_directories(tvac_estimator PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(tvac_estimator PUBLIC Eigen3::Eigen PRIVATE tvac_options)
