@@ -36,6 +36,9 @@ void writeRecord(const std::string& db, long samples, double rate_hz) {
   for (long k = 0; k < samples; ++k) {
     bench::AlignedSample s;
     s.t_s = static_cast<double>(k) / rate_hz;
+    s.payload_seq =
+        static_cast<std::uint32_t>(k);  // the payload's own stamps, as a real one sends them
+    s.payload_t_ms = static_cast<std::uint64_t>(std::llround(1000.0 * s.t_s));
     s.segment = static_cast<int>(k / per_segment);
     const double x = static_cast<double>(k) / static_cast<double>(samples);
     s.reference_c = 20.0 - 60.0 * x + 3.0 * std::sin(static_cast<double>(k) / 500.0);
@@ -53,7 +56,7 @@ void writeRecord(const std::string& db, long samples, double rate_hz) {
 std::string makeRecord(long samples, double rate_hz) {
   const auto dir = fs::temp_directory_path() / "tvac-bench-report";
   fs::create_directories(dir);
-  const auto db = (dir / ("record-" + std::to_string(samples) + ".db")).string();
+  const auto db = (dir / ("record-stamped-" + std::to_string(samples) + ".db")).string();
   if (fs::exists(db)) return db;  // written whole by an earlier run (renamed into place)
   const auto part = db + ".part";
   for (const char* s : {"", "-wal", "-shm", ".lock"}) fs::remove(part + s);

@@ -81,8 +81,13 @@ class KalmanT4Estimator::Impl {
   virtual Discrete discrete(double pressure_kpa, double dt_s) = 0;
   virtual Eigen::MatrixXd transition(const Discrete& d, double heater_w) const = 0;
   virtual Eigen::VectorXd inputTerm(const Discrete& d, double heater_w) const = 0;
-  virtual std::vector<double> smooth(const FilterInputs& in, std::vector<double>* sd_c,
-                                     std::vector<SampleFlag>* flags) = 0;
+  /// The smoother (KalmanSmoother): sample k of `in` through the forward pass, this filter's
+  /// state kept in `checkpoints` first when k starts a block; then the backward pass over them.
+  virtual void smoothPush(const FilterInputs& in, std::size_t k, std::size_t block,
+                          std::vector<std::unique_ptr<Impl>>& checkpoints) = 0;
+  virtual std::vector<double> smoothFinish(const FilterInputs& in,
+                                           const std::vector<std::unique_ptr<Impl>>& checkpoints,
+                                           std::size_t block, std::vector<double>* sd_c) = 0;
   /// The fixed-lag smoother's window (lag_s > 0; 0: none), its due estimates after each step.
   virtual void setLag(double lag_s) = 0;
   virtual const std::vector<Estimator::Lagged>& lagged() const = 0;
@@ -333,8 +338,26 @@ class Filter final : public KalmanT4Estimator::Impl {
     return d.gamma * heater_w;
   }
 
-  std::vector<double> smooth(const FilterInputs& in, std::vector<double>* sd_c,
-                             std::vector<SampleFlag>* flags) override;
+  void smoothPush(const FilterInputs& in, std::size_t k, std::size_t block,
+                  std::vector<std::unique_ptr<KalmanT4Estimator::Impl>>& checkpoints) override {
+    if (k % block == 0) checkpoints.push_back(clone());
+    forwardSample(in, k);
+  }
+  std::vector<double> smoothFinish(
+      const FilterInputs& in,
+      const std::vector<std::unique_ptr<KalmanT4Estimator::Impl>>& checkpoints, std::size_t block,
+      std::vector<double>* sd_c) override;
+  /// One sample through the smoother's forward pass: the step from the sample before (dt, or
+  /// the period where dt is not positive), then its readings.
+  void forwardSample(const FilterInputs& in, std::size_t k) {
+    smooth_y_ = in.nodeReadings(k);
+    if (k == 0) {
+      reset();
+      stepAfter(period_s_, in.heater(0), smooth_y_, in.pressure(0));
+    } else {
+      stepAfter(in.dt(k) > 0.0 ? in.dt(k) : period_s_, in.heater(k), smooth_y_, in.pressure(k));
+    }
+  }
 
   void setLag(double lag_s) override {
     lag_s_ = lag_s;
@@ -378,6 +401,7 @@ class Filter final : public KalmanT4Estimator::Impl {
   std::vector<Estimator::Lagged> due_;
   Vec lag_xs_;
   Mat lag_ps_, lag_scratch_, lag_f_, lag_q_;
+  Eigen::VectorXd smooth_y_;  // the smoother's readings of one sample
 
   /// The discrete models of one payload model and noise settings, shared by every filter of
   /// them in the process (the suite's and tune's scenarios, the smoother's checkpoints, a live
@@ -943,39 +967,15 @@ void choleskySolve(MatA a, MatB& b) {
 }
 
 template <int M, int N, int MaxM, int MaxN>
-std::vector<double> Filter<M, N, MaxM, MaxN>::smooth(const FilterInputs& in,
-                                                     std::vector<double>* sd_c,
-                                                     std::vector<SampleFlag>* flags) {
+std::vector<double> Filter<M, N, MaxM, MaxN>::smoothFinish(
+    const FilterInputs& in,
+    const std::vector<std::unique_ptr<KalmanT4Estimator::Impl>>& checkpoints, std::size_t block,
+    std::vector<double>* sd_c) {
   const std::size_t count = in.size();
   std::vector<double> out(count, kNaN);
   if (sd_c) sd_c->assign(count, kNaN);
   if (count == 0) return out;
   auto dtOf = [&](std::size_t k) { return in.dt(k) > 0.0 ? in.dt(k) : period_s_; };
-  // One sample through the forward pass: the step from the sample before, then its readings.
-  Eigen::VectorXd y(n_);
-  auto forward = [&](Filter& f, std::size_t k) {
-    y = in.nodeReadings(k);
-    if (k == 0) {
-      f.reset();
-      f.stepAfter(period_s_, in.heater(0), y, in.pressure(0));
-    } else {
-      f.stepAfter(dtOf(k), in.heater(k), y, in.pressure(k));
-    }
-  };
-  // The forward pass, the live filter's, keeping the filter as it stood before every block's
-  // first sample (blocks of about sqrt(count)).
-  const std::size_t block = std::max<std::size_t>(
-      16, static_cast<std::size_t>(std::ceil(std::sqrt(static_cast<double>(count)))));
-  std::vector<Filter> checkpoints;
-  checkpoints.reserve(count / block + 1);
-  reset();
-  for (std::size_t k = 0; k < count; ++k) {
-    if (k % block == 0) checkpoints.push_back(*this);
-    forward(*this, k);
-    for (auto& text : takeFlags()) {
-      if (flags) flags->push_back({k, std::move(text)});
-    }
-  }
   // Backward (Rauch-Tung-Striebel), block by block from the last: the block's filtered states
   // again from its checkpoint, one step past its end for the transition into the next block.
   // x_s[k] = x_f[k] + C (x_s[k+1] - x_p[k+1]), C = P_f[k] F^T P_p[k+1]^-1.
@@ -992,11 +992,11 @@ std::vector<double> Filter<M, N, MaxM, MaxN>::smooth(const FilterInputs& in,
   for (std::size_t b = checkpoints.size(); b-- > 0;) {
     const std::size_t first = b * block, last = std::min(count, first + block);  // [first, last)
     const std::size_t end = std::min(count, last + 1);
-    Filter f = checkpoints[b];
+    Filter f = static_cast<const Filter&>(*checkpoints[b]);
     double last_p = f.last_pressure_;
     for (std::size_t k = first; k < end; ++k) {
       const std::size_t i = k - first;
-      forward(f, k);
+      f.forwardSample(in, k);
       released[i] = f.released_mask_;
       if (f.released_mask_ != 0)
         std::copy(f.released_var_.begin(), f.released_var_.end(),
@@ -1265,8 +1265,37 @@ std::vector<double> KalmanT4Estimator::modeProbabilities() const { return impl_-
 std::vector<double> smoothT4(const ThermalModel& model, const KalmanSettings& settings,
                              double period_s, const FilterInputs& samples,
                              std::vector<double>* sd_c, std::vector<SampleFlag>* flags) {
-  KalmanT4Estimator kf(model, settings, period_s, "the smoother's forward pass");
-  return kf.impl_->smooth(samples, sd_c, flags);
+  KalmanSmoother smoother(model, settings, period_s, samples.size());
+  for (std::size_t k = 0; k < samples.size(); ++k)
+    smoother.push(samples.dt(k), samples.heater(k), samples.nodeReadings(k).data(),
+                  samples.pressure(k));
+  return smoother.finish(sd_c, flags);
+}
+
+KalmanSmoother::KalmanSmoother(const ThermalModel& model, const KalmanSettings& settings,
+                               double period_s, std::size_t expected_samples)
+    : forward_(model, settings, period_s, "the smoother's forward pass"),
+      inputs_(model.size()),
+      block_(std::max<std::size_t>(16, static_cast<std::size_t>(std::ceil(
+                                           std::sqrt(static_cast<double>(expected_samples)))))) {
+  inputs_.reserve(expected_samples);
+  checkpoints_.reserve(expected_samples / block_ + 1);
+}
+
+KalmanSmoother::~KalmanSmoother() = default;
+
+void KalmanSmoother::push(double dt_s, double heater_w, const double* node_c, double pressure_kpa) {
+  inputs_.push(dt_s, heater_w, node_c, pressure_kpa);
+  const std::size_t k = inputs_.size() - 1;
+  forward_.impl_->smoothPush(inputs_, k, block_, checkpoints_);
+  for (auto& text : forward_.impl_->takeFlags()) flags_.push_back({k, std::move(text)});
+}
+
+std::vector<double> KalmanSmoother::finish(std::vector<double>* sd_c,
+                                           std::vector<SampleFlag>* flags) {
+  auto out = forward_.impl_->smoothFinish(inputs_, checkpoints_, block_, sd_c);
+  if (flags) flags->insert(flags->end(), flags_.begin(), flags_.end());
+  return out;
 }
 
 }  // namespace tvac::estimator

@@ -152,9 +152,7 @@ class KalmanT4Estimator final : public Estimator {
   class Impl;
 
  private:
-  friend std::vector<double> smoothT4(const ThermalModel& model, const KalmanSettings& settings,
-                                      double period_s, const FilterInputs& samples,
-                                      std::vector<double>* sd_c, std::vector<SampleFlag>* flags);
+  friend class KalmanSmoother;
   std::string name_;
   double lag_s_ = 0.0;
   std::unique_ptr<Impl> impl_;
@@ -171,5 +169,32 @@ std::vector<double> smoothT4(const ThermalModel& model, const KalmanSettings& se
                              double period_s, const FilterInputs& samples,
                              std::vector<double>* sd_c = nullptr,
                              std::vector<SampleFlag>* flags = nullptr);
+
+/// The same smoother fed as the samples arrive (a report reading a record, a thread beside it):
+/// push() runs each sample through the forward pass at once (keeping the filter at every
+/// block's first sample, blocks of about the square root of `expected_samples`), finish() the
+/// backward pass over everything pushed. smoothT4 is this over a whole FilterInputs; the
+/// results are the same to the bit when `expected_samples` is the count.
+class KalmanSmoother {
+ public:
+  KalmanSmoother(const ThermalModel& model, const KalmanSettings& settings, double period_s,
+                 std::size_t expected_samples);
+  ~KalmanSmoother();
+  KalmanSmoother(const KalmanSmoother&) = delete;
+  KalmanSmoother& operator=(const KalmanSmoother&) = delete;
+
+  void push(double dt_s, double heater_w, const double* node_c, double pressure_kpa);
+  std::size_t size() const { return inputs_.size(); }
+  /// Every pushed sample's smoothed T4 (and sd, and what the forward pass noticed, by sample).
+  std::vector<double> finish(std::vector<double>* sd_c = nullptr,
+                             std::vector<SampleFlag>* flags = nullptr);
+
+ private:
+  KalmanT4Estimator forward_;
+  FilterInputs inputs_;
+  std::size_t block_;
+  std::vector<std::unique_ptr<KalmanT4Estimator::Impl>> checkpoints_;
+  std::vector<SampleFlag> flags_;
+};
 
 }  // namespace tvac::estimator

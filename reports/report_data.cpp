@@ -4,10 +4,15 @@
 
 #include <algorithm>
 #include <cmath>
+#include <condition_variable>
 #include <cstdio>
+#include <deque>
+#include <exception>
 #include <map>
 #include <memory>
+#include <mutex>
 #include <optional>
+#include <thread>
 #include <unordered_set>
 
 #include "analysis/record_io.h"
@@ -165,6 +170,94 @@ Verdict judge(const std::string& state, const std::vector<campaign::LimitResult>
   return Verdict::kPass;
 }
 
+/// The smoother's forward pass on a thread of its own while the report reads the record: the
+/// samples go over in chunks, the thread pushes them into the smoother as they come, and
+/// finish() runs the backward pass once the last chunk is through. The same numbers as
+/// smoothT4 over the same inputs (KalmanSmoother); the forward pass costs the report nothing but
+/// the other core.
+class BackgroundSmoother {
+ public:
+  BackgroundSmoother(const estimator::ThermalModel& model, const estimator::KalmanSettings& kalman,
+                     std::size_t expected)
+      : model_(model), kalman_(kalman), expected_(expected), chunk_(model.size()) {}
+  ~BackgroundSmoother() { stop(); }
+  BackgroundSmoother(const BackgroundSmoother&) = delete;
+  BackgroundSmoother& operator=(const BackgroundSmoother&) = delete;
+
+  /// One sample; `period_s` the step of a sample whose dt is not positive, once known (> 0):
+  /// the thread starts with it.
+  void push(double dt_s, double heater_w, const double* node_c, double pressure_kpa,
+            double period_s) {
+    chunk_.push(dt_s, heater_w, node_c, pressure_kpa);
+    if (chunk_.size() >= kChunk && period_s > 0.0) send(period_s);
+  }
+
+  /// Every sample's smoothed T4, after the backward pass.
+  std::vector<double> finish(double period_s) {
+    if (chunk_.size() > 0 || !worker_.joinable()) send(period_s > 0.0 ? period_s : 1.0);
+    stop();
+    if (error_) std::rethrow_exception(error_);
+    return smoother_->finish();
+  }
+
+ private:
+  static constexpr std::size_t kChunk = 4096;
+
+  void send(double period_s) {
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      queue_.push_back(std::move(chunk_));
+    }
+    chunk_ = estimator::FilterInputs(model_.size());
+    if (!worker_.joinable()) {
+      smoother_.emplace(model_, kalman_, period_s, expected_);
+      worker_ = std::thread([this] { run(); });
+    }
+    ready_.notify_one();
+  }
+
+  void run() {
+    try {
+      for (;;) {
+        estimator::FilterInputs in(0);
+        {
+          std::unique_lock<std::mutex> lock(mutex_);
+          ready_.wait(lock, [&] { return !queue_.empty() || done_; });
+          if (queue_.empty()) return;  // done, and nothing left
+          in = std::move(queue_.front());
+          queue_.pop_front();
+        }
+        for (std::size_t k = 0; k < in.size(); ++k)
+          smoother_->push(in.dt(k), in.heater(k), in.nodeReadings(k).data(), in.pressure(k));
+      }
+    } catch (...) {
+      error_ = std::current_exception();
+    }
+  }
+
+  void stop() {
+    if (!worker_.joinable()) return;
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      done_ = true;
+    }
+    ready_.notify_one();
+    worker_.join();
+  }
+
+  const estimator::ThermalModel& model_;
+  estimator::KalmanSettings kalman_;
+  std::size_t expected_;
+  estimator::FilterInputs chunk_;
+  std::optional<estimator::KalmanSmoother> smoother_;
+  std::mutex mutex_;
+  std::condition_variable ready_;
+  std::deque<estimator::FilterInputs> queue_;
+  bool done_ = false;
+  std::exception_ptr error_;
+  std::thread worker_;
+};
+
 /// The registry's estimators a report re-computes (estimator/registry.h, ReportMode), fed in
 /// the report's one pass over the run's samples: one that did not run live streamed as it would
 /// have run live (analysis::RunReplay), scored as it goes; the offline ones (the smoother) over
@@ -172,7 +265,7 @@ Verdict judge(const std::string& state, const std::vector<campaign::LimitResult>
 /// live filter (if one ran). Memory: the packed inputs and what scoring needs, per sample.
 class Recomputed {
  public:
-  Recomputed(const RunContext& c, std::size_t samples) : c_(c), inputs_(4) {
+  Recomputed(const RunContext& c, std::size_t samples) : c_(c) {
     std::vector<const estimator::EstimatorSettings*> live = {&c.estimator};
     for (const auto& k : c.companions) live.push_back(&k.settings);
     for (const auto* s : live) {
@@ -202,8 +295,9 @@ class Recomputed {
       }
     }
     if (!offline_.empty()) {
-      inputs_.reserve(samples);
       kept_.reserve(samples);
+      for (std::size_t i = 0; i < offline_.size(); ++i)
+        smoothers_.push_back(std::make_unique<BackgroundSmoother>(c.model, kalman_, samples));
     }
   }
 
@@ -213,7 +307,8 @@ class Recomputed {
     // The smoother's steps as the live filter's: the payload's stamps on the bench's time.
     const auto placed = clock_.place(x.payload_t_ms, x.t_s);
     if (placed.dt_s > 0.0 && first_dt_ <= 0.0) first_dt_ = placed.dt_s;
-    inputs_.push(placed.dt_s, x.heater_w, x.node_c, x.pressure_kpa);
+    for (auto& smoother : smoothers_)
+      smoother->push(placed.dt_s, x.heater_w, x.node_c, x.pressure_kpa, first_dt_);
     kept_.push_back({x.t_s, x.segment, x.reference_c});
   }
 
@@ -226,9 +321,9 @@ class Recomputed {
       note += std::string(note.empty() ? "" : " ") + "Replay: " + e->name +
               " streamed over the recorded samples as it would have run live.";
     }
-    for (const auto& name : offline_) {
-      const double period = first_dt_ > 0.0 ? first_dt_ : 1.0;
-      const auto estimate = estimator::smoothT4(c_.model, kalman_, period, inputs_);
+    for (std::size_t i = 0; i < offline_.size(); ++i) {
+      const auto& name = offline_[i];
+      const auto estimate = smoothers_[i]->finish(first_dt_);
       estimator::TestMetricsAccumulator acc(c_.settle_s);
       for (std::size_t k = 0; k < kept_.size() && k < estimate.size(); ++k) {
         if (std::isfinite(kept_[k].reference_c))
@@ -259,7 +354,7 @@ class Recomputed {
   estimator::KalmanSettings kalman_;
   std::vector<std::unique_ptr<Replayed>> replayed_;
   std::vector<std::string> offline_;
-  estimator::FilterInputs inputs_;
+  std::vector<std::unique_ptr<BackgroundSmoother>> smoothers_;  // one per offline_
   std::vector<ToScore> kept_;
   estimator::FrameClock clock_{1.0};
   double first_dt_ = 0.0;

@@ -588,6 +588,41 @@ TEST(Kalman, TheSmootherLeavesOutTheSensorTheFilterFoundStuck) {
   for (std::size_t i = 0; i < stuck.size(); ++i) EXPECT_NEAR(with_stuck[i], without[i], 1e-9) << i;
 }
 
+// The smoother fed sample by sample (KalmanSmoother, what a report runs beside its reading of
+// the record) is smoothT4 to the bit, its flags too, whatever count it expected: the blocks
+// only decide where the forward pass is kept, not what it computes.
+TEST(Kalman, TheSmootherFedAsTheSamplesArriveIsTheSmootherOverTheWholeRecord) {
+  const auto model = ThermalModel::paperTable3();
+  const auto s = scenario(-0.05, 0.0, 0.0, -1, 900);
+  const KalmanSettings k;  // the defaults: two modes with their own transitions, the gate
+  FilterInputs in(4);
+  for (std::size_t i = 0; i < s.readings.size(); ++i) {
+    Eigen::VectorXd y = s.readings[i];
+    if (i >= 200) y[2] = s.readings[200][2];  // stuck: a flag
+    in.push(i % 7 == 3 ? 0.0 : 1.0, s.heater[i], y.data(), i % 11 == 4 ? std::nan("") : 60.0);
+  }
+  std::vector<double> sd_whole;
+  std::vector<SampleFlag> flags_whole;
+  const auto whole = smoothT4(model, k, 1.0, in, &sd_whole, &flags_whole);
+  ASSERT_FALSE(flags_whole.empty());
+  for (const std::size_t expected : {in.size(), std::size_t{50}, 10 * in.size()}) {
+    KalmanSmoother fed(model, k, 1.0, expected);
+    for (std::size_t i = 0; i < in.size(); ++i)
+      fed.push(in.dt(i), in.heater(i), in.nodeReadings(i).data(), in.pressure(i));
+    EXPECT_EQ(fed.size(), in.size());
+    std::vector<double> sd;
+    std::vector<SampleFlag> flags;
+    const auto got = fed.finish(&sd, &flags);
+    EXPECT_EQ(got, whole) << "expected " << expected;
+    EXPECT_EQ(sd, sd_whole) << "expected " << expected;
+    ASSERT_EQ(flags.size(), flags_whole.size());
+    for (std::size_t i = 0; i < flags.size(); ++i) {
+      EXPECT_EQ(flags[i].sample, flags_whole[i].sample);
+      EXPECT_EQ(flags[i].text, flags_whole[i].text);
+    }
+  }
+}
+
 }  // namespace
 }  // namespace tvac::estimator
 

@@ -18,7 +18,9 @@
 #include "common/input_error.h"
 #include "common/run_command.h"
 #include "common/text_file.h"
+#include "estimator/frame_clock.h"
 #include "estimator/io/model_file.h"
+#include "estimator/kalman.h"
 #include "profiles/profile_file.h"
 #include "record/reader.h"
 #include "record/schema.h"
@@ -320,6 +322,24 @@ TEST(Reports, OtherEstimatorsAreScoredOnTheSameSamplesBesideTheLiveOne) {
   for (std::size_t i = 0; i < rows_db.size(); ++i)
     pairs.push_back({rows_db[i].ref, est[i + kNoReferenceYet]});
   expectMetrics(rows[1]["whole"], twoPass(pairs), "kalman replay");
+  // The smoother's (its forward pass on a thread beside the report's reading): those of
+  // smoothT4 over the record's samples placed on the bench's time as the live filter stepped,
+  // in one pass here.
+  estimator::FilterInputs inputs(4);
+  estimator::FrameClock clock(1.0);
+  double period = 0.0;
+  record::RecordReader(db).forEachSample(1, [&](const record::Sample& x) {
+    const auto placed = clock.place(x.payload_t_ms, x.t_s);
+    if (placed.dt_s > 0.0 && period <= 0.0) period = placed.dt_s;
+    inputs.push(placed.dt_s, x.heater_w, x.node_c, x.pressure_kpa);
+  });
+  const auto smoothed = estimator::smoothT4(estimator::ThermalModel::paperTable3(),
+                                            estimator::KalmanSettings{}, period, inputs);
+  ASSERT_EQ(smoothed.size(), rows_db.size() + kNoReferenceYet);
+  std::vector<Pair> smoothed_pairs;
+  for (std::size_t i = 0; i < rows_db.size(); ++i)
+    smoothed_pairs.push_back({rows_db[i].ref, smoothed[i + kNoReferenceYet]});
+  expectMetrics(rows[2]["whole"], twoPass(smoothed_pairs), "rts offline");
 }
 
 TEST(Reports, Sha256MatchesTheStandardTestVectors) {
