@@ -11,7 +11,8 @@ add_library(tvac_estimator
   information_bound.cpp
 )
 target_include_directories(tvac_estimator PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(tvac_estimator PUBLIC Eigen3::Eigen PRIVATE tvac_options)
+find_package(Threads REQUIRED)  # the smoother's backward pass on two threads, when asked
+target_link_libraries(tvac_estimator PUBLIC Eigen3::Eigen PRIVATE Threads::Threads tvac_options)
 
 # tvac_model_io: model files (TOML) <-> ThermalParameters. Kept out of tvac_estimator so that the
 # estimator stays free of I/O.

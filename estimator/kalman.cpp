@@ -3,13 +3,16 @@
 #include <Eigen/Cholesky>
 #include <Eigen/LU>
 #include <cmath>
+#include <condition_variable>
 #include <cstdint>
 #include <deque>
+#include <exception>
 #include <limits>
 #include <map>
 #include <memory>
 #include <mutex>
 #include <stdexcept>
+#include <thread>
 #include <unordered_map>
 #include <unsupported/Eigen/MatrixFunctions>
 
@@ -85,9 +88,11 @@ class KalmanT4Estimator::Impl {
   /// state kept in `checkpoints` first when k starts a block; then the backward pass over them.
   virtual void smoothPush(const FilterInputs& in, std::size_t k, std::size_t block,
                           std::vector<std::unique_ptr<Impl>>& checkpoints) = 0;
+  /// threads 2: the blocks' re-computation on two threads (the same numbers).
   virtual std::vector<double> smoothFinish(const FilterInputs& in,
                                            const std::vector<std::unique_ptr<Impl>>& checkpoints,
-                                           std::size_t block, std::vector<double>* sd_c) = 0;
+                                           std::size_t block, std::vector<double>* sd_c,
+                                           int threads) = 0;
   /// The fixed-lag smoother's window (lag_s > 0; 0: none), its due estimates after each step.
   virtual void setLag(double lag_s) = 0;
   virtual const std::vector<Estimator::Lagged>& lagged() const = 0;
@@ -346,7 +351,7 @@ class Filter final : public KalmanT4Estimator::Impl {
   std::vector<double> smoothFinish(
       const FilterInputs& in,
       const std::vector<std::unique_ptr<KalmanT4Estimator::Impl>>& checkpoints, std::size_t block,
-      std::vector<double>* sd_c) override;
+      std::vector<double>* sd_c, int threads) override;
   /// One sample through the smoother's forward pass: the step from the sample before (dt, or
   /// the period where dt is not positive), then its readings.
   void forwardSample(const FilterInputs& in, std::size_t k) {
@@ -970,63 +975,164 @@ template <int M, int N, int MaxM, int MaxN>
 std::vector<double> Filter<M, N, MaxM, MaxN>::smoothFinish(
     const FilterInputs& in,
     const std::vector<std::unique_ptr<KalmanT4Estimator::Impl>>& checkpoints, std::size_t block,
-    std::vector<double>* sd_c) {
+    std::vector<double>* sd_c, int threads) {
   const std::size_t count = in.size();
   std::vector<double> out(count, kNaN);
   if (sd_c) sd_c->assign(count, kNaN);
   if (count == 0) return out;
   auto dtOf = [&](std::size_t k) { return in.dt(k) > 0.0 ? in.dt(k) : period_s_; };
   // Backward (Rauch-Tung-Striebel), block by block from the last: the block's filtered states
-  // again from its checkpoint, one step past its end for the transition into the next block.
+  // again from its checkpoint, one step past its end for the transition into the next block,
+  // and each step's gain (prepare: the blocks independent of each other), then the backward
+  // steps through them (chain: each block needs the next one's result).
   // x_s[k] = x_f[k] + C (x_s[k+1] - x_p[k+1]), C = P_f[k] F^T P_p[k+1]^-1.
-  std::vector<Vec> xf(block + 1);
-  std::vector<Mat> pf(block + 1);
-  std::vector<double> heater(block + 1), manoeuvre(block + 1, 0.0), dt(block + 1),
-      pressure(block + 1);
-  // The nodes the forward pass let go at each sample of the block, and their variance.
-  std::vector<std::uint32_t> released(block + 1, 0);
-  std::vector<double> released_var((block + 1) * static_cast<std::size_t>(n_), 0.0);
-  Vec xs, xp;
-  Mat ps, pp, c, fk;
-  const int t4 = n_;
-  for (std::size_t b = checkpoints.size(); b-- > 0;) {
-    const std::size_t first = b * block, last = std::min(count, first + block);  // [first, last)
+  struct Prepared {
+    std::vector<Vec> xf, xp;
+    std::vector<Mat> pf, c, pp;
+    std::vector<double> heater, manoeuvre, dt, pressure, released_var;
+    std::vector<std::uint32_t> released;
+    explicit Prepared(std::size_t size, int nodes)
+        : xf(size),
+          xp(size),
+          pf(size),
+          c(size),
+          pp(size),
+          heater(size),
+          manoeuvre(size, 0.0),
+          dt(size),
+          pressure(size),
+          released_var(size * static_cast<std::size_t>(nodes), 0.0),
+          released(size, 0) {}
+  };
+  const std::size_t blocks = checkpoints.size();
+  auto range = [&](std::size_t b) {
+    const std::size_t first = b * block;
+    return std::make_pair(first, std::min(count, first + block));  // [first, last)
+  };
+  auto prepare = [&](std::size_t b, Prepared& w) {
+    const auto [first, last] = range(b);
     const std::size_t end = std::min(count, last + 1);
     Filter f = static_cast<const Filter&>(*checkpoints[b]);
     double last_p = f.last_pressure_;
     for (std::size_t k = first; k < end; ++k) {
       const std::size_t i = k - first;
       f.forwardSample(in, k);
-      released[i] = f.released_mask_;
+      w.released[i] = f.released_mask_;
       if (f.released_mask_ != 0)
         std::copy(f.released_var_.begin(), f.released_var_.end(),
-                  released_var.begin() + static_cast<std::ptrdiff_t>(i) * n_);
+                  w.released_var.begin() + static_cast<std::ptrdiff_t>(i) * n_);
       f.flags_.clear();
       if (std::isfinite(in.pressure(k))) last_p = in.pressure(k);
-      xf[i] = f.x_;
-      pf[i] = f.p_;
-      heater[i] = in.heater(k);
-      pressure[i] = last_p;  // the pressure the step into k+1 starts from, if k+1 has none
-      dt[i] = dtOf(k);
-      manoeuvre[i] = modes_ == 2 ? f.mu_[1] : 0.0;
-    }
-    if (b == checkpoints.size() - 1) {
-      xs = xf[last - 1 - first];
-      ps = pf[last - 1 - first];
-      out[last - 1] = xs[t4];
-      if (sd_c) (*sd_c)[last - 1] = std::sqrt(std::max(ps(t4, t4), 0.0));
+      w.xf[i] = f.x_;
+      w.pf[i] = f.p_;
+      w.heater[i] = in.heater(k);
+      w.pressure[i] = last_p;  // the pressure the step into k+1 starts from, if k+1 has none
+      w.dt[i] = dtOf(k);
+      w.manoeuvre[i] = modes_ == 2 ? f.mu_[1] : 0.0;
     }
     for (std::size_t k = std::min(last, count - 1); k-- > first;) {
       // The step k -> k+1, as the forward pass took it.
       const std::size_t i = k - first;
-      const double p_next = std::isfinite(in.pressure(k + 1)) ? in.pressure(k + 1) : pressure[i];
-      f.backwardGain(xf[i], pf[i], heater[i], p_next, dt[i + 1], manoeuvre[i + 1], released[i + 1],
-                     released_var.data() + (i + 1) * static_cast<std::size_t>(n_), c, xp, pp);
-      backwardStep(xf[i], pf[i], c, xp, pp, xs, ps, fk);
+      const double p_next = std::isfinite(in.pressure(k + 1)) ? in.pressure(k + 1) : w.pressure[i];
+      f.backwardGain(
+          w.xf[i], w.pf[i], w.heater[i], p_next, w.dt[i + 1], w.manoeuvre[i + 1], w.released[i + 1],
+          w.released_var.data() + (i + 1) * static_cast<std::size_t>(n_), w.c[i], w.xp[i], w.pp[i]);
+    }
+  };
+  Vec xs;
+  Mat ps, scratch;
+  const int t4 = n_;
+  auto chain = [&](std::size_t b, const Prepared& w) {
+    const auto [first, last] = range(b);
+    if (b == blocks - 1) {
+      xs = w.xf[last - 1 - first];
+      ps = w.pf[last - 1 - first];
+      out[last - 1] = xs[t4];
+      if (sd_c) (*sd_c)[last - 1] = std::sqrt(std::max(ps(t4, t4), 0.0));
+    }
+    for (std::size_t k = std::min(last, count - 1); k-- > first;) {
+      const std::size_t i = k - first;
+      backwardStep(w.xf[i], w.pf[i], w.c[i], w.xp[i], w.pp[i], xs, ps, scratch);
       out[k] = xs[t4];
       if (sd_c) (*sd_c)[k] = std::sqrt(std::max(ps(t4, t4), 0.0));
     }
+  };
+  if (threads < 2 || blocks < 4) {
+    Prepared w(block + 1, n_);
+    for (std::size_t b = blocks; b-- > 0;) {
+      prepare(b, w);
+      chain(b, w);
+    }
+    reset();
+    return out;
   }
+  // Two threads: the j-th block from the last is prepared here for even j, by the helper for odd
+  // j (into two slots it fills in turn, at most two ahead of the chain); the chain runs here.
+  // The same arithmetic in the same order per block: the same numbers as one thread.
+  Prepared mine(block + 1, n_);
+  std::vector<Prepared> slots(2, Prepared(block + 1, n_));
+  std::mutex mutex;
+  std::condition_variable changed;
+  std::size_t produced = 0, consumed = 0;  // the helper's blocks prepared / chained
+  bool abort = false;
+  std::exception_ptr error;
+  std::thread helper([&] {
+    try {
+      for (std::size_t h = 0; 2 * h + 1 < blocks; ++h) {
+        {
+          std::unique_lock<std::mutex> lock(mutex);
+          changed.wait(lock, [&] { return abort || consumed + 2 > h; });
+          if (abort) return;
+        }
+        prepare(blocks - 1 - (2 * h + 1), slots[h % 2]);
+        {
+          std::lock_guard<std::mutex> lock(mutex);
+          produced = h + 1;
+        }
+        changed.notify_all();
+      }
+    } catch (...) {
+      std::lock_guard<std::mutex> lock(mutex);
+      error = std::current_exception();
+      abort = true;
+      changed.notify_all();
+    }
+  });
+  auto stop = [&] {
+    {
+      std::lock_guard<std::mutex> lock(mutex);
+      abort = true;
+    }
+    changed.notify_all();
+    if (helper.joinable()) helper.join();
+  };
+  try {
+    for (std::size_t j = 0; j < blocks; ++j) {
+      const std::size_t b = blocks - 1 - j;
+      if (j % 2 == 0) {
+        prepare(b, mine);
+        chain(b, mine);
+        continue;
+      }
+      const std::size_t h = j / 2;
+      {
+        std::unique_lock<std::mutex> lock(mutex);
+        changed.wait(lock, [&] { return produced > h || error; });
+        if (error) break;
+      }
+      chain(b, slots[h % 2]);
+      {
+        std::lock_guard<std::mutex> lock(mutex);
+        consumed = h + 1;
+      }
+      changed.notify_all();
+    }
+  } catch (...) {
+    stop();
+    throw;
+  }
+  stop();
+  if (error) std::rethrow_exception(error);
   reset();
   return out;
 }
@@ -1292,8 +1398,8 @@ void KalmanSmoother::push(double dt_s, double heater_w, const double* node_c, do
 }
 
 std::vector<double> KalmanSmoother::finish(std::vector<double>* sd_c,
-                                           std::vector<SampleFlag>* flags) {
-  auto out = forward_.impl_->smoothFinish(inputs_, checkpoints_, block_, sd_c);
+                                           std::vector<SampleFlag>* flags, int threads) {
+  auto out = forward_.impl_->smoothFinish(inputs_, checkpoints_, block_, sd_c, threads);
   if (flags) flags->insert(flags->end(), flags_.begin(), flags_.end());
   return out;
 }

@@ -186,8 +186,10 @@ class KalmanSmoother {
   void push(double dt_s, double heater_w, const double* node_c, double pressure_kpa);
   std::size_t size() const { return inputs_.size(); }
   /// Every pushed sample's smoothed T4 (and sd, and what the forward pass noticed, by sample).
+  /// threads 2: the backward pass's blocks re-computed on two threads (a second one of its own;
+  /// the same numbers to the bit).
   std::vector<double> finish(std::vector<double>* sd_c = nullptr,
-                             std::vector<SampleFlag>* flags = nullptr);
+                             std::vector<SampleFlag>* flags = nullptr, int threads = 1);
 
  private:
   KalmanT4Estimator forward_;

@@ -197,7 +197,7 @@ class BackgroundSmoother {
     if (chunk_.size() > 0 || !worker_.joinable()) send(period_s > 0.0 ? period_s : 1.0);
     stop();
     if (error_) std::rethrow_exception(error_);
-    return smoother_->finish();
+    return smoother_->finish(nullptr, nullptr, 2);  // the backward pass on both cores
   }
 
  private:

@@ -589,8 +589,8 @@ TEST(Kalman, TheSmootherLeavesOutTheSensorTheFilterFoundStuck) {
 }
 
 // The smoother fed sample by sample (KalmanSmoother, what a report runs beside its reading of
-// the record) is smoothT4 to the bit, its flags too, whatever count it expected: the blocks
-// only decide where the forward pass is kept, not what it computes.
+// the record) is smoothT4 to the bit, its flags too, whatever count it expected and on one
+// thread or two: the blocks only decide where the forward pass is kept, not what it computes.
 TEST(Kalman, TheSmootherFedAsTheSamplesArriveIsTheSmootherOverTheWholeRecord) {
   const auto model = ThermalModel::paperTable3();
   const auto s = scenario(-0.05, 0.0, 0.0, -1, 900);
@@ -612,9 +612,11 @@ TEST(Kalman, TheSmootherFedAsTheSamplesArriveIsTheSmootherOverTheWholeRecord) {
     EXPECT_EQ(fed.size(), in.size());
     std::vector<double> sd;
     std::vector<SampleFlag> flags;
-    const auto got = fed.finish(&sd, &flags);
-    EXPECT_EQ(got, whole) << "expected " << expected;
-    EXPECT_EQ(sd, sd_whole) << "expected " << expected;
+    // Its backward pass on two threads (the blocks from the last in turns): the same numbers.
+    const int threads = expected == in.size() ? 1 : 2;
+    const auto got = fed.finish(&sd, &flags, threads);
+    EXPECT_EQ(got, whole) << "expected " << expected << ", threads " << threads;
+    EXPECT_EQ(sd, sd_whole) << "expected " << expected << ", threads " << threads;
     ASSERT_EQ(flags.size(), flags_whole.size());
     for (std::size_t i = 0; i < flags.size(); ++i) {
       EXPECT_EQ(flags[i].sample, flags_whole[i].sample);
