@@ -357,8 +357,9 @@ ReplayResult replayLog(const std::string& log_path, const estimator::ThermalMode
     std::vector<estimator::SampleFlag> noticed;
     // The sd per sample only for the series that shows it (8 bytes a sample otherwise spent).
     std::vector<double> sd;
+    // Its backward pass on both cores (the same numbers as on one).
     const auto t4 = estimator::smoothT4(model, options.estimator.kalman, period, inputs,
-                                        series.open() ? &sd : nullptr, &noticed);
+                                        series.open() ? &sd : nullptr, &noticed, 2);
     for (std::size_t i = 0; i < kept.size(); ++i)
       score(kept[i].t_s, kept[i].segment, kept[i].reference_c, inputs.nodeReadings(i)[raw], t4[i],
             i < sd.size() ? sd[i] : std::numeric_limits<double>::quiet_NaN());

@@ -1370,12 +1370,13 @@ std::vector<double> KalmanT4Estimator::modeProbabilities() const { return impl_-
 
 std::vector<double> smoothT4(const ThermalModel& model, const KalmanSettings& settings,
                              double period_s, const FilterInputs& samples,
-                             std::vector<double>* sd_c, std::vector<SampleFlag>* flags) {
+                             std::vector<double>* sd_c, std::vector<SampleFlag>* flags,
+                             int threads) {
   KalmanSmoother smoother(model, settings, period_s, samples.size());
   for (std::size_t k = 0; k < samples.size(); ++k)
     smoother.push(samples.dt(k), samples.heater(k), samples.nodeReadings(k).data(),
                   samples.pressure(k));
-  return smoother.finish(sd_c, flags);
+  return smoother.finish(sd_c, flags, threads);
 }
 
 KalmanSmoother::KalmanSmoother(const ThermalModel& model, const KalmanSettings& settings,

@@ -165,10 +165,11 @@ class KalmanT4Estimator final : public Estimator {
 /// B-th sample (B about the square root of the count) and one block's filtered states, which the
 /// backward pass re-computes block by block from the last; `period_s` is the step of a sample
 /// whose dt is not positive.
+/// `threads` 2: the backward pass on two threads (KalmanSmoother::finish).
 std::vector<double> smoothT4(const ThermalModel& model, const KalmanSettings& settings,
                              double period_s, const FilterInputs& samples,
                              std::vector<double>* sd_c = nullptr,
-                             std::vector<SampleFlag>* flags = nullptr);
+                             std::vector<SampleFlag>* flags = nullptr, int threads = 1);
 
 /// The same smoother fed as the samples arrive (a report reading a record, a thread beside it):
 /// push() runs each sample through the forward pass at once (keeping the filter at every
