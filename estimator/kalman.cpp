@@ -1372,35 +1372,49 @@ std::vector<double> smoothT4(const ThermalModel& model, const KalmanSettings& se
                              double period_s, const FilterInputs& samples,
                              std::vector<double>* sd_c, std::vector<SampleFlag>* flags,
                              int threads) {
-  KalmanSmoother smoother(model, settings, period_s, samples.size());
-  for (std::size_t k = 0; k < samples.size(); ++k)
-    smoother.push(samples.dt(k), samples.heater(k), samples.nodeReadings(k).data(),
-                  samples.pressure(k));
-  return smoother.finish(sd_c, flags, threads);
+  // The same passes as a KalmanSmoother fed these samples, over the caller's inputs (no copy).
+  KalmanSmoother smoother(model, settings, period_s, samples.size(), false);
+  for (std::size_t k = 0; k < samples.size(); ++k) smoother.forwardOne(samples, k);
+  return smoother.backward(samples, sd_c, flags, threads);
 }
 
 KalmanSmoother::KalmanSmoother(const ThermalModel& model, const KalmanSettings& settings,
                                double period_s, std::size_t expected_samples)
+    : KalmanSmoother(model, settings, period_s, expected_samples, true) {}
+
+KalmanSmoother::KalmanSmoother(const ThermalModel& model, const KalmanSettings& settings,
+                               double period_s, std::size_t expected_samples, bool keeps_inputs)
     : forward_(model, settings, period_s, "the smoother's forward pass"),
       inputs_(model.size()),
       block_(std::max<std::size_t>(16, static_cast<std::size_t>(std::ceil(
                                            std::sqrt(static_cast<double>(expected_samples)))))) {
-  inputs_.reserve(expected_samples);
+  if (keeps_inputs) inputs_.reserve(expected_samples);
   checkpoints_.reserve(expected_samples / block_ + 1);
 }
 
 KalmanSmoother::~KalmanSmoother() = default;
 
 void KalmanSmoother::push(double dt_s, double heater_w, const double* node_c, double pressure_kpa) {
+  TVAC_CHECK(!finished_, "KalmanSmoother: a sample pushed after finish()");
   inputs_.push(dt_s, heater_w, node_c, pressure_kpa);
-  const std::size_t k = inputs_.size() - 1;
-  forward_.impl_->smoothPush(inputs_, k, block_, checkpoints_);
+  forwardOne(inputs_, inputs_.size() - 1);
+}
+
+void KalmanSmoother::forwardOne(const FilterInputs& in, std::size_t k) {
+  forward_.impl_->smoothPush(in, k, block_, checkpoints_);
   for (auto& text : forward_.impl_->takeFlags()) flags_.push_back({k, std::move(text)});
 }
 
 std::vector<double> KalmanSmoother::finish(std::vector<double>* sd_c,
                                            std::vector<SampleFlag>* flags, int threads) {
-  auto out = forward_.impl_->smoothFinish(inputs_, checkpoints_, block_, sd_c, threads);
+  return backward(inputs_, sd_c, flags, threads);
+}
+
+std::vector<double> KalmanSmoother::backward(const FilterInputs& in, std::vector<double>* sd_c,
+                                             std::vector<SampleFlag>* flags, int threads) {
+  TVAC_CHECK(!finished_, "KalmanSmoother: finish() twice");
+  finished_ = true;
+  auto out = forward_.impl_->smoothFinish(in, checkpoints_, block_, sd_c, threads);
   if (flags) flags->insert(flags->end(), flags_.begin(), flags_.end());
   return out;
 }

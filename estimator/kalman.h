@@ -174,8 +174,9 @@ std::vector<double> smoothT4(const ThermalModel& model, const KalmanSettings& se
 /// The same smoother fed as the samples arrive (a report reading a record, a thread beside it):
 /// push() runs each sample through the forward pass at once (keeping the filter at every
 /// block's first sample, blocks of about the square root of `expected_samples`), finish() the
-/// backward pass over everything pushed. smoothT4 is this over a whole FilterInputs; the
-/// results are the same to the bit when `expected_samples` is the count.
+/// backward pass over everything pushed, once (no push after it). smoothT4 is this over a whole
+/// FilterInputs; the results are the same to the bit whatever count it expected (the blocks
+/// decide where the forward pass is kept, not what it computes).
 class KalmanSmoother {
  public:
   KalmanSmoother(const ThermalModel& model, const KalmanSettings& settings, double period_s,
@@ -193,11 +194,22 @@ class KalmanSmoother {
                              std::vector<SampleFlag>* flags = nullptr, int threads = 1);
 
  private:
+  friend std::vector<double> smoothT4(const ThermalModel& model, const KalmanSettings& settings,
+                                      double period_s, const FilterInputs& samples,
+                                      std::vector<double>* sd_c, std::vector<SampleFlag>* flags,
+                                      int threads);
+  KalmanSmoother(const ThermalModel& model, const KalmanSettings& settings, double period_s,
+                 std::size_t expected_samples, bool keeps_inputs);
+  /// Sample k of `in` through the forward pass; the backward pass over `in` (once).
+  void forwardOne(const FilterInputs& in, std::size_t k);
+  std::vector<double> backward(const FilterInputs& in, std::vector<double>* sd_c,
+                               std::vector<SampleFlag>* flags, int threads);
   KalmanT4Estimator forward_;
   FilterInputs inputs_;
   std::size_t block_;
   std::vector<std::unique_ptr<KalmanT4Estimator::Impl>> checkpoints_;
   std::vector<SampleFlag> flags_;
+  bool finished_ = false;
 };
 
 }  // namespace tvac::estimator
