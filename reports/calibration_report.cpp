@@ -38,8 +38,13 @@ Document calibrationDocument(const CalibrationReport& r) {
   d.footer = "calibration · " + r.created_utc;
   d.creator = r.software_version;
   d.blocks.push_back(Heading{d.title, 1});
-  d.blocks.push_back(Banner{r.accepted ? "ACCEPTED" : "REFUSED", r.verdict_detail,
-                            r.accepted ? Mark::kPass : Mark::kFail});
+  d.blocks.push_back(Banner{r.accepted     ? "ACCEPTED"
+                            : r.prior_kept ? "PRIOR KEPT"
+                                           : "REFUSED",
+                            r.verdict_detail,
+                            r.accepted     ? Mark::kPass
+                            : r.prior_kept ? Mark::kIncomplete
+                                           : Mark::kFail});
   KeyValues kv;
   kv.items = {{"Created (UTC)", r.created_utc},
               {"Software", r.software_version},
@@ -145,6 +150,7 @@ std::string toJson(const CalibrationReport& r) {
                     {"runs", r.runs},
                     {"holdout", r.holdout},
                     {"accepted", r.accepted},
+                    {"prior_kept", r.prior_kept},
                     {"verdict", r.verdict_detail},
                     {"files", r.files}};
   ordered_json facts = ordered_json::object();

@@ -48,6 +48,9 @@ struct CalibrationReport {
   std::vector<SuiteRow> suite;
   std::string suite_payloads;  ///< how the suite's payloads were drawn
   bool accepted = false;
+  /// Identification refused its own fit (a held-out node worse than the prior) and the prior
+  /// was kept, the filter tuned on it: files written all the same (accepted is false).
+  bool prior_kept = false;
   std::string verdict_detail;      ///< why refused, or what was written
   std::vector<std::string> files;  ///< the model and settings written (when accepted)
 };

@@ -57,7 +57,10 @@ int finish(reports::CalibrationReport& report, const std::string& dir,
   report.accepted = accepted;
   report.verdict_detail = detail;
   const auto files = reports::writeCalibrationReport(report, dir, formats);
-  std::cout << (accepted ? "calibrated: " : "REFUSED: ") << detail << "\n";
+  std::cout << (accepted            ? "calibrated: "
+                : report.prior_kept ? "PRIOR KEPT: "
+                                    : "REFUSED: ")
+            << detail << "\n";
   for (const auto& f : files) std::cout << "report: " << f << "\n";
   return accepted ? cli::kExitOk : cli::kExitFailure;
 }
@@ -177,11 +180,23 @@ int calibrate(const Options& args) {
 
   const auto id = identifyStep(args.positional(0), prior, fit, holdout, lag_s, report);
   if (!id.check.worse.empty() && !args.flag("accept-worse")) {
-    std::string detail = "held-out nodes predicted worse than by the prior:";
-    for (const auto& w : id.check.worse) detail += " " + w + ";";
-    detail += " fit on runs that excite these nodes, or pass --accept-worse";
-    std::fprintf(stderr, "%s\n", detail.c_str());
-    return finish(report, dir, formats, false, detail);
+    // The fit refused: the prior kept, the filter tuned on it (a tune worse than the defaults
+    // on any scenario is refused in turn), so the result is never worse than no calibration.
+    std::string why = "held-out nodes predicted worse than by the prior:";
+    for (const auto& w : id.check.worse) why += " " + w + ";";
+    std::fprintf(stderr, "identification refused (%s); the prior model is kept\n", why.c_str());
+    estimator::ModelFile kept = prior;
+    kept.source = "the prior " + prior.name + ", kept by tvac-bench calibrate: identification on " +
+                  args.positional(0) + " refused (" + why + ")";
+    const auto tuned = tuneStep(args, kept, recorded, settle_s, report);
+    report.files = writeStep(dir, kept, tuned.settings);
+    report.prior_kept = true;
+    report.facts.push_back({"Identification", "refused: " + why + " the prior model kept"});
+    finish(report, dir, formats, false,
+           "identification refused (" + why +
+               " fit on runs that excite these nodes, or pass --accept-worse); the prior model "
+               "and the settings tuned on it written (paste estimator.toml into the campaign)");
+    return cli::kExitOk;  // usable files, never worse than no calibration; the output says so
   }
   const estimator::ModelFile identified{
       "identified", "tvac-bench calibrate from " + args.positional(0),
@@ -200,14 +215,16 @@ Command calibrateCommand() {
       "identify the payload, tune the filter on the suite, and write the calibration report",
       "The calibration a test engineer files with the payload (docs/estimator.md, section 7.4):\n"
       "1. identify on DATA (and --also) from --model as the prior, with --holdout runs\n"
-      "   predicted per node against the prior (a worse node refuses the calibration unless\n"
-      "   --accept-worse); 2. tune the Kalman filter on the scenario suite flown by payloads\n"
+      "   predicted per node against the prior (a worse node refuses the fit unless\n"
+      "   --accept-worse: the prior model is kept then, and the steps below run on it);\n"
+      "   2. tune the Kalman filter on the scenario suite flown by payloads\n"
       "   drawn from the fit's uncertainty, plus the fitted runs (a scenario worse by more than\n"
       "   0.3 K refuses the tune; the default settings are kept then); 3. write into --out the\n"
       "   model (model.toml, with its air law and fit), the campaign's [estimator] table\n"
       "   (estimator.toml) and the report (calibration.pdf, .html, .json: parameters with\n"
       "   prior, fit and sd, residual plots per node, held-out per node, the suite before and\n"
-      "   after). Exit 1 when refused (the report says why; no model is written).\n"
+      "   after). Exit 0 with files written, also with the prior kept (the output says\n"
+      "   PRIOR KEPT, the report why, its JSON \"prior_kept\": true); 1 on a failure.\n"
       "DATA is a log (tvac-log CSV), a campaign record (every run), or RECORD.db:N (run N).",
       [](Options& o) {
         o.positional("DATA", "a log, a campaign record, or RECORD.db:N");

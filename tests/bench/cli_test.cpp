@@ -9,6 +9,7 @@
 
 #include "common/number_text.h"
 #include "common/run_command.h"
+#include "estimator/io/model_file.h"
 #include "estimator/settings.h"
 
 namespace {
@@ -308,15 +309,31 @@ TEST(Cli, CalibrateWritesTheModelTheSettingsAndTheReportOrRefuses) {
       << settings;
   EXPECT_EQ(settings.find("pressure_exponent"), std::string::npos) << settings;
 
+  // A fit that predicts a held-out run worse than the prior is refused, and the flow goes on
+  // with the prior (issue #24): its model and the settings tuned on it are written, never worse
+  // than no calibration, and the output, the report and its JSON say so.
   const auto refused = dir + "/refused";
   r = run("calibrate " + dir + "/exact/test3.csv --holdout " + dir + "/exact/test2.csv --out " +
           refused + quick);
-  EXPECT_EQ(r.code, 1) << r.output;
-  EXPECT_NE(r.output.find("REFUSED"), std::string::npos) << r.output;
-  EXPECT_FALSE(std::filesystem::exists(refused + "/model.toml"));
+  EXPECT_EQ(r.code, 0) << r.output;
+  EXPECT_NE(r.output.find("PRIOR KEPT"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("identification refused"), std::string::npos) << r.output;
+  ASSERT_TRUE(std::filesystem::exists(refused + "/model.toml")) << r.output;
+  ASSERT_TRUE(std::filesystem::exists(refused + "/estimator.toml"));
   const auto why = slurp(refused + "/calibration.json");
   EXPECT_NE(why.find("\"accepted\": false"), std::string::npos) << why;
+  EXPECT_NE(why.find("\"prior_kept\": true"), std::string::npos) << why;
   EXPECT_NE(why.find("predicted worse than by the prior"), std::string::npos) << why;
+  // The model written is the prior's numbers (Table 3), saying where it came from.
+  const auto kept = tvac::estimator::loadModelFile(refused + "/model.toml");
+  EXPECT_NE(kept.source.find("identification on"), std::string::npos) << kept.source;
+  EXPECT_EQ(kept.model.parameters().capacity_j_per_k,
+            tvac::estimator::defaultModelFile().model.parameters().capacity_j_per_k);
+  EXPECT_EQ(kept.model.parameters().conductance_w_per_k,
+            tvac::estimator::defaultModelFile().model.parameters().conductance_w_per_k);
+  const auto pdf =
+      tvac::testing::runCommand("pdftotext -layout '" + refused + "/calibration.pdf' -").output;
+  EXPECT_NE(pdf.find("PRIOR KEPT"), std::string::npos) << pdf;
 }
 
 }  // namespace
