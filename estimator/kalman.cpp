@@ -352,15 +352,20 @@ class Filter final : public KalmanT4Estimator::Impl {
       const FilterInputs& in,
       const std::vector<std::unique_ptr<KalmanT4Estimator::Impl>>& checkpoints, std::size_t block,
       std::vector<double>* sd_c, int threads) override;
-  /// One sample through the smoother's forward pass: the step from the sample before (dt, or
-  /// the period where dt is not positive), then its readings.
+  /// The step into sample k of the smoother's inputs: its dt, or the period where that is not
+  /// positive.
+  double stepInto(const FilterInputs& in, std::size_t k) const {
+    return in.dt(k) > 0.0 ? in.dt(k) : period_s_;
+  }
+  /// One sample through the smoother's forward pass: the step from the sample before, then its
+  /// readings.
   void forwardSample(const FilterInputs& in, std::size_t k) {
     smooth_y_ = in.nodeReadings(k);
     if (k == 0) {
       reset();
       stepAfter(period_s_, in.heater(0), smooth_y_, in.pressure(0));
     } else {
-      stepAfter(in.dt(k) > 0.0 ? in.dt(k) : period_s_, in.heater(k), smooth_y_, in.pressure(k));
+      stepAfter(stepInto(in, k), in.heater(k), smooth_y_, in.pressure(k));
     }
   }
 
@@ -980,7 +985,6 @@ std::vector<double> Filter<M, N, MaxM, MaxN>::smoothFinish(
   std::vector<double> out(count, kNaN);
   if (sd_c) sd_c->assign(count, kNaN);
   if (count == 0) return out;
-  auto dtOf = [&](std::size_t k) { return in.dt(k) > 0.0 ? in.dt(k) : period_s_; };
   // Backward (Rauch-Tung-Striebel), block by block from the last: the block's filtered states
   // again from its checkpoint, one step past its end for the transition into the next block,
   // and each step's gain (prepare: the blocks independent of each other), then the backward
@@ -1027,7 +1031,7 @@ std::vector<double> Filter<M, N, MaxM, MaxN>::smoothFinish(
       w.pf[i] = f.p_;
       w.heater[i] = in.heater(k);
       w.pressure[i] = last_p;  // the pressure the step into k+1 starts from, if k+1 has none
-      w.dt[i] = dtOf(k);
+      w.dt[i] = stepInto(in, k);
       w.manoeuvre[i] = modes_ == 2 ? f.mu_[1] : 0.0;
     }
     for (std::size_t k = std::min(last, count - 1); k-- > first;) {
