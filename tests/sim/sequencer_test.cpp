@@ -116,7 +116,7 @@ long count(Recorder& rec, const std::string& sql) {
 
 TEST(Sequencer, RunsATestRecordsItAndPassesItsLimits) {
   testing::RunningSim sim(manual(), "seq-pass");
-  Bench b(sim, "[[limit]]\nmetric = \"rmse_c\"\nmax = 30\n", tmp("pass.db"));
+  Bench b(sim, "[[limit]]\nmetric = \"rmse_c\"\nmax = 30\n", tmp("seq-pass.db"));
   const auto o = b.run();
   EXPECT_EQ(o.state, RunState::kPassed) << o.reason;
   // 240 s at 1 frame/s; a frame can still be in flight when the profile ends.
