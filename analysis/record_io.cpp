@@ -7,6 +7,7 @@
 #include <utility>
 
 #include "estimator/frame_clock.h"
+#include "profiles/profile_file.h"
 
 namespace tvac::analysis {
 namespace {
@@ -18,10 +19,13 @@ std::size_t replaySamples(const record::RecordReader& db, long run_id,
                           const RunReplay::Visit& visit,
                           std::vector<std::pair<double, std::string>>* flags = nullptr) {
   std::size_t n = 0;
-  RunReplay replay(model, settings, [&](std::size_t i, double e, const record::Sample& s) {
-    visit(i, e, s);
-    ++n;
-  });
+  RunReplay replay(
+      model, settings,
+      [&](std::size_t i, double e, const record::Sample& s) {
+        visit(i, e, s);
+        ++n;
+      },
+      runOpensWithSoak(db, run_id));
   auto collect = [&] {
     if (!flags) return;
     for (auto& f : replay.takeFlags()) flags->push_back(std::move(f));
@@ -38,8 +42,25 @@ std::size_t replaySamples(const record::RecordReader& db, long run_id,
 }  // namespace
 
 RunReplay::RunReplay(const estimator::ThermalModel& model,
-                     const estimator::EstimatorSettings& settings, Visit visit)
-    : model_(model), settings_(settings), visit_(std::move(visit)) {}
+                     const estimator::EstimatorSettings& settings, Visit visit,
+                     bool opens_with_soak)
+    : model_(model),
+      settings_(settings),
+      visit_(std::move(visit)),
+      soak_(model, settings.kalman.pressure_exponent,
+            opens_with_soak && settings.soak_offsets && model.size() == 4) {}
+
+bool runOpensWithSoak(const record::RecordReader& record, long run_id) {
+  const auto run = record.run(run_id, record::RecordReader::header());
+  if (run.profile_text.empty()) return false;
+  try {
+    const auto profile = profiles::parseProfile(run.profile_text, run.run.profile_spec);
+    return !profile.segments.empty() &&
+           profile.segments.front().kind == profiles::SegmentKind::kSoak;
+  } catch (const std::exception&) {
+    return false;
+  }
+}
 
 void RunReplay::take(const record::Sample& s) {
   if (!est_ && !first_) {
@@ -51,6 +72,7 @@ void RunReplay::take(const record::Sample& s) {
         static_cast<double>(s.payload_t_ms) - static_cast<double>(first_->payload_t_ms);
     const double period_s = std::max(step_ms, 1.0) / 1000.0;
     est_ = estimator::makeEstimator(settings_, model_, period_s);
+    if (soak_.active()) est_->awaitSensorOffsets();
     clock_.emplace(period_s);
     step(*first_);
     first_.reset();
@@ -61,6 +83,7 @@ void RunReplay::take(const record::Sample& s) {
 void RunReplay::finish() {
   if (!est_ && first_) {
     est_ = estimator::makeEstimator(settings_, model_, 1.0);
+    if (soak_.active()) est_->awaitSensorOffsets();
     clock_.emplace(1.0);
     step(*first_);
     first_.reset();
@@ -92,6 +115,11 @@ void RunReplay::step(const record::Sample& s) {
   }
   last_dt_ = placed.dt_s;
   if (lagged) waiting_.push_back(s);
+  if (const auto told =
+          soak_.take(s.segment, s.t_s, s.heater_w, y, s.reference_c, s.pressure_kpa)) {
+    est_->setSensorOffsets(told->measured() ? told->applied_c : estimator::sensorOffsets(model_));
+    flags_.emplace_back(s.t_s, told->text(model_));
+  }
   // NaN pressure before the gauge's first reading, as live.
   const double t4 = placed.dt_s > 0.0 ? est_->stepAfter(placed.dt_s, s.heater_w, y, s.pressure_kpa)
                                       : est_->step(s.heater_w, y, s.pressure_kpa);

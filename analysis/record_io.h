@@ -15,6 +15,7 @@
 #include "estimator/estimator.h"
 #include "estimator/frame_clock.h"
 #include "estimator/metrics.h"
+#include "estimator/sensor_offsets.h"
 #include "estimator/thermal_model.h"
 #include "record/reader.h"
 
@@ -41,8 +42,10 @@ struct RecordReplay {
 class RunReplay {
  public:
   using Visit = std::function<void(std::size_t, double, const record::Sample&)>;
+  /// `opens_with_soak`: the run's profile starts with a soak (runOpensWithSoak), where the
+  /// sensors' offsets are measured as live (with settings.soak_offsets).
   RunReplay(const estimator::ThermalModel& model, const estimator::EstimatorSettings& settings,
-            Visit visit);
+            Visit visit, bool opens_with_soak = false);
   void take(const record::Sample& s);
   /// Visits a run's only sample (a run of one is stepped at the end).
   void finish();
@@ -57,6 +60,7 @@ class RunReplay {
   estimator::EstimatorSettings settings_;
   Visit visit_;
   std::unique_ptr<estimator::Estimator> est_;
+  estimator::OpeningSoak soak_;
   std::optional<estimator::FrameClock> clock_;
   std::optional<record::Sample> first_;
   std::deque<record::Sample> waiting_;  // a lagged estimator's samples without an estimate yet
@@ -66,6 +70,10 @@ class RunReplay {
   double last_dt_ = 0.0;
   std::vector<std::pair<double, std::string>> flags_;
 };
+
+/// Whether run `run_id`'s profile, as the record keeps it, opens with a soak (false when the
+/// record keeps no profile text or it no longer reads).
+bool runOpensWithSoak(const record::RecordReader& record, long run_id);
 
 /// Re-runs the estimator over each recorded run (all runs, or `run_id` if > 0).
 std::vector<RecordReplay> replayRecord(const std::string& db_path,

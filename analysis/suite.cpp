@@ -19,6 +19,7 @@
 #include "common/number_text.h"
 #include "estimator/kalman.h"
 #include "estimator/registry.h"
+#include "estimator/sensor_offsets.h"
 #include "profiles/profile_file.h"
 
 namespace tvac::analysis {
@@ -82,7 +83,7 @@ struct Series {
 Series runEstimator(const std::string& name, const estimator::EstimatorSettings& base,
                     const estimator::ThermalModel& model, const estimator::ThermalModel& truth,
                     const std::function<const SuiteCalibrated&()>& calibrated, double period_s,
-                    const std::vector<twin::TwinSample>& samples) {
+                    const std::vector<twin::TwinSample>& samples, bool opens_with_soak) {
   Series out;
   const auto which = findSuiteEstimator(name);
   TVAC_CHECK(which.has_value(), "suite estimator '" + name + "' was checked before the run");
@@ -106,7 +107,20 @@ Series runEstimator(const std::string& name, const estimator::EstimatorSettings&
     m = &calibrated().model;
     if (calibrated().kalman) settings.kalman = *calibrated().kalman;
   }
+  // Sensor offsets from the flight's opening soak: the live estimators take them from the soak's
+  // end on, the smoother over the whole flight.
+  estimator::OpeningSoak soak(*m, settings.kalman.pressure_exponent,
+                              opens_with_soak && settings.soak_offsets);
+  auto soaked = [&](const twin::TwinSample& s) {
+    return soak.take(s.segment, s.t_s, s.heater_w, s.node_c, s.reference_c, s.pressure_kpa);
+  };
+  std::optional<estimator::ThermalModel> with_offsets;
   if (!estimator::estimatorKind(settings.name).live) {  // the smoother: the whole record at once
+    std::optional<estimator::SoakOffsets> told;
+    for (std::size_t k = 0; k < samples.size() && soak.measuring(); ++k) told = soaked(samples[k]);
+    if (!told) told = soak.finish();
+    if (told && told->measured())
+      m = &with_offsets.emplace(estimator::withSensorOffsets(*m, *told));
     SampleFeed feed(m->size(), true);
     estimator::FilterInputs inputs(m->size());
     inputs.reserve(samples.size());
@@ -120,6 +134,7 @@ Series runEstimator(const std::string& name, const estimator::EstimatorSettings&
     return out;
   }
   const auto est = estimator::makeEstimator(settings, *m, period_s);
+  if (soak.active()) est->awaitSensorOffsets();
   SampleFeed feed(m->size(), est->takesMissingReadings());
   // A lagged estimator's estimates land on the samples they are for, as they come due.
   const bool lagged = est->lagS() > 0.0;
@@ -135,6 +150,8 @@ Series runEstimator(const std::string& name, const estimator::EstimatorSettings&
   };
   for (std::size_t k = 0; k < samples.size(); ++k) {
     const auto& s = samples[k];
+    if (const auto told = soaked(s))
+      est->setSensorOffsets(told->measured() ? told->applied_c : estimator::sensorOffsets(*m));
     feed.take(s.node_c.data(), s.heater_w);
     const double e = est->step(feed.heater(), feed.nodes(), s.pressure_kpa);
     if (lagged) {
@@ -506,6 +523,8 @@ void forEachFlight(const SuiteOptions& options, const estimator::ThermalModel& m
         for (std::uint64_t seed : options.seeds) {
           SuiteFlight flight;
           flight.scenario = &scenario;
+          flight.opens_with_soak = !loaded[k].segments.empty() &&
+                                   loaded[k].segments.front().kind == profiles::SegmentKind::kSoak;
           flight.spread = spread;
           flight.period_s = period;
           flight.seed = seed;
@@ -547,7 +566,7 @@ double flightRmse(const SuiteFlight& flight, const estimator::ThermalModel& mode
       []() -> const SuiteCalibrated& {
         TVAC_CHECK(false, "flightRmse scores a live estimator on its model");
       },
-      flight.period_s, flight.samples);
+      flight.period_s, flight.samples, flight.opens_with_soak);
   ScenarioScore sc;
   score(sc, *flight.scenario, flight.samples, series, settle_s);
   return sc.settled.rmse_c;
@@ -701,7 +720,7 @@ SuiteResult runSuite(const SuiteOptions& options, const estimator::ThermalModel&
                       []() -> const SuiteCalibrated& {
                         TVAC_CHECK(false, "the limit runs on the payload's own model");
                       },
-                      f.period_s, f.samples);
+                      f.period_s, f.samples, f.opens_with_soak);
                   ScenarioScore sc;
                   score(sc, *f.scenario, f.samples, series, options.settle_s);
                   // A structure that loses the estimate (NaN) is never the limit.
@@ -778,7 +797,7 @@ SuiteResult runSuite(const SuiteOptions& options, const estimator::ThermalModel&
             limitStructures()[limit_choice.at({scenario.name, flight.spread, flight.period_s})]
                 .kalman;
       const auto series = runEstimator(sc.estimator, settings, model, truth, calibrated,
-                                       flight.period_s, flight.samples);
+                                       flight.period_s, flight.samples, flight.opens_with_soak);
       score(sc, scenario, flight.samples, series, options.settle_s);
       by_estimator[j].push_back(sc);
       result.scores.push_back(sc);

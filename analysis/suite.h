@@ -120,7 +120,10 @@ struct SuiteOptions {
   /// The estimator the bounds judge ("kalman" if listed, else the first live one); the smoother
   /// is judged against it.
   std::string judged;
-  estimator::EstimatorSettings settings;  ///< the DOB's gain and the Kalman filter's noises
+  /// The DOB's gain and the Kalman filter's noises; with soak_offsets (the default) every estimate
+  /// takes the sensor offsets its flight's opening soak measured against the reference, as a
+  /// campaign does: the live ones from the soak's end on, the smoother over the whole flight.
+  estimator::EstimatorSettings settings;
   std::vector<double> spreads = {0.05, 0.20};
   std::vector<std::uint64_t> seeds = {1, 2, 3};
   std::vector<double> periods_s = {4.0, 1.0};
@@ -191,6 +194,8 @@ struct SuiteFlight {
   std::uint64_t seed = 0;
   estimator::ThermalParameters truth;  ///< the payload, with its air law
   std::vector<twin::TwinSample> samples;
+  /// The profile starts with a soak (segment 0): where a campaign measures the sensor offsets.
+  bool opens_with_soak = false;
 };
 
 /// Flies every scenario for each spread, period and seed (in that order) and hands each flight

@@ -10,8 +10,11 @@ constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
 }  // namespace
 
-LiveEstimators::LiveEstimators(const campaign::Campaign& c)
-    : primary_{"", estimator::makeEstimator(c.estimator, c.model.model, c.payload_period_s),
+LiveEstimators::LiveEstimators(const campaign::Campaign& c, bool opens_with_soak)
+    : model_(c.model.model),
+      soak_(c.model.model, c.estimator.kalman.pressure_exponent,
+            opens_with_soak && c.estimator.soak_offsets && c.model.model.size() == 4),
+      primary_{"", estimator::makeEstimator(c.estimator, c.model.model, c.payload_period_s),
                estimator::TestMetricsAccumulator(c.settle_s), kNaN},
       raw_(c.settle_s),
       clock_(c.payload_period_s) {
@@ -19,6 +22,10 @@ LiveEstimators::LiveEstimators(const campaign::Campaign& c)
     companions_.push_back({k.label,
                            estimator::makeEstimator(k.settings, c.model.model, c.payload_period_s),
                            estimator::TestMetricsAccumulator(c.settle_s), kNaN});
+  }
+  if (soak_.active()) {
+    primary_.est->awaitSensorOffsets();
+    for (auto& k : companions_) k.est->awaitSensorOffsets();
   }
 }
 
@@ -29,9 +36,17 @@ long LiveEstimators::placeFrame(const drivers::payload::Frame& f, double t_s) {
   return placed_.missed;
 }
 
-double LiveEstimators::step(const drivers::payload::Frame& f, double pressure_kpa) {
+double LiveEstimators::step(const drivers::payload::Frame& f, double pressure_kpa, double t_s,
+                            int segment, double reference_c) {
   flags_.clear();
   const Eigen::Vector4d y(f.node_c[0], f.node_c[1], f.node_c[2], f.node_c[3]);
+  if (const auto told = soak_.take(segment, t_s, f.heater_w, y, reference_c, pressure_kpa)) {
+    // What the soak told, taken off from its first frame (run again), or the model's kept.
+    const auto offsets = told->measured() ? told->applied_c : estimator::sensorOffsets(model_);
+    primary_.est->setSensorOffsets(offsets);
+    for (auto& k : companions_) k.est->setSensorOffsets(offsets);
+    flags_.push_back(told->text(model_));
+  }
   stepOne(primary_, y, f.heater_w, pressure_kpa);
   for (auto& k : companions_) stepOne(k, y, f.heater_w, pressure_kpa);
   last_y_ = y;

@@ -15,19 +15,25 @@
 #include "estimator/estimator.h"
 #include "estimator/frame_clock.h"
 #include "estimator/metrics.h"
+#include "estimator/sensor_offsets.h"
 
 namespace tvac::bench {
 
 class LiveEstimators {
  public:
-  explicit LiveEstimators(const campaign::Campaign& c);
+  /// `opens_with_soak`: the test's profile starts with a soak, where the sensors' offsets are
+  /// measured (with the campaign's [estimator] soak_offsets; estimator/sensor_offsets.h).
+  LiveEstimators(const campaign::Campaign& c, bool opens_with_soak);
 
   /// Where a frame taken at bench time `t_s` falls on the payload's time base: frames missing
   /// since the last one (0: none), or -1 if the payload's clock went back (it restarted).
   long placeFrame(const drivers::payload::Frame& f, double t_s);
   /// Steps every estimator to this frame (placed first); returns the primary's estimate. What an
-  /// estimator noticed is in flags() until the next call.
-  double step(const drivers::payload::Frame& f, double pressure_kpa);
+  /// estimator noticed is in flags() until the next call. The frame's bench time, segment and
+  /// fresh reference reading (NaN: none) measure the opening soak: at its end its sensor
+  /// offsets are taken off every estimator's readings, and flags() says what it told.
+  double step(const drivers::payload::Frame& f, double pressure_kpa, double t_s, int segment,
+              double reference_c);
   /// The payload clock's drift against the bench's (+0.01: 1 % fast), 0 until fitted.
   double payloadClockDrift() const { return clock_.drift(); }
   /// Every estimator's flags from the last step, the companions' prefixed "[label] ".
@@ -57,6 +63,8 @@ class LiveEstimators {
   };
   double stepOne(Running& r, const Eigen::Vector4d& y, double heater_w, double pressure_kpa);
 
+  const estimator::ThermalModel& model_;  // the campaign's
+  estimator::OpeningSoak soak_;
   Running primary_;
   std::vector<Running> companions_;
   estimator::TestMetricsAccumulator raw_;

@@ -190,7 +190,8 @@ TestRun::TestRun(Sequencer& s, int index)
       c_(s.c_),
       test_(s.c_.tests.at(static_cast<std::size_t>(index))),
       index_(index),
-      estimators_(s.c_),
+      estimators_(s.c_, !test_.profile.segments.empty() &&
+                            test_.profile.segments.front().kind == profiles::SegmentKind::kSoak),
       safety_(s.c_.safety),
       air_plausible_(1.5 * s.c_.chamber.max_temperature_rate_c_per_min / 60.0, 1.0),
       pressure_plausible_(1.5 * s.c_.chamber.max_pressure_rate_kpa_per_min / 60.0, 0.5, 0.02),
@@ -376,7 +377,10 @@ void TestRun::takeFrame(const drivers::payload::Frame& f, double t_s, double rea
     if (lag_s_ > std::max(c_.tick_s, c_.payload_period_s))
       outcome_.frames_lost_lagging += static_cast<std::size_t>(missed);
   }
-  const double estimate = estimators_.step(f, latest_.pressure_kpa);
+  // The reference as the sample records it (fresh, else none): the soak's offsets from it.
+  const bool reference_fresh = have_reference_ && !fresh_.olderThanBound(Role::kReference, t_s);
+  const double estimate = estimators_.step(f, latest_.pressure_kpa, t_s, segment_,
+                                           reference_fresh ? latest_.reference_c : kNaN);
   for (const auto& flag : estimators_.flags()) event("estimator", flag);
   writeSample(f, estimate, t_s, real_s);
 }

@@ -180,6 +180,7 @@ void parseRun(const toml::Table& root, Campaign& c) {
 void readEstimatorTable(const toml::Table& t, estimator::EstimatorSettings& e, bool primary) {
   std::vector<std::string_view> keys = {"name", "gain_w_per_k_s", "initial"};
   keys.push_back(primary ? "model" : "label");
+  if (primary) keys.push_back("soak_offsets");
   for (const auto& k : estimator::kalmanSettings()) keys.push_back(k.key);
   t.rejectUnknownKeys(keys);
   for (const auto& k : estimator::kalmanSettings()) {
@@ -195,6 +196,7 @@ void readEstimatorTable(const toml::Table& t, estimator::EstimatorSettings& e, b
     }
   }
   e.name = t.optionalString("name").value_or(e.name);
+  if (primary) e.soak_offsets = t.optionalBool("soak_offsets").value_or(e.soak_offsets);
   if (auto g = t.optionalNumber("gain_w_per_k_s", estimator::kGainRange)) {
     e.gain_w_per_k_s = Eigen::VectorXd::Constant(1, *g);
   }
@@ -500,6 +502,7 @@ std::string estimatorBody(const estimator::EstimatorSettings& settings, bool mod
   out << "initial = "
       << toml::quote(settings.initial == estimator::InitialState::kZero ? "zero" : "measured")
       << "\n";
+  if (!settings.soak_offsets) out << "soak_offsets = false\n";  // [estimator] only
   if (estimator::estimatorKind(settings.name).settings == estimator::SettingsKind::kKalman) {
     for (const auto& k : estimator::kalmanSettings()) {
       if (model_has_air_law && k.field == &estimator::KalmanSettings::pressure_exponent) continue;

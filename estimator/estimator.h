@@ -76,6 +76,10 @@ struct EstimatorSettings {
   Eigen::VectorXd gain_w_per_k_s = Eigen::VectorXd::Constant(1, 0.05);
   InitialState initial = InitialState::kFirstMeasurement;
   KalmanSettings kalman;  ///< for "kalman"
+  /// Each test's sensor offsets measured in its opening soak against the reference and taken off
+  /// the readings from the soak's end on (estimator/sensor_offsets.h, OpeningSoak): the bench, its
+  /// replay, the reports and the suite. A campaign's [estimator] says it for every estimator.
+  bool soak_offsets = true;
 };
 
 class Estimator {
@@ -127,11 +131,23 @@ class Estimator {
     return kNone;
   }
   virtual void finishLagged() {}
+
+  /// Sensor offsets, °C per node (a reading is its node's temperature plus its offset), taken
+  /// off every reading from the next step on, in place of the model's (a soak measured them
+  /// anew; estimator/sensor_offsets.h). Every estimator makeEstimator builds takes them; others
+  /// throw std::logic_error.
+  virtual void setSensorOffsets(const Eigen::VectorXd& offset_c);
+  /// From now on the frames are kept until setSensorOffsets(), which then starts the estimator
+  /// over and runs them again with the offsets taken off, so that its estimates from then on
+  /// are the ones it would have given knowing the offsets from these frames' start (a soak
+  /// measuring them: the estimates it gave meanwhile stay as they were). A lagged estimator (its
+  /// estimates of those frames already given or waiting) takes the offsets from then on only.
+  virtual void awaitSensorOffsets();
 };
 
-/// Builds the named live estimator for `model` at a sample period (estimator/registry.cpp).
-/// Throws std::invalid_argument for an unknown or offline name (listing the live ones) or bad
-/// settings.
+/// Builds the named live estimator for `model` at a sample period (estimator/registry.cpp),
+/// taking the model's sensor offsets off the readings (setSensorOffsets replaces them). Throws
+/// std::invalid_argument for an unknown or offline name (listing the live ones) or bad settings.
 std::unique_ptr<Estimator> makeEstimator(const EstimatorSettings& settings,
                                          const ThermalModel& model, double period_s);
 

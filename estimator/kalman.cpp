@@ -361,6 +361,7 @@ class Filter final : public KalmanT4Estimator::Impl {
   /// readings.
   void forwardSample(const FilterInputs& in, std::size_t k) {
     smooth_y_ = in.nodeReadings(k);
+    if (const auto& o = model_.parameters().sensor_offset_c; o.size() == n_) smooth_y_ -= o;
     if (k == 0) {
       reset();
       stepAfter(period_s_, in.heater(0), smooth_y_, in.pressure(0));

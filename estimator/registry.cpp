@@ -4,6 +4,7 @@
 
 #include "estimator/dob_estimator.h"
 #include "estimator/kalman.h"
+#include "estimator/sensor_offsets.h"
 
 namespace tvac::estimator {
 namespace {
@@ -132,7 +133,18 @@ EstimatorSettings kalmanFilterSettings() {
 std::unique_ptr<Estimator> makeEstimator(const EstimatorSettings& settings,
                                          const ThermalModel& model, double period_s) {
   const auto& kind = estimatorKind(settings.name, true);
-  return kind.make(kind, settings, model, period_s);
+  return std::make_unique<OffsetCorrected>(kind.make(kind, settings, model, period_s),
+                                           sensorOffsets(model));
+}
+
+void Estimator::awaitSensorOffsets() {
+  throw std::logic_error("estimator '" + name() +
+                         "' takes no sensor offsets (build it with makeEstimator)");
+}
+
+void Estimator::setSensorOffsets(const Eigen::VectorXd&) {
+  throw std::logic_error("estimator '" + name() +
+                         "' takes no sensor offsets (build it with makeEstimator)");
 }
 
 }  // namespace tvac::estimator

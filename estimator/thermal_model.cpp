@@ -46,6 +46,23 @@ void validate(ThermalParameters& p) {
       fail("the air law's floor must be in [0, 1]");
     }
   }
+  if (p.sensor_offset_c.size() != 0 && p.sensor_offset_c.size() != n) {
+    fail("needs one sensor offset per node (" + std::to_string(n) + ") or none");
+  }
+  if (p.sensor_offset_sd_c.size() != p.sensor_offset_c.size()) {
+    fail("needs one sensor offset sd per sensor offset");
+  }
+  for (Eigen::Index i = 0; i < p.sensor_offset_c.size(); ++i) {
+    if (!(std::abs(p.sensor_offset_c[i]) <= kMaxSensorOffsetC)) {
+      fail("sensor offset of " + nodeLabel(p, static_cast<int>(i)) +
+           " must be within +-5 K (more is a wrong sensor or channel), got " +
+           std::to_string(p.sensor_offset_c[i]) + " K");
+    }
+    if (!(p.sensor_offset_sd_c[i] >= 0.0 && std::isfinite(p.sensor_offset_sd_c[i]))) {
+      fail("sensor offset sd of " + nodeLabel(p, static_cast<int>(i)) +
+           " must be non-negative and finite");
+    }
+  }
   if (p.heater_node < 0 || p.heater_node >= n) {
     fail("heater node " + std::to_string(p.heater_node) + " is not one of the " +
          std::to_string(n) + " nodes");

@@ -30,6 +30,9 @@ namespace tvac::estimator {
 /// the pure power law with f = 0 (the paper's convection and conduction through thinning air),
 /// a floor f > 0 for what does not need air (radiation to the chamber walls). n = 0 or f = 1:
 /// conductances that do not depend on pressure. Pressures below 0.1 kPa count as 0.1 kPa.
+/// The largest sensor offset a model may carry, K: more is a wrong sensor or a wrong channel.
+inline constexpr double kMaxSensorOffsetC = 5.0;
+
 struct AirLaw {
   double exponent = 0.317;  ///< n, in [0, 2]
   double floor = 0.0;       ///< f, in [0, 1]
@@ -48,6 +51,11 @@ struct ThermalParameters {
   /// The air conductances' pressure law, when the model carries one (an identified model does);
   /// without it, whoever uses the model decides (the Kalman filter's pressure_exponent).
   std::optional<AirLaw> air_law;
+  /// Each sensor's offset, °C (a node's reading is its temperature plus this), and the offset's
+  /// standard deviation, as a soak measured them (estimator/sensor_offsets.h); empty: none known.
+  /// Every estimator built from the model takes them off the readings.
+  Eigen::VectorXd sensor_offset_c;
+  Eigen::VectorXd sensor_offset_sd_c;
 };
 
 /// Continuous-time linear system dx/dt = A x + B u + B_d d.

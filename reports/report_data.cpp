@@ -17,12 +17,14 @@
 
 #include "analysis/record_io.h"
 #include "campaign/campaign.h"
+#include "common/check.h"
 #include "common/input_error.h"
 #include "common/toml_reader.h"
 #include "estimator/frame_clock.h"
 #include "estimator/io/model_file.h"
 #include "estimator/kalman.h"
 #include "estimator/registry.h"
+#include "estimator/sensor_offsets.h"
 #include "profiles/profile_file.h"
 #include "record/reader.h"
 #include "reports/decimate.h"
@@ -185,11 +187,18 @@ class BackgroundSmoother {
   BackgroundSmoother& operator=(const BackgroundSmoother&) = delete;
 
   /// One sample; `period_s` the step of a sample whose dt is not positive, once known (> 0):
-  /// the thread starts with it.
+  /// the thread starts with it, unless `hold` (the opening soak is still measuring the sensors'
+  /// offsets, which the smoother takes over the whole run).
   void push(double dt_s, double heater_w, const double* node_c, double pressure_kpa,
-            double period_s) {
+            double period_s, bool hold) {
     chunk_.push(dt_s, heater_w, node_c, pressure_kpa);
-    if (chunk_.size() >= kChunk && period_s > 0.0) send(period_s);
+    if (!hold && chunk_.size() >= kChunk && period_s > 0.0) send(period_s);
+  }
+
+  /// The model the smoother runs on (with the soak's sensor offsets), before it starts.
+  void setModel(const estimator::ThermalModel& model) {
+    TVAC_CHECK(!worker_.joinable(), "the smoother's model is set before it starts");
+    model_ = model;
   }
 
   /// Every sample's smoothed T4, after the backward pass.
@@ -245,7 +254,7 @@ class BackgroundSmoother {
     worker_.join();
   }
 
-  const estimator::ThermalModel& model_;
+  estimator::ThermalModel model_;
   estimator::KalmanSettings kalman_;
   std::size_t expected_;
   estimator::FilterInputs chunk_;
@@ -265,7 +274,10 @@ class BackgroundSmoother {
 /// live filter (if one ran). Memory: the packed inputs and what scoring needs, per sample.
 class Recomputed {
  public:
-  Recomputed(const RunContext& c, std::size_t samples) : c_(c) {
+  Recomputed(const RunContext& c, std::size_t samples)
+      : c_(c),
+        soak_(c.model, c.estimator.kalman.pressure_exponent,
+              c.estimator.soak_offsets && c.model.size() == 4 && opensWithSoak(c)) {
     std::vector<const estimator::EstimatorSettings*> live = {&c.estimator};
     for (const auto& k : c.companions) live.push_back(&k.settings);
     for (const auto* s : live) {
@@ -286,9 +298,11 @@ class Recomputed {
         auto entry = std::make_unique<Replayed>(std::string(kind.name), c.settle_s);
         auto* acc = &entry->acc;
         entry->replay = std::make_unique<analysis::RunReplay>(
-            c.model, settings, [acc](std::size_t, double e, const record::Sample& x) {
+            c.model, settings,
+            [acc](std::size_t, double e, const record::Sample& x) {
               if (std::isfinite(x.reference_c)) acc->add(x.t_s, x.segment, x.reference_c, e);
-            });
+            },
+            opensWithSoak(c));
         replayed_.push_back(std::move(entry));
       } else {
         offline_.push_back(std::string(kind.name));
@@ -307,8 +321,11 @@ class Recomputed {
     // The smoother's steps as the live filter's: the payload's stamps on the bench's time.
     const auto placed = clock_.place(x.payload_t_ms, x.t_s);
     if (placed.dt_s > 0.0 && first_dt_ <= 0.0) first_dt_ = placed.dt_s;
+    const Eigen::Map<const Eigen::Vector4d> y(x.node_c);
+    soaked(soak_.take(x.segment, x.t_s, x.heater_w, y, x.reference_c, x.pressure_kpa));
     for (auto& smoother : smoothers_)
-      smoother->push(placed.dt_s, x.heater_w, x.node_c, x.pressure_kpa, first_dt_);
+      smoother->push(placed.dt_s, x.heater_w, x.node_c, x.pressure_kpa, first_dt_,
+                     soak_.measuring());
     kept_.push_back({x.t_s, x.segment, x.reference_c});
   }
 
@@ -321,6 +338,7 @@ class Recomputed {
       note += std::string(note.empty() ? "" : " ") + "Replay: " + e->name +
               " streamed over the recorded samples as it would have run live.";
     }
+    if (!smoothers_.empty()) soaked(soak_.finish());  // a run that ended in its soak
     for (std::size_t i = 0; i < offline_.size(); ++i) {
       const auto& name = offline_[i];
       const auto estimate = smoothers_[i]->finish(first_dt_);
@@ -350,7 +368,19 @@ class Recomputed {
     int segment;
     double reference_c;
   };
+  static bool opensWithSoak(const RunContext& c) {
+    return c.profile && !c.profile->segments.empty() &&
+           c.profile->segments.front().kind == profiles::SegmentKind::kSoak;
+  }
+  /// The smoothers take the opening soak's offsets over the whole run (they start after it).
+  void soaked(const std::optional<estimator::SoakOffsets>& told) {
+    if (!told || !told->measured()) return;
+    const auto model = estimator::withSensorOffsets(c_.model, *told);
+    for (auto& smoother : smoothers_) smoother->setModel(model);
+  }
+
   const RunContext& c_;
+  estimator::OpeningSoak soak_;
   estimator::KalmanSettings kalman_;
   std::vector<std::unique_ptr<Replayed>> replayed_;
   std::vector<std::string> offline_;

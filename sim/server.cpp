@@ -25,7 +25,17 @@ double realNow_s() {
 }
 
 // Every numeric fault key, as data: the parser, the TOML reader and the help read this table.
-enum class Kind { kProbability, kTime, kDuration, kDelay, kNode, kKelvin, kDrift, kJitter };
+enum class Kind {
+  kProbability,
+  kTime,
+  kDuration,
+  kDelay,
+  kNode,
+  kKelvin,
+  kOffset,
+  kDrift,
+  kJitter
+};
 struct FaultKey {
   const char* name;
   double FaultSpec::*field;
@@ -43,6 +53,10 @@ constexpr FaultKey kFaultKeys[] = {
     {"spike_at_s", &FaultSpec::spike_at_s, Kind::kTime},
     {"spike_sensor", &FaultSpec::spike_sensor, Kind::kNode},
     {"spike_c", &FaultSpec::spike_c, Kind::kKelvin},
+    {"offset0_c", &FaultSpec::offset0_c, Kind::kOffset},
+    {"offset1_c", &FaultSpec::offset1_c, Kind::kOffset},
+    {"offset2_c", &FaultSpec::offset2_c, Kind::kOffset},
+    {"offset3_c", &FaultSpec::offset3_c, Kind::kOffset},
     {"hangup_at_s", &FaultSpec::hangup_at_s, Kind::kTime},
     {"hangup_for_s", &FaultSpec::hangup_for_s, Kind::kDuration},
     {"late", &FaultSpec::late, Kind::kProbability},
@@ -85,6 +99,9 @@ void setNumber(FaultSpec& f, const std::string& key, double v, const std::string
         break;
       case Kind::kKelvin:
         good = good && std::abs(v) <= 1000.0;
+        break;
+      case Kind::kOffset:
+        good = good && std::abs(v) <= 5.0;
         break;
       case Kind::kDrift:
         good = good && std::abs(v) <= 0.1;
@@ -242,6 +259,10 @@ SimServer::SimServer(const estimator::ThermalModel& model, SimOptions options)
     e->device->setWarmUp(e->fault.warm_up_s);
     e->rng.seed(o_.world.twin.seed * 1000003ULL + ++k);
     e->device->setClock(e->fault.clock_drift, e->fault.clock_jitter, e->rng());
+    if (name == "payload") {
+      const auto& f = e->fault;
+      world_.setSensorOffsets({f.offset0_c, f.offset1_c, f.offset2_c, f.offset3_c});
+    }
     endpoints_.push_back(std::move(e));
   }
   if (::pipe2(wake_, O_NONBLOCK | O_CLOEXEC) != 0) {

@@ -37,8 +37,11 @@ struct FaultSpec {
   double spike_at_s = -1.0;        ///< payload: the first frame from here reports one node off,
   double spike_sensor = 3.0;       ///< ... this node (default the surface),
   double spike_c = 10.0;           ///< ... by this much, K (a glitch with a valid checksum)
-  double hangup_at_s = -1.0;       ///< at this simulated time the device hangs up ...
-  double hangup_for_s = 10.0;      ///< ... and comes back this much later (on a new pty)
+  /// Payload: each sensor reads this much above its node's temperature, K (a calibration
+  /// offset, there from the start; the soak measures it, docs/estimator.md section 8.11).
+  double offset0_c = 0.0, offset1_c = 0.0, offset2_c = 0.0, offset3_c = 0.0;
+  double hangup_at_s = -1.0;   ///< at this simulated time the device hangs up ...
+  double hangup_for_s = 10.0;  ///< ... and comes back this much later (on a new pty)
   // How instruments misbehave on a live line (PROTOCOLS.md):
   double late = 0.0;               ///< a reply is held back late_ms, past the driver's timeout
   double late_at_s = -1.0;         ///< ... or only the first reply from this time on

@@ -103,8 +103,9 @@ double World::gauge_kpa() {
 }
 
 double World::payloadSensor(int i) {
-  const double v =
-      state_.node_c[i] + c_.twin.sensor_noise_c * noise(kPayload + static_cast<std::uint64_t>(i));
+  const double v = state_.node_c[i] +
+                   (i < 4 ? sensor_offset_c_[static_cast<std::size_t>(i)] : 0.0) +
+                   c_.twin.sensor_noise_c * noise(kPayload + static_cast<std::uint64_t>(i));
   const double q = c_.twin.sensor_quantum_c;
   return q > 0.0 ? std::round(v / q) * q : v;
 }

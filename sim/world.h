@@ -8,6 +8,7 @@
 /// how often and in what order the instruments are asked changes no reading (a retried
 /// request, an instrument served by a thread of its own).
 
+#include <array>
 #include <cstdint>
 
 #include "estimator/thermal_model.h"
@@ -51,6 +52,8 @@ class World {
   double heater_w() const { return heaterCommanded() ? heater_command_w_ : heater_w_; }
   /// A broken heater: the command goes on being computed and reported, nothing is delivered.
   void setHeaterFailed(bool failed) { heater_failed_ = failed; }
+  /// Each payload sensor reads this much above its node, K.
+  void setSensorOffsets(std::array<double, 4> offset_c) { sensor_offset_c_ = offset_c; }
   /// The bench's HEAT command: the heater at power_w (reported, a known input) until until_s;
   /// the payload's own loop takes over again after it.
   void commandHeater(double power_w, double until_s);
@@ -74,6 +77,7 @@ class World {
   double heater_w_ = 0.0, c_prev_ = 0.0, e_prev_ = 0.0, e_prev2_ = 0.0;
   bool first_control_ = true;
   bool heater_failed_ = false;
+  std::array<double, 4> sensor_offset_c_ = {0.0, 0.0, 0.0, 0.0};
   double heater_command_w_ = 0.0, heater_until_s_ = -1.0;
   double load_w_ = 0.0, load_until_s_ = -1.0;
   int load_node_ = 1;

@@ -10,11 +10,11 @@ int main(int argc, char** argv) {
       "The thermal-vacuum bench: campaigns on the chamber (or its simulators), the estimator\n"
       "offline and over logs, reports, identification and tuning.",
       tvac::kVersion,
-      {offlineCommand(),     simulateCommand(), replayCommand(),  profileCommand(),
-       profileShowCommand(), missionCommand(),  modelCommand(),   modelShowCommand(),
-       modelSaveCommand(),   portsCommand(),    runCommand(),     exportCommand(),
-       reportCommand(),      identifyCommand(), tuneCommand(),    calibrateCommand(),
-       suiteCommand(),       labCommand(),      labInitCommand(), labSyncCommand(),
-       labCheckCommand(),    labRunsCommand()}};
+      {offlineCommand(),     simulateCommand(),     replayCommand(),   profileCommand(),
+       profileShowCommand(), missionCommand(),      modelCommand(),    modelShowCommand(),
+       modelSaveCommand(),   modelOffsetsCommand(), portsCommand(),    runCommand(),
+       exportCommand(),      reportCommand(),       identifyCommand(), tuneCommand(),
+       calibrateCommand(),   suiteCommand(),        labCommand(),      labInitCommand(),
+       labSyncCommand(),     labCheckCommand(),     labRunsCommand()}};
   return tvac::cli::runProgram(program, argc, argv);
 }

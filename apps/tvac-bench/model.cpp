@@ -4,10 +4,12 @@
 #include <iostream>
 
 #include "analysis/replay.h"
+#include "analysis/soak_offsets.h"
 #include "apps/tvac-bench/shared.h"
 #include "common/number_text.h"
 #include "estimator/disturbance_observer.h"
 #include "estimator/sensor_estimator.h"
+#include "estimator/sensor_offsets.h"
 
 namespace tvac::apps {
 
@@ -33,6 +35,50 @@ Command modelSaveCommand() {
             std::cout << "wrote " << args.positional(0) << "\n";
             return cli::kExitOk;
           }};
+}
+
+Command modelOffsetsCommand() {
+  return {
+      {"model", "offsets"},
+      "measure the payload's sensor offsets from a record's soaks, and keep them in a model",
+      "Each run's opening segment of the record (a soak: the payload at the air's temperature)\n"
+      "against the reference thermometer: each sensor's offset and its sd, per run and over all\n"
+      "of them (docs/estimator.md, section 8.11). With --out, the model (--model) with the\n"
+      "offsets is written there; every estimator built on it takes them off the readings.\n"
+      "Exit 0 when the soaks told the offsets, 1 when none could (each run says why).",
+      [](Options& o) {
+        o.positional("RECORD", "a campaign record (CAMPAIGN.db)");
+        o.option("run", "N", "only this run (default: every run)");
+        o.option("model", "FILE", "the payload's model (default builtin:table3)");
+        o.option("out", "FILE", "write the model with the offsets here");
+      },
+      [](const Options& args) {
+        const auto file = modelFrom(args);
+        const auto runs =
+            analysis::recordSoakOffsets(args.positional(0), file.model, args.integer("run", 0, 0));
+        std::vector<estimator::SoakOffsets> all;
+        for (const auto& r : runs) {
+          std::cout << "run " << r.run_id << " (" << r.profile
+                    << "): " << r.offsets.text(file.model) << "\n";
+          all.push_back(r.offsets);
+        }
+        const auto combined = estimator::combineSoakOffsets(all);
+        if (!combined.measured()) {
+          std::cout << "no offsets: no run's soak told them"
+                    << (args.given("out") ? "; nothing written" : "") << "\n";
+          return cli::kExitFailure;
+        }
+        std::cout << "over " << all.size() << " run(s): " << combined.text(file.model) << "\n";
+        if (args.given("out")) {
+          auto out = file;
+          out.model = estimator::withSensorOffsets(file.model, combined);
+          out.source = file.source + (file.source.empty() ? "" : "; ") + "sensor offsets from " +
+                       args.positional(0) + " (tvac-bench model offsets)";
+          estimator::saveModelFile(out, args.value("out", ""));
+          std::cout << "wrote " << args.value("out", "") << "\n";
+        }
+        return cli::kExitOk;
+      }};
 }
 
 Command modelShowCommand() {
@@ -74,6 +120,13 @@ Command modelShowCommand() {
                     << "): " << fixedText(law->factor(20.0), 3) << " of g_i4 at 20 kPa\n";
         } else {
           std::cout << "air law: none in the model (the Kalman filter's pressure_exponent)\n";
+        }
+        if (const auto& o = m.parameters().sensor_offset_c; o.size() == m.size()) {
+          std::cout << "sensor offsets (taken off the readings), K:";
+          for (int i = 0; i < m.size(); ++i)
+            std::cout << " " << m.nodeName(i) << " " << fixedText(o[i], 3) << " +- "
+                      << fixedText(m.parameters().sensor_offset_sd_c[i], 3);
+          std::cout << "\n";
         }
         if (file.fit) {
           for (const auto& q : file.fit->parameters)

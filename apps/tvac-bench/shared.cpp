@@ -40,6 +40,9 @@ void declareEstimatorTuning(Options& o) {
   o.option("init", "POLICY", "observer start: measured (default) or zero (as the paper)");
   o.option("settle", "S", "'after settling' metrics skip the first S seconds (default 300)");
   for (const auto& k : estimator::kalmanSettings()) o.option(std::string(k.flag), "X", helpText(k));
+  o.flag("no-soak-offsets",
+         "leave the sensors' offsets as they are (default: each test's opening soak measures them "
+         "against the reference and they are taken off from its end on; docs/estimator.md 8.11)");
 }
 
 void declareTwinOptions(Options& o) {
@@ -163,6 +166,7 @@ void tuningFrom(const Options& o, analysis::ReplayOptions& r) {
     o.fail("--init takes 'measured' or 'zero', got '" + init + "'");
   }
   r.settle_s = o.number("settle", 300.0, Range{0.0, 86400.0, "s"});
+  if (o.flag("no-soak-offsets")) r.estimator.soak_offsets = false;
   for (const auto& k : estimator::kalmanSettings()) {
     if (k.isNumber()) {
       auto& field = r.estimator.kalman.*k.field;

@@ -33,6 +33,7 @@ Command missionCommand();
 Command modelCommand();
 Command modelShowCommand();
 Command modelSaveCommand();
+Command modelOffsetsCommand();
 Command portsCommand();
 Command suiteCommand();
 Command labCommand();

@@ -23,6 +23,8 @@ constexpr std::size_t kMaxNodes = 32;
 constexpr Range kExponent{0.0, 2.0, ""};
 constexpr Range kFloor{0.0, 1.0, ""};
 constexpr Range kRmse{0.0, 1e4, "K"};
+constexpr Range kOffset{-kMaxSensorOffsetC, kMaxSensorOffsetC, "K"};
+constexpr Range kOffsetSd{0.0, kMaxSensorOffsetC, "K"};
 
 FitRecord parseFit(const toml::Table& t, const std::map<std::string, int>& nodes) {
   t.rejectUnknownKeys({"runs", "holdout", "law", "other_law", "parameter", "node"});
@@ -97,7 +99,8 @@ ModelFile parseModelFile(std::string_view text, const std::string& file) {
   std::map<std::string, int> index;
   for (int i = 0; i < n; ++i) {
     const auto& t = nodes[i];
-    t.rejectUnknownKeys({"name", "capacity_j_per_k", "air_conductance_w_per_k"});
+    t.rejectUnknownKeys({"name", "capacity_j_per_k", "air_conductance_w_per_k", "sensor_offset_c",
+                         "sensor_offset_sd_c"});
     const auto name = t.string("name");
     if (!index.emplace(name, i).second) t.fail("name", "node '" + name + "' is defined twice");
     p.node_names.push_back(name);
@@ -110,6 +113,18 @@ ModelFile parseModelFile(std::string_view text, const std::string& file) {
     }
     if (!kConductance.contains(p.air_conductance_w_per_k[i]))
       t.fail("air_conductance_w_per_k", kConductance.complaint(p.air_conductance_w_per_k[i]));
+    // A sensor's offset, as a soak measured it; a node without one has none (0 +- 0 K).
+    const auto offset = t.optionalNumber("sensor_offset_c", kOffset);
+    const auto offset_sd = t.optionalNumber("sensor_offset_sd_c", kOffsetSd);
+    if (offset_sd && !offset) t.fail("sensor_offset_sd_c", "needs its sensor_offset_c");
+    if (offset && p.sensor_offset_c.size() == 0) {
+      p.sensor_offset_c = Eigen::VectorXd::Zero(n);
+      p.sensor_offset_sd_c = Eigen::VectorXd::Zero(n);
+    }
+    if (offset) {
+      p.sensor_offset_c[i] = *offset;
+      p.sensor_offset_sd_c[i] = offset_sd.value_or(0.0);
+    }
   }
   auto nodeIndex = [&](const toml::Table& t, std::string_view key, const std::string& name) {
     auto it = index.find(name);
@@ -173,6 +188,10 @@ std::string formatModelFile(const ModelFile& file) {
     out << "\n[[node]]\nname = " << toml::quote(p.node_names[i]) << "\n"
         << "capacity_j_per_k = " << exactText(p.capacity_j_per_k[i]) << "\n"
         << "air_conductance_w_per_k = " << exactText(p.air_conductance_w_per_k[i]) << "\n";
+    if (p.sensor_offset_c.size() == n) {
+      out << "sensor_offset_c = " << exactText(p.sensor_offset_c[i]) << "\n"
+          << "sensor_offset_sd_c = " << exactText(p.sensor_offset_sd_c[i]) << "\n";
+    }
   }
   for (int i = 0; i < n; ++i) {
     for (int j = i + 1; j < n; ++j) {

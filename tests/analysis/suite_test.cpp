@@ -333,6 +333,48 @@ TEST(Suite, TheOracleWithThePayloadsOwnModelBeatsTheNominalFilter) {
   EXPECT_LT(oracle_sum, 0.8 * nominal_sum) << oracle_sum << " " << nominal_sum;
 }
 
+// Issue #24 item 6 (docs/estimator.md, section 8.11): with the offsets its opening soak measured,
+// a flight whose sensors read +-0.3 K off scores as the same payload's flight without them (Test
+// I, the same seeds and noise): within 10 % + 0.2 K on every seed for the live filter, the
+// oracle and the smoother, where the uncorrected flight is up to 2.9 K off (seed 2 at 4 s: 6.10
+// against 3.24 K). Flights without offsets get no more than 0.05 K worse (the soak's floor; the
+// radiosonde's 1 s flight of seed 3 gains 0.08 K from the 0.03 K its 300 s soak reads).
+TEST(Suite, TheSoakOffsetsBringABiasedFlightBackToTheUnbiasedOne) {
+  SuiteOptions options;
+  options.estimators = {"kalman", "oracle", "rts"};
+  options.spreads = {0.05};
+  std::vector<Scenario> flights;
+  for (const auto& sc : options.scenarios)
+    if (sc.name == "Test I" || sc.name == "Sensor biases" || sc.name == "Radiosonde")
+      flights.push_back(sc);
+  ASSERT_EQ(flights.size(), 3u);
+  options.scenarios = flights;
+  const auto model = estimator::defaultModelFile().model;
+  options.settings.soak_offsets = false;
+  const auto plain = runSuite(options, model, [](const std::string&) {});
+  options.settings.soak_offsets = true;  // the default
+  const auto soaked = runSuite(options, model, [](const std::string&) {});
+  std::map<std::tuple<std::string, std::string, double, std::uint64_t>, double> before, after;
+  for (const auto& o : plain.scores)
+    before[{o.scenario, o.estimator, o.period_s, o.seed}] = o.settled.rmse_c;
+  for (const auto& o : soaked.scores)
+    after[{o.scenario, o.estimator, o.period_s, o.seed}] = o.settled.rmse_c;
+  double worst_uncorrected = 0.0;
+  for (const auto& [key, rmse] : after) {
+    const auto& [scenario, estimator, period, seed] = key;
+    const std::string what = scenario + " " + estimator + " " + std::to_string(period) +
+                             " s seed " + std::to_string(seed);
+    if (scenario == "Sensor biases") {
+      const double unbiased = before.at({"Test I", estimator, period, seed});
+      EXPECT_LT(std::abs(rmse - unbiased), 0.1 * unbiased + 0.2) << what;
+      worst_uncorrected = std::max(worst_uncorrected, before.at(key) - unbiased);
+    } else {
+      EXPECT_LT(rmse, before.at(key) + 0.05) << what;
+    }
+  }
+  EXPECT_GT(worst_uncorrected, 2.0);
+}
+
 }  // namespace
 }  // namespace tvac::analysis
 

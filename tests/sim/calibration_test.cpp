@@ -87,7 +87,9 @@ Figures figures(const std::string& db) {
       // its end, is right.
       const bool load = run == 3 && e.t_s >= 900.0 && e.t_s <= 1500.0 &&
                         e.message.find("on mainboard") != std::string::npos;
-      ++(load ? f.load_flags : f.estimator_events);
+      // What each test's opening soak told of the sensors is the bench's report, not a flag.
+      const bool soak = e.message.find("sensor offsets from the soak") != std::string::npos;
+      if (!soak) ++(load ? f.load_flags : f.estimator_events);
       std::cout << "  Test " << run << " at " << e.t_s << " s: " << e.message << "\n";
     }
     for (const auto& c : report.comparison)

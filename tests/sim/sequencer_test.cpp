@@ -12,11 +12,14 @@
 #include <limits>
 
 #include "analysis/record_io.h"
+#include "analysis/soak_offsets.h"
 #include "campaign/campaign.h"
 #include "common/input_error.h"
 #include "common/run_command.h"
 #include "drivers/transport/connection.h"
 #include "drivers/watlow_f4t/instrument.h"
+#include "estimator/io/model_file.h"
+#include "estimator/sensor_offsets.h"
 #include "record/export.h"
 #include "record/reader.h"
 #include "sim_fixture.h"
@@ -214,6 +217,91 @@ TEST(Sequencer, APayloadClockThatDriftsAndJittersIsFittedRecordedAndScoresAsAPer
   std::printf("RMSE: nominal %.3f, drifting and jittered %.3f K; drift fitted %+.4f %%\n",
               nominal.estimate.whole.rmse_c, drifting.estimate.whole.rmse_c,
               100.0 * drifting.payload_clock_drift);
+}
+
+// docs/estimator.md 8.11: a simulated payload whose sensors read off by known amounts, on the
+// real ptys: the record's opening soak tells each offset within its sd, `model offsets` writes
+// them into a model, and the replay on that model reads the record as the clean payload's.
+TEST(Sequencer, TheRecordsSoakTellsThePayloadsSensorOffsets) {
+  const Eigen::Vector4d injected(0.3, -0.3, 0.25, -0.2);
+  auto run = [](const std::string& fault, const std::string& name) {
+    auto o = manual(0.0);
+    if (!fault.empty()) o.faults["payload"] = sim::parseFaultSpec(fault);
+    testing::RunningSim sim(o, "seq-" + name);
+    const auto db = tmp(name + ".db");
+    Bench b(sim, "[estimator]\nname = \"kalman\"\n", db);
+    const auto out = b.run();
+    EXPECT_EQ(out.state, RunState::kPassed) << out.reason;
+    b.rec.commit();
+    return db;
+  };
+  const auto biased = run("offset0_c=0.3,offset1_c=-0.3,offset2_c=0.25,offset3_c=-0.2", "offsets");
+  const auto clean = run("", "no-offsets");
+  const auto model = estimator::ThermalModel::paperTable3();
+  const auto told = analysis::recordSoakOffsets(biased, model);
+  ASSERT_EQ(told.size(), 1u);
+  const auto& o = told[0].offsets;
+  ASSERT_TRUE(o.measured()) << o.problem;
+  EXPECT_GE(o.samples, 55u);  // the 60 s soak at 1 s frames, those with a fresh reference
+  for (int i = 0; i < 4; ++i) {
+    EXPECT_NEAR(o.offset_c[i], injected[i], 3.0 * o.sd_c[i]) << i;
+    EXPECT_GT(std::abs(o.applied_c[i]), 0.15) << i;
+  }
+  // The clean payload's soak: nothing worth taking off.
+  const auto none = analysis::recordSoakOffsets(clean, model).at(0).offsets;
+  ASSERT_TRUE(none.measured()) << none.problem;
+  EXPECT_LT(none.applied_c.cwiseAbs().maxCoeff(), 0.05) << none.text(model);
+
+  // The replay on the model with the offsets: the biased record read as the clean one's
+  // (the same plant and noise, the offsets taken off: within the offsets' own error).
+  const auto corrected = estimator::withSensorOffsets(model, o);
+  estimator::EstimatorSettings kalman;
+  kalman.name = "kalman";
+  kalman.soak_offsets = false;  // the model's offsets only
+  const auto on_clean = replayRecord(clean, model, kalman).at(0).replayed.rmse_c;
+  const auto as_is = replayRecord(biased, model, kalman).at(0).replayed.rmse_c;
+  const auto taken_off = replayRecord(biased, corrected, kalman).at(0).replayed.rmse_c;
+  // Live, the bench took them off from the soak's end on (the default): its replay gives the
+  // live estimate again, the soak's event with it.
+  kalman.soak_offsets = true;
+  const auto live = replayRecord(biased, model, kalman).at(0);
+  EXPECT_LT(live.max_abs_difference_c, 1e-9);
+  EXPECT_LT(std::abs(live.recorded.rmse_c - on_clean), 0.6 * std::abs(as_is - on_clean));
+  ASSERT_FALSE(live.events.empty());
+  EXPECT_NE(live.events.front().second.find("sensor offsets from the soak"), std::string::npos);
+  {
+    const record::RecordReader reader(biased);
+    const auto events = reader.run(live.run_id).events;
+    EXPECT_TRUE(std::any_of(events.begin(), events.end(), [](const record::Event& e) {
+      return e.kind == "estimator" &&
+             e.message.find("sensor offsets from the soak") != std::string::npos;
+    }));
+  }
+  std::printf("RMSE: clean %.3f, with offsets %.3f, offsets taken off %.3f K\n", on_clean, as_is,
+              taken_off);
+  // 6.41 clean, 6.98 as it is, 6.66 K with the offsets taken off: a 60 s soak tells them to
+  // about 0.015 K, and the filter reads the air from the nodes' differences about fifteen times
+  // amplified, so a quarter of a kelvin stays (the suite's 120-300 s soaks do better, 8.11).
+  EXPECT_LT(std::abs(taken_off - on_clean), 0.6 * std::abs(as_is - on_clean));
+  std::printf("%s\n", o.text(model).c_str());
+
+  // The command: per run, over all, the model written with them (and read back).
+  const auto out = tmp("offsets-model.toml");
+  std::filesystem::remove(out);
+  const auto cli = tvac::testing::runCommand(std::string(TVAC_BENCH_EXE) + " model offsets " +
+                                             biased + " --out " + out);
+  EXPECT_EQ(cli.code, 0) << cli.output;
+  EXPECT_NE(cli.output.find("over 1 run(s): sensor offsets from the soak"), std::string::npos)
+      << cli.output;
+  const auto written = estimator::loadModelFile(out);
+  EXPECT_NEAR(written.model.parameters().sensor_offset_c[0], o.applied_c[0], 1e-12);
+  const auto shown = tvac::testing::runCommand(std::string(TVAC_BENCH_EXE) + " model show " + out);
+  EXPECT_NE(shown.output.find("sensor offsets (taken off the readings)"), std::string::npos)
+      << shown.output;
+  const auto missing = tvac::testing::runCommand(std::string(TVAC_BENCH_EXE) + " model offsets " +
+                                                 biased + " --run 7");
+  EXPECT_NE(missing.code, 0);
+  EXPECT_NE(missing.output.find("7"), std::string::npos) << missing.output;
 }
 
 TEST(Recorder, RefusesAStaleWriteAheadLogBesideAMissingDatabase) {
