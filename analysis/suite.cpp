@@ -17,6 +17,7 @@
 #include "common/check.h"
 #include "common/input_error.h"
 #include "common/number_text.h"
+#include "estimator/envelope.h"
 #include "estimator/kalman.h"
 #include "estimator/registry.h"
 #include "estimator/sensor_offsets.h"
@@ -82,8 +83,11 @@ struct Series {
 
 Series runEstimator(const std::string& name, const estimator::EstimatorSettings& base,
                     const estimator::ThermalModel& model, const estimator::ThermalModel& truth,
-                    const std::function<const SuiteCalibrated&()>& calibrated, double period_s,
-                    const std::vector<twin::TwinSample>& samples, bool opens_with_soak) {
+                    const std::function<const SuiteCalibrated&()>& calibrated,
+                    const SuiteFlight& flight) {
+  const double period_s = flight.period_s;
+  const auto& samples = flight.samples;
+  const bool opens_with_soak = flight.opens_with_soak;
   Series out;
   const auto which = findSuiteEstimator(name);
   TVAC_CHECK(which.has_value(), "suite estimator '" + name + "' was checked before the run");
@@ -101,6 +105,8 @@ Series runEstimator(const std::string& name, const estimator::EstimatorSettings&
   // settings the calibration's tune found, where it tuned).
   auto settings = base;
   settings.name = std::string(which->kind);
+  settings.envelope_min_c = flight.envelope_min_c;
+  settings.envelope_max_c = flight.envelope_max_c;
   const estimator::ThermalModel* m = &model;
   if (which->model == SuiteModel::kTruth || which->model == SuiteModel::kLimit) m = &truth;
   if (which->model == SuiteModel::kCalibrated) {
@@ -130,6 +136,8 @@ Series runEstimator(const std::string& name, const estimator::EstimatorSettings&
     }
     std::vector<estimator::SampleFlag> flags;
     out.estimate = estimator::smoothT4(*m, settings.kalman, period_s, inputs, &out.sd, &flags);
+    estimator::clampToEnvelope(out.estimate, &out.sd, settings.envelope_min_c,
+                               settings.envelope_max_c);
     for (auto& f : flags) out.events.emplace_back(samples[f.sample].t_s, std::move(f.text));
     return out;
   }
@@ -525,6 +533,8 @@ void forEachFlight(const SuiteOptions& options, const estimator::ThermalModel& m
           flight.scenario = &scenario;
           flight.opens_with_soak = !loaded[k].segments.empty() &&
                                    loaded[k].segments.front().kind == profiles::SegmentKind::kSoak;
+          flight.envelope_min_c = loaded[k].chamber.min_temperature_c - estimator::kEnvelopeMarginK;
+          flight.envelope_max_c = loaded[k].chamber.max_temperature_c + estimator::kEnvelopeMarginK;
           flight.spread = spread;
           flight.period_s = period;
           flight.seed = seed;
@@ -566,7 +576,7 @@ double flightRmse(const SuiteFlight& flight, const estimator::ThermalModel& mode
       []() -> const SuiteCalibrated& {
         TVAC_CHECK(false, "flightRmse scores a live estimator on its model");
       },
-      flight.period_s, flight.samples, flight.opens_with_soak);
+      flight);
   ScenarioScore sc;
   score(sc, *flight.scenario, flight.samples, series, settle_s);
   return sc.settled.rmse_c;
@@ -720,7 +730,7 @@ SuiteResult runSuite(const SuiteOptions& options, const estimator::ThermalModel&
                       []() -> const SuiteCalibrated& {
                         TVAC_CHECK(false, "the limit runs on the payload's own model");
                       },
-                      f.period_s, f.samples, f.opens_with_soak);
+                      f);
                   ScenarioScore sc;
                   score(sc, *f.scenario, f.samples, series, options.settle_s);
                   // A structure that loses the estimate (NaN) is never the limit.
@@ -796,8 +806,7 @@ SuiteResult runSuite(const SuiteOptions& options, const estimator::ThermalModel&
         settings.kalman =
             limitStructures()[limit_choice.at({scenario.name, flight.spread, flight.period_s})]
                 .kalman;
-      const auto series = runEstimator(sc.estimator, settings, model, truth, calibrated,
-                                       flight.period_s, flight.samples, flight.opens_with_soak);
+      const auto series = runEstimator(sc.estimator, settings, model, truth, calibrated, flight);
       score(sc, scenario, flight.samples, series, options.settle_s);
       by_estimator[j].push_back(sc);
       result.scores.push_back(sc);

@@ -196,6 +196,9 @@ struct SuiteFlight {
   std::vector<twin::TwinSample> samples;
   /// The profile starts with a soak (segment 0): where a campaign measures the sensor offsets.
   bool opens_with_soak = false;
+  /// No estimate beyond the profile's chamber and a margin (estimator/envelope.h), °C.
+  double envelope_min_c = std::numeric_limits<double>::quiet_NaN();
+  double envelope_max_c = std::numeric_limits<double>::quiet_NaN();
 };
 
 /// Flies every scenario for each spread, period and seed (in that order) and hands each flight

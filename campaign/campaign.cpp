@@ -14,6 +14,7 @@
 #include "common/toml_reader.h"
 #include "common/url.h"
 #include "drivers/registry.h"
+#include "estimator/envelope.h"
 #include "estimator/metrics.h"
 #include "estimator/registry.h"
 #include "estimator/settings.h"
@@ -467,6 +468,13 @@ Campaign parseCampaign(const std::string& text, const std::string& file,
   parseEstimators(root, base, recorded, file, c);
   if (const auto lab = root.optionalTable("lab")) c.lab = parseLab(*lab, base);
   parseChamber(root, c);
+  // No estimate beyond what the chamber can make, and a margin (estimator/envelope.h).
+  auto envelope = [&](estimator::EstimatorSettings& e) {
+    e.envelope_min_c = c.chamber.min_temperature_c - estimator::kEnvelopeMarginK;
+    e.envelope_max_c = c.chamber.max_temperature_c + estimator::kEnvelopeMarginK;
+  };
+  envelope(c.estimator);
+  for (auto& k : c.companions) envelope(k.settings);
   parseTests(root, base, recorded, c);
   parseLimits(root, c);
   parseSafety(root, c);

@@ -10,6 +10,7 @@ add_library(tvac_estimator
   settings.cpp
   information_bound.cpp
   sensor_offsets.cpp
+  envelope.cpp
 )
 target_include_directories(tvac_estimator PUBLIC ${PROJECT_SOURCE_DIR})
 find_package(Threads REQUIRED)  # the smoother's backward pass on two threads, when asked

@@ -80,6 +80,11 @@ struct EstimatorSettings {
   /// the readings from the soak's end on (estimator/sensor_offsets.h, OpeningSoak): the bench, its
   /// replay, the reports and the suite. A campaign's [estimator] says it for every estimator.
   bool soak_offsets = true;
+  /// The physical envelope, °C (NaN: none): no estimate beyond it is reported (estimator/
+  /// envelope.h). A campaign sets it to its chamber's range and kEnvelopeMarginK, the suite to
+  /// each profile's.
+  double envelope_min_c = std::numeric_limits<double>::quiet_NaN();
+  double envelope_max_c = std::numeric_limits<double>::quiet_NaN();
 };
 
 class Estimator {

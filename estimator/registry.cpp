@@ -1,8 +1,10 @@
 #include "estimator/registry.h"
 
+#include <cmath>
 #include <stdexcept>
 
 #include "estimator/dob_estimator.h"
+#include "estimator/envelope.h"
 #include "estimator/kalman.h"
 #include "estimator/sensor_offsets.h"
 
@@ -133,8 +135,15 @@ EstimatorSettings kalmanFilterSettings() {
 std::unique_ptr<Estimator> makeEstimator(const EstimatorSettings& settings,
                                          const ThermalModel& model, double period_s) {
   const auto& kind = estimatorKind(settings.name, true);
-  return std::make_unique<OffsetCorrected>(kind.make(kind, settings, model, period_s),
-                                           sensorOffsets(model));
+  std::unique_ptr<Estimator> out = std::make_unique<OffsetCorrected>(
+      kind.make(kind, settings, model, period_s), sensorOffsets(model));
+  if (std::isfinite(settings.envelope_min_c) || std::isfinite(settings.envelope_max_c)) {
+    if (settings.envelope_min_c >= settings.envelope_max_c)
+      throw std::invalid_argument("the estimate's envelope is empty");
+    out = std::make_unique<Enveloped>(std::move(out), settings.envelope_min_c,
+                                      settings.envelope_max_c);
+  }
+  return out;
 }
 
 void Estimator::awaitSensorOffsets() {

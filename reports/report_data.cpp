@@ -20,6 +20,7 @@
 #include "common/check.h"
 #include "common/input_error.h"
 #include "common/toml_reader.h"
+#include "estimator/envelope.h"
 #include "estimator/frame_clock.h"
 #include "estimator/io/model_file.h"
 #include "estimator/kalman.h"
@@ -341,7 +342,9 @@ class Recomputed {
     if (!smoothers_.empty()) soaked(soak_.finish());  // a run that ended in its soak
     for (std::size_t i = 0; i < offline_.size(); ++i) {
       const auto& name = offline_[i];
-      const auto estimate = smoothers_[i]->finish(first_dt_);
+      auto estimate = smoothers_[i]->finish(first_dt_);
+      estimator::clampToEnvelope(estimate, nullptr, c_.estimator.envelope_min_c,
+                                 c_.estimator.envelope_max_c);
       estimator::TestMetricsAccumulator acc(c_.settle_s);
       for (std::size_t k = 0; k < kept_.size() && k < estimate.size(); ++k) {
         if (std::isfinite(kept_[k].reference_c))

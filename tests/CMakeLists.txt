@@ -21,7 +21,7 @@ tvac_test(test_estimator
           estimator/sensor_estimator_test.cpp estimator/metrics_test.cpp
           estimator/model_file_test.cpp estimator/kalman_test.cpp estimator/registry_test.cpp
           estimator/kalman_reference_test.cpp estimator/information_bound_test.cpp
-          estimator/sensor_offsets_test.cpp
+          estimator/sensor_offsets_test.cpp estimator/envelope_test.cpp
   LIBS tvac_estimator tvac_model_io)
 
 tvac_test(test_profiles

@@ -104,13 +104,19 @@ TEST(Suite, TheBoundsMetTodayKeepHolding) {
       {"Test III", 0.2, 1.0, "RMSE <= 8 K"},
       {"Test III", 0.05, 4.0, "slope >= 0.95"},
       {"Test II", 0.05, 4.0, "rts RMSE <= 0.5 x live"},
-      {"Test III", 0.05, 4.0, "rts RMSE <= 0.5 x live"},
       // Since the manoeuvre's rate relaxes (manoeuvre_rate_decay_s 30 s; December 2026). The
       // smoother's half of the live error no longer holds on Test I, the stuck sensor and the
       // gap at 4 s, the gap at 1 s: the live filter's error fell by 15 %, the smoother's not.
       {"Test III", 0.2, 1.0, "mean RMSE <= 5 K"},
       {"Sinusoid", 0.05, 1.0, "RMSE <= 4.5 K"},
       {"Step", 0.05, 1.0, "sd <= 1.2 K"},
+      // Since the soak's sensor offsets and the envelope (docs/estimator.md 8.11, 8.12): the
+      // open heater's worst error after settling 23.65 -> 13.08 K at 4 s, 15.60 -> 10.87 K at 1 s;
+      // the biased sensors 4.02 -> 3.83 K at 1 s. Test III's "rts <= 0.5 x live" at 4 s no longer
+      // holds (0.50 -> 0.51 x): the live filter's corner got better, the smoother's not.
+      {"Heater open", 0.05, 4.0, "max |e| <= 15 K"},
+      {"Heater open", 0.05, 1.0, "max |e| <= 15 K"},
+      {"Sensor biases", 0.05, 1.0, "RMSE <= 4 K"},
   };
   const auto& r = fullSuite();
   for (const auto& [scenario, spread, period, bound] : held) {
@@ -129,7 +135,10 @@ TEST(Suite, TheBoundsMetTodayKeepHolding) {
 // Whatever the payload does, no estimator's estimate is ever NaN, and the smoother is never
 // worse than the live filter it smooths, but with sensor biases: a model that is wrong about
 // the sensors misleads a smoother too, and the live filter whose manoeuvre ends by itself
-// beats it there on one payload (±20 %, seed 3: 5.29 against 4.77 K at 4 s), within 15 %.
+// beats it there on one payload (±20 %, seed 3: 5.29 against 4.77 K at 4 s), within 15 %; and
+// the gap, where the live filter kept within the chamber's range (estimator/envelope.h) beats
+// the smoother through the 120 s without frames on one payload (±20 %, seed 3 at 4 s: 5.39
+// against 4.95 K), within 10 %.
 TEST(Suite, EveryEstimateIsFiniteAndTheSmootherBeatsTheFilterEverywhere) {
   const auto& r = fullSuite();
   for (const auto& s : r.scores) {
@@ -138,8 +147,10 @@ TEST(Suite, EveryEstimateIsFiniteAndTheSmootherBeatsTheFilterEverywhere) {
     for (const auto& k : r.scores) {
       if (k.estimator == "kalman" && k.scenario == s.scenario && k.spread == s.spread &&
           k.seed == s.seed && k.period_s == s.period_s) {
-        EXPECT_LT(s.settled.rmse_c, (s.scenario == "Sensor biases" ? 1.15 : 1.0) * k.settled.rmse_c)
-            << s.scenario << " seed " << s.seed;
+        const double allowed = s.scenario == "Sensor biases"    ? 1.15
+                               : s.scenario == "Dropouts + gap" ? 1.1
+                                                                : 1.0;
+        EXPECT_LT(s.settled.rmse_c, allowed * k.settled.rmse_c) << s.scenario << " seed " << s.seed;
       }
     }
   }

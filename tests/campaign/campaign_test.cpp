@@ -65,6 +65,29 @@ TEST(Campaign, TheShippedExampleLoads) {
   EXPECT_NE(c.source_text.find("tvac-campaign/1"), std::string::npos);
 }
 
+// docs/estimator.md 8.11 and 8.12: the soak's offsets on unless the campaign says otherwise, and
+// every estimator's envelope the chamber's range with the margin.
+TEST(Campaign, TheEstimatorsTakeTheSoaksOffsetsAndTheChambersEnvelope) {
+  const auto c =
+      parseCampaign(campaign("[[companion]]\nname = \"paper\"\n[chamber]\nmin_temperature_c = -70\n"
+                             "max_temperature_c = 150\n"),
+                    "c.toml");
+  EXPECT_TRUE(c.estimator.soak_offsets);
+  EXPECT_EQ(c.estimator.envelope_min_c, -80.0);
+  EXPECT_EQ(c.estimator.envelope_max_c, 160.0);
+  ASSERT_EQ(c.companions.size(), 1u);
+  EXPECT_EQ(c.companions[0].settings.envelope_min_c, -80.0);
+  const auto off = parseCampaign(campaign("[estimator]\nsoak_offsets = false\n"), "c.toml");
+  EXPECT_FALSE(off.estimator.soak_offsets);
+  // Written back as it was read (the record's settings_text).
+  EXPECT_NE(estimatorToml(off.estimator, "builtin:table3", false).find("soak_offsets = false"),
+            std::string::npos);
+  expectError(campaign("[estimator]\nsoak_offsets = \"yes\"\n"), 18, "estimator.soak_offsets",
+              "true or false");
+  expectError(campaign("[[companion]]\nname = \"paper\"\nsoak_offsets = false\n"), 19,
+              "companion[1].soak_offsets", "unknown field");
+}
+
 TEST(Campaign, ALaggedEstimatorIsRefusedLiveNamingTheFieldAndWhereItRuns) {
   for (const std::string table : {"[estimator]\nname = \"kalman-lag\"\n",
                                   "[[companion]]\nname = \"kalman-lag\"\nlag_s = 30\n"}) {
