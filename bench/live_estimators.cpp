@@ -47,21 +47,54 @@ double LiveEstimators::step(const drivers::payload::Frame& f, double pressure_kp
     for (auto& k : companions_) k.est->setSensorOffsets(offsets);
     flags_.push_back(told->text(model_));
   }
-  stepOne(primary_, y, f.heater_w, pressure_kpa);
-  for (auto& k : companions_) stepOne(k, y, f.heater_w, pressure_kpa);
+  late_.clear();
+  const Waiting frame{t_s, segment, reference_c};
+  stepOne(primary_, y, f.heater_w, pressure_kpa, frame);
+  for (auto& k : companions_) stepOne(k, y, f.heater_w, pressure_kpa, frame);
   last_y_ = y;
   return primary_.last;
 }
 
+void LiveEstimators::takeDue(Running& r) {
+  for (const auto& due : r.est->lagged()) {
+    // Oldest first, each frame once: the front of the waiting ones.
+    if (r.waiting.empty()) break;
+    const auto w = r.waiting.front();
+    r.waiting.pop_front();
+    late_.push_back({r.label, w.t_s, due.t4_c});
+    if (std::isfinite(w.reference_c) && std::isfinite(due.t4_c))
+      r.acc.add(w.t_s, w.segment, w.reference_c, due.t4_c);
+  }
+}
+
+void LiveEstimators::finish() {
+  late_.clear();
+  for (auto& k : companions_) {
+    if (k.est->lagS() <= 0.0) continue;
+    k.est->finishLagged();
+    takeDue(k);
+  }
+}
+
 double LiveEstimators::stepOne(Running& r, const Eigen::Vector4d& y, double heater_w,
-                               double pressure_kpa) {
+                               double pressure_kpa, const Waiting& frame) {
   auto& e = *r.est;
-  // A restart starts the estimators again; a gap is one long step (the heater held at its last
-  // reported power, as the payload's telemetry means it).
-  if (placed_.missed < 0) e.reset();
+  const bool lagged = e.lagS() > 0.0;
+  // A restart starts the estimators again (a lagged one gives the frames it holds theirs from
+  // what there is first); a gap is one long step (the heater held at its last reported power,
+  // as the payload's telemetry means it).
+  if (placed_.missed < 0) {
+    if (lagged) {
+      e.finishLagged();
+      takeDue(r);
+    }
+    e.reset();
+  }
+  if (lagged) r.waiting.push_back(frame);
   r.last = placed_.dt_s > 0.0 ? e.stepAfter(placed_.dt_s, heater_w, y, pressure_kpa)
                               : e.step(heater_w, y, pressure_kpa);
   r.sd = e.sd();
+  if (lagged) takeDue(r);
   for (const auto& flag : e.takeFlags())
     flags_.push_back(r.label.empty() ? flag : "[" + r.label + "] " + flag);
   return r.last;
@@ -71,14 +104,16 @@ void LiveEstimators::score(double t_s, int segment, double reference_c, double r
   raw_.add(t_s, segment, reference_c, raw_c);
   primary_.acc.add(t_s, segment, reference_c, primary_.last);
   for (auto& k : companions_) {
-    if (std::isfinite(k.last)) k.acc.add(t_s, segment, reference_c, k.last);
+    // A lagged companion is scored as its estimates come due (takeDue), at their frames.
+    if (k.est->lagS() <= 0.0 && std::isfinite(k.last)) k.acc.add(t_s, segment, reference_c, k.last);
   }
 }
 
 std::vector<std::pair<std::string, double>> LiveEstimators::companionEstimates() const {
   std::vector<std::pair<std::string, double>> out;
   out.reserve(companions_.size());
-  for (const auto& k : companions_) out.emplace_back(k.label, k.last);
+  for (const auto& k : companions_)
+    if (k.est->lagS() <= 0.0) out.emplace_back(k.label, k.last);
   return out;
 }
 

@@ -5,6 +5,7 @@
 /// reference. Frames are put on the bench's time here (estimator::FrameClock): the payload's
 /// stamps, their clock's drift against the bench fitted out; a step back is a restart.
 
+#include <deque>
 #include <map>
 #include <memory>
 #include <string>
@@ -44,8 +45,21 @@ class LiveEstimators {
   double primaryEstimate() const { return primary_.last; }
   /// Its standard deviation where the estimator gives one (NaN otherwise).
   double primarySd() const { return primary_.sd; }
-  /// Each companion's latest estimate (label, value), in the campaign's order.
+  /// Each companion's latest estimate (label, value), in the campaign's order; a lagged
+  /// companion (kalman-lag) is not among them: its estimates come later, in lateEstimates().
   std::vector<std::pair<std::string, double>> companionEstimates() const;
+  /// A lagged companion's estimate of an earlier frame, due with the last step (or finish()).
+  struct Late {
+    std::string label;
+    double t_s;  ///< the bench time of the frame it is for
+    double estimate_c;
+  };
+  /// What came due with the last step, oldest first: each frame of a lagged companion gets one,
+  /// in order, lag_s after it (scored then against that frame's reference).
+  const std::vector<Late>& lateEstimates() const { return late_; }
+  /// The test's end: the lagged companions' frames still waiting get theirs, from the frames
+  /// there are (in lateEstimates()).
+  void finish();
   estimator::TestMetrics raw() const { return raw_.result(); }
   estimator::TestMetrics primary() const { return primary_.acc.result(); }
   std::map<std::string, estimator::TestMetrics> companions() const;
@@ -54,14 +68,23 @@ class LiveEstimators {
   const Eigen::Vector4d& lastNodes() const { return last_y_; }
 
  private:
+  struct Waiting {  // a frame a lagged companion has not given its estimate yet
+    double t_s;
+    int segment;
+    double reference_c;
+  };
   struct Running {
     std::string label;  // "" for the primary
     std::unique_ptr<estimator::Estimator> est;
     estimator::TestMetricsAccumulator acc;
     double last;
     double sd = std::numeric_limits<double>::quiet_NaN();
+    std::deque<Waiting> waiting = {};  // a lagged one's frames without an estimate, oldest first
   };
-  double stepOne(Running& r, const Eigen::Vector4d& y, double heater_w, double pressure_kpa);
+  /// A lagged companion's due estimates into late_ and its metrics.
+  void takeDue(Running& r);
+  double stepOne(Running& r, const Eigen::Vector4d& y, double heater_w, double pressure_kpa,
+                 const Waiting& frame);
 
   const estimator::ThermalModel& model_;  // the campaign's
   estimator::OpeningSoak soak_;
@@ -71,6 +94,7 @@ class LiveEstimators {
   estimator::FrameClock clock_;
   estimator::FrameClock::Placed placed_;
   std::vector<std::string> flags_;
+  std::vector<Late> late_;
   bool have_frame_ = false;
   Eigen::Vector4d last_y_ = Eigen::Vector4d::Zero();
 };

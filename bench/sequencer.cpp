@@ -139,6 +139,7 @@ class TestRun {
 
   // ---- write ----
   void writeSetPoints(const profiles::SetPoint& sp);
+  void writeLate();
   void quiesce();
 
   Progress progress(const profiles::SetPoint& sp, const profiles::ProfileRunner& runner,
@@ -405,10 +406,17 @@ void TestRun::writeSample(const drivers::payload::Frame& f, double estimate, dou
   s_.rec_.sample(run_, x);
   const auto companions = estimators_.companionEstimates();
   for (const auto& [label, value] : companions) s_.rec_.estimate(run_, t_s, label, value);
+  writeLate();
   if (s_.observer_) s_.observer_->sample(x, companions);
   ++outcome_.samples;
   if (reference_fresh) estimators_.score(t_s, x.segment, x.reference_c, f.node_c[3]);
   last_sample_ = x;
+}
+
+/// A lagged companion's estimates that came due, each at the time of the frame it is for.
+void TestRun::writeLate() {
+  for (const auto& l : estimators_.lateEstimates())
+    s_.rec_.estimate(run_, l.t_s, l.label, l.estimate_c);
 }
 
 /// Real time, between ticks: each frame as it arrives (the latency from its bytes to its
@@ -633,6 +641,9 @@ void TestRun::notePayloadClock() {
 TestOutcome TestRun::finish(RunState state, const std::string& reason) {
   outcome_.state = state;
   outcome_.reason = reason;
+  // A lagged companion's last lag_s of frames: their estimates from the frames there are.
+  estimators_.finish();
+  writeLate();
   outcome_.raw = estimators_.raw();
   outcome_.estimate = estimators_.primary();
   outcome_.companions = estimators_.companions();

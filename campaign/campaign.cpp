@@ -211,19 +211,19 @@ void readEstimatorTable(const toml::Table& t, estimator::EstimatorSettings& e, b
 /// An estimator the live bench can run on this model at the payload's period, the field to blame
 /// named by the registry (`t` null: the default [estimator], blamed on the file).
 void checkEstimator(const toml::Table* t, const estimator::EstimatorSettings& e, const Campaign& c,
-                    const std::string& file) {
+                    const std::string& file, bool primary) {
   auto fail = [&](std::string_view key, const std::string& message) {
     if (t) t->fail(key, message);
     throw InputError(file, 0, "estimator." + std::string(key), message);
   };
   if (const auto why = estimator::liveEstimatorProblem(e.name)) fail("name", *why);
-  if (e.name == estimator::kLaggedFilter && e.kalman.lag_s > 0.0) {
-    // The bench records one estimate per sample at that sample's time; a lagged one would land
-    // on the sample lag_s later (issue #24 item 3 gives it a column of its own).
+  if (primary && e.name == estimator::kLaggedFilter && e.kalman.lag_s > 0.0) {
+    // The primary's estimate is the sample's own, judged and shown as it comes; a lagged one is
+    // a companion's (recorded at the frame it is for, lag_s later).
     fail("name",
-         "'kalman-lag' gives each estimate lag_s after its sample, and the live bench does not "
-         "record lagged estimates yet: run it over the record or a log (tvac-bench replay FILE "
-         "--lag 60) or in the suite (docs/estimator.md, section 9)");
+         "'kalman-lag' gives each estimate lag_s after its sample: run it as a [[companion]] "
+         "(recorded at the frame each estimate is for) beside a live primary, or over the record "
+         "(tvac-bench replay FILE --lag 60; docs/estimator.md, section 9)");
   }
   const auto& kind = estimator::estimatorKind(e.name, true);
   if (const auto p = kind.problem(e, c.model.model, c.payload_period_s)) fail(p->key, p->message);
@@ -280,7 +280,7 @@ void parseEstimators(const toml::Table& root, const std::string& base,
   const auto est = root.optionalTable("estimator");
   if (est) readEstimatorTable(*est, c.estimator, true);
   parseModel(est ? &*est : nullptr, base, recorded, file, c);
-  checkEstimator(est ? &*est : nullptr, c.estimator, c, file);
+  checkEstimator(est ? &*est : nullptr, c.estimator, c, file, true);
   std::vector<std::string> labels = {c.estimator.name};
   for (const auto& t : root.tableArray("companion")) {
     Companion k;
@@ -296,7 +296,7 @@ void parseEstimators(const toml::Table& root, const std::string& base,
              "'" + k.label + "' is already an estimator of this campaign (the primary is '" +
                  c.estimator.name + "'): give each companion a label of its own");
     }
-    checkEstimator(&t, k.settings, c, file);
+    checkEstimator(&t, k.settings, c, file, false);
     labels.push_back(k.label);
     c.companions.push_back(std::move(k));
   }

@@ -88,18 +88,20 @@ TEST(Campaign, TheEstimatorsTakeTheSoaksOffsetsAndTheChambersEnvelope) {
               "companion[1].soak_offsets", "unknown field");
 }
 
-TEST(Campaign, ALaggedEstimatorIsRefusedLiveNamingTheFieldAndWhereItRuns) {
-  for (const std::string table : {"[estimator]\nname = \"kalman-lag\"\n",
-                                  "[[companion]]\nname = \"kalman-lag\"\nlag_s = 30\n"}) {
-    try {
-      (void)parseCampaign(campaign(table), "c.toml");
-      ADD_FAILURE() << "accepted: " << table;
-    } catch (const InputError& e) {
-      const std::string what = e.what();
-      EXPECT_NE(what.find("name"), std::string::npos) << what;
-      EXPECT_NE(what.find("replay FILE --lag"), std::string::npos) << what;
-    }
+TEST(Campaign, ALaggedPrimaryIsRefusedNamingTheFieldAndWhereItRunsAndALaggedCompanionRuns) {
+  try {
+    (void)parseCampaign(campaign("[estimator]\nname = \"kalman-lag\"\n"), "c.toml");
+    ADD_FAILURE() << "accepted a lagged primary";
+  } catch (const InputError& e) {
+    const std::string what = e.what();
+    EXPECT_NE(what.find("name"), std::string::npos) << what;
+    EXPECT_NE(what.find("[[companion]]"), std::string::npos) << what;
+    EXPECT_NE(what.find("replay FILE --lag"), std::string::npos) << what;
   }
+  const auto c = parseCampaign(
+      campaign("[[companion]]\nname = \"kalman-lag\"\nlabel = \"lag30\"\nlag_s = 30\n"), "c.toml");
+  ASSERT_EQ(c.companions.size(), 1u);
+  EXPECT_EQ(c.companions[0].settings.kalman.lag_s, 30.0);
 }
 
 TEST(Campaign, TheEstimatorTableWrittenForASettingReadsBackAsThatSetting) {

@@ -304,6 +304,43 @@ TEST(Sequencer, TheRecordsSoakTellsThePayloadsSensorOffsets) {
   EXPECT_NE(missing.output.find("7"), std::string::npos) << missing.output;
 }
 
+// Issue #24 item 3: the fixed-lag smoother as a live companion. Each frame gets its estimate
+// lag_s later, recorded at the frame it is for (one row per sample, in sample order, the last
+// lag_s from the frames there are at the test's end), scored then against that frame's
+// reference; a replay of the record with the same estimator gives the same figures.
+TEST(Sequencer, ALaggedCompanionRecordsEachEstimateAtTheFrameItIsFor) {
+  testing::RunningSim sim(manual(), "seq-lagged");
+  const auto db = tmp("seq-lagged.db");
+  Bench b(sim,
+          "[estimator]\nname = \"kalman\"\n[[companion]]\nname = \"kalman-lag\"\n"
+          "label = \"lag30\"\nlag_s = 30\n",
+          db);
+  const auto out = b.run();
+  ASSERT_EQ(out.state, RunState::kPassed) << out.reason;
+  b.rec.commit();
+  const record::RecordReader reader(db);
+  const auto run = reader.run(1);
+  const auto& lagged = run.companions.at("lag30");
+  ASSERT_EQ(lagged.size(), run.samples.size());
+  for (std::size_t k = 0; k < lagged.size(); ++k) {
+    EXPECT_EQ(lagged[k].first, run.samples[k].t_s) << k;
+    EXPECT_TRUE(std::isfinite(lagged[k].second)) << k;
+  }
+  // The companion's live figures: what a replay of the record with it gives.
+  estimator::EstimatorSettings lag;
+  lag.name = "kalman-lag";
+  lag.kalman.lag_s = 30.0;
+  lag.envelope_min_c = b.c.estimator.envelope_min_c;
+  lag.envelope_max_c = b.c.estimator.envelope_max_c;
+  const auto replay = replayRecord(db, b.c.model.model, lag).at(0);
+  const auto& live = out.companions.at("lag30");
+  EXPECT_NEAR(live.whole.rmse_c, replay.replayed.rmse_c, 1e-9);
+  // A smoother over 30 s beats the live filter over the corner.
+  std::printf("whole-run RMSE: kalman %.3f, lag 30 s %.3f K\n", out.estimate.whole.rmse_c,
+              live.whole.rmse_c);
+  EXPECT_LT(live.whole.rmse_c, out.estimate.whole.rmse_c);
+}
+
 TEST(Recorder, RefusesAStaleWriteAheadLogBesideAMissingDatabase) {
   const auto db = fresh(tmp("stale.db"));
   std::ofstream(db + "-wal") << "stale";
