@@ -4,6 +4,7 @@
 #include <cmath>
 #include <limits>
 #include <optional>
+#include <utility>
 
 #include "bench/command_watch.h"
 #include "bench/disturbances.h"
@@ -180,7 +181,8 @@ class TestRun {
   bool write_queued_ = false;  // a set-point write is posted and has not started
   std::mutex desired_mutex_;
   double desired_air_c_ = kNaN, desired_pressure_kpa_ = kNaN;
-  std::string uncommanded_abort_;  // [run] uncommanded = "abort": why
+  std::string uncommanded_abort_;     // [run] uncommanded = "abort": why
+  std::vector<Progress::Late> late_;  // a lagged companion's estimates since the last progress
   // Keeping up (docs/campaign.md, "Falling behind").
   double lag_s_ = 0.0, max_lag_s_ = 0.0;
   bool lag_reported_ = false;
@@ -415,8 +417,10 @@ void TestRun::writeSample(const drivers::payload::Frame& f, double estimate, dou
 
 /// A lagged companion's estimates that came due, each at the time of the frame it is for.
 void TestRun::writeLate() {
-  for (const auto& l : estimators_.lateEstimates())
+  for (const auto& l : estimators_.lateEstimates()) {
     s_.rec_.estimate(run_, l.t_s, l.label, l.estimate_c);
+    late_.push_back({l.label, l.t_s, l.estimate_c});  // for the next progress
+  }
 }
 
 /// Real time, between ticks: each frame as it arrives (the latency from its bytes to its
@@ -866,6 +870,7 @@ Progress TestRun::progress(const profiles::SetPoint& sp, const profiles::Profile
   p.estimate_c = last_sample_.estimate_c;
   p.estimate_sd_c = last_sample_.estimate_sd_c;
   p.companions = estimators_.companionEstimates();
+  p.late = std::exchange(late_, {});
   p.raw_c = last_sample_.node_c[3];
   const auto m = estimators_.primary().whole;
   p.rmse_c = m.rmse_c;

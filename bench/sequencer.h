@@ -52,6 +52,13 @@ struct Progress {
   double estimate_sd_c = 0.0;  ///< the estimate's standard deviation (NaN: its estimator has none)
   /// Each companion estimator's latest estimate, by label, in the campaign's order.
   std::vector<std::pair<std::string, double>> companions;
+  /// A lagged companion's estimates that came due since the last progress, each at the time
+  /// (as elapsed_s) of the frame it is for, oldest first.
+  struct Late {
+    std::string label;
+    double t_s = 0.0, estimate_c = 0.0;
+  };
+  std::vector<Late> late;
   double node_c[4] = {0, 0, 0, 0};  ///< the latest payload frame: T0..T3
   double heater_w = 0.0, pressure_kpa = 0.0, air_c = 0.0, air_setpoint_c = 0.0;
   double pressure_setpoint_kpa = 0.0;  ///< the chamber's working pressure set point

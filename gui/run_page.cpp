@@ -306,17 +306,22 @@ void RunPage::onProgress(const bench::Progress& p) {
   // The companions beside the primary, one series each, in the campaign's order.
   static const QColor kCompanionColours[] = {QColor(44, 160, 44), QColor(148, 103, 189),
                                              QColor(140, 86, 75), QColor(227, 119, 194)};
-  for (const auto& [label, value] : p.companions) {
+  auto series = [&](const std::string& label, const QString& name) {
     auto it = std::find_if(companion_series_.begin(), companion_series_.end(),
                            [&](const auto& e) { return e.first == label; });
     if (it == companion_series_.end()) {
       const auto colour = kCompanionColours[companion_series_.size() % 4];
-      companion_series_.emplace_back(
-          label, t4_->addSeries(QString::fromStdString(label) + " estimate", colour));
+      companion_series_.emplace_back(label, t4_->addSeries(name, colour));
       it = companion_series_.end() - 1;
     }
-    t4_->append(it->second, t, value);
-  }
+    return it->second;
+  };
+  for (const auto& [label, value] : p.companions)
+    t4_->append(series(label, QString::fromStdString(label) + " estimate"), t, value);
+  // A lagged companion's estimates, each at the frame it is for (behind the others by its lag).
+  for (const auto& l : p.late)
+    t4_->append(series(l.label, QString::fromStdString(l.label) + " estimate (lagged)"), l.t_s,
+                l.estimate_c);
   for (int i = 0; i < 4; ++i) nodes_->append(i, t, p.node_c[i]);
   pressure_->append(0, t, p.pressure_kpa);
   pressure_->append(1, t, p.pressure_setpoint_kpa);

@@ -165,6 +165,30 @@ TEST_F(Gui, ASimulatedCampaignStartsPausesResumesAndAbortsFromTheKeyboard) {
   screenshot(*window, "instruments");
 }
 
+// Issue #24 item 3 / #27: a lagged companion is its own trace on the live T4 chart, each
+// estimate at the frame it is for, so the trace runs lag_s behind the others (its last lag_s
+// come at the test's end, into the record, after the last progress).
+TEST_F(Gui, ALaggedCompanionIsItsOwnTraceBehindTheLiveEstimateByItsLag) {
+  const auto path = writeCampaign("gui-lagged",
+                                  "[estimator]\nname = \"kalman\"\n"
+                                  "[[companion]]\nname = \"kalman-lag\"\n"
+                                  "label = \"lag30\"\nlag_s = 30\n");
+  ASSERT_TRUE(window->openCampaign(QString::fromStdString(path)));
+  window->instrumentsPage()->setSimulate(true);
+  auto* run = window->runPage();
+  run->setTiming({true, 0.0});
+  run->start();
+  ASSERT_TRUE(QTest::qWaitFor([&] { return run->lastExitCode() >= 0; }, 60000));
+  EXPECT_EQ(run->lastExitCode(), 0) << run->stateText().toStdString();
+  auto* t4 = run->temperatureChart();
+  ASSERT_EQ(t4->seriesCount(), 8);
+  EXPECT_EQ(t4->seriesName(7), "lag30 estimate (lagged)");
+  // 1 s frames: all but about the last 30 estimates shown live, none more than the primary's.
+  EXPECT_LE(t4->samples(7), t4->samples(1));
+  EXPECT_GE(t4->samples(7) + 35, t4->samples(1));
+  EXPECT_GT(t4->samples(7), 150u);
+}
+
 TEST_F(Gui, AFinishedRunIsReviewedRerunWithAnotherGainAndReported) {
   // The paper's observer as primary, the Kalman filter beside it: both plotted live.
   const auto path = writeCampaign("gui-review", "[[companion]]\nname = \"kalman\"\n");
