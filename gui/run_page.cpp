@@ -68,6 +68,7 @@ RunPage::RunPage(QWidget* parent)
       metrics_(new QLabel("-")),
       verdict_(new QLabel("-")),
       links_(new QLabel("-")),
+      verdict_title_(new QLabel("<b>Verdict so far</b>")),
       limits_(new QTableWidget(0, 3)),
       events_(new QTableWidget(0, 4)),
       log_(new QPlainTextEdit),
@@ -163,7 +164,7 @@ void RunPage::layOut() {
   status->addWidget(elapsed_, 1, 1);
   status->addWidget(new QLabel("<b>Estimate</b>"), 1, 2);
   status->addWidget(metrics_, 1, 3, 1, 3);
-  status->addWidget(new QLabel("<b>Verdict so far</b>"), 2, 0);
+  status->addWidget(verdict_title_, 2, 0);
   status->addWidget(verdict_, 2, 1, 1, 5);
   status->addWidget(new QLabel("<b>Instruments</b>"), 3, 0);
   status->addWidget(links_, 3, 1, 1, 5);
@@ -265,6 +266,8 @@ void RunPage::start() {
   progress_count_ = 0;
   last_code_ = -1;
   state_->setText("starting");
+  verdict_title_->setText("<b>Verdict so far</b>");
+  verdict_->setText("-");
   worker_->start(o);
   emit runActive(true);
   updateButtons();
@@ -395,6 +398,9 @@ void RunPage::onEvent(const bench::RunEvent& e) {
   }
 }
 
+QString RunPage::verdictTitle() const { return verdict_title_->text(); }
+QString RunPage::verdictText() const { return verdict_->text(); }
+
 void RunPage::onFinished(int code, const QString& message) {
   last_code_ = code;
   if (!message.isEmpty()) log_->appendPlainText(message);
@@ -407,6 +413,12 @@ void RunPage::onFinished(int code, const QString& message) {
                      : code == 3 ? "not started: the campaign file has a problem"
                                  : "stopped";
   state_->setText(QString("%1 (exit code %2)").arg(what).arg(code));
+  // The campaign's end: its verdict, no longer "so far".
+  verdict_title_->setText("<b>Verdict</b>");
+  verdict_->setText(code == 0   ? "<span style='color:#1b7837'><b>campaign passed</b></span>"
+                    : code == 4 ? "<span style='color:#be1e1e'><b>campaign failed its acceptance "
+                                  "limits</b></span>"
+                                : QString("<b>not judged</b>: %1").arg(what));
   for (auto* c : {t4_, nodes_, pressure_, heater_}) c->redraw();
   updateButtons();
   emit runActive(false);

@@ -50,6 +50,9 @@ class RunPage : public QWidget {
 
   bool running() const;
   QString stateText() const;
+  /// "Verdict so far" while a campaign runs, "Verdict" once it has ended; and its text.
+  QString verdictTitle() const;
+  QString verdictText() const;
   int lastExitCode() const { return last_code_; }
   std::size_t progressCount() const { return progress_count_; }
   const bench::Progress& lastProgress() const { return last_; }
@@ -92,6 +95,7 @@ class RunPage : public QWidget {
   QComboBox* pace_;
   QDoubleSpinBox* speed_;
   QLabel *test_, *segment_, *state_, *elapsed_, *metrics_, *verdict_, *links_;
+  QLabel* verdict_title_;
   QTableWidget* limits_;
   QTableWidget* events_;
   QPlainTextEdit* log_;

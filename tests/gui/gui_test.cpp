@@ -159,6 +159,7 @@ TEST_F(Gui, ASimulatedCampaignStartsPausesResumesAndAbortsFromTheKeyboard) {
   ASSERT_TRUE(QTest::qWaitFor([&] { return !run->running() && run->lastExitCode() >= 0; }, 30000));
   EXPECT_EQ(run->lastExitCode(), 5);
   EXPECT_TRUE(run->stateText().startsWith("aborted")) << run->stateText().toStdString();
+  EXPECT_TRUE(run->verdictText().contains("not judged")) << run->verdictText().toStdString();
   // The record opens for review once the run has ended.
   ASSERT_TRUE(QTest::qWaitFor([&] { return window->reviewPage()->runCount() == 1; }, 5000));
   window->tabs()->setCurrentWidget(window->instrumentsPage());
@@ -201,6 +202,10 @@ TEST_F(Gui, AFinishedRunIsReviewedRerunWithAnotherGainAndReported) {
   run->start();
   ASSERT_TRUE(QTest::qWaitFor([&] { return run->lastExitCode() >= 0; }, 60000));
   EXPECT_EQ(run->lastExitCode(), 0) << run->stateText().toStdString();
+  // Issue #27: the end state is the campaign's verdict, not "so far".
+  EXPECT_TRUE(run->verdictTitle().contains("Verdict")) << run->verdictTitle().toStdString();
+  EXPECT_FALSE(run->verdictTitle().contains("so far")) << run->verdictTitle().toStdString();
+  EXPECT_TRUE(run->verdictText().contains("campaign passed")) << run->verdictText().toStdString();
   auto* t4 = run->temperatureChart();
   // Reference, estimate, raw T3, the estimate's band (two lines), the chamber's air set point
   // and its air, the companion.
