@@ -99,6 +99,17 @@ class Gui : public ::testing::Test {
     ASSERT_TRUE(QTest::qWaitForWindowExposed(window.get()));
   }
   void TearDown() override { window.reset(); }
+  /// The campaign at `path` run on the simulators to its end, in lockstep as fast as the window
+  /// draws (a busy machine cannot make it fall behind: at x200 in real time it did, exit 6 on a
+  /// loaded CI machine); its Run page, or null if it did not end within a minute.
+  RunPage* runToEnd(const std::string& path) {
+    if (!window->openCampaign(QString::fromStdString(path))) return nullptr;
+    window->instrumentsPage()->setSimulate(true);
+    auto* run = window->runPage();
+    run->setTiming({true, 0.0});
+    run->start();
+    return QTest::qWaitFor([&] { return run->lastExitCode() >= 0; }, 60000) ? run : nullptr;
+  }
   std::unique_ptr<MainWindow> window;
 };
 
@@ -174,12 +185,8 @@ TEST_F(Gui, ALaggedCompanionIsItsOwnTraceBehindTheLiveEstimateByItsLag) {
                                   "[estimator]\nname = \"kalman\"\n"
                                   "[[companion]]\nname = \"kalman-lag\"\n"
                                   "label = \"lag30\"\nlag_s = 30\n");
-  ASSERT_TRUE(window->openCampaign(QString::fromStdString(path)));
-  window->instrumentsPage()->setSimulate(true);
-  auto* run = window->runPage();
-  run->setTiming({true, 0.0});
-  run->start();
-  ASSERT_TRUE(QTest::qWaitFor([&] { return run->lastExitCode() >= 0; }, 60000));
+  auto* run = runToEnd(path);
+  ASSERT_NE(run, nullptr);
   EXPECT_EQ(run->lastExitCode(), 0) << run->stateText().toStdString();
   auto* t4 = run->temperatureChart();
   ASSERT_EQ(t4->seriesCount(), 8);
@@ -193,14 +200,8 @@ TEST_F(Gui, ALaggedCompanionIsItsOwnTraceBehindTheLiveEstimateByItsLag) {
 TEST_F(Gui, AFinishedRunIsReviewedRerunWithAnotherGainAndReported) {
   // The paper's observer as primary, the Kalman filter beside it: both plotted live.
   const auto path = writeCampaign("gui-review", "[[companion]]\nname = \"kalman\"\n");
-  ASSERT_TRUE(window->openCampaign(QString::fromStdString(path)));
-  window->instrumentsPage()->setSimulate(true);
-  auto* run = window->runPage();
-  // Lockstep, as fast as the window draws: a busy machine cannot make it fall behind (at x200 in
-  // real time it did, exit 6 on a loaded CI machine).
-  run->setTiming({true, 0.0});
-  run->start();
-  ASSERT_TRUE(QTest::qWaitFor([&] { return run->lastExitCode() >= 0; }, 60000));
+  auto* run = runToEnd(path);
+  ASSERT_NE(run, nullptr);
   EXPECT_EQ(run->lastExitCode(), 0) << run->stateText().toStdString();
   // Issue #27: the end state is the campaign's verdict, not "so far".
   EXPECT_TRUE(run->verdictTitle().contains("Verdict")) << run->verdictTitle().toStdString();
