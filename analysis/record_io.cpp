@@ -6,6 +6,7 @@
 #include <optional>
 #include <utility>
 
+#include "campaign/campaign.h"
 #include "estimator/frame_clock.h"
 #include "profiles/profile_file.h"
 
@@ -20,7 +21,7 @@ std::size_t replaySamples(const record::RecordReader& db, long run_id,
                           std::vector<std::pair<double, std::string>>* flags = nullptr) {
   std::size_t n = 0;
   RunReplay replay(
-      model, settings,
+      model, withRunEnvelope(db, run_id, settings),
       [&](std::size_t i, double e, const record::Sample& s) {
         visit(i, e, s);
         ++n;
@@ -49,6 +50,23 @@ RunReplay::RunReplay(const estimator::ThermalModel& model,
       visit_(std::move(visit)),
       soak_(model, settings.kalman.pressure_exponent,
             opens_with_soak && settings.soak_offsets && model.size() == 4) {}
+
+estimator::EstimatorSettings withRunEnvelope(const record::RecordReader& record, long run_id,
+                                             estimator::EstimatorSettings settings) {
+  if (std::isfinite(settings.envelope_min_c) || std::isfinite(settings.envelope_max_c))
+    return settings;
+  // What the run ran with (runs.settings_text, its [chamber]); a run recorded before the
+  // envelope, or whose settings no longer read, ran and replays without one.
+  const auto run = record.run(run_id, record::RecordReader::header());
+  if (run.settings_text.empty()) return settings;
+  try {
+    const auto ran = campaign::parseRunSettings(run.settings_text, "runs.settings_text");
+    settings.envelope_min_c = ran.estimator.envelope_min_c;
+    settings.envelope_max_c = ran.estimator.envelope_max_c;
+  } catch (const std::exception&) {
+  }
+  return settings;
+}
 
 bool runOpensWithSoak(const record::RecordReader& record, long run_id) {
   const auto run = record.run(run_id, record::RecordReader::header());

@@ -71,6 +71,12 @@ class RunReplay {
   std::vector<std::pair<double, std::string>> flags_;
 };
 
+/// `settings` with the envelope the run's estimators had (its recorded settings' [chamber] range
+/// and the margin, estimator/envelope.h), unless they have one; as they are for a run recorded
+/// before the envelope.
+estimator::EstimatorSettings withRunEnvelope(const record::RecordReader& record, long run_id,
+                                             estimator::EstimatorSettings settings);
+
 /// Whether run `run_id`'s profile, as the record keeps it, opens with a soak (false when the
 /// record keeps no profile text or it no longer reads).
 bool runOpensWithSoak(const record::RecordReader& record, long run_id);

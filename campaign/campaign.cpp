@@ -178,10 +178,11 @@ void parseRun(const toml::Table& root, Campaign& c) {
 
 /// One estimator's settings from [estimator] or a [[companion]] (which has no model of its own,
 /// and a label): every key from the registry's settings (estimator/settings.h).
-void readEstimatorTable(const toml::Table& t, estimator::EstimatorSettings& e, bool primary) {
+void readEstimatorTable(const toml::Table& t, estimator::EstimatorSettings& e, bool primary,
+                        bool takes_soak) {
   std::vector<std::string_view> keys = {"name", "gain_w_per_k_s", "initial"};
   keys.push_back(primary ? "model" : "label");
-  if (primary) keys.push_back("soak_offsets");
+  if (takes_soak) keys.push_back("soak_offsets");
   for (const auto& k : estimator::kalmanSettings()) keys.push_back(k.key);
   t.rejectUnknownKeys(keys);
   for (const auto& k : estimator::kalmanSettings()) {
@@ -197,7 +198,7 @@ void readEstimatorTable(const toml::Table& t, estimator::EstimatorSettings& e, b
     }
   }
   e.name = t.optionalString("name").value_or(e.name);
-  if (primary) e.soak_offsets = t.optionalBool("soak_offsets").value_or(e.soak_offsets);
+  if (takes_soak) e.soak_offsets = t.optionalBool("soak_offsets").value_or(e.soak_offsets);
   if (auto g = t.optionalNumber("gain_w_per_k_s", estimator::kGainRange)) {
     e.gain_w_per_k_s = Eigen::VectorXd::Constant(1, *g);
   }
@@ -278,14 +279,14 @@ void parseModel(const toml::Table* est, const std::string& base, const RecordedT
 void parseEstimators(const toml::Table& root, const std::string& base,
                      const RecordedTexts* recorded, const std::string& file, Campaign& c) {
   const auto est = root.optionalTable("estimator");
-  if (est) readEstimatorTable(*est, c.estimator, true);
+  if (est) readEstimatorTable(*est, c.estimator, true, true);
   parseModel(est ? &*est : nullptr, base, recorded, file, c);
   checkEstimator(est ? &*est : nullptr, c.estimator, c, file, true);
   std::vector<std::string> labels = {c.estimator.name};
   for (const auto& t : root.tableArray("companion")) {
     Companion k;
     k.line = t.line();
-    readEstimatorTable(t, k.settings, false);
+    readEstimatorTable(t, k.settings, false, false);
     k.label = t.optionalString("label").value_or(k.settings.name);
     if (!t.has("name")) {
       t.fail("name",
@@ -300,6 +301,16 @@ void parseEstimators(const toml::Table& root, const std::string& base,
     labels.push_back(k.label);
     c.companions.push_back(std::move(k));
   }
+}
+
+/// No estimate beyond what the chamber can make, and a margin (estimator/envelope.h).
+void applyEnvelope(Campaign& c) {
+  auto envelope = [&](estimator::EstimatorSettings& e) {
+    e.envelope_min_c = c.chamber.min_temperature_c - estimator::kEnvelopeMarginK;
+    e.envelope_max_c = c.chamber.max_temperature_c + estimator::kEnvelopeMarginK;
+  };
+  envelope(c.estimator);
+  for (auto& k : c.companions) envelope(k.settings);
 }
 
 /// [chamber] (what it can do) and [safe_state], which must lie within it.
@@ -468,13 +479,7 @@ Campaign parseCampaign(const std::string& text, const std::string& file,
   parseEstimators(root, base, recorded, file, c);
   if (const auto lab = root.optionalTable("lab")) c.lab = parseLab(*lab, base);
   parseChamber(root, c);
-  // No estimate beyond what the chamber can make, and a margin (estimator/envelope.h).
-  auto envelope = [&](estimator::EstimatorSettings& e) {
-    e.envelope_min_c = c.chamber.min_temperature_c - estimator::kEnvelopeMarginK;
-    e.envelope_max_c = c.chamber.max_temperature_c + estimator::kEnvelopeMarginK;
-  };
-  envelope(c.estimator);
-  for (auto& k : c.companions) envelope(k.settings);
+  applyEnvelope(c);
   parseTests(root, base, recorded, c);
   parseLimits(root, c);
   parseSafety(root, c);
@@ -546,6 +551,9 @@ std::string runSettingsToml(const Campaign& c) {
       << "\nmodel = " << toml::quote(c.model.name) << "\n[run]\ntick_s = " << exactText(c.tick_s)
       << "\npayload_period_s = " << exactText(c.payload_period_s)
       << "\nsettle_s = " << exactText(c.settle_s)
+      << "\n[chamber]  # its range bounds every estimate (docs/estimator.md 8.12)"
+      << "\nmin_temperature_c = " << exactText(c.chamber.min_temperature_c)
+      << "\nmax_temperature_c = " << exactText(c.chamber.max_temperature_c)
       << "\n[estimator]\nname = " << toml::quote(c.estimator.name) << "\n"
       << estimatorBody(c.estimator, own_law);
   for (const auto& k : c.companions) {
@@ -567,19 +575,25 @@ std::string runSettingsToml(const Campaign& c) {
 RunSettings parseRunSettings(const std::string& text, const std::string& where) {
   const auto doc = toml::Document::fromString(text, where);
   const auto root = doc.root();
-  root.rejectUnknownKeys({"format", "tests", "model", "run", "estimator", "companion", "limit"});
+  root.rejectUnknownKeys(
+      {"format", "tests", "model", "run", "chamber", "estimator", "companion", "limit"});
   if (root.optionalString("format").value_or("") != kRunSettingsFormat)
     root.fail("format", "is not " + std::string(kRunSettingsFormat));
   Campaign c;  // the parts of one that the settings hold
   parseRun(root, c);
-  readEstimatorTable(root.table("estimator"), c.estimator, false);
+  readEstimatorTable(root.table("estimator"), c.estimator, false, true);
   for (const auto& t : root.tableArray("companion")) {
     Companion k;
-    readEstimatorTable(t, k.settings, false);
+    readEstimatorTable(t, k.settings, false, false);
     k.label = t.string("label");
     c.companions.push_back(std::move(k));
   }
   parseLimits(root, c);
+  // Runs recorded before the envelope have no [chamber] here: they ran without one.
+  if (const auto chamber = root.optionalTable("chamber")) {
+    c.chamber = profiles::parseChamberCapability(*chamber);
+    applyEnvelope(c);
+  }
   RunSettings r;
   r.tests = static_cast<int>(root.optionalInteger("tests", Range{0, 1e6, ""}).value_or(0));
   r.model_name = root.optionalString("model").value_or("");

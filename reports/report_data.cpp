@@ -140,7 +140,7 @@ RunContext runContext(const RunRow& r, const record::RunRecord& rec) {
   x.tests = s.tests;
   x.model_name = s.model_name;
   x.settle_s = s.settle_s;
-  x.estimator = s.estimator;
+  x.estimator = s.estimator;  // with the envelope its estimators had (the settings' [chamber])
   x.companions = s.companions;
   x.limits = s.limits;
   x.model = estimator::parseModelFile(rec.model_text, where + " runs.model_text").model;

@@ -172,7 +172,8 @@ TEST(Campaign, CompanionsHaveLabelsOfTheirOwnAndLimitsNameThem) {
 TEST(Campaign, TheRunSettingsARunRecordsReadBackAsTheCampaignsOwn) {
   const auto c = parseCampaign(
       campaign("[run]\ntick_s = 0.5\npayload_period_s = 2\nsettle_s = 120\n[estimator]\n"
-               "name = \"kalman\"\nbias_nodes = [1, 3]\ngate_sd = 4.5\n[[companion]]\n"
+               "name = \"kalman\"\nbias_nodes = [1, 3]\ngate_sd = 4.5\nsoak_offsets = false\n"
+               "[[companion]]\n"
                "name = \"paper\"\ngain_w_per_k_s = 0.07\n[[limit]]\nestimator = \"paper\"\n"
                "metric = \"rmse_c\"\nscope = \"settled\"\nmax = 9\n[[limit]]\n"
                "metric = \"slope\"\nmin = 0.9\nmax = 1.1\n"),
@@ -192,9 +193,14 @@ TEST(Campaign, TheRunSettingsARunRecordsReadBackAsTheCampaignsOwn) {
       EXPECT_EQ(s.estimator.kalman.*k.field, c.estimator.kalman.*k.field) << k.key;
     }
   }
+  // The soak's offsets and the envelope (the chamber's range and 10 K) as the run had them.
+  EXPECT_FALSE(s.estimator.soak_offsets);
+  EXPECT_EQ(s.estimator.envelope_min_c, -50.0);
+  EXPECT_EQ(s.estimator.envelope_max_c, 95.0);
   ASSERT_EQ(s.companions.size(), 1u);
   EXPECT_EQ(s.companions[0].label, "paper");
   EXPECT_EQ(s.companions[0].settings.gain_w_per_k_s[0], 0.07);
+  EXPECT_EQ(s.companions[0].settings.envelope_max_c, 95.0);
   ASSERT_EQ(s.limits.size(), 2u);
   for (std::size_t i = 0; i < s.limits.size(); ++i)
     EXPECT_EQ(s.limits[i].describe(), c.limits[i].describe());

@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 #include <sqlite3.h>
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -336,9 +337,12 @@ TEST(Reports, OtherEstimatorsAreScoredOnTheSameSamplesBesideTheLiveOne) {
   const auto smoothed = estimator::smoothT4(estimator::ThermalModel::paperTable3(),
                                             estimator::KalmanSettings{}, period, inputs);
   ASSERT_EQ(smoothed.size(), rows_db.size() + kNoReferenceYet);
+  // Within the chamber's range and 10 K, as every estimate of the run (docs/estimator.md 8.12;
+  // the campaign's [chamber] is the default, -40 .. 85 °C).
   std::vector<Pair> smoothed_pairs;
   for (std::size_t i = 0; i < rows_db.size(); ++i)
-    smoothed_pairs.push_back({rows_db[i].ref, smoothed[i + kNoReferenceYet]});
+    smoothed_pairs.push_back(
+        {rows_db[i].ref, std::clamp(smoothed[i + kNoReferenceYet], -50.0, 95.0)});
   expectMetrics(rows[2]["whole"], twoPass(smoothed_pairs), "rts offline");
 }
 

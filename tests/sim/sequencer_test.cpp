@@ -341,6 +341,40 @@ TEST(Sequencer, ALaggedCompanionRecordsEachEstimateAtTheFrameItIsFor) {
   EXPECT_LT(live.whole.rmse_c, out.estimate.whole.rmse_c);
 }
 
+// docs/estimator.md 8.12: a chamber that goes no colder than the profile's -20 °C, so the
+// filter's overshoot at the corner leaves its envelope (-30 °C; -29.6 °C with the default
+// filter, whose manoeuvre ends by itself, so the old one is flown): the estimate recorded at the
+// edge, the events say so, and a replay of the record (its campaign's [chamber]) gives the
+// live estimate again.
+TEST(Sequencer, AnEstimateBeyondTheChambersRangeIsRecordedAtItsEdgeAndReplayedSo) {
+  testing::RunningSim sim(manual(), "seq-envelope");
+  const auto db = tmp("seq-envelope.db");
+  // The filter whose manoeuvre holds its rate (the old default) overshoots the corner more.
+  Bench b(sim,
+          "[estimator]\nname = \"kalman\"\nmanoeuvre_rate_decay_s = 0\n[chamber]\n"
+          "min_temperature_c = -20\n",
+          db);
+  const auto out = b.run();
+  ASSERT_EQ(out.state, RunState::kPassed) << out.reason;
+  b.rec.commit();
+  EXPECT_EQ(b.c.estimator.envelope_min_c, -30.0);
+  const record::RecordReader reader(db);
+  const auto run = reader.run(1);
+  double lowest = 0.0;
+  for (const auto& x : run.samples) lowest = std::min(lowest, x.estimate_c);
+  const auto left = std::count_if(run.events.begin(), run.events.end(), [](const auto& e) {
+    return e.message.find("outside what the chamber can make") != std::string::npos;
+  });
+  ASSERT_GE(left, 1) << "the estimate never left the envelope: the test proves nothing (lowest "
+                     << lowest << " °C)";
+  EXPECT_EQ(lowest, -30.0);
+  // The replay's settings without an envelope: it comes from the recorded campaign.
+  auto kalman = b.c.estimator;
+  kalman.envelope_min_c = kalman.envelope_max_c = std::numeric_limits<double>::quiet_NaN();
+  const auto replay = replayRecord(db, b.c.model.model, kalman).at(0);
+  EXPECT_LT(replay.max_abs_difference_c, 1e-9);
+}
+
 TEST(Recorder, RefusesAStaleWriteAheadLogBesideAMissingDatabase) {
   const auto db = fresh(tmp("stale.db"));
   std::ofstream(db + "-wal") << "stale";
