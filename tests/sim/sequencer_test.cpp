@@ -344,7 +344,7 @@ TEST(Sequencer, ALaggedCompanionRecordsEachEstimateAtTheFrameItIsFor) {
 // docs/estimator.md 8.12: a chamber that goes no colder than the profile's -20 °C, so the
 // filter's overshoot at the corner leaves its envelope (-30 °C; -29.6 °C with the default
 // filter, whose manoeuvre ends by itself, so the old one is flown): the estimate recorded at the
-// edge, the events say so, and a replay of the record (its campaign's [chamber]) gives the
+// edge, the events say so, and a replay of the record (its run settings' [chamber]) gives the
 // live estimate again.
 TEST(Sequencer, AnEstimateBeyondTheChambersRangeIsRecordedAtItsEdgeAndReplayedSo) {
   testing::RunningSim sim(manual(), "seq-envelope");
