@@ -123,7 +123,8 @@ class TestRun {
   void onReference(drivers::Result<drivers::ThermometerReading> r, Stamp at);
   void onFrames(Frames f, Stamp at);
   void takeFrame(const drivers::payload::Frame& f, double t_s, double real_s);
-  void writeSample(const drivers::payload::Frame& f, double estimate, double t_s, double real_s);
+  void writeSample(const drivers::payload::Frame& f, double estimate, double t_s, double real_s,
+                   bool reference_fresh);
   void serveFramesUntil(double tick_end);
   void noteReasserted();
   template <typename T>
@@ -380,17 +381,18 @@ void TestRun::takeFrame(const drivers::payload::Frame& f, double t_s, double rea
     if (lag_s_ > std::max(c_.tick_s, c_.payload_period_s))
       outcome_.frames_lost_lagging += static_cast<std::size_t>(missed);
   }
-  // The reference as the sample records it (fresh, else none): the soak's offsets from it.
+  // The reference as the sample records it and the metrics take it (fresh, else none); the
+  // soak's offsets are measured from it.
   const bool reference_fresh = have_reference_ && !fresh_.olderThanBound(Role::kReference, t_s);
   const double estimate = estimators_.step(f, latest_.pressure_kpa, t_s, segment_,
                                            reference_fresh ? latest_.reference_c : kNaN);
   for (const auto& flag : estimators_.flags()) event("estimator", flag);
-  writeSample(f, estimate, t_s, real_s);
+  writeSample(f, estimate, t_s, real_s, reference_fresh);
 }
 
 /// Write: the frame aligned with the latest readings, into the record and the metrics.
 void TestRun::writeSample(const drivers::payload::Frame& f, double estimate, double t_s,
-                          double real_s) {
+                          double real_s, bool reference_fresh) {
   AlignedSample x = latest_;
   x.t_s = t_s;
   fresh_.fresh(Role::kPayload, t_s, real_s);
@@ -403,7 +405,6 @@ void TestRun::writeSample(const drivers::payload::Frame& f, double estimate, dou
   x.estimate_c = estimate;
   x.estimate_sd_c = estimators_.primarySd();
   // The reference enters the sample, and with it the metrics, only while it is fresh.
-  const bool reference_fresh = have_reference_ && !fresh_.olderThanBound(Role::kReference, t_s);
   if (!reference_fresh) x.reference_c = x.reference_t_s = kNaN;
   s_.rec_.sample(run_, x);
   const auto companions = estimators_.companionEstimates();

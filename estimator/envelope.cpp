@@ -5,19 +5,25 @@
 #include <cstdio>
 
 namespace tvac::estimator {
+namespace {
+
+/// `v` held within [min_c, max_c] (a bound that is NaN: none; a NaN estimate stays NaN).
+double edge(double v, double min_c, double max_c) {
+  if (!std::isfinite(v)) return v;
+  return std::clamp(v, std::isfinite(min_c) ? min_c : v, std::isfinite(max_c) ? max_c : v);
+}
+
+}  // namespace
 
 std::size_t clampToEnvelope(std::vector<double>& t4_c, std::vector<double>* sd_c, double min_c,
                             double max_c) {
   std::size_t n = 0;
   for (std::size_t k = 0; k < t4_c.size(); ++k) {
-    const double v = t4_c[k];
-    if (!std::isfinite(v)) continue;
-    const double edge =
-        std::clamp(v, std::isfinite(min_c) ? min_c : v, std::isfinite(max_c) ? max_c : v);
-    if (edge == v) continue;
+    const double v = t4_c[k], held = edge(v, min_c, max_c);
+    if (!(held != v)) continue;  // within (or NaN)
     ++n;
-    t4_c[k] = edge;
-    if (sd_c && k < sd_c->size()) (*sd_c)[k] = std::max((*sd_c)[k], std::abs(v - edge));
+    t4_c[k] = held;
+    if (sd_c && k < sd_c->size()) (*sd_c)[k] = std::max((*sd_c)[k], std::abs(v - held));
   }
   return n;
 }
@@ -27,9 +33,7 @@ Enveloped::Enveloped(std::unique_ptr<Estimator> inner, double min_c, double max_
 
 double Enveloped::bound(double t4_c) {
   if (!std::isfinite(t4_c)) return t4_c;  // nothing yet (a lagged estimator's first frames)
-  const double lo = std::isfinite(min_c_) ? min_c_ : t4_c;
-  const double hi = std::isfinite(max_c_) ? max_c_ : t4_c;
-  const double reported = std::clamp(t4_c, lo, hi);
+  const double reported = edge(t4_c, min_c_, max_c_);
   excess_c_ = std::abs(t4_c - reported);
   const bool outside = excess_c_ > 0.0;
   char buf[240];
@@ -79,9 +83,8 @@ std::vector<std::string> Enveloped::takeFlags() {
 const std::vector<Estimator::Lagged>& Enveloped::lagged() const {
   lagged_ = inner_->lagged();
   for (auto& d : lagged_) {
-    const double lo = std::isfinite(min_c_) ? min_c_ : d.t4_c;
-    const double hi = std::isfinite(max_c_) ? max_c_ : d.t4_c;
-    const double reported = std::clamp(d.t4_c, lo, hi);
+    const double reported = edge(d.t4_c, min_c_, max_c_);
+    if (!(reported != d.t4_c)) continue;  // within (or NaN)
     d.sd_c = std::max(d.sd_c, std::abs(d.t4_c - reported));
     d.t4_c = reported;
   }
