@@ -14,6 +14,7 @@
 #include <stdexcept>
 
 #include "estimator/thermal_model.h"
+#include "payload_formats/format.h"
 #include "sim/server.h"
 
 extern char** environ;
@@ -124,6 +125,7 @@ bench::Simulators startSimulators(const campaign::Campaign& c, const bench::Simu
   if (!timing.lockstep) o.speed = timing.speed;
   o.world.twin.seed = seed;
   o.payload_rate_hz = 1.0 / c.payload_period_s;
+  o.payload_format = c.instruments.at("payload").format;  // the frames the bench expects
   // Each instrument simulated as the driver the campaign names (a driver with no simulator is
   // refused here, before anything starts).
   for (const auto& [role, instrument] : c.instruments) o.drivers[role] = instrument.driver;

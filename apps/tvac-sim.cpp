@@ -9,6 +9,7 @@
 
 #include "apps/cli/cli.h"
 #include "estimator/io/model_file.h"
+#include "payload_formats/format.h"
 #include "sim/server.h"
 #include "version.h"
 
@@ -27,6 +28,9 @@ void declare(Options& o) {
       "chamber", "DRIVER",
       "the chamber simulated: " + tvac::sim::simulatorList("chamber") + " (default watlow-f4t)");
   o.option("payload-rate", "HZ", "telemetry frames per simulated second (default 1)");
+  o.option("payload-format", "SPEC",
+           "the payload's telemetry format: a format file or builtin:NAME (default builtin:tvp; "
+           "docs/payload-formats.md)");
   o.option("mismatch", "M", "true payload off the model by up to +-M per parameter (default 0.2)");
   o.option("model", "FILE", "thermal model (default builtin:table3)");
   o.repeatable("fault", "DEV:SPEC", "e.g. gauge:drop=0.1,delay_ms=50 (see docs/simulator.md)");
@@ -51,6 +55,9 @@ int run(const Options& args) {
     args.fail(std::string("--chamber: ") + e.what());
   }
   o.payload_rate_hz = args.number("payload-rate", 1.0, tvac::Range{0.0, 1000.0, "Hz", true});
+  if (auto spec = args.value("payload-format"))
+    o.payload_format = std::make_shared<const tvac::payload_format::Format>(
+        tvac::payload_format::loadFormat(*spec));
   if (auto f = args.value("faults")) o.faults = tvac::sim::loadFaultFile(*f);
   for (const auto& spec : args.values("fault")) {
     const auto colon = spec.find(':');

@@ -39,7 +39,9 @@ Instruments makeInstruments(const campaign::Campaign& c, const std::string& dir)
       drivers::makePressureGauge(driver(Role::kGauge), conn(Role::kGauge), options(Role::kGauge));
   in.reference = drivers::makeThermometer(driver(Role::kReference), conn(Role::kReference),
                                           options(Role::kReference));
-  in.payload = drivers::makePayloadLink(driver(Role::kPayload), conn(Role::kPayload));
+  auto payload = options(Role::kPayload);
+  payload.payload_format = c.instruments.at("payload").format;
+  in.payload = drivers::makePayloadLink(driver(Role::kPayload), conn(Role::kPayload), payload);
   return in;
 }
 

@@ -18,6 +18,7 @@
 #include "estimator/metrics.h"
 #include "estimator/registry.h"
 #include "estimator/settings.h"
+#include "payload_formats/format.h"
 #include "profiles/profile_file.h"
 
 namespace tvac::campaign {
@@ -136,7 +137,7 @@ void parseHead(const toml::Table& root, const std::string& base, Campaign& c) {
   c.results_path = resolve(base, head.optionalString("results").value_or("campaign.db"));
 }
 
-void parseInstruments(const toml::Table& root, Campaign& c) {
+void parseInstruments(const toml::Table& root, const std::string& base, Campaign& c) {
   const auto inst = root.table("instruments");
   inst.rejectUnknownKeys({"chamber", "gauge", "reference", "payload"});
   const std::pair<const char*, drivers::Role> roles[] = {{"chamber", drivers::Role::kChamber},
@@ -145,7 +146,8 @@ void parseInstruments(const toml::Table& root, Campaign& c) {
                                                          {"payload", drivers::Role::kPayload}};
   for (const auto& [name, role] : roles) {
     const auto t = inst.table(name);
-    t.rejectUnknownKeys({"driver", "connection", "channel", "stale_after_s", "reply_timeout_ms"});
+    t.rejectUnknownKeys(
+        {"driver", "connection", "channel", "stale_after_s", "reply_timeout_ms", "format"});
     InstrumentConfig ic;
     ic.driver = t.string("driver");
     ic.connection = t.string("connection");
@@ -155,6 +157,14 @@ void parseInstruments(const toml::Table& root, Campaign& c) {
     if (auto v = t.optionalNumber("stale_after_s", kStaleAfter)) ic.stale_after_s = *v;
     if (auto v = t.optionalInteger("reply_timeout_ms", kReplyTimeout))
       ic.reply_timeout_ms = static_cast<int>(*v);
+    if (auto spec = t.optionalString("format")) {
+      if (role != drivers::Role::kPayload)
+        t.fail("format", "is the payload's telemetry format; the other instruments have theirs");
+      ic.payload_format = resolve(base, *spec);
+      // Read now: a format file's own mistakes name that file, its line and field.
+      ic.format = std::make_shared<const payload_format::Format>(
+          payload_format::loadFormat(ic.payload_format));
+    }
     c.instruments[name] = ic;
   }
 }
@@ -384,6 +394,15 @@ void parseTests(const toml::Table& root, const std::string& base, const Recorded
     }
     if (const auto why = profiles::outsideChamber(e.profile, c.chamber); !why.empty())
       t.fail("profile", e.profile_spec + ": " + why + ", the limits of " + source);
+    const auto& payload = c.instruments.at("payload");
+    if (!e.profile.disturbances.empty() && payload.format && !payload.format->tvc_commands) {
+      t.fail("profile", e.profile_spec + " commands the payload (its [[disturbance]] at line " +
+                            std::to_string(e.profile.disturbances.front().line) +
+                            "), and the payload's format '" + payload.format->name + "' (" +
+                            payload.payload_format +
+                            ") takes no commands: use a profile without disturbances, or a "
+                            "payload that takes $TVC commands");
+    }
     for (const auto& d : e.profile.disturbances) {
       if (d.kind != profiles::DisturbanceKind::kHeatLoad) continue;
       const auto& names = c.model.model.parameters().node_names;
@@ -474,7 +493,7 @@ Campaign parseCampaign(const std::string& text, const std::string& file,
   c.file = file;
   c.source_text = text;
   parseHead(root, base, c);
-  parseInstruments(root, c);
+  parseInstruments(root, base, c);
   parseRun(root, c);  // before the estimators: they are checked at the payload's period
   parseEstimators(root, base, recorded, file, c);
   if (const auto lab = root.optionalTable("lab")) c.lab = parseLab(*lab, base);

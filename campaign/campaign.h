@@ -5,6 +5,7 @@
 /// before any instrument is touched; a problem is an InputError naming file, line and field.
 
 #include <map>
+#include <memory>
 #include <optional>
 #include <string>
 #include <string_view>
@@ -15,6 +16,10 @@
 #include "estimator/io/model_file.h"
 #include "profiles/chamber_profile.h"
 
+namespace tvac::payload_format {
+struct Format;
+}
+
 namespace tvac::campaign {
 
 struct InstrumentConfig {
@@ -24,6 +29,10 @@ struct InstrumentConfig {
   double stale_after_s =
       0;  ///< no fresh reading for longer: stale (0: Campaign::staleAfter's default)
   int reply_timeout_ms = 0;  ///< 0: the driver's own
+  /// The payload's telemetry format ([instruments.payload] format): "builtin:NAME" or a file's
+  /// path (resolved against the campaign's folder), and the format it declares.
+  std::string payload_format = "builtin:tvp";
+  std::shared_ptr<const payload_format::Format> format;
 };
 
 /// An estimator run live beside the primary ([[companion]]): recorded per sample, compared in

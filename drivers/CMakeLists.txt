@@ -23,4 +23,5 @@ add_library(tvac_drivers
   espec/protocol.cpp
 )
 target_include_directories(tvac_drivers PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(tvac_drivers PRIVATE PkgConfig::libserialport Boost::headers tvac_options)
+target_link_libraries(tvac_drivers PUBLIC tvac_payload_formats
+  PRIVATE PkgConfig::libserialport Boost::headers nlohmann_json::nlohmann_json tvac_options)

@@ -10,6 +10,10 @@
 #include "drivers/instrument.h"
 #include "drivers/transport/connection.h"
 
+namespace tvac::payload_format {
+struct Format;
+}
+
 namespace tvac::drivers {
 
 /// The roles of a bench, as campaigns name them ([instruments.chamber], ...).
@@ -19,6 +23,8 @@ const char* roleName(Role r);  ///< "chamber", "pressure gauge", ...
 /// What a configuration may change of a driver's own settings.
 struct DriverOptions {
   Millis reply_timeout{0};  ///< 0: the driver's default (F4T 500 ms, Espec 3 s, TPG and 1529 1 s)
+  /// The payload's telemetry format (payload_formats/format.h); none: the bench's own $TVP.
+  std::shared_ptr<const payload_format::Format> payload_format;
 };
 
 /// What an instrument can do beyond its role's interface.

@@ -12,6 +12,10 @@
 
 #include "sim/world.h"
 
+namespace tvac::payload_format {
+struct Format;
+}
+
 namespace tvac::sim {
 
 /// What a Watlow F4T does when its running profile is terminated (its Profile End Action).
@@ -93,5 +97,17 @@ std::unique_ptr<DeviceSim> makeTpgSim(World& world, const SimOptions& options);
 std::unique_ptr<DeviceSim> makeFluke1529Sim(World& world, const SimOptions& options);
 /// Telemetry frames at SimOptions::payload_rate_hz frames per simulated second.
 std::unique_ptr<DeviceSim> makePayloadSim(World& world, const SimOptions& options);
+
+/// What one payload frame says, in the bench's units (°C, W, ms, the bench's status bits).
+struct PayloadValues {
+  std::uint32_t sequence = 0;
+  std::uint64_t time_ms = 0;
+  double node_c[4] = {0, 0, 0, 0};
+  double heater_w = 0.0;
+  std::uint16_t status = 0;
+};
+/// The frame's bytes in a declared format, as the simulated payload writes them (its own
+/// encoder; the driver's decoder is not used).
+std::string encodePayloadFrame(const payload_format::Format& format, const PayloadValues& values);
 
 }  // namespace tvac::sim

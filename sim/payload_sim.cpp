@@ -1,12 +1,18 @@
-// Simulated payload telemetry (docs/protocols.md): $TVT frames with CRC-16/CCITT-FALSE, and the
-// bench's $TVC commands.
+// Simulated payload telemetry (docs/protocols.md): $TVP frames with CRC-16/CCITT-FALSE, or the
+// frames of a declared format (docs/payload-formats.md), and the bench's $TVC commands.
 
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <cstring>
+#include <limits>
+#include <nlohmann/json.hpp>
+#include <optional>
 #include <random>
 #include <string>
 #include <vector>
 
+#include "payload_formats/format.h"
 #include "sim/device.h"
 #include "sim/server.h"
 
@@ -24,9 +30,153 @@ std::uint16_t ccittFalse(const std::string& s) {
   return c;
 }
 
+namespace pf = payload_format;
+
+/// Writes frames by a declared format: its own encoder (the driver's decoder is not used).
+class FrameWriter {
+ public:
+  explicit FrameWriter(const pf::Format& f) : f_(f) {}
+
+  std::string frame(const PayloadValues& v) const {
+    std::vector<double> raw(f_.fields.size(), 0.0);
+    std::vector<bool> set(f_.fields.size(), false);
+    auto put = [&](const pf::Mapping& m, double bench) {
+      if (!m.mapped()) return;
+      raw[static_cast<std::size_t>(m.field)] = pf::fromBench(m, bench);
+      set[static_cast<std::size_t>(m.field)] = true;
+    };
+    put(f_.sequence, v.sequence);
+    put(f_.time, static_cast<double>(v.time_ms));
+    for (std::size_t i = 0; i < 4; ++i) put(f_.nodes[i], v.node_c[i]);
+    put(f_.heater, v.heater_w);
+    if (f_.status.mapped()) {
+      std::uint64_t word = v.status;
+      if (!f_.status.bits.empty()) {
+        word = 0;
+        for (std::size_t b = 0; b < f_.status.bits.size(); ++b) {
+          const int bench = f_.status.bits[b];
+          if (bench >= 0 && (v.status >> bench) & 1u) word |= std::uint64_t{1} << b;
+        }
+      }
+      raw[static_cast<std::size_t>(f_.status.field)] = static_cast<double>(word);
+    }
+    return f_.framing == pf::Framing::kBinary ? binary(raw) : line(raw);
+  }
+
+ private:
+  std::string text(const pf::Field& x, double raw) const {
+    if (x.literal) return *x.literal;
+    char b[64];
+    switch (x.type) {
+      case pf::FieldType::kInteger:
+        std::snprintf(b, sizeof b, "%lld", std::llround(raw));
+        break;
+      case pf::FieldType::kHex:
+        std::snprintf(b, sizeof b, "%0*llX", x.digits,
+                      static_cast<unsigned long long>(std::llround(raw)));
+        break;
+      default:
+        std::snprintf(b, sizeof b, "%.*f", x.decimals, raw);
+    }
+    return b;
+  }
+
+  std::string line(const std::vector<double>& raw) const {
+    std::string body = f_.prefix;
+    if (f_.decoder == pf::Decoder::kJson) {
+      nlohmann::json doc = nlohmann::json::object();
+      for (std::size_t i = 0; i < f_.fields.size(); ++i) {
+        const auto& x = f_.fields[i];
+        nlohmann::json* node = &doc;
+        std::string path = x.name;
+        for (auto dot = path.find('.'); dot != std::string::npos; dot = path.find('.')) {
+          node = &(*node)[path.substr(0, dot)];
+          path = path.substr(dot + 1);
+        }
+        auto& leaf = (*node)[path];
+        if (x.literal || x.type == pf::FieldType::kHex) {
+          leaf = text(x, raw[i]);
+        } else if (x.type == pf::FieldType::kInteger) {
+          leaf = std::llround(raw[i]);
+        } else {
+          leaf = std::stod(text(x, raw[i]));
+        }
+      }
+      body += doc.dump();
+    } else {
+      for (std::size_t i = 0; i < f_.fields.size(); ++i) {
+        if (i > 0) body += f_.delimiter;
+        if (f_.decoder == pf::Decoder::kKeyValue) body += f_.fields[i].name + f_.pair_separator;
+        body += text(f_.fields[i], raw[i]);
+      }
+    }
+    if (f_.checksum != pf::Checksum::kNone) {
+      const auto covered = std::string_view(body).substr(std::min(f_.skip, body.size()));
+      const auto sum = pf::computeChecksum(
+          f_.checksum, {reinterpret_cast<const std::uint8_t*>(covered.data()), covered.size()});
+      char b[16];
+      std::snprintf(b, sizeof b, "%0*X", static_cast<int>(2 * pf::checksumBytes(f_.checksum)), sum);
+      body += f_.separator + b;
+    }
+    return body + f_.terminator;
+  }
+
+  static void write(pf::FieldType type, pf::ByteOrder order, double raw, std::uint8_t* at) {
+    const std::size_t n = pf::typeBytes(type);
+    std::uint64_t bits = 0;
+    if (type == pf::FieldType::kF32) {
+      const float x = static_cast<float>(raw);
+      std::uint32_t b32;
+      std::memcpy(&b32, &x, sizeof b32);
+      bits = b32;
+    } else if (type == pf::FieldType::kF64) {
+      std::memcpy(&bits, &raw, sizeof bits);
+    } else {
+      const bool is_signed =
+          type == pf::FieldType::kI8 || type == pf::FieldType::kI16 || type == pf::FieldType::kI32;
+      const double top = std::ldexp(1.0, static_cast<int>(8 * n - (is_signed ? 1 : 0))) - 1.0;
+      const double bottom = is_signed ? -top - 1.0 : 0.0;
+      const auto v = static_cast<long long>(std::clamp(std::round(raw), bottom, top));
+      bits = static_cast<std::uint64_t>(v);
+    }
+    for (std::size_t i = 0; i < n; ++i) {
+      const auto byte = static_cast<std::uint8_t>(bits >> (8 * i));
+      at[order == pf::ByteOrder::kLittle ? i : n - 1 - i] = byte;
+    }
+  }
+
+  std::string binary(const std::vector<double>& raw) const {
+    const std::size_t length = f_.length_field ? f_.minimumLength() : f_.length;
+    std::vector<std::uint8_t> b(length, 0);
+    std::copy(f_.sync.begin(), f_.sync.end(), b.begin());
+    if (f_.length_field)
+      write(f_.length_field->type, f_.byte_order,
+            static_cast<double>(length) - static_cast<double>(f_.length_adds),
+            b.data() + f_.length_field->offset);
+    for (std::size_t i = 0; i < f_.fields.size(); ++i)
+      write(f_.fields[i].type, f_.byte_order, raw[i], b.data() + f_.fields[i].offset);
+    if (f_.checksum != pf::Checksum::kNone) {
+      const auto at = f_.checksumAt(length);
+      const auto sum =
+          pf::computeChecksum(f_.checksum, {b.data() + f_.checksum_from, at - f_.checksum_from});
+      const auto n = pf::checksumBytes(f_.checksum);
+      write(n == 1   ? pf::FieldType::kU8
+            : n == 2 ? pf::FieldType::kU16
+                     : pf::FieldType::kU32,
+            f_.checksum_order, sum, b.data() + at);
+    }
+    return std::string(b.begin(), b.end());
+  }
+
+  const pf::Format& f_;
+};
+
 class PayloadSim final : public DeviceSim {
  public:
-  PayloadSim(World& w, double rate_hz) : w_(w), period_s_(1.0 / rate_hz) {}
+  PayloadSim(World& w, double rate_hz, std::shared_ptr<const pf::Format> format)
+      : w_(w), period_s_(1.0 / rate_hz), format_(std::move(format)) {
+    if (format_) writer_.emplace(*format_);
+  }
   /// Commands from the bench ($TVC lines, docs/protocols.md): HEAT and LOAD, checked by their
   /// CRC; anything else is ignored (the payload has nothing to answer with but its frames).
   std::string onBytes(std::string_view bytes, double t_s) override {
@@ -106,15 +256,26 @@ class PayloadSim final : public DeviceSim {
       reported[spike_channel_] += spike_c_;
       spike_channel_ = -1;
     }
-    std::snprintf(
-        body, sizeof body, "TVP,%u,%llu,%.3f,%.3f,%.3f,%.3f,%.3f,%04X", seq_++,
-        static_cast<unsigned long long>(std::llround((t_s - boot_s_) * (1.0 + drift_) * 1000.0)),
-        reported[0], reported[1], reported[2], reported[3], q, status);
+    const auto stamp =
+        static_cast<std::uint64_t>(std::llround((t_s - boot_s_) * (1.0 + drift_) * 1000.0));
+    if (writer_) {
+      PayloadValues v;
+      v.sequence = seq_++;
+      v.time_ms = stamp;
+      std::copy(reported, reported + 4, v.node_c);
+      v.heater_w = q;
+      v.status = status;
+      return writer_->frame(v);
+    }
+    std::snprintf(body, sizeof body, "TVP,%u,%llu,%.3f,%.3f,%.3f,%.3f,%.3f,%04X", seq_++,
+                  static_cast<unsigned long long>(stamp), reported[0], reported[1], reported[2],
+                  reported[3], q, status);
     char crc[8];
     std::snprintf(crc, sizeof crc, "%04X", ccittFalse(body));
     return std::string("$") + body + "*" + crc + "\r\n";
   }
   void take(const std::string& line, double t_s) {
+    if (format_ && !format_->tvc_commands) return;  // a payload that takes no commands
     // "$TVC,<seq>,HEAT|LOAD,<power>,<duration>*<crc>"
     const auto star = line.find('*');
     if (line.rfind("$TVC,", 0) != 0 || star == std::string::npos || star + 5 != line.size()) return;
@@ -143,6 +304,8 @@ class PayloadSim final : public DeviceSim {
   World& w_;
   std::string line_;
   double period_s_;
+  std::shared_ptr<const pf::Format> format_;  // none: $TVP, written here as it always was
+  std::optional<FrameWriter> writer_;
   double next_s_ = 0.0;
   double boot_s_ = 0.0;
   std::uint64_t k_ = 0;  // the frame due next, counted from boot
@@ -155,8 +318,12 @@ class PayloadSim final : public DeviceSim {
 
 }  // namespace
 
+std::string encodePayloadFrame(const payload_format::Format& format, const PayloadValues& values) {
+  return FrameWriter(format).frame(values);
+}
+
 std::unique_ptr<DeviceSim> makePayloadSim(World& w, const SimOptions& o) {
-  return std::make_unique<PayloadSim>(w, o.payload_rate_hz);
+  return std::make_unique<PayloadSim>(w, o.payload_rate_hz, o.payload_format);
 }
 
 }  // namespace tvac::sim

@@ -20,6 +20,10 @@
 #include "sim/device.h"
 #include "sim/world.h"
 
+namespace tvac::payload_format {
+struct Format;
+}
+
 namespace tvac::sim {
 
 /// Faults for one device. Probabilities are per reply (per frame for the payload); times are
@@ -87,6 +91,8 @@ struct SimOptions {
                                                 {"reference", "fluke-1529"},
                                                 {"payload", "tvac-payload"}};
   double payload_rate_hz = 1.0;
+  /// The payload's telemetry format (payload_formats/format.h); none: the bench's own $TVP.
+  std::shared_ptr<const payload_format::Format> payload_format;
   std::map<std::string, FaultSpec> faults;  ///< by device name
   /// Tests: simulated time moves only through setTime(), not with the real clock.
   bool manual_clock = false;

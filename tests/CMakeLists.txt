@@ -64,7 +64,7 @@ target_compile_definitions(test_gui PRIVATE TVAC_ARTIFACT_DIR="${CMAKE_BINARY_DI
 gtest_discover_tests(test_gui DISCOVERY_MODE PRE_TEST)
 
 tvac_test(test_drivers
-  SOURCES drivers/transport_test.cpp drivers/payload_protocol_test.cpp
+  SOURCES drivers/transport_test.cpp drivers/payload_protocol_test.cpp drivers/payload_format_test.cpp
           drivers/instrument_protocols_test.cpp drivers/libmodbus_peer_test.cpp
           drivers/scripted_device_test.cpp drivers/rtu_silence_test.cpp
   LIBS tvac_drivers util PkgConfig::libmodbus)
@@ -78,7 +78,8 @@ tvac_test(test_sim
   SOURCES sim/drivers_vs_sim_test.cpp sim/faults_test.cpp sim/peers_test.cpp
           sim/sequencer_test.cpp sim/calibration_test.cpp sim/line_upsets_test.cpp
           sim/links_test.cpp
-  LIBS tvac_sim tvac_drivers tvac_bench tvac_analysis_identify tvac_report_data SQLite::SQLite3)
+  LIBS tvac_sim tvac_drivers tvac_bench tvac_analysis_identify tvac_report_data SQLite::SQLite3
+       nlohmann_json::nlohmann_json)
 add_dependencies(test_sim tvac-bench)
 
 # The lab against real servers: the fixture starts a Mosquitto broker and a PostgreSQL 15 cluster

@@ -2,6 +2,8 @@
 
 #include <stdexcept>
 
+#include "payload_formats/format.h"
+
 namespace tvac::drivers {
 
 Result<Identity> PayloadTelemetry::onConfigure() {
@@ -22,7 +24,7 @@ Result<Identity> PayloadTelemetry::onConfigure() {
     if (!r) return r.error();
     pending_ = std::move(*r);
   }
-  return Identity{"tvac", "payload telemetry", "", "frames $TVP"};
+  return Identity{"tvac", "payload telemetry", "", "frames " + parser_.format().name};
 }
 
 Result<std::vector<payload::Frame>> PayloadTelemetry::read(Millis timeout) {
@@ -44,6 +46,13 @@ Result<std::vector<payload::Frame>> PayloadTelemetry::read(Millis timeout) {
 }
 
 Result<void> PayloadTelemetry::command(const payload::Command& c) {
+  if (!parser_.format().tvc_commands) {
+    return makeError(ErrorCode::kDevice,
+                     connection() + ": the payload's format '" + parser_.format().name +
+                         "' takes no commands (its file says commands = \"none\"); a profile "
+                         "segment that commands the heater or the test load needs a payload "
+                         "that takes $TVC commands");
+  }
   std::string line;
   try {
     line = payload::encodeCommand(command_sequence_++, c);
@@ -60,11 +69,12 @@ DriverInfo payloadDriver() {
   caps.test_load_node = 1;  // the mainboard (docs/protocols.md, "Commands")
   return {"tvac-payload",
           Role::kPayload,
-          "the payload's $TVP telemetry frames",
+          "the payload's telemetry frames ($TVP, or its declared format)",
           {115200, 8, 'N', 1},
           caps,
-          [](const Connection& c, const DriverOptions&) -> std::unique_ptr<Instrument> {
-            return std::make_unique<PayloadTelemetry>(makeTransport(c));
+          [](const Connection& c, const DriverOptions& o) -> std::unique_ptr<Instrument> {
+            return std::make_unique<PayloadTelemetry>(makeTransport(c), PayloadSettings{},
+                                                      o.payload_format);
           }};
 }
 

@@ -15,8 +15,12 @@ struct PayloadSettings {
 
 class PayloadTelemetry final : public PayloadLink {
  public:
-  PayloadTelemetry(std::unique_ptr<Transport> transport, PayloadSettings settings = {})
-      : PayloadLink(std::move(transport)), s_(settings) {}
+  /// `format`: the payload's declared telemetry format; none: the bench's own $TVP.
+  PayloadTelemetry(std::unique_ptr<Transport> transport, PayloadSettings settings = {},
+                   std::shared_ptr<const payload_format::Format> format = nullptr)
+      : PayloadLink(std::move(transport)),
+        s_(settings),
+        parser_(format ? payload::Parser(std::move(format)) : payload::Parser()) {}
 
   Result<std::vector<payload::Frame>> read(Millis timeout) override;
   const payload::ParserStats& stats() const override { return parser_.stats(); }

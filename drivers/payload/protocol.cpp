@@ -1,13 +1,18 @@
 #include "drivers/payload/protocol.h"
 
-#include <boost/crc.hpp>
 #include <charconv>
+#include <cmath>
 #include <cstdio>
 #include <cstring>
+#include <nlohmann/json.hpp>
 #include <stdexcept>
+
+#include "payload_formats/format.h"
 
 namespace tvac::drivers::payload {
 namespace {
+
+namespace pf = payload_format;
 
 int hexDigit(char c) {
   if (c >= '0' && c <= '9') return c - '0';
@@ -16,78 +21,203 @@ int hexDigit(char c) {
   return -1;
 }
 
-bool parseHex16(std::string_view s, std::uint16_t& out) {
-  if (s.size() != 4) return false;
-  unsigned v = 0;
+/// Hex digits, exactly `digits` of them (any up to 16 when 0).
+bool parseHex(std::string_view s, int digits, double& out) {
+  if (s.empty() || s.size() > 16 || (digits > 0 && s.size() != static_cast<std::size_t>(digits)))
+    return false;
+  std::uint64_t v = 0;
   for (char c : s) {
     const int d = hexDigit(c);
     if (d < 0) return false;
     v = v * 16 + static_cast<unsigned>(d);
   }
-  out = static_cast<std::uint16_t>(v);
+  out = static_cast<double>(v);
   return true;
 }
 
-template <typename T>
-bool parseNumber(std::string_view s, T& out) {
+/// A text field's value by its type: the whole token, nothing left over.
+bool parseText(const pf::Field& f, std::string_view s, double& out) {
+  if (f.literal) {
+    out = 0.0;
+    return s == *f.literal;
+  }
   if (s.empty()) return false;
-  const auto r = std::from_chars(s.data(), s.data() + s.size(), out);
-  return r.ec == std::errc() && r.ptr == s.data() + s.size();
+  const char* b = s.data();
+  const char* e = b + s.size();
+  switch (f.type) {
+    case pf::FieldType::kHex:
+      return parseHex(s, f.digits, out);
+    case pf::FieldType::kInteger: {
+      long long v = 0;
+      const auto r = std::from_chars(b, e, v);
+      if (r.ec != std::errc() || r.ptr != e) return false;
+      out = static_cast<double>(v);
+      return true;
+    }
+    default: {
+      const auto r = std::from_chars(b, e, out);
+      return r.ec == std::errc() && r.ptr == e;
+    }
+  }
+}
+
+/// A JSON member by its dotted path (an array's element by its index).
+const nlohmann::json* findPath(const nlohmann::json& root, std::string_view path) {
+  const nlohmann::json* node = &root;
+  while (!path.empty()) {
+    const auto dot = path.find('.');
+    const auto part = path.substr(0, dot);
+    path = dot == std::string_view::npos ? std::string_view() : path.substr(dot + 1);
+    if (node->is_object()) {
+      const auto it = node->find(std::string(part));
+      if (it == node->end()) return nullptr;
+      node = &*it;
+    } else if (node->is_array()) {
+      std::size_t i = 0;
+      const auto r = std::from_chars(part.data(), part.data() + part.size(), i);
+      if (r.ec != std::errc() || r.ptr != part.data() + part.size() || i >= node->size())
+        return nullptr;
+      node = &(*node)[i];
+    } else {
+      return nullptr;
+    }
+  }
+  return node;
+}
+
+bool jsonValue(const pf::Field& f, const nlohmann::json& v, double& out) {
+  if (f.type == pf::FieldType::kHex && v.is_string())
+    return parseHex(v.get_ref<const std::string&>(), f.digits, out);
+  if (f.literal) return v.is_string() && v.get_ref<const std::string&>() == *f.literal;
+  if (!v.is_number()) return false;
+  if (f.type != pf::FieldType::kNumber && !v.is_number_integer()) return false;
+  out = v.get<double>();
+  return true;
+}
+
+std::vector<std::string_view> split(std::string_view s, std::string_view by) {
+  std::vector<std::string_view> out;
+  std::size_t pos = 0;
+  for (;;) {
+    const auto at = s.find(by, pos);
+    if (at == std::string_view::npos) {
+      out.push_back(s.substr(pos));
+      return out;
+    }
+    out.push_back(s.substr(pos, at - pos));
+    pos = at + by.size();
+  }
+}
+
+bool mappedField(const pf::Format& f, std::size_t i) {
+  const int k = static_cast<int>(i);
+  if (f.sequence.field == k || f.time.field == k || f.heater.field == k || f.status.field == k)
+    return true;
+  for (const auto& n : f.nodes)
+    if (n.field == k) return true;
+  return false;
+}
+
+/// A line's body (after its prefix, before its checksum) into the declared fields' raw values.
+bool decodeText(const pf::Format& f, std::string_view body, std::vector<double>& raw) {
+  raw.assign(f.fields.size(), std::nan(""));
+  switch (f.decoder) {
+    case pf::Decoder::kDelimited: {
+      const auto tokens = split(body, f.delimiter);
+      if (tokens.size() != f.fields.size()) return false;
+      for (std::size_t i = 0; i < tokens.size(); ++i) {
+        if (!parseText(f.fields[i], tokens[i], raw[i])) return false;
+      }
+      return true;
+    }
+    case pf::Decoder::kKeyValue: {
+      std::vector<bool> seen(f.fields.size(), false);
+      for (const auto pair : split(body, f.delimiter)) {
+        const auto at = pair.find(f.pair_separator);
+        if (at == std::string_view::npos) return false;
+        const auto key = pair.substr(0, at);
+        for (std::size_t i = 0; i < f.fields.size(); ++i) {
+          if (f.fields[i].name != key) continue;
+          if (seen[i]) return false;  // twice in one frame
+          seen[i] = true;
+          if (!parseText(f.fields[i], pair.substr(at + f.pair_separator.size()), raw[i]))
+            return false;
+        }
+      }
+      for (std::size_t i = 0; i < f.fields.size(); ++i) {
+        if (!seen[i] && (mappedField(f, i) || f.fields[i].literal)) return false;
+      }
+      return true;
+    }
+    case pf::Decoder::kJson: {
+      const auto doc = nlohmann::json::parse(body, nullptr, false);
+      if (doc.is_discarded() || !doc.is_object()) return false;
+      for (std::size_t i = 0; i < f.fields.size(); ++i) {
+        const auto* v = findPath(doc, f.fields[i].name);
+        if (!v) {
+          if (mappedField(f, i) || f.fields[i].literal) return false;
+          continue;
+        }
+        if (!jsonValue(f.fields[i], *v, raw[i])) return false;
+      }
+      return true;
+    }
+    case pf::Decoder::kStruct:
+      return false;
+  }
+  return false;
 }
 
 }  // namespace
 
 std::uint16_t crc16CcittFalse(std::span<const std::uint8_t> bytes) {
-  boost::crc_optimal<16, 0x1021, 0xFFFF, 0, false, false> crc;
-  crc.process_bytes(bytes.data(), bytes.size());
-  return crc.checksum();
+  return static_cast<std::uint16_t>(pf::computeChecksum(pf::Checksum::kCrc16CcittFalse, bytes));
 }
 
-bool parseFrameLine(std::string_view line, Frame& f, bool& crc_ok) {
-  crc_ok = false;
-  if (!line.starts_with("$TVP,")) return false;
-  const auto star = line.rfind('*');
-  if (star == std::string_view::npos || line.size() - star - 1 != 4) return false;
-  std::uint16_t crc = 0;
-  if (!parseHex16(line.substr(star + 1), crc)) return false;
-  const auto body = line.substr(1, star - 1);
-  crc_ok =
-      crc16CcittFalse({reinterpret_cast<const std::uint8_t*>(body.data()), body.size()}) == crc;
-  // Fields after "TVP": seq, t_ms, T0..T3, heater, status
-  std::string_view fields[8];
-  std::size_t n = 0, pos = 4;  // past "TVP,"
-  while (n < 8) {
-    const auto comma = body.find(',', pos);
-    const auto end = comma == std::string_view::npos ? body.size() : comma;
-    fields[n++] = body.substr(pos, end - pos);
-    if (comma == std::string_view::npos) break;
-    pos = comma + 1;
-    if (n == 8) return false;  // too many fields
-  }
-  if (n != 8) return false;
-  if (!parseNumber(fields[0], f.sequence) || !parseNumber(fields[1], f.payload_time_ms))
-    return false;
-  for (int i = 0; i < 4; ++i) {
-    if (!parseNumber(fields[2 + i], f.node_c[i])) return false;
-  }
-  return parseNumber(fields[6], f.heater_w) && parseHex16(fields[7], f.status);
+Parser::Parser()
+    : Parser(std::shared_ptr<const pf::Format>(&pf::tvpFormat(), [](const pf::Format*) {})) {}
+Parser::Parser(std::shared_ptr<const pf::Format> format)
+    : format_(std::move(format)), raw_(format_->fields.size()) {
+  buffer_.reserve(format_->max_bytes);
 }
+Parser::~Parser() = default;
+Parser::Parser(Parser&&) noexcept = default;
+Parser& Parser::operator=(Parser&&) noexcept = default;
 
-void Parser::finishLine(const Sink& sink) {
-  std::size_t len = len_;
-  if (len > 0 && line_[len - 1] == '\r') --len;
-  Frame f;
-  bool crc_ok = false;
-  if (!parseFrameLine(std::string_view(line_.data(), len), f, crc_ok)) {
-    ++stats_.malformed;
-    return;
+bool Parser::deliver(const std::vector<double>& raw, const Sink& sink) {
+  const auto& f = *format_;
+  auto value = [&](const pf::Mapping& m) {
+    return pf::toBench(m, raw[static_cast<std::size_t>(m.field)]);
+  };
+  Frame out;
+  if (f.sequence.mapped()) {
+    const double v = value(f.sequence);
+    if (!(v >= 0.0 && v < 4294967296.0 && v == std::floor(v))) return false;
+    out.sequence = static_cast<std::uint32_t>(v);
+  } else {
+    out.sequence = counted_++;
   }
-  if (!crc_ok) {
-    ++stats_.bad_crc;
-    return;
+  const double t_ms = value(f.time);
+  if (!(t_ms >= 0.0 && t_ms < 9007199254740992.0)) return false;
+  out.payload_time_ms = static_cast<std::uint64_t>(std::llround(t_ms));
+  for (std::size_t i = 0; i < kNodes; ++i) out.node_c[i] = value(f.nodes[i]);
+  out.heater_w = value(f.heater);
+  if (f.status.mapped()) {
+    const double v = value(f.status);
+    if (!(v >= 0.0 && v < 18446744073709551616.0 && v == std::floor(v))) return false;
+    const auto word = static_cast<std::uint64_t>(v);
+    if (f.status.bits.empty()) {
+      if (word > 0xFFFF) return false;
+      out.status = static_cast<std::uint16_t>(word);
+    } else {
+      for (std::size_t b = 0; b < f.status.bits.size(); ++b) {
+        if ((word >> b) & 1u && f.status.bits[b] >= 0)
+          out.status = static_cast<std::uint16_t>(out.status | (1u << f.status.bits[b]));
+      }
+    }
   }
   if (have_last_) {
-    const std::uint32_t gap = f.sequence - last_seq_;  // mod 2^32
+    const std::uint32_t gap = out.sequence - last_seq_;  // mod 2^32
     if (gap == 0 || gap > 0x80000000u) {
       ++stats_.restarts;  // a repeat or a jump backwards: the payload restarted
     } else {
@@ -95,31 +225,82 @@ void Parser::finishLine(const Sink& sink) {
     }
   }
   have_last_ = true;
-  last_seq_ = f.sequence;
+  last_seq_ = out.sequence;
   ++stats_.frames;
-  sink(f);
+  sink(out);
+  return true;
+}
+
+void Parser::finishLine(const Sink& sink) {
+  const auto& f = *format_;
+  std::size_t len = buffer_.size();
+  if (len > 0 && buffer_[len - 1] == '\r') --len;
+  const std::string_view line(reinterpret_cast<const char*>(buffer_.data()), len);
+  if (line.empty() && f.prefix.empty()) return;  // a blank line between frames
+  if (!line.starts_with(f.prefix)) {
+    ++stats_.malformed;
+    return;
+  }
+  std::string_view body = line.substr(f.prefix.size());
+  bool check_ok = true;
+  if (f.checksum != pf::Checksum::kNone) {
+    const auto sep = line.rfind(f.separator);
+    const auto digits = 2 * pf::checksumBytes(f.checksum);
+    double written = 0.0;
+    if (sep == std::string_view::npos || sep < f.prefix.size() || sep < f.skip ||
+        line.size() - sep - f.separator.size() != digits ||
+        !parseHex(line.substr(sep + f.separator.size()), static_cast<int>(digits), written)) {
+      ++stats_.malformed;
+      return;
+    }
+    const auto covered = line.substr(f.skip, sep - f.skip);
+    check_ok =
+        pf::computeChecksum(f.checksum, {reinterpret_cast<const std::uint8_t*>(covered.data()),
+                                         covered.size()}) == static_cast<std::uint32_t>(written);
+    body = line.substr(f.prefix.size(), sep - f.prefix.size());
+  }
+  if (!decodeText(f, body, raw_)) {
+    ++stats_.malformed;
+    return;
+  }
+  if (!check_ok) {
+    ++stats_.bad_crc;
+    return;
+  }
+  if (!deliver(raw_, sink)) ++stats_.malformed;
 }
 
 void Parser::feed(std::span<const std::uint8_t> bytes, const Sink& sink) {
-  const char* p = reinterpret_cast<const char*>(bytes.data());
-  const char* end = p + bytes.size();
+  const auto* p = bytes.data();
+  const auto* end = p + bytes.size();
+  if (format_->framing == pf::Framing::kLine)
+    feedLine(p, end, sink);
+  else
+    feedBinary(p, end, sink);
+}
+
+void Parser::feedLine(const std::uint8_t* p, const std::uint8_t* end, const Sink& sink) {
+  const auto& f = *format_;
+  const int start = f.prefix.empty() ? -1 : static_cast<unsigned char>(f.prefix[0]);
   while (p < end) {
     if (!in_frame_) {
-      const char* dollar =
-          static_cast<const char*>(std::memchr(p, '$', static_cast<std::size_t>(end - p)));
-      if (!dollar) {
-        stats_.garbage_bytes += static_cast<std::uint64_t>(end - p);
-        return;
+      if (start >= 0) {
+        const auto* at = static_cast<const std::uint8_t*>(
+            std::memchr(p, start, static_cast<std::size_t>(end - p)));
+        if (!at) {
+          stats_.garbage_bytes += static_cast<std::uint64_t>(end - p);
+          return;
+        }
+        stats_.garbage_bytes += static_cast<std::uint64_t>(at - p);
+        p = at;
       }
-      stats_.garbage_bytes += static_cast<std::uint64_t>(dollar - p);
       in_frame_ = true;
       overflow_ = false;
-      len_ = 0;
-      p = dollar;
+      buffer_.clear();
     }
-    // Inside a frame: copy up to the newline; a '$' restarts (resync after a torn frame).
+    // Inside a line: copy up to the newline; the prefix's first byte restarts it (a torn line).
     while (p < end) {
-      const char c = *p++;
+      const std::uint8_t c = *p++;
       if (c == '\n') {
         if (overflow_) {
           ++stats_.oversized;
@@ -129,21 +310,81 @@ void Parser::feed(std::span<const std::uint8_t> bytes, const Sink& sink) {
         in_frame_ = false;
         break;
       }
-      if (c == '$' && len_ > 0) {
+      if (static_cast<int>(c) == start && !buffer_.empty()) {
         if (overflow_)
           ++stats_.oversized;
         else
           ++stats_.malformed;
-        len_ = 0;
+        buffer_.clear();
         overflow_ = false;
       }
-      if (len_ < line_.size()) {
-        line_[len_++] = c;
+      if (buffer_.size() < f.max_bytes) {
+        buffer_.push_back(c);
       } else {
         overflow_ = true;
       }
     }
   }
+}
+
+void Parser::feedBinary(const std::uint8_t* p, const std::uint8_t* end, const Sink& sink) {
+  // In slices that fit the buffer: what is left after a scan is less than one frame, so the
+  // buffer never holds more than max_bytes.
+  while (p < end) {
+    const auto n = std::min(format_->max_bytes - buffer_.size(), static_cast<std::size_t>(end - p));
+    buffer_.insert(buffer_.end(), p, p + n);
+    p += n;
+    scanBinary(sink);
+  }
+}
+
+void Parser::scanBinary(const Sink& sink) {
+  const auto& f = *format_;
+  const auto& sync = f.sync;
+  const std::size_t size = buffer_.size();
+  const std::uint8_t* b = buffer_.data();
+  std::size_t pos = 0;  // where the next frame may start
+  while (pos < size) {
+    // The sync (or its beginning, at the end of what has arrived).
+    std::size_t at = pos;
+    for (; at < size; ++at) {
+      const std::size_t n = std::min(sync.size(), size - at);
+      if (std::equal(sync.begin(), sync.begin() + static_cast<std::ptrdiff_t>(n), b + at)) break;
+    }
+    stats_.garbage_bytes += at - pos;
+    pos = at;
+    if (size - pos < sync.size()) break;  // a sync's beginning: wait for the rest
+    const std::span<const std::uint8_t> frame(b + pos, size - pos);
+    const std::size_t length = f.frameLength(frame);
+    if (length == pf::Format::kNoFrame || length == pf::Format::kTooLong) {
+      // A length no frame has: no frame starts here after all.
+      ++(length == pf::Format::kTooLong ? stats_.oversized : stats_.malformed);
+      ++pos;
+      continue;
+    }
+    if (length == 0 || frame.size() < length) break;  // the rest in a later feed
+    if (f.checksum != pf::Checksum::kNone) {
+      const auto sum_at = f.checksumAt(length);
+      const auto n = pf::checksumBytes(f.checksum);
+      const auto type = n == 1   ? pf::FieldType::kU8
+                        : n == 2 ? pf::FieldType::kU16
+                                 : pf::FieldType::kU32;
+      const double written = pf::readBinary(type, f.checksum_order, frame.data() + sum_at);
+      const auto computed =
+          pf::computeChecksum(f.checksum, frame.subspan(f.checksum_from, sum_at - f.checksum_from));
+      if (computed != static_cast<std::uint32_t>(written)) {
+        // Damaged, or a sync's bytes inside other data: searched again from the next byte.
+        ++stats_.bad_crc;
+        ++pos;
+        continue;
+      }
+    }
+    for (std::size_t i = 0; i < f.fields.size(); ++i)
+      raw_[i] = pf::readBinary(f.fields[i].type, f.byte_order, frame.data() + f.fields[i].offset);
+    if (!deliver(raw_, sink)) ++stats_.malformed;
+    pos += length;
+  }
+  buffer_.erase(buffer_.begin(), buffer_.begin() + static_cast<std::ptrdiff_t>(pos));
 }
 
 std::string encodeCommand(std::uint32_t sequence, const Command& command) {

@@ -38,7 +38,8 @@ Result run(const std::string& args) {
 }
 
 // A campaign of `tests` short tests (each 240 s) on whatever instruments --simulate provides.
-std::string writeCampaign(const std::string& name, const std::string& limits, int tests = 1) {
+std::string writeCampaign(const std::string& name, const std::string& limits, int tests = 1,
+                          const std::string& payload_format = "") {
   const auto profile = temp(name + "-profile.toml");
   std::ofstream(profile) << "[profile]\nname = \"short\"\nstart_temperature_c = 20.0\n"
                             "start_pressure_kpa = 100.0\n"
@@ -53,6 +54,8 @@ std::string writeCampaign(const std::string& name, const std::string& limits, in
                                                                   : "tvac-payload";
     text += "[instruments." + std::string(role) + "]\ndriver = \"" + driver +
             "\"\nconnection = \"/tmp/unused/" + role + "\"\n";
+    if (std::string(role) == "payload" && !payload_format.empty())
+      text += "format = \"" + payload_format + "\"\n";
   }
   for (int i = 0; i < tests; ++i) text += "[[test]]\nprofile = \"" + profile + "\"\n";
   text += limits;
@@ -178,6 +181,60 @@ double queryDouble(const std::string& db, const std::string& sql) {
   sqlite3_finalize(st);
   sqlite3_close(h);
   return v;
+}
+
+// A payload in its own telemetry format, on the simulators (lockstep, one seed): the same run as
+// the bench's own $TVP to the format's resolution, and a format file's mistake stops the
+// campaign before anything starts, naming the format file's line.
+TEST(RunCli, APayloadInItsOwnDeclaredFormatRunsAsTheBenchsOwnDoes) {
+  const std::string limit = "[[limit]]\nmetric = \"rmse_c\"\nmax = 40\n";
+  removeDb(temp("fmt-tvp.db"));
+  auto r = run("run --simulate " + writeCampaign("fmt-tvp", limit));
+  ASSERT_EQ(r.code, 0) << r.output;
+  const long samples = queryLong(temp("fmt-tvp.db"), "SELECT COUNT(*) FROM samples");
+  EXPECT_GT(samples, 200);
+  for (const std::string format : {"csv", "nmea-kv", "json-lines", "binary"}) {
+    SCOPED_TRACE(format);
+    const auto name = "fmt-" + format;
+    removeDb(temp(name + ".db"));
+    r = run("run --simulate " + writeCampaign(name, limit, 1, "builtin:" + format));
+    ASSERT_EQ(r.code, 0) << r.output;
+    EXPECT_EQ(queryLong(temp(name + ".db"), "SELECT COUNT(*) FROM samples"), samples);
+    sqlite3* h = nullptr;
+    ASSERT_EQ(sqlite3_open_v2(temp(name + ".db").c_str(), &h, SQLITE_OPEN_READONLY, nullptr),
+              SQLITE_OK);
+    const auto attach = "ATTACH DATABASE '" + temp("fmt-tvp.db") + "' AS own";
+    ASSERT_EQ(sqlite3_exec(h, attach.c_str(), nullptr, nullptr, nullptr), SQLITE_OK);
+    sqlite3_stmt* st = nullptr;
+    ASSERT_EQ(sqlite3_prepare_v2(h,
+                                 "SELECT MAX(ABS(a.estimate_c - b.estimate_c)), COUNT(*), "
+                                 "SQRT(AVG((a.estimate_c - b.estimate_c) * (a.estimate_c - "
+                                 "b.estimate_c))), SQRT(AVG((a.estimate_c - a.reference_c) * "
+                                 "(a.estimate_c - a.reference_c))), SQRT(AVG((b.estimate_c - "
+                                 "b.reference_c) * (b.estimate_c - b.reference_c))) FROM "
+                                 "samples a JOIN own.samples b ON a.rowid = b.rowid",
+                                 -1, &st, nullptr),
+              SQLITE_OK);
+    ASSERT_EQ(sqlite3_step(st), SQLITE_ROW);
+    const double max_diff = sqlite3_column_double(st, 0), rms_diff = sqlite3_column_double(st, 2);
+    const double rmse = sqlite3_column_double(st, 3), own_rmse = sqlite3_column_double(st, 4);
+    // Measured: json-lines 0 / 0 (the same numbers), csv 0.018 / 0.013 (kelvin to 1 mK),
+    // binary 0.094 / 0.054 (0.01 °C), nmea-kv 0.26 / 0.17 K (0.01 °C and the heater in 0.1 % of
+    // 4 W): T4 is inferred through the model, which amplifies a reading's rounding.
+    const double bound = format == "json-lines" ? 1e-9 : format == "csv" ? 0.03 : 0.25;
+    EXPECT_LT(rms_diff, bound) << "largest " << max_diff;
+    EXPECT_NEAR(rmse, own_rmse, 0.2);
+    EXPECT_EQ(sqlite3_column_int64(st, 1), samples);
+    sqlite3_finalize(st);
+    sqlite3_close(h);
+  }
+  const auto bad = temp("fmt-typo-format.toml");
+  std::ofstream(bad) << "format = \"tvac-payload-format/1\"\nname = \"typo\"\n[framing]\n"
+                        "knid = \"line\"\n";
+  r = run("run --simulate " + writeCampaign("fmt-bad", limit, 1, bad));
+  EXPECT_EQ(r.code, 3) << r.output;
+  EXPECT_NE(r.output.find("fmt-typo-format.toml:4"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("'framing.knid'"), std::string::npos) << r.output;
 }
 
 TEST(RunCli, TheShippedTestOneToThreeCampaignPassesItsLimitsOnTheSimulators) {

@@ -8,6 +8,7 @@
 #include "common/input_error.h"
 #include "estimator/io/model_file.h"
 #include "estimator/settings.h"
+#include "payload_formats/format.h"
 
 namespace tvac::campaign {
 namespace {
@@ -236,6 +237,33 @@ TEST(Campaign, BadFilesNameFileLineAndField) {
   expectError(campaign("[estimator]\nname = \"kalman\"\nrate_noise_k2_per_s3 = -1\n"), 19,
               "estimator.rate_noise_k2_per_s3", "is -1 K^2/s^3; must be in [0, 1] K^2/s^3");
   expectError("[campaign]\nname = \"c\"" + kInstruments, 1, "test", "at least one [[test]]");
+}
+
+// The payload's telemetry format: the shipped $TVP by default, a shipped or a file's format by
+// [instruments.payload] format (a path relative to the campaign's folder); a payload that takes
+// no commands cannot run a profile that commands it (Test III's disturbances).
+TEST(Campaign, ThePayloadSpeaksItsDeclaredFormatAndOnlyACommandablePayloadIsCommanded) {
+  EXPECT_EQ(parseCampaign(campaign(""), "c.toml").instruments.at("payload").format, nullptr);
+  std::string csv = kInstruments;
+  csv += "format = \"builtin:csv\"\n";  // line 15, in [instruments.payload]
+  const auto c = parseCampaign(campaign("", csv), "c.toml");
+  ASSERT_NE(c.instruments.at("payload").format, nullptr);
+  EXPECT_EQ(c.instruments.at("payload").format->name, "csv");
+  const auto commanded = "[campaign]\nname = \"c\"" + csv +
+                         "[[test]]\nprofile = \"builtin:test1\"\n[[test]]\nprofile = "
+                         "\"builtin:test3\"\n";
+  expectError(commanded, 19, "test[2].profile", "takes no commands");
+  std::string on_gauge = kInstruments;
+  on_gauge.replace(on_gauge.find("connection = \"/tmp/tvac-sim/gauge\""), 34,
+                   "connection = \"/tmp/tvac-sim/gauge\"\nformat = \"builtin:csv\"");
+  expectError(campaign("", on_gauge), 9, "instruments.gauge.format", "payload's telemetry format");
+  std::string missing = kInstruments + "format = \"formats/ours.toml\"\n";
+  try {
+    parseCampaign(campaign("", missing), "/labs/a/c.toml");
+    FAIL() << "a missing format file was accepted";
+  } catch (const InputError& e) {
+    EXPECT_EQ(e.file(), "/labs/a/formats/ours.toml") << e.what();
+  }
 }
 
 TEST(Campaign, EachInstrumentMaySetItsStalenessBoundAndReplyTimeout) {

@@ -4,12 +4,15 @@
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <atomic>
 #include <cmath>
+#include <nlohmann/json.hpp>
 #include <thread>
 
 #include "drivers/registry.h"
 #include "drivers/watlow_f4t/instrument.h"
+#include "payload_formats/format.h"
 #include "sim_fixture.h"
 
 namespace tvac::drivers {
@@ -216,6 +219,72 @@ TEST(DriversAgainstSimulators, PayloadFramesArriveInSequence) {
   }
   EXPECT_NEAR(frames.back().node_c[3], 20.0, 1.0);
   EXPECT_EQ(link->stats().bad_crc + link->stats().malformed, 0u);
+}
+
+// The simulator's encoder against the golden frames of tests/drivers/payload_format_test.cpp
+// (bytes and checksums computed by Python, not by our code).
+TEST(DriversAgainstSimulators, TheSimulatorWritesEachShippedFormatsGoldenFrame) {
+  sim::PayloadValues v;
+  v.sequence = 1042;
+  v.time_ms = 4168000;
+  const double precise[4] = {31.25, 4.875, 2.188, -12.625};
+  std::copy(precise, precise + 4, v.node_c);
+  v.heater_w = 1.5;
+  auto encode = [&](const std::string& name) {
+    return sim::encodePayloadFrame(payload_format::loadFormat("builtin:" + name), v);
+  };
+  EXPECT_EQ(encode("tvp"), "$TVP,1042,4168000,31.250,4.875,2.188,-12.625,1.500,0000*D9F1\r\n");
+  v.status = payload::kHeaterSaturated | payload::kSensor0Fault | payload::kSensor1Fault;
+  EXPECT_EQ(encode("csv"), "PL,1042,4168.00,304.400,278.025,275.338,260.525,0.3750,49\n");
+  v.status = payload::kHeaterSaturated;
+  const auto json = encode("json-lines");
+  ASSERT_EQ(json.back(), '\n');
+  EXPECT_EQ(
+      nlohmann::json::parse(json),
+      nlohmann::json::parse(R"({"seq":1042,"time_ms":4168000,"temp":{"heater":31.25,"board":4.875,)"
+                            R"("air":2.188,"skin":-12.625},"heater_mw":1500,"status":"0020"})"));
+  v.status = 0;
+  const double rounded[4] = {31.25, 4.88, 2.19, -12.63};
+  std::copy(rounded, rounded + 4, v.node_c);
+  EXPECT_EQ(encode("nmea-kv"),
+            "$PLKV,N=1042,T=4168000,H=31.25,B=4.88,A=2.19,S=-12.63,P=37.5,F=0*26\r\n");
+  EXPECT_EQ(encode("binary"),
+            std::string("\xAA\x55\x14\x12\x04\x00\x00\x40\x99\x3F\x00\x35\x0C\xE8\x01\xDB"
+                        "\x00\x11\xFB\xDC\x05\x00\x00\x2B\x31",
+                        25));
+}
+
+// Every shipped payload format, written by the simulator's own encoder and read by the driver's
+// decoder over a real pty: the frames arrive in sequence at the payload's rate, every byte taken
+// (nothing malformed, no checksum failed, no garbage), the plant's 20 °C in every unit.
+TEST(DriversAgainstSimulators, EveryShippedPayloadFormatCarriesThePayloadsFrames) {
+  for (const auto& spec : payload_format::builtinFormatNames()) {
+    SCOPED_TRACE(spec);
+    auto o = manual();
+    o.payload_format =
+        std::make_shared<const payload_format::Format>(payload_format::loadFormat(spec));
+    testing::RunningSim sim(o, "payload");
+    DriverOptions d;
+    d.payload_format = o.payload_format;
+    auto link = makePayloadLink("tvac-payload", sim.link("payload"), d);
+    const double t0 = configurePayload(sim, *link);
+    ASSERT_FALSE(std::isnan(t0));
+    EXPECT_EQ(link->identity().firmware, "frames " + o.payload_format->name);
+    std::vector<payload::Frame> frames;
+    for (int i = 1; i <= 100 && frames.size() < 10; ++i) {
+      sim.setTime(t0 + 0.2 * i);
+      auto r = link->read(100ms);
+      ASSERT_TRUE(r.ok()) << r.error().message;
+      frames.insert(frames.end(), r->begin(), r->end());
+    }
+    ASSERT_GE(frames.size(), 10u);
+    for (std::size_t i = 1; i < frames.size(); ++i) {
+      EXPECT_EQ(frames[i].sequence, frames[i - 1].sequence + 1);
+      EXPECT_EQ(frames[i].payload_time_ms - frames[i - 1].payload_time_ms, 200u);
+    }
+    for (int k = 0; k < 4; ++k) EXPECT_NEAR(frames.back().node_c[k], 20.0, 1.0);
+    EXPECT_EQ(link->stats().bad_crc + link->stats().malformed + link->stats().garbage_bytes, 0u);
+  }
 }
 
 // The command frame, from the driver to the simulated payload over a real pty (the simulator

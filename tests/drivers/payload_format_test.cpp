@@ -1,0 +1,304 @@
+// The declared payload formats (payload_formats/format.h) and the driver's decoder by them:
+// each shipped format's golden frame, the binary framing's upsets, and the format file's errors.
+// Golden bytes and checksums computed independently of our code (Python: bitwise CRC-16/CCITT-
+// FALSE and CRC-16/MODBUS loops, zlib.crc32, struct.pack for the binary frame).
+#include <gtest/gtest.h>
+
+#include <random>
+
+#include "common/input_error.h"
+#include "drivers/payload/protocol.h"
+#include "payload_formats/format.h"
+
+namespace tvac::drivers::payload {
+namespace {
+
+namespace pf = payload_format;
+
+std::span<const std::uint8_t> bytes(const std::string& s) {
+  return {reinterpret_cast<const std::uint8_t*>(s.data()), s.size()};
+}
+
+std::shared_ptr<const pf::Format> shipped(const std::string& name) {
+  return std::make_shared<const pf::Format>(pf::loadFormat("builtin:" + name));
+}
+
+std::vector<Frame> parseAll(Parser& p, const std::string& s) {
+  std::vector<Frame> out;
+  p.feed(bytes(s), [&](const Frame& f) { out.push_back(f); });
+  return out;
+}
+
+// AA 55 | 20 | seq 1042 | t 4168000 ms | 31.25 4.88 2.19 -12.63 °C (0.01) | 1500 mW | 0 | CRC
+const std::string kBinary = std::string(
+    "\xAA\x55\x14\x12\x04\x00\x00\x40\x99\x3F\x00\x35\x0C\xE8\x01\xDB\x00\x11\xFB\xDC\x05\x00\x00"
+    "\x2B\x31",
+    25);
+
+struct Golden {
+  const char* format;
+  std::string frame;
+  double node_c[4];
+  double heater_w;
+  std::uint16_t status;
+};
+
+const Golden kGolden[] = {
+    {"tvp",
+     "$TVP,1042,4168000,31.250,4.875,2.188,-12.625,1.500,0000*D9F1\r\n",
+     {31.25, 4.875, 2.188, -12.625},
+     1.5,
+     0},
+    {"csv",
+     "PL,1042,4168.00,304.400,278.025,275.338,260.525,0.3750,49\n",  // flags 0x31
+     {31.25, 4.875, 2.188, -12.625},
+     1.5,
+     kHeaterSaturated | kSensor0Fault | kSensor1Fault},
+    {"nmea-kv",
+     "$PLKV,N=1042,T=4168000,H=31.25,B=4.88,A=2.19,S=-12.63,P=37.5,F=0*26\r\n",
+     {31.25, 4.88, 2.19, -12.63},
+     1.5,
+     0},
+    {"json-lines",
+     "{\"seq\":1042,\"time_ms\":4168000,\"temp\":{\"heater\":31.25,\"board\":4.875,\"air\":2.188,"
+     "\"skin\":-12.625},\"heater_mw\":1500,\"status\":\"0020\"}\n",
+     {31.25, 4.875, 2.188, -12.625},
+     1.5,
+     kHeaterSaturated},
+    {"binary", kBinary, {31.25, 4.88, 2.19, -12.63}, 1.5, 0},
+};
+
+TEST(PayloadFormat, ChecksumsHaveTheirStandardCheckValues) {
+  const auto nine = bytes("123456789");
+  EXPECT_EQ(pf::computeChecksum(pf::Checksum::kXor8, nine), 0x31u);
+  EXPECT_EQ(pf::computeChecksum(pf::Checksum::kCrc16CcittFalse, nine), 0x29B1u);
+  EXPECT_EQ(pf::computeChecksum(pf::Checksum::kCrc16Modbus, nine), 0x4B37u);
+  EXPECT_EQ(pf::computeChecksum(pf::Checksum::kCrc32, nine), 0xCBF43926u);
+}
+
+TEST(PayloadFormat, EveryShippedFormatIsTestedByAGoldenFrame) {
+  std::vector<std::string> tested;
+  for (const auto& g : kGolden) tested.push_back(std::string("builtin:") + g.format);
+  EXPECT_EQ(pf::builtinFormatNames(), tested);
+}
+
+TEST(PayloadFormat, EachShippedFormatDecodesItsGoldenFrame) {
+  for (const auto& g : kGolden) {
+    SCOPED_TRACE(g.format);
+    Parser p(shipped(g.format));
+    const auto frames = parseAll(p, g.frame);
+    ASSERT_EQ(frames.size(), 1u) << "malformed " << p.stats().malformed << ", bad checksum "
+                                 << p.stats().bad_crc;
+    const auto& f = frames[0];
+    EXPECT_EQ(f.sequence, 1042u);
+    EXPECT_EQ(f.payload_time_ms, 4168000u);
+    for (int i = 0; i < 4; ++i) EXPECT_NEAR(f.node_c[i], g.node_c[i], 1e-9) << "T" << i;
+    EXPECT_NEAR(f.heater_w, g.heater_w, 1e-12);
+    EXPECT_EQ(f.status, g.status);
+    // Byte by byte, as a slow line delivers it: the same frame, once.
+    Parser slow(shipped(g.format));
+    std::vector<Frame> one;
+    for (char c : g.frame) {
+      const auto b = static_cast<std::uint8_t>(c);
+      slow.feed({&b, 1}, [&](const Frame& x) { one.push_back(x); });
+    }
+    ASSERT_EQ(one.size(), 1u);
+    EXPECT_EQ(one[0].payload_time_ms, f.payload_time_ms);
+    // One byte changed inside the checked part: not delivered, and counted.
+    if (p.format().checksum != pf::Checksum::kNone) {
+      std::string bad = g.frame;
+      bad[bad.size() / 2] ^= 0x01;
+      Parser q(shipped(g.format));
+      EXPECT_TRUE(parseAll(q, bad).empty());
+      EXPECT_EQ(q.stats().bad_crc + q.stats().malformed, 1u);
+    }
+  }
+}
+
+TEST(PayloadFormat, TheDeclaredTvpIsTheBenchsOwnParser) {
+  Parser declared(shipped("tvp"));
+  Parser own;
+  EXPECT_EQ(own.format().name, "tvp");
+  EXPECT_TRUE(own.format().tvc_commands);
+  const std::string stream = kGolden[0].frame + "noise$TVP,1,2*0000\r\n" + kGolden[0].frame;
+  EXPECT_EQ(parseAll(declared, stream).size(), parseAll(own, stream).size());
+  EXPECT_EQ(declared.stats().malformed, own.stats().malformed);
+  EXPECT_EQ(declared.stats().garbage_bytes, own.stats().garbage_bytes);
+}
+
+TEST(PayloadFormat, KeyValueTakesItsKeysInAnyOrderAndSkipsUnknownOnes) {
+  const auto f = shipped("nmea-kv");
+  // Checksums by Python (XOR of the bytes between '$' and '*').
+  Parser p(f);
+  auto frames =
+      parseAll(p, "$PLKV,T=4168000,N=1042,V=12.1,H=31.25,B=4.88,A=2.19,S=-12.63,P=37.5,F=0*7D\r\n");
+  ASSERT_EQ(frames.size(), 1u) << p.stats().malformed << " " << p.stats().bad_crc;
+  EXPECT_EQ(frames[0].sequence, 1042u);
+  // A mapped key missing: malformed.
+  Parser q(f);
+  EXPECT_TRUE(
+      parseAll(q, "$PLKV,N=1042,T=4168000,H=31.25,B=4.88,A=2.19,P=37.5,F=0*61\r\n").empty());
+  EXPECT_EQ(q.stats().malformed, 1u);
+}
+
+TEST(PayloadFormat, ACsvLineWithTheWrongTagOrFieldCountIsMalformed) {
+  Parser p(shipped("csv"));
+  EXPECT_TRUE(parseAll(p, "XX,1042,4168.00,304.400,278.025,275.338,260.525,0.3750,0\n").empty());
+  EXPECT_TRUE(parseAll(p, "PL,1042,4168.00,304.400,278.025,275.338,260.525,0.3750\n").empty());
+  EXPECT_TRUE(parseAll(p, "PL,1042,4168.00,304.4x0,278.025,275.338,260.525,0.3750,0\n").empty());
+  EXPECT_EQ(p.stats().malformed, 3u);
+  EXPECT_EQ(parseAll(p, "\nPL,7,1.00,300,300,300,300,0,0\r\n").size(), 1u);  // blank line: nothing
+  EXPECT_EQ(p.stats().malformed, 3u);
+}
+
+TEST(PayloadFormat, BinaryFramesAreFoundBehindGarbageFalseSyncsAndDamagedFrames) {
+  const auto f = shipped("binary");
+  std::string second = kBinary;
+  second[3] = '\x13';  // seq 1043: the CRC no longer matches, so recompute it as the payload would
+  {
+    const auto crc = pf::computeChecksum(pf::Checksum::kCrc16Modbus, bytes(second.substr(2, 21)));
+    second[23] = static_cast<char>(crc & 0xFF);
+    second[24] = static_cast<char>(crc >> 8);
+  }
+  std::string damaged = kBinary;
+  damaged[12] ^= 0x40;
+  Parser p(f);
+  const std::string stream =
+      std::string("\x01\xAA\x00\xAA", 4) + kBinary + damaged + "\xAA" + second;
+  const auto frames = parseAll(p, stream);
+  ASSERT_EQ(frames.size(), 2u);
+  EXPECT_EQ(frames[0].sequence, 1042u);
+  EXPECT_EQ(frames[1].sequence, 1043u);
+  EXPECT_EQ(p.stats().bad_crc, 1u);
+  EXPECT_EQ(p.stats().frames, 2u);
+  EXPECT_GT(p.stats().garbage_bytes, 0u);
+  // A length byte no frame has (0xFF: past max_bytes) is not taken for a frame.
+  Parser q(f);
+  EXPECT_EQ(parseAll(q, std::string("\xAA\x55\xFF", 3) + kBinary).size(), 1u);
+  EXPECT_EQ(q.stats().oversized, 1u);
+}
+
+TEST(PayloadFormat, SeededRandomStreamsNeverCrashAndKeepEveryIntactFrame) {
+  std::mt19937 rng(7);
+  for (const auto& g : kGolden) {
+    SCOPED_TRACE(g.format);
+    Parser p(shipped(g.format));
+    std::string stream;
+    int intact = 0;
+    for (int k = 0; k < 200; ++k) {
+      if (rng() % 3 == 0) {
+        for (int n = static_cast<int>(rng() % 40); n > 0; --n) {
+          char c = static_cast<char>(rng() % 256);
+          if (c == '\n') c = ' ';  // noise that ends no line: the next frame stays intact
+          stream += c;
+        }
+        stream += g.frame.back() == '\n' ? "\n" : "";  // lines: the noise ends as its own line
+      }
+      stream += g.frame;
+      ++intact;
+    }
+    std::size_t got = 0;
+    for (std::size_t pos = 0; pos < stream.size();) {
+      const std::size_t n = std::min<std::size_t>(1 + rng() % 64, stream.size() - pos);
+      p.feed(bytes(stream.substr(pos, n)), [&](const Frame&) { ++got; });
+      pos += n;
+    }
+    EXPECT_EQ(got, static_cast<std::size_t>(intact));
+  }
+}
+
+std::string formatError(const std::string& text) {
+  try {
+    pf::parseFormat(text, "my-payload.toml");
+  } catch (const InputError& e) {
+    return e.what();
+  }
+  return "";
+}
+
+const std::string kMinimal = R"(format = "tvac-payload-format/1"
+name = "mine"
+[framing]
+kind = "line"
+[decode]
+kind = "delimited"
+[[field]]
+name = "t"
+[[field]]
+name = "a"
+[[field]]
+name = "b"
+[map]
+time = { field = "t", unit = "s" }
+t0 = { field = "a" }
+t1 = { field = "a" }
+t2 = { field = "a" }
+t3 = { field = "b" }
+heater = { field = "b" }
+)";
+
+TEST(PayloadFormat, AMinimalFormatParsesAndDecodes) {
+  const auto f = std::make_shared<const pf::Format>(pf::parseFormat(kMinimal, "my-payload.toml"));
+  Parser p(f);
+  const auto frames = parseAll(p, "1.5,20,0.25\n2.5,21,0.5\n");
+  ASSERT_EQ(frames.size(), 2u);
+  EXPECT_EQ(frames[1].payload_time_ms, 2500u);
+  EXPECT_EQ(frames[1].sequence, 1u);  // no counter sent: the frames are counted
+  EXPECT_DOUBLE_EQ(frames[1].node_c[3], 0.5);
+}
+
+TEST(PayloadFormat, AFormatFilesMistakesNameTheFileLineAndField) {
+  auto with = [&](const std::string& from, const std::string& to) {
+    std::string s = kMinimal;
+    const auto at = s.find(from);
+    EXPECT_NE(at, std::string::npos) << from;
+    return s.replace(at, from.size(), to);
+  };
+  auto e = formatError(with("t3 = { field = \"b\" }", "t3 = { field = \"c\" }"));
+  EXPECT_NE(e.find("my-payload.toml:18"), std::string::npos) << e;
+  EXPECT_NE(e.find("names the field 'c', which is not declared (declared: t, a, b)"),
+            std::string::npos)
+      << e;
+  e = formatError(
+      with("heater = { field = \"b\" }", "heater = { field = \"b\", unit = \"duty\" }"));
+  EXPECT_NE(e.find("rated_w"), std::string::npos) << e;
+  e = formatError(with("time = { field = \"t\", unit = \"s\" }\n", ""));
+  EXPECT_NE(e.find("'map.time'"), std::string::npos) << e;
+  e = formatError(with("kind = \"delimited\"", "kind = \"delimted\""));
+  EXPECT_NE(e.find("unknown value 'delimted'"), std::string::npos) << e;
+  e = formatError(with("[framing]\nkind = \"line\"", "[framing]\nkind = \"line\"\nsync = [1]"));
+  EXPECT_NE(e.find("applies to binary framing only"), std::string::npos) << e;
+  e = formatError(with("name = \"t\"\n", "name = \"t\"\ntipe = \"integer\"\n"));
+  EXPECT_NE(e.find("tipe"), std::string::npos) << e;
+  // A struct field past the end of its frame.
+  const std::string binary = R"(format = "tvac-payload-format/1"
+name = "bin"
+[framing]
+kind = "binary"
+sync = [0x7E]
+length = 8
+[decode]
+kind = "struct"
+[[field]]
+name = "t"
+type = "u32"
+offset = 1
+[[field]]
+name = "x"
+type = "i16"
+offset = 7
+[map]
+time = { field = "t" }
+t0 = { field = "x" }
+t1 = { field = "x" }
+t2 = { field = "x" }
+t3 = { field = "x" }
+heater = { field = "x" }
+)";
+  e = formatError(binary);
+  EXPECT_NE(e.find("my-payload.toml:13"), std::string::npos) << e;
+  EXPECT_NE(e.find("reaches past the frame"), std::string::npos) << e;
+}
+
+}  // namespace
+}  // namespace tvac::drivers::payload
