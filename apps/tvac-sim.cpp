@@ -75,7 +75,9 @@ int run(const Options& args) {
   server.start();
   std::cout << "tvac-sim: " << o.drivers.at("chamber") << " chamber, " << o.drivers.at("gauge")
             << " gauge, " << o.drivers.at("reference") << " reference, payload at "
-            << o.payload_rate_hz << " Hz; speed x" << o.speed << ", seed " << seed << "\n";
+            << o.payload_rate_hz << " Hz in "
+            << (o.payload_format ? "the format " + o.payload_format->name : std::string("$TVP"))
+            << "; speed x" << o.speed << ", seed " << seed << "\n";
   for (const auto& [name, link] : server.links()) std::cout << "  " << name << "  " << link << "\n";
   std::cout << "Point the bench at these paths (e.g. connection = \"" << o.dir
             << "/chamber\"), or look at one by hand:\n"

@@ -26,10 +26,12 @@ declare -A seeds=(
   [profile]="profiles/data"
   [model]="estimator/models"
   [log]="tests/fuzz/seeds/log"
+  [payload_formats]="tests/fuzz/seeds/payload-formats"
+  [payload_format_file]="payload_formats/data"
 )
-printf '%-14s %12s %10s %9s\n' fuzzer execs coverage findings
+printf '%-26s %12s %10s %9s\n' fuzzer execs coverage findings
 status=0
-for name in payload f4t ascii campaign profile model log; do
+for name in payload f4t ascii campaign profile model log payload_formats payload_format_file; do
   corpus="build/fuzz/corpus/$name"
   mkdir -p "$corpus"
   out="build/fuzz/$name.log"
@@ -40,7 +42,7 @@ for name in payload f4t ascii campaign profile model log; do
   execs=$(sed -n 's/^stat::number_of_executed_units: *//p' "$out" | tail -1)
   cov=$(grep -o 'cov: [0-9]*' "$out" | tail -1 | cut -d' ' -f2)
   found=$(find "$findings" -name "$name-*" | wc -l)
-  printf '%-14s %12s %10s %9s\n' "fuzz_$name" "${execs:-?}" "${cov:-?}" "$found"
+  printf '%-26s %12s %10s %9s\n' "fuzz_$name" "${execs:-?}" "${cov:-?}" "$found"
   if [ "$found" -gt 0 ] || [ -z "$execs" ]; then
     status=1
     echo "  fuzz_$name: see $out and $findings/$name-*" >&2

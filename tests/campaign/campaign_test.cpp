@@ -257,6 +257,12 @@ TEST(Campaign, ThePayloadSpeaksItsDeclaredFormatAndOnlyACommandablePayloadIsComm
   on_gauge.replace(on_gauge.find("connection = \"/tmp/tvac-sim/gauge\""), 34,
                    "connection = \"/tmp/tvac-sim/gauge\"\nformat = \"builtin:csv\"");
   expectError(campaign("", on_gauge), 9, "instruments.gauge.format", "payload's telemetry format");
+  // The shipped example: its format file beside it (docs/payload-formats.md), Test I and II.
+  const auto acme = loadCampaign(std::string(TVAC_SOURCE_DIR) + "/campaigns/acme-pl3.toml");
+  EXPECT_EQ(acme.instruments.at("payload").payload_format,
+            std::string(TVAC_SOURCE_DIR) + "/campaigns/formats/acme-pl3.toml");
+  EXPECT_EQ(acme.instruments.at("payload").format->name, "acme-pl3");
+  EXPECT_EQ(acme.tests.size(), 2u);
   std::string missing = kInstruments + "format = \"formats/ours.toml\"\n";
   try {
     parseCampaign(campaign("", missing), "/labs/a/c.toml");

@@ -4,6 +4,8 @@
 // FALSE and CRC-16/MODBUS loops, zlib.crc32, struct.pack for the binary frame).
 #include <gtest/gtest.h>
 
+#include <fstream>
+#include <iterator>
 #include <random>
 
 #include "common/input_error.h"
@@ -204,6 +206,46 @@ TEST(PayloadFormat, SeededRandomStreamsNeverCrashAndKeepEveryIntactFrame) {
       pos += n;
     }
     EXPECT_EQ(got, static_cast<std::size_t>(intact));
+  }
+}
+
+std::string readFile(const std::string& path) {
+  std::ifstream in(path);
+  return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
+}
+
+// docs/payload-formats.md's worked example is campaigns/formats/acme-pl3.toml (the same text,
+// a test of it), its lines decode (their XOR by Python), and the error the page shows is the one
+// its typo gives.
+TEST(PayloadFormat, TheDocsWorkedExampleIsTheShippedFileAndDecodesItsLines) {
+  const std::string source = TVAC_SOURCE_DIR;
+  const auto doc = readFile(source + "/docs/payload-formats.md");
+  auto text = readFile(source + "/campaigns/formats/acme-pl3.toml");
+  const auto body = text.substr(text.find('\n') + 1);  // the file's first line says where from
+  EXPECT_NE(doc.find("```toml\n" + body + "```"), std::string::npos)
+      << "docs/payload-formats.md and campaigns/formats/acme-pl3.toml differ";
+  const auto f =
+      std::make_shared<const pf::Format>(pf::parseFormat(text, "campaigns/formats/acme-pl3.toml"));
+  Parser p(f);
+  const auto frames = parseAll(
+      p,
+      "#PL3;ctr=81;up=81.02;th=305.12;tb=283.40;ta=281.95;ts=270.33;duty=41;err=00*0D\r\n"
+      "#PL3;ctr=82;up=82.02;th=305.10;tb=283.41;ta=281.95;ts=270.30;duty=40;err=31*0E\r\n");
+  ASSERT_EQ(frames.size(), 2u) << p.stats().malformed << " " << p.stats().bad_crc;
+  EXPECT_EQ(frames[0].sequence, 81u);
+  EXPECT_EQ(frames[0].payload_time_ms, 81020u);
+  EXPECT_NEAR(frames[0].node_c[0], 31.97, 1e-9);
+  EXPECT_NEAR(frames[0].node_c[3], -2.82, 1e-9);
+  EXPECT_NEAR(frames[0].heater_w, 1.64, 1e-12);
+  EXPECT_EQ(frames[0].status, 0);
+  EXPECT_EQ(frames[1].status, kHeaterFault | kSensor0Fault | kSensor1Fault);
+  EXPECT_FALSE(f->tvc_commands);
+  text.replace(text.find("t3 = { field = \"ts\""), 19, "t3 = { field = \"tz\"");
+  try {
+    pf::parseFormat(text, "campaigns/formats/acme-pl3.toml");
+    FAIL() << "the typo was accepted";
+  } catch (const InputError& e) {
+    EXPECT_NE(doc.find(std::string("error: ") + e.what()), std::string::npos) << e.what();
   }
 }
 
