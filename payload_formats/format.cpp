@@ -10,6 +10,7 @@
 #include "common/number_rule.h"
 #include "common/text_file.h"
 #include "common/toml_reader.h"
+#include "payload_formats/mavlink.h"
 #include "payload_formats_embedded.h"
 
 namespace tvac::payload_format {
@@ -53,7 +54,40 @@ const std::map<std::string, ByteOrder>& byteOrders() {
 
 bool textType(FieldType t) { return typeBytes(t) == 0; }
 
+Field parseMavlinkField(const toml::Table& t) {
+  t.rejectUnknownKeys({"name", "message", "member", "key"});
+  Field f;
+  f.line = t.line();
+  f.name = t.string("name");
+  if (f.name.empty()) t.fail("name", "must not be empty");
+  const auto message = t.string("message");
+  f.message = mavlink::findMessage(message);
+  if (!f.message) {
+    std::string known;
+    for (const auto& m : mavlink::messages()) known += (known.empty() ? "" : ", ") + m.name;
+    t.fail("message", "unknown MAVLink message '" + message + "'; one of: " + known);
+  }
+  const auto member = t.string("member");
+  f.member = f.message->field(member);
+  if (!f.member || f.member->array_length > 0) {
+    std::string known;
+    for (const auto& m : f.message->fields)
+      if (m.array_length == 0) known += (known.empty() ? "" : ", ") + m.name;
+    t.fail("member", f.message->name + " has no number member '" + member + "'; one of: " + known);
+  }
+  f.type = f.member->wire_type;
+  f.key = t.optionalString("key");
+  const bool named = f.message->field("name") && f.message->field("name")->array_length > 0;
+  if (named && !f.key)
+    t.fail("key", "is required: which " + f.message->name + " (its name) this is");
+  if (!named && f.key) t.fail("key", "applies to NAMED_VALUE_FLOAT only");
+  if (f.key && (f.key->empty() || f.key->size() > f.message->field("name")->array_length))
+    t.fail("key", "is 1 to 10 characters");
+  return f;
+}
+
 Field parseField(const toml::Table& t, Decoder decoder) {
+  if (decoder == Decoder::kMavlink) return parseMavlinkField(t);
   t.rejectUnknownKeys({"name", "type", "offset", "digits", "decimals", "literal"});
   Field f;
   f.line = t.line();
@@ -345,10 +379,13 @@ Format parseFormat(std::string_view text, const std::string& source) {
   f.tvc_commands = commands == "tvc";
 
   const auto framing = root.table("framing");
-  framing.rejectUnknownKeys(
-      {"kind", "prefix", "terminator", "max_bytes", "sync", "length", "length_field"});
+  framing.rejectUnknownKeys({"kind", "prefix", "terminator", "max_bytes", "sync", "length",
+                             "length_field", "frame_on", "system_id", "component_id"});
   f.framing = pick<Framing>(
-      framing, "kind", {{"line", Framing::kLine}, {"binary", Framing::kBinary}}, Framing::kLine);
+      framing, "kind",
+      {{"line", Framing::kLine}, {"binary", Framing::kBinary}, {"mavlink2", Framing::kMavlink2}},
+      Framing::kLine);
+  const bool mav = f.framing == Framing::kMavlink2;
   if (auto m = framing.optionalInteger("max_bytes", kMaxBytes))
     f.max_bytes = static_cast<std::size_t>(*m);
 
@@ -358,17 +395,36 @@ Format parseFormat(std::string_view text, const std::string& source) {
                             {{"delimited", Decoder::kDelimited},
                              {"keyvalue", Decoder::kKeyValue},
                              {"json", Decoder::kJson},
-                             {"struct", Decoder::kStruct}},
-                            f.framing == Framing::kBinary ? Decoder::kStruct : Decoder::kDelimited);
+                             {"struct", Decoder::kStruct},
+                             {"mavlink", Decoder::kMavlink}},
+                            f.framing == Framing::kBinary ? Decoder::kStruct
+                            : mav                         ? Decoder::kMavlink
+                                                          : Decoder::kDelimited);
   if ((f.framing == Framing::kBinary) != (f.decoder == Decoder::kStruct))
     decode.fail("kind", "a binary frame is decoded as a struct, and a struct needs binary framing");
+  if (mav != (f.decoder == Decoder::kMavlink))
+    decode.fail("kind",
+                "MAVLink packets are decoded as mavlink, and mavlink needs mavlink2 framing");
   f.delimiter = decode.optionalString("delimiter").value_or(",");
   f.pair_separator = decode.optionalString("pair_separator").value_or("=");
   if (f.delimiter.empty()) decode.fail("delimiter", "must not be empty");
   if (f.pair_separator.empty()) decode.fail("pair_separator", "must not be empty");
   f.byte_order = pick(decode, "byte_order", byteOrders(), ByteOrder::kLittle);
 
-  if (f.framing == Framing::kLine) {
+  if (!mav) {
+    for (auto key : {"frame_on", "system_id", "component_id"})
+      if (framing.has(key)) framing.fail(key, "applies to mavlink2 framing only");
+  }
+  if (mav) {
+    for (auto key : {"prefix", "terminator", "sync", "length", "length_field", "max_bytes"})
+      if (framing.has(key)) framing.fail(key, "does not apply to mavlink2 framing (its own)");
+    constexpr Range kId{0.0, 255.0, ""};
+    f.system_id = static_cast<int>(framing.optionalInteger("system_id", kId).value_or(-1));
+    f.component_id = static_cast<int>(framing.optionalInteger("component_id", kId).value_or(-1));
+    f.max_bytes = mavlink::kHeaderBytes + 255 + 2 + mavlink::kSignatureBytes;
+    if (root.optionalTable("checksum"))
+      root.fail("checksum", "MAVLink packets carry their own (CRC-16/MCRF4XX with CRC_EXTRA)");
+  } else if (f.framing == Framing::kLine) {
     for (auto key : {"sync", "length", "length_field"})
       if (framing.has(key)) framing.fail(key, "applies to binary framing only");
     f.prefix = framing.optionalString("prefix").value_or("");
@@ -441,6 +497,10 @@ Format parseFormat(std::string_view text, const std::string& source) {
     }
   }
   if (f.framing == Framing::kBinary) checkStruct(f, root);
+  if (mav) {
+    const auto on = framing.string("frame_on");
+    f.frame_on = fieldIndex(f, framing, "frame_on", on);
+  }
 
   const auto map = root.table("map");
   map.rejectUnknownKeys({"sequence", "time", "t0", "t1", "t2", "t3", "heater", "status"});

@@ -18,9 +18,14 @@
 
 namespace tvac::payload_format {
 
-enum class Framing { kLine, kBinary };
+namespace mavlink {
+struct Message;
+struct MessageField;
+}  // namespace mavlink
+
+enum class Framing { kLine, kBinary, kMavlink2 };
 enum class Checksum { kNone, kXor8, kCrc16CcittFalse, kCrc16Modbus, kCrc32 };
-enum class Decoder { kDelimited, kKeyValue, kJson, kStruct };
+enum class Decoder { kDelimited, kKeyValue, kJson, kStruct, kMavlink };
 enum class ByteOrder { kLittle, kBig };
 /// A field's type: text (number, integer, hex digits) or binary (fixed-width, byte order).
 enum class FieldType {
@@ -47,7 +52,11 @@ struct Field {
   int digits = 0;          ///< hex: the digits written (the simulator); read: any up to 16
   int decimals = 3;        ///< number: the decimals the simulator writes
   std::optional<std::string> literal;  ///< text: the field must read exactly this (a tag)
-  int line = 0;                        ///< of its declaration, for messages
+  /// MAVLink: the message and its member the value is in; `key`: a NAMED_VALUE_FLOAT's name.
+  const mavlink::Message* message = nullptr;
+  const mavlink::MessageField* member = nullptr;
+  std::optional<std::string> key;
+  int line = 0;  ///< of its declaration, for messages
 };
 
 /// The bench's status bits a payload's status word can be mapped onto (drivers/payload).
@@ -85,6 +94,10 @@ struct Format {
   std::size_t length = 0;
   std::optional<Field> length_field;
   long length_adds = 0;
+  // MAVLink 2: a frame is complete when the packet carrying field `frame_on` arrives (the other
+  // fields at their latest values); packets of other systems or components are skipped.
+  int frame_on = -1;
+  int system_id = -1, component_id = -1;  ///< -1: any
 
   Checksum checksum = Checksum::kNone;
   // Lines: the checksum in hex after the last `separator`, over the line's bytes from `skip` up

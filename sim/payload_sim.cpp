@@ -13,6 +13,7 @@
 #include <vector>
 
 #include "payload_formats/format.h"
+#include "payload_formats/mavlink.h"
 #include "sim/device.h"
 #include "sim/server.h"
 
@@ -60,6 +61,7 @@ class FrameWriter {
       }
       raw[static_cast<std::size_t>(f_.status.field)] = static_cast<double>(word);
     }
+    if (f_.framing == pf::Framing::kMavlink2) return mavlink(raw, v.time_ms);
     return f_.framing == pf::Framing::kBinary ? binary(raw) : line(raw);
   }
 
@@ -168,7 +170,84 @@ class FrameWriter {
     return std::string(b.begin(), b.end());
   }
 
+  /// A MAVLink 2 packet of message `m` with `body` (m.length bytes), its trailing zeros cut.
+  std::string packet(const pf::mavlink::Message& m, std::vector<std::uint8_t> body) const {
+    std::size_t length = body.size();
+    while (length > 1 && body[length - 1] == 0) --length;  // MAVLink 2 payload truncation
+    std::vector<std::uint8_t> p = {
+        pf::mavlink::kMagic,
+        static_cast<std::uint8_t>(length),
+        0,
+        0,
+        packet_seq_++,
+        static_cast<std::uint8_t>(f_.system_id >= 0 ? f_.system_id : 1),
+        static_cast<std::uint8_t>(f_.component_id >= 0 ? f_.component_id : 25),
+        static_cast<std::uint8_t>(m.id & 0xFF),
+        static_cast<std::uint8_t>((m.id >> 8) & 0xFF),
+        static_cast<std::uint8_t>((m.id >> 16) & 0xFF)};
+    p.insert(p.end(), body.begin(), body.begin() + static_cast<std::ptrdiff_t>(length));
+    std::uint16_t crc = 0xFFFF;
+    for (std::size_t i = 1; i < p.size(); ++i) crc = crcStep(crc, p[i]);
+    crc = crcStep(crc, m.crc_extra);
+    p.push_back(static_cast<std::uint8_t>(crc & 0xFF));
+    p.push_back(static_cast<std::uint8_t>(crc >> 8));
+    return std::string(p.begin(), p.end());
+  }
+
+  /// MAVLink's X.25 (CRC-16/MCRF4XX), one byte: the simulator's own.
+  static std::uint16_t crcStep(std::uint16_t crc, std::uint8_t byte) {
+    auto t = static_cast<std::uint8_t>(byte ^ (crc & 0xFF));
+    t = static_cast<std::uint8_t>(t ^ (t << 4));
+    return static_cast<std::uint16_t>((crc >> 8) ^ (t << 8) ^ (t << 3) ^ (t >> 4));
+  }
+
+  /// A heartbeat (an onboard controller, active), then one packet per message (and key) the
+  /// format reads, in the order of its fields, the one that completes a frame last.
+  std::string mavlink(const std::vector<double>& raw, std::uint64_t time_ms) const {
+    namespace mav = pf::mavlink;
+    const auto& hb = *mav::findMessage("HEARTBEAT");
+    std::vector<std::uint8_t> beat(hb.length, 0);
+    beat[hb.field("type")->offset] = 18;          // MAV_TYPE_ONBOARD_CONTROLLER
+    beat[hb.field("autopilot")->offset] = 8;      // MAV_AUTOPILOT_INVALID
+    beat[hb.field("system_status")->offset] = 4;  // MAV_STATE_ACTIVE
+    beat[hb.field("mavlink_version")->offset] = 3;
+    std::string out = packet(hb, beat);
+    struct Group {
+      const mav::Message* m;
+      std::optional<std::string> key;
+      std::vector<std::size_t> fields;
+    };
+    std::vector<Group> groups;
+    for (std::size_t i = 0; i < f_.fields.size(); ++i) {
+      const auto& x = f_.fields[i];
+      auto it = std::find_if(groups.begin(), groups.end(),
+                             [&](const Group& g) { return g.m == x.message && g.key == x.key; });
+      if (it == groups.end()) it = groups.insert(groups.end(), Group{x.message, x.key, {}});
+      it->fields.push_back(i);
+    }
+    const auto& last = f_.fields[static_cast<std::size_t>(f_.frame_on)];
+    std::stable_partition(groups.begin(), groups.end(), [&](const Group& g) {
+      return !(g.m == last.message && g.key == last.key);
+    });
+    for (const auto& g : groups) {
+      std::vector<std::uint8_t> body(g.m->length, 0);
+      if (const auto* t = g.m->field("time_boot_ms"))
+        write(pf::FieldType::kU32, pf::ByteOrder::kLittle,
+              static_cast<double>(time_ms % 4294967296u), body.data() + t->offset);
+      if (g.key)
+        std::copy(g.key->begin(), g.key->end(),
+                  body.begin() + static_cast<std::ptrdiff_t>(g.m->field("name")->offset));
+      for (const auto i : g.fields) {
+        const auto& x = f_.fields[i];
+        write(x.member->wire_type, pf::ByteOrder::kLittle, raw[i], body.data() + x.member->offset);
+      }
+      out += packet(*g.m, std::move(body));
+    }
+    return out;
+  }
+
   const pf::Format& f_;
+  mutable std::uint8_t packet_seq_ = 0;  // MAVLink's packet sequence, every packet sent
 };
 
 class PayloadSim final : public DeviceSim {

@@ -8,6 +8,7 @@
 #include <stdexcept>
 
 #include "payload_formats/format.h"
+#include "payload_formats/mavlink.h"
 
 namespace tvac::drivers::payload {
 namespace {
@@ -163,6 +164,7 @@ bool decodeText(const pf::Format& f, std::string_view body, std::vector<double>&
       return true;
     }
     case pf::Decoder::kStruct:
+    case pf::Decoder::kMavlink:
       return false;
   }
   return false;
@@ -177,7 +179,9 @@ std::uint16_t crc16CcittFalse(std::span<const std::uint8_t> bytes) {
 Parser::Parser()
     : Parser(std::shared_ptr<const pf::Format>(&pf::tvpFormat(), [](const pf::Format*) {})) {}
 Parser::Parser(std::shared_ptr<const pf::Format> format)
-    : format_(std::move(format)), raw_(format_->fields.size()) {
+    : format_(std::move(format)),
+      raw_(format_->fields.size()),
+      seen_(format_->fields.size(), false) {
   buffer_.reserve(format_->max_bytes);
 }
 Parser::~Parser() = default;
@@ -334,7 +338,10 @@ void Parser::feedBinary(const std::uint8_t* p, const std::uint8_t* end, const Si
     const auto n = std::min(format_->max_bytes - buffer_.size(), static_cast<std::size_t>(end - p));
     buffer_.insert(buffer_.end(), p, p + n);
     p += n;
-    scanBinary(sink);
+    if (format_->framing == pf::Framing::kMavlink2)
+      scanMavlink(sink);
+    else
+      scanBinary(sink);
   }
 }
 
@@ -383,6 +390,83 @@ void Parser::scanBinary(const Sink& sink) {
       raw_[i] = pf::readBinary(f.fields[i].type, f.byte_order, frame.data() + f.fields[i].offset);
     if (!deliver(raw_, sink)) ++stats_.malformed;
     pos += length;
+  }
+  buffer_.erase(buffer_.begin(), buffer_.begin() + static_cast<std::ptrdiff_t>(pos));
+}
+
+void Parser::scanMavlink(const Sink& sink) {
+  namespace mav = pf::mavlink;
+  const auto& f = *format_;
+  const std::size_t size = buffer_.size();
+  const std::uint8_t* b = buffer_.data();
+  std::size_t pos = 0;
+  std::uint8_t body[255];
+  while (pos < size) {
+    const auto* at =
+        static_cast<const std::uint8_t*>(std::memchr(b + pos, mav::kMagic, size - pos));
+    const std::size_t start = at ? static_cast<std::size_t>(at - b) : size;
+    stats_.garbage_bytes += start - pos;
+    pos = start;
+    if (size - pos < mav::kHeaderBytes) break;  // the header in a later feed
+    const std::uint8_t length = b[pos + 1], incompat = b[pos + 2];
+    if (incompat & ~mav::kSignedFlag) {
+      // A flag we do not understand: MAVLink says drop the packet (or it is no packet).
+      ++stats_.malformed;
+      ++pos;
+      continue;
+    }
+    const std::size_t total =
+        mav::kHeaderBytes + length + 2 + ((incompat & mav::kSignedFlag) ? mav::kSignatureBytes : 0);
+    const std::uint32_t id =
+        b[pos + 7] | (b[pos + 8] << 8) | (static_cast<std::uint32_t>(b[pos + 9]) << 16);
+    const mav::Message* m = mav::findMessage(id);
+    if (!m || length > m->length) {
+      // A message we have no definition of (its CRC_EXTRA unknown: it cannot be checked), or
+      // one longer than its definition: not ours; searched again from the next byte.
+      ++stats_.garbage_bytes;
+      ++pos;
+      continue;
+    }
+    if (size - pos < total) break;  // the rest in a later feed
+    std::uint16_t crc = mav::x25({b + pos + 1, mav::kHeaderBytes - 1 + length});
+    crc = mav::x25({&m->crc_extra, 1}, crc);
+    const auto written = static_cast<std::uint16_t>(b[pos + mav::kHeaderBytes + length] |
+                                                    (b[pos + mav::kHeaderBytes + length + 1] << 8));
+    if (crc != written) {
+      ++stats_.bad_crc;
+      ++pos;
+      continue;
+    }
+    const int sysid = b[pos + 5], compid = b[pos + 6];
+    if ((f.system_id >= 0 && sysid != f.system_id) ||
+        (f.component_id >= 0 && compid != f.component_id)) {
+      stats_.garbage_bytes += total;  // another system's or component's: not this payload's
+      pos += total;
+      continue;
+    }
+    // The payload, its truncated trailing zeros restored.
+    std::memset(body, 0, m->length);
+    std::memcpy(body, b + pos + mav::kHeaderBytes, length);
+    std::string_view key;
+    if (const auto* name = m->field("name"); name && name->array_length > 0) {
+      const auto* k = reinterpret_cast<const char*>(body + name->offset);
+      key = std::string_view(k, strnlen(k, name->array_length));
+    }
+    bool completes = false;
+    for (std::size_t i = 0; i < f.fields.size(); ++i) {
+      const auto& x = f.fields[i];
+      if (x.message != m || (x.key && *x.key != key)) continue;
+      raw_[i] =
+          pf::readBinary(x.member->wire_type, pf::ByteOrder::kLittle, body + x.member->offset);
+      seen_[i] = true;
+      completes = completes || static_cast<int>(i) == f.frame_on;
+    }
+    pos += total;
+    if (!completes) continue;
+    bool whole = true;
+    for (std::size_t i = 0; i < f.fields.size(); ++i)
+      whole = whole && (seen_[i] || !mappedField(f, i));
+    if (whole && !deliver(raw_, sink)) ++stats_.malformed;
   }
   buffer_.erase(buffer_.begin(), buffer_.begin() + static_cast<std::ptrdiff_t>(pos));
 }

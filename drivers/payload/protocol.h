@@ -86,13 +86,17 @@ class Parser {
   void feed(std::span<const std::uint8_t> bytes, const Sink& sink);
   const ParserStats& stats() const { return stats_; }
   /// Forgets a partial frame (after a reconnect) but keeps the counters and the last sequence.
-  void resetLine() { buffer_.clear(), in_frame_ = false, overflow_ = false; }
+  void resetLine() {
+    buffer_.clear(), in_frame_ = false, overflow_ = false;
+    seen_.assign(seen_.size(), false);  // MAVLink: a frame after it is made of new packets only
+  }
   const payload_format::Format& format() const { return *format_; }
 
  private:
   void feedLine(const std::uint8_t* p, const std::uint8_t* end, const Sink& sink);
   void feedBinary(const std::uint8_t* p, const std::uint8_t* end, const Sink& sink);
   void scanBinary(const Sink& sink);
+  void scanMavlink(const Sink& sink);
   void finishLine(const Sink& sink);
   /// The frame's mapped values into a Frame, counted and delivered; false: malformed.
   bool deliver(const std::vector<double>& raw, const Sink& sink);
@@ -100,6 +104,7 @@ class Parser {
   std::shared_ptr<const payload_format::Format> format_;
   std::vector<std::uint8_t> buffer_;  // the frame so far; at most the format's max_bytes
   std::vector<double> raw_;           // the fields' values of the frame in hand
+  std::vector<bool> seen_;            // MAVLink: which fields have arrived (raw_ their latest)
   bool in_frame_ = false;
   bool overflow_ = false;
   bool have_last_ = false;

@@ -193,7 +193,8 @@ TEST(RunCli, APayloadInItsOwnDeclaredFormatRunsAsTheBenchsOwnDoes) {
   ASSERT_EQ(r.code, 0) << r.output;
   const long samples = queryLong(temp("fmt-tvp.db"), "SELECT COUNT(*) FROM samples");
   EXPECT_GT(samples, 200);
-  for (const std::string format : {"csv", "nmea-kv", "json-lines", "binary"}) {
+  for (const std::string format :
+       {"csv", "nmea-kv", "json-lines", "binary", "mavlink", "mavlink-named"}) {
     SCOPED_TRACE(format);
     const auto name = "fmt-" + format;
     removeDb(temp(name + ".db"));
@@ -218,10 +219,14 @@ TEST(RunCli, APayloadInItsOwnDeclaredFormatRunsAsTheBenchsOwnDoes) {
     ASSERT_EQ(sqlite3_step(st), SQLITE_ROW);
     const double max_diff = sqlite3_column_double(st, 0), rms_diff = sqlite3_column_double(st, 2);
     const double rmse = sqlite3_column_double(st, 3), own_rmse = sqlite3_column_double(st, 4);
-    // Measured: json-lines 0 / 0 (the same numbers), csv 0.018 / 0.013 (kelvin to 1 mK),
-    // binary 0.094 / 0.054 (0.01 °C), nmea-kv 0.26 / 0.17 K (0.01 °C and the heater in 0.1 % of
-    // 4 W): T4 is inferred through the model, which amplifies a reading's rounding.
-    const double bound = format == "json-lines" ? 1e-9 : format == "csv" ? 0.03 : 0.25;
+    // Measured, RMS / largest: json-lines 0 / 0 (the same numbers), MAVLink's float32 0.009 /
+    // 0.014 (and with the board in cdegC 0.010 / 0.022: the difference is $TVP's own three
+    // decimals), csv 0.013 / 0.018 (kelvin to 1 mK), binary 0.054 / 0.094 (0.01 °C), nmea-kv
+    // 0.17 / 0.26 K (0.01 °C and the heater in 0.1 % of 4 W): T4 is inferred through the model,
+    // which amplifies a reading's rounding.
+    const double bound = format == "json-lines"                      ? 1e-9
+                         : format == "binary" || format == "nmea-kv" ? 0.25
+                                                                     : 0.03;
     EXPECT_LT(rms_diff, bound) << "largest " << max_diff;
     EXPECT_NEAR(rmse, own_rmse, 0.2);
     EXPECT_EQ(sqlite3_column_int64(st, 1), samples);

@@ -11,6 +11,7 @@
 #include "common/input_error.h"
 #include "drivers/payload/protocol.h"
 #include "payload_formats/format.h"
+#include "payload_formats/mavlink.h"
 
 namespace tvac::drivers::payload {
 namespace {
@@ -37,12 +38,38 @@ const std::string kBinary = std::string(
     "\x2B\x31",
     25);
 
+// MAVLink 2 streams by tests/drivers/mavlink_golden.py (from the serialization guide; its CRC_EXTRA
+// of HEARTBEAT, SCALED_PRESSURE, NAMED_VALUE_FLOAT and ATTITUDE are the published 50, 115, 170
+// and 39): a heartbeat and a TVAC_PAYLOAD; a heartbeat, NAMED_VALUE_FLOAT T0, SCALED_PRESSURE,
+// T2, T3 and HEATER.
+const std::string kMavlink = std::string(
+    "\xFD\x09\x00\x00\x00\x01\x19\x00\x00\x00\x00\x00\x00\x00\x12\x08\x00\x04\x03\xA2\xEB\xFD\x1D"
+    "\x00\x00\x01\x01\x19\x1C\xD4\x00\x40\x99\x3F\x00\x12\x04\x00\x00\x00\x00\xFA\x41\x00\x00\x9C"
+    "\x40\x00\x00\x0C\x40\x00\x00\x4A\xC1\x00\x00\xC0\x3F\x20\xAB\x81",
+    62);
+const std::string kMavlinkNamed = std::string(
+    "\xFD\x09\x00\x00\x00\x01\x19\x00\x00\x00\x00\x00\x00\x00\x12\x08\x00\x04\x03\xA2\xEB\xFD\x0A"
+    "\x00\x00\x01\x01\x19\xFB\x00\x00\x40\x99\x3F\x00\x00\x00\xFA\x41\x54\x30\x7B\x7D\xFD\x0E\x00"
+    "\x00\x02\x01\x19\x1D\x00\x00\x40\x99\x3F\x00\x00\x00\x00\x00\x00\x00\x00\x00\xE8\x01\xF8\xB1"
+    "\xFD\x0A\x00\x00\x03\x01\x19\xFB\x00\x00\x40\x99\x3F\x00\x00\x00\x0C\x40\x54\x32\x50\xD6\xFD"
+    "\x0A\x00\x00\x04\x01\x19\xFB\x00\x00\x40\x99\x3F\x00\x00\x00\x4A\xC1\x54\x33\xCA\x74\xFD\x0E"
+    "\x00\x00\x05\x01\x19\xFB\x00\x00\x40\x99\x3F\x00\x00\x00\xC0\x3F\x48\x45\x41\x54\x45\x52\x56"
+    "\xC2",
+    139);
+const std::string kAttitude = std::string(
+    "\xFD\x08\x00\x00\x06\x01\x19\x1E\x00\x00\x40\x99\x3F\x00\xCD\xCC\xCC\x3D\xF2\xF4", 20);
+const std::string kSigned = std::string(
+    "\xFD\x0C\x01\x00\x07\x01\x19\x1C\xD4\x00\x28\x9D\x3F\x00\x13\x04\x00\x00\x00\x00\xF8\x41\x0B"
+    "\xE8\x01\x02\x03\x04\x05\x06\x07\x08\x09\x0A\x0B\x0C\x0D",
+    37);
+
 struct Golden {
   const char* format;
   std::string frame;
   double node_c[4];
   double heater_w;
   std::uint16_t status;
+  std::uint32_t sequence = 1042;
 };
 
 const Golden kGolden[] = {
@@ -68,6 +95,8 @@ const Golden kGolden[] = {
      1.5,
      kHeaterSaturated},
     {"binary", kBinary, {31.25, 4.88, 2.19, -12.63}, 1.5, 0},
+    {"mavlink", kMavlink, {31.25, 4.875, 2.1875, -12.625}, 1.5, kHeaterSaturated},
+    {"mavlink-named", kMavlinkNamed, {31.25, 4.88, 2.1875, -12.625}, 1.5, 0, 0},
 };
 
 TEST(PayloadFormat, ChecksumsHaveTheirStandardCheckValues) {
@@ -92,7 +121,7 @@ TEST(PayloadFormat, EachShippedFormatDecodesItsGoldenFrame) {
     ASSERT_EQ(frames.size(), 1u) << "malformed " << p.stats().malformed << ", bad checksum "
                                  << p.stats().bad_crc;
     const auto& f = frames[0];
-    EXPECT_EQ(f.sequence, 1042u);
+    EXPECT_EQ(f.sequence, g.sequence);
     EXPECT_EQ(f.payload_time_ms, 4168000u);
     for (int i = 0; i < 4; ++i) EXPECT_NEAR(f.node_c[i], g.node_c[i], 1e-9) << "T" << i;
     EXPECT_NEAR(f.heater_w, g.heater_w, 1e-12);
@@ -107,12 +136,16 @@ TEST(PayloadFormat, EachShippedFormatDecodesItsGoldenFrame) {
     ASSERT_EQ(one.size(), 1u);
     EXPECT_EQ(one[0].payload_time_ms, f.payload_time_ms);
     // One byte changed inside the checked part: not delivered, and counted.
-    if (p.format().checksum != pf::Checksum::kNone) {
+    if (p.format().checksum != pf::Checksum::kNone ||
+        p.format().framing == pf::Framing::kMavlink2) {
       std::string bad = g.frame;
       bad[bad.size() / 2] ^= 0x01;
       Parser q(shipped(g.format));
       EXPECT_TRUE(parseAll(q, bad).empty());
-      EXPECT_EQ(q.stats().bad_crc + q.stats().malformed, 1u);
+      if (p.format().framing == pf::Framing::kMavlink2)  // a packet's magic hit: its bytes garbage
+        EXPECT_GT(q.stats().bad_crc + q.stats().garbage_bytes, 0u);
+      else
+        EXPECT_EQ(q.stats().bad_crc + q.stats().malformed, 1u);
     }
   }
 }
@@ -207,6 +240,49 @@ TEST(PayloadFormat, SeededRandomStreamsNeverCrashAndKeepEveryIntactFrame) {
     }
     EXPECT_EQ(got, static_cast<std::size_t>(intact));
   }
+}
+
+TEST(PayloadFormat, MavlinkPacketsAreCheckedByTheirCrcExtraAndOthersAreSkipped) {
+  namespace mav = pf::mavlink;
+  // The published CRC_EXTRA of each message, from its definition.
+  EXPECT_EQ(mav::findMessage("HEARTBEAT")->crc_extra, 50);
+  EXPECT_EQ(mav::findMessage("SCALED_PRESSURE")->crc_extra, 115);
+  EXPECT_EQ(mav::findMessage("NAMED_VALUE_FLOAT")->crc_extra, 170);
+  EXPECT_EQ(mav::findMessage(54300u)->crc_extra, 156);  // TVAC_PAYLOAD (the Python's)
+  EXPECT_EQ(mav::x25(bytes("123456789")), 0x6F91);      // CRC-16/MCRF4XX's check value
+  // A message the format does not know (ATTITUDE) between the packets, a signed packet (its
+  // signature skipped), a damaged one, and a packet of another system: the frames of this
+  // system arrive, the rest is counted.
+  Parser p(shipped("mavlink"));
+  std::string damaged = kMavlink;
+  damaged[40] ^= 0x10;
+  std::vector<Frame> frames = parseAll(p, kAttitude + kMavlink + kSigned + damaged);
+  ASSERT_EQ(frames.size(), 2u);
+  EXPECT_EQ(frames[1].sequence, 1043u);
+  EXPECT_EQ(frames[1].payload_time_ms, 4169000u);
+  EXPECT_DOUBLE_EQ(frames[1].node_c[0], 31.0);
+  EXPECT_EQ(p.stats().bad_crc, 1u);
+  EXPECT_EQ(p.stats().missing, 0u);
+  Parser named(shipped("mavlink-named"));  // system_id = 1
+  std::string other = kMavlinkNamed;
+  for (std::size_t at = 0; at < other.size();) {  // the same stream from system 2
+    other[at + 5] = 2;
+    std::uint16_t crc =
+        mav::x25(bytes(other.substr(at + 1, 9 + static_cast<unsigned char>(other[at + 1]))));
+    const auto id = static_cast<unsigned char>(other[at + 7]);
+    crc = mav::x25({&mav::findMessage(static_cast<std::uint32_t>(id))->crc_extra, 1}, crc);
+    const std::size_t end = at + 10 + static_cast<unsigned char>(other[at + 1]);
+    other[end] = static_cast<char>(crc & 0xFF);
+    other[end + 1] = static_cast<char>(crc >> 8);
+    at = end + 2;
+  }
+  EXPECT_TRUE(parseAll(named, other).empty());
+  EXPECT_EQ(named.stats().bad_crc, 0u);
+  EXPECT_EQ(named.stats().garbage_bytes, other.size());
+  EXPECT_EQ(parseAll(named, kMavlinkNamed).size(), 1u);
+  // A frame needs every value it maps: HEATER alone after a reconnect completes none.
+  named.resetLine();
+  EXPECT_TRUE(parseAll(named, kMavlinkNamed.substr(kMavlinkNamed.size() - 26)).empty());
 }
 
 std::string readFile(const std::string& path) {

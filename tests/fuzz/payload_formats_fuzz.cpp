@@ -1,5 +1,6 @@
 // libFuzzer target for the declared payload formats' decoder: the input's first byte picks one
-// of the shipped formats (builtin:tvp, csv, nmea-kv, json-lines, binary), its second the chunk
+// of the shipped formats (builtin:tvp, csv, nmea-kv, json-lines, binary, mavlink and
+// mavlink-named), its second the chunk
 // size, the rest is the byte stream. It must never crash, hang or grow the parser, and every
 // frame delivered is counted. Seeds: each format's golden frame behind its selector byte
 // (tests/fuzz/seeds/payload-formats).

@@ -248,6 +248,26 @@ TEST(DriversAgainstSimulators, TheSimulatorWritesEachShippedFormatsGoldenFrame) 
   std::copy(rounded, rounded + 4, v.node_c);
   EXPECT_EQ(encode("nmea-kv"),
             "$PLKV,N=1042,T=4168000,H=31.25,B=4.88,A=2.19,S=-12.63,P=37.5,F=0*26\r\n");
+  // MAVLink 2 (tests/drivers/mavlink_golden.py): a heartbeat, then the frame's packets.
+  const double exact[4] = {31.25, 4.875, 2.1875, -12.625};
+  std::copy(exact, exact + 4, v.node_c);
+  v.status = payload::kHeaterSaturated;
+  EXPECT_EQ(
+      encode("mavlink"),
+      std::string(
+          "\xFD\x09\x00\x00\x00\x01\x19\x00\x00\x00\x00\x00\x00\x00\x12\x08\x00\x04\x03\xA2\xEB"
+          "\xFD\x1D\x00\x00\x01\x01\x19\x1C\xD4\x00\x40\x99\x3F\x00\x12\x04\x00\x00\x00\x00\xFA"
+          "\x41\x00\x00\x9C\x40\x00\x00\x0C\x40\x00\x00\x4A\xC1\x00\x00\xC0\x3F\x20\xAB\x81",
+          62));
+  const auto named = encode("mavlink-named");
+  EXPECT_EQ(named.size(), 139u);
+  EXPECT_EQ(
+      named.substr(named.size() - 26),  // HEARTBEAT ... the HEATER value, last
+      std::string("\xFD\x0E\x00\x00\x05\x01\x19\xFB\x00\x00\x40\x99\x3F\x00\x00\x00\xC0\x3F\x48"
+                  "\x45\x41\x54\x45\x52\x56\xC2",
+                  26));
+  v.status = 0;
+  std::copy(rounded, rounded + 4, v.node_c);
   EXPECT_EQ(encode("binary"),
             std::string("\xAA\x55\x14\x12\x04\x00\x00\x40\x99\x3F\x00\x35\x0C\xE8\x01\xDB"
                         "\x00\x11\xFB\xDC\x05\x00\x00\x2B\x31",
