@@ -13,6 +13,7 @@
 #include <fstream>
 #include <stdexcept>
 
+#include "drivers/transport/connection.h"
 #include "estimator/thermal_model.h"
 #include "payload_formats/format.h"
 #include "sim/server.h"
@@ -129,6 +130,17 @@ bench::Simulators startSimulators(const campaign::Campaign& c, const bench::Simu
   // Each instrument simulated as the driver the campaign names (a driver with no simulator is
   // refused here, before anything starts).
   for (const auto& [role, instrument] : c.instruments) o.drivers[role] = instrument.driver;
+  // An instrument on tcp:// is simulated on that port of the loopback (the F4T in Modbus TCP);
+  // the others on ptys.
+  for (const auto& [role, instrument] : c.instruments) {
+    if (!instrument.connection.starts_with("tcp://")) continue;
+    const auto conn = drivers::parseConnection(instrument.connection);
+    if (conn.host != "127.0.0.1" && conn.host != "localhost")
+      throw std::runtime_error("the " + role + " is on " + instrument.connection +
+                               ": with --simulate a tcp:// instrument must be on 127.0.0.1 (the "
+                               "simulator listens there), or on a serial line");
+    o.tcp_ports[role] = conn.port;
+  }
   // The simulated payload is the simulators' own (Table 3 off by up to 20 %, from the seed), not
   // the model the campaign's estimator uses: calibrating that model must not change the payload.
   running->sim = std::make_unique<sim::BackgroundSim>(estimator::ThermalModel::paperTable3(), o);

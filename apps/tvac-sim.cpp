@@ -1,7 +1,9 @@
 // tvac-sim: every bench instrument simulated on its own pseudo-terminal, over one shared plant.
 // Exit codes: 0 stopped normally, 1 runtime failure, 2 usage error, 3 bad input file.
 
+#include <algorithm>
 #include <atomic>
+#include <charconv>
 #include <chrono>
 #include <csignal>
 #include <iostream>
@@ -34,6 +36,9 @@ void declare(Options& o) {
   o.option("mismatch", "M", "true payload off the model by up to +-M per parameter (default 0.2)");
   o.option("model", "FILE", "thermal model (default builtin:table3)");
   o.repeatable("fault", "DEV:SPEC", "e.g. gauge:drop=0.1,delay_ms=50 (see docs/simulator.md)");
+  o.repeatable("tcp", "DEV=PORT",
+               "serve DEV on 127.0.0.1:PORT instead of a pty (0: a free port), e.g. chamber=5020: "
+               "the F4T speaks Modbus TCP there");
   o.option("faults", "FILE", "faults from a TOML file, one table per device");
   o.option("duration", "S", "stop after S real seconds (default: run until interrupted)");
 }
@@ -67,6 +72,22 @@ int run(const Options& args) {
     } catch (const std::invalid_argument& e) {
       args.fail(std::string("--fault: ") + e.what());
     }
+  }
+  for (const auto& spec : args.values("tcp")) {
+    const auto eq = spec.find('=');
+    const auto device = spec.substr(0, eq);
+    int port = 0;
+    if (eq != std::string::npos) {
+      const auto text = spec.substr(eq + 1);
+      const auto r = std::from_chars(text.data(), text.data() + text.size(), port);
+      if (r.ec != std::errc() || r.ptr != text.data() + text.size() || port < 0 || port > 65535)
+        args.fail("--tcp takes DEVICE=PORT with a port in 0 ... 65535, got '" + spec + "'");
+    }
+    const auto& names = tvac::sim::deviceNames();
+    if (std::find(names.begin(), names.end(), device) == names.end())
+      args.fail("--tcp: unknown device '" + device +
+                "'; devices: chamber, gauge, reference, payload");
+    o.tcp_ports[device] = port;
   }
   const double duration = args.number("duration", 0.0, tvac::Range{0.0, 1e9, "s"});
   const auto model = tvac::estimator::loadModelFile(args.value("model", "builtin:table3"));

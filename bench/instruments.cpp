@@ -23,8 +23,11 @@ drivers::Instrument* Instruments::at(Role role) const {
 Instruments makeInstruments(const campaign::Campaign& c, const std::string& dir) {
   auto conn = [&](Role role) {
     const auto name = roleText(role);
-    return dir.empty() ? c.instruments.at(name).connection
-                       : "pty:" + (std::filesystem::path(dir) / name).string();
+    const auto& given = c.instruments.at(name).connection;
+    // Simulated: the pty in the simulators' folder, or the loopback port they listen on.
+    return dir.empty() || given.starts_with("tcp://")
+               ? given
+               : "pty:" + (std::filesystem::path(dir) / name).string();
   };
   auto options = [&](Role role) {
     drivers::DriverOptions o;

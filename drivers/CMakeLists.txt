@@ -6,6 +6,8 @@ pkg_check_modules(libserialport REQUIRED IMPORTED_TARGET libserialport)
 add_library(tvac_drivers
   transport/connection.cpp
   transport/pty_transport.cpp
+  transport/tcp_transport.cpp
+  transport/fd_io.cpp
   transport/serialport_transport.cpp
   transport/line_reader.cpp
   transport/rtu_silence.cpp

@@ -45,6 +45,8 @@ class DeviceSim {
   virtual void startStoredProfile(double /*t_s*/) {}
   /// How long the device refuses requests after a power cycle (a controller warming up).
   virtual void setWarmUp(double /*s*/) {}
+  /// Served on a TCP socket rather than a serial line (the F4T: Modbus TCP instead of RTU).
+  virtual void setTcp(bool /*tcp*/) {}
   /// The device's own clock against the plant's: drift (+0.01: 1 % fast) and jitter (a fraction
   /// of a period, drawn from `seed`); only a device that stamps what it sends has one.
   virtual void setClock(double /*drift*/, double /*jitter*/, std::uint64_t /*seed*/) {}

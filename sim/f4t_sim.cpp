@@ -49,9 +49,12 @@ class F4tSim final : public DeviceSim {
     wsp_[1] = w.pressureSetpoint();
   }
 
+  void setTcp(bool tcp) override { tcp_ = tcp; }
+
   std::string onBytes(std::string_view in, double t_s) override {
     advanceRamp(t_s);  // answer with the working set point of this instant
     buf_.insert(buf_.end(), in.begin(), in.end());
+    if (tcp_) return onTcp();
     std::string out;
     while (buf_.size() >= 8) {
       const std::uint8_t fn = buf_[1];
@@ -72,6 +75,39 @@ class F4tSim final : public DeviceSim {
       out += handle(req);
     }
     if (buf_.size() > 512) buf_.clear();
+    return out;
+  }
+
+  /// Modbus TCP: each request behind its 7-byte MBAP header (transaction id, protocol 0, length,
+  /// unit), answered behind a header with the same transaction id; no CRC. The PDU is handled as
+  /// the RTU request it carries.
+  std::string onTcp() {
+    std::string out;
+    while (buf_.size() >= 7) {
+      const std::size_t length = static_cast<std::size_t>(buf_[4] << 8 | buf_[5]);
+      if (buf_[2] != 0 || buf_[3] != 0 || length < 2 || length > 254) {
+        buf_.clear();  // not Modbus: a real server closes; the stream is cleared here
+        break;
+      }
+      if (buf_.size() < 6 + length) break;
+      std::vector<std::uint8_t> rtu(buf_.begin() + 6, buf_.begin() + static_cast<long>(6 + length));
+      const auto c = crc(rtu.data(), rtu.size());
+      rtu.push_back(static_cast<std::uint8_t>(c & 0xFF));
+      rtu.push_back(static_cast<std::uint8_t>(c >> 8));
+      const std::uint8_t tid_hi = buf_[0], tid_lo = buf_[1];
+      buf_.erase(buf_.begin(), buf_.begin() + static_cast<long>(6 + length));
+      if (rtu[0] != address_ && rtu[0] != 0xFF) continue;  // 0xFF: "the unit on this socket"
+      rtu[0] = address_;
+      const std::string reply = handle(rtu);  // unit, PDU, CRC
+      const std::size_t pdu = reply.size() - 2;
+      out += static_cast<char>(tid_hi);
+      out += static_cast<char>(tid_lo);
+      out += '\0';
+      out += '\0';
+      out += static_cast<char>(pdu >> 8);
+      out += static_cast<char>(pdu & 0xFF);
+      out += reply.substr(0, pdu);
+    }
     return out;
   }
 
@@ -310,6 +346,7 @@ class F4tSim final : public DeviceSim {
   std::uint8_t address_;
   std::map<std::uint16_t, std::uint16_t> regs_;
   std::vector<std::uint8_t> buf_;
+  bool tcp_ = false;
 };
 
 }  // namespace

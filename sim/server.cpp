@@ -1,8 +1,12 @@
 #include "sim/server.h"
 
+#include <arpa/inet.h>
 #include <fcntl.h>
+#include <netinet/in.h>
+#include <netinet/tcp.h>
 #include <poll.h>
 #include <pty.h>
+#include <sys/socket.h>
 #include <termios.h>
 #include <unistd.h>
 
@@ -213,8 +217,9 @@ struct SimServer::Endpoint {
   std::unique_ptr<DeviceSim> device;
   FaultSpec fault;
   std::mt19937_64 rng;
-  int master = -1;
+  int master = -1;  // the pty's master, or a TCP endpoint's connected client (-1: none)
   int slave = -1;
+  int listen_fd = -1;  // a TCP endpoint's listening socket
   bool hung = false;
   bool hangup_done = false;
   bool late_done = false;         // late_at_s has struck
@@ -263,7 +268,13 @@ SimServer::SimServer(const estimator::ThermalModel& model, SimOptions options)
       const auto& f = e->fault;
       world_.setSensorOffsets({f.offset0_c, f.offset1_c, f.offset2_c, f.offset3_c});
     }
+    if (o_.tcp_ports.count(name)) e->device->setTcp(true);
     endpoints_.push_back(std::move(e));
+  }
+  for (const auto& [name, port] : o_.tcp_ports) {
+    if (std::find(deviceNames().begin(), deviceNames().end(), name) == deviceNames().end())
+      throw std::invalid_argument("TCP port for unknown device '" + name +
+                                  "'; devices: chamber, gauge, reference, payload");
   }
   if (::pipe2(wake_, O_NONBLOCK | O_CLOEXEC) != 0) {
     throw std::runtime_error(std::string("pipe: ") + std::strerror(errno));
@@ -271,7 +282,10 @@ SimServer::SimServer(const estimator::ThermalModel& model, SimOptions options)
 }
 
 SimServer::~SimServer() {
-  for (auto& e : endpoints_) closePty(*e);
+  for (auto& e : endpoints_) {
+    closePty(*e);
+    if (e->listen_fd >= 0) ::close(e->listen_fd);
+  }
   if (wake_[0] >= 0) ::close(wake_[0]);
   if (wake_[1] >= 0) ::close(wake_[1]);
 }
@@ -304,7 +318,45 @@ void SimServer::openPty(Endpoint& e) {
   e.slave = slave;  // kept open: reads on the master fail with EIO while no client has it open
 }
 
+void SimServer::listenTcp(Endpoint& e, int port) {
+  const int fd = ::socket(AF_INET, SOCK_STREAM | SOCK_NONBLOCK | SOCK_CLOEXEC, 0);
+  const int one = 1;
+  ::setsockopt(fd, SOL_SOCKET, SO_REUSEADDR, &one, sizeof one);
+  sockaddr_in a{};
+  a.sin_family = AF_INET;
+  a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+  a.sin_port = htons(static_cast<std::uint16_t>(port));
+  if (fd < 0 || ::bind(fd, reinterpret_cast<sockaddr*>(&a), sizeof a) != 0 ||
+      ::listen(fd, 1) != 0) {
+    const std::string why = std::strerror(errno);
+    if (fd >= 0) ::close(fd);
+    throw std::runtime_error("cannot listen on 127.0.0.1:" + std::to_string(port) + " for the " +
+                             e.name + ": " + why);
+  }
+  socklen_t len = sizeof a;
+  ::getsockname(fd, reinterpret_cast<sockaddr*>(&a), &len);
+  e.listen_fd = fd;
+  e.link = "tcp://127.0.0.1:" + std::to_string(ntohs(a.sin_port));
+}
+
+void SimServer::acceptClient(Endpoint& e) {
+  const int c = ::accept4(e.listen_fd, nullptr, nullptr, SOCK_NONBLOCK | SOCK_CLOEXEC);
+  if (c < 0) return;
+  const int one = 1;
+  ::setsockopt(c, IPPROTO_TCP, TCP_NODELAY, &one, sizeof one);
+  if (e.master >= 0) ::close(e.master);
+  e.master = c;
+  e.out.clear();
+}
+
 void SimServer::closePty(Endpoint& e) {
+  if (e.listen_fd >= 0) {
+    // A TCP endpoint: the client is cut off (a hang-up); the port stays open for the next.
+    if (e.master >= 0) ::close(e.master);
+    e.master = -1;
+    e.out.clear();
+    return;
+  }
   if (e.master >= 0) ::close(e.master);
   if (e.slave >= 0) ::close(e.slave);
   e.master = e.slave = -1;
@@ -317,7 +369,12 @@ void SimServer::start() {
   std::error_code ec;
   std::filesystem::create_directories(o_.dir, ec);
   if (ec) throw std::runtime_error("cannot create " + o_.dir + ": " + ec.message());
-  for (auto& e : endpoints_) openPty(*e);
+  for (auto& e : endpoints_) {
+    if (auto it = o_.tcp_ports.find(e->name); it != o_.tcp_ports.end())
+      listenTcp(*e, it->second);
+    else
+      openPty(*e);
+  }
   t0_real_s_ = realNow_s();
   started_ = true;
   serving_ = true;  // from here a lockstep caller may wait for run()
@@ -450,7 +507,7 @@ void SimServer::applyTimedFaults(Endpoint& e, double now) {
     e.hung = true;
   }
   if (e.hung && now >= e.fault.hangup_at_s + e.fault.hangup_for_s) {
-    openPty(e);
+    if (e.listen_fd < 0) openPty(e);
     e.hung = false;
     e.hangup_done = true;
     e.device->onReconnect(now);
@@ -461,7 +518,14 @@ void SimServer::flushOutput(Endpoint& e) {
   const double real = realNow_s();
   while (!e.out.empty() && e.out.front().due_real_s <= real) {
     auto& p = e.out.front();
-    const ssize_t n = ::write(e.master, p.bytes.data(), p.bytes.size());
+    if (e.master < 0) {  // a TCP endpoint with no client: what it says goes nowhere
+      e.out.clear();
+      return;
+    }
+    // A socket's peer may be gone: no SIGPIPE for it (a pty takes write()).
+    const ssize_t n = e.listen_fd >= 0
+                          ? ::send(e.master, p.bytes.data(), p.bytes.size(), MSG_NOSIGNAL)
+                          : ::write(e.master, p.bytes.data(), p.bytes.size());
     if (n < 0) {
       // Nobody reads (the pty buffer is full): like a serial line, let old output go rather
       // than hold it forever: the newest 63 replies or frames stay, and the first, which may be
@@ -486,8 +550,14 @@ void SimServer::serveRequests(bool behind) {
   double next_due = realNow_s() + 0.01;
   for (auto& ep : endpoints_) {
     if (ep->hung) continue;
-    fds.push_back({ep->master, POLLIN, 0});
-    owners.push_back(ep.get());
+    if (ep->listen_fd >= 0) {
+      fds.push_back({ep->listen_fd, POLLIN, 0});  // a client connecting
+      owners.push_back(ep.get());
+    }
+    if (ep->master >= 0) {
+      fds.push_back({ep->master, POLLIN, 0});
+      owners.push_back(ep.get());
+    }
     if (!ep->out.empty()) next_due = std::min(next_due, ep->out.front().due_real_s);
   }
   const int wait_ms = behind ? 0 : std::max(0, static_cast<int>((next_due - realNow_s()) * 1000.0));
@@ -502,8 +572,18 @@ void SimServer::serveRequests(bool behind) {
       }
       continue;
     }
+    if (fds[i].fd == owners[i]->listen_fd) {
+      acceptClient(*owners[i]);
+      owners[i]->device->onReconnect(t);
+      continue;
+    }
     char buf[1024];
     const ssize_t n = ::read(fds[i].fd, buf, sizeof buf);
+    if (n == 0 && owners[i]->listen_fd >= 0) {  // the TCP client went: wait for the next
+      ::close(owners[i]->master);
+      owners[i]->master = -1;
+      continue;
+    }
     if (n <= 0) continue;
     const std::string_view request(buf, static_cast<std::size_t>(n));
     emit(*owners[i], owners[i]->device->onBytes(request, t), request, t);

@@ -94,6 +94,9 @@ struct SimOptions {
   /// The payload's telemetry format (payload_formats/format.h); none: the bench's own $TVP.
   std::shared_ptr<const payload_format::Format> payload_format;
   std::map<std::string, FaultSpec> faults;  ///< by device name
+  /// Devices served on a loopback TCP port instead of a pty (device -> port; 0: a free one):
+  /// the F4T then speaks Modbus TCP, the others their own protocol on the raw socket.
+  std::map<std::string, int> tcp_ports;
   /// Tests: simulated time moves only through setTime(), not with the real clock.
   bool manual_clock = false;
 };
@@ -133,6 +136,9 @@ class SimServer {
   struct Endpoint;
   void openPty(Endpoint& e);
   void closePty(Endpoint& e);
+  void listenTcp(Endpoint& e, int port);
+  /// A client connecting to a TCP endpoint: it replaces the one before (a reconnect).
+  void acceptClient(Endpoint& e);
   void emit(Endpoint& e, std::string bytes, std::string_view request, double now);
   /// Telemetry frames due by `now`, each at its own instant.
   void serveTelemetry(double now);

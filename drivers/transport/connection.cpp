@@ -9,6 +9,7 @@
 
 #include "drivers/transport/pty_transport.h"
 #include "drivers/transport/serialport_transport.h"
+#include "drivers/transport/tcp_transport.h"
 
 namespace tvac::drivers {
 namespace {
@@ -44,10 +45,56 @@ std::optional<std::string> connectionProblem(const std::string& text) {
   return std::nullopt;
 }
 
+namespace {
+
+/// tcp://HOST:PORT[?connect_timeout_ms=N]
+Connection parseTcp(const std::string& text, Connection c) {
+  c.kind = TransportKind::kTcp;
+  std::string rest = text.substr(6);
+  std::string query;
+  if (const auto q = rest.find('?'); q != std::string::npos) {
+    query = rest.substr(q + 1);
+    rest = rest.substr(0, q);
+  }
+  std::size_t port_at = std::string::npos;
+  if (rest.starts_with("[")) {
+    const auto close = rest.find(']');
+    if (close == std::string::npos) fail(text, "an IPv6 address is written [addr]:port");
+    c.host = rest.substr(1, close - 1);
+    if (close + 1 < rest.size() && rest[close + 1] == ':') port_at = close + 2;
+  } else {
+    const auto colon = rest.rfind(':');
+    c.host = rest.substr(0, colon);
+    if (colon != std::string::npos) port_at = colon + 1;
+  }
+  if (c.host.empty()) fail(text, "no host; write tcp://HOST:PORT, e.g. tcp://192.168.1.20:502");
+  if (port_at == std::string::npos || port_at >= rest.size())
+    fail(text, "no port; write tcp://HOST:PORT (Modbus TCP 502, SCPI raw socket 5025)");
+  c.port = parseInt(text, "port", rest.substr(port_at));
+  if (c.port < 1 || c.port > 65535)
+    fail(text, "port " + std::to_string(c.port) + " is not in 1 ... 65535");
+  if (!query.empty()) {
+    const auto eq = query.find('=');
+    const auto key = query.substr(0, eq);
+    if (key != "connect_timeout_ms" || eq == std::string::npos)
+      fail(text, "unknown parameter '" + query +
+                     "'; tcp:// knows connect_timeout_ms (baud and "
+                     "format are a serial line's)");
+    const int ms = parseInt(text, key, query.substr(eq + 1));
+    if (ms < 10 || ms > 60000) fail(text, "connect_timeout_ms must be in [10, 60000]");
+    c.connect_timeout = Millis(ms);
+  }
+  c.path = c.host + ":" + std::to_string(c.port);
+  return c;
+}
+
+}  // namespace
+
 Connection parseConnection(const std::string& text, const SerialSettings& defaults) {
   Connection c;
   c.text = text;
   c.settings = defaults;
+  if (text.starts_with("tcp://")) return parseTcp(text, c);
   std::string rest = text;
   bool explicit_kind = false;
   if (const auto colon = rest.find(':'); colon != std::string::npos && rest[0] != '/') {
@@ -57,7 +104,7 @@ Connection parseConnection(const std::string& text, const SerialSettings& defaul
     } else if (scheme == "pty") {
       c.kind = TransportKind::kPty;
     } else {
-      fail(text, "unknown scheme '" + scheme + "'; use serial:PATH or pty:PATH");
+      fail(text, "unknown scheme '" + scheme + "'; use serial:PATH, pty:PATH or tcp://HOST:PORT");
     }
     explicit_kind = true;
     rest = rest.substr(colon + 1);
@@ -110,6 +157,7 @@ Connection parseConnection(const std::string& text, const SerialSettings& defaul
 
 std::unique_ptr<Transport> makeTransport(const Connection& c) {
   if (c.kind == TransportKind::kPty) return std::make_unique<PtyTransport>(c);
+  if (c.kind == TransportKind::kTcp) return std::make_unique<TcpTransport>(c);
   return std::make_unique<SerialPortTransport>(c);
 }
 

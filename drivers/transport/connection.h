@@ -4,6 +4,9 @@
 ///   serial:/dev/ttyUSB0?baud=9600&format=8N1   a real port, through libserialport
 ///   pty:/tmp/tvac-sim/chamber                   a pseudo-terminal, through POSIX termios
 ///   /dev/ttyUSB0  or  /tmp/tvac-sim/chamber     a bare path: a pty if it is one, else serial
+///   tcp://192.168.1.20:502                      an instrument on the LAN (TcpTransport):
+///                                               host name, IPv4 or [IPv6] address, and port;
+///                                               ?connect_timeout_ms=N (default 3000)
 ///
 /// Parameters: baud (e.g. 9600, 19200), format (data bits, parity N/E/O, stop bits: 8N1, 7E1).
 /// An unknown scheme or parameter, or a bad value, throws std::invalid_argument with the whole
@@ -17,7 +20,7 @@
 
 namespace tvac::drivers {
 
-enum class TransportKind { kSerial, kPty };
+enum class TransportKind { kSerial, kPty, kTcp };
 
 struct Connection {
   TransportKind kind = TransportKind::kSerial;
@@ -25,6 +28,9 @@ struct Connection {
   SerialSettings settings;
   bool baud_given = false;  ///< the string named a baud rate (else settings.baud is the default)
   std::string text;         ///< the string as given
+  std::string host;         ///< tcp: the host (an IPv6 address without its brackets)
+  int port = 0;             ///< tcp
+  Millis connect_timeout{3000};  ///< tcp
 };
 
 /// Parses a connection string; `defaults` supplies what the string leaves out (the driver's

@@ -8,6 +8,8 @@
 #include <cerrno>
 #include <cstring>
 
+#include "drivers/transport/fd_io.h"
+
 namespace tvac::drivers {
 namespace {
 
@@ -32,11 +34,6 @@ speed_t speedFor(int baud) {
     default:
       return B9600;
   }
-}
-
-int remainingMs(std::chrono::steady_clock::time_point deadline) {
-  const auto left = std::chrono::duration_cast<Millis>(deadline - std::chrono::steady_clock::now());
-  return left.count() > 0 ? static_cast<int>(left.count()) : 0;
 }
 
 }  // namespace
@@ -82,56 +79,11 @@ void PtyTransport::close() {
 }
 
 Result<std::size_t> PtyTransport::read(std::span<std::uint8_t> buffer, Millis timeout) {
-  if (fd_ < 0) return makeError(ErrorCode::kClosed, c_.text + ": not open");
-  const auto deadline = std::chrono::steady_clock::now() + timeout;
-  while (true) {
-    pollfd p{fd_, POLLIN, 0};
-    const int rc = ::poll(&p, 1, remainingMs(deadline));
-    if (rc < 0) {
-      if (errno == EINTR) continue;
-      return makeError(ErrorCode::kIo, c_.text + ": poll: " + std::strerror(errno));
-    }
-    if (rc == 0)
-      return makeError(ErrorCode::kTimeout,
-                       c_.text + ": no reply within " + std::to_string(timeout.count()) + " ms");
-    if (p.revents & POLLIN) {
-      const ssize_t n = ::read(fd_, buffer.data(), buffer.size());
-      if (n > 0) return static_cast<std::size_t>(n);
-      if (n < 0 && (errno == EAGAIN || errno == EINTR)) continue;
-      if (n == 0 || errno == EIO) {
-        return makeError(ErrorCode::kHangUp, c_.text + ": the other end hung up");
-      }
-      return makeError(ErrorCode::kIo, c_.text + ": read: " + std::strerror(errno));
-    }
-    if (p.revents & (POLLHUP | POLLERR | POLLNVAL)) {
-      return makeError(ErrorCode::kHangUp, c_.text + ": the other end hung up");
-    }
-  }
+  return fd_io::read(fd_, buffer, timeout, c_.text);
 }
 
 Result<void> PtyTransport::write(std::span<const std::uint8_t> bytes, Millis timeout) {
-  if (fd_ < 0) return makeError(ErrorCode::kClosed, c_.text + ": not open");
-  const auto deadline = std::chrono::steady_clock::now() + timeout;
-  std::size_t done = 0;
-  while (done < bytes.size()) {
-    const ssize_t n = ::write(fd_, bytes.data() + done, bytes.size() - done);
-    if (n > 0) {
-      done += static_cast<std::size_t>(n);
-      continue;
-    }
-    if (n < 0 && errno == EINTR) continue;
-    if (n < 0 && errno != EAGAIN) {
-      return makeError(errno == EIO ? ErrorCode::kHangUp : ErrorCode::kIo,
-                       c_.text + ": write: " + std::strerror(errno));
-    }
-    pollfd p{fd_, POLLOUT, 0};
-    const int rc = ::poll(&p, 1, remainingMs(deadline));
-    if (rc == 0) return makeError(ErrorCode::kTimeout, c_.text + ": write timed out");
-    if (rc > 0 && (p.revents & (POLLHUP | POLLERR))) {
-      return makeError(ErrorCode::kHangUp, c_.text + ": the other end hung up");
-    }
-  }
-  return {};
+  return fd_io::write(fd_, bytes, timeout, c_.text);
 }
 
 Result<void> PtyTransport::drain() {
@@ -145,9 +97,7 @@ Result<void> PtyTransport::flush() {
   if (fd_ < 0) return makeError(ErrorCode::kClosed, c_.text + ": not open");
   tcflush(fd_, TCIFLUSH);
   // What was already in flight from the other end: read it away without waiting.
-  std::uint8_t sink[256];
-  while (::read(fd_, sink, sizeof sink) > 0) {
-  }
+  fd_io::discardInput(fd_);
   return {};
 }
 

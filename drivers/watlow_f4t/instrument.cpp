@@ -15,8 +15,71 @@ bool isWholeFrame(std::span<const std::uint8_t> f) {
 
 }  // namespace
 
+Result<std::vector<std::uint8_t>> WatlowF4t::exchangeTcp(const std::vector<std::uint8_t>& rtu,
+                                                         std::uint16_t reg) {
+  auto& t = transport();
+  const std::uint16_t id = ++transaction_;
+  ++counters_.requests;
+  if (auto w = t.write(f4t::rtuToTcp(rtu, id), s_.reply_timeout); !w) return w.error();
+  // Replies are matched by their transaction id: a late reply to an earlier request carries
+  // that request's id and is dropped, so it can never be taken for this one's.
+  const auto deadline = std::chrono::steady_clock::now() + s_.reply_timeout;
+  std::vector<std::uint8_t> adu;
+  std::size_t need = f4t::kMbapBytes;
+  while (true) {
+    while (adu.size() < need) {
+      const auto left =
+          std::chrono::duration_cast<Millis>(deadline - std::chrono::steady_clock::now());
+      if (left.count() <= 0) {
+        return makeError(ErrorCode::kTimeout,
+                         t.name() + ": F4T unit " + std::to_string(s_.address) +
+                             " did not answer for register " + std::to_string(reg) + " within " +
+                             std::to_string(s_.reply_timeout.count()) + " ms");
+      }
+      std::uint8_t buf[300];
+      auto r = t.read(std::span(buf, std::min(sizeof buf, need - adu.size())), left);
+      if (!r) {
+        if (r.error().code == ErrorCode::kTimeout) continue;  // the deadline check reports it
+        return r.error();
+      }
+      adu.insert(adu.end(), buf, buf + *r);
+      if (adu.size() == f4t::kMbapBytes) {
+        const auto pdu = f4t::tcpPduLength(adu);
+        if (pdu == 0) {
+          // Not a Modbus header: the stream has no framing left to trust; start it again.
+          (void)t.flush();
+          return makeError(ErrorCode::kBadFrame,
+                           t.name() + ": not a Modbus TCP reply (protocol id or length)");
+        }
+        need = f4t::kMbapBytes + pdu;
+      }
+    }
+    const std::uint16_t got = static_cast<std::uint16_t>(adu[0] << 8 | adu[1]);
+    if (got == id && adu[6] == s_.address) return f4t::tcpToRtu(adu);
+    if (adu[6] == s_.address)
+      ++counters_.late_replies;  // an earlier transaction's, after its request timed out
+    else
+      ++counters_.foreign_lines;  // another unit's
+    adu.clear();
+    need = f4t::kMbapBytes;
+  }
+}
+
 Result<f4t::Reply> WatlowF4t::transactOnce(const std::vector<std::uint8_t>& request,
                                            std::uint8_t function, std::uint16_t reg) {
+  if (s_.modbus_tcp) {
+    auto reply = exchangeTcp(request, reg);
+    if (!reply) return reply.error();
+    std::string why;
+    auto parsed = f4t::parseReply(*reply, s_.address, function, why);
+    if (!parsed) return makeError(ErrorCode::kBadFrame, transport().name() + ": " + why);
+    if (parsed->exception) {
+      return makeError(ErrorCode::kDevice, transport().name() + ": the F4T refused register " +
+                                               std::to_string(reg) + ": " +
+                                               f4t::exceptionText(*parsed->exception));
+    }
+    return *parsed;
+  }
   auto& t = transport();
   // A reply to a request that timed out can still come, with a valid CRC: wait for it (framed
   // by the length its function gives) and drop it, with whatever else is waiting.
@@ -306,12 +369,17 @@ DriverInfo watlowF4tDriver() {
   caps.stored_profiles = true;
   return {"watlow-f4t",
           Role::kChamber,
-          "Watlow F4T, Modbus RTU (loop 1 air °C, loop 2 pressure kPa)",
+          "Watlow F4T, Modbus RTU or TCP (loop 1 air °C, loop 2 pressure kPa)",
           {9600, 8, 'N', 1},
           caps,
           [](const Connection& c, const DriverOptions& o) -> std::unique_ptr<Instrument> {
             F4tSettings s;
             if (o.reply_timeout.count() > 0) s.reply_timeout = o.reply_timeout;
+            // On the LAN the F4T speaks Modbus TCP (its port 502): no line, no silence.
+            if (c.kind == TransportKind::kTcp) {
+              s.modbus_tcp = true;
+              return std::make_unique<WatlowF4t>(makeTransport(c), s);
+            }
             // Modbus RTU frames need their silent interval, from the line's baud rate. A
             // pseudo-terminal has no line rate: it gets the interval only when its string names
             // one (a bridge to a real line, or a peer that frames by silence).

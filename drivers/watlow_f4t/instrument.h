@@ -14,6 +14,8 @@ struct F4tSettings {
   int pressure_loop = 2;  ///< 0: no pressure loop
   Millis reply_timeout{500};
   int retries = 1;  ///< further tries after a timeout or a corrupt reply
+  /// Modbus TCP (on a tcp:// connection) instead of RTU: MBAP framing, transaction ids.
+  bool modbus_tcp = false;
 };
 
 class WatlowF4t final : public Chamber {
@@ -50,8 +52,12 @@ class WatlowF4t final : public Chamber {
                               std::uint16_t reg);
   Result<f4t::Reply> transactOnce(const std::vector<std::uint8_t>& request, std::uint8_t function,
                                   std::uint16_t reg);
+  /// One request over Modbus TCP: `rtu` sent as its PDU behind an MBAP header.
+  Result<std::vector<std::uint8_t>> exchangeTcp(const std::vector<std::uint8_t>& rtu,
+                                                std::uint16_t reg);
   F4tSettings s_;
   std::uint8_t late_function_ = f4t::kReadHolding;  ///< of the request that last timed out
+  std::uint16_t transaction_ = 0;                   ///< Modbus TCP: the last request's id
 };
 
 /// This instrument's row of the registry (drivers/driver_info.h).

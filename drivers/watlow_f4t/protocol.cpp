@@ -32,6 +32,34 @@ std::uint16_t crc16Modbus(std::span<const std::uint8_t> bytes) {
   return crc.checksum();
 }
 
+std::vector<std::uint8_t> rtuToTcp(std::span<const std::uint8_t> rtu, std::uint16_t transaction) {
+  const auto pdu = rtu.subspan(1, rtu.size() - 3);  // without the address and the CRC
+  const auto length = static_cast<std::uint16_t>(pdu.size() + 1);
+  std::vector<std::uint8_t> out(kMbapBytes + pdu.size());
+  out[0] = static_cast<std::uint8_t>(transaction >> 8);
+  out[1] = static_cast<std::uint8_t>(transaction & 0xFF);
+  out[2] = out[3] = 0;  // protocol id: Modbus
+  out[4] = static_cast<std::uint8_t>(length >> 8);
+  out[5] = static_cast<std::uint8_t>(length & 0xFF);
+  out[6] = rtu[0];  // the unit id
+  std::copy(pdu.begin(), pdu.end(), out.begin() + kMbapBytes);
+  return out;
+}
+
+std::size_t tcpPduLength(std::span<const std::uint8_t> h) {
+  if (h.size() < kMbapBytes || h[2] != 0 || h[3] != 0) return 0;
+  const std::size_t length = static_cast<std::size_t>(h[4] << 8 | h[5]);
+  return length >= 2 && length <= 254 ? length - 1 : 0;
+}
+
+std::vector<std::uint8_t> tcpToRtu(std::span<const std::uint8_t> adu) {
+  std::vector<std::uint8_t> out(adu.begin() + kMbapBytes - 1, adu.end());  // unit id and PDU
+  const auto crc = crc16Modbus(out);
+  out.push_back(static_cast<std::uint8_t>(crc & 0xFF));
+  out.push_back(static_cast<std::uint8_t>(crc >> 8));
+  return out;
+}
+
 std::vector<std::uint8_t> readHoldingRequest(std::uint8_t address, std::uint16_t reg,
                                              std::uint16_t count) {
   std::vector<std::uint8_t> f{address, kReadHolding};

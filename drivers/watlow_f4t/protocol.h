@@ -88,6 +88,17 @@ struct Reply {
 std::optional<Reply> parseReply(std::span<const std::uint8_t> frame, std::uint8_t address,
                                 std::uint8_t function, std::string& error);
 
+/// Modbus TCP (Modbus Messaging on TCP/IP, V1.0b): the same PDU behind the 7-byte MBAP header
+/// (transaction id, protocol id 0, the length of what follows, unit id), no CRC.
+inline constexpr std::size_t kMbapBytes = 7;
+/// An RTU request (address, PDU, CRC) as a Modbus TCP request with `transaction`.
+std::vector<std::uint8_t> rtuToTcp(std::span<const std::uint8_t> rtu, std::uint16_t transaction);
+/// How many bytes follow a complete MBAP header (the PDU); 0 for a header that is not Modbus
+/// (protocol id not 0, a length outside 2 ... 254).
+std::size_t tcpPduLength(std::span<const std::uint8_t> header);
+/// A Modbus TCP reply (header and PDU) as the RTU frame parseReply reads (its CRC computed).
+std::vector<std::uint8_t> tcpToRtu(std::span<const std::uint8_t> adu);
+
 /// The standard meaning of a Modbus exception code.
 std::string exceptionText(std::uint8_t code);
 

@@ -1,11 +1,14 @@
 // `tvac-bench run` end to end, as a user or a script meets it: exit codes, a malformed campaign,
 // and a kill -9 mid-run followed by --resume.
 
+#include <arpa/inet.h>
 #include <fcntl.h>
 #include <gtest/gtest.h>
+#include <netinet/in.h>
 #include <signal.h>
 #include <spawn.h>
 #include <sqlite3.h>
+#include <sys/socket.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -170,6 +173,57 @@ TEST(RunCli, ASimulatedCampaignPassesAndAnImpossibleLimitExitsWith4) {
   EXPECT_EQ(r.code, 4) << r.output;
   EXPECT_NE(r.output.find("FAIL rmse_c (whole) <= 0.001"), std::string::npos) << r.output;
   EXPECT_EQ(queryLong(temp("fail.db"), "SELECT COUNT(*) FROM runs WHERE state = 'failed'"), 1);
+}
+
+// The chamber on the LAN: the same campaign with its F4T on tcp://127.0.0.1:PORT (the simulator
+// listens there and speaks Modbus TCP) records exactly what it records on a serial line (lockstep,
+// one seed: every sample's estimate and air equal).
+TEST(RunCli, ACampaignWithItsChamberOnModbusTcpRecordsWhatItDoesOnASerialLine) {
+  const std::string limit = "[[limit]]\nmetric = \"rmse_c\"\nmax = 40\n";
+  removeDb(temp("lan-rtu.db"));
+  removeDb(temp("lan-tcp.db"));
+  auto r = run("run --simulate " + writeCampaign("lan-rtu", limit));
+  ASSERT_EQ(r.code, 0) << r.output;
+  const auto path = writeCampaign("lan-tcp", limit);
+  std::string text;
+  {
+    std::ifstream in(path);
+    text.assign(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+  }
+  // A port free now (bound to 0 and released), for the simulator to listen on.
+  const int fd = ::socket(AF_INET, SOCK_STREAM, 0);
+  sockaddr_in a{};
+  a.sin_family = AF_INET;
+  a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+  ::bind(fd, reinterpret_cast<sockaddr*>(&a), sizeof a);
+  socklen_t len = sizeof a;
+  ::getsockname(fd, reinterpret_cast<sockaddr*>(&a), &len);
+  ::close(fd);
+  const std::string from = "connection = \"/tmp/unused/chamber\"";
+  text.replace(text.find(from), from.size(),
+               "connection = \"tcp://127.0.0.1:" + std::to_string(ntohs(a.sin_port)) + "\"");
+  std::ofstream(path) << text;
+  r = run("run --simulate " + path);
+  ASSERT_EQ(r.code, 0) << r.output;
+  const auto rtu_samples = queryLong(temp("lan-rtu.db"), "SELECT COUNT(*) FROM samples");
+  EXPECT_GT(rtu_samples, 200);
+  EXPECT_EQ(queryLong(temp("lan-tcp.db"), "SELECT COUNT(*) FROM samples"), rtu_samples);
+  sqlite3* h = nullptr;
+  ASSERT_EQ(sqlite3_open_v2(temp("lan-tcp.db").c_str(), &h, SQLITE_OPEN_READONLY, nullptr),
+            SQLITE_OK);
+  const auto attach = "ATTACH DATABASE '" + temp("lan-rtu.db") + "' AS rtu";
+  ASSERT_EQ(sqlite3_exec(h, attach.c_str(), nullptr, nullptr, nullptr), SQLITE_OK);
+  sqlite3_stmt* st = nullptr;
+  ASSERT_EQ(sqlite3_prepare_v2(h,
+                               "SELECT COUNT(*) FROM samples a JOIN rtu.samples b ON a.rowid = "
+                               "b.rowid WHERE a.estimate_c IS NOT b.estimate_c OR a.air_c IS NOT "
+                               "b.air_c",
+                               -1, &st, nullptr),
+            SQLITE_OK);
+  ASSERT_EQ(sqlite3_step(st), SQLITE_ROW);
+  EXPECT_EQ(sqlite3_column_int64(st, 0), 0);
+  sqlite3_finalize(st);
+  sqlite3_close(h);
 }
 
 double queryDouble(const std::string& db, const std::string& sql) {

@@ -1,4 +1,8 @@
+#include <arpa/inet.h>
 #include <gtest/gtest.h>
+#include <netinet/in.h>
+#include <sys/socket.h>
+#include <unistd.h>
 
 #include "drivers/transport/connection.h"
 #include "pty_pair.h"
@@ -106,6 +110,82 @@ TEST(PtyTransport, OpeningAMissingDeviceSaysWhatToCheck) {
   EXPECT_EQ(r.error().code, ErrorCode::kIo);
   EXPECT_NE(r.error().message.find("/tmp/no-such-tvac-device"), std::string::npos);
   EXPECT_NE(r.error().message.find("simulator running"), std::string::npos);
+}
+
+TEST(Connection, TcpStringsNameAHostAndAPort) {
+  auto c = parseConnection("tcp://192.168.1.20:502");
+  EXPECT_EQ(c.kind, TransportKind::kTcp);
+  EXPECT_EQ(c.host, "192.168.1.20");
+  EXPECT_EQ(c.port, 502);
+  EXPECT_EQ(c.connect_timeout, 3000ms);
+  c = parseConnection("tcp://[fe80::1]:5025?connect_timeout_ms=500");
+  EXPECT_EQ(c.host, "fe80::1");
+  EXPECT_EQ(c.port, 5025);
+  EXPECT_EQ(c.connect_timeout, 500ms);
+  EXPECT_EQ(parseConnection("tcp://chamber-2.lab:502").host, "chamber-2.lab");
+  for (const std::string bad :
+       {"tcp://192.168.1.20", "tcp://:502", "tcp://host:0", "tcp://host:70000", "tcp://host:x",
+        "tcp://host:502?baud=9600", "tcp://[fe80::1:502", "tcp://host:502?connect_timeout_ms=1"}) {
+    try {
+      parseConnection(bad);
+      FAIL() << "accepted " << bad;
+    } catch (const std::invalid_argument& e) {
+      EXPECT_NE(std::string(e.what()).find("'" + bad + "'"), std::string::npos) << e.what();
+    }
+  }
+}
+
+/// A listening socket on a free loopback port: {fd, port}.
+std::pair<int, int> listenLoopback() {
+  const int fd = ::socket(AF_INET, SOCK_STREAM, 0);
+  sockaddr_in a{};
+  a.sin_family = AF_INET;
+  a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+  ::bind(fd, reinterpret_cast<sockaddr*>(&a), sizeof a);
+  ::listen(fd, 1);
+  socklen_t len = sizeof a;
+  ::getsockname(fd, reinterpret_cast<sockaddr*>(&a), &len);
+  return {fd, ntohs(a.sin_port)};
+}
+
+TEST(TcpTransport, CarriesBytesBothWaysAndAClosedPeerIsAHangUp) {
+  const auto [listener, port] = listenLoopback();
+  auto t = makeTransport(parseConnection("tcp://127.0.0.1:" + std::to_string(port)));
+  ASSERT_TRUE(t->open().ok());
+  const int peer = ::accept(listener, nullptr, nullptr);
+  ASSERT_GE(peer, 0);
+  ASSERT_TRUE(writeText(*t, "*IDN?\n", 100ms).ok());
+  char got[6] = {};
+  ASSERT_EQ(::read(peer, got, 6), 6);
+  EXPECT_EQ(std::string(got, 6), "*IDN?\n");
+  ASSERT_EQ(::write(peer, "HART,1529\n", 10), 10);
+  EXPECT_EQ(readAll(*t, 10), "HART,1529\n");
+  EXPECT_EQ(t->read(std::span<std::uint8_t>(), 0ms).error().code, ErrorCode::kTimeout);
+  ASSERT_EQ(::write(peer, "stale", 5), 5);
+  ::usleep(20000);
+  ASSERT_TRUE(t->flush().ok());
+  std::uint8_t b[8];
+  EXPECT_EQ(t->read(b, 10ms).error().code, ErrorCode::kTimeout);
+  ::close(peer);
+  EXPECT_EQ(t->read(b, 500ms).error().code, ErrorCode::kHangUp);
+  t->close();
+  ::close(listener);
+}
+
+TEST(TcpTransport, ANetworkInstrumentThatIsNotListeningSaysWhatToCheck) {
+  const auto [listener, port] = listenLoopback();
+  ::close(listener);  // nobody on that port now
+  auto t = makeTransport(parseConnection("tcp://127.0.0.1:" + std::to_string(port)));
+  const auto r = t->open();
+  ASSERT_FALSE(r.ok());
+  EXPECT_EQ(r.error().code, ErrorCode::kIo);
+  EXPECT_NE(r.error().message.find("Connection refused"), std::string::npos) << r.error().message;
+  EXPECT_NE(r.error().message.find("listening on port " + std::to_string(port)), std::string::npos);
+  const auto unknown = makeTransport(parseConnection("tcp://no-such-host.invalid:502"))->open();
+  ASSERT_FALSE(unknown.ok());
+  EXPECT_NE(unknown.error().message.find("cannot resolve 'no-such-host.invalid'"),
+            std::string::npos)
+      << unknown.error().message;
 }
 
 }  // namespace

@@ -51,8 +51,8 @@ inline std::string instrumentTables(const RunningSim& sim,
     const bool own_driver =
         more != extra.end() && more->second.find("driver =") != std::string::npos;
     text += "[instruments." + role + "]\n" +
-            (own_driver ? std::string() : "driver = \"" + driver + "\"\n") +
-            "connection = \"pty:" + sim.link(role) + "\"\n" +
+            (own_driver ? std::string() : "driver = \"" + driver + "\"\n") + "connection = \"" +
+            (sim.link(role).starts_with("tcp://") ? "" : "pty:") + sim.link(role) + "\"\n" +
             (more != extra.end() ? more->second + "\n" : std::string());
   }
   return text;
