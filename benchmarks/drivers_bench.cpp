@@ -14,6 +14,8 @@
 #include "drivers/registry.h"
 #include "drivers/watlow_f4t/instrument.h"
 #include "estimator/thermal_model.h"
+#include "payload_formats/format.h"
+#include "sim/device.h"
 #include "sim/server.h"
 
 namespace {
@@ -93,6 +95,45 @@ void BM_PayloadParser(benchmark::State& state) {
   state.SetBytesProcessed(state.iterations() * static_cast<std::int64_t>(bytes.size()));
 }
 BENCHMARK(BM_PayloadParser);
+
+// Each shipped declared format (payload_formats/data): about 1 MiB of its frames, written by the
+// simulator's encoder, decoded in 4 KiB reads. Arg: the index in builtinFormatNames().
+void BM_DeclaredFormatParser(benchmark::State& state) {
+  const auto names = payload_format::builtinFormatNames();
+  const auto& name = names.at(static_cast<std::size_t>(state.range(0)));
+  const auto format =
+      std::make_shared<const payload_format::Format>(payload_format::loadFormat(name));
+  std::string stream;
+  std::size_t count = 0;
+  for (std::uint32_t seq = 0; stream.size() < (1u << 20); ++seq, ++count) {
+    sim::PayloadValues v;
+    v.sequence = seq;
+    v.time_ms = 20ull * seq;
+    v.node_c[0] = 30.0 + seq % 7;
+    v.node_c[1] = 5.0 - seq % 3;
+    v.node_c[2] = 2.0 + seq % 5 * 0.125;
+    v.node_c[3] = -12.0 - seq % 11;
+    v.heater_w = 1.5;
+    stream += sim::encodePayloadFrame(*format, v);
+  }
+  const std::span<const std::uint8_t> bytes(reinterpret_cast<const std::uint8_t*>(stream.data()),
+                                            stream.size());
+  std::uint64_t frames = 0;
+  for (auto _ : state) {
+    drivers::payload::Parser p(format);
+    for (std::size_t pos = 0; pos < bytes.size(); pos += 4096) {
+      p.feed(bytes.subspan(pos, std::min<std::size_t>(4096, bytes.size() - pos)),
+             [&](const drivers::payload::Frame&) { ++frames; });
+    }
+  }
+  benchmark::DoNotOptimize(frames);
+  state.SetLabel(name);
+  state.SetBytesProcessed(state.iterations() * static_cast<std::int64_t>(bytes.size()));
+  state.counters["frames_per_s"] =
+      benchmark::Counter(static_cast<double>(state.iterations()) * static_cast<double>(count),
+                         benchmark::Counter::kIsRate);
+}
+BENCHMARK(BM_DeclaredFormatParser)->DenseRange(0, 6);
 
 }  // namespace
 
