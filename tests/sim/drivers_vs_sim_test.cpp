@@ -178,6 +178,42 @@ TEST(DriversAgainstSimulators, Fluke1529MarksRepeatedReadingsStale) {
   EXPECT_EQ(ref->read(5).error().code, ErrorCode::kDevice);
 }
 
+// The line instruments on the LAN: the 1529 and the TPG speak their own ASCII protocol over a raw
+// socket (a SCPI instrument's port 5025, a serial-to-Ethernet converter), the same driver code
+// as on a serial line; a simulated payload streams its frames over TCP as well.
+TEST(DriversAgainstSimulators, TheLineInstrumentsSpeakTheirProtocolsOverARawSocket) {
+  auto o = manual();
+  o.tcp_ports = {{"reference", 0}, {"gauge", 0}, {"payload", 0}};
+  testing::RunningSim sim(o, "raw-socket");
+  ASSERT_TRUE(sim.link("reference").starts_with("tcp://127.0.0.1:"));
+  auto ref = makeThermometer("fluke-1529", sim.link("reference"));
+  const auto id = ref->configure();
+  ASSERT_TRUE(id.ok()) << id.error().message;
+  EXPECT_EQ(id->model, "1529");
+  auto r = ref->read(1);
+  ASSERT_TRUE(r.ok()) << r.error().message;
+  EXPECT_NEAR(r->temperature_c, 20.0, 0.5);
+  auto gauge = makePressureGauge("pfeiffer-tpg", sim.link("gauge"));
+  ASSERT_TRUE(gauge->configure().ok());
+  const auto p = gauge->read();
+  ASSERT_TRUE(p.ok()) << p.error().message;
+  EXPECT_NEAR(p->pressure_kpa, 100.0, 2.0);
+  auto link = makePayloadLink("tvac-payload", sim.link("payload"));
+  ASSERT_TRUE(link->configure().ok());
+  std::vector<payload::Frame> frames;
+  for (int i = 1; i <= 50 && frames.size() < 5; ++i) {
+    sim.setTime(0.2 * i);
+    auto f = link->read(100ms);
+    ASSERT_TRUE(f.ok()) << f.error().message;
+    frames.insert(frames.end(), f->begin(), f->end());
+  }
+  ASSERT_GE(frames.size(), 5u);
+  EXPECT_EQ(link->stats().bad_crc + link->stats().malformed, 0u);
+  // reconnect() closes the socket and connects again; the simulator takes the new client.
+  EXPECT_TRUE(ref->reconnect().ok());
+  EXPECT_TRUE(ref->read(1).ok());
+}
+
 // configure() flushes what queued before it and waits for a fresh frame: the clock moves on
 // while it waits. Returns the simulated time it stopped at (NaN if configure failed).
 double configurePayload(testing::RunningSim& sim, PayloadLink& link) {
