@@ -29,6 +29,9 @@ void declare(Options& o) {
   o.option(
       "chamber", "DRIVER",
       "the chamber simulated: " + tvac::sim::simulatorList("chamber") + " (default watlow-f4t)");
+  o.option("reference", "DRIVER",
+           "the reference simulated: " + tvac::sim::simulatorList("reference") +
+               " (default fluke-1529)");
   o.option("payload-rate", "HZ", "telemetry frames per simulated second (default 1)");
   o.option("payload-format", "SPEC",
            "the payload's telemetry format: a format file or builtin:NAME (default builtin:tvp; "
@@ -58,6 +61,12 @@ int run(const Options& args) {
         tvac::sim::findSimulator(args.value("chamber", "watlow-f4t"), "chamber").driver;
   } catch (const std::invalid_argument& e) {
     args.fail(std::string("--chamber: ") + e.what());
+  }
+  try {
+    o.drivers["reference"] =
+        tvac::sim::findSimulator(args.value("reference", "fluke-1529"), "reference").driver;
+  } catch (const std::invalid_argument& e) {
+    args.fail(std::string("--reference: ") + e.what());
   }
   o.payload_rate_hz = args.number("payload-rate", 1.0, tvac::Range{0.0, 1000.0, "Hz", true});
   if (auto spec = args.value("payload-format"))

@@ -35,7 +35,7 @@ constexpr Range kRideOut{0.0, 3600.0, "s", true};
 constexpr Range kSafeRetry{0.0, 86400.0, "s"};
 constexpr Range kStaleAfter{0.0, 3600.0, "s", true};
 constexpr Range kReplyTimeout{10.0, 60000.0, "ms"};
-constexpr Range kChannel{1.0, 4.0, ""};
+constexpr Range kChannel{1.0, 999.0, ""};  // each thermometer driver says which it has
 constexpr Range kLimit{-1e6, 1e6, ""};
 
 std::string num(double v) {
@@ -153,7 +153,20 @@ void parseInstruments(const toml::Table& root, const std::string& base, Campaign
     ic.connection = t.string("connection");
     if (const auto why = drivers::driverProblem(ic.driver, role)) t.fail("driver", *why);
     if (const auto why = drivers::connectionProblem(ic.connection)) t.fail("connection", *why);
-    if (auto ch = t.optionalInteger("channel", kChannel)) ic.channel = static_cast<int>(*ch);
+    if (role == drivers::Role::kThermometer && !t.has("channel"))
+      ic.channel = drivers::findDriver(ic.driver, role).capabilities.first_channel;
+    if (auto ch = t.optionalInteger("channel", kChannel)) {
+      ic.channel = static_cast<int>(*ch);
+      const auto& caps = drivers::findDriver(ic.driver, role).capabilities;
+      if (role != drivers::Role::kThermometer)
+        t.fail("channel",
+               "is the reference thermometer's channel; the " + std::string(name) + " has none");
+      if (ic.channel < caps.first_channel || ic.channel > caps.last_channel)
+        t.fail("channel", "the " + ic.driver + " has channels " +
+                              std::to_string(caps.first_channel) + " ... " +
+                              std::to_string(caps.last_channel) + ", not " +
+                              std::to_string(ic.channel));
+    }
     if (auto v = t.optionalNumber("stale_after_s", kStaleAfter)) ic.stale_after_s = *v;
     if (auto v = t.optionalInteger("reply_timeout_ms", kReplyTimeout))
       ic.reply_timeout_ms = static_cast<int>(*v);

@@ -22,6 +22,8 @@ add_library(tvac_drivers
   watlow_f4t/instrument.cpp
   pfeiffer_tpg/protocol.cpp
   fluke_1529/protocol.cpp
+  keysight_daq970a/protocol.cpp
+  keysight_daq970a/instrument.cpp
   espec/protocol.cpp
 )
 target_include_directories(tvac_drivers PUBLIC ${PROJECT_SOURCE_DIR})

@@ -34,6 +34,7 @@ struct Capabilities {
   int nodes = 0;                 ///< payload: temperatures per frame (T0..T(n-1))
   int heater_node = 0;           ///< payload: the node its heater heats
   int test_load_node = -1;       ///< payload: the node its test load (LOAD) heats; -1: none
+  int first_channel = 1, last_channel = 4;  ///< thermometer: the channels a campaign may name
 };
 
 struct DriverInfo {

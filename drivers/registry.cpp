@@ -5,6 +5,7 @@
 #include "common/check.h"
 #include "drivers/espec/instrument.h"
 #include "drivers/fluke_1529/instrument.h"
+#include "drivers/keysight_daq970a/instrument.h"
 #include "drivers/payload/instrument.h"
 #include "drivers/pfeiffer_tpg/instrument.h"
 #include "drivers/watlow_f4t/instrument.h"
@@ -28,7 +29,8 @@ const char* roleName(Role r) {
 // Every instrument, one row each, from its own folder.
 const std::vector<DriverInfo>& registeredDrivers() {
   static const std::vector<DriverInfo> kDrivers = {
-      watlowF4tDriver(), especDriver(), tpgDriver(), fluke1529Driver(), payloadDriver(),
+      watlowF4tDriver(), especDriver(),   tpgDriver(),
+      fluke1529Driver(), daq970aDriver(), payloadDriver(),
   };
   return kDrivers;
 }

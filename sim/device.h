@@ -97,6 +97,7 @@ std::unique_ptr<DeviceSim> makeF4tSim(World& world, const SimOptions& options);
 std::unique_ptr<DeviceSim> makeEspecSim(World& world, const SimOptions& options);
 std::unique_ptr<DeviceSim> makeTpgSim(World& world, const SimOptions& options);
 std::unique_ptr<DeviceSim> makeFluke1529Sim(World& world, const SimOptions& options);
+std::unique_ptr<DeviceSim> makeDaq970aSim(World& world, const SimOptions& options);
 /// Telemetry frames at SimOptions::payload_rate_hz frames per simulated second.
 std::unique_ptr<DeviceSim> makePayloadSim(World& world, const SimOptions& options);
 

@@ -12,6 +12,8 @@ const std::vector<SimInfo>& registeredSimulators() {
       {"espec", "chamber", &makeEspecSim, "Espec P-300/SCP-220, ASCII", ""},
       {"pfeiffer-tpg", "gauge", &makeTpgSim, "Pfeiffer TPG 26x, ASCII", ""},
       {"fluke-1529", "reference", &makeFluke1529Sim, "Fluke/Hart 1529, ASCII", ""},
+      {"keysight-daq970a", "reference", &makeDaq970aSim, "Keysight DAQ970A scanner, SCPI",
+       "daq970a"},
       {"tvac-payload", "payload", &makePayloadSim, "the payload's $TVT telemetry", ""},
   };
   return kSims;

@@ -236,7 +236,7 @@ std::vector<Case> cases() {
         {"'instruments.gauge.connection': ", "unknown scheme 'usb'"});
   }
   add("channel_five", sim(campaign("ch5", "", {{"reference", "channel = 5"}})), 3,
-      {"'instruments.reference.channel': ", "is 5; must be in [1, 4]"});
+      {"'instruments.reference.channel': ", "the fluke-1529 has channels 1 ... 4, not 5"});
   add("channel_fraction", sim(campaign("ch15", "", {{"reference", "channel = 1.5"}})), 3,
       {"'instruments.reference.channel': ", "whole number"});
 

@@ -224,6 +224,43 @@ TEST(RunCli, ACampaignWithItsChamberOnModbusTcpRecordsWhatItDoesOnASerialLine) {
   EXPECT_EQ(sqlite3_column_int64(st, 0), 0);
   sqlite3_finalize(st);
   sqlite3_close(h);
+  // And the reference a thermocouple scanner on the LAN (a DAQ970A, SCPI raw socket, channel
+  // 101): the same estimates (they use the payload's frames only); the reference it records
+  // is the same simulated probe, read by another instrument (measured: 3e-5 K RMS, the 1529's
+  // four decimals).
+  const int fd2 = ::socket(AF_INET, SOCK_STREAM, 0);
+  a.sin_port = 0;
+  ::bind(fd2, reinterpret_cast<sockaddr*>(&a), sizeof a);
+  len = sizeof a;
+  ::getsockname(fd2, reinterpret_cast<sockaddr*>(&a), &len);
+  ::close(fd2);
+  const std::string ref_from = "driver = \"fluke-1529\"\nconnection = \"/tmp/unused/reference\"";
+  ASSERT_NE(text.find(ref_from), std::string::npos);
+  text.replace(text.find(ref_from), ref_from.size(),
+               "driver = \"keysight-daq970a\"\nconnection = \"tcp://127.0.0.1:" +
+                   std::to_string(ntohs(a.sin_port)) + "\"\nchannel = 101");
+  text.replace(text.find("lan-tcp.db"), 10, "lan-daq.db");
+  const auto daq = temp("lan-daq.toml");
+  std::ofstream(daq) << text;
+  removeDb(temp("lan-daq.db"));
+  r = run("run --simulate " + daq);
+  ASSERT_EQ(r.code, 0) << r.output;
+  ASSERT_EQ(sqlite3_open_v2(temp("lan-daq.db").c_str(), &h, SQLITE_OPEN_READONLY, nullptr),
+            SQLITE_OK);
+  ASSERT_EQ(sqlite3_exec(h, attach.c_str(), nullptr, nullptr, nullptr), SQLITE_OK);
+  ASSERT_EQ(sqlite3_prepare_v2(h,
+                               "SELECT SUM(a.estimate_c IS NOT b.estimate_c), COUNT(*), "
+                               "SQRT(AVG((a.reference_c - b.reference_c) * (a.reference_c - "
+                               "b.reference_c))) FROM samples a JOIN rtu.samples b ON a.rowid = "
+                               "b.rowid",
+                               -1, &st, nullptr),
+            SQLITE_OK);
+  ASSERT_EQ(sqlite3_step(st), SQLITE_ROW);
+  EXPECT_EQ(sqlite3_column_int64(st, 0), 0);
+  EXPECT_EQ(sqlite3_column_int64(st, 1), rtu_samples);
+  EXPECT_LT(sqlite3_column_double(st, 2), 1e-3) << "the two references' RMS difference, K";
+  sqlite3_finalize(st);
+  sqlite3_close(h);
 }
 
 double queryDouble(const std::string& db, const std::string& sql) {

@@ -5,6 +5,7 @@
 
 #include "drivers/espec/protocol.h"
 #include "drivers/fluke_1529/protocol.h"
+#include "drivers/keysight_daq970a/protocol.h"
 #include "drivers/pfeiffer_tpg/protocol.h"
 #include "drivers/watlow_f4t/protocol.h"
 
@@ -177,6 +178,44 @@ TEST(F4tProtocol, EverySingleBitErrorInAReplyIsDetected) {
       EXPECT_FALSE(f4t::parseReply(flipped, 1, f4t::kReadHolding, error)) << i << ":" << bit;
     }
   }
+}
+
+// The DAQ970A's replies as its Programming Guide shows them (the 34970A's guide puts the time
+// before the channel: both are read).
+TEST(Daq970aProtocol, ScansIdentitiesAndErrorsParse) {
+  const auto id =
+      daq970a::parseIdentity("Keysight Technologies,DAQ970A,MY58000123,A.03.02-01.00-02.01\r\n");
+  ASSERT_TRUE(id.has_value());
+  EXPECT_EQ(id->model, "DAQ970A");
+  EXPECT_EQ(id->serial, "MY58000123");
+  EXPECT_TRUE(daq970a::parseIdentity("Agilent Technologies,34970A,0,13-2-2").has_value());
+  EXPECT_FALSE(daq970a::parseIdentity("HART,1529,A1B2C3,1.20").has_value());
+  auto scan = daq970a::parseScan("+2.61950000E+01,101,+1.700E-02\n");
+  ASSERT_TRUE(scan.has_value());
+  ASSERT_EQ(scan->size(), 1u);
+  EXPECT_DOUBLE_EQ(scan->front().value, 26.195);
+  EXPECT_EQ(scan->front().channel, 101);
+  EXPECT_DOUBLE_EQ(scan->front().time_s, 0.017);
+  scan = daq970a::parseScan("+2.61950000E+01,+0.017,101,-1.25000000E+01,+0.034,102");
+  ASSERT_TRUE(scan.has_value());
+  ASSERT_EQ(scan->size(), 2u);
+  EXPECT_EQ(scan->at(1).channel, 102);
+  EXPECT_DOUBLE_EQ(scan->at(1).value, -12.5);
+  EXPECT_FALSE(daq970a::parseScan("+2.6E+01,101").has_value());          // not three fields
+  EXPECT_FALSE(daq970a::parseScan("+2.6E+01,+0.01,+0.02").has_value());  // no channel
+  EXPECT_FALSE(daq970a::parseScan("+2.6E+01,401,+0.017").has_value());   // no slot 4
+  EXPECT_TRUE(daq970a::overload(daq970a::parseScan("+9.90000000E+37,101,+0.0")->front().value));
+  const auto e = daq970a::parseSystemError("-221,\"Settings conflict\"\r\n");
+  ASSERT_TRUE(e.has_value());
+  EXPECT_EQ(e->code, -221);
+  EXPECT_EQ(e->message, "Settings conflict");
+  EXPECT_EQ(daq970a::parseSystemError("+0,\"No error\"")->code, 0);
+  const auto commands = daq970a::configureCommands(101, 'T');
+  EXPECT_EQ(commands.front(), "CONF:TEMP TC,T,(@101)");
+  EXPECT_EQ(commands.at(4), "ROUT:SCAN (@101)");
+  EXPECT_TRUE(daq970a::validChannel(340));
+  EXPECT_FALSE(daq970a::validChannel(100));
+  EXPECT_FALSE(daq970a::validChannel(141));
 }
 
 }  // namespace

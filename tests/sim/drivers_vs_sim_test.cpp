@@ -214,6 +214,35 @@ TEST(DriversAgainstSimulators, TheLineInstrumentsSpeakTheirProtocolsOverARawSock
   EXPECT_TRUE(ref->read(1).ok());
 }
 
+// The thermocouple scanner as the reference, on the LAN (SCPI's raw socket): the driver
+// configures its channel (a thermocouple, the scan list, the reading format), checks the error
+// queue, and reads each scan; a channel the scanner has no module for is refused with the
+// instrument's own error.
+TEST(DriversAgainstSimulators, TheDaq970aScannerReadsItsThermocoupleOverTheLan) {
+  auto o = manual();
+  o.drivers["reference"] = "keysight-daq970a";
+  o.tcp_ports["reference"] = 0;
+  testing::RunningSim sim(o, "daq970a");
+  auto ref = makeThermometer("keysight-daq970a", sim.link("reference"));
+  const auto id = ref->configure();
+  ASSERT_TRUE(id.ok()) << id.error().message;
+  EXPECT_EQ(id->model, "DAQ970A");
+  auto r = ref->read(101);
+  ASSERT_TRUE(r.ok()) << r.error().message;
+  EXPECT_NEAR(r->temperature_c, 20.0, 0.5);
+  EXPECT_TRUE(r->fresh);
+  const auto other = ref->read(102);  // reconfigured: another thermocouple, the chamber's air
+  ASSERT_TRUE(other.ok()) << other.error().message;
+  EXPECT_NEAR(other->temperature_c, 20.1, 0.5);
+  const auto missing = ref->read(121);  // a DAQM901A has 20 channels
+  ASSERT_FALSE(missing.ok());
+  EXPECT_EQ(missing.error().code, ErrorCode::kDevice);
+  EXPECT_NE(missing.error().message.find("-221 Settings conflict"), std::string::npos)
+      << missing.error().message;
+  EXPECT_EQ(ref->read(401).error().code, ErrorCode::kDevice);
+  EXPECT_TRUE(ref->read(101).ok());  // back on its own channel
+}
+
 // configure() flushes what queued before it and waits for a fresh frame: the clock moves on
 // while it waits. Returns the simulated time it stopped at (NaN if configure failed).
 double configurePayload(testing::RunningSim& sim, PayloadLink& link) {
