@@ -1,6 +1,7 @@
 #include "gui/run_page.h"
 
 #include <QComboBox>
+#include <QDateTime>
 #include <QDoubleSpinBox>
 #include <QGridLayout>
 #include <QGroupBox>
@@ -68,6 +69,7 @@ RunPage::RunPage(QWidget* parent)
       metrics_(new QLabel("-")),
       verdict_(new QLabel("-")),
       links_(new QLabel("-")),
+      campaign_(new QLabel("-")),
       verdict_title_(new QLabel("<b>Verdict so far</b>")),
       limits_(new QTableWidget(0, 3)),
       events_(new QTableWidget(0, 4)),
@@ -168,6 +170,8 @@ void RunPage::layOut() {
   status->addWidget(verdict_, 2, 1, 1, 5);
   status->addWidget(new QLabel("<b>Instruments</b>"), 3, 0);
   status->addWidget(links_, 3, 1, 1, 5);
+  status->addWidget(new QLabel("<b>Campaign</b>"), 4, 0);
+  status->addWidget(campaign_, 4, 1, 1, 5);
   status->setColumnStretch(5, 1);
 
   auto* charts = new QWidget;
@@ -253,7 +257,14 @@ void RunPage::start() {
   o.after_test = std::move(hooks.after_test);
   o.after_campaign = std::move(hooks.after_campaign);
   try {
-    record_path_ = QString::fromStdString(campaign::loadCampaign(o.campaign_path).results_path);
+    const auto c = campaign::loadCampaign(o.campaign_path);
+    record_path_ = QString::fromStdString(c.results_path);
+    test_seconds_.clear();
+    for (const auto& t : c.tests) {
+      double s = 0.0;
+      for (const auto& seg : t.profile.segments) s += seg.duration_s;
+      test_seconds_.push_back(s);
+    }
   } catch (const std::exception& e) {
     log_->appendPlainText(QString::fromStdString(e.what()));
     return;
@@ -265,6 +276,9 @@ void RunPage::start() {
   current_test_ = -1;
   progress_count_ = 0;
   last_code_ = -1;
+  done_at_start_ = -1.0;
+  wall_.start();
+  campaign_->setText("-");
   state_->setText("starting");
   verdict_title_->setText("<b>Verdict so far</b>");
   verdict_->setText("-");
@@ -374,8 +388,39 @@ void RunPage::onProgress(const bench::Progress& p) {
   links_->setText(stale.isEmpty() ? "every reading fresh"
                                   : "<span style='color:#be1e1e'><b>STALE: " + stale.join(", ") +
                                         "</b></span>");
+  updateCampaign(p);
   emit progressed(p);
 }
+
+void RunPage::updateCampaign(const bench::Progress& p) {
+  // Bench time: the tests before this one by their profiles, this one as far as it is, and what
+  // is left of it (a soak that waits for the air makes it longer) and of the tests after it.
+  const auto n = static_cast<int>(test_seconds_.size());
+  double done = p.elapsed_s, left = p.remaining_s;
+  for (int j = 0; j < n; ++j) {
+    if (j < p.test_index) done += test_seconds_[static_cast<std::size_t>(j)];
+    if (j > p.test_index) left += test_seconds_[static_cast<std::size_t>(j)];
+  }
+  const double total = done + left;
+  done_s_ = done;
+  QString text = QString("%1 % done, %2 of %3 bench time left")
+                     .arg(total > 0.0 ? std::floor(100.0 * done / total) : 0.0, 0, 'f', 0)
+                     .arg(clock(left), clock(total));
+  // The wall clock: at the pace the campaign has run since it started (a simulated campaign
+  // runs faster than the chamber's clock, a real one at its pace).
+  if (done_at_start_ < 0.0) done_at_start_ = done;
+  const double wall_s = static_cast<double>(wall_.elapsed()) / 1000.0;
+  const double pace = wall_s > 2.0 ? (done - done_at_start_) / wall_s : 0.0;
+  if (pace > 0.0 && left > 0.0) {
+    const auto eta = QDateTime::currentDateTime().addSecs(static_cast<qint64>(left / pace));
+    text += QString("; at this pace (x%1) about %2 of wall time, done by %3")
+                .arg(pace, 0, 'f', pace < 10.0 ? 1 : 0)
+                .arg(clock(left / pace), eta.toString("HH:mm"));
+  }
+  campaign_->setText(text);
+}
+
+QString RunPage::campaignText() const { return campaign_->text(); }
 
 QString RunPage::instrumentsText() const { return links_->text(); }
 
@@ -419,6 +464,14 @@ void RunPage::onFinished(int code, const QString& message) {
                     : code == 4 ? "<span style='color:#be1e1e'><b>campaign failed its acceptance "
                                   "limits</b></span>"
                                 : QString("<b>not judged</b>: %1").arg(what));
+  if (progress_count_ > 0) {
+    const double bench = done_s_;
+    campaign_->setText(
+        QString("%1: %2 test(s), %3 of bench time in %4 of wall time")
+            .arg(code == 0 || code == 4 ? "finished" : "ended")
+            .arg(last_.test_index + 1)
+            .arg(clock(bench), clock(static_cast<double>(wall_.elapsed()) / 1000.0)));
+  }
   for (auto* c : {t4_, nodes_, pressure_, heater_}) c->redraw();
   updateButtons();
   emit runActive(false);

@@ -4,6 +4,7 @@
 /// and heater power; live RMSE, R² and MEAN and the acceptance limits so far; alarms and events.
 /// The run itself is on RunWorker's thread: this page only draws what it reports.
 
+#include <QElapsedTimer>
 #include <QWidget>
 #include <functional>
 
@@ -53,6 +54,9 @@ class RunPage : public QWidget {
   /// "Verdict so far" while a campaign runs, "Verdict" once it has ended; and its text.
   QString verdictTitle() const;
   QString verdictText() const;
+  /// The campaign as a whole: how much is done, what is left in bench time, and when it ends at
+  /// the pace it runs at.
+  QString campaignText() const;
   int lastExitCode() const { return last_code_; }
   std::size_t progressCount() const { return progress_count_; }
   const bench::Progress& lastProgress() const { return last_; }
@@ -94,7 +98,7 @@ class RunPage : public QWidget {
   QPushButton *start_, *pause_, *abort_;
   QComboBox* pace_;
   QDoubleSpinBox* speed_;
-  QLabel *test_, *segment_, *state_, *elapsed_, *metrics_, *verdict_, *links_;
+  QLabel *test_, *segment_, *state_, *elapsed_, *metrics_, *verdict_, *links_, *campaign_;
   QLabel* verdict_title_;
   QTableWidget* limits_;
   QTableWidget* events_;
@@ -103,6 +107,12 @@ class RunPage : public QWidget {
   QTimer* redraw_;
   bool dirty_ = false;
   int current_test_ = -1;
+  /// Each test's profile length (bench seconds, its segments' durations), for the campaign's
+  /// progress; the wall clock since the start and the campaign's bench time then.
+  std::vector<double> test_seconds_;
+  QElapsedTimer wall_;
+  double done_at_start_ = -1.0, done_s_ = 0.0;
+  void updateCampaign(const bench::Progress& p);
   int last_code_ = -1;
   std::size_t progress_count_ = 0;
   bench::Progress last_;

@@ -142,6 +142,10 @@ TEST_F(Gui, ASimulatedCampaignStartsPausesResumesAndAbortsFromTheKeyboard) {
   EXPECT_GT(run->heaterChart()->pointsShown(), 0u);
   EXPECT_TRUE(run->metricsText().contains("RMSE")) << run->metricsText().toStdString();
   EXPECT_GT(run->eventCount(), 2);  // start, pre-check, the first segment
+  // The campaign as a whole: how far, what is left of its 0:04:00 of bench time.
+  EXPECT_TRUE(run->campaignText().contains("% done")) << run->campaignText().toStdString();
+  EXPECT_TRUE(run->campaignText().contains("of 0:04:00 bench time left"))
+      << run->campaignText().toStdString();
   // The instruments tab shows what the run reports.
   auto* table = window->instrumentsPage()->table();
   EXPECT_EQ(table->item(0, 3)->text(), "active");
@@ -207,6 +211,8 @@ TEST_F(Gui, AFinishedRunIsReviewedRerunWithAnotherGainAndReported) {
   EXPECT_TRUE(run->verdictTitle().contains("Verdict")) << run->verdictTitle().toStdString();
   EXPECT_FALSE(run->verdictTitle().contains("so far")) << run->verdictTitle().toStdString();
   EXPECT_TRUE(run->verdictText().contains("campaign passed")) << run->verdictText().toStdString();
+  EXPECT_TRUE(run->campaignText().startsWith("finished: 1 test(s), 0:0"))
+      << run->campaignText().toStdString();
   auto* t4 = run->temperatureChart();
   // Reference, estimate, raw T3, the estimate's band (two lines), the chamber's air set point
   // and its air, the companion.
