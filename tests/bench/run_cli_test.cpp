@@ -1,14 +1,11 @@
 // `tvac-bench run` end to end, as a user or a script meets it: exit codes, a malformed campaign,
 // and a kill -9 mid-run followed by --resume.
 
-#include <arpa/inet.h>
 #include <fcntl.h>
 #include <gtest/gtest.h>
-#include <netinet/in.h>
 #include <signal.h>
 #include <spawn.h>
 #include <sqlite3.h>
-#include <sys/socket.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -23,6 +20,7 @@
 #include <set>
 #include <thread>
 
+#include "common/loopback.h"
 #include "common/run_command.h"
 #include "record/reader.h"
 
@@ -175,6 +173,26 @@ TEST(RunCli, ASimulatedCampaignPassesAndAnImpossibleLimitExitsWith4) {
   EXPECT_EQ(queryLong(temp("fail.db"), "SELECT COUNT(*) FROM runs WHERE state = 'failed'"), 1);
 }
 
+/// The first row of `sql` over record `db` with record `other` attached as "other", each column
+/// as a number (empty if the query fails): sample-by-sample comparisons of two runs.
+std::vector<double> compareRecords(const std::string& db, const std::string& other,
+                                   const std::string& sql) {
+  std::vector<double> row;
+  sqlite3* h = nullptr;
+  sqlite3_stmt* st = nullptr;
+  const auto attach = "ATTACH DATABASE '" + other + "' AS other";
+  if (sqlite3_open_v2(db.c_str(), &h, SQLITE_OPEN_READONLY, nullptr) == SQLITE_OK &&
+      sqlite3_exec(h, attach.c_str(), nullptr, nullptr, nullptr) == SQLITE_OK &&
+      sqlite3_prepare_v2(h, sql.c_str(), -1, &st, nullptr) == SQLITE_OK &&
+      sqlite3_step(st) == SQLITE_ROW) {
+    for (int i = 0; i < sqlite3_column_count(st); ++i) row.push_back(sqlite3_column_double(st, i));
+  }
+  sqlite3_finalize(st);
+  sqlite3_close(h);
+  EXPECT_FALSE(row.empty()) << sql;
+  return row;
+}
+
 // The chamber on the LAN: the same campaign with its F4T on tcp://127.0.0.1:PORT (the simulator
 // listens there and speaks Modbus TCP) records exactly what it records on a serial line (lockstep,
 // one seed: every sample's estimate and air equal).
@@ -190,77 +208,46 @@ TEST(RunCli, ACampaignWithItsChamberOnModbusTcpRecordsWhatItDoesOnASerialLine) {
     std::ifstream in(path);
     text.assign(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
   }
-  // A port free now (bound to 0 and released), for the simulator to listen on.
-  const int fd = ::socket(AF_INET, SOCK_STREAM, 0);
-  sockaddr_in a{};
-  a.sin_family = AF_INET;
-  a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
-  ::bind(fd, reinterpret_cast<sockaddr*>(&a), sizeof a);
-  socklen_t len = sizeof a;
-  ::getsockname(fd, reinterpret_cast<sockaddr*>(&a), &len);
-  ::close(fd);
   const std::string from = "connection = \"/tmp/unused/chamber\"";
-  text.replace(text.find(from), from.size(),
-               "connection = \"tcp://127.0.0.1:" + std::to_string(ntohs(a.sin_port)) + "\"");
+  text.replace(
+      text.find(from), from.size(),
+      "connection = \"tcp://127.0.0.1:" + std::to_string(tvac::testing::freeLoopbackPort()) + "\"");
   std::ofstream(path) << text;
   r = run("run --simulate " + path);
   ASSERT_EQ(r.code, 0) << r.output;
   const auto rtu_samples = queryLong(temp("lan-rtu.db"), "SELECT COUNT(*) FROM samples");
   EXPECT_GT(rtu_samples, 200);
   EXPECT_EQ(queryLong(temp("lan-tcp.db"), "SELECT COUNT(*) FROM samples"), rtu_samples);
-  sqlite3* h = nullptr;
-  ASSERT_EQ(sqlite3_open_v2(temp("lan-tcp.db").c_str(), &h, SQLITE_OPEN_READONLY, nullptr),
-            SQLITE_OK);
-  const auto attach = "ATTACH DATABASE '" + temp("lan-rtu.db") + "' AS rtu";
-  ASSERT_EQ(sqlite3_exec(h, attach.c_str(), nullptr, nullptr, nullptr), SQLITE_OK);
-  sqlite3_stmt* st = nullptr;
-  ASSERT_EQ(sqlite3_prepare_v2(h,
-                               "SELECT COUNT(*) FROM samples a JOIN rtu.samples b ON a.rowid = "
-                               "b.rowid WHERE a.estimate_c IS NOT b.estimate_c OR a.air_c IS NOT "
-                               "b.air_c",
-                               -1, &st, nullptr),
-            SQLITE_OK);
-  ASSERT_EQ(sqlite3_step(st), SQLITE_ROW);
-  EXPECT_EQ(sqlite3_column_int64(st, 0), 0);
-  sqlite3_finalize(st);
-  sqlite3_close(h);
+  const auto same = compareRecords(temp("lan-tcp.db"), temp("lan-rtu.db"),
+                                   "SELECT COUNT(*) FROM samples a JOIN other.samples b ON "
+                                   "a.rowid = b.rowid WHERE a.estimate_c IS NOT b.estimate_c OR "
+                                   "a.air_c IS NOT b.air_c");
+  ASSERT_EQ(same.size(), 1u);
+  EXPECT_EQ(same[0], 0.0);
   // And the reference a thermocouple scanner on the LAN (a DAQ970A, SCPI raw socket, channel
   // 101): the same estimates (they use the payload's frames only); the reference it records
   // is the same simulated probe, read by another instrument (measured: 3e-5 K RMS, the 1529's
   // four decimals).
-  const int fd2 = ::socket(AF_INET, SOCK_STREAM, 0);
-  a.sin_port = 0;
-  ::bind(fd2, reinterpret_cast<sockaddr*>(&a), sizeof a);
-  len = sizeof a;
-  ::getsockname(fd2, reinterpret_cast<sockaddr*>(&a), &len);
-  ::close(fd2);
   const std::string ref_from = "driver = \"fluke-1529\"\nconnection = \"/tmp/unused/reference\"";
   ASSERT_NE(text.find(ref_from), std::string::npos);
   text.replace(text.find(ref_from), ref_from.size(),
                "driver = \"keysight-daq970a\"\nconnection = \"tcp://127.0.0.1:" +
-                   std::to_string(ntohs(a.sin_port)) + "\"\nchannel = 101");
+                   std::to_string(tvac::testing::freeLoopbackPort()) + "\"\nchannel = 101");
   text.replace(text.find("lan-tcp.db"), 10, "lan-daq.db");
   const auto daq = temp("lan-daq.toml");
   std::ofstream(daq) << text;
   removeDb(temp("lan-daq.db"));
   r = run("run --simulate " + daq);
   ASSERT_EQ(r.code, 0) << r.output;
-  ASSERT_EQ(sqlite3_open_v2(temp("lan-daq.db").c_str(), &h, SQLITE_OPEN_READONLY, nullptr),
-            SQLITE_OK);
-  ASSERT_EQ(sqlite3_exec(h, attach.c_str(), nullptr, nullptr, nullptr), SQLITE_OK);
-  ASSERT_EQ(sqlite3_prepare_v2(h,
-                               "SELECT SUM(a.estimate_c IS NOT b.estimate_c), COUNT(*), "
-                               "SQRT(AVG((a.reference_c - b.reference_c) * (a.reference_c - "
-                               "b.reference_c))) FROM samples a JOIN rtu.samples b ON a.rowid = "
-                               "b.rowid",
-                               -1, &st, nullptr),
-            SQLITE_OK);
-  ASSERT_EQ(sqlite3_step(st), SQLITE_ROW);
-  EXPECT_EQ(sqlite3_column_int64(st, 0), 0);
-  EXPECT_EQ(sqlite3_column_int64(st, 1), rtu_samples);
-  EXPECT_LT(sqlite3_column_double(st, 2), 1e-3) << "the two references' RMS difference, K";
-  sqlite3_finalize(st);
-  sqlite3_close(h);
+  const auto daq_row = compareRecords(
+      temp("lan-daq.db"), temp("lan-rtu.db"),
+      "SELECT SUM(a.estimate_c IS NOT b.estimate_c), COUNT(*), SQRT(AVG((a.reference_c - "
+      "b.reference_c) * (a.reference_c - b.reference_c))) FROM samples a JOIN other.samples b ON "
+      "a.rowid = b.rowid");
+  ASSERT_EQ(daq_row.size(), 3u);
+  EXPECT_EQ(daq_row[0], 0.0);
+  EXPECT_EQ(daq_row[1], static_cast<double>(rtu_samples));
+  EXPECT_LT(daq_row[2], 1e-3) << "the two references' RMS difference, K";
 }
 
 double queryDouble(const std::string& db, const std::string& sql) {
@@ -292,24 +279,15 @@ TEST(RunCli, APayloadInItsOwnDeclaredFormatRunsAsTheBenchsOwnDoes) {
     r = run("run --simulate " + writeCampaign(name, limit, 1, "builtin:" + format));
     ASSERT_EQ(r.code, 0) << r.output;
     EXPECT_EQ(queryLong(temp(name + ".db"), "SELECT COUNT(*) FROM samples"), samples);
-    sqlite3* h = nullptr;
-    ASSERT_EQ(sqlite3_open_v2(temp(name + ".db").c_str(), &h, SQLITE_OPEN_READONLY, nullptr),
-              SQLITE_OK);
-    const auto attach = "ATTACH DATABASE '" + temp("fmt-tvp.db") + "' AS own";
-    ASSERT_EQ(sqlite3_exec(h, attach.c_str(), nullptr, nullptr, nullptr), SQLITE_OK);
-    sqlite3_stmt* st = nullptr;
-    ASSERT_EQ(sqlite3_prepare_v2(h,
-                                 "SELECT MAX(ABS(a.estimate_c - b.estimate_c)), COUNT(*), "
-                                 "SQRT(AVG((a.estimate_c - b.estimate_c) * (a.estimate_c - "
-                                 "b.estimate_c))), SQRT(AVG((a.estimate_c - a.reference_c) * "
-                                 "(a.estimate_c - a.reference_c))), SQRT(AVG((b.estimate_c - "
-                                 "b.reference_c) * (b.estimate_c - b.reference_c))) FROM "
-                                 "samples a JOIN own.samples b ON a.rowid = b.rowid",
-                                 -1, &st, nullptr),
-              SQLITE_OK);
-    ASSERT_EQ(sqlite3_step(st), SQLITE_ROW);
-    const double max_diff = sqlite3_column_double(st, 0), rms_diff = sqlite3_column_double(st, 2);
-    const double rmse = sqlite3_column_double(st, 3), own_rmse = sqlite3_column_double(st, 4);
+    const auto row = compareRecords(
+        temp(name + ".db"), temp("fmt-tvp.db"),
+        "SELECT MAX(ABS(a.estimate_c - b.estimate_c)), SQRT(AVG((a.estimate_c - b.estimate_c) * "
+        "(a.estimate_c - b.estimate_c))), SQRT(AVG((a.estimate_c - a.reference_c) * "
+        "(a.estimate_c - a.reference_c))), SQRT(AVG((b.estimate_c - b.reference_c) * "
+        "(b.estimate_c - b.reference_c))) FROM samples a JOIN other.samples b ON a.rowid = "
+        "b.rowid");
+    ASSERT_EQ(row.size(), 4u);
+    const double max_diff = row[0], rms_diff = row[1], rmse = row[2], own_rmse = row[3];
     // Measured, RMS / largest: json-lines 0 / 0 (the same numbers), MAVLink's float32 0.009 /
     // 0.014 (and with the board in cdegC 0.010 / 0.022: the difference is $TVP's own three
     // decimals), csv 0.013 / 0.018 (kelvin to 1 mK), binary 0.054 / 0.094 (0.01 °C), nmea-kv
@@ -320,9 +298,6 @@ TEST(RunCli, APayloadInItsOwnDeclaredFormatRunsAsTheBenchsOwnDoes) {
                                                                      : 0.03;
     EXPECT_LT(rms_diff, bound) << "largest " << max_diff;
     EXPECT_NEAR(rmse, own_rmse, 0.2);
-    EXPECT_EQ(sqlite3_column_int64(st, 1), samples);
-    sqlite3_finalize(st);
-    sqlite3_close(h);
   }
   const auto bad = temp("fmt-typo-format.toml");
   std::ofstream(bad) << "format = \"tvac-payload-format/1\"\nname = \"typo\"\n[framing]\n"

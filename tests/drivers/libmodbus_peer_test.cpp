@@ -13,6 +13,7 @@
 #include <cstring>
 #include <thread>
 
+#include "common/loopback.h"
 #include "drivers/registry.h"
 #include "drivers/transport/connection.h"
 #include "drivers/watlow_f4t/instrument.h"
@@ -31,6 +32,20 @@ void putFloat(modbus_mapping_t* m, int reg, float v) {
 float getFloat(modbus_mapping_t* m, int reg) {
   return f4t::registersToFloat(m->tab_registers[reg - m->start_registers],
                                m->tab_registers[reg - m->start_registers + 1]);
+}
+
+/// The F4T's registers as a libmodbus mapping: 2700 .. 2999 cover both loops' entries the
+/// driver uses; the set-point ranges, the air at 21.5 °C (set point 20), the pressure at 99 kPa.
+modbus_mapping_t* f4tRegisters() {
+  modbus_mapping_t* map = modbus_mapping_new_start_address(0, 0, 0, 0, 2700, 300, 0, 0);
+  if (!map) return nullptr;
+  putFloat(map, f4t::kRangeLow, -70.0f);
+  putFloat(map, f4t::kRangeHigh, 180.0f);
+  putFloat(map, f4t::kProcessValue, 21.5f);
+  putFloat(map, f4t::kWorkingSetPoint, 20.0f);
+  putFloat(map, f4t::loopRegister(f4t::kProcessValue, 2), 99.0f);
+  putFloat(map, f4t::loopRegister(f4t::kWorkingSetPoint, 2), 100.0f);
+  return map;
 }
 
 TEST(LibmodbusPeer, F4tDriverTalksToALibmodbusServer) {
@@ -53,15 +68,8 @@ TEST(LibmodbusPeer, F4tDriverTalksToALibmodbusServer) {
     }
   });
 
-  // Registers 2730 .. 2989 cover both loops' map entries used by the driver.
-  modbus_mapping_t* map = modbus_mapping_new_start_address(0, 0, 0, 0, 2700, 300, 0, 0);
+  modbus_mapping_t* map = f4tRegisters();
   ASSERT_NE(map, nullptr);
-  putFloat(map, f4t::kRangeLow, -70.0f);
-  putFloat(map, f4t::kRangeHigh, 180.0f);
-  putFloat(map, f4t::kProcessValue, 21.5f);
-  putFloat(map, f4t::kWorkingSetPoint, 20.0f);
-  putFloat(map, f4t::loopRegister(f4t::kProcessValue, 2), 99.0f);
-  putFloat(map, f4t::loopRegister(f4t::kWorkingSetPoint, 2), 100.0f);
 
   modbus_t* ctx = modbus_new_rtu(server_side.path().c_str(), 9600, 'N', 8, 1);
   ASSERT_NE(ctx, nullptr);
@@ -95,31 +103,12 @@ TEST(LibmodbusPeer, F4tDriverTalksToALibmodbusServer) {
   modbus_mapping_free(map);
 }
 
-/// A free TCP port on the loopback (bound to port 0, read back, released).
-int freePort() {
-  const int fd = ::socket(AF_INET, SOCK_STREAM, 0);
-  sockaddr_in a{};
-  a.sin_family = AF_INET;
-  a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
-  ::bind(fd, reinterpret_cast<sockaddr*>(&a), sizeof a);
-  socklen_t len = sizeof a;
-  ::getsockname(fd, reinterpret_cast<sockaddr*>(&a), &len);
-  ::close(fd);
-  return ntohs(a.sin_port);
-}
-
 // The F4T on the LAN: the driver over tcp:// against libmodbus's Modbus TCP server (MBAP framing
 // and transaction ids by an independent implementation).
 TEST(LibmodbusPeer, F4tDriverTalksModbusTcpToALibmodbusServer) {
-  modbus_mapping_t* map = modbus_mapping_new_start_address(0, 0, 0, 0, 2700, 300, 0, 0);
+  modbus_mapping_t* map = f4tRegisters();
   ASSERT_NE(map, nullptr);
-  putFloat(map, f4t::kRangeLow, -70.0f);
-  putFloat(map, f4t::kRangeHigh, 180.0f);
-  putFloat(map, f4t::kProcessValue, 21.5f);
-  putFloat(map, f4t::kWorkingSetPoint, 20.0f);
-  putFloat(map, f4t::loopRegister(f4t::kProcessValue, 2), 99.0f);
-  putFloat(map, f4t::loopRegister(f4t::kWorkingSetPoint, 2), 100.0f);
-  const int port = freePort();
+  const int port = testing::freeLoopbackPort();
   modbus_t* ctx = modbus_new_tcp("127.0.0.1", port);
   ASSERT_NE(ctx, nullptr);
   const int listener = modbus_tcp_listen(ctx, 1);
@@ -163,16 +152,7 @@ TEST(LibmodbusPeer, F4tDriverTalksModbusTcpToALibmodbusServer) {
 // it. A scripted server holds the first request's reply (111) until the retry has come, then
 // sends both, the late one first: whatever the machine's speed, the retry sees the late reply.
 TEST(LibmodbusPeer, AModbusTcpReplyThatComesLateIsNeverTakenForTheNextOne) {
-  const int port = freePort();
-  const int listener = ::socket(AF_INET, SOCK_STREAM, 0);
-  sockaddr_in a{};
-  a.sin_family = AF_INET;
-  a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
-  a.sin_port = htons(static_cast<std::uint16_t>(port));
-  const int one = 1;
-  ::setsockopt(listener, SOL_SOCKET, SO_REUSEADDR, &one, sizeof one);
-  ASSERT_EQ(::bind(listener, reinterpret_cast<sockaddr*>(&a), sizeof a), 0);
-  ASSERT_EQ(::listen(listener, 1), 0);
+  const auto [listener, port] = testing::listenLoopback();
   std::thread server([&] {
     const int c = ::accept(listener, nullptr, nullptr);
     std::uint8_t req[2][12];

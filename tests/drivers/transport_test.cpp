@@ -4,6 +4,7 @@
 #include <sys/socket.h>
 #include <unistd.h>
 
+#include "common/loopback.h"
 #include "drivers/transport/connection.h"
 #include "pty_pair.h"
 
@@ -135,21 +136,8 @@ TEST(Connection, TcpStringsNameAHostAndAPort) {
   }
 }
 
-/// A listening socket on a free loopback port: {fd, port}.
-std::pair<int, int> listenLoopback() {
-  const int fd = ::socket(AF_INET, SOCK_STREAM, 0);
-  sockaddr_in a{};
-  a.sin_family = AF_INET;
-  a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
-  ::bind(fd, reinterpret_cast<sockaddr*>(&a), sizeof a);
-  ::listen(fd, 1);
-  socklen_t len = sizeof a;
-  ::getsockname(fd, reinterpret_cast<sockaddr*>(&a), &len);
-  return {fd, ntohs(a.sin_port)};
-}
-
 TEST(TcpTransport, CarriesBytesBothWaysAndAClosedPeerIsAHangUp) {
-  const auto [listener, port] = listenLoopback();
+  const auto [listener, port] = testing::listenLoopback();
   auto t = makeTransport(parseConnection("tcp://127.0.0.1:" + std::to_string(port)));
   ASSERT_TRUE(t->open().ok());
   const int peer = ::accept(listener, nullptr, nullptr);
@@ -173,7 +161,7 @@ TEST(TcpTransport, CarriesBytesBothWaysAndAClosedPeerIsAHangUp) {
 }
 
 TEST(TcpTransport, ANetworkInstrumentThatIsNotListeningSaysWhatToCheck) {
-  const auto [listener, port] = listenLoopback();
+  const auto [listener, port] = testing::listenLoopback();
   ::close(listener);  // nobody on that port now
   auto t = makeTransport(parseConnection("tcp://127.0.0.1:" + std::to_string(port)));
   const auto r = t->open();
