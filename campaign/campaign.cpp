@@ -174,9 +174,15 @@ void parseInstruments(const toml::Table& root, const std::string& base, Campaign
       if (role != drivers::Role::kPayload)
         t.fail("format", "is the payload's telemetry format; the other instruments have theirs");
       ic.payload_format = resolve(base, *spec);
-      // Read now: a format file's own mistakes name that file, its line and field.
-      ic.format = std::make_shared<const payload_format::Format>(
-          payload_format::loadFormat(ic.payload_format));
+      // Read now: a format file's own mistakes name that file, its line and field; a file that
+      // cannot be read (or a built-in name that is none) is this line's mistake.
+      try {
+        ic.format = std::make_shared<const payload_format::Format>(
+            payload_format::loadFormat(ic.payload_format));
+      } catch (const InputError& e) {
+        if (e.line() > 0) throw;
+        t.fail("format", e.what());
+      }
     }
     c.instruments[name] = ic;
   }

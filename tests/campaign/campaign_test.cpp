@@ -268,7 +268,12 @@ TEST(Campaign, ThePayloadSpeaksItsDeclaredFormatAndOnlyACommandablePayloadIsComm
     parseCampaign(campaign("", missing), "/labs/a/c.toml");
     FAIL() << "a missing format file was accepted";
   } catch (const InputError& e) {
-    EXPECT_EQ(e.file(), "/labs/a/formats/ours.toml") << e.what();
+    // The campaign's line that names it, and the file it looked for.
+    EXPECT_EQ(e.file(), "/labs/a/c.toml") << e.what();
+    EXPECT_EQ(e.field(), "instruments.payload.format") << e.what();
+    EXPECT_NE(std::string(e.what()).find("/labs/a/formats/ours.toml: cannot open"),
+              std::string::npos)
+        << e.what();
   }
 }
 
