@@ -23,7 +23,29 @@ QString number(double v, int decimals) {
   return std::isfinite(v) ? QString::number(v, 'f', decimals) : QString("-");
 }
 
-enum Column { kBench, kState, kCampaign, kTest, kSegment, kRef, kEst, kRmse, kVerdict, kLink };
+enum Column {
+  kBench,
+  kState,
+  kCampaign,
+  kTest,
+  kSegment,
+  kLeft,
+  kRef,
+  kEst,
+  kRmse,
+  kVerdict,
+  kLink,
+  kColumns
+};
+
+QString clock(double s) {
+  if (!std::isfinite(s)) return "-";
+  const long t = std::lround(std::max(0.0, s));
+  return QString("%1:%2:%3")
+      .arg(t / 3600)
+      .arg((t / 60) % 60, 2, 10, QChar('0'))
+      .arg(t % 60, 2, 10, QChar('0'));
+}
 
 }  // namespace
 
@@ -33,7 +55,7 @@ LabPage::LabPage(QWidget* parent)
       secrets_(new QLineEdit),
       connect_(new QPushButton("&Watch")),
       link_(new QLabel("not watching")),
-      table_(new QTableWidget(0, 10)),
+      table_(new QTableWidget(0, kColumns)),
       chart_(new TimeChart("T4 of the selected bench: reference, estimate, raw T3", "°C")),
       nodes_(new TimeChart("Payload T0-T3 and pressure", "°C", "kPa")),
       timer_(new QTimer(this)) {
@@ -49,9 +71,11 @@ LabPage::LabPage(QWidget* parent)
   form->addWidget(new QLabel("Secrets"));
   form->addWidget(secrets_, 1);
   form->addWidget(connect_);
-  table_->setHorizontalHeaderLabels({"Bench", "State", "Campaign", "Test", "Segment", "T4 ref °C",
-                                     "Estimate °C", "RMSE °C", "Verdict", "Link"});
-  table_->horizontalHeader()->setStretchLastSection(true);
+  table_->setHorizontalHeaderLabels({"Bench", "State", "Campaign", "Test", "Segment", "Left",
+                                     "T4 ref °C", "Estimate °C", "RMSE °C", "Verdict", "Link"});
+  // Each column as wide as what it shows; the campaign (and its payload serial) takes the rest.
+  table_->horizontalHeader()->setSectionResizeMode(QHeaderView::ResizeToContents);
+  table_->horizontalHeader()->setSectionResizeMode(kCampaign, QHeaderView::Stretch);
   table_->setSelectionBehavior(QAbstractItemView::SelectRows);
   table_->setSelectionMode(QAbstractItemView::SingleSelection);
   table_->setEditTriggers(QAbstractItemView::NoEditTriggers);
@@ -83,9 +107,7 @@ LabPage::LabPage(QWidget* parent)
     const auto* item = table_->item(rows.front().row(), kBench);
     if (item && item->text() != selected_) {
       selected_ = item->text();
-      shown_run_.clear();
-      chart_->clearData();
-      nodes_->clearData();
+      showHistory();
       if (watcher_) watcher_->follow(selected_.toStdString());
     }
   });
@@ -138,15 +160,35 @@ void LabPage::refresh() {
   showSamples(run, samples);
 }
 
+void LabPage::showHistory() {
+  chart_->clearData();
+  nodes_->clearData();
+  shown_run_.clear();
+  history_end_s_ = -1e300;
+  for (const auto& b : benches_) {
+    if (QString::fromStdString(b.bench) != selected_) continue;
+    shown_run_ = b.run;
+    for (const auto& p : b.points) {
+      chart_->append(0, p.t_s, p.reference_c);
+      chart_->append(1, p.t_s, p.estimate_c);
+      history_end_s_ = p.t_s;
+    }
+    chart_->redraw();
+  }
+}
+
 void LabPage::showSamples(const std::string& run, const std::vector<lab::SamplePoint>& samples) {
   if (run != shown_run_) {
     chart_->clearData();
     nodes_->clearData();
     shown_run_ = run;
+    history_end_s_ = -1e300;
   }
   for (const auto& p : samples) {
-    chart_->append(0, p.t_s, p.reference_c);
-    chart_->append(1, p.t_s, p.estimate_c);
+    if (p.t_s > history_end_s_) {  // the history (from the progress) already has the earlier
+      chart_->append(0, p.t_s, p.reference_c);
+      chart_->append(1, p.t_s, p.estimate_c);
+    }
     chart_->append(2, p.t_s, p.node_c[3]);
     for (int i = 0; i < 4; ++i) nodes_->append(i, p.t_s, p.node_c[i]);
     nodes_->append(4, p.t_s, p.pressure_kpa);
@@ -157,10 +199,16 @@ void LabPage::showSamples(const std::string& run, const std::vector<lab::SampleP
   }
 }
 
-void LabPage::showBenches(const std::vector<lab::BenchView>& benches) {
+void LabPage::showBenches(const std::vector<lab::BenchView>& all) {
+  benches_.clear();
+  for (const auto& b : all) {
+    if (!(b.state == "offline" && b.silent_s > kForgetOffline_s)) benches_.push_back(b);
+  }
+  const auto& benches = benches_;
   const bool first = selected_.isEmpty() && !benches.empty();
   if (first) {
     selected_ = QString::fromStdString(benches[0].bench);
+    showHistory();
     if (watcher_) watcher_->follow(selected_.toStdString());
   }
   if (table_->rowCount() != static_cast<int>(benches.size()))
@@ -194,6 +242,7 @@ void LabPage::showBenches(const std::vector<lab::BenchView>& benches) {
                                 .arg(QString::fromStdString(b.test))
                           : QString("-"));
     set(r, kSegment, QString::fromStdString(b.segment));
+    set(r, kLeft, b.state == "running" || b.state == "paused" ? clock(b.remaining_s) : "-");
     set(r, kRef, number(b.reference_c, 1));
     set(r, kEst, number(b.estimate_c, 1));
     set(r, kRmse, number(b.rmse_c, 2));

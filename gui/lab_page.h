@@ -31,8 +31,11 @@ class LabPage : public QWidget {
   /// Watches the broker at `url` (the password from TVAC_LAB_MQTT_PASSWORD or the secrets file,
   /// docs/lab.md); a problem is shown on the page, and returned.
   QString watch(const QString& url, const QString& secrets_file = {});
-  /// Shows `benches` (what a refresh does with the watcher's snapshot; public for the tests).
+  /// Shows `benches` (what a refresh does with the watcher's snapshot; public for the tests): a
+  /// row each, but a bench offline for longer than kForgetOffline_s (one that went away, or
+  /// never logged in) is no longer listed.
   void showBenches(const std::vector<lab::BenchView>& benches);
+  static constexpr double kForgetOffline_s = 600.0;
   /// Adds the selected bench's new samples of run `run` to its charts (a new run clears them).
   void showSamples(const std::string& run, const std::vector<lab::SamplePoint>& samples);
   /// The watcher the page uses (null before watch()).
@@ -49,6 +52,9 @@ class LabPage : public QWidget {
 
  private:
   void refresh();
+  /// The selected bench's run so far, from its progress (what the watcher kept from before it
+  /// was selected): the T4 chart starts with it, the samples carry on after it.
+  void showHistory();
 
   QLineEdit* broker_;
   QLineEdit* secrets_;
@@ -58,6 +64,8 @@ class LabPage : public QWidget {
   TimeChart* chart_;
   TimeChart* nodes_;
   QTimer* timer_;
+  std::vector<lab::BenchView> benches_;  ///< as last shown
+  double history_end_s_ = -1e300;        ///< the last point of the history charted
   std::unique_ptr<lab::LabWatcher> watcher_;
   QString selected_;
   std::string shown_run_;

@@ -496,17 +496,30 @@ TEST_F(Gui, TheLabTabShowsEveryBenchOnTheBrokerAndTheSelectedOnesT4) {
            R"("rmse_c":7.5,"settled_rmse_c":null,"limits":[]})");
   w.handle("tvac/v1/chamber-2/run/00000000-0000-4000-8000-000000000000/verdict",
            R"({"state":"passed"})");  // an older run's retained verdict: not shown
-  page->showBenches(w.snapshot());
+  // A bench gone offline ten minutes ago (or one that never logged in) is no longer listed.
+  auto benches = w.snapshot();
+  lab::BenchView gone;
+  gone.bench = "chamber-3";
+  gone.state = "offline";
+  gone.silent_s = LabPage::kForgetOffline_s + 1.0;
+  benches.push_back(gone);
+  page->showBenches(benches);
   auto* t = page->table();
   ASSERT_EQ(t->rowCount(), 2);
   EXPECT_EQ(t->item(0, 0)->text(), "chamber-1");
   EXPECT_EQ(t->item(0, 1)->text(), "running");
   EXPECT_EQ(t->item(0, 3)->text(), "2/3 Test II");
-  EXPECT_EQ(t->item(0, 5)->text(), "-9.0");  // the latest reference
-  EXPECT_EQ(t->item(0, 7)->text(), "1.25");
+  EXPECT_EQ(t->item(0, 5)->text(), "0:01:40");  // what is left of the test
+  EXPECT_EQ(t->item(0, 6)->text(), "-9.0");     // the latest reference
+  EXPECT_EQ(t->item(0, 8)->text(), "1.25");
   EXPECT_EQ(t->item(1, 0)->text(), "chamber-2");
-  EXPECT_EQ(t->item(1, 8)->text(), "failed");
-  EXPECT_EQ(t->item(1, 7)->text(), "7.50");
+  EXPECT_EQ(t->item(1, 5)->text(), "-");
+  EXPECT_EQ(t->item(1, 9)->text(), "failed");
+  EXPECT_EQ(t->item(1, 8)->text(), "7.50");
+  // Selected, the bench's run so far is charted at once, from its progress (from before it was
+  // selected): 30 points of reference and estimate.
+  EXPECT_EQ(page->chart()->samples(0), 30u);
+  EXPECT_EQ(page->chart()->samples(1), 30u);
   // The first bench is selected; its samples are charted: T4 reference, estimate and raw T3,
   // T0-T3 and pressure, every one.
   EXPECT_EQ(page->selectedBench(), "chamber-1");
@@ -528,12 +541,13 @@ TEST_F(Gui, TheLabTabShowsEveryBenchOnTheBrokerAndTheSelectedOnesT4) {
   ASSERT_EQ(samples.size(), 50u);
   EXPECT_TRUE(std::isnan(samples[0].node_c[3]));  // null: no value
   page->showSamples(run, samples);
+  // The samples carry on after the history (t 30 ... 49), T0-T3 and pressure from all of them.
   EXPECT_EQ(page->chart()->samples(0), 50u);
   EXPECT_EQ(page->chart()->samples(1), 50u);
   EXPECT_EQ(page->nodesChart()->samples(2), 50u);
   EXPECT_EQ(page->nodesChart()->samples(4), 50u);
   EXPECT_TRUE(w.takeSamples().empty());   // taken once
-  EXPECT_EQ(t->item(1, 5)->text(), "-");  // no progress yet: no value, not 0
+  EXPECT_EQ(t->item(1, 6)->text(), "-");  // no progress yet: no value, not 0
   screenshot(*window, "lab");
   page->selectBench("chamber-2");
   EXPECT_EQ(page->selectedBench(), "chamber-2");
