@@ -3,11 +3,14 @@
 #include <QAction>
 #include <QApplication>
 #include <QCloseEvent>
+#include <QDialog>
+#include <QDialogButtonBox>
 #include <QDir>
 #include <QFileDialog>
 #include <QFileInfo>
-#include <QInputDialog>
+#include <QFormLayout>
 #include <QLabel>
+#include <QLineEdit>
 #include <QMenuBar>
 #include <QMessageBox>
 #include <QSettings>
@@ -97,11 +100,26 @@ void MainWindow::buildMenus() {
     if (!path.isEmpty()) openRecord(path);
   });
   add(file, "Open a run of the &lab database...", QKeySequence("Ctrl+Shift+L"), [this] {
-    const QString url = QInputDialog::getText(
-        this, "Open a run of the lab database",
-        "postgresql://user@host/db/run/UUID (the password from TVAC_LAB_DATABASE_PASSWORD or "
-        "TVAC_LAB_SECRETS; tvac-bench lab runs lists the runs)");
-    if (!url.isEmpty()) openRecord(url);
+    // The run's address and the secrets file with the database's password (the Lab tab's by
+    // default); a problem is shown whole, not cut to the status bar's width.
+    QDialog dialog(this);
+    dialog.setWindowTitle("Open a run of the lab database");
+    auto* url = new QLineEdit(&dialog);
+    url->setPlaceholderText("postgresql://user@host/db/run/UUID");
+    url->setMinimumWidth(480);
+    auto* secrets = new QLineEdit(QSettings().value("lab/secrets").toString(), &dialog);
+    secrets->setPlaceholderText("secrets file (or TVAC_LAB_DATABASE_PASSWORD)");
+    auto* form = new QFormLayout(&dialog);
+    form->addRow(new QLabel("tvac-bench lab runs lists the runs (docs/lab.md)."));
+    form->addRow("Run", url);
+    form->addRow("Secrets", secrets);
+    auto* buttons = new QDialogButtonBox(QDialogButtonBox::Open | QDialogButtonBox::Cancel);
+    form->addRow(buttons);
+    connect(buttons, &QDialogButtonBox::accepted, &dialog, &QDialog::accept);
+    connect(buttons, &QDialogButtonBox::rejected, &dialog, &QDialog::reject);
+    if (dialog.exec() != QDialog::Accepted || url->text().isEmpty()) return;
+    if (!openRecord(url->text().trimmed(), true, secrets->text().trimmed()))
+      QMessageBox::warning(this, "Open a run of the lab database", statusText());
   });
   file->addSeparator();
   add(file, "&Quit", QKeySequence::Quit, [this] { close(); });
@@ -133,11 +151,13 @@ bool MainWindow::openCampaign(const QString& path) {
   return true;
 }
 
-bool MainWindow::openRecord(const QString& path, bool show) {
+bool MainWindow::openRecord(const QString& path, bool show, const QString& secrets_file) {
   try {
     if (lab::isLabAddress(path.toStdString())) {
       // A run of the lab database, copied into a record of its own (docs/lab.md).
-      const auto secrets = lab::loadSecrets("");
+      const QString file =
+          secrets_file.isEmpty() ? QSettings().value("lab/secrets").toString() : secrets_file;
+      const auto secrets = lab::loadSecrets(file.toStdString());
       const auto dir = QDir::temp().filePath("tvac-bench-lab-runs").toStdString();
       review_->openRecord(QString::fromStdString(
           lab::fetchRun(path.toStdString(), secrets.database_password, dir)));
@@ -172,7 +192,10 @@ void MainWindow::saveCampaign(bool ask_path) {
 
 QString MainWindow::statusText() const { return status_->text(); }
 
-void MainWindow::showMessage(const QString& text) { status_->setText(text); }
+void MainWindow::showMessage(const QString& text) {
+  status_->setText(text);
+  status_->setToolTip(text);  // whole, however narrow the window
+}
 
 void MainWindow::restoreSettings() {
   QSettings s;

@@ -34,7 +34,9 @@ class MainWindow : public QMainWindow {
   bool openCampaign(const QString& path);
   /// Opens a record (or a lab run) on the Review tab, and shows that tab unless `show` is false
   /// (the record a run just wrote: the Run tab keeps its end state in view).
-  bool openRecord(const QString& path, bool show = true);
+  /// `secrets_file`: for a run of the lab database, where its password is (docs/lab.md); none:
+  /// the Lab tab's, else TVAC_LAB_DATABASE_PASSWORD / TVAC_LAB_SECRETS.
+  bool openRecord(const QString& path, bool show = true, const QString& secrets_file = {});
 
   CampaignPage* campaignPage() const { return campaign_; }
   InstrumentsPage* instrumentsPage() const { return instruments_; }

@@ -13,11 +13,13 @@
 #include <QComboBox>
 #include <QDoubleSpinBox>
 #include <QFileInfo>
+#include <QLabel>
 #include <QLineSeries>
 #include <QPlainTextEdit>
 #include <QSettings>
 #include <QSlider>
 #include <QStandardPaths>
+#include <QStatusBar>
 #include <QTabWidget>
 #include <QTableWidget>
 #include <QTest>
@@ -464,6 +466,18 @@ TEST(TimeChartTest, A24HourRecordIsDrawnAsAtMostFourPointsPerPixelColumn) {
     EXPECT_GE(p.x(), 36000 - 0.1);
     EXPECT_LE(p.x(), 39600 + 0.1);
   }
+}
+
+// A run of the lab database takes its password from the secrets file the dialog (or the Lab
+// tab) names: a missing one is refused, named, before any connection; the message is whole in
+// the status bar's tooltip.
+TEST_F(Gui, ALabRunIsOpenedWithTheSecretsFileItIsGiven) {
+  const QString missing = QString::fromStdString(::testing::TempDir()) + "no-such-secrets";
+  EXPECT_FALSE(window->openRecord(
+      "postgresql://bench@127.0.0.1:9/tvac/run/11111111-1111-4111-8111-111111111111", true,
+      missing));
+  EXPECT_TRUE(window->statusText().contains(missing)) << window->statusText().toStdString();
+  EXPECT_EQ(window->statusBar()->findChild<QLabel*>()->toolTip(), window->statusText());
 }
 
 TEST_F(Gui, TheLabTabShowsEveryBenchOnTheBrokerAndTheSelectedOnesT4) {
