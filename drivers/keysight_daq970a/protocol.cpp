@@ -3,20 +3,10 @@
 #include <charconv>
 #include <cmath>
 
+#include "common/split.h"
+
 namespace tvac::drivers::daq970a {
 namespace {
-
-std::vector<std::string_view> split(std::string_view s, char by) {
-  std::vector<std::string_view> out;
-  std::size_t start = 0;
-  for (;;) {
-    const auto at = s.find(by, start);
-    out.push_back(
-        s.substr(start, at == std::string_view::npos ? std::string_view::npos : at - start));
-    if (at == std::string_view::npos) return out;
-    start = at + 1;
-  }
-}
 
 std::string_view trim(std::string_view s) {
   while (!s.empty() && (s.front() == ' ' || s.front() == '\r' || s.front() == '\n'))
@@ -46,7 +36,7 @@ bool validChannel(int channel) {
 }
 
 std::optional<IdentityFields> parseIdentity(std::string_view line) {
-  const auto f = split(trim(line), ',');
+  const auto f = splitView(trim(line), ",");
   if (f.size() != 4) return std::nullopt;
   const std::string maker(trim(f[0])), model(trim(f[1]));
   const bool known =
@@ -73,7 +63,7 @@ std::vector<std::string> configureCommands(int channel, char tc) {
 }
 
 std::optional<std::vector<ScanReading>> parseScan(std::string_view line) {
-  const auto f = split(trim(line), ',');
+  const auto f = splitView(trim(line), ",");
   if (f.empty() || f.size() % 3 != 0) return std::nullopt;
   std::vector<ScanReading> out;
   for (std::size_t i = 0; i < f.size(); i += 3) {

@@ -7,6 +7,7 @@
 #include <nlohmann/json.hpp>
 #include <stdexcept>
 
+#include "common/split.h"
 #include "payload_formats/format.h"
 #include "payload_formats/mavlink.h"
 
@@ -96,20 +97,6 @@ bool jsonValue(const pf::Field& f, const nlohmann::json& v, double& out) {
   return true;
 }
 
-std::vector<std::string_view> split(std::string_view s, std::string_view by) {
-  std::vector<std::string_view> out;
-  std::size_t pos = 0;
-  for (;;) {
-    const auto at = s.find(by, pos);
-    if (at == std::string_view::npos) {
-      out.push_back(s.substr(pos));
-      return out;
-    }
-    out.push_back(s.substr(pos, at - pos));
-    pos = at + by.size();
-  }
-}
-
 bool mappedField(const pf::Format& f, std::size_t i) {
   const int k = static_cast<int>(i);
   if (f.sequence.field == k || f.time.field == k || f.heater.field == k || f.status.field == k)
@@ -124,7 +111,7 @@ bool decodeText(const pf::Format& f, std::string_view body, std::vector<double>&
   raw.assign(f.fields.size(), std::nan(""));
   switch (f.decoder) {
     case pf::Decoder::kDelimited: {
-      const auto tokens = split(body, f.delimiter);
+      const auto tokens = splitView(body, f.delimiter);
       if (tokens.size() != f.fields.size()) return false;
       for (std::size_t i = 0; i < tokens.size(); ++i) {
         if (!parseText(f.fields[i], tokens[i], raw[i])) return false;
@@ -133,7 +120,7 @@ bool decodeText(const pf::Format& f, std::string_view body, std::vector<double>&
     }
     case pf::Decoder::kKeyValue: {
       std::vector<bool> seen(f.fields.size(), false);
-      for (const auto pair : split(body, f.delimiter)) {
+      for (const auto pair : splitView(body, f.delimiter)) {
         const auto at = pair.find(f.pair_separator);
         if (at == std::string_view::npos) return false;
         const auto key = pair.substr(0, at);
