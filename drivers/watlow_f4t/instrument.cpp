@@ -30,12 +30,7 @@ Result<std::vector<std::uint8_t>> WatlowF4t::exchangeTcp(const std::vector<std::
     while (adu.size() < need) {
       const auto left =
           std::chrono::duration_cast<Millis>(deadline - std::chrono::steady_clock::now());
-      if (left.count() <= 0) {
-        return makeError(ErrorCode::kTimeout,
-                         t.name() + ": F4T unit " + std::to_string(s_.address) +
-                             " did not answer for register " + std::to_string(reg) + " within " +
-                             std::to_string(s_.reply_timeout.count()) + " ms");
-      }
+      if (left.count() <= 0) return noAnswer(reg);
       std::uint8_t buf[300];
       auto r = t.read(std::span(buf, std::min(sizeof buf, need - adu.size())), left);
       if (!r) {
@@ -70,15 +65,7 @@ Result<f4t::Reply> WatlowF4t::transactOnce(const std::vector<std::uint8_t>& requ
   if (s_.modbus_tcp) {
     auto reply = exchangeTcp(request, reg);
     if (!reply) return reply.error();
-    std::string why;
-    auto parsed = f4t::parseReply(*reply, s_.address, function, why);
-    if (!parsed) return makeError(ErrorCode::kBadFrame, transport().name() + ": " + why);
-    if (parsed->exception) {
-      return makeError(ErrorCode::kDevice, transport().name() + ": the F4T refused register " +
-                                               std::to_string(reg) + ": " +
-                                               f4t::exceptionText(*parsed->exception));
-    }
-    return *parsed;
+    return parsed(*reply, function, reg);
   }
   auto& t = transport();
   // A reply to a request that timed out can still come, with a valid CRC: wait for it (framed
@@ -101,10 +88,7 @@ Result<f4t::Reply> WatlowF4t::transactOnce(const std::vector<std::uint8_t>& requ
     if (left.count() <= 0) {
       expectLateReply();
       late_function_ = function;
-      return makeError(ErrorCode::kTimeout,
-                       t.name() + ": F4T at address " + std::to_string(s_.address) +
-                           " did not answer for register " + std::to_string(reg) + " within " +
-                           std::to_string(s_.reply_timeout.count()) + " ms");
+      return noAnswer(reg);
     }
     std::uint8_t buf[64];
     auto r = t.read(std::span(buf, std::min(sizeof buf, need - reply.size())), left);
@@ -128,15 +112,27 @@ Result<f4t::Reply> WatlowF4t::transactOnce(const std::vector<std::uint8_t>& requ
   // is which, no field of an RTU reply tells. Drop it; the next reading is confirmed.
   std::uint8_t extra[64];
   if (auto more = t.read(extra, Millis(0)); more) markSuspect();
+  return parsed(reply, function, reg);
+}
+
+Result<f4t::Reply> WatlowF4t::parsed(const std::vector<std::uint8_t>& reply, std::uint8_t function,
+                                     std::uint16_t reg) {
   std::string why;
-  auto parsed = f4t::parseReply(reply, s_.address, function, why);
-  if (!parsed) return makeError(ErrorCode::kBadFrame, t.name() + ": " + why);
-  if (parsed->exception) {
-    return makeError(ErrorCode::kDevice, t.name() + ": the F4T refused register " +
+  auto r = f4t::parseReply(reply, s_.address, function, why);
+  if (!r) return makeError(ErrorCode::kBadFrame, connection() + ": " + why);
+  if (r->exception) {
+    return makeError(ErrorCode::kDevice, connection() + ": the F4T refused register " +
                                              std::to_string(reg) + ": " +
-                                             f4t::exceptionText(*parsed->exception));
+                                             f4t::exceptionText(*r->exception));
   }
-  return *parsed;
+  return *r;
+}
+
+Error WatlowF4t::noAnswer(std::uint16_t reg) const {
+  return makeError(ErrorCode::kTimeout,
+                   connection() + ": F4T at address " + std::to_string(s_.address) +
+                       " did not answer for register " + std::to_string(reg) + " within " +
+                       std::to_string(s_.reply_timeout.count()) + " ms");
 }
 
 Result<f4t::Reply> WatlowF4t::transact(const std::vector<std::uint8_t>& request,

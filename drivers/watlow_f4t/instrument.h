@@ -52,6 +52,10 @@ class WatlowF4t final : public Chamber {
                               std::uint16_t reg);
   Result<f4t::Reply> transactOnce(const std::vector<std::uint8_t>& request, std::uint8_t function,
                                   std::uint16_t reg);
+  /// A whole reply (RTU form) as the request's result: a bad frame, the F4T's refusal, or it.
+  Result<f4t::Reply> parsed(const std::vector<std::uint8_t>& reply, std::uint8_t function,
+                            std::uint16_t reg);
+  Error noAnswer(std::uint16_t reg) const;
   /// One request over Modbus TCP: `rtu` sent as its PDU behind an MBAP header.
   Result<std::vector<std::uint8_t>> exchangeTcp(const std::vector<std::uint8_t>& rtu,
                                                 std::uint16_t reg);
