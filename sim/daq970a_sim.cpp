@@ -56,6 +56,13 @@ class Daq970aSim final : public DeviceSim {
     return out;
   }
   std::string errorReply(std::string_view) override { return {}; }  // SCPI: no reply, an error
+  /// A scan nobody asked for, of the right shape: the first channel of the list, 5 K off.
+  std::string unsolicited(double) override {
+    const int ch = scan_.empty() ? 101 : scan_.front();
+    char b[80];
+    std::snprintf(b, sizeof b, "%+.8E,%d,%+.3E\n", last_[ch] + 5.0, ch, 0.0);
+    return b;
+  }
   /// Powered up again: the configuration and format are gone (as after *RST).
   void powerCycle(double) override {
     configured_.clear();

@@ -98,15 +98,7 @@ class F4tSim final : public DeviceSim {
       buf_.erase(buf_.begin(), buf_.begin() + static_cast<long>(6 + length));
       if (rtu[0] != address_ && rtu[0] != 0xFF) continue;  // 0xFF: "the unit on this socket"
       rtu[0] = address_;
-      const std::string reply = handle(rtu);  // unit, PDU, CRC
-      const std::size_t pdu = reply.size() - 2;
-      out += static_cast<char>(tid_hi);
-      out += static_cast<char>(tid_lo);
-      out += '\0';
-      out += '\0';
-      out += static_cast<char>(pdu >> 8);
-      out += static_cast<char>(pdu & 0xFF);
-      out += reply.substr(0, pdu);
+      out += mbap(static_cast<std::uint16_t>(tid_hi << 8 | tid_lo), handle(rtu));
     }
     return out;
   }
@@ -144,8 +136,11 @@ class F4tSim final : public DeviceSim {
   /// Another slave's reply on the bus (address 2, two registers): a valid frame, not ours.
   /// Of the right shape: a read reply from this address (99.0, a value no request asked for),
   /// as a reply late by a request looks.
+  /// A frame nobody asked for, of the shape of a read's reply (99.0): on TCP behind a header of
+  /// a transaction nobody sent.
   std::string unsolicited(double) override {
-    return frame({address_, 0x03, 0x04, 0x00, 0x00, 0x42, 0xC6});
+    const auto rtu = frame({address_, 0x03, 0x04, 0x00, 0x00, 0x42, 0xC6});
+    return tcp_ ? mbap(0x7FFF, rtu) : rtu;
   }
   /// Someone at the panel starts stored profile 1.
   void startStoredProfile(double) override {
@@ -159,8 +154,29 @@ class F4tSim final : public DeviceSim {
   void setEndAction(EndAction a) override { end_action_ = a; }
 
   std::string errorReply(std::string_view request) override {
+    if (tcp_) {  // the request behind its MBAP header: the refusal behind one with its id
+      const std::uint8_t fn = request.size() > 7 ? static_cast<std::uint8_t>(request[7]) : 0x03;
+      const auto tid = request.size() > 1
+                           ? static_cast<std::uint16_t>(static_cast<std::uint8_t>(request[0]) << 8 |
+                                                        static_cast<std::uint8_t>(request[1]))
+                           : std::uint16_t{0};
+      return mbap(tid, exception(fn, 4));
+    }
     const std::uint8_t fn = request.size() > 1 ? static_cast<std::uint8_t>(request[1]) : 0x03;
     return exception(fn, 4);
+  }
+
+  /// An RTU frame (unit, PDU, CRC) as Modbus TCP: the PDU behind an MBAP header with `tid`.
+  static std::string mbap(std::uint16_t tid, const std::string& rtu) {
+    const std::size_t pdu = rtu.size() - 2;  // the unit id and the PDU, the CRC dropped
+    std::string out;
+    out += static_cast<char>(tid >> 8);
+    out += static_cast<char>(tid & 0xFF);
+    out += '\0';
+    out += '\0';
+    out += static_cast<char>(pdu >> 8);
+    out += static_cast<char>(pdu & 0xFF);
+    return out + rtu.substr(0, pdu);
   }
 
  private:

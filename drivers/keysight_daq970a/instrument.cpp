@@ -73,7 +73,14 @@ Result<ThermometerReading> Daq970a::readOnce(int channel) {
     return scan && scan->size() == 1 && scan->front().channel == channel;
   };
   auto line = query(lines_, "READ?\n", s_.reply_timeout, shape, "READ?");
-  if (!line) return line.error();
+  if (!line) {
+    // A scan that does not answer may be one the instrument no longer has (a restart clears
+    // its configuration and scan list: READ? then answers nothing, an error is queued). A slow
+    // reply and a restart look the same from here, and configuring is harmless: the next read
+    // configures the channel again either way.
+    if (line.error().code == ErrorCode::kTimeout) configured_ = 0;
+    return line.error();
+  }
   const auto r = daq970a::parseScan(*line)->front();
   if (daq970a::overload(r.value)) {
     Error e = makeError(ErrorCode::kDevice, connection() + ": channel " + std::to_string(channel) +

@@ -5,7 +5,9 @@
 /// thermocouple; it is configured (type T, internal reference junction, 1 PLC, °C) and made the
 /// scan list on its first read, the instrument's error queue checked after. Each read is one
 /// scan (READ?): a new measurement, always fresh. An open thermocouple (overload) is a device
-/// error naming the channel.
+/// error naming the channel. A scan that times out configures the channel again on the next
+/// read (a restarted instrument has lost it; a slow reply looks the same, and configuring again
+/// is harmless).
 
 #include "drivers/driver_info.h"
 #include "drivers/instrument.h"

@@ -246,6 +246,70 @@ TEST_P(LineUpsets, Fluke1529ReadsTheStampOfItsOwnInstantThroughEachUpset) {
   }
 }
 
+// The F4T on the LAN (Modbus TCP on a loopback port): a reply in another's place is told by its
+// transaction id, so the values are always the request's own without a confirming second read.
+TEST_P(LineUpsets, F4tOverModbusTcpReadsBackWhatWasWrittenThroughEachUpset) {
+  auto o = withUpset("chamber", upset());
+  o.tcp_ports["chamber"] = 0;
+  testing::RunningSim sim(o, "upset-f4t-tcp-" + upset().name);
+  F4tSettings s;
+  s.reply_timeout = kTimeout;
+  s.modbus_tcp = true;
+  WatlowF4t chamber(makeTransport(parseConnection(sim.link("chamber"))), s);
+  ASSERT_TRUE(chamber.configure().ok());
+  ASSERT_TRUE(chamber.activate().ok());
+  Probe p;
+  p.device = "F4T/TCP";
+  p.requests = {
+      [&](int k) { return chamber.setTemperature(airSetpoint(k)); },
+      [&](int k) { return chamber.setPressure(pressureSetpoint(k)); },
+      [&](int k) -> Result<void> {
+        auto r = chamber.read();
+        if (!r) return r.error();
+        EXPECT_FLOAT_EQ(static_cast<float>(r->air_setpoint_c), static_cast<float>(airSetpoint(k)))
+            << upset().name << " step " << k;
+        EXPECT_FLOAT_EQ(static_cast<float>(r->pressure_setpoint_kpa),
+                        static_cast<float>(pressureSetpoint(k)))
+            << upset().name << " step " << k;
+        return {};
+      }};
+  runSteps(sim, p, upset());
+  if (upset().name == "late" || upset().name == "shift" || upset().name == "unsolicited") {
+    // Dropped by their transaction ids (the unsolicited one's nobody sent).
+    EXPECT_GE(chamber.counters().late_replies, 1u) << upset().name;
+  }
+}
+
+// The thermocouple scanner: the chamber (a clean line) holds step k's air, the scanner's
+// reference channel must read it (a reading of another step is 7 K off, the unsolicited one 5 K);
+// after a restart the
+// scanner has lost its configuration and scan list, and the driver sets them again.
+TEST_P(LineUpsets, Daq970aScannerReadsTheAirOfItsOwnStepThroughEachUpset) {
+  auto o = withUpset("reference", upset());
+  o.drivers["reference"] = "keysight-daq970a";
+  testing::RunningSim sim(o, "upset-daq-" + upset().name);
+  auto chamber = makeChamber("watlow-f4t", sim.link("chamber"));
+  ASSERT_TRUE(chamber->configure().ok());
+  ASSERT_TRUE(chamber->activate().ok());
+  DriverOptions d;
+  d.reply_timeout = kTimeout;
+  auto ref = makeThermometer("keysight-daq970a", sim.link("reference"), d);
+  ASSERT_TRUE(ref->configure().ok());
+  Probe p;
+  p.device = "DAQ970A";
+  p.prepare = [&](int k) { ASSERT_TRUE(chamber->setTemperature(airSetpoint(k)).ok()); };
+  p.requests = {[&](int k) -> Result<void> {
+    auto r = ref->read(101);
+    if (!r) return r.error();
+    // Within 2 K (the first step is still coming down from 20 °C, 1 K off after 100 s; the
+    // steps are 7 K apart, the unsolicited scan 5 K off).
+    EXPECT_NEAR(r->temperature_c, airSetpoint(k), 2.0) << upset().name << " step " << k;
+    return {};
+  }};
+  runSteps(sim, p, upset());
+  expectConfirmed(upset(), ref->counters(), "DAQ970A");
+}
+
 INSTANTIATE_TEST_SUITE_P(Upsets, LineUpsets, ::testing::Range<std::size_t>(0, 6),
                          [](const ::testing::TestParamInfo<std::size_t>& param) {
                            return upsets()[param.param].name;
